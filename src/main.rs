@@ -1,0 +1,4 @@
+//! Thin binary: all logic lives in the library's `cli` module.
+fn main() -> std::process::ExitCode {
+    slowlight::cli::main()
+}

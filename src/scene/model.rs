@@ -1,0 +1,173 @@
+//! The parsed scene: surfaces and the materials that modify them.
+//!
+//! This is what the `.rad` reader produces and what every later stage
+//! (geometry, photon tracing, rendering) consumes. Nothing here refers back
+//! to the parser, so data flows one way.
+
+use glam::Vec3;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Where a primitive came from, for error messages (`file:line`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    pub file: Arc<PathBuf>,
+    pub line: usize,
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}", self.file.display(), self.line)
+    }
+}
+
+/// RGB triple in Radiance's convention (reflectance, transmittance or radiance).
+pub type Rgb = [f32; 3];
+
+/// Index into [`Scene::materials`].
+pub type MaterialId = u32;
+
+/// A material, with Radiance's argument meanings.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Material {
+    /// `plastic`: diffuse colour plus uncoloured Ward specular.
+    Plastic { color: Rgb, spec: f32, rough: f32 },
+    /// `metal`: like plastic but the specular lobe takes the colour.
+    Metal { color: Rgb, spec: f32, rough: f32 },
+    /// `trans`: plastic that also transmits (`trans` = fraction transmitted
+    /// of what is not specularly reflected, `tspec` = specular part of that).
+    Trans { color: Rgb, spec: f32, rough: f32, trans: f32, tspec: f32 },
+    /// `mirror`: perfect specular reflector.
+    Mirror { color: Rgb },
+    /// `glass`: thin glass with multiple inter-reflection (Radiance's model);
+    /// `color` is the transmissivity at normal incidence.
+    Glass { color: Rgb, n: f32 },
+    /// `dielectric`: an interface to a medium of index `n`.
+    Dielectric { color: Rgb, n: f32, hartmann: f32 },
+    /// `light`: Lambertian emitter, radiance in W/sr/m² per channel.
+    Light { color: Rgb },
+    /// `glow`: emitter that only acts as a source within `max_rad` (0 = never, < 0 = everywhere).
+    Glow { color: Rgb, max_rad: f32 },
+    /// `spotlight`: emitter restricted to a cone of full angle `angle` (degrees) around `dir`.
+    Spotlight { color: Rgb, angle: f32, dir: Vec3 },
+    /// `illum`: a secondary source; photons see its alternate material instead.
+    Illum { color: Rgb, alternate: Option<MaterialId> },
+    /// `antimatter`: rays and photons pass through it.
+    Antimatter { cancels: Vec<MaterialId> },
+}
+
+impl Material {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Material::Plastic { .. } => "plastic",
+            Material::Metal { .. } => "metal",
+            Material::Trans { .. } => "trans",
+            Material::Mirror { .. } => "mirror",
+            Material::Glass { .. } => "glass",
+            Material::Dielectric { .. } => "dielectric",
+            Material::Light { .. } => "light",
+            Material::Glow { .. } => "glow",
+            Material::Spotlight { .. } => "spotlight",
+            Material::Illum { .. } => "illum",
+            Material::Antimatter { .. } => "antimatter",
+        }
+    }
+
+    /// Emitted radiance if this material is a light source.
+    pub fn emission(&self) -> Option<Rgb> {
+        match self {
+            Material::Light { color } | Material::Glow { color, .. } | Material::Spotlight { color, .. } => Some(*color),
+            _ => None,
+        }
+    }
+}
+
+/// A named material as it appears in the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedMaterial {
+    pub name: String,
+    pub material: Material,
+    pub loc: Location,
+}
+
+/// Surface geometry in Radiance's definitions. The front side is the one the
+/// normal points to; `inward` marks the inside-out variants (`bubble`, `tube`, `cup`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// Planar polygon, counter-clockwise seen from the front; may be concave.
+    Polygon { vertices: Vec<Vec3> },
+    Sphere { center: Vec3, radius: f32, inward: bool },
+    /// Disk or annulus with normal `normal` between radii `r0` and `r1`.
+    Ring { center: Vec3, normal: Vec3, r0: f32, r1: f32 },
+    Cylinder { p0: Vec3, p1: Vec3, radius: f32, inward: bool },
+    Cone { p0: Vec3, p1: Vec3, r0: f32, r1: f32, inward: bool },
+    /// Distant source: direction towards the source and full angle in degrees.
+    Source { dir: Vec3, angle: f32 },
+}
+
+impl Shape {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Shape::Polygon { .. } => "polygon",
+            Shape::Sphere { inward: false, .. } => "sphere",
+            Shape::Sphere { inward: true, .. } => "bubble",
+            Shape::Ring { .. } => "ring",
+            Shape::Cylinder { inward: false, .. } => "cylinder",
+            Shape::Cylinder { inward: true, .. } => "tube",
+            Shape::Cone { inward: false, .. } => "cone",
+            Shape::Cone { inward: true, .. } => "cup",
+            Shape::Source { .. } => "source",
+        }
+    }
+}
+
+/// A surface primitive with its material. `material` is `None` for `void`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    pub name: String,
+    pub shape: Shape,
+    pub material: Option<MaterialId>,
+    /// Name of the modifier as written, kept for `-apo MOD` and `--source`.
+    pub modifier: String,
+    pub loc: Location,
+}
+
+/// A whole parsed scene.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    pub materials: Vec<NamedMaterial>,
+    pub surfaces: Vec<Surface>,
+    /// Every file read, in order, for `check` and provenance.
+    pub files: Vec<PathBuf>,
+}
+
+impl Scene {
+    pub fn material(&self, id: MaterialId) -> &Material {
+        &self.materials[id as usize].material
+    }
+
+    /// Bounding box of the finite surfaces (distant sources excluded), in scene units.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for s in &self.surfaces {
+            let (a, b) = match &s.shape {
+                Shape::Polygon { vertices } => vertices.iter().fold(
+                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                    |(a, b), v| (a.min(*v), b.max(*v)),
+                ),
+                Shape::Sphere { center, radius, .. } => (*center - *radius, *center + *radius),
+                Shape::Ring { center, r1, .. } => (*center - *r1, *center + *r1),
+                Shape::Cylinder { p0, p1, radius, .. } => (p0.min(*p1) - *radius, p0.max(*p1) + *radius),
+                Shape::Cone { p0, p1, r0, r1, .. } => {
+                    let r = r0.max(*r1);
+                    (p0.min(*p1) - r, p0.max(*p1) + r)
+                }
+                Shape::Source { .. } => continue,
+            };
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        (lo.x <= hi.x).then_some((lo, hi))
+    }
+}
