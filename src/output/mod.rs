@@ -1,1 +1,1 @@
-//! TODO
+//! Outputs: (being written)

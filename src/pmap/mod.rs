@@ -1,1 +1,1 @@
-//! TODO
+//! The photon map: (being written)

@@ -1,1 +1,3 @@
-//! TODO
+//! Rendering: cameras, eye paths, film and transient frames.
+
+pub mod camera;

@@ -1,5 +1,12 @@
-//! Scene input: the Radiance `.rad` reader (with native `!xform` and
-//! `!genbox`), view files (`.vf`), and the parsed scene model.
+//! Scene input: the Radiance `.rad` reader (with native `!xform`, `!genbox`
+//! and sky generators), view files (`.vf`), and the parsed scene model.
 
+pub mod error;
+pub mod genbox;
 pub mod model;
+pub mod parser;
+pub mod sky;
+pub mod view;
+pub mod xform;
+
 pub use model::*;
