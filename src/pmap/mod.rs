@@ -1,1 +1,19 @@
-//! The photon map: (being written)
+//! The photon map: photons stored where light hit surfaces, each with its
+//! position, optical path length s (scene units; time = s / c), RGBE flux,
+//! packed normal, source index and bounce count — 28 bytes per photon, so
+//! 10 M photons take 280 MB in memory and on disk.
+//!
+//! - [`photon`]: the 28-byte [`Photon`] record.
+//! - [`kdtree`]: [`PhotonTree`], a pointer-free balanced 4D kd-tree on
+//!   [x, y, z, s] whose nodes are the photons themselves, with kNN, radius and
+//!   path-length-window queries that do not allocate.
+//! - [`file`]: the `.tpm` file (header + photons in tree order + block
+//!   CRCs), written atomically and loaded by memory-mapping.
+
+pub mod file;
+pub mod kdtree;
+pub mod photon;
+
+pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};
+pub use kdtree::{Metric, Neighbours, PhotonTree};
+pub use photon::{Photon, PHOTON_SIZE};

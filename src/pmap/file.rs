@@ -1,0 +1,731 @@
+//! The `.tpm` photon-map file: a self-describing JSON header followed by the
+//! photons in kd-tree order, so loading is a memory map and a cast.
+//!
+//! Layout (little-endian, version 1):
+//!
+//! | offset            | size            | contents                                          |
+//! |-------------------|-----------------|---------------------------------------------------|
+//! | 0                 | 8               | magic `b"SLTPM\0\r\n"` (NUL and CR/LF catch text-mode mangling) |
+//! | 8                 | 4               | format version (u32)                              |
+//! | 12                | 4               | header length `H` (u32)                           |
+//! | 16                | 4               | CRC-32 of the header bytes (u32)                  |
+//! | 20                | H               | [`TpmHeader`] as JSON                             |
+//! | 20 + H            | to 64-byte edge | zero padding                                      |
+//! | D = align64(20+H) | 28·N            | N [`Photon`]s in tree order                       |
+//! | D + 28·N          | 4·⌈N/B⌉         | CRC-32 of each block of B = `block_size` photons  |
+//! | end − 8           | 8               | trailer `b"SLTPMEND"`                             |
+//!
+//! Writing goes to a temporary file in the target directory that is renamed
+//! into place, so readers never see a half-written map. Loading validates
+//! every size against the file length before trusting any count, and
+//! (with `verify`) every block checksum and the kd-tree order; a damaged
+//! file gives an error naming it, never a panic.
+
+use super::kdtree::PhotonTree;
+use super::photon::{Photon, PHOTON_SIZE};
+use memmap2::Mmap;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+pub const TPM_MAGIC: &[u8; 8] = b"SLTPM\x00\r\n";
+pub const TPM_TRAILER: &[u8; 8] = b"SLTPMEND";
+pub const TPM_VERSION: u32 = 1;
+/// Photons per checksum block unless the header asks otherwise.
+pub const DEFAULT_BLOCK_SIZE: u32 = 65536;
+const PREFIX_LEN: usize = 20;
+
+/// One light source as recorded in the header.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SourceInfo {
+    pub name: String,
+    pub modifier: String,
+    pub kind: String,
+    /// Emitted power, W per channel.
+    pub power: [f64; 3],
+}
+
+/// Everything needed to interpret the photons; stored as JSON so it can be
+/// read with `head -c`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TpmHeader {
+    pub version: u32,
+    /// Speed of light in scene units per second.
+    pub c: f64,
+    pub meters_per_unit: f64,
+    /// Photons emitted (paths traced), stored or not.
+    pub emitted: u64,
+    pub stored: u64,
+    /// Total emitted power, W per channel.
+    pub total_power: [f64; 3],
+    /// Sum of the stored photons' (decoded) flux, W per channel.
+    pub stored_flux: [f64; 3],
+    pub bbox_min: [f32; 3],
+    pub bbox_max: [f32; 3],
+    pub s_min: f32,
+    pub s_max: f32,
+    pub sources: Vec<SourceInfo>,
+    pub command_line: String,
+    pub seed: u64,
+    pub max_bounces: u32,
+    /// Convention for t = 0, in words (e.g. "emission at the source surface").
+    pub time_origin: String,
+    pub block_size: u32,
+    pub record_size: u32,
+    pub created_by: String,
+}
+
+/// Errors reading or writing a `.tpm` file; each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum PmapError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: exists; use -fo+ to overwrite", path.display())]
+    Exists { path: PathBuf },
+    #[error("{}: not a slowlight photon map (bad magic number)", path.display())]
+    BadMagic { path: PathBuf },
+    #[error("{}: written by a newer slowlight (version {version}), this reads version {TPM_VERSION}", path.display())]
+    NewerVersion { path: PathBuf, version: u32 },
+    #[error("{}: truncated: expected {expected} bytes, found {found}", path.display())]
+    Truncated {
+        path: PathBuf,
+        expected: u64,
+        found: u64,
+    },
+    #[error("{}: header: {source}", path.display())]
+    HeaderJson {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: block {block} (photons {first}..{end}) checksum mismatch", path.display())]
+    BlockChecksum {
+        path: PathBuf,
+        block: u64,
+        first: u64,
+        end: u64,
+    },
+    #[error("{}: {what}", path.display())]
+    Invalid { path: PathBuf, what: String },
+}
+
+/// Photons borrowed from a memory-mapped `.tpm` file.
+pub struct MappedPhotons {
+    map: Mmap,
+    start: usize,
+    len: usize,
+}
+
+impl AsRef<[Photon]> for MappedPhotons {
+    fn as_ref(&self) -> &[Photon] {
+        // Cannot fail: load_tpm checked range and alignment (the map is page
+        // aligned and `start` a multiple of 64).
+        bytemuck::cast_slice(&self.map[self.start..self.start + self.len * PHOTON_SIZE])
+    }
+}
+
+impl std::fmt::Debug for MappedPhotons {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "MappedPhotons({} photons at byte {})",
+            self.len, self.start
+        )
+    }
+}
+
+/// A loaded photon map.
+#[derive(Debug)]
+pub struct PhotonMap {
+    pub header: TpmHeader,
+    pub tree: PhotonTree<MappedPhotons>,
+    /// True when the block checksums and tree order were verified (they are
+    /// only checked on request; a mismatch is an error, not `false`).
+    pub checksums_ok: bool,
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> PmapError + '_ {
+    move |source| PmapError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn invalid(path: &Path, what: impl Into<String>) -> PmapError {
+    PmapError::Invalid {
+        path: path.to_path_buf(),
+        what: what.into(),
+    }
+}
+
+fn check_endian(path: &Path) -> Result<(), PmapError> {
+    if cfg!(target_endian = "big") {
+        return Err(invalid(
+            path,
+            "the .tpm format is little-endian and this machine is big-endian",
+        ));
+    }
+    Ok(())
+}
+
+fn data_offset(header_len: usize) -> usize {
+    (PREFIX_LEN + header_len).next_multiple_of(64)
+}
+
+/// Per-block results of the write pass; merged in block order so the header
+/// does not depend on thread scheduling.
+struct BlockStats {
+    crc: u32,
+    flux: [f64; 3],
+    lo: [f32; 4],
+    hi: [f32; 4],
+}
+
+impl BlockStats {
+    fn new(crc: u32) -> Self {
+        let (lo, hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+        BlockStats {
+            crc,
+            flux: [0.0; 3],
+            lo,
+            hi,
+        }
+    }
+
+    fn include(&mut self, flux: [f64; 3], lo: [f32; 4], hi: [f32; 4]) {
+        self.flux = std::array::from_fn(|c| self.flux[c] + flux[c]);
+        self.lo = std::array::from_fn(|a| self.lo[a].min(lo[a]));
+        self.hi = std::array::from_fn(|a| self.hi[a].max(hi[a]));
+    }
+}
+
+fn block_stats(block: &[Photon]) -> BlockStats {
+    let mut st = BlockStats::new(crc32fast::hash(bytemuck::cast_slice(block)));
+    for p in block {
+        let k = [p.pos().x, p.pos().y, p.pos().z, p.s()];
+        st.include(p.flux().map(f64::from), k, k);
+    }
+    st
+}
+
+/// Writes `tree` with `header` to `path` atomically. The fields derived from
+/// the photons (`version`, `stored`, `stored_flux`, bounding box, s range,
+/// `record_size`) are recomputed; `block_size = 0` means the default.
+/// Refuses to replace an existing file unless `overwrite`.
+pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
+    path: &Path,
+    header: &TpmHeader,
+    tree: &PhotonTree<S>,
+    overwrite: bool,
+) -> Result<(), PmapError> {
+    check_endian(path)?;
+    if !overwrite && path.exists() {
+        return Err(PmapError::Exists {
+            path: path.to_path_buf(),
+        });
+    }
+    let photons = tree.photons();
+    let mut h = header.clone();
+    if h.block_size == 0 {
+        h.block_size = DEFAULT_BLOCK_SIZE;
+    }
+    let stats: Vec<BlockStats> = photons
+        .par_chunks(h.block_size as usize)
+        .map(block_stats)
+        .collect();
+    let mut total = BlockStats::new(0);
+    for st in &stats {
+        total.include(st.flux, st.lo, st.hi);
+    }
+    let (mut lo, mut hi) = (total.lo, total.hi);
+    if photons.is_empty() {
+        (lo, hi) = ([0.0; 4], [0.0; 4]);
+    }
+    h.version = TPM_VERSION;
+    h.stored = photons.len() as u64;
+    h.record_size = PHOTON_SIZE as u32;
+    h.stored_flux = total.flux;
+    (h.bbox_min, h.bbox_max) = ([lo[0], lo[1], lo[2]], [hi[0], hi[1], hi[2]]);
+    (h.s_min, h.s_max) = (lo[3], hi[3]);
+
+    let json = serde_json::to_vec_pretty(&h).map_err(|source| PmapError::HeaderJson {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    // serde_json writes NaN and infinities as null, which would not load back.
+    if serde_json::from_slice::<TpmHeader>(&json).is_err() {
+        return Err(invalid(
+            path,
+            "header contains a non-finite number (NaN or infinity)",
+        ));
+    }
+    let header_len = u32::try_from(json.len()).map_err(|_| invalid(path, "header too large"))?;
+
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".slowlight-").suffix(".tpm.tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        // NamedTempFile defaults to 0600; the final file should follow the umask.
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir).map_err(io_err(path))?;
+    {
+        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file());
+        let pad = data_offset(json.len()) - PREFIX_LEN - json.len();
+        let mut write = || -> std::io::Result<()> {
+            w.write_all(TPM_MAGIC)?;
+            w.write_all(&TPM_VERSION.to_le_bytes())?;
+            w.write_all(&header_len.to_le_bytes())?;
+            w.write_all(&crc32fast::hash(&json).to_le_bytes())?;
+            w.write_all(&json)?;
+            w.write_all(&[0u8; 64][..pad])?;
+            w.write_all(bytemuck::cast_slice(photons))?;
+            for st in &stats {
+                w.write_all(&st.crc.to_le_bytes())?;
+            }
+            w.write_all(TPM_TRAILER)?;
+            w.flush()
+        };
+        write().map_err(io_err(path))?;
+    }
+    tmp.as_file().sync_all().map_err(io_err(path))?;
+    let persisted = if overwrite {
+        tmp.persist(path)
+    } else {
+        tmp.persist_noclobber(path)
+    };
+    persisted.map(drop).map_err(|e| match e.error.kind() {
+        std::io::ErrorKind::AlreadyExists => PmapError::Exists {
+            path: path.to_path_buf(),
+        },
+        _ => PmapError::Io {
+            path: path.to_path_buf(),
+            source: e.error,
+        },
+    })
+}
+
+fn read_u32(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+
+/// Memory-maps a `.tpm` file. With `verify`, also checks every block CRC
+/// (in parallel) and the kd-tree order, which reads the whole file.
+///
+/// The file must not be modified while the map is alive (a general
+/// limitation of memory mapping).
+pub fn load_tpm(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
+    check_endian(path)?;
+    let file = File::open(path).map_err(io_err(path))?;
+    // SAFETY: the mapping is read-only; concurrent truncation by another
+    // process is the documented caveat of memory-mapped files.
+    let map = unsafe { Mmap::map(&file) }.map_err(io_err(path))?;
+    let found = map.len() as u64;
+    let truncated = |expected: u64| PmapError::Truncated {
+        path: path.to_path_buf(),
+        expected,
+        found,
+    };
+
+    if map.len() < TPM_MAGIC.len() || &map[..8] != TPM_MAGIC {
+        return Err(PmapError::BadMagic {
+            path: path.to_path_buf(),
+        });
+    }
+    if map.len() < PREFIX_LEN {
+        return Err(truncated(PREFIX_LEN as u64));
+    }
+    let version = read_u32(&map, 8);
+    if version > TPM_VERSION {
+        return Err(PmapError::NewerVersion {
+            path: path.to_path_buf(),
+            version,
+        });
+    }
+    if version != TPM_VERSION {
+        return Err(invalid(path, format!("unsupported version {version}")));
+    }
+    let header_len = read_u32(&map, 12) as usize;
+    let header_end = PREFIX_LEN as u64 + header_len as u64;
+    if header_end > found {
+        return Err(truncated(header_end));
+    }
+    let json = &map[PREFIX_LEN..PREFIX_LEN + header_len];
+    if crc32fast::hash(json) != read_u32(&map, 16) {
+        return Err(invalid(path, "header checksum mismatch"));
+    }
+    let header: TpmHeader =
+        serde_json::from_slice(json).map_err(|source| PmapError::HeaderJson {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    if header.version != version {
+        return Err(invalid(
+            path,
+            format!(
+                "header says version {} but the file is version {version}",
+                header.version
+            ),
+        ));
+    }
+    if header.record_size as usize != PHOTON_SIZE {
+        return Err(invalid(
+            path,
+            format!(
+                "record size {} (this reads {PHOTON_SIZE}-byte photons)",
+                header.record_size
+            ),
+        ));
+    }
+    if header.block_size == 0 {
+        return Err(invalid(path, "block size 0"));
+    }
+
+    // Check the photon count against the file length before using it.
+    let stored = header.stored;
+    let data_off = data_offset(header_len) as u64;
+    let n_blocks = stored.div_ceil(header.block_size as u64);
+    let expected = stored
+        .checked_mul(PHOTON_SIZE as u64)
+        .and_then(|b| b.checked_add(data_off + 4 * n_blocks + TPM_TRAILER.len() as u64))
+        .filter(|_| stored <= u32::MAX as u64)
+        .ok_or_else(|| invalid(path, format!("implausible photon count {stored}")))?;
+    if found < expected {
+        return Err(truncated(expected));
+    }
+    if found > expected {
+        return Err(invalid(
+            path,
+            format!(
+                "{} unexpected bytes after {expected} (header says {stored} photons)",
+                found - expected
+            ),
+        ));
+    }
+    if &map[map.len() - 8..] != TPM_TRAILER {
+        return Err(invalid(path, "bad trailer (file damaged at the end)"));
+    }
+
+    let (start, len) = (data_off as usize, stored as usize);
+    let photon_bytes = &map[start..start + len * PHOTON_SIZE];
+    if bytemuck::try_cast_slice::<u8, Photon>(photon_bytes).is_err() {
+        return Err(invalid(path, "photon data is misaligned in memory"));
+    }
+    if verify {
+        let table = start + len * PHOTON_SIZE;
+        let block_bytes = header.block_size as usize * PHOTON_SIZE;
+        let bad = photon_bytes
+            .par_chunks(block_bytes)
+            .enumerate()
+            .filter(|(b, bytes)| crc32fast::hash(bytes) != read_u32(&map, table + 4 * b))
+            .map(|(b, _)| b as u64)
+            .min();
+        if let Some(block) = bad {
+            let first = block * header.block_size as u64;
+            let end = (first + header.block_size as u64).min(stored);
+            return Err(PmapError::BlockChecksum {
+                path: path.to_path_buf(),
+                block,
+                first,
+                end,
+            });
+        }
+    }
+    let tree = PhotonTree::from_tree_order(MappedPhotons { map, start, len });
+    if verify {
+        tree.check_order()
+            .map_err(|i| invalid(path, format!("photon {i} is out of kd-tree order")))?;
+    }
+    Ok(PhotonMap {
+        header,
+        tree,
+        checksums_ok: verify,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn header(block_size: u32) -> TpmHeader {
+        TpmHeader {
+            version: 0,
+            c: 299_792_458.0,
+            meters_per_unit: 1.0,
+            emitted: 1000,
+            stored: 0,
+            total_power: [10.0, 20.0, 30.0],
+            stored_flux: [0.0; 3],
+            bbox_min: [0.0; 3],
+            bbox_max: [0.0; 3],
+            s_min: 0.0,
+            s_max: 0.0,
+            sources: vec![SourceInfo {
+                name: "lamp".into(),
+                modifier: "bright".into(),
+                kind: "sphere".into(),
+                power: [10.0, 20.0, 30.0],
+            }],
+            command_line: "slowlight photons -o x.tpm".into(),
+            seed: 7,
+            max_bounces: 5,
+            time_origin: "t = 0 at emission".into(),
+            block_size,
+            record_size: 0,
+            created_by: "test".into(),
+        }
+    }
+
+    fn tree(n: usize) -> PhotonTree {
+        let ps = (0..n)
+            .map(|i| {
+                let f = i as f32;
+                Photon::new(
+                    Vec3::new(f.sin(), f.cos() * 2.0, f * 0.1),
+                    1.0 + f,
+                    [0.5, 0.25, 1.0],
+                    Vec3::Y,
+                    i as u16 % 3,
+                    (i % 4) as u8,
+                )
+            })
+            .collect();
+        PhotonTree::build(ps)
+    }
+
+    #[test]
+    fn round_trip_preserves_photons_and_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.tpm");
+        let t = tree(1000);
+        write_tpm(&path, &header(300), &t, false).unwrap();
+        let m = load_tpm(&path, true).unwrap();
+        assert!(m.checksums_ok);
+        assert!(
+            bytemuck::cast_slice::<_, u8>(m.tree.photons())
+                == bytemuck::cast_slice::<_, u8>(t.photons())
+        );
+        let h = &m.header;
+        assert_eq!(
+            (h.version, h.stored, h.record_size, h.block_size),
+            (1, 1000, 28, 300)
+        );
+        // 0.5, 0.25 and 1.0 are exact in RGBE.
+        assert_eq!(h.stored_flux, [500.0, 250.0, 1000.0]);
+        assert_eq!((h.s_min, h.s_max), (1.0, 1000.0));
+        assert_eq!(h.bbox_max[2], 99.9);
+        let mut expect = header(300);
+        (expect.version, expect.stored, expect.record_size) = (1, 1000, 28);
+        (expect.stored_flux, expect.bbox_min, expect.bbox_max) =
+            (h.stored_flux, h.bbox_min, h.bbox_max);
+        (expect.s_min, expect.s_max) = (h.s_min, h.s_max);
+        assert_eq!(h, &expect);
+        // Photon data starts on a 64-byte boundary of the file.
+        let bytes = std::fs::read(&path).unwrap();
+        let hl = read_u32(&bytes, 12) as usize;
+        assert_eq!(
+            &bytes[data_offset(hl)..data_offset(hl) + 28],
+            bytemuck::bytes_of(&t.photons()[0])
+        );
+        assert_eq!(data_offset(hl) % 64, 0);
+    }
+
+    #[test]
+    fn empty_map_round_trips() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("e.tpm");
+        write_tpm(&path, &header(0), &tree(0), false).unwrap();
+        let m = load_tpm(&path, true).unwrap();
+        assert_eq!((m.tree.len(), m.header.block_size), (0, DEFAULT_BLOCK_SIZE));
+    }
+
+    #[test]
+    fn refuses_to_overwrite_unless_asked() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("o.tpm");
+        write_tpm(&path, &header(0), &tree(10), false).unwrap();
+        let e = write_tpm(&path, &header(0), &tree(20), false).unwrap_err();
+        assert!(matches!(e, PmapError::Exists { .. }));
+        assert!(
+            e.to_string()
+                .ends_with("o.tpm: exists; use -fo+ to overwrite"),
+            "{e}"
+        );
+        assert_eq!(load_tpm(&path, true).unwrap().tree.len(), 10);
+        write_tpm(&path, &header(0), &tree(20), true).unwrap();
+        assert_eq!(load_tpm(&path, true).unwrap().tree.len(), 20);
+        // No temporary files left behind.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn non_finite_header_is_rejected_on_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("n.tpm");
+        let mut h = header(0);
+        h.c = f64::NAN;
+        assert!(matches!(
+            write_tpm(&path, &h, &tree(3), false),
+            Err(PmapError::Invalid { .. })
+        ));
+        assert!(!path.exists());
+    }
+
+    fn write_bytes(dir: &Path, bytes: &[u8]) -> PathBuf {
+        let p = dir.join("m.tpm");
+        std::fs::write(&p, bytes).unwrap();
+        p
+    }
+
+    #[test]
+    fn truncation_at_any_offset_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.tpm");
+        write_tpm(&path, &header(16), &tree(50), false).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        for cut in 0..bytes.len() {
+            let p = write_bytes(dir.path(), &bytes[..cut]);
+            let e = load_tpm(&p, false)
+                .err()
+                .unwrap_or_else(|| panic!("cut at {cut} loaded"));
+            // Shorter than the magic number there is nothing to recognise.
+            if cut >= TPM_MAGIC.len() {
+                assert!(
+                    matches!(e, PmapError::Truncated { found, .. } if found == cut as u64),
+                    "cut {cut}: {e}"
+                );
+                assert!(e.to_string().contains(": truncated: expected "), "{e}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_flipped_byte_is_caught_or_harmless() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.tpm");
+        let t = tree(40);
+        write_tpm(&path, &header(16), &t, false).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let hl = read_u32(&bytes, 12) as usize;
+        let padding = PREFIX_LEN + hl..data_offset(hl);
+        assert!(!padding.is_empty(), "test needs a file with padding");
+        for i in 0..bytes.len() {
+            for flip in [0x01u8, 0x80, 0xff] {
+                let mut b = bytes.clone();
+                b[i] ^= flip;
+                let p = write_bytes(dir.path(), &b);
+                match load_tpm(&p, true) {
+                    Ok(m) => {
+                        assert!(
+                            padding.contains(&i),
+                            "flip {flip:#x} at byte {i} went unnoticed"
+                        );
+                        assert!(m.tree.photons() == t.photons());
+                    }
+                    Err(e) => assert!(e.to_string().starts_with(&p.display().to_string()), "{e}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn specific_corruptions_have_specific_messages() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.tpm");
+        write_tpm(&path, &header(16), &tree(40), false).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+
+        let mut b = bytes.clone();
+        b[8..12].copy_from_slice(&2u32.to_le_bytes());
+        let e = load_tpm(&write_bytes(dir.path(), &b), false).unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("written by a newer slowlight (version 2), this reads version 1"),
+            "{e}"
+        );
+
+        // A CRLF -> LF conversion shifts everything after byte 6.
+        let mut b = bytes.clone();
+        b.remove(6);
+        assert!(matches!(
+            load_tpm(&write_bytes(dir.path(), &b), false),
+            Err(PmapError::BadMagic { .. })
+        ));
+
+        let hl = read_u32(&bytes, 12) as usize;
+        let mut b = bytes.clone();
+        b[data_offset(hl) + 28 * 20] ^= 4; // photon 20 lies in block 1 (16..32)
+        let e = load_tpm(&write_bytes(dir.path(), &b), true).unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("block 1 (photons 16..32) checksum mismatch"),
+            "{e}"
+        );
+        // Without verification the damage is not looked for.
+        assert!(
+            !load_tpm(&write_bytes(dir.path(), &b), false)
+                .unwrap()
+                .checksums_ok
+        );
+
+        let mut b = bytes.clone();
+        b.extend_from_slice(b"junk");
+        assert!(matches!(
+            load_tpm(&write_bytes(dir.path(), &b), false),
+            Err(PmapError::Invalid { .. })
+        ));
+    }
+
+    /// A file with a valid prefix, header and trailer but only 64 bytes of data.
+    fn forged(h: &TpmHeader) -> (Vec<u8>, usize) {
+        let json = serde_json::to_vec(h).unwrap();
+        let mut b = TPM_MAGIC.to_vec();
+        b.extend_from_slice(&1u32.to_le_bytes());
+        b.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        b.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
+        b.extend_from_slice(&json);
+        b.resize(data_offset(json.len()) + 64, 0);
+        b.extend_from_slice(TPM_TRAILER);
+        (b, json.len())
+    }
+
+    #[test]
+    fn huge_photon_count_is_rejected_without_allocating() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut h = header(16);
+        (h.version, h.record_size) = (1, 28);
+        for stored in [u64::MAX / 2, 1 << 33] {
+            h.stored = stored;
+            let e = load_tpm(&write_bytes(dir.path(), &forged(&h).0), true).unwrap_err();
+            assert!(
+                e.to_string()
+                    .contains(&format!("implausible photon count {stored}")),
+                "{e}"
+            );
+        }
+        h.stored = 1 << 31;
+        let (b, hl) = forged(&h);
+        let expected = data_offset(hl) as u64 + 28 * (1 << 31) + 4 * (1 << 27) + 8;
+        let e = load_tpm(&write_bytes(dir.path(), &b), true).unwrap_err();
+        assert!(
+            matches!(e, PmapError::Truncated { expected: x, found, .. } if x == expected && found == b.len() as u64),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn missing_file_names_the_file() {
+        let e = load_tpm(Path::new("/nonexistent/dir/x.tpm"), false).unwrap_err();
+        assert!(e.to_string().starts_with("/nonexistent/dir/x.tpm: "), "{e}");
+    }
+}

@@ -1,0 +1,752 @@
+//! A 4D kd-tree over photons keyed on [x, y, z, s], all in scene units.
+//!
+//! The tree is the photon array itself, in an implicit balanced layout with
+//! no pointers: the node of a subrange `lo..hi` is the photon at
+//! `mid = lo + (hi - lo) / 2`, its children are `lo..mid` and `mid+1..hi`, and
+//! its split axis lives in the photon's flag bits. Keys in the left subrange
+//! are `<=` the node's key on that axis, keys in the right subrange `>=`.
+//! Because nothing but the order is stored, a `.tpm` file mapped into memory
+//! is a ready tree ([`PhotonTree<S>`] is generic over its storage).
+//!
+//! Build: O(n log n), parallel (`rayon::join` on the two subranges), median by
+//! `select_nth_unstable_by`, split axis = widest extent of the subrange's
+//! bounds with s scaled by `s_weight` ([`PhotonTree::build_with_s_weight`]).
+//! The result depends only on the input order, not on the thread count.
+//!
+//! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
+//! a per-photon `accept` filter and caller-owned scratch, traverse with a
+//! fixed-size stack and never allocate.
+
+use super::photon::Photon;
+use glam::Vec3;
+
+/// Distance used by the queries: `|x_p − x|² + (s_weight·(s_p − s))²`.
+/// `s_weight = 1` is the isotropic 4D metric; `s_weight = 0` is purely
+/// spatial (s is ignored entirely, so s splits cannot cull).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Metric {
+    pub s_weight: f32,
+}
+
+impl Metric {
+    pub const SPATIAL: Metric = Metric { s_weight: 0.0 };
+    pub const ISOTROPIC: Metric = Metric { s_weight: 1.0 };
+}
+
+/// Bounded max-heap of the best `(dist², index)` pairs found so far; reuse
+/// one per thread so queries do not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct Neighbours {
+    heap: Vec<(f32, u32)>,
+    k: usize,
+}
+
+impl Neighbours {
+    pub fn with_capacity(k: usize) -> Self {
+        Neighbours {
+            heap: Vec::with_capacity(k),
+            k,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.heap.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.heap.is_empty()
+    }
+
+    /// Largest dist² among the neighbours found (0 if none).
+    pub fn max_dist2(&self) -> f32 {
+        self.heap.first().map_or(0.0, |e| e.0)
+    }
+
+    /// `(dist², index into tree order)`, in no particular order.
+    pub fn iter(&self) -> impl Iterator<Item = (f32, u32)> + '_ {
+        self.heap.iter().copied()
+    }
+
+    pub fn clear(&mut self) {
+        self.heap.clear();
+    }
+
+    fn reset(&mut self, k: usize) {
+        self.heap.clear();
+        self.heap.reserve(k); // allocates only when k grows past the capacity
+        self.k = k;
+    }
+
+    fn offer(&mut self, d2: f32, i: u32) {
+        let h = &mut self.heap;
+        if h.len() < self.k {
+            h.push((d2, i));
+            let mut c = h.len() - 1;
+            while c > 0 {
+                let p = (c - 1) / 2;
+                if h[p].0 >= d2 {
+                    break;
+                }
+                h.swap(p, c);
+                c = p;
+            }
+        } else if d2 < h[0].0 {
+            h[0] = (d2, i);
+            let mut p = 0;
+            loop {
+                let (l, r) = (2 * p + 1, 2 * p + 2);
+                let mut m = p;
+                if l < h.len() && h[l].0 > h[m].0 {
+                    m = l;
+                }
+                if r < h.len() && h[r].0 > h[m].0 {
+                    m = r;
+                }
+                if m == p {
+                    break;
+                }
+                h.swap(p, m);
+                p = m;
+            }
+        }
+    }
+
+    /// Current search radius² for a query limited to `max_dist2`.
+    fn bound(&self, max_dist2: f32) -> f32 {
+        if self.heap.len() < self.k {
+            max_dist2
+        } else {
+            self.heap[0].0
+        }
+    }
+}
+
+/// Photons in kd-tree order over any storage: an owned `Vec` (after
+/// [`build`](PhotonTree::build)) or a memory-mapped file (see `file.rs`).
+#[derive(Clone, Debug)]
+pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
+    photons: S,
+}
+
+/// Subranges whose halves are at most this long are built sequentially.
+const PAR_BUILD_MIN: usize = 8192;
+/// A balanced tree over at most 2^32 photons is at most 33 levels deep, and
+/// traversal pushes at most one deferred subtree per level.
+const STACK_DEPTH: usize = 64;
+
+impl PhotonTree<Vec<Photon>> {
+    /// Builds with the raw s as the fourth coordinate (`s_weight = 1`).
+    pub fn build(photons: Vec<Photon>) -> Self {
+        Self::build_with_s_weight(photons, 1.0)
+    }
+
+    /// Builds choosing split axes as if s were multiplied by `s_weight`
+    /// (0 never splits on s, giving a purely spatial tree). Only efficiency
+    /// depends on it: every metric and window query is exact on any tree.
+    ///
+    /// Panics if there are more than `u32::MAX` photons (indices are u32).
+    pub fn build_with_s_weight(mut photons: Vec<Photon>, s_weight: f32) -> Self {
+        assert!(
+            photons.len() <= u32::MAX as usize,
+            "photon tree limited to 2^32-1 photons"
+        );
+        build_range(&mut photons, s_weight.abs());
+        PhotonTree { photons }
+    }
+
+    pub fn into_photons(self) -> Vec<Photon> {
+        self.photons
+    }
+}
+
+fn build_range(p: &mut [Photon], s_weight: f32) {
+    if p.len() <= 1 {
+        if let Some(leaf) = p.first_mut() {
+            leaf.set_axis(0); // unused for leaves; fixed so output is canonical
+        }
+        return;
+    }
+    let axis = widest_axis(p, s_weight);
+    let mid = p.len() / 2;
+    p.select_nth_unstable_by(mid, |a, b| a.key(axis).total_cmp(&b.key(axis)));
+    p[mid].set_axis(axis);
+    let (left, rest) = p.split_at_mut(mid);
+    let right = &mut rest[1..];
+    if mid > PAR_BUILD_MIN {
+        rayon::join(
+            || build_range(left, s_weight),
+            || build_range(right, s_weight),
+        );
+    } else {
+        build_range(left, s_weight);
+        build_range(right, s_weight);
+    }
+}
+
+fn widest_axis(p: &[Photon], s_weight: f32) -> usize {
+    let mut lo = [f32::INFINITY; 4];
+    let mut hi = [f32::NEG_INFINITY; 4];
+    for ph in p {
+        for a in 0..4 {
+            let k = ph.key(a);
+            lo[a] = lo[a].min(k);
+            hi[a] = hi[a].max(k);
+        }
+    }
+    let extent = |a: usize| (hi[a] - lo[a]) * if a == 3 { s_weight } else { 1.0 };
+    // NaN extents (infinite keys) never win a comparison.
+    (1..4).fold(0, |best, a| if extent(a) > extent(best) { a } else { best })
+}
+
+/// A query point with its metric and, optionally, an s window.
+struct Query {
+    x: [f32; 3],
+    s: f32,
+    s_weight: f32,
+    /// False for s_weight = 0: s then contributes nothing, even for NaN/inf s.
+    use_s: bool,
+    window: Option<(f32, f32)>,
+}
+
+impl Query {
+    #[inline(always)]
+    fn dist2(&self, p: &Photon) -> f32 {
+        let dx = p.key(0) - self.x[0];
+        let dy = p.key(1) - self.x[1];
+        let dz = p.key(2) - self.x[2];
+        let d2 = dx * dx + dy * dy + dz * dz;
+        if self.use_s {
+            let t = self.s_weight * (p.s() - self.s);
+            d2 + t * t
+        } else {
+            d2
+        }
+    }
+}
+
+/// What a traversal does with photons inside its current radius.
+trait Visitor {
+    /// Current search radius²; subtrees farther than this are culled.
+    fn bound(&self) -> f32;
+    fn visit(&mut self, i: u32, d2: f32, p: &Photon);
+}
+
+struct Knn<'a, F> {
+    out: &'a mut Neighbours,
+    max_dist2: f32,
+    accept: F,
+}
+
+impl<F: Fn(&Photon) -> bool> Visitor for Knn<'_, F> {
+    #[inline(always)]
+    fn bound(&self) -> f32 {
+        self.out.bound(self.max_dist2)
+    }
+    #[inline(always)]
+    fn visit(&mut self, i: u32, d2: f32, p: &Photon) {
+        if (self.accept)(p) {
+            self.out.offer(d2, i);
+        }
+    }
+}
+
+struct Within<A, F> {
+    r2: f32,
+    accept: A,
+    f: F,
+}
+
+impl<A: Fn(&Photon) -> bool, F: FnMut(u32, f32)> Visitor for Within<A, F> {
+    #[inline(always)]
+    fn bound(&self) -> f32 {
+        self.r2
+    }
+    #[inline(always)]
+    fn visit(&mut self, i: u32, d2: f32, p: &Photon) {
+        if (self.accept)(p) {
+            (self.f)(i, d2);
+        }
+    }
+}
+
+impl<S: AsRef<[Photon]>> PhotonTree<S> {
+    /// Wraps photons that are already in kd-tree order (e.g. from a file);
+    /// [`check_order`](Self::check_order) verifies that claim.
+    pub(crate) fn from_tree_order(photons: S) -> Self {
+        PhotonTree { photons }
+    }
+
+    /// The photons in tree order; query results index into this slice.
+    pub fn photons(&self) -> &[Photon] {
+        self.photons.as_ref()
+    }
+
+    pub fn len(&self) -> usize {
+        self.photons().len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.photons().is_empty()
+    }
+
+    /// The `k` nearest photons in `metric` with `dist² <= max_dist2` and
+    /// `accept(photon)`, replacing the contents of `out`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn knn(
+        &self,
+        x: Vec3,
+        s: f32,
+        metric: Metric,
+        k: usize,
+        max_dist2: f32,
+        accept: impl Fn(&Photon) -> bool,
+        out: &mut Neighbours,
+    ) {
+        out.reset(k);
+        if k > 0 {
+            let q = Query::new(x, s, metric.s_weight, None);
+            self.search(
+                &q,
+                &mut Knn {
+                    out,
+                    max_dist2,
+                    accept,
+                },
+            );
+        }
+    }
+
+    /// Calls `f(index, dist²)` for every photon with `dist² <= r2` in
+    /// `metric` and `accept(photon)`, in no particular order.
+    pub fn within(
+        &self,
+        x: Vec3,
+        s: f32,
+        metric: Metric,
+        r2: f32,
+        accept: impl Fn(&Photon) -> bool,
+        f: impl FnMut(u32, f32),
+    ) {
+        let q = Query::new(x, s, metric.s_weight, None);
+        self.search(&q, &mut Within { r2, accept, f });
+    }
+
+    /// The `k` nearest photons in 3D among those with `s_lo <= s_p <= s_hi`
+    /// (a path-length window), `dist² <= max_dist2` and `accept(photon)`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn knn_window(
+        &self,
+        x: Vec3,
+        s_lo: f32,
+        s_hi: f32,
+        k: usize,
+        max_dist2: f32,
+        accept: impl Fn(&Photon) -> bool,
+        out: &mut Neighbours,
+    ) {
+        out.reset(k);
+        if k > 0 {
+            let q = Query::new(x, 0.0, 0.0, Some((s_lo, s_hi)));
+            self.search(
+                &q,
+                &mut Knn {
+                    out,
+                    max_dist2,
+                    accept,
+                },
+            );
+        }
+    }
+
+    fn search(&self, q: &Query, v: &mut impl Visitor) {
+        let p = self.photons();
+        // Deferred far subtrees with their distance² to the splitting plane.
+        let mut stack = [(0usize, 0usize, 0f32); STACK_DEPTH];
+        let mut sp = 0;
+        let (mut lo, mut hi) = (0, p.len());
+        loop {
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                let node = &p[mid];
+                let in_window = match q.window {
+                    Some((a, b)) => a <= node.s() && node.s() <= b,
+                    None => true,
+                };
+                if in_window {
+                    let d2 = q.dist2(node);
+                    if d2 <= v.bound() {
+                        v.visit(mid as u32, d2, node);
+                    }
+                }
+                if hi - lo == 1 {
+                    break;
+                }
+                let axis = node.axis();
+                let split = node.key(axis);
+                let (left, right) = ((lo, mid), (mid + 1, hi));
+                let (near, far, plane2, far_ok, near_ok);
+                if axis < 3 {
+                    let d = q.x[axis] - split;
+                    (near, far) = if d < 0.0 {
+                        (left, right)
+                    } else {
+                        (right, left)
+                    };
+                    (plane2, near_ok, far_ok) = (d * d, true, true);
+                } else {
+                    let t = q.s_weight * (q.s - split);
+                    plane2 = if q.use_s { t * t } else { 0.0 };
+                    (near, far) = if q.s < split {
+                        (left, right)
+                    } else {
+                        (right, left)
+                    };
+                    // Left keys are <= split, right keys >= split.
+                    let (l_ok, r_ok) = q
+                        .window
+                        .map_or((true, true), |(a, b)| (a <= split, split <= b));
+                    (near_ok, far_ok) = if near == left {
+                        (l_ok, r_ok)
+                    } else {
+                        (r_ok, l_ok)
+                    };
+                }
+                if far_ok && far.0 < far.1 && plane2 <= v.bound() {
+                    stack[sp] = (far.0, far.1, plane2);
+                    sp += 1;
+                }
+                if !near_ok {
+                    break;
+                }
+                (lo, hi) = near;
+            }
+            // Resume the most recent deferred subtree still inside the radius.
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                let (l, h, plane2) = stack[sp];
+                if plane2 <= v.bound() {
+                    (lo, hi) = (l, h);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Checks the kd-tree invariant (every photon lies on the correct side of
+    /// all its ancestors' splits); on failure returns the first bad index.
+    /// O(n); use it on data from outside, e.g. a loaded file.
+    pub fn check_order(&self) -> Result<(), usize> {
+        // Bounds in `total_cmp` order, whose extremes are negative and
+        // positive NaN with all payload bits set.
+        let lo = [f32::from_bits(u32::MAX); 4];
+        let hi = [f32::from_bits(i32::MAX as u32); 4];
+        check_range(self.photons(), 0, lo, hi)
+    }
+}
+
+fn check_range(
+    p: &[Photon],
+    offset: usize,
+    mut lo: [f32; 4],
+    mut hi: [f32; 4],
+) -> Result<(), usize> {
+    if p.is_empty() {
+        return Ok(());
+    }
+    let mid = p.len() / 2;
+    let node = &p[mid];
+    for a in 0..4 {
+        let k = node.key(a);
+        if k.total_cmp(&lo[a]).is_lt() || k.total_cmp(&hi[a]).is_gt() {
+            return Err(offset + mid);
+        }
+    }
+    let axis = node.axis();
+    let split = node.key(axis);
+    let saved = hi[axis];
+    hi[axis] = split;
+    check_range(&p[..mid], offset, lo, hi)?;
+    hi[axis] = saved;
+    lo[axis] = split;
+    check_range(&p[mid + 1..], offset + mid + 1, lo, hi)
+}
+
+impl Query {
+    fn new(x: Vec3, s: f32, s_weight: f32, window: Option<(f32, f32)>) -> Self {
+        Query {
+            x: x.to_array(),
+            s,
+            s_weight,
+            use_s: s_weight != 0.0,
+            window,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn photon(k: [f32; 4], source: u16) -> Photon {
+        Photon::new(
+            Vec3::new(k[0], k[1], k[2]),
+            k[3],
+            [1.0; 3],
+            Vec3::Z,
+            source,
+            0,
+        )
+    }
+
+    /// Reference distance, written out independently of `Query::dist2` but
+    /// with the same operation order so results compare exactly.
+    fn ref_dist2(p: &Photon, x: [f32; 4], w: f32) -> f32 {
+        let (a, b) = (p.pos(), p.s());
+        let (dx, dy, dz) = (a.x - x[0], a.y - x[1], a.z - x[2]);
+        let spatial = dx * dx + dy * dy + dz * dz;
+        if w == 0.0 {
+            spatial
+        } else {
+            spatial + (w * (b - x[3])) * (w * (b - x[3]))
+        }
+    }
+
+    fn accept(p: &Photon) -> bool {
+        p.source() != 0
+    }
+
+    fn sorted(mut v: Vec<f32>) -> Vec<f32> {
+        v.sort_by(f32::total_cmp);
+        v
+    }
+
+    /// Coordinates mixing a small lattice (duplicates, ties, equal split
+    /// keys) with arbitrary values.
+    fn coord() -> impl Strategy<Value = f32> {
+        prop_oneof![(0i32..5).prop_map(|v| v as f32 * 0.5), -3.0f32..3.0]
+    }
+
+    fn key() -> impl Strategy<Value = [f32; 4]> {
+        [coord(), coord(), coord(), coord()]
+    }
+
+    fn photons() -> impl Strategy<Value = Vec<Photon>> {
+        prop::collection::vec((key(), 0u16..4), 0..400)
+            .prop_map(|v| v.into_iter().map(|(k, src)| photon(k, src)).collect())
+    }
+
+    fn radius2() -> impl Strategy<Value = f32> {
+        prop_oneof![Just(f32::INFINITY), 0.0f32..4.0]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn knn_matches_brute_force(
+            ps in photons(), q in key(), k in 0usize..30, r2 in radius2(),
+            w in prop::sample::select(vec![0.0f32, 0.3, 1.0, 4.0]),
+            build_w in prop::sample::select(vec![0.0f32, 1.0]),
+            filtered in any::<bool>(),
+        ) {
+            let tree = PhotonTree::build_with_s_weight(ps, build_w);
+            prop_assert_eq!(tree.check_order(), Ok(()));
+            let ok = |p: &Photon| !filtered || accept(p);
+            let mut out = Neighbours::with_capacity(4);
+            tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, k, r2, ok, &mut out);
+            let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
+                .map(|p| ref_dist2(p, q, w)).filter(|&d| d <= r2).collect());
+            want.truncate(k);
+            let got = sorted(out.iter().map(|(d, i)| {
+                assert_eq!(d, ref_dist2(&tree.photons()[i as usize], q, w));
+                d
+            }).collect());
+            prop_assert_eq!(out.max_dist2(), got.last().copied().unwrap_or(0.0));
+            prop_assert_eq!(got, want);
+        }
+
+        #[test]
+        fn within_matches_brute_force(
+            ps in photons(), q in key(), r2 in radius2(),
+            w in prop::sample::select(vec![0.0f32, 0.5, 1.0, 2.0]),
+            filtered in any::<bool>(),
+        ) {
+            let tree = PhotonTree::build(ps);
+            let ok = |p: &Photon| !filtered || accept(p);
+            let mut got = Vec::new();
+            tree.within(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, r2, ok, |i, d| got.push((i, d)));
+            got.sort_by_key(|e| e.0);
+            let want: Vec<(u32, f32)> = tree.photons().iter().enumerate()
+                .filter(|(_, p)| ok(p))
+                .map(|(i, p)| (i as u32, ref_dist2(p, q, w)))
+                .filter(|e| e.1 <= r2).collect();
+            prop_assert_eq!(got, want);
+        }
+
+        #[test]
+        fn knn_window_matches_brute_force(
+            ps in photons(), q in key(), k in 1usize..30, r2 in radius2(),
+            a in coord(), width in prop_oneof![Just(0.0f32), 0.0f32..3.0],
+            filtered in any::<bool>(),
+        ) {
+            let tree = PhotonTree::build(ps);
+            let (lo, hi) = (a, a + width);
+            let ok = |p: &Photon| !filtered || accept(p);
+            let mut out = Neighbours::with_capacity(k);
+            tree.knn_window(Vec3::new(q[0], q[1], q[2]), lo, hi, k, r2, ok, &mut out);
+            let mut want = sorted(tree.photons().iter()
+                .filter(|p| ok(p) && lo <= p.s() && p.s() <= hi)
+                .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
+            want.truncate(k);
+            for (_, i) in out.iter() {
+                let s = tree.photons()[i as usize].s();
+                prop_assert!(lo <= s && s <= hi);
+            }
+            prop_assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
+        }
+    }
+
+    fn pseudo_random_photons(n: usize) -> Vec<Photon> {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        // Coarse quantisation gives many equal keys, stressing tie handling.
+        (0..n)
+            .map(|_| {
+                let k = [next(), next(), next(), next()].map(|v| (v * 64.0).floor());
+                photon(k, (next() * 4.0) as u16)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn build_is_independent_of_thread_count() {
+        let input = pseudo_random_photons(200_000);
+        let build = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| PhotonTree::build(input.clone()).into_photons())
+        };
+        let one = build(1);
+        let two = build(2);
+        assert!(bytemuck::cast_slice::<_, u8>(&one) == bytemuck::cast_slice::<_, u8>(&two));
+        let tree = PhotonTree::from_tree_order(one);
+        assert_eq!(tree.check_order(), Ok(()));
+        // Same multiset of photons as the input (flags aside).
+        let fields = |p: &Photon| {
+            (
+                p.pos().to_array().map(f32::to_bits),
+                p.s().to_bits(),
+                p.source(),
+            )
+        };
+        let mut a: Vec<_> = input.iter().map(fields).collect();
+        let mut b: Vec<_> = tree.photons().iter().map(fields).collect();
+        a.sort_unstable();
+        b.sort_unstable();
+        assert!(a == b);
+    }
+
+    #[test]
+    fn parallel_built_tree_answers_like_brute_force() {
+        // Large enough that the build forks, with many tied keys.
+        let tree = PhotonTree::build(pseudo_random_photons(30_000));
+        let queries = pseudo_random_photons(40);
+        let mut out = Neighbours::with_capacity(50);
+        for (qi, qp) in queries.iter().enumerate() {
+            let q = [qp.pos().x, qp.pos().y, qp.pos().z, qp.s()];
+            let w = [0.0, 1.0, 0.25][qi % 3];
+            tree.knn(
+                qp.pos(),
+                qp.s(),
+                Metric { s_weight: w },
+                50,
+                400.0,
+                accept,
+                &mut out,
+            );
+            let mut want = sorted(
+                tree.photons()
+                    .iter()
+                    .filter(|p| accept(p))
+                    .map(|p| ref_dist2(p, q, w))
+                    .filter(|&d| d <= 400.0)
+                    .collect(),
+            );
+            want.truncate(50);
+            assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
+            let (lo, hi) = (q[3] - 3.0, q[3] + 3.0);
+            tree.knn_window(qp.pos(), lo, hi, 50, f32::INFINITY, |_| true, &mut out);
+            let mut want = sorted(
+                tree.photons()
+                    .iter()
+                    .filter(|p| lo <= p.s() && p.s() <= hi)
+                    .map(|p| ref_dist2(p, q, 0.0))
+                    .collect(),
+            );
+            want.truncate(50);
+            assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
+        }
+    }
+
+    #[test]
+    fn check_order_detects_a_misplaced_photon() {
+        let mut ps = PhotonTree::build(pseudo_random_photons(1000)).into_photons();
+        // The first and last photons sit at opposite ends of the root split
+        // unless their keys tie on that axis; find a pair that does not tie.
+        let root_axis = ps[500].axis();
+        let j = (1..1000)
+            .rev()
+            .find(|&j| ps[j].key(root_axis) > ps[500].key(root_axis))
+            .unwrap();
+        ps.swap(0, j);
+        assert!(PhotonTree::from_tree_order(ps).check_order().is_err());
+    }
+
+    #[test]
+    fn empty_and_single_photon_trees() {
+        let mut out = Neighbours::with_capacity(5);
+        let t = PhotonTree::build(Vec::new());
+        t.knn(
+            Vec3::ZERO,
+            0.0,
+            Metric::ISOTROPIC,
+            5,
+            f32::INFINITY,
+            |_| true,
+            &mut out,
+        );
+        assert!(out.is_empty());
+        let t = PhotonTree::build(vec![photon([1.0, 0.0, 0.0, 2.0], 1)]);
+        t.knn(
+            Vec3::ZERO,
+            0.0,
+            Metric::ISOTROPIC,
+            5,
+            f32::INFINITY,
+            |_| true,
+            &mut out,
+        );
+        assert_eq!(out.iter().collect::<Vec<_>>(), vec![(5.0, 0)]);
+        t.knn(
+            Vec3::ZERO,
+            0.0,
+            Metric::SPATIAL,
+            5,
+            f32::INFINITY,
+            |_| true,
+            &mut out,
+        );
+        assert_eq!(out.iter().collect::<Vec<_>>(), vec![(1.0, 0)]);
+    }
+}

@@ -1,0 +1,289 @@
+//! The stored photon record: 28 bytes, `#[repr(C)]`, plain old data so a
+//! `.tpm` file can be memory-mapped and cast to `&[Photon]` without a copy.
+//!
+//! | bytes  | field    | meaning                                                     |
+//! |--------|----------|-------------------------------------------------------------|
+//! | 0..12  | `pos`    | hit position, scene units (f32 x, y, z)                     |
+//! | 12..16 | `s`      | optical path length from the source, scene units (f32)     |
+//! | 16..20 | `flux`   | flux in W per channel, Radiance RGBE (shared exponent)      |
+//! | 20..23 | `normal` | unit surface normal × 127, rounded (i8 each)                |
+//! | 23     | `flags`  | bits 0-1: kd split axis (0 = x, 1 = y, 2 = z, 3 = s); rest 0 |
+//! | 24..26 | `source` | light source index (u16)                                    |
+//! | 26     | `bounce` | number of diffuse/specular bounces before storage (0 = direct) |
+//! | 27     | reserved | 0                                                           |
+//!
+//! RGBE uses Radiance's layout (8-bit mantissas, exponent biased by 128,
+//! exponent byte 0 = black) but rounds to the nearest mantissa on encode and
+//! decodes to the mantissa itself. Radiance instead truncates and decodes to
+//! `mantissa + 0.5`; both place the reconstruction at the centre of the
+//! quantisation cell, but ours keeps a zero channel exactly zero (Radiance's
+//! +0.5 gives a pure-red photon a spurious ~0.2 % of green and blue).
+//! The error is at most half a mantissa step: 1/256 of the largest channel,
+//! or 1/255.5 when rounding carries into the next exponent.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+/// One stored photon; see the module documentation for the layout.
+/// Exactly 28 bytes (checked at compile time).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct Photon {
+    pos: [f32; 3],
+    s: f32,
+    flux: [u8; 4],
+    normal: [i8; 3],
+    flags: u8,
+    source: u16,
+    bounce: u8,
+    reserved: u8,
+}
+
+/// Size of one record in bytes (also written into `.tpm` headers).
+pub const PHOTON_SIZE: usize = 28;
+const _: () = assert!(std::mem::size_of::<Photon>() == PHOTON_SIZE);
+
+const AXIS_MASK: u8 = 0b11;
+
+impl Photon {
+    /// Packs a photon; `flux` is in W per channel (negative or NaN channels
+    /// are stored as 0), `normal` should be unit length.
+    pub fn new(pos: Vec3, s: f32, flux: [f32; 3], normal: Vec3, source: u16, bounce: u8) -> Photon {
+        let pack = |v: f32| (v.clamp(-1.0, 1.0) * 127.0).round() as i8;
+        Photon {
+            pos: pos.to_array(),
+            s,
+            flux: encode_rgbe(flux),
+            normal: [pack(normal.x), pack(normal.y), pack(normal.z)],
+            flags: 0,
+            source,
+            bounce,
+            reserved: 0,
+        }
+    }
+
+    pub fn pos(&self) -> Vec3 {
+        Vec3::from_array(self.pos)
+    }
+
+    /// Optical path length from the light source, scene units.
+    pub fn s(&self) -> f32 {
+        self.s
+    }
+
+    /// Flux in W per channel.
+    pub fn flux(&self) -> [f32; 3] {
+        decode_rgbe(self.flux)
+    }
+
+    /// Unit surface normal (zero if the photon was stored with a zero normal).
+    pub fn normal(&self) -> Vec3 {
+        Vec3::new(
+            self.normal[0] as f32,
+            self.normal[1] as f32,
+            self.normal[2] as f32,
+        )
+        .normalize_or_zero()
+    }
+
+    /// kd-tree split axis of this node: 0, 1, 2 = x, y, z; 3 = s.
+    pub fn axis(&self) -> usize {
+        (self.flags & AXIS_MASK) as usize
+    }
+
+    pub fn source(&self) -> u16 {
+        self.source
+    }
+
+    pub fn bounce(&self) -> u8 {
+        self.bounce
+    }
+
+    /// Coordinate `axis` of the 4D key [x, y, z, s].
+    #[inline]
+    pub(crate) fn key(&self, axis: usize) -> f32 {
+        if axis < 3 {
+            self.pos[axis]
+        } else {
+            self.s
+        }
+    }
+
+    pub(crate) fn set_axis(&mut self, axis: usize) {
+        self.flags = (self.flags & !AXIS_MASK) | (axis as u8 & AXIS_MASK);
+    }
+}
+
+/// Smallest non-zero value whose exponent fits the biased exponent byte.
+const RGBE_MIN: f64 = 1.0 / (1u128 << 127) as f64 / 2.0; // 2^-128
+
+/// `2^e` for `e` within the normal f64 range, built from the bits so it is exact.
+fn pow2(e: i32) -> f64 {
+    f64::from_bits(((1023 + e) as u64) << 52)
+}
+
+fn encode_rgbe(c: [f32; 3]) -> [u8; 4] {
+    // `v > 0.0` is false for NaN, so NaN becomes 0; +inf saturates below.
+    let c = c.map(|v| {
+        if v > 0.0 {
+            (v as f64).min(f32::MAX as f64)
+        } else {
+            0.0
+        }
+    });
+    let d = c[0].max(c[1]).max(c[2]);
+    if d < RGBE_MIN {
+        return [0; 4];
+    }
+    // frexp: d = m·2^e with m in [0.5, 1); the largest mantissa is m·256.
+    let mut e = ((d.to_bits() >> 52) & 0x7ff) as i32 - 1022;
+    let mut scale = pow2(8 - e);
+    if (d * scale).round() >= 256.0 {
+        // Rounding carried out of the mantissa: renormalise.
+        e += 1;
+        scale = pow2(8 - e);
+    }
+    let biased = e + 128;
+    if biased > 255 {
+        return [255; 4];
+    }
+    let m = c.map(|v| (v * scale).round() as u8);
+    [m[0], m[1], m[2], biased as u8]
+}
+
+fn decode_rgbe(c: [u8; 4]) -> [f32; 3] {
+    if c[3] == 0 {
+        return [0.0; 3];
+    }
+    let f = pow2(c[3] as i32 - (128 + 8));
+    [
+        (c[0] as f64 * f) as f32,
+        (c[1] as f64 * f) as f32,
+        (c[2] as f64 * f) as f32,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rel_err(a: [f32; 3], b: [f32; 3]) -> f32 {
+        let m = a[0].max(a[1]).max(a[2]);
+        (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f32::max) / m
+    }
+
+    #[test]
+    fn layout_is_28_bytes_in_documented_order() {
+        let p = Photon::new(
+            Vec3::new(1.0, 2.0, 3.0),
+            4.0,
+            [1.0, 0.5, 0.25],
+            Vec3::Z,
+            0x0102,
+            7,
+        );
+        let b = bytemuck::bytes_of(&p);
+        assert_eq!(b.len(), 28);
+        assert_eq!(&b[0..4], &1.0f32.to_le_bytes());
+        assert_eq!(&b[12..16], &4.0f32.to_le_bytes());
+        // 1.0 = 0.5·2^1 -> exponent byte 129, mantissas 128, 64, 32.
+        assert_eq!(&b[16..20], &[128, 64, 32, 129]);
+        assert_eq!(&b[20..24], &[0, 0, 127, 0]);
+        assert_eq!(&b[24..28], &[0x02, 0x01, 7, 0]);
+    }
+
+    #[test]
+    fn rgbe_round_trip_error_is_bounded() {
+        // Deterministic pseudo-random channels spanning many decades.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..100_000 {
+            let scale = 10f64.powf(next() * 60.0 - 30.0);
+            let c = [next(), next(), next()].map(|v| (v * scale) as f32);
+            let p = Photon::new(Vec3::ZERO, 0.0, c, Vec3::Z, 0, 0);
+            let e = rel_err(c, p.flux());
+            // Half a step relative to a max mantissa >= 128 (>= 255.5 of the
+            // finer step when rounding carried into the next exponent).
+            assert!(e <= 1.0 / 255.5 + 1e-6, "{c:?} -> {:?}: {e}", p.flux());
+            assert!(e < 1.0 / 128.0);
+        }
+    }
+
+    #[test]
+    fn rgbe_is_unbiased_on_average() {
+        // Values spread uniformly across one mantissa step average out.
+        let n = 10_000;
+        let (mut sum_in, mut sum_out) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            let v = 1.0 + 0.125 * (i as f32 + 0.5) / n as f32; // fixed max channel
+                                                               // Exactly two quantisation steps (1/128 W each at this exponent).
+            let g = 0.3 + (2.0 / 128.0) * (i as f32 + 0.5) / n as f32;
+            let p = Photon::new(Vec3::ZERO, 0.0, [v, g, 0.0], Vec3::Z, 0, 0);
+            sum_in += g as f64;
+            sum_out += p.flux()[1] as f64;
+        }
+        let bias = (sum_out - sum_in) / sum_in;
+        // A truncating encoder (without Radiance's +0.5) would sit ~1.3 % low.
+        assert!(bias.abs() < 1e-4, "relative bias {bias}");
+    }
+
+    #[test]
+    fn zero_negative_nan_and_huge_flux() {
+        let p = Photon::new(Vec3::ZERO, 0.0, [0.0; 3], Vec3::Z, 0, 0);
+        assert_eq!(p.flux(), [0.0; 3]);
+        let p = Photon::new(Vec3::ZERO, 0.0, [-1.0, f32::NAN, 2.0], Vec3::Z, 0, 0);
+        assert_eq!(p.flux(), [0.0, 0.0, 2.0]);
+        let p = Photon::new(Vec3::ZERO, 0.0, [f32::INFINITY, 1.0, 0.0], Vec3::Z, 0, 0);
+        assert!(p.flux()[0] > 1e38 && p.flux()[0].is_finite());
+        // Below 2^-128 the exponent byte cannot represent the value.
+        let p = Photon::new(Vec3::ZERO, 0.0, [1e-39, 0.0, 0.0], Vec3::Z, 0, 0);
+        assert_eq!(p.flux(), [0.0; 3]);
+    }
+
+    #[test]
+    fn rounding_carry_renormalises() {
+        // 255.7/256 of a power of two rounds up to the next exponent.
+        let v = 255.7 / 256.0;
+        let p = Photon::new(Vec3::ZERO, 0.0, [v, 0.0, 0.0], Vec3::Z, 0, 0);
+        assert_eq!(p.flux, [128, 0, 0, 129]);
+        assert_eq!(p.flux(), [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn normal_packing_error() {
+        let mut worst = 0.0f32;
+        for i in 0..200 {
+            for j in 0..100 {
+                let phi = i as f32 * std::f32::consts::TAU / 200.0;
+                let z = -1.0 + 2.0 * (j as f32 + 0.5) / 100.0;
+                let r = (1.0 - z * z).sqrt();
+                let n = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                let m = Photon::new(Vec3::ZERO, 0.0, [1.0; 3], n, 0, 0).normal();
+                assert!((m.length() - 1.0).abs() < 1e-6);
+                worst = worst.max(n.angle_between(m));
+            }
+        }
+        // Each component is within 0.5/127, so the angle is within ~sqrt(3)·0.5/127.
+        assert!(worst < 0.0069, "worst angle {worst}");
+    }
+
+    #[test]
+    fn axis_bits_do_not_disturb_other_fields() {
+        let mut p = Photon::new(Vec3::ONE, 2.0, [1.0; 3], Vec3::X, 3, 4);
+        let before = p;
+        for a in [3, 1, 2, 0, 3] {
+            p.set_axis(a);
+            assert_eq!(p.axis(), a);
+        }
+        assert_eq!(p.flags & !AXIS_MASK, 0);
+        assert_eq!(
+            (p.pos(), p.s(), p.flux(), p.source(), p.bounce()),
+            (before.pos(), 2.0, before.flux(), 3, 4)
+        );
+    }
+}
