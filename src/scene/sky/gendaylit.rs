@@ -80,12 +80,6 @@ enum Stop {
     Fail(String),
 }
 
-impl From<String> for Stop {
-    fn from(s: String) -> Self {
-        Stop::Fail(s)
-    }
-}
-
 #[derive(Clone, Copy, PartialEq)]
 enum Input {
     Perez,
@@ -484,12 +478,7 @@ impl Daylit {
         if self.epsilon > SKYCLEARSUP {
             self.epsilon = SKYCLEARSUP - 0.001;
         }
-        if self.delta < SKYBRIGINF {
-            self.delta = SKYBRIGINF;
-        }
-        if self.delta > SKYBRIGSUP {
-            self.delta = SKYBRIGSUP;
-        }
+        self.delta = self.delta.clamp(SKYBRIGINF, SKYBRIGSUP);
     }
 
     fn check_irradiances(&mut self) -> Result<(), Stop> {
@@ -680,6 +669,7 @@ fn clearness_bin(eps: f64, top: f64) -> Option<usize> {
 /// The five Perez luminance coefficients for solar zenith `z` (radians),
 /// clearness `eps` and brightness `delta`.
 fn perez_coefficients(z: f64, eps: f64, delta: f64) -> Result<[f64; 5], Stop> {
+    #[allow(clippy::manual_range_contains)] // a NaN passes, as in gendaylit
     if eps < SKYCLEARINF || eps >= SKYCLEARSUP {
         return Err(Stop::Fail(
             "epsilon out of range in function coeff_lum_perez".into(),
