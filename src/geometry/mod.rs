@@ -4,6 +4,15 @@
 //! The interface ([`Intersector`], [`Ray`], [`Hit`]) is separate from the
 //! back ends: the pure-Rust SAH BVH (default) and Intel Embree (`--features embree`).
 
+pub mod bench;
+pub mod bvh;
+#[cfg(feature = "embree")]
+pub mod embree;
+pub mod shapes;
+
+pub use shapes::{area, sample_point, SurfaceSampler};
+
+use crate::scene::{Scene, Shape};
 use glam::Vec3;
 
 /// A ray `o + t·d`; `d` need not be normalised but usually is.
@@ -66,5 +75,82 @@ pub fn offset_origin(p: Vec3, n: Vec3, dir: Vec3) -> Vec3 {
         p + n * eps
     } else {
         p - n * eps
+    }
+}
+
+/// Which acceleration structure answers ray queries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// The built-in SAH BVH (pure Rust, always available).
+    Bvh,
+    /// Intel Embree 3 (needs the `embree` cargo feature).
+    Embree,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Bvh => "bvh",
+            Backend::Embree => "embree",
+        }
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = GeometryError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "bvh" => Ok(Backend::Bvh),
+            "embree" => Ok(Backend::Embree),
+            other => Err(GeometryError::UnknownBackend(other.to_string())),
+        }
+    }
+}
+
+/// Options for [`build`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BuildOptions {
+    pub backend: Backend,
+}
+
+/// Errors from building an intersector.
+#[derive(Debug, thiserror::Error)]
+pub enum GeometryError {
+    #[error("slowlight was built without the 'embree' feature; rebuild with --features embree")]
+    EmbreeUnavailable,
+    #[error("unknown ray-tracing back end '{0}' (expected 'bvh' or 'embree')")]
+    UnknownBackend(String),
+    #[error("embree: {0}")]
+    Embree(String),
+    #[error("ray benchmark: {0}")]
+    Bench(String),
+}
+
+/// The primitives of the included, finite surfaces, each with its surface index.
+pub(crate) fn scene_primitives(scene: &Scene, include: &dyn Fn(usize) -> bool) -> Vec<(shapes::Primitive, u32)> {
+    let mut out = Vec::new();
+    let mut tmp = Vec::new();
+    for (i, s) in scene.surfaces.iter().enumerate() {
+        if matches!(s.shape, Shape::Source { .. }) || !include(i) {
+            continue;
+        }
+        tmp.clear();
+        shapes::primitives(&s.shape, &mut tmp);
+        out.extend(tmp.iter().map(|p| (*p, i as u32)));
+    }
+    out
+}
+
+/// Builds an intersector over the scene's surfaces for which
+/// `include(surface_index)` is true (the tracer excludes e.g. antimatter or
+/// void surfaces); distant `Source` shapes are never included.
+pub fn build(scene: &Scene, include: &dyn Fn(usize) -> bool, backend: Backend) -> Result<Box<dyn Intersector>, GeometryError> {
+    let prims = scene_primitives(scene, include);
+    match backend {
+        Backend::Bvh => Ok(Box::new(bvh::Bvh::new(prims))),
+        #[cfg(feature = "embree")]
+        Backend::Embree => Ok(Box::new(embree::EmbreeScene::new(prims)?)),
+        #[cfg(not(feature = "embree"))]
+        Backend::Embree => Err(GeometryError::EmbreeUnavailable),
     }
 }
