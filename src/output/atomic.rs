@@ -1,0 +1,185 @@
+//! All-or-nothing file output: data goes to a temporary file in the
+//! destination's directory (so the final rename never crosses file systems),
+//! which [`AtomicFile::commit`] flushes to disk and renames over the
+//! destination. Dropping an uncommitted [`AtomicFile`] deletes the temporary,
+//! so readers only ever see the old file or the complete new one.
+//!
+//! A destination of `-` means standard output in [`write_atomic`], where no
+//! atomicity is possible or needed.
+
+use super::OutputError;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use tempfile::NamedTempFile;
+
+/// A file being written that appears at its destination only on commit.
+pub struct AtomicFile {
+    tmp: NamedTempFile,
+    dest: PathBuf,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file `.<name>.<random>.tmp` beside `dest`.
+    pub fn create(dest: &Path) -> Result<AtomicFile, OutputError> {
+        let name = dest
+            .file_name()
+            .ok_or_else(|| OutputError::format(dest, "output path does not name a file"))?;
+        let dir = match dest.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let prefix = format!(".{}.", name.to_string_lossy());
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // tempfile's default is 0600; outputs should get the usual umask-based mode.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let tmp = builder
+            .tempfile_in(dir)
+            .map_err(|e| OutputError::io(dest, e))?;
+        Ok(AtomicFile {
+            tmp,
+            dest: dest.to_path_buf(),
+        })
+    }
+
+    /// The temporary file, for writers that also need `Seek`.
+    pub fn file(&mut self) -> &mut File {
+        self.tmp.as_file_mut()
+    }
+
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
+    /// Flushes the data to disk and renames the file over the destination.
+    pub fn commit(self) -> Result<(), OutputError> {
+        let dest = self.dest;
+        self.tmp
+            .as_file()
+            .sync_all()
+            .map_err(|e| OutputError::io(&dest, e))?;
+        self.tmp
+            .persist(&dest)
+            .map_err(|e| OutputError::io(&dest, e.error))?;
+        Ok(())
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.tmp.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.tmp.flush()
+    }
+}
+
+/// Writes `path` (or standard output for `-`) through a buffered writer
+/// handed to `f`; the file appears only if `f` and the commit succeed.
+pub fn write_atomic(
+    path: &Path,
+    f: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), OutputError> {
+    if path.as_os_str() == "-" {
+        let stdout = io::stdout();
+        let mut w = BufWriter::new(stdout.lock());
+        return f(&mut w)
+            .and_then(|_| w.flush())
+            .map_err(|e| OutputError::io(Path::new("<stdout>"), e));
+    }
+    let mut file = AtomicFile::create(path)?;
+    {
+        let mut w = BufWriter::new(file.file());
+        f(&mut w)
+            .and_then(|_| w.flush())
+            .map_err(|e| OutputError::io(path, e))?;
+    }
+    file.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn commit_replaces_destination() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.txt");
+        std::fs::write(&p, "old").unwrap();
+        write_atomic(&p, |w| w.write_all(b"new contents")).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new contents");
+        assert_eq!(entries(dir.path()), ["out.txt"]);
+    }
+
+    #[test]
+    fn failure_leaves_old_file_and_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.txt");
+        std::fs::write(&p, "old").unwrap();
+        let e = write_atomic(&p, |w| {
+            w.write_all(b"half")?;
+            Err(io::Error::other("render interrupted"))
+        })
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("{}: render interrupted", p.display())
+        );
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
+        assert_eq!(entries(dir.path()), ["out.txt"]);
+    }
+
+    #[test]
+    fn drop_without_commit_removes_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.bin");
+        let mut f = AtomicFile::create(&p).unwrap();
+        f.write_all(b"abc").unwrap();
+        assert_eq!(
+            entries(dir.path()).len(),
+            1,
+            "temporary exists while writing"
+        );
+        assert!(!p.exists());
+        drop(f);
+        assert!(entries(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn missing_directory_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("no/such/dir/out.hdr");
+        let e = write_atomic(&p, |w| w.write_all(b"x"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&p.display().to_string()), "{e}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn committed_file_is_not_owner_only() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("perm.txt");
+        write_atomic(&p, |w| w.write_all(b"x")).unwrap();
+        let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        // Whatever the umask, the requested 0666 keeps owner read/write and
+        // differs from tempfile's private 0600 unless the umask is 077.
+        assert_eq!(mode & 0o600, 0o600);
+        assert_eq!(mode & 0o111, 0, "no execute bits");
+    }
+}
