@@ -1,1 +1,6 @@
-//! TODO
+//! Photon tracing: sources emit photons at t = 0, which scatter through the
+//! scene and are stored at diffuse hits with their optical path length.
+
+pub mod emitter;
+pub mod sampling;
+pub mod trace;

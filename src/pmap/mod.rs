@@ -7,9 +7,11 @@
 //! - [`kdtree`]: [`PhotonTree`], a pointer-free balanced 4D kd-tree on
 //!   [x, y, z, s] whose nodes are the photons themselves, with kNN, radius and
 //!   path-length-window queries that do not allocate.
+//! - [`estimate`]: density estimators with physical units.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
 
+pub mod estimate;
 pub mod file;
 pub mod kdtree;
 pub mod photon;

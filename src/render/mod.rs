@@ -1,3 +1,5 @@
 //! Rendering: cameras, eye paths, film and transient frames.
 
 pub mod camera;
+pub mod frame;
+pub mod preview;

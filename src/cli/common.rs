@@ -1,0 +1,59 @@
+//! Options shared by several subcommands: scene files, shell permission,
+//! units and the ray-tracing back end.
+
+use crate::geometry::{self, Backend, Intersector};
+use crate::materials::Response;
+use crate::photons::trace::surface_responses;
+use crate::scene::parser::{load_files, LoadOptions};
+use crate::scene::Scene;
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Radiance scene files (.rad), read in order as oconv would.
+    #[arg(required = true, value_name = "SCENE.rad")]
+    pub scene: Vec<PathBuf>,
+    /// Allow `!command` lines other than the built-in xform, genbox, gensky
+    /// and gendaylit to run through the shell (Radiance's behaviour). Off by default.
+    #[arg(long)]
+    pub allow_shell: bool,
+    /// Ray-tracing back end: `bvh` (built in) or `embree` (needs the `embree` feature).
+    #[arg(long, default_value = "bvh", value_parser = parse_backend)]
+    pub backend: Backend,
+}
+
+pub fn parse_backend(s: &str) -> Result<Backend, String> {
+    match s {
+        "bvh" => Ok(Backend::Bvh),
+        "embree" => Ok(Backend::Embree),
+        _ => Err(format!("expected 'bvh' or 'embree', found '{s}'")),
+    }
+}
+
+pub fn load_scene(files: &[PathBuf], allow_shell: bool) -> anyhow::Result<Scene> {
+    if let Some(oct) = files.iter().find(|f| f.extension().is_some_and(|e| e == "oct")) {
+        anyhow::bail!(
+            "{}: octree files cannot be read; pass the .rad files the octree was made from",
+            oct.display()
+        );
+    }
+    Ok(load_files(files, &LoadOptions { allow_shell })?)
+}
+
+/// The scene with its accelerator over the surfaces that light interacts with.
+pub struct Loaded {
+    pub scene: Scene,
+    pub responses: Vec<Response>,
+    pub accel: Box<dyn Intersector>,
+}
+
+pub fn load(args: &SceneArgs) -> anyhow::Result<Loaded> {
+    let scene = load_scene(&args.scene, args.allow_shell)?;
+    let responses = surface_responses(&scene);
+    // Transparent surfaces (antimatter, void) are left out: rays pass them.
+    let include = |i: usize| responses[i] != Response::Transparent;
+    let accel = geometry::build(&scene, &include, args.backend).context("building the ray-tracing accelerator")?;
+    Ok(Loaded { scene, responses, accel })
+}

@@ -1,0 +1,165 @@
+//! Random numbers and sample warps for photon tracing and rendering.
+//!
+//! Every photon (and every pixel sample) owns its own generator, seeded from
+//! the user's seed and its index, so results do not depend on how work is
+//! split between threads. Emission uses a scrambled Halton sequence so the
+//! first few dimensions of a path (source, position, direction) are well
+//! stratified; later bounces use PCG32.
+
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// SplitMix64 finaliser: decorrelates seeds and indices.
+pub fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// PCG32 (O'Neill), one independent stream per photon or pixel sample.
+#[derive(Clone, Debug)]
+pub struct Rng {
+    state: u64,
+    inc: u64,
+}
+
+impl Rng {
+    pub fn new(seed: u64, stream: u64) -> Self {
+        let mut r = Rng { state: 0, inc: (mix64(stream ^ 0x5851_F42D_4C95_7F2D) << 1) | 1 };
+        r.next_u32();
+        r.state = r.state.wrapping_add(mix64(seed));
+        r.next_u32();
+        r
+    }
+
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(self.inc);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+    }
+
+    pub fn next_2d(&mut self) -> [f32; 2] {
+        [self.next_f32(), self.next_f32()]
+    }
+}
+
+const PRIMES: [u32; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+
+/// Dimension `dim` (< 8) of the Halton sequence at `index`, rotated by a
+/// per-seed Cranley–Patterson shift so different seeds give different sets.
+pub fn halton(index: u64, dim: usize, seed: u64) -> f32 {
+    let base = PRIMES[dim] as u64;
+    let inv = 1.0 / base as f64;
+    let (mut i, mut f, mut r) = (index, inv, 0.0f64);
+    while i > 0 {
+        r += f * (i % base) as f64;
+        i /= base;
+        f *= inv;
+    }
+    let shift = (mix64(seed.wrapping_add(dim as u64 * 0x1000_0001)) >> 11) as f64 / (1u64 << 53) as f64;
+    let v = r + shift;
+    let v = if v >= 1.0 { v - 1.0 } else { v };
+    (v as f32).min(1.0 - f32::EPSILON / 2.0)
+}
+
+/// An orthonormal basis (t, b, n) around unit `n` (Duff et al. 2017).
+pub fn basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// Cosine-weighted direction about unit `n` (pdf cos θ / π).
+pub fn cosine_hemisphere(n: Vec3, u: [f32; 2]) -> Vec3 {
+    let r = u[0].sqrt();
+    let phi = 2.0 * PI * u[1];
+    let (t, b) = basis(n);
+    let z = (1.0 - u[0]).max(0.0).sqrt();
+    (t * (r * phi.cos()) + b * (r * phi.sin()) + n * z).normalize()
+}
+
+/// Uniform direction within the cone of half-angle with cosine `cos_max` about `axis`.
+pub fn uniform_cone(axis: Vec3, cos_max: f32, u: [f32; 2]) -> Vec3 {
+    let z = 1.0 - u[0] * (1.0 - cos_max);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u[1];
+    let (t, b) = basis(axis);
+    (t * (r * phi.cos()) + b * (r * phi.sin()) + axis * z).normalize()
+}
+
+/// Uniform point on the unit disk (concentric map keeps strata compact).
+pub fn concentric_disk(u: [f32; 2]) -> (f32, f32) {
+    let a = 2.0 * u[0] - 1.0;
+    let b = 2.0 * u[1] - 1.0;
+    if a == 0.0 && b == 0.0 {
+        return (0.0, 0.0);
+    }
+    let (r, phi) = if a.abs() > b.abs() { (a, PI / 4.0 * (b / a)) } else { (b, PI / 2.0 - PI / 4.0 * (a / b)) };
+    (r * phi.cos(), r * phi.sin())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rng_streams_differ_and_are_uniform() {
+        let mut a = Rng::new(1, 0);
+        let mut b = Rng::new(1, 1);
+        let same = (0..100).filter(|_| a.next_u32() == b.next_u32()).count();
+        assert!(same < 3);
+        let mut r = Rng::new(7, 3);
+        let n = 100_000;
+        let mean: f64 = (0..n).map(|_| r.next_f32() as f64).sum::<f64>() / n as f64;
+        // Standard error of the mean is 1/sqrt(12 n) ≈ 0.0009.
+        assert!((mean - 0.5).abs() < 0.005, "mean {mean}");
+    }
+
+    #[test]
+    fn halton_is_stratified() {
+        // The first 2^k base-2 points fall one per interval of width 2^-k.
+        let mut bins = [0u32; 64];
+        for i in 0..64 {
+            bins[(halton(i, 0, 0) * 64.0) as usize] += 1;
+        }
+        let shifted = bins.iter().filter(|&&c| c == 1).count();
+        // A shift moves each point by the same amount, so strata stay one per cell.
+        assert_eq!(shifted, 64);
+    }
+
+    #[test]
+    fn cosine_hemisphere_mean_cosine_is_two_thirds() {
+        let n = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let mut r = Rng::new(2, 2);
+        let m = 200_000;
+        let mut sum = 0.0f64;
+        for _ in 0..m {
+            let d = cosine_hemisphere(n, r.next_2d());
+            assert!(d.dot(n) >= -1e-6);
+            sum += d.dot(n) as f64;
+        }
+        // E[cos θ] under the cos/π density is 2/3.
+        assert!((sum / m as f64 - 2.0 / 3.0).abs() < 0.003);
+    }
+
+    #[test]
+    fn basis_is_orthonormal() {
+        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(1.0, 2.0, -3.0).normalize()] {
+            let (t, b) = basis(n);
+            assert!(t.dot(b).abs() < 1e-5 && t.dot(n).abs() < 1e-5 && b.dot(n).abs() < 1e-5);
+            assert!((t.length() - 1.0).abs() < 1e-5 && (b.length() - 1.0).abs() < 1e-5);
+        }
+    }
+}

@@ -1,0 +1,253 @@
+//! Photon tracing with optical path length.
+//!
+//! Photons leave the sources at t = 0 and are stored at every diffuse hit,
+//! the first one included (the direct wavefront is what a transient map is
+//! for), with the flux they arrive with. The path length s accumulates n·d
+//! over each segment, n being the index of the medium crossed, so
+//! t = s / c is the true time of flight through glass and dielectrics.
+//!
+//! Parameters (see `TraceSettings`): the target number of stored photons,
+//! the seed (`-apr`), the bounce limit (`-lr`) and the maximum path length
+//! (`-ld`). Work is split into fixed chunks of photon indices and every
+//! photon has its own random stream, so the result is the same on any
+//! number of threads.
+
+use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::materials::{fresnel, glass_rt, mean, refract, reflect, sample_lobes, Response};
+use crate::photons::emitter::Emitters;
+use crate::photons::sampling::{halton, Rng};
+use crate::pmap::photon::Photon;
+use crate::scene::Scene;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Photons traced per work unit: large enough to amortise scheduling, small
+/// enough for a smooth progress bar.
+const CHUNK: u64 = 8192;
+
+/// Photons traced first to learn how many are stored per emitted photon.
+const PREPASS: u64 = 1 << 15;
+
+#[derive(Clone, Debug)]
+pub struct TraceSettings {
+    /// Number of photons to store (approximately: emission is sized from a prepass).
+    pub target_stored: u64,
+    pub seed: u64,
+    /// Maximum number of reflections (`-lr`); 0 means no limit but Russian roulette.
+    pub max_bounces: u32,
+    /// Maximum optical path length in scene units (`-ld`); infinite by default.
+    pub max_path: f32,
+    pub progress: bool,
+}
+
+impl Default for TraceSettings {
+    fn default() -> Self {
+        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false }
+    }
+}
+
+pub struct TraceResult {
+    pub photons: Vec<Photon>,
+    pub emitted: u64,
+    /// Flux summed over stored photons, W per channel (before RGBE rounding).
+    pub stored_flux: [f64; 3],
+    /// Same, for the direct (bounce 0) photons only.
+    pub direct_flux: [f64; 3],
+}
+
+/// Read-only state shared by all threads.
+struct Tracer<'a> {
+    accel: &'a dyn Intersector,
+    emitters: &'a Emitters,
+    responses: Vec<Response>,
+    /// 1 / number of photons emitted in the main pass.
+    inv_emitted: f64,
+    settings: &'a TraceSettings,
+}
+
+/// How each surface responds to light, indexed like `Scene::surfaces`.
+pub fn surface_responses(scene: &Scene) -> Vec<Response> {
+    let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
+    scene
+        .surfaces
+        .iter()
+        .map(|s| match s.material {
+            None => Response::Transparent,
+            Some(id) => Response::of(scene.material(id), &lookup),
+        })
+        .collect()
+}
+
+impl Tracer<'_> {
+    /// Traces photon `index`, appending what it stores to `out`.
+    fn trace(&self, index: u64, out: &mut Vec<Photon>, flux_sum: &mut [f64; 6]) {
+        let seed = self.settings.seed;
+        let (src, p_src) = self.emitters.pick(halton(index, 0, seed));
+        let e = &self.emitters.list[src];
+        let u = [1, 2, 3, 4].map(|d| halton(index, d, seed));
+        let Some((p0, n0, d0)) = e.sample(u) else { return };
+        // Source chosen with probability p_src: its photon carries power / (emitted · p_src).
+        let mut flux = e.power.map(|p| (p * self.inv_emitted / p_src) as f32);
+        let mut rng = Rng::new(seed, index);
+        let mut ray = Ray::new(offset_origin(p0, n0, d0), d0);
+        let mut s = 0.0f32;
+        let mut medium = 1.0f32;
+        let mut bounce = 0u32;
+        let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
+        for _ in 0..4 * u8::MAX as u32 {
+            let Some(hit) = self.accel.intersect(&ray, f32::INFINITY) else { return };
+            s += medium * hit.t * ray.d.length();
+            if s > self.settings.max_path {
+                return;
+            }
+            let front = hit.front(&ray);
+            let n = if front { hit.n } else { -hit.n };
+            match self.responses[hit.surface as usize] {
+                Response::Black => return,
+                Response::Transparent => {
+                    ray.o = offset_origin(hit.p, n, ray.d);
+                    continue;
+                }
+                Response::Lobes(l) => {
+                    if mean(l.diffuse_r) > 0.0 || mean(l.diffuse_t) > 0.0 {
+                        out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
+                        for c in 0..3 {
+                            flux_sum[c] += flux[c] as f64;
+                            if bounce == 0 {
+                                flux_sum[3 + c] += flux[c] as f64;
+                            }
+                        }
+                    }
+                    let u = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
+                    let Some(sc) = sample_lobes(&l, ray.d, n, u) else { return };
+                    if !sc.transmitted || sc.diffuse {
+                        bounce += 1;
+                    }
+                    flux = [0, 1, 2].map(|c| flux[c] * sc.weight[c]);
+                    ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
+                }
+                Response::Glass { tn, n: eta } => {
+                    let (r, t) = glass_rt(-ray.d.dot(n), tn, eta);
+                    let (pr, pt) = (mean(r), mean(t));
+                    let u = rng.next_f32();
+                    let d = if u < pr {
+                        flux = [0, 1, 2].map(|c| flux[c] * r[c] / pr);
+                        bounce += 1;
+                        reflect(ray.d, n)
+                    } else if u < pr + pt {
+                        flux = [0, 1, 2].map(|c| flux[c] * t[c] / pt);
+                        ray.d
+                    } else {
+                        return;
+                    };
+                    ray = Ray::new(offset_origin(hit.p, n, d), d);
+                }
+                Response::Dielectric { color, n: eta } => {
+                    // Inside the medium the ray was attenuated per unit length.
+                    if !front {
+                        let len = hit.t * ray.d.length();
+                        flux = [0, 1, 2].map(|c| flux[c] * color[c].max(0.0).powf(len));
+                    }
+                    let (n1, n2) = if front { (1.0, eta) } else { (eta, 1.0) };
+                    let d0 = ray.d.normalize();
+                    let f = fresnel(-d0.dot(n), n1, n2);
+                    let d = match refract(d0, n, n1 / n2) {
+                        Some(t) if rng.next_f32() >= f => {
+                            medium = n2;
+                            t
+                        }
+                        _ => {
+                            bounce += 1;
+                            reflect(d0, n)
+                        }
+                    };
+                    ray = Ray::new(offset_origin(hit.p, n, d), d);
+                }
+            }
+            if bounce > max_bounces {
+                return;
+            }
+        }
+    }
+
+    /// Traces photon indices `[lo, hi)` in fixed chunks, in parallel, keeping index order.
+    fn run(&self, lo: u64, hi: u64, bar: &ProgressBar) -> (Vec<Photon>, [f64; 6]) {
+        let chunks: Vec<u64> = (lo..hi).step_by(CHUNK as usize).collect();
+        let done = AtomicU64::new(0);
+        let parts: Vec<(Vec<Photon>, [f64; 6])> = chunks
+            .par_iter()
+            .map(|&start| {
+                let end = (start + CHUNK).min(hi);
+                let mut out = Vec::with_capacity(((end - start) * 3) as usize);
+                let mut sums = [0.0; 6];
+                for i in start..end {
+                    self.trace(i, &mut out, &mut sums);
+                }
+                bar.set_position(done.fetch_add(end - start, Ordering::Relaxed) + end - start);
+                (out, sums)
+            })
+            .collect();
+        let total: usize = parts.iter().map(|p| p.0.len()).sum();
+        let mut photons = Vec::with_capacity(total);
+        let mut sums = [0.0; 6];
+        for (p, s) in parts {
+            photons.extend_from_slice(&p);
+            for k in 0..6 {
+                sums[k] += s[k];
+            }
+        }
+        (photons, sums)
+    }
+}
+
+/// Emits photons until about `settings.target_stored` are stored; together
+/// the emitted photons carry exactly the sources' power.
+pub fn trace_photons(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    emitters: &Emitters,
+    settings: &TraceSettings,
+) -> anyhow::Result<TraceResult> {
+    anyhow::ensure!(!emitters.list.is_empty(), "the scene has no light sources (light, glow or spotlight surfaces)");
+    anyhow::ensure!(settings.target_stored > 0, "the photon count must be at least 1");
+    let responses = surface_responses(scene);
+    let mut tracer = Tracer { accel, emitters, responses, inv_emitted: 0.0, settings };
+    let hidden = ProgressBar::hidden();
+
+    // Prepass: the same photon indices are traced again in the main pass,
+    // so this only decides how many to emit.
+    let pre = PREPASS.min(settings.target_stored.max(1024));
+    tracer.inv_emitted = 1.0 / pre as f64;
+    let (pre_photons, _) = tracer.run(0, pre, &hidden);
+    anyhow::ensure!(
+        !pre_photons.is_empty(),
+        "no photon reached a diffuse surface in {pre} emitted: the sources face away from the scene or it has no diffuse material"
+    );
+    let per_photon = pre_photons.len() as f64 / pre as f64;
+    let emitted = ((settings.target_stored as f64 / per_photon).ceil() as u64).max(pre);
+    drop(pre_photons);
+
+    tracer.inv_emitted = 1.0 / emitted as f64;
+    let bar = if settings.progress { progress_bar(emitted, "tracing photons") } else { hidden };
+    let (photons, sums) = tracer.run(0, emitted, &bar);
+    bar.finish_and_clear();
+    Ok(TraceResult {
+        photons,
+        emitted,
+        stored_flux: [sums[0], sums[1], sums[2]],
+        direct_flux: [sums[3], sums[4], sums[5]],
+    })
+}
+
+/// The project's progress bar: rate and ETA on stderr.
+pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% {human_pos}/{human_len} {per_sec} ETA {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}

@@ -1,0 +1,404 @@
+//! Density estimates of irradiance in space and time, each with its unit.
+//!
+//! A photon carries flux Φ in W (power of a source that is on for good), and
+//! path length s; the time density of irradiance at x is
+//! h(x, t) = Σ Φ_p δ(t − s_p/c) / dA, in W/m²/s, whose integral over t is the
+//! steady irradiance. The estimators (`Quantity`):
+//!
+//! | quantity | search | estimate | unit |
+//! |---|---|---|---|
+//! | `density` | N nearest in 4D, metric \|Δx\|² + (w·Δs)² | c·w·ΣΦ / ((4/3)π r³) | W/m²/s |
+//! | `step`    | N nearest in 3D with s_p ≤ c·t | ΣΦ / (π r²) | W/m² |
+//! | `pulse`   | N nearest in 3D with s_p within the pulse | Σ w(τ)Φ / (π r²) | W/m² |
+//! | `steady`  | N nearest in 3D | ΣΦ / (π r²) | W/m² |
+//! | `seed`    | N nearest in 4D, w = 1 | ΣΦ / (π r²) | W/m² |
+//!
+//! Why `density` divides by a 3D ball: surface photons fill a 2D surface
+//! times 1D path length, so a 4D ball of radius r around (x, c·t) meets
+//! them in a 3D ellipsoid of extent r on the surface and r/w in s, of volume
+//! (4/3)π r³/w (surface area × path length). Dividing ΣΦ by it gives flux
+//! per area per unit path length; one unit of s is 1/c seconds. The seed's
+//! ΣΦ/(πr²) over the 4D ball therefore equals h times an implicit pulse of
+//! length (4/3)·r/(w·c): its normalisation is only right in the limit.
+//!
+//! `pulse` is the irradiance at t when each source emits a pulse of length
+//! Δt at its rated power: h convolved with a window of area Δt (box of
+//! width Δt, or the Gaussian exp(−π τ²/Δt²)). It tends to `step` as Δt grows.
+//!
+//! All estimates use N−1 of the N neighbours' worth of flux (the N-th photon
+//! lies on the boundary by construction), which makes the box estimate
+//! unbiased for a uniform density; the Epanechnikov kernel gives the
+//! boundary photon zero weight and is unbiased in the same sense.
+//! Photons whose stored normal is more than 60° from the query normal are
+//! ignored, as Radiance does, so that light on the other side of a thin wall
+//! or on a perpendicular wall does not leak in.
+
+use super::kdtree::{Metric, Neighbours, PhotonTree};
+use super::photon::Photon;
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// What to estimate; see the module documentation for the formulas.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Quantity {
+    Density,
+    Step,
+    Pulse { width: f64, shape: PulseShape },
+    Steady,
+    Seed,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PulseShape {
+    Box,
+    Gaussian,
+}
+
+impl Quantity {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Quantity::Density => "density",
+            Quantity::Step => "step",
+            Quantity::Pulse { .. } => "pulse",
+            Quantity::Steady => "steady",
+            Quantity::Seed => "seed",
+        }
+    }
+
+    /// Unit of the irradiance-like estimate.
+    pub fn irradiance_unit(&self) -> &'static str {
+        match self {
+            Quantity::Density => "W/m^2/s",
+            _ => "W/m^2",
+        }
+    }
+
+    /// Unit of the radiance a picture shows (ρ/π times the estimate).
+    pub fn radiance_unit(&self) -> &'static str {
+        match self {
+            Quantity::Density => "W/sr/m^2/s",
+            _ => "W/sr/m^2",
+        }
+    }
+
+    /// Whether the estimate needs a time.
+    pub fn needs_time(&self) -> bool {
+        !matches!(self, Quantity::Steady)
+    }
+}
+
+/// Radial kernel over the search ball.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    Box,
+    /// (1 − d²/r²), normalised for the ball's dimension.
+    Epanechnikov,
+}
+
+/// Which photons count: by source and by bounce.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PhotonFilter {
+    /// Allowed source indices (None = all).
+    pub sources: Option<Vec<bool>>,
+    /// Inclusive bounce range.
+    pub bounces: Option<(u8, u8)>,
+}
+
+impl PhotonFilter {
+    #[inline]
+    pub fn accepts(&self, p: &Photon) -> bool {
+        if let Some(s) = &self.sources {
+            if !s.get(p.source() as usize).copied().unwrap_or(false) {
+                return false;
+            }
+        }
+        match self.bounces {
+            Some((lo, hi)) => (lo..=hi).contains(&p.bounce()),
+            None => true,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct EstimatorSettings {
+    /// Number of nearest photons (Radiance's bandwidth).
+    pub n: usize,
+    /// Bound on the search radius in scene units (`-am`); infinite = automatic.
+    pub max_radius: f32,
+    pub kernel: Kernel,
+    /// Weight w of the path-length axis in the 4D metric of `density`:
+    /// larger is sharper in time and wider in space.
+    pub time_scale: f32,
+    /// Speed of light in scene units per second.
+    pub c: f64,
+    pub meters_per_unit: f64,
+}
+
+/// Cosine between stored photon normal and query normal below which a photon is ignored.
+const NORMAL_COS: f32 = 0.5;
+
+pub struct Estimator<'a, S: AsRef<[Photon]>> {
+    pub tree: &'a PhotonTree<S>,
+    pub settings: EstimatorSettings,
+    pub filter: PhotonFilter,
+}
+
+impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
+    pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
+        Estimator {
+            tree,
+            settings,
+            filter,
+        }
+    }
+
+    /// The estimate at `x` with unit normal `n` (facing the side light is
+    /// wanted from) at time `t` in seconds (ignored by `steady`), in the
+    /// quantity's unit. `scratch` is reused between calls.
+    pub fn irradiance(
+        &self,
+        quantity: Quantity,
+        x: Vec3,
+        n: Vec3,
+        t: f64,
+        scratch: &mut Neighbours,
+    ) -> [f32; 3] {
+        let st = &self.settings;
+        let accept = |p: &Photon| p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p);
+        let max_d2 = st.max_radius * st.max_radius;
+        let s0 = (st.c * t) as f32;
+        let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
+        match quantity {
+            Quantity::Steady => {
+                self.tree
+                    .knn(x, 0.0, Metric::SPATIAL, st.n, max_d2, accept, scratch);
+                self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
+            }
+            Quantity::Step => {
+                self.tree
+                    .knn_window(x, f32::NEG_INFINITY, s0, st.n, max_d2, accept, scratch);
+                self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
+            }
+            Quantity::Pulse { width, shape } => {
+                let half = (st.c * width * 0.5) as f32;
+                let (lo, hi, sigma_s) = match shape {
+                    PulseShape::Box => (s0 - half, s0 + half, 0.0),
+                    // exp(−π τ²/Δt²) is below 1e-3 beyond 1.5 Δt.
+                    PulseShape::Gaussian => (s0 - 3.0 * half, s0 + 3.0 * half, 2.0 * half),
+                };
+                self.tree
+                    .knn_window(x, lo, hi, st.n, max_d2, accept, scratch);
+                let photons = self.tree.photons();
+                self.surface_sum(scratch, |i| match shape {
+                    PulseShape::Box => 1.0,
+                    PulseShape::Gaussian => {
+                        let u = (photons[i as usize].s() - s0) / sigma_s;
+                        (-PI * u * u).exp()
+                    }
+                })
+                .map(|v| v * area_scale)
+            }
+            Quantity::Seed => {
+                self.tree
+                    .knn(x, s0, Metric::ISOTROPIC, st.n, max_d2, accept, scratch);
+                self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
+            }
+            Quantity::Density => {
+                let w = st.time_scale;
+                self.tree
+                    .knn(x, s0, Metric { s_weight: w }, st.n, max_d2, accept, scratch);
+                let c_w = (st.c as f32) * w;
+                self.volume_sum(scratch).map(|v| v * c_w * area_scale)
+            }
+        }
+    }
+
+    /// Σ weight·Φ over the neighbours with the 2D kernel, per unit area (scene units).
+    fn surface_sum(&self, nb: &Neighbours, weight: impl Fn(u32) -> f32) -> [f32; 3] {
+        let r2 = nb.max_dist2();
+        if nb.len() < 2 || r2 <= 0.0 {
+            return [0.0; 3];
+        }
+        let photons = self.tree.photons();
+        let mut sum = [0.0f32; 3];
+        let scale = match self.settings.kernel {
+            Kernel::Box => (nb.len() - 1) as f32 / nb.len() as f32 / (PI * r2),
+            Kernel::Epanechnikov => 2.0 / (PI * r2),
+        };
+        for (d2, i) in nb.iter() {
+            let k = match self.settings.kernel {
+                Kernel::Box => 1.0,
+                Kernel::Epanechnikov => 1.0 - d2 / r2,
+            } * weight(i);
+            let f = photons[i as usize].flux();
+            for c in 0..3 {
+                sum[c] += k * f[c];
+            }
+        }
+        sum.map(|v| v * scale)
+    }
+
+    /// Σ Φ over the neighbours with the 3D kernel, per unit area per unit s (scene units).
+    fn volume_sum(&self, nb: &Neighbours) -> [f32; 3] {
+        let r2 = nb.max_dist2();
+        if nb.len() < 2 || r2 <= 0.0 {
+            return [0.0; 3];
+        }
+        let r3 = r2 * r2.sqrt();
+        let photons = self.tree.photons();
+        let mut sum = [0.0f32; 3];
+        let scale = match self.settings.kernel {
+            Kernel::Box => (nb.len() - 1) as f32 / nb.len() as f32 / (4.0 / 3.0 * PI * r3),
+            Kernel::Epanechnikov => 15.0 / (8.0 * PI * r3),
+        };
+        for (d2, i) in nb.iter() {
+            let k = match self.settings.kernel {
+                Kernel::Box => 1.0,
+                Kernel::Epanechnikov => 1.0 - d2 / r2,
+            };
+            let f = photons[i as usize].flux();
+            for c in 0..3 {
+                sum[c] += k * f[c];
+            }
+        }
+        sum.map(|v| v * scale)
+    }
+}
+
+/// Default time-axis weight w for `density`: equal relative resolution in
+/// space and in path length, w = (spread of s) / (scene diagonal), with the
+/// spread taken between the 5th and 95th percentiles of the photons' s so
+/// that a few very long paths do not dominate. Never below 1, so the
+/// temporal kernel is never wider than the spatial one (in c-scaled units).
+pub fn auto_time_scale(photons: &[Photon], bbox_min: Vec3, bbox_max: Vec3) -> f32 {
+    let diag = (bbox_max - bbox_min).length();
+    if photons.is_empty() || !(diag > 0.0) {
+        return 1.0;
+    }
+    let stride = (photons.len() / 20_000).max(1);
+    let mut s: Vec<f32> = photons.iter().step_by(stride).map(|p| p.s()).collect();
+    s.sort_by(f32::total_cmp);
+    let q = |f: f32| s[((s.len() - 1) as f32 * f) as usize];
+    ((q(0.95) - q(0.05)) / diag).max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::photons::sampling::Rng;
+
+    /// Photons spread uniformly over the unit square z = 0 with s uniform in
+    /// [0, S): a known steady irradiance and a known time density.
+    fn uniform_sheet(n: usize, s_max: f32, flux: f32) -> PhotonTree {
+        let mut rng = Rng::new(1, 1);
+        let photons = (0..n)
+            .map(|_| {
+                let p = Vec3::new(rng.next_f32(), rng.next_f32(), 0.0);
+                Photon::new(p, rng.next_f32() * s_max, [flux; 3], Vec3::Z, 0, 0)
+            })
+            .collect();
+        PhotonTree::build(photons)
+    }
+
+    fn settings(n: usize, kernel: Kernel) -> EstimatorSettings {
+        EstimatorSettings {
+            n,
+            max_radius: f32::INFINITY,
+            kernel,
+            time_scale: 1.0,
+            c: 1.0,
+            meters_per_unit: 1.0,
+        }
+    }
+
+    #[test]
+    fn steady_density_and_step_on_a_uniform_sheet() {
+        // 200k photons of 1e-5 W on 1 m²: E = 2 W/m²; s uniform on [0, 1): h = 2 W/m² per unit s.
+        let tree = uniform_sheet(200_000, 1.0, 1e-5);
+        let mut nb = Neighbours::with_capacity(400);
+        let x = Vec3::new(0.5, 0.5, 0.0);
+        for kernel in [Kernel::Box, Kernel::Epanechnikov] {
+            let est = Estimator::new(&tree, settings(400, kernel), PhotonFilter::default());
+            let e = est.irradiance(Quantity::Steady, x, Vec3::Z, 0.0, &mut nb)[0];
+            // Relative noise of a 400-neighbour estimate is about 1/√400 = 5 %.
+            assert!((e - 2.0).abs() < 0.2, "{kernel:?} steady {e}");
+            let h = est.irradiance(Quantity::Density, x, Vec3::Z, 0.5, &mut nb)[0];
+            assert!((h - 2.0).abs() < 0.2, "{kernel:?} density {h}");
+            let step = est.irradiance(Quantity::Step, x, Vec3::Z, 0.25, &mut nb)[0];
+            assert!((step - 0.5).abs() < 0.05, "{kernel:?} step {step}");
+            let pulse = est.irradiance(
+                Quantity::Pulse {
+                    width: 0.2,
+                    shape: PulseShape::Box,
+                },
+                x,
+                Vec3::Z,
+                0.5,
+                &mut nb,
+            )[0];
+            assert!((pulse - 0.4).abs() < 0.04, "{kernel:?} pulse {pulse}");
+            let g = est.irradiance(
+                Quantity::Pulse {
+                    width: 0.2,
+                    shape: PulseShape::Gaussian,
+                },
+                x,
+                Vec3::Z,
+                0.5,
+                &mut nb,
+            )[0];
+            assert!((g - 0.4).abs() < 0.04, "{kernel:?} gaussian pulse {g}");
+        }
+    }
+
+    #[test]
+    fn seed_estimate_is_density_times_implicit_pulse() {
+        // The seed's ΣΦ/(πr²) over the 4D ball ≈ h · (4/3) r / c.
+        let tree = uniform_sheet(200_000, 1.0, 1e-5);
+        let mut nb = Neighbours::with_capacity(200);
+        let est = Estimator::new(&tree, settings(200, Kernel::Box), PhotonFilter::default());
+        let x = Vec3::new(0.5, 0.5, 0.0);
+        let seed = est.irradiance(Quantity::Seed, x, Vec3::Z, 0.5, &mut nb)[0];
+        let r = nb.max_dist2().sqrt();
+        let implied = 2.0 * 4.0 / 3.0 * r;
+        assert!(
+            (seed - implied).abs() < 0.15 * implied,
+            "seed {seed} vs h·4r/3c {implied}"
+        );
+    }
+
+    #[test]
+    fn normal_test_and_filters_exclude_photons() {
+        let tree = uniform_sheet(20_000, 1.0, 1e-4);
+        let mut nb = Neighbours::with_capacity(50);
+        let est = Estimator::new(&tree, settings(50, Kernel::Box), PhotonFilter::default());
+        let x = Vec3::new(0.5, 0.5, 0.0);
+        assert_eq!(
+            est.irradiance(Quantity::Steady, x, -Vec3::Z, 0.0, &mut nb),
+            [0.0; 3]
+        );
+        let only_other_source = PhotonFilter {
+            sources: Some(vec![false, true]),
+            bounces: None,
+        };
+        let est = Estimator::new(&tree, settings(50, Kernel::Box), only_other_source);
+        assert_eq!(
+            est.irradiance(Quantity::Steady, x, Vec3::Z, 0.0, &mut nb),
+            [0.0; 3]
+        );
+    }
+
+    #[test]
+    fn auto_time_scale_follows_spread_over_diagonal() {
+        let photons: Vec<Photon> = (0..1000)
+            .map(|i| Photon::new(Vec3::ZERO, i as f32 * 10.0, [1.0; 3], Vec3::Z, 0, 0))
+            .collect();
+        // s spread 5th..95th percentile ≈ 9000, diagonal 1000 → w ≈ 9.
+        let w = auto_time_scale(&photons, Vec3::ZERO, Vec3::new(1000.0, 0.0, 0.0));
+        assert!((w - 9.0).abs() < 0.2, "{w}");
+        assert_eq!(
+            auto_time_scale(&photons[..1], Vec3::ZERO, Vec3::splat(1e6)),
+            1.0
+        );
+    }
+}

@@ -1,0 +1,306 @@
+//! Transient frames: eye rays from a camera (or points) meet the photon map.
+//!
+//! An eye path follows specular surfaces (mirror, glass, dielectric and the
+//! specular lobes of plastic and metal) to diffuse hits, up to `max_depth`,
+//! accumulating its own optical path length s_eye. At each diffuse hit the
+//! pixel gains weight·ρ/π·estimate. The surface is evaluated at
+//!
+//! * `Clock::World`: time t, as in the seed (everything "at once");
+//! * `Clock::Camera`: time t − s_eye/c, what a time-resolved camera at the
+//!   eye records at t (delays through mirrors and glass included).
+//!
+//! Light sources seen directly are part of the response: in `steady`, `step`
+//! and `pulse` they show their radiance once they are on, and in `density`
+//! they are a pulse at their emission time, drawn as L spread over the
+//! estimate's own time window so that it integrates to L over time.
+//!
+//! Rows are rendered in parallel (rayon); every pixel has its own random
+//! stream, so the image does not depend on the thread count.
+
+use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::materials::{fresnel, glass_rt, mean, reflect, refract, Response};
+use crate::photons::sampling::Rng;
+use crate::pmap::estimate::{Estimator, Quantity};
+use crate::pmap::kdtree::Neighbours;
+use crate::pmap::photon::Photon;
+use crate::render::camera::Camera;
+use crate::scene::{Material, Rgb, Scene};
+use glam::Vec3;
+use rayon::prelude::*;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Clock {
+    World,
+    Camera,
+}
+
+impl Clock {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Clock::World => "world",
+            Clock::Camera => "camera",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct FrameSettings {
+    pub quantity: Quantity,
+    pub clock: Clock,
+    /// Time in seconds (ignored by `steady`).
+    pub time: f64,
+    /// Jittered eye rays per pixel (1 = through the pixel centre).
+    pub spp: u32,
+    /// Maximum number of specular bounces along an eye path.
+    pub max_depth: u32,
+    pub seed: u64,
+}
+
+impl Default for FrameSettings {
+    fn default() -> Self {
+        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0 }
+    }
+}
+
+/// A diffuse point reached by an eye path: where to evaluate the photon map.
+#[derive(Clone, Copy, Debug)]
+pub struct EyeVertex {
+    pub p: Vec3,
+    /// Normal on the side the eye path arrives from.
+    pub n: Vec3,
+    /// Path throughput times ρ/π (reflection) at this vertex.
+    pub weight_r: Rgb,
+    /// Path throughput times τ/π (diffuse transmission, light from behind).
+    pub weight_t: Rgb,
+    /// Optical path length of the eye path up to here, scene units.
+    pub s_eye: f32,
+}
+
+/// An emitter seen along an eye path.
+#[derive(Clone, Copy, Debug)]
+pub struct EyeEmission {
+    pub radiance: Rgb,
+    pub s_eye: f32,
+}
+
+/// Everything an eye path needs that does not change between pixels.
+pub struct RenderContext<'a, S: AsRef<[Photon]>> {
+    pub scene: &'a Scene,
+    pub responses: &'a [Response],
+    pub accel: &'a dyn Intersector,
+    pub estimator: Estimator<'a, S>,
+}
+
+/// Vertices along one eye path; reused to avoid allocating per pixel.
+#[derive(Default)]
+pub struct EyePath {
+    pub vertices: Vec<EyeVertex>,
+    pub emissions: Vec<EyeEmission>,
+}
+
+impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
+    /// Follows an eye ray through specular surfaces, recording the diffuse
+    /// vertices and emitters it meets. Thin-glass and dielectric interfaces
+    /// split the path; the branch is chosen at random (weights adjusted), so
+    /// the cost stays linear in `max_depth`.
+    pub fn trace_eye(&self, mut ray: Ray, mut tmax: f32, max_depth: u32, rng: &mut Rng, path: &mut EyePath) {
+        path.vertices.clear();
+        path.emissions.clear();
+        let mut weight = [1.0f32; 3];
+        let mut s = 0.0f32;
+        let mut medium = 1.0f32;
+        let mut depth = 0;
+        let mut passes = 0;
+        while depth <= max_depth && passes < 64 {
+            let Some(hit) = self.accel.intersect(&ray, tmax) else { return };
+            tmax = f32::INFINITY;
+            s += medium * hit.t * ray.d.length();
+            let front = hit.front(&ray);
+            let n = if front { hit.n } else { -hit.n };
+            match self.responses[hit.surface as usize] {
+                Response::Transparent => {
+                    passes += 1;
+                    ray.o = offset_origin(hit.p, n, ray.d);
+                    continue;
+                }
+                Response::Black => {
+                    let surface = &self.scene.surfaces[hit.surface as usize];
+                    if front {
+                        if let Some(Material::Light { color } | Material::Glow { color, .. } | Material::Spotlight { color, .. }) =
+                            surface.material.map(|m| self.scene.material(m))
+                        {
+                            let spot_ok = match self.scene.material(surface.material.unwrap_or(0)) {
+                                Material::Spotlight { angle, dir, .. } => {
+                                    (-ray.d.normalize()).dot(dir.normalize_or_zero()) >= (angle.to_radians() * 0.5).cos()
+                                }
+                                _ => true,
+                            };
+                            if spot_ok {
+                                path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * color[c]), s_eye: s });
+                            }
+                        }
+                    }
+                    return;
+                }
+                Response::Lobes(l) => {
+                    let inv_pi = std::f32::consts::FRAC_1_PI;
+                    if mean(l.diffuse_r) > 0.0 || mean(l.diffuse_t) > 0.0 {
+                        path.vertices.push(EyeVertex {
+                            p: hit.p,
+                            n,
+                            weight_r: [0, 1, 2].map(|c| weight[c] * l.diffuse_r[c] * inv_pi),
+                            weight_t: [0, 1, 2].map(|c| weight[c] * l.diffuse_t[c] * inv_pi),
+                            s_eye: s,
+                        });
+                    }
+                    let (pr, pt) = (mean(l.spec_r), mean(l.spec_t));
+                    if pr + pt <= 0.0 {
+                        return;
+                    }
+                    // Follow one specular lobe, picked by its albedo.
+                    let (d, w) = if rng.next_f32() * (pr + pt) < pr {
+                        let d = if l.rough > 0.0 {
+                            crate::materials::sample_lobes(
+                                &crate::materials::Lobes { spec_r: l.spec_r, rough: l.rough, ..Default::default() },
+                                ray.d.normalize(),
+                                n,
+                                [0.0, rng.next_f32(), rng.next_f32()],
+                            )
+                            .map(|sc| sc.dir)
+                        } else {
+                            Some(reflect(ray.d, n))
+                        };
+                        let Some(d) = d else { return };
+                        (d, l.spec_r.map(|v| v * (pr + pt) / pr))
+                    } else {
+                        (ray.d, l.spec_t.map(|v| v * (pr + pt) / pt))
+                    };
+                    weight = [0, 1, 2].map(|c| weight[c] * w[c]);
+                    ray = Ray::new(offset_origin(hit.p, n, d), d);
+                }
+                Response::Glass { tn, n: eta } => {
+                    let (r, t) = glass_rt(-ray.d.normalize().dot(n), tn, eta);
+                    let (pr, pt) = (mean(r), mean(t));
+                    if pr + pt <= 0.0 {
+                        return;
+                    }
+                    let (d, w) = if rng.next_f32() * (pr + pt) < pr {
+                        (reflect(ray.d, n), r.map(|v| v * (pr + pt) / pr))
+                    } else {
+                        (ray.d, t.map(|v| v * (pr + pt) / pt))
+                    };
+                    weight = [0, 1, 2].map(|c| weight[c] * w[c]);
+                    ray = Ray::new(offset_origin(hit.p, n, d), d);
+                }
+                Response::Dielectric { color, n: eta } => {
+                    if !front {
+                        let len = hit.t * ray.d.length();
+                        weight = [0, 1, 2].map(|c| weight[c] * color[c].max(0.0).powf(len));
+                    }
+                    let (n1, n2) = if front { (1.0, eta) } else { (eta, 1.0) };
+                    let d0 = ray.d.normalize();
+                    let f = fresnel(-d0.dot(n), n1, n2);
+                    let d = match refract(d0, n, n1 / n2) {
+                        Some(t) if rng.next_f32() >= f => {
+                            medium = n2;
+                            t
+                        }
+                        _ => reflect(d0, n),
+                    };
+                    ray = Ray::new(offset_origin(hit.p, n, d), d);
+                }
+            }
+            depth += 1;
+        }
+    }
+
+    /// The picture value along one eye path, in the quantity's radiance unit.
+    pub fn shade(&self, path: &EyePath, settings: &FrameSettings, scratch: &mut Neighbours) -> Rgb {
+        let c = self.estimator.settings.c;
+        let mut out = [0.0f32; 3];
+        let eval_time = |s_eye: f32| match settings.clock {
+            Clock::World => settings.time,
+            Clock::Camera => settings.time - s_eye as f64 / c,
+        };
+        for v in &path.vertices {
+            let t = eval_time(v.s_eye);
+            if settings.quantity.needs_time() && t < 0.0 && settings.quantity != Quantity::Density {
+                continue; // nothing has arrived yet
+            }
+            if mean(v.weight_r) > 0.0 {
+                let e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
+                for k in 0..3 {
+                    out[k] += v.weight_r[k] * e[k];
+                }
+            }
+            if mean(v.weight_t) > 0.0 {
+                let e = self.estimator.irradiance(settings.quantity, v.p, -v.n, t, scratch);
+                for k in 0..3 {
+                    out[k] += v.weight_t[k] * e[k];
+                }
+            }
+        }
+        for em in &path.emissions {
+            let t = eval_time(em.s_eye);
+            let f = match settings.quantity {
+                Quantity::Steady => 1.0,
+                Quantity::Step | Quantity::Seed => (t >= 0.0) as u8 as f32,
+                Quantity::Pulse { width, .. } => (t >= 0.0 && t <= width) as u8 as f32,
+                // A pulse at t = 0, spread over the estimator's time window.
+                Quantity::Density => {
+                    let half = self.density_half_window();
+                    if t.abs() <= half {
+                        (1.0 / (2.0 * half)) as f32
+                    } else {
+                        0.0
+                    }
+                }
+            };
+            for k in 0..3 {
+                out[k] += em.radiance[k] * f;
+            }
+        }
+        out
+    }
+
+    /// Half-width in seconds of the temporal window used to draw emitters in
+    /// `density` frames: the bound on the search radius in path length, or
+    /// 10 ps when the radius is unbounded.
+    fn density_half_window(&self) -> f64 {
+        let st = &self.estimator.settings;
+        if st.max_radius.is_finite() {
+            st.max_radius as f64 / (st.time_scale as f64 * st.c)
+        } else {
+            1e-11
+        }
+    }
+
+    /// Renders one frame, row 0 at the top, in the quantity's radiance unit.
+    pub fn render(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
+        let mut pixels = vec![[0.0f32; 3]; (width * height) as usize];
+        let spp = settings.spp.max(1);
+        pixels.par_chunks_mut(width as usize).enumerate().for_each_init(
+            || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n)),
+            |(path, scratch), (y, row)| {
+                for (x, px) in row.iter_mut().enumerate() {
+                    let mut rng = Rng::new(settings.seed, (y as u64) * width as u64 + x as u64);
+                    let mut sum = [0.0f32; 3];
+                    for _ in 0..spp {
+                        let (jx, jy) = if spp == 1 { (0.5, 0.5) } else { (rng.next_f32() as f64, rng.next_f32() as f64) };
+                        let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
+                        self.trace_eye(ray, tmax, settings.max_depth, &mut rng, path);
+                        let v = self.shade(path, settings, scratch);
+                        for k in 0..3 {
+                            sum[k] += v[k];
+                        }
+                    }
+                    *px = sum.map(|v| v / spp as f32);
+                }
+                if let Some(bar) = progress {
+                    bar.inc(1);
+                }
+            },
+        );
+        pixels
+    }
+}
