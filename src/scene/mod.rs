@@ -3,6 +3,7 @@
 
 pub mod error;
 pub mod genbox;
+pub mod lexer;
 pub mod model;
 pub mod parser;
 pub mod sky;

@@ -1,1 +1,1296 @@
-//! (being written)
+//! Radiance scene reader (`.rad` files) into the [`Scene`] model.
+//!
+//! Grammar (Radiance reference manual, `readobj.c`): each primitive is
+//! `modifier type identifier`, then string, integer and real argument lists,
+//! each led by its count; `# comments` and `!commands` may appear between
+//! primitives. Later definitions of a name replace earlier ones for what
+//! follows; `mod alias new old` gives a modifier another name (`void` or
+//! `inherit` as its modifier; anything else would mean a pattern on the
+//! material). Surfaces need a material (or `void`: no material).
+//!
+//! Supported: the surfaces polygon, sphere, bubble, ring, cylinder, tube,
+//! cone, cup and source; the materials plastic, metal, trans, mirror, glass,
+//! dielectric, light, glow, spotlight, illum and antimatter. Other Radiance
+//! types are refused with `primitive type 'T' is not supported yet`; to
+//! support one, give it a kind in [`classify`] and its argument rules.
+//! Argument values are checked as Radiance does (zero radii are errors, a
+//! negative sphere/cylinder radius or negative cone radii turn the surface
+//! inside out, a cone with equal radii is a cylinder).
+//!
+//! Commands: `!xform` (see [`super::xform`]), `!genbox`, `!gensky` and
+//! `!gendaylit` run natively and their output is read in place; includes are
+//! relative to the directory of the including file (the current directory
+//! for [`parse_str`]). Any other command is refused unless
+//! [`LoadOptions::allow_shell`] is set, in which case it runs with `sh -c` in
+//! that directory and its standard output is read.
+//!
+//! Argument counts are never trusted for allocation: lists grow as tokens
+//! are read, and a count above [`MAX_ARGS`] is an error.
+
+use super::error::SceneError;
+use super::lexer::{split_command, Item, Lexer, Tok};
+use super::model::{Location, Material, MaterialId, NamedMaterial, Rgb, Scene, Shape, Surface};
+use super::xform::{self, RunError, SurfKind, XformCtx};
+use super::{genbox, sky};
+use glam::Vec3;
+use std::collections::{HashMap, HashSet};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// Run `!commands` other than the native ones with `sh -c`.
+    pub allow_shell: bool,
+}
+
+/// Largest argument count accepted in one list.
+pub const MAX_ARGS: usize = 1 << 24;
+/// Deepest nesting of includes and command output.
+const MAX_DEPTH: usize = 32;
+/// Radiance's tolerance for zero radii (`FTINY`).
+const FTINY: f64 = 1e-6;
+
+/// Reads scene files in order into one scene (names carry over between files).
+pub fn load_files<P: AsRef<Path>>(paths: &[P], opts: &LoadOptions) -> Result<Scene, SceneError> {
+    let mut ld = Loader::new(opts);
+    for p in paths {
+        let path = p.as_ref();
+        let name = path.display().to_string();
+        let text = match read_text(path) {
+            Ok(t) => t,
+            Err(ReadError::Io(source)) => return Err(SceneError::Open { file: name, source }),
+            Err(ReadError::Utf8 { line, byte }) => {
+                return Err(SceneError::at(&name, line, utf8_msg(byte)))
+            }
+        };
+        let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        ld.read_file(path, canon, &text, &XformCtx::identity())?;
+    }
+    Ok(ld.scene)
+}
+
+/// Parses scene text; `name` is used as the file name in errors and
+/// locations, and includes are resolved relative to the current directory.
+pub fn parse_str(text: &str, name: &str, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    let mut ld = Loader::new(opts);
+    let src = Source {
+        name: name.to_string(),
+        file: Arc::new(PathBuf::from(name)),
+        fixed_line: None,
+        dir: PathBuf::new(),
+    };
+    ld.parse(text, &src, &XformCtx::identity())?;
+    Ok(ld.scene)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MatKind {
+    Plastic,
+    Metal,
+    Trans,
+    Mirror,
+    Glass,
+    Dielectric,
+    Light,
+    Glow,
+    Spotlight,
+    Illum,
+    Antimatter,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Surface(SurfKind),
+    Material(MatKind),
+}
+
+enum TypeClass {
+    Prim(Kind),
+    Alias,
+    Unsupported,
+    Unknown,
+}
+
+/// Radiance types (otypes.h) that are recognised but not handled yet.
+const UNSUPPORTED: &[&str] = &[
+    "texfunc",
+    "texdata",
+    "instance",
+    "mesh",
+    "plastic2",
+    "metal2",
+    "trans2",
+    "ashik2",
+    "interface",
+    "plasfunc",
+    "metfunc",
+    "transfunc",
+    "BRTDfunc",
+    "BSDF",
+    "aBSDF",
+    "plasdata",
+    "metdata",
+    "transdata",
+    "brightfunc",
+    "brightdata",
+    "brighttext",
+    "colorfunc",
+    "colordata",
+    "colortext",
+    "colorpict",
+    "mixfunc",
+    "mixdata",
+    "mixtext",
+    "mixpict",
+    "mist",
+    "prism1",
+    "prism2",
+    "spectrum",
+    "specfile",
+    "specfunc",
+];
+
+fn classify(ty: &str) -> TypeClass {
+    use MatKind as M;
+    use SurfKind as S;
+    let k = match ty {
+        "polygon" => Kind::Surface(S::Polygon),
+        "sphere" => Kind::Surface(S::Sphere),
+        "bubble" => Kind::Surface(S::Bubble),
+        "ring" => Kind::Surface(S::Ring),
+        "cylinder" => Kind::Surface(S::Cylinder),
+        "tube" => Kind::Surface(S::Tube),
+        "cone" => Kind::Surface(S::Cone),
+        "cup" => Kind::Surface(S::Cup),
+        "source" => Kind::Surface(S::Source),
+        "plastic" => Kind::Material(M::Plastic),
+        "metal" => Kind::Material(M::Metal),
+        "trans" => Kind::Material(M::Trans),
+        "mirror" => Kind::Material(M::Mirror),
+        "glass" => Kind::Material(M::Glass),
+        "dielectric" => Kind::Material(M::Dielectric),
+        "light" => Kind::Material(M::Light),
+        "glow" => Kind::Material(M::Glow),
+        "spotlight" => Kind::Material(M::Spotlight),
+        "illum" => Kind::Material(M::Illum),
+        "antimatter" => Kind::Material(M::Antimatter),
+        "alias" => return TypeClass::Alias,
+        t if UNSUPPORTED.contains(&t) => return TypeClass::Unsupported,
+        _ => return TypeClass::Unknown,
+    };
+    TypeClass::Prim(k)
+}
+
+/// What is wrong with `n` string arguments for `kind`, if anything.
+fn string_count_error(kind: Kind, n: usize) -> Option<String> {
+    match kind {
+        Kind::Material(MatKind::Mirror | MatKind::Illum) if n > 1 => Some(format!(
+            "takes at most 1 string argument (the alternate material), found {n}"
+        )),
+        Kind::Material(MatKind::Mirror | MatKind::Illum) => None,
+        Kind::Material(MatKind::Antimatter) if n == 0 => {
+            Some("needs at least 1 string argument (the modifiers it cancels), found 0".into())
+        }
+        Kind::Material(MatKind::Antimatter) => None,
+        _ if n > 0 => Some(format!("takes no string arguments, found {n}")),
+        _ => None,
+    }
+}
+
+/// What is wrong with `n` real arguments for `kind`, if anything.
+fn real_count_error(kind: Kind, n: usize) -> Option<String> {
+    use MatKind as M;
+    use SurfKind as S;
+    let (want, meaning) = match kind {
+        Kind::Surface(S::Polygon) if n >= 9 && n % 3 == 0 => return None,
+        Kind::Surface(S::Polygon) => {
+            return Some(format!(
+                "needs a multiple of 3 reals (at least 9), found {n}"
+            ))
+        }
+        Kind::Material(M::Glass) if n == 3 || n == 4 => return None,
+        Kind::Material(M::Glass) => {
+            return Some(format!(
+                "needs 3 or 4 reals (red green blue [index]), found {n}"
+            ))
+        }
+        Kind::Surface(S::Sphere | S::Bubble) => (4, "x y z radius"),
+        Kind::Surface(S::Ring) => (8, "center, normal, inner and outer radius"),
+        Kind::Surface(S::Cylinder | S::Tube) => (7, "two end points and the radius"),
+        Kind::Surface(S::Cone | S::Cup) => (8, "two end points and their radii"),
+        Kind::Surface(S::Source) => (4, "direction x y z and angle"),
+        Kind::Material(M::Plastic | M::Metal) => (5, "red green blue spec rough"),
+        Kind::Material(M::Trans) => (7, "red green blue spec rough trans tspec"),
+        Kind::Material(M::Mirror | M::Light | M::Illum) => (3, "red green blue"),
+        Kind::Material(M::Dielectric) => (5, "red green blue index hartmann"),
+        Kind::Material(M::Glow) => (4, "red green blue maxrad"),
+        Kind::Material(M::Spotlight) => (7, "red green blue angle xdir ydir zdir"),
+        Kind::Material(M::Antimatter) => (0, "none"),
+    };
+    (n != want).then(|| format!("needs {want} reals ({meaning}), found {n}"))
+}
+
+/// Text for messages: long tokens (binary junk) are cut short.
+fn clip(s: &str) -> String {
+    const MAX: usize = 60;
+    match s.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{}...", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+/// `type 'identifier'`, for messages.
+struct Desc<'a> {
+    ty: &'a str,
+    id: &'a str,
+}
+
+impl fmt::Display for Desc<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} '{}'", self.ty, clip(self.id))
+    }
+}
+
+/// The parts of a primitive that building it needs.
+struct Prim<'t> {
+    m: Tok<'t>,
+    id: Tok<'t>,
+    ty: &'t str,
+    strings: Vec<Tok<'t>>,
+}
+
+impl Prim<'_> {
+    fn desc(&self) -> Desc<'_> {
+        Desc {
+            ty: self.ty,
+            id: self.id.text,
+        }
+    }
+}
+
+/// Text being parsed: a file, or the output of a command.
+struct Source {
+    /// Name used in error positions.
+    name: String,
+    /// File recorded in primitive locations.
+    file: Arc<PathBuf>,
+    /// For command output: every primitive is located at the command's line.
+    fixed_line: Option<usize>,
+    /// Base for relative includes.
+    dir: PathBuf,
+}
+
+impl Source {
+    fn err(&self, line: usize, msg: impl Into<String>) -> SceneError {
+        SceneError::at(&self.name, line, msg)
+    }
+
+    fn loc(&self, line: usize) -> Location {
+        Location {
+            file: self.file.clone(),
+            line: self.fixed_line.unwrap_or(line),
+        }
+    }
+}
+
+enum ReadError {
+    Io(std::io::Error),
+    Utf8 { line: usize, byte: u8 },
+}
+
+fn utf8_msg(byte: u8) -> String {
+    format!("invalid UTF-8 (byte 0x{byte:02x}): not a Radiance scene text (is this a binary file?)")
+}
+
+fn utf8_error(e: &std::string::FromUtf8Error) -> (usize, u8) {
+    let b = e.as_bytes();
+    let off = e.utf8_error().valid_up_to();
+    (
+        1 + b[..off].iter().filter(|&&c| c == b'\n').count(),
+        b.get(off).copied().unwrap_or(0),
+    )
+}
+
+fn read_text(path: &Path) -> Result<String, ReadError> {
+    // Refuse devices and pipes (e.g. /dev/zero) rather than read forever.
+    if !std::fs::metadata(path).map_err(ReadError::Io)?.is_file() {
+        return Err(ReadError::Io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(ReadError::Io)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let (line, byte) = utf8_error(&e);
+        ReadError::Utf8 { line, byte }
+    })
+}
+
+fn next<'t>(
+    lx: &mut Lexer<'t>,
+    src: &Source,
+    expected: impl FnOnce() -> String,
+) -> Result<Tok<'t>, SceneError> {
+    match lx.word() {
+        Ok(Some(t)) => Ok(t),
+        Ok(None) => Err(src.err(
+            lx.last_line(),
+            format!("unexpected end of file: expected {}", expected()),
+        )),
+        Err(e) => Err(src.err(e.line, e.msg)),
+    }
+}
+
+fn hint(t: &Tok) -> &'static str {
+    if !t.quoted && (t.text.starts_with('#') || t.text.starts_with('!')) {
+        " (comments and commands cannot appear inside a primitive)"
+    } else {
+        ""
+    }
+}
+
+fn count(
+    lx: &mut Lexer<'_>,
+    src: &Source,
+    what: &str,
+    d: &Desc,
+) -> Result<(usize, usize), SceneError> {
+    let t = next(lx, src, || {
+        format!("the number of {what} arguments for {d}")
+    })?;
+    let digits = t.text.strip_prefix('+').unwrap_or(t.text);
+    if !t.quoted && !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+        return match digits.parse::<usize>() {
+            Ok(n) if n <= MAX_ARGS => Ok((n, t.line)),
+            _ => Err(src.err(
+                t.line,
+                format!(
+                    "absurd number of {what} arguments for {d}: {} (at most {MAX_ARGS})",
+                    clip(t.text)
+                ),
+            )),
+        };
+    }
+    Err(src.err(
+        t.line,
+        format!(
+            "expected the number of {what} arguments for {d}, found '{}'{}",
+            clip(t.text),
+            hint(&t)
+        ),
+    ))
+}
+
+fn real(t: &Tok, src: &Source, d: &Desc, i: usize) -> Result<f64, SceneError> {
+    match t.text.parse::<f64>() {
+        Ok(v) if !t.quoted && v.is_finite() && v.abs() <= f32::MAX as f64 => Ok(v),
+        Ok(_) if !t.quoted => Err(src.err(
+            t.line,
+            format!(
+                "real argument {i} of {d} is not a finite single-precision number: '{}'",
+                clip(t.text)
+            ),
+        )),
+        _ => Err(src.err(
+            t.line,
+            format!(
+                "expected a real number for argument {i} of {d}, found '{}'{}",
+                clip(t.text),
+                hint(t)
+            ),
+        )),
+    }
+}
+
+fn v3(r: &[f64]) -> Vec3 {
+    Vec3::new(r[0] as f32, r[1] as f32, r[2] as f32)
+}
+
+fn rgb(r: &[f64]) -> Rgb {
+    [r[0] as f32, r[1] as f32, r[2] as f32]
+}
+
+fn sub(a: &[f64], b: &[f64]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// Unit vector, or `None` for a zero vector.
+fn unit(v: [f64; 3]) -> Option<Vec3> {
+    let l = norm(v);
+    (l > 0.0).then(|| v3(&[v[0] / l, v[1] / l, v[2] / l]))
+}
+
+/// Builds and checks a surface from its (transformed) reals, with Radiance's
+/// rules (face.c, sphere.c, cone.c). Errors name the offending argument index.
+fn shape(k: SurfKind, r: &[f64]) -> Result<Shape, (usize, String)> {
+    use SurfKind::*;
+    Ok(match k {
+        Polygon => {
+            let mut n = r.len() / 3;
+            // A closing vertex that repeats the first is dropped, as Radiance does.
+            if n > 3 && norm(sub(&r[..3], &r[3 * n - 3..])) <= FTINY {
+                n -= 1;
+            }
+            Shape::Polygon {
+                vertices: r[..3 * n].chunks_exact(3).map(v3).collect(),
+            }
+        }
+        Sphere | Bubble => {
+            let (mut radius, mut inward) = (r[3], k == Bubble);
+            if radius < -FTINY {
+                radius = -radius;
+                inward = !inward;
+            } else if radius <= FTINY {
+                return Err((3, format!("has zero radius ({radius})")));
+            }
+            Shape::Sphere {
+                center: v3(r),
+                radius: radius as f32,
+                inward,
+            }
+        }
+        Cylinder | Tube => {
+            let (mut radius, mut inward) = (r[6], k == Tube);
+            if radius < -FTINY {
+                radius = -radius;
+                inward = !inward;
+            } else if radius <= FTINY {
+                return Err((6, format!("has zero radius ({radius})")));
+            }
+            if norm(sub(&r[3..6], &r[..3])) == 0.0 {
+                return Err((0, "has zero length (both end points are the same)".into()));
+            }
+            Shape::Cylinder {
+                p0: v3(r),
+                p1: v3(&r[3..]),
+                radius: radius as f32,
+                inward,
+            }
+        }
+        Cone | Cup | Ring => {
+            let sgn = |x: f64| {
+                if x < -FTINY {
+                    -1.0
+                } else if x > FTINY {
+                    1.0
+                } else {
+                    0.0
+                }
+            };
+            let (s0, s1) = (sgn(r[6]), sgn(r[7]));
+            if s0 + s1 == 0.0 {
+                return Err((
+                    6,
+                    format!(
+                        "has illegal radii {} and {}: not both may be zero, nor of opposite sign",
+                        r[6], r[7]
+                    ),
+                ));
+            }
+            let negative = s0 < 0.0 || s1 < 0.0;
+            if negative && k == Ring {
+                return Err((6, format!("has negative radii {} and {}", r[6], r[7])));
+            }
+            let (r0, r1) = (r[6] * s0, r[7] * s1);
+            if k == Ring {
+                if (r1 - r0).abs() <= FTINY {
+                    return Err((6, format!("has equal inner and outer radii ({r0})")));
+                }
+                let normal =
+                    unit([r[3], r[4], r[5]]).ok_or((3, "has a zero normal".to_string()))?;
+                Shape::Ring {
+                    center: v3(r),
+                    normal,
+                    r0: r0.min(r1) as f32,
+                    r1: r0.max(r1) as f32,
+                }
+            } else {
+                if norm(sub(&r[3..6], &r[..3])) == 0.0 {
+                    return Err((0, "has zero length (both end points are the same)".into()));
+                }
+                let inward = (k == Cup) ^ negative;
+                let (p0, p1) = (v3(r), v3(&r[3..]));
+                if (r1 - r0).abs() <= FTINY {
+                    Shape::Cylinder {
+                        p0,
+                        p1,
+                        radius: r0 as f32,
+                        inward,
+                    }
+                } else {
+                    Shape::Cone {
+                        p0,
+                        p1,
+                        r0: r0 as f32,
+                        r1: r1 as f32,
+                        inward,
+                    }
+                }
+            }
+        }
+        Source => {
+            let dir = unit([r[0], r[1], r[2]]).ok_or((0, "has a zero direction".to_string()))?;
+            Shape::Source {
+                dir,
+                angle: r[3] as f32,
+            }
+        }
+    })
+}
+
+struct Loader<'o> {
+    opts: &'o LoadOptions,
+    scene: Scene,
+    /// The modifier namespace: materials and aliases, latest definition wins.
+    mods: HashMap<String, MaterialId>,
+    /// Files being read (canonical path, display name), for cycle detection.
+    open: Vec<(PathBuf, String)>,
+    seen: HashSet<PathBuf>,
+    depth: usize,
+    /// Reused buffers for real arguments and their lines.
+    reals: Vec<f64>,
+    lines: Vec<usize>,
+}
+
+impl<'o> Loader<'o> {
+    fn new(opts: &'o LoadOptions) -> Self {
+        Loader {
+            opts,
+            scene: Scene::default(),
+            mods: HashMap::new(),
+            open: Vec::new(),
+            seen: HashSet::new(),
+            depth: 0,
+            reals: Vec::new(),
+            lines: Vec::new(),
+        }
+    }
+
+    fn read_file(
+        &mut self,
+        path: &Path,
+        canon: PathBuf,
+        text: &str,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        if self.seen.insert(canon.clone()) {
+            self.scene.files.push(path.to_path_buf());
+        }
+        let src = Source {
+            name: path.display().to_string(),
+            file: Arc::new(path.to_path_buf()),
+            fixed_line: None,
+            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        };
+        self.open.push((canon, src.name.clone()));
+        self.depth += 1;
+        let r = self.parse(text, &src, ctx);
+        self.depth -= 1;
+        self.open.pop();
+        r
+    }
+
+    fn parse(&mut self, text: &str, src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        let mut lx = Lexer::new(text);
+        loop {
+            match lx.next_item().map_err(|e| src.err(e.line, e.msg))? {
+                None => return Ok(()),
+                Some(Item::Command { text, line }) => self.command(text, line, src, ctx)?,
+                Some(Item::Primitive) => self.primitive(&mut lx, src, ctx)?,
+            }
+        }
+    }
+
+    fn primitive(
+        &mut self,
+        lx: &mut Lexer<'_>,
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        let m = next(lx, src, || "a modifier".into())?;
+        let ty = next(lx, src, || {
+            format!("a primitive type after modifier '{}'", clip(m.text))
+        })?;
+        let class = classify(ty.text);
+        match class {
+            TypeClass::Unsupported => {
+                return Err(src.err(
+                    ty.line,
+                    format!("primitive type '{}' is not supported yet", ty.text),
+                ));
+            }
+            TypeClass::Unknown => {
+                return Err(src.err(
+                    ty.line,
+                    format!("unknown primitive type '{}'", clip(ty.text)),
+                ))
+            }
+            TypeClass::Prim(_) | TypeClass::Alias => {}
+        }
+        let id = next(lx, src, || {
+            format!("an identifier after '{} {}'", clip(m.text), ty.text)
+        })?;
+        let kind = match class {
+            TypeClass::Prim(k) => k,
+            _ => {
+                let old = next(lx, src, || {
+                    format!("the modifier that alias '{}' stands for", clip(id.text))
+                })?;
+                return self.alias(m, id, old, src);
+            }
+        };
+        let d = Desc {
+            ty: ty.text,
+            id: id.text,
+        };
+        let (ns, ns_line) = count(lx, src, "string", &d)?;
+        let mut strings = Vec::new();
+        for i in 0..ns {
+            strings.push(next(lx, src, || {
+                format!("{ns} strings for {d}, found {i}")
+            })?);
+        }
+        let (ni, ni_line) = count(lx, src, "integer", &d)?;
+        if ni != 0 {
+            return Err(src.err(
+                ni_line,
+                format!("{d} takes no integer arguments (no Radiance primitive does), found {ni}"),
+            ));
+        }
+        let (nr, nr_line) = count(lx, src, "real", &d)?;
+        self.reals.clear();
+        self.lines.clear();
+        for i in 0..nr {
+            let t = next(lx, src, || format!("{nr} reals for {d}, found {i}"))?;
+            self.reals.push(real(&t, src, &d, i + 1)?);
+            self.lines.push(t.line);
+        }
+        if let Some(msg) = string_count_error(kind, ns) {
+            return Err(src.err(ns_line, format!("{d} {msg}")));
+        }
+        if let Some(msg) = real_count_error(kind, nr) {
+            return Err(src.err(nr_line, format!("{d} {msg}")));
+        }
+        let p = Prim {
+            m,
+            id,
+            ty: ty.text,
+            strings,
+        };
+        let mut reals = std::mem::take(&mut self.reals);
+        let r = match kind {
+            Kind::Surface(k) => self.surface(k, &p, &mut reals, src, ctx),
+            Kind::Material(k) => self.material(k, &p, &mut reals, src, ctx),
+        };
+        self.reals = reals;
+        r
+    }
+
+    /// Error if transformed values no longer fit the f32 model.
+    fn check_range(&self, r: &[f64], p: &Prim, src: &Source) -> Result<(), SceneError> {
+        if r.iter().all(|x| (*x as f32).is_finite()) {
+            Ok(())
+        } else {
+            Err(src.err(
+                p.m.line,
+                format!(
+                    "{} has arguments outside the single-precision range after its transform",
+                    p.desc()
+                ),
+            ))
+        }
+    }
+
+    fn lookup(&self, t: &Tok, src: &Source) -> Result<MaterialId, SceneError> {
+        self.mods
+            .get(t.text)
+            .copied()
+            .ok_or_else(|| src.err(t.line, format!("undefined modifier '{}'", clip(t.text))))
+    }
+
+    fn surface(
+        &mut self,
+        k: SurfKind,
+        p: &Prim,
+        r: &mut [f64],
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        let modifier = ctx.newmod.as_deref().unwrap_or(p.m.text);
+        let material = match modifier {
+            "void" => None,
+            "inherit" => {
+                return Err(src.err(p.m.line, "'inherit' can only be the modifier of an alias"))
+            }
+            name => match self.mods.get(name) {
+                Some(&id) => Some(id),
+                None => {
+                    let from = if ctx.newmod.is_some() {
+                        " (given by xform -m)"
+                    } else {
+                        ""
+                    };
+                    return Err(src.err(
+                        p.m.line,
+                        format!("undefined modifier '{}'{from}", clip(name)),
+                    ));
+                }
+            },
+        };
+        let k = ctx.surface(k, r);
+        self.check_range(r, p, src)?;
+        let shape = shape(k, r).map_err(|(arg, msg)| {
+            src.err(
+                self.lines.get(arg).copied().unwrap_or(p.m.line),
+                format!("{} {msg}", p.desc()),
+            )
+        })?;
+        self.scene.surfaces.push(Surface {
+            name: ctx.name(p.id.text),
+            shape,
+            material,
+            modifier: modifier.to_string(),
+            loc: src.loc(p.m.line),
+        });
+        Ok(())
+    }
+
+    fn material(
+        &mut self,
+        k: MatKind,
+        p: &Prim,
+        r: &mut [f64],
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        match p.m.text {
+            "void" => {}
+            "inherit" => {
+                return Err(src.err(p.m.line, "'inherit' can only be the modifier of an alias"))
+            }
+            name if self.mods.contains_key(name) => {
+                return Err(src.err(
+                    p.m.line,
+                    format!(
+                        "{} cannot be modified by material '{}': only patterns and textures modify materials, and those are not supported yet",
+                        p.desc(),
+                        clip(name)
+                    ),
+                ));
+            }
+            name => return Err(src.err(p.m.line, format!("undefined modifier '{}'", clip(name)))),
+        }
+        use MatKind::*;
+        match k {
+            Glow => r[3] = ctx.length(r[3]),
+            Spotlight => ctx.vector(&mut r[4..7]),
+            Dielectric => {
+                for t in &mut r[..3] {
+                    *t = ctx.transmission(*t);
+                }
+            }
+            _ => {}
+        }
+        self.check_range(r, p, src)?;
+        let f = |i: usize| r[i] as f32;
+        let material = match k {
+            Plastic => Material::Plastic {
+                color: rgb(r),
+                spec: f(3),
+                rough: f(4),
+            },
+            Metal => Material::Metal {
+                color: rgb(r),
+                spec: f(3),
+                rough: f(4),
+            },
+            Trans => Material::Trans {
+                color: rgb(r),
+                spec: f(3),
+                rough: f(4),
+                trans: f(5),
+                tspec: f(6),
+            },
+            Mirror => {
+                if let Some(s) = p.strings.first() {
+                    return Err(src.err(
+                        s.line,
+                        format!(
+                            "{}: an alternate material for mirror is not supported yet",
+                            p.desc()
+                        ),
+                    ));
+                }
+                Material::Mirror { color: rgb(r) }
+            }
+            Glass => Material::Glass {
+                color: rgb(r),
+                n: r.get(3).map_or(1.52, |&n| n as f32),
+            },
+            Dielectric => Material::Dielectric {
+                color: rgb(r),
+                n: f(3),
+                hartmann: f(4),
+            },
+            Light => Material::Light { color: rgb(r) },
+            Glow => Material::Glow {
+                color: rgb(r),
+                max_rad: f(3),
+            },
+            Spotlight => Material::Spotlight {
+                color: rgb(r),
+                angle: f(3),
+                dir: v3(&r[4..]),
+            },
+            Illum => {
+                let alternate = match p.strings.first() {
+                    Some(s) if s.text != "void" => Some(self.lookup(s, src)?),
+                    _ => None,
+                };
+                Material::Illum {
+                    color: rgb(r),
+                    alternate,
+                }
+            }
+            Antimatter => {
+                let mut cancels = Vec::new();
+                for s in p.strings.iter().filter(|s| s.text != "void") {
+                    let id = self.lookup(s, src)?;
+                    if !cancels.contains(&id) {
+                        cancels.push(id);
+                    }
+                }
+                Material::Antimatter { cancels }
+            }
+        };
+        let id = MaterialId::try_from(self.scene.materials.len())
+            .map_err(|_| src.err(p.m.line, "too many materials"))?;
+        self.scene.materials.push(NamedMaterial {
+            name: p.id.text.to_string(),
+            material,
+            loc: src.loc(p.m.line),
+        });
+        self.mods.insert(p.id.text.to_string(), id);
+        Ok(())
+    }
+
+    /// `mod alias new old` (readobj.c): with `void` or `inherit` a new name
+    /// for `old`; another modifier would have to be a pattern.
+    fn alias(&mut self, m: Tok, id: Tok, old: Tok, src: &Source) -> Result<(), SceneError> {
+        let target = self.mods.get(old.text).copied().ok_or_else(|| {
+            src.err(
+                old.line,
+                format!(
+                    "alias '{}' refers to undefined modifier '{}'",
+                    clip(id.text),
+                    clip(old.text)
+                ),
+            )
+        })?;
+        match m.text {
+            "void" | "inherit" => {}
+            name if self.mods.contains_key(name) => {
+                return Err(src.err(
+                    m.line,
+                    format!(
+                        "alias '{}' would put material '{}' under material '{}': only patterns and textures modify materials, and those are not supported yet",
+                        clip(id.text),
+                        clip(old.text),
+                        clip(name)
+                    ),
+                ));
+            }
+            name => return Err(src.err(m.line, format!("undefined modifier '{}'", clip(name)))),
+        }
+        self.mods.insert(id.text.to_string(), target);
+        Ok(())
+    }
+
+    fn command(
+        &mut self,
+        raw: &str,
+        line: usize,
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        let shown = clip(raw.replace("\\\n", " ").trim());
+        if shown.is_empty() {
+            return Err(src.err(line, "empty command after '!'"));
+        }
+        if self.depth > MAX_DEPTH {
+            return Err(src.err(
+                line,
+                format!("includes and commands nested more than {MAX_DEPTH} deep"),
+            ));
+        }
+        if let Some(words) = split_command(raw) {
+            let native = match words[0].as_str() {
+                "xform" => return self.xform(&words, line, src, ctx),
+                "genbox" => genbox::genbox(&words[1..]),
+                "gensky" => sky::gensky(&words[1..]),
+                "gendaylit" => sky::gendaylit(&words[1..]),
+                _ => return self.shell(raw, &shown, line, src, ctx),
+            };
+            let text = native.map_err(|e| src.err(line, format!("{}: {e}", words[0])))?;
+            let out = self.output_source(&shown, line, src);
+            return self.generated(&text, &out, ctx);
+        }
+        self.shell(raw, &shown, line, src, ctx)
+    }
+
+    fn xform(
+        &mut self,
+        words: &[String],
+        line: usize,
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        let r = xform::for_each_run(words, &mut |run: xform::XformRun| {
+            let sub = run.ctx.within(ctx);
+            run.files
+                .iter()
+                .try_for_each(|f| self.include(f, line, src, &sub))
+        });
+        match r {
+            Ok(()) => Ok(()),
+            Err(RunError::Args(m)) => Err(src.err(line, format!("xform: {m}"))),
+            Err(RunError::Inner(e)) => Err(e),
+        }
+    }
+
+    fn include(
+        &mut self,
+        file: &str,
+        line: usize,
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        let path = src.dir.join(file);
+        let shown = path.display().to_string();
+        let cant = |e: &dyn fmt::Display| {
+            let resolved = if shown == file {
+                String::new()
+            } else {
+                format!(" ({shown})")
+            };
+            src.err(line, format!("cannot open '{}'{resolved}: {e}", clip(file)))
+        };
+        let canon = std::fs::canonicalize(&path).map_err(|e| cant(&e))?;
+        if let Some(i) = self.open.iter().position(|(c, _)| *c == canon) {
+            let chain: Vec<&str> = self.open[i..]
+                .iter()
+                .map(|(_, n)| n.as_str())
+                .chain([shown.as_str()])
+                .collect();
+            return Err(src.err(line, format!("include cycle: {}", chain.join(" -> "))));
+        }
+        let text = match read_text(&path) {
+            Ok(t) => t,
+            Err(ReadError::Io(e)) => return Err(cant(&e)),
+            Err(ReadError::Utf8 { line, byte }) => {
+                return Err(SceneError::at(&shown, line, utf8_msg(byte)))
+            }
+        };
+        self.read_file(&path, canon, &text, ctx)
+    }
+
+    fn output_source(&self, shown: &str, line: usize, src: &Source) -> Source {
+        Source {
+            name: format!("{}:{} (output of '{}')", src.name, line, shown),
+            file: src.file.clone(),
+            fixed_line: Some(src.fixed_line.unwrap_or(line)),
+            dir: src.dir.clone(),
+        }
+    }
+
+    fn generated(&mut self, text: &str, out: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        self.depth += 1;
+        let r = self.parse(text, out, ctx);
+        self.depth -= 1;
+        r
+    }
+
+    fn shell(
+        &mut self,
+        raw: &str,
+        shown: &str,
+        line: usize,
+        src: &Source,
+        ctx: &XformCtx,
+    ) -> Result<(), SceneError> {
+        if !self.opts.allow_shell {
+            return Err(src.err(
+                line,
+                format!("refusing to run shell command '{shown}' found in the scene (pass --allow-shell to allow it)"),
+            ));
+        }
+        let mut cmd = std::process::Command::new("sh");
+        cmd.arg("-c")
+            .arg(raw)
+            .stdin(std::process::Stdio::null())
+            .stderr(std::process::Stdio::inherit());
+        if !src.dir.as_os_str().is_empty() {
+            cmd.current_dir(&src.dir);
+        }
+        let out = cmd
+            .output()
+            .map_err(|e| src.err(line, format!("cannot run shell command '{shown}': {e}")))?;
+        if !out.status.success() {
+            return Err(src.err(
+                line,
+                format!("shell command '{shown}' failed ({})", out.status),
+            ));
+        }
+        let osrc = self.output_source(shown, line, src);
+        let text = String::from_utf8(out.stdout).map_err(|e| {
+            let (l, byte) = utf8_error(&e);
+            osrc.err(l, utf8_msg(byte))
+        })?;
+        self.generated(&text, &osrc, ctx)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<Scene, String> {
+        parse_str(s, "t.rad", &LoadOptions::default()).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn every_supported_type_parses() {
+        let s = parse(
+            "void plastic p 0 0 5 .1 .2 .3 .04 .05\n\
+             void metal m 0 0 5 1 1 1 .9 0\n\
+             void trans t 0 0 7 .5 .5 .5 0 0 .6 .2\n\
+             void mirror mi 0 0 3 .9 .9 .9\n\
+             void glass g3 0 0 3 .96 .96 .96\n\
+             void glass g4 0 0 4 .96 .96 .96 1.4\n\
+             void dielectric d 0 0 5 .9 .9 .9 1.33 0\n\
+             void light l 0 0 3 100 100 100\n\
+             void glow gl 0 0 4 1 2 3 -1\n\
+             void spotlight sp 0 0 7 5 5 5 30 0 0 -2\n\
+             void illum il 1 g3 0 3 1 1 1\n\
+             void illum il0 0 0 3 1 1 1\n\
+             void antimatter am 2 void p 0 0\n\
+             p polygon tri 0 0 9 0 0 0 1 0 0 0 1 0\n\
+             p sphere s 0 0 4 1 2 3 .5\n\
+             p bubble b 0 0 4 1 2 3 .5\n\
+             p ring r 0 0 8 0 0 0 0 0 2 1 .5\n\
+             p cylinder c 0 0 7 0 0 0 0 0 1 .25\n\
+             p tube tu 0 0 7 0 0 0 0 0 1 .25\n\
+             p cone co 0 0 8 0 0 0 0 0 1 .5 0\n\
+             p cup cu 0 0 8 0 0 0 0 0 1 .5 .25\n\
+             void source sun 0 0 4 0 0 2 .5\n",
+        )
+        .unwrap();
+        let mats: Vec<_> = s.materials.iter().map(|m| m.material.clone()).collect();
+        assert_eq!(
+            mats,
+            vec![
+                Material::Plastic {
+                    color: [0.1, 0.2, 0.3],
+                    spec: 0.04,
+                    rough: 0.05
+                },
+                Material::Metal {
+                    color: [1.0; 3],
+                    spec: 0.9,
+                    rough: 0.0
+                },
+                Material::Trans {
+                    color: [0.5; 3],
+                    spec: 0.0,
+                    rough: 0.0,
+                    trans: 0.6,
+                    tspec: 0.2
+                },
+                Material::Mirror { color: [0.9; 3] },
+                Material::Glass {
+                    color: [0.96; 3],
+                    n: 1.52
+                },
+                Material::Glass {
+                    color: [0.96; 3],
+                    n: 1.4
+                },
+                Material::Dielectric {
+                    color: [0.9; 3],
+                    n: 1.33,
+                    hartmann: 0.0
+                },
+                Material::Light { color: [100.0; 3] },
+                Material::Glow {
+                    color: [1.0, 2.0, 3.0],
+                    max_rad: -1.0
+                },
+                Material::Spotlight {
+                    color: [5.0; 3],
+                    angle: 30.0,
+                    dir: Vec3::new(0.0, 0.0, -2.0)
+                },
+                Material::Illum {
+                    color: [1.0; 3],
+                    alternate: Some(4)
+                },
+                Material::Illum {
+                    color: [1.0; 3],
+                    alternate: None
+                },
+                Material::Antimatter { cancels: vec![0] },
+            ]
+        );
+        let shapes: Vec<_> = s.surfaces.iter().map(|s| s.shape.clone()).collect();
+        let z = Vec3::ZERO;
+        assert_eq!(
+            shapes,
+            vec![
+                Shape::Polygon {
+                    vertices: vec![z, Vec3::X, Vec3::Y]
+                },
+                Shape::Sphere {
+                    center: Vec3::new(1.0, 2.0, 3.0),
+                    radius: 0.5,
+                    inward: false
+                },
+                Shape::Sphere {
+                    center: Vec3::new(1.0, 2.0, 3.0),
+                    radius: 0.5,
+                    inward: true
+                },
+                Shape::Ring {
+                    center: z,
+                    normal: Vec3::Z,
+                    r0: 0.5,
+                    r1: 1.0
+                },
+                Shape::Cylinder {
+                    p0: z,
+                    p1: Vec3::Z,
+                    radius: 0.25,
+                    inward: false
+                },
+                Shape::Cylinder {
+                    p0: z,
+                    p1: Vec3::Z,
+                    radius: 0.25,
+                    inward: true
+                },
+                Shape::Cone {
+                    p0: z,
+                    p1: Vec3::Z,
+                    r0: 0.5,
+                    r1: 0.0,
+                    inward: false
+                },
+                Shape::Cone {
+                    p0: z,
+                    p1: Vec3::Z,
+                    r0: 0.5,
+                    r1: 0.25,
+                    inward: true
+                },
+                Shape::Source {
+                    dir: Vec3::Z,
+                    angle: 0.5
+                },
+            ]
+        );
+        assert_eq!(s.surfaces[0].material, Some(0));
+        assert_eq!(s.surfaces[8].material, None);
+        assert_eq!(s.surfaces[3].loc.line, 17);
+    }
+
+    #[test]
+    fn radiance_radius_rules() {
+        let shape = |s: &str| parse(&format!("void {s}")).map(|sc| sc.surfaces[0].shape.clone());
+        assert_eq!(
+            shape("sphere s 0 0 4 0 0 0 -2").unwrap(),
+            Shape::Sphere {
+                center: Vec3::ZERO,
+                radius: 2.0,
+                inward: true
+            }
+        );
+        assert_eq!(
+            shape("tube t 0 0 7 0 0 0 1 0 0 -1").unwrap(),
+            Shape::Cylinder {
+                p0: Vec3::ZERO,
+                p1: Vec3::X,
+                radius: 1.0,
+                inward: false
+            }
+        );
+        assert_eq!(
+            shape("cone c 0 0 8 0 0 0 1 0 0 -1 -2").unwrap(),
+            Shape::Cone {
+                p0: Vec3::ZERO,
+                p1: Vec3::X,
+                r0: 1.0,
+                r1: 2.0,
+                inward: true
+            }
+        );
+        assert_eq!(
+            shape("cone c 0 0 8 0 0 0 1 0 0 1 1").unwrap(),
+            Shape::Cylinder {
+                p0: Vec3::ZERO,
+                p1: Vec3::X,
+                radius: 1.0,
+                inward: false
+            }
+        );
+        assert_eq!(
+            shape("ring r 0 0 8 0 0 0 0 3 0 2 0").unwrap(),
+            Shape::Ring {
+                center: Vec3::ZERO,
+                normal: Vec3::Y,
+                r0: 0.0,
+                r1: 2.0
+            }
+        );
+        let closed = shape("polygon p 0 0 12 0 0 0 1 0 0 0 1 0 0 0 0").unwrap();
+        assert_eq!(
+            closed,
+            Shape::Polygon {
+                vertices: vec![Vec3::ZERO, Vec3::X, Vec3::Y]
+            }
+        );
+        for (bad, msg) in [
+            ("sphere s 0 0 4 0 0 0 0", "t.rad:1: sphere 's' has zero radius (0)"),
+            ("cylinder c 0 0 7 0 0 0 0 0 0 1", "t.rad:1: cylinder 'c' has zero length (both end points are the same)"),
+            ("cone c 0 0 8 0 0 0 0 0 1 0 0", "t.rad:1: cone 'c' has illegal radii 0 and 0: not both may be zero, nor of opposite sign"),
+            ("cone c 0 0 8 0 0 0 0 0 1 1 -1", "t.rad:1: cone 'c' has illegal radii 1 and -1: not both may be zero, nor of opposite sign"),
+            ("ring r 0 0 8 0 0 0 0 0 1 -1 -2", "t.rad:1: ring 'r' has negative radii -1 and -2"),
+            ("ring r 0 0 8 0 0 0 0 0 0 0 1", "t.rad:1: ring 'r' has a zero normal"),
+            ("ring r 0 0 8 0 0 0 0 0 1 1 1", "t.rad:1: ring 'r' has equal inner and outer radii (1)"),
+            ("source s 0 0 4 0 0 0 1", "t.rad:1: source 's' has a zero direction"),
+        ] {
+            assert_eq!(shape(bad).unwrap_err(), msg);
+        }
+    }
+
+    #[test]
+    fn error_points_at_the_offending_line() {
+        let e = parse("void sphere s\n0\n0\n4 0 0 0\n0\n").unwrap_err();
+        assert_eq!(e, "t.rad:5: sphere 's' has zero radius (0)");
+        let e = parse("void plastic x\n0\n3 1 2 3\n").unwrap_err();
+        assert_eq!(
+            e,
+            "t.rad:3: plastic 'x' takes no integer arguments (no Radiance primitive does), found 3"
+        );
+        let e = parse("void plastic x\n1 'a b'\n0\n5 1 1 1 0 0\n").unwrap_err();
+        assert_eq!(e, "t.rad:2: plastic 'x' takes no string arguments, found 1");
+        let e = parse("void mirror x 1 void 0 3 1 1 1").unwrap_err();
+        assert!(
+            e.contains("alternate material for mirror is not supported yet"),
+            "{e}"
+        );
+    }
+}
