@@ -84,7 +84,9 @@ pub fn format_from_path(path: &Path) -> Result<ImageFormat, OutputError> {
 /// What is stored beside the pixels.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ImageMeta {
-    /// Radiance view string (as [`crate::scene::view::View::to_radiance`]).
+    /// Radiance view string (as [`crate::scene::view::View::to_radiance`]),
+    /// stored as `VIEW=` (HDR), `radiance_view` (EXR, where `view` is a
+    /// reserved name) and `view` (PNG text).
     pub view: Option<String>,
     /// Multiplier applied before PNG tone mapping; 0, negative or not
     /// finite means [`tonemap::auto_exposure`]. HDR and EXR keep the
