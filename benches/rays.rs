@@ -5,7 +5,9 @@
 //! Run with `cargo bench --bench rays [--features embree]`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use slowlight::geometry::bench::{coherent_rays, cornell_scene, incoherent_rays, tessellated_scene};
+use slowlight::geometry::bench::{
+    coherent_rays, cornell_scene, incoherent_rays, tessellated_scene,
+};
 use slowlight::geometry::{build, Backend};
 use slowlight::scene::Scene;
 
@@ -21,13 +23,21 @@ fn backends() -> Vec<Backend> {
 
 /// The Cornell box from the example file when the parser can read it, else built in code.
 fn cornell() -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell/cornell.rad");
-    slowlight::scene::parser::load_files(&[path], &Default::default()).unwrap_or_else(|_| cornell_scene())
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell/cornell.rad");
+    slowlight::scene::parser::load_files(&[path], &Default::default())
+        .unwrap_or_else(|_| cornell_scene())
 }
 
 fn bench_rays(c: &mut Criterion) {
-    for (name, scene) in [("tessellated100k", tessellated_scene(100_000)), ("cornell", cornell())] {
-        let sets = [("coherent", coherent_rays(&scene, RAYS)), ("incoherent", incoherent_rays(&scene, RAYS, 7))];
+    for (name, scene) in [
+        ("tessellated100k", tessellated_scene(100_000)),
+        ("cornell", cornell()),
+    ] {
+        let sets = [
+            ("coherent", coherent_rays(&scene, RAYS)),
+            ("incoherent", incoherent_rays(&scene, RAYS, 7)),
+        ];
         let mut group = c.benchmark_group(format!("rays/{name}"));
         group.throughput(Throughput::Elements(RAYS as u64));
         group.sample_size(20);
@@ -35,7 +45,11 @@ fn bench_rays(c: &mut Criterion) {
             let isect = build(&scene, &|_| true, backend).expect("build");
             for (kind, rays) in &sets {
                 group.bench_function(format!("{}/{kind}", backend.name()), |b| {
-                    b.iter(|| rays.iter().filter(|r| isect.intersect(r, f32::INFINITY).is_some()).count())
+                    b.iter(|| {
+                        rays.iter()
+                            .filter(|r| isect.intersect(r, f32::INFINITY).is_some())
+                            .count()
+                    })
                 });
             }
         }

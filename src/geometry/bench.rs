@@ -531,6 +531,29 @@ mod tests {
     }
 
     #[test]
+    fn cornell_scene_matches_the_example_file() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell/cornell.rad");
+        let file = crate::scene::parser::load_files(&[path], &Default::default())
+            .expect("cornell.rad parses");
+        let ours = cornell_scene();
+        assert_eq!(file.surfaces.len(), ours.surfaces.len());
+        for (a, b) in file.surfaces.iter().zip(&ours.surfaces) {
+            assert_eq!(
+                (&a.name, &a.shape, &a.modifier),
+                (&b.name, &b.shape, &b.modifier)
+            );
+        }
+        let names = |s: &Scene| {
+            s.materials
+                .iter()
+                .map(|m| (m.name.clone(), m.material.clone()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names(&file), names(&ours));
+    }
+
+    #[test]
     fn pcg_is_uniform_enough() {
         let mut r = Pcg32::new(3);
         let mean = (0..100_000).map(|_| r.next_f32() as f64).sum::<f64>() / 100_000.0;
