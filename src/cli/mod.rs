@@ -1,12 +1,19 @@
 //! The `slowlight` command line (clap derive). Each subcommand lives in its
-//! own file; Radiance-style commands (`mkpmap`, `rpict`, `rtrace`) take
-//! their arguments verbatim so that Radiance command lines can be pasted.
+//! own file; Radiance-style commands (`mkpmap`, `rpict`, `rtrace`,
+//! `gensky`, `gendaylit`) take their arguments verbatim so that Radiance
+//! command lines can be pasted.
 
 pub mod args;
 mod check;
 mod common;
 mod demo;
+mod estimate_opts;
+mod info;
+mod mkpmap;
+mod points;
 mod preview;
+mod render;
+mod rtrace;
 mod view_args;
 
 use clap::{Parser, Subcommand};
@@ -24,12 +31,41 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run the built-in Cornell box demo: check the scene and preview it.
+    /// Run the built-in Cornell box demo (map, transient frames, steady frame).
     Demo(demo::DemoArgs),
     /// Parse a scene and print a summary (surfaces, materials, sources, bounds, power in W).
     Check(check::CheckArgs),
     /// Render a quick steady preview with direct light and shadows.
     Preview(preview::PreviewArgs),
+    /// Radiance's mkpmap: `mkpmap -apt map.tpm 2m 2.99792458e11 scene.rad`.
+    #[command(disable_help_flag = true)]
+    Mkpmap(mkpmap::MkpmapArgs),
+    /// Trace photons into a transient photon map (.tpm).
+    Photons(mkpmap::PhotonsArgs),
+    /// Print a photon map's header, with units, and verify its checksums.
+    Info(info::InfoArgs),
+    /// Write a photon map as a PLY point cloud coloured by time of flight.
+    Points(points::PointsArgs),
+    /// Render a frame from a photon map (format from the extension).
+    Render(render::RenderArgs),
+    /// Radiance's rpict: `rpict -ap map.tpm 100 5e-9 -vf view.vf scene.rad > frame.hdr`.
+    #[command(disable_help_flag = true)]
+    Rpict(render::RpictArgs),
+    /// Radiance's rtrace: `rtrace -h -I -ap map.tpm 200 [T] scene.rad < points.txt`.
+    #[command(disable_help_flag = true)]
+    Rtrace(rtrace::RtraceArgs),
+    /// Radiance's gensky, natively: prints the same sky primitives.
+    #[command(disable_help_flag = true)]
+    Gensky(RawArgs),
+    /// Radiance's gendaylit (Perez all-weather sky), natively.
+    #[command(disable_help_flag = true)]
+    Gendaylit(RawArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RawArgs {
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
+    args: Vec<String>,
 }
 
 /// Entry point used by the binary: prints errors as `slowlight: error: …`
@@ -50,6 +86,15 @@ pub fn main() -> ExitCode {
         Command::Demo(a) => demo::run(a),
         Command::Check(a) => check::run(a),
         Command::Preview(a) => preview::run(a),
+        Command::Mkpmap(a) => mkpmap::run_mkpmap(a),
+        Command::Photons(a) => mkpmap::run_photons(a),
+        Command::Info(a) => info::run(a),
+        Command::Points(a) => points::run(a),
+        Command::Render(a) => render::run_render(a),
+        Command::Rpict(a) => render::run_rpict(a),
+        Command::Rtrace(a) => rtrace::run(a),
+        Command::Gensky(a) => print_generated(crate::scene::sky::gensky(&a.args)),
+        Command::Gendaylit(a) => print_generated(crate::scene::sky::gendaylit(&a.args)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -58,4 +103,9 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn print_generated(r: Result<String, String>) -> anyhow::Result<()> {
+    print!("{}", r.map_err(anyhow::Error::msg)?);
+    Ok(())
 }

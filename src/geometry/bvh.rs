@@ -15,10 +15,10 @@
 
 use super::shapes::{PreparedRay, Primitive};
 use super::{Hit, Intersector, Ray};
-use glam::Vec3;
+use glam::{Vec3, Vec3A, Vec4};
 
 /// Leaf size limit in primitives.
-pub const MAX_LEAF: usize = 8;
+pub const MAX_LEAF: usize = 4;
 /// Depth at which nodes become leaves regardless of size (bounds the traversal stack).
 pub const MAX_DEPTH: usize = 60;
 /// Subtrees with more primitives than this are built on separate rayon tasks.
@@ -27,15 +27,29 @@ const BINS: usize = 16;
 /// 1 + 2γ₃ (Ize 2013): widens the slab interval by its worst rounding error.
 const SLAB_EPS: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-#[derive(Clone, Copy, Debug, Default)]
+/// Bounds with the child/primitive index and the primitive count stored as
+/// bits in the spare `w` lanes, so a node is two aligned SIMD loads.
+#[derive(Clone, Copy, Debug)]
 #[repr(C)]
 struct Node {
-    min: [f32; 3],
-    /// Interior: index of the second child. Leaf: first primitive.
-    first: u32,
-    max: [f32; 3],
-    /// 0 for interior nodes, else the number of primitives.
-    count: u32,
+    /// `w`: interior, index of the second child; leaf, first primitive.
+    lo: Vec4,
+    /// `w`: 0 for interior nodes, else the number of primitives.
+    hi: Vec4,
+}
+
+impl Node {
+    fn new(b: &Aabb, first: u32, count: u32) -> Self {
+        Node { lo: b.lo.extend(f32::from_bits(first)), hi: b.hi.extend(f32::from_bits(count)) }
+    }
+    #[inline(always)]
+    fn first(&self) -> u32 {
+        self.lo.w.to_bits()
+    }
+    #[inline(always)]
+    fn count(&self) -> u32 {
+        self.hi.w.to_bits()
+    }
 }
 
 const _: () = assert!(std::mem::size_of::<Node>() == 32);
@@ -138,14 +152,14 @@ impl Bvh {
         let mut node = 0usize;
         loop {
             let n = &self.nodes[node];
-            if n.count > 0 {
-                let first = n.first as usize;
-                tmax = leaf(first..first + n.count as usize, tmax);
+            if n.count() > 0 {
+                let first = n.first() as usize;
+                tmax = leaf(first..first + n.count() as usize, tmax);
                 if tmax < 0.0 {
                     return;
                 }
             } else {
-                let (a, b) = (node + 1, n.first as usize);
+                let (a, b) = (node + 1, n.first() as usize);
                 let ta = slab(&self.nodes[a], r, tmax);
                 let tb = slab(&self.nodes[b], r, tmax);
                 match (ta, tb) {
@@ -186,8 +200,9 @@ impl Bvh {
 /// Entry distance of the ray into the node's box within `[0, tmax]`, if any.
 #[inline(always)]
 fn slab(n: &Node, r: &PreparedRay, tmax: f32) -> Option<f32> {
-    let lo = (Vec3::from_array(n.min) - r.o) * r.inv_d;
-    let hi = (Vec3::from_array(n.max) - r.o) * r.inv_d;
+    // Vec3A ignores the `w` lanes that hold the indices.
+    let lo = (Vec3A::from_vec4(n.lo) - r.o_a) * r.inv_d;
+    let hi = (Vec3A::from_vec4(n.hi) - r.o_a) * r.inv_d;
     let t0 = lo.min(hi).max_element().max(0.0);
     let t1 = lo.max(hi).min_element() * SLAB_EPS;
     (t0 <= t1.min(tmax)).then_some(t0)
@@ -249,12 +264,7 @@ fn build_node(items: &mut [BuildPrim], base: usize, depth: usize) -> Vec<Node> {
         bounds.grow(&it.bounds);
         cbounds.grow_point(it.centroid);
     }
-    let leaf = |count: usize| Node {
-        min: bounds.lo.to_array(),
-        first: base as u32,
-        max: bounds.hi.to_array(),
-        count: count as u32,
-    };
+    let leaf = |count: usize| Node::new(&bounds, base as u32, count as u32);
     let n = items.len();
     if n == 1 || depth >= MAX_DEPTH {
         return vec![leaf(n)];
@@ -279,17 +289,13 @@ fn build_node(items: &mut [BuildPrim], base: usize, depth: usize) -> Vec<Node> {
     };
     let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
     let right_root = 1 + left.len();
-    nodes.push(Node {
-        min: bounds.lo.to_array(),
-        first: right_root as u32,
-        max: bounds.hi.to_array(),
-        count: 0,
-    });
-    let shift = |mut nd: Node, by: usize| {
-        if nd.count == 0 {
-            nd.first += by as u32;
+    nodes.push(Node::new(&bounds, right_root as u32, 0));
+    let shift = |nd: Node, by: usize| {
+        if nd.count() == 0 {
+            Node { lo: nd.lo.truncate().extend(f32::from_bits(nd.first() + by as u32)), hi: nd.hi }
+        } else {
+            nd
         }
-        nd
     };
     nodes.extend(left.into_iter().map(|nd| shift(nd, 1)));
     nodes.extend(right.into_iter().map(|nd| shift(nd, right_root)));

@@ -17,7 +17,7 @@
 
 use super::Ray;
 use crate::scene::Shape;
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec2, DVec3, Vec3, Vec3A};
 use std::f64::consts::PI;
 
 /// One intersectable piece of a surface.
@@ -53,11 +53,12 @@ pub enum Primitive {
 pub struct PreparedRay {
     pub o: Vec3,
     pub d: Vec3,
-    pub inv_d: Vec3,
-    // Shear rows: `A·sx` = A[kx] - Sx·A[kz], `A·sy` = A[ky] - Sy·A[kz], `A·sz` = Sz·A[kz].
-    sx: Vec3,
-    sy: Vec3,
-    sz: Vec3,
+    /// Origin and inverse direction (zero components made tiny) in SIMD form for slab tests.
+    pub o_a: Vec3A,
+    pub inv_d: Vec3A,
+    /// Axis permutation `[kx, ky, kz]` (kz: dominant direction axis) and shear `[Sx, Sy, Sz]`.
+    k: [usize; 3],
+    shear: [f32; 3],
 }
 
 impl PreparedRay {
@@ -77,15 +78,7 @@ impl PreparedRay {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let (sxv, syv, szv) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        let mut sx = Vec3::ZERO;
-        let mut sy = Vec3::ZERO;
-        let mut sz = Vec3::ZERO;
-        sx[kx] = 1.0;
-        sx[kz] = -sxv;
-        sy[ky] = 1.0;
-        sy[kz] = -syv;
-        sz[kz] = szv;
+        let shear = [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]];
         // Tiny instead of zero components keep slab products finite (0·∞ would be NaN).
         let safe = Vec3::from_array(d.to_array().map(|c| {
             if c.abs() < 1e-20 {
@@ -97,10 +90,10 @@ impl PreparedRay {
         PreparedRay {
             o: ray.o,
             d,
-            inv_d: safe.recip(),
-            sx,
-            sy,
-            sz,
+            o_a: ray.o.into(),
+            inv_d: safe.recip().into(),
+            k: [kx, ky, kz],
+            shear,
         }
     }
 
@@ -113,12 +106,17 @@ impl PreparedRay {
 /// weights of the three vertices, for `t` in `(0, tmax)`.
 #[inline(always)]
 pub fn intersect_triangle(r: &PreparedRay, v: &[Vec3; 3], tmax: f32) -> Option<(f32, [f32; 3])> {
-    let a = v[0] - r.o;
-    let b = v[1] - r.o;
-    let c = v[2] - r.o;
-    let (ax, ay) = (a.dot(r.sx), a.dot(r.sy));
-    let (bx, by) = (b.dot(r.sx), b.dot(r.sy));
-    let (cx, cy) = (c.dot(r.sx), c.dot(r.sy));
+    // Translate to the ray origin, permute and shear so the ray is +z. The
+    // result depends only on (ray, vertex), so shared edges agree exactly.
+    let [kx, ky, kz] = r.k;
+    let [sx, sy, sz] = r.shear;
+    let tr = |p: Vec3| {
+        let q = (p - r.o).to_array();
+        (q[kx] - sx * q[kz], q[ky] - sy * q[kz], sz * q[kz])
+    };
+    let (ax, ay, az) = tr(v[0]);
+    let (bx, by, bz) = tr(v[1]);
+    let (cx, cy, cz) = tr(v[2]);
     let mut u = cx * by - cy * bx;
     let mut w_ = bx * ay - by * ax;
     let mut v_ = ax * cy - ay * cx;
@@ -136,7 +134,7 @@ pub fn intersect_triangle(r: &PreparedRay, v: &[Vec3; 3], tmax: f32) -> Option<(
     if det == 0.0 {
         return None;
     }
-    let t_scaled = u * a.dot(r.sz) + v_ * b.dot(r.sz) + w_ * c.dot(r.sz);
+    let t_scaled = u * az + v_ * bz + w_ * cz;
     let hit = if det < 0.0 {
         t_scaled < 0.0 && t_scaled > tmax * det
     } else {

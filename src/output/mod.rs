@@ -115,7 +115,8 @@ pub fn write_image(
         ImageFormat::Hdr => {
             let header = hdr::HdrHeader {
                 view: meta.view.clone(),
-                exposure: None,
+                // Values are stored unscaled: EXPOSURE=1 tells Radiance's tools so.
+                exposure: Some(1.0),
                 extra: meta.attrs.clone(),
                 software: software(),
             };

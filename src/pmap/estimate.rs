@@ -213,16 +213,27 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         }
     }
 
+    /// The kernel radius² and the share of the box sum to keep. With N
+    /// neighbours found, r is the N-th distance and N−1 of N count; when the
+    /// radius bound stopped the search first, r is the bound and it is a
+    /// fixed-radius estimate in which every photon counts.
+    fn radius2(&self, nb: &Neighbours) -> Option<(f32, f32)> {
+        let bound2 = self.settings.max_radius * self.settings.max_radius;
+        if nb.len() >= self.settings.n {
+            let r2 = nb.max_dist2();
+            (nb.len() >= 2 && r2 > 0.0).then(|| (r2, (nb.len() - 1) as f32 / nb.len() as f32))
+        } else {
+            (bound2.is_finite() && bound2 > 0.0 && !nb.is_empty()).then_some((bound2, 1.0))
+        }
+    }
+
     /// Σ weight·Φ over the neighbours with the 2D kernel, per unit area (scene units).
     fn surface_sum(&self, nb: &Neighbours, weight: impl Fn(u32) -> f32) -> [f32; 3] {
-        let r2 = nb.max_dist2();
-        if nb.len() < 2 || r2 <= 0.0 {
-            return [0.0; 3];
-        }
+        let Some((r2, box_share)) = self.radius2(nb) else { return [0.0; 3] };
         let photons = self.tree.photons();
         let mut sum = [0.0f32; 3];
         let scale = match self.settings.kernel {
-            Kernel::Box => (nb.len() - 1) as f32 / nb.len() as f32 / (PI * r2),
+            Kernel::Box => box_share / (PI * r2),
             Kernel::Epanechnikov => 2.0 / (PI * r2),
         };
         for (d2, i) in nb.iter() {
@@ -240,15 +251,12 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
 
     /// Σ Φ over the neighbours with the 3D kernel, per unit area per unit s (scene units).
     fn volume_sum(&self, nb: &Neighbours) -> [f32; 3] {
-        let r2 = nb.max_dist2();
-        if nb.len() < 2 || r2 <= 0.0 {
-            return [0.0; 3];
-        }
+        let Some((r2, box_share)) = self.radius2(nb) else { return [0.0; 3] };
         let r3 = r2 * r2.sqrt();
         let photons = self.tree.photons();
         let mut sum = [0.0f32; 3];
         let scale = match self.settings.kernel {
-            Kernel::Box => (nb.len() - 1) as f32 / nb.len() as f32 / (4.0 / 3.0 * PI * r3),
+            Kernel::Box => box_share / (4.0 / 3.0 * PI * r3),
             Kernel::Epanechnikov => 15.0 / (8.0 * PI * r3),
         };
         for (d2, i) in nb.iter() {
@@ -265,21 +273,66 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     }
 }
 
-/// Default time-axis weight w for `density`: equal relative resolution in
-/// space and in path length, w = (spread of s) / (scene diagonal), with the
-/// spread taken between the 5th and 95th percentiles of the photons' s so
-/// that a few very long paths do not dominate. Never below 1, so the
-/// temporal kernel is never wider than the spatial one (in c-scaled units).
-pub fn auto_time_scale(photons: &[Photon], bbox_min: Vec3, bbox_max: Vec3) -> f32 {
-    let diag = (bbox_max - bbox_min).length();
-    if photons.is_empty() || !(diag > 0.0) {
-        return 1.0;
+/// What the automatic choices need to know about a map.
+#[derive(Clone, Copy, Debug)]
+pub struct MapStats {
+    pub photons: usize,
+    /// Surface area of the bounding box, scene units² (a stand-in for the
+    /// area photons land on).
+    pub area: f32,
+    /// Spread of path lengths (5th to 95th percentile), scene units.
+    pub s_spread: f32,
+    pub diagonal: f32,
+}
+
+impl MapStats {
+    pub fn new(photons: &[Photon], bbox_min: Vec3, bbox_max: Vec3) -> MapStats {
+        let d = (bbox_max - bbox_min).max(Vec3::ZERO);
+        let mut s: Vec<f32> = photons.iter().step_by((photons.len() / 20_000).max(1)).map(|p| p.s()).collect();
+        s.sort_by(f32::total_cmp);
+        let q = |f: f32| if s.is_empty() { 0.0 } else { s[((s.len() - 1) as f32 * f) as usize] };
+        MapStats {
+            photons: photons.len(),
+            area: 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x),
+            s_spread: q(0.95) - q(0.05),
+            diagonal: d.length(),
+        }
     }
-    let stride = (photons.len() / 20_000).max(1);
-    let mut s: Vec<f32> = photons.iter().step_by(stride).map(|p| p.s()).collect();
-    s.sort_by(f32::total_cmp);
-    let q = |f: f32| s[((s.len() - 1) as f32 * f) as usize];
-    ((q(0.95) - q(0.05)) / diag).max(1.0)
+
+    /// Default time-axis weight w for `density`: equal relative resolution
+    /// in space and in path length, w = (spread of s) / (scene diagonal).
+    /// Never below 1, so the temporal kernel is never wider than the spatial
+    /// one in c-scaled units.
+    pub fn auto_time_scale(&self) -> f32 {
+        if self.diagonal > 0.0 {
+            (self.s_spread / self.diagonal).max(1.0)
+        } else {
+            1.0
+        }
+    }
+
+    /// Default bound on the search radius (`-am 0`): four times the radius
+    /// that would hold N photons if the map's photons were spread evenly over
+    /// the bounding box's surface (and, for the 4D and windowed searches,
+    /// evenly over the path-length spread). Regions with fewer photons get
+    /// a fixed-radius estimate instead of a search across the scene, which
+    /// is also what keeps light from leaking backwards in time.
+    pub fn auto_max_radius(&self, quantity: Quantity, n: usize, time_scale: f32, c: f64) -> f32 {
+        let per_area = self.photons.max(1) as f32 / self.area.max(f32::MIN_POSITIVE);
+        let spread = self.s_spread.max(self.diagonal * 1e-3).max(f32::MIN_POSITIVE);
+        let r = match quantity {
+            Quantity::Steady | Quantity::Step => (n as f32 / (PI * per_area)).sqrt(),
+            Quantity::Pulse { width, shape } => {
+                let window = (c * width) as f32 * if shape == PulseShape::Box { 1.0 } else { 3.0 };
+                (n as f32 * spread / (PI * per_area * window.max(f32::MIN_POSITIVE))).sqrt()
+            }
+            Quantity::Density | Quantity::Seed => {
+                let w = if quantity == Quantity::Seed { 1.0 } else { time_scale };
+                (3.0 * n as f32 * spread * w / (4.0 * PI * per_area)).cbrt()
+            }
+        };
+        4.0 * r
+    }
 }
 
 #[cfg(test)]

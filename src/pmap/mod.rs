@@ -11,6 +11,7 @@
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
 
+pub mod build;
 pub mod estimate;
 pub mod file;
 pub mod kdtree;

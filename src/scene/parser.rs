@@ -929,14 +929,15 @@ impl<'o> Loader<'o> {
             ));
         }
         if let Some(words) = split_command(raw) {
-            let native = match words[0].as_str() {
+            let program = words.first().map_or("", String::as_str);
+            let native = match program {
                 "xform" => return self.xform(&words, line, src, ctx),
                 "genbox" => genbox::genbox(&words[1..]),
                 "gensky" => sky::gensky(&words[1..]),
                 "gendaylit" => sky::gendaylit(&words[1..]),
                 _ => return self.shell(raw, &shown, line, src, ctx),
             };
-            let text = native.map_err(|e| src.err(line, format!("{}: {e}", words[0])))?;
+            let text = native.map_err(|e| src.err(line, format!("{program}: {e}")))?;
             let out = self.output_source(&shown, line, src);
             return self.generated(&text, &out, ctx);
         }

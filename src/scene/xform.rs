@@ -38,6 +38,8 @@ const IDENT: Mat4 = [
 /// Most copies one `!xform` may make (product of its `-a` counts), and the
 /// largest `-i` count: far beyond real scenes, small enough to never hang.
 pub const MAX_COPIES: u64 = 1_000_000;
+/// Most `-a` options in one command (each nests the command once more).
+const MAX_ARRAYS: usize = 16;
 
 fn mul(a: &Mat4, b: &Mat4) -> Mat4 {
     let mut c = [[0.0; 4]; 4];
@@ -363,6 +365,11 @@ fn runs<E>(
     copies: u64,
     f: &mut dyn FnMut(XformRun) -> Result<(), E>,
 ) -> Result<(), RunError<E>> {
+    if args.iter().filter(|a| *a == "-a").count() > MAX_ARRAYS {
+        return Err(RunError::Args(format!(
+            "more than {MAX_ARRAYS} '-a' options"
+        )));
+    }
     if args.iter().skip(1).any(|a| a == "-f") {
         return Err(RunError::Args(
             "'-f' (argument file) is not supported".into(),
@@ -574,6 +581,7 @@ mod tests {
         assert!(err("xform -a 0 f.rad").contains("missing count"));
         assert!(err("xform -a 1000 -a 1001 f.rad").contains("too large"));
         assert!(err("xform -f args.txt").contains("-f"));
+        assert!(err(&format!("xform{} f.rad", " -a 1".repeat(17))).contains("more than 16"));
         assert!(err("xform -q f.rad").contains("'-q'"));
     }
 

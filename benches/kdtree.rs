@@ -1,0 +1,121 @@
+//! Photon kd-tree benchmarks: parallel build of 1 M and 10 M photons, and
+//! k-nearest queries (k = 50, 100) per second on one thread and on the rayon
+//! pool, against a brute-force baseline measured on a 100 k-photon set.
+//!
+//! Photons are uniform in a 10 × 10 × 3 room with s uniform in [0, 40]
+//! (scene units); queries are drawn from the same distribution and use the
+//! isotropic 4D metric with no radius limit.
+//!
+//! Run with `cargo bench --bench kdtree` (the 10 M build takes a minute).
+
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use glam::Vec3;
+use rayon::prelude::*;
+use slowlight::pmap::{Metric, Neighbours, Photon, PhotonTree};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Deterministic uniform photons (and query points) in the benchmark room.
+fn random_photons(n: usize, seed: u64) -> Vec<Photon> {
+    let mut x = seed | 1;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| {
+            let pos = Vec3::new(next() * 10.0, next() * 10.0, next() * 3.0);
+            Photon::new(pos, next() * 40.0, [1e-6; 3], Vec3::Z, 0, 1)
+        })
+        .collect()
+}
+
+fn bench_build(c: &mut Criterion) {
+    let mut g = c.benchmark_group("build");
+    g.sample_size(10).warm_up_time(Duration::from_secs(1));
+    for n in [1_000_000, 10_000_000] {
+        let photons = random_photons(n, 1);
+        g.measurement_time(Duration::from_secs(if n > 1_000_000 { 40 } else { 15 }));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter_batched(|| photons.clone(), PhotonTree::build, BatchSize::PerIteration)
+        });
+    }
+    g.finish();
+}
+
+/// Sum of the k-th distances, so the work cannot be optimised away.
+fn knn_serial(tree: &PhotonTree, queries: &[Photon], k: usize) -> f32 {
+    let mut out = Neighbours::with_capacity(k);
+    let mut sum = 0.0;
+    for q in queries {
+        tree.knn(q.pos(), q.s(), Metric::ISOTROPIC, k, f32::INFINITY, |_| true, &mut out);
+        sum += out.max_dist2();
+    }
+    sum
+}
+
+fn knn_parallel(tree: &PhotonTree, queries: &[Photon], k: usize) -> f32 {
+    queries
+        .par_chunks(256)
+        .map_init(
+            || Neighbours::with_capacity(k),
+            |out, chunk| {
+                let mut sum = 0.0;
+                for q in chunk {
+                    tree.knn(q.pos(), q.s(), Metric::ISOTROPIC, k, f32::INFINITY, |_| true, out);
+                    sum += out.max_dist2();
+                }
+                sum
+            },
+        )
+        .sum()
+}
+
+/// Baseline: every distance, then a partial selection of the k smallest.
+fn knn_brute(photons: &[Photon], queries: &[Photon], k: usize) -> f32 {
+    let mut d2 = Vec::with_capacity(photons.len());
+    let mut sum = 0.0;
+    for q in queries {
+        d2.clear();
+        d2.extend(photons.iter().map(|p| {
+            let ds = p.s() - q.s();
+            p.pos().distance_squared(q.pos()) + ds * ds
+        }));
+        let (_, kth, _) = d2.select_nth_unstable_by(k - 1, f32::total_cmp);
+        sum += *kth;
+    }
+    sum
+}
+
+fn bench_knn(c: &mut Criterion) {
+    let mut g = c.benchmark_group("knn");
+    g.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(5));
+    for n in [100_000, 1_000_000, 10_000_000] {
+        let tree = PhotonTree::build(random_photons(n, 1));
+        let queries = random_photons(20_000, 2);
+        for k in [50, 100] {
+            g.throughput(Throughput::Elements(queries.len() as u64));
+            let id = format!("{n}/k{k}");
+            g.bench_function(BenchmarkId::new("serial", &id), |b| {
+                b.iter(|| black_box(knn_serial(&tree, &queries, k)))
+            });
+            g.bench_function(BenchmarkId::new("rayon", &id), |b| {
+                b.iter(|| black_box(knn_parallel(&tree, &queries, k)))
+            });
+            if n == 100_000 {
+                let few = &queries[..100];
+                g.throughput(Throughput::Elements(few.len() as u64));
+                g.bench_function(BenchmarkId::new("brute", &id), |b| {
+                    b.iter(|| black_box(knn_brute(tree.photons(), few, k)))
+                });
+            }
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_build, bench_knn);
+criterion_main!(benches);

@@ -1,0 +1,287 @@
+//! `slowlight mkpmap` (Radiance's form, pasted verbatim) and
+//! `slowlight photons` (the friendly form): trace photons into a `.tpm` map.
+//!
+//! Radiance form: `mkpmap -apt map.tpm 2m 2.99792458e11 [-apr seed] [-lr N]
+//! [-ld dist] [-fo+] [-n procs] [-t secs] [-v] scene.rad …`.
+
+use super::args::{fmt_time, parse_count, parse_units};
+use super::common::{load, SceneArgs};
+use crate::geometry::Backend;
+use crate::pmap::build::{build_map, MapSettings, C_METRES_PER_SECOND};
+use crate::pmap::file::write_tpm;
+use crate::pmap::PHOTON_SIZE;
+use crate::photons::trace::TraceSettings;
+use anyhow::{bail, Context};
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Everything either form of the command sets.
+#[derive(Debug)]
+pub struct MapJob {
+    pub output: PathBuf,
+    pub count: u64,
+    pub c: f64,
+    pub seed: u64,
+    pub max_bounces: u32,
+    pub max_path: f32,
+    pub overwrite: bool,
+    pub verbose: bool,
+    pub scene: SceneArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct MkpmapArgs {
+    /// Radiance mkpmap arguments, e.g. `-apt map.tpm 2m 2.99792458e11 scene.rad`.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
+    pub args: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct PhotonsArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Number of photons to store (suffixes k and m: 2m = 2 million).
+    #[arg(short = 'n', long = "count", default_value = "1m", value_parser = parse_count)]
+    pub count: u64,
+    /// Speed of light in scene units per second (2.99792458e11 for mm). Default: from --units.
+    #[arg(long)]
+    pub c: Option<f64>,
+    /// Scene length unit, used when --c is not given (mm, cm, m, in, ft).
+    #[arg(long, short = 'u', default_value = "m")]
+    pub units: String,
+    /// Output photon map (.tpm).
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+    /// Random seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Maximum reflections per photon (0 = Russian roulette only).
+    #[arg(long, default_value_t = 0)]
+    pub max_bounces: u32,
+    /// Maximum optical path length in scene units (default: unlimited).
+    #[arg(long)]
+    pub max_path: Option<f32>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
+    let c = match a.c {
+        Some(c) => c,
+        None => C_METRES_PER_SECOND / parse_units(&a.units).map_err(anyhow::Error::msg)?,
+    };
+    run_job(MapJob {
+        output: a.output,
+        count: a.count,
+        c,
+        seed: a.seed,
+        max_bounces: a.max_bounces,
+        max_path: a.max_path.unwrap_or(f32::INFINITY),
+        overwrite: a.force,
+        verbose: true,
+        scene: a.scene,
+    })
+}
+
+fn value<'a>(args: &'a [String], i: usize, opt: &str, what: &str) -> anyhow::Result<&'a str> {
+    args.get(i).map(String::as_str).with_context(|| format!("mkpmap: {opt} needs {what}"))
+}
+
+fn number<T: std::str::FromStr>(args: &[String], i: usize, opt: &str, what: &str) -> anyhow::Result<T> {
+    let v = value(args, i, opt, what)?;
+    v.parse().map_err(|_| anyhow::anyhow!("mkpmap: {opt} needs {what}, found '{v}'"))
+}
+
+/// Parses Radiance's mkpmap command line.
+pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
+    let mut out: Option<(PathBuf, u64, f64)> = None;
+    let (mut seed, mut max_bounces, mut max_path, mut overwrite, mut verbose) = (0u64, 0u32, f32::INFINITY, false, false);
+    let mut allow_shell = false;
+    let mut backend = Backend::Bvh;
+    let mut files = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        let a = args[i].as_str();
+        match a {
+            "-apt" => {
+                let file = value(args, i + 1, a, "a file name, a photon count and the speed of light")?;
+                let n = parse_count(value(args, i + 2, a, "a photon count after the file name")?)
+                    .map_err(|e| anyhow::anyhow!("mkpmap: -apt: {e}"))?;
+                let c: f64 = number(args, i + 3, a, "the speed of light in scene units per second (2.99792458e11 for mm)")?;
+                anyhow::ensure!(c.is_finite() && c > 0.0, "mkpmap: -apt: the speed of light must be positive, found {c}");
+                out = Some((PathBuf::from(file), n, c));
+                i += 4;
+            }
+            "-apg" | "-apc" | "-apd" | "-apv" | "-apC" | "-app" => {
+                bail!("mkpmap: {a}: slowlight builds transient maps only; use -apt FILE COUNT C (C = speed of light in scene units per second)")
+            }
+            "-apr" => {
+                seed = number(args, i + 1, a, "a seed (integer)")?;
+                i += 2;
+            }
+            "-lr" | "-apm" => {
+                let v: i64 = number(args, i + 1, a, "a bounce limit (integer)")?;
+                max_bounces = v.max(0) as u32;
+                i += 2;
+            }
+            "-ld" => {
+                let v: f32 = number(args, i + 1, a, "a maximum path length in scene units")?;
+                anyhow::ensure!(v > 0.0 && !v.is_nan(), "mkpmap: -ld must be positive, found {v}");
+                max_path = v;
+                i += 2;
+            }
+            "-fo+" | "-fo" => {
+                overwrite = true;
+                i += 1;
+            }
+            "-fo-" => {
+                overwrite = false;
+                i += 1;
+            }
+            "-n" => {
+                let n: usize = number(args, i + 1, a, "a number of processes")?;
+                anyhow::ensure!(n > 0, "mkpmap: -n must be at least 1");
+                // The global pool may already be set by --threads; then it wins.
+                let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+                i += 2;
+            }
+            "-t" => {
+                let _: f64 = number(args, i + 1, a, "a report interval in seconds")?;
+                // Progress is always shown on a terminal; the interval is not needed.
+                i += 2;
+            }
+            "-v" => {
+                verbose = true;
+                i += 1;
+            }
+            "-apD" | "-apM" => {
+                let _: f64 = number(args, i + 1, a, "a number")?;
+                eprintln!("mkpmap: note: {a} has no effect: slowlight sizes emission from a prepass");
+                i += 2;
+            }
+            "-apo" | "-apo+" | "-apO" | "-api" | "-apI" | "-aps" | "-apS" => {
+                bail!("mkpmap: {a} is not supported yet (photon ports and regions come with daylight support)")
+            }
+            "--allow-shell" => {
+                allow_shell = true;
+                i += 1;
+            }
+            "--backend" => {
+                backend = super::common::parse_backend(value(args, i + 1, a, "bvh or embree")?).map_err(anyhow::Error::msg)?;
+                i += 2;
+            }
+            _ if a.starts_with('-') && a.len() > 1 => bail!("mkpmap: unknown option '{a}'"),
+            _ => {
+                files.push(PathBuf::from(a));
+                i += 1;
+            }
+        }
+    }
+    let Some((output, count, c)) = out else {
+        bail!("mkpmap: no photon map requested; use -apt FILE COUNT C, e.g. -apt map.tpm 2m 2.99792458e11")
+    };
+    anyhow::ensure!(!files.is_empty(), "mkpmap: no scene files given");
+    Ok(MapJob {
+        output,
+        count,
+        c,
+        seed,
+        max_bounces,
+        max_path,
+        overwrite,
+        verbose,
+        scene: SceneArgs { scene: files, allow_shell, backend },
+    })
+}
+
+pub fn run_mkpmap(a: MkpmapArgs) -> anyhow::Result<()> {
+    run_job(parse_mkpmap(&a.args)?)
+}
+
+pub fn run_job(job: MapJob) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    if !job.overwrite && job.output.exists() {
+        bail!("{}: exists; use -fo+ (or --force) to overwrite", job.output.display());
+    }
+    let loaded = load(&job.scene)?;
+    let t_load = t0.elapsed();
+    let settings = MapSettings {
+        trace: TraceSettings {
+            target_stored: job.count,
+            seed: job.seed,
+            max_bounces: job.max_bounces,
+            max_path: job.max_path,
+            progress: true,
+        },
+        c: job.c,
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let built = build_map(&loaded.scene, loaded.accel.as_ref(), &settings)?;
+    let t2 = Instant::now();
+    write_tpm(&job.output, &built.header, &built.tree, job.overwrite)?;
+    let t_write = t2.elapsed();
+    let n = built.tree.len();
+    let smax = built.tree.photons().iter().map(|p| p.s()).fold(0.0f32, f32::max);
+    let p = built.header.total_power;
+    eprintln!(
+        "mkpmap: stored {n} photons ({} B each, {:.1} MB) from {} emitted; total power {:.4} {:.4} {:.4} W",
+        PHOTON_SIZE,
+        (n * PHOTON_SIZE) as f64 / 1e6,
+        built.header.emitted,
+        p[0],
+        p[1],
+        p[2]
+    );
+    eprintln!("mkpmap: path lengths up to {smax:.4} scene units (times up to {})", fmt_time(smax as f64 / job.c));
+    eprintln!("mkpmap: wrote {}", job.output.display());
+    if job.verbose {
+        eprintln!(
+            "mkpmap: timings: scene {:.3} s, tracing {:.3} s, kd-tree {:.3} s, file {:.3} s; {:.2} M stored photons/s overall",
+            t_load.as_secs_f64(),
+            built.trace_time.as_secs_f64(),
+            built.build_time.as_secs_f64(),
+            t_write.as_secs_f64(),
+            n as f64 / 1e6 / t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn seed_command_form_parses() {
+        let j = parse_mkpmap(&args("-apt bonzo.tpm 100m 2.99792458e11 -apr 7 -lr 12 -ld 1e5 -fo+ scene.rad other.rad")).unwrap();
+        assert_eq!(j.output, PathBuf::from("bonzo.tpm"));
+        assert_eq!(j.count, 100_000_000);
+        assert_eq!(j.c, 2.99792458e11);
+        assert_eq!((j.seed, j.max_bounces, j.max_path, j.overwrite), (7, 12, 1e5, true));
+        assert_eq!(j.scene.scene.len(), 2);
+    }
+
+    #[test]
+    fn bad_mkpmap_lines_are_explained() {
+        for (line, want) in [
+            ("-apt map.tpm", "photon count"),
+            ("-apt map.tpm 2m fast scene.rad", "speed of light"),
+            ("-apt map.tpm 2m -1 scene.rad", "positive"),
+            ("-apt map.tpm lots 3e8 scene.rad", "count"),
+            ("-apg map.gpm 2m scene.rad", "transient maps only"),
+            ("-apt map.tpm 2m 3e8", "no scene files"),
+            ("scene.rad", "no photon map requested"),
+            ("-apt map.tpm 2m 3e8 -xyz scene.rad", "unknown option"),
+            ("-apt map.tpm 2m 3e8 -lr", "-lr needs"),
+        ] {
+            let e = parse_mkpmap(&args(line)).unwrap_err().to_string();
+            assert!(e.contains(want), "{line}: {e}");
+        }
+    }
+}

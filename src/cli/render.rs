@@ -1,0 +1,323 @@
+//! `slowlight render` (friendly form) and `slowlight rpict` (Radiance's
+//! form): one transient or steady frame from a photon map.
+//!
+//! `rpict -ap map.tpm N [T] -vf view.vf -x 512 -y 512 scene.rad > frame.hdr`
+//! renders with N photons per estimate at time T (seconds, or `5ns`);
+//! without T the frame is steady.
+
+use super::args::{fmt_time, parse_time};
+use super::common::{load, Loaded, SceneArgs};
+use super::estimate_opts::{EstimateOpts, Resolved};
+use super::view_args::ViewArgs;
+use crate::output::{write_image, ImageMeta};
+use crate::pmap::estimate::Estimator;
+use crate::pmap::file::{load_tpm, PhotonMap};
+use crate::photons::trace::progress_bar;
+use crate::render::camera::Camera;
+use crate::render::frame::{FrameSettings, RenderContext};
+use crate::scene::view::View;
+use anyhow::{bail, Context};
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// Photon map (.tpm) made by `mkpmap -apt` or `photons`.
+    pub map: PathBuf,
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Time of the frame (5ns, 250ps, 5e-9); omit for a steady frame.
+    #[arg(long, value_parser = parse_time)]
+    pub time: Option<f64>,
+    /// Photons per estimate (the bandwidth N).
+    #[arg(short = 'N', long = "photons", default_value_t = 100)]
+    pub n: usize,
+    #[command(flatten)]
+    pub est: EstimateOpts,
+    /// Jittered eye rays per pixel.
+    #[arg(long, default_value_t = 1)]
+    pub spp: u32,
+    /// PNG exposure multiplier (default: automatic, stated).
+    #[arg(long)]
+    pub exposure: Option<f32>,
+    /// Output images; the format follows each extension (.hdr, .exr, .png).
+    #[arg(short = 'o', long = "output", required = true)]
+    pub outputs: Vec<PathBuf>,
+}
+
+/// A frame request after parsing either form.
+pub struct FrameJob {
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+    pub time: Option<f64>,
+    pub n: usize,
+    pub spp: u32,
+    pub exposure: Option<f32>,
+    pub outputs: Vec<PathBuf>,
+    pub est: EstimateOpts,
+}
+
+pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
+    let (view, width, height) = a.view.resolve()?;
+    let loaded = load(&a.scene)?;
+    let map = load_tpm(&a.map, false)?;
+    let job = FrameJob { view, width, height, time: a.time, n: a.n, spp: a.spp, exposure: a.exposure, outputs: a.outputs, est: a.est };
+    render_job(&loaded, &map, &job)
+}
+
+/// Renders a frame and writes every requested output.
+pub fn render_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let r = job.est.resolve(map, job.n, job.time)?;
+    let pixels = render_frame(loaded, map, &r, job)?;
+    let exposure = job.exposure.unwrap_or_else(|| crate::output::tonemap::auto_exposure(&pixels));
+    let meta = frame_meta(&job.view, &r, job, exposure);
+    for out in &job.outputs {
+        write_image(out, job.width, job.height, &pixels, &meta)?;
+        if out.as_os_str() != "-" {
+            eprintln!("wrote {}", out.display());
+        }
+    }
+    eprintln!(
+        "{} {}x{} frame, {} in {}, N = {}, {:.2} s (PNG exposure {exposure:.4e})",
+        r.quantity.name(),
+        job.width,
+        job.height,
+        describe_time(job.time, &r),
+        r.quantity.radiance_unit(),
+        job.n,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn describe_time(time: Option<f64>, r: &Resolved) -> String {
+    match time {
+        Some(t) => format!("t = {} ({} clock)", fmt_time(t), r.clock.name()),
+        None => "steady".to_string(),
+    }
+}
+
+pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJob) -> anyhow::Result<Vec<[f32; 3]>> {
+    let camera = Camera::new(&job.view, job.width, job.height)?;
+    let ctx = RenderContext {
+        scene: &loaded.scene,
+        responses: &loaded.responses,
+        accel: loaded.accel.as_ref(),
+        estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
+    };
+    let settings = FrameSettings {
+        quantity: r.quantity,
+        clock: r.clock,
+        time: job.time.unwrap_or(0.0),
+        spp: job.spp.max(1),
+        ..Default::default()
+    };
+    let bar = progress_bar(job.height as u64, "rendering rows");
+    let pixels = ctx.render(&camera, job.width, job.height, &settings, Some(&bar));
+    bar.finish_and_clear();
+    Ok(pixels)
+}
+
+pub fn frame_meta(view: &View, r: &Resolved, job: &FrameJob, exposure: f32) -> ImageMeta {
+    let mut attrs = vec![
+        ("QUANTITY".to_string(), r.quantity.name().to_string()),
+        ("UNIT".to_string(), r.quantity.radiance_unit().to_string()),
+        ("CLOCK".to_string(), r.clock.name().to_string()),
+        ("PHOTONS_PER_ESTIMATE".to_string(), job.n.to_string()),
+        ("MAX_RADIUS".to_string(), format!("{} scene units", r.settings.max_radius)),
+        ("TIME_SCALE".to_string(), r.settings.time_scale.to_string()),
+    ];
+    if let Some(t) = job.time {
+        attrs.insert(0, ("TIME".to_string(), format!("{t:e} s")));
+    }
+    if let crate::pmap::estimate::Quantity::Pulse { width, .. } = r.quantity {
+        attrs.push(("PULSE".to_string(), format!("{width:e} s")));
+    }
+    ImageMeta { view: Some(view.to_radiance()), exposure, attrs }
+}
+
+#[derive(Args, Debug)]
+pub struct RpictArgs {
+    /// Radiance rpict arguments, e.g. `-ap map.tpm 100 5e-9 -vf view.vf -x 512 -y 512 scene.rad`.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
+    pub args: Vec<String>,
+}
+
+/// Radiance options that only matter to Radiance's own ambient calculation;
+/// accepted so pasted command lines work, with a note.
+const IGNORED_WITH_VALUE: &[&str] =
+    &["-ab", "-aa", "-ar", "-ad", "-as", "-av", "-aw", "-lw", "-dj", "-ds", "-dt", "-dc", "-dr", "-dp", "-ss", "-st", "-pj", "-pm", "-pd", "-t", "-sj"];
+
+/// Parses Radiance's rpict command line into a frame job and scene options.
+pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, FrameJob)> {
+    let mut map: Option<PathBuf> = None;
+    let mut n = 50usize;
+    let mut time = None;
+    let mut view = View::default();
+    let (mut xmax, mut ymax, mut pa) = (512u32, 512u32, 1.0f64);
+    let mut outputs = Vec::new();
+    let mut files = Vec::new();
+    let mut est = EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let mut spp = 1;
+    let mut exposure = None;
+    let mut allow_shell = false;
+    let mut i = 0;
+    let need = |i: usize, opt: &str, what: &str| -> anyhow::Result<String> {
+        args.get(i).cloned().with_context(|| format!("rpict: {opt} needs {what}"))
+    };
+    while i < args.len() {
+        let a = args[i].as_str();
+        let consumed = view.apply_args(&args[i..], "rpict command line")?;
+        if consumed > 0 {
+            i += consumed;
+            continue;
+        }
+        match a {
+            "-ap" => {
+                map = Some(PathBuf::from(need(i + 1, a, "a photon map file and a bandwidth")?));
+                let bw = need(i + 2, a, "a bandwidth (photons per estimate) after the file")?;
+                n = bw.parse().map_err(|_| anyhow::anyhow!("rpict: -ap: expected a bandwidth (photons per estimate), found '{bw}'"))?;
+                i += 3;
+                // An optional time follows: it is a number or has a time unit.
+                if let Some(t) = args.get(i).and_then(|s| parse_time(s).ok()) {
+                    time = Some(t);
+                    i += 1;
+                }
+            }
+            "-x" | "-y" => {
+                let v = need(i + 1, a, "a number of pixels")?;
+                let v: u32 = v.parse().map_err(|_| anyhow::anyhow!("rpict: {a} needs a number of pixels, found '{v}'"))?;
+                if a == "-x" {
+                    xmax = v
+                } else {
+                    ymax = v
+                }
+                i += 2;
+            }
+            "-pa" => {
+                let v = need(i + 1, a, "a pixel aspect ratio")?;
+                pa = v.parse().map_err(|_| anyhow::anyhow!("rpict: -pa needs a number, found '{v}'"))?;
+                i += 2;
+            }
+            "-ps" | "--spp" => {
+                let v = need(i + 1, a, "a number of samples per pixel")?;
+                spp = v.parse().map_err(|_| anyhow::anyhow!("rpict: {a} needs a number of samples per pixel, found '{v}'"))?;
+                i += 2;
+            }
+            "-o" => {
+                outputs.push(PathBuf::from(need(i + 1, a, "an output file")?));
+                i += 2;
+            }
+            "-am" => {
+                let v = need(i + 1, a, "a maximum search radius")?;
+                est.max_radius = v.parse().map_err(|_| anyhow::anyhow!("rpict: -am needs a radius in scene units, found '{v}'"))?;
+                i += 2;
+            }
+            "-e" | "--exposure" => {
+                let v = need(i + 1, a, "an exposure multiplier")?;
+                exposure = Some(v.parse().map_err(|_| anyhow::anyhow!("rpict: {a} needs a number, found '{v}'"))?);
+                i += 2;
+            }
+            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" => {
+                let v = need(i + 1, a, "a value")?;
+                match a {
+                    "--quantity" => est.quantity = Some(v),
+                    "--clock" => est.clock = v,
+                    "--kernel" => est.kernel = v,
+                    "--pulse-shape" => est.pulse_shape = v,
+                    "--bounces" => est.bounces = Some(v),
+                    "--source" => est.sources.push(v),
+                    "--pulse" => est.pulse = Some(parse_time(&v).map_err(|e| anyhow::anyhow!("rpict: --pulse: {e}"))?),
+                    _ => est.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("rpict: --time-scale needs a number, found '{v}'"))?),
+                }
+                i += 2;
+            }
+            "--allow-shell" => {
+                allow_shell = true;
+                i += 1;
+            }
+            _ if IGNORED_WITH_VALUE.contains(&a) => {
+                eprintln!("rpict: note: {a} {} ignored (slowlight takes all indirect light from the photon map)", args.get(i + 1).map_or("", |s| s));
+                i += 2;
+            }
+            "-i" | "-I" | "-w" | "-w-" | "-w+" | "-u" | "-u+" | "-u-" | "-bv" | "-bv+" | "-bv-" => {
+                i += 1;
+            }
+            _ if a.starts_with('-') && a.len() > 1 => bail!("rpict: unknown option '{a}'"),
+            _ => {
+                files.push(PathBuf::from(a));
+                i += 1;
+            }
+        }
+    }
+    let map = map.context("rpict: no photon map; give -ap map.tpm N [T]")?;
+    anyhow::ensure!(!files.is_empty(), "rpict: no scene files given");
+    anyhow::ensure!(xmax > 0 && ymax > 0 && xmax <= 16384 && ymax <= 16384, "rpict: -x and -y must be between 1 and 16384");
+    view.validate()?;
+    let (width, height) = view.resolution(xmax, ymax, pa);
+    if outputs.is_empty() {
+        outputs.push(PathBuf::from("-"));
+    }
+    let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
+    Ok((map, scene, FrameJob { view, width, height, time, n, spp, exposure, outputs, est }))
+}
+
+pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {
+    let (map_path, scene, job) = parse_rpict(&a.args)?;
+    if job.outputs.iter().any(|o| o.as_os_str() == "-") && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        bail!("rpict: refusing to write a binary picture to the terminal; redirect it (> frame.hdr) or use -o frame.hdr");
+    }
+    let loaded = load(&scene)?;
+    let map = load_tpm(&map_path, false)?;
+    render_job(&loaded, &map, &job)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn seed_rpict_line_parses() {
+        let (map, scene, job) = parse_rpict(&args("-ap bonzo.tpm 100 5e-9 -vtv -vp 0 0 0 -vd 0 1 0 -x 64 -y 32 -ab 2 scene.rad")).unwrap();
+        assert_eq!(map, PathBuf::from("bonzo.tpm"));
+        assert_eq!(job.n, 100);
+        assert_eq!(job.time, Some(5e-9));
+        assert_eq!(scene.scene, vec![PathBuf::from("scene.rad")]);
+        assert_eq!(job.outputs, vec![PathBuf::from("-")]);
+        // Square 45° view into a 64x32 box: rpict keeps the aspect, so 32x32.
+        assert_eq!((job.width, job.height), (32, 32));
+        let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 scene.rad")).unwrap();
+        assert_eq!(job.time, None);
+        let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 5ns -o f.hdr scene.rad")).unwrap();
+        assert_eq!(job.time, Some(5e-9));
+        assert_eq!(job.outputs, vec![PathBuf::from("f.hdr")]);
+    }
+
+    #[test]
+    fn bad_rpict_lines_are_explained() {
+        for (line, want) in [
+            ("scene.rad", "no photon map"),
+            ("-ap m.tpm", "bandwidth"),
+            ("-ap m.tpm many scene.rad", "bandwidth"),
+            ("-ap m.tpm 50", "no scene files"),
+            ("-ap m.tpm 50 -x big scene.rad", "pixels"),
+            ("-ap m.tpm 50 -zz scene.rad", "unknown option"),
+            ("-ap m.tpm 50 -vp 1 2 scene.rad", "-vp"),
+        ] {
+            let e = match parse_rpict(&args(line)) {
+                Ok(_) => panic!("{line}: accepted"),
+                Err(e) => format!("{e:#}"),
+            };
+            assert!(e.contains(want), "{line}: {e}");
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! From a scene to a photon map: trace, check memory, build the tree and
+//! fill in the header. Used by `mkpmap`, `photons`, the demo and benchmarks.
+
+use super::file::{SourceInfo, TpmHeader, TPM_VERSION};
+use super::kdtree::PhotonTree;
+use super::photon::{Photon, PHOTON_SIZE};
+use crate::geometry::Intersector;
+use crate::photons::emitter::Emitters;
+use crate::photons::trace::{trace_photons, TraceSettings};
+use crate::scene::Scene;
+use std::time::{Duration, Instant};
+
+/// Speed of light in vacuum, m/s.
+pub const C_METRES_PER_SECOND: f64 = 299_792_458.0;
+
+pub const TIME_ORIGIN_LOCAL: &str =
+    "t = 0 when a local source emits; t = s/c with s the optical path length from the emitting surface";
+
+#[derive(Clone, Debug)]
+pub struct MapSettings {
+    pub trace: TraceSettings,
+    /// Speed of light in scene units per second.
+    pub c: f64,
+    pub command_line: String,
+}
+
+pub struct BuiltMap {
+    pub header: TpmHeader,
+    pub tree: PhotonTree,
+    pub trace_time: Duration,
+    pub build_time: Duration,
+}
+
+/// Peak bytes per stored photon while mapping: the chunk buffers and the
+/// final array both exist while they are concatenated, plus slack for the
+/// store ratio guessed from the prepass.
+pub const PEAK_BYTES_PER_PHOTON: u64 = 3 * PHOTON_SIZE as u64;
+
+/// Memory the kernel reports as available, in bytes (Linux), if known.
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Refuses up front a photon count whose peak memory exceeds what is available.
+pub fn check_memory(target: u64) -> anyhow::Result<()> {
+    let need = target.saturating_mul(PEAK_BYTES_PER_PHOTON);
+    if let Some(avail) = available_memory() {
+        anyhow::ensure!(
+            need <= avail,
+            "{target} photons need about {:.1} GB while mapping ({} B per photon in the map, {} B at the peak), but only {:.1} GB of memory is available; ask for at most {} photons",
+            need as f64 / 1e9,
+            PHOTON_SIZE,
+            PEAK_BYTES_PER_PHOTON,
+            avail as f64 / 1e9,
+            avail / PEAK_BYTES_PER_PHOTON
+        );
+    }
+    Ok(())
+}
+
+pub fn build_map(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings) -> anyhow::Result<BuiltMap> {
+    anyhow::ensure!(settings.c.is_finite() && settings.c > 0.0, "the speed of light must be a positive number of scene units per second, got {}", settings.c);
+    check_memory(settings.trace.target_stored)?;
+    let meters_per_unit = C_METRES_PER_SECOND / settings.c;
+    let emitters = Emitters::from_scene(scene, meters_per_unit);
+    let t0 = Instant::now();
+    let traced = trace_photons(scene, accel, &emitters, &settings.trace)?;
+    let trace_time = t0.elapsed();
+    let t1 = Instant::now();
+    let photons: Vec<Photon> = traced.photons;
+    let tree = PhotonTree::build(photons);
+    let build_time = t1.elapsed();
+    let (lo, hi) = scene.bounds().unwrap_or_default();
+    let header = TpmHeader {
+        version: TPM_VERSION,
+        c: settings.c,
+        meters_per_unit,
+        emitted: traced.emitted,
+        stored: tree.len() as u64,
+        total_power: emitters.total_power(),
+        stored_flux: traced.stored_flux,
+        bbox_min: lo.to_array(),
+        bbox_max: hi.to_array(),
+        s_min: 0.0,
+        s_max: 0.0,
+        sources: emitters
+            .list
+            .iter()
+            .map(|e| SourceInfo { name: e.name.clone(), modifier: e.modifier.clone(), kind: e.kind.to_string(), power: e.power })
+            .collect(),
+        command_line: settings.command_line.clone(),
+        seed: settings.trace.seed,
+        max_bounces: settings.trace.max_bounces,
+        time_origin: TIME_ORIGIN_LOCAL.to_string(),
+        block_size: 0,
+        record_size: PHOTON_SIZE as u32,
+        created_by: crate::output::software(),
+    };
+    Ok(BuiltMap { header, tree, trace_time, build_time })
+}
