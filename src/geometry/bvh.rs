@@ -18,7 +18,7 @@ use super::{Hit, Intersector, Ray};
 use glam::{Vec3, Vec3A, Vec4};
 
 /// Leaf size limit in primitives.
-pub const MAX_LEAF: usize = 4;
+pub const MAX_LEAF: usize = 8;
 /// Depth at which nodes become leaves regardless of size (bounds the traversal stack).
 pub const MAX_DEPTH: usize = 60;
 /// Subtrees with more primitives than this are built on separate rayon tasks.
@@ -40,7 +40,10 @@ struct Node {
 
 impl Node {
     fn new(b: &Aabb, first: u32, count: u32) -> Self {
-        Node { lo: b.lo.extend(f32::from_bits(first)), hi: b.hi.extend(f32::from_bits(count)) }
+        Node {
+            lo: b.lo.extend(f32::from_bits(first)),
+            hi: b.hi.extend(f32::from_bits(count)),
+        }
     }
     #[inline(always)]
     fn first(&self) -> u32 {
@@ -292,7 +295,13 @@ fn build_node(items: &mut [BuildPrim], base: usize, depth: usize) -> Vec<Node> {
     nodes.push(Node::new(&bounds, right_root as u32, 0));
     let shift = |nd: Node, by: usize| {
         if nd.count() == 0 {
-            Node { lo: nd.lo.truncate().extend(f32::from_bits(nd.first() + by as u32)), hi: nd.hi }
+            Node {
+                lo: nd
+                    .lo
+                    .truncate()
+                    .extend(f32::from_bits(nd.first() + by as u32)),
+                hi: nd.hi,
+            }
         } else {
             nd
         }
