@@ -125,7 +125,7 @@ pub fn tessellated_scene(n_triangles: usize) -> Scene {
             );
             let h = |x: f32, z: f32| 0.05 * (x * 1.3).sin() * (z * 0.7).cos();
             // Counter-clockwise seen from above (+y).
-            let v = vec![
+            let v = [
                 Vec3::new(x0, h(x0, z0), z0),
                 Vec3::new(x0, h(x0, z1), z1),
                 Vec3::new(x1, h(x1, z1), z1),

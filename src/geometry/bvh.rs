@@ -318,7 +318,8 @@ fn best_split(items: &[BuildPrim], bounds: &Aabb, cbounds: &Aabb) -> Option<(usi
     let extent = cbounds.hi - cbounds.lo;
     let mut best: Option<(f32, usize, f32)> = None;
     for axis in 0..3 {
-        if !(extent[axis] > 0.0) {
+        // Also skips NaN extents.
+        if extent[axis].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             continue;
         }
         let scale = BINS as f32 / extent[axis];

@@ -294,6 +294,20 @@ impl Primitive {
         t.map(|t| t as f32)
     }
 
+    /// Surface area in scene units².
+    pub fn area(&self) -> f64 {
+        match *self {
+            Primitive::Triangle(ref t) => triangle_area(t),
+            Primitive::Sphere { radius, .. } => 4.0 * PI * (radius as f64).powi(2),
+            Primitive::Ring { r0, r1, .. } => PI * ((r1 as f64).powi(2) - (r0 as f64).powi(2)),
+            Primitive::Cone { p0, p1, r0, r1, .. } => {
+                let (r0, r1) = (r0 as f64, r1 as f64);
+                let len = (p1.as_dvec3() - p0.as_dvec3()).length();
+                PI * (r0 + r1) * (len * len + (r1 - r0).powi(2)).sqrt()
+            }
+        }
+    }
+
     /// Unit front normal of an analytic shape at a point on it (triangles: their plane normal).
     pub fn normal_at(&self, p: Vec3) -> Vec3 {
         let flip = |n: Vec3, inward: bool| if inward { -n } else { n };
@@ -465,7 +479,8 @@ pub fn triangulate(vertices: &[Vec3], out: &mut Vec<[Vec3; 3]>) {
             (a.min(*p), b.max(*p))
         });
     let scale2 = (hi - lo).length_squared();
-    if !(normal.length() > 1e-12 * scale2) {
+    // Zero, tiny or NaN normal: a degenerate polygon.
+    if normal.length().partial_cmp(&(1e-12 * scale2)) != Some(std::cmp::Ordering::Greater) {
         return;
     }
     let nz = normal.normalize();
@@ -590,6 +605,16 @@ enum SamplerKind {
     Analytic(Primitive),
 }
 
+/// The point with barycentric weights `b1`, `b2` of vertices 1 and 2, and the triangle's normal.
+fn sample_triangle(t: &[Vec3; 3], b1: f64, b2: f64) -> (Vec3, Vec3) {
+    let (a, b, c) = (t[0].as_dvec3(), t[1].as_dvec3(), t[2].as_dvec3());
+    let p = a + (b - a) * b1 + (c - a) * b2;
+    (
+        p.as_vec3(),
+        (b - a).cross(c - a).normalize_or_zero().as_vec3(),
+    )
+}
+
 fn triangle_area(t: &[Vec3; 3]) -> f64 {
     let (a, b, c) = (t[0].as_dvec3(), t[1].as_dvec3(), t[2].as_dvec3());
     0.5 * (b - a).cross(c - a).length()
@@ -600,9 +625,12 @@ impl SurfaceSampler {
     pub fn new(shape: &Shape) -> Option<Self> {
         let mut prims = Vec::new();
         primitives(shape, &mut prims);
-        let (kind, area) = match prims.first() {
-            None => return None,
-            Some(Primitive::Triangle(_)) => {
+        let (kind, area) = match prims.as_slice() {
+            [] => return None,
+            [p @ (Primitive::Sphere { .. } | Primitive::Ring { .. } | Primitive::Cone { .. })] => {
+                (SamplerKind::Analytic(*p), p.area())
+            }
+            _ => {
                 let tris: Vec<[Vec3; 3]> = prims
                     .iter()
                     .filter_map(|p| {
@@ -624,21 +652,6 @@ impl SurfaceSampler {
                 cdf.iter_mut().for_each(|c| *c /= acc);
                 (SamplerKind::Triangles { tris, cdf }, acc)
             }
-            Some(&p) => {
-                let area = match p {
-                    Primitive::Sphere { radius, .. } => 4.0 * PI * (radius as f64).powi(2),
-                    Primitive::Ring { r0, r1, .. } => {
-                        PI * ((r1 as f64).powi(2) - (r0 as f64).powi(2))
-                    }
-                    Primitive::Cone { p0, p1, r0, r1, .. } => {
-                        let (r0, r1) = (r0 as f64, r1 as f64);
-                        let len = (p1.as_dvec3() - p0.as_dvec3()).length();
-                        PI * (r0 + r1) * (len * len + (r1 - r0).powi(2)).sqrt()
-                    }
-                    Primitive::Triangle(_) => unreachable!("handled above"),
-                };
-                (SamplerKind::Analytic(p), area)
-            }
         };
         (area > 0.0 && area.is_finite()).then_some(SurfaceSampler { kind, area })
     }
@@ -656,12 +669,7 @@ impl SurfaceSampler {
                 let lo = if i == 0 { 0.0 } else { cdf[i - 1] };
                 // Reuse the position of u0 inside the chosen interval as a fresh uniform number.
                 let su = (((u0 - lo) / (cdf[i] - lo)).clamp(0.0, 1.0)).sqrt();
-                let (b1, b2) = (su * (1.0 - u1), su * u1);
-                let t = &tris[i];
-                let (a, b, c) = (t[0].as_dvec3(), t[1].as_dvec3(), t[2].as_dvec3());
-                let p = a + (b - a) * b1 + (c - a) * b2;
-                let n = (b - a).cross(c - a).normalize();
-                (p.as_vec3(), n.as_vec3())
+                sample_triangle(&tris[i], su * (1.0 - u1), su * u1)
             }
             SamplerKind::Analytic(prim) => {
                 let phi = 2.0 * PI * u1;
@@ -697,7 +705,10 @@ impl SurfaceSampler {
                         let (a, b) = (p1 - p0).normalize().any_orthonormal_pair();
                         p0 + (p1 - p0) * h + (a * phi.cos() + b * phi.sin()) * r
                     }
-                    Primitive::Triangle(_) => unreachable!("triangles use the CDF"),
+                    Primitive::Triangle(t) => {
+                        let su = u0.sqrt();
+                        return sample_triangle(&t, su * (1.0 - u1), su * u1);
+                    }
                 };
                 let p = p.as_vec3();
                 (p, prim.normal_at(p))
@@ -1199,7 +1210,8 @@ mod tests {
         // Fractions of area by hand: a sphere's cap above z = 0.5·r holds 1/4;
         // a ring's inner part out to sqrt((r0²+r1²)/2) holds 1/2; a pointed
         // cone's half nearer the apex (radius ≤ R/2) holds 1/4.
-        let cases: [(Shape, f64, Box<dyn Fn(Vec3) -> bool>); 3] = [
+        type Case = (Shape, f64, Box<dyn Fn(Vec3) -> bool>);
+        let cases: [Case; 3] = [
             (
                 Shape::Sphere {
                     center: Vec3::ZERO,
