@@ -344,13 +344,34 @@ impl Primitive {
                 Some((_, b)) => v[0] * b[0] + v[1] * b[1] + v[2] * b[2],
                 None => r.o + r.d * t,
             },
-            // Projecting back onto the sphere removes most of the error of `o + t d`.
-            Primitive::Sphere { center, radius, .. } => {
-                let p = (r.o.as_dvec3() + r.d.as_dvec3() * t as f64 - center.as_dvec3())
-                    .normalize_or_zero();
-                (center.as_dvec3() + p * *radius as f64).as_vec3()
+            // Analytic shapes: `o + t d` is off the surface by the rounding of
+            // `t` times the ray length, so project the point back onto it.
+            _ => {
+                let p = r.o.as_dvec3() + r.d.as_dvec3() * t as f64;
+                match *self {
+                    Primitive::Sphere { center, radius, .. } => {
+                        let c = center.as_dvec3();
+                        c + (p - c).normalize_or_zero() * radius as f64
+                    }
+                    Primitive::Ring { center, normal, .. } => {
+                        let n = normal.as_dvec3();
+                        p - n * (p - center.as_dvec3()).dot(n)
+                    }
+                    Primitive::Cone { p0, p1, r0, r1, .. } => {
+                        let (p0, r0) = (p0.as_dvec3(), r0 as f64);
+                        match cone_frame(p0, p1.as_dvec3(), r0, r1 as f64) {
+                            Some((axis, _, slope)) => {
+                                let h = (p - p0).dot(axis);
+                                let radial = (p - p0 - axis * h).normalize_or_zero();
+                                p0 + axis * h + radial * (r0 + slope * h)
+                            }
+                            None => p,
+                        }
+                    }
+                    Primitive::Triangle(_) => p,
+                }
+                .as_vec3()
             }
-            _ => (r.o.as_dvec3() + r.d.as_dvec3() * t as f64).as_vec3(),
         };
         (p, self.normal_at(p))
     }
@@ -884,6 +905,41 @@ mod tests {
         let d = Vec3::new(1.0, 0.0, -1.0).normalize();
         let (_, p, _) = hit(&cone, [-3.0, 0.0, 1.5], d.to_array()).unwrap();
         assert!(close(p, [-1.75, 0.0, 0.25]), "{p}");
+    }
+
+    #[test]
+    fn hit_points_from_far_rays_lie_on_the_surface() {
+        // From 1000 units away the rounding of t alone would put `o + t d`
+        // about 6e-5 off; the projection brings it back to f32 rounding of p.
+        let o = Vec3::new(-600.0, 300.0, 700.0);
+        let ring = Primitive::Ring {
+            center: Vec3::new(0.5, 0.0, 1.0),
+            normal: Vec3::Z,
+            r0: 0.0,
+            r1: 2.0,
+        };
+        let cone = Primitive::Cone {
+            p0: Vec3::ZERO,
+            p1: Vec3::new(0.0, 0.0, 2.0),
+            r0: 2.0,
+            r1: 0.5,
+            inward: false,
+        };
+        let mut rng = Pcg32::new(8);
+        for _ in 0..500 {
+            let target = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, 1.0);
+            let (_, p, _) = hit(&ring, o.to_array(), (target - o).to_array()).expect("ring");
+            assert!((p.z - 1.0).abs() < 3e-7, "{p}");
+            // Aim at the cone's wall on the side facing the origin.
+            let (h, phi) = (
+                2.0 * rng.next_f32(),
+                (o.y.atan2(o.x)) + rng.next_f32() - 0.5,
+            );
+            let wall = Vec3::new(phi.cos(), phi.sin(), 0.0) * (2.0 - 0.75 * h) + Vec3::Z * h;
+            let (_, p, _) = hit(&cone, o.to_array(), (wall - o).to_array()).expect("cone");
+            let want = 2.0 - 0.75 * p.z;
+            assert!((p.truncate().length() - want).abs() < 1e-6, "{p}");
+        }
     }
 
     fn tri_area_sum(tris: &[[Vec3; 3]]) -> f64 {
