@@ -14,6 +14,7 @@
 pub mod atomic;
 pub mod colormap;
 pub mod exr;
+pub mod font;
 pub mod hdr;
 pub mod npy;
 pub mod ply;

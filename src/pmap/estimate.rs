@@ -213,6 +213,39 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         }
     }
 
+    /// The time density of irradiance (W/m²/s) averaged over each bin of
+    /// `bins`, in one pass: the N nearest photons in 3D (all times) are found
+    /// once and each adds its kernel-weighted flux to the bin of its arrival
+    /// time s_p/c + `delay` (seconds). Adds into `out` (one entry per bin)
+    /// scaled by `weight` (e.g. ρ/π for radiance).
+    #[allow(clippy::too_many_arguments)]
+    pub fn binned(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, weight: [f32; 3], scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+        let st = &self.settings;
+        let accept = |p: &Photon| p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p);
+        self.tree.knn(x, 0.0, Metric::SPATIAL, st.n, st.max_radius * st.max_radius, accept, scratch);
+        let Some((r2, box_share)) = self.radius2(scratch) else { return };
+        let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
+        let norm = match st.kernel {
+            Kernel::Box => box_share / (PI * r2),
+            Kernel::Epanechnikov => 2.0 / (PI * r2),
+        } * area_scale
+            / bins.dt as f32;
+        let inv_c = 1.0 / st.c;
+        let photons = self.tree.photons();
+        for (d2, i) in scratch.iter() {
+            let p = &photons[i as usize];
+            let Some(b) = bins.index(p.s() as f64 * inv_c + delay) else { continue };
+            let k = match st.kernel {
+                Kernel::Box => norm,
+                Kernel::Epanechnikov => norm * (1.0 - d2 / r2),
+            };
+            let f = p.flux();
+            for c in 0..3 {
+                out[b][c] += weight[c] * k * f[c];
+            }
+        }
+    }
+
     /// The kernel radius² and the share of the box sum to keep. With N
     /// neighbours found, r is the N-th distance and N−1 of N count; when the
     /// radius bound stopped the search first, r is the bound and it is a
@@ -270,6 +303,38 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             }
         }
         sum.map(|v| v * scale)
+    }
+}
+
+/// Contiguous time bins: bin i covers [t0 + i·dt, t0 + (i+1)·dt), seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeBins {
+    pub t0: f64,
+    pub dt: f64,
+    pub count: usize,
+}
+
+impl TimeBins {
+    pub fn new(t0: f64, t1: f64, count: usize) -> Result<TimeBins, String> {
+        if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
+            return Err(format!("the time range must be increasing, found {t0:e} s to {t1:e} s"));
+        }
+        if count == 0 || count > 100_000 {
+            return Err(format!("the number of time bins must be between 1 and 100000, found {count}"));
+        }
+        Ok(TimeBins { t0, dt: (t1 - t0) / count as f64, count })
+    }
+
+    /// The bin holding time `t`, if any.
+    #[inline]
+    pub fn index(&self, t: f64) -> Option<usize> {
+        let u = (t - self.t0) / self.dt;
+        (u >= 0.0 && u < self.count as f64).then_some(u as usize)
+    }
+
+    /// Centre of bin `i`, seconds.
+    pub fn centre(&self, i: usize) -> f64 {
+        self.t0 + (i as f64 + 0.5) * self.dt
     }
 }
 
@@ -443,15 +508,50 @@ mod tests {
 
     #[test]
     fn auto_time_scale_follows_spread_over_diagonal() {
-        let photons: Vec<Photon> = (0..1000)
-            .map(|i| Photon::new(Vec3::ZERO, i as f32 * 10.0, [1.0; 3], Vec3::Z, 0, 0))
-            .collect();
+        let photons: Vec<Photon> =
+            (0..1000).map(|i| Photon::new(Vec3::ZERO, i as f32 * 10.0, [1.0; 3], Vec3::Z, 0, 0)).collect();
         // s spread 5th..95th percentile ≈ 9000, diagonal 1000 → w ≈ 9.
-        let w = auto_time_scale(&photons, Vec3::ZERO, Vec3::new(1000.0, 0.0, 0.0));
+        let w = MapStats::new(&photons, Vec3::ZERO, Vec3::new(1000.0, 0.0, 0.0)).auto_time_scale();
         assert!((w - 9.0).abs() < 0.2, "{w}");
-        assert_eq!(
-            auto_time_scale(&photons[..1], Vec3::ZERO, Vec3::splat(1e6)),
-            1.0
-        );
+        assert_eq!(MapStats::new(&photons[..1], Vec3::ZERO, Vec3::splat(1e6)).auto_time_scale(), 1.0);
+    }
+
+    #[test]
+    fn binned_density_integrates_to_steady() {
+        // Same sheet: h = 2 W/m² per unit s on [0, 1) with c = 1, so each of
+        // 10 bins of 0.1 s holds 2 W/m²/s and the bins sum to E = 2 W/m².
+        let tree = uniform_sheet(200_000, 1.0, 1e-5);
+        let mut nb = Neighbours::with_capacity(4000);
+        let est = Estimator::new(&tree, settings(4000, Kernel::Box), PhotonFilter::default());
+        let bins = TimeBins::new(0.0, 1.0, 10).unwrap();
+        let mut out = vec![[0.0f32; 3]; 10];
+        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, [1.0; 3], &mut nb, &mut out);
+        for (i, v) in out.iter().enumerate() {
+            // 400 photons per bin: 5 % noise.
+            assert!((v[0] - 2.0).abs() < 0.3, "bin {i}: {}", v[0]);
+        }
+        let total: f32 = out.iter().map(|v| v[0] * bins.dt as f32).sum();
+        assert!((total - 2.0).abs() < 0.1, "{total}");
+        // A delay shifts photons later: with 0.5 s delay the first 5 bins are empty.
+        let mut late = vec![[0.0f32; 3]; 10];
+        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.5, &bins, [1.0; 3], &mut nb, &mut late);
+        assert!(late[..5].iter().all(|v| v[0] == 0.0));
+        assert!(TimeBins::new(1.0, 0.0, 3).is_err() && TimeBins::new(0.0, 1.0, 0).is_err());
+        assert_eq!(bins.index(0.05), Some(0));
+        assert_eq!(bins.index(1.0), None);
+    }
+
+    #[test]
+    fn radius_bound_gives_fixed_radius_estimate() {
+        // 20k photons of 1e-4 W on 1 m²: E = 2 W/m². Bound r = 0.05 holds ≈ 157 photons < N.
+        let tree = uniform_sheet(20_000, 1.0, 1e-4);
+        let mut nb = Neighbours::with_capacity(1000);
+        let mut st = settings(1000, Kernel::Box);
+        st.max_radius = 0.05;
+        let est = Estimator::new(&tree, st, PhotonFilter::default());
+        let e = est.irradiance(Quantity::Steady, Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &mut nb)[0];
+        assert!(nb.len() < 1000);
+        // About 157 photons: relative noise 8 %.
+        assert!((e - 2.0).abs() < 0.4, "{e}");
     }
 }

@@ -1,0 +1,130 @@
+//! The transient cube: every pixel over a time range, in one pass.
+//!
+//! Each pixel's eye path is traced once and each diffuse vertex gathers its
+//! N nearest photons once (in 3D, all times); every photon then adds to the
+//! bin of its arrival time, so T bins cost little more than one frame.
+//! Bin i covers [t0 + i·Δt, t0 + (i+1)·Δt) and holds the time density of
+//! radiance averaged over the bin, W/sr/m²/s. With the camera clock the
+//! arrival time includes the eye path's own delay s_eye/c.
+//!
+//! The layout is (H, W, T, 3), row 0 at the top, as NumPy expects.
+
+use super::camera::Camera;
+use super::frame::{Clock, EyePath, RenderContext};
+use crate::photons::sampling::Rng;
+use crate::pmap::estimate::TimeBins;
+use crate::pmap::kdtree::Neighbours;
+use crate::pmap::photon::Photon;
+use crate::scene::Rgb;
+use rayon::prelude::*;
+
+pub struct Cube {
+    pub width: u32,
+    pub height: u32,
+    pub bins: TimeBins,
+    /// (H, W, T, 3) radiance time densities, W/sr/m²/s.
+    pub data: Vec<f32>,
+}
+
+impl Cube {
+    /// Bytes a cube of this size needs.
+    pub fn bytes(width: u32, height: u32, bins: usize) -> u64 {
+        width as u64 * height as u64 * bins as u64 * 12
+    }
+
+    fn offset(&self, x: u32, y: u32, bin: usize) -> usize {
+        ((y as usize * self.width as usize + x as usize) * self.bins.count + bin) * 3
+    }
+
+    pub fn pixel(&self, x: u32, y: u32, bin: usize) -> Rgb {
+        let o = self.offset(x, y, bin);
+        [self.data[o], self.data[o + 1], self.data[o + 2]]
+    }
+
+    /// One bin as an image, row 0 at the top.
+    pub fn frame(&self, bin: usize) -> Vec<Rgb> {
+        (0..self.height).flat_map(|y| (0..self.width).map(move |x| (x, y))).map(|(x, y)| self.pixel(x, y, bin)).collect()
+    }
+
+    /// Sum over bins times Δt: the time integral per pixel, W/sr/m².
+    pub fn integral(&self) -> Vec<Rgb> {
+        let dt = self.bins.dt as f32;
+        (0..self.height)
+            .flat_map(|y| (0..self.width).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let mut s = [0.0f32; 3];
+                for b in 0..self.bins.count {
+                    let v = self.pixel(x, y, b);
+                    for c in 0..3 {
+                        s[c] += v[c] * dt;
+                    }
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// Streak image: the x–t slice of row `y` (rows are bins, earliest at the top).
+    pub fn streak(&self, y: u32) -> Vec<Rgb> {
+        (0..self.bins.count).flat_map(|b| (0..self.width).map(move |x| (x, b))).map(|(x, b)| self.pixel(x, y, b)).collect()
+    }
+}
+
+impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
+    /// Renders the cube for `bins` with `spp` jittered eye rays per pixel.
+    pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, bins: TimeBins, clock: Clock, spp: u32, seed: u64, max_depth: u32, progress: Option<&indicatif::ProgressBar>) -> Cube {
+        let t = bins.count;
+        let mut data = vec![0.0f32; width as usize * height as usize * t * 3];
+        let spp = spp.max(1);
+        let c = self.estimator.settings.c;
+        data.par_chunks_mut(width as usize * t * 3).enumerate().for_each_init(
+            || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n), vec![[0.0f32; 3]; t]),
+            |(path, scratch, acc), (y, row)| {
+                for x in 0..width as usize {
+                    acc.iter_mut().for_each(|v| *v = [0.0; 3]);
+                    let mut rng = Rng::new(seed, y as u64 * width as u64 + x as u64);
+                    for _ in 0..spp {
+                        let (jx, jy) = if spp == 1 { (0.5, 0.5) } else { (rng.next_f32() as f64, rng.next_f32() as f64) };
+                        let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
+                        self.trace_eye(ray, tmax, max_depth, &mut rng, path);
+                        for v in &path.vertices {
+                            let delay = match clock {
+                                Clock::World => 0.0,
+                                Clock::Camera => v.s_eye as f64 / c,
+                            };
+                            if v.weight_r.iter().any(|&w| w > 0.0) {
+                                self.estimator.binned(v.p, v.n, delay, &bins, v.weight_r, scratch, acc);
+                            }
+                            if v.weight_t.iter().any(|&w| w > 0.0) {
+                                self.estimator.binned(v.p, -v.n, delay, &bins, v.weight_t, scratch, acc);
+                            }
+                        }
+                        // A source seen directly is a pulse at its emission time.
+                        for e in &path.emissions {
+                            let te = match clock {
+                                Clock::World => 0.0,
+                                Clock::Camera => e.s_eye as f64 / c,
+                            };
+                            if let Some(b) = bins.index(te) {
+                                for k in 0..3 {
+                                    acc[b][k] += e.radiance[k] / bins.dt as f32;
+                                }
+                            }
+                        }
+                    }
+                    let inv = 1.0 / spp as f32;
+                    let px = &mut row[x * t * 3..(x + 1) * t * 3];
+                    for (b, v) in acc.iter().enumerate() {
+                        for k in 0..3 {
+                            px[b * 3 + k] = v[k] * inv;
+                        }
+                    }
+                }
+                if let Some(bar) = progress {
+                    bar.inc(1);
+                }
+            },
+        );
+        Cube { width, height, bins, data }
+    }
+}
