@@ -407,10 +407,12 @@ mod tests {
         #[test]
         fn bvh_matches_brute_force(
             tris in prop::collection::vec((v3(), v3(), v3()), 1..300),
+            spheres in prop::collection::vec((v3(), 0.1f32..2.0, any::<bool>()), 0..10),
             rays in prop::collection::vec((v3(), v3()), 50),
         ) {
-            let prims: Vec<(Primitive, u32)> =
-                tris.iter().enumerate().map(|(i, (a, b, c))| (Primitive::Triangle([*a, *b, *c]), i as u32)).collect();
+            let mut prims: Vec<Primitive> = tris.iter().map(|(a, b, c)| Primitive::Triangle([*a, *b, *c])).collect();
+            prims.extend(spheres.iter().map(|&(center, radius, inward)| Primitive::Sphere { center, radius, inward }));
+            let prims: Vec<(Primitive, u32)> = prims.into_iter().enumerate().map(|(i, p)| (p, i as u32)).collect();
             let bvh = Bvh::new(prims.clone());
             for (o, d) in rays {
                 if d.length() < 1e-3 { continue; }
