@@ -3,6 +3,16 @@
 //!
 //! The interface ([`Intersector`], [`Ray`], [`Hit`]) is separate from the
 //! back ends: the pure-Rust SAH BVH (default) and Intel Embree (`--features embree`).
+//!
+//! * [`shapes`]: Radiance shapes as primitives (polygons triangulated, the
+//!   rest analytic), watertight triangle test, area sampling of emitters.
+//! * [`bvh`]: the BVH back end; [`embree`] (feature `embree`): the Embree one.
+//! * [`bench`](mod@bench): benchmark scenes and the ray-casting benchmark.
+//!
+//! [`build`] makes an intersector for a scene. Hits report the surface's
+//! front normal (never flipped towards the ray) and the surface index, and
+//! both back ends give the same answers up to the last bits of `t` (they use
+//! the same code for spheres, rings and cones).
 
 pub mod bench;
 pub mod bvh;
