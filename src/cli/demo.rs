@@ -3,7 +3,13 @@
 //! and view are compiled into the binary.
 
 use super::check::summary;
+use super::common::Loaded;
+use super::estimate_opts::EstimateOpts;
 use super::preview::preview_meta;
+use super::render::{frame_meta, mean_time_of_flight, render_frame, FrameJob};
+use crate::photons::trace::TraceSettings;
+use crate::pmap::build::{build_map, MapSettings};
+use crate::pmap::file::{load_tpm, write_tpm};
 use crate::geometry::{self, Backend};
 use crate::materials::Response;
 use crate::output::write_image;
@@ -29,7 +35,17 @@ pub struct DemoArgs {
     /// Image size in pixels (square).
     #[arg(long, default_value_t = 256)]
     pub size: u32,
+    /// Photons to store in the demo map.
+    #[arg(long, default_value = "1m", value_parser = super::args::parse_count)]
+    pub photons: u64,
+    /// Photons per estimate.
+    #[arg(short = 'N', long, default_value_t = 100)]
+    pub bandwidth: usize,
 }
+
+/// The instants the demo renders: the front leaves the lamp, reaches the
+/// box tops, the floor, and fills the box.
+const DEMO_TIMES_NS: [f64; 6] = [0.8, 1.2, 1.6, 2.0, 3.0, 5.0];
 
 /// The built-in Cornell box scene.
 pub fn cornell_scene() -> anyhow::Result<Scene> {
@@ -75,12 +91,68 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     write_image(&hdr, w, h, &pixels, &meta)?;
     let t_preview = t1.elapsed();
 
+    // Photons: the map is written next to the images.
+    let t2 = Instant::now();
+    let c = 2.99792458e11;
+    let settings = MapSettings {
+        trace: TraceSettings { target_stored: a.photons, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: true },
+        c,
+        command_line: "slowlight demo".into(),
+    };
+    let built = build_map(&scene, accel.as_ref(), &settings)?;
+    let map_path = a.out.join("cornell.tpm");
+    write_tpm(&map_path, &built.header, &built.tree, true)?;
+    let t_map = t2.elapsed();
+    let map = load_tpm(&map_path, false)?;
+    let loaded = Loaded { scene, responses, accel };
+
+    // Steady frame first: it sets the exposure of every transient frame.
+    let t3 = Instant::now();
+    let est = EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let mut job = FrameJob { view: view.clone(), width: w, height: h, time: None, n: a.bandwidth, spp: 1, exposure: None, outputs: vec![], est };
+    let r = job.est.resolve(&map, job.n, None)?;
+    let steady = render_frame(&loaded, &map, &r, &job)?;
+    let e_steady = crate::output::tonemap::auto_exposure(&steady);
+    let tau = mean_time_of_flight(&map);
+    let e_density = e_steady * tau as f32;
+    let mut written = vec![(png.clone(), "steady preview, direct light only".to_string()), (hdr.clone(), "same, radiance in W/sr/m² (Radiance RGBE)".to_string())];
+    for (name, pixels, r, exposure, what) in [("steady", &steady, &r, e_steady, "steady frame from the photon map, W/sr/m²".to_string())] {
+        for ext in ["png", "hdr"] {
+            let path = a.out.join(format!("{name}.{ext}"));
+            write_image(&path, w, h, pixels, &frame_meta(&view, r, &job, exposure))?;
+            written.push((path, what.clone()));
+        }
+    }
+    let t_steady = t3.elapsed();
+    let mut t_frames = Vec::new();
+    for t_ns in DEMO_TIMES_NS {
+        let t4 = Instant::now();
+        job.time = Some(t_ns * 1e-9);
+        let r = job.est.resolve(&map, job.n, job.time)?;
+        let pixels = render_frame(&loaded, &map, &r, &job)?;
+        for ext in ["png", "hdr"] {
+            let path = a.out.join(format!("t{:05.2}ns.{ext}", t_ns));
+            write_image(&path, w, h, &pixels, &frame_meta(&view, &r, &job, e_density))?;
+            written.push((path, format!("t = {t_ns} ns, time density of radiance, W/sr/m²/s")));
+        }
+        t_frames.push((t_ns, t4.elapsed()));
+    }
+
     println!("== wrote");
-    println!("  {}  steady preview, direct light only ({w}x{h}, PNG exposure {exposure:.4})", png.display());
-    println!("  {}  same, radiance in W/sr/m² (Radiance RGBE)", hdr.display());
+    for (p, what) in &written {
+        println!("  {:<32} {what}", p.display());
+    }
+    println!("  {:<32} photon map: {} photons, 28 B each", map_path.display(), map.tree.len());
+    println!("== exposure");
+    println!("  steady PNG exposure {e_steady:.4e}; transient PNGs {e_density:.4e} = steady x mean time of flight {:.3} ns (fixed for all frames)", tau * 1e9);
     println!("== timings");
-    println!("  check    {:>8.3} s", t_check.as_secs_f64());
-    println!("  preview  {:>8.3} s", t_preview.as_secs_f64());
-    println!("  total    {:>8.3} s", t0.elapsed().as_secs_f64());
+    println!("  check            {:>8.3} s", t_check.as_secs_f64());
+    println!("  preview          {:>8.3} s", t_preview.as_secs_f64());
+    println!("  photon map       {:>8.3} s ({} stored photons)", t_map.as_secs_f64(), map.tree.len());
+    println!("  steady frame     {:>8.3} s", t_steady.as_secs_f64());
+    for (t, d) in &t_frames {
+        println!("  frame {t:>4.1} ns     {:>8.3} s", d.as_secs_f64());
+    }
+    println!("  total            {:>8.3} s", t0.elapsed().as_secs_f64());
     Ok(())
 }

@@ -95,6 +95,25 @@ pub fn render_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob) -> anyhow::R
     Ok(())
 }
 
+/// Flux-weighted mean time of flight of the map's photons, seconds: the
+/// time scale that turns a steady exposure into one for time densities.
+pub fn mean_time_of_flight(map: &PhotonMap) -> f64 {
+    let photons = map.tree.photons();
+    let stride = (photons.len() / 100_000).max(1);
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for p in photons.iter().step_by(stride) {
+        let f = p.flux();
+        let w = (f[0] + f[1] + f[2]) as f64;
+        num += w * p.s() as f64;
+        den += w;
+    }
+    if den > 0.0 {
+        num / den / map.header.c
+    } else {
+        1e-9
+    }
+}
+
 fn describe_time(time: Option<f64>, r: &Resolved) -> String {
     match time {
         Some(t) => format!("t = {} ({} clock)", fmt_time(t), r.clock.name()),

@@ -376,7 +376,7 @@ impl MapStats {
         }
     }
 
-    /// Default bound on the search radius (`-am 0`): four times the radius
+    /// Default bound on the search radius (`-am 0`): twice the radius
     /// that would hold N photons if the map's photons were spread evenly over
     /// the bounding box's surface (and, for the 4D and windowed searches,
     /// evenly over the path-length spread). Regions with fewer photons get
@@ -396,7 +396,7 @@ impl MapStats {
                 (3.0 * n as f32 * spread * w / (4.0 * PI * per_area)).cbrt()
             }
         };
-        4.0 * r
+        2.0 * r
     }
 }
 
