@@ -1096,6 +1096,43 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+        /// Star-shaped polygons (random radii at increasing angles) are simple
+        /// and often very concave; the triangles must cover the shoelace area.
+        #[test]
+        fn star_polygons_triangulate_to_their_area(radii in proptest::collection::vec(0.05f64..3.0, 3..60)) {
+            let n = radii.len();
+            let pts: Vec<[f64; 2]> = radii.iter().enumerate().map(|(i, r)| {
+                let a = i as f64 / n as f64 * 2.0 * PI;
+                [r * a.cos(), r * a.sin()]
+            }).collect();
+            let shoelace: f64 = (0..n).map(|i| {
+                let (p, q) = (pts[i], pts[(i + 1) % n]);
+                0.5 * (p[0] * q[1] - q[0] * p[1])
+            }).sum();
+            // Tilt the plane so that no coordinate axis is special.
+            let rot = glam::DQuat::from_axis_angle(DVec3::new(1.0, -2.0, 0.5).normalize(), 1.1);
+            let v: Vec<Vec3> = pts.iter().map(|p| (rot * DVec3::new(p[0], p[1], 0.0)).as_vec3()).collect();
+            let mut tris = Vec::new();
+            triangulate(&v, &mut tris);
+            proptest::prop_assert!(tris.len() <= n - 2);
+            let area = tri_area_sum(&tris);
+            proptest::prop_assert!((area - shoelace).abs() < 1e-4 * shoelace.max(1.0), "{} vs {}", area, shoelace);
+            check_winding(&tris, (rot * DVec3::Z).as_vec3());
+        }
+
+        /// Arbitrary (self-intersecting, degenerate) vertex lists never panic
+        /// or loop forever, and give at most n - 2 triangles.
+        #[test]
+        fn arbitrary_polygons_do_not_panic(v in proptest::collection::vec((-5.0f32..5.0, -5.0f32..5.0, -0.1f32..0.1), 0..40)) {
+            let v: Vec<Vec3> = v.into_iter().map(|(x, y, z)| Vec3::new(x, y, z)).collect();
+            let mut tris = Vec::new();
+            triangulate(&v, &mut tris);
+            proptest::prop_assert!(tris.len() <= v.len().saturating_sub(2));
+        }
+    }
+
     fn sampler(shape: Shape) -> SurfaceSampler {
         SurfaceSampler::new(&shape).expect("sampler")
     }
