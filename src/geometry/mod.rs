@@ -467,6 +467,35 @@ mod tests {
     }
 
     #[test]
+    fn empty_and_degenerate_scenes_build() {
+        let scenes = [
+            Scene::default(),
+            scene_of(vec![
+                Shape::Polygon {
+                    vertices: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
+                },
+                Shape::Sphere {
+                    center: Vec3::ZERO,
+                    radius: 0.0,
+                    inward: false,
+                },
+                Shape::Source {
+                    dir: Vec3::Z,
+                    angle: 0.5,
+                },
+            ]),
+        ];
+        for scene in scenes {
+            for b in backends() {
+                let isect = build(&scene, &|_| true, b).unwrap();
+                let ray = Ray::new(Vec3::new(0.5, 0.0, -1.0), Vec3::Z);
+                assert!(isect.intersect(&ray, f32::INFINITY).is_none());
+                assert!(!isect.occluded(&ray, f32::INFINITY));
+            }
+        }
+    }
+
+    #[test]
     fn embree_backend_reports_missing_feature() {
         let r = build(&cornell_scene(), &|_| true, Backend::Embree);
         if cfg!(feature = "embree") {
