@@ -12,7 +12,7 @@
 //! cone, cup and source; the materials plastic, metal, trans, mirror, glass,
 //! dielectric, light, glow, spotlight, illum and antimatter. Other Radiance
 //! types are refused with `primitive type 'T' is not supported yet`; to
-//! support one, give it a kind in [`classify`] and its argument rules.
+//! support one, give it a kind in `classify` and its argument rules.
 //! Argument values are checked as Radiance does (zero radii are errors, a
 //! negative sphere/cylinder radius or negative cone radii turn the surface
 //! inside out, a cone with equal radii is a cylinder).

@@ -115,8 +115,8 @@ pub fn parse_transform(args: &[String]) -> Result<(Transform, usize), String> {
         match args[i].as_str() {
             "-t" => {
                 need(i, 3)?;
-                for j in 0..3 {
-                    m[3][j] = num(args, i + 1 + j);
+                for (j, t) in m[3].iter_mut().take(3).enumerate() {
+                    *t = num(args, i + 1 + j);
                 }
                 i += 3;
             }
@@ -393,9 +393,9 @@ fn runs<E>(
         )));
     }
     let oldid = (1..args.len())
-        .filter(|&i| args[i - 1] == "-n")
-        .map(|i| args[i].clone())
-        .last();
+        .rev()
+        .find(|&i| args[i - 1] == "-n")
+        .map(|i| args[i].clone());
     for k in 0..n {
         let newid = match &oldid {
             Some(o) => format!("{o}.{k}"),
