@@ -3,7 +3,7 @@
 //!
 //! Glyphs are 5 pixels wide and 9 tall: rows 0-6 hold capitals and digits,
 //! rows 7-8 descenders (g, j, p, q, y, comma, µ). Spacing is proportional:
-//! each glyph advances by its ink width plus one pixel, a space by three,
+//! each glyph advances by its ink width plus one pixel, a space by four,
 //! and all digits are 5 wide so numbers line up in columns. `\n` starts a
 //! new line [`LINE_HEIGHT`] pixels lower. Covered: printable ASCII plus
 //! `µ ² ³ ° × ±`; any other character is drawn as `?`.
@@ -148,7 +148,7 @@ static GLYPHS: [(char, [u8; 9]); 100] = glyphs! {
 };
 
 /// Advance of a space (unscaled); other glyphs advance by ink width + 1.
-const SPACE_WIDTH: u32 = 3;
+const SPACE_WIDTH: u32 = 4;
 
 /// Rows, first ink column and ink width of `c` (a space has no ink).
 fn glyph(c: char) -> ([u8; 9], u32, u32) {

@@ -12,11 +12,13 @@
 //! become HDR header lines, EXR string attributes and PNG `tEXt` chunks.
 
 pub mod atomic;
+pub mod colorbar;
 pub mod colormap;
 pub mod exr;
 pub mod font;
 pub mod hdr;
 pub mod npy;
+pub mod plot;
 pub mod ply;
 pub mod png;
 pub mod tonemap;
