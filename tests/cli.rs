@@ -1,0 +1,224 @@
+//! End-to-end tests of the `slowlight` binary: the commands a user types,
+//! their outputs, and clear errors with a non-zero exit on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_slowlight"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn cornell() -> PathBuf {
+    root().join("examples/cornell/cornell.rad")
+}
+
+fn run(args: &[&str], dir: &Path) -> Output {
+    bin().args(args).current_dir(dir).stdin(Stdio::null()).output().expect("run slowlight")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A small map of the Cornell box shared by several tests.
+fn small_map(dir: &Path) -> PathBuf {
+    let map = dir.join("cornell.tpm");
+    let o = run(&["mkpmap", "-apt", map.to_str().unwrap(), "100k", "2.99792458e11", cornell().to_str().unwrap()], dir);
+    assert!(o.status.success(), "{}", text(&o));
+    map
+}
+
+#[test]
+fn check_reports_the_cornell_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&["check", "--units", "mm", cornell().to_str().unwrap()], dir.path());
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("16 polygons"), "{t}");
+    assert!(t.contains("light sources: 1"), "{t}");
+    // 100 W/sr/m² × 0.130 m × 0.105 m × π = 4.2883 W per channel.
+    assert!(t.contains("4.2883 4.2883 4.2883 W"), "{t}");
+    assert!(t.contains("(556, 548.8, 559.2) mm"), "{t}");
+}
+
+#[test]
+fn check_reads_the_cornell_box_through_xform() {
+    let dir = tempfile::tempdir().unwrap();
+    let inc = dir.path().join("moved.rad");
+    std::fs::write(&inc, format!("!xform -t 1000 0 0 {}\n", cornell().display())).unwrap();
+    let o = run(&["check", "--units", "mm", inc.to_str().unwrap()], dir.path());
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("16 polygons") && t.contains("(1000, 0, 0)"), "{t}");
+}
+
+#[test]
+fn shell_commands_are_refused_and_not_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let marker = dir.path().join("ran");
+    let scene = dir.path().join("evil.rad");
+    std::fs::write(&scene, format!("# a scene\n!touch {}\n", marker.display())).unwrap();
+    let o = run(&["check", scene.to_str().unwrap()], dir.path());
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(t.contains("evil.rad:2:") && t.contains("--allow-shell"), "{t}");
+    assert!(!marker.exists(), "the shell command ran");
+}
+
+#[test]
+fn malformed_scenes_fail_with_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, body, want) in [
+        ("unknown.rad", "void plastic w\n0\n0\n5 .5 .5 .5 0 0\nw blob b\n0\n0\n0\n", "unknown.rad:5:"),
+        ("count.rad", "void plastic w\n0\n0\n4 .5 .5 .5 0\n", "count.rad:"),
+        ("nan.rad", "void plastic w\n0\n0\n5 .5 nan .5 0 0\n", "nan.rad:4:"),
+        ("undef.rad", "nothing polygon p\n0\n0\n9 0 0 0 1 0 0 0 1 0\n", "undef.rad:1:"),
+        ("missing.rad", "!xform -t 1 0 0 no-such-file.rad\n", "missing.rad:1:"),
+        ("huge.rad", "void plastic w\n0\n0\n99999999999 1 2 3\n", "huge.rad:"),
+    ] {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        let o = run(&["check", p.to_str().unwrap()], dir.path());
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: {t}");
+        assert!(t.contains(want), "{name}: {t}");
+        assert!(!t.contains("panicked"), "{name}: {t}");
+    }
+    let p = dir.path().join("binary.rad");
+    std::fs::write(&p, [0u8, 159, 146, 150, 0, 1, 2, 255]).unwrap();
+    let o = run(&["check", p.to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(!text(&o).contains("panicked"));
+}
+
+#[test]
+fn preview_writes_a_png_of_the_cornell_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.png");
+    let vf = root().join("examples/cornell/cornell.vf");
+    let o = run(
+        &["preview", cornell().to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "64", "-y", "64", "-o", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (64, 64));
+    // Red wall on the left, green wall on the right (Cornell's camera looks along +z).
+    let left = img.get_pixel(3, 32);
+    let right = img.get_pixel(60, 32);
+    assert!(left[0] > 2 * left[1].max(1) && right[1] > 2 * right[0].max(1), "left {left:?} right {right:?}");
+}
+
+#[test]
+fn map_info_points_and_corruption() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    // Existing file is not overwritten without -fo+.
+    let o = run(&["mkpmap", "-apt", map.to_str().unwrap(), "10k", "2.99792458e11", cornell().to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("-fo+"), "{}", text(&o));
+
+    let o = run(&["info", map.to_str().unwrap()], dir.path());
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("28 B per photon") && t.contains("checksums:          OK"), "{t}");
+    assert!(t.contains("W (R G B)") && t.contains("scene units/s"), "{t}");
+
+    let ply = dir.path().join("cloud.ply");
+    let o = run(&["points", map.to_str().unwrap(), "-o", ply.to_str().unwrap(), "--max", "5000"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let bytes = std::fs::read(&ply).unwrap();
+    let head = String::from_utf8_lossy(&bytes[..400.min(bytes.len())]).to_string();
+    assert!(head.contains("binary_little_endian") && head.contains("property float time"), "{head}");
+
+    // A truncated copy and a flipped byte are rejected clearly.
+    let data = std::fs::read(&map).unwrap();
+    let cut = dir.path().join("cut.tpm");
+    std::fs::write(&cut, &data[..data.len() / 2]).unwrap();
+    let o = run(&["info", cut.to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("truncated"), "{}", text(&o));
+    let mut flipped = data.clone();
+    let k = data.len() / 2;
+    flipped[k] ^= 0x40;
+    let bad = dir.path().join("bad.tpm");
+    std::fs::write(&bad, &flipped).unwrap();
+    let o = run(&["info", bad.to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("checksum"), "{}", text(&o));
+    assert!(!text(&o).contains("panicked"));
+}
+
+#[test]
+fn rpict_seed_form_writes_a_radiance_picture_and_rtrace_gives_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let hdr = dir.path().join("frame.hdr");
+    let o = run(
+        &["rpict", "-ap", map.to_str().unwrap(), "50", "5e-9", "-vf", vf.to_str().unwrap(), "-x", "32", "-y", "32", "-o", hdr.to_str().unwrap(), cornell().to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let head = String::from_utf8_lossy(&std::fs::read(&hdr).unwrap()[..600]).to_string();
+    for want in ["#?RADIANCE", "VIEW=", "EXPOSURE=", "TIME=5e-9 s", "QUANTITY=density", "UNIT=W/sr/m^2/s", "CLOCK=world", "-Y 32 +X 32"] {
+        assert!(head.contains(want), "missing {want} in {head}");
+    }
+
+    // rtrace -I at a floor point in full view of the lamp: all four quantities.
+    let point = "450 0.5 100 0 1 0\n";
+    let mut values = Vec::new();
+    for args in [vec!["-h", "-I"], vec!["-I"], vec!["-h", "-I", "--quantity", "step"], vec!["-h", "-I", "--pulse", "1ns"]] {
+        let mut cmd = bin();
+        cmd.arg("rtrace").args(&args).args(["-ap", map.to_str().unwrap(), "50"]);
+        if args.len() > 2 || args == vec!["-I"] {
+            cmd.arg("5ns");
+        }
+        let mut child = cmd.arg(cornell()).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        use std::io::Write;
+        child.stdin.take().unwrap().write_all(point.as_bytes()).unwrap();
+        let o = child.wait_with_output().unwrap();
+        let t = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(o.status.success(), "{args:?}: {}", text(&o));
+        if args == vec!["-I"] {
+            assert!(t.contains("UNIT=W/m^2/s") && t.contains("QUANTITY=density"), "{t}");
+        }
+        let last = t.lines().last().unwrap();
+        let v: Vec<f64> = last.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v.len(), 3, "{t}");
+        values.push(v[0]);
+    }
+    // Direct light alone, integrated over the lamp, is 3.11 W/m² there; the
+    // walls add indirect light. 50-photon estimates carry about 15 % noise.
+    assert!(values[0] > 0.85 * 3.11 && values[0] < 8.0, "steady {}", values[0]);
+    // By 5 ns most light has arrived: step is a large share of steady.
+    assert!(values[2] > 0.5 * values[0] && values[2] <= values[0] * 1.2, "step {} vs steady {}", values[2], values[0]);
+}
+
+#[test]
+fn bad_options_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, want) in [
+        (vec!["mkpmap", "-apt", "m.tpm", "2m", "fast", "x.rad"], "speed of light"),
+        (vec!["mkpmap", "-apt", "m.tpm", "2m", "3e8", "x.oct"], "octree"),
+        (vec!["photons", "x.rad", "-o", "m.tpm", "-n", "lots"], "count"),
+        (vec!["info", "nonexistent.tpm"], "nonexistent.tpm"),
+        (vec!["render", "nonexistent.tpm", "x.rad", "-o", "a.png", "--time", "soon"], "time"),
+        (vec!["rpict", "-ap", "m.tpm", "50", "-x", "0", "x.rad"], "-x"),
+    ] {
+        let o = run(&args, dir.path());
+        let t = text(&o);
+        assert_ne!(o.status.code(), Some(0), "{args:?}: {t}");
+        assert!(t.contains(want), "{args:?}: {t}");
+        assert!(!t.contains("panicked"), "{args:?}: {t}");
+    }
+    // Asking for more photons than memory can hold is refused up front.
+    let o = run(&["mkpmap", "-apt", "m.tpm", "9000g", "2.99792458e11", cornell().to_str().unwrap()], dir.path());
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(t.contains("memory"), "{t}");
+}
