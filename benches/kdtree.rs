@@ -3,8 +3,9 @@
 //! pool, against a brute-force baseline measured on a 100 k-photon set.
 //!
 //! Photons are uniform in a 10 × 10 × 3 room with s uniform in [0, 40]
-//! (scene units); queries are drawn from the same distribution and use the
-//! isotropic 4D metric with no radius limit.
+//! (scene units); queries are drawn from the same distribution, with no
+//! radius limit, in the isotropic 4D metric (also, for 1 M photons on one
+//! thread, spatial-only and in a ±1 path-length window).
 //!
 //! Run with `cargo bench --bench kdtree` (the 10 M build takes a minute).
 
@@ -40,18 +41,52 @@ fn bench_build(c: &mut Criterion) {
         g.measurement_time(Duration::from_secs(if n > 1_000_000 { 40 } else { 15 }));
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
-            b.iter_batched(|| photons.clone(), PhotonTree::build, BatchSize::PerIteration)
+            b.iter_batched(
+                || photons.clone(),
+                PhotonTree::build,
+                BatchSize::PerIteration,
+            )
         });
     }
     g.finish();
 }
 
+/// The query kinds the estimators use.
+#[derive(Clone, Copy)]
+enum Kind {
+    Isotropic,
+    Spatial,
+    /// 3D among photons within ±1 scene unit of the query's s.
+    Window,
+}
+
 /// Sum of the k-th distances, so the work cannot be optimised away.
-fn knn_serial(tree: &PhotonTree, queries: &[Photon], k: usize) -> f32 {
+fn knn_serial(tree: &PhotonTree, queries: &[Photon], k: usize, kind: Kind) -> f32 {
     let mut out = Neighbours::with_capacity(k);
     let mut sum = 0.0;
+    let inf = f32::INFINITY;
     for q in queries {
-        tree.knn(q.pos(), q.s(), Metric::ISOTROPIC, k, f32::INFINITY, |_| true, &mut out);
+        match kind {
+            Kind::Isotropic => tree.knn(
+                q.pos(),
+                q.s(),
+                Metric::ISOTROPIC,
+                k,
+                inf,
+                |_| true,
+                &mut out,
+            ),
+            Kind::Spatial => tree.knn(q.pos(), q.s(), Metric::SPATIAL, k, inf, |_| true, &mut out),
+            Kind::Window => tree.knn_window(
+                q.pos(),
+                q.s() - 1.0,
+                q.s() + 1.0,
+                k,
+                inf,
+                |_| true,
+                &mut out,
+            ),
+        }
         sum += out.max_dist2();
     }
     sum
@@ -65,7 +100,15 @@ fn knn_parallel(tree: &PhotonTree, queries: &[Photon], k: usize) -> f32 {
             |out, chunk| {
                 let mut sum = 0.0;
                 for q in chunk {
-                    tree.knn(q.pos(), q.s(), Metric::ISOTROPIC, k, f32::INFINITY, |_| true, out);
+                    tree.knn(
+                        q.pos(),
+                        q.s(),
+                        Metric::ISOTROPIC,
+                        k,
+                        f32::INFINITY,
+                        |_| true,
+                        out,
+                    );
                     sum += out.max_dist2();
                 }
                 sum
@@ -92,7 +135,9 @@ fn knn_brute(photons: &[Photon], queries: &[Photon], k: usize) -> f32 {
 
 fn bench_knn(c: &mut Criterion) {
     let mut g = c.benchmark_group("knn");
-    g.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(5));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
     for n in [100_000, 1_000_000, 10_000_000] {
         let tree = PhotonTree::build(random_photons(n, 1));
         let queries = random_photons(20_000, 2);
@@ -100,8 +145,18 @@ fn bench_knn(c: &mut Criterion) {
             g.throughput(Throughput::Elements(queries.len() as u64));
             let id = format!("{n}/k{k}");
             g.bench_function(BenchmarkId::new("serial", &id), |b| {
-                b.iter(|| black_box(knn_serial(&tree, &queries, k)))
+                b.iter(|| black_box(knn_serial(&tree, &queries, k, Kind::Isotropic)))
             });
+            if n == 1_000_000 {
+                for (name, kind) in [
+                    ("serial-spatial", Kind::Spatial),
+                    ("serial-window", Kind::Window),
+                ] {
+                    g.bench_function(BenchmarkId::new(name, &id), |b| {
+                        b.iter(|| black_box(knn_serial(&tree, &queries, k, kind)))
+                    });
+                }
+            }
             g.bench_function(BenchmarkId::new("rayon", &id), |b| {
                 b.iter(|| black_box(knn_parallel(&tree, &queries, k)))
             });

@@ -13,6 +13,16 @@
 //! bounds with s scaled by `s_weight` ([`PhotonTree::build_with_s_weight`]).
 //! The result depends only on the input order, not on the thread count.
 //!
+//! The s weight of the build only changes speed. s splits cannot cull a
+//! spatial-only query, and spatial splits cannot cull on a path-length
+//! window, so no single weight suits every query. Measured on 1 M uniform
+//! photons in a 10×10×3 room with s ∈ [0, 40], k = 50: with the default
+//! (s range normalised to the widest spatial range, here 0.25) 4D queries
+//! cost ~1.1–1.4× and spatial-only ~0.5× what they cost on a raw-s tree
+//! (weight 1), windows 0.5–1×; a purely spatial tree (weight 0) is another
+//! ~3× faster for spatial-only queries but ~5× slower for 4D and narrow
+//! windows.
+//!
 //! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
 //! a per-photon `accept` filter and caller-owned scratch, traverse with a
 //! fixed-size stack and never allocate.
@@ -135,14 +145,18 @@ const PAR_BUILD_MIN: usize = 8192;
 const STACK_DEPTH: usize = 64;
 
 impl PhotonTree<Vec<Photon>> {
-    /// Builds with the raw s as the fourth coordinate (`s_weight = 1`).
+    /// Builds with s scaled so that its range equals the widest spatial
+    /// range ([`normalising_s_weight`]): a compromise between spatial-only,
+    /// path-length-window and 4D queries (see the module documentation).
     pub fn build(photons: Vec<Photon>) -> Self {
-        Self::build_with_s_weight(photons, 1.0)
+        let w = normalising_s_weight(&photons);
+        Self::build_with_s_weight(photons, w)
     }
 
     /// Builds choosing split axes as if s were multiplied by `s_weight`
-    /// (0 never splits on s, giving a purely spatial tree). Only efficiency
-    /// depends on it: every metric and window query is exact on any tree.
+    /// (0 never splits on s, giving a purely spatial tree; 1 uses the raw s).
+    /// Only speed depends on it: every metric and window query is exact on
+    /// any tree.
     ///
     /// Panics if there are more than `u32::MAX` photons (indices are u32).
     pub fn build_with_s_weight(mut photons: Vec<Photon>, s_weight: f32) -> Self {
@@ -183,7 +197,9 @@ fn build_range(p: &mut [Photon], s_weight: f32) {
     }
 }
 
-fn widest_axis(p: &[Photon], s_weight: f32) -> usize {
+/// Extent of the keys [x, y, z, s] of `p` (NaN keys are ignored; -inf for an
+/// empty slice).
+fn extents(p: &[Photon]) -> [f32; 4] {
     let mut lo = [f32::INFINITY; 4];
     let mut hi = [f32::NEG_INFINITY; 4];
     for ph in p {
@@ -193,7 +209,24 @@ fn widest_axis(p: &[Photon], s_weight: f32) -> usize {
             hi[a] = hi[a].max(k);
         }
     }
-    let extent = |a: usize| (hi[a] - lo[a]) * if a == 3 { s_weight } else { 1.0 };
+    std::array::from_fn(|a| hi[a] - lo[a])
+}
+
+/// The s weight that makes the range of s·weight equal the widest spatial
+/// range of `photons` (1 when either range is empty or not finite).
+pub fn normalising_s_weight(photons: &[Photon]) -> f32 {
+    let e = extents(photons);
+    let w = e[0].max(e[1]).max(e[2]) / e[3];
+    if w.is_finite() && w > 0.0 {
+        w
+    } else {
+        1.0
+    }
+}
+
+fn widest_axis(p: &[Photon], s_weight: f32) -> usize {
+    let e = extents(p);
+    let extent = |a: usize| if a == 3 { e[3] * s_weight } else { e[a] };
     // NaN extents (infinite keys) never win a comparison.
     (1..4).fold(0, |best, a| if extent(a) > extent(best) { a } else { best })
 }
