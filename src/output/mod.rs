@@ -21,6 +21,7 @@ pub mod npy;
 pub mod plot;
 pub mod ply;
 pub mod png;
+pub mod sheet;
 pub mod tonemap;
 
 use std::path::{Path, PathBuf};
