@@ -206,9 +206,12 @@ fn slab(n: &Node, r: &PreparedRay, tmax: f32) -> Option<f32> {
     // Vec3A ignores the `w` lanes that hold the indices.
     let lo = (Vec3A::from_vec4(n.lo) - r.o_a) * r.inv_d;
     let hi = (Vec3A::from_vec4(n.hi) - r.o_a) * r.inv_d;
-    let t0 = lo.min(hi).max_element().max(0.0);
-    let t1 = lo.max(hi).min_element() * SLAB_EPS;
-    (t0 <= t1.min(tmax)).then_some(t0)
+    // Clamping in SIMD avoids the NaN fix-ups of scalar f32::min/max.
+    let t0 = lo.min(hi).max(Vec3A::ZERO).max_element();
+    let t1 = (lo.max(hi) * SLAB_EPS)
+        .min(Vec3A::splat(tmax))
+        .min_element();
+    (t0 <= t1).then_some(t0)
 }
 
 impl Intersector for Bvh {
