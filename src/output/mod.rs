@@ -23,6 +23,7 @@ pub mod ply;
 pub mod png;
 pub mod sheet;
 pub mod tonemap;
+pub mod video;
 
 use std::path::{Path, PathBuf};
 

@@ -172,7 +172,7 @@ mod tests {
             "box starts one font pixel before the text"
         );
         assert_eq!(at(1, 1), [100; 3]);
-        assert!(f[..16 * 64].iter().any(|&p| p == TEXT));
+        assert!(f[..16 * 64].contains(&TEXT));
         assert!(f[16 * 64..].iter().all(|&p| p == [100; 3]));
         burn_label(&mut f[..3], 64, 32, "x"); // short buffer: no panic
     }
