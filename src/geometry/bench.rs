@@ -71,6 +71,7 @@ fn material(name: &str, material: Material, loc: &Location) -> NamedMaterial {
     NamedMaterial {
         name: name.to_string(),
         material,
+        pattern: None,
         loc: loc.clone(),
     }
 }
@@ -397,6 +398,7 @@ pub fn cornell_scene() -> Scene {
         materials,
         surfaces,
         files: Vec::new(),
+        distant: Vec::new(),
     }
 }
 

@@ -87,6 +87,10 @@ impl Material {
 pub struct NamedMaterial {
     pub name: String,
     pub material: Material,
+    /// Sky brightness pattern (`brightfunc` from `skybright.cal` or
+    /// `perezlum.cal`) modifying a `light` or `glow`: its radiance in
+    /// direction D is the colour times `pattern.eval(D)`.
+    pub pattern: Option<crate::scene::sky::SkyFunc>,
     pub loc: Location,
 }
 
@@ -139,11 +143,37 @@ pub struct Scene {
     pub surfaces: Vec<Surface>,
     /// Every file read, in order, for `check` and provenance.
     pub files: Vec<PathBuf>,
+    /// Indices of the distant `source` surfaces (sun, sky, ground), kept by
+    /// the reader so that escaped rays need not scan every surface.
+    pub distant: Vec<u32>,
 }
 
 impl Scene {
     pub fn material(&self, id: MaterialId) -> &Material {
         &self.materials[id as usize].material
+    }
+
+    /// Radiance seen along a ray that leaves the scene in unit direction
+    /// `dir`: the distant source with the smallest angle that contains
+    /// `dir` (as Radiance's `sourcehit`), its colour times its pattern.
+    pub fn sky_radiance(&self, dir: Vec3) -> Option<Rgb> {
+        let mut best: Option<(f32, Rgb)> = None;
+        for &i in &self.distant {
+            let s = &self.surfaces[i as usize];
+            let (Shape::Source { dir: axis, angle }, Some(mid)) = (&s.shape, s.material) else { continue };
+            let nm = &self.materials[mid as usize];
+            let color = match nm.material {
+                Material::Light { color } | Material::Glow { color, .. } => color,
+                _ => continue,
+            };
+            let cos_half = (angle.to_radians() * 0.5).cos();
+            if dir.dot(axis.normalize_or_zero()) < cos_half || best.is_some_and(|(a, _)| a <= *angle) {
+                continue;
+            }
+            let f = nm.pattern.as_ref().map_or(1.0, |p| p.eval(dir.as_dvec3()) as f32);
+            best = Some((*angle, color.map(|c| c * f)));
+        }
+        best.map(|(_, l)| l)
     }
 
     /// Bounding box of the finite surfaces (distant sources excluded), in scene units.

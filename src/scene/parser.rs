@@ -10,7 +10,10 @@
 //!
 //! Supported: the surfaces polygon, sphere, bubble, ring, cylinder, tube,
 //! cone, cup and source; the materials plastic, metal, trans, mirror, glass,
-//! dielectric, light, glow, spotlight, illum and antimatter. Other Radiance
+//! dielectric, light, glow, spotlight, illum and antimatter; the pattern
+//! `brightfunc` for the sky functions of `skybright.cal` and `perezlum.cal`
+//! only (evaluated natively by [`sky::SkyFunc`]), modifying a `light` or
+//! `glow` (the `gensky`/`gendaylit` idiom). Other Radiance
 //! types are refused with `primitive type 'T' is not supported yet`; to
 //! support one, give it a kind in `classify` and its argument rules.
 //! Argument values are checked as Radiance does (zero radii are errors, a
@@ -103,6 +106,8 @@ enum MatKind {
 enum Kind {
     Surface(SurfKind),
     Material(MatKind),
+    /// `brightfunc` (sky functions only); its arguments are checked by `SkyFunc`.
+    Pattern,
 }
 
 enum TypeClass {
@@ -132,7 +137,6 @@ const UNSUPPORTED: &[&str] = &[
     "plasdata",
     "metdata",
     "transdata",
-    "brightfunc",
     "brightdata",
     "brighttext",
     "colorfunc",
@@ -175,6 +179,7 @@ fn classify(ty: &str) -> TypeClass {
         "spotlight" => Kind::Material(M::Spotlight),
         "illum" => Kind::Material(M::Illum),
         "antimatter" => Kind::Material(M::Antimatter),
+        "brightfunc" => Kind::Pattern,
         "alias" => return TypeClass::Alias,
         t if UNSUPPORTED.contains(&t) => return TypeClass::Unsupported,
         _ => return TypeClass::Unknown,
@@ -192,7 +197,7 @@ fn string_count_error(kind: Kind, n: usize) -> Option<String> {
         Kind::Material(MatKind::Antimatter) if n == 0 => {
             Some("needs at least 1 string argument (the modifiers it cancels), found 0".into())
         }
-        Kind::Material(MatKind::Antimatter) => None,
+        Kind::Material(MatKind::Antimatter) | Kind::Pattern => None,
         _ if n > 0 => Some(format!("takes no string arguments, found {n}")),
         _ => None,
     }
@@ -203,6 +208,7 @@ fn real_count_error(kind: Kind, n: usize) -> Option<String> {
     use MatKind as M;
     use SurfKind as S;
     let (want, meaning) = match kind {
+        Kind::Pattern => return None,
         Kind::Surface(S::Polygon) if n >= 9 && n % 3 == 0 => return None,
         Kind::Surface(S::Polygon) => {
             return Some(format!(
@@ -548,6 +554,9 @@ struct Loader<'o> {
     scene: Scene,
     /// The modifier namespace: materials and aliases, latest definition wins.
     mods: HashMap<String, MaterialId>,
+    /// Sky patterns (`brightfunc`), in the same namespace as `mods` (a name
+    /// is in at most one of the two).
+    patterns: HashMap<String, sky::SkyFunc>,
     /// Files being read (canonical path, display name), for cycle detection.
     open: Vec<(PathBuf, String)>,
     seen: HashSet<PathBuf>,
@@ -563,6 +572,7 @@ impl<'o> Loader<'o> {
             opts,
             scene: Scene::default(),
             mods: HashMap::new(),
+            patterns: HashMap::new(),
             open: Vec::new(),
             seen: HashSet::new(),
             depth: 0,
@@ -686,6 +696,7 @@ impl<'o> Loader<'o> {
         let r = match kind {
             Kind::Surface(k) => self.surface(k, &p, &mut reals, src, ctx),
             Kind::Material(k) => self.material(k, &p, &mut reals, src, ctx),
+            Kind::Pattern => self.pattern(&p, &reals, src, ctx),
         };
         self.reals = reals;
         r
@@ -729,6 +740,16 @@ impl<'o> Loader<'o> {
             }
             name => match self.mods.get(name) {
                 Some(&id) => Some(id),
+                None if self.patterns.contains_key(name) => {
+                    return Err(src.err(
+                        p.m.line,
+                        format!(
+                            "{} is modified by pattern '{}': patterns can only modify a light or glow material",
+                            p.desc(),
+                            clip(name)
+                        ),
+                    ))
+                }
                 None => {
                     let from = if ctx.newmod.is_some() {
                         " (given by xform -m)"
@@ -750,6 +771,9 @@ impl<'o> Loader<'o> {
                 format!("{} {msg}", p.desc()),
             )
         })?;
+        if matches!(shape, Shape::Source { .. }) {
+            self.scene.distant.push(self.scene.surfaces.len() as u32);
+        }
         self.scene.surfaces.push(Surface {
             name: ctx.name(p.id.text),
             shape,
@@ -768,10 +792,24 @@ impl<'o> Loader<'o> {
         src: &Source,
         ctx: &XformCtx,
     ) -> Result<(), SceneError> {
+        let mut pattern = None;
         match p.m.text {
             "void" => {}
             "inherit" => {
                 return Err(src.err(p.m.line, "'inherit' can only be the modifier of an alias"))
+            }
+            name if self.patterns.contains_key(name) => {
+                if !matches!(k, MatKind::Light | MatKind::Glow) {
+                    return Err(src.err(
+                        p.m.line,
+                        format!(
+                            "{} cannot be modified by pattern '{}': sky patterns are supported on light and glow only",
+                            p.desc(),
+                            clip(name)
+                        ),
+                    ));
+                }
+                pattern = self.patterns.get(name).cloned();
             }
             name if self.mods.contains_key(name) => {
                 return Err(src.err(
@@ -873,9 +911,61 @@ impl<'o> Loader<'o> {
         self.scene.materials.push(NamedMaterial {
             name: p.id.text.to_string(),
             material,
+            pattern,
             loc: src.loc(p.m.line),
         });
+        self.patterns.remove(p.id.text);
         self.mods.insert(p.id.text.to_string(), id);
+        Ok(())
+    }
+
+    /// `void brightfunc NAME 2 func file.cal 0 N reals`: a sky function,
+    /// decoded by `SkyFunc`. Under `!xform` its sun direction turns with the
+    /// scene; a transform that tilts the z axis would change the sky's
+    /// zenith and is refused.
+    fn pattern(&mut self, p: &Prim, r: &[f64], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        if p.m.text != "void" {
+            return Err(src.err(
+                p.m.line,
+                format!("{} must have modifier void (patterns of patterns are not supported)", p.desc()),
+            ));
+        }
+        let strings: Vec<String> = p.strings.iter().map(|t| t.text.to_string()).collect();
+        if let Some(file) = strings.get(1) {
+            let base = file.rsplit(['/', '\\']).next().unwrap_or(file);
+            if base != "skybright.cal" && base != "perezlum.cal" {
+                return Err(src.err(
+                    p.strings[1].line,
+                    format!(
+                        "{} uses '{}': only skybright.cal and perezlum.cal are supported (no general .cal interpreter yet)",
+                        p.desc(),
+                        clip(file)
+                    ),
+                ));
+            }
+        }
+        let mut f = sky::SkyFunc::from_brightfunc(&strings, r)
+            .map_err(|e| src.err(p.m.line, format!("{}: {e}", p.desc())))?;
+        let mut z = [0.0, 0.0, 1.0];
+        ctx.vector(&mut z);
+        let zn = norm(z);
+        if zn <= 0.0 || (z[2] / zn - 1.0).abs() > 1e-6 {
+            return Err(src.err(
+                p.m.line,
+                format!("{}: a transform that tilts the z axis is not supported on sky functions (rotate about z only)", p.desc()),
+            ));
+        }
+        let sun = match &mut f {
+            sky::SkyFunc::Skybright { sun, .. } | sky::SkyFunc::Perezlum { sun, .. } => sun,
+        };
+        let mut v = sun.to_array();
+        ctx.vector(&mut v);
+        let len = norm(v);
+        if len > 0.0 {
+            *sun = glam::DVec3::from_array(v) / len;
+        }
+        self.mods.remove(p.id.text);
+        self.patterns.insert(p.id.text.to_string(), f);
         Ok(())
     }
 
@@ -907,6 +997,7 @@ impl<'o> Loader<'o> {
             }
             name => return Err(src.err(m.line, format!("undefined modifier '{}'", clip(name)))),
         }
+        self.patterns.remove(id.text);
         self.mods.insert(id.text.to_string(), target);
         Ok(())
     }
@@ -1293,5 +1384,68 @@ mod tests {
             e.contains("alternate material for mirror is not supported yet"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn gensky_idiom_loads_with_sky_patterns() {
+        let s = parse(
+            "!gensky 3 21 12 +s -a 40 -o 105 -m 105\n\
+             skyfunc glow skyglow 0 0 4 1 1 1 0\n\
+             skyglow source sky 0 0 4 0 0 1 180\n\
+             skyfunc glow groundglow 0 0 4 1 .8 .5 0\n\
+             groundglow source ground 0 0 4 0 0 -1 180\n",
+        )
+        .unwrap();
+        let names: Vec<&str> = s.distant.iter().map(|&i| s.surfaces[i as usize].name.as_str()).collect();
+        assert_eq!(names, ["sun", "sky", "ground"]);
+        let glow = s.materials.iter().find(|m| m.name == "skyglow").unwrap();
+        let Some(sky::SkyFunc::Skybright { sky_type: 1, sun, .. }) = &glow.pattern else {
+            panic!("skyglow has no clear-sky pattern: {:?}", glow.pattern)
+        };
+        // gensky +s writes the same unit sun vector into `source sun` and the pattern.
+        let Shape::Source { dir, .. } = s.surfaces[s.distant[0] as usize].shape else { panic!() };
+        assert!((sun.as_vec3() - dir).length() < 1e-5, "{sun} vs {dir}");
+        assert!(s.materials.iter().find(|m| m.name == "solar").unwrap().pattern.is_none());
+        // Looking up: the sky; looking down: the ground glow (its own pattern, 0.8 green).
+        let up = s.sky_radiance(Vec3::Z).unwrap();
+        assert!(up[0] > 0.0 && up[0] == up[2], "{up:?}");
+        let down = s.sky_radiance(-Vec3::Z).unwrap();
+        assert!((down[1] / down[0] - 0.8).abs() < 1e-5, "{down:?}");
+        // Towards the sun the 0.5-degree sun wins over the sky (smallest angle).
+        assert!(s.sky_radiance(dir).unwrap()[0] > 1e5);
+    }
+
+    #[test]
+    fn sky_patterns_turn_with_xform_about_z_only() {
+        let dir = std::env::temp_dir().join(format!("slowlight-sky-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("sky.rad"), "void brightfunc f 2 skybr skybright.cal 0 7 1 10 2 1 1 0 0\nf glow g 0 0 4 1 1 1 0\n").unwrap();
+        let main = dir.join("main.rad");
+        std::fs::write(&main, "!xform -rz 90 sky.rad\n").unwrap();
+        let s = load_files(&[&main], &LoadOptions::default()).unwrap();
+        let Some(sky::SkyFunc::Skybright { sun, .. }) = &s.materials[0].pattern else { panic!() };
+        assert!((sun.y - 1.0).abs() < 1e-9 && sun.x.abs() < 1e-9, "{sun}");
+        std::fs::write(&main, "!xform -rx 10 sky.rad\n").unwrap();
+        let e = load_files(&[&main], &LoadOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("tilts the z axis"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unsupported_pattern_uses_are_explained() {
+        let e = parse("void brightfunc f\n2 fn my.cal\n0 0").unwrap_err();
+        assert_eq!(e, "t.rad:2: brightfunc 'f' uses 'my.cal': only skybright.cal and perezlum.cal are supported (no general .cal interpreter yet)");
+        let e = parse("void brightfunc f 2 skybr skybright.cal 0 2 2 1").unwrap_err();
+        assert!(e.starts_with("t.rad:1: brightfunc 'f': skybright.cal"), "{e}");
+        let sky = "void brightfunc f 2 skybr skybright.cal 0 3 2 10 2\n";
+        let e = parse(&format!("{sky}f plastic p 0 0 5 1 1 1 0 0")).unwrap_err();
+        assert!(e.contains("supported on light and glow only"), "{e}");
+        let e = parse(&format!("{sky}f sphere s 0 0 4 0 0 0 1")).unwrap_err();
+        assert!(e.contains("patterns can only modify a light or glow"), "{e}");
+        let e = parse(&format!("{sky}f brightfunc g 2 skybr skybright.cal 0 3 2 1 1")).unwrap_err();
+        assert!(e.contains("must have modifier void"), "{e}");
+        // A later material of the same name replaces the pattern.
+        let s = parse(&format!("{sky}void glow f 0 0 4 1 1 1 0\nf glow g 0 0 4 1 1 1 0")).unwrap_err();
+        assert!(s.contains("cannot be modified by material 'f'"), "{s}");
     }
 }
