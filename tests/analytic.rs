@@ -21,5 +21,7 @@ mod energy;
 mod ior;
 #[path = "analytic/sphere.rs"]
 mod sphere;
+#[path = "analytic/table.rs"]
+mod table;
 #[path = "analytic/threads.rs"]
 mod threads;
