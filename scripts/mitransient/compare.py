@@ -21,7 +21,8 @@ either cube are left out. Summary: median and 95th percentile of
 |Δ arrival| and |Δ peak| in ns (issue target ≤ 0.1 ns at 0.05 ns bins),
 τ ratio (target within 5 %).
 
-Times come from each cube's .json sidecar (t0_s, dt_s, clock), which must
+A reference larger by a whole factor (256² against 128²) is box-averaged
+down first. Times come from each cube's .json sidecar (t0_s, dt_s, clock), which must
 agree; without sidecars, from --t0-ns and --bin-ns.
 
 Usage: compare.py OURS.npy REF.npy [--also OTHER.npy ...] [--json out.json]
@@ -90,10 +91,20 @@ def decay_tau(curve, window, t0, dt):
     return float(-1.0 / slope) if slope < 0 else float("inf")
 
 
+def match_size(ref, shape):
+    """ref box-averaged down by an integer factor to shape's H, W (exact for
+    box-filtered pixels: a big pixel is the mean of its sub-pixels)."""
+    (h, w, nt, _), (hr, wr, ntr, _) = shape, ref.shape
+    k = hr // h
+    if ntr != nt or k < 1 or hr != k * h or wr != k * w:
+        raise SystemExit(f"shapes differ: {shape} vs reference {ref.shape}")
+    return ref if k == 1 else ref.reshape(h, k, w, k, nt, 3).mean(axis=(1, 3), dtype=np.float64).astype(np.float32)
+
+
 def compare(cube, ref, t0, dt):
-    """Metrics of cube against ref (same shape, same times)."""
-    if cube.shape != ref.shape:
-        raise SystemExit(f"shapes differ: {cube.shape} vs reference {ref.shape}")
+    """Metrics of cube against ref (same times; ref's pixels may be a whole
+    multiple of cube's, see match_size)."""
+    ref = match_size(ref, cube.shape)
     y, yr = cube @ LUMA, ref @ LUMA
     emit = emitter_mask(yr)
     arr, pk, peak = arrival_peak(y, t0, dt)
@@ -158,6 +169,7 @@ def self_test():
     same = compare(ref, ref, 0.0, dt)
     shifted = compare(cube(0.1, 2.06, 0.0, 1), ref, 0.0, dt)
     noisy = compare(cube(0.0, 2.0, 0.05, 2), ref, 0.0, dt)
+    big = compare(ref, np.repeat(np.repeat(ref, 2, axis=0), 2, axis=1), 0.0, dt)
     checks = [
         ("identical: zero error", same["rms"] == 0 and same["arrival_abs_ns_p95"] == 0 and same["tau_ratio"] == 1),
         ("identical: emitter pixel left out", same["emitter_pixels"] == 1),
@@ -166,6 +178,7 @@ def self_test():
         ("τ × 1.03 recovered within 0.5 %", abs(shifted["tau_ratio"] - 1.03) < 0.005),
         ("5 % noise: τ within 1 %", abs(noisy["tau_ratio"] - 1) < 0.01),
         ("5 % noise: relative RMS ≈ 0.05", 0.03 < noisy["rms_relative"] < 0.06),
+        ("2× larger reference box-averaged down", big["rms"] == 0 and big["pixels_compared"] == same["pixels_compared"]),
     ]
     for name, good in checks:
         print(f"{'ok    ' if good else 'FAILED'} {name}")

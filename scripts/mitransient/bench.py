@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""The timed run of the issue "Animation and analysis": the Cornell box's
+transient cube, 256² pixels × 300 bins of 0.05 ns (0–15 ns), by mitransient
+(transient path tracing, 1024 spp, CPU llvm_ad_rgb) and by slowlight
+(`mkpmap -apt` then `render --times`), one after the other in the same run,
+each as a child process timed by wall clock with its peak RSS (wait4).
+
+  slowlight    mkpmap -apt MAP PHOTONS 2.99792458e11 cornell.rad
+               render MAP cornell.rad -vf cornell.vf -x S -y S
+                      --times 0..15ns:300 --clock C [--render-args] -o cube.npy
+               (time = both commands; the photon map is part of the cost)
+  mitransient  render_reference.py --spp 1024 --size S --clock C --seed 1000
+               (time = the whole process, Python start-up and the LLVM JIT
+               included; its render-only time is printed too)
+
+With --ref REF.npy (a converged cube from render_reference.py, other seeds)
+both cubes are compared against it with compare.py, so "slowlight ≤ 1/10 of
+mitransient's time at equal or lower error" can be read off one report.
+
+Usage: bench.py [--size 256] [--bins 300] [--bin-ns 0.05] [--spp 1024]
+       [--photons 2m] [--render-args "-N 100"] [--clock world|camera]
+       [--slowlight target/release/slowlight] [--ref ref.npy]
+       [--workdir DIR] [--json bench.json]
+"""
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+import compare  # noqa: E402
+import cornell_scene  # noqa: E402
+
+
+def timed(cmd, log):
+    """Runs cmd; returns (wall seconds, peak RSS MiB). Exits on failure."""
+    print("$ " + " ".join(shlex.quote(str(c)) for c in cmd), file=sys.stderr, flush=True)
+    with open(log, "w") as f:
+        t = time.perf_counter()
+        p = subprocess.Popen([str(c) for c in cmd], stdout=f, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+    if os.waitstatus_to_exitcode(status) != 0:
+        sys.exit(f"bench.py: {cmd[0]} failed (exit {os.waitstatus_to_exitcode(status)}); see {log}")
+    return wall, usage.ru_maxrss / 1024
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--size", type=int, default=256)
+    ap.add_argument("--bins", type=int, default=300)
+    ap.add_argument("--bin-ns", type=float, default=0.05)
+    ap.add_argument("--spp", type=int, default=1024, help="mitransient samples per pixel")
+    ap.add_argument("--photons", default="2m")
+    ap.add_argument("--render-args", default="", help="extra `slowlight render` options, e.g. \"-N 200 --spp 4\"")
+    ap.add_argument("--clock", choices=["world", "camera"], default="world")
+    ap.add_argument("--slowlight", default=str(cornell_scene.ROOT / "target" / "release" / "slowlight"))
+    ap.add_argument("--ref", help="converged reference cube to compare both against")
+    ap.add_argument("--workdir", default="bench-mitransient")
+    ap.add_argument("--json", help="write timings and metrics here")
+    a = ap.parse_args(argv)
+    if not Path(a.slowlight).exists():
+        sys.exit(f"bench.py: {a.slowlight} not found (cargo build --release)")
+    work = Path(a.workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    t1 = a.bins * a.bin_ns
+    load = os.getloadavg()[0]
+
+    tpm, ours, mt = work / "cornell.tpm", work / "slowlight.npy", work / f"mitransient{a.spp}.npy"
+    mk = timed([a.slowlight, "mkpmap", "-apt", tpm, a.photons, repr(cornell_scene.C_MM_PER_S), cornell_scene.RAD],
+               work / "mkpmap.log")
+    rd = timed([a.slowlight, "render", tpm, cornell_scene.RAD, "-vf", cornell_scene.VF, "-x", a.size, "-y", a.size,
+                "--times", f"0..{t1:g}ns:{a.bins}", "--clock", a.clock, *shlex.split(a.render_args), "-o", ours],
+               work / "render.log")
+    mi = timed([sys.executable, HERE / "render_reference.py", "--spp", a.spp, "--size", a.size, "--bins", a.bins,
+                "--bin-ns", a.bin_ns, "--clock", a.clock, "--seed", 1000, "-o", mt], work / "mitransient.log")
+    mi_render = json.loads(mt.with_suffix(".json").read_text())["seconds_render"]
+    ours_s = mk[0] + rd[0]
+    res = {
+        "size": a.size, "bins": a.bins, "bin_ns": a.bin_ns, "clock": a.clock, "load_average_at_start": load,
+        "slowlight": {"photons": a.photons, "render_args": a.render_args, "mkpmap_s": mk[0], "render_s": rd[0],
+                      "total_s": ours_s, "peak_rss_mib": max(mk[1], rd[1])},
+        "mitransient": {"spp": a.spp, "total_s": mi[0], "render_s": mi_render, "peak_rss_mib": mi[1]},
+        "time_ratio": ours_s / mi[0], "time_ratio_render_only": ours_s / mi_render,
+    }
+    print(f"slowlight    {ours_s:8.1f} s (mkpmap {mk[0]:.1f} s + render {rd[0]:.1f} s), peak RSS {max(mk[1], rd[1]):.0f} MiB")
+    print(f"mitransient  {mi[0]:8.1f} s (render {mi_render:.1f} s), peak RSS {mi[1]:.0f} MiB")
+    print(f"time ratio slowlight/mitransient = {res['time_ratio']:.4f} (1/{1 / res['time_ratio']:.1f}); "
+          f"vs render only {res['time_ratio_render_only']:.4f}  [{'ok' if res['time_ratio'] <= 0.1 else 'MISSED'}: ≤ 1/10]")
+    if a.ref:
+        ref, t0, dt, _ = compare.load(a.ref)
+        res["metrics"] = {}
+        for name, path in (("slowlight", ours), (f"mitransient {a.spp} spp", mt)):
+            cube, t0c, dtc, _ = compare.load(path)
+            if abs(t0c - t0) > 1e-9 or abs(dtc - dt) > 1e-9 * dt:
+                sys.exit(f"bench.py: {path} and {a.ref} have different time bins")
+            res["metrics"][name] = compare.compare(cube, ref, t0, dt)
+            print(compare.report(name, res["metrics"][name]))
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
