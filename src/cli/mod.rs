@@ -4,8 +4,10 @@
 //! command lines can be pasted.
 
 pub mod args;
+mod bench;
 mod check;
 mod common;
+mod cube;
 mod demo;
 mod estimate_opts;
 mod info;
@@ -31,6 +33,8 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Speed figures with same-run baselines (rays, mkpmap, render; against Radiance when found).
+    Bench(bench::BenchArgs),
     /// Run the built-in Cornell box demo (map, transient frames, steady frame).
     Demo(demo::DemoArgs),
     /// Parse a scene and print a summary (surfaces, materials, sources, bounds, power in W).
@@ -83,6 +87,7 @@ pub fn main() -> ExitCode {
         }
     }
     let result = match cli.command {
+        Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Check(a) => check::run(a),
         Command::Preview(a) => preview::run(a),

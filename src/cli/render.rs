@@ -32,9 +32,10 @@ pub struct RenderArgs {
     /// Time of the frame (5ns, 250ps, 5e-9); omit for a steady frame.
     #[arg(long, value_parser = parse_time)]
     pub time: Option<f64>,
-    /// Photons per estimate (the bandwidth N).
-    #[arg(short = 'N', long = "photons", default_value_t = 100)]
-    pub n: usize,
+    /// Photons per estimate (the bandwidth N): default 100 for a frame, 500
+    /// for a cube (--times), whose 3D gather is shared by all bins.
+    #[arg(short = 'N', long = "photons")]
+    pub n: Option<usize>,
     #[command(flatten)]
     pub est: EstimateOpts,
     /// Jittered eye rays per pixel.
@@ -43,9 +44,30 @@ pub struct RenderArgs {
     /// PNG exposure multiplier (default: automatic, stated).
     #[arg(long)]
     pub exposure: Option<f32>,
-    /// Output images; the format follows each extension (.hdr, .exr, .png).
+    /// Output images; the format follows each extension (.hdr, .exr, .png;
+    /// with --times also .npy, .mp4, .gif, frame%04d.exr, peak.png, arrival.png).
     #[arg(short = 'o', long = "output", required = true)]
     pub outputs: Vec<PathBuf>,
+    /// Render the transient cube over T0..T1 in N bins (e.g. 0..15ns:300) in one pass.
+    #[arg(long, value_parser = super::cube::parse_times)]
+    pub times: Option<(f64, f64, usize)>,
+    /// With --times: also write the x–t streak image of one row, `row=Y`.
+    #[arg(long)]
+    pub streak: Option<String>,
+    /// With --times: AMCW time-of-flight phase, amplitude and depth at this modulation frequency (e.g. 20MHz).
+    #[arg(long)]
+    pub tof: Option<String>,
+    /// With --times: relative width of the causal time kernel (each photon is
+    /// spread over an exponential of time constant TIME_BLUR × its arrival
+    /// time; 0 = plain bins).
+    #[arg(long, default_value_t = 0.03)]
+    pub time_blur: f64,
+    /// With --times: frames per second of .mp4/.gif outputs.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f32,
+    /// Write one set of outputs per light source (file names get the source name).
+    #[arg(long)]
+    pub split_sources: bool,
 }
 
 /// A frame request after parsing either form.
@@ -65,8 +87,125 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     let (view, width, height) = a.view.resolve()?;
     let loaded = load(&a.scene)?;
     let map = load_tpm(&a.map, false)?;
-    let job = FrameJob { view, width, height, time: a.time, n: a.n, spp: a.spp, exposure: a.exposure, outputs: a.outputs, est: a.est };
-    render_job(&loaded, &map, &job)
+    anyhow::ensure!(a.fps > 0.0 && a.fps.is_finite(), "--fps must be positive");
+    anyhow::ensure!(a.time_blur >= 0.0 && a.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", a.time_blur);
+    let jobs: Vec<(EstimateOpts, Vec<PathBuf>)> = if a.split_sources {
+        map.header
+            .sources
+            .iter()
+            .map(|s| {
+                let mut est = a.est.clone();
+                est.sources = vec![s.name.clone()];
+                (est, a.outputs.iter().map(|o| with_suffix(o, &s.name)).collect())
+            })
+            .collect()
+    } else {
+        vec![(a.est.clone(), a.outputs.clone())]
+    };
+    for (est, outputs) in jobs {
+        let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
+        let job = FrameJob { view: view.clone(), width, height, time: a.time, n, spp: a.spp, exposure: a.exposure, outputs, est };
+        match a.times {
+            Some((t0, t1, count)) => render_cube_job(&loaded, &map, &job, (t0, t1, count), &a)?,
+            None => {
+                anyhow::ensure!(a.streak.is_none() && a.tof.is_none(), "--streak and --tof need --times");
+                render_job(&loaded, &map, &job)?
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `dir/name.ext` → `dir/name-SUFFIX.ext` (keeping a `%04d` pattern intact).
+fn with_suffix(p: &std::path::Path, suffix: &str) -> PathBuf {
+    let clean: String = suffix.chars().map(|c| if c.is_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match p.extension() {
+        Some(e) => format!("{stem}-{clean}.{}", e.to_string_lossy()),
+        None => format!("{stem}-{clean}"),
+    };
+    p.with_file_name(name)
+}
+
+fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &RenderArgs) -> anyhow::Result<()> {
+    use crate::pmap::estimate::{Quantity, TimeBins};
+    let t0 = Instant::now();
+    let bins = TimeBins::new(times.0, times.1, times.2).map_err(anyhow::Error::msg)?;
+    let need = crate::render::cube::Cube::bytes(job.width, job.height, bins.count);
+    if let Some(avail) = crate::pmap::build::available_memory() {
+        anyhow::ensure!(
+            need < avail / 2,
+            "a {}x{}x{} cube needs {:.2} GB but only {:.2} GB of memory is available; use fewer bins or pixels",
+            job.width, job.height, bins.count, need as f64 / 1e9, avail as f64 / 1e9
+        );
+    }
+    // The cube gathers in 3D; its bandwidth is the steady one.
+    let mut est = job.est.clone();
+    est.quantity = Some("steady".into());
+    let r = est.resolve(map, job.n, None)?;
+    let camera = Camera::new(&job.view, job.width, job.height)?;
+    let ctx = RenderContext {
+        scene: &loaded.scene,
+        responses: &loaded.responses,
+        accel: loaded.accel.as_ref(),
+        estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
+    };
+    let clock = super::estimate_opts::parse_clock(&job.est.clock)?;
+    let (exposure, exposure_note) = match job.exposure {
+        Some(e) => (e, format!("exposure {e:.4e} (given)")),
+        None => {
+            let settings = FrameSettings { quantity: Quantity::Steady, spp: job.spp.max(1), ..Default::default() };
+            let steady = ctx.render(&camera, job.width, job.height, &settings, None);
+            let es = crate::output::tonemap::auto_exposure(&steady);
+            let tau = mean_time_of_flight(map);
+            let e = es * tau as f32;
+            (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", fmt_time(tau)))
+        }
+    };
+    let bar = progress_bar(job.height as u64, "rendering cube");
+    let cube = ctx.render_cube(&camera, job.width, job.height, bins, clock, a.time_blur, job.spp, 0, 8, Some(&bar));
+    bar.finish_and_clear();
+    eprintln!(
+        "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
+        job.width, job.height, bins.count, fmt_time(bins.t0), fmt_time(times.1), fmt_time(bins.dt), clock.name(), job.n, t0.elapsed().as_secs_f64()
+    );
+    let meta = super::cube::CubeMeta {
+        view: job.view.to_radiance(),
+        clock: clock.name().to_string(),
+        c: map.header.c,
+        n: job.n,
+        exposure,
+        exposure_note,
+        fps: a.fps,
+    };
+    super::cube::write_cube_outputs(&cube, &job.outputs, &meta)?;
+    let near = job.outputs.first().cloned().unwrap_or_else(|| PathBuf::from("."));
+    if let Some(sp) = &a.streak {
+        let y: u32 = sp
+            .strip_prefix("row=")
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| anyhow::anyhow!("--streak: expected row=Y, found '{sp}'"))?;
+        anyhow::ensure!(y < job.height, "--streak row={y}: the image has rows 0 to {}", job.height - 1);
+        super::cube::write_streak(&cube, y, &near, &meta)?;
+    }
+    if let Some(f) = &a.tof {
+        let hz = parse_frequency(f)?;
+        super::cube::write_tof(&cube, hz, &near, &meta)?;
+    }
+    Ok(())
+}
+
+/// `20MHz`, `1.5GHz`, `2e7` → Hz.
+pub fn parse_frequency(s: &str) -> anyhow::Result<f64> {
+    let t = s.trim();
+    let lower = t.to_ascii_lowercase();
+    let (num, mul) = [("ghz", 1e9), ("mhz", 1e6), ("khz", 1e3), ("hz", 1.0)]
+        .iter()
+        .find_map(|(u, m)| lower.strip_suffix(u).map(|n| (n.to_string(), *m)))
+        .unwrap_or((lower.clone(), 1.0));
+    let v: f64 = num.trim().parse().map_err(|_| anyhow::anyhow!("--tof: expected a frequency such as 20MHz, found '{s}'"))?;
+    anyhow::ensure!(v > 0.0 && v.is_finite(), "--tof: the frequency must be positive, found '{s}'");
+    Ok(v * mul)
 }
 
 /// Renders a frame and writes every requested output.
@@ -319,6 +458,16 @@ mod tests {
         let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 5ns -o f.hdr scene.rad")).unwrap();
         assert_eq!(job.time, Some(5e-9));
         assert_eq!(job.outputs, vec![PathBuf::from("f.hdr")]);
+    }
+
+    #[test]
+    fn frequencies_and_suffixes() {
+        assert_eq!(parse_frequency("20MHz").unwrap(), 2e7);
+        assert_eq!(parse_frequency("2e7").unwrap(), 2e7);
+        assert!(parse_frequency("fast").is_err());
+        assert!(parse_frequency("-1MHz").is_err());
+        assert_eq!(with_suffix(std::path::Path::new("out/f%04d.exr"), "sun"), PathBuf::from("out/f%04d-sun.exr"));
+        assert_eq!(with_suffix(std::path::Path::new("a.png"), "sky glow"), PathBuf::from("a-sky_glow.png"));
     }
 
     #[test]

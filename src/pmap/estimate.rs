@@ -215,11 +215,17 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
 
     /// The time density of irradiance (W/m²/s) averaged over each bin of
     /// `bins`, in one pass: the N nearest photons in 3D (all times) are found
-    /// once and each adds its kernel-weighted flux to the bin of its arrival
-    /// time s_p/c + `delay` (seconds). Adds into `out` (one entry per bin)
-    /// scaled by `weight` (e.g. ρ/π for radiance).
+    /// once and each adds its kernel-weighted flux at its arrival time
+    /// s_p/c + `delay` (seconds). Adds into `out` (one entry per bin) scaled
+    /// by `weight` (e.g. ρ/π for radiance).
+    ///
+    /// `blur` > 0 spreads each photon over a causal exponential of time
+    /// constant `blur`·t (t = its arrival time): late, sparse photons are
+    /// smoothed while early wavefronts stay sharp, nothing moves earlier
+    /// than it arrived, each photon's energy is kept, and an exponential
+    /// decay keeps its rate.
     #[allow(clippy::too_many_arguments)]
-    pub fn binned(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, weight: [f32; 3], scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+    pub fn binned(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, blur: f64, weight: [f32; 3], scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         let st = &self.settings;
         let accept = |p: &Photon| p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p);
         self.tree.knn(x, 0.0, Metric::SPATIAL, st.n, st.max_radius * st.max_radius, accept, scratch);
@@ -234,14 +240,32 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let photons = self.tree.photons();
         for (d2, i) in scratch.iter() {
             let p = &photons[i as usize];
-            let Some(b) = bins.index(p.s() as f64 * inv_c + delay) else { continue };
+            let t = p.s() as f64 * inv_c + delay;
+            let Some(b) = bins.index(t) else { continue };
             let k = match st.kernel {
                 Kernel::Box => norm,
                 Kernel::Epanechnikov => norm * (1.0 - d2 / r2),
             };
             let f = p.flux();
-            for c in 0..3 {
-                out[b][c] += weight[c] * k * f[c];
+            let tau = blur * t;
+            if tau < 0.25 * bins.dt {
+                for c in 0..3 {
+                    out[b][c] += weight[c] * k * f[c];
+                }
+                continue;
+            }
+            // Share of exp(−(t'−t)/τ)/τ falling in each bin from b on.
+            let mut left = 1.0f64;
+            let mut j = b;
+            while j < bins.count && left > 1e-3 {
+                let end = bins.t0 + (j + 1) as f64 * bins.dt;
+                let rest = (-(end - t) / tau).exp();
+                let share = (left - rest) as f32;
+                left = rest;
+                for c in 0..3 {
+                    out[j][c] += weight[c] * k * f[c] * share;
+                }
+                j += 1;
             }
         }
     }
@@ -525,7 +549,7 @@ mod tests {
         let est = Estimator::new(&tree, settings(4000, Kernel::Box), PhotonFilter::default());
         let bins = TimeBins::new(0.0, 1.0, 10).unwrap();
         let mut out = vec![[0.0f32; 3]; 10];
-        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, [1.0; 3], &mut nb, &mut out);
+        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, 0.0, [1.0; 3], &mut nb, &mut out);
         for (i, v) in out.iter().enumerate() {
             // 400 photons per bin: 5 % noise.
             assert!((v[0] - 2.0).abs() < 0.3, "bin {i}: {}", v[0]);
@@ -534,9 +558,21 @@ mod tests {
         assert!((total - 2.0).abs() < 0.1, "{total}");
         // A delay shifts photons later: with 0.5 s delay the first 5 bins are empty.
         let mut late = vec![[0.0f32; 3]; 10];
-        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.5, &bins, [1.0; 3], &mut nb, &mut late);
+        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.5, &bins, 0.0, [1.0; 3], &mut nb, &mut late);
         assert!(late[..5].iter().all(|v| v[0] == 0.0));
         assert!(TimeBins::new(1.0, 0.0, 3).is_err() && TimeBins::new(0.0, 1.0, 0).is_err());
+        // The causal blur keeps energy (up to what runs past the window end)
+        // and never puts light before its arrival.
+        let tree = PhotonTree::build(vec![Photon::new(Vec3::new(0.5, 0.5, 0.0), 0.3, [1.0; 3], Vec3::Z, 0, 0); 3]);
+        let est = Estimator::new(&tree, settings(3, Kernel::Box), PhotonFilter::default());
+        let bins = TimeBins::new(0.0, 10.0, 100).unwrap();
+        let mut sharp = vec![[0.0f32; 3]; 100];
+        let mut soft = vec![[0.0f32; 3]; 100];
+        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, 0.0, [1.0; 3], &mut nb, &mut sharp);
+        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, 1.0, [1.0; 3], &mut nb, &mut soft);
+        let sum = |v: &[[f32; 3]]| v.iter().map(|x| x[0]).sum::<f32>();
+        assert!((sum(&soft) - sum(&sharp)).abs() < 2e-3 * sum(&sharp));
+        assert!(soft[..3].iter().all(|v| v[0] == 0.0) && soft[3][0] > 0.0 && soft[4][0] > 0.0);
         assert_eq!(bins.index(0.05), Some(0));
         assert_eq!(bins.index(1.0), None);
     }

@@ -7,7 +7,9 @@
 //! radiance averaged over the bin, W/sr/m²/s. With the camera clock the
 //! arrival time includes the eye path's own delay s_eye/c.
 //!
-//! The layout is (H, W, T, 3), row 0 at the top, as NumPy expects.
+//! `blur` spreads late photons over a causal exponential in time (see
+//! `Estimator::binned`). The layout is (H, W, T, 3), row 0 at the top, as
+//! NumPy expects.
 
 use super::camera::Camera;
 use super::frame::{Clock, EyePath, RenderContext};
@@ -72,7 +74,8 @@ impl Cube {
 
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// Renders the cube for `bins` with `spp` jittered eye rays per pixel.
-    pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, bins: TimeBins, clock: Clock, spp: u32, seed: u64, max_depth: u32, progress: Option<&indicatif::ProgressBar>) -> Cube {
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, bins: TimeBins, clock: Clock, blur: f64, spp: u32, seed: u64, max_depth: u32, progress: Option<&indicatif::ProgressBar>) -> Cube {
         let t = bins.count;
         let mut data = vec![0.0f32; width as usize * height as usize * t * 3];
         let spp = spp.max(1);
@@ -93,10 +96,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                                 Clock::Camera => v.s_eye as f64 / c,
                             };
                             if v.weight_r.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(v.p, v.n, delay, &bins, v.weight_r, scratch, acc);
+                                self.estimator.binned(v.p, v.n, delay, &bins, blur, v.weight_r, scratch, acc);
                             }
                             if v.weight_t.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(v.p, -v.n, delay, &bins, v.weight_t, scratch, acc);
+                                self.estimator.binned(v.p, -v.n, delay, &bins, blur, v.weight_t, scratch, acc);
                             }
                         }
                         // A source seen directly is a pulse at its emission time.
