@@ -163,42 +163,31 @@ impl Machine {
         let cpu = cpuinfo
             .lines()
             .find_map(|l| {
-                l.strip_prefix("model name")
-                    .and_then(|r| r.split_once(':'))
-                    .map(|(_, v)| v.trim().to_string())
+                l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, v)| v.trim().to_string())
             })
             .unwrap_or_else(|| std::env::consts::ARCH.to_string());
-        let load_average = std::fs::read_to_string("/proc/loadavg")
-            .ok()
-            .and_then(|s| s.split_whitespace().next()?.parse().ok());
+        let load_average =
+            std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| s.split_whitespace().next()?.parse().ok());
         Machine {
             cpu,
             cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             threads: rayon::current_num_threads(),
             load_average,
-            unix_time: std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs()),
+            unix_time: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()),
             slowlight: env!("CARGO_PKG_VERSION"),
         }
     }
 
     fn print(&self) {
-        let load = self
-            .load_average
-            .map_or("unknown".to_string(), |l| format!("{l:.2}"));
-        println!(
-            "machine: {} ({} cores), {} threads, load average {load}",
-            self.cpu, self.cores, self.threads
-        );
+        let load = self.load_average.map_or("unknown".to_string(), |l| format!("{l:.2}"));
+        println!("machine: {} ({} cores), {} threads, load average {load}", self.cpu, self.cores, self.threads);
     }
 }
 
 fn write_json<T: Serialize>(path: &Option<PathBuf>, value: &T) -> anyhow::Result<()> {
     if let Some(path) = path {
         let text = serde_json::to_string_pretty(value)?;
-        std::fs::write(path, text + "\n")
-            .with_context(|| format!("{}: cannot write", path.display()))?;
+        std::fs::write(path, text + "\n").with_context(|| format!("{}: cannot write", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())
@@ -222,44 +211,20 @@ fn bench_rays(a: RaysArgs) -> anyhow::Result<()> {
         backends.push(Backend::Embree);
     }
     let rays = usize::try_from(a.rays).context("--rays is too large")?;
-    let mut results = run_ray_bench(
-        &cornell_scene(),
-        "cornell",
-        &backends,
-        rays,
-        machine.threads,
-    )?;
-    results.extend(run_ray_bench(
-        &tessellated_scene(100_000),
-        "100k triangles",
-        &backends,
-        rays,
-        machine.threads,
-    )?);
-    println!(
-        "{:<16} {:<8} {:<11} {:>7} {:>10}",
-        "scene", "backend", "rays", "threads", "Mrays/s"
-    );
+    let mut results = run_ray_bench(&cornell_scene(), "cornell", &backends, rays, machine.threads)?;
+    results.extend(run_ray_bench(&tessellated_scene(100_000), "100k triangles", &backends, rays, machine.threads)?);
+    println!("{:<16} {:<8} {:<11} {:>7} {:>10}", "scene", "backend", "rays", "threads", "Mrays/s");
     for r in &results {
-        println!(
-            "{:<16} {:<8} {:<11} {:>7} {:>10.2}",
-            r.scene, r.backend, r.kind, r.threads, r.mrays_per_s
-        );
+        println!("{:<16} {:<8} {:<11} {:>7} {:>10.2}", r.scene, r.backend, r.kind, r.threads, r.mrays_per_s);
     }
     let mut ratios = Vec::new();
     for b in results.iter().filter(|r| r.backend == Backend::Bvh.name()) {
         let e = results.iter().find(|e| {
-            e.backend == Backend::Embree.name()
-                && e.scene == b.scene
-                && e.kind == b.kind
-                && e.threads == b.threads
+            e.backend == Backend::Embree.name() && e.scene == b.scene && e.kind == b.kind && e.threads == b.threads
         });
         if let Some(e) = e {
             let ratio = b.mrays_per_s / e.mrays_per_s;
-            println!(
-                "bvh/embree {:<16} {:<11} {} threads: {ratio:.2}",
-                b.scene, b.kind, b.threads
-            );
+            println!("bvh/embree {:<16} {:<11} {} threads: {ratio:.2}", b.scene, b.kind, b.threads);
             ratios.push((b.scene.clone(), b.kind, b.threads, ratio));
         }
     }
@@ -282,14 +247,7 @@ fn bench_rays(a: RaysArgs) -> anyhow::Result<()> {
         summary += " (built without Embree: cargo build --release --features embree)";
     }
     println!("{summary}");
-    write_json(
-        &a.json,
-        &RaysReport {
-            machine,
-            results,
-            bvh_over_embree: ratios,
-        },
-    )
+    write_json(&a.json, &RaysReport { machine, results, bvh_over_embree: ratios })
 }
 
 // ---------------------------------------------------------------- child processes
@@ -304,23 +262,12 @@ struct Measured {
 
 /// Runs `cmd` with stdout and stderr sent to files (no pipe can fill up),
 /// and fails with the end of its stderr if it does not exit with 0.
-fn measure(
-    cmd: &mut Command,
-    name: &str,
-    stdout: &Path,
-    stderr: &Path,
-) -> anyhow::Result<Measured> {
-    let open =
-        |p: &Path| File::create(p).with_context(|| format!("{}: cannot create", p.display()));
-    cmd.stdin(std::process::Stdio::null())
-        .stdout(open(stdout)?)
-        .stderr(open(stderr)?);
+fn measure(cmd: &mut Command, name: &str, stdout: &Path, stderr: &Path) -> anyhow::Result<Measured> {
+    let open = |p: &Path| File::create(p).with_context(|| format!("{}: cannot create", p.display()));
+    cmd.stdin(std::process::Stdio::null()).stdout(open(stdout)?).stderr(open(stderr)?);
     let t0 = Instant::now();
-    let child = cmd
-        .spawn()
-        .with_context(|| format!("cannot start {name} ({:?})", cmd.get_program()))?;
-    let (status, peak) =
-        wait_with_peak_rss(child).with_context(|| format!("waiting for {name}"))?;
+    let child = cmd.spawn().with_context(|| format!("cannot start {name} ({:?})", cmd.get_program()))?;
+    let (status, peak) = wait_with_peak_rss(child).with_context(|| format!("waiting for {name}"))?;
     let seconds = t0.elapsed().as_secs_f64();
     if !status.success() {
         let err = std::fs::read_to_string(stderr).unwrap_or_default();
@@ -328,18 +275,13 @@ fn measure(
         let tail: Vec<&str> = tail.into_iter().rev().collect();
         bail!("{name} failed ({status}):\n{}", tail.join("\n"));
     }
-    Ok(Measured {
-        seconds,
-        peak_rss_mb: peak.map(|b| b as f64 / 1e6),
-    })
+    Ok(Measured { seconds, peak_rss_mb: peak.map(|b| b as f64 / 1e6) })
 }
 
 /// Waits with `wait4`, which returns the child's own resource usage
 /// (std's `wait` does not): peak RSS in bytes.
 #[cfg(unix)]
-fn wait_with_peak_rss(
-    child: std::process::Child,
-) -> std::io::Result<(std::process::ExitStatus, Option<u64>)> {
+fn wait_with_peak_rss(child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<u64>)> {
     use std::os::unix::process::ExitStatusExt;
     let pid = child.id() as libc::pid_t;
     let mut status: libc::c_int = 0;
@@ -356,16 +298,11 @@ fn wait_with_peak_rss(
         }
     }
     // Linux reports ru_maxrss in KiB.
-    Ok((
-        std::process::ExitStatus::from_raw(status),
-        Some(ru.ru_maxrss as u64 * 1024),
-    ))
+    Ok((std::process::ExitStatus::from_raw(status), Some(ru.ru_maxrss as u64 * 1024)))
 }
 
 #[cfg(not(unix))]
-fn wait_with_peak_rss(
-    mut child: std::process::Child,
-) -> std::io::Result<(std::process::ExitStatus, Option<u64>)> {
+fn wait_with_peak_rss(mut child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<u64>)> {
     Ok((child.wait()?, None))
 }
 
@@ -380,17 +317,14 @@ fn slowlight_command(threads: usize) -> anyhow::Result<Command> {
 /// The built-in Cornell box files (`cornell.rad`, `cornell.vf`) in `dir`.
 fn write_cornell(dir: &Path) -> anyhow::Result<PathBuf> {
     let rad = dir.join("cornell.rad");
-    std::fs::write(&rad, CORNELL_RAD)
-        .with_context(|| format!("{}: cannot write", rad.display()))?;
+    std::fs::write(&rad, CORNELL_RAD).with_context(|| format!("{}: cannot write", rad.display()))?;
     let vf = dir.join("cornell.vf");
     std::fs::write(&vf, CORNELL_VF).with_context(|| format!("{}: cannot write", vf.display()))?;
     Ok(rad)
 }
 
 fn file_size(path: &Path) -> anyhow::Result<u64> {
-    Ok(std::fs::metadata(path)
-        .with_context(|| format!("{}: missing", path.display()))?
-        .len())
+    Ok(std::fs::metadata(path).with_context(|| format!("{}: missing", path.display()))?.len())
 }
 
 // ---------------------------------------------------------------- Radiance
@@ -413,9 +347,7 @@ fn has_tools(dir: &Path) -> bool {
 impl Radiance {
     fn at(bin: PathBuf) -> Radiance {
         // pyradiance keeps rayinit.cal in ../lib, an installation in ../lib/ray.
-        let lib = [bin.join("../lib"), bin.join("../lib/ray")]
-            .into_iter()
-            .find(|d| d.join("rayinit.cal").is_file());
+        let lib = [bin.join("../lib"), bin.join("../lib/ray")].into_iter().find(|d| d.join("rayinit.cal").is_file());
         let raypath = lib.map(|lib| {
             let mut paths = vec![PathBuf::from("."), lib];
             if let Some(old) = std::env::var_os("RAYPATH") {
@@ -423,11 +355,7 @@ impl Radiance {
             }
             std::env::join_paths(paths).unwrap_or_default()
         });
-        let mut r = Radiance {
-            bin,
-            raypath,
-            version: String::new(),
-        };
+        let mut r = Radiance { bin, raypath, version: String::new() };
         r.version = r
             .command("rpict")
             .arg("-version")
@@ -461,14 +389,10 @@ fn find_radiance(opts: &RadianceOpts) -> anyhow::Result<Option<Radiance>> {
         );
         return Ok(Some(Radiance::at(dir.clone())));
     }
-    let on_path =
-        std::env::var_os("PATH").and_then(|p| std::env::split_paths(&p).find(|d| has_tools(d)));
+    let on_path = std::env::var_os("PATH").and_then(|p| std::env::split_paths(&p).find(|d| has_tools(d)));
     let from_python = || {
         let out = Command::new("python3")
-            .args([
-                "-c",
-                "import pyradiance,os;print(os.path.dirname(pyradiance.__file__))",
-            ])
+            .args(["-c", "import pyradiance,os;print(os.path.dirname(pyradiance.__file__))"])
             .output()
             .ok()
             .filter(|o| o.status.success())?;
@@ -489,36 +413,19 @@ fn radiance_stored(stderr: &str) -> Option<u64> {
     stderr
         .lines()
         .filter(|l| l.trim_start().starts_with("Saving"))
-        .find_map(|l| {
-            l.rsplit_once('(')?
-                .1
-                .split_whitespace()
-                .next()?
-                .parse()
-                .ok()
-        })
+        .find_map(|l| l.rsplit_once('(')?.1.split_whitespace().next()?.parse().ok())
 }
 
 /// `oconv cornell.rad > cornell.oct` in `dir`.
 fn radiance_octree(rad: &Radiance, dir: &Path) -> anyhow::Result<Measured> {
     let mut cmd = rad.command("oconv");
     cmd.current_dir(dir).arg("cornell.rad");
-    measure(
-        &mut cmd,
-        "oconv",
-        &dir.join("cornell.oct"),
-        &dir.join("oconv.err"),
-    )
+    measure(&mut cmd, "oconv", &dir.join("cornell.oct"), &dir.join("oconv.err"))
 }
 
 /// `mkpmap -v -apg cornell.gpm N -n THREADS -fo+ cornell.oct` in `dir`:
 /// its time and the stored count it prints.
-fn radiance_mkpmap(
-    rad: &Radiance,
-    dir: &Path,
-    photons: u64,
-    threads: usize,
-) -> anyhow::Result<(Measured, u64)> {
+fn radiance_mkpmap(rad: &Radiance, dir: &Path, photons: u64, threads: usize) -> anyhow::Result<(Measured, u64)> {
     let mut cmd = rad.command("mkpmap");
     cmd.current_dir(dir).args([
         "-v",
@@ -533,12 +440,8 @@ fn radiance_mkpmap(
     let err = dir.join("mkpmap.err");
     let m = measure(&mut cmd, "Radiance mkpmap", &dir.join("mkpmap.out"), &err)?;
     let text = std::fs::read_to_string(&err).unwrap_or_default();
-    let stored = radiance_stored(&text).with_context(|| {
-        format!(
-            "{}: no 'Saving FILE (N photons)' line in mkpmap -v output",
-            err.display()
-        )
-    })?;
+    let stored = radiance_stored(&text)
+        .with_context(|| format!("{}: no 'Saving FILE (N photons)' line in mkpmap -v output", err.display()))?;
     Ok((m, stored))
 }
 
@@ -560,18 +463,10 @@ struct PipelineTimes {
 /// Scene, trace, kd-tree and file: what `slowlight photons` does.
 fn pipeline(scene: &Path, photons: u64, output: &Path) -> anyhow::Result<PipelineTimes> {
     let t0 = Instant::now();
-    let loaded = load(&SceneArgs {
-        scene: vec![scene.to_path_buf()],
-        allow_shell: false,
-        backend: Backend::Bvh,
-    })?;
+    let loaded = load(&SceneArgs { scene: vec![scene.to_path_buf()], allow_shell: false, backend: Backend::Bvh })?;
     let scene_s = t0.elapsed().as_secs_f64();
     let settings = MapSettings {
-        trace: TraceSettings {
-            target_stored: photons,
-            progress: false,
-            ..Default::default()
-        },
+        trace: TraceSettings { target_stored: photons, progress: false, ..Default::default() },
         c: C_MM,
         command_line: "slowlight bench pipeline".into(),
     };
@@ -659,34 +554,11 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
     let tpm = dir.join("cornell.tpm");
     let json = dir.join("pipeline.json");
     let mut cmd = slowlight_command(machine.threads)?;
-    cmd.args([
-        "bench",
-        "pipeline",
-        "--photons",
-        &a.photons.to_string(),
-        "-o",
-    ])
-    .arg(&tpm)
-    .arg(&rad_file);
-    let m = measure(
-        &mut cmd,
-        "slowlight bench pipeline",
-        &json,
-        &dir.join("pipeline.err"),
-    )?;
+    cmd.args(["bench", "pipeline", "--photons", &a.photons.to_string(), "-o"]).arg(&tpm).arg(&rad_file);
+    let m = measure(&mut cmd, "slowlight bench pipeline", &json, &dir.join("pipeline.err"))?;
     let stages: PipelineTimes = serde_json::from_str(&std::fs::read_to_string(&json)?)
-        .with_context(|| {
-            format!(
-                "{}: unexpected output of the pipeline child",
-                json.display()
-            )
-        })?;
-    let mut rows = vec![MapRow::new(
-        "slowlight".into(),
-        stages.stored,
-        m,
-        stages.file_bytes,
-    )];
+        .with_context(|| format!("{}: unexpected output of the pipeline child", json.display()))?;
+    let mut rows = vec![MapRow::new("slowlight".into(), stages.stored, m, stages.file_bytes)];
     // The child's file is not needed any more: free the disk space before Radiance writes its own.
     std::fs::remove_file(&tpm).ok();
 
@@ -694,12 +566,7 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
     if let Some(rad) = &radiance {
         oconv_s = Some(radiance_octree(rad, dir)?.seconds);
         let (m, stored) = radiance_mkpmap(rad, dir, a.photons, machine.threads)?;
-        rows.push(MapRow::new(
-            rad.version.clone(),
-            stored,
-            m,
-            file_size(&dir.join("cornell.gpm"))?,
-        ));
+        rows.push(MapRow::new(rad.version.clone(), stored, m, file_size(&dir.join("cornell.gpm"))?));
     }
 
     print_map_rows(&rows);
@@ -708,9 +575,7 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
         stages.scene_s, stages.trace_s, stages.tree_s, stages.write_s, PHOTON_SIZE, stages.emitted
     );
     if let Some(s) = oconv_s {
-        println!(
-            "Radiance oconv {s:.3} s (not counted); its global map stores indirect photons only"
-        );
+        println!("Radiance oconv {s:.3} s (not counted); its global map stores indirect photons only");
     }
     let ratio = rows.get(1).map(|r| rows[0].stored_per_s / r.stored_per_s);
     let mut summary = format!(
@@ -719,10 +584,7 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
         machine.threads
     );
     if let (Some(r), Some(row)) = (ratio, rows.get(1)) {
-        summary += &format!(
-            ", Radiance mkpmap {:.3} M/s: {r:.2}x (target >= 10x)",
-            row.stored_per_s / 1e6
-        );
+        summary += &format!(", Radiance mkpmap {:.3} M/s: {r:.2}x (target >= 10x)", row.stored_per_s / 1e6);
     }
     println!("{summary}");
     let report = MkpmapReport {
@@ -796,10 +658,7 @@ fn mean_value(pixels: &[[f32; 3]]) -> f64 {
 }
 
 fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        a.size > 0 && a.size <= 16384,
-        "--size must be between 1 and 16384 pixels"
-    );
+    anyhow::ensure!(a.size > 0 && a.size <= 16384, "--size must be between 1 and 16384 pixels");
     let machine = Machine::now();
     machine.print();
     let threads = machine.threads;
@@ -810,17 +669,9 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     let mut rows = Vec::new();
 
     let t0 = Instant::now();
-    let loaded = load(&SceneArgs {
-        scene: vec![rad_file.clone()],
-        allow_shell: false,
-        backend: Backend::Bvh,
-    })?;
+    let loaded = load(&SceneArgs { scene: vec![rad_file.clone()], allow_shell: false, backend: Backend::Bvh })?;
     let settings = MapSettings {
-        trace: TraceSettings {
-            target_stored: a.photons,
-            progress: false,
-            ..Default::default()
-        },
+        trace: TraceSettings { target_stored: a.photons, progress: false, ..Default::default() },
         c: C_MM,
         command_line: "slowlight bench render".into(),
     };
@@ -839,23 +690,10 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
 
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
-    let est = EstimateOpts {
-        pulse_shape: "box".into(),
-        kernel: "box".into(),
-        clock: "world".into(),
-        ..Default::default()
-    };
-    let mut job = FrameJob {
-        view,
-        width: w,
-        height: h,
-        time: None,
-        n: a.n,
-        spp: 1,
-        exposure: None,
-        outputs: vec![],
-        est,
-    };
+    let est =
+        EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let mut job =
+        FrameJob { view, width: w, height: h, time: None, n: a.n, spp: 1, exposure: None, outputs: vec![], est };
     let estimates = {
         let r = job.est.resolve(&map, a.n, None)?;
         let ctx = RenderContext {
@@ -881,13 +719,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
             Some(t) => format!("density {}, N={}", super::args::fmt_time(t), a.n),
         };
         let estimates_per_s = Some(estimates as f64 / seconds.max(1e-9));
-        rows.push(RenderRow {
-            step,
-            program: "slowlight".into(),
-            threads,
-            seconds,
-            estimates_per_s,
-        });
+        rows.push(RenderRow { step, program: "slowlight".into(), threads, seconds, estimates_per_s });
     }
 
     // The same frame as processes, slowlight's and Radiance's, end to end.
@@ -900,25 +732,9 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     for &t in &thread_counts {
         let mut cmd = slowlight_command(t)?;
         cmd.current_dir(dir)
-            .args([
-                "rpict",
-                "-ap",
-                "cornell.tpm",
-                &n,
-                "-x",
-                &size,
-                "-y",
-                &size,
-                "-vf",
-                "cornell.vf",
-            ])
+            .args(["rpict", "-ap", "cornell.tpm", &n, "-x", &size, "-y", &size, "-vf", "cornell.vf"])
             .args(["-o", "slowlight.hdr", "cornell.rad"]);
-        let m = measure(
-            &mut cmd,
-            "slowlight rpict",
-            &dir.join("rpict.out"),
-            &dir.join("rpict.err"),
-        )?;
+        let m = measure(&mut cmd, "slowlight rpict", &dir.join("rpict.out"), &dir.join("rpict.err"))?;
         rows.push(RenderRow {
             step: "rpict process".into(),
             program: "slowlight".into(),
@@ -956,12 +772,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
             "cornell.oct",
         ]);
         let hdr = dir.join("radiance.hdr");
-        let m = measure(
-            &mut cmd,
-            "Radiance rpict",
-            &hdr,
-            &dir.join("rpict-radiance.err"),
-        )?;
+        let m = measure(&mut cmd, "Radiance rpict", &hdr, &dir.join("rpict-radiance.err"))?;
         rows.push(RenderRow {
             step: "rpict -ab -1 process".into(),
             program: rad.version.clone(),
@@ -975,22 +786,12 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         speedup_one = rpict_s.get(1).map(|s| m.seconds / s);
     }
 
-    println!(
-        "{:<28} {:<16} {:>7} {:>9} {:>12}",
-        "step", "program", "threads", "seconds", "M estimates/s"
-    );
+    println!("{:<28} {:<16} {:>7} {:>9} {:>12}", "step", "program", "threads", "seconds", "M estimates/s");
     for r in &rows {
-        let eps = r
-            .estimates_per_s
-            .map_or("-".to_string(), |e| format!("{:.3}", e / 1e6));
-        println!(
-            "{:<28} {:<16} {:>7} {:>9.3} {:>12}",
-            r.step, r.program, r.threads, r.seconds, eps
-        );
+        let eps = r.estimates_per_s.map_or("-".to_string(), |e| format!("{:.3}", e / 1e6));
+        println!("{:<28} {:<16} {:>7} {:>9.3} {:>12}", r.step, r.program, r.threads, r.seconds, eps);
     }
-    println!(
-        "{estimates} estimates per frame; steady mean pixel: slowlight {steady_mean:.4} W/sr/m²"
-    );
+    println!("{estimates} estimates per frame; steady mean pixel: slowlight {steady_mean:.4} W/sr/m²");
     if let Some(m) = radiance_mean {
         println!("Radiance steady mean pixel {m:.4} W/sr/m² (direct light by shadow rays, indirect from its map)");
     }
@@ -999,10 +800,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         a.n, rpict_s[0]
     );
     if let (Some(s), Some(rad_row)) = (speedup, rows.last()) {
-        summary += &format!(
-            ", Radiance rpict {:.3} s (1 thread): {s:.2}x faster (target >= 5x)",
-            rad_row.seconds
-        );
+        summary += &format!(", Radiance rpict {:.3} s (1 thread): {s:.2}x faster (target >= 5x)", rad_row.seconds);
         if let Some(s1) = speedup_one {
             summary += &format!(", {s1:.2}x on 1 thread");
         }
@@ -1039,40 +837,21 @@ mod tests {
     fn measured_child_reports_status_and_memory() {
         let dir = tempfile::tempdir().unwrap();
         let (out, err) = (dir.path().join("out"), dir.path().join("err"));
-        let m = measure(
-            Command::new("sh").args(["-c", "echo hello"]),
-            "sh",
-            &out,
-            &err,
-        )
-        .unwrap();
+        let m = measure(Command::new("sh").args(["-c", "echo hello"]), "sh", &out, &err).unwrap();
         assert_eq!(std::fs::read_to_string(&out).unwrap(), "hello\n");
         assert!(m.seconds >= 0.0);
         // Any running process has some resident memory, and sh far less than 1 GB.
         let rss = m.peak_rss_mb.unwrap();
         assert!(rss > 0.0 && rss < 1000.0, "{rss} MB");
-        let e = measure(
-            Command::new("sh").args(["-c", "echo broken >&2; exit 3"]),
-            "sh",
-            &out,
-            &err,
-        )
-        .unwrap_err();
+        let e = measure(Command::new("sh").args(["-c", "echo broken >&2; exit 3"]), "sh", &out, &err).unwrap_err();
         let e = format!("{e:#}");
-        assert!(
-            e.contains("sh failed") && e.contains('3') && e.contains("broken"),
-            "{e}"
-        );
+        assert!(e.contains("sh failed") && e.contains('3') && e.contains("broken"), "{e}");
     }
 
     #[test]
     fn radiance_folder_must_have_the_tools() {
         let dir = tempfile::tempdir().unwrap();
-        let opts = |d: &Path| RadianceOpts {
-            radiance: Some(d.to_path_buf()),
-            no_radiance: false,
-            json: None,
-        };
+        let opts = |d: &Path| RadianceOpts { radiance: Some(d.to_path_buf()), no_radiance: false, json: None };
         let e = find_radiance(&opts(dir.path())).unwrap_err().to_string();
         assert!(e.contains("oconv, mkpmap, rpict"), "{e}");
         for t in RADIANCE_TOOLS {
@@ -1082,11 +861,7 @@ mod tests {
         assert_eq!(r.bin, dir.path());
         // No rayinit.cal beside it: RAYPATH is left to the environment.
         assert!(r.raypath.is_none());
-        let none = RadianceOpts {
-            radiance: None,
-            no_radiance: true,
-            json: None,
-        };
+        let none = RadianceOpts { radiance: None, no_radiance: true, json: None };
         assert!(find_radiance(&none).unwrap().is_none());
     }
 
@@ -1095,20 +870,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let rad = write_cornell(dir.path()).unwrap();
         let out = dir.path().join("m.tpm");
-        let t = pipeline(&rad, 20_000, &out).unwrap();
-        // Emission is sized from a prepass, so the count is close, not exact.
-        assert!(
-            (t.stored as f64 - 20_000.0).abs() < 2_000.0,
-            "{} stored",
-            t.stored
-        );
+        let t = pipeline(&rad, 200_000, &out).unwrap();
+        // Emission is sized from a 32k-photon prepass, so the count is close, not exact.
+        assert!((t.stored as f64 - 200_000.0).abs() < 20_000.0, "{} stored", t.stored);
         // The file is the photon records plus a header of at most a few kB.
         let records = t.stored * PHOTON_SIZE as u64;
-        assert!(
-            t.file_bytes > records && t.file_bytes < records + 64 * 1024,
-            "{} bytes",
-            t.file_bytes
-        );
+        assert!(t.file_bytes > records && t.file_bytes < records + 64 * 1024, "{} bytes", t.file_bytes);
         assert!(t.total_s >= t.trace_s + t.tree_s + t.write_s);
     }
 
@@ -1116,12 +883,7 @@ mod tests {
     fn estimates_are_counted_per_diffuse_hit() {
         let dir = tempfile::tempdir().unwrap();
         let rad = write_cornell(dir.path()).unwrap();
-        let loaded = load(&SceneArgs {
-            scene: vec![rad.clone()],
-            allow_shell: false,
-            backend: Backend::Bvh,
-        })
-        .unwrap();
+        let loaded = load(&SceneArgs { scene: vec![rad.clone()], allow_shell: false, backend: Backend::Bvh }).unwrap();
         let out = dir.path().join("m.tpm");
         pipeline(&rad, 5_000, &out).unwrap();
         let map = load_tpm(&out, false).unwrap();
@@ -1143,21 +905,12 @@ mod tests {
         let camera = Camera::new(&view, 24, 24).unwrap();
         // Every surface of the box is opaque diffuse plastic, so each eye ray
         // that hits something other than the lamp makes exactly one estimate.
-        let lamp = loaded
-            .scene
-            .surfaces
-            .iter()
-            .position(|s| s.name == "light")
-            .unwrap() as u32;
+        let lamp = loaded.scene.surfaces.iter().position(|s| s.name == "light").unwrap() as u32;
         let mut expected = 0;
         for y in 0..24 {
             for x in 0..24 {
                 let (ray, tmax) = camera.ray(x as f64 + 0.5, y as f64 + 0.5).unwrap();
-                if loaded
-                    .accel
-                    .intersect(&ray, tmax)
-                    .is_some_and(|h| h.surface != lamp)
-                {
+                if loaded.accel.intersect(&ray, tmax).is_some_and(|h| h.surface != lamp) {
                     expected += 1;
                 }
             }
