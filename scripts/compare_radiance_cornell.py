@@ -8,9 +8,14 @@ Radiance comes from the binaries inside the `pyradiance==1.3.1` wheel
 the back, left and right walls, and on faces of both blocks, 0.1 mm off the
 surface along the normal (which faces into the room).
 
-  reference  rtrace -I -ab 8 -aa 0 -ad AD -as AD/2 -lr -10 -lw 1e-5 -ds 0.02
+  reference  rtrace -I -ab 30 -aa 0 -ad 4·AD -as 2·AD -lr -10 -lw 1e-9 -ds 0.02
              (no irradiance cache: every value is its own Monte Carlo
-             estimate; run at AD and 4·AD to show its convergence)
+             estimate, with about one ray per level below the first; also
+             run at AD to show its convergence). The weight limit must be
+             far below 1/AD: Radiance skips the indirect calculation of rays
+             lighter than -lw, so -lw 1e-5 with -ad 65536 loses 1-9 % of
+             the light, more as -ad grows. -ab 8 would drop ~2 % of the
+             indirect light at the darkest points.
   radiance   mkpmap -apg global.gpm 1m, then rtrace -I -ab -1 -ap global.gpm N:
              direct light by shadow rays plus the global photon map's
              irradiance at the point (Radiance's global map has no direct
@@ -154,7 +159,7 @@ def main():
     ap.add_argument("--n", type=int, default=200, help="photons per density estimate")
     ap.add_argument("--also-n", type=int, nargs="*", default=[], help="more bandwidths for the RMS summary")
     ap.add_argument("--seeds", type=int, default=4, help="photon maps per program, with seeds 1..K")
-    ap.add_argument("--ad", type=int, default=16384, help="reference ambient divisions")
+    ap.add_argument("--ad", type=int, default=16384, help="ambient divisions of the convergence check (the reference uses 4x this)")
     ap.add_argument("--slowlight", default=str(ROOT / "target" / "release" / "slowlight"))
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
     ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
@@ -174,7 +179,7 @@ def main():
         tmp = Path(tmp)
         oct_ = tmp / "cornell.oct"
         oct_.write_bytes(subprocess.run(["oconv", str(SCENE)], capture_output=True, env=env, check=True).stdout)
-        ref_opts = ["-h", "-I", "-ab", "8", "-aa", "0", "-lr", "-10", "-lw", "1e-5", "-ds", "0.02", "-dj", "0"]
+        ref_opts = ["-h", "-I", "-ab", "30", "-aa", "0", "-lr", "-10", "-lw", "1e-9", "-ds", "0.02", "-dj", "0"]
         refs = {}
         for ad in (a.ad, 4 * a.ad):
             cmd = ["rtrace", *ref_opts, "-ad", str(ad), "-as", str(ad // 2), str(oct_)]
