@@ -222,3 +222,103 @@ fn bad_options_are_clear_errors() {
     assert_eq!(o.status.code(), Some(1), "{t}");
     assert!(t.contains("memory"), "{t}");
 }
+
+fn rtrace_steady(map: &Path, point: &str, n: &str) -> f64 {
+    let mut child = bin()
+        .args(["rtrace", "-h", "-I", "-ap", map.to_str().unwrap(), n])
+        .arg(cornell())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(point.as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let v: Vec<f64> = String::from_utf8_lossy(&o.stdout).split_whitespace().map(|x| x.parse().unwrap()).collect();
+    // Radiance's luminance weights, as the probe uses.
+    0.265 * v[0] + 0.670 * v[1] + 0.065 * v[2]
+}
+
+#[test]
+fn probe_profiles_integrate_to_steady_and_summarise() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let pts = dir.path().join("pts.txt");
+    std::fs::write(&pts, "450 0.5 100 0 1 0 floor\n0.5 300 300 1 0 0 green_wall\n").unwrap();
+    let csv = dir.path().join("profile.csv");
+    let png = dir.path().join("profile.png");
+    let o = run(
+        &["probe", map.to_str().unwrap(), cornell().to_str().unwrap(), "--points", pts.to_str().unwrap(), "--times", "0..60ns:600", "-o", csv.to_str().unwrap(), "--plot", png.to_str().unwrap()],
+        dir.path(),
+    );
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("rise 90%") && t.contains("decay"), "{t}");
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = body.lines();
+    assert_eq!(lines.next().unwrap(), "time_s,floor [W/m^2/s],green_wall [W/m^2/s]");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 600);
+    let dt = rows[1][0] - rows[0][0];
+    assert!((dt - 1e-10).abs() < 1e-15);
+    for (col, point) in [(1, "450 0.5 100 0 1 0\n"), (2, "0.5 300 300 1 0 0\n")] {
+        let integral: f64 = rows.iter().map(|r| r[col]).sum::<f64>() * dt;
+        // An independent steady estimate with another bandwidth: both carry a
+        // few % of noise at 100k photons.
+        let steady = rtrace_steady(&map, point, "400");
+        assert!((integral - steady).abs() < 0.12 * steady, "column {col}: ∫h dt = {integral}, steady = {steady}");
+    }
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    assert!(dir.path().join("profile-summary.csv").exists());
+}
+
+#[test]
+fn cube_bin_agrees_with_a_single_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let npy = dir.path().join("cube.npy");
+    let sheet = dir.path().join("sheet.png");
+    let frame = dir.path().join("frame.exr");
+    let scene = cornell();
+    let common = ["-vf", vf.to_str().unwrap(), "-x", "48", "-y", "48"];
+    let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
+    args.extend(common);
+    args.extend(["--times", "4.5ns..5.5ns:10", "--time-blur", "0", "-o", npy.to_str().unwrap(), "-o", sheet.to_str().unwrap()]);
+    let o = run(&args, dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let (shape, cube) = slowlight::output::npy::read_npy_f32(&npy).unwrap();
+    assert_eq!(shape, vec![48, 48, 10, 3]);
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("cube.json")).unwrap()).unwrap();
+    assert_eq!(json["unit"], "W/sr/m^2/s");
+    assert_eq!(json["bins"], 10);
+    assert!((json["dt_s"].as_f64().unwrap() - 1e-10).abs() < 1e-16);
+
+    let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
+    args.extend(common);
+    args.extend(["--time", "5ns", "-o", frame.to_str().unwrap()]);
+    let o = run(&args, dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let img = exr::prelude::read_first_rgba_layer_from_file(
+        &frame,
+        |res, _| vec![0.0f32; res.width() * res.height()],
+        |px: &mut Vec<f32>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * 48 + pos.x()] = (r + g + b) / 3.0,
+    )
+    .unwrap();
+    let frame_mean: f64 = img.layer_data.channel_data.pixels.iter().map(|&v| v as f64).sum::<f64>() / (48.0 * 48.0);
+    // The cube's bins around 5 ns, averaged over the image and the middle bins.
+    let mut cube_mean = 0.0f64;
+    for p in 0..48 * 48 {
+        for b in 3..7 {
+            let o = (p * 10 + b) * 3;
+            cube_mean += (cube[o] + cube[o + 1] + cube[o + 2]) as f64 / 3.0;
+        }
+    }
+    cube_mean /= 48.0 * 48.0 * 4.0;
+    assert!(frame_mean > 0.0);
+    // Both estimate the same smooth late-time density; different kernels and
+    // 100k photons leave about 10 % between them.
+    assert!((cube_mean - frame_mean).abs() < 0.2 * frame_mean, "cube {cube_mean:e} vs frame {frame_mean:e}");
+}

@@ -707,19 +707,31 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     let mut steady_mean = 0.0;
     for time in [None, Some(a.time)] {
         job.time = time;
+        let label = match time {
+            None => format!("steady {w}x{h} N={}", a.n),
+            Some(t) => format!("density {}, N={}", super::args::fmt_time(t), a.n),
+        };
+        // Set-up (map statistics for the automatic radius) and frame apart:
+        // only the frame makes estimates.
         let t = Instant::now();
         let r = job.est.resolve(&map, a.n, time)?;
+        let setup_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
         let pixels = render_frame(&loaded, &map, &r, &job)?;
         let seconds = t.elapsed().as_secs_f64();
         if time.is_none() {
             steady_mean = mean_value(&pixels);
         }
-        let step = match time {
-            None => format!("steady {w}x{h} N={}", a.n),
-            Some(t) => format!("density {}, N={}", super::args::fmt_time(t), a.n),
-        };
+        let slowlight = || "slowlight".to_string();
+        rows.push(RenderRow {
+            step: "estimator set-up".into(),
+            program: slowlight(),
+            threads,
+            seconds: setup_s,
+            estimates_per_s: None,
+        });
         let estimates_per_s = Some(estimates as f64 / seconds.max(1e-9));
-        rows.push(RenderRow { step, program: "slowlight".into(), threads, seconds, estimates_per_s });
+        rows.push(RenderRow { step: label, program: slowlight(), threads, seconds, estimates_per_s });
     }
 
     // The same frame as processes, slowlight's and Radiance's, end to end.

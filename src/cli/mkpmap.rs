@@ -2,12 +2,20 @@
 //! `slowlight photons` (the friendly form): trace photons into a `.tpm` map.
 //!
 //! Radiance form: `mkpmap -apt map.tpm 2m 2.99792458e11 [-apr seed] [-lr N]
-//! [-ld dist] [-fo+] [-n procs] [-t secs] [-v] scene.rad …`.
+//! [-ld dist] [-fo+] [-n procs] [-t secs] [-v] [-apo[+|-|0] mod]
+//! [-apO[+|-|0] modfile] scene.rad …`. Photon ports as Radiance's: surfaces
+//! with modifier `mod` emit the distant sources' photons into the half-space
+//! their normal points to (`+`, the default), the other one (`-`) or both
+//! (`0`); `-apO` reads the modifiers from a file (whitespace-separated,
+//! `#` comments). Unlike Radiance, light scattered outside (the ground)
+//! still enters through the ports. The `photons` form takes `--port MOD`
+//! and `--ports-file FILE` (forward ports).
 
 use super::args::{fmt_time, parse_count, parse_units};
 use super::common::{load, SceneArgs};
 use crate::geometry::Backend;
-use crate::pmap::build::{build_map, MapSettings, C_METRES_PER_SECOND};
+use crate::photons::distant::{PortSide, PortSpec};
+use crate::pmap::build::{build_map_with_ports, MapSettings, C_METRES_PER_SECOND};
 use crate::pmap::file::write_tpm;
 use crate::pmap::PHOTON_SIZE;
 use crate::photons::trace::TraceSettings;
@@ -27,6 +35,8 @@ pub struct MapJob {
     pub max_path: f32,
     pub overwrite: bool,
     pub verbose: bool,
+    /// Photon ports for the distant sources.
+    pub ports: Vec<PortSpec>,
     pub scene: SceneArgs,
 }
 
@@ -65,6 +75,13 @@ pub struct PhotonsArgs {
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
+    /// Surfaces with this modifier are photon ports for the sun and sky
+    /// (normals pointing into the interior, as Radiance's -apo). Repeatable.
+    #[arg(long = "port", value_name = "MOD")]
+    pub ports: Vec<String>,
+    /// File listing photon port modifiers (whitespace-separated, # comments), as Radiance's -apO.
+    #[arg(long = "ports-file", value_name = "FILE")]
+    pub ports_file: Option<PathBuf>,
 }
 
 pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
@@ -72,8 +89,13 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
         Some(c) => c,
         None => C_METRES_PER_SECOND / parse_units(&a.units).map_err(anyhow::Error::msg)?,
     };
+    let mut ports: Vec<PortSpec> = a.ports.iter().map(|m| PortSpec { modifier: m.clone(), side: PortSide::Forward }).collect();
+    if let Some(f) = &a.ports_file {
+        ports.extend(read_port_file(f, PortSide::Forward)?);
+    }
     run_job(MapJob {
         output: a.output,
+        ports,
         count: a.count,
         c,
         seed: a.seed,
@@ -83,6 +105,28 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
         verbose: true,
         scene: a.scene,
     })
+}
+
+/// Port modifiers from a file: whitespace-separated words, `#` to end of line a comment.
+fn read_port_file(path: &std::path::Path, side: PortSide) -> anyhow::Result<Vec<PortSpec>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read photon port file", path.display()))?;
+    let ports: Vec<PortSpec> = text
+        .lines()
+        .flat_map(|l| l.split('#').next().unwrap_or("").split_whitespace())
+        .map(|m| PortSpec { modifier: m.to_string(), side })
+        .collect();
+    anyhow::ensure!(!ports.is_empty(), "{}: no photon port modifiers in the file", path.display());
+    Ok(ports)
+}
+
+/// The port side from the suffix of `-apo`/`-apO` (`+`, `-`, `0` or none).
+fn port_side(opt: &str) -> Option<PortSide> {
+    match opt.get(4..) {
+        Some("" | "+") => Some(PortSide::Forward),
+        Some("-") => Some(PortSide::Backward),
+        Some("0") => Some(PortSide::Both),
+        _ => None,
+    }
 }
 
 fn value<'a>(args: &'a [String], i: usize, opt: &str, what: &str) -> anyhow::Result<&'a str> {
@@ -101,6 +145,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
     let mut allow_shell = false;
     let mut backend = Backend::Bvh;
     let mut files = Vec::new();
+    let mut ports = Vec::new();
     let mut i = 0;
     while i < args.len() {
         let a = args[i].as_str();
@@ -161,8 +206,18 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 eprintln!("mkpmap: note: {a} has no effect: slowlight sizes emission from a prepass");
                 i += 2;
             }
-            "-apo" | "-apo+" | "-apO" | "-api" | "-apI" | "-aps" | "-apS" => {
-                bail!("mkpmap: {a} is not supported yet (photon ports and regions come with daylight support)")
+            _ if (a.starts_with("-apo") || a.starts_with("-apO")) && port_side(a).is_some() => {
+                let side = port_side(a).unwrap_or(PortSide::Forward);
+                let v = value(args, i + 1, a, if a.starts_with("-apO") { "a file of port modifiers" } else { "a port modifier" })?;
+                if a.starts_with("-apO") {
+                    ports.extend(read_port_file(std::path::Path::new(v), side).map_err(|e| anyhow::anyhow!("mkpmap: {a}: {e}"))?);
+                } else {
+                    ports.push(PortSpec { modifier: v.to_string(), side });
+                }
+                i += 2;
+            }
+            "-api" | "-apI" | "-aps" | "-apS" => {
+                bail!("mkpmap: {a} is not supported yet (regions of interest and virtual receivers)")
             }
             "--allow-shell" => {
                 allow_shell = true;
@@ -192,6 +247,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
         max_path,
         overwrite,
         verbose,
+        ports,
         scene: SceneArgs { scene: files, allow_shell, backend },
     })
 }
@@ -218,7 +274,7 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
         c: job.c,
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
     };
-    let built = build_map(&loaded.scene, loaded.accel.as_ref(), &settings)?;
+    let built = build_map_with_ports(&loaded.scene, loaded.accel.as_ref(), &settings, &job.ports)?;
     let t2 = Instant::now();
     write_tpm(&job.output, &built.header, &built.tree, job.overwrite)?;
     let t_write = t2.elapsed();
@@ -265,6 +321,20 @@ mod tests {
         assert_eq!(j.c, 2.99792458e11);
         assert_eq!((j.seed, j.max_bounces, j.max_path, j.overwrite), (7, 12, 1e5, true));
         assert_eq!(j.scene.scene.len(), 2);
+        assert!(j.ports.is_empty());
+    }
+
+    #[test]
+    fn photon_port_options() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("ports.txt");
+        std::fs::write(&f, "win_s  # the south window\nskylight\n").unwrap();
+        let line = format!("-apt m.tpm 1k 299792458 -apo a -apo+ b -apo- c -apo0 d -apO- {} s.rad", f.display());
+        let j = parse_mkpmap(&args(&line)).unwrap();
+        let got: Vec<(&str, PortSide)> = j.ports.iter().map(|p| (p.modifier.as_str(), p.side)).collect();
+        use PortSide::*;
+        assert_eq!(got, [("a", Forward), ("b", Forward), ("c", Backward), ("d", Both), ("win_s", Backward), ("skylight", Backward)]);
+        assert_eq!(j.scene.scene, [PathBuf::from("s.rad")]);
     }
 
     #[test]
@@ -279,6 +349,9 @@ mod tests {
             ("scene.rad", "no photon map requested"),
             ("-apt map.tpm 2m 3e8 -xyz scene.rad", "unknown option"),
             ("-apt map.tpm 2m 3e8 -lr", "-lr needs"),
+            ("-apt map.tpm 2m 3e8 -apo", "-apo needs a port modifier"),
+            ("-apt map.tpm 2m 3e8 -apO /nonexistent/ports scene.rad", "cannot read photon port file"),
+            ("-apt map.tpm 2m 3e8 -apox port scene.rad", "unknown option"),
         ] {
             let e = parse_mkpmap(&args(line)).unwrap_err().to_string();
             assert!(e.contains(want), "{line}: {e}");

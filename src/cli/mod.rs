@@ -14,6 +14,7 @@ mod info;
 mod mkpmap;
 mod points;
 mod preview;
+mod probe;
 mod render;
 mod rtrace;
 mod view_args;
@@ -52,6 +53,8 @@ enum Command {
     Points(points::PointsArgs),
     /// Render a frame from a photon map (format from the extension).
     Render(render::RenderArgs),
+    /// Time profiles of irradiance at points, with rise times and decay constants.
+    Probe(probe::ProbeArgs),
     /// Radiance's rpict: `rpict -ap map.tpm 100 5e-9 -vf view.vf scene.rad > frame.hdr`.
     #[command(disable_help_flag = true)]
     Rpict(render::RpictArgs),
@@ -97,6 +100,7 @@ pub fn main() -> ExitCode {
         Command::Points(a) => points::run(a),
         Command::Render(a) => render::run_render(a),
         Command::Rpict(a) => render::run_rpict(a),
+        Command::Probe(a) => probe::run(a),
         Command::Rtrace(a) => rtrace::run(a),
         Command::Gensky(a) => print_generated(crate::scene::sky::gensky(&a.args)),
         Command::Gendaylit(a) => print_generated(crate::scene::sky::gendaylit(&a.args)),
