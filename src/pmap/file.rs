@@ -390,15 +390,15 @@ pub fn load_tpm(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
         return Err(invalid(path, "block size 0"));
     }
 
-    // Check the photon count against the file length before using it.
+    // Check the photon count against the file length before using it; with
+    // at most 2^32 photons none of the sizes below can overflow a u64.
     let stored = header.stored;
-    let data_off = data_offset(header_len) as u64;
+    if stored > u32::MAX as u64 {
+        return Err(invalid(path, format!("implausible photon count {stored}")));
+    }
     let n_blocks = stored.div_ceil(header.block_size as u64);
-    let expected = stored
-        .checked_mul(PHOTON_SIZE as u64)
-        .and_then(|b| b.checked_add(data_off + 4 * n_blocks + TPM_TRAILER.len() as u64))
-        .filter(|_| stored <= u32::MAX as u64)
-        .ok_or_else(|| invalid(path, format!("implausible photon count {stored}")))?;
+    let data_off = data_offset(header_len) as u64;
+    let expected = data_off + stored * PHOTON_SIZE as u64 + 4 * n_blocks + TPM_TRAILER.len() as u64;
     if found < expected {
         return Err(truncated(expected));
     }
@@ -704,7 +704,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut h = header(16);
         (h.version, h.record_size) = (1, 28);
-        for stored in [u64::MAX / 2, 1 << 33] {
+        h.block_size = 1;
+        for stored in [u64::MAX, u64::MAX / 2, 1 << 33] {
             h.stored = stored;
             let e = load_tpm(&write_bytes(dir.path(), &forged(&h).0), true).unwrap_err();
             assert!(
@@ -713,7 +714,7 @@ mod tests {
                 "{e}"
             );
         }
-        h.stored = 1 << 31;
+        (h.stored, h.block_size) = (1 << 31, 16);
         let (b, hl) = forged(&h);
         let expected = data_offset(hl) as u64 + 28 * (1 << 31) + 4 * (1 << 27) + 8;
         let e = load_tpm(&write_bytes(dir.path(), &b), true).unwrap_err();
