@@ -6,7 +6,7 @@ use super::check::summary;
 use super::common::Loaded;
 use super::estimate_opts::EstimateOpts;
 use super::preview::preview_meta;
-use super::render::{frame_meta, mean_time_of_flight, render_frame, FrameJob};
+use super::render::{frame_meta, mean_time_of_flight, render_cube_job, render_frame, CubeOptions, FrameJob};
 use crate::photons::trace::TraceSettings;
 use crate::pmap::build::{build_map, MapSettings};
 use crate::pmap::file::{load_tpm, write_tpm};
@@ -138,6 +138,20 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         t_frames.push((t_ns, t4.elapsed()));
     }
 
+    // The whole response as a cube: contact sheet, animation, peak times.
+    let t5 = Instant::now();
+    let cube_job = FrameJob { time: None, n: 500, outputs: vec![a.out.join("sheet.png"), a.out.join("light.gif"), a.out.join("peak.png")], exposure: Some(e_density), ..job };
+    let opts = CubeOptions { time_blur: 0.03, fps: 24.0, streak: None, tof: None };
+    render_cube_job(&loaded, &map, &cube_job, (0.0, 8e-9, 160), &opts)?;
+    for (p, what) in [
+        ("sheet.png", "contact sheet, 0 to 8 ns in 160 bins of 50 ps, W/sr/m²/s, same exposure"),
+        ("light.gif", "the 160 bins as an animation"),
+        ("peak.png", "time of each pixel's peak, ns"),
+    ] {
+        written.push((a.out.join(p), what.to_string()));
+    }
+    let t_cube = t5.elapsed();
+
     println!("== wrote");
     for (p, what) in &written {
         println!("  {:<32} {what}", p.display());
@@ -153,6 +167,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     for (t, d) in &t_frames {
         println!("  frame {t:>4.1} ns     {:>8.3} s", d.as_secs_f64());
     }
+    println!("  cube 160 bins    {:>8.3} s", t_cube.as_secs_f64());
     println!("  total            {:>8.3} s", t0.elapsed().as_secs_f64());
     Ok(())
 }

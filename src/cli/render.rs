@@ -106,7 +106,10 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
         let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
         let job = FrameJob { view: view.clone(), width, height, time: a.time, n, spp: a.spp, exposure: a.exposure, outputs, est };
         match a.times {
-            Some((t0, t1, count)) => render_cube_job(&loaded, &map, &job, (t0, t1, count), &a)?,
+            Some((t0, t1, count)) => {
+                let opts = CubeOptions { time_blur: a.time_blur, fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone() };
+                render_cube_job(&loaded, &map, &job, (t0, t1, count), &opts)?
+            }
             None => {
                 anyhow::ensure!(a.streak.is_none() && a.tof.is_none(), "--streak and --tof need --times");
                 render_job(&loaded, &map, &job)?
@@ -127,7 +130,15 @@ fn with_suffix(p: &std::path::Path, suffix: &str) -> PathBuf {
     p.with_file_name(name)
 }
 
-fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &RenderArgs) -> anyhow::Result<()> {
+/// Cube-only settings.
+pub struct CubeOptions {
+    pub time_blur: f64,
+    pub fps: f32,
+    pub streak: Option<String>,
+    pub tof: Option<String>,
+}
+
+pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &CubeOptions) -> anyhow::Result<()> {
     use crate::pmap::estimate::{Quantity, TimeBins};
     let t0 = Instant::now();
     let bins = TimeBins::new(times.0, times.1, times.2).map_err(anyhow::Error::msg)?;
