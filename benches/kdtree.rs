@@ -7,12 +7,20 @@
 //! radius limit, in the isotropic 4D metric (also, for 1 M photons on one
 //! thread, spatial-only and in a ±1 path-length window).
 //!
-//! Run with `cargo bench --bench kdtree` (the 10 M build takes a minute).
+//! With `SLOWLIGHT_BENCH_TPM=map.tpm`, the `map` group times the queries
+//! the estimators make on a real map: 20 k query points at stored photons
+//! (with their normals, so the normal filter applies), automatic radius
+//! bounds, spatial k = 50 and 500, 4D k = 50 at the automatic time scale and
+//! a window of ±5 % of the path-length spread at k = 50.
+//!
+//! Run with `cargo bench --bench kdtree` (the 10 M build takes a minute);
+//! `cargo bench --bench kdtree -- map` for the real map only.
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
 use rayon::prelude::*;
-use slowlight::pmap::{Metric, Neighbours, Photon, PhotonTree};
+use slowlight::pmap::estimate::{MapStats, PulseShape, Quantity};
+use slowlight::pmap::{load_tpm, Metric, Neighbours, Photon, PhotonTree};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -172,5 +180,68 @@ fn bench_knn(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_build, bench_knn);
+fn bench_map(c: &mut Criterion) {
+    let Some(path) = std::env::var_os("SLOWLIGHT_BENCH_TPM") else {
+        return;
+    };
+    let map = load_tpm(path.as_ref(), false).expect("SLOWLIGHT_BENCH_TPM: cannot load the map");
+    let (tree, h) = (&map.tree, &map.header);
+    let stats = MapStats::new(
+        tree.photons(),
+        Vec3::from(h.bbox_min),
+        Vec3::from(h.bbox_max),
+    );
+    let w = stats.auto_time_scale();
+    let half = stats.s_spread * 0.05;
+    let pulse = Quantity::Pulse {
+        width: 2.0 * half as f64 / h.c,
+        shape: PulseShape::Box,
+    };
+    let queries: Vec<Photon> = tree
+        .photons()
+        .iter()
+        .step_by((tree.len() / 20_000).max(1))
+        .copied()
+        .collect();
+    let mut g = c.benchmark_group("map");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4))
+        .throughput(Throughput::Elements(queries.len() as u64));
+    let cases = [
+        ("spatial/k50", Quantity::Steady, 50),
+        ("spatial/k500", Quantity::Steady, 500),
+        ("4d/k50", Quantity::Density, 50),
+        ("window/k50", pulse, 50),
+    ];
+    for (name, quantity, k) in cases {
+        let r = stats.auto_max_radius(quantity, k, w, h.c);
+        let max_d2 = r * r;
+        g.bench_function(name, |b| {
+            let mut out = Neighbours::with_capacity(k);
+            b.iter(|| {
+                let mut sum = 0.0;
+                for q in &queries {
+                    let n = q.normal();
+                    let accept = |p: &Photon| p.normal().dot(n) > 0.5;
+                    let (x, s) = (q.pos(), q.s());
+                    match quantity {
+                        Quantity::Steady => {
+                            tree.knn(x, 0.0, Metric::SPATIAL, k, max_d2, accept, &mut out)
+                        }
+                        Quantity::Density => {
+                            tree.knn(x, s, Metric { s_weight: w }, k, max_d2, accept, &mut out)
+                        }
+                        _ => tree.knn_window(x, s - half, s + half, k, max_d2, accept, &mut out),
+                    }
+                    sum += out.max_dist2();
+                }
+                black_box(sum)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_build, bench_knn, bench_map);
 criterion_main!(benches);
