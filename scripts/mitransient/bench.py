@@ -15,7 +15,10 @@ each as a child process timed by wall clock with its peak RSS (wait4).
 
 With --ref REF.npy (a converged cube from render_reference.py, other seeds)
 both cubes are compared against it with compare.py, so "slowlight ≤ 1/10 of
-mitransient's time at equal or lower error" can be read off one report.
+mitransient's time at equal or lower error" can be read off one report. The
+reference's own noise (known from the two spp counts, variance ∝ 1/spp) is
+taken out of the cube RMS errors, and the spp at which mitransient would
+match slowlight's error is printed.
 
 Usage: bench.py [--size 256] [--bins 300] [--bin-ns 0.05] [--spp 1024]
        [--photons 2m] [--render-args "-N 100"] [--clock world|camera]
@@ -73,6 +76,7 @@ def main(argv=None):
     load = os.getloadavg()[0]
 
     tpm, ours, mt = work / "cornell.tpm", work / "slowlight.npy", work / f"mitransient{a.spp}.npy"
+    tpm.unlink(missing_ok=True)  # mkpmap refuses to overwrite
     mk = timed([a.slowlight, "mkpmap", "-apt", tpm, a.photons, repr(cornell_scene.C_MM_PER_S), cornell_scene.RAD],
                work / "mkpmap.log")
     rd = timed([a.slowlight, "render", tpm, cornell_scene.RAD, "-vf", cornell_scene.VF, "-x", a.size, "-y", a.size,
@@ -102,6 +106,25 @@ def main(argv=None):
                 sys.exit(f"bench.py: {path} and {a.ref} have different time bins")
             res["metrics"][name] = compare.compare(cube, ref, t0, dt)
             print(compare.report(name, res["metrics"][name]))
+        ref_spp = json.loads(Path(a.ref).with_suffix(".json").read_text()).get("spp")
+        if ref_spp:
+            ref_spp *= (ref.shape[0] // a.size) ** 2  # box-averaged down: more samples per pixel
+            # Path-tracing variance ∝ 1/spp with independent seeds, so
+            # rms(mt, ref)² = k (1/spp + 1/ref_spp) gives the reference's own
+            # noise k/ref_spp, which is removed from both errors.
+            rms = {n: m["rms_relative"] for n, m in res["metrics"].items()}
+            mt_rms = rms[f"mitransient {a.spp} spp"]
+            ref_var = mt_rms ** 2 / (1 / a.spp + 1 / ref_spp) / ref_spp
+            true = {n: max(r ** 2 - ref_var, 0.0) ** 0.5 for n, r in rms.items()}
+            ours_true, mt_true = true["slowlight"], true[f"mitransient {a.spp} spp"]
+            equal_spp = a.spp * (mt_true / ours_true) ** 2 if ours_true > 0 else float("inf")
+            res["reference_noise_relative"] = ref_var ** 0.5
+            res["rms_relative_vs_truth"] = true
+            res["mitransient_spp_at_slowlight_error"] = equal_spp
+            print(f"reference's own noise {ref_var ** 0.5:.4f} (relative RMS, from its {ref_spp} spp); without it: "
+                  f"slowlight {ours_true:.4f}, mitransient {mt_true:.4f} "
+                  f"[{'ok' if ours_true <= mt_true else 'MISSED'}: equal or lower error]; "
+                  f"mitransient reaches slowlight's error at ≈ {equal_spp:.0f} spp")
     if a.json:
         Path(a.json).write_text(json.dumps(res, indent=2) + "\n")
 

@@ -8,6 +8,8 @@ For each cube, on the luminance Y = 0.2126 R + 0.7152 G + 0.0722 B:
   peak      per pixel, the centre of the bin of the maximum
   decay τ   of the image-mean curve (non-emitter pixels): least-squares fit
             of log Y over the tail, from 2 × the reference curve's peak time
+            (counted from t0 = 0; in the camera clock that starts later, so
+            give the cubes a longer window, e.g. 0–20 ns)
             to where the reference falls below 1e-3 of its peak; the same
             window is used for every cube, so the ratio compares like with
             like
@@ -139,9 +141,9 @@ def report(name, m):
     return "\n".join([
         f"{name}: {m['pixels_compared']} pixels ({m['emitter_pixels']} emitter pixels left out)",
         f"  |Δ arrival| median {m['arrival_abs_ns_median']:.3f} ns, p95 {m['arrival_abs_ns_p95']:.3f} ns, "
-        f"{100 * m['arrival_within_0.1ns']:.1f} % within 0.1 ns  [{ok(m['arrival_abs_ns_p95'] <= 0.1)}]",
+        f"{100 * m['arrival_within_0.1ns']:.1f} % within 0.1 ns  [{ok(m['arrival_abs_ns_p95'] <= 0.1 + 1e-9)}]",
         f"  |Δ peak|    median {m['peak_abs_ns_median']:.3f} ns, p95 {m['peak_abs_ns_p95']:.3f} ns, "
-        f"{100 * m['peak_within_0.1ns']:.1f} % within 0.1 ns  [{ok(m['peak_abs_ns_p95'] <= 0.1)}]",
+        f"{100 * m['peak_within_0.1ns']:.1f} % within 0.1 ns  [{ok(m['peak_abs_ns_p95'] <= 0.1 + 1e-9)}]",
         f"  decay τ {m['tau_ns']:.4f} ns vs reference {m['tau_ref_ns']:.4f} ns over "
         f"{m['tail_window_ns'][0]:.2f}–{m['tail_window_ns'][1]:.2f} ns: ratio {m['tau_ratio']:.4f}  "
         f"[{ok(abs(m['tau_ratio'] - 1) <= 0.05)}]",
