@@ -187,7 +187,7 @@ def main():
         ref = refs[4 * a.ad]
         conv = [refs[a.ad][i] / ref[i] - 1 for i in range(m)]
 
-        rad_pm, sl = {}, {}  # (seed, N) -> values
+        rad_pm, gather, sl = {}, {}, {}  # (seed, N) -> values
         bandwidths = [a.n] + [n for n in a.also_n if n != a.n]
         for seed in range(1, a.seeds + 1):
             gpm = tmp / f"global{seed}.gpm"
@@ -197,6 +197,10 @@ def main():
             for n in bandwidths:
                 cmd = ["rtrace", "-h", "-I", "-ab", "-1", "-ap", str(gpm), str(n), str(oct_)]
                 rad_pm[seed, n] = grey_values(run(cmd, stdin, env), m, "Radiance -ab -1")
+                if n == a.n:
+                    # For scale: the same map with a final gather (-ab 1).
+                    cmd = ["rtrace", "-h", "-I", "-ab", "1", "-aa", "0", "-ad", "1024", "-as", "512", "-ds", "0.02", "-dj", "0"]
+                    gather[seed, n] = grey_values(run(cmd + ["-ap", str(gpm), str(n), str(oct_)], stdin, env), m, "Radiance -ab 1")
                 cmd = [a.slowlight, "rtrace", "-h", "-I", "-ap", str(tpm), str(n), str(SCENE)]
                 sl[seed, n] = grey_values(run(cmd, stdin), m, "slowlight rtrace")
         direct = grey_values(
@@ -206,11 +210,12 @@ def main():
     def errors(values, n):
         return [values[seed, n][i] / ref[i] - 1 for seed in range(1, a.seeds + 1) for i in range(m)]
 
+    err_g = errors(gather, a.n)[:m]
     err_r = errors(rad_pm, a.n)[:m]
     err_s = errors(sl, a.n)[:m]
     # Radiance's indirect part alone: its photon estimate less the shadow-ray direct light.
     ind_ref = [ref[i] - direct[i] for i in range(m)]
-    head = ["point", "reference W/m²", "direct share", "ref. conv.", "Radiance pmap", "slowlight"]
+    head = ["point", "reference W/m²", "direct share", "ref. conv.", "Radiance pmap + gather", "Radiance pmap", "slowlight"]
     rows = []
     for i, (s, u, v) in enumerate(POINTS):
         rows.append(
@@ -219,22 +224,21 @@ def main():
                 f"{ref[i]:.4f}",
                 f"{direct[i] / ref[i]:.2f}",
                 f"{conv[i] * 100:+.2f} %",
+                f"{err_g[i] * 100:+.2f} %",
                 f"{err_r[i] * 100:+.2f} %",
                 f"{err_s[i] * 100:+.2f} %",
             ]
         )
-    rows.append(["RMS, seed 1", "", "", f"{rms(conv) * 100:.2f} %", f"{rms(err_r) * 100:.2f} %", f"{rms(err_s) * 100:.2f} %"])
+    def pooled(values, n):
+        e = errors(values, n)
+        return f"{rms(e) * 100:.2f} % ({sum(e) / len(e) * 100:+.1f} %)"
+
+    rows.append(
+        ["RMS, seed 1", "", "", *(f"{rms(e) * 100:.2f} %" for e in (conv, err_g, err_r, err_s))]
+    )
     for n in bandwidths:
-        rows.append(
-            [
-                f"RMS, {a.seeds} seeds, N = {n}",
-                "",
-                "",
-                "",
-                f"{rms(errors(rad_pm, n)) * 100:.2f} %",
-                f"{rms(errors(sl, n)) * 100:.2f} %",
-            ]
-        )
+        g = pooled(gather, n) if n == a.n else ""
+        rows.append([f"RMS (mean), {a.seeds} seeds, N = {n}", "", "", "", g, pooled(rad_pm, n), pooled(sl, n)])
     if a.markdown:
         print("| " + " | ".join(head) + " |")
         print("|" + "---|" * len(head))
