@@ -3,7 +3,9 @@
 transient cube, 256² pixels × 300 bins of 0.05 ns (0–15 ns), by mitransient
 (transient path tracing, 1024 spp, CPU llvm_ad_rgb) and by slowlight
 (`mkpmap -apt` then `render --times`), one after the other in the same run,
-each as a child process timed by wall clock with its peak RSS (wait4).
+each as a child process timed by wall clock, with its CPU time (user +
+system, less sensitive to other jobs on a shared machine) and peak RSS
+(wait4).
 
   slowlight    mkpmap -apt MAP PHOTONS 2.99792458e11 cornell.rad
                render MAP cornell.rad -vf cornell.vf -x S -y S
@@ -42,7 +44,8 @@ import cornell_scene  # noqa: E402
 
 
 def timed(cmd, log):
-    """Runs cmd; returns (wall seconds, peak RSS MiB). Exits on failure."""
+    """Runs cmd; returns (wall s, peak RSS MiB, CPU s = user + system).
+    Exits on failure."""
     print("$ " + " ".join(shlex.quote(str(c)) for c in cmd), file=sys.stderr, flush=True)
     with open(log, "w") as f:
         t = time.perf_counter()
@@ -51,7 +54,7 @@ def timed(cmd, log):
         wall = time.perf_counter() - t
     if os.waitstatus_to_exitcode(status) != 0:
         sys.exit(f"bench.py: {cmd[0]} failed (exit {os.waitstatus_to_exitcode(status)}); see {log}")
-    return wall, usage.ru_maxrss / 1024
+    return wall, usage.ru_maxrss / 1024, usage.ru_utime + usage.ru_stime
 
 
 def main(argv=None):
@@ -85,16 +88,18 @@ def main(argv=None):
     mi = timed([sys.executable, HERE / "render_reference.py", "--spp", a.spp, "--size", a.size, "--bins", a.bins,
                 "--bin-ns", a.bin_ns, "--clock", a.clock, "--seed", 1000, "-o", mt], work / "mitransient.log")
     mi_render = json.loads(mt.with_suffix(".json").read_text())["seconds_render"]
-    ours_s = mk[0] + rd[0]
+    ours_s, ours_cpu = mk[0] + rd[0], mk[2] + rd[2]
     res = {
         "size": a.size, "bins": a.bins, "bin_ns": a.bin_ns, "clock": a.clock, "load_average_at_start": load,
         "slowlight": {"photons": a.photons, "render_args": a.render_args, "mkpmap_s": mk[0], "render_s": rd[0],
-                      "total_s": ours_s, "peak_rss_mib": max(mk[1], rd[1])},
-        "mitransient": {"spp": a.spp, "total_s": mi[0], "render_s": mi_render, "peak_rss_mib": mi[1]},
-        "time_ratio": ours_s / mi[0], "time_ratio_render_only": ours_s / mi_render,
+                      "total_s": ours_s, "cpu_s": ours_cpu, "peak_rss_mib": max(mk[1], rd[1])},
+        "mitransient": {"spp": a.spp, "total_s": mi[0], "render_s": mi_render, "cpu_s": mi[2], "peak_rss_mib": mi[1]},
+        "time_ratio": ours_s / mi[0], "time_ratio_render_only": ours_s / mi_render, "cpu_ratio": ours_cpu / mi[2],
     }
-    print(f"slowlight    {ours_s:8.1f} s (mkpmap {mk[0]:.1f} s + render {rd[0]:.1f} s), peak RSS {max(mk[1], rd[1]):.0f} MiB")
-    print(f"mitransient  {mi[0]:8.1f} s (render {mi_render:.1f} s), peak RSS {mi[1]:.0f} MiB")
+    print(f"slowlight    {ours_s:8.1f} s (mkpmap {mk[0]:.1f} s + render {rd[0]:.1f} s), CPU {ours_cpu:.1f} s, "
+          f"peak RSS {max(mk[1], rd[1]):.0f} MiB")
+    print(f"mitransient  {mi[0]:8.1f} s (render {mi_render:.1f} s), CPU {mi[2]:.1f} s, peak RSS {mi[1]:.0f} MiB")
+    print(f"load average at the start {load:.2f} on {os.cpu_count()} CPUs; CPU-time ratio {ours_cpu / mi[2]:.4f}")
     print(f"time ratio slowlight/mitransient = {res['time_ratio']:.4f} (1/{1 / res['time_ratio']:.1f}); "
           f"vs render only {res['time_ratio_render_only']:.4f}  [{'ok' if res['time_ratio'] <= 0.1 else 'MISSED'}: ≤ 1/10]")
     if a.ref:
