@@ -164,7 +164,7 @@ pub fn glass_rt(cos_i: f32, tn: Rgb, n: f32) -> (Rgb, Rgb) {
         let tau = tn[c].max(0.0).powf(1.0 / cos_t);
         let part = |r1: f32| {
             let d = 1.0 - (r1 * tau).powi(2);
-            (r1 * (1.0 + tau * tau * (1.0 - 2.0 * r1) / d), tau * (1.0 - r1).powi(2) / d)
+            (r1 * (1.0 + (1.0 - 2.0 * r1) * tau * tau) / d, tau * (1.0 - r1).powi(2) / d)
         };
         let (re, te) = part(r_te);
         let (rm, tm) = part(r_tm);

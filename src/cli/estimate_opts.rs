@@ -21,7 +21,8 @@ pub struct EstimateOpts {
     /// Pulse shape: box or gaussian.
     #[arg(long, default_value = "box")]
     pub pulse_shape: String,
-    /// Radial kernel: box (as Radiance) or epanechnikov (smoother, less noise).
+    /// Radial kernel: box (as Radiance) or epanechnikov (smoother, shorter time
+    /// tails, about 1.2x the noise at equal N). `seed` always uses the box.
     #[arg(long, default_value = "box")]
     pub kernel: String,
     /// Weight of the path-length axis in the 4D metric (default: automatic

@@ -60,6 +60,7 @@ pub struct ProbeArgs {
     pub allow_shell: bool,
 }
 
+#[derive(Debug)]
 pub struct ProbePoint {
     pub p: Vec3,
     pub n: Vec3,

@@ -21,6 +21,15 @@
 //! ΣΦ/(πr²) over the 4D ball therefore equals h times an implicit pulse of
 //! length (4/3)·r/(w·c): its normalisation is only right in the limit.
 //!
+//! The same assumption limits `density` itself: it expects photons to fill
+//! path length around the surface smoothly, which indirect light does. A
+//! direct wavefront is sharper than the search ball, and then the ball keeps
+//! growing on both sides of the front to find N photons, so the time
+//! integral of `density` over a sharp front is 3/2 of the steady value with
+//! the box kernel (5/4 with Epanechnikov; measured in tests/analytic). The
+//! one-pass [`Estimator::binned`] (cubes and probes) searches in space only
+//! and bins in time, and integrates to the steady value exactly.
+//!
 //! `pulse` is the irradiance at t when each source emits a pulse of length
 //! Δt at its rated power: h convolved with a window of area Δt (box of
 //! width Δt, or the Gaussian exp(−π τ²/Δt²)). It tends to `step` as Δt grows.
@@ -199,9 +208,18 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 .map(|v| v * area_scale)
             }
             Quantity::Seed => {
-                self.tree
-                    .knn(x, s0, Metric::ISOTROPIC, st.n, max_d2, accept, scratch);
-                self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
+                // The prototype's estimate is a plain box sum over the 4D ball.
+                self.tree.knn(x, s0, Metric::ISOTROPIC, st.n, max_d2, accept, scratch);
+                let Some((r2, share)) = self.radius2(scratch) else { return [0.0; 3] };
+                let photons = self.tree.photons();
+                let mut sum = [0.0f32; 3];
+                for (_, i) in scratch.iter() {
+                    let f = photons[i as usize].flux();
+                    for c in 0..3 {
+                        sum[c] += f[c];
+                    }
+                }
+                sum.map(|v| v * share / (PI * r2) * area_scale)
             }
             Quantity::Density => {
                 let w = st.time_scale;
@@ -563,7 +581,9 @@ mod tests {
         assert!(TimeBins::new(1.0, 0.0, 3).is_err() && TimeBins::new(0.0, 1.0, 0).is_err());
         // The causal blur keeps energy (up to what runs past the window end)
         // and never puts light before its arrival.
-        let tree = PhotonTree::build(vec![Photon::new(Vec3::new(0.5, 0.5, 0.0), 0.3, [1.0; 3], Vec3::Z, 0, 0); 3]);
+        let tree = PhotonTree::build(
+            [0.49, 0.5, 0.51].iter().map(|&x| Photon::new(Vec3::new(x, 0.5, 0.0), 0.3, [1.0; 3], Vec3::Z, 0, 0)).collect(),
+        );
         let est = Estimator::new(&tree, settings(3, Kernel::Box), PhotonFilter::default());
         let bins = TimeBins::new(0.0, 10.0, 100).unwrap();
         let mut sharp = vec![[0.0f32; 3]; 100];
@@ -574,7 +594,7 @@ mod tests {
         assert!((sum(&soft) - sum(&sharp)).abs() < 2e-3 * sum(&sharp));
         assert!(soft[..3].iter().all(|v| v[0] == 0.0) && soft[3][0] > 0.0 && soft[4][0] > 0.0);
         assert_eq!(bins.index(0.05), Some(0));
-        assert_eq!(bins.index(1.0), None);
+        assert_eq!(bins.index(10.0), None);
     }
 
     #[test]
