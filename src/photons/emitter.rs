@@ -5,11 +5,47 @@
 //! L·A·π (times the cone's share for a spotlight). A spotlight's cone is a
 //! hard cut-off around its direction, as in Radiance. Powers are in W: the
 //! area is converted to m² with the scene's metres per unit.
+//!
+//! Distant `source`s (sun, sky, ground) are emitted by
+//! [`distant`](super::distant), over the scene's emission disk or through
+//! photon ports. Source indices (stored in every photon) run over the local
+//! emitters first, then the distant ones. Sources are picked in proportion
+//! to their power, except that with ports the emission disks (`NAME@outside`,
+//! needed only for light scattered outside before it enters) get
+//! [`OUTSIDE_SHARE`] of the distant photons between them.
 
 use crate::geometry::shapes::SurfaceSampler;
+use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::materials::Response;
+use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
 use crate::photons::sampling::cosine_hemisphere;
 use crate::scene::{Material, Rgb, Scene, Shape};
 use glam::Vec3;
+
+/// Share of the distant-source photons emitted from the emission disks when
+/// photon ports are used (the rest start on the ports).
+pub const OUTSIDE_SHARE: f64 = 0.25;
+
+/// Where a photon starts: origin (already off the surface), direction,
+/// initial path length, power (W, before dividing by the photon count and
+/// pick probability) and whether it comes from a distant source.
+pub struct Start {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub s0: f32,
+    pub power: [f64; 3],
+    pub distant: bool,
+    /// From an emission disk while ports are used: guided towards the ports.
+    pub outside: bool,
+}
+
+/// A source as listed in a map's header.
+pub struct SourceDesc {
+    pub name: String,
+    pub modifier: String,
+    pub kind: &'static str,
+    pub power: [f64; 3],
+}
 
 /// One emitting surface.
 pub struct Emitter {
@@ -77,14 +113,111 @@ fn cone_share(n: Vec3, axis: Vec3, cos_half: f32) -> f64 {
 
 /// All emitters of a scene with their powers, and a power-proportional picker.
 pub struct Emitters {
+    /// Local (surface) emitters.
     pub list: Vec<Emitter>,
-    /// Cumulative share of mean power, for choosing a source.
+    /// Distant sources, per aperture; source index `list.len() + i`.
+    pub distant: Vec<DistantEmitter>,
+    /// The sphere the emission disks touch (also the time-origin reference).
+    pub sphere: Option<EmissionSphere>,
+    ports: Option<Ports>,
+    /// Cumulative pick probabilities over `list` then `distant`.
     cdf: Vec<f64>,
 }
 
 impl Emitters {
-    /// Finds the emitting surfaces. `meters_per_unit` converts areas to m².
+    /// Finds the emitting surfaces and distant sources, without ports.
+    /// `meters_per_unit` converts areas to m².
     pub fn from_scene(scene: &Scene, meters_per_unit: f64) -> Emitters {
+        Self::with_ports(scene, meters_per_unit, &[]).expect("no ports, no port errors")
+    }
+
+    /// Like [`from_scene`](Self::from_scene), with distant sources emitted
+    /// through the surfaces whose modifiers are `ports` (Radiance's `-apo`).
+    pub fn with_ports(scene: &Scene, meters_per_unit: f64, ports: &[PortSpec]) -> anyhow::Result<Emitters> {
+        let list = Self::local(scene, meters_per_unit);
+        let sphere = EmissionSphere::of(scene);
+        let responses = crate::photons::trace::surface_responses(scene);
+        let transparent = |i: usize| responses[i] == Response::Transparent;
+        let (distant, ports) = distant_emitters(scene, meters_per_unit, sphere, ports, &transparent)?;
+        let mut weights: Vec<f64> = list.iter().map(|e| mean3(e.power)).chain(distant.iter().map(|e| mean3(e.power))).collect();
+        if ports.is_some() {
+            let l = list.len();
+            let port_sum: f64 = distant.iter().enumerate().filter(|(_, e)| e.port_surface().is_some()).map(|(i, _)| weights[l + i]).sum();
+            let disk_sum: f64 = distant.iter().enumerate().filter(|(_, e)| e.port_surface().is_none()).map(|(i, _)| weights[l + i]).sum();
+            if disk_sum > 0.0 {
+                let k = port_sum * OUTSIDE_SHARE / (1.0 - OUTSIDE_SHARE) / disk_sum;
+                for (i, e) in distant.iter().enumerate() {
+                    if e.port_surface().is_none() {
+                        weights[l + i] *= k;
+                    }
+                }
+            }
+        }
+        let total: f64 = weights.iter().sum();
+        let mut acc = 0.0;
+        let cdf = weights
+            .iter()
+            .map(|w| {
+                acc += w / total;
+                acc
+            })
+            .collect();
+        Ok(Emitters { list, distant, sphere, ports, cdf })
+    }
+
+    /// Number of sources (local and distant), i.e. of source indices.
+    pub fn len(&self) -> usize {
+        self.list.len() + self.distant.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// True when distant photons are emitted through ports.
+    pub fn has_ports(&self) -> bool {
+        self.ports.is_some()
+    }
+
+    /// Every source in source-index order, for map headers.
+    pub fn sources(&self) -> Vec<SourceDesc> {
+        let local = self.list.iter().map(|e| SourceDesc { name: e.name.clone(), modifier: e.modifier.clone(), kind: e.kind, power: e.power });
+        let distant = self.distant.iter().map(|e| SourceDesc { name: e.name.clone(), modifier: e.modifier.clone(), kind: e.kind, power: e.power });
+        local.chain(distant).collect()
+    }
+
+    /// Starts a photon of source `i` from four uniform numbers; `None` when
+    /// the sample carries nothing (outside a spotlight's cone, a port point
+    /// the source does not see).
+    pub fn start(&self, i: usize, u: [f32; 4], accel: &dyn Intersector) -> Option<Start> {
+        match self.list.get(i) {
+            Some(e) => {
+                let (p, n, d) = e.sample(u)?;
+                Some(Start { o: offset_origin(p, n, d), d, s0: 0.0, power: e.power, distant: false, outside: false })
+            }
+            None => {
+                let sphere = self.sphere?;
+                let e = &self.distant[i - self.list.len()];
+                let st = e.sample(u, sphere, accel)?;
+                let outside = self.ports.is_some() && e.port_surface().is_none();
+                Some(Start { o: st.o, d: st.d, s0: st.s0, power: st.power, distant: true, outside })
+            }
+        }
+    }
+
+    /// True if an unscattered distant photon along `ray` crosses a port
+    /// (in its emission direction) before `tmax`: the port carries that light.
+    pub fn crosses_port(&self, ray: &Ray, tmax: f32) -> bool {
+        self.ports.as_ref().is_some_and(|p| p.crossed(ray, tmax))
+    }
+
+    /// A diffuse reflection of an outside photon guided towards the ports
+    /// (see [`distant`](super::distant)); `None` means sample as usual.
+    pub fn guided_diffuse(&self, p: Vec3, n: Vec3, u: [f32; 3]) -> Option<(Vec3, f32)> {
+        self.ports.as_ref()?.guided_diffuse(p, n, u)
+    }
+
+    fn local(scene: &Scene, meters_per_unit: f64) -> Vec<Emitter> {
         let mut list = Vec::new();
         for (i, s) in scene.surfaces.iter().enumerate() {
             let Some(mid) = s.material else { continue };
@@ -124,20 +257,15 @@ impl Emitters {
                 cone,
             });
         }
-        let total: f64 = list.iter().map(|e| mean3(e.power)).sum();
-        let mut acc = 0.0;
-        let cdf = list
-            .iter()
-            .map(|e| {
-                acc += mean3(e.power) / total;
-                acc
-            })
-            .collect();
-        Emitters { list, cdf }
+        list
     }
 
+    /// Power of all sources, W per channel. With ports the `@outside`
+    /// disks include light that is then dropped where it crosses a port
+    /// unscattered (the port entries carry it), so this exceeds what enters.
     pub fn total_power(&self) -> [f64; 3] {
-        self.list.iter().fold([0.0; 3], |a, e| [a[0] + e.power[0], a[1] + e.power[1], a[2] + e.power[2]])
+        let powers = self.list.iter().map(|e| e.power).chain(self.distant.iter().map(|e| e.power));
+        powers.fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
     }
 
     /// Picks a source for uniform `u`: returns its index and the probability.

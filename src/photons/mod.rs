@@ -1,6 +1,7 @@
 //! Photon tracing: sources emit photons at t = 0, which scatter through the
 //! scene and are stored at diffuse hits with their optical path length.
 
+pub mod distant;
 pub mod emitter;
 pub mod sampling;
 pub mod trace;

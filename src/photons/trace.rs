@@ -1,6 +1,8 @@
 //! Photon tracing with optical path length.
 //!
-//! Photons leave the sources at t = 0 and are stored at every diffuse hit,
+//! Photons leave local sources at t = 0 (distant ones at the time their
+//! wavefront reaches the emission plane, see [`distant`](super::distant))
+//! and are stored at every diffuse hit,
 //! the first one included (the direct wavefront is what a transient map is
 //! for), with the flux they arrive with. The path length s accumulates n·d
 //! over each segment, n being the index of the medium crossed, so
@@ -13,7 +15,7 @@
 //! number of threads.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::{fresnel, glass_rt, mean, refract, reflect, sample_lobes, Response};
+use crate::materials::{fresnel, glass_rt, mean, refract, reflect, sample_lobes, Response, Scatter};
 use crate::photons::emitter::Emitters;
 use crate::photons::sampling::{halton, Rng};
 use crate::pmap::photon::Photon;
@@ -84,26 +86,33 @@ impl Tracer<'_> {
     fn trace(&self, index: u64, out: &mut Vec<Photon>, flux_sum: &mut [f64; 6]) {
         let seed = self.settings.seed;
         let (src, p_src) = self.emitters.pick(halton(index, 0, seed));
-        let e = &self.emitters.list[src];
         let u = [1, 2, 3, 4].map(|d| halton(index, d, seed));
-        let Some((p0, n0, d0)) = e.sample(u) else { return };
+        let Some(start) = self.emitters.start(src, u, self.accel) else { return };
         // Source chosen with probability p_src: its photon carries power / (emitted · p_src).
-        let mut flux = e.power.map(|p| (p * self.inv_emitted / p_src) as f32);
+        let mut flux = start.power.map(|p| (p * self.inv_emitted / p_src) as f32);
         let mut rng = Rng::new(seed, index);
-        let mut ray = Ray::new(offset_origin(p0, n0, d0), d0);
-        let mut s = 0.0f32;
+        let mut ray = Ray::new(start.o, start.d);
+        let mut s = start.s0;
+        // Until a distant photon meets a surface, a port it crosses already carries it.
+        let mut unscattered = start.distant && self.emitters.has_ports();
         let mut medium = 1.0f32;
         let mut bounce = 0u32;
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
-            let Some(hit) = self.accel.intersect(&ray, f32::INFINITY) else { return };
+            let hit = self.accel.intersect(&ray, f32::INFINITY);
+            if unscattered && self.emitters.crosses_port(&ray, hit.map_or(f32::INFINITY, |h| h.t)) {
+                return;
+            }
+            let Some(hit) = hit else { return };
             s += medium * hit.t * ray.d.length();
             if s > self.settings.max_path {
                 return;
             }
             let front = hit.front(&ray);
             let n = if front { hit.n } else { -hit.n };
-            match self.responses[hit.surface as usize] {
+            let response = self.responses[hit.surface as usize];
+            unscattered &= response == Response::Transparent;
+            match response {
                 Response::Black => return,
                 Response::Transparent => {
                     ray.o = offset_origin(hit.p, n, ray.d);
@@ -120,7 +129,21 @@ impl Tracer<'_> {
                         }
                     }
                     let u = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
-                    let Some(sc) = sample_lobes(&l, ray.d, n, u) else { return };
+                    let p_diffuse = mean(l.diffuse_r);
+                    // Outside photons reflected diffusely may be aimed at the ports.
+                    let guided = if start.outside && u[0] < p_diffuse {
+                        self.emitters.guided_diffuse(hit.p, n, [u[1], u[2], rng.next_f32()])
+                    } else {
+                        None
+                    };
+                    let sc = match guided {
+                        Some((_, 0.0)) => return,
+                        Some((dir, k)) => Scatter { dir, weight: l.diffuse_r.map(|c| c / p_diffuse * k), diffuse: true, transmitted: false },
+                        None => match sample_lobes(&l, ray.d, n, u) {
+                            Some(sc) => sc,
+                            None => return,
+                        },
+                    };
                     if !sc.transmitted || sc.diffuse {
                         bounce += 1;
                     }
@@ -209,7 +232,7 @@ pub fn trace_photons(
     emitters: &Emitters,
     settings: &TraceSettings,
 ) -> anyhow::Result<TraceResult> {
-    anyhow::ensure!(!emitters.list.is_empty(), "the scene has no light sources (light, glow or spotlight surfaces)");
+    anyhow::ensure!(!emitters.is_empty(), "the scene has no light sources (light, glow or spotlight surfaces, or distant sources)");
     anyhow::ensure!(settings.target_stored > 0, "the photon count must be at least 1");
     let responses = surface_responses(scene);
     let mut tracer = Tracer { accel, emitters, responses, inv_emitted: 0.0, settings };

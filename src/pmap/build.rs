@@ -5,6 +5,7 @@ use super::file::{SourceInfo, TpmHeader, TPM_VERSION};
 use super::kdtree::PhotonTree;
 use super::photon::{Photon, PHOTON_SIZE};
 use crate::geometry::Intersector;
+use crate::photons::distant::PortSpec;
 use crate::photons::emitter::Emitters;
 use crate::photons::trace::{trace_photons, TraceSettings};
 use crate::scene::Scene;
@@ -61,11 +62,25 @@ pub fn check_memory(target: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The time origin of a map with distant sources: the reference plane of
+/// [`distant`](crate::photons::distant), with the sphere it is tangent to.
+pub fn time_origin_distant(center: [f32; 3], radius: f32) -> String {
+    format!(
+        "local sources: t = 0 at emission; distant sources (sun, sky, ground): t = 0 when the plane wavefront from direction w reaches the plane (x - C).w = R, tangent on the source side to the sphere C = ({}, {}, {}), R = {} scene units (the same plane for every photon of that direction, ports included); t = s/c",
+        center[0], center[1], center[2], radius
+    )
+}
+
 pub fn build_map(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings) -> anyhow::Result<BuiltMap> {
+    build_map_with_ports(scene, accel, settings, &[])
+}
+
+/// [`build_map`] with distant sources emitted through photon ports (`-apo`).
+pub fn build_map_with_ports(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings, ports: &[PortSpec]) -> anyhow::Result<BuiltMap> {
     anyhow::ensure!(settings.c.is_finite() && settings.c > 0.0, "the speed of light must be a positive number of scene units per second, got {}", settings.c);
     check_memory(settings.trace.target_stored)?;
     let meters_per_unit = C_METRES_PER_SECOND / settings.c;
-    let emitters = Emitters::from_scene(scene, meters_per_unit);
+    let emitters = Emitters::with_ports(scene, meters_per_unit, ports)?;
     let t0 = Instant::now();
     let traced = trace_photons(scene, accel, &emitters, &settings.trace)?;
     let trace_time = t0.elapsed();
@@ -87,14 +102,17 @@ pub fn build_map(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings)
         s_min: 0.0,
         s_max: 0.0,
         sources: emitters
-            .list
-            .iter()
-            .map(|e| SourceInfo { name: e.name.clone(), modifier: e.modifier.clone(), kind: e.kind.to_string(), power: e.power })
+            .sources()
+            .into_iter()
+            .map(|e| SourceInfo { name: e.name, modifier: e.modifier, kind: e.kind.to_string(), power: e.power })
             .collect(),
         command_line: settings.command_line.clone(),
         seed: settings.trace.seed,
         max_bounces: settings.trace.max_bounces,
-        time_origin: TIME_ORIGIN_LOCAL.to_string(),
+        time_origin: match emitters.sphere.filter(|_| !emitters.distant.is_empty()) {
+            Some(sp) => time_origin_distant(sp.center.to_array(), sp.radius),
+            None => TIME_ORIGIN_LOCAL.to_string(),
+        },
         block_size: 0,
         record_size: PHOTON_SIZE as u32,
         created_by: crate::output::software(),

@@ -9,7 +9,7 @@
 //! * `Clock::Camera`: time t − s_eye/c, what a time-resolved camera at the
 //!   eye records at t (delays through mirrors and glass included).
 //!
-//! Light sources seen directly are part of the response: in `steady`, `step`
+//! Light sources seen directly, distant ones (sky, sun) included, are part of the response: in `steady`, `step`
 //! and `pulse` they show their radiance once they are on, and in `density`
 //! they are a pulse at their emission time, drawn as L spread over the
 //! estimate's own time window so that it integrates to L over time.
@@ -112,7 +112,16 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let mut depth = 0;
         let mut passes = 0;
         while depth <= max_depth && passes < 64 {
-            let Some(hit) = self.accel.intersect(&ray, tmax) else { return };
+            let Some(hit) = self.accel.intersect(&ray, tmax) else {
+                // Escaped: it sees the distant sources (sky, sun, ground glow)
+                // in its direction, unless the camera's far clip stopped it.
+                if tmax.is_infinite() {
+                    if let Some(l) = self.scene.sky_radiance(ray.d.normalize()) {
+                        path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c]), s_eye: s });
+                    }
+                }
+                return;
+            };
             tmax = f32::INFINITY;
             s += medium * hit.t * ray.d.length();
             let front = hit.front(&ray);

@@ -1,0 +1,284 @@
+//! Daylight: native skies as photon emitters, checked against the analytic
+//! overcast-sky irradiance, and photon ports checked against emission over
+//! the whole scene (same answer, less noise).
+//!
+//! Scenes are in metres with c = 299 792 458 units/s.
+
+use glam::Vec3;
+use slowlight::geometry::{self, Backend};
+use slowlight::materials::Response;
+use slowlight::photons::distant::{PortSide, PortSpec};
+use slowlight::photons::trace::{surface_responses, TraceSettings};
+use slowlight::pmap::build::{build_map_with_ports, BuiltMap, MapSettings, C_METRES_PER_SECOND};
+use slowlight::pmap::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
+use slowlight::pmap::Neighbours;
+use slowlight::scene::parser::{parse_str, LoadOptions};
+use slowlight::scene::Scene;
+
+const C: f64 = C_METRES_PER_SECOND;
+
+fn scene(text: &str) -> Scene {
+    parse_str(text, "<daylight>", &LoadOptions::default()).expect("test scene parses")
+}
+
+fn map(scene: &Scene, stored: u64, seed: u64, ports: &[PortSpec]) -> BuiltMap {
+    let responses = surface_responses(scene);
+    let include = |i: usize| responses[i] != Response::Transparent;
+    let accel = geometry::build(scene, &include, Backend::Bvh).expect("accelerator");
+    let settings = MapSettings {
+        trace: TraceSettings {
+            target_stored: stored,
+            seed,
+            ..TraceSettings::default()
+        },
+        c: C,
+        command_line: "tests/daylight".into(),
+    };
+    build_map_with_ports(scene, accel.as_ref(), &settings, ports).expect("map builds")
+}
+
+/// Steady irradiance (mean of R, G, B) at `x` facing `n`.
+fn irradiance(m: &BuiltMap, x: Vec3, n: Vec3, settings: EstimatorSettings, filter: PhotonFilter) -> f64 {
+    let est = Estimator::new(&m.tree, settings, filter);
+    let mut scratch = Neighbours::with_capacity(1024);
+    let e = est.irradiance(Quantity::Steady, x, n, 0.0, &mut scratch);
+    (e[0] + e[1] + e[2]) as f64 / 3.0
+}
+
+fn knn(n: usize) -> EstimatorSettings {
+    EstimatorSettings {
+        n,
+        max_radius: f32::INFINITY,
+        kernel: Kernel::Box,
+        time_scale: 1.0,
+        c: C,
+        meters_per_unit: 1.0,
+    }
+}
+
+/// A fixed-radius box estimate (n far above the photons inside `r`), so
+/// maps of different densities are smoothed alike.
+fn disk(r: f32) -> EstimatorSettings {
+    EstimatorSettings {
+        n: 1 << 20,
+        max_radius: r,
+        ..knn(1)
+    }
+}
+
+#[test]
+fn overcast_sky_on_open_ground_matches_seven_ninths_pi_lz() {
+    // CIE overcast L(θ) = Lz (1 + 2 cos θ) / 3 gives E = ∫ L cos θ dω =
+    // (7π/9) Lz = 80.27 W/m² for gensky's Lz = 32.85; Radiance's rtrace -I
+    // gives 80.19 (the horizon blend with the ground value). Photons are
+    // stored at their first hit, so the direct (bounce 0) estimate does not
+    // depend on the ground's reflectance.
+    let s = scene(
+        "!gensky 3 21 12 -c -a 40 -o 105 -m 105
+skyfunc glow skyglow 0 0 4 1 1 1 0
+skyglow source sky 0 0 4 0 0 1 180
+void plastic ground 0 0 5 .2 .2 .2 0 0
+ground polygon floor 0 0 12  -100 -100 0  100 -100 0  100 100 0  -100 100 0
+",
+    );
+    let m = map(&s, 300_000, 1, &[]);
+    assert_eq!(m.header.sources.len(), 1);
+    assert_eq!(m.header.sources[0].name, "sky");
+    assert!(m.header.time_origin.contains("plane wavefront"), "{}", m.header.time_origin);
+    let direct = PhotonFilter {
+        sources: None,
+        bounces: Some((0, 0)),
+    };
+    // Average a few well-separated points: each is a 3000-photon estimate (1.8 %).
+    let pts = [
+        Vec3::ZERO,
+        Vec3::new(30.0, 0.0, 0.0),
+        Vec3::new(-20.0, 25.0, 0.0),
+        Vec3::new(0.0, -30.0, 0.0),
+    ];
+    let e: f64 = pts
+        .iter()
+        .map(|&p| irradiance(&m, p, Vec3::Z, knn(3000), direct.clone()))
+        .sum::<f64>()
+        / pts.len() as f64;
+    let analytic = 7.0 * std::f64::consts::PI / 9.0 * 32.85;
+    assert!((analytic - 80.27).abs() < 0.01);
+    assert!(
+        (e / 80.19 - 1.0).abs() < 0.03,
+        "horizontal irradiance {e:.2} W/m², Radiance 80.19, analytic {analytic:.2}"
+    );
+}
+
+#[test]
+fn sun_irradiance_normal_to_the_beam_is_radiance_times_solid_angle() {
+    // A 0.533-degree sun of L = 1e6 straight overhead: E = L · 2π(1 − cos α/2).
+    let s = scene(
+        "void light solar 0 0 3 1e6 1e6 1e6
+solar source sun 0 0 4 0 0 1 0.533
+void plastic ground 0 0 5 .2 .2 .2 0 0
+ground polygon floor 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
+",
+    );
+    let m = map(&s, 100_000, 2, &[]);
+    let expect = 1e6 * std::f64::consts::TAU * (1.0 - (0.533f64.to_radians() / 2.0).cos());
+    let direct = PhotonFilter {
+        sources: None,
+        bounces: Some((0, 0)),
+    };
+    let e = irradiance(&m, Vec3::new(1.0, 2.0, 0.0), Vec3::Z, knn(2000), direct);
+    assert!((e / expect - 1.0).abs() < 0.06, "{e:.3} vs {expect:.3} W/m²");
+    // The disk touches the sphere around the floor on the sun's side: the
+    // floor (z = 0) is R_s below that plane, so the first photons arrive at R_s / c.
+    let r_s = (20f64 * 20.0 * 2.0).sqrt() / 2.0;
+    let s_min = m.tree.photons().iter().map(|p| p.s()).fold(f32::INFINITY, f32::min) as f64;
+    assert!((s_min / r_s - 1.0).abs() < 0.01, "first arrival at s = {s_min}, R_s = {r_s}");
+}
+
+/// A closed 4 × 5 × 3 m room (floor at z = 0.05) with a 2 × 1.2 m opening
+/// in its south wall, on a 30 × 30 m ground, under a clear sky with sun
+/// (March 21, noon, 40° N: the sun patch lies on the floor) and a ground
+/// glow. The opening holds an antimatter port facing into the room (+y).
+fn room() -> Scene {
+    scene(
+        "!gensky 3 21 12 +s -a 40 -o 105 -m 105
+skyfunc glow skyglow 0 0 4 1 1 1 0
+skyglow source sky 0 0 4 0 0 1 180
+skyfunc glow groundglow 0 0 4 1 1 1 0
+groundglow source ground 0 0 4 0 0 -1 180
+void plastic wall 0 0 5 .6 .6 .6 0 0
+void plastic earth 0 0 5 .25 .25 .25 0 0
+void antimatter port 1 void 0 0
+earth polygon terrain 0 0 12  -13 -12.5 0  17 -12.5 0  17 17.5 0  -13 17.5 0
+wall polygon floor 0 0 12  0 0 .05  4 0 .05  4 5 .05  0 5 .05
+wall polygon ceiling 0 0 12  0 0 3  0 5 3  4 5 3  4 0 3
+wall polygon west 0 0 12  0 0 0  0 0 3  0 5 3  0 5 0
+wall polygon east 0 0 12  4 0 0  4 5 0  4 5 3  4 0 3
+wall polygon north 0 0 12  0 5 0  0 5 3  4 5 3  4 5 0
+wall polygon s_low 0 0 12  0 0 0  4 0 0  4 0 1  0 0 1
+wall polygon s_high 0 0 12  0 0 2.2  4 0 2.2  4 0 3  0 0 3
+wall polygon s_left 0 0 12  0 0 1  1 0 1  1 0 2.2  0 0 2.2
+wall polygon s_right 0 0 12  3 0 1  4 0 1  4 0 2.2  3 0 2.2
+port polygon window 0 0 12  1 0 1  1 0 2.2  3 0 2.2  3 0 1
+",
+    )
+}
+
+#[test]
+fn ports_give_the_same_interior_light_with_less_noise() {
+    let s = room();
+    let ports = [PortSpec {
+        modifier: "port".into(),
+        side: PortSide::Forward,
+    }];
+    // Floor in the sun patch, floor in the shade, back wall, ceiling.
+    let probes = [
+        (Vec3::new(2.0, 1.4, 0.05), Vec3::Z),
+        (Vec3::new(2.0, 3.8, 0.05), Vec3::Z),
+        (Vec3::new(2.0, 5.0, 1.5), -Vec3::Y),
+        (Vec3::new(2.0, 2.5, 3.0), -Vec3::Z),
+    ];
+    let seeds = 4;
+    let run = |ports: &[PortSpec], stored: u64| -> (Vec<Vec<f64>>, u64) {
+        let mut emitted = 0;
+        let per_seed = (0..seeds)
+            .map(|seed| {
+                let m = map(&s, stored, 10 + seed, ports);
+                emitted = m.header.emitted;
+                probes
+                    .iter()
+                    .map(|&(p, n)| irradiance(&m, p, n, disk(0.4), PhotonFilter::default()))
+                    .collect()
+            })
+            .collect();
+        (per_seed, emitted)
+    };
+    let (open, emitted_open) = run(&[], 600_000);
+    let (ported, emitted_ported) = run(&ports, 600_000);
+    let stats = |v: &[Vec<f64>], k: usize| {
+        let xs: Vec<f64> = v.iter().map(|r| r[k]).collect();
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (xs.len() - 1) as f64;
+        (mean, (var / xs.len() as f64).sqrt())
+    };
+    let mut report = format!("emitted without ports {emitted_open}, with ports {emitted_ported}\n");
+    let (mut rel_open, mut rel_ported) = (0.0, 0.0);
+    for k in 0..probes.len() {
+        let (m0, e0) = stats(&open, k);
+        let (m1, e1) = stats(&ported, k);
+        report += &format!("probe {k}: without {m0:.2} ± {e0:.2}, with ports {m1:.2} ± {e1:.2} W/m²\n");
+        rel_open += e0 / m0;
+        rel_ported += e1 / m1;
+        let sigma = (e0 * e0 + e1 * e1).sqrt();
+        assert!((m0 - m1).abs() < 4.0 * sigma + 0.02 * m0, "ports biased at probe {k}:\n{report}");
+    }
+    eprintln!("{report}");
+    assert!(rel_ported < rel_open / 2.0, "ports should cut the noise:\n{report}");
+}
+
+#[test]
+fn port_maps_name_one_source_per_distant_source_and_opening() {
+    let s = room();
+    let ports = [PortSpec {
+        modifier: "port".into(),
+        side: PortSide::Forward,
+    }];
+    let m = map(&s, 20_000, 3, &ports);
+    let names: Vec<(&str, &str)> = m.header.sources.iter().map(|i| (i.name.as_str(), i.modifier.as_str())).collect();
+    assert_eq!(
+        names,
+        [
+            ("sun@outside", "sun"),
+            ("sun@window", "sun"),
+            ("sky@outside", "sky"),
+            ("sky@window", "sky"),
+            ("ground@outside", "ground"),
+            ("ground@window", "ground")
+        ]
+    );
+    // Direct sun through the window: E⊥ · A · (−ω·n) with ω the sun direction.
+    let sun = &s.surfaces[s.distant[0] as usize];
+    let slowlight::scene::Shape::Source { dir, angle } = sun.shape else {
+        panic!()
+    };
+    let omega = std::f64::consts::TAU * (1.0 - (angle as f64 * 0.5).to_radians().cos());
+    let l = match s.material(sun.material.unwrap()) {
+        slowlight::scene::Material::Light { color } => color[0] as f64,
+        _ => panic!(),
+    };
+    let expect = l * omega * 2.4 * (-dir.normalize().y as f64);
+    let got = m.header.sources[1].power[0];
+    assert!(
+        (got / expect - 1.0).abs() < 1e-3,
+        "sun through the window {got} W, expected {expect}"
+    );
+    // A port facing away from every source is an error, not an empty map.
+    let s2 = scene("void light solar 0 0 3 1 1 1\nsolar source sun 0 0 4 0 0 1 1\nvoid antimatter port 1 void 0 0\nvoid plastic g 0 0 5 .5 .5 .5 0 0\ng polygon f 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\nport polygon p 0 0 12 -1 -1 1 1 -1 1 1 1 1 -1 1 1\n");
+    let responses = surface_responses(&s2);
+    let accel = geometry::build(&s2, &|i| responses[i] != Response::Transparent, Backend::Bvh).unwrap();
+    let settings = MapSettings {
+        trace: TraceSettings {
+            target_stored: 1000,
+            ..TraceSettings::default()
+        },
+        c: C,
+        command_line: String::new(),
+    };
+    let e = build_map_with_ports(&s2, accel.as_ref(), &settings, &ports)
+        .err()
+        .expect("port faces up, sun above")
+        .to_string();
+    assert!(e.contains("normals must point into the interior"), "{e}");
+    let e = build_map_with_ports(
+        &s2,
+        accel.as_ref(),
+        &settings,
+        &[PortSpec {
+            modifier: "nope".into(),
+            side: PortSide::Forward,
+        }],
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("'nope' is not used by any surface"), "{e}");
+}
