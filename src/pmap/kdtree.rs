@@ -30,6 +30,7 @@
 
 use super::photon::Photon;
 use glam::Vec3;
+use std::sync::OnceLock;
 
 /// Distance used by the queries: `|x_p − x|² + (s_weight·(s_p − s))²`.
 /// `s_weight = 1` is the isotropic 4D metric; `s_weight = 0` is purely
@@ -88,41 +89,47 @@ impl Neighbours {
         self.k = k;
     }
 
+    /// Adds a candidate; callers only offer `d2 <= bound(..)`, so a full
+    /// heap is only changed by a strictly nearer photon.
+    #[inline(always)]
     fn offer(&mut self, d2: f32, i: u32) {
         let h = &mut self.heap;
-        if h.len() < self.k {
+        let n = h.len();
+        if n < self.k {
+            // Sift up with a hole: move parents down, write once.
+            let mut c = n;
             h.push((d2, i));
-            let mut c = h.len() - 1;
             while c > 0 {
                 let p = (c - 1) / 2;
                 if h[p].0 >= d2 {
                     break;
                 }
-                h.swap(p, c);
+                h[c] = h[p];
                 c = p;
             }
-        } else if d2 < h[0].0 {
-            h[0] = (d2, i);
+            h[c] = (d2, i);
+        } else if n > 0 && d2 < h[0].0 {
+            // Sift down from the root with a hole.
             let mut p = 0;
             loop {
-                let (l, r) = (2 * p + 1, 2 * p + 2);
-                let mut m = p;
-                if l < h.len() && h[l].0 > h[m].0 {
-                    m = l;
-                }
-                if r < h.len() && h[r].0 > h[m].0 {
-                    m = r;
-                }
-                if m == p {
+                let l = 2 * p + 1;
+                if l >= n {
                     break;
                 }
-                h.swap(p, m);
+                let r = l + 1;
+                let m = if r < n && h[r].0 > h[l].0 { r } else { l };
+                if h[m].0 <= d2 {
+                    break;
+                }
+                h[p] = h[m];
                 p = m;
             }
+            h[p] = (d2, i);
         }
     }
 
     /// Current search radius² for a query limited to `max_dist2`.
+    #[inline(always)]
     fn bound(&self, max_dist2: f32) -> f32 {
         if self.heap.len() < self.k {
             max_dist2
@@ -133,11 +140,27 @@ impl Neighbours {
 }
 
 /// Photons in kd-tree order over any storage: an owned `Vec` (after
-/// [`build`](PhotonTree::build)) or a memory-mapped file (see `file.rs`).
+/// [`build`](PhotonTree::build)) or a memory-mapped file (see `file.rs`),
+/// plus the spatial index built on the first spatial-only query.
 #[derive(Clone, Debug)]
 pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
     photons: S,
+    spatial: OnceLock<SpatialIndex>,
 }
+
+/// A balanced 3D kd-tree over photon indices for spatial-only queries,
+/// 4 bytes per photon: entry `j` of the implicit layout (same as the photon
+/// tree's) holds the photon index in its low 30 bits and the split axis
+/// (0 = x, 1 = y, 2 = z) in its top 2. Subranges of at most [`LEAF_SCAN`]
+/// entries are left unsplit, sorted by index for memory locality.
+#[derive(Clone, Debug)]
+pub struct SpatialIndex {
+    nodes: Vec<u32>,
+}
+
+/// The spatial index addresses photons with 30 bits.
+const INDEX_BITS: u32 = 30;
+const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
 
 /// Subranges whose halves are at most this long are built sequentially.
 const PAR_BUILD_MIN: usize = 8192;
@@ -168,7 +191,7 @@ impl PhotonTree<Vec<Photon>> {
             "photon tree limited to 2^32-1 photons"
         );
         build_range(&mut photons, s_weight.abs());
-        PhotonTree { photons }
+        PhotonTree::from_tree_order(photons)
     }
 
     pub fn into_photons(self) -> Vec<Photon> {
@@ -324,7 +347,21 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// Wraps photons that are already in kd-tree order (e.g. from a file);
     /// [`check_order`](Self::check_order) verifies that claim.
     pub(crate) fn from_tree_order(photons: S) -> Self {
-        PhotonTree { photons }
+        PhotonTree {
+            photons,
+            spatial: OnceLock::new(),
+        }
+    }
+
+    /// The 3D index that spatial-only queries (`s_weight` = 0) use, built on
+    /// first use (parallel, O(n log n), ~4 bytes per photon; the result does
+    /// not depend on the thread count). `None` above 2^30 photons, where
+    /// those queries fall back to the 4D tree. Call it before a parallel
+    /// render to keep the build out of the first query.
+    pub fn spatial_index(&self) -> Option<&SpatialIndex> {
+        let p = self.photons();
+        (p.len() <= INDEX_MASK as usize + 1)
+            .then(|| self.spatial.get_or_init(|| SpatialIndex::build(p)))
     }
 
     /// The photons in tree order; query results index into this slice.
@@ -356,7 +393,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         out.reset(k);
         if k > 0 {
             let q = Query::new(x, s, metric.s_weight, None);
-            self.search(
+            self.dispatch(
                 &q,
                 &mut Knn {
                     out,
@@ -379,7 +416,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         f: impl FnMut(u32, f32),
     ) {
         let q = Query::new(x, s, metric.s_weight, None);
-        self.search(&q, &mut Within { r2, accept, f });
+        self.dispatch(&q, &mut Within { r2, accept, f });
     }
 
     /// The `k` nearest photons in 3D among those with `s_lo <= s_p <= s_hi`
@@ -398,7 +435,9 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         out.reset(k);
         if k > 0 {
             let q = Query::new(x, 0.0, 0.0, Some((s_lo, s_hi)));
-            self.search(
+            // The 4D tree: only its s splits can cull on the window.
+            search(
+                &TreeLayout(self.photons()),
                 &q,
                 &mut Knn {
                     out,
@@ -409,74 +448,18 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         }
     }
 
-    fn search(&self, q: &Query, v: &mut impl Visitor) {
-        let p = self.photons();
-        // Deferred far subtrees with their distance² to the splitting plane.
-        let mut stack = [(0usize, 0usize, 0f32); STACK_DEPTH];
-        let mut sp = 0;
-        let (mut lo, mut hi) = (0, p.len());
-        loop {
-            while lo < hi {
-                if hi - lo <= LEAF_SCAN {
-                    for (i, ph) in p[lo..hi].iter().enumerate() {
-                        q.offer(lo + i, ph, v);
-                    }
-                    break;
-                }
-                let mid = lo + (hi - lo) / 2;
-                let node = &p[mid];
-                q.offer(mid, node, v);
-                let axis = node.axis();
-                let split = node.key(axis);
-                let (left, right) = ((lo, mid), (mid + 1, hi));
-                let (near, far, plane2, far_ok, near_ok);
-                if axis < 3 {
-                    let d = q.x[axis] - split;
-                    (near, far) = if d < 0.0 {
-                        (left, right)
-                    } else {
-                        (right, left)
-                    };
-                    (plane2, near_ok, far_ok) = (d * d, true, true);
-                } else {
-                    let t = q.s_weight * (q.s - split);
-                    plane2 = if q.use_s { t * t } else { 0.0 };
-                    (near, far) = if q.s < split {
-                        (left, right)
-                    } else {
-                        (right, left)
-                    };
-                    // Left keys are <= split, right keys >= split.
-                    let (l_ok, r_ok) = q
-                        .window
-                        .map_or((true, true), |(a, b)| (a <= split, split <= b));
-                    (near_ok, far_ok) = if near == left {
-                        (l_ok, r_ok)
-                    } else {
-                        (r_ok, l_ok)
-                    };
-                }
-                if far_ok && far.0 < far.1 && plane2 <= v.bound() {
-                    stack[sp] = (far.0, far.1, plane2);
-                    sp += 1;
-                }
-                if !near_ok {
-                    break;
-                }
-                (lo, hi) = near;
-            }
-            // Resume the most recent deferred subtree still inside the radius.
-            loop {
-                if sp == 0 {
-                    return;
-                }
-                sp -= 1;
-                let (l, h, plane2) = stack[sp];
-                if plane2 <= v.bound() {
-                    (lo, hi) = (l, h);
-                    break;
-                }
-            }
+    /// Spatial-only queries go to the spatial index, the rest to the 4D tree.
+    fn dispatch(&self, q: &Query, v: &mut impl Visitor) {
+        match self.spatial_index().filter(|_| !q.use_s) {
+            Some(index) => search(
+                &IndexLayout {
+                    photons: self.photons(),
+                    nodes: &index.nodes,
+                },
+                q,
+                v,
+            ),
+            None => search(&TreeLayout(self.photons()), q, v),
         }
     }
 
@@ -489,6 +472,176 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         let lo = [f32::from_bits(u32::MAX); 4];
         let hi = [f32::from_bits(i32::MAX as u32); 4];
         check_range(self.photons(), 0, lo, hi)
+    }
+}
+
+/// How a traversal reads the implicit tree: entry `j` of `len()` is a
+/// photon index, that photon, and the entry's split axis.
+trait Layout {
+    fn len(&self) -> usize;
+    fn entry(&self, j: usize) -> (usize, &Photon, usize);
+}
+
+struct TreeLayout<'a>(&'a [Photon]);
+
+impl Layout for TreeLayout<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    #[inline(always)]
+    fn entry(&self, j: usize) -> (usize, &Photon, usize) {
+        let p = &self.0[j];
+        (j, p, p.axis())
+    }
+}
+
+struct IndexLayout<'a> {
+    photons: &'a [Photon],
+    nodes: &'a [u32],
+}
+
+impl Layout for IndexLayout<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.nodes.len()
+    }
+    #[inline(always)]
+    fn entry(&self, j: usize) -> (usize, &Photon, usize) {
+        let e = self.nodes[j];
+        let i = (e & INDEX_MASK) as usize;
+        // SAFETY: `SpatialIndex::build(photons)` stores each index in
+        // 0..photons.len() exactly once, and the index is only ever paired
+        // with the photons it was built from (the tree owns both).
+        let p = unsafe { self.photons.get_unchecked(i) };
+        (i, p, (e >> INDEX_BITS) as usize)
+    }
+}
+
+fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
+    // Deferred far subtrees with their distance² to the splitting plane.
+    let mut stack = [(0usize, 0usize, 0f32); STACK_DEPTH];
+    let mut sp = 0;
+    let (mut lo, mut hi) = (0, t.len());
+    loop {
+        while lo < hi {
+            if hi - lo <= LEAF_SCAN {
+                for j in lo..hi {
+                    let (i, ph, _) = t.entry(j);
+                    q.offer(i, ph, v);
+                }
+                break;
+            }
+            let mid = lo + (hi - lo) / 2;
+            let (i, node, axis) = t.entry(mid);
+            q.offer(i, node, v);
+            let split = node.key(axis);
+            let (left, right) = ((lo, mid), (mid + 1, hi));
+            let (near, far, plane2, far_ok, near_ok);
+            if axis < 3 {
+                let d = q.x[axis] - split;
+                (near, far) = if d < 0.0 {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                (plane2, near_ok, far_ok) = (d * d, true, true);
+            } else {
+                let t = q.s_weight * (q.s - split);
+                plane2 = if q.use_s { t * t } else { 0.0 };
+                (near, far) = if q.s < split {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                // Left keys are <= split, right keys >= split.
+                let (l_ok, r_ok) = q
+                    .window
+                    .map_or((true, true), |(a, b)| (a <= split, split <= b));
+                (near_ok, far_ok) = if near == left {
+                    (l_ok, r_ok)
+                } else {
+                    (r_ok, l_ok)
+                };
+            }
+            if far_ok && far.0 < far.1 && plane2 <= v.bound() {
+                stack[sp] = (far.0, far.1, plane2);
+                sp += 1;
+            }
+            if !near_ok {
+                break;
+            }
+            (lo, hi) = near;
+        }
+        // Resume the most recent deferred subtree still inside the radius.
+        loop {
+            if sp == 0 {
+                return;
+            }
+            sp -= 1;
+            let (l, h, plane2) = stack[sp];
+            if plane2 <= v.bound() {
+                (lo, hi) = (l, h);
+                break;
+            }
+        }
+    }
+}
+
+impl SpatialIndex {
+    /// Builds the index of `photons` (at most 2^30 of them) on up to
+    /// `rayon::current_num_threads()` scoped threads. Not rayon tasks: the
+    /// build may start inside a rayon task that holds the tree's `OnceLock`,
+    /// and a rayon join there could steal another query of the same tree
+    /// and re-enter the lock.
+    fn build(photons: &[Photon]) -> SpatialIndex {
+        debug_assert!(photons.len() <= INDEX_MASK as usize + 1);
+        let mut nodes: Vec<u32> = (0..photons.len() as u32).collect();
+        let depth = rayon::current_num_threads()
+            .next_power_of_two()
+            .trailing_zeros();
+        build_index(photons, &mut nodes, depth);
+        SpatialIndex { nodes }
+    }
+
+    /// Memory used, in bytes (4 per photon).
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<u32>()
+    }
+}
+
+/// Orders `nodes` (photon indices) into the implicit 3D layout, forking
+/// `fork_depth` more levels onto scoped threads.
+fn build_index(p: &[Photon], nodes: &mut [u32], fork_depth: u32) {
+    if nodes.len() <= LEAF_SCAN {
+        nodes.sort_unstable();
+        return;
+    }
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for &i in nodes.iter() {
+        let x = p[i as usize].pos().to_array();
+        for a in 0..3 {
+            lo[a] = lo[a].min(x[a]);
+            hi[a] = hi[a].max(x[a]);
+        }
+    }
+    let e: [f32; 3] = std::array::from_fn(|a| hi[a] - lo[a]);
+    let axis = (1..3).fold(0, |best, a| if e[a] > e[best] { a } else { best });
+    let mid = nodes.len() / 2;
+    let key = |i: &u32| p[*i as usize].key(axis);
+    nodes.select_nth_unstable_by(mid, |a, b| key(a).total_cmp(&key(b)));
+    nodes[mid] |= (axis as u32) << INDEX_BITS;
+    let (left, rest) = nodes.split_at_mut(mid);
+    let right = &mut rest[1..];
+    if fork_depth > 0 && mid > PAR_BUILD_MIN {
+        std::thread::scope(|sc| {
+            sc.spawn(|| build_index(p, left, fork_depth - 1));
+            build_index(p, right, fork_depth - 1);
+        });
+    } else {
+        build_index(p, left, 0);
+        build_index(p, right, 0);
     }
 }
 
