@@ -252,10 +252,13 @@ fn bench_rays(a: RaysArgs) -> anyhow::Result<()> {
 
 // ---------------------------------------------------------------- child processes
 
-/// Wall time and peak resident memory of one finished child process.
+/// Wall time, CPU time and peak resident memory of one finished child process.
 #[derive(Serialize, Clone, Copy, Debug)]
 struct Measured {
     seconds: f64,
+    /// User + system CPU seconds of the process and its waited-for children:
+    /// less affected than wall time when other jobs share the cores.
+    cpu_seconds: Option<f64>,
     /// Largest resident set of the process and its waited-for children, MB.
     peak_rss_mb: Option<f64>,
 }
@@ -267,7 +270,7 @@ fn measure(cmd: &mut Command, name: &str, stdout: &Path, stderr: &Path) -> anyho
     cmd.stdin(std::process::Stdio::null()).stdout(open(stdout)?).stderr(open(stderr)?);
     let t0 = Instant::now();
     let child = cmd.spawn().with_context(|| format!("cannot start {name} ({:?})", cmd.get_program()))?;
-    let (status, peak) = wait_with_peak_rss(child).with_context(|| format!("waiting for {name}"))?;
+    let (status, usage) = wait_with_usage(child).with_context(|| format!("waiting for {name}"))?;
     let seconds = t0.elapsed().as_secs_f64();
     if !status.success() {
         let err = std::fs::read_to_string(stderr).unwrap_or_default();
@@ -275,13 +278,23 @@ fn measure(cmd: &mut Command, name: &str, stdout: &Path, stderr: &Path) -> anyho
         let tail: Vec<&str> = tail.into_iter().rev().collect();
         bail!("{name} failed ({status}):\n{}", tail.join("\n"));
     }
-    Ok(Measured { seconds, peak_rss_mb: peak.map(|b| b as f64 / 1e6) })
+    Ok(Measured {
+        seconds,
+        cpu_seconds: usage.map(|u| u.cpu_seconds),
+        peak_rss_mb: usage.map(|u| u.peak_rss_bytes as f64 / 1e6),
+    })
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Usage {
+    cpu_seconds: f64,
+    peak_rss_bytes: u64,
 }
 
 /// Waits with `wait4`, which returns the child's own resource usage
-/// (std's `wait` does not): peak RSS in bytes.
+/// (std's `wait` does not).
 #[cfg(unix)]
-fn wait_with_peak_rss(child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<u64>)> {
+fn wait_with_usage(child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<Usage>)> {
     use std::os::unix::process::ExitStatusExt;
     let pid = child.id() as libc::pid_t;
     let mut status: libc::c_int = 0;
@@ -297,12 +310,15 @@ fn wait_with_peak_rss(child: std::process::Child) -> std::io::Result<(std::proce
             return Err(e);
         }
     }
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
     // Linux reports ru_maxrss in KiB.
-    Ok((std::process::ExitStatus::from_raw(status), Some(ru.ru_maxrss as u64 * 1024)))
+    let usage =
+        Usage { cpu_seconds: secs(ru.ru_utime) + secs(ru.ru_stime), peak_rss_bytes: ru.ru_maxrss as u64 * 1024 };
+    Ok((std::process::ExitStatus::from_raw(status), Some(usage)))
 }
 
 #[cfg(not(unix))]
-fn wait_with_peak_rss(mut child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<u64>)> {
+fn wait_with_usage(mut child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<Usage>)> {
     Ok((child.wait()?, None))
 }
 
@@ -495,6 +511,9 @@ struct MapRow {
     /// Process wall time, seconds.
     seconds: f64,
     stored_per_s: f64,
+    /// Process CPU time (all threads and children), seconds.
+    cpu_seconds: Option<f64>,
+    stored_per_cpu_s: Option<f64>,
     file_bytes_per_photon: f64,
     peak_rss_mb: Option<f64>,
 }
@@ -506,6 +525,8 @@ impl MapRow {
             stored,
             seconds: m.seconds,
             stored_per_s: stored as f64 / m.seconds.max(1e-9),
+            cpu_seconds: m.cpu_seconds,
+            stored_per_cpu_s: m.cpu_seconds.map(|c| stored as f64 / c.max(1e-9)),
             file_bytes_per_photon: file_bytes as f64 / stored.max(1) as f64,
             peak_rss_mb: m.peak_rss_mb,
         }
@@ -520,25 +541,29 @@ struct MkpmapReport {
     slowlight_stages: PipelineTimes,
     rows: Vec<MapRow>,
     radiance_oconv_s: Option<f64>,
-    /// slowlight stored photons/s over Radiance's.
+    /// slowlight stored photons per wall-clock second over Radiance's.
     ratio: Option<f64>,
+    /// The same per CPU second (per core).
+    ratio_cpu: Option<f64>,
 }
 
 fn print_map_rows(rows: &[MapRow]) {
     println!(
-        "{:<16} {:>12} {:>9} {:>11} {:>10} {:>12}",
-        "program", "stored", "seconds", "M stored/s", "file B/ph", "peak RSS MB"
+        "{:<16} {:>12} {:>9} {:>11} {:>9} {:>13} {:>10} {:>12}",
+        "program", "stored", "seconds", "M stored/s", "CPU s", "M stored/CPU", "file B/ph", "peak RSS MB"
     );
     for r in rows {
-        let rss = r.peak_rss_mb.map_or("-".to_string(), |m| format!("{m:.1}"));
+        let opt = |v: Option<f64>, scale: f64| v.map_or("-".to_string(), |v| format!("{:.3}", v * scale));
         println!(
-            "{:<16} {:>12} {:>9.3} {:>11.3} {:>10.2} {:>12}",
+            "{:<16} {:>12} {:>9.3} {:>11.3} {:>9} {:>13} {:>10.2} {:>12}",
             r.program,
             r.stored,
             r.seconds,
             r.stored_per_s / 1e6,
+            opt(r.cpu_seconds, 1.0),
+            opt(r.stored_per_cpu_s, 1e-6),
             r.file_bytes_per_photon,
-            rss
+            opt(r.peak_rss_mb, 1.0)
         );
     }
 }
@@ -578,13 +603,18 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
         println!("Radiance oconv {s:.3} s (not counted); its global map stores indirect photons only");
     }
     let ratio = rows.get(1).map(|r| rows[0].stored_per_s / r.stored_per_s);
+    let ratio_cpu = rows.get(1).and_then(|r| Some(rows[0].stored_per_cpu_s? / r.stored_per_cpu_s?));
     let mut summary = format!(
         "bench mkpmap: slowlight {:.3} M stored photons/s ({} threads)",
         rows[0].stored_per_s / 1e6,
         machine.threads
     );
     if let (Some(r), Some(row)) = (ratio, rows.get(1)) {
-        summary += &format!(", Radiance mkpmap {:.3} M/s: {r:.2}x (target >= 10x)", row.stored_per_s / 1e6);
+        summary +=
+            &format!(", Radiance mkpmap {:.3} M/s: slowlight/Radiance {r:.2} (target >= 10)", row.stored_per_s / 1e6);
+        if let Some(rc) = ratio_cpu {
+            summary += &format!(", per CPU second {rc:.2}");
+        }
     }
     println!("{summary}");
     let report = MkpmapReport {
@@ -595,6 +625,7 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
         rows,
         radiance_oconv_s: oconv_s,
         ratio,
+        ratio_cpu,
     };
     write_json(&a.radiance.json, &report)
 }
@@ -607,7 +638,15 @@ struct RenderRow {
     program: String,
     threads: usize,
     seconds: f64,
+    /// CPU seconds, all threads (in process: of this process over the step).
+    cpu_seconds: Option<f64>,
     estimates_per_s: Option<f64>,
+}
+
+impl RenderRow {
+    fn new(step: String, program: &str, threads: usize, seconds: f64, cpu_seconds: Option<f64>) -> RenderRow {
+        RenderRow { step, program: program.to_string(), threads, seconds, cpu_seconds, estimates_per_s: None }
+    }
 }
 
 #[derive(Serialize)]
@@ -622,9 +661,36 @@ struct RenderReport {
     rows: Vec<RenderRow>,
     /// Mean pixel values of the steady frames, W/sr/m²: slowlight, Radiance.
     mean_radiance: (f64, Option<f64>),
-    /// Radiance rpict time over slowlight rpict time, all threads and one.
+    /// Radiance rpict wall time over slowlight rpict wall time, all threads and one.
     speedup: Option<f64>,
     speedup_one_thread: Option<f64>,
+    /// Radiance rpict CPU time over slowlight rpict CPU time (all threads).
+    speedup_cpu: Option<f64>,
+}
+
+/// CPU seconds this process has used so far, all threads.
+#[cfg(unix)]
+fn own_cpu_seconds() -> Option<f64> {
+    // SAFETY: getrusage only writes the rusage it is given.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) } != 0 {
+        return None;
+    }
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    Some(secs(ru.ru_utime) + secs(ru.ru_stime))
+}
+
+#[cfg(not(unix))]
+fn own_cpu_seconds() -> Option<f64> {
+    None
+}
+
+/// Runs `f`, returning its value, wall seconds and CPU seconds.
+fn timed<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, f64, Option<f64>)> {
+    let (c0, t0) = (own_cpu_seconds(), Instant::now());
+    let v = f()?;
+    let cpu = own_cpu_seconds().zip(c0).map(|(c1, c0)| c1 - c0);
+    Ok((v, t0.elapsed().as_secs_f64(), cpu))
 }
 
 /// Photon-map estimates a frame makes: one per diffuse side with a non-zero
@@ -668,25 +734,19 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     let rad_file = write_cornell(dir)?;
     let mut rows = Vec::new();
 
-    let t0 = Instant::now();
-    let loaded = load(&SceneArgs { scene: vec![rad_file.clone()], allow_shell: false, backend: Backend::Bvh })?;
-    let settings = MapSettings {
-        trace: TraceSettings { target_stored: a.photons, progress: false, ..Default::default() },
-        c: C_MM,
-        command_line: "slowlight bench render".into(),
-    };
-    let built = build_map(&loaded.scene, loaded.accel.as_ref(), &settings)?;
     let tpm = dir.join("cornell.tpm");
-    write_tpm(&tpm, &built.header, &built.tree, true)?;
-    drop(built);
-    let map = load_tpm(&tpm, false)?;
-    rows.push(RenderRow {
-        step: format!("map, {} photons", map.tree.len()),
-        program: "slowlight".into(),
-        threads,
-        seconds: t0.elapsed().as_secs_f64(),
-        estimates_per_s: None,
-    });
+    let ((loaded, map), seconds, cpu) = timed(|| {
+        let loaded = load(&SceneArgs { scene: vec![rad_file.clone()], allow_shell: false, backend: Backend::Bvh })?;
+        let settings = MapSettings {
+            trace: TraceSettings { target_stored: a.photons, progress: false, ..Default::default() },
+            c: C_MM,
+            command_line: "slowlight bench render".into(),
+        };
+        let built = build_map(&loaded.scene, loaded.accel.as_ref(), &settings)?;
+        write_tpm(&tpm, &built.header, &built.tree, true)?;
+        Ok((loaded, load_tpm(&tpm, false)?))
+    })?;
+    rows.push(RenderRow::new(format!("map, {} photons", map.tree.len()), "slowlight", threads, seconds, cpu));
 
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
@@ -713,25 +773,15 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         };
         // Set-up (map statistics for the automatic radius) and frame apart:
         // only the frame makes estimates.
-        let t = Instant::now();
-        let r = job.est.resolve(&map, a.n, time)?;
-        let setup_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let pixels = render_frame(&loaded, &map, &r, &job)?;
-        let seconds = t.elapsed().as_secs_f64();
+        let (r, seconds, cpu) = timed(|| job.est.resolve(&map, a.n, time))?;
+        rows.push(RenderRow::new("estimator set-up".into(), "slowlight", threads, seconds, cpu));
+        let (pixels, seconds, cpu) = timed(|| render_frame(&loaded, &map, &r, &job))?;
         if time.is_none() {
             steady_mean = mean_value(&pixels);
         }
-        let slowlight = || "slowlight".to_string();
-        rows.push(RenderRow {
-            step: "estimator set-up".into(),
-            program: slowlight(),
-            threads,
-            seconds: setup_s,
-            estimates_per_s: None,
-        });
-        let estimates_per_s = Some(estimates as f64 / seconds.max(1e-9));
-        rows.push(RenderRow { step: label, program: slowlight(), threads, seconds, estimates_per_s });
+        let mut row = RenderRow::new(label, "slowlight", threads, seconds, cpu);
+        row.estimates_per_s = Some(estimates as f64 / seconds.max(1e-9));
+        rows.push(row);
     }
 
     // The same frame as processes, slowlight's and Radiance's, end to end.
@@ -740,68 +790,49 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     if threads > 1 {
         thread_counts.push(1);
     }
-    let mut rpict_s = Vec::new();
+    let mut rpict = Vec::new();
     for &t in &thread_counts {
         let mut cmd = slowlight_command(t)?;
         cmd.current_dir(dir)
             .args(["rpict", "-ap", "cornell.tpm", &n, "-x", &size, "-y", &size, "-vf", "cornell.vf"])
             .args(["-o", "slowlight.hdr", "cornell.rad"]);
         let m = measure(&mut cmd, "slowlight rpict", &dir.join("rpict.out"), &dir.join("rpict.err"))?;
-        rows.push(RenderRow {
-            step: "rpict process".into(),
-            program: "slowlight".into(),
-            threads: t,
-            seconds: m.seconds,
-            estimates_per_s: None,
-        });
-        rpict_s.push(m.seconds);
+        rows.push(RenderRow::new("rpict process".into(), "slowlight", t, m.seconds, m.cpu_seconds));
+        rpict.push(m);
     }
     let mut radiance_mean = None;
-    let (mut speedup, mut speedup_one) = (None, None);
+    let (mut speedup, mut speedup_one, mut speedup_cpu) = (None, None, None);
     if let Some(rad) = &radiance {
         radiance_octree(rad, dir)?;
         let (m, stored) = radiance_mkpmap(rad, dir, a.photons, threads)?;
-        rows.push(RenderRow {
-            step: format!("mkpmap -apg, {stored} photons"),
-            program: rad.version.clone(),
+        rows.push(RenderRow::new(
+            format!("mkpmap -apg, {stored} photons"),
+            &rad.version,
             threads,
-            seconds: m.seconds,
-            estimates_per_s: None,
-        });
+            m.seconds,
+            m.cpu_seconds,
+        ));
         let mut cmd = rad.command("rpict");
-        cmd.current_dir(dir).args([
-            "-ab",
-            "-1",
-            "-ap",
-            "cornell.gpm",
-            &n,
-            "-x",
-            &size,
-            "-y",
-            &size,
-            "-vf",
-            "cornell.vf",
-            "cornell.oct",
-        ]);
+        cmd.current_dir(dir).args(["-ab", "-1", "-ap", "cornell.gpm", &n, "-x", &size, "-y", &size]);
+        cmd.args(["-vf", "cornell.vf", "cornell.oct"]);
         let hdr = dir.join("radiance.hdr");
         let m = measure(&mut cmd, "Radiance rpict", &hdr, &dir.join("rpict-radiance.err"))?;
-        rows.push(RenderRow {
-            step: "rpict -ab -1 process".into(),
-            program: rad.version.clone(),
-            threads: 1,
-            seconds: m.seconds,
-            estimates_per_s: None,
-        });
+        rows.push(RenderRow::new("rpict -ab -1 process".into(), &rad.version, 1, m.seconds, m.cpu_seconds));
         let (_, _, pixels, _) = crate::output::hdr::read_hdr_file(&hdr)?;
         radiance_mean = Some(mean_value(&pixels));
-        speedup = Some(m.seconds / rpict_s[0]);
-        speedup_one = rpict_s.get(1).map(|s| m.seconds / s);
+        speedup = Some(m.seconds / rpict[0].seconds);
+        speedup_one = rpict.get(1).map(|s| m.seconds / s.seconds);
+        speedup_cpu = m.cpu_seconds.zip(rpict[0].cpu_seconds).map(|(r, s)| r / s);
     }
 
-    println!("{:<28} {:<16} {:>7} {:>9} {:>12}", "step", "program", "threads", "seconds", "M estimates/s");
+    println!(
+        "{:<28} {:<16} {:>7} {:>9} {:>9} {:>13}",
+        "step", "program", "threads", "seconds", "CPU s", "M estimates/s"
+    );
     for r in &rows {
-        let eps = r.estimates_per_s.map_or("-".to_string(), |e| format!("{:.3}", e / 1e6));
-        println!("{:<28} {:<16} {:>7} {:>9.3} {:>12}", r.step, r.program, r.threads, r.seconds, eps);
+        let opt = |v: Option<f64>, scale: f64| v.map_or("-".to_string(), |v| format!("{:.3}", v * scale));
+        let (cpu, eps) = (opt(r.cpu_seconds, 1.0), opt(r.estimates_per_s, 1e-6));
+        println!("{:<28} {:<16} {:>7} {:>9.3} {cpu:>9} {eps:>13}", r.step, r.program, r.threads, r.seconds);
     }
     println!("{estimates} estimates per frame; steady mean pixel: slowlight {steady_mean:.4} W/sr/m²");
     if let Some(m) = radiance_mean {
@@ -809,12 +840,18 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     }
     let mut summary = format!(
         "bench render: {w}x{h} N={} steady frame, slowlight rpict {:.3} s ({threads} threads)",
-        a.n, rpict_s[0]
+        a.n, rpict[0].seconds
     );
     if let (Some(s), Some(rad_row)) = (speedup, rows.last()) {
-        summary += &format!(", Radiance rpict {:.3} s (1 thread): {s:.2}x faster (target >= 5x)", rad_row.seconds);
+        summary += &format!(
+            ", Radiance rpict {:.3} s (1 thread): speed ratio Radiance time/slowlight time {s:.2} (target >= 5)",
+            rad_row.seconds
+        );
         if let Some(s1) = speedup_one {
-            summary += &format!(", {s1:.2}x on 1 thread");
+            summary += &format!(", {s1:.2} with slowlight on 1 thread");
+        }
+        if let Some(sc) = speedup_cpu {
+            summary += &format!(", {sc:.2} in CPU time");
         }
     }
     println!("{summary}");
@@ -829,6 +866,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         mean_radiance: (steady_mean, radiance_mean),
         speedup,
         speedup_one_thread: speedup_one,
+        speedup_cpu,
     };
     write_json(&a.radiance.json, &report)
 }
@@ -855,6 +893,12 @@ mod tests {
         // Any running process has some resident memory, and sh far less than 1 GB.
         let rss = m.peak_rss_mb.unwrap();
         assert!(rss > 0.0 && rss < 1000.0, "{rss} MB");
+        // A single-threaded busy loop: CPU time is positive and cannot exceed
+        // wall time (plus the kernel's 1-tick accounting granularity).
+        let busy = "i=0; while [ $i -lt 100000 ]; do i=$((i+1)); done";
+        let m = measure(Command::new("sh").args(["-c", busy]), "sh", &out, &err).unwrap();
+        let cpu = m.cpu_seconds.unwrap();
+        assert!(cpu > 0.0 && cpu <= m.seconds + 0.01, "{cpu} s CPU in {} s", m.seconds);
         let e = measure(Command::new("sh").args(["-c", "echo broken >&2; exit 3"]), "sh", &out, &err).unwrap_err();
         let e = format!("{e:#}");
         assert!(e.contains("sh failed") && e.contains('3') && e.contains("broken"), "{e}");
