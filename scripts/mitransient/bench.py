@@ -25,7 +25,7 @@ match slowlight's error is printed.
 Usage: bench.py [--size 256] [--bins 300] [--bin-ns 0.05] [--spp 1024]
        [--photons 2m] [--render-args "-N 100"] [--clock world|camera]
        [--slowlight target/release/slowlight] [--ref ref.npy]
-       [--workdir DIR] [--json bench.json]
+       [--workdir target/mitransient-bench] [--json bench.json]
 """
 
 import argparse
@@ -68,7 +68,7 @@ def main(argv=None):
     ap.add_argument("--clock", choices=["world", "camera"], default="world")
     ap.add_argument("--slowlight", default=str(cornell_scene.ROOT / "target" / "release" / "slowlight"))
     ap.add_argument("--ref", help="converged reference cube to compare both against")
-    ap.add_argument("--workdir", default="bench-mitransient")
+    ap.add_argument("--workdir", default=str(cornell_scene.ROOT / "target" / "mitransient-bench"))
     ap.add_argument("--json", help="write timings and metrics here")
     a = ap.parse_args(argv)
     if not Path(a.slowlight).exists():

@@ -22,6 +22,9 @@ sample's own camera leg), so time is counted from emission to the visible
 surface, as slowlight's `--clock world`. --clock camera keeps the camera leg
 (what an ultrafast camera records; slowlight's `--clock camera`).
 
+DRJIT_LIBLLVM_PATH, when unset, is pointed at a libLLVM 16–19 if one is
+installed (`apt-get install libllvm19` on Debian bookworm).
+
 --passes P renders spp/P samples P times with different seeds and averages
 (same estimator; bounds memory, since mitransient holds one wavefront of
 W·H·spp samples).
@@ -45,6 +48,19 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 
+def use_new_llvm():
+    """Points drjit at libLLVM ≥ 16 when DRJIT_LIBLLVM_PATH is unset: on
+    Debian bookworm it otherwise loads LLVM 15, which aborts in code
+    generation ("Cannot select … fminimum")."""
+    if os.environ.get("DRJIT_LIBLLVM_PATH"):
+        return
+    for v in (19, 18, 17, 16):
+        for lib in (f"/usr/lib/x86_64-linux-gnu/libLLVM-{v}.so", f"/usr/lib/llvm-{v}/lib/libLLVM.so"):
+            if os.path.exists(lib):
+                os.environ["DRJIT_LIBLLVM_PATH"] = lib
+                return
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--spp", type=int, default=4096)
@@ -62,6 +78,7 @@ def main(argv=None):
         ap.error("--spp, --bins, --size and --bin-ns must be positive, 1 ≤ --passes ≤ --spp")
 
     t_start = time.perf_counter()
+    use_new_llvm()
     import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
     import mitransient  # noqa: F401  (registers the transient plugins)
