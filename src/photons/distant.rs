@@ -34,6 +34,10 @@
 //! in that direction (both strategies counted), so the result is unchanged
 //! and the weight never exceeds `1 / (1 − GUIDE_SHARE)`.
 //!
+//! For the same reason, with ports half the disk photons ([`SPOT_SHARE`])
+//! start in spots of the emission plane in front of each port (radius 3 ×
+//! √area), weighted by the density of the mixture.
+//!
 //! Directions are drawn from a table over the source's cone, (cos θ', φ)
 //! about its axis in equal solid-angle cells, each weighted by the mean of
 //! `pattern × cos θ` over 2×2 points; the photon's flux is `A · L(ω) cos θ /
@@ -192,8 +196,9 @@ impl DirTable {
 
 /// Where a distant emitter's photons start.
 enum Aperture {
-    /// The emission disk perpendicular to the source direction.
-    Disk,
+    /// The emission disk perpendicular to the source direction; with ports,
+    /// `spots` (port centre, radius) where more photons start.
+    Disk { spots: Vec<(DVec3, f64)> },
     /// A port: its surface, the emission normal (into the interior) and
     /// whether the port surface itself scatters (then photons start outside it).
     Port {
@@ -220,8 +225,8 @@ pub struct DistantEmitter {
     pattern: Option<SkyFunc>,
     table: DirTable,
     aperture: Aperture,
-    /// Aperture area, m².
-    area_m2: f64,
+    /// Square metres per square scene unit.
+    m2: f64,
 }
 
 /// Where a distant photon starts, its direction, path length and power
@@ -261,13 +266,41 @@ impl DistantEmitter {
         let omega = w.as_vec3();
         let pattern = self.pattern.as_ref().map_or(1.0, |p| p.eval(w));
         let d = -omega;
-        let (o, cos) = match &self.aperture {
-            Aperture::Disk => {
+        let (o, cos, area) = match &self.aperture {
+            Aperture::Disk { spots } => {
                 let (t, b) = basis64(w);
-                let (x, y) = concentric_disk([u[2], u[3]]);
                 let r = sphere.radius as f64;
-                let q = sphere.center.as_dvec3() + w * r + (t * x as f64 + b * y as f64) * r;
-                (q.as_vec3(), 1.0)
+                let center = sphere.center.as_dvec3();
+                let disk0 = center + w * r;
+                // The spot around port j, moved along ω onto the emission plane.
+                let spot = |(c, rj): &(DVec3, f64)| (*c + w * (r - (*c - center).dot(w)), *rj);
+                let u2 = u[2] as f64;
+                let (q0, rq, v) = if u2 < SPOT_SHARE && !spots.is_empty() {
+                    let x = u2 / SPOT_SHARE * spots.len() as f64;
+                    let j = (x as usize).min(spots.len() - 1);
+                    let (q, rj) = spot(&spots[j]);
+                    (q, rj, x - j as f64)
+                } else {
+                    let share = if spots.is_empty() { 0.0 } else { SPOT_SHARE };
+                    (disk0, r, (u2 - share) / (1.0 - share))
+                };
+                let (x, y) = concentric_disk([v.clamp(0.0, 1.0 - 1e-7) as f32, u[3]]);
+                let q = q0 + (t * x as f64 + b * y as f64) * rq;
+                if (q - disk0).length_squared() > r * r {
+                    return None; // beyond the disk no light enters the scene's sphere
+                }
+                // Density per unit area of the mixture at q (both strategies counted).
+                let mut pdf_q = std::f64::consts::PI.recip() / (r * r);
+                if !spots.is_empty() {
+                    pdf_q *= 1.0 - SPOT_SHARE;
+                    for sp in spots {
+                        let (c, rj) = spot(sp);
+                        if (q - c).length_squared() <= rj * rj {
+                            pdf_q += SPOT_SHARE / spots.len() as f64 / (std::f64::consts::PI * rj * rj);
+                        }
+                    }
+                }
+                (q.as_vec3(), 1.0, 1.0 / pdf_q)
             }
             Aperture::Port {
                 sampler, normal, opaque, ..
@@ -284,11 +317,11 @@ impl DistantEmitter {
                     return None;
                 }
                 // A port that scatters (e.g. glazing) is met by the photon like any surface.
-                (if *opaque { outside } else { offset_origin(p, *normal, d) }, cos)
+                (if *opaque { outside } else { offset_origin(p, *normal, d) }, cos, sampler.area() as f64)
             }
         };
         let s0 = (sphere.radius as f64 - (o.as_dvec3() - sphere.center.as_dvec3()).dot(w)).max(0.0) as f32;
-        let k = self.area_m2 * pattern * cos / pdf;
+        let k = area * self.m2 * pattern * cos / pdf;
         Some(DistantStart {
             o,
             d,
@@ -301,10 +334,18 @@ impl DistantEmitter {
     pub fn port_surface(&self) -> Option<u32> {
         match self.aperture {
             Aperture::Port { surface, .. } => Some(surface),
-            Aperture::Disk => None,
+            Aperture::Disk { .. } => None,
         }
     }
 }
+
+/// With ports, share of the emission-disk photons that start in the spots
+/// in front of the ports (the rest uniformly over the disk); the flux is
+/// weighted by the mixture's density, so the result is unchanged.
+pub const SPOT_SHARE: f64 = 0.5;
+
+/// Spot radius in units of the square root of the port's area.
+const SPOT_RADIUS: f64 = 3.0;
 
 /// Probability that a guided diffuse reflection aims at a port.
 pub const GUIDE_SHARE: f32 = 0.5;
@@ -520,13 +561,14 @@ pub fn distant_emitters(
                 pattern: pattern.clone(),
                 table,
                 aperture,
-                area_m2,
+                m2,
             });
         };
         if let Some(table) = DirTable::new(axis, cos_max, &lum) {
             let r = sphere.radius as f64;
             let name = if grouped { format!("{}@outside", s.name) } else { s.name.clone() };
-            push(name, table, Aperture::Disk, std::f64::consts::PI * r * r * m2);
+            let spots = guide.iter().map(|f| (f.sampler.sample([0.5, 0.5]).0.as_dvec3(), SPOT_RADIUS * (f.area as f64).sqrt())).collect();
+            push(name, table, Aperture::Disk { spots }, std::f64::consts::PI * r * r * m2);
         }
         for (pi, sampler, normal, pname) in &port_faces {
             let nd = normal.as_dvec3();
