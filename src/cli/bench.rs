@@ -761,6 +761,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
             responses: &loaded.responses,
             accel: loaded.accel.as_ref(),
             estimator: Estimator::new(&map.tree, r.settings, r.filter),
+        direct: None,
         };
         count_estimates(&ctx, &Camera::new(&job.view, w, h)?, w, h)
     };
@@ -956,6 +957,7 @@ mod tests {
             responses: &loaded.responses,
             accel: loaded.accel.as_ref(),
             estimator: Estimator::new(&map.tree, r.settings, r.filter),
+        direct: None,
         };
         let view = cornell_view().unwrap();
         let camera = Camera::new(&view, 24, 24).unwrap();

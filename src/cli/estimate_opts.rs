@@ -5,6 +5,7 @@
 use super::args::parse_time;
 use crate::pmap::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
 use crate::pmap::file::PhotonMap;
+use crate::photons::emitter::Emitters;
 use crate::render::frame::Clock;
 use clap::Args;
 use glam::Vec3;
@@ -41,6 +42,36 @@ pub struct EstimateOpts {
     /// Only photons with this many bounces: 0 (direct), 1..3 or 2.. .
     #[arg(long)]
     pub bounces: Option<String>,
+    /// Direct light in `steady` estimates: shadow (shadow rays to the local
+    /// sources, as Radiance does, photons for the indirect part), photons
+    /// (direct photons too), or auto (shadow when every source is local).
+    #[arg(long)]
+    pub direct: Option<String>,
+}
+
+/// Decides whether a `steady` estimate takes direct light from shadow rays.
+/// If so, restricts the photons to bounce ≥ 1 and returns the mask of
+/// sources (indexed like the map's and the scene's emitters) to sample.
+pub fn shadow_direct(opts: &EstimateOpts, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<Vec<bool>>> {
+    let mode = opts.direct.as_deref().unwrap_or("auto");
+    let local = emitters.list.len() == map.header.sources.len()
+        && emitters.list.iter().zip(&map.header.sources).all(|(e, s)| e.name == s.name && e.modifier == s.modifier);
+    let wanted = match mode {
+        "photons" => false,
+        "auto" => r.quantity == Quantity::Steady && local && opts.bounces.is_none(),
+        "shadow" => {
+            anyhow::ensure!(r.quantity == Quantity::Steady, "--direct shadow applies to --quantity steady only");
+            anyhow::ensure!(local, "--direct shadow needs every source of the map to be a local source of this scene");
+            anyhow::ensure!(opts.bounces.is_none(), "--direct shadow cannot be combined with --bounces");
+            true
+        }
+        other => anyhow::bail!("--direct: expected shadow, photons or auto, found '{other}'"),
+    };
+    if !wanted {
+        return Ok(None);
+    }
+    r.filter.bounces = Some((1, u8::MAX));
+    Ok(Some(r.filter.sources.clone().unwrap_or_else(|| vec![true; emitters.list.len()])))
 }
 
 pub fn parse_clock(s: &str) -> anyhow::Result<Clock> {

@@ -7,13 +7,15 @@
 
 use super::args::{fmt_time, parse_time};
 use super::common::{load, Loaded, SceneArgs};
-use super::estimate_opts::{EstimateOpts, Resolved};
+use super::estimate_opts::{shadow_direct, EstimateOpts, Resolved};
 use super::view_args::ViewArgs;
 use crate::output::{write_image, ImageMeta};
 use crate::pmap::estimate::Estimator;
 use crate::pmap::file::{load_tpm, PhotonMap};
 use crate::photons::trace::progress_bar;
 use crate::render::camera::Camera;
+use crate::photons::emitter::Emitters;
+use crate::render::direct::DirectLight;
 use crate::render::frame::{FrameSettings, RenderContext};
 use crate::scene::view::View;
 use anyhow::{bail, Context};
@@ -59,8 +61,8 @@ pub struct RenderArgs {
     pub tof: Option<String>,
     /// With --times: relative width of the causal time kernel (each photon is
     /// spread over an exponential of time constant TIME_BLUR × its arrival
-    /// time; 0 = plain bins).
-    #[arg(long, default_value_t = 0.03)]
+    /// time; 0 = plain bins, the most accurate; 0.03 looks smoother late on).
+    #[arg(long, default_value_t = 0.0)]
     pub time_blur: f64,
     /// With --times: frames per second of .mp4/.gif outputs.
     #[arg(long, default_value_t = 30.0)]
@@ -160,6 +162,7 @@ pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: 
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
+        direct: None,
     };
     let clock = super::estimate_opts::parse_clock(&job.est.clock)?;
     let (exposure, exposure_note) = match job.exposure {
@@ -273,11 +276,15 @@ fn describe_time(time: Option<f64>, r: &Resolved) -> String {
 
 pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJob) -> anyhow::Result<Vec<[f32; 3]>> {
     let camera = Camera::new(&job.view, job.width, job.height)?;
+    let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
+    let mut r = Resolved { quantity: r.quantity, settings: r.settings.clone(), filter: r.filter.clone(), clock: r.clock };
+    let mask = shadow_direct(&job.est, &mut r, map, &emitters)?;
     let ctx = RenderContext {
         scene: &loaded.scene,
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
+        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: 16, sources: Some(m) }),
     };
     let settings = FrameSettings {
         quantity: r.quantity,
@@ -392,9 +399,10 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 exposure = Some(v.parse().map_err(|_| anyhow::anyhow!("rpict: {a} needs a number, found '{v}'"))?);
                 i += 2;
             }
-            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" => {
+            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" | "--direct" => {
                 let v = need(i + 1, a, "a value")?;
                 match a {
+                    "--direct" => est.direct = Some(v),
                     "--quantity" => est.quantity = Some(v),
                     "--clock" => est.clock = v,
                     "--kernel" => est.kernel = v,

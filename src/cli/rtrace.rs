@@ -10,12 +10,14 @@
 
 use super::args::parse_time;
 use super::common::{load, SceneArgs};
-use super::estimate_opts::EstimateOpts;
+use super::estimate_opts::{shadow_direct, EstimateOpts};
 use crate::geometry::Ray;
 use crate::pmap::estimate::Estimator;
 use crate::pmap::file::load_tpm;
 use crate::pmap::kdtree::Neighbours;
 use crate::photons::sampling::Rng;
+use crate::photons::emitter::Emitters;
+use crate::render::direct::DirectLight;
 use crate::render::frame::{EyePath, FrameSettings, RenderContext};
 use anyhow::{bail, Context};
 use clap::Args;
@@ -90,9 +92,10 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
                 job.est.max_radius = v.parse().map_err(|_| anyhow::anyhow!("rtrace: -am needs a radius in scene units, found '{v}'"))?;
                 i += 2;
             }
-            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" => {
+            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" | "--direct" => {
                 let v = need(i + 1, a, "a value")?;
                 match a {
+                    "--direct" => job.est.direct = Some(v),
                     "--quantity" => job.est.quantity = Some(v),
                     "--clock" => job.est.clock = v,
                     "--kernel" => job.est.kernel = v,
@@ -146,12 +149,15 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     let job = parse_rtrace(&a.args)?;
     let loaded = load(&job.scene)?;
     let map = load_tpm(&job.map, false)?;
-    let r = job.est.resolve(&map, job.n, job.time)?;
+    let mut r = job.est.resolve(&map, job.n, job.time)?;
+    let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
+    let mask = shadow_direct(&job.est, &mut r, &map, &emitters)?;
     let ctx = RenderContext {
         scene: &loaded.scene,
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
+        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: 256, sources: Some(m) }),
     };
     let settings = FrameSettings { quantity: r.quantity, clock: r.clock, time: job.time.unwrap_or(0.0), ..Default::default() };
     let stdout = std::io::stdout();
@@ -174,10 +180,17 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
         let line = line.context("reading standard input")?;
         let Some((p, d)) = parse_line(&line, k + 1)? else { continue };
         let v = if job.irradiance {
-            ctx.estimator.irradiance(r.quantity, p, d, settings.time, &mut scratch)
+            let mut e = ctx.estimator.irradiance(r.quantity, p, d, settings.time, &mut scratch);
+            if let Some(direct) = &ctx.direct {
+                let ed = direct.irradiance(p, d, &mut rng, 0);
+                for c in 0..3 {
+                    e[c] += ed[c];
+                }
+            }
+            e
         } else {
             ctx.trace_eye(Ray::new(p, d), f32::INFINITY, settings.max_depth, &mut rng, &mut path);
-            ctx.shade(&path, &settings, &mut scratch)
+            ctx.shade(&path, &settings, &mut scratch, &mut rng)
         };
         writeln!(out, "{:e}\t{:e}\t{:e}", v[0], v[1], v[2])?;
     }

@@ -24,6 +24,7 @@ use crate::pmap::estimate::{Estimator, Quantity};
 use crate::pmap::kdtree::Neighbours;
 use crate::pmap::photon::Photon;
 use crate::render::camera::Camera;
+use crate::render::direct::DirectLight;
 use crate::scene::{Material, Rgb, Scene};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -89,6 +90,9 @@ pub struct RenderContext<'a, S: AsRef<[Photon]>> {
     pub responses: &'a [Response],
     pub accel: &'a dyn Intersector,
     pub estimator: Estimator<'a, S>,
+    /// For `steady`: direct light by shadow rays instead of direct photons
+    /// (the estimator's filter must then exclude bounce 0).
+    pub direct: Option<DirectLight<'a>>,
 }
 
 /// Vertices along one eye path; reused to avoid allocating per pixel.
@@ -224,7 +228,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     }
 
     /// The picture value along one eye path, in the quantity's radiance unit.
-    pub fn shade(&self, path: &EyePath, settings: &FrameSettings, scratch: &mut Neighbours) -> Rgb {
+    pub fn shade(&self, path: &EyePath, settings: &FrameSettings, scratch: &mut Neighbours, rng: &mut Rng) -> Rgb {
         let c = self.estimator.settings.c;
         let mut out = [0.0f32; 3];
         let eval_time = |s_eye: f32| match settings.clock {
@@ -237,7 +241,13 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 continue; // nothing has arrived yet
             }
             if mean(v.weight_r) > 0.0 {
-                let e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
+                let mut e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
+                if let (Quantity::Steady, Some(d)) = (settings.quantity, &self.direct) {
+                    let ed = d.irradiance(v.p, v.n, rng, 0);
+                    for k in 0..3 {
+                        e[k] += ed[k];
+                    }
+                }
                 for k in 0..3 {
                     out[k] += v.weight_r[k] * e[k];
                 }
@@ -298,7 +308,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                         let (jx, jy) = if spp == 1 { (0.5, 0.5) } else { (rng.next_f32() as f64, rng.next_f32() as f64) };
                         let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
                         self.trace_eye(ray, tmax, settings.max_depth, &mut rng, path);
-                        let v = self.shade(path, settings, scratch);
+                        let v = self.shade(path, settings, scratch, &mut rng);
                         for k in 0..3 {
                             sum[k] += v[k];
                         }

@@ -2,5 +2,6 @@
 
 pub mod camera;
 pub mod cube;
+pub mod direct;
 pub mod frame;
 pub mod preview;

@@ -10,8 +10,8 @@ use crate::materials::{glass_rt, mean, reflect, Response};
 use crate::photons::emitter::Emitters;
 use crate::photons::sampling::Rng;
 use crate::render::camera::Camera;
+use crate::render::direct::DirectLight;
 use crate::scene::{Material, Rgb, Scene};
-use glam::Vec3;
 use rayon::prelude::*;
 
 const MAX_DEPTH: u32 = 6;
@@ -49,6 +49,10 @@ impl Preview<'_> {
         pixels
     }
 
+    fn direct(&self) -> DirectLight<'_> {
+        DirectLight { emitters: self.emitters, accel: self.accel, samples: self.shadow_samples, sources: None }
+    }
+
     fn radiance(&self, mut ray: Ray, mut tmax: f32, rng: &mut Rng, sample: u32) -> Rgb {
         let mut weight = [1.0f32; 3];
         let mut out = [0.0f32; 3];
@@ -77,7 +81,7 @@ impl Preview<'_> {
                 }
                 Response::Lobes(l) => {
                     if mean(l.diffuse_r) > 0.0 {
-                        let e = self.direct_irradiance(hit.p, n, rng, sample);
+                        let e = self.direct().irradiance(hit.p, n, rng, sample);
                         for c in 0..3 {
                             out[c] += weight[c] * l.diffuse_r[c] / std::f32::consts::PI * e[c];
                         }
@@ -102,42 +106,5 @@ impl Preview<'_> {
             depth += 1;
         }
         out
-    }
-
-    /// Irradiance from all sources at `p` (normal `n`), with shadow rays, W/m².
-    fn direct_irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, sample: u32) -> Rgb {
-        let mut e = [0.0f32; 3];
-        let k = self.shadow_samples.max(1);
-        let side = (k as f32).sqrt().ceil() as u32;
-        for em in &self.emitters.list {
-            let radiance = em.radiance();
-            let area = em.area();
-            let mut sum = 0.0f32;
-            for i in 0..k {
-                // Stratified over the source; the pixel sample index rotates the strata.
-                let cell = (i + sample * 7) % (side * side);
-                let u = [((cell % side) as f32 + rng.next_f32()) / side as f32, ((cell / side) as f32 + rng.next_f32()) / side as f32];
-                let (q, nq) = em.point(u);
-                let to = q - p;
-                let d2 = to.length_squared();
-                let dist = d2.sqrt();
-                let w = to / dist;
-                let cos_r = w.dot(n);
-                let cos_e = -w.dot(nq);
-                if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
-                    continue;
-                }
-                let shadow = Ray::new(offset_origin(p, n, w), w);
-                if self.accel.occluded(&shadow, dist * (1.0 - 1e-4)) {
-                    continue;
-                }
-                sum += cos_r * cos_e / d2;
-            }
-            let f = sum * area / k as f32;
-            for c in 0..3 {
-                e[c] += radiance[c] * f;
-            }
-        }
-        e
     }
 }
