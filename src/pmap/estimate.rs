@@ -610,4 +610,43 @@ mod tests {
         // About 157 photons: relative noise 8 %.
         assert!((e - 2.0).abs() < 0.4, "{e}");
     }
+
+    #[test]
+    fn parts_by_source_and_bounce_add_up_to_the_whole() {
+        // Two sources, bounces 0..3; a radius bound smaller than the N-th
+        // neighbour makes every part a fixed-radius estimate over the same disk.
+        let mut rng = Rng::new(5, 5);
+        let photons: Vec<Photon> = (0..50_000)
+            .map(|i| {
+                let p = Vec3::new(rng.next_f32(), rng.next_f32(), 0.0);
+                Photon::new(p, rng.next_f32(), [1e-5, 2e-5, 3e-5], Vec3::Z, (i % 2) as u16, (i % 4) as u8)
+            })
+            .collect();
+        let tree = PhotonTree::build(photons);
+        let mut nb = Neighbours::with_capacity(100_000);
+        let mut st = settings(100_000, Kernel::Box);
+        st.max_radius = 0.05;
+        let x = Vec3::new(0.4, 0.6, 0.0);
+        let est = |filter: PhotonFilter, q: Quantity, nb: &mut Neighbours| Estimator::new(&tree, st.clone(), filter).irradiance(q, x, Vec3::Z, 0.5, nb);
+        for q in [Quantity::Steady, Quantity::Step, Quantity::Pulse { width: 0.2, shape: PulseShape::Box }] {
+            let whole = est(PhotonFilter::default(), q, &mut nb);
+            let mut by_source = [0.0f32; 3];
+            for s in 0..2 {
+                let mut mask = vec![false; 2];
+                mask[s] = true;
+                let part = est(PhotonFilter { sources: Some(mask), bounces: None }, q, &mut nb);
+                (0..3).for_each(|c| by_source[c] += part[c]);
+            }
+            let mut by_bounce = [0.0f32; 3];
+            for range in [(0, 0), (1, 2), (3, 255)] {
+                let part = est(PhotonFilter { sources: None, bounces: Some(range) }, q, &mut nb);
+                (0..3).for_each(|c| by_bounce[c] += part[c]);
+            }
+            for c in 0..3 {
+                assert!(whole[c] > 0.0);
+                assert!((by_source[c] - whole[c]).abs() < 1e-5 * whole[c], "{q:?} sources {by_source:?} vs {whole:?}");
+                assert!((by_bounce[c] - whole[c]).abs() < 1e-5 * whole[c], "{q:?} bounces {by_bounce:?} vs {whole:?}");
+            }
+        }
+    }
 }
