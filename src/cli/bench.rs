@@ -563,7 +563,7 @@ fn print_map_rows(rows: &[MapRow]) {
             opt(r.cpu_seconds, 1.0),
             opt(r.stored_per_cpu_s, 1e-6),
             r.file_bytes_per_photon,
-            opt(r.peak_rss_mb, 1.0)
+            r.peak_rss_mb.map_or("-".to_string(), |m| format!("{m:.1}"))
         );
     }
 }
