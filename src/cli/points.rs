@@ -17,11 +17,16 @@ pub struct PointsArgs {
     /// At most this many points (evenly spaced through the map; default: all).
     #[arg(long, value_parser = super::args::parse_count)]
     pub max: Option<u64>,
+    /// Only photons with this many bounces: 0 (direct), 1..3 or 2.. .
+    #[arg(long)]
+    pub bounces: Option<String>,
 }
 
 pub fn run(a: PointsArgs) -> anyhow::Result<()> {
     let map = load_tpm(&a.map, false)?;
-    let photons = map.tree.photons();
+    let range = a.bounces.as_deref().map(super::estimate_opts::parse_bounces).transpose()?.unwrap_or((0, u8::MAX));
+    let selected: Vec<&crate::pmap::Photon> = map.tree.photons().iter().filter(|p| (range.0..=range.1).contains(&p.bounce())).collect();
+    let photons = &selected[..];
     let n_all = photons.len();
     anyhow::ensure!(n_all > 0, "{}: the map holds no photons", a.map.display());
     let stride = a.max.map_or(1, |m| n_all.div_ceil(m.max(1) as usize)).max(1);
@@ -36,7 +41,7 @@ pub fn run(a: PointsArgs) -> anyhow::Result<()> {
         "x y z in scene units; time = time of flight in s; flux_r/g/b in W".to_string(),
         format!("colour: viridis over time {:.6e} s to {:.6e} s", lo as f64 / c, hi as f64 / c),
     ];
-    let vertices = photons.iter().step_by(stride).map(|p| {
+    let vertices = photons.iter().step_by(stride).map(|&p| {
         let pos = p.pos();
         PlyVertex {
             pos: pos.to_array(),
