@@ -244,8 +244,20 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// decay keeps its rate.
     #[allow(clippy::too_many_arguments)]
     pub fn binned(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, blur: f64, weight: [f32; 3], scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+        // Direct and indirect photons get a neighbourhood each: a dense direct
+        // patch (a sun spot, the floor under a lamp) would otherwise shrink
+        // the radius until its later, indirect light is a few photons.
+        for bounces in [(0u8, 0u8), (1, u8::MAX)] {
+            self.binned_part(x, n, delay, bins, blur, weight, bounces, scratch, out);
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn binned_part(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, blur: f64, weight: [f32; 3], bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         let st = &self.settings;
-        let accept = |p: &Photon| p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p);
+        let accept = |p: &Photon| {
+            (bounces.0..=bounces.1).contains(&p.bounce()) && p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p)
+        };
         self.tree.knn(x, 0.0, Metric::SPATIAL, st.n, st.max_radius * st.max_radius, accept, scratch);
         let Some((r2, box_share)) = self.radius2(scratch) else { return };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
