@@ -77,6 +77,9 @@ struct RaysArgs {
     /// Rays per measurement (suffixes k and m).
     #[arg(long, default_value = "1m", value_parser = parse_count)]
     rays: u64,
+    /// Runs of each measurement; the fastest is kept (the one least disturbed by other jobs).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
     /// Also write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -100,6 +103,9 @@ struct MkpmapBenchArgs {
     /// Photons to store (suffixes k and m).
     #[arg(long, default_value = "10m", value_parser = parse_count)]
     photons: u64,
+    /// Runs of each program; the fastest is kept (the one least disturbed by other jobs).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
     #[command(flatten)]
     radiance: RadianceOpts,
 }
@@ -118,6 +124,9 @@ struct RenderBenchArgs {
     /// Time of the `density` frame.
     #[arg(long, default_value = "5ns", value_parser = parse_time)]
     time: f64,
+    /// Runs of each frame; the fastest is kept (the one least disturbed by other jobs).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
     #[command(flatten)]
     radiance: RadianceOpts,
 }
@@ -211,8 +220,24 @@ fn bench_rays(a: RaysArgs) -> anyhow::Result<()> {
         backends.push(Backend::Embree);
     }
     let rays = usize::try_from(a.rays).context("--rays is too large")?;
-    let mut results = run_ray_bench(&cornell_scene(), "cornell", &backends, rays, machine.threads)?;
-    results.extend(run_ray_bench(&tessellated_scene(100_000), "100k triangles", &backends, rays, machine.threads)?);
+    let scenes = [(cornell_scene(), "cornell"), (tessellated_scene(100_000), "100k triangles")];
+    let mut results: Vec<RayBenchResult> = Vec::new();
+    // Each round measures every back end, so a disturbed moment is shared out.
+    for _ in 0..a.repeat {
+        for (scene, name) in &scenes {
+            for r in run_ray_bench(scene, name, &backends, rays, machine.threads)? {
+                let same = |b: &&mut RayBenchResult| {
+                    b.scene == r.scene && b.backend == r.backend && b.kind == r.kind && b.threads == r.threads
+                };
+                match results.iter_mut().find(same) {
+                    Some(best) if best.mrays_per_s >= r.mrays_per_s => {}
+                    Some(best) => *best = r,
+                    None => results.push(r),
+                }
+            }
+        }
+    }
+    println!("best of {} runs each", a.repeat);
     println!("{:<16} {:<8} {:<11} {:>7} {:>10}", "scene", "backend", "rays", "threads", "Mrays/s");
     for r in &results {
         println!("{:<16} {:<8} {:<11} {:>7} {:>10.2}", r.scene, r.backend, r.kind, r.threads, r.mrays_per_s);
@@ -320,6 +345,19 @@ fn wait_with_usage(child: std::process::Child) -> std::io::Result<(std::process:
 #[cfg(not(unix))]
 fn wait_with_usage(mut child: std::process::Child) -> std::io::Result<(std::process::ExitStatus, Option<Usage>)> {
     Ok((child.wait()?, None))
+}
+
+/// The fastest of `repeat` runs of `f` (by the seconds `time` reads from
+/// its result): the run least disturbed by other jobs on the machine.
+fn best_of<T>(repeat: u32, time: impl Fn(&T) -> f64, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<T> {
+    let mut best = f()?;
+    for _ in 1..repeat {
+        let r = f()?;
+        if time(&r) < time(&best) {
+            best = r;
+        }
+    }
+    Ok(best)
 }
 
 /// This binary, with the thread count of this run.
@@ -578,21 +616,37 @@ fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
 
     let tpm = dir.join("cornell.tpm");
     let json = dir.join("pipeline.json");
-    let mut cmd = slowlight_command(machine.threads)?;
-    cmd.args(["bench", "pipeline", "--photons", &a.photons.to_string(), "-o"]).arg(&tpm).arg(&rad_file);
-    let m = measure(&mut cmd, "slowlight bench pipeline", &json, &dir.join("pipeline.err"))?;
-    let stages: PipelineTimes = serde_json::from_str(&std::fs::read_to_string(&json)?)
-        .with_context(|| format!("{}: unexpected output of the pipeline child", json.display()))?;
+    let (m, stages) = best_of(
+        a.repeat,
+        |r: &(Measured, PipelineTimes)| r.0.seconds,
+        || {
+            let mut cmd = slowlight_command(machine.threads)?;
+            cmd.args(["bench", "pipeline", "--photons", &a.photons.to_string(), "-o"]).arg(&tpm).arg(&rad_file);
+            let m = measure(&mut cmd, "slowlight bench pipeline", &json, &dir.join("pipeline.err"))?;
+            let stages: PipelineTimes = serde_json::from_str(&std::fs::read_to_string(&json)?)
+                .with_context(|| format!("{}: unexpected output of the pipeline child", json.display()))?;
+            // Not needed any more: free the disk space before the next map is written.
+            std::fs::remove_file(&tpm).ok();
+            Ok((m, stages))
+        },
+    )?;
     let mut rows = vec![MapRow::new("slowlight".into(), stages.stored, m, stages.file_bytes)];
-    // The child's file is not needed any more: free the disk space before Radiance writes its own.
-    std::fs::remove_file(&tpm).ok();
 
     let mut oconv_s = None;
     if let Some(rad) = &radiance {
         oconv_s = Some(radiance_octree(rad, dir)?.seconds);
-        let (m, stored) = radiance_mkpmap(rad, dir, a.photons, machine.threads)?;
-        rows.push(MapRow::new(rad.version.clone(), stored, m, file_size(&dir.join("cornell.gpm"))?));
+        let gpm = dir.join("cornell.gpm");
+        let (m, stored, bytes) = best_of(
+            a.repeat,
+            |r: &(Measured, u64, u64)| r.0.seconds,
+            || {
+                let (m, stored) = radiance_mkpmap(rad, dir, a.photons, machine.threads)?;
+                Ok((m, stored, file_size(&gpm)?))
+            },
+        )?;
+        rows.push(MapRow::new(rad.version.clone(), stored, m, bytes));
     }
+    println!("best of {} runs each", a.repeat);
 
     print_map_rows(&rows);
     println!(
@@ -761,7 +815,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
             responses: &loaded.responses,
             accel: loaded.accel.as_ref(),
             estimator: Estimator::new(&map.tree, r.settings, r.filter),
-        direct: None,
+            direct: None,
         };
         count_estimates(&ctx, &Camera::new(&job.view, w, h)?, w, h)
     };
@@ -776,7 +830,8 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         // only the frame makes estimates.
         let (r, seconds, cpu) = timed(|| job.est.resolve(&map, a.n, time))?;
         rows.push(RenderRow::new("estimator set-up".into(), "slowlight", threads, seconds, cpu));
-        let (pixels, seconds, cpu) = timed(|| render_frame(&loaded, &map, &r, &job))?;
+        let (pixels, seconds, cpu) =
+            best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| render_frame(&loaded, &map, &r, &job)))?;
         if time.is_none() {
             steady_mean = mean_value(&pixels);
         }
@@ -797,7 +852,8 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         cmd.current_dir(dir)
             .args(["rpict", "-ap", "cornell.tpm", &n, "-x", &size, "-y", &size, "-vf", "cornell.vf"])
             .args(["-o", "slowlight.hdr", "cornell.rad"]);
-        let m = measure(&mut cmd, "slowlight rpict", &dir.join("rpict.out"), &dir.join("rpict.err"))?;
+        let (out, err) = (dir.join("rpict.out"), dir.join("rpict.err"));
+        let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "slowlight rpict", &out, &err))?;
         rows.push(RenderRow::new("rpict process".into(), "slowlight", t, m.seconds, m.cpu_seconds));
         rpict.push(m);
     }
@@ -817,7 +873,8 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         cmd.current_dir(dir).args(["-ab", "-1", "-ap", "cornell.gpm", &n, "-x", &size, "-y", &size]);
         cmd.args(["-vf", "cornell.vf", "cornell.oct"]);
         let hdr = dir.join("radiance.hdr");
-        let m = measure(&mut cmd, "Radiance rpict", &hdr, &dir.join("rpict-radiance.err"))?;
+        let err = dir.join("rpict-radiance.err");
+        let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "Radiance rpict", &hdr, &err))?;
         rows.push(RenderRow::new("rpict -ab -1 process".into(), &rad.version, 1, m.seconds, m.cpu_seconds));
         let (_, _, pixels, _) = crate::output::hdr::read_hdr_file(&hdr)?;
         radiance_mean = Some(mean_value(&pixels));
@@ -835,7 +892,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         let (cpu, eps) = (opt(r.cpu_seconds, 1.0), opt(r.estimates_per_s, 1e-6));
         println!("{:<28} {:<16} {:>7} {:>9.3} {cpu:>9} {eps:>13}", r.step, r.program, r.threads, r.seconds);
     }
-    println!("{estimates} estimates per frame; steady mean pixel: slowlight {steady_mean:.4} W/sr/m²");
+    println!("best of {} runs of each frame; {estimates} estimates per frame; steady mean pixel: slowlight {steady_mean:.4} W/sr/m²", a.repeat);
     if let Some(m) = radiance_mean {
         println!("Radiance steady mean pixel {m:.4} W/sr/m² (direct light by shadow rays, indirect from its map)");
     }
@@ -906,6 +963,19 @@ mod tests {
     }
 
     #[test]
+    fn best_of_keeps_the_fastest_run_and_stops_on_errors() {
+        let mut times = [3.0, 1.0, 2.0].into_iter();
+        assert_eq!(best_of(3, |t: &f64| *t, || Ok(times.next().unwrap())).unwrap(), 1.0);
+        let mut calls = 0;
+        let r = best_of(3, |t: &f64| *t, || {
+            calls += 1;
+            anyhow::ensure!(calls < 2, "run {calls} failed");
+            Ok(1.0)
+        });
+        assert_eq!(r.unwrap_err().to_string(), "run 2 failed");
+    }
+
+    #[test]
     fn radiance_folder_must_have_the_tools() {
         let dir = tempfile::tempdir().unwrap();
         let opts = |d: &Path| RadianceOpts { radiance: Some(d.to_path_buf()), no_radiance: false, json: None };
@@ -957,7 +1027,7 @@ mod tests {
             responses: &loaded.responses,
             accel: loaded.accel.as_ref(),
             estimator: Estimator::new(&map.tree, r.settings, r.filter),
-        direct: None,
+            direct: None,
         };
         let view = cornell_view().unwrap();
         let camera = Camera::new(&view, 24, 24).unwrap();
