@@ -48,7 +48,7 @@ pub struct ProbeArgs {
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Photons gathered per point (shared by all bins).
-    #[arg(short = 'N', long = "photons", default_value_t = 2000)]
+    #[arg(short = 'N', long = "photons", default_value_t = 500)]
     pub n: usize,
     /// Relative width of the causal time kernel (see `render --time-blur`).
     #[arg(long, default_value_t = 0.02)]

@@ -509,7 +509,17 @@ pub fn triangulate(vertices: &[Vec3], out: &mut Vec<[Vec3; 3]>) {
     let v = nz.cross(u); // (u, v, nz) right-handed: the polygon is counter-clockwise in 2D
     let p2: Vec<DVec2> = rel.iter().map(|q| DVec2::new(q.dot(u), q.dot(v))).collect();
     let eps = 1e-12 * scale2;
-    let mut emit = |i: usize, j: usize, k: usize| out.push([pts[i], pts[j], pts[k]]);
+    let nz32 = nz.as_vec3();
+    let mut emit = |i: usize, j: usize, k: usize| {
+        // A sliver that is positive in f64 can round to the other winding in
+        // f32; keep it facing the polygon's way.
+        let t = [pts[i], pts[j], pts[k]];
+        if (t[1] - t[0]).cross(t[2] - t[0]).dot(nz32) < 0.0 {
+            out.push([t[0], t[2], t[1]]);
+        } else {
+            out.push(t);
+        }
+    };
     if is_convex(&p2, eps) {
         for i in 1..n - 1 {
             if orient(p2[0], p2[i], p2[i + 1]) > eps {
