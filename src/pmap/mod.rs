@@ -6,7 +6,9 @@
 //! - [`photon`]: the 28-byte [`Photon`] record.
 //! - [`kdtree`]: [`PhotonTree`], a pointer-free balanced 4D kd-tree on
 //!   [x, y, z, s] whose nodes are the photons themselves, with kNN, radius and
-//!   path-length-window queries that do not allocate.
+//!   path-length-window queries that do not allocate; spatial-only queries
+//!   use a 3D [`SpatialIndex`] built on first use (4 more bytes per photon,
+//!   32 in all).
 //! - [`estimate`]: density estimators with physical units.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
@@ -18,5 +20,5 @@ pub mod kdtree;
 pub mod photon;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};
-pub use kdtree::{Metric, Neighbours, PhotonTree};
+pub use kdtree::{Metric, Neighbours, PhotonTree, SpatialIndex};
 pub use photon::{Photon, PHOTON_SIZE};
