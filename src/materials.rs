@@ -151,6 +151,32 @@ pub fn fresnel(cos_i: f32, n1: f32, n2: f32) -> f32 {
     0.5 * (rs * rs + rp * rp)
 }
 
+/// What happens at a Radiance `dielectric` interface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DielectricEvent {
+    pub dir: Vec3,
+    /// Absorption inside the medium over the segment that just ended.
+    pub attenuation: Rgb,
+    /// Index of the medium the ray now travels in, when it refracted.
+    pub refracted_into: Option<f32>,
+}
+
+/// A ray along `d` meets a dielectric of index `eta` whose normal, turned
+/// to the incident side, is `n`; `front` says it comes from outside, and
+/// `inside_len` is the length it travelled inside (attenuated by `color`
+/// per unit length). Fresnel reflectance picks reflection or refraction with
+/// the uniform number `u`; total internal reflection always reflects.
+pub fn dielectric_event(d: Vec3, n: Vec3, front: bool, color: Rgb, eta: f32, inside_len: f32, u: f32) -> DielectricEvent {
+    let attenuation = if front { [1.0; 3] } else { color.map(|c| c.max(0.0).powf(inside_len)) };
+    let (n1, n2) = if front { (1.0, eta) } else { (eta, 1.0) };
+    let d0 = d.normalize();
+    let f = fresnel(-d0.dot(n), n1, n2);
+    match refract(d0, n, n1 / n2) {
+        Some(t) if u >= f => DielectricEvent { dir: t, attenuation, refracted_into: Some(n2) },
+        _ => DielectricEvent { dir: reflect(d0, n), attenuation, refracted_into: None },
+    }
+}
+
 /// Radiance's thin-glass reflectance and transmittance (m_glass.c): Fresnel
 /// at both faces with the inter-reflections summed, per channel.
 pub fn glass_rt(cos_i: f32, tn: Rgb, n: f32) -> (Rgb, Rgb) {

@@ -15,7 +15,7 @@
 //! number of threads.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::{fresnel, glass_rt, mean, refract, reflect, sample_lobes, Response, Scatter};
+use crate::materials::{dielectric_event, glass_rt, mean, reflect, sample_lobes, Response, Scatter};
 use crate::photons::emitter::Emitters;
 use crate::photons::sampling::{halton, Rng};
 use crate::pmap::photon::Photon;
@@ -167,24 +167,13 @@ impl Tracer<'_> {
                     ray = Ray::new(offset_origin(hit.p, n, d), d);
                 }
                 Response::Dielectric { color, n: eta } => {
-                    // Inside the medium the ray was attenuated per unit length.
-                    if !front {
-                        let len = hit.t * ray.d.length();
-                        flux = [0, 1, 2].map(|c| flux[c] * color[c].max(0.0).powf(len));
+                    let ev = dielectric_event(ray.d, n, front, color, eta, hit.t * ray.d.length(), rng.next_f32());
+                    flux = [0, 1, 2].map(|c| flux[c] * ev.attenuation[c]);
+                    match ev.refracted_into {
+                        Some(m) => medium = m,
+                        None => bounce += 1,
                     }
-                    let (n1, n2) = if front { (1.0, eta) } else { (eta, 1.0) };
-                    let d0 = ray.d.normalize();
-                    let f = fresnel(-d0.dot(n), n1, n2);
-                    let d = match refract(d0, n, n1 / n2) {
-                        Some(t) if rng.next_f32() >= f => {
-                            medium = n2;
-                            t
-                        }
-                        _ => {
-                            bounce += 1;
-                            reflect(d0, n)
-                        }
-                    };
+                    let d = ev.dir;
                     ray = Ray::new(offset_origin(hit.p, n, d), d);
                 }
             }

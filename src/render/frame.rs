@@ -18,7 +18,7 @@
 //! stream, so the image does not depend on the thread count.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::{fresnel, glass_rt, mean, reflect, refract, Response};
+use crate::materials::{dielectric_event, glass_rt, mean, reflect, Response};
 use crate::photons::sampling::Rng;
 use crate::pmap::estimate::{Estimator, Quantity};
 use crate::pmap::kdtree::Neighbours;
@@ -206,20 +206,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                     ray = Ray::new(offset_origin(hit.p, n, d), d);
                 }
                 Response::Dielectric { color, n: eta } => {
-                    if !front {
-                        let len = hit.t * ray.d.length();
-                        weight = [0, 1, 2].map(|c| weight[c] * color[c].max(0.0).powf(len));
+                    let ev = dielectric_event(ray.d, n, front, color, eta, hit.t * ray.d.length(), rng.next_f32());
+                    weight = [0, 1, 2].map(|c| weight[c] * ev.attenuation[c]);
+                    if let Some(m) = ev.refracted_into {
+                        medium = m;
                     }
-                    let (n1, n2) = if front { (1.0, eta) } else { (eta, 1.0) };
-                    let d0 = ray.d.normalize();
-                    let f = fresnel(-d0.dot(n), n1, n2);
-                    let d = match refract(d0, n, n1 / n2) {
-                        Some(t) if rng.next_f32() >= f => {
-                            medium = n2;
-                            t
-                        }
-                        _ => reflect(d0, n),
-                    };
+                    let d = ev.dir;
                     ray = Ray::new(offset_origin(hit.p, n, d), d);
                 }
             }

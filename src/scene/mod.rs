@@ -1,6 +1,7 @@
 //! Scene input: the Radiance `.rad` reader (with native `!xform`, `!genbox`
 //! and sky generators), view files (`.vf`), and the parsed scene model.
 
+pub mod cformat;
 pub mod error;
 pub mod genbox;
 pub mod lexer;
