@@ -27,8 +27,8 @@
 //! estimators make) go instead to a [`SpatialIndex`]: a balanced 3D kd-tree
 //! over u32 photon indices, built on first use, 4 bytes per photon (so
 //! 32 bytes per photon in memory with the 28-byte records). On a 1 M-photon
-//! Cornell box map it makes spatial kNN ~4× faster at k = 50 and ~2.5× at
-//! k = 500 than the 4D tree. Maps above 2^30 photons fall back to the 4D tree.
+//! Cornell box map it makes spatial kNN ~1.4× faster than the 4D tree at
+//! k = 50 and 500 (A/B, same machine). Maps above 2^30 photons fall back to the 4D tree.
 //!
 //! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
 //! a per-photon `accept` filter and caller-owned scratch, traverse with a
