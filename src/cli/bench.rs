@@ -23,8 +23,10 @@
 //!
 //! Radiance is taken from `--radiance DIR` (a bin folder), else from PATH,
 //! else from an installed pyradiance (`pip install pyradiance==1.3.1`);
-//! `--no-radiance` skips it. Each subcommand prints a table and a one-line
-//! summary; `--json FILE` also writes the figures as JSON.
+//! `--no-radiance` skips it. Processes are timed with `wait4`: wall time,
+//! CPU time (less affected by other jobs) and peak RSS. `--repeat N` keeps
+//! the fastest of N runs of each measurement. Each subcommand prints a table
+//! and a one-line summary; `--json FILE` also writes the figures as JSON.
 
 use super::args::{parse_count, parse_time};
 use super::common::{load, SceneArgs};
