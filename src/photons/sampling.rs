@@ -51,19 +51,33 @@ impl Rng {
     }
 }
 
-const PRIMES: [u32; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+/// Radical inverse of `i` in base `B`; a constant base lets the compiler
+/// turn the divisions into multiplications (this runs for every photon).
+#[inline]
+fn radical_inverse<const B: u64>(mut i: u64) -> f64 {
+    let inv = 1.0 / B as f64;
+    let (mut f, mut r) = (inv, 0.0f64);
+    while i > 0 {
+        r += f * (i % B) as f64;
+        i /= B;
+        f *= inv;
+    }
+    r
+}
 
 /// Dimension `dim` (< 8) of the Halton sequence at `index`, rotated by a
 /// per-seed Cranley–Patterson shift so different seeds give different sets.
 pub fn halton(index: u64, dim: usize, seed: u64) -> f32 {
-    let base = PRIMES[dim] as u64;
-    let inv = 1.0 / base as f64;
-    let (mut i, mut f, mut r) = (index, inv, 0.0f64);
-    while i > 0 {
-        r += f * (i % base) as f64;
-        i /= base;
-        f *= inv;
-    }
+    let r = match dim {
+        0 => (index.reverse_bits() >> 11) as f64 * (1.0 / (1u64 << 53) as f64),
+        1 => radical_inverse::<3>(index),
+        2 => radical_inverse::<5>(index),
+        3 => radical_inverse::<7>(index),
+        4 => radical_inverse::<11>(index),
+        5 => radical_inverse::<13>(index),
+        6 => radical_inverse::<17>(index),
+        _ => radical_inverse::<19>(index),
+    };
     let shift = (mix64(seed.wrapping_add(dim as u64 * 0x1000_0001)) >> 11) as f64 / (1u64 << 53) as f64;
     let v = r + shift;
     let v = if v >= 1.0 { v - 1.0 } else { v };
@@ -125,6 +139,13 @@ mod tests {
         let mean: f64 = (0..n).map(|_| r.next_f32() as f64).sum::<f64>() / n as f64;
         // Standard error of the mean is 1/sqrt(12 n) ≈ 0.0009.
         assert!((mean - 0.5).abs() < 0.005, "mean {mean}");
+    }
+
+    #[test]
+    fn halton_matches_the_radical_inverse_definition() {
+        // Base 3: index 5 = 12₃ → 0.21₃ = 2/3 + 1/9; base 2: 6 = 110₂ → 0.011₂ = 3/8.
+        assert!((radical_inverse::<3>(5) - (2.0 / 3.0 + 1.0 / 9.0)).abs() < 1e-15);
+        assert_eq!((6u64.reverse_bits() >> 11) as f64 / (1u64 << 53) as f64, 0.375);
     }
 
     #[test]
