@@ -79,7 +79,7 @@ struct RawArgs {
 /// and exits with status 1 (2 for usage errors, via clap).
 pub fn main() -> ExitCode {
     let mut argv: Vec<String> = std::env::args().collect();
-    if matches!(argv.get(1).map(String::as_str), Some("preview" | "render")) {
+    if matches!(subcommand(&argv), Some("preview" | "render")) {
         argv = view_args::extract_view_options(argv);
     }
     let cli = Cli::parse_from(argv);
@@ -112,6 +112,19 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The subcommand's name, skipping the global `--threads N` before it.
+fn subcommand(argv: &[String]) -> Option<&str> {
+    let mut i = 1;
+    while let Some(a) = argv.get(i) {
+        match a.as_str() {
+            "--threads" => i += 2,
+            _ if a.starts_with("--threads=") => i += 1,
+            _ => return Some(a),
+        }
+    }
+    None
 }
 
 fn print_generated(r: Result<String, String>) -> anyhow::Result<()> {

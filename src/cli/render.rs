@@ -284,7 +284,7 @@ pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJ
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: 16, sources: Some(m) }),
+        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: 4, sources: Some(m) }),
     };
     let settings = FrameSettings {
         quantity: r.quantity,

@@ -71,13 +71,26 @@ pub fn time_origin_distant(center: [f32; 3], radius: f32) -> String {
     )
 }
 
-pub fn build_map(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings) -> anyhow::Result<BuiltMap> {
+pub fn build_map(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    settings: &MapSettings,
+) -> anyhow::Result<BuiltMap> {
     build_map_with_ports(scene, accel, settings, &[])
 }
 
 /// [`build_map`] with distant sources emitted through photon ports (`-apo`).
-pub fn build_map_with_ports(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings, ports: &[PortSpec]) -> anyhow::Result<BuiltMap> {
-    anyhow::ensure!(settings.c.is_finite() && settings.c > 0.0, "the speed of light must be a positive number of scene units per second, got {}", settings.c);
+pub fn build_map_with_ports(
+    scene: &Scene,
+    accel: &dyn Intersector,
+    settings: &MapSettings,
+    ports: &[PortSpec],
+) -> anyhow::Result<BuiltMap> {
+    anyhow::ensure!(
+        settings.c.is_finite() && settings.c > 0.0,
+        "the speed of light must be a positive number of scene units per second, got {}",
+        settings.c
+    );
     check_memory(settings.trace.target_stored)?;
     let meters_per_unit = C_METRES_PER_SECOND / settings.c;
     let emitters = Emitters::with_ports(scene, meters_per_unit, ports)?;
@@ -104,7 +117,12 @@ pub fn build_map_with_ports(scene: &Scene, accel: &dyn Intersector, settings: &M
         sources: emitters
             .sources()
             .into_iter()
-            .map(|e| SourceInfo { name: e.name, modifier: e.modifier, kind: e.kind.to_string(), power: e.power })
+            .map(|e| SourceInfo {
+                name: e.name,
+                modifier: e.modifier,
+                kind: e.kind.to_string(),
+                power: e.power,
+            })
             .collect(),
         command_line: settings.command_line.clone(),
         seed: settings.trace.seed,
@@ -117,5 +135,10 @@ pub fn build_map_with_ports(scene: &Scene, accel: &dyn Intersector, settings: &M
         record_size: PHOTON_SIZE as u32,
         created_by: crate::output::software(),
     };
-    Ok(BuiltMap { header, tree, trace_time, build_time })
+    Ok(BuiltMap {
+        header,
+        tree,
+        trace_time,
+        build_time,
+    })
 }

@@ -154,11 +154,9 @@ pub struct Estimator<'a, S: AsRef<[Photon]>> {
 
 impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
-        Estimator {
-            tree,
-            settings,
-            filter,
-        }
+        // Build the 3D search index now, before any parallel loop queries it.
+        let _ = tree.spatial_index();
+        Estimator { tree, settings, filter }
     }
 
     /// The estimate at `x` with unit normal `n` (facing the side light is
@@ -173,7 +171,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         scratch: &mut Neighbours,
     ) -> [f32; 3] {
         let st = &self.settings;
-        let accept = |p: &Photon| p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p);
+        let accept = |p: &Photon| p.faces(n, NORMAL_COS) && self.filter.accepts(p);
         let max_d2 = st.max_radius * st.max_radius;
         let s0 = (st.c * t) as f32;
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
@@ -209,8 +207,11 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             }
             Quantity::Seed => {
                 // The prototype's estimate is a plain box sum over the 4D ball.
-                self.tree.knn(x, s0, Metric::ISOTROPIC, st.n, max_d2, accept, scratch);
-                let Some((r2, share)) = self.radius2(scratch) else { return [0.0; 3] };
+                self.tree
+                    .knn(x, s0, Metric::ISOTROPIC, st.n, max_d2, accept, scratch);
+                let Some((r2, share)) = self.radius2(scratch) else {
+                    return [0.0; 3];
+                };
                 let photons = self.tree.photons();
                 let mut sum = [0.0f32; 3];
                 for (_, i) in scratch.iter() {
@@ -243,7 +244,17 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// than it arrived, each photon's energy is kept, and an exponential
     /// decay keeps its rate.
     #[allow(clippy::too_many_arguments)]
-    pub fn binned(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, blur: f64, weight: [f32; 3], scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+    pub fn binned(
+        &self,
+        x: Vec3,
+        n: Vec3,
+        delay: f64,
+        bins: &TimeBins,
+        blur: f64,
+        weight: [f32; 3],
+        scratch: &mut Neighbours,
+        out: &mut [[f32; 3]],
+    ) {
         // Direct and indirect photons get a neighbourhood each: a dense direct
         // patch (a sun spot, the floor under a lamp) would otherwise shrink
         // the radius until its later, indirect light is a few photons.
@@ -253,13 +264,36 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn binned_part(&self, x: Vec3, n: Vec3, delay: f64, bins: &TimeBins, blur: f64, weight: [f32; 3], bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+    fn binned_part(
+        &self,
+        x: Vec3,
+        n: Vec3,
+        delay: f64,
+        bins: &TimeBins,
+        blur: f64,
+        weight: [f32; 3],
+        bounces: (u8, u8),
+        scratch: &mut Neighbours,
+        out: &mut [[f32; 3]],
+    ) {
         let st = &self.settings;
         let accept = |p: &Photon| {
-            (bounces.0..=bounces.1).contains(&p.bounce()) && p.normal().dot(n) > NORMAL_COS && self.filter.accepts(p)
+            (bounces.0..=bounces.1).contains(&p.bounce())
+                && p.faces(n, NORMAL_COS)
+                && self.filter.accepts(p)
         };
-        self.tree.knn(x, 0.0, Metric::SPATIAL, st.n, st.max_radius * st.max_radius, accept, scratch);
-        let Some((r2, box_share)) = self.radius2(scratch) else { return };
+        self.tree.knn(
+            x,
+            0.0,
+            Metric::SPATIAL,
+            st.n,
+            st.max_radius * st.max_radius,
+            accept,
+            scratch,
+        );
+        let Some((r2, box_share)) = self.radius2(scratch) else {
+            return;
+        };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
         let norm = match st.kernel {
             Kernel::Box => box_share / (PI * r2),
@@ -316,7 +350,9 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
 
     /// Σ weight·Φ over the neighbours with the 2D kernel, per unit area (scene units).
     fn surface_sum(&self, nb: &Neighbours, weight: impl Fn(u32) -> f32) -> [f32; 3] {
-        let Some((r2, box_share)) = self.radius2(nb) else { return [0.0; 3] };
+        let Some((r2, box_share)) = self.radius2(nb) else {
+            return [0.0; 3];
+        };
         let photons = self.tree.photons();
         let mut sum = [0.0f32; 3];
         let scale = match self.settings.kernel {
@@ -338,7 +374,9 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
 
     /// Σ Φ over the neighbours with the 3D kernel, per unit area per unit s (scene units).
     fn volume_sum(&self, nb: &Neighbours) -> [f32; 3] {
-        let Some((r2, box_share)) = self.radius2(nb) else { return [0.0; 3] };
+        let Some((r2, box_share)) = self.radius2(nb) else {
+            return [0.0; 3];
+        };
         let r3 = r2 * r2.sqrt();
         let photons = self.tree.photons();
         let mut sum = [0.0f32; 3];
@@ -371,12 +409,20 @@ pub struct TimeBins {
 impl TimeBins {
     pub fn new(t0: f64, t1: f64, count: usize) -> Result<TimeBins, String> {
         if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
-            return Err(format!("the time range must be increasing, found {t0:e} s to {t1:e} s"));
+            return Err(format!(
+                "the time range must be increasing, found {t0:e} s to {t1:e} s"
+            ));
         }
         if count == 0 || count > 100_000 {
-            return Err(format!("the number of time bins must be between 1 and 100000, found {count}"));
+            return Err(format!(
+                "the number of time bins must be between 1 and 100000, found {count}"
+            ));
         }
-        Ok(TimeBins { t0, dt: (t1 - t0) / count as f64, count })
+        Ok(TimeBins {
+            t0,
+            dt: (t1 - t0) / count as f64,
+            count,
+        })
     }
 
     /// The bin holding time `t`, if any.
@@ -407,9 +453,19 @@ pub struct MapStats {
 impl MapStats {
     pub fn new(photons: &[Photon], bbox_min: Vec3, bbox_max: Vec3) -> MapStats {
         let d = (bbox_max - bbox_min).max(Vec3::ZERO);
-        let mut s: Vec<f32> = photons.iter().step_by((photons.len() / 20_000).max(1)).map(|p| p.s()).collect();
+        let mut s: Vec<f32> = photons
+            .iter()
+            .step_by((photons.len() / 20_000).max(1))
+            .map(|p| p.s())
+            .collect();
         s.sort_by(f32::total_cmp);
-        let q = |f: f32| if s.is_empty() { 0.0 } else { s[((s.len() - 1) as f32 * f) as usize] };
+        let q = |f: f32| {
+            if s.is_empty() {
+                0.0
+            } else {
+                s[((s.len() - 1) as f32 * f) as usize]
+            }
+        };
         MapStats {
             photons: photons.len(),
             area: 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x),
@@ -438,7 +494,10 @@ impl MapStats {
     /// is also what keeps light from leaking backwards in time.
     pub fn auto_max_radius(&self, quantity: Quantity, n: usize, time_scale: f32, c: f64) -> f32 {
         let per_area = self.photons.max(1) as f32 / self.area.max(f32::MIN_POSITIVE);
-        let spread = self.s_spread.max(self.diagonal * 1e-3).max(f32::MIN_POSITIVE);
+        let spread = self
+            .s_spread
+            .max(self.diagonal * 1e-3)
+            .max(f32::MIN_POSITIVE);
         let r = match quantity {
             Quantity::Steady | Quantity::Step => (n as f32 / (PI * per_area)).sqrt(),
             Quantity::Pulse { width, shape } => {
@@ -446,7 +505,11 @@ impl MapStats {
                 (n as f32 * spread / (PI * per_area * window.max(f32::MIN_POSITIVE))).sqrt()
             }
             Quantity::Density | Quantity::Seed => {
-                let w = if quantity == Quantity::Seed { 1.0 } else { time_scale };
+                let w = if quantity == Quantity::Seed {
+                    1.0
+                } else {
+                    time_scale
+                };
                 (3.0 * n as f32 * spread * w / (4.0 * PI * per_area)).cbrt()
             }
         };
@@ -562,12 +625,16 @@ mod tests {
 
     #[test]
     fn auto_time_scale_follows_spread_over_diagonal() {
-        let photons: Vec<Photon> =
-            (0..1000).map(|i| Photon::new(Vec3::ZERO, i as f32 * 10.0, [1.0; 3], Vec3::Z, 0, 0)).collect();
+        let photons: Vec<Photon> = (0..1000)
+            .map(|i| Photon::new(Vec3::ZERO, i as f32 * 10.0, [1.0; 3], Vec3::Z, 0, 0))
+            .collect();
         // s spread 5th..95th percentile ≈ 9000, diagonal 1000 → w ≈ 9.
         let w = MapStats::new(&photons, Vec3::ZERO, Vec3::new(1000.0, 0.0, 0.0)).auto_time_scale();
         assert!((w - 9.0).abs() < 0.2, "{w}");
-        assert_eq!(MapStats::new(&photons[..1], Vec3::ZERO, Vec3::splat(1e6)).auto_time_scale(), 1.0);
+        assert_eq!(
+            MapStats::new(&photons[..1], Vec3::ZERO, Vec3::splat(1e6)).auto_time_scale(),
+            1.0
+        );
     }
 
     #[test]
@@ -579,7 +646,16 @@ mod tests {
         let est = Estimator::new(&tree, settings(4000, Kernel::Box), PhotonFilter::default());
         let bins = TimeBins::new(0.0, 1.0, 10).unwrap();
         let mut out = vec![[0.0f32; 3]; 10];
-        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, 0.0, [1.0; 3], &mut nb, &mut out);
+        est.binned(
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::Z,
+            0.0,
+            &bins,
+            0.0,
+            [1.0; 3],
+            &mut nb,
+            &mut out,
+        );
         for (i, v) in out.iter().enumerate() {
             // 400 photons per bin: 5 % noise.
             assert!((v[0] - 2.0).abs() < 0.3, "bin {i}: {}", v[0]);
@@ -588,20 +664,50 @@ mod tests {
         assert!((total - 2.0).abs() < 0.1, "{total}");
         // A delay shifts photons later: with 0.5 s delay the first 5 bins are empty.
         let mut late = vec![[0.0f32; 3]; 10];
-        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.5, &bins, 0.0, [1.0; 3], &mut nb, &mut late);
+        est.binned(
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::Z,
+            0.5,
+            &bins,
+            0.0,
+            [1.0; 3],
+            &mut nb,
+            &mut late,
+        );
         assert!(late[..5].iter().all(|v| v[0] == 0.0));
         assert!(TimeBins::new(1.0, 0.0, 3).is_err() && TimeBins::new(0.0, 1.0, 0).is_err());
         // The causal blur keeps energy (up to what runs past the window end)
         // and never puts light before its arrival.
         let tree = PhotonTree::build(
-            [0.49, 0.5, 0.51].iter().map(|&x| Photon::new(Vec3::new(x, 0.5, 0.0), 0.3, [1.0; 3], Vec3::Z, 0, 0)).collect(),
+            [0.49, 0.5, 0.51]
+                .iter()
+                .map(|&x| Photon::new(Vec3::new(x, 0.5, 0.0), 0.3, [1.0; 3], Vec3::Z, 0, 0))
+                .collect(),
         );
         let est = Estimator::new(&tree, settings(3, Kernel::Box), PhotonFilter::default());
         let bins = TimeBins::new(0.0, 10.0, 100).unwrap();
         let mut sharp = vec![[0.0f32; 3]; 100];
         let mut soft = vec![[0.0f32; 3]; 100];
-        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, 0.0, [1.0; 3], &mut nb, &mut sharp);
-        est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, 1.0, [1.0; 3], &mut nb, &mut soft);
+        est.binned(
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::Z,
+            0.0,
+            &bins,
+            0.0,
+            [1.0; 3],
+            &mut nb,
+            &mut sharp,
+        );
+        est.binned(
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::Z,
+            0.0,
+            &bins,
+            1.0,
+            [1.0; 3],
+            &mut nb,
+            &mut soft,
+        );
         let sum = |v: &[[f32; 3]]| v.iter().map(|x| x[0]).sum::<f32>();
         assert!((sum(&soft) - sum(&sharp)).abs() < 2e-3 * sum(&sharp));
         assert!(soft[..3].iter().all(|v| v[0] == 0.0) && soft[3][0] > 0.0 && soft[4][0] > 0.0);
@@ -617,7 +723,13 @@ mod tests {
         let mut st = settings(1000, Kernel::Box);
         st.max_radius = 0.05;
         let est = Estimator::new(&tree, st, PhotonFilter::default());
-        let e = est.irradiance(Quantity::Steady, Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &mut nb)[0];
+        let e = est.irradiance(
+            Quantity::Steady,
+            Vec3::new(0.5, 0.5, 0.0),
+            Vec3::Z,
+            0.0,
+            &mut nb,
+        )[0];
         assert!(nb.len() < 1000);
         // About 157 photons: relative noise 8 %.
         assert!((e - 2.0).abs() < 0.4, "{e}");
@@ -631,7 +743,14 @@ mod tests {
         let photons: Vec<Photon> = (0..50_000)
             .map(|i| {
                 let p = Vec3::new(rng.next_f32(), rng.next_f32(), 0.0);
-                Photon::new(p, rng.next_f32(), [1e-5, 2e-5, 3e-5], Vec3::Z, (i % 2) as u16, (i % 4) as u8)
+                Photon::new(
+                    p,
+                    rng.next_f32(),
+                    [1e-5, 2e-5, 3e-5],
+                    Vec3::Z,
+                    (i % 2) as u16,
+                    (i % 4) as u8,
+                )
             })
             .collect();
         let tree = PhotonTree::build(photons);
@@ -639,25 +758,54 @@ mod tests {
         let mut st = settings(100_000, Kernel::Box);
         st.max_radius = 0.05;
         let x = Vec3::new(0.4, 0.6, 0.0);
-        let est = |filter: PhotonFilter, q: Quantity, nb: &mut Neighbours| Estimator::new(&tree, st.clone(), filter).irradiance(q, x, Vec3::Z, 0.5, nb);
-        for q in [Quantity::Steady, Quantity::Step, Quantity::Pulse { width: 0.2, shape: PulseShape::Box }] {
+        let est = |filter: PhotonFilter, q: Quantity, nb: &mut Neighbours| {
+            Estimator::new(&tree, st.clone(), filter).irradiance(q, x, Vec3::Z, 0.5, nb)
+        };
+        for q in [
+            Quantity::Steady,
+            Quantity::Step,
+            Quantity::Pulse {
+                width: 0.2,
+                shape: PulseShape::Box,
+            },
+        ] {
             let whole = est(PhotonFilter::default(), q, &mut nb);
             let mut by_source = [0.0f32; 3];
             for s in 0..2 {
                 let mut mask = vec![false; 2];
                 mask[s] = true;
-                let part = est(PhotonFilter { sources: Some(mask), bounces: None }, q, &mut nb);
+                let part = est(
+                    PhotonFilter {
+                        sources: Some(mask),
+                        bounces: None,
+                    },
+                    q,
+                    &mut nb,
+                );
                 (0..3).for_each(|c| by_source[c] += part[c]);
             }
             let mut by_bounce = [0.0f32; 3];
             for range in [(0, 0), (1, 2), (3, 255)] {
-                let part = est(PhotonFilter { sources: None, bounces: Some(range) }, q, &mut nb);
+                let part = est(
+                    PhotonFilter {
+                        sources: None,
+                        bounces: Some(range),
+                    },
+                    q,
+                    &mut nb,
+                );
                 (0..3).for_each(|c| by_bounce[c] += part[c]);
             }
             for c in 0..3 {
                 assert!(whole[c] > 0.0);
-                assert!((by_source[c] - whole[c]).abs() < 1e-5 * whole[c], "{q:?} sources {by_source:?} vs {whole:?}");
-                assert!((by_bounce[c] - whole[c]).abs() < 1e-5 * whole[c], "{q:?} bounces {by_bounce:?} vs {whole:?}");
+                assert!(
+                    (by_source[c] - whole[c]).abs() < 1e-5 * whole[c],
+                    "{q:?} sources {by_source:?} vs {whole:?}"
+                );
+                assert!(
+                    (by_bounce[c] - whole[c]).abs() < 1e-5 * whole[c],
+                    "{q:?} bounces {by_bounce:?} vs {whole:?}"
+                );
             }
         }
     }
