@@ -24,7 +24,7 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
         counts
     };
     println!("file:               {}", a.map.display());
-    println!("format:             slowlight .tpm version {} ({} B per photon on disk and in memory)", h.version, PHOTON_SIZE);
+    println!("format:             slowlight .tpm version {} ({} B per photon on disk; {} B in memory with the 3D search index)", h.version, PHOTON_SIZE, PHOTON_SIZE + 4);
     println!("created by:         {}", h.created_by);
     println!("command:            {}", h.command_line);
     println!("speed of light c:   {} scene units/s ({} m per scene unit)", h.c, mpu);
