@@ -13,6 +13,8 @@
 #[path = "analytic/support.rs"]
 mod support;
 
+#[path = "analytic/clock.rs"]
+mod clock;
 #[path = "analytic/direct.rs"]
 mod direct;
 #[path = "analytic/energy.rs"]
