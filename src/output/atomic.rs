@@ -22,29 +22,7 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Creates the temporary file `.<name>.<random>.tmp` beside `dest`.
     pub fn create(dest: &Path) -> Result<AtomicFile, OutputError> {
-        let name = dest
-            .file_name()
-            .ok_or_else(|| OutputError::format(dest, "output path does not name a file"))?;
-        let dir = match dest.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let prefix = format!(".{}.", name.to_string_lossy());
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(&prefix).suffix(".tmp");
-        // tempfile's default is 0600; outputs should get the usual umask-based mode.
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
-        }
-        let tmp = builder
-            .tempfile_in(dir)
-            .map_err(|e| OutputError::io(dest, e))?;
-        Ok(AtomicFile {
-            tmp,
-            dest: dest.to_path_buf(),
-        })
+        Ok(AtomicFile { tmp: temp_beside(dest)?, dest: dest.to_path_buf() })
     }
 
     /// The temporary file, for writers that also need `Seek`.
@@ -182,4 +160,24 @@ mod tests {
         assert_eq!(mode & 0o600, 0o600);
         assert_eq!(mode & 0o111, 0, "no execute bits");
     }
+}
+
+/// An empty `.<name>.<random>.tmp` beside `dest` (same file system, so the
+/// final rename is atomic); deleted when dropped unpersisted.
+pub(crate) fn temp_beside(dest: &Path) -> Result<tempfile::NamedTempFile, OutputError> {
+    let name = dest.file_name().ok_or_else(|| OutputError::format(dest, "output path does not name a file"))?;
+    let dir = match dest.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    // tempfile's default is 0600; outputs should get the usual umask-based mode.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    builder.tempfile_in(dir).map_err(|e| OutputError::io(dest, e))
 }

@@ -142,7 +142,7 @@ fn encode_mp4(
         ));
     }
 
-    let tmp = temp_beside(path)?;
+    let tmp = super::atomic::temp_beside(path)?;
     cmd.args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo"])
         .args(["-pix_fmt", "rgb24", "-s", &format!("{width}x{height}")])
         .args(["-r", &fps.to_string(), "-i", "-"]);
@@ -217,29 +217,6 @@ fn encode_mp4(
     tmp.persist(path)
         .map_err(|e| OutputError::io(path, e.error))?;
     Ok(())
-}
-
-/// An empty `.<name>.<random>.tmp` beside `dest` for ffmpeg to fill; it is
-/// deleted when dropped unpersisted.
-fn temp_beside(dest: &Path) -> Result<tempfile::NamedTempFile, OutputError> {
-    let name = dest
-        .file_name()
-        .ok_or_else(|| OutputError::format(dest, "output path does not name a file"))?;
-    let dir = match dest.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let prefix = format!(".{}.", name.to_string_lossy());
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(".tmp");
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666)); // umask applies
-    }
-    builder
-        .tempfile_in(dir)
-        .map_err(|e| OutputError::io(dest, e))
 }
 
 /// The last few lines of ffmpeg's log, on one line.
