@@ -10,7 +10,8 @@
 //!
 //! Build: O(n log n), parallel (`rayon::join` on the two subranges), median by
 //! `select_nth_unstable_by`, split axis = widest extent of the subrange's
-//! bounds with s scaled by `s_weight` ([`PhotonTree::build_with_s_weight`]).
+//! bounds (handed down from the parent, not rescanned) with s scaled by
+//! `s_weight` ([`PhotonTree::build_with_s_weight`]).
 //! The result depends only on the input order, not on the thread count.
 //!
 //! The s weight of the build only changes speed. s splits cannot cull a
@@ -197,7 +198,8 @@ impl PhotonTree<Vec<Photon>> {
             photons.len() <= u32::MAX as usize,
             "photon tree limited to 2^32-1 photons"
         );
-        build_range(&mut photons, s_weight.abs());
+        let (lo, hi) = key_bounds(&photons);
+        build_range(&mut photons, s_weight.abs(), lo, hi);
         PhotonTree::from_tree_order(photons)
     }
 
@@ -206,33 +208,53 @@ impl PhotonTree<Vec<Photon>> {
     }
 }
 
-fn build_range(p: &mut [Photon], s_weight: f32) {
+/// Builds the subtree of `p`, whose keys lie within `lo..=hi`. The bounds are
+/// handed down from the parent (the split value replaces one side) instead
+/// of being rescanned at every level, which halves the passes over the data;
+/// they may be looser than the tightest box, which only affects the choice
+/// of axis.
+fn build_range(p: &mut [Photon], s_weight: f32, lo: [f32; 4], hi: [f32; 4]) {
     if p.len() <= 1 {
         if let Some(leaf) = p.first_mut() {
             leaf.set_axis(0); // unused for leaves; fixed so output is canonical
         }
         return;
     }
-    let axis = widest_axis(p, s_weight);
+    let extent = |a: usize| if a == 3 { (hi[3] - lo[3]) * s_weight } else { hi[a] - lo[a] };
+    // NaN extents (infinite keys) never win a comparison.
+    let axis = (1..4).fold(0, |best, a| if extent(a) > extent(best) { a } else { best });
     let mid = p.len() / 2;
-    p.select_nth_unstable_by(mid, |a, b| a.key(axis).total_cmp(&b.key(axis)));
+    match axis {
+        0 => select_median::<0>(p, mid),
+        1 => select_median::<1>(p, mid),
+        2 => select_median::<2>(p, mid),
+        _ => select_median::<3>(p, mid),
+    }
+    let split = p[mid].key(axis);
     p[mid].set_axis(axis);
+    let (mut left_hi, mut right_lo) = (hi, lo);
+    left_hi[axis] = split;
+    right_lo[axis] = split;
     let (left, rest) = p.split_at_mut(mid);
     let right = &mut rest[1..];
     if mid > PAR_BUILD_MIN {
         rayon::join(
-            || build_range(left, s_weight),
-            || build_range(right, s_weight),
+            || build_range(left, s_weight, lo, left_hi),
+            || build_range(right, s_weight, right_lo, hi),
         );
     } else {
-        build_range(left, s_weight);
-        build_range(right, s_weight);
+        build_range(left, s_weight, lo, left_hi);
+        build_range(right, s_weight, right_lo, hi);
     }
 }
 
-/// Extent of the keys [x, y, z, s] of `p` (NaN keys are ignored; -inf for an
-/// empty slice).
-fn extents(p: &[Photon]) -> [f32; 4] {
+/// Median selection on a constant axis, so the key lookup compiles away.
+fn select_median<const A: usize>(p: &mut [Photon], mid: usize) {
+    p.select_nth_unstable_by(mid, |a, b| a.key(A).total_cmp(&b.key(A)));
+}
+
+/// Lowest and highest keys [x, y, z, s] of `p` (NaN keys are ignored).
+fn key_bounds(p: &[Photon]) -> ([f32; 4], [f32; 4]) {
     let mut lo = [f32::INFINITY; 4];
     let mut hi = [f32::NEG_INFINITY; 4];
     for ph in p {
@@ -242,6 +264,13 @@ fn extents(p: &[Photon]) -> [f32; 4] {
             hi[a] = hi[a].max(k);
         }
     }
+    (lo, hi)
+}
+
+/// Extent of the keys [x, y, z, s] of `p` (NaN keys are ignored; -inf for an
+/// empty slice).
+fn extents(p: &[Photon]) -> [f32; 4] {
+    let (lo, hi) = key_bounds(p);
     std::array::from_fn(|a| hi[a] - lo[a])
 }
 
@@ -255,13 +284,6 @@ pub fn normalising_s_weight(photons: &[Photon]) -> f32 {
     } else {
         1.0
     }
-}
-
-fn widest_axis(p: &[Photon], s_weight: f32) -> usize {
-    let e = extents(p);
-    let extent = |a: usize| if a == 3 { e[3] * s_weight } else { e[a] };
-    // NaN extents (infinite keys) never win a comparison.
-    (1..4).fold(0, |best, a| if extent(a) > extent(best) { a } else { best })
 }
 
 /// A query point with its metric and, optionally, an s window.
