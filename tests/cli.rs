@@ -322,3 +322,44 @@ fn cube_bin_agrees_with_a_single_frame() {
     // 100k photons leave about 10 % between them.
     assert!((cube_mean - frame_mean).abs() < 0.2 * frame_mean, "cube {cube_mean:e} vs frame {frame_mean:e}");
 }
+
+#[test]
+fn bad_cube_and_estimator_options_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let base = |extra: &[&str]| {
+        let mut a = vec!["render".to_string(), map.to_str().unwrap().to_string(), cornell().to_str().unwrap().to_string()];
+        a.extend(["-vf", vf.to_str().unwrap(), "-x", "16", "-y", "16"].iter().map(|s| s.to_string()));
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let out = dir.path().join("c.npy");
+    let o = out.to_str().unwrap();
+    for (extra, want) in [
+        (vec!["--times", "5ns..1ns:10", "-o", o], "must be after"),
+        (vec!["--times", "0..1ns:3", "--streak", "col=3", "-o", o], "row=Y"),
+        (vec!["--times", "0..1ns:3", "--streak", "row=99", "-o", o], "rows 0 to 15"),
+        (vec!["--times", "0..1ns:3", "--tof", "fast", "-o", o], "frequency"),
+        (vec!["--times", "0..1ns:3", "-o", dir.path().join("c.xyz").to_str().unwrap()], "unknown output type"),
+        (vec!["--times", "0..1ns:3", "-o", dir.path().join("c.exr").to_str().unwrap()], "%04d"),
+        (vec!["--streak", "row=3", "-o", dir.path().join("f.png").to_str().unwrap()], "need --times"),
+        (vec!["--quantity", "fuzzy", "-o", dir.path().join("f.png").to_str().unwrap()], "--quantity"),
+        (vec!["--quantity", "step", "-o", dir.path().join("f.png").to_str().unwrap()], "needs a time"),
+        (vec!["--direct", "shadow", "--time", "1ns", "-o", dir.path().join("f.png").to_str().unwrap()], "steady only"),
+        (vec!["--source", "nosuchlamp", "-o", dir.path().join("f.png").to_str().unwrap()], "no such light source"),
+        (vec!["--bounces", "3..1", "-o", dir.path().join("f.png").to_str().unwrap()], "empty range"),
+        (vec!["-N", "1", "-o", dir.path().join("f.png").to_str().unwrap()], "at least 2"),
+    ] {
+        let args = base(&extra.iter().map(|s| &**s).collect::<Vec<_>>());
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let r = run(&refs, dir.path());
+        let t = text(&r);
+        assert_ne!(r.status.code(), Some(0), "{extra:?}: {t}");
+        assert!(t.contains(want), "{extra:?}: expected '{want}' in {t}");
+        assert!(!t.contains("panicked"), "{extra:?}: {t}");
+    }
+    // Nothing half-written is left behind by the failed runs.
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.ends_with(".tmp")).collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
