@@ -67,9 +67,12 @@ fn ext(p: &Path) -> String {
 fn peak_and_arrival(cube: &Cube) -> (Vec<f32>, Vec<f32>) {
     let mut peak = Vec::with_capacity((cube.width * cube.height) as usize);
     let mut arrival = Vec::with_capacity(peak.capacity());
+    let mut lum = vec![0.0f32; cube.bins.count];
     for y in 0..cube.height {
         for x in 0..cube.width {
-            let lum: Vec<f32> = (0..cube.bins.count).map(|b| luminance(cube.pixel(x, y, b))).collect();
+            for (b, l) in lum.iter_mut().enumerate() {
+                *l = luminance(cube.pixel(x, y, b));
+            }
             let (imax, &vmax) = lum.iter().enumerate().fold((0, &0.0f32), |a, b| if b.1 > a.1 { b } else { a });
             if vmax > 0.0 {
                 peak.push(cube.bins.centre(imax) as f32);
