@@ -69,6 +69,8 @@ enum What {
     Mkpmap(MkpmapBenchArgs),
     /// Frames from a photon map: time and estimates/s, against Radiance's rpict.
     Render(RenderBenchArgs),
+    /// The one-pass transient cube against a single frame at the same size and N.
+    Cube(CubeBenchArgs),
     /// The measured part of `bench mkpmap`, run as a child process; prints JSON.
     #[command(hide = true)]
     Pipeline(PipelineArgs),
@@ -134,6 +136,28 @@ struct RenderBenchArgs {
 }
 
 #[derive(Args, Debug)]
+struct CubeBenchArgs {
+    /// Photons in the map (suffixes k and m).
+    #[arg(long, default_value = "2m", value_parser = parse_count)]
+    photons: u64,
+    /// Image size in pixels (square).
+    #[arg(long, default_value_t = 256)]
+    size: u32,
+    /// Photons per estimate, the same for the frame and the cube.
+    #[arg(short = 'N', default_value_t = 100)]
+    n: usize,
+    /// Bins of the cube over 0..15 ns.
+    #[arg(long, default_value_t = 300)]
+    bins: usize,
+    /// Runs of each; the fastest is kept.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
+    /// Also write the results as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
 struct PipelineArgs {
     #[arg(long, value_parser = parse_count)]
     photons: u64,
@@ -148,6 +172,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         What::Rays(a) => bench_rays(a),
         What::Mkpmap(a) => bench_mkpmap(a),
         What::Render(a) => bench_render(a),
+        What::Cube(a) => bench_cube(a),
         What::Pipeline(a) => {
             let times = pipeline(&a.scene, a.photons, &a.output)?;
             println!("{}", serde_json::to_string(&times)?);
@@ -1048,4 +1073,57 @@ mod tests {
         assert!(expected > 24 * 24 / 2, "{expected}");
         assert_eq!(count_estimates(&ctx, &camera, 24, 24), expected);
     }
+}
+
+/// `bench cube`: a `density` frame at 5 ns and a T-bin cube over 0..15 ns,
+/// both at the same size and N, on the built-in Cornell box.
+fn bench_cube(a: CubeBenchArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(a.size > 0 && a.size <= 4096, "--size must be between 1 and 4096 pixels");
+    let machine = Machine::now();
+    machine.print();
+    let scene = super::demo::cornell_scene()?;
+    let responses = crate::photons::trace::surface_responses(&scene);
+    let include = |i: usize| responses[i] != crate::materials::Response::Transparent;
+    let accel = crate::geometry::build(&scene, &include, Backend::Bvh)?;
+    let settings = MapSettings {
+        trace: TraceSettings { target_stored: a.photons, progress: false, ..Default::default() },
+        c: C_MM,
+        command_line: "slowlight bench cube".into(),
+    };
+    let built = build_map(&scene, accel.as_ref(), &settings)?;
+    let tmp = tempfile::tempdir().context("cannot create a temporary folder")?;
+    let tpm = tmp.path().join("cornell.tpm");
+    write_tpm(&tpm, &built.header, &built.tree, true)?;
+    let map = load_tpm(&tpm, false)?;
+    let loaded = super::common::Loaded { scene, responses, accel };
+    let view = cornell_view()?;
+    let (w, h) = view.resolution(a.size, a.size, 1.0);
+    let camera = Camera::new(&view, w, h)?;
+    let est = EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let job = FrameJob { view, width: w, height: h, time: Some(5e-9), n: a.n, spp: 1, exposure: None, outputs: vec![], est };
+    let r = job.est.resolve(&map, a.n, job.time)?;
+    let (_, frame_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| render_frame(&loaded, &map, &r, &job)))?;
+    let mut steady = job.est.clone();
+    steady.quantity = Some("steady".into());
+    let rs = steady.resolve(&map, a.n, None)?;
+    let ctx = RenderContext {
+        scene: &loaded.scene,
+        responses: &loaded.responses,
+        accel: loaded.accel.as_ref(),
+        estimator: Estimator::new(&map.tree, rs.settings, rs.filter),
+        direct: None,
+    };
+    let bins = crate::pmap::estimate::TimeBins::new(0.0, 15e-9, a.bins).map_err(anyhow::Error::msg)?;
+    let (_, cube_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || {
+        timed(|| Ok(ctx.render_cube(&camera, w, h, bins, crate::render::frame::Clock::World, 0.0, 1, 0, 8, None)))
+    })?;
+    let ratio = cube_s / frame_s.max(1e-9);
+    println!("{:<40} {:>10}", "step", "seconds");
+    println!("{:<40} {:>10.3}", format!("density frame {w}x{h} at 5 ns, N={}", a.n), frame_s);
+    println!("{:<40} {:>10.3}", format!("cube {w}x{h}x{} over 0..15 ns, N={}", a.bins, a.n), cube_s);
+    println!("bench cube: the {}-bin cube costs {ratio:.2}x one frame at the same size and N (target <= 5)", a.bins);
+    write_json(
+        &a.json,
+        &serde_json::json!({ "machine": machine, "frame_s": frame_s, "cube_s": cube_s, "bins": a.bins, "ratio": ratio, "size": a.size, "n": a.n, "photons": map.tree.len() }),
+    )
 }
