@@ -34,7 +34,7 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Speed figures with same-run baselines (rays, mkpmap, render; against Radiance when found).
+    /// Speed figures with same-run baselines (rays, mkpmap, render, cube; against Radiance when found).
     Bench(bench::BenchArgs),
     /// Run the built-in Cornell box demo (map, transient frames, steady frame).
     Demo(demo::DemoArgs),
