@@ -832,7 +832,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
     let est =
-        EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+        EstimateOpts::default();
     let mut job =
         FrameJob { view, width: w, height: h, time: None, n: a.n, spp: 1, exposure: None, outputs: vec![], est };
     let estimates = {
@@ -1041,12 +1041,7 @@ mod tests {
         let out = dir.path().join("m.tpm");
         pipeline(&rad, 5_000, &out).unwrap();
         let map = load_tpm(&out, false).unwrap();
-        let r = EstimateOpts {
-            pulse_shape: "box".into(),
-            kernel: "box".into(),
-            clock: "world".into(),
-            ..Default::default()
-        }
+        let r = EstimateOpts::default()
         .resolve(&map, 20, None)
         .unwrap();
         let ctx = RenderContext {
@@ -1081,25 +1076,21 @@ fn bench_cube(a: CubeBenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.size > 0 && a.size <= 4096, "--size must be between 1 and 4096 pixels");
     let machine = Machine::now();
     machine.print();
-    let scene = super::demo::cornell_scene()?;
-    let responses = crate::photons::trace::surface_responses(&scene);
-    let include = |i: usize| responses[i] != crate::materials::Response::Transparent;
-    let accel = crate::geometry::build(&scene, &include, Backend::Bvh)?;
+    let loaded = super::common::Loaded::new(super::demo::cornell_scene()?, Backend::Bvh)?;
     let settings = MapSettings {
         trace: TraceSettings { target_stored: a.photons, progress: false, ..Default::default() },
         c: C_MM,
         command_line: "slowlight bench cube".into(),
     };
-    let built = build_map(&scene, accel.as_ref(), &settings)?;
+    let built = build_map(&loaded.scene, loaded.accel.as_ref(), &settings)?;
     let tmp = tempfile::tempdir().context("cannot create a temporary folder")?;
     let tpm = tmp.path().join("cornell.tpm");
     write_tpm(&tpm, &built.header, &built.tree, true)?;
     let map = load_tpm(&tpm, false)?;
-    let loaded = super::common::Loaded { scene, responses, accel };
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
     let camera = Camera::new(&view, w, h)?;
-    let est = EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let est = EstimateOpts::default();
     let job = FrameJob { view, width: w, height: h, time: Some(5e-9), n: a.n, spp: 1, exposure: None, outputs: vec![], est };
     let r = job.est.resolve(&map, a.n, job.time)?;
     let (_, frame_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| render_frame(&loaded, &map, &r, &job)))?;

@@ -50,10 +50,16 @@ pub struct Loaded {
 }
 
 pub fn load(args: &SceneArgs) -> anyhow::Result<Loaded> {
-    let scene = load_scene(&args.scene, args.allow_shell)?;
-    let responses = surface_responses(&scene);
-    // Transparent surfaces (antimatter, void) are left out: rays pass them.
-    let include = |i: usize| responses[i] != Response::Transparent;
-    let accel = geometry::build(&scene, &include, args.backend).context("building the ray-tracing accelerator")?;
-    Ok(Loaded { scene, responses, accel })
+    Loaded::new(load_scene(&args.scene, args.allow_shell)?, args.backend)
+}
+
+impl Loaded {
+    /// Material responses and the accelerator for a parsed scene.
+    pub fn new(scene: Scene, backend: Backend) -> anyhow::Result<Loaded> {
+        let responses = surface_responses(&scene);
+        // Transparent surfaces (antimatter, void) are left out: rays pass them.
+        let include = |i: usize| responses[i] != Response::Transparent;
+        let accel = geometry::build(&scene, &include, backend).context("building the ray-tracing accelerator")?;
+        Ok(Loaded { scene, responses, accel })
+    }
 }

@@ -10,11 +10,9 @@ use super::render::{frame_meta, mean_time_of_flight, render_cube_job, render_fra
 use crate::photons::trace::TraceSettings;
 use crate::pmap::build::{build_map, MapSettings};
 use crate::pmap::file::{load_tpm, write_tpm};
-use crate::geometry::{self, Backend};
-use crate::materials::Response;
+use crate::geometry::Backend;
 use crate::output::write_image;
 use crate::photons::emitter::Emitters;
-use crate::photons::trace::surface_responses;
 use crate::render::camera::Camera;
 use crate::render::preview::Preview;
 use crate::scene::parser::{parse_str, LoadOptions};
@@ -74,14 +72,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let t_check = t0.elapsed();
 
     let t1 = Instant::now();
-    let responses = surface_responses(&scene);
-    let include = |i: usize| responses[i] != Response::Transparent;
-    let accel = geometry::build(&scene, &include, Backend::Bvh)?;
+    let loaded = Loaded::new(scene, Backend::Bvh)?;
+    let (scene, responses, accel) = (&loaded.scene, &loaded.responses, &loaded.accel);
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
     let camera = Camera::new(&view, w, h)?;
-    let emitters = Emitters::from_scene(&scene, 1e-3);
-    let preview = Preview { scene: &scene, accel: accel.as_ref(), emitters: &emitters, responses: &responses, shadow_samples: 16, spp: 4 };
+    let emitters = Emitters::from_scene(scene, 1e-3);
+    let preview = Preview { scene, accel: accel.as_ref(), emitters: &emitters, responses, shadow_samples: 16, spp: 4 };
     let pixels = preview.render(&camera, w, h);
     let exposure = crate::output::tonemap::auto_exposure(&pixels);
     let meta = preview_meta(&view, exposure);
@@ -99,16 +96,15 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         c,
         command_line: "slowlight demo".into(),
     };
-    let built = build_map(&scene, accel.as_ref(), &settings)?;
+    let built = build_map(scene, accel.as_ref(), &settings)?;
     let map_path = a.out.join("cornell.tpm");
     write_tpm(&map_path, &built.header, &built.tree, true)?;
     let t_map = t2.elapsed();
     let map = load_tpm(&map_path, false)?;
-    let loaded = Loaded { scene, responses, accel };
 
     // Steady frame first: it sets the exposure of every transient frame.
     let t3 = Instant::now();
-    let est = EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let est = EstimateOpts::default();
     let mut job = FrameJob { view: view.clone(), width: w, height: h, time: None, n: a.bandwidth, spp: 1, exposure: None, outputs: vec![], est };
     let r = job.est.resolve(&map, job.n, None)?;
     let steady = render_frame(&loaded, &map, &r, &job)?;

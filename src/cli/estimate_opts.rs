@@ -10,7 +10,7 @@ use crate::render::frame::Clock;
 use clap::Args;
 use glam::Vec3;
 
-#[derive(Args, Debug, Clone, Default)]
+#[derive(Args, Debug, Clone)]
 pub struct EstimateOpts {
     /// What to estimate: density (W/m²/s; default with a time), step, pulse
     /// (W/m²), steady (W/m²; default without a time) or seed (the prototype's estimate).
@@ -72,6 +72,24 @@ pub fn shadow_direct(opts: &EstimateOpts, r: &mut Resolved, map: &PhotonMap, emi
     }
     r.filter.bounces = Some((1, u8::MAX));
     Ok(Some(r.filter.sources.clone().unwrap_or_else(|| vec![true; emitters.list.len()])))
+}
+
+/// The same defaults as the command line, for callers that build options in code.
+impl Default for EstimateOpts {
+    fn default() -> Self {
+        EstimateOpts {
+            quantity: None,
+            pulse: None,
+            pulse_shape: "box".into(),
+            kernel: "box".into(),
+            time_scale: None,
+            max_radius: 0.0,
+            clock: "world".into(),
+            sources: Vec::new(),
+            bounces: None,
+            direct: None,
+        }
+    }
 }
 
 pub fn parse_clock(s: &str) -> anyhow::Result<Clock> {

@@ -338,7 +338,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let (mut xmax, mut ymax, mut pa) = (512u32, 512u32, 1.0f64);
     let mut outputs = Vec::new();
     let mut files = Vec::new();
-    let mut est = EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() };
+    let mut est = EstimateOpts::default();
     let mut spp = 1;
     let mut exposure = None;
     let mut allow_shell = false;

@@ -49,7 +49,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         time: None,
         header: true,
         irradiance: false,
-        est: EstimateOpts { pulse_shape: "box".into(), kernel: "box".into(), clock: "world".into(), ..Default::default() },
+        est: EstimateOpts::default(),
         scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
     };
     let mut have_map = false;
