@@ -2,6 +2,7 @@
 
 use super::args::fmt_time;
 use crate::pmap::file::load_tpm;
+use crate::pmap::kdtree::SPATIAL_INDEX_BYTES;
 use crate::pmap::PHOTON_SIZE;
 use clap::Args;
 use std::path::PathBuf;
@@ -24,7 +25,10 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
         counts
     };
     println!("file:               {}", a.map.display());
-    println!("format:             slowlight .tpm version {} ({} B per photon on disk; {} B in memory with the 3D search index)", h.version, PHOTON_SIZE, PHOTON_SIZE + 4);
+    println!(
+        "format:             slowlight .tpm version {} ({PHOTON_SIZE} B per photon on disk and in memory; the 3D search index of steady and binned estimates adds {SPATIAL_INDEX_BYTES} B per photon it indexes)",
+        h.version
+    );
     println!("created by:         {}", h.created_by);
     println!("command:            {}", h.command_line);
     println!("speed of light c:   {} scene units/s ({} m per scene unit)", h.c, mpu);

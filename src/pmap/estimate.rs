@@ -155,7 +155,7 @@ pub struct Estimator<'a, S: AsRef<[Photon]>> {
 impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
         // Build the 3D search index now, before any parallel loop queries it.
-        let _ = tree.spatial_index();
+        let _ = tree.spatial_index(filter.bounces.unwrap_or((0, u8::MAX)));
         Estimator { tree, settings, filter }
     }
 
@@ -177,8 +177,9 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
         match quantity {
             Quantity::Steady => {
+                let bounces = self.filter.bounces.unwrap_or((0, u8::MAX));
                 self.tree
-                    .knn(x, 0.0, Metric::SPATIAL, st.n, max_d2, accept, scratch);
+                    .knn_spatial(x, bounces, st.n, max_d2, accept, scratch);
                 self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
             }
             Quantity::Step => {
@@ -282,10 +283,9 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 && p.faces(n, NORMAL_COS)
                 && self.filter.accepts(p)
         };
-        self.tree.knn(
+        self.tree.knn_spatial(
             x,
-            0.0,
-            Metric::SPATIAL,
+            bounces,
             st.n,
             st.max_radius * st.max_radius,
             accept,

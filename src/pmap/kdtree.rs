@@ -25,11 +25,13 @@
 //! windows.
 //!
 //! Spatial-only queries (`s_weight` = 0, as the steady and binned
-//! estimators make) go instead to a [`SpatialIndex`]: a balanced 3D kd-tree
-//! over u32 photon indices, built on first use, 4 bytes per photon (so
-//! 32 bytes per photon in memory with the 28-byte records). On a 1 M-photon
-//! Cornell box map it makes spatial kNN ~1.4× faster than the 4D tree at
-//! k = 50 and 500 (A/B, same machine). Maps above 2^30 photons fall back to the 4D tree.
+//! estimators make) go instead to a [`SpatialIndex`]: balanced 3D kd-trees
+//! over the direct and the other photons, each built on first use, 16 bytes
+//! per indexed photon (its position and index). A 512² steady frame from a
+//! 1 M-photon Cornell box map, direct light by shadow rays, took 1.28 s of
+//! CPU with one 4-byte index over all photons, 0.88 s indexing the indirect
+//! photons apart, and 0.75 s with positions in the index (A/B, same
+//! machine). Maps above 2^30 photons fall back to the 4D tree.
 //!
 //! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
 //! a per-photon `accept` filter and caller-owned scratch, traverse with a
@@ -55,10 +57,29 @@ impl Metric {
 
 /// Bounded max-heap of the best `(dist², index)` pairs found so far; reuse
 /// one per thread so queries do not allocate.
+///
+/// It also remembers, per part of the spatial index, where the last full
+/// spatial query was and how far its N-th photon lay: a query near it
+/// first searches only within that radius plus the distance moved (which
+/// by the triangle inequality holds the last query's N photons), and
+/// searches again without the bound only if that finds fewer. The result
+/// is the same set either way; callers that need results independent of
+/// thread scheduling call [`forget`](Self::forget) where work is split
+/// (rows of an image).
 #[derive(Clone, Debug, Default)]
 pub struct Neighbours {
     heap: Vec<(f32, u32)>,
     k: usize,
+    hints: [Option<Hint>; 2],
+}
+
+/// A previous spatial query: its point, N-th distance and settings.
+#[derive(Clone, Copy, Debug)]
+struct Hint {
+    x: Vec3,
+    r: f32,
+    k: usize,
+    bounces: (u8, u8),
 }
 
 impl Neighbours {
@@ -66,7 +87,14 @@ impl Neighbours {
         Neighbours {
             heap: Vec::with_capacity(k),
             k,
+            hints: [None; 2],
         }
+    }
+
+    /// Drops the remembered queries, so the next ones do not depend on
+    /// what this scratch was used for before.
+    pub fn forget(&mut self) {
+        self.hints = [None; 2];
     }
 
     pub fn len(&self) -> usize {
@@ -153,18 +181,30 @@ impl Neighbours {
 #[derive(Clone, Debug)]
 pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
     photons: S,
-    spatial: OnceLock<SpatialIndex>,
+    /// The spatial index: direct photons (bounce 0), then the rest.
+    spatial: [OnceLock<SpatialIndex>; 2],
 }
 
 /// A balanced 3D kd-tree over photon indices for spatial-only queries,
-/// 4 bytes per photon: entry `j` of the implicit layout (same as the photon
-/// tree's) holds the photon index in its low 30 bits and the split axis
-/// (0 = x, 1 = y, 2 = z) in its top 2. Subranges of at most 16
-/// entries are left unsplit, sorted by index for memory locality.
+/// 16 bytes per photon: entry `j` of the implicit layout (same as the photon
+/// tree's) holds the photon's position, and its index in the low 30 bits
+/// of a u32 with the split axis (0 = x, 1 = y, 2 = z) in the top 2.
+/// Subranges of at most 16 entries are left unsplit, sorted by index for
+/// memory locality.
+///
+/// The index comes in two parts, each built on first use: one over the
+/// direct photons (bounce 0) and one over the rest. Frames whose direct
+/// light comes from shadow rays, and the estimators that give direct and
+/// indirect light a neighbourhood each, then never visit (or index) the
+/// photons they would reject.
 #[derive(Clone, Debug)]
 pub struct SpatialIndex {
-    nodes: Vec<u32>,
+    nodes: Vec<Entry>,
 }
+
+/// Bytes the spatial index takes per photon it indexes.
+pub const SPATIAL_INDEX_BYTES: usize = std::mem::size_of::<Entry>();
+const _: () = assert!(SPATIAL_INDEX_BYTES == 16);
 
 /// The spatial index addresses photons with 30 bits.
 const INDEX_BITS: u32 = 30;
@@ -378,19 +418,26 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     pub(crate) fn from_tree_order(photons: S) -> Self {
         PhotonTree {
             photons,
-            spatial: OnceLock::new(),
+            spatial: [OnceLock::new(), OnceLock::new()],
         }
     }
 
-    /// The 3D index that spatial-only queries (`s_weight` = 0) use, built on
-    /// first use (parallel, O(n log n), ~4 bytes per photon; the result does
-    /// not depend on the thread count). `None` above 2^30 photons, where
-    /// those queries fall back to the 4D tree. Call it before a parallel
-    /// render to keep the build out of the first query.
-    pub fn spatial_index(&self) -> Option<&SpatialIndex> {
+    /// The parts of the 3D index that spatial-only queries (`s_weight` = 0)
+    /// for bounce counts in `bounces` (inclusive) use: direct photons, then
+    /// the rest. Each is built on first use (parallel, O(n log n), 16 bytes
+    /// per photon; the result does not depend on the thread count). `None`
+    /// above 2^30 photons, where those queries fall back to the 4D tree.
+    /// Call it before a parallel render to keep the build out of the first
+    /// query.
+    pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 2]> {
         let p = self.photons();
-        (p.len() <= INDEX_MASK as usize + 1)
-            .then(|| self.spatial.get_or_init(|| SpatialIndex::build(p)))
+        if p.len() > INDEX_MASK as usize + 1 {
+            return None;
+        }
+        let wanted = [bounces.0 == 0, bounces.1 >= 1];
+        Some(std::array::from_fn(|part| {
+            wanted[part].then(|| self.spatial[part].get_or_init(|| SpatialIndex::build(p, part == 0)))
+        }))
     }
 
     /// The photons in tree order; query results index into this slice.
@@ -448,6 +495,54 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         self.dispatch(&q, &mut Within { r2, accept, f });
     }
 
+    /// The `k` nearest photons in 3D with `dist² <= max_dist2` and
+    /// `accept(photon)`, where `accept` takes only bounce counts in the
+    /// inclusive range `bounces` (a promise that lets the search skip the
+    /// direct or the indirect photons altogether).
+    #[allow(clippy::too_many_arguments)]
+    pub fn knn_spatial(
+        &self,
+        x: Vec3,
+        bounces: (u8, u8),
+        k: usize,
+        max_dist2: f32,
+        accept: impl Fn(&Photon) -> bool,
+        out: &mut Neighbours,
+    ) {
+        let slot = usize::from(bounces != (0, 0));
+        let hint = out.hints[slot]
+            .filter(|h| h.k == k && h.bounces == bounces)
+            .map(|h| {
+                let r = h.r + (x - h.x).length();
+                r * r * (1.0 + 1e-5)
+            })
+            .filter(|&h2| h2 < max_dist2);
+        let q = Query::new(x, 0.0, 0.0, None);
+        for bound in hint.into_iter().chain([max_dist2]) {
+            out.reset(k);
+            if k == 0 {
+                return;
+            }
+            let mut v = Knn {
+                out: &mut *out,
+                max_dist2: bound,
+                accept: &accept,
+            };
+            match self.spatial_index(bounces) {
+                Some(parts) => {
+                    for index in parts.into_iter().flatten() {
+                        search(&IndexLayout { photons: self.photons(), nodes: &index.nodes }, &q, &mut v);
+                    }
+                }
+                None => search(&TreeLayout(self.photons()), &q, &mut v),
+            }
+            if out.len() == k {
+                out.hints[slot] = Some(Hint { x, r: out.max_dist2().sqrt(), k, bounces });
+                return;
+            }
+        }
+    }
+
     /// The `k` nearest photons in 3D among those with `s_lo <= s_p <= s_hi`
     /// (a path-length window), `dist² <= max_dist2` and `accept(photon)`.
     #[allow(clippy::too_many_arguments)]
@@ -479,16 +574,13 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
 
     /// Spatial-only queries go to the spatial index, the rest to the 4D tree.
     fn dispatch(&self, q: &Query, v: &mut impl Visitor) {
-        let index = if q.use_s { None } else { self.spatial_index() };
+        let index = if q.use_s { None } else { self.spatial_index((0, u8::MAX)) };
         match index {
-            Some(index) => search(
-                &IndexLayout {
-                    photons: self.photons(),
-                    nodes: &index.nodes,
-                },
-                q,
-                v,
-            ),
+            Some(parts) => {
+                for index in parts.into_iter().flatten() {
+                    search(&IndexLayout { photons: self.photons(), nodes: &index.nodes }, q, v);
+                }
+            }
             None => search(&TreeLayout(self.photons()), q, v),
         }
     }
@@ -505,11 +597,13 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     }
 }
 
-/// How a traversal reads the implicit tree: entry `j` of `len()` is a
-/// photon index, that photon, and the entry's split axis.
+/// How a traversal reads an implicit tree of `len()` entries.
 trait Layout {
     fn len(&self) -> usize;
-    fn entry(&self, j: usize) -> (usize, &Photon, usize);
+    /// Split axis of entry `j` and its key on that axis.
+    fn split(&self, j: usize) -> (usize, f32);
+    /// Hands entry `j`'s photon to the visitor if it is inside the query.
+    fn offer(&self, j: usize, q: &Query, v: &mut impl Visitor);
 }
 
 struct TreeLayout<'a>(&'a [Photon]);
@@ -520,15 +614,20 @@ impl Layout for TreeLayout<'_> {
         self.0.len()
     }
     #[inline(always)]
-    fn entry(&self, j: usize) -> (usize, &Photon, usize) {
+    fn split(&self, j: usize) -> (usize, f32) {
         let p = &self.0[j];
-        (j, p, p.axis())
+        (p.axis(), p.key(p.axis()))
+    }
+    #[inline(always)]
+    fn offer(&self, j: usize, q: &Query, v: &mut impl Visitor) {
+        q.offer(j, &self.0[j], v);
     }
 }
 
+/// The spatial index: spatial-only queries, never a window.
 struct IndexLayout<'a> {
     photons: &'a [Photon],
-    nodes: &'a [u32],
+    nodes: &'a [Entry],
 }
 
 impl Layout for IndexLayout<'_> {
@@ -537,14 +636,28 @@ impl Layout for IndexLayout<'_> {
         self.nodes.len()
     }
     #[inline(always)]
-    fn entry(&self, j: usize) -> (usize, &Photon, usize) {
-        let e = self.nodes[j];
-        let i = (e & INDEX_MASK) as usize;
-        // SAFETY: `SpatialIndex::build(photons)` stores each index in
-        // 0..photons.len() exactly once, and the index is only ever paired
-        // with the photons it was built from (the tree owns both).
-        let p = unsafe { self.photons.get_unchecked(i) };
-        (i, p, (e >> INDEX_BITS) as usize)
+    fn split(&self, j: usize) -> (usize, f32) {
+        let e = &self.nodes[j];
+        let axis = (e.node >> INDEX_BITS) as usize;
+        (axis, e.x[axis])
+    }
+    #[inline(always)]
+    fn offer(&self, j: usize, q: &Query, v: &mut impl Visitor) {
+        debug_assert!(!q.use_s && q.window.is_none());
+        let e = &self.nodes[j];
+        // The same operations as `Query::dist2`, so distances are identical.
+        let dx = e.x[0] - q.x[0];
+        let dy = e.x[1] - q.x[1];
+        let dz = e.x[2] - q.x[2];
+        let d2 = dx * dx + dy * dy + dz * dz;
+        if d2 <= v.bound() {
+            let i = e.node & INDEX_MASK;
+            // SAFETY: `SpatialIndex::build(photons, ..)` stores indices in
+            // 0..photons.len(), and the index is only ever paired with the
+            // photons it was built from (the tree owns both).
+            let p = unsafe { self.photons.get_unchecked(i as usize) };
+            v.visit(i, d2, p);
+        }
     }
 }
 
@@ -557,15 +670,13 @@ fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
         while lo < hi {
             if hi - lo <= LEAF_SCAN {
                 for j in lo..hi {
-                    let (i, ph, _) = t.entry(j);
-                    q.offer(i, ph, v);
+                    t.offer(j, q, v);
                 }
                 break;
             }
             let mid = lo + (hi - lo) / 2;
-            let (i, node, axis) = t.entry(mid);
-            q.offer(i, node, v);
-            let split = node.key(axis);
+            t.offer(mid, q, v);
+            let (axis, split) = t.split(mid);
             let (left, right) = ((lo, mid), (mid + 1, hi));
             let (near, far, plane2, far_ok, near_ok);
             if axis < 3 {
@@ -624,54 +735,68 @@ impl SpatialIndex {
     /// build may start inside a rayon task that holds the tree's `OnceLock`,
     /// and a rayon join there could steal another query of the same tree
     /// and re-enter the lock.
-    fn build(photons: &[Photon]) -> SpatialIndex {
+    fn build(photons: &[Photon], direct: bool) -> SpatialIndex {
         debug_assert!(photons.len() <= INDEX_MASK as usize + 1);
-        let mut nodes: Vec<u32> = (0..photons.len() as u32).collect();
+        // Selection runs on a packed copy of the positions: following
+        // indices into the 28-byte records costs a cache miss per compare.
+        let mut entries: Vec<Entry> = photons
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| (p.bounce() == 0) == direct)
+            .map(|(i, p)| Entry { x: p.pos().to_array(), node: i as u32 })
+            .collect();
         let depth = rayon::current_num_threads()
             .next_power_of_two()
             .trailing_zeros();
-        build_index(photons, &mut nodes, depth);
-        SpatialIndex { nodes }
+        build_index(&mut entries, depth);
+        SpatialIndex { nodes: entries }
     }
 
-    /// Memory used, in bytes (4 per photon).
+    /// Memory used, in bytes (16 per indexed photon).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<u32>()
+        self.nodes.len() * std::mem::size_of::<Entry>()
     }
 }
 
-/// Orders `nodes` (photon indices) into the implicit 3D layout, forking
-/// `fork_depth` more levels onto scoped threads.
-fn build_index(p: &[Photon], nodes: &mut [u32], fork_depth: u32) {
+/// An index entry: a copy of the photon's position (so that distance tests
+/// do not follow the index into the 28-byte records, a cache miss each),
+/// and the photon index in the low 30 bits with the split axis in the top 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Entry {
+    x: [f32; 3],
+    node: u32,
+}
+
+/// Orders `nodes` into the implicit 3D layout, forking `fork_depth` more
+/// levels onto scoped threads.
+fn build_index(nodes: &mut [Entry], fork_depth: u32) {
     if nodes.len() <= LEAF_SCAN {
-        nodes.sort_unstable();
+        nodes.sort_unstable_by_key(|e| e.node);
         return;
     }
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
-    for &i in nodes.iter() {
-        let x = p[i as usize].pos().to_array();
+    for e in nodes.iter() {
         for a in 0..3 {
-            lo[a] = lo[a].min(x[a]);
-            hi[a] = hi[a].max(x[a]);
+            lo[a] = lo[a].min(e.x[a]);
+            hi[a] = hi[a].max(e.x[a]);
         }
     }
     let e: [f32; 3] = std::array::from_fn(|a| hi[a] - lo[a]);
     let axis = (1..3).fold(0, |best, a| if e[a] > e[best] { a } else { best });
     let mid = nodes.len() / 2;
-    let key = |i: &u32| p[*i as usize].key(axis);
-    nodes.select_nth_unstable_by(mid, |a, b| key(a).total_cmp(&key(b)));
-    nodes[mid] |= (axis as u32) << INDEX_BITS;
+    nodes.select_nth_unstable_by(mid, |a, b| a.x[axis].total_cmp(&b.x[axis]));
+    nodes[mid].node |= (axis as u32) << INDEX_BITS;
     let (left, rest) = nodes.split_at_mut(mid);
     let right = &mut rest[1..];
     if fork_depth > 0 && mid > PAR_BUILD_MIN {
         std::thread::scope(|sc| {
-            sc.spawn(|| build_index(p, left, fork_depth - 1));
-            build_index(p, right, fork_depth - 1);
+            sc.spawn(|| build_index(left, fork_depth - 1));
+            build_index(right, fork_depth - 1);
         });
     } else {
-        build_index(p, left, 0);
-        build_index(p, right, 0);
+        build_index(left, 0);
+        build_index(right, 0);
     }
 }
 
@@ -726,7 +851,7 @@ mod tests {
             [1.0; 3],
             Vec3::Z,
             source,
-            0,
+            (source % 3) as u8,
         )
     }
 
@@ -787,7 +912,7 @@ mod tests {
             let mut out = Neighbours::with_capacity(4);
             tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, k, r2, ok, &mut out);
             // w = 0 went through the spatial index.
-            prop_assert_eq!(tree.spatial.get().is_some(), w == 0.0 && k > 0);
+            prop_assert_eq!(tree.spatial[1].get().is_some(), w == 0.0 && k > 0);
             let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
                 .map(|p| ref_dist2(p, q, w)).filter(|&d| d <= r2).collect());
             want.truncate(k);
@@ -797,6 +922,25 @@ mod tests {
             }).collect());
             prop_assert_eq!(out.max_dist2(), got.last().copied().unwrap_or(0.0));
             prop_assert_eq!(got, want);
+        }
+
+        #[test]
+        fn knn_spatial_matches_brute_force(
+            ps in photons(), q in key(), k in 0usize..30, r2 in radius2(),
+            bounces in prop::sample::select(vec![(0u8, 0u8), (1, u8::MAX), (0, u8::MAX), (2, 2)]),
+            step in [-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0],
+        ) {
+            let tree = PhotonTree::build(ps);
+            let ok = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce());
+            let mut out = Neighbours::with_capacity(4);
+            // The second query starts from the first one's radius (the hint).
+            for q in [q, [q[0] + step[0], q[1] + step[1], q[2] + step[2], q[3]]] {
+                tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, k, r2, ok, &mut out);
+                let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
+                    .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
+                want.truncate(k);
+                prop_assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
+            }
         }
 
         #[test]
@@ -967,15 +1111,28 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            pool.install(|| SpatialIndex::build(tree.photons()).nodes)
+            pool.install(|| {
+                [true, false].map(|direct| {
+                    let nodes = SpatialIndex::build(tree.photons(), direct).nodes;
+                    let pos = |e: &Entry| tree.photons()[(e.node & INDEX_MASK) as usize].pos().to_array();
+                    assert!(nodes.iter().all(|e| e.x == pos(e)));
+                    nodes.iter().map(|e| e.node).collect::<Vec<u32>>()
+                })
+            })
         };
-        let one = build(1);
-        assert!(one == build(3));
+        let [d, rest] = build(1);
+        assert!([d.clone(), rest.clone()] == build(3));
+        assert!(!d.is_empty() && !rest.is_empty());
         let mut seen = vec![false; tree.len()];
         let all = (f32::NEG_INFINITY, f32::INFINITY);
-        check_index(tree.photons(), &one, [all; 3], &mut seen);
+        check_index(tree.photons(), &d, [all; 3], &mut seen);
+        check_index(tree.photons(), &rest, [all; 3], &mut seen);
         assert!(seen.iter().all(|&s| s));
-        assert_eq!(tree.spatial_index().unwrap().memory_bytes(), 4 * tree.len());
+        let bounce = |e: &u32| tree.photons()[(e & INDEX_MASK) as usize].bounce();
+        assert!(d.iter().all(|e| bounce(e) == 0) && rest.iter().all(|e| bounce(e) > 0));
+        let parts = tree.spatial_index((0, u8::MAX)).unwrap();
+        let bytes: usize = parts.iter().flatten().map(|p| p.memory_bytes()).sum();
+        assert_eq!(bytes, 16 * tree.len());
     }
 
     #[test]

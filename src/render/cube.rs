@@ -83,6 +83,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         data.par_chunks_mut(width as usize * t * 3).enumerate().for_each_init(
             || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n), vec![[0.0f32; 3]; t]),
             |(path, scratch, acc), (y, row)| {
+                scratch.forget(); // a row's result must not depend on the thread's previous rows
                 for x in 0..width as usize {
                     acc.iter_mut().for_each(|v| *v = [0.0; 3]);
                     let mut rng = Rng::new(seed, y as u64 * width as u64 + x as u64);

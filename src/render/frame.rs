@@ -293,6 +293,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         pixels.par_chunks_mut(width as usize).enumerate().for_each_init(
             || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n)),
             |(path, scratch), (y, row)| {
+                scratch.forget(); // a row's result must not depend on the thread's previous rows
                 for (x, px) in row.iter_mut().enumerate() {
                     let mut rng = Rng::new(settings.seed, (y as u64) * width as u64 + x as u64);
                     let mut sum = [0.0f32; 3];
