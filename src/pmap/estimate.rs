@@ -7,7 +7,8 @@
 //!
 //! | quantity | search | estimate | unit |
 //! |---|---|---|---|
-//! | `density` | N nearest in 4D, metric \|Δx\|² + (w·Δs)² | c·w·ΣΦ / ((4/3)π r³) | W/m²/s |
+//! | `density` | indirect photons: N nearest in 4D, metric \|Δx\|² + (w·Δs)² | c·w·ΣΦ / ((4/3)π r³) | W/m²/s |
+//! |           | direct photons: N nearest in 3D, each over its own width τ in s | c·ΣΦ·K_τ(s_p − c·t) / (π r²) | W/m²/s |
 //! | `step`    | N nearest in 3D with s_p ≤ c·t | ΣΦ / (π r²) | W/m² |
 //! | `pulse`   | N nearest in 3D with s_p within the pulse | Σ w(τ)Φ / (π r²) | W/m² |
 //! | `steady`  | N nearest in 3D | ΣΦ / (π r²) | W/m² |
@@ -21,14 +22,19 @@
 //! ΣΦ/(πr²) over the 4D ball therefore equals h times an implicit pulse of
 //! length (4/3)·r/(w·c): its normalisation is only right in the limit.
 //!
-//! The same assumption limits `density` itself: it expects photons to fill
-//! path length around the surface smoothly, which indirect light does. A
-//! direct wavefront is sharper than the search ball, and then the ball keeps
-//! growing on both sides of the front to find N photons, so the time
-//! integral of `density` over a sharp front is 3/2 of the steady value with
-//! the box kernel (5/4 with Epanechnikov; measured in tests/analytic). The
-//! one-pass [`Estimator::binned`] (cubes and probes) searches in space only
-//! and bins in time, and integrates to the steady value exactly.
+//! The 4D ball expects photons to fill path length around the surface
+//! smoothly, which indirect light does. A direct wavefront is sharper than
+//! the ball, which then keeps growing on both sides of the front to find N
+//! photons: its time integral over a sharp front would be 3/2 of the steady
+//! value with the box kernel (5/4 with Epanechnikov). So direct photons get
+//! a neighbourhood of their own, the N nearest in 3D at any time, and each
+//! is spread over a width τ_p in s, the distance to its ⌈N/4⌉-th neighbour
+//! in s among them. τ_p does not depend on t, so this part integrates over
+//! time to the steady estimate of the same photons exactly, and the front
+//! is as sharp as the photons' own spread of arrivals across the disc
+//! (tests/analytic: ∫h dt / steady = 1.000 at a sharp front). The one-pass
+//! [`Estimator::binned`] (cubes and probes) searches in space only and bins
+//! in time, and integrates to the steady value exactly too.
 //!
 //! `pulse` is the irradiance at t when each source emits a pulse of length
 //! Δt at its rated power: h convolved with a window of area Δt (box of
@@ -114,6 +120,14 @@ pub struct PhotonFilter {
 }
 
 impl PhotonFilter {
+    /// Whether the filter can accept direct (bounce 0) and indirect photons.
+    pub fn bounce_parts(&self) -> (bool, bool) {
+        match self.bounces {
+            Some((lo, hi)) => (lo == 0, hi >= 1 && hi >= lo),
+            None => (true, true),
+        }
+    }
+
     #[inline]
     pub fn accepts(&self, p: &Photon) -> bool {
         if let Some(s) = &self.sources {
@@ -224,11 +238,23 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 sum.map(|v| v * share / (PI * r2) * area_scale)
             }
             Quantity::Density => {
-                let w = st.time_scale;
-                self.tree
-                    .knn(x, s0, Metric { s_weight: w }, st.n, max_d2, accept, scratch);
-                let c_w = (st.c as f32) * w;
-                self.volume_sum(scratch).map(|v| v * c_w * area_scale)
+                let (direct, indirect) = self.filter.bounce_parts();
+                let mut h = [0.0f32; 3];
+                if direct {
+                    h = self.direct_density(x, n, s0, scratch);
+                }
+                if indirect {
+                    let w = st.time_scale;
+                    let accept = |p: &Photon| p.bounce() > 0 && accept(p);
+                    self.tree
+                        .knn(x, s0, Metric { s_weight: w }, st.n, max_d2, accept, scratch);
+                    let c_w = (st.c as f32) * w;
+                    let v = self.volume_sum(scratch);
+                    for c in 0..3 {
+                        h[c] += v[c] * c_w * area_scale;
+                    }
+                }
+                h
             }
         }
     }
@@ -332,6 +358,59 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 j += 1;
             }
         }
+    }
+
+    /// `density` of the direct photons: the N nearest in 3D (all times) at
+    /// `x`, each spread in path length over its own width τ, the distance to
+    /// its ⌈N/4⌉-th neighbour in s among them. The widths do not depend on
+    /// the query time, so the estimate integrates over time to the steady
+    /// one of the same photons exactly, and a sharp front stays as sharp as
+    /// the photons' own spread of arrival times across the disc.
+    fn direct_density(&self, x: Vec3, n: Vec3, s0: f32, scratch: &mut Neighbours) -> [f32; 3] {
+        let st = &self.settings;
+        let accept = |p: &Photon| p.faces(n, NORMAL_COS) && self.filter.accepts(p);
+        let max_d2 = st.max_radius * st.max_radius;
+        self.tree.knn_spatial(x, (0, 0), st.n, max_d2, accept, scratch);
+        let Some((r2, box_share)) = self.radius2(scratch) else {
+            return [0.0; 3];
+        };
+        let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
+        let norm = match st.kernel {
+            Kernel::Box => box_share / (PI * r2),
+            Kernel::Epanechnikov => 2.0 / (PI * r2),
+        } * area_scale
+            * st.c as f32;
+        // Identical path lengths would give zero widths; no width below this.
+        let tau_min = 1e-3 * r2.sqrt();
+        let photons = self.tree.photons();
+        let sorted = scratch.sort_by_s(photons);
+        let m = sorted.len();
+        // About N/2 photons then overlap any t (noise ≈ 1.4/√N), while a
+        // front of spread Δ gains widths of only about Δ/4.
+        let k = m.div_ceil(4).clamp(1, m.saturating_sub(1).max(1));
+        let mut sum = [0.0f32; 3];
+        for (j, &(s, i)) in sorted.iter().enumerate() {
+            let lo = sorted[j.saturating_sub(k)].0;
+            let hi = sorted[(j + k).min(m - 1)].0;
+            let tau = (s - lo).max(hi - s).max(tau_min);
+            let u = (s - s0) / tau;
+            if u.abs() >= 1.0 {
+                continue;
+            }
+            let p = &photons[i as usize];
+            let w = match st.kernel {
+                Kernel::Box => 0.5 / tau,
+                Kernel::Epanechnikov => {
+                    let d2 = (p.pos() - x).length_squared();
+                    (1.0 - d2 / r2).max(0.0) * 0.75 * (1.0 - u * u) / tau
+                }
+            };
+            let f = p.flux();
+            for c in 0..3 {
+                sum[c] += w * f[c];
+            }
+        }
+        sum.map(|v| v * norm)
     }
 
     /// The kernel radius² and the share of the box sum to keep. With N
@@ -557,8 +636,17 @@ mod tests {
             let e = est.irradiance(Quantity::Steady, x, Vec3::Z, 0.0, &mut nb)[0];
             // Relative noise of a 400-neighbour estimate is about 1/√400 = 5 %.
             assert!((e - 2.0).abs() < 0.2, "{kernel:?} steady {e}");
-            let h = est.irradiance(Quantity::Density, x, Vec3::Z, 0.5, &mut nb)[0];
-            assert!((h - 2.0).abs() < 0.2, "{kernel:?} density {h}");
+            // The direct photons' density spreads each photon over ~N/4
+            // neighbours in s: noise ≈ 1.7/√N = 9 % per point, 2.2 % over
+            // 16 points 0.03 apart (r ≈ 0.025).
+            let h = (0..16)
+                .map(|i| {
+                    let x = Vec3::new(0.27 + 0.03 * i as f32, 0.5, 0.0);
+                    est.irradiance(Quantity::Density, x, Vec3::Z, 0.5, &mut nb)[0]
+                })
+                .sum::<f32>()
+                / 16.0;
+            assert!((h - 2.0).abs() < 0.1, "{kernel:?} density {h}");
             let step = est.irradiance(Quantity::Step, x, Vec3::Z, 0.25, &mut nb)[0];
             assert!((step - 0.5).abs() < 0.05, "{kernel:?} step {step}");
             let pulse = est.irradiance(

@@ -122,6 +122,17 @@ impl Neighbours {
         self.heap.clear();
     }
 
+    /// Replaces each neighbour's dist² by its photon's path length and sorts
+    /// by it: `(s, index)` pairs, nearest first in s. The heap is spent (the
+    /// next query resets it); read [`max_dist2`](Self::max_dist2) before.
+    pub fn sort_by_s(&mut self, photons: &[Photon]) -> &[(f32, u32)] {
+        for e in self.heap.iter_mut() {
+            e.0 = photons[e.1 as usize].s();
+        }
+        self.heap.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        &self.heap
+    }
+
     fn reset(&mut self, k: usize) {
         self.heap.clear();
         self.heap.reserve(k); // allocates only when k grows past the capacity

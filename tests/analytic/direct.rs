@@ -58,29 +58,28 @@ fn direct_arrival_time_and_irradiance() {
     check_abs("direct: earliest photon's path (m) vs h", earliest, LAMP_HEIGHT, 0.0708);
 }
 
-/// For a wavefront much sharper than the search ball (here directly under
-/// the lamp: s ≈ 2 + ρ²/4 varies by ±13 mm across a ball of r ≈ 0.1 m) the
-/// adaptive 4D estimate does not integrate to the steady irradiance: away
-/// from the wavefront the ball grows to r² = a² + (w·Δs)² (a = the radius
-/// at the front) and still finds N photons, which leaves tails
-/// h ∝ (a² + w²Δs²)^(−3/2) whose integral over s is 2/(w·a²), giving
-/// ∫h dt = (3/2)·E exactly for a delta front. The test pins that
-/// derivation (see docs/estimators.md) so a change is noticed.
+/// A wavefront much sharper than the search ball (directly under the
+/// lamp: s ≈ 2 + ρ²/4 varies by ±13 mm across a ball of r ≈ 0.1 m). A
+/// 4D ball that keeps growing on both sides of the front to find N photons
+/// would integrate to (3/2)·E here (h ∝ (a² + w²Δs²)^(−3/2) away from the
+/// front; see docs/estimators.md). The direct photons' `density` instead
+/// spreads each photon over a width that does not depend on t, so ∫h dt is
+/// the steady E of the same N photons, and the front keeps its width.
 #[test]
-fn sharp_wavefront_integrates_to_three_halves_of_steady() {
+fn sharp_wavefront_integrates_to_steady() {
     let m = map(&scene(&lamp_over_floor(20.0)), 400_000, 2);
     let mut p = Probe::new(&m.tree, settings(N, Kernel::Box, 1.0), PhotonFilter::default());
     let pts = ring(8, 0.25);
-    // Path offsets from the front: 2 mm steps to ±0.2 m, then steps growing
-    // by 5 % to ±2 m; the tails beyond hold a²/(2·2²) ≈ 0.1 % of the integral.
-    let mut u: Vec<f64> = (0..=100).map(|k| k as f64 * 0.002).collect();
+    // Path offsets from the front: 0.1 mm steps over ±30 mm (the front and
+    // most of its widths of a few mm), then steps growing by 5 % to ±2 m.
+    let mut u: Vec<f64> = (0..=300).map(|k| k as f64 * 1e-4).collect();
     while *u.last().unwrap() < 2.0 {
         let next = u.last().unwrap() * 1.05;
         u.push(next);
     }
     let offsets: Vec<f64> = u.iter().rev().map(|v| -v).chain(u.iter().skip(1).copied()).collect();
     let front = (LAMP_HEIGHT * LAMP_HEIGHT + 0.25f64.powi(2)).sqrt();
-    let mut ratio = Vec::new();
+    let (mut ratio, mut outside) = (Vec::new(), 0.0f64);
     for x in &pts {
         let steady = p.at(Quantity::Steady, *x, Vec3::Z, 0.0);
         let h: Vec<f64> = offsets
@@ -88,12 +87,22 @@ fn sharp_wavefront_integrates_to_three_halves_of_steady() {
             .map(|o| p.at(Quantity::Density, *x, Vec3::Z, (front + o) / C))
             .collect();
         // Trapezoid rule over the uneven grid, dt = ds/c.
-        let integral: f64 = (1..h.len())
-            .map(|i| 0.5 * (h[i] + h[i - 1]) * (offsets[i] - offsets[i - 1]) / C)
-            .sum();
-        ratio.push(integral / steady);
+        let part = |keep: &dyn Fn(f64) -> bool| -> f64 {
+            (1..h.len())
+                .filter(|&i| keep(offsets[i]) && keep(offsets[i - 1]))
+                .map(|i| 0.5 * (h[i] + h[i - 1]) * (offsets[i] - offsets[i - 1]) / C)
+                .sum()
+        };
+        ratio.push(part(&|_| true) / steady);
+        // What lies more than 50 mm of path from the front: the photons in
+        // the ball arrive within ±13 mm of it (±5 mm more across the lamp),
+        // and their widths reach a quarter of that spread beyond.
+        outside = outside.max(part(&|o: f64| o.abs() >= 0.05) / steady);
     }
     let (r, _) = mean_sem(&ratio);
-    // The front is ±ρ·r/(2h) ≈ ±13 mm wide against a ≈ 0.1 m: 1.5 − O((13/100)²).
-    check_abs("direct: ∫h dt / steady at a sharp front vs 3/2", r, 1.5, 0.03);
+    // The trapezoid rule on 0.1 mm steps against box kernels of a few mm
+    // errs by a few % per photon edge at most, and those errors average out
+    // over N = 400 photons and 8 points.
+    check_abs("direct: ∫h dt / steady at a sharp front", r, 1.0, 0.02);
+    assert!(outside == 0.0, "density {outside} of steady lies over 50 mm of path from the front");
 }

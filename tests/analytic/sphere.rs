@@ -68,33 +68,24 @@ fn integrating_sphere_steady_and_arrival() {
         }
     }
 
-    // The density estimate rises before the front by the kNN tail: with
-    // the ball radius a at the front, h ∝ (a² + Δs²)^(−3/2) before it, which
-    // is 5 % of the peak at Δs = √(0.05^(−2/3) − 1)·a = 2.52·a. Probed on a
-    // 5 mm grid; the front itself is ±0.01 m wide (the bulb's radius).
-    let fine: Vec<f64> = (0..=100)
+    // The density estimate must not rise before the front: direct photons
+    // are spread over widths of their own (the ⌈N/4⌉-th neighbour in s,
+    // here ~1 mm), not over the kNN ball's tail. Probed on a 1 mm grid;
+    // the front itself is ±0.01 m wide (the bulb's radius).
+    let fine: Vec<f64> = (0..=200)
         .map(|k| {
-            let t = (0.5 + k as f64 * 0.005) * R_SPHERE / C;
+            let t = (0.9 + k as f64 * 0.001) * R_SPHERE / C;
             pts.iter().map(|(x, n)| p.at(Quantity::Density, *x, *n, t)).sum::<f64>()
         })
         .collect();
     let peak = fine.iter().cloned().fold(0.0, f64::max);
-    let onset = 0.5 + fine.iter().position(|&v| v > 0.05 * peak).unwrap() as f64 * 0.005;
-    let a = pts
-        .iter()
-        .map(|(x, n)| {
-            p.at(Quantity::Density, *x, *n, R_SPHERE / C);
-            p.radius()
-        })
-        .sum::<f64>()
-        / POINTS as f64;
-    check_abs(
-        "sphere: onset of h, 5 % of peak (m of path) vs R − 2.52a",
-        onset,
-        R_SPHERE - 2.52 * a,
-        0.02,
-    );
-    eprintln!("sphere: ball radius at the front a = {a:.4} m");
+    let onset = 0.9 + fine.iter().position(|&v| v > 0.05 * peak).unwrap() as f64 * 0.001;
+    check_abs("sphere: onset of h, 5 % of peak (m of path) vs R − bulb radius", onset, R_SPHERE - 0.01, 0.005);
+    // Earlier than 15 mm before the front only the indirect light's 4D
+    // ball reaches back in time (its radius is unbounded here; `-am`
+    // bounds it in use): ~1e-4 of the peak.
+    let before = fine[..85].iter().cloned().fold(0.0, f64::max) / peak; // s < 0.985 R
+    assert!(before < 1e-3, "density {before} of the peak more than 15 mm of path before the front");
 }
 
 /// The late tail needs more photons than the rest: at s = 12R only ~1 % of

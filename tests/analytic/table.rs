@@ -104,13 +104,14 @@ fn estimator_table() {
                     n,
                 });
             }
-            settings_list.push(Setting {
-                quantity: Quantity::Seed,
-                kernel,
-                scale: Scale::Fixed(1.0),
-                n,
-            });
         }
+        // The prototype's estimate has no kernel choice.
+        settings_list.push(Setting {
+            quantity: Quantity::Seed,
+            kernel: Kernel::Box,
+            scale: Scale::Fixed(1.0),
+            n,
+        });
     }
 
     println!("| quantity | kernel | w (lamp / sphere) | N | lamp onset error, ps | lamp centroid error, ps | lamp ∫h dt / E | sphere onset error, ps | sphere bias of h | sphere noise of h |");
