@@ -323,6 +323,51 @@ fn cube_bin_agrees_with_a_single_frame() {
     assert!((cube_mean - frame_mean).abs() < 0.2 * frame_mean, "cube {cube_mean:e} vs frame {frame_mean:e}");
 }
 
+/// A cube over the whole response, direct light by shadow rays (the
+/// default) or by direct photons, holds the steady frame's energy, and
+/// nothing arrives before light can cross the gap from the lamp.
+#[test]
+fn cube_integrates_to_the_steady_frame_with_either_direct_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let scene = cornell();
+    let common = ["-vf", vf.to_str().unwrap(), "-x", "32", "-y", "32", "-N", "200"];
+    let steady = dir.path().join("steady.exr");
+    let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
+    args.extend(common);
+    args.extend(["-o", steady.to_str().unwrap()]);
+    let o = run(&args, dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let img = exr::prelude::read_first_rgba_layer_from_file(
+        &steady,
+        |res, _| vec![0.0f32; res.width() * res.height()],
+        |px: &mut Vec<f32>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * 32 + pos.x()] = (r + g + b) / 3.0,
+    )
+    .unwrap();
+    let steady_mean: f64 = img.layer_data.channel_data.pixels.iter().map(|&v| v as f64).sum::<f64>() / 1024.0;
+    for direct in ["shadow", "photons"] {
+        let npy = dir.path().join(format!("cube-{direct}.npy"));
+        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
+        args.extend(common);
+        args.extend(["--times", "0..60ns:600", "--time-blur", "0", "--direct", direct, "-o", npy.to_str().unwrap()]);
+        let o = run(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        let (_, cube) = slowlight::output::npy::read_npy_f32(&npy).unwrap();
+        let dt = 1e-10;
+        let total: f64 = cube.iter().map(|&v| v as f64).sum::<f64>() / 3.0 * dt / 1024.0;
+        // The lamp (0.55 m up) cannot light the floor or walls before ~0.1 m
+        // of path; bins 1 to 3 (0.1–0.4 ns, 30–120 mm) must be empty but
+        // for the lamp itself, which is drawn at t = 0 in bin 0.
+        let early: f64 = (0..1024).map(|p| (3..12).map(|k| cube[p * 600 * 3 + 3 + k] as f64).sum::<f64>()).sum();
+        assert_eq!(early, 0.0, "{direct}: light in bins 1 to 3");
+        // The steady frame takes direct light by shadow rays; with direct
+        // photons the cube's direct part is a density estimate of 100k
+        // photons (measured 0.9987 and 0.9877 of steady).
+        assert!((total / steady_mean - 1.0).abs() < 0.04, "{direct}: cube ∫ dt {total:e} vs steady {steady_mean:e}");
+    }
+}
+
 #[test]
 fn bad_cube_and_estimator_options_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();

@@ -42,14 +42,16 @@ pub struct EstimateOpts {
     /// Only photons with this many bounces: 0 (direct), 1..3 or 2.. .
     #[arg(long)]
     pub bounces: Option<String>,
-    /// Direct light in `steady` estimates: shadow (shadow rays to the local
-    /// sources, as Radiance does, photons for the indirect part), photons
+    /// Direct light in `steady` estimates and `--times` cubes: shadow (shadow
+    /// rays to the local sources, as Radiance does, photons for the indirect
+    /// part; in cubes each ray arrives at its own distance/c), photons
     /// (direct photons too), or auto (shadow when every source is local).
     #[arg(long)]
     pub direct: Option<String>,
 }
 
-/// Decides whether a `steady` estimate takes direct light from shadow rays.
+/// Decides whether a `steady` estimate (or a cube, which resolves as one)
+/// takes direct light from shadow rays.
 /// If so, restricts the photons to bounce ≥ 1 and returns the mask of
 /// sources (indexed like the map's and the scene's emitters) to sample.
 pub fn shadow_direct(opts: &EstimateOpts, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<Vec<bool>>> {

@@ -132,6 +132,10 @@ fn with_suffix(p: &std::path::Path, suffix: &str) -> PathBuf {
     p.with_file_name(name)
 }
 
+/// Shadow rays per source per eye vertex in cubes: the direct response of a
+/// point spreads over the source's range of distances, several bins.
+const CUBE_SHADOW_SAMPLES: u32 = 16;
+
 /// Cube-only settings.
 pub struct CubeOptions {
     pub time_blur: f64,
@@ -155,14 +159,16 @@ pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: 
     // The cube gathers in 3D; its bandwidth is the steady one.
     let mut est = job.est.clone();
     est.quantity = Some("steady".into());
-    let r = est.resolve(map, job.n, None)?;
+    let mut r = est.resolve(map, job.n, None)?;
     let camera = Camera::new(&job.view, job.width, job.height)?;
+    let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
+    let mask = shadow_direct(&est, &mut r, map, &emitters)?;
     let ctx = RenderContext {
         scene: &loaded.scene,
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: None,
+        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: CUBE_SHADOW_SAMPLES, sources: Some(m) }),
     };
     let clock = super::estimate_opts::parse_clock(&job.est.clock)?;
     let (exposure, exposure_note) = match job.exposure {

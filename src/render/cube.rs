@@ -7,6 +7,11 @@
 //! radiance averaged over the bin, W/sr/m²/s. With the camera clock the
 //! arrival time includes the eye path's own delay s_eye/c.
 //!
+//! With `RenderContext::direct` set (and the estimator's filter excluding
+//! bounce 0) direct light comes from shadow rays instead, each sample in the
+//! bin of its own distance / c: no photon noise, blur or edge bias in the
+//! strongest part of the response.
+//!
 //! `blur` spreads late photons over a causal exponential in time (see
 //! `Estimator::binned`). The layout is (H, W, T, 3), row 0 at the top, as
 //! NumPy expects.
@@ -80,6 +85,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let mut data = vec![0.0f32; width as usize * height as usize * t * 3];
         let spp = spp.max(1);
         let c = self.estimator.settings.c;
+        let dists_per_sample = (crate::render::direct::SUB * crate::render::direct::SUB) as f32;
         data.par_chunks_mut(width as usize * t * 3).enumerate().for_each_init(
             || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n), vec![[0.0f32; 3]; t]),
             |(path, scratch, acc), (y, row)| {
@@ -98,6 +104,18 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             };
                             if v.weight_r.iter().any(|&w| w > 0.0) {
                                 self.estimator.binned(v.p, v.n, delay, &bins, blur, v.weight_r, scratch, acc);
+                                if let Some(d) = &self.direct {
+                                    let scale = 1.0 / (bins.dt as f32 * dists_per_sample);
+                                    d.for_each_sample(v.p, v.n, &mut rng, 0, |e, dist| {
+                                        for &s in dist {
+                                            if let Some(b) = bins.index(s as f64 / c + delay) {
+                                                for k in 0..3 {
+                                                    acc[b][k] += v.weight_r[k] * e[k] * scale;
+                                                }
+                                            }
+                                        }
+                                    });
+                                }
                             }
                             if v.weight_t.iter().any(|&w| w > 0.0) {
                                 self.estimator.binned(v.p, -v.n, delay, &bins, blur, v.weight_t, scratch, acc);

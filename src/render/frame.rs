@@ -90,8 +90,8 @@ pub struct RenderContext<'a, S: AsRef<[Photon]>> {
     pub responses: &'a [Response],
     pub accel: &'a dyn Intersector,
     pub estimator: Estimator<'a, S>,
-    /// For `steady`: direct light by shadow rays instead of direct photons
-    /// (the estimator's filter must then exclude bounce 0).
+    /// For `steady` frames and cubes: direct light by shadow rays instead of
+    /// direct photons (the estimator's filter must then exclude bounce 0).
     pub direct: Option<DirectLight<'a>>,
 }
 
