@@ -106,7 +106,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                                 self.estimator.binned(v.p, v.n, delay, &bins, blur, v.weight_r, scratch, acc);
                                 if let Some(d) = &self.direct {
                                     let scale = 1.0 / (bins.dt as f32 * dists_per_sample);
-                                    d.for_each_sample(v.p, v.n, &mut rng, 0, |e, dist| {
+                                    d.for_each_sample(v.p, v.n, &mut rng, 0, true, |e, dist| {
                                         for &s in dist {
                                             if let Some(b) = bins.index(s as f64 / c + delay) {
                                                 for k in 0..3 {

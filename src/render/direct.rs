@@ -30,7 +30,7 @@ impl DirectLight<'_> {
     /// `rotate` shifts the strata between calls (e.g. the pixel sample index).
     pub fn irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32) -> Rgb {
         let mut e = [0.0f32; 3];
-        self.for_each_sample(p, n, rng, rotate, |share, _| {
+        self.for_each_sample(p, n, rng, rotate, false, |share, _| {
             for c in 0..3 {
                 e[c] += share[c];
             }
@@ -40,12 +40,14 @@ impl DirectLight<'_> {
 
     /// Calls `f(irradiance share in W/m², distances in scene units)` for
     /// every unoccluded shadow sample; the shares add up to
-    /// [`irradiance`](Self::irradiance). The distances are to a SUB × SUB
-    /// grid of points spread evenly (by area) over the sample's stratum of
-    /// the source: transient cubes split each share among their arrival
-    /// times, the time response of SUB² times the samples for one shadow
-    /// ray each (visibility is taken as the ray's across the stratum).
-    pub fn for_each_sample(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, mut f: impl FnMut(Rgb, &[f32; SUB * SUB])) {
+    /// [`irradiance`](Self::irradiance). With `times`, the distances are to
+    /// a SUB × SUB grid of points spread evenly (by area) over the sample's
+    /// stratum of the source: transient cubes split each share among their
+    /// arrival times, the time response of SUB² times the samples for one
+    /// shadow ray each (visibility is taken as the ray's across the
+    /// stratum). Without, the slice is empty.
+    #[allow(clippy::too_many_arguments)]
+    pub fn for_each_sample(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, times: bool, mut f: impl FnMut(Rgb, &[f32])) {
         let k = self.samples.max(1);
         let side = (k as f32).sqrt().ceil() as u32;
         for (idx, em) in self.emitters.list.iter().enumerate() {
@@ -77,11 +79,14 @@ impl DirectLight<'_> {
                 // stratum's u is an even spread over its area.
                 let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
                 let h = 1.0 / (side as usize * SUB) as f32;
-                let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
-                    let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
-                    (em.point(u).0 - p).length()
-                });
-                f([0, 1, 2].map(|c| radiance[c] * g), &dist);
+                let mut dist = [0.0f32; SUB * SUB];
+                if times {
+                    for (j, d) in dist.iter_mut().enumerate() {
+                        let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
+                        *d = (em.point(u).0 - p).length();
+                    }
+                }
+                f([0, 1, 2].map(|c| radiance[c] * g), if times { &dist } else { &[] });
             }
         }
     }
