@@ -297,7 +297,9 @@ pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
         };
         write().map_err(io_err(path))?;
     }
-    tmp.as_file().sync_all().map_err(io_err(path))?;
+    // No fsync: the rename alone is atomic for readers, who see the old file
+    // or the complete new one; waiting for the disk would only add crash
+    // durability, which Radiance's mkpmap does not offer either.
     let persisted = if overwrite {
         tmp.persist(path)
     } else {
