@@ -253,18 +253,31 @@ fn select_median<const A: usize>(p: &mut [Photon], mid: usize) {
     p.select_nth_unstable_by(mid, |a, b| a.key(A).total_cmp(&b.key(A)));
 }
 
+/// Photons per parallel task of [`key_bounds`]; shorter slices are scanned
+/// on one thread.
+const PAR_SCAN_CHUNK: usize = 1 << 16;
+
 /// Lowest and highest keys [x, y, z, s] of `p` (NaN keys are ignored).
+/// Parallel: the build starts with two of these passes over all photons.
 fn key_bounds(p: &[Photon]) -> ([f32; 4], [f32; 4]) {
-    let mut lo = [f32::INFINITY; 4];
-    let mut hi = [f32::NEG_INFINITY; 4];
-    for ph in p {
-        for a in 0..4 {
-            let k = ph.key(a);
-            lo[a] = lo[a].min(k);
-            hi[a] = hi[a].max(k);
+    use rayon::prelude::*;
+    let scan = |p: &[Photon]| {
+        let mut lo = [f32::INFINITY; 4];
+        let mut hi = [f32::NEG_INFINITY; 4];
+        for ph in p {
+            for a in 0..4 {
+                let k = ph.key(a);
+                lo[a] = lo[a].min(k);
+                hi[a] = hi[a].max(k);
+            }
         }
-    }
-    (lo, hi)
+        (lo, hi)
+    };
+    // min and max do not depend on the order they are taken in.
+    p.par_chunks(PAR_SCAN_CHUNK).map(scan).reduce(
+        || ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]),
+        |(l0, h0), (l1, h1)| (std::array::from_fn(|a| l0[a].min(l1[a])), std::array::from_fn(|a| h0[a].max(h1[a]))),
+    )
 }
 
 /// Extent of the keys [x, y, z, s] of `p` (NaN keys are ignored; -inf for an
