@@ -49,7 +49,7 @@ impl Photon {
     /// Packs a photon; `flux` is in W per channel (negative or NaN channels
     /// are stored as 0), `normal` should be unit length.
     pub fn new(pos: Vec3, s: f32, flux: [f32; 3], normal: Vec3, source: u16, bounce: u8) -> Photon {
-        let pack = |v: f32| (v.clamp(-1.0, 1.0) * 127.0).round() as i8;
+        let pack = |v: f32| round_small(v.clamp(-1.0, 1.0) * 127.0) as i8;
         Photon {
             pos: pos.to_array(),
             s,
@@ -131,6 +131,22 @@ fn pow2(e: i32) -> f64 {
     f64::from_bits(((1023 + e) as u64) << 52)
 }
 
+/// `x.round() as i32` for |x| < 2^23 (NaN gives 0), inline: on x86-64
+/// `round` is a libm call, and this runs for every stored photon.
+#[inline]
+fn round_small(x: f32) -> i32 {
+    let t = x as i32; // truncates; exact in this range
+    let f = x - t as f32; // exact
+    t + (f >= 0.5) as i32 - (f <= -0.5) as i32
+}
+
+/// `x.round() as u64` for 0 <= x < 2^52, inline like [`round_small`].
+#[inline]
+fn round_mantissa(x: f64) -> u64 {
+    let t = x as u64;
+    t + (x - t as f64 >= 0.5) as u64
+}
+
 fn encode_rgbe(c: [f32; 3]) -> [u8; 4] {
     // `v > 0.0` is false for NaN, so NaN becomes 0; +inf saturates below.
     let c = c.map(|v| {
@@ -147,7 +163,7 @@ fn encode_rgbe(c: [f32; 3]) -> [u8; 4] {
     // frexp: d = m·2^e with m in [0.5, 1); the largest mantissa is m·256.
     let mut e = ((d.to_bits() >> 52) & 0x7ff) as i32 - 1022;
     let mut scale = pow2(8 - e);
-    if (d * scale).round() >= 256.0 {
+    if round_mantissa(d * scale) >= 256 {
         // Rounding carried out of the mantissa: renormalise.
         e += 1;
         scale = pow2(8 - e);
@@ -156,7 +172,7 @@ fn encode_rgbe(c: [f32; 3]) -> [u8; 4] {
     if biased > 255 {
         return [255; 4];
     }
-    let m = c.map(|v| (v * scale).round() as u8);
+    let m = c.map(|v| round_mantissa(v * scale) as u8);
     [m[0], m[1], m[2], biased as u8]
 }
 
@@ -179,6 +195,20 @@ mod tests {
     fn rel_err(a: [f32; 3], b: [f32; 3]) -> f32 {
         let m = a[0].max(a[1]).max(a[2]);
         (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f32::max) / m
+    }
+
+    #[test]
+    fn inline_rounding_matches_round() {
+        let mut xs = vec![f32::NAN, 0.5 - f32::EPSILON / 4.0, 126.5, -126.5, 127.0, -0.0];
+        xs.extend((-2600..=2600).map(|i| i as f32 * 0.05));
+        for x in xs {
+            assert_eq!(round_small(x), x.round() as i32, "{x}");
+            if x >= 0.0 {
+                assert_eq!(round_mantissa(x as f64), (x as f64).round() as u64, "{x}");
+                let y = x as f64 + 0.5 - f64::EPSILON * 64.0;
+                assert_eq!(round_mantissa(y), y.round() as u64, "{y}");
+            }
+        }
     }
 
     #[test]
