@@ -51,18 +51,62 @@ impl Rng {
     }
 }
 
-/// Radical inverse of `i` in base `B`; a constant base lets the compiler
-/// turn the divisions into multiplications (this runs for every photon).
-#[inline]
-fn radical_inverse<const B: u64>(mut i: u64) -> f64 {
-    let inv = 1.0 / B as f64;
-    let (mut f, mut r) = (inv, 0.0f64);
-    while i > 0 {
-        r += f * (i % B) as f64;
-        i /= B;
-        f *= inv;
+/// `K`-digit reversals in base `B`: entry `m` has the digits of `m` in the
+/// opposite order (`N = B^K` entries, checked at compile time).
+const fn reversal_table<const B: usize, const K: u32, const N: usize>() -> [u16; N] {
+    assert!(B.pow(K) == N && N <= 1 << 16);
+    let mut t = [0u16; N];
+    let mut m = 0;
+    while m < N {
+        let (mut x, mut r, mut k) = (m, 0, 0);
+        while k < K {
+            r = r * B + x % B;
+            x /= B;
+            k += 1;
+        }
+        t[m] = r as u16;
+        m += 1;
     }
-    r
+    t
+}
+
+static REV3: [u16; 729] = reversal_table::<3, 6, 729>();
+static REV5: [u16; 625] = reversal_table::<5, 4, 625>();
+static REV7: [u16; 2401] = reversal_table::<7, 4, 2401>();
+static REV11: [u16; 1331] = reversal_table::<11, 3, 1331>();
+static REV13: [u16; 2197] = reversal_table::<13, 3, 2197>();
+static REV17: [u16; 289] = reversal_table::<17, 2, 289>();
+static REV19: [u16; 361] = reversal_table::<19, 2, 361>();
+
+/// Radical inverse of `i` in the base whose digit reversals `rev` holds: the
+/// digits are reversed exactly, several per table lookup, then divided once
+/// (correctly rounded), which is several times faster than a digit at a
+/// time (this runs for every photon).
+#[inline]
+fn radical_inverse<const N: usize>(rev: &[u16; N], mut i: u64) -> f64 {
+    if i >= 1 << 40 {
+        return radical_inverse_wide(rev, i);
+    }
+    // Below 2^40, N^digits < 2^52: exact in u64 and f64.
+    let (mut r, mut scale) = (0u64, 1u64);
+    while i > 0 {
+        r = r * N as u64 + rev[(i % N as u64) as usize] as u64;
+        i /= N as u64;
+        scale *= N as u64;
+    }
+    r as f64 / scale as f64
+}
+
+/// [`radical_inverse`] for any index (N^digits may exceed u64).
+#[cold]
+fn radical_inverse_wide<const N: usize>(rev: &[u16; N], mut i: u64) -> f64 {
+    let (mut r, mut scale) = (0u128, 1u128);
+    while i > 0 {
+        r = r * N as u128 + rev[(i % N as u64) as usize] as u128;
+        i /= N as u64;
+        scale *= N as u128;
+    }
+    r as f64 / scale as f64
 }
 
 /// Dimension `dim` (< 8) of the Halton sequence at `index`, rotated by a
@@ -70,13 +114,13 @@ fn radical_inverse<const B: u64>(mut i: u64) -> f64 {
 pub fn halton(index: u64, dim: usize, seed: u64) -> f32 {
     let r = match dim {
         0 => (index.reverse_bits() >> 11) as f64 * (1.0 / (1u64 << 53) as f64),
-        1 => radical_inverse::<3>(index),
-        2 => radical_inverse::<5>(index),
-        3 => radical_inverse::<7>(index),
-        4 => radical_inverse::<11>(index),
-        5 => radical_inverse::<13>(index),
-        6 => radical_inverse::<17>(index),
-        _ => radical_inverse::<19>(index),
+        1 => radical_inverse(&REV3, index),
+        2 => radical_inverse(&REV5, index),
+        3 => radical_inverse(&REV7, index),
+        4 => radical_inverse(&REV11, index),
+        5 => radical_inverse(&REV13, index),
+        6 => radical_inverse(&REV17, index),
+        _ => radical_inverse(&REV19, index),
     };
     let shift = (mix64(seed.wrapping_add(dim as u64 * 0x1000_0001)) >> 11) as f64 / (1u64 << 53) as f64;
     let v = r + shift;
@@ -144,8 +188,34 @@ mod tests {
     #[test]
     fn halton_matches_the_radical_inverse_definition() {
         // Base 3: index 5 = 12₃ → 0.21₃ = 2/3 + 1/9; base 2: 6 = 110₂ → 0.011₂ = 3/8.
-        assert!((radical_inverse::<3>(5) - (2.0 / 3.0 + 1.0 / 9.0)).abs() < 1e-15);
+        assert_eq!(radical_inverse(&REV3, 5), 7.0 / 9.0);
         assert_eq!((6u64.reverse_bits() >> 11) as f64 / (1u64 << 53) as f64, 0.375);
+        // A digit at a time, as the definition reads.
+        fn reference(b: u64, mut i: u64) -> f64 {
+            let (mut f, mut r) = (1.0 / b as f64, 0.0);
+            while i > 0 {
+                r += f * (i % b) as f64;
+                i /= b;
+                f /= b as f64;
+            }
+            r
+        }
+        let tables: [(u64, &dyn Fn(u64) -> f64); 7] = [
+            (3, &|i| radical_inverse(&REV3, i)),
+            (5, &|i| radical_inverse(&REV5, i)),
+            (7, &|i| radical_inverse(&REV7, i)),
+            (11, &|i| radical_inverse(&REV11, i)),
+            (13, &|i| radical_inverse(&REV13, i)),
+            (17, &|i| radical_inverse(&REV17, i)),
+            (19, &|i| radical_inverse(&REV19, i)),
+        ];
+        let indices = (0..5000).chain([123_456_789, 6_518_141, 1 << 40, u64::MAX / 3, u64::MAX]);
+        for i in indices {
+            for (b, f) in &tables {
+                let (got, want) = (f(i), reference(*b, i));
+                assert!((0.0..1.0).contains(&got) && (got - want).abs() < 1e-14, "base {b}, index {i}: {got} vs {want}");
+            }
+        }
     }
 
     #[test]
