@@ -278,25 +278,20 @@ pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
     let tmp = builder.tempfile_in(dir).map_err(io_err(path))?;
-    {
-        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file());
-        let pad = data_offset(json.len()) - PREFIX_LEN - json.len();
-        let mut write = || -> std::io::Result<()> {
-            w.write_all(TPM_MAGIC)?;
-            w.write_all(&TPM_VERSION.to_le_bytes())?;
-            w.write_all(&header_len.to_le_bytes())?;
-            w.write_all(&crc32fast::hash(&json).to_le_bytes())?;
-            w.write_all(&json)?;
-            w.write_all(&[0u8; 64][..pad])?;
-            w.write_all(bytemuck::cast_slice(photons))?;
-            for st in &stats {
-                w.write_all(&st.crc.to_le_bytes())?;
-            }
-            w.write_all(TPM_TRAILER)?;
-            w.flush()
-        };
-        write().map_err(io_err(path))?;
-    }
+    let pad = data_offset(json.len()) - PREFIX_LEN - json.len();
+    let mut head = Vec::with_capacity(PREFIX_LEN + json.len() + pad);
+    head.extend_from_slice(TPM_MAGIC);
+    head.extend_from_slice(&TPM_VERSION.to_le_bytes());
+    head.extend_from_slice(&header_len.to_le_bytes());
+    head.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
+    head.extend_from_slice(&json);
+    head.resize(head.len() + pad, 0);
+    let mut tail: Vec<u8> = stats.iter().flat_map(|st| st.crc.to_le_bytes()).collect();
+    tail.extend_from_slice(TPM_TRAILER);
+    let pieces = [&head[..], bytemuck::cast_slice(photons), &tail[..]];
+    write_mapped(tmp.as_file(), &pieces)
+        .and_then(|done| if done { Ok(()) } else { write_buffered(tmp.as_file(), &pieces) })
+        .map_err(io_err(path))?;
     // No fsync: the rename alone is atomic for readers, who see the old file
     // or the complete new one; waiting for the disk would only add crash
     // durability, which Radiance's mkpmap does not offer either.
@@ -314,6 +309,72 @@ pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
             source: e.error,
         },
     })
+}
+
+/// Writes `pieces` one after the other from the start of `file`.
+fn write_buffered(file: &File, pieces: &[&[u8]]) -> std::io::Result<()> {
+    let mut w = BufWriter::with_capacity(1 << 20, file);
+    for p in pieces {
+        w.write_all(p)?;
+    }
+    w.flush()
+}
+
+/// Bytes of a file mapped and filled at a time, so the mapped pages add
+/// little to the resident set.
+const MAP_WINDOW: usize = 32 << 20;
+
+/// Writes `pieces` one after the other into `file` (empty) through shared
+/// mappings, copying on all threads: one `write` fills the page cache on one
+/// core, and where fresh pages are slow to fault in (measured on a 2-core VM:
+/// 0.7–1 s for 280 MB, against 0.15 s for this) that copy was the file stage. The space is
+/// reserved first so that a full disk is an error here, not a SIGBUS in the
+/// copy. `Ok(false)`: the file system cannot reserve or map, write instead.
+#[cfg(target_os = "linux")]
+fn write_mapped(file: &File, pieces: &[&[u8]]) -> std::io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    let total: usize = pieces.iter().map(|p| p.len()).sum();
+    // SAFETY: plain syscall on an open descriptor.
+    if unsafe { libc::fallocate(file.as_raw_fd(), 0, 0, total as libc::off_t) } != 0 {
+        let e = std::io::Error::last_os_error();
+        return match e.raw_os_error() {
+            Some(libc::EOPNOTSUPP | libc::ENOSYS) => Ok(false),
+            _ => Err(e),
+        };
+    }
+    for start in (0..total).step_by(MAP_WINDOW) {
+        let len = MAP_WINDOW.min(total - start);
+        // SAFETY: the file is our own new temporary file, not truncated while mapped.
+        let map = unsafe { memmap2::MmapOptions::new().offset(start as u64).len(len).map_mut(file) };
+        let Ok(mut map) = map else { return Ok(false) };
+        map.par_chunks_mut(1 << 20)
+            .enumerate()
+            .for_each(|(k, dst)| copy_from_pieces(pieces, start + (k << 20), dst));
+    }
+    Ok(true)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn write_mapped(_: &File, _: &[&[u8]]) -> std::io::Result<bool> {
+    Ok(false)
+}
+
+/// Fills `dst` with bytes `at..at + dst.len()` of the concatenated `pieces`.
+fn copy_from_pieces(pieces: &[&[u8]], mut at: usize, mut dst: &mut [u8]) {
+    for p in pieces {
+        if dst.is_empty() {
+            return;
+        }
+        if at >= p.len() {
+            at -= p.len();
+            continue;
+        }
+        let n = dst.len().min(p.len() - at);
+        let (now, rest) = std::mem::take(&mut dst).split_at_mut(n);
+        now.copy_from_slice(&p[at..at + n]);
+        dst = rest;
+        at = 0;
+    }
 }
 
 fn read_u32(b: &[u8], at: usize) -> u32 {
@@ -503,6 +564,24 @@ mod tests {
             })
             .collect();
         PhotonTree::build(ps)
+    }
+
+    #[test]
+    fn mapped_and_buffered_writes_give_the_same_bytes() {
+        // Pieces that straddle map windows and copy chunks.
+        let big: Vec<u8> = (0..MAP_WINDOW + 3 * (1 << 20) + 5).map(|i| (i * 31 % 251) as u8).collect();
+        let pieces = [&b"head"[..], &[][..], &big[..7], &big[7..], &b"END"[..]];
+        let want: Vec<u8> = pieces.concat();
+        let dir = tempfile::tempdir().unwrap();
+        let mapped = File::options().read(true).write(true).create_new(true).open(dir.path().join("m")).unwrap();
+        let buffered = File::create_new(dir.path().join("b")).unwrap();
+        // `false` where the file system cannot reserve space or map files.
+        let done = write_mapped(&mapped, &pieces).unwrap();
+        write_buffered(&buffered, &pieces).unwrap();
+        assert!(std::fs::read(dir.path().join("b")).unwrap() == want);
+        if done {
+            assert!(std::fs::read(dir.path().join("m")).unwrap() == want);
+        }
     }
 
     #[test]
