@@ -274,6 +274,18 @@ fn probe_profiles_integrate_to_steady_and_summarise() {
     assert!(dir.path().join("profile-summary.csv").exists());
 }
 
+/// Mean over the pixels and the R, G, B channels of an EXR picture.
+fn exr_mean(path: &Path) -> f64 {
+    let img = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |res, _| (res.width(), vec![0.0f32; res.width() * res.height()]),
+        |(w, px): &mut (usize, Vec<f32>), pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = (r + g + b) / 3.0,
+    )
+    .unwrap();
+    let px = &img.layer_data.channel_data.pixels.1;
+    px.iter().map(|&v| v as f64).sum::<f64>() / px.len() as f64
+}
+
 #[test]
 fn cube_bin_agrees_with_a_single_frame() {
     let dir = tempfile::tempdir().unwrap();
@@ -301,13 +313,7 @@ fn cube_bin_agrees_with_a_single_frame() {
     args.extend(["--time", "5ns", "-o", frame.to_str().unwrap()]);
     let o = run(&args, dir.path());
     assert!(o.status.success(), "{}", text(&o));
-    let img = exr::prelude::read_first_rgba_layer_from_file(
-        &frame,
-        |res, _| vec![0.0f32; res.width() * res.height()],
-        |px: &mut Vec<f32>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * 48 + pos.x()] = (r + g + b) / 3.0,
-    )
-    .unwrap();
-    let frame_mean: f64 = img.layer_data.channel_data.pixels.iter().map(|&v| v as f64).sum::<f64>() / (48.0 * 48.0);
+    let frame_mean = exr_mean(&frame);
     // The cube's bins around 5 ns, averaged over the image and the middle bins.
     let mut cube_mean = 0.0f64;
     for p in 0..48 * 48 {
@@ -339,13 +345,7 @@ fn cube_integrates_to_the_steady_frame_with_either_direct_light() {
     args.extend(["-o", steady.to_str().unwrap()]);
     let o = run(&args, dir.path());
     assert!(o.status.success(), "{}", text(&o));
-    let img = exr::prelude::read_first_rgba_layer_from_file(
-        &steady,
-        |res, _| vec![0.0f32; res.width() * res.height()],
-        |px: &mut Vec<f32>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * 32 + pos.x()] = (r + g + b) / 3.0,
-    )
-    .unwrap();
-    let steady_mean: f64 = img.layer_data.channel_data.pixels.iter().map(|&v| v as f64).sum::<f64>() / 1024.0;
+    let steady_mean = exr_mean(&steady);
     for direct in ["shadow", "photons"] {
         let npy = dir.path().join(format!("cube-{direct}.npy"));
         let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
