@@ -329,6 +329,31 @@ fn cube_bin_agrees_with_a_single_frame() {
     assert!((cube_mean - frame_mean).abs() < 0.2 * frame_mean, "cube {cube_mean:e} vs frame {frame_mean:e}");
 }
 
+/// Steady frames interpolate photon estimates between row neighbours by
+/// default: the picture must match one search per pixel (`--no-interp`) to
+/// within the estimates' own noise, and both must read the same mean.
+#[test]
+fn interpolated_steady_frame_matches_one_search_per_pixel() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let scene = cornell();
+    let mut means = Vec::new();
+    for extra in [None, Some("--no-interp")] {
+        let out = dir.path().join(format!("f{}.exr", means.len()));
+        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap()];
+        args.extend(["-x", "96", "-y", "96", "-N", "50", "-o", out.to_str().unwrap()]);
+        args.extend(extra);
+        let o = run(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        means.push(exr_mean(&out));
+    }
+    // Half the pixels are interpolated; a wrong or missing value there
+    // would move the mean by tens of %. The photon part (about a third of
+    // the light here) has ~14 % noise per pixel at N = 50.
+    assert!((means[0] / means[1] - 1.0).abs() < 0.01, "interpolated {} vs per pixel {}", means[0], means[1]);
+}
+
 /// A cube over the whole response, direct light by shadow rays (the
 /// default) or by direct photons, holds the steady frame's energy, and
 /// nothing arrives before light can cross the gap from the lamp.

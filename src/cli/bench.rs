@@ -747,6 +747,8 @@ struct RenderReport {
     speedup_one_thread: Option<f64>,
     /// Radiance rpict CPU time over slowlight rpict CPU time (all threads).
     speedup_cpu: Option<f64>,
+    /// The same with `--no-interp` (one photon search per pixel), all threads.
+    speedup_no_interp: Option<f64>,
 }
 
 /// CPU seconds this process has used so far, all threads.
@@ -834,7 +836,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     let est =
         EstimateOpts::default();
     let mut job =
-        FrameJob { view, width: w, height: h, time: None, n: a.n, spp: 1, exposure: None, outputs: vec![], est };
+        FrameJob { view, width: w, height: h, time: None, n: a.n, spp: 1, interpolate: true, exposure: None, outputs: vec![], est };
     let estimates = {
         let r = job.est.resolve(&map, a.n, None)?;
         let ctx = RenderContext {
@@ -847,10 +849,11 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         count_estimates(&ctx, &Camera::new(&job.view, w, h)?, w, h)
     };
     let mut steady_mean = 0.0;
-    for time in [None, Some(a.time)] {
-        job.time = time;
+    for (time, interpolate) in [(None, true), (None, false), (Some(a.time), true)] {
+        (job.time, job.interpolate) = (time, interpolate);
         let label = match time {
-            None => format!("steady {w}x{h} N={}", a.n),
+            None if interpolate => format!("steady {w}x{h} N={}", a.n),
+            None => "same, --no-interp".to_string(),
             Some(t) => format!("density {}, N={}", super::args::fmt_time(t), a.n),
         };
         // Set-up (map statistics for the automatic radius) and frame apart:
@@ -859,7 +862,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         rows.push(RenderRow::new("estimator set-up".into(), "slowlight", threads, seconds, cpu));
         let (pixels, seconds, cpu) =
             best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| render_frame(&loaded, &map, &r, &job)))?;
-        if time.is_none() {
+        if time.is_none() && interpolate {
             steady_mean = mean_value(&pixels);
         }
         let mut row = RenderRow::new(label, "slowlight", threads, seconds, cpu);
@@ -873,19 +876,28 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     if threads > 1 {
         thread_counts.push(1);
     }
+    // rpict[0]: all threads, rpict[1]: all threads with --no-interp, then one thread.
     let mut rpict = Vec::new();
-    for &t in &thread_counts {
+    let mut runs = vec![(threads, true), (threads, false)];
+    if threads > 1 {
+        runs.push((1, true));
+    }
+    for (t, interpolate) in runs {
         let mut cmd = slowlight_command(t)?;
         cmd.current_dir(dir)
             .args(["rpict", "-ap", "cornell.tpm", &n, "-x", &size, "-y", &size, "-vf", "cornell.vf"])
             .args(["-o", "slowlight.hdr", "cornell.rad"]);
+        if !interpolate {
+            cmd.arg("--no-interp");
+        }
         let (out, err) = (dir.join("rpict.out"), dir.join("rpict.err"));
         let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "slowlight rpict", &out, &err))?;
-        rows.push(RenderRow::new("rpict process".into(), "slowlight", t, m.seconds, m.cpu_seconds));
+        let label = if interpolate { "rpict process" } else { "rpict --no-interp process" };
+        rows.push(RenderRow::new(label.into(), "slowlight", t, m.seconds, m.cpu_seconds));
         rpict.push(m);
     }
     let mut radiance_mean = None;
-    let (mut speedup, mut speedup_one, mut speedup_cpu) = (None, None, None);
+    let (mut speedup, mut speedup_one, mut speedup_cpu, mut speedup_no_interp) = (None, None, None, None);
     if let Some(rad) = &radiance {
         radiance_octree(rad, dir)?;
         let (m, stored) = radiance_mkpmap(rad, dir, a.photons, threads)?;
@@ -906,7 +918,8 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         let (_, _, pixels, _) = crate::output::hdr::read_hdr_file(&hdr)?;
         radiance_mean = Some(mean_value(&pixels));
         speedup = Some(m.seconds / rpict[0].seconds);
-        speedup_one = rpict.get(1).map(|s| m.seconds / s.seconds);
+        speedup_no_interp = Some(m.seconds / rpict[1].seconds);
+        speedup_one = rpict.get(2).map(|s| m.seconds / s.seconds);
         speedup_cpu = m.cpu_seconds.zip(rpict[0].cpu_seconds).map(|(r, s)| r / s);
     }
 
@@ -932,6 +945,9 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
             ", Radiance rpict {:.3} s (1 thread): speed ratio Radiance time/slowlight time {s:.2} (target >= 5)",
             rad_row.seconds
         );
+        if let Some(s) = speedup_no_interp {
+            summary += &format!(", {s:.2} with --no-interp (one photon search per pixel)");
+        }
         if let Some(s1) = speedup_one {
             summary += &format!(", {s1:.2} with slowlight on 1 thread");
         }
@@ -952,6 +968,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         speedup,
         speedup_one_thread: speedup_one,
         speedup_cpu,
+        speedup_no_interp,
     };
     write_json(&a.radiance.json, &report)
 }
@@ -1091,7 +1108,7 @@ fn bench_cube(a: CubeBenchArgs) -> anyhow::Result<()> {
     let (w, h) = view.resolution(a.size, a.size, 1.0);
     let camera = Camera::new(&view, w, h)?;
     let est = EstimateOpts::default();
-    let job = FrameJob { view, width: w, height: h, time: Some(5e-9), n: a.n, spp: 1, exposure: None, outputs: vec![], est };
+    let job = FrameJob { view, width: w, height: h, time: Some(5e-9), n: a.n, spp: 1, interpolate: true, exposure: None, outputs: vec![], est };
     let r = job.est.resolve(&map, a.n, job.time)?;
     let (_, frame_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| render_frame(&loaded, &map, &r, &job)))?;
     let mut steady = job.est.clone();

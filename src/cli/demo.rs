@@ -105,7 +105,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     // Steady frame first: it sets the exposure of every transient frame.
     let t3 = Instant::now();
     let est = EstimateOpts::default();
-    let mut job = FrameJob { view: view.clone(), width: w, height: h, time: None, n: a.bandwidth, spp: 1, exposure: None, outputs: vec![], est };
+    let mut job = FrameJob { view: view.clone(), width: w, height: h, time: None, n: a.bandwidth, spp: 1, interpolate: true, exposure: None, outputs: vec![], est };
     let r = job.est.resolve(&map, job.n, None)?;
     let steady = render_frame(&loaded, &map, &r, &job)?;
     let e_steady = crate::output::tonemap::auto_exposure(&steady);

@@ -43,6 +43,11 @@ pub struct RenderArgs {
     /// Jittered eye rays per pixel.
     #[arg(long, default_value_t = 1)]
     pub spp: u32,
+    /// Steady frames: one photon estimate per pixel. By default an odd
+    /// pixel whose row neighbours see the same plane close by takes the mean
+    /// of their estimates (direct light is still traced per pixel).
+    #[arg(long)]
+    pub no_interp: bool,
     /// PNG exposure multiplier (default: automatic, stated).
     #[arg(long)]
     pub exposure: Option<f32>,
@@ -80,6 +85,9 @@ pub struct FrameJob {
     pub time: Option<f64>,
     pub n: usize,
     pub spp: u32,
+    /// Steady frames: interpolate photon estimates between row neighbours
+    /// (see `FrameSettings::interpolate`).
+    pub interpolate: bool,
     pub exposure: Option<f32>,
     pub outputs: Vec<PathBuf>,
     pub est: EstimateOpts,
@@ -106,7 +114,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     };
     for (est, outputs) in jobs {
         let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
-        let job = FrameJob { view: view.clone(), width, height, time: a.time, n, spp: a.spp, exposure: a.exposure, outputs, est };
+        let job = FrameJob { view: view.clone(), width, height, time: a.time, n, spp: a.spp, interpolate: !a.no_interp, exposure: a.exposure, outputs, est };
         match a.times {
             Some((t0, t1, count)) => {
                 let opts = CubeOptions { time_blur: a.time_blur, fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone() };
@@ -297,6 +305,7 @@ pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJ
         clock: r.clock,
         time: job.time.unwrap_or(0.0),
         spp: job.spp.max(1),
+        interpolate: job.interpolate,
         ..Default::default()
     };
     let bar = progress_bar(job.height as u64, "rendering rows");
@@ -346,6 +355,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let mut files = Vec::new();
     let mut est = EstimateOpts::default();
     let mut spp = 1;
+    let mut interpolate = true;
     let mut exposure = None;
     let mut allow_shell = false;
     let mut i = 0;
@@ -420,6 +430,10 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 }
                 i += 2;
             }
+            "--no-interp" => {
+                interpolate = false;
+                i += 1;
+            }
             "--allow-shell" => {
                 allow_shell = true;
                 i += 1;
@@ -447,7 +461,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
         outputs.push(PathBuf::from("-"));
     }
     let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
-    Ok((map, scene, FrameJob { view, width, height, time, n, spp, exposure, outputs, est }))
+    Ok((map, scene, FrameJob { view, width, height, time, n, spp, interpolate, exposure, outputs, est }))
 }
 
 pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {

@@ -55,12 +55,34 @@ pub struct FrameSettings {
     /// Maximum number of specular bounces along an eye path.
     pub max_depth: u32,
     pub seed: u64,
+    /// `steady` frames with one eye ray per pixel: an odd pixel whose two
+    /// row neighbours see the same plane close by (well inside the photon
+    /// search radius) takes the mean of their photon estimates instead of
+    /// its own, as Radiance's irradiance cache reuses nearby values; direct
+    /// light and everything else is still computed per pixel.
+    pub interpolate: bool,
 }
 
 impl Default for FrameSettings {
     fn default() -> Self {
-        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0 }
+        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0, interpolate: false }
     }
+}
+
+/// A pixel's photon estimate, kept for its row neighbours to interpolate.
+#[derive(Clone, Copy, Debug)]
+struct PixelEstimate {
+    e: Rgb,
+    /// Search radius of the estimate, scene units.
+    r: f32,
+}
+
+/// Per-row storage for interpolated frames, reused between rows.
+#[derive(Default)]
+struct RowPaths {
+    paths: Vec<EyePath>,
+    rngs: Vec<Rng>,
+    estimates: Vec<Option<PixelEstimate>>,
 }
 
 /// A diffuse point reached by an eye path: where to evaluate the photon map.
@@ -221,6 +243,22 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
     /// The picture value along one eye path, in the quantity's radiance unit.
     pub fn shade(&self, path: &EyePath, settings: &FrameSettings, scratch: &mut Neighbours, rng: &mut Rng) -> Rgb {
+        self.shade_with(path, settings, scratch, rng, None, None)
+    }
+
+    /// [`shade`](Self::shade), where a path with one vertex may take its
+    /// photon estimate from `given` instead of a search, or hand the one it
+    /// searched to `record`.
+    fn shade_with(
+        &self,
+        path: &EyePath,
+        settings: &FrameSettings,
+        scratch: &mut Neighbours,
+        rng: &mut Rng,
+        given: Option<Rgb>,
+        mut record: Option<&mut Option<PixelEstimate>>,
+    ) -> Rgb {
+        let single = path.vertices.len() == 1;
         let c = self.estimator.settings.c;
         let mut out = [0.0f32; 3];
         let eval_time = |s_eye: f32| match settings.clock {
@@ -233,7 +271,16 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 continue; // nothing has arrived yet
             }
             if mean(v.weight_r) > 0.0 {
-                let mut e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
+                let mut e = match given.filter(|_| single) {
+                    Some(e) => e,
+                    None => {
+                        let e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
+                        if let Some(r) = record.as_deref_mut().filter(|_| single) {
+                            *r = Some(PixelEstimate { e, r: scratch.max_dist2().sqrt() });
+                        }
+                        e
+                    }
+                };
                 if let (Quantity::Steady, Some(d)) = (settings.quantity, &self.direct) {
                     let ed = d.irradiance(v.p, v.n, rng, 0);
                     for k in 0..3 {
@@ -288,6 +335,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
     /// Renders one frame, row 0 at the top, in the quantity's radiance unit.
     pub fn render(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
+        if settings.interpolate && settings.spp <= 1 && settings.quantity == Quantity::Steady {
+            return self.render_interpolated(camera, width, height, settings, progress);
+        }
         let mut pixels = vec![[0.0f32; 3]; (width * height) as usize];
         let spp = settings.spp.max(1);
         pixels.par_chunks_mut(width as usize).enumerate().for_each_init(
@@ -315,4 +365,68 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         );
         pixels
     }
+
+    /// [`render`](Self::render) with `settings.interpolate`: each row is
+    /// traced first, then the even pixels are shaded, then the odd ones,
+    /// interpolating where [`interpolable`] allows.
+    fn render_interpolated(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
+        let w = width as usize;
+        let mut pixels = vec![[0.0f32; 3]; w * height as usize];
+        pixels.par_chunks_mut(w).enumerate().for_each_init(
+            || (RowPaths::default(), Neighbours::with_capacity(self.estimator.settings.n)),
+            |(row_paths, scratch), (y, row)| {
+                scratch.forget(); // a row's result must not depend on the thread's previous rows
+                let RowPaths { paths, rngs, estimates } = row_paths;
+                paths.resize_with(w, EyePath::default);
+                rngs.clear();
+                estimates.clear();
+                estimates.resize(w, None);
+                for (x, path) in paths.iter_mut().enumerate() {
+                    let mut rng = Rng::new(settings.seed, (y as u64) * width as u64 + x as u64);
+                    match camera.ray(x as f64 + 0.5, y as f64 + 0.5) {
+                        Some((ray, tmax)) => self.trace_eye(ray, tmax, settings.max_depth, &mut rng, path),
+                        None => {
+                            path.vertices.clear();
+                            path.emissions.clear();
+                        }
+                    }
+                    rngs.push(rng);
+                }
+                for x in (0..w).step_by(2) {
+                    row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], None, Some(&mut estimates[x]));
+                }
+                for x in (1..w).step_by(2) {
+                    let given = interpolable(paths, estimates, x);
+                    row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], given, None);
+                }
+                if let Some(bar) = progress {
+                    bar.inc(1);
+                }
+            },
+        );
+        pixels
+    }
+}
+
+/// The mean photon estimate of pixels x − 1 and x + 1 if all three see one
+/// diffuse point each, on one plane (normals within 2.6°, offsets along the
+/// normal under 1 % of the reach), with x within half of both neighbours'
+/// search radii (the reach): their photon sets then mostly coincide with
+/// x's own, and the mean differs from x's own estimate by less than that
+/// estimate's noise (measured in the frame tests).
+fn interpolable(paths: &[EyePath], estimates: &[Option<PixelEstimate>], x: usize) -> Option<Rgb> {
+    let (l, r) = (estimates[x - 1]?, (*estimates.get(x + 1)?)?);
+    let v = match paths[x].vertices.as_slice() {
+        [v] if mean(v.weight_t) <= 0.0 => v,
+        _ => return None,
+    };
+    let reach = 0.5 * l.r.min(r.r);
+    for side in [&paths[x - 1], &paths[x + 1]] {
+        let u = &side.vertices[0];
+        let d = u.p - v.p;
+        if mean(u.weight_t) > 0.0 || u.n.dot(v.n) < 0.999 || d.length() > reach || d.dot(v.n).abs() > 0.01 * reach {
+            return None;
+        }
+    }
+    Some([0, 1, 2].map(|c| 0.5 * (l.e[c] + r.e[c])))
 }
