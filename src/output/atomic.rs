@@ -34,13 +34,11 @@ impl AtomicFile {
         &self.dest
     }
 
-    /// Flushes the data to disk and renames the file over the destination.
+    /// Renames the finished file over the destination. The rename is what
+    /// makes the write atomic for readers; like Radiance (and the .tpm
+    /// writer) it does not fsync, which would add only crash durability.
     pub fn commit(self) -> Result<(), OutputError> {
         let dest = self.dest;
-        self.tmp
-            .as_file()
-            .sync_all()
-            .map_err(|e| OutputError::io(&dest, e))?;
         self.tmp
             .persist(&dest)
             .map_err(|e| OutputError::io(&dest, e.error))?;

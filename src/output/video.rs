@@ -211,9 +211,6 @@ fn encode_mp4(
     if let Some(msg) = msg {
         return Err(OutputError::format(path, msg));
     }
-    tmp.as_file()
-        .sync_all()
-        .map_err(|e| OutputError::io(path, e))?;
     tmp.persist(path)
         .map_err(|e| OutputError::io(path, e.error))?;
     Ok(())

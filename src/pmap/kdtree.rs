@@ -823,9 +823,14 @@ fn build_index(nodes: &mut [Entry], fork_depth: u32) {
         nodes.sort_unstable_by_key(|e| e.node);
         return;
     }
+    // The split axis is the widest extent of the subrange's own positions
+    // (photons lie on surfaces, so bounds handed down from the parent would
+    // pick flat axes); above 1024 entries, of 256 evenly spaced ones, which
+    // finds the same axis at a fraction of a full scan per level.
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
-    for e in nodes.iter() {
+    let stride = if nodes.len() > 1024 { nodes.len() / 256 } else { 1 };
+    for e in nodes.iter().step_by(stride) {
         for a in 0..3 {
             lo[a] = lo[a].min(e.x[a]);
             hi[a] = hi[a].max(e.x[a]);
@@ -849,12 +854,7 @@ fn build_index(nodes: &mut [Entry], fork_depth: u32) {
     }
 }
 
-fn check_range(
-    p: &[Photon],
-    offset: usize,
-    mut lo: [f32; 4],
-    mut hi: [f32; 4],
-) -> Result<(), usize> {
+fn check_range(p: &[Photon], offset: usize, lo: [f32; 4], hi: [f32; 4]) -> Result<(), usize> {
     if p.is_empty() {
         return Ok(());
     }
@@ -868,12 +868,20 @@ fn check_range(
     }
     let axis = node.axis();
     let split = node.key(axis);
-    let saved = hi[axis];
-    hi[axis] = split;
-    check_range(&p[..mid], offset, lo, hi)?;
-    hi[axis] = saved;
-    lo[axis] = split;
-    check_range(&p[mid + 1..], offset + mid + 1, lo, hi)
+    let (mut left_hi, mut right_lo) = (hi, lo);
+    left_hi[axis] = split;
+    right_lo[axis] = split;
+    let left = || check_range(&p[..mid], offset, lo, left_hi);
+    let right = || check_range(&p[mid + 1..], offset + mid + 1, right_lo, hi);
+    if p.len() > PAR_BUILD_MIN {
+        // Every load of a map checks it: both halves at once. The left
+        // error wins, as in the sequential order.
+        let (l, r) = rayon::join(left, right);
+        l.and(r)
+    } else {
+        left()?;
+        right()
+    }
 }
 
 impl Query {
