@@ -12,17 +12,27 @@
 //! running integral of the profile) reaches 50, 90 and 99 % of the steady
 //! value, and the decay time constant of the tail (log-linear fit from the
 //! 90 % rise time to where the profile falls below 1e-3 of its peak).
+//!
+//! Given the scene, direct light comes from shadow rays to its local
+//! sources (256 strata each, every stratum spread over its arrival times),
+//! as in frames and cubes, so arrivals are those of the point itself
+//! rather than of its photon neighbourhood; `--direct photons`, `--bounces`
+//! or no scene use the direct photons.
 
 use super::args::fmt_time;
-use super::common::load_scene;
+use super::common::{load_scene, Loaded};
 use super::cube::parse_times;
-use super::estimate_opts::EstimateOpts;
+use super::estimate_opts::{shadow_direct, EstimateOpts};
+use crate::geometry::Backend;
 use crate::output::atomic::write_atomic;
 use crate::output::plot::{line_plot, Series};
 use crate::output::tonemap::luminance;
 use crate::pmap::estimate::{Estimator, Quantity, TimeBins};
 use crate::pmap::file::load_tpm;
+use crate::photons::emitter::Emitters;
+use crate::photons::sampling::Rng;
 use crate::pmap::kdtree::Neighbours;
+use crate::render::direct::DirectLight;
 use anyhow::Context;
 use clap::Args;
 use glam::Vec3;
@@ -32,7 +42,8 @@ use std::path::{Path, PathBuf};
 pub struct ProbeArgs {
     /// Photon map (.tpm).
     pub map: PathBuf,
-    /// Scene files (read and checked; the probes need only the map).
+    /// Scene files: direct light by shadow rays to its sources (without, the
+    /// probes use the map's direct photons).
     #[arg(value_name = "SCENE.rad")]
     pub scene: Vec<PathBuf>,
     /// Point file: lines `x y z nx ny nz [name]`.
@@ -144,25 +155,46 @@ fn cell(t: f64) -> String {
 }
 
 pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
-    if !a.scene.is_empty() {
-        load_scene(&a.scene, a.allow_shell)?;
-    }
+    let loaded = match a.scene.is_empty() {
+        true => None,
+        false => Some(Loaded::new(load_scene(&a.scene, a.allow_shell)?, Backend::Bvh)?),
+    };
     let map = load_tpm(&a.map, false)?;
     let points = read_points(&a.points)?;
     let bins = TimeBins::new(a.times.0, a.times.1, a.times.2).map_err(anyhow::Error::msg)?;
     anyhow::ensure!(a.time_blur >= 0.0 && a.time_blur <= 1.0, "--time-blur must be between 0 and 1");
     let mut est_opts = a.est.clone();
     est_opts.quantity = Some("steady".into());
-    let r = est_opts.resolve(&map, a.n, None)?;
+    let mut r = est_opts.resolve(&map, a.n, None)?;
+    let emitters = loaded.as_ref().map(|l| Emitters::from_scene(&l.scene, map.header.meters_per_unit));
+    let mask = match &emitters {
+        Some(em) => shadow_direct(&est_opts, &mut r, &map, em)?,
+        None => None,
+    };
+    let direct = loaded.as_ref().zip(emitters.as_ref()).zip(mask).map(|((l, em), m)| DirectLight {
+        emitters: em,
+        accel: l.accel.as_ref(),
+        samples: 256,
+        sources: Some(m),
+    });
     let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
+    let mut rng = Rng::new(0, 0);
     let mut nb = Neighbours::with_capacity(a.n);
     let mut profiles = Vec::new();
     let mut summaries = Vec::new();
     for pt in &points {
         let mut acc = vec![[0.0f32; 3]; bins.count];
         est.binned(pt.p, pt.n, 0.0, &bins, a.time_blur, [1.0; 3], &mut nb, &mut acc);
+        let mut e = est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb);
+        if let Some(d) = &direct {
+            d.add_binned(pt.p, pt.n, &mut rng, 0.0, map.header.c, &bins, [1.0; 3], &mut acc);
+            let ed = d.irradiance(pt.p, pt.n, &mut rng, 1);
+            for c in 0..3 {
+                e[c] += ed[c];
+            }
+        }
         let h: Vec<f64> = acc.iter().map(|v| luminance(*v) as f64).collect();
-        let steady = luminance(est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb)) as f64;
+        let steady = luminance(e) as f64;
         summaries.push(summarise(&h, &bins, steady));
         profiles.push(h);
     }

@@ -85,7 +85,6 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let mut data = vec![0.0f32; width as usize * height as usize * t * 3];
         let spp = spp.max(1);
         let c = self.estimator.settings.c;
-        let dists_per_sample = (crate::render::direct::SUB * crate::render::direct::SUB) as f32;
         data.par_chunks_mut(width as usize * t * 3).enumerate().for_each_init(
             || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n), vec![[0.0f32; 3]; t]),
             |(path, scratch, acc), (y, row)| {
@@ -105,16 +104,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             if v.weight_r.iter().any(|&w| w > 0.0) {
                                 self.estimator.binned(v.p, v.n, delay, &bins, blur, v.weight_r, scratch, acc);
                                 if let Some(d) = &self.direct {
-                                    let scale = 1.0 / (bins.dt as f32 * dists_per_sample);
-                                    d.for_each_sample(v.p, v.n, &mut rng, 0, true, |e, dist| {
-                                        for &s in dist {
-                                            if let Some(b) = bins.index(s as f64 / c + delay) {
-                                                for k in 0..3 {
-                                                    acc[b][k] += v.weight_r[k] * e[k] * scale;
-                                                }
-                                            }
-                                        }
-                                    });
+                                    d.add_binned(v.p, v.n, &mut rng, delay, c, &bins, v.weight_r, acc);
                                 }
                             }
                             if v.weight_t.iter().any(|&w| w > 0.0) {

@@ -9,6 +9,7 @@
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::Emitters;
 use crate::photons::sampling::Rng;
+use crate::pmap::estimate::TimeBins;
 use crate::scene::Rgb;
 use glam::Vec3;
 
@@ -89,5 +90,23 @@ impl DirectLight<'_> {
                 f([0, 1, 2].map(|c| radiance[c] * g), if times { &dist } else { &[] });
             }
         }
+    }
+
+    /// Adds the direct light at `p` to time bins as a time density
+    /// (irradiance per second, times `weight`): each shadow sample's share
+    /// is split among its stratum's arrival times distance/`c` + `delay`
+    /// (`c` in scene units per second).
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_binned(&self, p: Vec3, n: Vec3, rng: &mut Rng, delay: f64, c: f64, bins: &TimeBins, weight: Rgb, acc: &mut [Rgb]) {
+        let scale = 1.0 / (bins.dt as f32 * (SUB * SUB) as f32);
+        self.for_each_sample(p, n, rng, 0, true, |e, dist| {
+            for &s in dist {
+                if let Some(b) = bins.index(s as f64 / c + delay) {
+                    for k in 0..3 {
+                        acc[b][k] += weight[k] * e[k] * scale;
+                    }
+                }
+            }
+        });
     }
 }
