@@ -5,6 +5,8 @@
 //! `mid = lo + (hi - lo) / 2`, its children are `lo..mid` and `mid+1..hi`, and
 //! its split axis lives in the photon's flag bits. Keys in the left subrange
 //! are `<=` the node's key on that axis, keys in the right subrange `>=`.
+//! Subranges of at most 16 photons are unordered buckets (queries scan them
+//! linearly anyway); older files ordered down to single photons read too.
 //! Because nothing but the order is stored, a `.tpm` file mapped into memory
 //! is a ready tree ([`PhotonTree<S>`] is generic over its storage).
 //!
@@ -268,9 +270,11 @@ impl PhotonTree<Vec<Photon>> {
 /// they may be looser than the tightest box, which only affects the choice
 /// of axis.
 fn build_range(p: &mut [Photon], s_weight: f32, lo: [f32; 4], hi: [f32; 4]) {
-    if p.len() <= 1 {
-        if let Some(leaf) = p.first_mut() {
-            leaf.set_axis(0); // unused for leaves; fixed so output is canonical
+    // Queries scan subranges this short linearly, so they stay unordered
+    // buckets (which saves the last four levels of selection).
+    if p.len() <= LEAF_SCAN {
+        for leaf in p {
+            leaf.set_axis(0); // unused in buckets; fixed so output is canonical
         }
         return;
     }
@@ -855,16 +859,18 @@ fn build_index(nodes: &mut [Entry], fork_depth: u32) {
 }
 
 fn check_range(p: &[Photon], offset: usize, lo: [f32; 4], hi: [f32; 4]) -> Result<(), usize> {
-    if p.is_empty() {
-        return Ok(());
+    let inside = |ph: &Photon| (0..4).all(|a| ph.key(a).total_cmp(&lo[a]).is_ge() && ph.key(a).total_cmp(&hi[a]).is_le());
+    if p.len() <= LEAF_SCAN {
+        // A bucket: any order, but within its ancestors' splits.
+        return match p.iter().position(|ph| !inside(ph)) {
+            Some(j) => Err(offset + j),
+            None => Ok(()),
+        };
     }
     let mid = p.len() / 2;
     let node = &p[mid];
-    for a in 0..4 {
-        let k = node.key(a);
-        if k.total_cmp(&lo[a]).is_lt() || k.total_cmp(&hi[a]).is_gt() {
-            return Err(offset + mid);
-        }
+    if !inside(node) {
+        return Err(offset + mid);
     }
     let axis = node.axis();
     let split = node.key(axis);
