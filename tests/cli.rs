@@ -417,6 +417,8 @@ fn bad_cube_and_estimator_options_are_clear_errors() {
         (vec!["--quantity", "fuzzy", "-o", dir.path().join("f.png").to_str().unwrap()], "--quantity"),
         (vec!["--quantity", "step", "-o", dir.path().join("f.png").to_str().unwrap()], "needs a time"),
         (vec!["--direct", "shadow", "--time", "1ns", "-o", dir.path().join("f.png").to_str().unwrap()], "steady only"),
+        (vec!["--times", "0..1ns:3", "--direct", "sideways", "-o", o], "expected shadow, photons or auto"),
+        (vec!["--times", "0..1ns:3", "--direct", "shadow", "--bounces", "1..", "-o", o], "cannot be combined with --bounces"),
         (vec!["--source", "nosuchlamp", "-o", dir.path().join("f.png").to_str().unwrap()], "no such light source"),
         (vec!["--bounces", "3..1", "-o", dir.path().join("f.png").to_str().unwrap()], "empty range"),
         (vec!["-N", "1", "-o", dir.path().join("f.png").to_str().unwrap()], "at least 2"),

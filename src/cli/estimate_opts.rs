@@ -44,7 +44,8 @@ pub struct EstimateOpts {
     pub bounces: Option<String>,
     /// Direct light in `steady` estimates and `--times` cubes: shadow (shadow
     /// rays to the local sources, as Radiance does, photons for the indirect
-    /// part; in cubes each ray arrives at its own distance/c), photons
+    /// part; in cubes and probes each ray's share is spread over the arrival
+    /// times, distance/c, of its part of the source), photons
     /// (direct photons too), or auto (shadow when every source is local).
     #[arg(long)]
     pub direct: Option<String>,

@@ -8,9 +8,9 @@
 //! arrival time includes the eye path's own delay s_eye/c.
 //!
 //! With `RenderContext::direct` set (and the estimator's filter excluding
-//! bounce 0) direct light comes from shadow rays instead, each sample in the
-//! bin of its own distance / c: no photon noise, blur or edge bias in the
-//! strongest part of the response.
+//! bounce 0) direct light comes from shadow rays instead, each sample's
+//! share spread over its stratum's arrival times (distance / c): no photon
+//! noise, blur or edge bias in the strongest part of the response.
 //!
 //! `blur` spreads late photons over a causal exponential in time (see
 //! `Estimator::binned`). The layout is (H, W, T, 3), row 0 at the top, as

@@ -80,14 +80,16 @@ impl DirectLight<'_> {
                 // stratum's u is an even spread over its area.
                 let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
                 let h = 1.0 / (side as usize * SUB) as f32;
-                let mut dist = [0.0f32; SUB * SUB];
+                let share = [0, 1, 2].map(|c| radiance[c] * g);
                 if times {
-                    for (j, d) in dist.iter_mut().enumerate() {
+                    let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
                         let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
-                        *d = (em.point(u).0 - p).length();
-                    }
+                        (em.point(u).0 - p).length()
+                    });
+                    f(share, &dist);
+                } else {
+                    f(share, &[]);
                 }
-                f([0, 1, 2].map(|c| radiance[c] * g), if times { &dist } else { &[] });
             }
         }
     }

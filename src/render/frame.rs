@@ -413,7 +413,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 /// normal under 1 % of the reach), with x within half of both neighbours'
 /// search radii (the reach): their photon sets then mostly coincide with
 /// x's own, and the mean differs from x's own estimate by less than that
-/// estimate's noise (measured in the frame tests).
+/// estimate's noise (tests/cli.rs compares both ways).
 fn interpolable(paths: &[EyePath], estimates: &[Option<PixelEstimate>], x: usize) -> Option<Rgb> {
     let (l, r) = (estimates[x - 1]?, (*estimates.get(x + 1)?)?);
     let v = match paths[x].vertices.as_slice() {
