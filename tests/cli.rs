@@ -329,8 +329,8 @@ fn cube_bin_agrees_with_a_single_frame() {
     assert!((cube_mean - frame_mean).abs() < 0.2 * frame_mean, "cube {cube_mean:e} vs frame {frame_mean:e}");
 }
 
-/// Steady frames interpolate photon estimates between row neighbours by
-/// default: the picture must match one search per pixel (`--no-interp`) to
+/// Steady frames interpolate photon estimates between neighbouring pixels
+/// by default: the picture must match one search per pixel (`--no-interp`) to
 /// within the estimates' own noise, and both must read the same mean.
 #[test]
 fn interpolated_steady_frame_matches_one_search_per_pixel() {
@@ -348,7 +348,7 @@ fn interpolated_steady_frame_matches_one_search_per_pixel() {
         assert!(o.status.success(), "{}", text(&o));
         means.push(exr_mean(&out));
     }
-    // Half the pixels are interpolated; a wrong or missing value there
+    // About 3/4 of the pixels are interpolated; a wrong or missing value there
     // would move the mean by tens of %. The photon part (about a third of
     // the light here) has ~14 % noise per pixel at N = 50.
     assert!((means[0] / means[1] - 1.0).abs() < 0.01, "interpolated {} vs per pixel {}", means[0], means[1]);

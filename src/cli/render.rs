@@ -43,9 +43,11 @@ pub struct RenderArgs {
     /// Jittered eye rays per pixel.
     #[arg(long, default_value_t = 1)]
     pub spp: u32,
-    /// Steady frames: one photon estimate per pixel. By default an odd
-    /// pixel whose row neighbours see the same plane close by takes the mean
-    /// of their estimates (direct light is still traced per pixel).
+    /// Steady frames: one photon estimate per pixel. By default photons are
+    /// searched at every other pixel of every other row, and a pixel whose
+    /// neighbours on either side (in its row, or else above and below) see
+    /// the same plane inside their search radius takes the mean of their
+    /// estimates (direct light is still traced per pixel).
     #[arg(long)]
     pub no_interp: bool,
     /// PNG exposure multiplier (default: automatic, stated).
@@ -85,8 +87,8 @@ pub struct FrameJob {
     pub time: Option<f64>,
     pub n: usize,
     pub spp: u32,
-    /// Steady frames: interpolate photon estimates between row neighbours
-    /// (see `FrameSettings::interpolate`).
+    /// Steady frames: interpolate photon estimates between neighbouring
+    /// pixels (see `FrameSettings::interpolate`).
     pub interpolate: bool,
     pub exposure: Option<f32>,
     pub outputs: Vec<PathBuf>,

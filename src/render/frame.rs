@@ -55,11 +55,13 @@ pub struct FrameSettings {
     /// Maximum number of specular bounces along an eye path.
     pub max_depth: u32,
     pub seed: u64,
-    /// `steady` frames with one eye ray per pixel: an odd pixel whose two
-    /// row neighbours see the same plane close by (well inside the photon
+    /// `steady` frames with one eye ray per pixel: the photon map is
+    /// searched at every other pixel of every other row. A pixel between
+    /// two searched or interpolated ones (along its row, or else its
+    /// column) that see the same plane close by (well inside the photon
     /// search radius) takes the mean of their photon estimates instead of
-    /// its own, as Radiance's irradiance cache reuses nearby values; direct
-    /// light and everything else is still computed per pixel.
+    /// its own, as Radiance's rpict interpolates between its `-ps` samples;
+    /// direct light and everything else is still computed per pixel.
     pub interpolate: bool,
 }
 
@@ -69,20 +71,22 @@ impl Default for FrameSettings {
     }
 }
 
-/// A pixel's photon estimate, kept for its row neighbours to interpolate.
+/// A pixel's photon estimate at its one diffuse point, kept for its
+/// neighbours to interpolate.
 #[derive(Clone, Copy, Debug)]
 struct PixelEstimate {
     e: Rgb,
-    /// Search radius of the estimate, scene units.
+    /// Search radius of the estimate (of the nearer one for a mean), scene units.
     r: f32,
+    p: Vec3,
+    n: Vec3,
 }
 
-/// Per-row storage for interpolated frames, reused between rows.
+/// Per-row eye paths for interpolated frames, reused between rows.
 #[derive(Default)]
 struct RowPaths {
     paths: Vec<EyePath>,
     rngs: Vec<Rng>,
-    estimates: Vec<Option<PixelEstimate>>,
 }
 
 /// A diffuse point reached by an eye path: where to evaluate the photon map.
@@ -247,15 +251,15 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     }
 
     /// [`shade`](Self::shade), where a path with one vertex may take its
-    /// photon estimate from `given` instead of a search, or hand the one it
-    /// searched to `record`.
+    /// photon estimate from `given` instead of a search, and hands the one
+    /// it used to `record` (if it reflects only).
     fn shade_with(
         &self,
         path: &EyePath,
         settings: &FrameSettings,
         scratch: &mut Neighbours,
         rng: &mut Rng,
-        given: Option<Rgb>,
+        given: Option<PixelEstimate>,
         mut record: Option<&mut Option<PixelEstimate>>,
     ) -> Rgb {
         let single = path.vertices.len() == 1;
@@ -271,16 +275,17 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 continue; // nothing has arrived yet
             }
             if mean(v.weight_r) > 0.0 {
-                let mut e = match given.filter(|_| single) {
-                    Some(e) => e,
+                let est = match given.filter(|_| single) {
+                    Some(g) => g,
                     None => {
                         let e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
-                        if let Some(r) = record.as_deref_mut().filter(|_| single) {
-                            *r = Some(PixelEstimate { e, r: scratch.max_dist2().sqrt() });
-                        }
-                        e
+                        PixelEstimate { e, r: scratch.max_dist2().sqrt(), p: v.p, n: v.n }
                     }
                 };
+                if let Some(r) = record.as_deref_mut().filter(|_| single && mean(v.weight_t) <= 0.0) {
+                    *r = Some(est);
+                }
+                let mut e = est.e;
                 if let (Quantity::Steady, Some(d)) = (settings.quantity, &self.direct) {
                     let ed = d.irradiance(v.p, v.n, rng, 0);
                     for k in 0..3 {
@@ -366,67 +371,97 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         pixels
     }
 
-    /// [`render`](Self::render) with `settings.interpolate`: each row is
-    /// traced first, then the even pixels are shaded, then the odd ones,
-    /// interpolating where [`interpolable`] allows.
+    /// [`render`](Self::render) with `settings.interpolate`. The even rows
+    /// go first: each is traced, its even pixels searched, then its odd
+    /// ones interpolated where [`interpolable`] allows. Then the odd rows,
+    /// each pixel from the pixels above and below where it allows. Every
+    /// row depends only on its own pixels and the even rows, so the frame
+    /// does not depend on the thread count.
     fn render_interpolated(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
-        let w = width as usize;
-        let mut pixels = vec![[0.0f32; 3]; w * height as usize];
-        pixels.par_chunks_mut(w).enumerate().for_each_init(
-            || (RowPaths::default(), Neighbours::with_capacity(self.estimator.settings.n)),
-            |(row_paths, scratch), (y, row)| {
-                scratch.forget(); // a row's result must not depend on the thread's previous rows
-                let RowPaths { paths, rngs, estimates } = row_paths;
-                paths.resize_with(w, EyePath::default);
-                rngs.clear();
-                estimates.clear();
-                estimates.resize(w, None);
-                for (x, path) in paths.iter_mut().enumerate() {
-                    let mut rng = Rng::new(settings.seed, (y as u64) * width as u64 + x as u64);
-                    match camera.ray(x as f64 + 0.5, y as f64 + 0.5) {
-                        Some((ray, tmax)) => self.trace_eye(ray, tmax, settings.max_depth, &mut rng, path),
-                        None => {
-                            path.vertices.clear();
-                            path.emissions.clear();
-                        }
-                    }
-                    rngs.push(rng);
-                }
-                for x in (0..w).step_by(2) {
-                    row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], None, Some(&mut estimates[x]));
-                }
-                for x in (1..w).step_by(2) {
-                    let given = interpolable(paths, estimates, x);
-                    row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], given, None);
-                }
-                if let Some(bar) = progress {
-                    bar.inc(1);
-                }
-            },
-        );
+        let (w, h) = (width as usize, height as usize);
+        let mut pixels = vec![[0.0f32; 3]; w * h];
+        let mut kept: Vec<Option<PixelEstimate>> = vec![None; w * h];
+        let init = || (RowPaths::default(), Neighbours::with_capacity(self.estimator.settings.n));
+        let done = || {
+            if let Some(bar) = progress {
+                bar.inc(1);
+            }
+        };
+        // A chunk is a row pair: the even row, then the odd one.
+        pixels.par_chunks_mut(2 * w).zip(kept.par_chunks_mut(2 * w)).enumerate().for_each_init(init, |(rp, scratch), (k, (px, est))| {
+            scratch.forget(); // a row's result must not depend on the thread's previous rows
+            self.trace_row(camera, 2 * k, width, settings, rp);
+            let RowPaths { paths, rngs } = rp;
+            let (row, est) = (&mut px[..w], &mut est[..w]);
+            for x in (0..w).step_by(2) {
+                row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], None, Some(&mut est[x]));
+            }
+            for x in (1..w).step_by(2) {
+                let given = interpolable(&paths[x], est[x - 1], est.get(x + 1).copied().flatten());
+                row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], given, Some(&mut est[x]));
+            }
+            done();
+        });
+        let kept = &kept;
+        pixels.par_chunks_mut(2 * w).enumerate().for_each_init(init, |(rp, scratch), (k, px)| {
+            let y = 2 * k + 1;
+            if y >= h {
+                return;
+            }
+            scratch.forget();
+            self.trace_row(camera, y, width, settings, rp);
+            let RowPaths { paths, rngs } = rp;
+            let above = &kept[(y - 1) * w..y * w];
+            let below = kept.get((y + 1) * w..(y + 2) * w);
+            for x in 0..w {
+                let given = below.and_then(|b| interpolable(&paths[x], above[x], b[x]));
+                px[w + x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], given, None);
+            }
+            done();
+        });
         pixels
+    }
+
+    /// Traces the eye paths through the pixel centres of row `y`, with each
+    /// pixel's own random stream.
+    fn trace_row(&self, camera: &Camera, y: usize, width: u32, settings: &FrameSettings, rp: &mut RowPaths) {
+        let w = width as usize;
+        rp.paths.resize_with(w, EyePath::default);
+        rp.rngs.clear();
+        for (x, path) in rp.paths.iter_mut().enumerate() {
+            let mut rng = Rng::new(settings.seed, (y as u64) * width as u64 + x as u64);
+            match camera.ray(x as f64 + 0.5, y as f64 + 0.5) {
+                Some((ray, tmax)) => self.trace_eye(ray, tmax, settings.max_depth, &mut rng, path),
+                None => {
+                    path.vertices.clear();
+                    path.emissions.clear();
+                }
+            }
+            rp.rngs.push(rng);
+        }
     }
 }
 
-/// The mean photon estimate of pixels x − 1 and x + 1 if all three see one
-/// diffuse point each, on one plane (normals within 2.6°, offsets along the
-/// normal under 1 % of the reach), with x within half of both neighbours'
-/// search radii (the reach): their photon sets then mostly coincide with
-/// x's own, and the mean differs from x's own estimate by less than that
+/// The mean of the photon estimates `a` and `b` (of the pixels on either
+/// side) for a pixel whose eye `path` sees one diffuse point, if the three
+/// lie on one plane (normals within 2.6°, offsets along the normal under
+/// 1 % of the reach) with the pixel's point inside both estimates' search
+/// discs (the reach is the smaller radius): both discs then cover the
+/// pixel's point, their mean is exact where irradiance varies linearly,
+/// and it differs from the pixel's own estimate by less than that
 /// estimate's noise (tests/cli.rs compares both ways).
-fn interpolable(paths: &[EyePath], estimates: &[Option<PixelEstimate>], x: usize) -> Option<Rgb> {
-    let (l, r) = (estimates[x - 1]?, (*estimates.get(x + 1)?)?);
-    let v = match paths[x].vertices.as_slice() {
+fn interpolable(path: &EyePath, a: Option<PixelEstimate>, b: Option<PixelEstimate>) -> Option<PixelEstimate> {
+    let (a, b) = (a?, b?);
+    let v = match path.vertices.as_slice() {
         [v] if mean(v.weight_t) <= 0.0 => v,
         _ => return None,
     };
-    let reach = 0.5 * l.r.min(r.r);
-    for side in [&paths[x - 1], &paths[x + 1]] {
-        let u = &side.vertices[0];
+    let reach = a.r.min(b.r);
+    for u in [&a, &b] {
         let d = u.p - v.p;
-        if mean(u.weight_t) > 0.0 || u.n.dot(v.n) < 0.999 || d.length() > reach || d.dot(v.n).abs() > 0.01 * reach {
+        if u.n.dot(v.n) < 0.999 || d.length() > reach || d.dot(v.n).abs() > 0.01 * reach {
             return None;
         }
     }
-    Some([0, 1, 2].map(|c| 0.5 * (l.e[c] + r.e[c])))
+    Some(PixelEstimate { e: [0, 1, 2].map(|c| 0.5 * (a.e[c] + b.e[c])), r: a.r.min(b.r), p: v.p, n: v.n })
 }
