@@ -137,7 +137,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     // The whole response as a cube: contact sheet, animation, peak times.
     let t5 = Instant::now();
     let cube_job = FrameJob { time: None, n: 500, outputs: vec![a.out.join("sheet.png"), a.out.join("light.gif"), a.out.join("peak.png")], exposure: Some(e_density), ..job };
-    let opts = CubeOptions { time_blur: 0.03, fps: 24.0, streak: None, tof: None };
+    let opts = CubeOptions { time_blur: 0.05, fps: 24.0, streak: None, tof: None };
     render_cube_job(&loaded, &map, &cube_job, (0.0, 8e-9, 160), &opts)?;
     for (p, what) in [
         ("sheet.png", "contact sheet, 0 to 8 ns in 160 bins of 50 ps, W/sr/m²/s, same exposure"),

@@ -61,8 +61,9 @@ pub struct ProbeArgs {
     /// Photons gathered per point (shared by all bins).
     #[arg(short = 'N', long = "photons", default_value_t = 500)]
     pub n: usize,
-    /// Relative width of the causal time kernel (see `render --time-blur`).
-    #[arg(long, default_value_t = 0.02)]
+    /// Relative half-width of the time box of indirect photons (see
+    /// `render --time-blur`).
+    #[arg(long, default_value_t = 0.05)]
     pub time_blur: f64,
     #[command(flatten)]
     pub est: EstimateOpts,
@@ -171,12 +172,7 @@ pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
         Some(em) => shadow_direct(&est_opts, &mut r, &map, em)?,
         None => None,
     };
-    let direct = loaded.as_ref().zip(emitters.as_ref()).zip(mask).map(|((l, em), m)| DirectLight {
-        emitters: em,
-        accel: l.accel.as_ref(),
-        samples: 256,
-        sources: Some(m),
-    });
+    let direct = loaded.as_ref().zip(emitters.as_ref()).zip(mask).map(|((l, em), m)| DirectLight::new(em, l.accel.as_ref(), 256, Some(m)));
     let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
     let mut rng = Rng::new(0, 0);
     let mut nb = Neighbours::with_capacity(a.n);
@@ -187,7 +183,7 @@ pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
         est.binned(pt.p, pt.n, 0.0, &bins, a.time_blur, [1.0; 3], &mut nb, &mut acc);
         let mut e = est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb);
         if let Some(d) = &direct {
-            d.add_binned(pt.p, pt.n, &mut rng, 0.0, map.header.c, &bins, [1.0; 3], &mut acc);
+            d.add_binned(pt.p, pt.n, &mut rng, 0.0, map.header.c, &bins, [1.0; 3], (0, 1), &mut acc);
             let ed = d.irradiance(pt.p, pt.n, &mut rng, 1);
             for c in 0..3 {
                 e[c] += ed[c];

@@ -66,10 +66,11 @@ pub struct RenderArgs {
     /// With --times: AMCW time-of-flight phase, amplitude and depth at this modulation frequency (e.g. 20MHz).
     #[arg(long)]
     pub tof: Option<String>,
-    /// With --times: relative width of the causal time kernel (each photon is
-    /// spread over an exponential of time constant TIME_BLUR × its arrival
-    /// time; 0 = plain bins, the most accurate; 0.03 looks smoother late on).
-    #[arg(long, default_value_t = 0.0)]
+    /// With --times: each indirect photon is spread evenly over its arrival
+    /// time ± TIME_BLUR × its time of flight (0.4 of that for one-bounce
+    /// photons; direct light is never spread), which averages the noise of
+    /// slowly varying multi-bounce light; 0 = plain bins.
+    #[arg(long, default_value_t = 0.05)]
     pub time_blur: f64,
     /// With --times: frames per second of .mp4/.gif outputs.
     #[arg(long, default_value_t = 30.0)]
@@ -155,7 +156,7 @@ pub struct CubeOptions {
 }
 
 pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &CubeOptions) -> anyhow::Result<()> {
-    use crate::pmap::estimate::{Quantity, TimeBins};
+    use crate::pmap::estimate::TimeBins;
     let t0 = Instant::now();
     let bins = TimeBins::new(times.0, times.1, times.2).map_err(anyhow::Error::msg)?;
     let need = crate::render::cube::Cube::bytes(job.width, job.height, bins.count);
@@ -178,20 +179,9 @@ pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: 
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: CUBE_SHADOW_SAMPLES, sources: Some(m) }),
+        direct: mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), CUBE_SHADOW_SAMPLES, Some(m))),
     };
     let clock = super::estimate_opts::parse_clock(&job.est.clock)?;
-    let (exposure, exposure_note) = match job.exposure {
-        Some(e) => (e, format!("exposure {e:.4e} (given)")),
-        None => {
-            let settings = FrameSettings { quantity: Quantity::Steady, spp: job.spp.max(1), ..Default::default() };
-            let steady = ctx.render(&camera, job.width, job.height, &settings, None);
-            let es = crate::output::tonemap::auto_exposure(&steady);
-            let tau = mean_time_of_flight(map);
-            let e = es * tau as f32;
-            (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", fmt_time(tau)))
-        }
-    };
     let bar = progress_bar(job.height as u64, "rendering cube");
     let cube = ctx.render_cube(&camera, job.width, job.height, bins, clock, a.time_blur, job.spp, 0, 8, Some(&bar));
     bar.finish_and_clear();
@@ -199,6 +189,17 @@ pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: 
         "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
         job.width, job.height, bins.count, fmt_time(bins.t0), fmt_time(times.1), fmt_time(bins.dt), clock.name(), job.n, t0.elapsed().as_secs_f64()
     );
+    // The cube's time integral is the steady image of the light arriving in
+    // the window: no second frame is rendered for the exposure.
+    let (exposure, exposure_note) = match job.exposure {
+        Some(e) => (e, format!("exposure {e:.4e} (given)")),
+        None => {
+            let es = crate::output::tonemap::auto_exposure(&cube.integral());
+            let tau = mean_time_of_flight(map);
+            let e = es * tau as f32;
+            (e, format!("exposure {e:.4e} = exposure of the time integral {es:.4e} x mean time of flight {}", fmt_time(tau)))
+        }
+    };
     let meta = super::cube::CubeMeta {
         view: job.view.to_radiance(),
         clock: clock.name().to_string(),
@@ -300,7 +301,7 @@ pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJ
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: 4, sources: Some(m) }),
+        direct: mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 4, Some(m))),
     };
     let settings = FrameSettings {
         quantity: r.quantity,

@@ -157,7 +157,7 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
         responses: &loaded.responses,
         accel: loaded.accel.as_ref(),
         estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight { emitters: &emitters, accel: loaded.accel.as_ref(), samples: 256, sources: Some(m) }),
+        direct: mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 256, Some(m))),
     };
     let settings = FrameSettings { quantity: r.quantity, clock: r.clock, time: job.time.unwrap_or(0.0), ..Default::default() };
     let stdout = std::io::stdout();

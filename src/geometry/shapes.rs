@@ -691,6 +691,15 @@ impl SurfaceSampler {
         self.area as f32
     }
 
+    /// The triangles sampled, if the surface is a mesh (front normal by the
+    /// right-hand rule, as [`sample`](Self::sample) returns it).
+    pub fn triangles(&self) -> Option<&[[Vec3; 3]]> {
+        match &self.kind {
+            SamplerKind::Triangles { tris, .. } => Some(tris),
+            SamplerKind::Analytic(_) => None,
+        }
+    }
+
     /// Point and unit front normal, uniform by area, from `u` in `[0, 1)²`.
     pub fn sample(&self, u: [f32; 2]) -> (Vec3, Vec3) {
         let (u0, u1) = (u[0].clamp(0.0, 1.0) as f64, u[1].clamp(0.0, 1.0) as f64);

@@ -83,6 +83,11 @@ impl Emitter {
         self.sampler.area()
     }
 
+    /// The emitting triangles, if the surface is a mesh.
+    pub fn triangles(&self) -> Option<&[[Vec3; 3]]> {
+        self.sampler.triangles()
+    }
+
     /// A uniformly chosen point on the emitter and its front normal.
     pub fn point(&self, u: [f32; 2]) -> (Vec3, Vec3) {
         self.sampler.sample(u)

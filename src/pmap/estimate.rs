@@ -157,6 +157,10 @@ pub struct EstimatorSettings {
     pub meters_per_unit: f64,
 }
 
+/// Half-width of the time box of one-bounce photons in binned estimates, as
+/// a share of that of photons with more bounces (see [`Estimator::binned`]).
+pub const FIRST_BOUNCE_BLUR: f64 = 0.4;
+
 /// Cosine between stored photon normal and query normal below which a photon is ignored.
 const NORMAL_COS: f32 = 0.5;
 
@@ -265,11 +269,15 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// s_p/c + `delay` (seconds). Adds into `out` (one entry per bin) scaled
     /// by `weight` (e.g. ρ/π for radiance).
     ///
-    /// `blur` > 0 spreads each photon over a causal exponential of time
-    /// constant `blur`·t (t = its arrival time): late, sparse photons are
-    /// smoothed while early wavefronts stay sharp, nothing moves earlier
-    /// than it arrived, each photon's energy is kept, and an exponential
-    /// decay keeps its rate.
+    /// `blur` > 0 spreads each indirect photon evenly over t ± w around its
+    /// arrival, w = `blur` × its time of flight s_p/c for photons of two or
+    /// more bounces and [`FIRST_BOUNCE_BLUR`] of that for one bounce (direct
+    /// photons are never spread). Each bounce convolves the response once
+    /// more, so later, more-bounced light varies slowly in time and the box
+    /// averages mostly noise, while the sharp fronts of direct and
+    /// first-bounce light stay sharp. Each photon's energy is kept (within
+    /// the window) and its width depends only on the photon, so parts by
+    /// source and bounce still add up.
     #[allow(clippy::too_many_arguments)]
     pub fn binned(
         &self,
@@ -285,8 +293,14 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         // Direct and indirect photons get a neighbourhood each: a dense direct
         // patch (a sun spot, the floor under a lamp) would otherwise shrink
         // the radius until its later, indirect light is a few photons.
-        for bounces in [(0u8, 0u8), (1, u8::MAX)] {
-            self.binned_part(x, n, delay, bins, blur, weight, bounces, scratch, out);
+        // A part the filter excludes (direct light by shadow rays) is not
+        // searched: no photon of it would be accepted, so the search would
+        // visit every one within the radius bound.
+        let (direct, indirect) = self.filter.bounce_parts();
+        for (bounces, wanted) in [((0u8, 0u8), direct), ((1, u8::MAX), indirect)] {
+            if wanted {
+                self.binned_part(x, n, delay, bins, blur, weight, bounces, scratch, out);
+            }
         }
     }
 
@@ -328,36 +342,75 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             / bins.dt as f32;
         let inv_c = 1.0 / st.c;
         let photons = self.tree.photons();
+        // Boxes add their whole bins as a difference (+ at the first, − past
+        // the last) summed once at the end, so a wide box costs two adds.
+        let mut diff = std::mem::take(&mut scratch.spread);
+        diff.clear();
+        diff.resize(bins.count + 1, [0.0; 3]);
+        let mut spread_any = false;
+        let end = bins.t0 + bins.count as f64 * bins.dt;
         for (d2, i) in scratch.iter() {
             let p = &photons[i as usize];
-            let t = p.s() as f64 * inv_c + delay;
-            let Some(b) = bins.index(t) else { continue };
+            let flight = p.s() as f64 * inv_c;
+            let t = flight + delay;
             let k = match st.kernel {
                 Kernel::Box => norm,
                 Kernel::Epanechnikov => norm * (1.0 - d2 / r2),
             };
             let f = p.flux();
-            let tau = blur * t;
-            if tau < 0.25 * bins.dt {
-                for c in 0..3 {
-                    out[b][c] += weight[c] * k * f[c];
+            let v: [f32; 3] = std::array::from_fn(|c| weight[c] * k * f[c]);
+            let w = match p.bounce() {
+                0 => 0.0,
+                1 => FIRST_BOUNCE_BLUR * blur * flight,
+                _ => blur * flight,
+            };
+            if w < 0.5 * bins.dt {
+                if let Some(b) = bins.index(t) {
+                    for c in 0..3 {
+                        out[b][c] += v[c];
+                    }
                 }
                 continue;
             }
-            // Share of exp(−(t'−t)/τ)/τ falling in each bin from b on.
-            let mut left = 1.0f64;
-            let mut j = b;
-            while j < bins.count && left > 1e-3 {
-                let end = bins.t0 + (j + 1) as f64 * bins.dt;
-                let rest = (-(end - t) / tau).exp();
-                let share = (left - rest) as f32;
-                left = rest;
+            let (lo, hi) = ((t - w).max(bins.t0), (t + w).min(end));
+            if hi <= lo {
+                continue;
+            }
+            // In bin units: the box covers [fa, fb), density `per` per bin.
+            let (fa, fb) = ((lo - bins.t0) / bins.dt, (hi - bins.t0) / bins.dt);
+            let per = (bins.dt / (2.0 * w)) as f32;
+            let (ia, ib) = (fa as usize, (fb as usize).min(bins.count));
+            let mut add = |j: usize, share: f32| {
                 for c in 0..3 {
-                    out[j][c] += weight[c] * k * f[c] * share;
+                    out[j][c] += v[c] * per * share;
                 }
-                j += 1;
+            };
+            if ia == ib {
+                add(ia, (fb - fa) as f32);
+                continue;
+            }
+            add(ia, (ia + 1) as f32 - fa as f32);
+            if ib < bins.count {
+                add(ib, (fb - ib as f64) as f32);
+            }
+            if ia + 1 < ib {
+                for c in 0..3 {
+                    diff[ia + 1][c] += v[c] * per;
+                    diff[ib][c] -= v[c] * per;
+                }
+                spread_any = true;
             }
         }
+        if spread_any {
+            let mut run = [0.0f32; 3];
+            for (o, d) in out.iter_mut().zip(&diff) {
+                for c in 0..3 {
+                    run[c] += d[c];
+                    o[c] += run[c];
+                }
+            }
+        }
+        scratch.spread = diff;
     }
 
     /// `density` of the direct photons: the N nearest in 3D (all times) at
@@ -764,41 +817,33 @@ mod tests {
         );
         assert!(late[..5].iter().all(|v| v[0] == 0.0));
         assert!(TimeBins::new(1.0, 0.0, 3).is_err() && TimeBins::new(0.0, 1.0, 0).is_err());
-        // The causal blur keeps energy (up to what runs past the window end)
-        // and never puts light before its arrival.
-        let tree = PhotonTree::build(
-            [0.49, 0.5, 0.51]
-                .iter()
-                .map(|&x| Photon::new(Vec3::new(x, 0.5, 0.0), 0.3, [1.0; 3], Vec3::Z, 0, 0))
-                .collect(),
-        );
-        let est = Estimator::new(&tree, settings(3, Kernel::Box), PhotonFilter::default());
+        // The time box: direct photons stay in their bin; a photon of two
+        // or more bounces arriving at 5 s with blur 0.1 spreads evenly over
+        // 4.5–5.5 s, a one-bounce photon over 0.4 of that; energy is kept.
         let bins = TimeBins::new(0.0, 10.0, 100).unwrap();
-        let mut sharp = vec![[0.0f32; 3]; 100];
-        let mut soft = vec![[0.0f32; 3]; 100];
-        est.binned(
-            Vec3::new(0.5, 0.5, 0.0),
-            Vec3::Z,
-            0.0,
-            &bins,
-            0.0,
-            [1.0; 3],
-            &mut nb,
-            &mut sharp,
-        );
-        est.binned(
-            Vec3::new(0.5, 0.5, 0.0),
-            Vec3::Z,
-            0.0,
-            &bins,
-            1.0,
-            [1.0; 3],
-            &mut nb,
-            &mut soft,
-        );
-        let sum = |v: &[[f32; 3]]| v.iter().map(|x| x[0]).sum::<f32>();
-        assert!((sum(&soft) - sum(&sharp)).abs() < 2e-3 * sum(&sharp));
-        assert!(soft[..3].iter().all(|v| v[0] == 0.0) && soft[3][0] > 0.0 && soft[4][0] > 0.0);
+        for (bounce, half) in [(0u8, 0.0f64), (1, 0.2), (2, 0.5), (7, 0.5)] {
+            let tree = PhotonTree::build(
+                [0.49, 0.5, 0.51]
+                    .iter()
+                    .map(|&x| Photon::new(Vec3::new(x, 0.5, 0.0), 5.0, [1.0; 3], Vec3::Z, 0, bounce))
+                    .collect(),
+            );
+            let est = Estimator::new(&tree, settings(3, Kernel::Box), PhotonFilter::default());
+            let mut sharp = vec![[0.0f32; 3]; 100];
+            let mut soft = vec![[0.0f32; 3]; 100];
+            for (blur, out) in [(0.0, &mut sharp), (0.1, &mut soft)] {
+                est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, blur, [1.0; 3], &mut nb, out);
+            }
+            let sum = |v: &[[f32; 3]]| v.iter().map(|x| x[0]).sum::<f32>();
+            assert!((sum(&soft) - sum(&sharp)).abs() < 1e-4 * sum(&sharp), "bounce {bounce}");
+            let lit: Vec<usize> = (0..100).filter(|&i| soft[i][0] > 0.0).collect();
+            let lo = bins.index(5.0 - half + 1e-9).unwrap();
+            let hi = if half > 0.0 { bins.index(5.0 + half - 1e-9).unwrap() } else { lo };
+            assert_eq!(lit, (lo..=hi).collect::<Vec<_>>(), "bounce {bounce}");
+            // Whole bins inside the box hold the same density.
+            let inner: Vec<f32> = soft[lo + 1..hi.max(lo + 1)].iter().map(|v| v[0]).collect();
+            assert!(inner.iter().all(|&v| (v - inner[0]).abs() < 1e-4 * inner[0]), "bounce {bounce}: {inner:?}");
+        }
         assert_eq!(bins.index(0.05), Some(0));
         assert_eq!(bins.index(10.0), None);
     }

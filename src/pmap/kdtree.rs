@@ -76,6 +76,8 @@ pub struct Neighbours {
     heap: Vec<(f32, u32)>,
     k: usize,
     hints: [Option<Hint>; 2],
+    /// Scratch of the binned estimates (their spread photons' running sums).
+    pub(crate) spread: Vec<[f32; 3]>,
 }
 
 /// A previous spatial query: its point, N-th distance and settings.
@@ -93,6 +95,7 @@ impl Neighbours {
             heap: Vec::with_capacity(k),
             k,
             hints: [None; 2],
+            spread: Vec::new(),
         }
     }
 

@@ -8,12 +8,18 @@
 //! arrival time includes the eye path's own delay s_eye/c.
 //!
 //! With `RenderContext::direct` set (and the estimator's filter excluding
-//! bounce 0) direct light comes from shadow rays instead, each sample's
-//! share spread over its stratum's arrival times (distance / c): no photon
-//! noise, blur or edge bias in the strongest part of the response.
+//! bounce 0) direct light comes from shadow rays instead, spread over its
+//! arrival times (distance / c, see `DirectLight::add_binned`): no photon
+//! noise, blur or edge bias in the strongest part of the response. It and
+//! the sources seen directly are taken along [`DIRECT_RAYS`] stratified eye
+//! rays per pixel, each with its share of the sources' cells, so the
+//! pixel's area is averaged (as a box filter, as path tracers do) at the
+//! cost of one ray's shadow rays: edges and silhouettes, where the light
+//! of a pixel's centre is not that of its area, are where it shows.
 //!
-//! `blur` spreads late photons over a causal exponential in time (see
-//! `Estimator::binned`). The layout is (H, W, T, 3), row 0 at the top, as
+//! `blur` spreads indirect photons over a box in time that widens with
+//! their time of flight and bounce count (see `Estimator::binned`). The
+//! layout is (H, W, T, 3), row 0 at the top, as
 //! NumPy expects.
 
 use super::camera::Camera;
@@ -24,6 +30,10 @@ use crate::pmap::kdtree::Neighbours;
 use crate::pmap::photon::Photon;
 use crate::scene::Rgb;
 use rayon::prelude::*;
+
+/// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
+const DIRECT_SIDE: usize = 2;
+const DIRECT_RAYS: usize = DIRECT_SIDE * DIRECT_SIDE;
 
 pub struct Cube {
     pub width: u32,
@@ -56,12 +66,12 @@ impl Cube {
     /// Sum over bins times Δt: the time integral per pixel, W/sr/m².
     pub fn integral(&self) -> Vec<Rgb> {
         let dt = self.bins.dt as f32;
-        (0..self.height)
-            .flat_map(|y| (0..self.width).map(move |x| (x, y)))
-            .map(|(x, y)| {
+        // Pixels are stored bin-major per pixel: one contiguous run each.
+        self.data
+            .par_chunks(self.bins.count * 3)
+            .map(|px| {
                 let mut s = [0.0f32; 3];
-                for b in 0..self.bins.count {
-                    let v = self.pixel(x, y, b);
+                for v in px.chunks_exact(3) {
                     for c in 0..3 {
                         s[c] += v[c] * dt;
                     }
@@ -92,44 +102,50 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 for x in 0..width as usize {
                     acc.iter_mut().for_each(|v| *v = [0.0; 3]);
                     let mut rng = Rng::new(seed, y as u64 * width as u64 + x as u64);
+                    let delay = |s_eye: f32| match clock {
+                        Clock::World => 0.0,
+                        Clock::Camera => s_eye as f64 / c,
+                    };
+                    // Photon gathers along the pixel's `spp` rays.
+                    let w_spp = 1.0 / spp as f32;
                     for _ in 0..spp {
                         let (jx, jy) = if spp == 1 { (0.5, 0.5) } else { (rng.next_f32() as f64, rng.next_f32() as f64) };
                         let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
                         self.trace_eye(ray, tmax, max_depth, &mut rng, path);
                         for v in &path.vertices {
-                            let delay = match clock {
-                                Clock::World => 0.0,
-                                Clock::Camera => v.s_eye as f64 / c,
-                            };
                             if v.weight_r.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(v.p, v.n, delay, &bins, blur, v.weight_r, scratch, acc);
-                                if let Some(d) = &self.direct {
-                                    d.add_binned(v.p, v.n, &mut rng, delay, c, &bins, v.weight_r, acc);
-                                }
+                                self.estimator.binned(v.p, v.n, delay(v.s_eye), &bins, blur, v.weight_r.map(|w| w * w_spp), scratch, acc);
                             }
                             if v.weight_t.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(v.p, -v.n, delay, &bins, blur, v.weight_t, scratch, acc);
+                                self.estimator.binned(v.p, -v.n, delay(v.s_eye), &bins, blur, v.weight_t.map(|w| w * w_spp), scratch, acc);
                             }
                         }
-                        // A source seen directly is a pulse at its emission time.
-                        for e in &path.emissions {
-                            let te = match clock {
-                                Clock::World => 0.0,
-                                Clock::Camera => e.s_eye as f64 / c,
-                            };
-                            if let Some(b) = bins.index(te) {
-                                for k in 0..3 {
-                                    acc[b][k] += e.radiance[k] / bins.dt as f32;
-                                }
-                            }
+                        if self.direct.is_none() {
+                            self.add_emissions(path, &bins, delay, w_spp, acc);
                         }
                     }
-                    let inv = 1.0 / spp as f32;
+                    // Direct light and sources seen directly along DIRECT_RAYS
+                    // stratified rays, each with its share of the sources' cells:
+                    // the pixel's area is averaged as a box filter would.
+                    if let Some(d) = &self.direct {
+                        let w_d = 1.0 / DIRECT_RAYS as f32;
+                        for j in 0..DIRECT_RAYS {
+                            let (sx, sy) = ((j % DIRECT_SIDE) as f64, (j / DIRECT_SIDE) as f64);
+                            let jx = (sx + rng.next_f32() as f64) / DIRECT_SIDE as f64;
+                            let jy = (sy + rng.next_f32() as f64) / DIRECT_SIDE as f64;
+                            let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
+                            self.trace_eye(ray, tmax, max_depth, &mut rng, path);
+                            for v in &path.vertices {
+                                if v.weight_r.iter().any(|&w| w > 0.0) {
+                                    d.add_binned(v.p, v.n, &mut rng, delay(v.s_eye), c, &bins, v.weight_r.map(|w| w * w_d), (j as u32, DIRECT_RAYS as u32), acc);
+                                }
+                            }
+                            self.add_emissions(path, &bins, delay, w_d, acc);
+                        }
+                    }
                     let px = &mut row[x * t * 3..(x + 1) * t * 3];
                     for (b, v) in acc.iter().enumerate() {
-                        for k in 0..3 {
-                            px[b * 3 + k] = v[k] * inv;
-                        }
+                        px[b * 3..b * 3 + 3].copy_from_slice(v);
                     }
                 }
                 if let Some(bar) = progress {
@@ -138,5 +154,16 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             },
         );
         Cube { width, height, bins, data }
+    }
+
+    /// A source seen directly along `path` is a pulse at its emission time.
+    fn add_emissions(&self, path: &EyePath, bins: &TimeBins, delay: impl Fn(f32) -> f64, weight: f32, acc: &mut [Rgb]) {
+        for e in &path.emissions {
+            if let Some(b) = bins.index(delay(e.s_eye)) {
+                for k in 0..3 {
+                    acc[b][k] += weight * e.radiance[k] / bins.dt as f32;
+                }
+            }
+        }
     }
 }

@@ -12,10 +12,17 @@ use crate::photons::sampling::Rng;
 use crate::pmap::estimate::TimeBins;
 use crate::scene::Rgb;
 use glam::Vec3;
+use std::sync::OnceLock;
 
 /// Distances per stratum handed to [`DirectLight::for_each_sample`]: a
 /// SUB × SUB grid inside it.
 pub const SUB: usize = 4;
+
+/// Fine triangles per side of a cell of a mesh source (FINE² per cell).
+pub const FINE: usize = 4;
+
+/// Cells of a source beyond which its time quadrature falls back to strata.
+const MAX_FINE: usize = 1 << 14;
 
 pub struct DirectLight<'a> {
     pub emitters: &'a Emitters,
@@ -24,9 +31,88 @@ pub struct DirectLight<'a> {
     pub samples: u32,
     /// Sources to include, indexed like `emitters.list` (None = all).
     pub sources: Option<Vec<bool>>,
+    /// Per source, its cells for time-resolved direct light, made on first use.
+    cells: OnceLock<Vec<Option<Cells>>>,
 }
 
-impl DirectLight<'_> {
+/// A mesh source cut into cells (one shadow ray each) and each cell into
+/// FINE² fine triangles (`fine[i * FINE² ..]` for cell i).
+struct Cells {
+    coarse: Vec<[Vec3; 3]>,
+    fine: Vec<Fine>,
+}
+
+#[derive(Clone, Copy)]
+struct Fine {
+    corners: [Vec3; 3],
+    centroid: Vec3,
+    normal: Vec3,
+    area: f32,
+}
+
+impl Cells {
+    /// Cells of `tris`, about `samples` in all; None if there would be too
+    /// many fine triangles.
+    fn new(tris: &[[Vec3; 3]], samples: u32) -> Option<Cells> {
+        let m = ((samples as f64 / tris.len() as f64).sqrt().round() as usize).max(1);
+        if tris.len() * m * m * FINE * FINE > MAX_FINE {
+            return None;
+        }
+        let mut coarse = Vec::new();
+        for t in tris {
+            subdivide(t, m, &mut coarse);
+        }
+        let mut fine = Vec::with_capacity(coarse.len() * FINE * FINE);
+        let mut part = Vec::with_capacity(FINE * FINE);
+        for c in &coarse {
+            part.clear();
+            subdivide(c, FINE, &mut part);
+            fine.extend(part.iter().map(|t| {
+                let cross = (t[1] - t[0]).cross(t[2] - t[0]);
+                Fine { corners: *t, centroid: (t[0] + t[1] + t[2]) / 3.0, normal: cross.normalize_or_zero(), area: 0.5 * cross.length() }
+            }));
+        }
+        Some(Cells { coarse, fine })
+    }
+}
+
+/// Cuts triangle `t` into m² congruent triangles of the same orientation.
+fn subdivide(t: &[Vec3; 3], m: usize, out: &mut Vec<[Vec3; 3]>) {
+    let (ab, ac) = ((t[1] - t[0]) / m as f32, (t[2] - t[0]) / m as f32);
+    let at = |i: usize, j: usize| t[0] + ab * i as f32 + ac * j as f32;
+    for i in 0..m {
+        for j in 0..m - i {
+            out.push([at(i, j), at(i + 1, j), at(i, j + 1)]);
+            if i + j + 1 < m {
+                out.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+    }
+}
+
+/// Share of a triangular density on [a, c] with its mode at b (a ≤ b ≤ c)
+/// that lies below x: the distribution of a linear function over a triangle.
+fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
+    if x <= a {
+        0.0
+    } else if x >= c {
+        1.0
+    } else if x <= b {
+        (x - a) * (x - a) / ((c - a) * (b - a))
+    } else {
+        1.0 - (c - x) * (c - x) / ((c - a) * (c - b))
+    }
+}
+
+impl<'a> DirectLight<'a> {
+    pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
+        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new() }
+    }
+
+    fn included(&self, idx: usize) -> bool {
+        self.sources.as_ref().map_or(true, |s| s.get(idx).copied().unwrap_or(false))
+    }
+
     /// Irradiance at `p` (normal `n`) from all included sources, W/m².
     /// `rotate` shifts the strata between calls (e.g. the pixel sample index).
     pub fn irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32) -> Rgb {
@@ -49,66 +135,224 @@ impl DirectLight<'_> {
     /// stratum). Without, the slice is empty.
     #[allow(clippy::too_many_arguments)]
     pub fn for_each_sample(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, times: bool, mut f: impl FnMut(Rgb, &[f32])) {
+        for idx in 0..self.emitters.list.len() {
+            if self.included(idx) {
+                self.source_samples(idx, p, n, rng, rotate, times, (0, 1), &mut f);
+            }
+        }
+    }
+
+    /// [`for_each_sample`](Self::for_each_sample) for source `idx` alone,
+    /// and of its strata only those with index ≡ `part.0` mod `part.1`,
+    /// their shares scaled by `part.1`.
+    #[allow(clippy::too_many_arguments)]
+    fn source_samples(&self, idx: usize, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, times: bool, part: (u32, u32), f: &mut impl FnMut(Rgb, &[f32])) {
         let k = self.samples.max(1);
         let side = (k as f32).sqrt().ceil() as u32;
-        for (idx, em) in self.emitters.list.iter().enumerate() {
-            if self.sources.as_ref().is_some_and(|s| !s.get(idx).copied().unwrap_or(false)) {
+        let em = &self.emitters.list[idx];
+        let radiance = em.radiance();
+        // Areas and distances are both in scene units: A/d² is a solid angle.
+        let scale = em.area() / k as f32 * part.1 as f32;
+        for i in (part.0..k).step_by(part.1 as usize) {
+            let cell = (i + rotate.wrapping_mul(7)) % (side * side);
+            let u = [((cell % side) as f32 + rng.next_f32()) / side as f32, ((cell / side) as f32 + rng.next_f32()) / side as f32];
+            let (q, nq) = em.point(u);
+            let to = q - p;
+            let d2 = to.length_squared();
+            let dist = d2.sqrt();
+            let w = to / dist;
+            let cos_r = w.dot(n);
+            let cos_e = -w.dot(nq);
+            if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
                 continue;
             }
-            let radiance = em.radiance();
-            // Areas and distances are both in scene units: A/d² is a solid angle.
-            let scale = em.area() / k as f32;
-            for i in 0..k {
-                let cell = (i + rotate.wrapping_mul(7)) % (side * side);
-                let u = [((cell % side) as f32 + rng.next_f32()) / side as f32, ((cell / side) as f32 + rng.next_f32()) / side as f32];
-                let (q, nq) = em.point(u);
-                let to = q - p;
-                let d2 = to.length_squared();
-                let dist = d2.sqrt();
-                let w = to / dist;
-                let cos_r = w.dot(n);
-                let cos_e = -w.dot(nq);
-                if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
-                    continue;
-                }
-                let shadow = Ray::new(offset_origin(p, n, w), w);
-                if self.accel.occluded(&shadow, dist * (1.0 - 1e-4)) {
-                    continue;
-                }
-                let g = cos_r * cos_e / d2 * scale;
-                // The sampler is area-uniform in u, so an even grid in the
-                // stratum's u is an even spread over its area.
-                let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
-                let h = 1.0 / (side as usize * SUB) as f32;
-                let share = [0, 1, 2].map(|c| radiance[c] * g);
-                if times {
-                    let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
-                        let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
-                        (em.point(u).0 - p).length()
-                    });
-                    f(share, &dist);
-                } else {
-                    f(share, &[]);
-                }
+            let shadow = Ray::new(offset_origin(p, n, w), w);
+            if self.accel.occluded(&shadow, dist * (1.0 - 1e-4)) {
+                continue;
+            }
+            let g = cos_r * cos_e / d2 * scale;
+            // The sampler is area-uniform in u, so an even grid in the
+            // stratum's u is an even spread over its area.
+            let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
+            let h = 1.0 / (side as usize * SUB) as f32;
+            let share = [0, 1, 2].map(|c| radiance[c] * g);
+            if times {
+                let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
+                    let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
+                    (em.point(u).0 - p).length()
+                });
+                f(share, &dist);
+            } else {
+                f(share, &[]);
             }
         }
     }
 
     /// Adds the direct light at `p` to time bins as a time density
-    /// (irradiance per second, times `weight`): each shadow sample's share
-    /// is split among its stratum's arrival times distance/`c` + `delay`
-    /// (`c` in scene units per second).
+    /// (irradiance per second, times `weight`), arriving at distance/`c` +
+    /// `delay` (`c` in scene units per second): mesh sources by their cells
+    /// (see the module notes), others by strata split among their
+    /// SUB × SUB arrival times. Only the cells or strata with index ≡
+    /// `part.0` mod `part.1` are taken, scaled by `part.1`: `part.1` eye
+    /// rays through one pixel, each with its own part, sample the pixel's
+    /// area and the sources together for the cost of one.
     #[allow(clippy::too_many_arguments)]
-    pub fn add_binned(&self, p: Vec3, n: Vec3, rng: &mut Rng, delay: f64, c: f64, bins: &TimeBins, weight: Rgb, acc: &mut [Rgb]) {
-        let scale = 1.0 / (bins.dt as f32 * (SUB * SUB) as f32);
-        self.for_each_sample(p, n, rng, 0, true, |e, dist| {
-            for &s in dist {
-                if let Some(b) = bins.index(s as f64 / c + delay) {
-                    for k in 0..3 {
-                        acc[b][k] += weight[k] * e[k] * scale;
+    pub fn add_binned(&self, p: Vec3, n: Vec3, rng: &mut Rng, delay: f64, c: f64, bins: &TimeBins, weight: Rgb, part: (u32, u32), acc: &mut [Rgb]) {
+        let cells = self.cells.get_or_init(|| {
+            self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
+        });
+        let inv_dt = 1.0 / bins.dt as f32;
+        let end = bins.t0 + bins.count as f64 * bins.dt;
+        for (idx, em) in self.emitters.list.iter().enumerate() {
+            if !self.included(idx) {
+                continue;
+            }
+            let Some(cells) = &cells[idx] else {
+                let scale = inv_dt / (SUB * SUB) as f32;
+                self.source_samples(idx, p, n, rng, 0, true, part, &mut |e, dist| {
+                    for &s in dist {
+                        if let Some(b) = bins.index(s as f64 / c + delay) {
+                            for k in 0..3 {
+                                acc[b][k] += weight[k] * e[k] * scale;
+                            }
+                        }
+                    }
+                });
+                continue;
+            };
+            let radiance = em.radiance();
+            let w = [0, 1, 2].map(|k| weight[k] * radiance[k] * inv_dt * part.1 as f32);
+            let chosen = cells.coarse.iter().zip(cells.fine.chunks_exact(FINE * FINE)).skip(part.0 as usize).step_by(part.1 as usize);
+            for (cell, fine) in chosen {
+                if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
+                    continue;
+                }
+                for f in fine {
+                    let v = f.centroid - p;
+                    let d2 = v.length_squared();
+                    let d = d2.sqrt();
+                    let (cos_r, cos_e) = (v.dot(n) / d, -v.dot(f.normal) / d);
+                    if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-v / d) {
+                        continue;
+                    }
+                    let g = cos_r * cos_e / d2 * f.area;
+                    let mut t = f.corners.map(|q| (q - p).length() as f64 / c + delay);
+                    t.sort_by(f64::total_cmp);
+                    if t[2] < bins.t0 || t[0] >= end {
+                        continue;
+                    }
+                    let first = ((t[0] - bins.t0) / bins.dt).floor().max(0.0) as usize;
+                    let last = (((t[2] - bins.t0) / bins.dt).floor() as usize).min(bins.count - 1);
+                    let mut below = triangular_cdf(bins.t0 + first as f64 * bins.dt, t);
+                    for (b, out) in acc.iter_mut().enumerate().take(last + 1).skip(first) {
+                        let next = triangular_cdf(bins.t0 + (b + 1) as f64 * bins.dt, t);
+                        let share = g * (next - below) as f32;
+                        below = next;
+                        for k in 0..3 {
+                            out[k] += w[k] * share;
+                        }
                     }
                 }
             }
-        });
+        }
+    }
+
+    /// Whether a shadow ray from `p` to a random point of `cell` (front
+    /// normal `nq`) arrives; if that point is behind `p` or the source, the
+    /// ray goes to the cell's centre instead.
+    fn cell_visible(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> bool {
+        let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
+        if b1 + b2 > 1.0 {
+            (b1, b2) = (1.0 - b1, 1.0 - b2);
+        }
+        let random = cell[0] + (cell[1] - cell[0]) * b1 + (cell[2] - cell[0]) * b2;
+        let centre = (cell[0] + cell[1] + cell[2]) / 3.0;
+        for q in [random, centre] {
+            let to = q - p;
+            let dist = to.length();
+            let w = to / dist;
+            if w.dot(n) > 0.0 && -w.dot(nq) > 0.0 {
+                let shadow = Ray::new(offset_origin(p, n, w), w);
+                return !self.accel.occluded(&shadow, dist * (1.0 - 1e-4));
+            }
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{self, Backend};
+    use crate::scene::parser::{parse_str, LoadOptions};
+
+    /// A 100 × 80 lamp of radiance 10 at height 300, facing down.
+    const LAMP: &str = "void light lamp 0 0 3 10 10 10\n\
+        lamp polygon l 0 0 12  0 300 0  100 300 0  100 300 80  0 300 80\n";
+
+    #[test]
+    fn cells_cover_the_source_once() {
+        let t = [Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0), Vec3::new(0.0, 2.0, 0.0)];
+        for m in [1, 2, 3, 5] {
+            let mut out = Vec::new();
+            subdivide(&t, m, &mut out);
+            assert_eq!(out.len(), m * m);
+            let area: f32 = out.iter().map(|c| 0.5 * (c[1] - c[0]).cross(c[2] - c[0]).length()).sum();
+            assert!((area - 3.0).abs() < 1e-4, "m {m}: {area}");
+            // Same orientation as the source triangle (its front side).
+            assert!(out.iter().all(|c| (c[1] - c[0]).cross(c[2] - c[0]).z > 0.0));
+        }
+        assert_eq!(triangular_cdf(1.0, [1.0, 1.0, 1.0]), 0.0);
+        assert_eq!(triangular_cdf(1.5, [1.0, 1.0, 1.0]), 1.0);
+        // Mode in the middle: half below it; the density is linear on each side.
+        assert!((triangular_cdf(2.0, [1.0, 2.0, 3.0]) - 0.5).abs() < 1e-12);
+        assert!((triangular_cdf(1.5, [1.0, 2.0, 3.0]) - 0.125).abs() < 1e-12);
+        assert!((triangular_cdf(2.0, [1.0, 1.0, 3.0]) - 0.75).abs() < 1e-12);
+    }
+
+    /// The time profile of direct light at points below the lamp against a
+    /// brute-force integration over 1000 × 800 points of the lamp: each bin
+    /// within 2 % of the peak bin, the total within 0.2 %; and four eye rays
+    /// with a quarter of the cells each add up to the whole. (Where a point's
+    /// foot lies under the lamp its distance is quadratic, not linear, over
+    /// the fine triangle there: the first bin is then 1.4 % low.)
+    #[test]
+    fn binned_direct_light_matches_brute_force_integration() {
+        let scene = parse_str(LAMP, "lamp.rad", &LoadOptions::default()).unwrap();
+        let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        let direct = DirectLight::new(&emitters, accel.as_ref(), 16, None);
+        let c = 1e9; // scene units per second: 1 unit = 1 ns
+        let bins = TimeBins::new(250.0e-9, 450.0e-9, 100).unwrap();
+        for p in [Vec3::new(50.0, 0.0, 40.0), Vec3::new(-120.0, 0.0, 200.0), Vec3::new(100.0, 0.0, 80.0)] {
+            let n = Vec3::Y;
+            let mut rng = Rng::new(1, 2);
+            let mut got = vec![[0.0f32; 3]; bins.count];
+            direct.add_binned(p, n, &mut rng, 0.0, c, &bins, [1.0; 3], (0, 1), &mut got);
+            let mut parts = vec![[0.0f32; 3]; bins.count];
+            for j in 0..4 {
+                direct.add_binned(p, n, &mut rng, 0.0, c, &bins, [0.25; 3], (j, 4), &mut parts);
+            }
+            let mut want = vec![0.0f64; bins.count];
+            let (mx, mz) = (1000, 800);
+            for i in 0..mx {
+                for k in 0..mz {
+                    let q = Vec3::new((i as f32 + 0.5) * 0.1, 300.0, (k as f32 + 0.5) * 0.1);
+                    let v = q - p;
+                    let d = v.length();
+                    let g = (v.dot(n) / d) * (v.y / d) / (d * d) * 0.01;
+                    if let Some(b) = bins.index(d as f64 / c) {
+                        want[b] += 10.0 * g as f64 / bins.dt;
+                    }
+                }
+            }
+            let peak = want.iter().cloned().fold(0.0, f64::max);
+            for b in 0..bins.count {
+                assert!((got[b][0] as f64 - want[b]).abs() < 0.02 * peak, "{p}: bin {b}: {} vs {}", got[b][0], want[b]);
+                assert!((parts[b][0] - got[b][0]).abs() <= 1e-4 * peak as f32, "{p}: bin {b}: parts {} vs {}", parts[b][0], got[b][0]);
+            }
+            let (sg, sw) = (got.iter().map(|v| v[0] as f64).sum::<f64>(), want.iter().sum::<f64>());
+            assert!((sg / sw - 1.0).abs() < 2e-3, "{p}: total {sg} vs {sw}");
+        }
     }
 }

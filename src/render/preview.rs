@@ -50,7 +50,7 @@ impl Preview<'_> {
     }
 
     fn direct(&self) -> DirectLight<'_> {
-        DirectLight { emitters: self.emitters, accel: self.accel, samples: self.shadow_samples, sources: None }
+        DirectLight::new(self.emitters, self.accel, self.shadow_samples, None)
     }
 
     fn radiance(&self, mut ray: Ray, mut tmax: f32, rng: &mut Rng, sample: u32) -> Rgb {
