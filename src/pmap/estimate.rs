@@ -275,8 +275,11 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// photons are never spread). Each bounce convolves the response once
     /// more, so later, more-bounced light varies slowly in time and the box
     /// averages mostly noise, while the sharp fronts of direct and
-    /// first-bounce light stay sharp. Each photon's energy is kept (within
-    /// the window) and its width depends only on the photon, so parts by
+    /// first-bounce light stay sharp. A box is cut at `earliest` (seconds,
+    /// on the same clock), the time before which no light can reach x, and
+    /// one wholly before it goes to that time: spreading never moves light
+    /// before it can arrive. Each photon's energy is kept (within the
+    /// window) and its box depends only on the photon and x, so parts by
     /// source and bounce still add up.
     #[allow(clippy::too_many_arguments)]
     pub fn binned(
@@ -284,6 +287,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         x: Vec3,
         n: Vec3,
         delay: f64,
+        earliest: f64,
         bins: &TimeBins,
         blur: f64,
         weight: [f32; 3],
@@ -299,7 +303,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let (direct, indirect) = self.filter.bounce_parts();
         for (bounces, wanted) in [((0u8, 0u8), direct), ((1, u8::MAX), indirect)] {
             if wanted {
-                self.binned_part(x, n, delay, bins, blur, weight, bounces, scratch, out);
+                self.binned_part(x, n, delay, earliest, bins, blur, weight, bounces, scratch, out);
             }
         }
     }
@@ -310,6 +314,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         x: Vec3,
         n: Vec3,
         delay: f64,
+        earliest: f64,
         bins: &TimeBins,
         blur: f64,
         weight: [f32; 3],
@@ -372,13 +377,22 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 }
                 continue;
             }
-            let (lo, hi) = ((t - w).max(bins.t0), (t + w).min(end));
+            let (a, b) = ((t - w).max(earliest), t + w);
+            if b <= a {
+                if let Some(j) = bins.index(a) {
+                    for c in 0..3 {
+                        out[j][c] += v[c];
+                    }
+                }
+                continue;
+            }
+            let (lo, hi) = (a.max(bins.t0), b.min(end));
             if hi <= lo {
                 continue;
             }
             // In bin units: the box covers [fa, fb), density `per` per bin.
             let (fa, fb) = ((lo - bins.t0) / bins.dt, (hi - bins.t0) / bins.dt);
-            let per = (bins.dt / (2.0 * w)) as f32;
+            let per = (bins.dt / (b - a)) as f32;
             let (ia, ib) = (fa as usize, (fb as usize).min(bins.count));
             let mut add = |j: usize, share: f32| {
                 for c in 0..3 {
@@ -791,6 +805,7 @@ mod tests {
             Vec3::new(0.5, 0.5, 0.0),
             Vec3::Z,
             0.0,
+            f64::NEG_INFINITY,
             &bins,
             0.0,
             [1.0; 3],
@@ -809,6 +824,7 @@ mod tests {
             Vec3::new(0.5, 0.5, 0.0),
             Vec3::Z,
             0.5,
+            f64::NEG_INFINITY,
             &bins,
             0.0,
             [1.0; 3],
@@ -832,7 +848,7 @@ mod tests {
             let mut sharp = vec![[0.0f32; 3]; 100];
             let mut soft = vec![[0.0f32; 3]; 100];
             for (blur, out) in [(0.0, &mut sharp), (0.1, &mut soft)] {
-                est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, &bins, blur, [1.0; 3], &mut nb, out);
+                est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, f64::NEG_INFINITY, &bins, blur, [1.0; 3], &mut nb, out);
             }
             let sum = |v: &[[f32; 3]]| v.iter().map(|x| x[0]).sum::<f32>();
             assert!((sum(&soft) - sum(&sharp)).abs() < 1e-4 * sum(&sharp), "bounce {bounce}");
@@ -843,6 +859,11 @@ mod tests {
             // Whole bins inside the box hold the same density.
             let inner: Vec<f32> = soft[lo + 1..hi.max(lo + 1)].iter().map(|v| v[0]).collect();
             assert!(inner.iter().all(|&v| (v - inner[0]).abs() < 1e-4 * inner[0]), "bounce {bounce}: {inner:?}");
+            // Light that cannot reach x before 4.9 s: the box starts there, same energy.
+            let mut cut = vec![[0.0f32; 3]; 100];
+            est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, 4.9, &bins, 0.1, [1.0; 3], &mut nb, &mut cut);
+            assert!((sum(&cut) - sum(&sharp)).abs() < 1e-4 * sum(&sharp), "bounce {bounce}");
+            assert!(cut[..49].iter().all(|v| v[0] == 0.0), "bounce {bounce}");
         }
         assert_eq!(bins.index(0.05), Some(0));
         assert_eq!(bins.index(10.0), None);

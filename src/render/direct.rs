@@ -21,8 +21,11 @@ pub const SUB: usize = 4;
 /// Fine triangles per side of a cell of a mesh source (FINE² per cell).
 pub const FINE: usize = 4;
 
-/// Cells of a source beyond which its time quadrature falls back to strata.
+/// Fine triangles of a source beyond which its time quadrature falls back to strata.
 const MAX_FINE: usize = 1 << 14;
+
+/// Triangles of a source up to which [`DirectLight::nearest_distance`] is exact.
+const EXACT_REACH: usize = 64;
 
 pub struct DirectLight<'a> {
     pub emitters: &'a Emitters,
@@ -33,6 +36,8 @@ pub struct DirectLight<'a> {
     pub sources: Option<Vec<bool>>,
     /// Per source, its cells for time-resolved direct light, made on first use.
     cells: OnceLock<Vec<Option<Cells>>>,
+    /// Per mesh source, its bounding box, made on first use.
+    boxes: OnceLock<Vec<Option<(Vec3, Vec3)>>>,
 }
 
 /// A mesh source cut into cells (one shadow ray each) and each cell into
@@ -90,6 +95,41 @@ fn subdivide(t: &[Vec3; 3], m: usize, out: &mut Vec<[Vec3; 3]>) {
     }
 }
 
+/// Distance from `p` to the triangle `t` (Ericson, Real-Time Collision
+/// Detection, 5.1.5: the nearest point by its Voronoi region).
+fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
+    let [a, b, c] = *t;
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
+}
+
 /// Share of a triangular density on [a, c] with its mode at b (a ≤ b ≤ c)
 /// that lies below x: the distribution of a linear function over a triangle.
 fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
@@ -106,11 +146,46 @@ fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
 
 impl<'a> DirectLight<'a> {
     pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
-        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new() }
+        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new() }
     }
 
     fn included(&self, idx: usize) -> bool {
         self.sources.as_ref().map_or(true, |s| s.get(idx).copied().unwrap_or(false))
+    }
+
+    /// A lower bound on the distance from `p` to the included sources:
+    /// exact for meshes of up to [`EXACT_REACH`] triangles, to their bounding
+    /// box for larger ones, 0 if any is analytic. No light of these sources
+    /// reaches `p` before this distance / c.
+    pub fn nearest_distance(&self, p: Vec3) -> f32 {
+        let boxes = self.boxes.get_or_init(|| {
+            self.emitters
+                .list
+                .iter()
+                .map(|em| {
+                    let t = em.triangles()?;
+                    let lo = t.iter().flatten().fold(Vec3::INFINITY, |a, &v| a.min(v));
+                    let hi = t.iter().flatten().fold(Vec3::NEG_INFINITY, |a, &v| a.max(v));
+                    Some((lo, hi))
+                })
+                .collect()
+        });
+        let mut best = f32::INFINITY;
+        for (idx, em) in self.emitters.list.iter().enumerate() {
+            if !self.included(idx) {
+                continue;
+            }
+            match (em.triangles(), boxes[idx]) {
+                (Some(tris), _) if tris.len() <= EXACT_REACH => best = tris.iter().fold(best, |b, t| b.min(triangle_distance(p, t))),
+                (_, Some((lo, hi))) => best = best.min((p - p.clamp(lo, hi)).length()),
+                _ => return 0.0,
+            }
+        }
+        if best.is_finite() {
+            best
+        } else {
+            0.0
+        }
     }
 
     /// Irradiance at `p` (normal `n`) from all included sources, W/m².
@@ -302,6 +377,10 @@ mod tests {
             // Same orientation as the source triangle (its front side).
             assert!(out.iter().all(|c| (c[1] - c[0]).cross(c[2] - c[0]).z > 0.0));
         }
+        // Distances to the triangle: above its inside, beside an edge, off a corner.
+        assert!((triangle_distance(Vec3::new(0.5, 0.5, 2.0), &t) - 2.0).abs() < 1e-6);
+        assert!((triangle_distance(Vec3::new(1.0, -1.0, 0.0), &t) - 1.0).abs() < 1e-6);
+        assert!((triangle_distance(Vec3::new(-3.0, -4.0, 0.0), &t) - 5.0).abs() < 1e-6);
         assert_eq!(triangular_cdf(1.0, [1.0, 1.0, 1.0]), 0.0);
         assert_eq!(triangular_cdf(1.5, [1.0, 1.0, 1.0]), 1.0);
         // Mode in the middle: half below it; the density is linear on each side.
