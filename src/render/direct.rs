@@ -4,7 +4,17 @@
 //! estimates and transient cubes, in place of the direct photons (the photon
 //! map then supplies only the indirect light), which removes the photon
 //! noise and the density estimate's blur and edge bias from direct light.
-//! In a cube each shadow sample arrives at its own distance / c.
+//!
+//! In cubes and probes the light is also spread over its arrival times
+//! (distance / c). A mesh source is cut into cells, about `samples` of
+//! them, each with one shadow ray for its visibility, and each cell into
+//! [`FINE`]² fine triangles with their own geometry factor. Over a small
+//! triangle the distance varies almost linearly, so its light arrives with
+//! the triangular density spanned by its corners' distances, which is
+//! binned exactly: a front starts where the nearest point of the source
+//! puts it, not half a sample spacing later. Analytic sources (spheres,
+//! rings) spread each stratum's share over a SUB × SUB grid of point
+//! distances.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::Emitters;
