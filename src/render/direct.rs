@@ -24,8 +24,8 @@ use crate::scene::Rgb;
 use glam::Vec3;
 use std::sync::OnceLock;
 
-/// Distances per stratum handed to [`DirectLight::for_each_sample`]: a
-/// SUB × SUB grid inside it.
+/// Arrival distances per stratum of an analytic source in cubes: a SUB × SUB
+/// grid inside it.
 pub const SUB: usize = 4;
 
 /// Fine triangles per side of a cell of a mesh source (FINE² per cell).
@@ -202,34 +202,24 @@ impl<'a> DirectLight<'a> {
     /// `rotate` shifts the strata between calls (e.g. the pixel sample index).
     pub fn irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32) -> Rgb {
         let mut e = [0.0f32; 3];
-        self.for_each_sample(p, n, rng, rotate, false, |share, _| {
-            for c in 0..3 {
-                e[c] += share[c];
+        for idx in 0..self.emitters.list.len() {
+            if self.included(idx) {
+                self.source_samples(idx, p, n, rng, rotate, false, (0, 1), &mut |share, _| {
+                    for c in 0..3 {
+                        e[c] += share[c];
+                    }
+                });
             }
-        });
+        }
         e
     }
 
     /// Calls `f(irradiance share in W/m², distances in scene units)` for
-    /// every unoccluded shadow sample; the shares add up to
-    /// [`irradiance`](Self::irradiance). With `times`, the distances are to
-    /// a SUB × SUB grid of points spread evenly (by area) over the sample's
-    /// stratum of the source: transient cubes split each share among their
-    /// arrival times, the time response of SUB² times the samples for one
-    /// shadow ray each (visibility is taken as the ray's across the
-    /// stratum). Without, the slice is empty.
-    #[allow(clippy::too_many_arguments)]
-    pub fn for_each_sample(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, times: bool, mut f: impl FnMut(Rgb, &[f32])) {
-        for idx in 0..self.emitters.list.len() {
-            if self.included(idx) {
-                self.source_samples(idx, p, n, rng, rotate, times, (0, 1), &mut f);
-            }
-        }
-    }
-
-    /// [`for_each_sample`](Self::for_each_sample) for source `idx` alone,
-    /// and of its strata only those with index ≡ `part.0` mod `part.1`,
-    /// their shares scaled by `part.1`.
+    /// every unoccluded shadow sample of source `idx` whose stratum index is
+    /// ≡ `part.0` mod `part.1`, its share scaled by `part.1`. With `times`,
+    /// the distances are to a SUB × SUB grid of points spread evenly (by
+    /// area) over the sample's stratum (visibility is taken as the ray's
+    /// across the stratum); without, the slice is empty.
     #[allow(clippy::too_many_arguments)]
     fn source_samples(&self, idx: usize, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, times: bool, part: (u32, u32), f: &mut impl FnMut(Rgb, &[f32])) {
         let k = self.samples.max(1);
