@@ -11,9 +11,10 @@
 //! is a ready tree ([`PhotonTree<S>`] is generic over its storage).
 //!
 //! Build: O(n log n), parallel (`rayon::join` on the two subranges), median by
-//! a sampled-band selection over block partitions ([`select_median`]), split axis = widest extent of the subrange's
-//! bounds (handed down from the parent, not rescanned) with s scaled by
-//! `s_weight` ([`PhotonTree::build_with_s_weight`]).
+//! a sampled-band selection over block partitions (`select_median`), split
+//! axis = widest extent of the subrange's bounds (handed down from the
+//! parent, not rescanned) with s scaled by `s_weight`
+//! ([`PhotonTree::build_with_s_weight`]).
 //! The result depends only on the input order, not on the thread count.
 //!
 //! The s weight of the build only changes speed. s splits cannot cull a
