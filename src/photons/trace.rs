@@ -201,29 +201,14 @@ impl Tracer<'_> {
             })
             .collect();
         let total: usize = parts.iter().map(|p| p.0.len()).sum();
+        let mut photons = Vec::with_capacity(total);
         let mut sums = [0.0; 6];
-        for (_, s) in &parts {
+        for (p, s) in parts {
+            photons.extend_from_slice(&p);
             for k in 0..6 {
                 sums[k] += s[k];
             }
         }
-        let mut photons = Vec::with_capacity(total);
-        // Copied on all threads (most of the time is faulting in the new
-        // pages), each part freed once copied.
-        let mut dst = &mut photons.spare_capacity_mut()[..total];
-        let mut pieces = Vec::with_capacity(parts.len());
-        for (p, _) in parts {
-            let (d, rest) = std::mem::take(&mut dst).split_at_mut(p.len());
-            pieces.push((d, p));
-            dst = rest;
-        }
-        pieces.into_par_iter().for_each(|(d, p)| {
-            for (d, p) in d.iter_mut().zip(p) {
-                d.write(p);
-            }
-        });
-        // SAFETY: the pieces cover the first `total` slots, all written above.
-        unsafe { photons.set_len(total) };
         (photons, sums)
     }
 }
