@@ -156,7 +156,7 @@ pub struct CubeOptions {
 }
 
 pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &CubeOptions) -> anyhow::Result<()> {
-    use crate::pmap::estimate::TimeBins;
+    use crate::pmap::estimate::{Quantity, TimeBins};
     let t0 = Instant::now();
     let bins = TimeBins::new(times.0, times.1, times.2).map_err(anyhow::Error::msg)?;
     let need = crate::render::cube::Cube::bytes(job.width, job.height, bins.count);
@@ -189,15 +189,18 @@ pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: 
         "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
         job.width, job.height, bins.count, fmt_time(bins.t0), fmt_time(times.1), fmt_time(bins.dt), clock.name(), job.n, t0.elapsed().as_secs_f64()
     );
-    // The cube's time integral is the steady image of the light arriving in
-    // the window: no second frame is rendered for the exposure.
     let (exposure, exposure_note) = match job.exposure {
         Some(e) => (e, format!("exposure {e:.4e} (given)")),
         None => {
-            let es = crate::output::tonemap::auto_exposure(&cube.integral());
+            // At half size and interpolated: the exposure needs the image's
+            // level (a percentile), not every pixel's own search.
+            let (w, h) = (job.width.div_ceil(2), job.height.div_ceil(2));
+            let settings = FrameSettings { quantity: Quantity::Steady, spp: job.spp.max(1), interpolate: true, ..Default::default() };
+            let steady = ctx.render(&Camera::new(&job.view, w, h)?, w, h, &settings, None);
+            let es = crate::output::tonemap::auto_exposure(&steady);
             let tau = mean_time_of_flight(map);
             let e = es * tau as f32;
-            (e, format!("exposure {e:.4e} = exposure of the time integral {es:.4e} x mean time of flight {}", fmt_time(tau)))
+            (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", fmt_time(tau)))
         }
     };
     let meta = super::cube::CubeMeta {
