@@ -162,8 +162,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     fn add_emissions(&self, path: &EyePath, bins: &TimeBins, delay: impl Fn(f32) -> f64, weight: f32, acc: &mut [Rgb]) {
         for e in &path.emissions {
             if let Some(b) = bins.index(delay(e.s_eye)) {
-                for k in 0..3 {
-                    acc[b][k] += weight * e.radiance[k] / bins.dt as f32;
+                for (a, r) in acc[b].iter_mut().zip(e.radiance) {
+                    *a += weight * r / bins.dt as f32;
                 }
             }
         }

@@ -160,7 +160,7 @@ impl<'a> DirectLight<'a> {
     }
 
     fn included(&self, idx: usize) -> bool {
-        self.sources.as_ref().map_or(true, |s| s.get(idx).copied().unwrap_or(false))
+        self.sources.as_ref().is_none_or(|s| s.get(idx).copied().unwrap_or(false))
     }
 
     /// A lower bound on the distance from `p` to the included sources:
