@@ -511,7 +511,7 @@ unsafe fn move_photon(src: *const Photon, dst: *mut Photon) {
 const PAR_SCAN_CHUNK: usize = 1 << 16;
 
 /// Lowest and highest keys [x, y, z, s] of `p` (NaN keys are ignored).
-/// Parallel: the build starts with two of these passes over all photons.
+/// Parallel: the build starts with one such pass over all photons.
 fn key_bounds(p: &[Photon]) -> ([f32; 4], [f32; 4]) {
     use rayon::prelude::*;
     let scan = |p: &[Photon]| {
