@@ -371,11 +371,13 @@ fn cube_integrates_to_the_steady_frame_with_either_direct_light() {
     let o = run(&args, dir.path());
     assert!(o.status.success(), "{}", text(&o));
     let steady_mean = exr_mean(&steady);
-    for direct in ["shadow", "photons"] {
-        let npy = dir.path().join(format!("cube-{direct}.npy"));
+    // The default time boxes (0.05) keep every photon's energy and start
+    // no earlier than light can reach the point.
+    for (direct, blur) in [("shadow", "0"), ("photons", "0"), ("shadow", "0.05")] {
+        let npy = dir.path().join(format!("cube-{direct}-{blur}.npy"));
         let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
         args.extend(common);
-        args.extend(["--times", "0..60ns:600", "--time-blur", "0", "--direct", direct, "-o", npy.to_str().unwrap()]);
+        args.extend(["--times", "0..60ns:600", "--time-blur", blur, "--direct", direct, "-o", npy.to_str().unwrap()]);
         let o = run(&args, dir.path());
         assert!(o.status.success(), "{}", text(&o));
         let (_, cube) = slowlight::output::npy::read_npy_f32(&npy).unwrap();
@@ -385,11 +387,11 @@ fn cube_integrates_to_the_steady_frame_with_either_direct_light() {
         // of path; bins 1 to 3 (0.1–0.4 ns, 30–120 mm) must be empty but
         // for the lamp itself, which is drawn at t = 0 in bin 0.
         let early: f64 = (0..1024).map(|p| (3..12).map(|k| cube[p * 600 * 3 + 3 + k] as f64).sum::<f64>()).sum();
-        assert_eq!(early, 0.0, "{direct}: light in bins 1 to 3");
+        assert_eq!(early, 0.0, "{direct}, blur {blur}: light in bins 1 to 3");
         // The steady frame takes direct light by shadow rays; with direct
         // photons the cube's direct part is a density estimate of 100k
         // photons (measured 0.9987 and 0.9877 of steady).
-        assert!((total / steady_mean - 1.0).abs() < 0.04, "{direct}: cube ∫ dt {total:e} vs steady {steady_mean:e}");
+        assert!((total / steady_mean - 1.0).abs() < 0.04, "{direct}, blur {blur}: cube ∫ dt {total:e} vs steady {steady_mean:e}");
     }
 }
 
