@@ -39,7 +39,6 @@ use crate::materials::mean;
 use crate::photons::sampling::Rng;
 use crate::photons::trace::TraceSettings;
 use crate::pmap::build::{build_map, MapSettings};
-use crate::pmap::estimate::Estimator;
 use crate::pmap::file::{load_tpm, write_tpm};
 use crate::pmap::PHOTON_SIZE;
 use crate::render::camera::Camera;
@@ -839,14 +838,7 @@ fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         FrameJob { view, width: w, height: h, time: None, n: a.n, spp: 1, interpolate: true, exposure: None, outputs: vec![], est };
     let estimates = {
         let r = job.est.resolve(&map, a.n, None)?;
-        let ctx = RenderContext {
-            scene: &loaded.scene,
-            responses: &loaded.responses,
-            accel: loaded.accel.as_ref(),
-            estimator: Estimator::new(&map.tree, r.settings, r.filter),
-            direct: None,
-        };
-        count_estimates(&ctx, &Camera::new(&job.view, w, h)?, w, h)
+        count_estimates(&loaded.context(&map, &r), &Camera::new(&job.view, w, h)?, w, h)
     };
     let mut steady_mean = 0.0;
     for (time, interpolate) in [(None, true), (None, false), (Some(a.time), true)] {
@@ -1061,13 +1053,7 @@ mod tests {
         let r = EstimateOpts::default()
         .resolve(&map, 20, None)
         .unwrap();
-        let ctx = RenderContext {
-            scene: &loaded.scene,
-            responses: &loaded.responses,
-            accel: loaded.accel.as_ref(),
-            estimator: Estimator::new(&map.tree, r.settings, r.filter),
-            direct: None,
-        };
+        let ctx = loaded.context(&map, &r);
         let view = cornell_view().unwrap();
         let camera = Camera::new(&view, 24, 24).unwrap();
         // Every surface of the box is opaque diffuse plastic, so each eye ray
@@ -1114,13 +1100,7 @@ fn bench_cube(a: CubeBenchArgs) -> anyhow::Result<()> {
     let mut steady = job.est.clone();
     steady.quantity = Some("steady".into());
     let rs = steady.resolve(&map, a.n, None)?;
-    let ctx = RenderContext {
-        scene: &loaded.scene,
-        responses: &loaded.responses,
-        accel: loaded.accel.as_ref(),
-        estimator: Estimator::new(&map.tree, rs.settings, rs.filter),
-        direct: None,
-    };
+    let ctx = loaded.context(&map, &rs);
     let bins = crate::pmap::estimate::TimeBins::new(0.0, 15e-9, a.bins).map_err(anyhow::Error::msg)?;
     let (_, cube_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || {
         timed(|| Ok(ctx.render_cube(&camera, w, h, bins, crate::render::frame::Clock::World, 0.0, 1, 0, 8, None)))

@@ -4,6 +4,9 @@
 use crate::geometry::{self, Backend, Intersector};
 use crate::materials::Response;
 use crate::photons::trace::surface_responses;
+use crate::pmap::estimate::Estimator;
+use crate::pmap::file::{MappedPhotons, PhotonMap};
+use crate::render::frame::RenderContext;
 use crate::scene::parser::{load_files, LoadOptions};
 use crate::scene::Scene;
 use anyhow::Context;
@@ -54,6 +57,18 @@ pub fn load(args: &SceneArgs) -> anyhow::Result<Loaded> {
 }
 
 impl Loaded {
+    /// A render context over this scene and `map` with the estimator `r`;
+    /// direct light comes from the map until the caller sets `direct`.
+    pub fn context<'a>(&'a self, map: &'a PhotonMap, r: &super::estimate_opts::Resolved) -> RenderContext<'a, MappedPhotons> {
+        RenderContext {
+            scene: &self.scene,
+            responses: &self.responses,
+            accel: self.accel.as_ref(),
+            estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
+            direct: None,
+        }
+    }
+
     /// Material responses and the accelerator for a parsed scene.
     pub fn new(scene: Scene, backend: Backend) -> anyhow::Result<Loaded> {
         let responses = surface_responses(&scene);

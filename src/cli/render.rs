@@ -10,13 +10,12 @@ use super::common::{load, Loaded, SceneArgs};
 use super::estimate_opts::{shadow_direct, EstimateOpts, Resolved};
 use super::view_args::ViewArgs;
 use crate::output::{write_image, ImageMeta};
-use crate::pmap::estimate::Estimator;
 use crate::pmap::file::{load_tpm, PhotonMap};
 use crate::photons::trace::progress_bar;
 use crate::render::camera::Camera;
 use crate::photons::emitter::Emitters;
 use crate::render::direct::DirectLight;
-use crate::render::frame::{FrameSettings, RenderContext};
+use crate::render::frame::FrameSettings;
 use crate::scene::view::View;
 use anyhow::{bail, Context};
 use clap::Args;
@@ -174,13 +173,8 @@ pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: 
     let camera = Camera::new(&job.view, job.width, job.height)?;
     let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
     let mask = shadow_direct(&est, &mut r, map, &emitters)?;
-    let ctx = RenderContext {
-        scene: &loaded.scene,
-        responses: &loaded.responses,
-        accel: loaded.accel.as_ref(),
-        estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), CUBE_SHADOW_SAMPLES, Some(m))),
-    };
+    let mut ctx = loaded.context(map, &r);
+    ctx.direct = mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), CUBE_SHADOW_SAMPLES, Some(m)));
     let clock = super::estimate_opts::parse_clock(&job.est.clock)?;
     let bar = progress_bar(job.height as u64, "rendering cube");
     let cube = ctx.render_cube(&camera, job.width, job.height, bins, clock, a.time_blur, job.spp, 0, 8, Some(&bar));
@@ -299,13 +293,8 @@ pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJ
     let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
     let mut r = Resolved { quantity: r.quantity, settings: r.settings.clone(), filter: r.filter.clone(), clock: r.clock };
     let mask = shadow_direct(&job.est, &mut r, map, &emitters)?;
-    let ctx = RenderContext {
-        scene: &loaded.scene,
-        responses: &loaded.responses,
-        accel: loaded.accel.as_ref(),
-        estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 4, Some(m))),
-    };
+    let mut ctx = loaded.context(map, &r);
+    ctx.direct = mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 4, Some(m)));
     let settings = FrameSettings {
         quantity: r.quantity,
         clock: r.clock,

@@ -12,13 +12,12 @@ use super::args::parse_time;
 use super::common::{load, SceneArgs};
 use super::estimate_opts::{shadow_direct, EstimateOpts};
 use crate::geometry::Ray;
-use crate::pmap::estimate::Estimator;
 use crate::pmap::file::load_tpm;
 use crate::pmap::kdtree::Neighbours;
 use crate::photons::sampling::Rng;
 use crate::photons::emitter::Emitters;
 use crate::render::direct::DirectLight;
-use crate::render::frame::{EyePath, FrameSettings, RenderContext};
+use crate::render::frame::{EyePath, FrameSettings};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
@@ -152,13 +151,8 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     let mut r = job.est.resolve(&map, job.n, job.time)?;
     let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
     let mask = shadow_direct(&job.est, &mut r, &map, &emitters)?;
-    let ctx = RenderContext {
-        scene: &loaded.scene,
-        responses: &loaded.responses,
-        accel: loaded.accel.as_ref(),
-        estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
-        direct: mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 256, Some(m))),
-    };
+    let mut ctx = loaded.context(&map, &r);
+    ctx.direct = mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 256, Some(m)));
     let settings = FrameSettings { quantity: r.quantity, clock: r.clock, time: job.time.unwrap_or(0.0), ..Default::default() };
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
