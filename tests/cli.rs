@@ -272,6 +272,18 @@ fn probe_profiles_integrate_to_steady_and_summarise() {
     }
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     assert!(dir.path().join("profile-summary.csv").exists());
+    // A time box wider than the photon's own time of flight is refused.
+    for blur in ["1.5", "NaN"] {
+        let bad = dir.path().join("bad.csv");
+        let o = run(
+            &["probe", map.to_str().unwrap(), cornell().to_str().unwrap(), "--points", pts.to_str().unwrap(), "--times", "0..60ns:600", "--time-blur", blur, "-o", bad.to_str().unwrap()],
+            dir.path(),
+        );
+        let t = text(&o);
+        assert_ne!(o.status.code(), Some(0), "{blur}: {t}");
+        assert!(t.contains("--time-blur must be between 0 and 1") && !t.contains("panicked"), "{blur}: {t}");
+        assert!(!bad.exists(), "{blur}");
+    }
 }
 
 /// Mean over the pixels and the R, G, B channels of an EXR picture.
@@ -420,6 +432,8 @@ fn bad_cube_and_estimator_options_are_clear_errors() {
         (vec!["--quantity", "step", "-o", dir.path().join("f.png").to_str().unwrap()], "needs a time"),
         (vec!["--direct", "shadow", "--time", "1ns", "-o", dir.path().join("f.png").to_str().unwrap()], "steady only"),
         (vec!["--times", "0..1ns:3", "--direct", "sideways", "-o", o], "expected shadow, photons or auto"),
+        (vec!["--times", "0..1ns:3", "--time-blur", "1.5", "-o", o], "--time-blur must be between 0 and 1"),
+        (vec!["--times", "0..1ns:3", "--time-blur", "NaN", "-o", o], "--time-blur must be between 0 and 1"),
         (vec!["--times", "0..1ns:3", "--direct", "shadow", "--bounces", "1..", "-o", o], "cannot be combined with --bounces"),
         (vec!["--source", "nosuchlamp", "-o", dir.path().join("f.png").to_str().unwrap()], "no such light source"),
         (vec!["--bounces", "3..1", "-o", dir.path().join("f.png").to_str().unwrap()], "empty range"),
