@@ -180,7 +180,7 @@ pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
     let mut summaries = Vec::new();
     for pt in &points {
         let mut acc = vec![[0.0f32; 3]; bins.count];
-        let earliest = direct.as_ref().map_or(0.0, |d| d.nearest_distance(pt.p) as f64 / map.header.c);
+        let earliest = direct.as_ref().map_or(0.0, |d| d.earliest_arrival(pt.p, map.header.c));
         est.binned(pt.p, pt.n, 0.0, earliest, &bins, a.time_blur, [1.0; 3], &mut nb, &mut acc);
         let mut e = est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb);
         if let Some(d) = &direct {

@@ -349,9 +349,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let photons = self.tree.photons();
         // Boxes add their whole bins as a difference (+ at the first, − past
         // the last) summed once at the end, so a wide box costs two adds.
+        // Zeroed on the first box only: gathers without boxes skip the O(T) fill.
         let mut diff = std::mem::take(&mut scratch.spread);
-        diff.clear();
-        diff.resize(bins.count + 1, [0.0; 3]);
         let mut spread_any = false;
         let end = bins.t0 + bins.count as f64 * bins.dt;
         for (d2, i) in scratch.iter() {
@@ -408,6 +407,10 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 add(ib, (fb - ib as f64) as f32);
             }
             if ia + 1 < ib {
+                if !spread_any {
+                    diff.clear();
+                    diff.resize(bins.count + 1, [0.0; 3]);
+                }
                 for c in 0..3 {
                     diff[ia + 1][c] += v[c] * per;
                     diff[ib][c] -= v[c] * per;

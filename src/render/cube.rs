@@ -114,7 +114,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                         self.trace_eye(ray, tmax, max_depth, &mut rng, path);
                         for v in &path.vertices {
                             // No light reaches v before its distance to the sources.
-                            let earliest = delay(v.s_eye) + self.direct.as_ref().map_or(0.0, |d| d.nearest_distance(v.p) as f64 / c);
+                            let earliest = delay(v.s_eye) + self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(v.p, c));
                             if v.weight_r.iter().any(|&w| w > 0.0) {
                                 self.estimator.binned(v.p, v.n, delay(v.s_eye), earliest, &bins, blur, v.weight_r.map(|w| w * w_spp), scratch, acc);
                             }

@@ -34,7 +34,7 @@ pub const FINE: usize = 4;
 /// Fine triangles of a source beyond which its time quadrature falls back to strata.
 const MAX_FINE: usize = 1 << 14;
 
-/// Triangles of a source up to which [`DirectLight::nearest_distance`] is exact.
+/// Triangles of a source up to which [`DirectLight::earliest_arrival`] is exact.
 const EXACT_REACH: usize = 64;
 
 pub struct DirectLight<'a> {
@@ -163,11 +163,16 @@ impl<'a> DirectLight<'a> {
         self.sources.as_ref().is_none_or(|s| s.get(idx).copied().unwrap_or(false))
     }
 
+    /// The earliest time (seconds after emission, for `c` in scene units
+    /// per second) at which light of the included sources can reach `p`.
+    pub fn earliest_arrival(&self, p: Vec3, c: f64) -> f64 {
+        self.nearest_distance(p) as f64 / c
+    }
+
     /// A lower bound on the distance from `p` to the included sources:
     /// exact for meshes of up to [`EXACT_REACH`] triangles, to their bounding
-    /// box for larger ones, 0 if any is analytic. No light of these sources
-    /// reaches `p` before this distance / c.
-    pub fn nearest_distance(&self, p: Vec3) -> f32 {
+    /// box for larger ones, 0 if any is analytic.
+    fn nearest_distance(&self, p: Vec3) -> f32 {
         let boxes = self.boxes.get_or_init(|| {
             self.emitters
                 .list

@@ -380,7 +380,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     fn render_interpolated(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
         let (w, h) = (width as usize, height as usize);
         let mut pixels = vec![[0.0f32; 3]; w * h];
-        let mut kept: Vec<Option<PixelEstimate>> = vec![None; w * h];
+        // The even rows' estimates, row k holding image row 2k.
+        let mut kept: Vec<Option<PixelEstimate>> = vec![None; w * h.div_ceil(2)];
         let init = || (RowPaths::default(), Neighbours::with_capacity(self.estimator.settings.n));
         let done = || {
             if let Some(bar) = progress {
@@ -388,11 +389,11 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             }
         };
         // A chunk is a row pair: the even row, then the odd one.
-        pixels.par_chunks_mut(2 * w).zip(kept.par_chunks_mut(2 * w)).enumerate().for_each_init(init, |(rp, scratch), (k, (px, est))| {
+        pixels.par_chunks_mut(2 * w).zip(kept.par_chunks_mut(w)).enumerate().for_each_init(init, |(rp, scratch), (k, (px, est))| {
             scratch.forget(); // a row's result must not depend on the thread's previous rows
             self.trace_row(camera, 2 * k, width, settings, rp);
             let RowPaths { paths, rngs } = rp;
-            let (row, est) = (&mut px[..w], &mut est[..w]);
+            let row = &mut px[..w];
             for x in (0..w).step_by(2) {
                 row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], None, Some(&mut est[x]));
             }
@@ -411,8 +412,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             scratch.forget();
             self.trace_row(camera, y, width, settings, rp);
             let RowPaths { paths, rngs } = rp;
-            let above = &kept[(y - 1) * w..y * w];
-            let below = kept.get((y + 1) * w..(y + 2) * w);
+            let above = &kept[k * w..(k + 1) * w];
+            let below = kept.get((k + 1) * w..(k + 2) * w);
             for x in 0..w {
                 let given = below.and_then(|b| interpolable(&paths[x], above[x], b[x]));
                 px[w + x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], given, None);
