@@ -19,8 +19,8 @@
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
 use rayon::prelude::*;
-use slowlight::pmap::estimate::{MapStats, PulseShape, Quantity};
-use slowlight::pmap::{load_tpm, Metric, Neighbours, Photon, PhotonTree};
+use slowlight::map::estimate::{MapStats, PulseShape, Quantity};
+use slowlight::map::{load_tpm, Metric, Neighbours, Photon, PhotonTree};
 use std::hint::black_box;
 use std::time::Duration;
 

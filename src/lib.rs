@@ -8,11 +8,12 @@
 //!                                             output (HDR/EXR/PNG/...) <- render (camera, film, frames)
 //! ```
 
+pub mod base;
 pub mod geometry;
 pub mod materials;
 pub mod output;
 pub mod photons;
-pub mod pmap;
+pub mod map;
 pub mod render;
 pub mod scene;
 pub mod cli;

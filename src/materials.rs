@@ -16,7 +16,7 @@
 //! | glass    | – | – | Fresnel (thin sheet, multiple reflections) | the rest |
 //! | dielectric | – | – | Fresnel | refracted into index n |
 
-use crate::photons::sampling::{basis, cosine_hemisphere};
+use crate::base::sampling::{basis, cosine_hemisphere};
 use crate::scene::{Material, Rgb};
 use glam::Vec3;
 
@@ -250,7 +250,7 @@ pub fn sample_lobes(l: &Lobes, d: Vec3, n: Vec3, u: [f32; 3]) -> Option<Scatter>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::photons::sampling::Rng;
+    use crate::base::sampling::Rng;
 
     #[test]
     fn fresnel_normal_incidence_matches_formula() {

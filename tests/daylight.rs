@@ -9,9 +9,10 @@ use slowlight::geometry::{self, Backend};
 use slowlight::materials::Response;
 use slowlight::photons::distant::{PortSide, PortSpec};
 use slowlight::photons::trace::{surface_responses, TraceSettings};
-use slowlight::pmap::build::{build_map_with_ports, BuiltMap, MapSettings, C_METRES_PER_SECOND};
-use slowlight::pmap::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
-use slowlight::pmap::Neighbours;
+use slowlight::map::build::{build_map_with_ports, BuiltMap, MapSettings};
+use slowlight::base::units::C_METRES_PER_SECOND;
+use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
+use slowlight::map::Neighbours;
 use slowlight::scene::parser::{parse_str, LoadOptions};
 use slowlight::scene::Scene;
 

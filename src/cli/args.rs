@@ -55,8 +55,6 @@ pub fn parse_units(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// The speed of light in vacuum, m/s.
-pub const C_METRES: f64 = 299_792_458.0;
 
 /// Formats seconds with a readable unit (`4.20 ns`).
 pub fn fmt_time(t: f64) -> String {

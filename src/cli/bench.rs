@@ -36,11 +36,11 @@ use super::render::{render_frame, FrameJob};
 use crate::geometry::bench::{cornell_scene, run_ray_bench, tessellated_scene, RayBenchResult};
 use crate::geometry::Backend;
 use crate::materials::mean;
-use crate::photons::sampling::Rng;
+use crate::base::sampling::Rng;
 use crate::photons::trace::TraceSettings;
-use crate::pmap::build::{build_map, MapSettings};
-use crate::pmap::file::{load_tpm, write_tpm};
-use crate::pmap::PHOTON_SIZE;
+use crate::map::build::{build_map, MapSettings};
+use crate::map::file::{load_tpm, write_tpm};
+use crate::map::PHOTON_SIZE;
 use crate::render::camera::Camera;
 use crate::render::frame::{EyePath, FrameSettings, RenderContext};
 use anyhow::{bail, Context};
@@ -52,7 +52,8 @@ use std::process::Command;
 use std::time::Instant;
 
 /// The Cornell box is in millimetres: c in mm/s.
-const C_MM: f64 = 2.99792458e11;
+/// c in millimetres per second (the Cornell box is in mm).
+const C_MM: f64 = crate::base::units::C_METRES_PER_SECOND * 1000.0;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -778,7 +779,7 @@ fn timed<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, f64, Op
 /// Photon-map estimates a frame makes: one per diffuse side with a non-zero
 /// weight at each diffuse eye-path vertex, as `RenderContext::shade` does.
 fn count_estimates(
-    ctx: &RenderContext<'_, impl AsRef<[crate::pmap::Photon]> + Sync>,
+    ctx: &RenderContext<'_, impl AsRef<[crate::map::Photon]> + Sync>,
     camera: &Camera,
     w: u32,
     h: u32,
@@ -1101,7 +1102,7 @@ fn bench_cube(a: CubeBenchArgs) -> anyhow::Result<()> {
     steady.quantity = Some("steady".into());
     let rs = steady.resolve(&map, a.n, None)?;
     let ctx = loaded.context(&map, &rs);
-    let bins = crate::pmap::estimate::TimeBins::new(0.0, 15e-9, a.bins).map_err(anyhow::Error::msg)?;
+    let bins = crate::base::TimeBins::new(0.0, 15e-9, a.bins).map_err(anyhow::Error::msg)?;
     let (_, cube_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || {
         timed(|| Ok(ctx.render_cube(&camera, w, h, bins, crate::render::frame::Clock::World, 0.0, 1, 0, 8, None)))
     })?;

@@ -4,8 +4,8 @@
 use crate::geometry::{self, Backend, Intersector};
 use crate::materials::Response;
 use crate::photons::trace::surface_responses;
-use crate::pmap::estimate::Estimator;
-use crate::pmap::file::{MappedPhotons, PhotonMap};
+use crate::map::estimate::Estimator;
+use crate::map::file::{MappedPhotons, PhotonMap};
 use crate::render::frame::RenderContext;
 use crate::scene::parser::{load_files, LoadOptions};
 use crate::scene::Scene;

@@ -169,7 +169,7 @@ pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> 
                     "c_scene_units_per_s": meta.c,
                     "view": meta.view.trim(),
                     "photons_per_estimate": meta.n,
-                    "software": crate::output::software(),
+                    "software": crate::base::progress::software(),
                 });
                 crate::output::atomic::write_atomic(&side, |f| {
                     f.write_all(serde_json::to_string_pretty(&json).map_err(std::io::Error::other)?.as_bytes())
@@ -249,7 +249,7 @@ pub fn write_tof(cube: &Cube, f: f64, near: &Path, meta: &CubeMeta) -> anyhow::R
     let n = (cube.width * cube.height) as usize;
     let (mut phase, mut amp, mut depth) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
     let omega = 2.0 * std::f64::consts::PI * f;
-    let c_m = crate::pmap::build::C_METRES_PER_SECOND;
+    let c_m = crate::base::units::C_METRES_PER_SECOND;
     for y in 0..cube.height {
         for x in 0..cube.width {
             let (mut re, mut im) = (0.0f64, 0.0f64);

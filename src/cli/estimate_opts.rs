@@ -3,8 +3,8 @@
 //! photon isolation (`--source`, `--bounces`).
 
 use super::args::parse_time;
-use crate::pmap::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
-use crate::pmap::file::PhotonMap;
+use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
+use crate::map::file::PhotonMap;
 use crate::photons::emitter::Emitters;
 use crate::render::frame::Clock;
 use clap::Args;

@@ -1,9 +1,9 @@
 //! `slowlight info map.tpm`: the photon map's header, with units.
 
 use super::args::fmt_time;
-use crate::pmap::file::load_tpm;
-use crate::pmap::kdtree::SPATIAL_INDEX_BYTES;
-use crate::pmap::PHOTON_SIZE;
+use crate::map::file::load_tpm;
+use crate::map::kdtree::SPATIAL_INDEX_BYTES;
+use crate::map::PHOTON_SIZE;
 use clap::Args;
 use std::path::PathBuf;
 

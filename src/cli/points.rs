@@ -3,7 +3,7 @@
 
 use crate::output::colormap::colormap;
 use crate::output::ply::{write_ply, PlyVertex};
-use crate::pmap::file::load_tpm;
+use crate::map::file::load_tpm;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -25,7 +25,7 @@ pub struct PointsArgs {
 pub fn run(a: PointsArgs) -> anyhow::Result<()> {
     let map = load_tpm(&a.map, false)?;
     let range = a.bounces.as_deref().map(super::estimate_opts::parse_bounces).transpose()?.unwrap_or((0, u8::MAX));
-    let selected: Vec<&crate::pmap::Photon> = map.tree.photons().iter().filter(|p| (range.0..=range.1).contains(&p.bounce())).collect();
+    let selected: Vec<&crate::map::Photon> = map.tree.photons().iter().filter(|p| (range.0..=range.1).contains(&p.bounce())).collect();
     let photons = &selected[..];
     let n_all = photons.len();
     anyhow::ensure!(n_all > 0, "{}: the map holds no photons", a.map.display());

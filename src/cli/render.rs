@@ -10,8 +10,8 @@ use super::common::{load, Loaded, SceneArgs};
 use super::estimate_opts::{shadow_direct, EstimateOpts, Resolved};
 use super::view_args::ViewArgs;
 use crate::output::{write_image, ImageMeta};
-use crate::pmap::file::{load_tpm, PhotonMap};
-use crate::photons::trace::progress_bar;
+use crate::map::file::{load_tpm, PhotonMap};
+use crate::base::progress::progress_bar;
 use crate::render::camera::Camera;
 use crate::photons::emitter::Emitters;
 use crate::render::direct::DirectLight;
@@ -155,11 +155,12 @@ pub struct CubeOptions {
 }
 
 pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &CubeOptions) -> anyhow::Result<()> {
-    use crate::pmap::estimate::{Quantity, TimeBins};
+    use crate::map::estimate::Quantity;
+    use crate::base::TimeBins;
     let t0 = Instant::now();
     let bins = TimeBins::new(times.0, times.1, times.2).map_err(anyhow::Error::msg)?;
     let need = crate::render::cube::Cube::bytes(job.width, job.height, bins.count);
-    if let Some(avail) = crate::pmap::build::available_memory() {
+    if let Some(avail) = crate::map::build::available_memory() {
         anyhow::ensure!(
             need < avail / 2,
             "a {}x{}x{} cube needs {:.2} GB but only {:.2} GB of memory is available; use fewer bins or pixels",
@@ -321,7 +322,7 @@ pub fn frame_meta(view: &View, r: &Resolved, job: &FrameJob, exposure: f32) -> I
     if let Some(t) = job.time {
         attrs.insert(0, ("TIME".to_string(), format!("{t:e} s")));
     }
-    if let crate::pmap::estimate::Quantity::Pulse { width, .. } = r.quantity {
+    if let crate::map::estimate::Quantity::Pulse { width, .. } = r.quantity {
         attrs.push(("PULSE".to_string(), format!("{width:e} s")));
     }
     ImageMeta { view: Some(view.to_radiance()), exposure, attrs }

@@ -12,9 +12,9 @@ use super::args::parse_time;
 use super::common::{load, SceneArgs};
 use super::estimate_opts::{shadow_direct, EstimateOpts};
 use crate::geometry::Ray;
-use crate::pmap::file::load_tpm;
-use crate::pmap::kdtree::Neighbours;
-use crate::photons::sampling::Rng;
+use crate::map::file::load_tpm;
+use crate::map::kdtree::Neighbours;
+use crate::base::sampling::Rng;
 use crate::photons::emitter::Emitters;
 use crate::render::direct::DirectLight;
 use crate::render::frame::{EyePath, FrameSettings};
@@ -158,7 +158,7 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     let mut out = std::io::BufWriter::new(stdout.lock());
     if job.header {
         writeln!(out, "#?RADIANCE")?;
-        writeln!(out, "SOFTWARE={}", crate::output::software())?;
+        writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
         writeln!(out, "QUANTITY={}", r.quantity.name())?;
         let unit = if job.irradiance { r.quantity.irradiance_unit() } else { r.quantity.radiance_unit() };
         writeln!(out, "UNIT={unit}")?;

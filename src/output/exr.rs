@@ -75,7 +75,7 @@ fn text(path: &Path, s: &str) -> Result<Text, OutputError> {
 
 fn layer_attributes(path: &Path, attrs: &[(&str, &str)]) -> Result<LayerAttributes, OutputError> {
     let mut layer_attrs = LayerAttributes::default();
-    layer_attrs.software_name = Some(text(path, &super::software())?);
+    layer_attrs.software_name = Some(text(path, &crate::base::progress::software())?);
     for (k, v) in attrs {
         layer_attrs
             .other

@@ -101,10 +101,6 @@ pub struct ImageMeta {
     pub attrs: Vec<(String, String)>,
 }
 
-/// Name and version written into every file.
-pub fn software() -> String {
-    format!("slowlight {}", env!("CARGO_PKG_VERSION"))
-}
 
 /// Writes a `width` x `height` RGB image (row 0 at the top) in the format
 /// given by `path`'s extension.
@@ -123,7 +119,7 @@ pub fn write_image(
                 // Values are stored unscaled: EXPOSURE=1 tells Radiance's tools so.
                 exposure: Some(1.0),
                 extra: meta.attrs.clone(),
-                software: software(),
+                software: crate::base::progress::software(),
             };
             atomic::write_atomic(path, |w| hdr::write_hdr(w, width, height, pixels, &header))
         }
@@ -146,7 +142,7 @@ pub fn write_image(
             };
             let rgb = tonemap::to_srgb8(pixels, exposure);
             let exposure_text = exposure.to_string();
-            let software = software();
+            let software = crate::base::progress::software();
             let mut text: Vec<(&str, &str)> =
                 vec![("Software", &software), ("exposure", &exposure_text)];
             if let Some(v) = &meta.view {

@@ -342,7 +342,7 @@ pub fn line_plot(
     }
     legend(&mut c, series, x1 - pad, y0 + pad, s);
 
-    let software = super::software();
+    let software = crate::base::progress::software();
     let mut text = vec![("Software", software.as_str())];
     if !title.is_empty() {
         text.push(("Title", title));

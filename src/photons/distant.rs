@@ -50,7 +50,7 @@
 
 use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::photons::sampling::{concentric_disk, cosine_hemisphere};
+use crate::base::sampling::{concentric_disk, cosine_hemisphere};
 use crate::scene::sky::SkyFunc;
 use crate::scene::{Material, Scene, Shape};
 use glam::{DVec3, Vec3};
@@ -599,7 +599,7 @@ pub fn distant_emitters(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::photons::sampling::Rng;
+    use crate::base::sampling::Rng;
 
     #[test]
     fn table_density_integrates_cosine_weighted_hemisphere() {

@@ -18,7 +18,7 @@ use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::materials::Response;
 use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
-use crate::photons::sampling::cosine_hemisphere;
+use crate::base::sampling::cosine_hemisphere;
 use crate::scene::{Material, Rgb, Scene, Shape};
 use glam::Vec3;
 

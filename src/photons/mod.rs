@@ -3,5 +3,4 @@
 
 pub mod distant;
 pub mod emitter;
-pub mod sampling;
 pub mod trace;

@@ -17,10 +17,10 @@
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::materials::{dielectric_event, glass_rt, mean, reflect, sample_lobes, Response, Scatter};
 use crate::photons::emitter::Emitters;
-use crate::photons::sampling::{halton, Rng};
-use crate::pmap::photon::Photon;
+use crate::base::sampling::{halton, Rng};
+use crate::base::photon::Photon;
 use crate::scene::Scene;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -241,7 +241,7 @@ pub fn trace_photons(
     drop(pre_photons);
 
     tracer.inv_emitted = 1.0 / emitted as f64;
-    let bar = if settings.progress { progress_bar(emitted, "tracing photons") } else { hidden };
+    let bar = if settings.progress { crate::base::progress::progress_bar(emitted, "tracing photons") } else { hidden };
     let (photons, sums) = tracer.run(0, emitted, &bar);
     bar.finish_and_clear();
     Ok(TraceResult {
@@ -252,14 +252,3 @@ pub fn trace_photons(
     })
 }
 
-/// The project's progress bar: rate and ETA on stderr.
-pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>16} [{bar:40}] {percent:>3}% {human_pos}/{human_len} {per_sec} ETA {eta}")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
-    bar.set_message(what.to_string());
-    bar
-}

@@ -24,10 +24,10 @@
 
 use super::camera::Camera;
 use super::frame::{Clock, EyePath, RenderContext};
-use crate::photons::sampling::Rng;
-use crate::pmap::estimate::TimeBins;
-use crate::pmap::kdtree::Neighbours;
-use crate::pmap::photon::Photon;
+use crate::base::sampling::Rng;
+use crate::base::TimeBins;
+use crate::map::kdtree::Neighbours;
+use crate::base::photon::Photon;
 use crate::scene::Rgb;
 use rayon::prelude::*;
 

@@ -18,8 +18,8 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::Emitters;
-use crate::photons::sampling::Rng;
-use crate::pmap::estimate::TimeBins;
+use crate::base::sampling::Rng;
+use crate::base::TimeBins;
 use crate::scene::Rgb;
 use glam::Vec3;
 use std::sync::OnceLock;

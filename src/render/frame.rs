@@ -19,10 +19,10 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::materials::{dielectric_event, glass_rt, mean, reflect, Response};
-use crate::photons::sampling::Rng;
-use crate::pmap::estimate::{Estimator, Quantity};
-use crate::pmap::kdtree::Neighbours;
-use crate::pmap::photon::Photon;
+use crate::base::sampling::Rng;
+use crate::map::estimate::{Estimator, Quantity};
+use crate::map::kdtree::Neighbours;
+use crate::base::photon::Photon;
 use crate::render::camera::Camera;
 use crate::render::direct::DirectLight;
 use crate::scene::{Material, Rgb, Scene};

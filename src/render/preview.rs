@@ -8,7 +8,7 @@
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::materials::{glass_rt, mean, reflect, Response};
 use crate::photons::emitter::Emitters;
-use crate::photons::sampling::Rng;
+use crate::base::sampling::Rng;
 use crate::render::camera::Camera;
 use crate::render::direct::DirectLight;
 use crate::scene::{Material, Rgb, Scene};

@@ -5,10 +5,10 @@ use crate::support::*;
 use glam::Vec3;
 use slowlight::geometry::{self, Backend, Ray};
 use slowlight::materials::Response;
-use slowlight::photons::sampling::Rng;
+use slowlight::base::sampling::Rng;
 use slowlight::photons::trace::surface_responses;
-use slowlight::pmap::estimate::{Estimator, Kernel, PhotonFilter, Quantity};
-use slowlight::pmap::Neighbours;
+use slowlight::map::estimate::{Estimator, Kernel, PhotonFilter, Quantity};
+use slowlight::map::Neighbours;
 use slowlight::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
 
 #[test]

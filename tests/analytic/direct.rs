@@ -6,7 +6,7 @@
 
 use crate::support::*;
 use glam::Vec3;
-use slowlight::pmap::estimate::{Kernel, PhotonFilter, Quantity};
+use slowlight::map::estimate::{Kernel, PhotonFilter, Quantity};
 
 /// Horizontal offset of the probe ring and the lamp distance there.
 const RHO: f64 = 1.5;

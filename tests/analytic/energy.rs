@@ -2,7 +2,7 @@
 //! stored photons themselves (no density estimate involved).
 
 use crate::support::*;
-use slowlight::pmap::Photon;
+use slowlight::map::Photon;
 
 /// Sum of the stored (RGBE-decoded) flux and count of photons whose bounce is in `range`.
 fn stored(photons: &[Photon], range: std::ops::RangeInclusive<u8>) -> (f64, u64) {

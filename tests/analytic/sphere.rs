@@ -12,8 +12,8 @@
 
 use crate::support::*;
 use glam::Vec3;
-use slowlight::pmap::build::BuiltMap;
-use slowlight::pmap::estimate::{Kernel, PhotonFilter, PulseShape, Quantity};
+use slowlight::map::build::BuiltMap;
+use slowlight::map::estimate::{Kernel, PhotonFilter, PulseShape, Quantity};
 
 const POINTS: usize = 64;
 const N: usize = 400;

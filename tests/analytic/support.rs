@@ -8,9 +8,10 @@ use glam::Vec3;
 use slowlight::geometry::{self, Backend};
 use slowlight::materials::Response;
 use slowlight::photons::trace::{surface_responses, TraceSettings};
-use slowlight::pmap::build::{build_map, BuiltMap, MapSettings, C_METRES_PER_SECOND};
-use slowlight::pmap::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
-use slowlight::pmap::{Neighbours, Photon, PhotonTree};
+use slowlight::map::build::{build_map, BuiltMap, MapSettings};
+use slowlight::base::units::C_METRES_PER_SECOND;
+use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
+use slowlight::map::{Neighbours, Photon, PhotonTree};
 use slowlight::scene::parser::{parse_str, LoadOptions};
 use slowlight::scene::Scene;
 

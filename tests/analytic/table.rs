@@ -14,12 +14,12 @@
 //!   spread of single-point estimates relative to it.
 //!
 //! `seed` is turned into a time density through its implied pulse
-//! 4r/(3c) (see the module documentation of `pmap::estimate`).
+//! 4r/(3c) (see the module documentation of `map::estimate`).
 
 use crate::support::*;
 use glam::Vec3;
-use slowlight::pmap::build::BuiltMap;
-use slowlight::pmap::estimate::{Kernel, MapStats, PhotonFilter, Quantity};
+use slowlight::map::build::BuiltMap;
+use slowlight::map::estimate::{Kernel, MapStats, PhotonFilter, Quantity};
 
 #[derive(Clone, Copy)]
 enum Scale {

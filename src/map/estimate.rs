@@ -49,7 +49,8 @@
 //! or on a perpendicular wall does not leak in.
 
 use super::kdtree::{Metric, Neighbours, PhotonTree};
-use super::photon::Photon;
+use crate::base::photon::Photon;
+use crate::base::TimeBins;
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -547,46 +548,6 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     }
 }
 
-/// Contiguous time bins: bin i covers [t0 + i·dt, t0 + (i+1)·dt), seconds.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TimeBins {
-    pub t0: f64,
-    pub dt: f64,
-    pub count: usize,
-}
-
-impl TimeBins {
-    pub fn new(t0: f64, t1: f64, count: usize) -> Result<TimeBins, String> {
-        if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
-            return Err(format!(
-                "the time range must be increasing, found {t0:e} s to {t1:e} s"
-            ));
-        }
-        if count == 0 || count > 100_000 {
-            return Err(format!(
-                "the number of time bins must be between 1 and 100000, found {count}"
-            ));
-        }
-        Ok(TimeBins {
-            t0,
-            dt: (t1 - t0) / count as f64,
-            count,
-        })
-    }
-
-    /// The bin holding time `t`, if any.
-    #[inline]
-    pub fn index(&self, t: f64) -> Option<usize> {
-        let u = (t - self.t0) / self.dt;
-        (u >= 0.0 && u < self.count as f64).then_some(u as usize)
-    }
-
-    /// Centre of bin `i`, seconds.
-    pub fn centre(&self, i: usize) -> f64 {
-        self.t0 + (i as f64 + 0.5) * self.dt
-    }
-}
-
 /// What the automatic choices need to know about a map.
 #[derive(Clone, Copy, Debug)]
 pub struct MapStats {
@@ -669,7 +630,7 @@ impl MapStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::photons::sampling::Rng;
+    use crate::base::sampling::Rng;
 
     /// Photons spread uniformly over the unit square z = 0 with s uniform in
     /// [0, S): a known steady irradiance and a known time density.

@@ -3,16 +3,15 @@
 
 use super::file::{SourceInfo, TpmHeader, TPM_VERSION};
 use super::kdtree::PhotonTree;
-use super::photon::{Photon, PHOTON_SIZE};
+use crate::base::photon::{Photon, PHOTON_SIZE};
 use crate::geometry::Intersector;
 use crate::photons::distant::PortSpec;
 use crate::photons::emitter::Emitters;
 use crate::photons::trace::{trace_photons, TraceSettings};
 use crate::scene::Scene;
+use crate::base::units::C_METRES_PER_SECOND;
 use std::time::{Duration, Instant};
 
-/// Speed of light in vacuum, m/s.
-pub const C_METRES_PER_SECOND: f64 = 299_792_458.0;
 
 pub const TIME_ORIGIN_LOCAL: &str =
     "t = 0 when a local source emits; t = s/c with s the optical path length from the emitting surface";
@@ -133,7 +132,7 @@ pub fn build_map_with_ports(
         },
         block_size: 0,
         record_size: PHOTON_SIZE as u32,
-        created_by: crate::output::software(),
+        created_by: crate::base::progress::software(),
     };
     Ok(BuiltMap {
         header,

@@ -22,7 +22,7 @@
 //! file gives an error naming it, never a panic.
 
 use super::kdtree::PhotonTree;
-use super::photon::{Photon, PHOTON_SIZE};
+use crate::base::photon::{Photon, PHOTON_SIZE};
 use memmap2::Mmap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

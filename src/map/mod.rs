@@ -17,8 +17,7 @@ pub mod build;
 pub mod estimate;
 pub mod file;
 pub mod kdtree;
-pub mod photon;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};
 pub use kdtree::{Metric, Neighbours, PhotonTree, SpatialIndex};
-pub use photon::{Photon, PHOTON_SIZE};
+pub use crate::base::photon::{Photon, PHOTON_SIZE};

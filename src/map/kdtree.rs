@@ -43,7 +43,7 @@
 //! fixed-size stack (scanning subtrees of at most 16 photons linearly, which
 //! is ~30 % faster than descending to single photons) and never allocate.
 
-use super::photon::Photon;
+use crate::base::photon::Photon;
 use glam::Vec3;
 use std::sync::OnceLock;
 
