@@ -14,6 +14,7 @@ pub mod materials;
 pub mod output;
 pub mod photons;
 pub mod map;
+pub mod pipeline;
 pub mod render;
 pub mod scene;
 pub mod cli;

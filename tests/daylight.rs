@@ -5,14 +5,13 @@
 //! Scenes are in metres with c = 299 792 458 units/s.
 
 use glam::Vec3;
-use slowlight::geometry::{self, Backend};
-use slowlight::materials::Response;
-use slowlight::photons::distant::{PortSide, PortSpec};
-use slowlight::photons::trace::{surface_responses, TraceSettings};
-use slowlight::map::build::{build_map_with_ports, BuiltMap, MapSettings};
 use slowlight::base::units::C_METRES_PER_SECOND;
+use slowlight::geometry::Backend;
+use slowlight::map::build::MapSettings;
 use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
-use slowlight::map::Neighbours;
+use slowlight::map::{Neighbours, PhotonMap};
+use slowlight::photons::distant::{PortSide, PortSpec};
+use slowlight::pipeline::World;
 use slowlight::scene::parser::{parse_str, LoadOptions};
 use slowlight::scene::Scene;
 
@@ -22,24 +21,15 @@ fn scene(text: &str) -> Scene {
     parse_str(text, "<daylight>", &LoadOptions::default()).expect("test scene parses")
 }
 
-fn map(scene: &Scene, stored: u64, seed: u64, ports: &[PortSpec]) -> BuiltMap {
-    let responses = surface_responses(scene);
-    let include = |i: usize| responses[i] != Response::Transparent;
-    let accel = geometry::build(scene, &include, Backend::Bvh).expect("accelerator");
-    let settings = MapSettings {
-        trace: TraceSettings {
-            target_stored: stored,
-            seed,
-            ..TraceSettings::default()
-        },
-        c: C,
-        command_line: "tests/daylight".into(),
-    };
-    build_map_with_ports(scene, accel.as_ref(), &settings, ports).expect("map builds")
+fn map(scene: &Scene, stored: u64, seed: u64, ports: &[PortSpec]) -> PhotonMap {
+    let world = World::new(scene.clone(), Backend::Bvh).expect("accelerator");
+    let mut settings = MapSettings { command_line: "tests/daylight".into(), ports: ports.to_vec(), ..MapSettings::new(stored, C) };
+    settings.trace.seed = seed;
+    PhotonMap::build(&world, &settings).expect("map builds")
 }
 
 /// Steady irradiance (mean of R, G, B) at `x` facing `n`.
-fn irradiance(m: &BuiltMap, x: Vec3, n: Vec3, settings: EstimatorSettings, filter: PhotonFilter) -> f64 {
+fn irradiance(m: &PhotonMap, x: Vec3, n: Vec3, settings: EstimatorSettings, filter: PhotonFilter) -> f64 {
     let est = Estimator::new(&m.tree, settings, filter);
     let mut scratch = Neighbours::with_capacity(1024);
     let e = est.irradiance(Quantity::Steady, x, n, 0.0, &mut scratch);
@@ -254,32 +244,10 @@ fn port_maps_name_one_source_per_distant_source_and_opening() {
     );
     // A port facing away from every source is an error, not an empty map.
     let s2 = scene("void light solar 0 0 3 1 1 1\nsolar source sun 0 0 4 0 0 1 1\nvoid antimatter port 1 void 0 0\nvoid plastic g 0 0 5 .5 .5 .5 0 0\ng polygon f 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\nport polygon p 0 0 12 -1 -1 1 1 -1 1 1 1 1 -1 1 1\n");
-    let responses = surface_responses(&s2);
-    let accel = geometry::build(&s2, &|i| responses[i] != Response::Transparent, Backend::Bvh).unwrap();
-    let settings = MapSettings {
-        trace: TraceSettings {
-            target_stored: 1000,
-            ..TraceSettings::default()
-        },
-        c: C,
-        command_line: String::new(),
-    };
-    let e = build_map_with_ports(&s2, accel.as_ref(), &settings, &ports)
-        .err()
-        .expect("port faces up, sun above")
-        .to_string();
+    let world = World::new(s2, Backend::Bvh).unwrap();
+    let build = |ports: &[PortSpec]| PhotonMap::build(&world, &MapSettings { ports: ports.to_vec(), ..MapSettings::new(1000, C) });
+    let e = build(&ports).err().expect("port faces up, sun above").to_string();
     assert!(e.contains("normals must point into the interior"), "{e}");
-    let e = build_map_with_ports(
-        &s2,
-        accel.as_ref(),
-        &settings,
-        &[PortSpec {
-            modifier: "nope".into(),
-            side: PortSide::Forward,
-        }],
-    )
-    .err()
-    .unwrap()
-    .to_string();
+    let e = build(&[PortSpec { modifier: "nope".into(), side: PortSide::Forward }]).err().unwrap().to_string();
     assert!(e.contains("'nope' is not used by any surface"), "{e}");
 }

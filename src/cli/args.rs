@@ -1,6 +1,8 @@
 //! Parsers for the CLI's values with units: photon counts (`2m`, `100k`),
 //! times (`5ns`, `5e-9`, `250ps`) and scene length units (`mm`, `m`, …).
 
+pub use crate::base::units::fmt_time;
+
 /// A count with an optional Radiance-style suffix: `k` = 10³, `m` = 10⁶, `g` = 10⁹.
 pub fn parse_count(s: &str) -> Result<u64, String> {
     let t = s.trim();
@@ -56,26 +58,6 @@ pub fn parse_units(s: &str) -> Result<f64, String> {
 }
 
 
-/// Formats seconds with a readable unit (`4.20 ns`).
-pub fn fmt_time(t: f64) -> String {
-    let a = t.abs();
-    let (v, u) = if a == 0.0 {
-        (0.0, "s")
-    } else if a < 1e-12 {
-        (t * 1e15, "fs")
-    } else if a < 1e-9 {
-        (t * 1e12, "ps")
-    } else if a < 1e-6 {
-        (t * 1e9, "ns")
-    } else if a < 1e-3 {
-        (t * 1e6, "µs")
-    } else if a < 1.0 {
-        (t * 1e3, "ms")
-    } else {
-        (t, "s")
-    };
-    format!("{v:.3} {u}")
-}
 
 #[cfg(test)]
 mod tests {

@@ -1,9 +1,8 @@
 //! `slowlight check`: parse a scene and summarise it.
 
 use super::args::parse_units;
-use super::common::load_scene;
+use crate::scene::{parser::LoadOptions, Scene};
 use crate::photons::emitter::Emitters;
-use crate::scene::Scene;
 use clap::Args;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -22,7 +21,7 @@ pub struct CheckArgs {
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let mpu = parse_units(&a.units).map_err(anyhow::Error::msg)?;
-    let scene = load_scene(&a.scene, a.allow_shell)?;
+    let scene = Scene::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell })?;
     print!("{}", summary(&scene, mpu, &a.units));
     Ok(())
 }

@@ -3,23 +3,20 @@
 //! and view are compiled into the binary.
 
 use super::check::summary;
-use super::common::Loaded;
-use super::estimate_opts::EstimateOpts;
 use super::preview::preview_meta;
-use super::render::{frame_meta, mean_time_of_flight, render_cube_job, render_frame, CubeOptions, FrameJob};
-use crate::photons::trace::TraceSettings;
+use super::render::{render_cube_job, CubeOptions, FrameJob};
+use crate::base::TimeBins;
+use crate::geometry::Backend;
 use crate::map::build::{build_map, MapSettings};
 use crate::map::file::{load_tpm, write_tpm};
-use crate::geometry::Backend;
 use crate::output::write_image;
-use crate::photons::emitter::Emitters;
-use crate::render::camera::Camera;
-use crate::render::preview::Preview;
+use crate::pipeline::{EstimateConfig, FrameConfig, Renderer, World};
 use crate::scene::parser::{parse_str, LoadOptions};
 use crate::scene::view::View;
 use crate::scene::Scene;
 use clap::Args;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 pub const CORNELL_RAD: &str = include_str!("../../examples/cornell/cornell.rad");
@@ -72,14 +69,10 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let t_check = t0.elapsed();
 
     let t1 = Instant::now();
-    let loaded = Loaded::new(scene, Backend::Bvh)?;
-    let (scene, responses, accel) = (&loaded.scene, &loaded.responses, &loaded.accel);
+    let world = Arc::new(World::new(scene, Backend::Bvh)?);
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
-    let camera = Camera::new(&view, w, h)?;
-    let emitters = Emitters::from_scene(scene, 1e-3);
-    let preview = Preview { scene, accel: accel.as_ref(), emitters: &emitters, responses, shadow_samples: 16, spp: 4 };
-    let pixels = preview.render(&camera, w, h);
+    let pixels = world.preview(&view, w, h, 4, 16)?;
     let exposure = crate::output::tonemap::auto_exposure(&pixels);
     let meta = preview_meta(&view, exposure);
     let png = a.out.join("preview.png");
@@ -90,45 +83,40 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
 
     // Photons: the map is written next to the images.
     let t2 = Instant::now();
-    let c = 2.99792458e11;
-    let settings = MapSettings {
-        trace: TraceSettings { target_stored: a.photons, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: true },
-        c,
-        command_line: "slowlight demo".into(),
-    };
-    let built = build_map(scene, accel.as_ref(), &settings)?;
+    let mut settings = MapSettings::new(a.photons, 2.99792458e11);
+    settings.trace.progress = true;
+    settings.command_line = "slowlight demo".into();
+    let built = build_map(&world.scene, world.accel.as_ref(), &settings)?;
     let map_path = a.out.join("cornell.tpm");
     write_tpm(&map_path, &built.header, &built.tree, true)?;
+    drop(built);
     let t_map = t2.elapsed();
-    let map = load_tpm(&map_path, false)?;
+    let renderer = Renderer::new(world, Arc::new(load_tpm(&map_path, false)?));
+    let stored = renderer.map().tree.len();
 
     // Steady frame first: it sets the exposure of every transient frame.
     let t3 = Instant::now();
-    let est = EstimateOpts::default();
-    let mut job = FrameJob { view: view.clone(), width: w, height: h, time: None, n: a.bandwidth, spp: 1, interpolate: true, exposure: None, outputs: vec![], est };
-    let r = job.est.resolve(&map, job.n, None)?;
-    let steady = render_frame(&loaded, &map, &r, &job)?;
-    let e_steady = crate::output::tonemap::auto_exposure(&steady);
-    let tau = mean_time_of_flight(&map);
+    let estimate = EstimateConfig { n: a.bandwidth, ..EstimateConfig::default() };
+    let mut frame_cfg = FrameConfig { estimate, progress: true, ..FrameConfig::new(view.clone(), w, h) };
+    let steady = renderer.frame(&frame_cfg)?;
+    let e_steady = steady.auto_exposure();
+    let tau = renderer.mean_time_of_flight();
     let e_density = e_steady * tau as f32;
     let mut written = vec![(png.clone(), "steady preview, direct light only".to_string()), (hdr.clone(), "same, radiance in W/sr/m² (Radiance RGBE)".to_string())];
-    for (name, pixels, r, exposure, what) in [("steady", &steady, &r, e_steady, "steady frame from the photon map, W/sr/m²".to_string())] {
-        for ext in ["png", "hdr"] {
-            let path = a.out.join(format!("{name}.{ext}"));
-            write_image(&path, w, h, pixels, &frame_meta(&view, r, &job, exposure))?;
-            written.push((path, what.clone()));
-        }
+    for ext in ["png", "hdr"] {
+        let path = a.out.join(format!("steady.{ext}"));
+        write_image(&path, w, h, &steady.pixels, &steady.image_meta(e_steady))?;
+        written.push((path, "steady frame from the photon map, W/sr/m²".to_string()));
     }
     let t_steady = t3.elapsed();
     let mut t_frames = Vec::new();
     for t_ns in DEMO_TIMES_NS {
         let t4 = Instant::now();
-        job.time = Some(t_ns * 1e-9);
-        let r = job.est.resolve(&map, job.n, job.time)?;
-        let pixels = render_frame(&loaded, &map, &r, &job)?;
+        frame_cfg.time = Some(t_ns * 1e-9);
+        let frame = renderer.frame(&frame_cfg)?;
         for ext in ["png", "hdr"] {
             let path = a.out.join(format!("t{:05.2}ns.{ext}", t_ns));
-            write_image(&path, w, h, &pixels, &frame_meta(&view, &r, &job, e_density))?;
+            write_image(&path, w, h, &frame.pixels, &frame.image_meta(e_density))?;
             written.push((path, format!("t = {t_ns} ns, time density of radiance, W/sr/m²/s")));
         }
         t_frames.push((t_ns, t4.elapsed()));
@@ -136,9 +124,12 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
 
     // The whole response as a cube: contact sheet, animation, peak times.
     let t5 = Instant::now();
-    let cube_job = FrameJob { time: None, n: 500, outputs: vec![a.out.join("sheet.png"), a.out.join("light.gif"), a.out.join("peak.png")], exposure: Some(e_density), ..job };
+    frame_cfg.time = None;
+    frame_cfg.estimate.n = 500;
+    let cube_job = FrameJob { frame: frame_cfg, exposure: Some(e_density), outputs: vec![a.out.join("sheet.png"), a.out.join("light.gif"), a.out.join("peak.png")] };
     let opts = CubeOptions { time_blur: 0.05, fps: 24.0, streak: None, tof: None };
-    render_cube_job(&loaded, &map, &cube_job, (0.0, 8e-9, 160), &opts)?;
+    let bins = TimeBins::new(0.0, 8e-9, 160).map_err(anyhow::Error::msg)?;
+    render_cube_job(&renderer, &cube_job, bins, &opts)?;
     for (p, what) in [
         ("sheet.png", "contact sheet, 0 to 8 ns in 160 bins of 50 ps, W/sr/m²/s, same exposure"),
         ("light.gif", "the 160 bins as an animation"),
@@ -152,13 +143,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     for (p, what) in &written {
         println!("  {:<32} {what}", p.display());
     }
-    println!("  {:<32} photon map: {} photons, 28 B each", map_path.display(), map.tree.len());
+    println!("  {:<32} photon map: {} photons, 28 B each", map_path.display(), stored);
     println!("== exposure");
     println!("  steady PNG exposure {e_steady:.4e}; transient PNGs {e_density:.4e} = steady x mean time of flight {:.3} ns (fixed for all frames)", tau * 1e9);
     println!("== timings");
     println!("  check            {:>8.3} s", t_check.as_secs_f64());
     println!("  preview          {:>8.3} s", t_preview.as_secs_f64());
-    println!("  photon map       {:>8.3} s ({} stored photons)", t_map.as_secs_f64(), map.tree.len());
+    println!("  photon map       {:>8.3} s ({} stored photons)", t_map.as_secs_f64(), stored);
     println!("  steady frame     {:>8.3} s", t_steady.as_secs_f64());
     for (t, d) in &t_frames {
         println!("  frame {t:>4.1} ns     {:>8.3} s", d.as_secs_f64());

@@ -12,10 +12,10 @@
 //! and `--ports-file FILE` (forward ports).
 
 use super::args::{fmt_time, parse_count, parse_units};
-use super::common::{load, SceneArgs};
+use super::common::SceneArgs;
 use crate::geometry::Backend;
 use crate::photons::distant::{PortSide, PortSpec};
-use crate::map::build::{build_map_with_ports, MapSettings};
+use crate::map::build::{build_map, MapSettings};
 use crate::base::units::C_METRES_PER_SECOND;
 use crate::map::file::write_tpm;
 use crate::map::PHOTON_SIZE;
@@ -225,7 +225,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 i += 1;
             }
             "--backend" => {
-                backend = super::common::parse_backend(value(args, i + 1, a, "bvh or embree")?).map_err(anyhow::Error::msg)?;
+                backend = value(args, i + 1, a, "bvh or embree")?.parse()?;
                 i += 2;
             }
             _ if a.starts_with('-') && a.len() > 1 => bail!("mkpmap: unknown option '{a}'"),
@@ -262,7 +262,7 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
     if !job.overwrite && job.output.exists() {
         bail!("{}: exists; use -fo+ (or --force) to overwrite", job.output.display());
     }
-    let loaded = load(&job.scene)?;
+    let world = job.scene.load()?;
     let t_load = t0.elapsed();
     let settings = MapSettings {
         trace: TraceSettings {
@@ -274,8 +274,9 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
         },
         c: job.c,
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        ports: job.ports,
     };
-    let built = build_map_with_ports(&loaded.scene, loaded.accel.as_ref(), &settings, &job.ports)?;
+    let built = build_map(&world.scene, world.accel.as_ref(), &settings)?;
     let t2 = Instant::now();
     write_tpm(&job.output, &built.header, &built.tree, job.overwrite)?;
     let t_write = t2.elapsed();

@@ -18,13 +18,13 @@ pub struct PointsArgs {
     #[arg(long, value_parser = super::args::parse_count)]
     pub max: Option<u64>,
     /// Only photons with this many bounces: 0 (direct), 1..3 or 2.. .
-    #[arg(long)]
-    pub bounces: Option<String>,
+    #[arg(long, value_parser = crate::pipeline::config::parse_bounces)]
+    pub bounces: Option<(u8, u8)>,
 }
 
 pub fn run(a: PointsArgs) -> anyhow::Result<()> {
     let map = load_tpm(&a.map, false)?;
-    let range = a.bounces.as_deref().map(super::estimate_opts::parse_bounces).transpose()?.unwrap_or((0, u8::MAX));
+    let range = a.bounces.unwrap_or((0, u8::MAX));
     let selected: Vec<&crate::map::Photon> = map.tree.photons().iter().filter(|p| (range.0..=range.1).contains(&p.bounce())).collect();
     let photons = &selected[..];
     let n_all = photons.len();

@@ -1,11 +1,8 @@
 //! `slowlight preview`: a quick steady image with direct light and shadows.
 
-use super::common::{load, SceneArgs};
+use super::common::SceneArgs;
 use super::view_args::ViewArgs;
 use crate::output::{write_image, ImageMeta};
-use crate::photons::emitter::Emitters;
-use crate::render::camera::Camera;
-use crate::render::preview::Preview;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -30,20 +27,9 @@ pub struct PreviewArgs {
 }
 
 pub fn run(a: PreviewArgs) -> anyhow::Result<()> {
-    let loaded = load(&a.scene)?;
+    let world = a.scene.load()?;
     let (view, w, h) = a.view.resolve()?;
-    let camera = Camera::new(&view, w, h)?;
-    // The preview's values are radiance, which does not depend on the unit.
-    let emitters = Emitters::from_scene(&loaded.scene, 1.0);
-    let p = Preview {
-        scene: &loaded.scene,
-        accel: loaded.accel.as_ref(),
-        emitters: &emitters,
-        responses: &loaded.responses,
-        shadow_samples: a.shadow_samples,
-        spp: a.spp.max(1),
-    };
-    let pixels = p.render(&camera, w, h);
+    let pixels = world.preview(&view, w, h, a.spp, a.shadow_samples)?;
     let exposure = a.exposure.unwrap_or_else(|| crate::output::tonemap::auto_exposure(&pixels));
     write_image(&a.output, w, h, &pixels, &preview_meta(&view, exposure))?;
     eprintln!("wrote {} ({w}x{h}, radiance in W/sr/m², PNG exposure {exposure:.4})", a.output.display());

@@ -6,20 +6,18 @@
 //! without T the frame is steady.
 
 use super::args::{fmt_time, parse_time};
-use super::common::{load, Loaded, SceneArgs};
-use super::estimate_opts::{shadow_direct, EstimateOpts, Resolved};
+use super::common::SceneArgs;
+use super::estimate_opts::{apply_flag, EstimateOpts, ESTIMATE_FLAGS};
 use super::view_args::ViewArgs;
-use crate::output::{write_image, ImageMeta};
-use crate::map::file::{load_tpm, PhotonMap};
-use crate::base::progress::progress_bar;
-use crate::render::camera::Camera;
-use crate::photons::emitter::Emitters;
-use crate::render::direct::DirectLight;
-use crate::render::frame::FrameSettings;
+use crate::base::TimeBins;
+use crate::map::file::load_tpm;
+use crate::output::write_image;
+use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Renderer};
 use crate::scene::view::View;
 use anyhow::{bail, Context};
 use clap::Args;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -81,50 +79,47 @@ pub struct RenderArgs {
 
 /// A frame request after parsing either form.
 pub struct FrameJob {
-    pub view: View,
-    pub width: u32,
-    pub height: u32,
-    pub time: Option<f64>,
-    pub n: usize,
-    pub spp: u32,
-    /// Steady frames: interpolate photon estimates between neighbouring
-    /// pixels (see `FrameSettings::interpolate`).
-    pub interpolate: bool,
+    pub frame: FrameConfig,
     pub exposure: Option<f32>,
     pub outputs: Vec<PathBuf>,
-    pub est: EstimateOpts,
+}
+
+/// The map and the scene, ready to render.
+pub fn renderer(scene: &SceneArgs, map: &std::path::Path) -> anyhow::Result<Renderer> {
+    let world = Arc::new(scene.load()?);
+    Ok(Renderer::new(world, Arc::new(load_tpm(map, false)?)))
 }
 
 pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     let (view, width, height) = a.view.resolve()?;
-    let loaded = load(&a.scene)?;
-    let map = load_tpm(&a.map, false)?;
+    let renderer = renderer(&a.scene, &a.map)?;
     anyhow::ensure!(a.fps > 0.0 && a.fps.is_finite(), "--fps must be positive");
     anyhow::ensure!(a.time_blur >= 0.0 && a.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", a.time_blur);
-    let jobs: Vec<(EstimateOpts, Vec<PathBuf>)> = if a.split_sources {
-        map.header
+    let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
+    let est = a.est.config(n);
+    let jobs: Vec<(EstimateConfig, Vec<PathBuf>)> = if a.split_sources {
+        renderer
+            .map()
+            .header
             .sources
             .iter()
-            .map(|s| {
-                let mut est = a.est.clone();
-                est.sources = vec![s.name.clone()];
-                (est, a.outputs.iter().map(|o| with_suffix(o, &s.name)).collect())
-            })
+            .map(|s| (EstimateConfig { sources: vec![s.name.clone()], ..est.clone() }, a.outputs.iter().map(|o| with_suffix(o, &s.name)).collect()))
             .collect()
     } else {
-        vec![(a.est.clone(), a.outputs.clone())]
+        vec![(est, a.outputs.clone())]
     };
-    for (est, outputs) in jobs {
-        let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
-        let job = FrameJob { view: view.clone(), width, height, time: a.time, n, spp: a.spp, interpolate: !a.no_interp, exposure: a.exposure, outputs, est };
+    for (estimate, outputs) in jobs {
+        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true };
+        let job = FrameJob { frame, exposure: a.exposure, outputs };
         match a.times {
             Some((t0, t1, count)) => {
+                let bins = TimeBins::new(t0, t1, count).map_err(anyhow::Error::msg)?;
                 let opts = CubeOptions { time_blur: a.time_blur, fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone() };
-                render_cube_job(&loaded, &map, &job, (t0, t1, count), &opts)?
+                render_cube_job(&renderer, &job, bins, &opts)?
             }
             None => {
                 anyhow::ensure!(a.streak.is_none() && a.tof.is_none(), "--streak and --tof need --times");
-                render_job(&loaded, &map, &job)?
+                render_job(&renderer, &job)?
             }
         }
     }
@@ -142,10 +137,6 @@ fn with_suffix(p: &std::path::Path, suffix: &str) -> PathBuf {
     p.with_file_name(name)
 }
 
-/// Shadow rays per source per eye vertex in cubes: the direct response of a
-/// point spreads over the source's range of distances, several bins.
-const CUBE_SHADOW_SAMPLES: u32 = 16;
-
 /// Cube-only settings.
 pub struct CubeOptions {
     pub time_blur: f64,
@@ -154,72 +145,50 @@ pub struct CubeOptions {
     pub tof: Option<String>,
 }
 
-pub fn render_cube_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob, times: (f64, f64, usize), a: &CubeOptions) -> anyhow::Result<()> {
-    use crate::map::estimate::Quantity;
-    use crate::base::TimeBins;
+/// Renders the cube of `job`'s view over `bins` and writes its outputs.
+pub fn render_cube_job(renderer: &Renderer, job: &FrameJob, bins: TimeBins, a: &CubeOptions) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let bins = TimeBins::new(times.0, times.1, times.2).map_err(anyhow::Error::msg)?;
-    let need = crate::render::cube::Cube::bytes(job.width, job.height, bins.count);
-    if let Some(avail) = crate::map::build::available_memory() {
-        anyhow::ensure!(
-            need < avail / 2,
-            "a {}x{}x{} cube needs {:.2} GB but only {:.2} GB of memory is available; use fewer bins or pixels",
-            job.width, job.height, bins.count, need as f64 / 1e9, avail as f64 / 1e9
-        );
-    }
-    // The cube gathers in 3D; its bandwidth is the steady one.
-    let mut est = job.est.clone();
-    est.quantity = Some("steady".into());
-    let mut r = est.resolve(map, job.n, None)?;
-    let camera = Camera::new(&job.view, job.width, job.height)?;
-    let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
-    let mask = shadow_direct(&est, &mut r, map, &emitters)?;
-    let mut ctx = loaded.context(map, &r);
-    ctx.direct = mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), CUBE_SHADOW_SAMPLES, Some(m)));
-    let clock = super::estimate_opts::parse_clock(&job.est.clock)?;
-    let bar = progress_bar(job.height as u64, "rendering cube");
-    let cube = ctx.render_cube(&camera, job.width, job.height, bins, clock, a.time_blur, job.spp, 0, 8, Some(&bar));
-    bar.finish_and_clear();
+    let f = &job.frame;
+    let cfg = CubeConfig {
+        view: f.view.clone(),
+        width: f.width,
+        height: f.height,
+        bins,
+        estimate: f.estimate.clone(),
+        spp: f.spp,
+        time_blur: a.time_blur,
+        exposure: job.exposure,
+        progress: true,
+    };
+    let result = renderer.cube(&cfg)?;
+    let end = bins.t0 + bins.dt * bins.count as f64;
     eprintln!(
         "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
-        job.width, job.height, bins.count, fmt_time(bins.t0), fmt_time(times.1), fmt_time(bins.dt), clock.name(), job.n, t0.elapsed().as_secs_f64()
+        f.width, f.height, bins.count, fmt_time(bins.t0), fmt_time(end), fmt_time(bins.dt), result.clock.name(), f.estimate.n, t0.elapsed().as_secs_f64()
     );
-    let (exposure, exposure_note) = match job.exposure {
-        Some(e) => (e, format!("exposure {e:.4e} (given)")),
-        None => {
-            // At half size and interpolated: the exposure needs the image's
-            // level (a percentile), not every pixel's own search.
-            let (w, h) = (job.width.div_ceil(2), job.height.div_ceil(2));
-            let settings = FrameSettings { quantity: Quantity::Steady, spp: job.spp.max(1), interpolate: true, ..Default::default() };
-            let steady = ctx.render(&Camera::new(&job.view, w, h)?, w, h, &settings, None);
-            let es = crate::output::tonemap::auto_exposure(&steady);
-            let tau = mean_time_of_flight(map);
-            let e = es * tau as f32;
-            (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", fmt_time(tau)))
-        }
-    };
     let meta = super::cube::CubeMeta {
-        view: job.view.to_radiance(),
-        clock: clock.name().to_string(),
-        c: map.header.c,
-        n: job.n,
-        exposure,
-        exposure_note,
+        view: f.view.to_radiance(),
+        clock: result.clock.name().to_string(),
+        c: renderer.map().header.c,
+        n: f.estimate.n,
+        exposure: result.exposure,
+        exposure_note: result.exposure_note.clone(),
         fps: a.fps,
     };
-    super::cube::write_cube_outputs(&cube, &job.outputs, &meta)?;
+    let cube = &result.cube;
+    super::cube::write_cube_outputs(cube, &job.outputs, &meta)?;
     let near = job.outputs.first().cloned().unwrap_or_else(|| PathBuf::from("."));
     if let Some(sp) = &a.streak {
         let y: u32 = sp
             .strip_prefix("row=")
             .and_then(|v| v.parse().ok())
             .ok_or_else(|| anyhow::anyhow!("--streak: expected row=Y, found '{sp}'"))?;
-        anyhow::ensure!(y < job.height, "--streak row={y}: the image has rows 0 to {}", job.height - 1);
-        super::cube::write_streak(&cube, y, &near, &meta)?;
+        anyhow::ensure!(y < f.height, "--streak row={y}: the image has rows 0 to {}", f.height - 1);
+        super::cube::write_streak(cube, y, &near, &meta)?;
     }
-    if let Some(f) = &a.tof {
-        let hz = parse_frequency(f)?;
-        super::cube::write_tof(&cube, hz, &near, &meta)?;
+    if let Some(fr) = &a.tof {
+        let hz = parse_frequency(fr)?;
+        super::cube::write_tof(cube, hz, &near, &meta)?;
     }
     Ok(())
 }
@@ -238,94 +207,32 @@ pub fn parse_frequency(s: &str) -> anyhow::Result<f64> {
 }
 
 /// Renders a frame and writes every requested output.
-pub fn render_job(loaded: &Loaded, map: &PhotonMap, job: &FrameJob) -> anyhow::Result<()> {
+pub fn render_job(renderer: &Renderer, job: &FrameJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let r = job.est.resolve(map, job.n, job.time)?;
-    let pixels = render_frame(loaded, map, &r, job)?;
-    let exposure = job.exposure.unwrap_or_else(|| crate::output::tonemap::auto_exposure(&pixels));
-    let meta = frame_meta(&job.view, &r, job, exposure);
+    let frame = renderer.frame(&job.frame)?;
+    let exposure = job.exposure.unwrap_or_else(|| frame.auto_exposure());
+    let meta = frame.image_meta(exposure);
     for out in &job.outputs {
-        write_image(out, job.width, job.height, &pixels, &meta)?;
+        write_image(out, frame.width, frame.height, &frame.pixels, &meta)?;
         if out.as_os_str() != "-" {
             eprintln!("wrote {}", out.display());
         }
     }
+    let r = &frame.resolved;
+    let when = match frame.time {
+        Some(t) => format!("t = {} ({} clock)", fmt_time(t), r.clock.name()),
+        None => "steady".to_string(),
+    };
     eprintln!(
-        "{} {}x{} frame, {} in {}, N = {}, {:.2} s (PNG exposure {exposure:.4e})",
+        "{} {}x{} frame, {when} in {}, N = {}, {:.2} s (PNG exposure {exposure:.4e})",
         r.quantity.name(),
-        job.width,
-        job.height,
-        describe_time(job.time, &r),
+        frame.width,
+        frame.height,
         r.quantity.radiance_unit(),
-        job.n,
+        r.settings.n,
         t0.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// Flux-weighted mean time of flight of the map's photons, seconds: the
-/// time scale that turns a steady exposure into one for time densities.
-pub fn mean_time_of_flight(map: &PhotonMap) -> f64 {
-    let photons = map.tree.photons();
-    let stride = (photons.len() / 100_000).max(1);
-    let (mut num, mut den) = (0.0f64, 0.0f64);
-    for p in photons.iter().step_by(stride) {
-        let f = p.flux();
-        let w = (f[0] + f[1] + f[2]) as f64;
-        num += w * p.s() as f64;
-        den += w;
-    }
-    if den > 0.0 {
-        num / den / map.header.c
-    } else {
-        1e-9
-    }
-}
-
-fn describe_time(time: Option<f64>, r: &Resolved) -> String {
-    match time {
-        Some(t) => format!("t = {} ({} clock)", fmt_time(t), r.clock.name()),
-        None => "steady".to_string(),
-    }
-}
-
-pub fn render_frame(loaded: &Loaded, map: &PhotonMap, r: &Resolved, job: &FrameJob) -> anyhow::Result<Vec<[f32; 3]>> {
-    let camera = Camera::new(&job.view, job.width, job.height)?;
-    let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
-    let mut r = Resolved { quantity: r.quantity, settings: r.settings.clone(), filter: r.filter.clone(), clock: r.clock };
-    let mask = shadow_direct(&job.est, &mut r, map, &emitters)?;
-    let mut ctx = loaded.context(map, &r);
-    ctx.direct = mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 4, Some(m)));
-    let settings = FrameSettings {
-        quantity: r.quantity,
-        clock: r.clock,
-        time: job.time.unwrap_or(0.0),
-        spp: job.spp.max(1),
-        interpolate: job.interpolate,
-        ..Default::default()
-    };
-    let bar = progress_bar(job.height as u64, "rendering rows");
-    let pixels = ctx.render(&camera, job.width, job.height, &settings, Some(&bar));
-    bar.finish_and_clear();
-    Ok(pixels)
-}
-
-pub fn frame_meta(view: &View, r: &Resolved, job: &FrameJob, exposure: f32) -> ImageMeta {
-    let mut attrs = vec![
-        ("QUANTITY".to_string(), r.quantity.name().to_string()),
-        ("UNIT".to_string(), r.quantity.radiance_unit().to_string()),
-        ("CLOCK".to_string(), r.clock.name().to_string()),
-        ("PHOTONS_PER_ESTIMATE".to_string(), job.n.to_string()),
-        ("MAX_RADIUS".to_string(), format!("{} scene units", r.settings.max_radius)),
-        ("TIME_SCALE".to_string(), r.settings.time_scale.to_string()),
-    ];
-    if let Some(t) = job.time {
-        attrs.insert(0, ("TIME".to_string(), format!("{t:e} s")));
-    }
-    if let crate::map::estimate::Quantity::Pulse { width, .. } = r.quantity {
-        attrs.push(("PULSE".to_string(), format!("{width:e} s")));
-    }
-    ImageMeta { view: Some(view.to_radiance()), exposure, attrs }
 }
 
 #[derive(Args, Debug)]
@@ -349,7 +256,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let (mut xmax, mut ymax, mut pa) = (512u32, 512u32, 1.0f64);
     let mut outputs = Vec::new();
     let mut files = Vec::new();
-    let mut est = EstimateOpts::default();
+    let mut est = EstimateConfig::default();
     let mut spp = 1;
     let mut interpolate = true;
     let mut exposure = None;
@@ -411,19 +318,8 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 exposure = Some(v.parse().map_err(|_| anyhow::anyhow!("rpict: {a} needs a number, found '{v}'"))?);
                 i += 2;
             }
-            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" | "--direct" => {
-                let v = need(i + 1, a, "a value")?;
-                match a {
-                    "--direct" => est.direct = Some(v),
-                    "--quantity" => est.quantity = Some(v),
-                    "--clock" => est.clock = v,
-                    "--kernel" => est.kernel = v,
-                    "--pulse-shape" => est.pulse_shape = v,
-                    "--bounces" => est.bounces = Some(v),
-                    "--source" => est.sources.push(v),
-                    "--pulse" => est.pulse = Some(parse_time(&v).map_err(|e| anyhow::anyhow!("rpict: --pulse: {e}"))?),
-                    _ => est.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("rpict: --time-scale needs a number, found '{v}'"))?),
-                }
+            _ if ESTIMATE_FLAGS.contains(&a) => {
+                apply_flag(&mut est, a, &need(i + 1, a, "a value")?, "rpict")?;
                 i += 2;
             }
             "--no-interp" => {
@@ -457,7 +353,8 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
         outputs.push(PathBuf::from("-"));
     }
     let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
-    Ok((map, scene, FrameJob { view, width, height, time, n, spp, interpolate, exposure, outputs, est }))
+    let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, progress: true };
+    Ok((map, scene, FrameJob { frame, exposure, outputs }))
 }
 
 pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {
@@ -465,9 +362,7 @@ pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {
     if job.outputs.iter().any(|o| o.as_os_str() == "-") && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
         bail!("rpict: refusing to write a binary picture to the terminal; redirect it (> frame.hdr) or use -o frame.hdr");
     }
-    let loaded = load(&scene)?;
-    let map = load_tpm(&map_path, false)?;
-    render_job(&loaded, &map, &job)
+    render_job(&renderer(&scene, &map_path)?, &job)
 }
 
 #[cfg(test)]
@@ -482,16 +377,16 @@ mod tests {
     fn seed_rpict_line_parses() {
         let (map, scene, job) = parse_rpict(&args("-ap bonzo.tpm 100 5e-9 -vtv -vp 0 0 0 -vd 0 1 0 -x 64 -y 32 -ab 2 scene.rad")).unwrap();
         assert_eq!(map, PathBuf::from("bonzo.tpm"));
-        assert_eq!(job.n, 100);
-        assert_eq!(job.time, Some(5e-9));
+        assert_eq!(job.frame.estimate.n, 100);
+        assert_eq!(job.frame.time, Some(5e-9));
         assert_eq!(scene.scene, vec![PathBuf::from("scene.rad")]);
         assert_eq!(job.outputs, vec![PathBuf::from("-")]);
         // Square 45° view into a 64x32 box: rpict keeps the aspect, so 32x32.
-        assert_eq!((job.width, job.height), (32, 32));
+        assert_eq!((job.frame.width, job.frame.height), (32, 32));
         let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 scene.rad")).unwrap();
-        assert_eq!(job.time, None);
+        assert_eq!(job.frame.time, None);
         let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 5ns -o f.hdr scene.rad")).unwrap();
-        assert_eq!(job.time, Some(5e-9));
+        assert_eq!(job.frame.time, Some(5e-9));
         assert_eq!(job.outputs, vec![PathBuf::from("f.hdr")]);
     }
 

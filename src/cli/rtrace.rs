@@ -9,15 +9,9 @@
 //! radiance it sees (W/sr/m², or W/sr/m²/s with a time). `-h` drops the header.
 
 use super::args::parse_time;
-use super::common::{load, SceneArgs};
-use super::estimate_opts::{shadow_direct, EstimateOpts};
-use crate::geometry::Ray;
-use crate::map::file::load_tpm;
-use crate::map::kdtree::Neighbours;
-use crate::base::sampling::Rng;
-use crate::photons::emitter::Emitters;
-use crate::render::direct::DirectLight;
-use crate::render::frame::{EyePath, FrameSettings};
+use super::common::SceneArgs;
+use super::estimate_opts::{apply_flag, ESTIMATE_FLAGS};
+use crate::pipeline::{EstimateConfig, PointKind};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
@@ -33,22 +27,20 @@ pub struct RtraceArgs {
 
 pub struct RtraceJob {
     pub map: PathBuf,
-    pub n: usize,
     pub time: Option<f64>,
     pub header: bool,
     pub irradiance: bool,
-    pub est: EstimateOpts,
+    pub est: EstimateConfig,
     pub scene: SceneArgs,
 }
 
 pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
     let mut job = RtraceJob {
         map: PathBuf::new(),
-        n: 50,
         time: None,
         header: true,
         irradiance: false,
-        est: EstimateOpts::default(),
+        est: EstimateConfig { n: 50, ..EstimateConfig::default() },
         scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
     };
     let mut have_map = false;
@@ -62,7 +54,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
             "-ap" => {
                 job.map = PathBuf::from(need(i + 1, a, "a photon map file and a bandwidth")?);
                 let bw = need(i + 2, a, "a bandwidth (photons per estimate) after the file")?;
-                job.n = bw.parse().map_err(|_| anyhow::anyhow!("rtrace: -ap: expected a bandwidth (photons per estimate), found '{bw}'"))?;
+                job.est.n = bw.parse().map_err(|_| anyhow::anyhow!("rtrace: -ap: expected a bandwidth (photons per estimate), found '{bw}'"))?;
                 have_map = true;
                 i += 3;
                 if let Some(t) = args.get(i).and_then(|s| parse_time(s).ok()) {
@@ -91,19 +83,8 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
                 job.est.max_radius = v.parse().map_err(|_| anyhow::anyhow!("rtrace: -am needs a radius in scene units, found '{v}'"))?;
                 i += 2;
             }
-            "--quantity" | "--clock" | "--kernel" | "--pulse-shape" | "--bounces" | "--source" | "--pulse" | "--time-scale" | "--direct" => {
-                let v = need(i + 1, a, "a value")?;
-                match a {
-                    "--direct" => job.est.direct = Some(v),
-                    "--quantity" => job.est.quantity = Some(v),
-                    "--clock" => job.est.clock = v,
-                    "--kernel" => job.est.kernel = v,
-                    "--pulse-shape" => job.est.pulse_shape = v,
-                    "--bounces" => job.est.bounces = Some(v),
-                    "--source" => job.est.sources.push(v),
-                    "--pulse" => job.est.pulse = Some(parse_time(&v).map_err(|e| anyhow::anyhow!("rtrace: --pulse: {e}"))?),
-                    _ => job.est.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("rtrace: --time-scale needs a number, found '{v}'"))?),
-                }
+            _ if ESTIMATE_FLAGS.contains(&a) => {
+                apply_flag(&mut job.est, a, &need(i + 1, a, "a value")?, "rtrace")?;
                 i += 2;
             }
             "--allow-shell" => {
@@ -146,46 +127,25 @@ fn parse_line(line: &str, lineno: usize) -> anyhow::Result<Option<(Vec3, Vec3)>>
 
 pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     let job = parse_rtrace(&a.args)?;
-    let loaded = load(&job.scene)?;
-    let map = load_tpm(&job.map, false)?;
-    let mut r = job.est.resolve(&map, job.n, job.time)?;
-    let emitters = Emitters::from_scene(&loaded.scene, map.header.meters_per_unit);
-    let mask = shadow_direct(&job.est, &mut r, &map, &emitters)?;
-    let mut ctx = loaded.context(&map, &r);
-    ctx.direct = mask.map(|m| DirectLight::new(&emitters, loaded.accel.as_ref(), 256, Some(m)));
-    let settings = FrameSettings { quantity: r.quantity, clock: r.clock, time: job.time.unwrap_or(0.0), ..Default::default() };
+    let renderer = super::render::renderer(&job.scene, &job.map)?;
+    let kind = if job.irradiance { PointKind::Irradiance } else { PointKind::Radiance };
+    let mut tracer = renderer.points(&job.est, job.time, kind)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     if job.header {
         writeln!(out, "#?RADIANCE")?;
         writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
-        writeln!(out, "QUANTITY={}", r.quantity.name())?;
-        let unit = if job.irradiance { r.quantity.irradiance_unit() } else { r.quantity.radiance_unit() };
-        writeln!(out, "UNIT={unit}")?;
+        writeln!(out, "QUANTITY={}", tracer.resolved.quantity.name())?;
+        writeln!(out, "UNIT={}", tracer.unit())?;
         if let Some(t) = job.time {
             writeln!(out, "TIME={t:e} s")?;
         }
         writeln!(out, "FORMAT=ascii\n")?;
     }
-    let mut scratch = Neighbours::with_capacity(job.n);
-    let mut path = EyePath::default();
-    let mut rng = Rng::new(0, 0);
     for (k, line) in std::io::stdin().lock().lines().enumerate() {
         let line = line.context("reading standard input")?;
         let Some((p, d)) = parse_line(&line, k + 1)? else { continue };
-        let v = if job.irradiance {
-            let mut e = ctx.estimator.irradiance(r.quantity, p, d, settings.time, &mut scratch);
-            if let Some(direct) = &ctx.direct {
-                let ed = direct.irradiance(p, d, &mut rng, 0);
-                for c in 0..3 {
-                    e[c] += ed[c];
-                }
-            }
-            e
-        } else {
-            ctx.trace_eye(Ray::new(p, d), f32::INFINITY, settings.max_depth, &mut rng, &mut path);
-            ctx.shade(&path, &settings, &mut scratch, &mut rng)
-        };
+        let v = tracer.value(p, d);
         writeln!(out, "{:e}\t{:e}\t{:e}", v[0], v[1], v[2])?;
     }
     out.flush()?;
@@ -201,7 +161,7 @@ mod tests {
         let args: Vec<String> = "-h -I -ap map.tpm 200 5ns scene.rad".split_whitespace().map(String::from).collect();
         let j = parse_rtrace(&args).unwrap();
         assert!(!j.header && j.irradiance);
-        assert_eq!((j.n, j.time), (200, Some(5e-9)));
+        assert_eq!((j.est.n, j.time), (200, Some(5e-9)));
     }
 
     #[test]

@@ -89,7 +89,7 @@ pub fn offset_origin(p: Vec3, n: Vec3, dir: Vec3) -> Vec3 {
 }
 
 /// Which acceleration structure answers ray queries.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
     /// The built-in SAH BVH (pure Rust, always available).
     Bvh,
@@ -115,12 +115,6 @@ impl std::str::FromStr for Backend {
             other => Err(GeometryError::UnknownBackend(other.to_string())),
         }
     }
-}
-
-/// Options for [`build`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct BuildOptions {
-    pub backend: Backend,
 }
 
 /// Errors from building an intersector.

@@ -22,6 +22,21 @@ pub struct MapSettings {
     /// Speed of light in scene units per second.
     pub c: f64,
     pub command_line: String,
+    /// Photon ports for the distant sources (`-apo`); none emits from the bounding disk.
+    pub ports: Vec<PortSpec>,
+}
+
+impl MapSettings {
+    /// About `stored` photons with speed of light `c` (scene units per
+    /// second), seed 0, no ports, no progress bar.
+    pub fn new(stored: u64, c: f64) -> MapSettings {
+        MapSettings {
+            trace: TraceSettings { target_stored: stored, ..TraceSettings::default() },
+            c,
+            command_line: String::new(),
+            ports: Vec::new(),
+        }
+    }
 }
 
 pub struct BuiltMap {
@@ -70,20 +85,11 @@ pub fn time_origin_distant(center: [f32; 3], radius: f32) -> String {
     )
 }
 
+/// Traces the photons of `settings` and builds their tree and header.
 pub fn build_map(
     scene: &Scene,
     accel: &dyn Intersector,
     settings: &MapSettings,
-) -> anyhow::Result<BuiltMap> {
-    build_map_with_ports(scene, accel, settings, &[])
-}
-
-/// [`build_map`] with distant sources emitted through photon ports (`-apo`).
-pub fn build_map_with_ports(
-    scene: &Scene,
-    accel: &dyn Intersector,
-    settings: &MapSettings,
-    ports: &[PortSpec],
 ) -> anyhow::Result<BuiltMap> {
     anyhow::ensure!(
         settings.c.is_finite() && settings.c > 0.0,
@@ -92,7 +98,7 @@ pub fn build_map_with_ports(
     );
     check_memory(settings.trace.target_stored)?;
     let meters_per_unit = C_METRES_PER_SECOND / settings.c;
-    let emitters = Emitters::with_ports(scene, meters_per_unit, ports)?;
+    let emitters = Emitters::with_ports(scene, meters_per_unit, &settings.ports)?;
     let t0 = Instant::now();
     let traced = trace_photons(scene, accel, &emitters, &settings.trace)?;
     let trace_time = t0.elapsed();

@@ -64,9 +64,10 @@ pub enum Quantity {
     Seed,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum PulseShape {
     Box,
+    #[value(alias = "gauss")]
     Gaussian,
 }
 
@@ -104,10 +105,11 @@ impl Quantity {
 }
 
 /// Radial kernel over the search ball.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Kernel {
     Box,
     /// (1 − d²/r²), normalised for the ball's dimension.
+    #[value(alias = "epan")]
     Epanechnikov,
 }
 
@@ -265,7 +267,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     }
 
     /// The time density of irradiance (W/m²/s) averaged over each bin of
-    /// `bins`, in one pass: the N nearest photons in 3D (all times) are found
+    /// `q.bins` at `q.x` (normal `q.n`), in one pass: the N nearest photons in 3D (all times) are found
     /// once and each adds its kernel-weighted flux at its arrival time
     /// s_p/c + `delay` (seconds). Adds into `out` (one entry per bin) scaled
     /// by `weight` (e.g. ρ/π for radiance).
@@ -282,19 +284,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// before it can arrive. Each photon's energy is kept (within the
     /// window) and its box depends only on the photon and x, so parts by
     /// source and bounce still add up.
-    #[allow(clippy::too_many_arguments)]
-    pub fn binned(
-        &self,
-        x: Vec3,
-        n: Vec3,
-        delay: f64,
-        earliest: f64,
-        bins: &TimeBins,
-        blur: f64,
-        weight: [f32; 3],
-        scratch: &mut Neighbours,
-        out: &mut [[f32; 3]],
-    ) {
+    pub fn binned(&self, q: &BinnedQuery, scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         // Direct and indirect photons get a neighbourhood each: a dense direct
         // patch (a sun spot, the floor under a lamp) would otherwise shrink
         // the radius until its later, indirect light is a few photons.
@@ -304,25 +294,13 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let (direct, indirect) = self.filter.bounce_parts();
         for (bounces, wanted) in [((0u8, 0u8), direct), ((1, u8::MAX), indirect)] {
             if wanted {
-                self.binned_part(x, n, delay, earliest, bins, blur, weight, bounces, scratch, out);
+                self.binned_part(q, bounces, scratch, out);
             }
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn binned_part(
-        &self,
-        x: Vec3,
-        n: Vec3,
-        delay: f64,
-        earliest: f64,
-        bins: &TimeBins,
-        blur: f64,
-        weight: [f32; 3],
-        bounces: (u8, u8),
-        scratch: &mut Neighbours,
-        out: &mut [[f32; 3]],
-    ) {
+    fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+        let BinnedQuery { x, n, delay, earliest, bins, blur, weight } = *q;
         let st = &self.settings;
         let accept = |p: &Photon| {
             (bounces.0..=bounces.1).contains(&p.bounce())
@@ -548,6 +526,23 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     }
 }
 
+/// A binned gather ([`Estimator::binned`]): where, on which time axis, and
+/// how the photons' arrivals are spread.
+#[derive(Clone, Copy, Debug)]
+pub struct BinnedQuery<'a> {
+    pub x: Vec3,
+    pub n: Vec3,
+    /// Added to each photon's time of flight (the eye path's, on the camera clock), s.
+    pub delay: f64,
+    /// No light reaches x before this time (same clock), s.
+    pub earliest: f64,
+    pub bins: &'a TimeBins,
+    /// Relative half-width of an indirect photon's time box (0 = plain bins).
+    pub blur: f64,
+    /// Scale of every contribution (e.g. ρ/π for radiance).
+    pub weight: [f32; 3],
+}
+
 /// What the automatic choices need to know about a map.
 #[derive(Clone, Copy, Debug)]
 pub struct MapStats {
@@ -765,17 +760,8 @@ mod tests {
         let est = Estimator::new(&tree, settings(4000, Kernel::Box), PhotonFilter::default());
         let bins = TimeBins::new(0.0, 1.0, 10).unwrap();
         let mut out = vec![[0.0f32; 3]; 10];
-        est.binned(
-            Vec3::new(0.5, 0.5, 0.0),
-            Vec3::Z,
-            0.0,
-            f64::NEG_INFINITY,
-            &bins,
-            0.0,
-            [1.0; 3],
-            &mut nb,
-            &mut out,
-        );
+        let at = |delay| BinnedQuery { x: Vec3::new(0.5, 0.5, 0.0), n: Vec3::Z, delay, earliest: f64::NEG_INFINITY, bins: &bins, blur: 0.0, weight: [1.0; 3] };
+        est.binned(&at(0.0), &mut nb, &mut out);
         for (i, v) in out.iter().enumerate() {
             // 400 photons per bin: 5 % noise.
             assert!((v[0] - 2.0).abs() < 0.3, "bin {i}: {}", v[0]);
@@ -784,17 +770,7 @@ mod tests {
         assert!((total - 2.0).abs() < 0.1, "{total}");
         // A delay shifts photons later: with 0.5 s delay the first 5 bins are empty.
         let mut late = vec![[0.0f32; 3]; 10];
-        est.binned(
-            Vec3::new(0.5, 0.5, 0.0),
-            Vec3::Z,
-            0.5,
-            f64::NEG_INFINITY,
-            &bins,
-            0.0,
-            [1.0; 3],
-            &mut nb,
-            &mut late,
-        );
+        est.binned(&at(0.5), &mut nb, &mut late);
         assert!(late[..5].iter().all(|v| v[0] == 0.0));
         assert!(TimeBins::new(1.0, 0.0, 3).is_err() && TimeBins::new(0.0, 1.0, 0).is_err());
         // The time box: direct photons stay in their bin; a photon of two
@@ -812,7 +788,7 @@ mod tests {
             let mut sharp = vec![[0.0f32; 3]; 100];
             let mut soft = vec![[0.0f32; 3]; 100];
             for (blur, out) in [(0.0, &mut sharp), (0.1, &mut soft)] {
-                est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, f64::NEG_INFINITY, &bins, blur, [1.0; 3], &mut nb, out);
+                est.binned(&BinnedQuery { x: Vec3::new(0.5, 0.5, 0.0), n: Vec3::Z, delay: 0.0, earliest: f64::NEG_INFINITY, bins: &bins, blur, weight: [1.0; 3] }, &mut nb, out);
             }
             let sum = |v: &[[f32; 3]]| v.iter().map(|x| x[0]).sum::<f32>();
             assert!((sum(&soft) - sum(&sharp)).abs() < 1e-4 * sum(&sharp), "bounce {bounce}");
@@ -825,7 +801,7 @@ mod tests {
             assert!(inner.iter().all(|&v| (v - inner[0]).abs() < 1e-4 * inner[0]), "bounce {bounce}: {inner:?}");
             // Light that cannot reach x before 4.9 s: the box starts there, same energy.
             let mut cut = vec![[0.0f32; 3]; 100];
-            est.binned(Vec3::new(0.5, 0.5, 0.0), Vec3::Z, 0.0, 4.9, &bins, 0.1, [1.0; 3], &mut nb, &mut cut);
+            est.binned(&BinnedQuery { x: Vec3::new(0.5, 0.5, 0.0), n: Vec3::Z, delay: 0.0, earliest: 4.9, bins: &bins, blur: 0.1, weight: [1.0; 3] }, &mut nb, &mut cut);
             assert!((sum(&cut) - sum(&sharp)).abs() < 1e-4 * sum(&sharp), "bounce {bounce}");
             assert!(cut[..49].iter().all(|v| v[0] == 0.0), "bounce {bounce}");
         }

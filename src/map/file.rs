@@ -212,23 +212,10 @@ fn block_stats(block: &[Photon]) -> BlockStats {
     st
 }
 
-/// Writes `tree` with `header` to `path` atomically. The fields derived from
-/// the photons (`version`, `stored`, `stored_flux`, bounding box, s range,
-/// `record_size`) are recomputed; `block_size = 0` means the default.
-/// Refuses to replace an existing file unless `overwrite`.
-pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
-    path: &Path,
-    header: &TpmHeader,
-    tree: &PhotonTree<S>,
-    overwrite: bool,
-) -> Result<(), PmapError> {
-    check_endian(path)?;
-    if !overwrite && path.exists() {
-        return Err(PmapError::Exists {
-            path: path.to_path_buf(),
-        });
-    }
-    let photons = tree.photons();
+/// `header` with the fields derived from the photons filled in (`version`,
+/// `stored`, `stored_flux`, bounding box, s range, `record_size`, a default
+/// `block_size`), and the per-block statistics of the file's blocks.
+fn finished_header(header: &TpmHeader, photons: &[Photon]) -> (TpmHeader, Vec<BlockStats>) {
     let mut h = header.clone();
     if h.block_size == 0 {
         h.block_size = DEFAULT_BLOCK_SIZE;
@@ -251,7 +238,52 @@ pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
     h.stored_flux = total.flux;
     (h.bbox_min, h.bbox_max) = ([lo[0], lo[1], lo[2]], [hi[0], hi[1], hi[2]]);
     (h.s_min, h.s_max) = (lo[3], hi[3]);
+    (h, stats)
+}
 
+impl PhotonMap {
+    /// A map held in memory, as [`load_tpm`] would return it after
+    /// [`write_tpm`]: the same header and the photons in the same order (in
+    /// an anonymous mapping, so every map has one type).
+    pub fn in_memory(header: &TpmHeader, tree: &PhotonTree) -> std::io::Result<PhotonMap> {
+        let photons = tree.photons();
+        let (header, _) = finished_header(header, photons);
+        let bytes: &[u8] = bytemuck::cast_slice(photons);
+        let mut anon = memmap2::MmapMut::map_anon(bytes.len().max(1))?;
+        anon[..bytes.len()].copy_from_slice(bytes);
+        let stored = MappedPhotons { map: anon.make_read_only()?, start: 0, len: photons.len() };
+        Ok(PhotonMap { header, tree: PhotonTree::from_tree_order(stored), checksums_ok: false })
+    }
+
+    /// Loads a `.tpm` file ([`load_tpm`]).
+    pub fn load(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
+        load_tpm(path, verify)
+    }
+
+    /// Writes the map to `path` atomically ([`write_tpm`]).
+    pub fn save(&self, path: &Path, overwrite: bool) -> Result<(), PmapError> {
+        write_tpm(path, &self.header, &self.tree, overwrite)
+    }
+}
+
+/// Writes `tree` with `header` to `path` atomically. The fields derived from
+/// the photons (`version`, `stored`, `stored_flux`, bounding box, s range,
+/// `record_size`) are recomputed; `block_size = 0` means the default.
+/// Refuses to replace an existing file unless `overwrite`.
+pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
+    path: &Path,
+    header: &TpmHeader,
+    tree: &PhotonTree<S>,
+    overwrite: bool,
+) -> Result<(), PmapError> {
+    check_endian(path)?;
+    if !overwrite && path.exists() {
+        return Err(PmapError::Exists {
+            path: path.to_path_buf(),
+        });
+    }
+    let (h, stats) = finished_header(header, tree.photons());
+    let photons = tree.photons();
     let json = serde_json::to_vec_pretty(&h).map_err(|source| PmapError::HeaderJson {
         path: path.to_path_buf(),
         source,

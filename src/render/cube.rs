@@ -23,9 +23,11 @@
 //! NumPy expects.
 
 use super::camera::Camera;
+use super::direct::{DirectBins, Part};
 use super::frame::{Clock, EyePath, RenderContext};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
+use crate::map::estimate::BinnedQuery;
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::scene::Rgb;
@@ -34,6 +36,27 @@ use rayon::prelude::*;
 /// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
 const DIRECT_SIDE: usize = 2;
 const DIRECT_RAYS: usize = DIRECT_SIDE * DIRECT_SIDE;
+
+/// How a cube is rendered.
+#[derive(Clone, Copy, Debug)]
+pub struct CubeSettings {
+    pub bins: TimeBins,
+    pub clock: Clock,
+    /// Relative half-width of indirect photons' time boxes (see `Estimator::binned`).
+    pub blur: f64,
+    /// Jittered eye rays per pixel for the photon gathers.
+    pub spp: u32,
+    pub seed: u64,
+    /// Maximum number of specular bounces along an eye path.
+    pub max_depth: u32,
+}
+
+impl CubeSettings {
+    /// `bins` with the defaults of frames: world clock, 1 ray per pixel, seed 0, 8 specular bounces.
+    pub fn new(bins: TimeBins, blur: f64) -> CubeSettings {
+        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8 }
+    }
+}
 
 pub struct Cube {
     pub width: u32,
@@ -88,9 +111,9 @@ impl Cube {
 }
 
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
-    /// Renders the cube for `bins` with `spp` jittered eye rays per pixel.
-    #[allow(clippy::too_many_arguments)]
-    pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, bins: TimeBins, clock: Clock, blur: f64, spp: u32, seed: u64, max_depth: u32, progress: Option<&indicatif::ProgressBar>) -> Cube {
+    /// Renders the cube of `settings`.
+    pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, settings: &CubeSettings, progress: Option<&indicatif::ProgressBar>) -> Cube {
+        let CubeSettings { bins, clock, blur, spp, seed, max_depth } = *settings;
         let t = bins.count;
         let mut data = vec![0.0f32; width as usize * height as usize * t * 3];
         let spp = spp.max(1);
@@ -115,11 +138,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                         for v in &path.vertices {
                             // No light reaches v before its distance to the sources.
                             let earliest = delay(v.s_eye) + self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(v.p, c));
+                            let q = BinnedQuery { x: v.p, n: v.n, delay: delay(v.s_eye), earliest, bins: &bins, blur, weight: v.weight_r.map(|w| w * w_spp) };
                             if v.weight_r.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(v.p, v.n, delay(v.s_eye), earliest, &bins, blur, v.weight_r.map(|w| w * w_spp), scratch, acc);
+                                self.estimator.binned(&q, scratch, acc);
                             }
                             if v.weight_t.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(v.p, -v.n, delay(v.s_eye), earliest, &bins, blur, v.weight_t.map(|w| w * w_spp), scratch, acc);
+                                self.estimator.binned(&BinnedQuery { n: -v.n, weight: v.weight_t.map(|w| w * w_spp), ..q }, scratch, acc);
                             }
                         }
                         if self.direct.is_none() {
@@ -139,7 +163,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             self.trace_eye(ray, tmax, max_depth, &mut rng, path);
                             for v in &path.vertices {
                                 if v.weight_r.iter().any(|&w| w > 0.0) {
-                                    d.add_binned(v.p, v.n, &mut rng, delay(v.s_eye), c, &bins, v.weight_r.map(|w| w * w_d), (j as u32, DIRECT_RAYS as u32), acc);
+                                    let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
+                                    let q = DirectBins { p: v.p, n: v.n, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_r.map(|w| w * w_d), part };
+                                    d.add_binned(&q, &mut rng, acc);
                                 }
                             }
                             self.add_emissions(path, &bins, delay, w_d, acc);

@@ -37,6 +37,45 @@ const MAX_FINE: usize = 1 << 14;
 /// Triangles of a source up to which [`DirectLight::earliest_arrival`] is exact.
 const EXACT_REACH: usize = 64;
 
+/// Which cells or strata of each source a call takes: those whose index is
+/// ≡ `index` mod `of`, their shares scaled by `of`. `of` eye rays through
+/// one pixel, each with its own part, sample the pixel's area and the
+/// sources together for the cost of one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Part {
+    pub index: u32,
+    pub of: u32,
+}
+
+impl Part {
+    pub const ALL: Part = Part { index: 0, of: 1 };
+}
+
+/// A binned direct-light query ([`DirectLight::add_binned`]).
+#[derive(Clone, Copy, Debug)]
+pub struct DirectBins<'a> {
+    pub p: Vec3,
+    pub n: Vec3,
+    /// Added to every arrival time (the eye path's, on the camera clock), s.
+    pub delay: f64,
+    /// Speed of light, scene units per second.
+    pub c: f64,
+    pub bins: &'a TimeBins,
+    pub weight: Rgb,
+    pub part: Part,
+}
+
+/// Where [`DirectLight::source_samples`] samples from: `rotate` shifts the
+/// strata between calls; with `times`, each sample also reports distances.
+#[derive(Clone, Copy, Debug)]
+struct SampleAt {
+    p: Vec3,
+    n: Vec3,
+    rotate: u32,
+    times: bool,
+    part: Part,
+}
+
 pub struct DirectLight<'a> {
     pub emitters: &'a Emitters,
     pub accel: &'a dyn Intersector,
@@ -209,7 +248,8 @@ impl<'a> DirectLight<'a> {
         let mut e = [0.0f32; 3];
         for idx in 0..self.emitters.list.len() {
             if self.included(idx) {
-                self.source_samples(idx, p, n, rng, rotate, false, (0, 1), &mut |share, _| {
+                let at = SampleAt { p, n, rotate, times: false, part: Part::ALL };
+                self.source_samples(idx, &at, rng, &mut |share, _| {
                     for c in 0..3 {
                         e[c] += share[c];
                     }
@@ -220,20 +260,20 @@ impl<'a> DirectLight<'a> {
     }
 
     /// Calls `f(irradiance share in W/m², distances in scene units)` for
-    /// every unoccluded shadow sample of source `idx` whose stratum index is
-    /// ≡ `part.0` mod `part.1`, its share scaled by `part.1`. With `times`,
+    /// every unoccluded shadow sample of source `idx` seen from `at.p` whose
+    /// stratum is in `at.part`. With `at.times`,
     /// the distances are to a SUB × SUB grid of points spread evenly (by
     /// area) over the sample's stratum (visibility is taken as the ray's
     /// across the stratum); without, the slice is empty.
-    #[allow(clippy::too_many_arguments)]
-    fn source_samples(&self, idx: usize, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32, times: bool, part: (u32, u32), f: &mut impl FnMut(Rgb, &[f32])) {
+    fn source_samples(&self, idx: usize, at: &SampleAt, rng: &mut Rng, f: &mut impl FnMut(Rgb, &[f32])) {
+        let SampleAt { p, n, rotate, times, part } = *at;
         let k = self.samples.max(1);
         let side = (k as f32).sqrt().ceil() as u32;
         let em = &self.emitters.list[idx];
         let radiance = em.radiance();
         // Areas and distances are both in scene units: A/d² is a solid angle.
-        let scale = em.area() / k as f32 * part.1 as f32;
-        for i in (part.0..k).step_by(part.1 as usize) {
+        let scale = em.area() / k as f32 * part.of as f32;
+        for i in (part.index..k).step_by(part.of as usize) {
             let cell = (i + rotate.wrapping_mul(7)) % (side * side);
             let u = [((cell % side) as f32 + rng.next_f32()) / side as f32, ((cell / side) as f32 + rng.next_f32()) / side as f32];
             let (q, nq) = em.point(u);
@@ -268,16 +308,13 @@ impl<'a> DirectLight<'a> {
         }
     }
 
-    /// Adds the direct light at `p` to time bins as a time density
-    /// (irradiance per second, times `weight`), arriving at distance/`c` +
-    /// `delay` (`c` in scene units per second): mesh sources by their cells
-    /// (see the module notes), others by strata split among their
-    /// SUB × SUB arrival times. Only the cells or strata with index ≡
-    /// `part.0` mod `part.1` are taken, scaled by `part.1`: `part.1` eye
-    /// rays through one pixel, each with its own part, sample the pixel's
-    /// area and the sources together for the cost of one.
-    #[allow(clippy::too_many_arguments)]
-    pub fn add_binned(&self, p: Vec3, n: Vec3, rng: &mut Rng, delay: f64, c: f64, bins: &TimeBins, weight: Rgb, part: (u32, u32), acc: &mut [Rgb]) {
+    /// Adds the direct light at `q.p` to `q.bins` as a time density
+    /// (irradiance per second, times `q.weight`), arriving at distance/`q.c`
+    /// + `q.delay`: mesh sources by their cells (see the module notes),
+    /// others by strata split among their SUB × SUB arrival times, only
+    /// those in `q.part`.
+    pub fn add_binned(&self, q: &DirectBins, rng: &mut Rng, acc: &mut [Rgb]) {
+        let DirectBins { p, n, delay, c, bins, weight, part } = *q;
         let cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
         });
@@ -289,7 +326,7 @@ impl<'a> DirectLight<'a> {
             }
             let Some(cells) = &cells[idx] else {
                 let scale = inv_dt / (SUB * SUB) as f32;
-                self.source_samples(idx, p, n, rng, 0, true, part, &mut |e, dist| {
+                self.source_samples(idx, &SampleAt { p, n, rotate: 0, times: true, part }, rng, &mut |e, dist| {
                     for &s in dist {
                         if let Some(b) = bins.index(s as f64 / c + delay) {
                             for k in 0..3 {
@@ -301,8 +338,8 @@ impl<'a> DirectLight<'a> {
                 continue;
             };
             let radiance = em.radiance();
-            let w = [0, 1, 2].map(|k| weight[k] * radiance[k] * inv_dt * part.1 as f32);
-            let chosen = cells.coarse.iter().zip(cells.fine.chunks_exact(FINE * FINE)).skip(part.0 as usize).step_by(part.1 as usize);
+            let w = [0, 1, 2].map(|k| weight[k] * radiance[k] * inv_dt * part.of as f32);
+            let chosen = cells.coarse.iter().zip(cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
             for (cell, fine) in chosen {
                 if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
                     continue;
@@ -412,10 +449,11 @@ mod tests {
             let n = Vec3::Y;
             let mut rng = Rng::new(1, 2);
             let mut got = vec![[0.0f32; 3]; bins.count];
-            direct.add_binned(p, n, &mut rng, 0.0, c, &bins, [1.0; 3], (0, 1), &mut got);
+            let q = DirectBins { p, n, delay: 0.0, c, bins: &bins, weight: [1.0; 3], part: Part::ALL };
+            direct.add_binned(&q, &mut rng, &mut got);
             let mut parts = vec![[0.0f32; 3]; bins.count];
             for j in 0..4 {
-                direct.add_binned(p, n, &mut rng, 0.0, c, &bins, [0.25; 3], (j, 4), &mut parts);
+                direct.add_binned(&DirectBins { weight: [0.25; 3], part: Part { index: j, of: 4 }, ..q }, &mut rng, &mut parts);
             }
             let mut want = vec![0.0f64; bins.count];
             let (mx, mz) = (1000, 800);

@@ -29,7 +29,7 @@ use crate::scene::{Material, Rgb, Scene};
 use glam::Vec3;
 use rayon::prelude::*;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Clock {
     World,
     Camera,

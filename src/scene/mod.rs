@@ -12,3 +12,16 @@ pub mod view;
 pub mod xform;
 
 pub use model::*;
+
+impl Scene {
+    /// Reads Radiance scene files in order, as oconv would.
+    pub fn load<P: AsRef<std::path::Path>>(paths: &[P], opts: &parser::LoadOptions) -> anyhow::Result<Scene> {
+        if let Some(oct) = paths.iter().map(AsRef::as_ref).find(|f| f.extension().is_some_and(|e| e == "oct")) {
+            anyhow::bail!(
+                "{}: octree files cannot be read; pass the .rad files the octree was made from",
+                oct.display()
+            );
+        }
+        Ok(parser::load_files(paths, opts)?)
+    }
+}

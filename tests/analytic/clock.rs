@@ -3,10 +3,8 @@
 
 use crate::support::*;
 use glam::Vec3;
-use slowlight::geometry::{self, Backend, Ray};
-use slowlight::materials::Response;
 use slowlight::base::sampling::Rng;
-use slowlight::photons::trace::surface_responses;
+use slowlight::geometry::Ray;
 use slowlight::map::estimate::{Estimator, Kernel, PhotonFilter, Quantity};
 use slowlight::map::Neighbours;
 use slowlight::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
@@ -22,13 +20,11 @@ chrome polygon wall 0 0 12  3 -3 -1  3 3 -1  3 3 3  3 -3 3
     );
     let sc = scene(&text);
     let m = map(&sc, 300_000, 3);
-    let responses = surface_responses(&sc);
-    let include = |i: usize| responses[i] != Response::Transparent;
-    let accel = geometry::build(&sc, &include, Backend::Bvh).unwrap();
+    let w = world(&sc);
     let ctx = RenderContext {
-        scene: &sc,
-        responses: &responses,
-        accel: accel.as_ref(),
+        scene: &w.scene,
+        responses: &w.responses,
+        accel: w.accel.as_ref(),
         estimator: Estimator::new(&m.tree, settings(100, Kernel::Box, 1.0), PhotonFilter::default()),
         direct: None,
     };

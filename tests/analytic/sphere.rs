@@ -12,7 +12,7 @@
 
 use crate::support::*;
 use glam::Vec3;
-use slowlight::map::build::BuiltMap;
+use slowlight::map::PhotonMap;
 use slowlight::map::estimate::{Kernel, PhotonFilter, PulseShape, Quantity};
 
 const POINTS: usize = 64;
@@ -21,11 +21,11 @@ const N: usize = 400;
 const S_STEP: f64 = 0.1;
 const S_END: f64 = 16.0;
 
-fn sphere_map() -> BuiltMap {
+fn sphere_map() -> PhotonMap {
     map(&scene(&integrating_sphere()), 400_000, 3)
 }
 
-fn e0(m: &BuiltMap) -> f64 {
+fn e0(m: &PhotonMap) -> f64 {
     grey(m.header.total_power) / (4.0 * std::f64::consts::PI * R_SPHERE * R_SPHERE)
 }
 

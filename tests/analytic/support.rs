@@ -5,13 +5,12 @@
 //! are copied into the test that uses them.
 
 use glam::Vec3;
-use slowlight::geometry::{self, Backend};
-use slowlight::materials::Response;
-use slowlight::photons::trace::{surface_responses, TraceSettings};
-use slowlight::map::build::{build_map, BuiltMap, MapSettings};
 use slowlight::base::units::C_METRES_PER_SECOND;
+use slowlight::geometry::Backend;
+use slowlight::map::build::MapSettings;
 use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
-use slowlight::map::{Neighbours, Photon, PhotonTree};
+use slowlight::map::{MappedPhotons, Neighbours, Photon, PhotonMap, PhotonTree};
+use slowlight::pipeline::World;
 use slowlight::scene::parser::{parse_str, LoadOptions};
 use slowlight::scene::Scene;
 
@@ -59,21 +58,17 @@ pub fn scene(text: &str) -> Scene {
     parse_str(text, "<analytic>", &LoadOptions::default()).expect("test scene parses")
 }
 
+/// The scene ready to trace (a failure here is a bug in the test).
+pub fn world(scene: &Scene) -> World {
+    World::new(scene.clone(), Backend::Bvh).expect("accelerator")
+}
+
 /// Traces about `stored` photons with `seed` into a map, on the current rayon pool.
-pub fn map(scene: &Scene, stored: u64, seed: u64) -> BuiltMap {
-    let responses = surface_responses(scene);
-    let include = |i: usize| responses[i] != Response::Transparent;
-    let accel = geometry::build(scene, &include, Backend::Bvh).expect("accelerator");
-    let settings = MapSettings {
-        trace: TraceSettings {
-            target_stored: stored,
-            seed,
-            ..TraceSettings::default()
-        },
-        c: C,
-        command_line: "tests/analytic".into(),
-    };
-    build_map(scene, accel.as_ref(), &settings).expect("map builds")
+pub fn map(scene: &Scene, stored: u64, seed: u64) -> PhotonMap {
+    let mut settings = MapSettings::new(stored, C);
+    settings.trace.seed = seed;
+    settings.command_line = "tests/analytic".into();
+    PhotonMap::build(&world(scene), &settings).expect("map builds")
 }
 
 /// Estimator settings in metres with no radius bound (pure N nearest).
@@ -90,12 +85,12 @@ pub fn settings(n: usize, kernel: Kernel, time_scale: f32) -> EstimatorSettings 
 
 /// A probe: one estimator and its scratch space.
 pub struct Probe<'a> {
-    pub est: Estimator<'a, Vec<Photon>>,
+    pub est: Estimator<'a, MappedPhotons>,
     pub nb: Neighbours,
 }
 
 impl<'a> Probe<'a> {
-    pub fn new(tree: &'a PhotonTree, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
+    pub fn new(tree: &'a PhotonTree<MappedPhotons>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
         let nb = Neighbours::with_capacity(settings.n);
         Probe {
             est: Estimator::new(tree, settings, filter),

@@ -18,7 +18,7 @@
 
 use crate::support::*;
 use glam::Vec3;
-use slowlight::map::build::BuiltMap;
+use slowlight::map::PhotonMap;
 use slowlight::map::estimate::{Kernel, MapStats, PhotonFilter, Quantity};
 
 #[derive(Clone, Copy)]
@@ -34,7 +34,7 @@ struct Setting {
     n: usize,
 }
 
-fn probe<'a>(m: &'a BuiltMap, s: &Setting) -> (Probe<'a>, f32) {
+fn probe<'a>(m: &'a PhotonMap, s: &Setting) -> (Probe<'a>, f32) {
     let h = &m.header;
     let stats = MapStats::new(m.tree.photons(), Vec3::from(h.bbox_min), Vec3::from(h.bbox_max));
     let w = match s.scale {

@@ -1,0 +1,232 @@
+//! The estimator configuration every estimate starts from, typed, and its
+//! resolution against a map: the automatic time-axis weight and radius
+//! bound, the photon filter, and whether direct light comes from shadow
+//! rays or from the direct photons.
+//!
+//! | field | meaning | default |
+//! |---|---|---|
+//! | `n` | photons per estimate (the bandwidth) | 100 |
+//! | `quantity` | density (W/m²/s), step, pulse, steady (W/m²) or seed | density with a time, steady without |
+//! | `pulse`, `pulse_shape` | pulse length (s) and shape of `pulse` | 100 ps, box |
+//! | `kernel` | radial kernel: box (as Radiance) or epanechnikov | box |
+//! | `time_scale` | weight of the path-length axis in the 4D metric | from the map |
+//! | `max_radius` | bound on the search radius, scene units (Radiance -am; 0 = automatic) | 0 |
+//! | `clock` | world (surface at t) or camera (t − eye distance/c) | world |
+//! | `sources`, `bounces` | only photons of these sources / bounce counts | all |
+//! | `direct` | direct light by shadow rays, by photons, or auto | auto |
+
+use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
+use crate::map::file::PhotonMap;
+use crate::photons::emitter::Emitters;
+use crate::render::frame::Clock;
+use glam::Vec3;
+
+/// What an estimate measures (with `pulse`'s length and shape kept apart).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum QuantityKind {
+    Density,
+    Step,
+    Pulse,
+    Steady,
+    Seed,
+}
+
+/// Where direct light comes from in `steady` estimates and cubes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum DirectMode {
+    /// Shadow rays when every source of the map is a local source of the scene.
+    #[default]
+    Auto,
+    /// Shadow rays to the local sources, photons for the indirect part.
+    Shadow,
+    /// The map's direct photons.
+    Photons,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct EstimateConfig {
+    pub n: usize,
+    pub quantity: Option<QuantityKind>,
+    pub pulse: Option<f64>,
+    pub pulse_shape: PulseShape,
+    pub kernel: Kernel,
+    pub time_scale: Option<f32>,
+    pub max_radius: f32,
+    pub clock: Clock,
+    pub sources: Vec<String>,
+    pub bounces: Option<(u8, u8)>,
+    pub direct: DirectMode,
+}
+
+impl Default for EstimateConfig {
+    fn default() -> Self {
+        EstimateConfig {
+            n: 100,
+            quantity: None,
+            pulse: None,
+            pulse_shape: PulseShape::Box,
+            kernel: Kernel::Box,
+            time_scale: None,
+            max_radius: 0.0,
+            clock: Clock::World,
+            sources: Vec::new(),
+            bounces: None,
+            direct: DirectMode::Auto,
+        }
+    }
+}
+
+/// The estimator configuration for a map, with the automatic choices made.
+#[derive(Clone, Debug)]
+pub struct Resolved {
+    pub quantity: Quantity,
+    pub settings: EstimatorSettings,
+    pub filter: PhotonFilter,
+    pub clock: Clock,
+}
+
+impl EstimateConfig {
+    /// The same configuration measuring `steady`: cubes and probes gather in
+    /// 3D with the steady bandwidth and bin the photons they find.
+    pub fn as_steady(&self) -> EstimateConfig {
+        EstimateConfig { quantity: Some(QuantityKind::Steady), ..self.clone() }
+    }
+
+    /// Resolves the configuration against `map` for an estimate at `time`
+    /// (seconds), if any.
+    pub fn resolve(&self, map: &PhotonMap, time: Option<f64>) -> anyhow::Result<Resolved> {
+        self.resolve_with(map, &map_stats(map), time)
+    }
+
+    /// [`resolve`](Self::resolve) with the map's statistics computed once.
+    pub fn resolve_with(&self, map: &PhotonMap, stats: &MapStats, time: Option<f64>) -> anyhow::Result<Resolved> {
+        let n = self.n;
+        anyhow::ensure!(n >= 2, "the bandwidth (number of photons per estimate) must be at least 2, found {n}");
+        anyhow::ensure!(n <= 100_000, "the bandwidth must be at most 100000 photons, found {n}");
+        let quantity = match (self.quantity, self.pulse) {
+            (None | Some(QuantityKind::Pulse), Some(w)) => Quantity::Pulse { width: w, shape: self.pulse_shape },
+            (Some(QuantityKind::Pulse), None) => Quantity::Pulse { width: 100e-12, shape: self.pulse_shape },
+            (None, None) => {
+                if time.is_some() {
+                    Quantity::Density
+                } else {
+                    Quantity::Steady
+                }
+            }
+            (Some(QuantityKind::Density), _) => Quantity::Density,
+            (Some(QuantityKind::Step), _) => Quantity::Step,
+            (Some(QuantityKind::Steady), _) => Quantity::Steady,
+            (Some(QuantityKind::Seed), _) => Quantity::Seed,
+        };
+        if let Quantity::Pulse { width, .. } = quantity {
+            anyhow::ensure!(width > 0.0 && width.is_finite(), "--pulse must be a positive time, found {width}");
+        }
+        if quantity.needs_time() && time.is_none() {
+            anyhow::bail!("--quantity {} needs a time (e.g. --time 5ns, or a time after the bandwidth in -ap)", quantity.name());
+        }
+        anyhow::ensure!(self.max_radius >= 0.0 && self.max_radius.is_finite(), "-am must be a non-negative radius in scene units");
+        let h = &map.header;
+        let time_scale = match self.time_scale {
+            Some(w) => {
+                anyhow::ensure!(w > 0.0 && w.is_finite(), "--time-scale must be positive, found {w}");
+                w
+            }
+            None => stats.auto_time_scale(),
+        };
+        let max_radius =
+            if self.max_radius > 0.0 { self.max_radius } else { stats.auto_max_radius(quantity, n, time_scale, h.c) };
+        Ok(Resolved {
+            quantity,
+            settings: EstimatorSettings { n, max_radius, kernel: self.kernel, time_scale, c: h.c, meters_per_unit: h.meters_per_unit },
+            filter: PhotonFilter { sources: self.source_mask(map)?, bounces: self.bounces },
+            clock: self.clock,
+        })
+    }
+
+    /// The sources `sources` names (by name or modifier), indexed like the map's.
+    fn source_mask(&self, map: &PhotonMap) -> anyhow::Result<Option<Vec<bool>>> {
+        if self.sources.is_empty() {
+            return Ok(None);
+        }
+        let sources = &map.header.sources;
+        let mut allowed = vec![false; sources.len()];
+        for want in &self.sources {
+            let mut found = false;
+            for (i, s) in sources.iter().enumerate() {
+                if &s.name == want || &s.modifier == want {
+                    allowed[i] = true;
+                    found = true;
+                }
+            }
+            if !found {
+                let names: Vec<&str> = sources.iter().map(|s| s.name.as_str()).collect();
+                anyhow::bail!("--source {want}: no such light source in the map (it has: {})", names.join(", "));
+            }
+        }
+        Ok(Some(allowed))
+    }
+
+    /// Decides whether a `steady` estimate (or a cube or probe, which
+    /// resolve as one) takes direct light from shadow rays. If so, restricts
+    /// `r`'s photons to bounce ≥ 1 and returns the mask of sources (indexed
+    /// like the map's and the scene's emitters) to sample.
+    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<Vec<bool>>> {
+        let local = emitters.list.len() == map.header.sources.len()
+            && emitters.list.iter().zip(&map.header.sources).all(|(e, s)| e.name == s.name && e.modifier == s.modifier);
+        let wanted = match self.direct {
+            DirectMode::Photons => false,
+            DirectMode::Auto => r.quantity == Quantity::Steady && local && self.bounces.is_none(),
+            DirectMode::Shadow => {
+                anyhow::ensure!(r.quantity == Quantity::Steady, "--direct shadow applies to --quantity steady only");
+                anyhow::ensure!(local, "--direct shadow needs every source of the map to be a local source of this scene");
+                anyhow::ensure!(self.bounces.is_none(), "--direct shadow cannot be combined with --bounces");
+                true
+            }
+        };
+        if !wanted {
+            return Ok(None);
+        }
+        r.filter.bounces = Some((1, u8::MAX));
+        Ok(Some(r.filter.sources.clone().unwrap_or_else(|| vec![true; emitters.list.len()])))
+    }
+}
+
+/// What the automatic choices need to know about `map`.
+pub fn map_stats(map: &PhotonMap) -> MapStats {
+    let h = &map.header;
+    MapStats::new(map.tree.photons(), Vec3::from(h.bbox_min), Vec3::from(h.bbox_max))
+}
+
+/// Parses `0`, `1..3` or `2..` into an inclusive bounce range.
+pub fn parse_bounces(s: &str) -> Result<(u8, u8), String> {
+    let bad = || format!("--bounces: expected N, A..B or A.. (e.g. 0, 1..3, 2..), found '{s}'");
+    let num = |t: &str| t.trim().parse::<u8>().map_err(|_| bad());
+    match s.split_once("..") {
+        None => {
+            let n = num(s)?;
+            Ok((n, n))
+        }
+        Some((a, "")) => Ok((num(a)?, u8::MAX)),
+        Some((a, b)) => {
+            let (a, b) = (num(a)?, num(b)?);
+            if a > b {
+                return Err(format!("--bounces: empty range '{s}'"));
+            }
+            Ok((a, b))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounce_ranges() {
+        assert_eq!(parse_bounces("0").unwrap(), (0, 0));
+        assert_eq!(parse_bounces("1..3").unwrap(), (1, 3));
+        assert_eq!(parse_bounces("2..").unwrap(), (2, 255));
+        assert!(parse_bounces("3..1").is_err());
+        assert!(parse_bounces("x").is_err());
+    }
+}

@@ -1,0 +1,390 @@
+//! [`Renderer`]: a scene and a photon map, owned, and everything estimated
+//! from them — frames, cubes, probes and values at points — returned as
+//! plain arrays with their units.
+//!
+//! Direct light comes from shadow rays where the configuration resolves to
+//! them (see [`EstimateConfig::shadow_direct`]), with these samples per
+//! source and per estimate:
+//!
+//! | estimate | shadow samples | why |
+//! |---|---|---|
+//! | frame | 4 (rotated per pixel sample) | neighbouring pixels average the strata |
+//! | cube | 16 (per eye ray, split over 4 rays) | a point's response spreads over several bins |
+//! | probe, point | 256 | one estimate carries the whole result |
+
+use super::config::{map_stats, EstimateConfig, Resolved};
+use super::world::World;
+use crate::base::progress::progress_bar;
+use crate::base::sampling::Rng;
+use crate::base::TimeBins;
+use crate::geometry::Ray;
+use crate::map::estimate::{Estimator, MapStats, Quantity};
+use crate::map::file::{MappedPhotons, PhotonMap};
+use crate::map::kdtree::Neighbours;
+use crate::output::tonemap::auto_exposure;
+use crate::output::ImageMeta;
+use crate::photons::emitter::Emitters;
+use crate::render::camera::Camera;
+use crate::render::cube::{Cube, CubeSettings};
+use crate::render::direct::DirectLight;
+use crate::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
+use crate::scene::view::View;
+use crate::scene::Rgb;
+use glam::Vec3;
+use std::sync::{Arc, OnceLock};
+
+/// Shadow rays per source per eye vertex in frames.
+pub const FRAME_SHADOW_SAMPLES: u32 = 4;
+/// In cubes: a point's direct response spreads over several bins.
+pub const CUBE_SHADOW_SAMPLES: u32 = 16;
+/// At probes and rtrace points, where one estimate is the whole result.
+pub const POINT_SHADOW_SAMPLES: u32 = 256;
+
+/// A frame to render.
+#[derive(Clone, Debug)]
+pub struct FrameConfig {
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+    /// Time of the frame, s; `None` for a steady frame.
+    pub time: Option<f64>,
+    pub estimate: EstimateConfig,
+    /// Jittered eye rays per pixel.
+    pub spp: u32,
+    /// Steady frames: interpolate photon estimates between neighbouring
+    /// pixels (see `FrameSettings::interpolate`).
+    pub interpolate: bool,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+impl FrameConfig {
+    /// A steady frame of `view` at `width` × `height` with the defaults.
+    pub fn new(view: View, width: u32, height: u32) -> FrameConfig {
+        FrameConfig { view, width, height, time: None, estimate: EstimateConfig::default(), spp: 1, interpolate: true, progress: false }
+    }
+}
+
+/// A rendered frame: radiance per pixel, row 0 at the top.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Rgb>,
+    pub time: Option<f64>,
+    /// The estimator as resolved against the map.
+    pub resolved: Resolved,
+}
+
+impl Frame {
+    /// Unit of the pixels (W/sr/m², or W/sr/m²/s for a time density).
+    pub fn unit(&self) -> &'static str {
+        self.resolved.quantity.radiance_unit()
+    }
+
+    /// Mean over pixels and channels.
+    pub fn mean(&self) -> f64 {
+        mean_rgb(&self.pixels)
+    }
+
+    /// The automatic PNG exposure (see [`auto_exposure`]).
+    pub fn auto_exposure(&self) -> f32 {
+        auto_exposure(&self.pixels)
+    }
+
+    /// What the frame's files state: view, exposure, quantity, unit, time and estimator.
+    pub fn image_meta(&self, exposure: f32) -> ImageMeta {
+        let r = &self.resolved;
+        let mut attrs = vec![
+            ("QUANTITY".to_string(), r.quantity.name().to_string()),
+            ("UNIT".to_string(), r.quantity.radiance_unit().to_string()),
+            ("CLOCK".to_string(), r.clock.name().to_string()),
+            ("PHOTONS_PER_ESTIMATE".to_string(), r.settings.n.to_string()),
+            ("MAX_RADIUS".to_string(), format!("{} scene units", r.settings.max_radius)),
+            ("TIME_SCALE".to_string(), r.settings.time_scale.to_string()),
+        ];
+        if let Some(t) = self.time {
+            attrs.insert(0, ("TIME".to_string(), format!("{t:e} s")));
+        }
+        if let Quantity::Pulse { width, .. } = r.quantity {
+            attrs.push(("PULSE".to_string(), format!("{width:e} s")));
+        }
+        ImageMeta { view: Some(self.view.to_radiance()), exposure, attrs }
+    }
+}
+
+/// A transient cube to render.
+#[derive(Clone, Debug)]
+pub struct CubeConfig {
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+    pub bins: TimeBins,
+    /// Resolved as `steady`: the cube gathers in 3D with the steady bandwidth.
+    pub estimate: EstimateConfig,
+    pub spp: u32,
+    /// Relative half-width of indirect photons' time boxes (0 to 1).
+    pub time_blur: f64,
+    /// PNG exposure; `None` chooses one from the steady image.
+    pub exposure: Option<f32>,
+    pub progress: bool,
+}
+
+impl CubeConfig {
+    /// A cube of `view` over `bins` with the defaults (N = 500, time blur 0.05).
+    pub fn new(view: View, width: u32, height: u32, bins: TimeBins) -> CubeConfig {
+        CubeConfig {
+            view,
+            width,
+            height,
+            bins,
+            estimate: EstimateConfig { n: 500, ..EstimateConfig::default() },
+            spp: 1,
+            time_blur: 0.05,
+            exposure: None,
+            progress: false,
+        }
+    }
+}
+
+/// A rendered cube with the exposure its pictures share.
+pub struct CubeResult {
+    pub cube: Cube,
+    pub clock: Clock,
+    pub exposure: f32,
+    /// How the exposure was chosen, for the outputs' metadata.
+    pub exposure_note: String,
+}
+
+impl CubeResult {
+    /// Unit of the cube's values.
+    pub const UNIT: &'static str = "W/sr/m^2/s";
+
+    /// Mean over pixels, bins and channels.
+    pub fn mean(&self) -> f64 {
+        self.cube.data.iter().map(|&v| v as f64).sum::<f64>() / self.cube.data.len().max(1) as f64
+    }
+}
+
+/// A scene and a photon map. Cheap to clone; safe to share between threads.
+#[derive(Clone)]
+pub struct Renderer {
+    world: Option<Arc<World>>,
+    map: Arc<PhotonMap>,
+    /// The scene's sources in the map's units (for shadow rays).
+    emitters: Option<Arc<Emitters>>,
+    /// The map's statistics for the automatic choices, computed once.
+    stats: Arc<OnceLock<MapStats>>,
+}
+
+impl Renderer {
+    pub fn new(world: Arc<World>, map: Arc<PhotonMap>) -> Renderer {
+        let emitters = Some(Arc::new(Emitters::from_scene(&world.scene, map.header.meters_per_unit)));
+        Renderer { world: Some(world), map, emitters, stats: Arc::default() }
+    }
+
+    /// A renderer without a scene: probes then use the map's direct photons.
+    pub fn map_only(map: Arc<PhotonMap>) -> Renderer {
+        Renderer { world: None, map, emitters: None, stats: Arc::default() }
+    }
+
+    pub fn map(&self) -> &PhotonMap {
+        &self.map
+    }
+
+    pub fn world(&self) -> Option<&World> {
+        self.world.as_deref()
+    }
+
+    pub(crate) fn emitters(&self) -> Option<&Emitters> {
+        self.emitters.as_deref()
+    }
+
+    fn need_world(&self) -> anyhow::Result<(&World, &Emitters)> {
+        match (&self.world, &self.emitters) {
+            (Some(w), Some(e)) => Ok((w, e)),
+            _ => anyhow::bail!("this needs the scene, not only the photon map"),
+        }
+    }
+
+    /// `cfg` resolved against the map for an estimate at `time`.
+    pub fn resolve(&self, cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Resolved> {
+        cfg.resolve_with(&self.map, self.stats.get_or_init(|| map_stats(&self.map)), time)
+    }
+
+    /// Resolves `cfg` for an estimate at `time` and decides on shadow rays:
+    /// the render context with `shadow_samples` per source where they apply.
+    pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
+        let (world, emitters) = self.need_world()?;
+        let mut r = self.resolve(cfg, time)?;
+        let mask = cfg.shadow_direct(&mut r, &self.map, emitters)?;
+        let ctx = RenderContext {
+            scene: &world.scene,
+            responses: &world.responses,
+            accel: world.accel.as_ref(),
+            estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()),
+            direct: mask.map(|m| DirectLight::new(emitters, world.accel.as_ref(), shadow_samples, Some(m))),
+        };
+        Ok((ctx, r))
+    }
+
+    /// Renders a frame.
+    pub fn frame(&self, cfg: &FrameConfig) -> anyhow::Result<Frame> {
+        let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
+        let (ctx, resolved) = self.context(&cfg.estimate, cfg.time, FRAME_SHADOW_SAMPLES)?;
+        let settings = FrameSettings {
+            quantity: resolved.quantity,
+            clock: resolved.clock,
+            time: cfg.time.unwrap_or(0.0),
+            spp: cfg.spp.max(1),
+            interpolate: cfg.interpolate,
+            ..Default::default()
+        };
+        let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering rows"));
+        let pixels = ctx.render(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        Ok(Frame { view: cfg.view.clone(), width: cfg.width, height: cfg.height, pixels, time: cfg.time, resolved })
+    }
+
+    /// Renders a transient cube in one pass, refusing one that would not fit
+    /// in memory, and chooses its exposure unless given.
+    pub fn cube(&self, cfg: &CubeConfig) -> anyhow::Result<CubeResult> {
+        let bins = cfg.bins;
+        anyhow::ensure!(cfg.time_blur >= 0.0 && cfg.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", cfg.time_blur);
+        let need = Cube::bytes(cfg.width, cfg.height, bins.count);
+        if let Some(avail) = crate::map::build::available_memory() {
+            anyhow::ensure!(
+                need < avail / 2,
+                "a {}x{}x{} cube needs {:.2} GB but only {:.2} GB of memory is available; use fewer bins or pixels",
+                cfg.width,
+                cfg.height,
+                bins.count,
+                need as f64 / 1e9,
+                avail as f64 / 1e9
+            );
+        }
+        let steady = cfg.estimate.as_steady();
+        let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
+        let (ctx, _) = self.context(&steady, None, CUBE_SHADOW_SAMPLES)?;
+        let clock = cfg.estimate.clock;
+        let settings = CubeSettings { clock, spp: cfg.spp, ..CubeSettings::new(bins, cfg.time_blur) };
+        let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering cube"));
+        let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        let (exposure, exposure_note) = match cfg.exposure {
+            Some(e) => (e, format!("exposure {e:.4e} (given)")),
+            None => {
+                // At half size and interpolated: the exposure needs the image's
+                // level (a percentile), not every pixel's own search.
+                let (w, h) = (cfg.width.div_ceil(2), cfg.height.div_ceil(2));
+                let settings = FrameSettings { quantity: Quantity::Steady, spp: cfg.spp.max(1), interpolate: true, ..Default::default() };
+                let steady = ctx.render(&Camera::new(&cfg.view, w, h)?, w, h, &settings, None);
+                let es = auto_exposure(&steady);
+                let tau = self.mean_time_of_flight();
+                let e = es * tau as f32;
+                (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", crate::base::units::fmt_time(tau)))
+            }
+        };
+        Ok(CubeResult { cube, clock, exposure, exposure_note })
+    }
+
+    /// Flux-weighted mean time of flight of the map's photons, seconds: the
+    /// time scale that turns a steady exposure into one for time densities.
+    pub fn mean_time_of_flight(&self) -> f64 {
+        let photons = self.map.tree.photons();
+        let stride = (photons.len() / 100_000).max(1);
+        let (mut num, mut den) = (0.0f64, 0.0f64);
+        for p in photons.iter().step_by(stride) {
+            let f = p.flux();
+            let w = (f[0] + f[1] + f[2]) as f64;
+            num += w * p.s() as f64;
+            den += w;
+        }
+        if den > 0.0 {
+            num / den / self.map.header.c
+        } else {
+            1e-9
+        }
+    }
+
+    /// Values at points or along rays, one at a time in order (rtrace).
+    pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
+        let (ctx, resolved) = self.context(cfg, time, POINT_SHADOW_SAMPLES)?;
+        let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), ..Default::default() };
+        Ok(PointTracer {
+            scratch: Neighbours::with_capacity(cfg.n),
+            ctx,
+            resolved,
+            settings,
+            kind,
+            path: EyePath::default(),
+            rng: Rng::new(0, 0),
+        })
+    }
+
+    /// Irradiance at each (point, normal): W/m², or W/m²/s for a time density.
+    pub fn irradiance(&self, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<Rgb>> {
+        let mut t = self.points(cfg, time, PointKind::Irradiance)?;
+        Ok(points.iter().map(|&(p, n)| t.value(p, n)).collect())
+    }
+}
+
+/// What [`PointTracer::value`] measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointKind {
+    /// At a surface point with its normal (rtrace -I).
+    Irradiance,
+    /// Along a ray from an origin in a direction (rtrace).
+    Radiance,
+}
+
+/// Values at points or along rays, one after the other: the random
+/// sequence runs on from one to the next, as rtrace's does.
+pub struct PointTracer<'a> {
+    ctx: RenderContext<'a, MappedPhotons>,
+    pub resolved: Resolved,
+    settings: FrameSettings,
+    kind: PointKind,
+    scratch: Neighbours,
+    path: EyePath,
+    rng: Rng,
+}
+
+impl PointTracer<'_> {
+    /// Unit of the values.
+    pub fn unit(&self) -> &'static str {
+        match self.kind {
+            PointKind::Irradiance => self.resolved.quantity.irradiance_unit(),
+            PointKind::Radiance => self.resolved.quantity.radiance_unit(),
+        }
+    }
+
+    /// The value at point `p` with normal `d`, or along the ray from `p` in direction `d`.
+    pub fn value(&mut self, p: Vec3, d: Vec3) -> Rgb {
+        match self.kind {
+            PointKind::Irradiance => {
+                let mut e = self.ctx.estimator.irradiance(self.resolved.quantity, p, d, self.settings.time, &mut self.scratch);
+                if let Some(direct) = &self.ctx.direct {
+                    let ed = direct.irradiance(p, d, &mut self.rng, 0);
+                    for c in 0..3 {
+                        e[c] += ed[c];
+                    }
+                }
+                e
+            }
+            PointKind::Radiance => {
+                self.ctx.trace_eye(Ray::new(p, d), f32::INFINITY, self.settings.max_depth, &mut self.rng, &mut self.path);
+                self.ctx.shade(&self.path, &self.settings, &mut self.scratch, &mut self.rng)
+            }
+        }
+    }
+}
+
+fn mean_rgb(pixels: &[Rgb]) -> f64 {
+    pixels.iter().map(|p| p.iter().map(|&v| v as f64).sum::<f64>()).sum::<f64>() / (3 * pixels.len().max(1)) as f64
+}
