@@ -94,7 +94,6 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     let (view, width, height) = a.view.resolve()?;
     let renderer = renderer(&a.scene, &a.map)?;
     anyhow::ensure!(a.fps > 0.0 && a.fps.is_finite(), "--fps must be positive");
-    anyhow::ensure!(a.time_blur >= 0.0 && a.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", a.time_blur);
     let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
     let est = a.est.config(n);
     let jobs: Vec<(EstimateConfig, Vec<PathBuf>)> = if a.split_sources {
