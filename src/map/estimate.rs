@@ -165,7 +165,7 @@ pub struct EstimatorSettings {
 pub const FIRST_BOUNCE_BLUR: f64 = 0.4;
 
 /// Cosine between stored photon normal and query normal below which a photon is ignored.
-const NORMAL_COS: f32 = 0.5;
+pub(super) const NORMAL_COS: f32 = 0.5;
 
 pub struct Estimator<'a, S: AsRef<[Photon]>> {
     pub tree: &'a PhotonTree<S>,
@@ -466,7 +466,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// neighbours found, r is the N-th distance and N−1 of N count; when the
     /// radius bound stopped the search first, r is the bound and it is a
     /// fixed-radius estimate in which every photon counts.
-    fn radius2(&self, nb: &Neighbours) -> Option<(f32, f32)> {
+    pub(super) fn radius2(&self, nb: &Neighbours) -> Option<(f32, f32)> {
         let bound2 = self.settings.max_radius * self.settings.max_radius;
         if nb.len() >= self.settings.n {
             let r2 = nb.max_dist2();

@@ -10,6 +10,8 @@
 //!   use a 3D [`SpatialIndex`] built on first use (4 more bytes per photon,
 //!   32 in all).
 //! - [`estimate`]: density estimators with physical units.
+//! - [`window`]: single-time estimates (density, step, pulse) by a 3D
+//!   neighbourhood weighted by a window in time.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
 
@@ -17,6 +19,7 @@ pub mod build;
 pub mod estimate;
 pub mod file;
 pub mod kdtree;
+pub mod window;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};
 pub use kdtree::{Metric, Neighbours, PhotonTree, SpatialIndex};

@@ -20,6 +20,7 @@ use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::Emitters;
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
+use crate::map::window::{triangular_cdf, Window};
 use crate::scene::Rgb;
 use glam::Vec3;
 use std::sync::OnceLock;
@@ -63,6 +64,31 @@ pub struct DirectBins<'a> {
     pub bins: &'a TimeBins,
     pub weight: Rgb,
     pub part: Part,
+}
+
+/// A single-time direct-light query ([`DirectLight::windowed`]).
+#[derive(Clone, Copy, Debug)]
+pub struct DirectAt {
+    pub p: Vec3,
+    pub n: Vec3,
+    /// Added to every arrival time (the eye path's, on the camera clock), s.
+    pub delay: f64,
+    /// Speed of light, scene units per second.
+    pub c: f64,
+    pub window: Window,
+    /// Multiplies the result (1/width for a density).
+    pub scale: f64,
+    /// Mesh sources by their cells and exact spread of distances.
+    pub cells: bool,
+}
+
+/// Light of one part of a source reaching a point.
+enum Arrival<'t> {
+    /// A stratum's irradiance share (W/m²) split evenly over point arrivals (s).
+    Points { share: Rgb, times: &'t [f64] },
+    /// A fine triangle: radiance × geometry factor (W/m² once multiplied),
+    /// arriving with the triangular density on the sorted corner times (s).
+    Triangle { radiance: Rgb, g: f32, t: [f64; 3] },
 }
 
 /// Where [`DirectLight::source_samples`] samples from: `rotate` shifts the
@@ -177,20 +203,6 @@ fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
     }
     let denom = 1.0 / (va + vb + vc);
     (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
-}
-
-/// Share of a triangular density on [a, c] with its mode at b (a ≤ b ≤ c)
-/// that lies below x: the distribution of a linear function over a triangle.
-fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
-    if x <= a {
-        0.0
-    } else if x >= c {
-        1.0
-    } else if x <= b {
-        (x - a) * (x - a) / ((c - a) * (b - a))
-    } else {
-        1.0 - (c - x) * (c - x) / ((c - a) * (c - b))
-    }
 }
 
 impl<'a> DirectLight<'a> {
@@ -315,60 +327,109 @@ impl<'a> DirectLight<'a> {
     /// those in `q.part`.
     pub fn add_binned(&self, q: &DirectBins, rng: &mut Rng, acc: &mut [Rgb]) {
         let DirectBins { p, n, delay, c, bins, weight, part } = *q;
-        let cells = self.cells.get_or_init(|| {
-            self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
-        });
         let inv_dt = 1.0 / bins.dt as f32;
         let end = bins.t0 + bins.count as f64 * bins.dt;
+        self.arrivals(&SampleAt { p, n, rotate: 0, times: true, part }, c, delay, true, rng, &mut |arrival| match arrival {
+            Arrival::Points { share, times } => {
+                let scale = inv_dt / (SUB * SUB) as f32;
+                for &t in times {
+                    if let Some(b) = bins.index(t) {
+                        for k in 0..3 {
+                            acc[b][k] += weight[k] * share[k] * scale;
+                        }
+                    }
+                }
+            }
+            Arrival::Triangle { radiance, g, t } => {
+                if t[2] < bins.t0 || t[0] >= end {
+                    return;
+                }
+                let w = [0, 1, 2].map(|k| weight[k] * radiance[k] * inv_dt * part.of as f32);
+                let first = ((t[0] - bins.t0) / bins.dt).floor().max(0.0) as usize;
+                let last = (((t[2] - bins.t0) / bins.dt).floor() as usize).min(bins.count - 1);
+                let mut below = triangular_cdf(bins.t0 + first as f64 * bins.dt, t);
+                for (b, out) in acc.iter_mut().enumerate().take(last + 1).skip(first) {
+                    let next = triangular_cdf(bins.t0 + (b + 1) as f64 * bins.dt, t);
+                    let share = g * (next - below) as f32;
+                    below = next;
+                    for k in 0..3 {
+                        out[k] += w[k] * share;
+                    }
+                }
+            }
+        });
+    }
+
+    /// The direct light at `q.p` weighted in time by `q.window` (irradiance
+    /// × the window's weight of each arrival, times `q.scale`): `step`,
+    /// `pulse` and `density` at one time. With `q.cells`, mesh sources are
+    /// taken by their cells and the exact spread of their distances (see
+    /// the module notes); without, every source by the strata `irradiance`
+    /// uses, with the same random numbers, so a window that holds every
+    /// arrival gives exactly the steady value.
+    pub fn windowed(&self, q: &DirectAt, rng: &mut Rng) -> Rgb {
+        let mut e = [0.0f64; 3];
+        let window = q.window;
+        let at = SampleAt { p: q.p, n: q.n, rotate: 0, times: true, part: Part::ALL };
+        self.arrivals(&at, q.c, q.delay, q.cells, rng, &mut |arrival| match arrival {
+            Arrival::Points { share, times } => {
+                let hits: f64 = times.iter().map(|&t| window.at(t)).sum();
+                let f = if hits == times.len() as f64 { 1.0 } else { (hits / times.len() as f64) as f32 };
+                for k in 0..3 {
+                    e[k] += (share[k] * f) as f64;
+                }
+            }
+            Arrival::Triangle { radiance, g, t } => {
+                let m = window.triangular_mass(t);
+                for k in 0..3 {
+                    e[k] += (radiance[k] * g) as f64 * m;
+                }
+            }
+        });
+        e.map(|v| (v * q.scale) as f32)
+    }
+
+    /// Calls `f` for each part of the included sources' light arriving at
+    /// `at.p` (times in seconds: distance / `c` + `delay`): a mesh source's
+    /// fine triangles of visible cells when `cells` (and it has them), else
+    /// each unoccluded stratum with its point arrivals.
+    fn arrivals(&self, at: &SampleAt, c: f64, delay: f64, cells: bool, rng: &mut Rng, f: &mut impl FnMut(Arrival)) {
+        let SampleAt { p, n, part, .. } = *at;
+        let all_cells = self.cells.get_or_init(|| {
+            self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
+        });
+        let mut times = [0.0f64; SUB * SUB];
         for (idx, em) in self.emitters.list.iter().enumerate() {
             if !self.included(idx) {
                 continue;
             }
-            let Some(cells) = &cells[idx] else {
-                let scale = inv_dt / (SUB * SUB) as f32;
-                self.source_samples(idx, &SampleAt { p, n, rotate: 0, times: true, part }, rng, &mut |e, dist| {
-                    for &s in dist {
-                        if let Some(b) = bins.index(s as f64 / c + delay) {
-                            for k in 0..3 {
-                                acc[b][k] += weight[k] * e[k] * scale;
-                            }
-                        }
+            let Some(source_cells) = all_cells[idx].as_ref().filter(|_| cells) else {
+                self.source_samples(idx, at, rng, &mut |share, dist| {
+                    for (t, &s) in times.iter_mut().zip(dist) {
+                        *t = s as f64 / c + delay;
                     }
+                    f(Arrival::Points { share, times: &times[..dist.len()] });
                 });
                 continue;
             };
             let radiance = em.radiance();
-            let w = [0, 1, 2].map(|k| weight[k] * radiance[k] * inv_dt * part.of as f32);
-            let chosen = cells.coarse.iter().zip(cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
+            let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
             for (cell, fine) in chosen {
                 if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
                     continue;
                 }
-                for f in fine {
-                    let v = f.centroid - p;
+                for tri in fine {
+                    let v = tri.centroid - p;
                     let d2 = v.length_squared();
                     let d = d2.sqrt();
-                    let (cos_r, cos_e) = (v.dot(n) / d, -v.dot(f.normal) / d);
+                    let (cos_r, cos_e) = (v.dot(n) / d, -v.dot(tri.normal) / d);
                     if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-v / d) {
                         continue;
                     }
-                    let g = cos_r * cos_e / d2 * f.area;
-                    let mut t = f.corners.map(|q| (q - p).length() as f64 / c + delay);
+                    let g = cos_r * cos_e / d2 * tri.area;
+                    let mut t = tri.corners.map(|q| (q - p).length() as f64 / c + delay);
                     t.sort_by(f64::total_cmp);
-                    if t[2] < bins.t0 || t[0] >= end {
-                        continue;
-                    }
-                    let first = ((t[0] - bins.t0) / bins.dt).floor().max(0.0) as usize;
-                    let last = (((t[2] - bins.t0) / bins.dt).floor() as usize).min(bins.count - 1);
-                    let mut below = triangular_cdf(bins.t0 + first as f64 * bins.dt, t);
-                    for (b, out) in acc.iter_mut().enumerate().take(last + 1).skip(first) {
-                        let next = triangular_cdf(bins.t0 + (b + 1) as f64 * bins.dt, t);
-                        let share = g * (next - below) as f32;
-                        below = next;
-                        for k in 0..3 {
-                            out[k] += w[k] * share;
-                        }
-                    }
+                    f(Arrival::Triangle { radiance, g, t });
                 }
             }
         }

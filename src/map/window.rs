@@ -1,0 +1,264 @@
+//! Single-time estimates by a separable kernel: the N nearest photons in 3D
+//! (found at all times, as the steady estimate finds them) each weighted in
+//! time by a window around t. `density` is the mean time density over a
+//! short window, `step` everything that has arrived by t, `pulse` what a
+//! box or Gaussian pulse of the sources delivers at t.
+//!
+//! Each photon arrives at s_p/c + delay and, as in the cube's bins
+//! ([`Estimator::binned`]), an indirect photon is spread evenly over
+//! ± `blur` × its time of flight (0.4 of that after one bounce), cut at
+//! the earliest time light can reach the point. Because the neighbourhood
+//! does not depend on t:
+//!
+//! * `step` after the response has died is exactly the steady sum of the
+//!   same photons, and windows that tile time sum to it too;
+//! * one search per pixel serves any window, so a transient frame costs
+//!   what a steady one does, and the steady frames' interpolation between
+//!   pixels applies unchanged.
+//!
+//! `density`'s window follows the neighbourhood: its width is the time a 4D
+//! ball of the same radius r spans, 2r/(w·c) with w the time-axis weight.
+
+use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, NORMAL_COS};
+use super::kdtree::Neighbours;
+use crate::base::photon::Photon;
+use std::f32::consts::PI;
+
+/// The weight a single-time estimate gives an arrival at time τ (seconds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Window {
+    /// 1 on [lo, hi), 0 elsewhere (`lo` may be −∞).
+    Box { lo: f64, hi: f64 },
+    /// exp(−π (τ − t)² / width²), of area `width`.
+    Gauss { t: f64, width: f64 },
+}
+
+impl Window {
+    /// The mean weight over [a, b] (a < b): what an arrival spread evenly
+    /// over that interval receives.
+    pub fn mean_over(&self, a: f64, b: f64) -> f64 {
+        match *self {
+            Window::Box { lo, hi } => (b.min(hi) - a.max(lo)).max(0.0) / (b - a),
+            // Narrow spans: erf's absolute error would dominate the difference.
+            Window::Gauss { width, .. } if b - a < 1e-2 * width => self.at(0.5 * (a + b)),
+            Window::Gauss { t, width } => {
+                // ∫ exp(−π u²/W²) du = (W/2) erf(√π u / W).
+                let k = std::f64::consts::PI.sqrt() / width;
+                0.5 * width * (erf(k * (b - t)) - erf(k * (a - t))) / (b - a)
+            }
+        }
+    }
+
+    /// The weight of an arrival at exactly τ.
+    pub fn at(&self, tau: f64) -> f64 {
+        match *self {
+            Window::Box { lo, hi } => f64::from(u8::from(tau >= lo && tau < hi)),
+            Window::Gauss { t, width } => (-std::f64::consts::PI * ((tau - t) / width).powi(2)).exp(),
+        }
+    }
+
+    /// The mass of the triangular density on the sorted times `t` (see
+    /// [`triangular_cdf`]) that the window weighs in.
+    pub fn triangular_mass(&self, t: [f64; 3]) -> f64 {
+        match *self {
+            Window::Box { lo, hi } => triangular_cdf(hi, t) - triangular_cdf(lo, t),
+            Window::Gauss { .. } => {
+                // Midpoints of 16 equal steps: the density is piecewise linear.
+                const STEPS: usize = 16;
+                let h = (t[2] - t[0]) / STEPS as f64;
+                if h <= 0.0 {
+                    return self.at(t[0]);
+                }
+                let mut below = 0.0;
+                (0..STEPS)
+                    .map(|i| {
+                        let next = triangular_cdf(t[0] + (i + 1) as f64 * h, t);
+                        let m = (next - below) * self.at(t[0] + (i as f64 + 0.5) * h);
+                        below = next;
+                        m
+                    })
+                    .sum()
+            }
+        }
+    }
+
+    /// No arrival outside [lo, hi] gets a weight above 1e-6 (for cheap rejection).
+    fn support(&self) -> (f64, f64) {
+        match *self {
+            Window::Box { lo, hi } => (lo, hi),
+            // exp(−π u²) < 1e-6 for |u| > 2.1.
+            Window::Gauss { t, width } => (t - 2.1 * width, t + 2.1 * width),
+        }
+    }
+}
+
+/// The window of `quantity` at time `t` (seconds) for a neighbourhood of
+/// radius `r` (scene units): with the factor that turns the windowed sum
+/// into the quantity (1/width for a density). `None` for `steady` and `seed`.
+pub fn window_for(quantity: Quantity, t: f64, r: f32, time_scale: f32, c: f64) -> Option<(Window, f64)> {
+    match quantity {
+        Quantity::Density => {
+            let width = 2.0 * r as f64 / (time_scale as f64 * c);
+            Some((Window::Box { lo: t - 0.5 * width, hi: t + 0.5 * width }, 1.0 / width))
+        }
+        Quantity::Step => Some((Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0)),
+        Quantity::Pulse { width, shape: PulseShape::Box } => Some((Window::Box { lo: t - 0.5 * width, hi: t + 0.5 * width }, 1.0)),
+        Quantity::Pulse { width, shape: PulseShape::Gaussian } => Some((Window::Gauss { t, width }, 1.0)),
+        Quantity::Steady | Quantity::Seed => None,
+    }
+}
+
+/// A single-time gather: the point, and how its photons' arrivals are placed in time.
+#[derive(Clone, Copy, Debug)]
+pub struct TimeQuery {
+    pub x: glam::Vec3,
+    pub n: glam::Vec3,
+    /// Added to each photon's time of flight (the eye path's, on the camera clock), s.
+    pub delay: f64,
+    /// No light reaches x before this time (same clock), s.
+    pub earliest: f64,
+    /// Relative half-width of an indirect photon's time box (0 = points).
+    pub blur: f64,
+    /// Scale of the result (e.g. ρ/π for radiance).
+    pub weight: [f32; 3],
+}
+
+impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
+    /// `quantity` (density, step or pulse) at time `t` seconds at `q.x`,
+    /// from the photons the filter accepts: direct and indirect photons
+    /// each get a neighbourhood of their own, as in [`Estimator::binned`].
+    /// Scaled by `q.weight`.
+    pub fn windowed(&self, quantity: Quantity, t: f64, q: &TimeQuery, scratch: &mut Neighbours) -> [f32; 3] {
+        let (direct, indirect) = self.filter.bounce_parts();
+        let mut sum = [0.0f32; 3];
+        for (bounces, wanted) in [((0u8, 0u8), direct), ((1, u8::MAX), indirect)] {
+            if wanted {
+                let v = self.windowed_part(quantity, t, q, bounces, scratch);
+                for c in 0..3 {
+                    sum[c] += v[c];
+                }
+            }
+        }
+        sum
+    }
+
+    fn windowed_part(&self, quantity: Quantity, t: f64, q: &TimeQuery, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
+        let st = &self.settings;
+        let n = q.n;
+        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && p.faces(n, NORMAL_COS) && self.filter.accepts(p);
+        self.tree.knn_spatial(q.x, bounces, st.n, st.max_radius * st.max_radius, accept, scratch);
+        let Some((r2, box_share)) = self.radius2(scratch) else {
+            return [0.0; 3];
+        };
+        let Some((window, scale)) = window_for(quantity, t, r2.sqrt(), st.time_scale, st.c) else {
+            return [0.0; 3];
+        };
+        let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
+        let norm = match st.kernel {
+            Kernel::Box => box_share / (PI * r2),
+            Kernel::Epanechnikov => 2.0 / (PI * r2),
+        } * area_scale
+            * scale as f32;
+        let (lo, hi) = window.support();
+        let inv_c = 1.0 / st.c;
+        let photons = self.tree.photons();
+        let mut sum = [0.0f64; 3];
+        for (d2, i) in scratch.iter() {
+            let p = &photons[i as usize];
+            let flight = p.s() as f64 * inv_c;
+            let tp = flight + q.delay;
+            let w = match p.bounce() {
+                0 => 0.0,
+                1 => FIRST_BOUNCE_BLUR * q.blur * flight,
+                _ => q.blur * flight,
+            };
+            let (a, b) = ((tp - w).max(q.earliest), tp + w);
+            if b < lo || a >= hi {
+                continue;
+            }
+            // A box wholly before the earliest arrival goes to that time.
+            let share = if b <= a { window.at(a) } else { window.mean_over(a, b) };
+            if share == 0.0 {
+                continue;
+            }
+            let k = match st.kernel {
+                Kernel::Box => 1.0,
+                Kernel::Epanechnikov => 1.0 - d2 / r2,
+            } as f64
+                * share;
+            let f = p.flux();
+            for c in 0..3 {
+                sum[c] += k * f[c] as f64;
+            }
+        }
+        [0, 1, 2].map(|c| (sum[c] as f32) * norm * q.weight[c])
+    }
+}
+
+/// Share of a triangular density on [a, c] with its mode at b (a ≤ b ≤ c)
+/// that lies below x: the distribution of a linear function over a triangle.
+pub fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
+    if x <= a {
+        0.0
+    } else if x >= c {
+        1.0
+    } else if x <= b {
+        (x - a) * (x - a) / ((c - a) * (b - a))
+    } else {
+        1.0 - (c - x) * (c - x) / ((c - a) * (c - b))
+    }
+}
+
+/// The error function, |error| < 1.2e-7 (Numerical Recipes' erfc by Chebyshev fit).
+pub fn erf(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.26551223
+        + t * (1.00002368
+            + t * (0.37409196 + t * (0.09678418 + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 {
+        1.0 - erfc
+    } else {
+        erfc - 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn erf_matches_known_values() {
+        // erf(0.5), erf(1), erf(2) from tables (Abramowitz & Stegun 7.1).
+        for (x, want) in [(0.0, 0.0), (0.5, 0.5204998778), (1.0, 0.8427007929), (2.0, 0.9953222650), (-1.0, -0.8427007929)] {
+            assert!((erf(x) - want).abs() < 2e-7, "erf({x}) = {} not {want}", erf(x));
+        }
+    }
+
+    #[test]
+    fn windows_weigh_spread_arrivals_by_their_overlap() {
+        let w = Window::Box { lo: 1.0, hi: 2.0 };
+        assert_eq!(w.mean_over(0.0, 4.0), 0.25);
+        assert_eq!(w.mean_over(1.5, 1.7), 1.0);
+        assert_eq!(w.mean_over(2.0, 3.0), 0.0);
+        assert_eq!((w.at(1.0), w.at(2.0)), (1.0, 0.0));
+        // The Gaussian window has area `width`: a box far wider than it sees width / box length.
+        let g = Window::Gauss { t: 0.0, width: 0.1 };
+        assert!((g.mean_over(-10.0, 10.0) - 0.1 / 20.0).abs() < 1e-9);
+        // A narrow box at the centre sees the peak weight 1.
+        assert!((g.mean_over(-1e-6, 1e-6) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn triangular_mass_in_windows() {
+        // Density on [0, 2] with its mode at 1: a quarter lies below 0.5·√2.
+        let t = [0.0, 1.0, 2.0];
+        assert!((Window::Box { lo: f64::NEG_INFINITY, hi: 1.0 }.triangular_mass(t) - 0.5).abs() < 1e-12);
+        assert!((Window::Box { lo: 0.5f64.sqrt(), hi: 5.0 }.triangular_mass(t) - 0.75).abs() < 1e-12);
+        // A Gaussian window far wider than the density: its peak weight, 1.
+        assert!((Window::Gauss { t: 1.0, width: 1e3 }.triangular_mass(t) - 1.0).abs() < 1e-5);
+        // A point arrival (all corners at one time) is all or nothing in a box.
+        assert_eq!(Window::Box { lo: 0.0, hi: 1.0 }.triangular_mass([0.5; 3]), 1.0);
+    }
+}
