@@ -1,0 +1,103 @@
+//! The spatial-only k-nearest query ([`PhotonTree::knn_spatial`]) over the
+//! parts of the 3D index for a bounce range, starting from the previous
+//! query's radius when it is near.
+
+use super::knn::{Hint, Knn, Neighbours};
+use super::within::Within;
+use super::{PhotonTree, Query};
+use crate::base::photon::Photon;
+use glam::Vec3;
+
+impl<S: AsRef<[Photon]>> PhotonTree<S> {
+    /// The `k` nearest photons in 3D with `dist² <= max_dist2` and
+    /// `accept(photon)`, where `accept` takes only bounce counts in the
+    /// inclusive range `bounces` (a promise that lets the search skip the
+    /// direct or the indirect photons altogether).
+    #[allow(clippy::too_many_arguments)]
+    pub fn knn_spatial(
+        &self,
+        x: Vec3,
+        bounces: (u8, u8),
+        k: usize,
+        max_dist2: f32,
+        accept: impl Fn(&Photon) -> bool,
+        out: &mut Neighbours,
+    ) {
+        let slot = usize::from(bounces != (0, 0));
+        let hint = out.hints[slot]
+            .filter(|h| h.k == k && h.bounces == bounces)
+            .map(|h| {
+                let r = h.r + (x - h.x).length();
+                (r * r * (1.0 + 1e-5)).min(max_dist2)
+            });
+        let q = Query::new(x, 0.0, 0.0, None);
+        out.reset(k);
+        if k == 0 {
+            return;
+        }
+        // Inside the hint's ball the photons are few: collecting them all and
+        // selecting the k nearest once is cheaper than keeping a heap.
+        // A query that finds fewer than k within the bound remembers the
+        // bound: every photon within it was found.
+        let remember = |out: &mut Neighbours| {
+            let r2 = if out.len() == k { out.max_dist2() } else { max_dist2 };
+            out.hints[slot] = r2.is_finite().then(|| Hint { x, r: r2.sqrt(), k, bounces });
+        };
+        if let Some(r2) = hint {
+            let mut v = Within {
+                r2,
+                accept: &accept,
+                f: |i, d2| out.heap.push((d2, i)),
+            };
+            self.spatial_search(bounces, &q, &mut v);
+            if out.heap.len() >= k {
+                let h = &mut out.heap;
+                h.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
+                h.truncate(k);
+                h.swap(0, k - 1); // `max_dist2` reads the farthest at the root
+            }
+            if out.len() == k || r2 >= max_dist2 {
+                remember(out);
+                return;
+            }
+            out.reset(k);
+        }
+        let mut v = Knn {
+            out: &mut *out,
+            max_dist2,
+            accept: &accept,
+        };
+        self.spatial_search(bounces, &q, &mut v);
+        remember(out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::*;
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn knn_spatial_matches_brute_force(
+            ps in photons(), q in key(), k in 0usize..30, r2 in radius2(),
+            bounces in prop::sample::select(vec![(0u8, 0u8), (1, u8::MAX), (0, u8::MAX), (2, 2)]),
+            step in [-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0],
+        ) {
+            let tree = PhotonTree::build(ps);
+            let ok = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce());
+            let mut out = Neighbours::with_capacity(4);
+            // The second query starts from the first one's radius (the hint).
+            for q in [q, [q[0] + step[0], q[1] + step[1], q[2] + step[2], q[3]]] {
+                tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, k, r2, ok, &mut out);
+                let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
+                    .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
+                want.truncate(k);
+                prop_assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
+            }
+        }
+    }
+}

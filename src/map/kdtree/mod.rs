@@ -1,0 +1,285 @@
+//! A 4D kd-tree over photons keyed on [x, y, z, s], all in scene units.
+//!
+//! The tree is the photon array itself, in an implicit balanced layout with
+//! no pointers: the node of a subrange `lo..hi` is the photon at
+//! `mid = lo + (hi - lo) / 2`, its children are `lo..mid` and `mid+1..hi`, and
+//! its split axis lives in the photon's flag bits. Keys in the left subrange
+//! are `<=` the node's key on that axis, keys in the right subrange `>=`.
+//! Subranges of at most 16 photons are unordered buckets (queries scan them
+//! linearly anyway); older files ordered down to single photons read too.
+//! Because nothing but the order is stored, a `.tpm` file mapped into memory
+//! is a ready tree ([`PhotonTree<S>`] is generic over its storage).
+//!
+//! Build: O(n log n), parallel (`rayon::join` on the two subranges), median by
+//! a sampled-band selection over block partitions (`select_median`), split
+//! axis = widest extent of the subrange's bounds (handed down from the
+//! parent, not rescanned) with s scaled by `s_weight`
+//! ([`PhotonTree::build_with_s_weight`]).
+//! The result depends only on the input order, not on the thread count.
+//!
+//! The s weight of the build only changes speed. s splits cannot cull a
+//! spatial-only query, and spatial splits cannot cull on a path-length
+//! window, so no single weight suits every query. Measured on 1 M uniform
+//! photons in a 10×10×3 room with s ∈ [0, 40], k = 50: with the default
+//! (s range normalised to the widest spatial range, here 0.25) 4D queries
+//! cost ~1.1–1.4× and spatial-only ~0.5× what they cost on a raw-s tree
+//! (weight 1), windows 0.5–1×; a purely spatial tree (weight 0) is another
+//! ~3× faster for spatial-only queries but ~5× slower for 4D and narrow
+//! windows.
+//!
+//! Spatial-only queries (`s_weight` = 0, as the steady and binned
+//! estimators make) go instead to a [`SpatialIndex`]: balanced 3D kd-trees
+//! over the direct and the other photons, each built on first use, 16 bytes
+//! per indexed photon (its position and index). A 512² steady frame from a
+//! 1 M-photon Cornell box map, direct light by shadow rays, took 1.28 s of
+//! CPU with one 4-byte index over all photons, 0.88 s indexing the indirect
+//! photons apart, 0.75 s with positions in the index, and 0.61 s once a
+//! query near the previous one collects the photons inside the previous
+//! N-th radius (plus the distance moved) and selects instead of keeping a
+//! heap (A/B, same machine). Maps above 2^30 photons fall back to the 4D tree.
+//!
+//! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
+//! a per-photon `accept` filter and caller-owned scratch, traverse with a
+//! fixed-size stack (scanning subtrees of at most 16 photons linearly, which
+//! is ~30 % faster than descending to single photons) and never allocate.
+//!
+//! Files: `construction.rs` (the build and the order check), `select.rs`
+//! (median selection), one query each in `knn.rs`, `within.rs`,
+//! `knn_spatial.rs` and `knn_window.rs`, the 3D index in
+//! `spatial_index.rs`; here the tree type, the metric and the traversal
+//! every query shares.
+
+mod construction;
+mod knn;
+mod knn_spatial;
+mod knn_window;
+mod select;
+mod spatial_index;
+#[cfg(test)]
+mod testing;
+mod within;
+
+pub use construction::normalising_s_weight;
+pub use knn::Neighbours;
+pub use spatial_index::{SpatialIndex, SPATIAL_INDEX_BYTES};
+
+use crate::base::photon::Photon;
+use glam::Vec3;
+use std::sync::OnceLock;
+
+/// Distance used by the queries: `|x_p − x|² + (s_weight·(s_p − s))²`.
+/// `s_weight = 1` is the isotropic 4D metric; `s_weight = 0` is purely
+/// spatial (s is ignored entirely, so s splits cannot cull).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Metric {
+    pub s_weight: f32,
+}
+
+impl Metric {
+    pub const SPATIAL: Metric = Metric { s_weight: 0.0 };
+    pub const ISOTROPIC: Metric = Metric { s_weight: 1.0 };
+}
+
+/// Photons in kd-tree order over any storage: an owned `Vec` (after
+/// [`build`](PhotonTree::build)) or a memory-mapped file (see `file.rs`),
+/// plus the spatial index built on the first spatial-only query.
+#[derive(Clone, Debug)]
+pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
+    photons: S,
+    /// The spatial index: direct photons (bounce 0), then the rest.
+    spatial: [OnceLock<SpatialIndex>; 2],
+}
+
+/// Subranges whose halves are at most this long are built sequentially.
+const PAR_BUILD_MIN: usize = 8192;
+/// A balanced tree over at most 2^32 photons is at most 33 levels deep, and
+/// traversal pushes at most one deferred subtree per level.
+const STACK_DEPTH: usize = 64;
+/// Subranges this short are scanned linearly: cheaper than descending.
+const LEAF_SCAN: usize = 16;
+
+impl<S: AsRef<[Photon]>> PhotonTree<S> {
+    /// Wraps photons that are already in kd-tree order (e.g. from a file);
+    /// [`check_order`](Self::check_order) verifies that claim.
+    pub(crate) fn from_tree_order(photons: S) -> Self {
+        PhotonTree {
+            photons,
+            spatial: [OnceLock::new(), OnceLock::new()],
+        }
+    }
+
+    /// The photons in tree order; query results index into this slice.
+    pub fn photons(&self) -> &[Photon] {
+        self.photons.as_ref()
+    }
+
+    pub fn len(&self) -> usize {
+        self.photons().len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.photons().is_empty()
+    }
+
+    /// Spatial-only queries go to the spatial index, the rest to the 4D tree.
+    fn dispatch(&self, q: &Query, v: &mut impl Visitor) {
+        if q.use_s {
+            search(&TreeLayout(self.photons()), q, v);
+        } else {
+            self.spatial_search((0, u8::MAX), q, v);
+        }
+    }
+}
+
+/// A query point with its metric and, optionally, an s window.
+struct Query {
+    x: [f32; 3],
+    s: f32,
+    s_weight: f32,
+    /// False for s_weight = 0: s then contributes nothing, even for NaN/inf s.
+    use_s: bool,
+    window: Option<(f32, f32)>,
+}
+
+impl Query {
+    fn new(x: Vec3, s: f32, s_weight: f32, window: Option<(f32, f32)>) -> Self {
+        Query {
+            x: x.to_array(),
+            s,
+            s_weight,
+            use_s: s_weight != 0.0,
+            window,
+        }
+    }
+
+    /// Hands photon `i` to the visitor if it is in the window and radius.
+    #[inline(always)]
+    fn offer(&self, i: usize, p: &Photon, v: &mut impl Visitor) {
+        let in_window = match self.window {
+            Some((a, b)) => a <= p.s() && p.s() <= b,
+            None => true,
+        };
+        if in_window {
+            let d2 = self.dist2(p);
+            if d2 <= v.bound() {
+                v.visit(i as u32, d2, p);
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn dist2(&self, p: &Photon) -> f32 {
+        let dx = p.key(0) - self.x[0];
+        let dy = p.key(1) - self.x[1];
+        let dz = p.key(2) - self.x[2];
+        let d2 = dx * dx + dy * dy + dz * dz;
+        if self.use_s {
+            let t = self.s_weight * (p.s() - self.s);
+            d2 + t * t
+        } else {
+            d2
+        }
+    }
+}
+
+/// What a traversal does with photons inside its current radius.
+trait Visitor {
+    /// Current search radius²; subtrees farther than this are culled.
+    fn bound(&self) -> f32;
+    fn visit(&mut self, i: u32, d2: f32, p: &Photon);
+}
+
+/// How a traversal reads an implicit tree of `len()` entries.
+trait Layout {
+    fn len(&self) -> usize;
+    /// Split axis of entry `j` and its key on that axis.
+    fn split(&self, j: usize) -> (usize, f32);
+    /// Hands entry `j`'s photon to the visitor if it is inside the query.
+    fn offer(&self, j: usize, q: &Query, v: &mut impl Visitor);
+}
+
+struct TreeLayout<'a>(&'a [Photon]);
+
+impl Layout for TreeLayout<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    #[inline(always)]
+    fn split(&self, j: usize) -> (usize, f32) {
+        let p = &self.0[j];
+        (p.axis(), p.key(p.axis()))
+    }
+    #[inline(always)]
+    fn offer(&self, j: usize, q: &Query, v: &mut impl Visitor) {
+        q.offer(j, &self.0[j], v);
+    }
+}
+
+fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
+    // Deferred far subtrees with their distance² to the splitting plane.
+    let mut stack = [(0usize, 0usize, 0f32); STACK_DEPTH];
+    let mut sp = 0;
+    let (mut lo, mut hi) = (0, t.len());
+    loop {
+        while lo < hi {
+            if hi - lo <= LEAF_SCAN {
+                for j in lo..hi {
+                    t.offer(j, q, v);
+                }
+                break;
+            }
+            let mid = lo + (hi - lo) / 2;
+            t.offer(mid, q, v);
+            let (axis, split) = t.split(mid);
+            let (left, right) = ((lo, mid), (mid + 1, hi));
+            let (near, far, plane2, far_ok, near_ok);
+            if axis < 3 {
+                let d = q.x[axis] - split;
+                (near, far) = if d < 0.0 {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                (plane2, near_ok, far_ok) = (d * d, true, true);
+            } else {
+                let t = q.s_weight * (q.s - split);
+                plane2 = if q.use_s { t * t } else { 0.0 };
+                (near, far) = if q.s < split {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                // Left keys are <= split, right keys >= split.
+                let (l_ok, r_ok) = q
+                    .window
+                    .map_or((true, true), |(a, b)| (a <= split, split <= b));
+                (near_ok, far_ok) = if near == left {
+                    (l_ok, r_ok)
+                } else {
+                    (r_ok, l_ok)
+                };
+            }
+            if far_ok && far.0 < far.1 && plane2 <= v.bound() {
+                stack[sp] = (far.0, far.1, plane2);
+                sp += 1;
+            }
+            if !near_ok {
+                break;
+            }
+            (lo, hi) = near;
+        }
+        // Resume the most recent deferred subtree still inside the radius.
+        loop {
+            if sp == 0 {
+                return;
+            }
+            sp -= 1;
+            let (l, h, plane2) = stack[sp];
+            if plane2 <= v.bound() {
+                (lo, hi) = (l, h);
+                break;
+            }
+        }
+    }
+}

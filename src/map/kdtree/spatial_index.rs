@@ -1,0 +1,244 @@
+//! The 3D index of spatial-only queries ([`SpatialIndex`]): balanced 3D
+//! kd-trees over the direct and over the other photons, each built on
+//! first use, and how the traversal reads them.
+
+use super::{search, Layout, PhotonTree, Query, TreeLayout, Visitor, LEAF_SCAN, PAR_BUILD_MIN};
+use crate::base::photon::Photon;
+
+/// A balanced 3D kd-tree over photon indices for spatial-only queries,
+/// 16 bytes per photon: entry `j` of the implicit layout (same as the photon
+/// tree's) holds the photon's position, and its index in the low 30 bits
+/// of a u32 with the split axis (0 = x, 1 = y, 2 = z) in the top 2.
+/// Subranges of at most 16 entries are left unsplit, sorted by index for
+/// memory locality.
+///
+/// The index comes in two parts, each built on first use: one over the
+/// direct photons (bounce 0) and one over the rest. Frames whose direct
+/// light comes from shadow rays, and the estimators that give direct and
+/// indirect light a neighbourhood each, then never visit (or index) the
+/// photons they would reject.
+#[derive(Clone, Debug)]
+pub struct SpatialIndex {
+    nodes: Vec<Entry>,
+}
+
+/// Bytes the spatial index takes per photon it indexes.
+pub const SPATIAL_INDEX_BYTES: usize = std::mem::size_of::<Entry>();
+const _: () = assert!(SPATIAL_INDEX_BYTES == 16);
+
+/// The spatial index addresses photons with 30 bits.
+const INDEX_BITS: u32 = 30;
+const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
+
+impl<S: AsRef<[Photon]>> PhotonTree<S> {
+    /// The parts of the 3D index that spatial-only queries (`s_weight` = 0)
+    /// for bounce counts in `bounces` (inclusive) use: direct photons, then
+    /// the rest. Each is built on first use (parallel, O(n log n), 16 bytes
+    /// per photon; the result does not depend on the thread count). `None`
+    /// above 2^30 photons, where those queries fall back to the 4D tree.
+    /// Call it before a parallel render to keep the build out of the first
+    /// query.
+    pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 2]> {
+        let p = self.photons();
+        if p.len() > INDEX_MASK as usize + 1 {
+            return None;
+        }
+        let wanted = [bounces.0 == 0, bounces.1 >= 1];
+        Some(std::array::from_fn(|part| {
+            wanted[part].then(|| self.spatial[part].get_or_init(|| SpatialIndex::build(p, part == 0)))
+        }))
+    }
+
+    /// A spatial-only search over the index parts for `bounces`.
+    pub(super) fn spatial_search(&self, bounces: (u8, u8), q: &Query, v: &mut impl Visitor) {
+        match self.spatial_index(bounces) {
+            Some(parts) => {
+                for index in parts.into_iter().flatten() {
+                    search(&IndexLayout { photons: self.photons(), nodes: &index.nodes }, q, v);
+                }
+            }
+            None => search(&TreeLayout(self.photons()), q, v),
+        }
+    }
+}
+
+/// The spatial index: spatial-only queries, never a window.
+struct IndexLayout<'a> {
+    photons: &'a [Photon],
+    nodes: &'a [Entry],
+}
+
+impl Layout for IndexLayout<'_> {
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.nodes.len()
+    }
+    #[inline(always)]
+    fn split(&self, j: usize) -> (usize, f32) {
+        let e = &self.nodes[j];
+        let axis = (e.node >> INDEX_BITS) as usize;
+        (axis, e.x[axis])
+    }
+    #[inline(always)]
+    fn offer(&self, j: usize, q: &Query, v: &mut impl Visitor) {
+        debug_assert!(!q.use_s && q.window.is_none());
+        let e = &self.nodes[j];
+        // The same operations as `Query::dist2`, so distances are identical.
+        let dx = e.x[0] - q.x[0];
+        let dy = e.x[1] - q.x[1];
+        let dz = e.x[2] - q.x[2];
+        let d2 = dx * dx + dy * dy + dz * dz;
+        if d2 <= v.bound() {
+            let i = e.node & INDEX_MASK;
+            // SAFETY: `SpatialIndex::build(photons, ..)` stores indices in
+            // 0..photons.len(), and the index is only ever paired with the
+            // photons it was built from (the tree owns both).
+            let p = unsafe { self.photons.get_unchecked(i as usize) };
+            v.visit(i, d2, p);
+        }
+    }
+}
+
+impl SpatialIndex {
+    /// Builds the index of `photons` (at most 2^30 of them) on up to
+    /// `rayon::current_num_threads()` scoped threads. Not rayon tasks: the
+    /// build may start inside a rayon task that holds the tree's `OnceLock`,
+    /// and a rayon join there could steal another query of the same tree
+    /// and re-enter the lock.
+    fn build(photons: &[Photon], direct: bool) -> SpatialIndex {
+        debug_assert!(photons.len() <= INDEX_MASK as usize + 1);
+        // Selection runs on a packed copy of the positions: following
+        // indices into the 28-byte records costs a cache miss per compare.
+        let mut entries: Vec<Entry> = photons
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| (p.bounce() == 0) == direct)
+            .map(|(i, p)| Entry { x: p.pos().to_array(), node: i as u32 })
+            .collect();
+        let depth = rayon::current_num_threads()
+            .next_power_of_two()
+            .trailing_zeros();
+        build_index(&mut entries, depth);
+        SpatialIndex { nodes: entries }
+    }
+
+    /// Memory used, in bytes (16 per indexed photon).
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<Entry>()
+    }
+}
+
+/// An index entry: a copy of the photon's position (so that distance tests
+/// do not follow the index into the 28-byte records, a cache miss each),
+/// and the photon index in the low 30 bits with the split axis in the top 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Entry {
+    x: [f32; 3],
+    node: u32,
+}
+
+/// Orders `nodes` into the implicit 3D layout, forking `fork_depth` more
+/// levels onto scoped threads.
+fn build_index(nodes: &mut [Entry], fork_depth: u32) {
+    if nodes.len() <= LEAF_SCAN {
+        nodes.sort_unstable_by_key(|e| e.node);
+        return;
+    }
+    // The split axis is the widest extent of the subrange's own positions
+    // (photons lie on surfaces, so bounds handed down from the parent would
+    // pick flat axes); above 1024 entries, of 256 evenly spaced ones, which
+    // finds the same axis at a fraction of a full scan per level.
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    let stride = if nodes.len() > 1024 { nodes.len() / 256 } else { 1 };
+    for e in nodes.iter().step_by(stride) {
+        for a in 0..3 {
+            lo[a] = lo[a].min(e.x[a]);
+            hi[a] = hi[a].max(e.x[a]);
+        }
+    }
+    let e: [f32; 3] = std::array::from_fn(|a| hi[a] - lo[a]);
+    let axis = (1..3).fold(0, |best, a| if e[a] > e[best] { a } else { best });
+    let mid = nodes.len() / 2;
+    nodes.select_nth_unstable_by(mid, |a, b| a.x[axis].total_cmp(&b.x[axis]));
+    nodes[mid].node |= (axis as u32) << INDEX_BITS;
+    let (left, rest) = nodes.split_at_mut(mid);
+    let right = &mut rest[1..];
+    if fork_depth > 0 && mid > PAR_BUILD_MIN {
+        std::thread::scope(|sc| {
+            sc.spawn(|| build_index(left, fork_depth - 1));
+            build_index(right, fork_depth - 1);
+        });
+    } else {
+        build_index(left, 0);
+        build_index(right, 0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::*;
+    use super::*;
+
+    /// Checks that `nodes[lo..hi]` is a 3D kd-tree within `bounds` (per
+    /// axis, in `total_cmp` order) and marks each photon index seen.
+    fn check_index(p: &[Photon], nodes: &[u32], bounds: [(f32, f32); 3], seen: &mut [bool]) {
+        let inside = |i: u32| {
+            let x = p[(i & INDEX_MASK) as usize].pos().to_array();
+            (0..3).all(|a| {
+                x[a].total_cmp(&bounds[a].0).is_ge() && x[a].total_cmp(&bounds[a].1).is_le()
+            })
+        };
+        for &e in nodes {
+            assert!(inside(e));
+        }
+        if nodes.len() <= LEAF_SCAN {
+            for &e in nodes {
+                assert_eq!(e >> INDEX_BITS, 0, "leaf entries carry no axis");
+                assert!(!std::mem::replace(&mut seen[e as usize], true));
+            }
+            return;
+        }
+        let mid = nodes.len() / 2;
+        let (i, axis) = (nodes[mid] & INDEX_MASK, (nodes[mid] >> INDEX_BITS) as usize);
+        assert!(axis < 3 && !std::mem::replace(&mut seen[i as usize], true));
+        let split = p[i as usize].key(axis);
+        let (mut l, mut r) = (bounds, bounds);
+        l[axis].1 = split;
+        r[axis].0 = split;
+        check_index(p, &nodes[..mid], l, seen);
+        check_index(p, &nodes[mid + 1..], r, seen);
+    }
+
+    #[test]
+    fn spatial_index_is_a_3d_tree_independent_of_thread_count() {
+        let tree = PhotonTree::build(pseudo_random_photons(100_000));
+        let build = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                [true, false].map(|direct| {
+                    let nodes = SpatialIndex::build(tree.photons(), direct).nodes;
+                    let pos = |e: &Entry| tree.photons()[(e.node & INDEX_MASK) as usize].pos().to_array();
+                    assert!(nodes.iter().all(|e| e.x == pos(e)));
+                    nodes.iter().map(|e| e.node).collect::<Vec<u32>>()
+                })
+            })
+        };
+        let [d, rest] = build(1);
+        assert!([d.clone(), rest.clone()] == build(3));
+        assert!(!d.is_empty() && !rest.is_empty());
+        let mut seen = vec![false; tree.len()];
+        let all = (f32::NEG_INFINITY, f32::INFINITY);
+        check_index(tree.photons(), &d, [all; 3], &mut seen);
+        check_index(tree.photons(), &rest, [all; 3], &mut seen);
+        assert!(seen.iter().all(|&s| s));
+        let bounce = |e: &u32| tree.photons()[(e & INDEX_MASK) as usize].bounce();
+        assert!(d.iter().all(|e| bounce(e) == 0) && rest.iter().all(|e| bounce(e) > 0));
+        let parts = tree.spatial_index((0, u8::MAX)).unwrap();
+        let bytes: usize = parts.iter().flatten().map(|p| p.memory_bytes()).sum();
+        assert_eq!(bytes, 16 * tree.len());
+    }
+}
