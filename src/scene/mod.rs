@@ -1,5 +1,6 @@
 //! Scene input: the Radiance `.rad` reader (with native `!xform`, `!genbox`
-//! and sky generators), view files (`.vf`), and the parsed scene model.
+//! and sky generators) and its table of Radiance types (`types/`), view
+//! files (`.vf`), and the parsed scene model.
 
 pub mod cformat;
 pub mod error;
@@ -8,6 +9,7 @@ pub mod lexer;
 pub mod model;
 pub mod parser;
 pub mod sky;
+mod types;
 pub mod view;
 pub mod xform;
 

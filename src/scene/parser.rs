@@ -15,10 +15,11 @@
 //! only (evaluated natively by [`sky::SkyFunc`]), modifying a `light` or
 //! `glow` (the `gensky`/`gendaylit` idiom). Other Radiance
 //! types are refused with `primitive type 'T' is not supported yet`; to
-//! support one, give it a kind in `classify` and its argument rules.
-//! Argument values are checked as Radiance does (zero radii are errors, a
-//! negative sphere/cylinder radius or negative cone radii turn the surface
-//! inside out, a cone with equal radii is a cylinder).
+//! support one, add it to the table of [`super::types`], which holds each
+//! type's argument counts and builder. The builders check argument values
+//! as Radiance does (zero radii are errors, a negative sphere/cylinder
+//! radius or negative cone radii turn the surface inside out, a cone with
+//! equal radii is a cylinder).
 //!
 //! Commands: `!xform` (see [`super::xform`]), `!genbox`, `!gensky` and
 //! `!gendaylit` run natively and their output is read in place; includes are
@@ -32,10 +33,10 @@
 
 use super::error::SceneError;
 use super::lexer::{split_command, Item, Lexer, Tok};
-use super::model::{Location, Material, MaterialId, NamedMaterial, Rgb, Scene, Shape, Surface};
+use super::model::{Location, MaterialId, NamedMaterial, Scene, Shape, Surface};
+use super::types::{self, Args, Build, List, MaterialType, PatternFn, ShapeFn};
 use super::xform::{self, RunError, SurfKind, XformCtx};
 use super::{genbox, sky};
-use glam::Vec3;
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -51,8 +52,6 @@ pub struct LoadOptions {
 pub const MAX_ARGS: usize = 1 << 24;
 /// Deepest nesting of includes and command output.
 const MAX_DEPTH: usize = 32;
-/// Radiance's tolerance for zero radii (`FTINY`).
-const FTINY: f64 = 1e-6;
 
 /// Reads scene files in order into one scene (names carry over between files).
 pub fn load_files<P: AsRef<Path>>(paths: &[P], opts: &LoadOptions) -> Result<Scene, SceneError> {
@@ -87,158 +86,8 @@ pub fn parse_str(text: &str, name: &str, opts: &LoadOptions) -> Result<Scene, Sc
     Ok(ld.scene)
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum MatKind {
-    Plastic,
-    Metal,
-    Trans,
-    Mirror,
-    Glass,
-    Dielectric,
-    Light,
-    Glow,
-    Spotlight,
-    Illum,
-    Antimatter,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
-    Surface(SurfKind),
-    Material(MatKind),
-    /// `brightfunc` (sky functions only); its arguments are checked by `SkyFunc`.
-    Pattern,
-}
-
-enum TypeClass {
-    Prim(Kind),
-    Alias,
-    Unsupported,
-    Unknown,
-}
-
-/// Radiance types (otypes.h) that are recognised but not handled yet.
-const UNSUPPORTED: &[&str] = &[
-    "texfunc",
-    "texdata",
-    "instance",
-    "mesh",
-    "plastic2",
-    "metal2",
-    "trans2",
-    "ashik2",
-    "interface",
-    "plasfunc",
-    "metfunc",
-    "transfunc",
-    "BRTDfunc",
-    "BSDF",
-    "aBSDF",
-    "plasdata",
-    "metdata",
-    "transdata",
-    "brightdata",
-    "brighttext",
-    "colorfunc",
-    "colordata",
-    "colortext",
-    "colorpict",
-    "mixfunc",
-    "mixdata",
-    "mixtext",
-    "mixpict",
-    "mist",
-    "prism1",
-    "prism2",
-    "spectrum",
-    "specfile",
-    "specfunc",
-];
-
-fn classify(ty: &str) -> TypeClass {
-    use MatKind as M;
-    use SurfKind as S;
-    let k = match ty {
-        "polygon" => Kind::Surface(S::Polygon),
-        "sphere" => Kind::Surface(S::Sphere),
-        "bubble" => Kind::Surface(S::Bubble),
-        "ring" => Kind::Surface(S::Ring),
-        "cylinder" => Kind::Surface(S::Cylinder),
-        "tube" => Kind::Surface(S::Tube),
-        "cone" => Kind::Surface(S::Cone),
-        "cup" => Kind::Surface(S::Cup),
-        "source" => Kind::Surface(S::Source),
-        "plastic" => Kind::Material(M::Plastic),
-        "metal" => Kind::Material(M::Metal),
-        "trans" => Kind::Material(M::Trans),
-        "mirror" => Kind::Material(M::Mirror),
-        "glass" => Kind::Material(M::Glass),
-        "dielectric" => Kind::Material(M::Dielectric),
-        "light" => Kind::Material(M::Light),
-        "glow" => Kind::Material(M::Glow),
-        "spotlight" => Kind::Material(M::Spotlight),
-        "illum" => Kind::Material(M::Illum),
-        "antimatter" => Kind::Material(M::Antimatter),
-        "brightfunc" => Kind::Pattern,
-        "alias" => return TypeClass::Alias,
-        t if UNSUPPORTED.contains(&t) => return TypeClass::Unsupported,
-        _ => return TypeClass::Unknown,
-    };
-    TypeClass::Prim(k)
-}
-
-/// What is wrong with `n` string arguments for `kind`, if anything.
-fn string_count_error(kind: Kind, n: usize) -> Option<String> {
-    match kind {
-        Kind::Material(MatKind::Mirror | MatKind::Illum) if n > 1 => Some(format!(
-            "takes at most 1 string argument (the alternate material), found {n}"
-        )),
-        Kind::Material(MatKind::Mirror | MatKind::Illum) => None,
-        Kind::Material(MatKind::Antimatter) if n == 0 => {
-            Some("needs at least 1 string argument (the modifiers it cancels), found 0".into())
-        }
-        Kind::Material(MatKind::Antimatter) | Kind::Pattern => None,
-        _ if n > 0 => Some(format!("takes no string arguments, found {n}")),
-        _ => None,
-    }
-}
-
-/// What is wrong with `n` real arguments for `kind`, if anything.
-fn real_count_error(kind: Kind, n: usize) -> Option<String> {
-    use MatKind as M;
-    use SurfKind as S;
-    let (want, meaning) = match kind {
-        Kind::Pattern => return None,
-        Kind::Surface(S::Polygon) if n >= 9 && n % 3 == 0 => return None,
-        Kind::Surface(S::Polygon) => {
-            return Some(format!(
-                "needs a multiple of 3 reals (at least 9), found {n}"
-            ))
-        }
-        Kind::Material(M::Glass) if n == 3 || n == 4 => return None,
-        Kind::Material(M::Glass) => {
-            return Some(format!(
-                "needs 3 or 4 reals (red green blue [index]), found {n}"
-            ))
-        }
-        Kind::Surface(S::Sphere | S::Bubble) => (4, "x y z radius"),
-        Kind::Surface(S::Ring) => (8, "center, normal, inner and outer radius"),
-        Kind::Surface(S::Cylinder | S::Tube) => (7, "two end points and the radius"),
-        Kind::Surface(S::Cone | S::Cup) => (8, "two end points and their radii"),
-        Kind::Surface(S::Source) => (4, "direction x y z and angle"),
-        Kind::Material(M::Plastic | M::Metal) => (5, "red green blue spec rough"),
-        Kind::Material(M::Trans) => (7, "red green blue spec rough trans tspec"),
-        Kind::Material(M::Mirror | M::Light | M::Illum) => (3, "red green blue"),
-        Kind::Material(M::Dielectric) => (5, "red green blue index hartmann"),
-        Kind::Material(M::Glow) => (4, "red green blue maxrad"),
-        Kind::Material(M::Spotlight) => (7, "red green blue angle xdir ydir zdir"),
-        Kind::Material(M::Antimatter) => (0, "none"),
-    };
-    (n != want).then(|| format!("needs {want} reals ({meaning}), found {n}"))
-}
-
 /// Text for messages: long tokens (binary junk) are cut short.
-fn clip(s: &str) -> String {
+pub(super) fn clip(s: &str) -> String {
     const MAX: usize = 60;
     match s.char_indices().nth(MAX) {
         Some((i, _)) => format!("{}...", &s[..i]),
@@ -247,7 +96,7 @@ fn clip(s: &str) -> String {
 }
 
 /// `type 'identifier'`, for messages.
-struct Desc<'a> {
+pub(super) struct Desc<'a> {
     ty: &'a str,
     id: &'a str,
 }
@@ -259,15 +108,16 @@ impl fmt::Display for Desc<'_> {
 }
 
 /// The parts of a primitive that building it needs.
-struct Prim<'t> {
-    m: Tok<'t>,
+pub(super) struct Prim<'t> {
+    /// The modifier; its line is the primitive's.
+    pub m: Tok<'t>,
     id: Tok<'t>,
     ty: &'t str,
-    strings: Vec<Tok<'t>>,
+    pub strings: Vec<Tok<'t>>,
 }
 
 impl Prim<'_> {
-    fn desc(&self) -> Desc<'_> {
+    pub fn desc(&self) -> Desc<'_> {
         Desc {
             ty: self.ty,
             id: self.id.text,
@@ -276,7 +126,7 @@ impl Prim<'_> {
 }
 
 /// Text being parsed: a file, or the output of a command.
-struct Source {
+pub(super) struct Source {
     /// Name used in error positions.
     name: String,
     /// File recorded in primitive locations.
@@ -288,7 +138,7 @@ struct Source {
 }
 
 impl Source {
-    fn err(&self, line: usize, msg: impl Into<String>) -> SceneError {
+    pub fn err(&self, line: usize, msg: impl Into<String>) -> SceneError {
         SceneError::at(&self.name, line, msg)
     }
 
@@ -409,146 +259,6 @@ fn real(t: &Tok, src: &Source, d: &Desc, i: usize) -> Result<f64, SceneError> {
     }
 }
 
-fn v3(r: &[f64]) -> Vec3 {
-    Vec3::new(r[0] as f32, r[1] as f32, r[2] as f32)
-}
-
-fn rgb(r: &[f64]) -> Rgb {
-    [r[0] as f32, r[1] as f32, r[2] as f32]
-}
-
-fn sub(a: &[f64], b: &[f64]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-/// Unit vector, or `None` for a zero vector.
-fn unit(v: [f64; 3]) -> Option<Vec3> {
-    let l = norm(v);
-    (l > 0.0).then(|| v3(&[v[0] / l, v[1] / l, v[2] / l]))
-}
-
-/// Builds and checks a surface from its (transformed) reals, with Radiance's
-/// rules (face.c, sphere.c, cone.c). Errors name the offending argument index.
-fn shape(k: SurfKind, r: &[f64]) -> Result<Shape, (usize, String)> {
-    use SurfKind::*;
-    Ok(match k {
-        Polygon => {
-            let mut n = r.len() / 3;
-            // A closing vertex that repeats the first is dropped, as Radiance does.
-            if n > 3 && norm(sub(&r[..3], &r[3 * n - 3..])) <= FTINY {
-                n -= 1;
-            }
-            Shape::Polygon {
-                vertices: r[..3 * n].chunks_exact(3).map(v3).collect(),
-            }
-        }
-        Sphere | Bubble => {
-            let (mut radius, mut inward) = (r[3], k == Bubble);
-            if radius < -FTINY {
-                radius = -radius;
-                inward = !inward;
-            } else if radius <= FTINY {
-                return Err((3, format!("has zero radius ({radius})")));
-            }
-            Shape::Sphere {
-                center: v3(r),
-                radius: radius as f32,
-                inward,
-            }
-        }
-        Cylinder | Tube => {
-            let (mut radius, mut inward) = (r[6], k == Tube);
-            if radius < -FTINY {
-                radius = -radius;
-                inward = !inward;
-            } else if radius <= FTINY {
-                return Err((6, format!("has zero radius ({radius})")));
-            }
-            if norm(sub(&r[3..6], &r[..3])) == 0.0 {
-                return Err((0, "has zero length (both end points are the same)".into()));
-            }
-            Shape::Cylinder {
-                p0: v3(r),
-                p1: v3(&r[3..]),
-                radius: radius as f32,
-                inward,
-            }
-        }
-        Cone | Cup | Ring => {
-            let sgn = |x: f64| {
-                if x < -FTINY {
-                    -1.0
-                } else if x > FTINY {
-                    1.0
-                } else {
-                    0.0
-                }
-            };
-            let (s0, s1) = (sgn(r[6]), sgn(r[7]));
-            if s0 + s1 == 0.0 {
-                return Err((
-                    6,
-                    format!(
-                        "has illegal radii {} and {}: not both may be zero, nor of opposite sign",
-                        r[6], r[7]
-                    ),
-                ));
-            }
-            let negative = s0 < 0.0 || s1 < 0.0;
-            if negative && k == Ring {
-                return Err((6, format!("has negative radii {} and {}", r[6], r[7])));
-            }
-            let (r0, r1) = (r[6] * s0, r[7] * s1);
-            if k == Ring {
-                if (r1 - r0).abs() <= FTINY {
-                    return Err((6, format!("has equal inner and outer radii ({r0})")));
-                }
-                let normal =
-                    unit([r[3], r[4], r[5]]).ok_or((3, "has a zero normal".to_string()))?;
-                Shape::Ring {
-                    center: v3(r),
-                    normal,
-                    r0: r0.min(r1) as f32,
-                    r1: r0.max(r1) as f32,
-                }
-            } else {
-                if norm(sub(&r[3..6], &r[..3])) == 0.0 {
-                    return Err((0, "has zero length (both end points are the same)".into()));
-                }
-                let inward = (k == Cup) ^ negative;
-                let (p0, p1) = (v3(r), v3(&r[3..]));
-                if (r1 - r0).abs() <= FTINY {
-                    Shape::Cylinder {
-                        p0,
-                        p1,
-                        radius: r0 as f32,
-                        inward,
-                    }
-                } else {
-                    Shape::Cone {
-                        p0,
-                        p1,
-                        r0: r0 as f32,
-                        r1: r1 as f32,
-                        inward,
-                    }
-                }
-            }
-        }
-        Source => {
-            let dir = unit([r[0], r[1], r[2]]).ok_or((0, "has a zero direction".to_string()))?;
-            Shape::Source {
-                dir,
-                angle: r[3] as f32,
-            }
-        }
-    })
-}
-
 struct Loader<'o> {
     opts: &'o LoadOptions,
     scene: Scene,
@@ -626,33 +336,30 @@ impl<'o> Loader<'o> {
         let ty = next(lx, src, || {
             format!("a primitive type after modifier '{}'", clip(m.text))
         })?;
-        let class = classify(ty.text);
-        match class {
-            TypeClass::Unsupported => {
+        let def = match types::find(ty.text) {
+            Some(def) => Some(def),
+            None if ty.text == "alias" => None,
+            None if types::UNSUPPORTED.contains(&ty.text) => {
                 return Err(src.err(
                     ty.line,
                     format!("primitive type '{}' is not supported yet", ty.text),
                 ));
             }
-            TypeClass::Unknown => {
+            None => {
                 return Err(src.err(
                     ty.line,
                     format!("unknown primitive type '{}'", clip(ty.text)),
                 ))
             }
-            TypeClass::Prim(_) | TypeClass::Alias => {}
-        }
+        };
         let id = next(lx, src, || {
             format!("an identifier after '{} {}'", clip(m.text), ty.text)
         })?;
-        let kind = match class {
-            TypeClass::Prim(k) => k,
-            _ => {
-                let old = next(lx, src, || {
-                    format!("the modifier that alias '{}' stands for", clip(id.text))
-                })?;
-                return self.alias(m, id, old, src);
-            }
+        let Some(def) = def else {
+            let old = next(lx, src, || {
+                format!("the modifier that alias '{}' stands for", clip(id.text))
+            })?;
+            return self.alias(m, id, old, src);
         };
         let d = Desc {
             ty: ty.text,
@@ -666,11 +373,9 @@ impl<'o> Loader<'o> {
             })?);
         }
         let (ni, ni_line) = count(lx, src, "integer", &d)?;
-        if ni != 0 {
-            return Err(src.err(
-                ni_line,
-                format!("{d} takes no integer arguments (no Radiance primitive does), found {ni}"),
-            ));
+        // No type takes integers, so there are none to read.
+        if let Some(msg) = def.ints.check(List::Integers, ni) {
+            return Err(src.err(ni_line, format!("{d} {msg}")));
         }
         let (nr, nr_line) = count(lx, src, "real", &d)?;
         self.reals.clear();
@@ -680,10 +385,10 @@ impl<'o> Loader<'o> {
             self.reals.push(real(&t, src, &d, i + 1)?);
             self.lines.push(t.line);
         }
-        if let Some(msg) = string_count_error(kind, ns) {
+        if let Some(msg) = def.strings.check(List::Strings, ns) {
             return Err(src.err(ns_line, format!("{d} {msg}")));
         }
-        if let Some(msg) = real_count_error(kind, nr) {
+        if let Some(msg) = def.reals.check(List::Reals, nr) {
             return Err(src.err(nr_line, format!("{d} {msg}")));
         }
         let p = Prim {
@@ -693,10 +398,10 @@ impl<'o> Loader<'o> {
             strings,
         };
         let mut reals = std::mem::take(&mut self.reals);
-        let r = match kind {
-            Kind::Surface(k) => self.surface(k, &p, &mut reals, src, ctx),
-            Kind::Material(k) => self.material(k, &p, &mut reals, src, ctx),
-            Kind::Pattern => self.pattern(&p, &reals, src, ctx),
+        let r = match &def.build {
+            Build::Surface(kind, shape) => self.surface(*kind, *shape, &p, &mut reals, src, ctx),
+            Build::Material(t) => self.material(t, &p, &mut reals, src, ctx),
+            Build::Pattern(f) => self.pattern(*f, &p, &reals, src, ctx),
         };
         self.reals = reals;
         r
@@ -726,7 +431,8 @@ impl<'o> Loader<'o> {
 
     fn surface(
         &mut self,
-        k: SurfKind,
+        kind: SurfKind,
+        shape: ShapeFn,
         p: &Prim,
         r: &mut [f64],
         src: &Source,
@@ -763,9 +469,9 @@ impl<'o> Loader<'o> {
                 }
             },
         };
-        let k = ctx.surface(k, r);
+        let k = ctx.surface(kind, r);
         self.check_range(r, p, src)?;
-        let shape = shape(k, r).map_err(|(arg, msg)| {
+        let shape = shape(r, k.inside_out()).map_err(|(arg, msg)| {
             src.err(
                 self.lines.get(arg).copied().unwrap_or(p.m.line),
                 format!("{} {msg}", p.desc()),
@@ -786,7 +492,7 @@ impl<'o> Loader<'o> {
 
     fn material(
         &mut self,
-        k: MatKind,
+        t: &MaterialType,
         p: &Prim,
         r: &mut [f64],
         src: &Source,
@@ -799,7 +505,7 @@ impl<'o> Loader<'o> {
                 return Err(src.err(p.m.line, "'inherit' can only be the modifier of an alias"))
             }
             name if self.patterns.contains_key(name) => {
-                if !matches!(k, MatKind::Light | MatKind::Glow) {
+                if !t.patterned {
                     return Err(src.err(
                         p.m.line,
                         format!(
@@ -823,89 +529,10 @@ impl<'o> Loader<'o> {
             }
             name => return Err(src.err(p.m.line, format!("undefined modifier '{}'", clip(name)))),
         }
-        use MatKind::*;
-        match k {
-            Glow => r[3] = ctx.length(r[3]),
-            Spotlight => ctx.vector(&mut r[4..7]),
-            Dielectric => {
-                for t in &mut r[..3] {
-                    *t = ctx.transmission(*t);
-                }
-            }
-            _ => {}
-        }
+        (t.transform)(ctx, r);
         self.check_range(r, p, src)?;
-        let f = |i: usize| r[i] as f32;
-        let material = match k {
-            Plastic => Material::Plastic {
-                color: rgb(r),
-                spec: f(3),
-                rough: f(4),
-            },
-            Metal => Material::Metal {
-                color: rgb(r),
-                spec: f(3),
-                rough: f(4),
-            },
-            Trans => Material::Trans {
-                color: rgb(r),
-                spec: f(3),
-                rough: f(4),
-                trans: f(5),
-                tspec: f(6),
-            },
-            Mirror => {
-                if let Some(s) = p.strings.first() {
-                    return Err(src.err(
-                        s.line,
-                        format!(
-                            "{}: an alternate material for mirror is not supported yet",
-                            p.desc()
-                        ),
-                    ));
-                }
-                Material::Mirror { color: rgb(r) }
-            }
-            Glass => Material::Glass {
-                color: rgb(r),
-                n: r.get(3).map_or(1.52, |&n| n as f32),
-            },
-            Dielectric => Material::Dielectric {
-                color: rgb(r),
-                n: f(3),
-                hartmann: f(4),
-            },
-            Light => Material::Light { color: rgb(r) },
-            Glow => Material::Glow {
-                color: rgb(r),
-                max_rad: f(3),
-            },
-            Spotlight => Material::Spotlight {
-                color: rgb(r),
-                angle: f(3),
-                dir: v3(&r[4..]),
-            },
-            Illum => {
-                let alternate = match p.strings.first() {
-                    Some(s) if s.text != "void" => Some(self.lookup(s, src)?),
-                    _ => None,
-                };
-                Material::Illum {
-                    color: rgb(r),
-                    alternate,
-                }
-            }
-            Antimatter => {
-                let mut cancels = Vec::new();
-                for s in p.strings.iter().filter(|s| s.text != "void") {
-                    let id = self.lookup(s, src)?;
-                    if !cancels.contains(&id) {
-                        cancels.push(id);
-                    }
-                }
-                Material::Antimatter { cancels }
-            }
-        };
+        let lookup = |s: &Tok| self.lookup(s, src);
+        let material = (t.build)(&Args { p, reals: r, src, lookup: &lookup })?;
         let id = MaterialId::try_from(self.scene.materials.len())
             .map_err(|_| src.err(p.m.line, "too many materials"))?;
         self.scene.materials.push(NamedMaterial {
@@ -919,51 +546,17 @@ impl<'o> Loader<'o> {
         Ok(())
     }
 
-    /// `void brightfunc NAME 2 func file.cal 0 N reals`: a sky function,
-    /// decoded by `SkyFunc`. Under `!xform` its sun direction turns with the
-    /// scene; a transform that tilts the z axis would change the sky's
-    /// zenith and is refused.
-    fn pattern(&mut self, p: &Prim, r: &[f64], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+    /// `void brightfunc NAME 2 func file.cal 0 N reals`: a sky function
+    /// (built by `build`), named in the modifier namespace.
+    fn pattern(&mut self, build: PatternFn, p: &Prim, r: &[f64], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
         if p.m.text != "void" {
             return Err(src.err(
                 p.m.line,
                 format!("{} must have modifier void (patterns of patterns are not supported)", p.desc()),
             ));
         }
-        let strings: Vec<String> = p.strings.iter().map(|t| t.text.to_string()).collect();
-        if let Some(file) = strings.get(1) {
-            let base = file.rsplit(['/', '\\']).next().unwrap_or(file);
-            if base != "skybright.cal" && base != "perezlum.cal" {
-                return Err(src.err(
-                    p.strings[1].line,
-                    format!(
-                        "{} uses '{}': only skybright.cal and perezlum.cal are supported (no general .cal interpreter yet)",
-                        p.desc(),
-                        clip(file)
-                    ),
-                ));
-            }
-        }
-        let mut f = sky::SkyFunc::from_brightfunc(&strings, r)
-            .map_err(|e| src.err(p.m.line, format!("{}: {e}", p.desc())))?;
-        let mut z = [0.0, 0.0, 1.0];
-        ctx.vector(&mut z);
-        let zn = norm(z);
-        if zn <= 0.0 || (z[2] / zn - 1.0).abs() > 1e-6 {
-            return Err(src.err(
-                p.m.line,
-                format!("{}: a transform that tilts the z axis is not supported on sky functions (rotate about z only)", p.desc()),
-            ));
-        }
-        let sun = match &mut f {
-            sky::SkyFunc::Skybright { sun, .. } | sky::SkyFunc::Perezlum { sun, .. } => sun,
-        };
-        let mut v = sun.to_array();
-        ctx.vector(&mut v);
-        let len = norm(v);
-        if len > 0.0 {
-            *sun = glam::DVec3::from_array(v) / len;
-        }
+        let lookup = |s: &Tok| self.lookup(s, src);
+        let f = build(&Args { p, reals: r, src, lookup: &lookup }, ctx)?;
         self.mods.remove(p.id.text);
         self.patterns.insert(p.id.text.to_string(), f);
         Ok(())
@@ -1150,222 +743,10 @@ impl<'o> Loader<'o> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     fn parse(s: &str) -> Result<Scene, String> {
         parse_str(s, "t.rad", &LoadOptions::default()).map_err(|e| e.to_string())
-    }
-
-    #[test]
-    fn every_supported_type_parses() {
-        let s = parse(
-            "void plastic p 0 0 5 .1 .2 .3 .04 .05\n\
-             void metal m 0 0 5 1 1 1 .9 0\n\
-             void trans t 0 0 7 .5 .5 .5 0 0 .6 .2\n\
-             void mirror mi 0 0 3 .9 .9 .9\n\
-             void glass g3 0 0 3 .96 .96 .96\n\
-             void glass g4 0 0 4 .96 .96 .96 1.4\n\
-             void dielectric d 0 0 5 .9 .9 .9 1.33 0\n\
-             void light l 0 0 3 100 100 100\n\
-             void glow gl 0 0 4 1 2 3 -1\n\
-             void spotlight sp 0 0 7 5 5 5 30 0 0 -2\n\
-             void illum il 1 g3 0 3 1 1 1\n\
-             void illum il0 0 0 3 1 1 1\n\
-             void antimatter am 2 void p 0 0\n\
-             p polygon tri 0 0 9 0 0 0 1 0 0 0 1 0\n\
-             p sphere s 0 0 4 1 2 3 .5\n\
-             p bubble b 0 0 4 1 2 3 .5\n\
-             p ring r 0 0 8 0 0 0 0 0 2 1 .5\n\
-             p cylinder c 0 0 7 0 0 0 0 0 1 .25\n\
-             p tube tu 0 0 7 0 0 0 0 0 1 .25\n\
-             p cone co 0 0 8 0 0 0 0 0 1 .5 0\n\
-             p cup cu 0 0 8 0 0 0 0 0 1 .5 .25\n\
-             void source sun 0 0 4 0 0 2 .5\n",
-        )
-        .unwrap();
-        let mats: Vec<_> = s.materials.iter().map(|m| m.material.clone()).collect();
-        assert_eq!(
-            mats,
-            vec![
-                Material::Plastic {
-                    color: [0.1, 0.2, 0.3],
-                    spec: 0.04,
-                    rough: 0.05
-                },
-                Material::Metal {
-                    color: [1.0; 3],
-                    spec: 0.9,
-                    rough: 0.0
-                },
-                Material::Trans {
-                    color: [0.5; 3],
-                    spec: 0.0,
-                    rough: 0.0,
-                    trans: 0.6,
-                    tspec: 0.2
-                },
-                Material::Mirror { color: [0.9; 3] },
-                Material::Glass {
-                    color: [0.96; 3],
-                    n: 1.52
-                },
-                Material::Glass {
-                    color: [0.96; 3],
-                    n: 1.4
-                },
-                Material::Dielectric {
-                    color: [0.9; 3],
-                    n: 1.33,
-                    hartmann: 0.0
-                },
-                Material::Light { color: [100.0; 3] },
-                Material::Glow {
-                    color: [1.0, 2.0, 3.0],
-                    max_rad: -1.0
-                },
-                Material::Spotlight {
-                    color: [5.0; 3],
-                    angle: 30.0,
-                    dir: Vec3::new(0.0, 0.0, -2.0)
-                },
-                Material::Illum {
-                    color: [1.0; 3],
-                    alternate: Some(4)
-                },
-                Material::Illum {
-                    color: [1.0; 3],
-                    alternate: None
-                },
-                Material::Antimatter { cancels: vec![0] },
-            ]
-        );
-        let shapes: Vec<_> = s.surfaces.iter().map(|s| s.shape.clone()).collect();
-        let z = Vec3::ZERO;
-        assert_eq!(
-            shapes,
-            vec![
-                Shape::Polygon {
-                    vertices: vec![z, Vec3::X, Vec3::Y]
-                },
-                Shape::Sphere {
-                    center: Vec3::new(1.0, 2.0, 3.0),
-                    radius: 0.5,
-                    inward: false
-                },
-                Shape::Sphere {
-                    center: Vec3::new(1.0, 2.0, 3.0),
-                    radius: 0.5,
-                    inward: true
-                },
-                Shape::Ring {
-                    center: z,
-                    normal: Vec3::Z,
-                    r0: 0.5,
-                    r1: 1.0
-                },
-                Shape::Cylinder {
-                    p0: z,
-                    p1: Vec3::Z,
-                    radius: 0.25,
-                    inward: false
-                },
-                Shape::Cylinder {
-                    p0: z,
-                    p1: Vec3::Z,
-                    radius: 0.25,
-                    inward: true
-                },
-                Shape::Cone {
-                    p0: z,
-                    p1: Vec3::Z,
-                    r0: 0.5,
-                    r1: 0.0,
-                    inward: false
-                },
-                Shape::Cone {
-                    p0: z,
-                    p1: Vec3::Z,
-                    r0: 0.5,
-                    r1: 0.25,
-                    inward: true
-                },
-                Shape::Source {
-                    dir: Vec3::Z,
-                    angle: 0.5
-                },
-            ]
-        );
-        assert_eq!(s.surfaces[0].material, Some(0));
-        assert_eq!(s.surfaces[8].material, None);
-        assert_eq!(s.surfaces[3].loc.line, 17);
-    }
-
-    #[test]
-    fn radiance_radius_rules() {
-        let shape = |s: &str| parse(&format!("void {s}")).map(|sc| sc.surfaces[0].shape.clone());
-        assert_eq!(
-            shape("sphere s 0 0 4 0 0 0 -2").unwrap(),
-            Shape::Sphere {
-                center: Vec3::ZERO,
-                radius: 2.0,
-                inward: true
-            }
-        );
-        assert_eq!(
-            shape("tube t 0 0 7 0 0 0 1 0 0 -1").unwrap(),
-            Shape::Cylinder {
-                p0: Vec3::ZERO,
-                p1: Vec3::X,
-                radius: 1.0,
-                inward: false
-            }
-        );
-        assert_eq!(
-            shape("cone c 0 0 8 0 0 0 1 0 0 -1 -2").unwrap(),
-            Shape::Cone {
-                p0: Vec3::ZERO,
-                p1: Vec3::X,
-                r0: 1.0,
-                r1: 2.0,
-                inward: true
-            }
-        );
-        assert_eq!(
-            shape("cone c 0 0 8 0 0 0 1 0 0 1 1").unwrap(),
-            Shape::Cylinder {
-                p0: Vec3::ZERO,
-                p1: Vec3::X,
-                radius: 1.0,
-                inward: false
-            }
-        );
-        assert_eq!(
-            shape("ring r 0 0 8 0 0 0 0 3 0 2 0").unwrap(),
-            Shape::Ring {
-                center: Vec3::ZERO,
-                normal: Vec3::Y,
-                r0: 0.0,
-                r1: 2.0
-            }
-        );
-        let closed = shape("polygon p 0 0 12 0 0 0 1 0 0 0 1 0 0 0 0").unwrap();
-        assert_eq!(
-            closed,
-            Shape::Polygon {
-                vertices: vec![Vec3::ZERO, Vec3::X, Vec3::Y]
-            }
-        );
-        for (bad, msg) in [
-            ("sphere s 0 0 4 0 0 0 0", "t.rad:1: sphere 's' has zero radius (0)"),
-            ("cylinder c 0 0 7 0 0 0 0 0 0 1", "t.rad:1: cylinder 'c' has zero length (both end points are the same)"),
-            ("cone c 0 0 8 0 0 0 0 0 1 0 0", "t.rad:1: cone 'c' has illegal radii 0 and 0: not both may be zero, nor of opposite sign"),
-            ("cone c 0 0 8 0 0 0 0 0 1 1 -1", "t.rad:1: cone 'c' has illegal radii 1 and -1: not both may be zero, nor of opposite sign"),
-            ("ring r 0 0 8 0 0 0 0 0 1 -1 -2", "t.rad:1: ring 'r' has negative radii -1 and -2"),
-            ("ring r 0 0 8 0 0 0 0 0 0 0 1", "t.rad:1: ring 'r' has a zero normal"),
-            ("ring r 0 0 8 0 0 0 0 0 1 1 1", "t.rad:1: ring 'r' has equal inner and outer radii (1)"),
-            ("source s 0 0 4 0 0 0 1", "t.rad:1: source 's' has a zero direction"),
-        ] {
-            assert_eq!(shape(bad).unwrap_err(), msg);
-        }
     }
 
     #[test]
@@ -1413,22 +794,6 @@ mod tests {
         assert!((down[1] / down[0] - 0.8).abs() < 1e-5, "{down:?}");
         // Towards the sun the 0.5-degree sun wins over the sky (smallest angle).
         assert!(s.sky_radiance(dir).unwrap()[0] > 1e5);
-    }
-
-    #[test]
-    fn sky_patterns_turn_with_xform_about_z_only() {
-        let dir = std::env::temp_dir().join(format!("slowlight-sky-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("sky.rad"), "void brightfunc f 2 skybr skybright.cal 0 7 1 10 2 1 1 0 0\nf glow g 0 0 4 1 1 1 0\n").unwrap();
-        let main = dir.join("main.rad");
-        std::fs::write(&main, "!xform -rz 90 sky.rad\n").unwrap();
-        let s = load_files(&[&main], &LoadOptions::default()).unwrap();
-        let Some(sky::SkyFunc::Skybright { sun, .. }) = &s.materials[0].pattern else { panic!() };
-        assert!((sun.y - 1.0).abs() < 1e-9 && sun.x.abs() < 1e-9, "{sun}");
-        std::fs::write(&main, "!xform -rx 10 sky.rad\n").unwrap();
-        let e = load_files(&[&main], &LoadOptions::default()).unwrap_err().to_string();
-        assert!(e.contains("tilts the z axis"), "{e}");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

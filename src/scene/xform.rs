@@ -207,6 +207,11 @@ impl SurfKind {
             k => k,
         }
     }
+
+    /// Whether this is an inside-out type (`bubble`, `tube`, `cup`).
+    pub fn inside_out(self) -> bool {
+        matches!(self, SurfKind::Bubble | SurfKind::Tube | SurfKind::Cup)
+    }
 }
 
 /// Everything an enclosing `!xform` does to the primitives it reads.
