@@ -8,18 +8,19 @@
 //! `inherit` as its modifier; anything else would mean a pattern on the
 //! material). Surfaces need a material (or `void`: no material).
 //!
-//! Supported: the surfaces polygon, sphere, bubble, ring, cylinder, tube,
-//! cone, cup and source; the materials plastic, metal, trans, mirror, glass,
-//! dielectric, light, glow, spotlight, illum and antimatter; the pattern
-//! `brightfunc` for the sky functions of `skybright.cal` and `perezlum.cal`
-//! only (evaluated natively by [`sky::SkyFunc`]), modifying a `light` or
-//! `glow` (the `gensky`/`gendaylit` idiom). Other Radiance
-//! types are refused with `primitive type 'T' is not supported yet`; to
-//! support one, add it to the table of [`super::types`], which holds each
-//! type's argument counts and builder. The builders check argument values
-//! as Radiance does (zero radii are errors, a negative sphere/cylinder
-//! radius or negative cone radii turn the surface inside out, a cone with
-//! equal radii is a cylinder).
+//! Supported (the table in `types/mod.rs`): the surfaces polygon, sphere,
+//! bubble, ring, cylinder, tube, cone, cup and source; the materials
+//! plastic, metal, trans, mirror, glass, dielectric, light, glow,
+//! spotlight, illum and antimatter; the pattern `brightfunc` for the sky
+//! functions of `skybright.cal` and `perezlum.cal` only (evaluated natively
+//! by [`sky::SkyFunc`]), modifying a `light` or `glow` (the
+//! `gensky`/`gendaylit` idiom). Other Radiance types are refused with
+//! `primitive type 'T' is not supported yet`; to support one, add its entry
+//! (argument counts and builder) to that table and the builder in a file
+//! beside it. The builders check argument values as Radiance does (zero
+//! radii are errors, a negative sphere/cylinder radius or negative cone
+//! radii turn the surface inside out, a cone with equal radii is a
+//! cylinder).
 //!
 //! Commands: `!xform` (see [`super::xform`]), `!genbox`, `!gensky` and
 //! `!gendaylit` run natively and their output is read in place; includes are
