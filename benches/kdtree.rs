@@ -20,7 +20,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criteri
 use glam::Vec3;
 use rayon::prelude::*;
 use slowlight::map::estimate::{MapStats, PulseShape, Quantity};
-use slowlight::map::{load_tpm, Metric, Neighbours, Photon, PhotonTree};
+use slowlight::map::{load_tpm, Budget, Metric, Neighbours, Photon, PhotonTree};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -79,18 +79,16 @@ fn knn_serial(tree: &PhotonTree, queries: &[Photon], k: usize, kind: Kind) -> f3
                 q.pos(),
                 q.s(),
                 Metric::ISOTROPIC,
-                k,
-                inf,
+                Budget { k, max_dist2: inf },
                 |_| true,
                 &mut out,
             ),
-            Kind::Spatial => tree.knn(q.pos(), q.s(), Metric::SPATIAL, k, inf, |_| true, &mut out),
+            Kind::Spatial => tree.knn(q.pos(), q.s(), Metric::SPATIAL, Budget { k, max_dist2: inf }, |_| true, &mut out),
             Kind::Window => tree.knn_window(
                 q.pos(),
                 q.s() - 1.0,
                 q.s() + 1.0,
-                k,
-                inf,
+                Budget { k, max_dist2: inf },
                 |_| true,
                 &mut out,
             ),
@@ -112,8 +110,7 @@ fn knn_parallel(tree: &PhotonTree, queries: &[Photon], k: usize) -> f32 {
                         q.pos(),
                         q.s(),
                         Metric::ISOTROPIC,
-                        k,
-                        f32::INFINITY,
+                        Budget { k, max_dist2: f32::INFINITY },
                         |_| true,
                         out,
                     );
@@ -227,12 +224,12 @@ fn bench_map(c: &mut Criterion) {
                     let (x, s) = (q.pos(), q.s());
                     match quantity {
                         Quantity::Steady => {
-                            tree.knn(x, 0.0, Metric::SPATIAL, k, max_d2, accept, &mut out)
+                            tree.knn(x, 0.0, Metric::SPATIAL, Budget { k, max_dist2: max_d2 }, accept, &mut out)
                         }
                         Quantity::Density => {
-                            tree.knn(x, s, Metric { s_weight: w }, k, max_d2, accept, &mut out)
+                            tree.knn(x, s, Metric { s_weight: w }, Budget { k, max_dist2: max_d2 }, accept, &mut out)
                         }
-                        _ => tree.knn_window(x, s - half, s + half, k, max_d2, accept, &mut out),
+                        _ => tree.knn_window(x, s - half, s + half, Budget { k, max_dist2: max_d2 }, accept, &mut out),
                     }
                     sum += out.max_dist2();
                 }

@@ -48,7 +48,7 @@
 //! ignored, as Radiance does, so that light on the other side of a thin wall
 //! or on a perpendicular wall does not leak in.
 
-use super::kdtree::{Metric, Neighbours, PhotonTree};
+use super::kdtree::{Budget, Metric, Neighbours, PhotonTree};
 use crate::base::photon::Photon;
 use crate::base::TimeBins;
 use glam::Vec3;
@@ -200,12 +200,12 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             Quantity::Steady => {
                 let bounces = self.filter.bounces.unwrap_or((0, u8::MAX));
                 self.tree
-                    .knn_spatial(x, bounces, st.n, max_d2, accept, scratch);
+                    .knn_spatial(x, bounces, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
                 self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
             }
             Quantity::Step => {
                 self.tree
-                    .knn_window(x, f32::NEG_INFINITY, s0, st.n, max_d2, accept, scratch);
+                    .knn_window(x, f32::NEG_INFINITY, s0, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
                 self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
             }
             Quantity::Pulse { width, shape } => {
@@ -216,7 +216,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                     PulseShape::Gaussian => (s0 - 3.0 * half, s0 + 3.0 * half, 2.0 * half),
                 };
                 self.tree
-                    .knn_window(x, lo, hi, st.n, max_d2, accept, scratch);
+                    .knn_window(x, lo, hi, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
                 let photons = self.tree.photons();
                 self.surface_sum(scratch, |i| match shape {
                     PulseShape::Box => 1.0,
@@ -230,7 +230,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             Quantity::Seed => {
                 // The prototype's estimate is a plain box sum over the 4D ball.
                 self.tree
-                    .knn(x, s0, Metric::ISOTROPIC, st.n, max_d2, accept, scratch);
+                    .knn(x, s0, Metric::ISOTROPIC, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
                 let Some((r2, share)) = self.radius2(scratch) else {
                     return [0.0; 3];
                 };
@@ -254,7 +254,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                     let w = st.time_scale;
                     let accept = |p: &Photon| p.bounce() > 0 && accept(p);
                     self.tree
-                        .knn(x, s0, Metric { s_weight: w }, st.n, max_d2, accept, scratch);
+                        .knn(x, s0, Metric { s_weight: w }, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
                     let c_w = (st.c as f32) * w;
                     let v = self.volume_sum(scratch);
                     for c in 0..3 {
@@ -310,8 +310,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         self.tree.knn_spatial(
             x,
             bounces,
-            st.n,
-            st.max_radius * st.max_radius,
+            Budget { k: st.n, max_dist2: st.max_radius * st.max_radius },
             accept,
             scratch,
         );
@@ -419,7 +418,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let st = &self.settings;
         let accept = |p: &Photon| p.faces(n, NORMAL_COS) && self.filter.accepts(p);
         let max_d2 = st.max_radius * st.max_radius;
-        self.tree.knn_spatial(x, (0, 0), st.n, max_d2, accept, scratch);
+        self.tree.knn_spatial(x, (0, 0), Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
         let Some((r2, box_share)) = self.radius2(scratch) else {
             return [0.0; 3];
         };

@@ -22,5 +22,5 @@ pub mod kdtree;
 pub mod window;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};
-pub use kdtree::{Metric, Neighbours, PhotonTree, SpatialIndex};
+pub use kdtree::{Budget, Metric, Neighbours, PhotonTree, SpatialIndex};
 pub use crate::base::photon::{Photon, PHOTON_SIZE};

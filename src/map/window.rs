@@ -20,7 +20,7 @@
 //! ball of the same radius r spans, 2r/(w·c) with w the time-axis weight.
 
 use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, NORMAL_COS};
-use super::kdtree::Neighbours;
+use super::kdtree::{Budget, Neighbours};
 use crate::base::photon::Photon;
 use std::f32::consts::PI;
 
@@ -146,7 +146,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let st = &self.settings;
         let n = q.n;
         let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && p.faces(n, NORMAL_COS) && self.filter.accepts(p);
-        self.tree.knn_spatial(q.x, bounces, st.n, st.max_radius * st.max_radius, accept, scratch);
+        self.tree.knn_spatial(q.x, bounces, Budget { k: st.n, max_dist2: st.max_radius * st.max_radius }, accept, scratch);
         let Some((r2, box_share)) = self.radius2(scratch) else {
             return [0.0; 3];
         };

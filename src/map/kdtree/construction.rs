@@ -183,7 +183,7 @@ fn check_range(p: &[Photon], offset: usize, lo: [f32; 4], hi: [f32; 4]) -> Resul
 mod tests {
     use super::super::testing::*;
     use super::*;
-    use crate::map::kdtree::{Metric, Neighbours};
+    use crate::map::kdtree::{Budget, Metric, Neighbours};
 
     #[test]
     fn build_is_independent_of_thread_count() {
@@ -228,8 +228,7 @@ mod tests {
                 qp.pos(),
                 qp.s(),
                 Metric { s_weight: w },
-                50,
-                400.0,
+                Budget { k: 50, max_dist2: 400.0 },
                 accept,
                 &mut out,
             );
@@ -244,7 +243,7 @@ mod tests {
             want.truncate(50);
             assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
             let (lo, hi) = (q[3] - 3.0, q[3] + 3.0);
-            tree.knn_window(qp.pos(), lo, hi, 50, f32::INFINITY, |_| true, &mut out);
+            tree.knn_window(qp.pos(), lo, hi, Budget { k: 50, max_dist2: f32::INFINITY }, |_| true, &mut out);
             let mut want = sorted(
                 tree.photons()
                     .iter()

@@ -160,20 +160,26 @@ impl<F: Fn(&Photon) -> bool> Visitor for Knn<'_, F> {
     }
 }
 
+/// How far a k-nearest search goes: the `k` nearest, none beyond `max_dist2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    pub k: usize,
+    pub max_dist2: f32,
+}
+
 impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// The `k` nearest photons in `metric` with `dist² <= max_dist2` and
     /// `accept(photon)`, replacing the contents of `out`.
-    #[allow(clippy::too_many_arguments)]
     pub fn knn(
         &self,
         x: Vec3,
         s: f32,
         metric: Metric,
-        k: usize,
-        max_dist2: f32,
+        budget: Budget,
         accept: impl Fn(&Photon) -> bool,
         out: &mut Neighbours,
     ) {
+        let Budget { k, max_dist2 } = budget;
         out.reset(k);
         if k > 0 {
             let q = Query::new(x, s, metric.s_weight, None);
@@ -209,7 +215,7 @@ mod tests {
             prop_assert_eq!(tree.check_order(), Ok(()));
             let ok = |p: &Photon| !filtered || accept(p);
             let mut out = Neighbours::with_capacity(4);
-            tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, k, r2, ok, &mut out);
+            tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, Budget { k, max_dist2: r2 }, ok, &mut out);
             // w = 0 went through the spatial index.
             prop_assert_eq!(tree.spatial[1].get().is_some(), w == 0.0 && k > 0);
             let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
@@ -232,8 +238,7 @@ mod tests {
             Vec3::ZERO,
             0.0,
             Metric::ISOTROPIC,
-            5,
-            f32::INFINITY,
+            Budget { k: 5, max_dist2: f32::INFINITY },
             |_| true,
             &mut out,
         );
@@ -243,8 +248,7 @@ mod tests {
             Vec3::ZERO,
             0.0,
             Metric::ISOTROPIC,
-            5,
-            f32::INFINITY,
+            Budget { k: 5, max_dist2: f32::INFINITY },
             |_| true,
             &mut out,
         );
@@ -253,8 +257,7 @@ mod tests {
             Vec3::ZERO,
             0.0,
             Metric::SPATIAL,
-            5,
-            f32::INFINITY,
+            Budget { k: 5, max_dist2: f32::INFINITY },
             |_| true,
             &mut out,
         );

@@ -2,7 +2,7 @@
 //! parts of the 3D index for a bounce range, starting from the previous
 //! query's radius when it is near.
 
-use super::knn::{Hint, Knn, Neighbours};
+use super::knn::{Budget, Hint, Knn, Neighbours};
 use super::within::Within;
 use super::{PhotonTree, Query};
 use crate::base::photon::Photon;
@@ -13,16 +13,15 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// `accept(photon)`, where `accept` takes only bounce counts in the
     /// inclusive range `bounces` (a promise that lets the search skip the
     /// direct or the indirect photons altogether).
-    #[allow(clippy::too_many_arguments)]
     pub fn knn_spatial(
         &self,
         x: Vec3,
         bounces: (u8, u8),
-        k: usize,
-        max_dist2: f32,
+        budget: Budget,
         accept: impl Fn(&Photon) -> bool,
         out: &mut Neighbours,
     ) {
+        let Budget { k, max_dist2 } = budget;
         let slot = usize::from(bounces != (0, 0));
         let hint = out.hints[slot]
             .filter(|h| h.k == k && h.bounces == bounces)
@@ -92,7 +91,7 @@ mod tests {
             let mut out = Neighbours::with_capacity(4);
             // The second query starts from the first one's radius (the hint).
             for q in [q, [q[0] + step[0], q[1] + step[1], q[2] + step[2], q[3]]] {
-                tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, k, r2, ok, &mut out);
+                tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, Budget { k, max_dist2: r2 }, ok, &mut out);
                 let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
                     .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
                 want.truncate(k);

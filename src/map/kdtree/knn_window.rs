@@ -2,7 +2,7 @@
 //! ([`PhotonTree::knn_window`]), on the 4D tree, whose s splits cull on the
 //! window.
 
-use super::knn::{Knn, Neighbours};
+use super::knn::{Budget, Knn, Neighbours};
 use super::{search, PhotonTree, Query, TreeLayout};
 use crate::base::photon::Photon;
 use glam::Vec3;
@@ -10,17 +10,16 @@ use glam::Vec3;
 impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// The `k` nearest photons in 3D among those with `s_lo <= s_p <= s_hi`
     /// (a path-length window), `dist² <= max_dist2` and `accept(photon)`.
-    #[allow(clippy::too_many_arguments)]
     pub fn knn_window(
         &self,
         x: Vec3,
         s_lo: f32,
         s_hi: f32,
-        k: usize,
-        max_dist2: f32,
+        budget: Budget,
         accept: impl Fn(&Photon) -> bool,
         out: &mut Neighbours,
     ) {
+        let Budget { k, max_dist2 } = budget;
         out.reset(k);
         if k > 0 {
             let q = Query::new(x, 0.0, 0.0, Some((s_lo, s_hi)));
@@ -57,7 +56,7 @@ mod tests {
             let (lo, hi) = (a, a + width);
             let ok = |p: &Photon| !filtered || accept(p);
             let mut out = Neighbours::with_capacity(k);
-            tree.knn_window(Vec3::new(q[0], q[1], q[2]), lo, hi, k, r2, ok, &mut out);
+            tree.knn_window(Vec3::new(q[0], q[1], q[2]), lo, hi, Budget { k, max_dist2: r2 }, ok, &mut out);
             let mut want = sorted(tree.photons().iter()
                 .filter(|p| ok(p) && lo <= p.s() && p.s() <= hi)
                 .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());

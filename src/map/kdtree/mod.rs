@@ -60,7 +60,7 @@ mod testing;
 mod within;
 
 pub use construction::normalising_s_weight;
-pub use knn::Neighbours;
+pub use knn::{Budget, Neighbours};
 pub use spatial_index::{SpatialIndex, SPATIAL_INDEX_BYTES};
 
 use crate::base::photon::Photon;
