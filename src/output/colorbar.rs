@@ -5,9 +5,9 @@
 //! `lo` is the dark purple end, `hi` the yellow end, values outside are
 //! clamped. Non-finite values (no data, e.g. a pixel light never reached)
 //! are black, and a "no data" swatch then appears in the legend. Below the
-//! image, on white, comes a horizontal bar with about five round ticks
-//! ([`super::plot::nice_ticks`]) labelled by `tick_format`, and the
-//! quantity's `label` (with its unit) under it. The canvas is widened, with
+//! image, on white, comes a horizontal bar with round ticks (at most one
+//! per 50 pixels of image width, 3 to 6; [`super::plot::ticks`]) labelled
+//! by `tick_format`, and the quantity's `label` (with its unit) under it. The canvas is widened, with
 //! the image centred, when the image is too narrow for the labels.
 //! If `hi <= lo` (or either is not finite) every finite value gets the
 //! middle colour and the bar shows one tick at `lo`.
@@ -15,8 +15,8 @@
 //! pixels as no data; extra values are ignored.
 
 use super::colormap::colormap;
-use super::font::{draw_text, text_size, GLYPH_HEIGHT};
-use super::plot::nice_ticks;
+use super::text::{draw_text, text_size};
+use super::plot;
 
 const WHITE: [u8; 3] = [255; 3];
 const BLACK: [u8; 3] = [0; 3];
@@ -43,10 +43,15 @@ pub fn false_color(
     let n = width as usize * height as usize;
     let has_no_data = n > values.len() || values[..n].iter().any(|v| !v.is_finite());
 
+    // Layout unit in pixels; the text is 13 of them high.
     let s = (1 + width / 500).min(4);
     let si = s as i64;
+    let size = 13.0 * s as f32;
     let (ticks, step) = if valid_range {
-        nice_ticks(lo as f64, hi as f64, 4)
+        // Fewer ticks on narrow images, whose labels would need a wider canvas.
+        let t = plot::ticks(lo as f64, hi as f64, (width / 50).clamp(3, 6) as usize);
+        let step = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+        (t, step)
     } else {
         let t: Vec<f64> = [lo as f64].into_iter().filter(|v| v.is_finite()).collect();
         (t, 0.0)
@@ -54,12 +59,13 @@ pub fn false_color(
     let tick_labels: Vec<String> = ticks.iter().map(|&t| tick_format(t as f32)).collect();
     let widest_tick = tick_labels
         .iter()
-        .map(|l| text_size(l, s).0)
+        .map(|l| text_size(l, size).0)
         .max()
         .unwrap_or(0) as i64;
-    let label_w = text_size(label, s).0 as i64;
-    let swatch = GLYPH_HEIGHT as i64 * si;
-    let no_data_text_w = text_size(NO_DATA, s).0 as i64;
+    let label_w = text_size(label, size).0 as i64;
+    let line_h = text_size("", size).1 as i64;
+    let swatch = 10 * si;
+    let no_data_text_w = text_size(NO_DATA, size).0 as i64;
     // Gap, swatch, gap, text, right margin.
     let no_data_w = if has_no_data {
         8 * si + swatch + 3 * si + no_data_text_w + 6 * si
@@ -76,11 +82,11 @@ pub fn false_color(
     let canvas_w = (width as i64)
         .max(label_w + no_data_w + 12 * si)
         .max(2 * margin + min_bar.max(60 * si));
-    let (bar_h, tick_len, line_h) = (12 * si, 3 * si, GLYPH_HEIGHT as i64 * si);
+    let (bar_h, tick_len) = (12 * si, 3 * si);
     let bar_top = height as i64 + 6 * si;
-    let tick_text_top = bar_top + bar_h + tick_len + 2 * si;
-    let label_top = tick_text_top + line_h + 4 * si;
-    let canvas_h = label_top + line_h + 6 * si;
+    let tick_text_top = bar_top + bar_h + tick_len + si;
+    let label_top = tick_text_top + line_h + 2 * si;
+    let canvas_h = label_top + line_h + 4 * si;
     let (cw, ch) = (canvas_w as u32, canvas_h as u32);
 
     let mut out = vec![WHITE; canvas_w as usize * canvas_h as usize];
@@ -119,7 +125,7 @@ pub fn false_color(
                 out[(y * canvas_w + x + dx) as usize] = BLACK;
             }
         }
-        let tw = text_size(text, s).0 as i64;
+        let tw = text_size(text, size).0 as i64;
         let tx = (x + si / 2 - tw / 2) as i32;
         draw_text(
             &mut out,
@@ -128,7 +134,7 @@ pub fn false_color(
             tx,
             tick_text_top as i32,
             text,
-            s,
+            size,
             BLACK,
             None,
         );
@@ -144,13 +150,14 @@ pub fn false_color(
         lx,
         label_top as i32,
         label,
-        s,
+        size,
         BLACK,
         None,
     );
     if has_no_data {
         let sx = canvas_w - 6 * si - no_data_text_w - 3 * si - swatch;
-        for y in label_top..label_top + swatch {
+        let top = label_top + (line_h - swatch) / 2;
+        for y in top..top + swatch {
             for x in sx..sx + swatch {
                 out[(y * canvas_w + x) as usize] = BLACK;
             }
@@ -163,7 +170,7 @@ pub fn false_color(
             tx,
             label_top as i32,
             NO_DATA,
-            s,
+            size,
             BLACK,
             None,
         );

@@ -15,13 +15,13 @@ pub mod atomic;
 pub mod colorbar;
 pub mod colormap;
 pub mod exr;
-pub mod font;
 pub mod hdr;
 pub mod npy;
 pub mod plot;
 pub mod ply;
 pub mod png;
 pub mod sheet;
+pub mod text;
 pub mod tonemap;
 pub mod video;
 

@@ -1,21 +1,25 @@
 //! Line plots as PNG, for probe time profiles (irradiance time density
-//! against time) and similar 1D data, drawn with the built-in
-//! [`super::font`] so no font or plotting library is needed.
+//! against time) and similar 1D data, drawn by `plotters` into a pixel
+//! buffer with the bundled font ([`super::text::FONT_DATA`]) and written by
+//! [`super::png::write_png`] (atomically, with `Software` and `Title` text).
 //!
 //! [`line_plot`] draws a white figure of `width` x `height` pixels (at least
-//! 160 x 120): a title, a framed plot area with light grid lines at "nice"
-//! round ticks ([`nice_ticks`]), tick labels, axis labels (the y label
-//! rotated), a legend of the named series and one anti-aliased polyline per
-//! series in distinct colours (Tableau 10, cycling). Ticks much larger than
-//! 1e4 or smaller than 1e-2 share a power of ten shown at the axis end
-//! (`×10^9`). Points with a non-finite x or y break the line. The x range
-//! is the data range; the y range is padded to whole ticks and starts at 0
-//! for data whose minimum is below half its maximum.
-//! Text grows with the figure: font scale 1 up to about 1000 pixels.
+//! 160 x 120): a title, a framed plot area with light grid lines at round
+//! ticks, tick labels, axis labels (the y label rotated), a legend of the
+//! named series and one line per series in distinct colours (Tableau 10,
+//! cycling). Ticks much larger than 1e4 or smaller than 1e-2 share a power
+//! of ten, shown above the y axis or after the x label (`×10¹⁰`). Points
+//! with a non-finite x or y break the line. The x range is the data range;
+//! the y range has 3% headroom and starts at 0 for data whose minimum is
+//! below half its maximum. Text grows with the figure: 14 pixels high up to
+//! about 1000 pixels.
 
-use super::font::{draw_text, text_size, GLYPH_HEIGHT};
 use super::OutputError;
+use plotters::coord::ranged1d::Ranged;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
 use std::path::Path;
+use std::sync::Once;
 
 /// One named curve.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -30,37 +34,21 @@ const PALETTE: [[u8; 3]; 10] = [
     [31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
     [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207],
 ];
-const WHITE: [u8; 3] = [255; 3];
-const BLACK: [u8; 3] = [0; 3];
-const GRID: [u8; 3] = [225; 3];
+const GRID: RGBColor = RGBColor(225, 225, 225);
+/// The family name the bundled font is registered under with plotters.
+const FAMILY: &str = "sans-serif";
 
-/// About `target` intervals' worth of round ticks (1, 2 or 5 x 10^k apart)
-/// inside [`lo`, `hi`], and their spacing. A degenerate or non-finite
-/// range gives the single tick `lo` (if finite) and step 0.
-pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
-    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-        return (if lo.is_finite() { vec![lo] } else { vec![] }, 0.0);
+/// Round ticks (plotters' choice) of at most `max` in [`lo`, `hi`].
+pub fn ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
     }
-    let raw = (hi - lo) / target.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let f = raw / mag;
-    let step = mag
-        * if f < 1.5 {
-            1.0
-        } else if f < 3.0 {
-            2.0
-        } else if f < 7.0 {
-            5.0
-        } else {
-            10.0
-        };
-    // The tolerance keeps ticks that land on the ends despite rounding.
-    let first = (lo / step - 1e-9).ceil() as i64;
-    let last = (hi / step + 1e-9).floor() as i64;
-    let ticks = (first..=last)
-        .map(|k| if k == 0 { 0.0 } else { k as f64 * step })
-        .collect();
-    (ticks, step)
+    RangedCoordf64::from(lo..hi).key_points(max)
+}
+
+/// Spacing of `ticks` (0 for fewer than two).
+fn step(ticks: &[f64]) -> f64 {
+    if ticks.len() > 1 { ticks[1] - ticks[0] } else { 0.0 }
 }
 
 /// `v` with just enough decimals to tell ticks `step` apart.
@@ -75,85 +63,21 @@ pub fn format_tick(v: f64, step: f64) -> String {
     format!("{v:.decimals$}")
 }
 
-/// An axis: data range, tick positions (in data units) and their labels.
-struct Axis {
-    lo: f64,
-    hi: f64,
-    ticks: Vec<f64>,
-    labels: Vec<String>,
-    /// Power of ten factored out of the labels, e.g. "×10^9".
-    power: Option<String>,
-}
-
-impl Axis {
-    fn new(mut lo: f64, mut hi: f64, target: usize, pad_to_ticks: bool) -> Axis {
-        if hi <= lo {
-            let half = if lo == 0.0 { 0.5 } else { lo.abs() * 0.05 };
-            (lo, hi) = (lo - half, hi + half);
-        }
-        let (mut ticks, step) = nice_ticks(lo, hi, target);
-        if pad_to_ticks {
-            lo = (lo / step).floor() * step;
-            hi = (hi / step).ceil() * step;
-            (ticks, _) = nice_ticks(lo, hi, target);
-        }
-        let top = ticks.iter().fold(0f64, |m, t| m.max(t.abs()));
-        let exp = if top >= 1e4 || (top > 0.0 && top < 1e-2) {
-            top.log10().floor() as i32
-        } else {
-            0
-        };
-        let unit = 10f64.powi(exp);
-        let labels = ticks
-            .iter()
-            .map(|&t| format_tick(t / unit, step / unit))
-            .collect();
-        Axis {
-            lo,
-            hi,
-            ticks,
-            labels,
-            power: (exp != 0).then(|| format!("×10^{exp}")),
-        }
+/// The power of ten to factor out of ticks up to `top` in magnitude, if any.
+fn shared_power(lo: f64, hi: f64, max: usize) -> i32 {
+    let top = ticks(lo, hi, max).iter().fold(0f64, |m, t| m.max(t.abs()));
+    if top >= 1e4 || (top > 0.0 && top < 1e-2) {
+        top.log10().floor() as i32
+    } else {
+        0
     }
 }
 
-/// A figure being drawn.
-struct Canvas {
-    px: Vec<[u8; 3]>,
-    w: u32,
-    h: u32,
-}
-
-impl Canvas {
-    fn rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: [u8; 3]) {
-        for y in y0.max(0)..y1.min(self.h as i64) {
-            for x in x0.max(0)..x1.min(self.w as i64) {
-                self.px[(y * self.w as i64 + x) as usize] = c;
-            }
-        }
-    }
-    fn text(&mut self, x: i64, y: i64, s: &str, scale: u32) {
-        let (x, y) = (
-            x.clamp(-1 << 20, 1 << 20) as i32,
-            y.clamp(-1 << 20, 1 << 20) as i32,
-        );
-        draw_text(&mut self.px, self.w, self.h, x, y, s, scale, BLACK, None);
-    }
-    /// Text turned 90° anticlockwise with its (rotated) top-left at (x, y).
-    fn text_up(&mut self, x: i64, y: i64, s: &str, scale: u32) {
-        let (tw, th) = text_size(s, scale);
-        let mut tmp = vec![WHITE; (tw * th) as usize];
-        draw_text(&mut tmp, tw, th, 0, 0, s, scale, BLACK, None);
-        for ty in 0..th as i64 {
-            for tx in 0..tw as i64 {
-                let (dx, dy) = (x + ty, y + tw as i64 - 1 - tx);
-                if tmp[(ty * tw as i64 + tx) as usize] == BLACK {
-                    self.rect(dx, dy, dx + 1, dy + 1, BLACK);
-                }
-            }
-        }
-    }
+/// "×10" and `exp` in superscript digits.
+fn power_text(exp: i32) -> String {
+    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let digits: String = exp.unsigned_abs().to_string().bytes().map(|b| SUP[(b - b'0') as usize]).collect();
+    format!("×10{}{digits}", if exp < 0 { "⁻" } else { "" })
 }
 
 /// Writes a PNG line plot of `series` to `path` (see the module docs).
@@ -206,218 +130,163 @@ pub fn line_plot(
     } else if yr.1 < 0.0 && yr.1 > 0.5 * yr.0 {
         yr.1 = 0.0;
     }
-    let headroom = 0.03 * (yr.1 - yr.0);
+    let widen = |(lo, hi): (f64, f64)| {
+        if hi > lo {
+            (lo, hi)
+        } else {
+            let half = if lo == 0.0 { 0.5 } else { lo.abs() * 0.05 };
+            (lo - half, hi + half)
+        }
+    };
+    let xr = widen(xr);
+    let yr = widen((yr.0, yr.1 + 0.03 * (yr.1 - yr.0)));
 
+    // Drawn at twice the size and averaged down: plotters does not
+    // anti-alias wide lines or polygons.
+    const SUPER: u32 = 2;
+    let (width2, height2) = (width * SUPER, height * SUPER);
     let s = 1 + width.min(height * 3 / 2) / 1000;
-    let (tick_len, pad) = (4 * s as i64, 6 * s as i64);
-    let line_h = (GLYPH_HEIGHT * s) as i64;
-    let title_s = if title.is_empty() { 0 } else { 2 * s };
-
-    // Tick counts follow the room available; labels are sized afterwards.
-    let xa = Axis::new(xr.0, xr.1, (width / (90 * s)).clamp(2, 10) as usize, false);
-    let ya = Axis::new(
-        yr.0,
-        yr.1 + headroom,
-        (height / (50 * s)).clamp(2, 10) as usize,
-        true,
-    );
-    let y_label_w = ya
-        .labels
+    let text_h = 14.0 * s as f32;
+    let s = s * SUPER;
+    let text_h = text_h * SUPER as f32;
+    let line_h = super::text::text_size("", text_h).1 as i32;
+    let pad = 6 * s as i32;
+    // Tick counts follow the room available.
+    let (x_max, y_max) = ((width2 / (90 * s)).clamp(3, 11) as usize, (height2 / (50 * s)).clamp(3, 11) as usize);
+    let (x_exp, y_exp) = (shared_power(xr.0, xr.1, x_max), shared_power(yr.0, yr.1, y_max));
+    let (x_unit, y_unit) = (10f64.powi(x_exp), 10f64.powi(y_exp));
+    let (xr, yr) = ((xr.0 / x_unit, xr.1 / x_unit), (yr.0 / y_unit, yr.1 / y_unit));
+    let (x_step, y_step) = (step(&ticks(xr.0, xr.1, x_max)), step(&ticks(yr.0, yr.1, y_max)));
+    let y_label_w = ticks(yr.0, yr.1, y_max)
         .iter()
-        .map(|l| text_size(l, s).0 as i64)
+        .map(|&t| super::text::text_size(&format_tick(t, y_step), text_h).0 as i32)
         .max()
         .unwrap_or(0);
-    let x0 = pad + line_h + pad + y_label_w + tick_len + pad / 2;
-    let y0 =
-        pad + if title.is_empty() {
-            0
-        } else {
-            (GLYPH_HEIGHT * title_s) as i64 + pad
-        } + line_h
-            + pad / 2; // room for the y power of ten
-    let last_x_label = xa.labels.last().map_or(0, |l| text_size(l, s).0 as i64);
-    let x1 = width as i64 - pad - (last_x_label / 2).max(pad);
-    let y1 = height as i64 - pad - line_h - pad - line_h - tick_len - pad / 2;
-    if x1 - x0 < 40 || y1 - y0 < 40 {
-        return Err(OutputError::format(
-            path,
-            format!("plot size {width}x{height} leaves no room for the data inside the labels"),
-        ));
-    }
-    let map_x = |x: f64| x0 as f64 + (x - xa.lo) / (xa.hi - xa.lo) * (x1 - x0) as f64;
-    let map_y = |y: f64| y1 as f64 - (y - ya.lo) / (ya.hi - ya.lo) * (y1 - y0) as f64;
-
-    let mut c = Canvas {
-        px: vec![WHITE; width as usize * height as usize],
-        w: width,
-        h: height,
+    let x_label = match x_exp {
+        0 => x_label.to_string(),
+        e => format!("{x_label} {}", power_text(e)),
     };
-    for &t in &xa.ticks {
-        let x = map_x(t).round() as i64;
-        c.rect(x, y0, x + 1, y1, GRID);
-        c.rect(x, y1, x + 1, y1 + tick_len, BLACK);
-    }
-    for &t in &ya.ticks {
-        let y = map_y(t).round() as i64;
-        c.rect(x0, y, x1, y + 1, GRID);
-        c.rect(x0 - tick_len, y, x0, y + 1, BLACK);
-    }
-    // Frame drawn after the grid so it stays on top.
-    c.rect(x0 - 1, y0 - 1, x1 + 1, y0, BLACK);
-    c.rect(x0 - 1, y1, x1 + 1, y1 + 1, BLACK);
-    c.rect(x0 - 1, y0 - 1, x0, y1 + 1, BLACK);
-    c.rect(x1, y0 - 1, x1 + 1, y1 + 1, BLACK);
 
-    let (pw, ph) = ((x1 - x0) as usize, (y1 - y0) as usize);
-    let mut coverage = vec![0f32; pw * ph];
-    let half_width = 0.8 * s as f64;
-    for (i, sr) in series.iter().enumerate() {
-        coverage.fill(0.0);
-        let pts = sr.x.iter().zip(&sr.y).map(|(&x, &y)| (map_x(x), map_y(y)));
-        let mut prev: Option<(f64, f64)> = None;
-        for p in pts {
-            let ok = p.0.is_finite() && p.1.is_finite();
-            if let (true, Some(q)) = (ok, prev) {
-                stroke(
-                    &mut coverage,
-                    pw,
-                    ph,
-                    (q.0 - x0 as f64, q.1 - y0 as f64),
-                    (p.0 - x0 as f64, p.1 - y0 as f64),
-                    half_width,
-                );
-            }
-            prev = ok.then_some(p);
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // The bundled font is valid (text::tests parse it), so this cannot fail.
+        let _ = plotters::style::register_font(FAMILY, FontStyle::Normal, super::text::FONT_DATA);
+    });
+    let plot_err = |e: &dyn std::fmt::Display| OutputError::format(path, format!("drawing the plot: {e}"));
+    let mut rgb = vec![255u8; width2 as usize * height2 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (width2, height2)).into_drawing_area();
+        let mut builder = ChartBuilder::on(&root);
+        builder
+            .margin(pad)
+            .margin_top(pad + line_h) // room for the y power of ten
+            .margin_right(pad + 2 * line_h) // the last x tick label overhangs
+            .x_label_area_size(line_h * 2 + 3 * pad)
+            .y_label_area_size(y_label_w + line_h + 3 * pad);
+        if !title.is_empty() {
+            builder.caption(title, (FAMILY, 1.5 * text_h as f64));
         }
-        let col = PALETTE[i % PALETTE.len()];
-        for (k, &a) in coverage.iter().enumerate() {
-            if a > 0.0 {
-                let idx = (y0 as usize + k / pw) * width as usize + x0 as usize + k % pw;
-                let d = &mut c.px[idx];
-                *d = std::array::from_fn(|j| {
-                    (d[j] as f32 * (1.0 - a) + col[j] as f32 * a + 0.5) as u8
-                });
+        let mut chart = builder
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(|e| plot_err(&e))?;
+        let (x_format, y_format) = (|v: &f64| format_tick(*v, x_step), |v: &f64| format_tick(*v, y_step));
+        chart
+            .configure_mesh()
+            .x_labels(x_max)
+            .y_labels(y_max)
+            .x_label_formatter(&x_format)
+            .y_label_formatter(&y_format)
+            .set_all_tick_mark_size(4 * s)
+            .x_desc(&x_label)
+            .y_desc(y_label)
+            .label_style((FAMILY, text_h as f64))
+            .axis_desc_style((FAMILY, text_h as f64))
+            .bold_line_style(GRID.stroke_width(SUPER))
+            .light_line_style(TRANSPARENT)
+            .axis_style(BLACK.stroke_width(s))
+            .draw()
+            .map_err(|e| plot_err(&e))?;
+        chart
+            .draw_series([Rectangle::new([(xr.0, yr.0), (xr.1, yr.1)], BLACK.stroke_width(s))])
+            .map_err(|e| plot_err(&e))?;
+        let stroke = 2 * s; // 2 pixels once averaged down (plotters truncates a 3-pixel width to 2)
+        for (i, sr) in series.iter().enumerate() {
+            let [r, g, b] = PALETTE[i % PALETTE.len()];
+            let style = RGBColor(r, g, b).stroke_width(stroke);
+            // Runs of finite points; the legend entry goes with the first.
+            let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for (&x, &y) in sr.x.iter().zip(&sr.y) {
+                if x.is_finite() && y.is_finite() {
+                    runs.last_mut().expect("runs is never empty").push((x / x_unit, y / y_unit));
+                } else if !runs.last().expect("runs is never empty").is_empty() {
+                    runs.push(Vec::new());
+                }
+            }
+            for (k, run) in runs.into_iter().enumerate() {
+                // Segment by segment with round joins: plotters fills a wide
+                // polyline as one polygon, which breaks up at sharp peaks.
+                let joins = run.iter().map(|&p| Circle::new(p, stroke / 2, style.filled()));
+                chart.draw_series(joins).map_err(|e| plot_err(&e))?;
+                let segments = run.windows(2).map(|w| PathElement::new(w.to_vec(), style));
+                let drawn = chart.draw_series(segments).map_err(|e| plot_err(&e))?;
+                if k == 0 && !sr.name.is_empty() {
+                    let sample = 20 * s as i32;
+                    drawn.label(&sr.name).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + sample, y)], RGBColor(r, g, b).stroke_width(2 * s))
+                    });
+                }
             }
         }
+        if series.iter().any(|sr| !sr.name.is_empty()) {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .margin(pad)
+                .legend_area_size(24 * s as i32)
+                .background_style(WHITE)
+                .border_style(RGBColor(160, 160, 160))
+                .label_font((FAMILY, text_h as f64))
+                .draw()
+                .map_err(|e| plot_err(&e))?;
+        }
+        if y_exp != 0 {
+            let (x0, y0) = chart.plotting_area().get_base_pixel();
+            root.draw_text(
+                &power_text(y_exp),
+                &TextStyle::from((FAMILY, text_h as f64)).color(&BLACK),
+                (x0, y0 - line_h - 2),
+            )
+            .map_err(|e| plot_err(&e))?;
+        }
+        root.present().map_err(|e| plot_err(&e))?;
     }
-
-    // Labels.
-    for (&t, l) in xa.ticks.iter().zip(&xa.labels) {
-        let lw = text_size(l, s).0 as i64;
-        c.text(
-            map_x(t).round() as i64 - lw / 2,
-            y1 + tick_len + pad / 2,
-            l,
-            s,
-        );
-    }
-    for (&t, l) in ya.ticks.iter().zip(&ya.labels) {
-        let lw = text_size(l, s).0 as i64;
-        c.text(
-            x0 - tick_len - pad / 2 - lw,
-            map_y(t).round() as i64 - line_h / 2,
-            l,
-            s,
-        );
-    }
-    if let Some(p) = &ya.power {
-        c.text(x0, y0 - pad / 2 - line_h, p, s);
-    }
-    let x_label = match &xa.power {
-        Some(p) => format!("{x_label} {p}"),
-        None => x_label.to_string(),
-    };
-    let (xlw, _) = text_size(&x_label, s);
-    c.text(
-        (x0 + x1) / 2 - xlw as i64 / 2,
-        height as i64 - pad - line_h,
-        &x_label,
-        s,
-    );
-    let (ylw, _) = text_size(y_label, s);
-    c.text_up(pad, (y0 + y1) / 2 - ylw as i64 / 2, y_label, s);
-    if !title.is_empty() {
-        let (tw, _) = text_size(title, title_s);
-        c.text(width as i64 / 2 - tw as i64 / 2, pad, title, title_s);
-    }
-    legend(&mut c, series, x1 - pad, y0 + pad, s);
-
+    let px = downsample(&rgb, width, height, SUPER);
     let software = crate::base::progress::software();
     let mut text = vec![("Software", software.as_str())];
     if !title.is_empty() {
         text.push(("Title", title));
     }
-    super::png::write_png(path, width, height, &c.px, &text)
+    super::png::write_png(path, width, height, &px, &text)
 }
 
-/// Adds to `cov` (a `w` x `h` grid) the coverage of a line of `half_width`
-/// from `a` to `b`, by each pixel centre's distance to the segment.
-fn stroke(cov: &mut [f32], w: usize, h: usize, a: (f64, f64), b: (f64, f64), half_width: f64) {
-    let r = half_width + 1.0;
-    let xs = (
-        (a.0.min(b.0) - r).floor().max(0.0) as usize,
-        (a.0.max(b.0) + r).ceil().min(w as f64) as usize,
-    );
-    let ys = (
-        (a.1.min(b.1) - r).floor().max(0.0) as usize,
-        (a.1.max(b.1) + r).ceil().min(h as f64) as usize,
-    );
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let len2 = dx * dx + dy * dy;
-    for y in ys.0..ys.1 {
-        for x in xs.0..xs.1 {
-            let (px, py) = (x as f64 + 0.5 - a.0, y as f64 + 0.5 - a.1);
-            let t = if len2 > 0.0 {
-                ((px * dx + py * dy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = ((px - t * dx).powi(2) + (py - t * dy).powi(2)).sqrt();
-            let v = (half_width + 0.5 - d).clamp(0.0, 1.0) as f32;
-            let cell = &mut cov[y * w + x];
-            *cell = cell.max(v);
+/// Averages `k` x `k` blocks of the RGB buffer `rgb` (`k * width` wide) down to `width` x `height`.
+fn downsample(rgb: &[u8], width: u32, height: u32, k: u32) -> Vec<[u8; 3]> {
+    let (w, k) = (width as usize, k as usize);
+    let mut out = Vec::with_capacity(w * height as usize);
+    for y in 0..height as usize {
+        for x in 0..w {
+            let mut sum = [0u32; 3];
+            for dy in 0..k {
+                let row = &rgb[((y * k + dy) * w * k + x * k) * 3..][..k * 3];
+                for (i, &v) in row.iter().enumerate() {
+                    sum[i % 3] += v as u32;
+                }
+            }
+            let n = (k * k) as u32;
+            out.push(sum.map(|v| ((v + n / 2) / n) as u8));
         }
     }
-}
-
-/// The legend box, right-aligned at `right`, top at `top`; series without
-/// a name are left out.
-fn legend(c: &mut Canvas, series: &[Series], right: i64, top: i64, s: u32) {
-    let named: Vec<(usize, &str)> = series
-        .iter()
-        .enumerate()
-        .filter(|(_, sr)| !sr.name.is_empty())
-        .map(|(i, sr)| (i, sr.name.as_str()))
-        .collect();
-    if named.is_empty() {
-        return;
-    }
-    let s64 = s as i64;
-    let (sample, gap, row) = (20 * s64, 5 * s64, (GLYPH_HEIGHT as i64 + 4) * s64);
-    let text_w = named
-        .iter()
-        .map(|(_, n)| text_size(n, s).0 as i64)
-        .max()
-        .unwrap_or(0);
-    let (bw, bh) = (
-        gap + sample + gap + text_w + gap,
-        named.len() as i64 * row + gap,
-    );
-    let left = right - bw;
-    c.rect(left, top, right, top + bh, [160; 3]);
-    c.rect(left + 1, top + 1, right - 1, top + bh - 1, WHITE);
-    for (k, (i, name)) in named.iter().enumerate() {
-        let y = top + gap + k as i64 * row;
-        let mid = y + GLYPH_HEIGHT as i64 * s64 / 2 - s64;
-        c.rect(
-            left + gap,
-            mid,
-            left + gap + sample,
-            mid + 2 * s64,
-            PALETTE[i % PALETTE.len()],
-        );
-        c.text(left + 2 * gap + sample, y, name, s);
-    }
+    out
 }
 
 #[cfg(test)]
@@ -431,43 +300,35 @@ mod tests {
     }
 
     #[test]
-    fn ticks_are_round_and_cover_the_range() {
-        assert_eq!(
-            nice_ticks(0.0, 10.0, 5),
-            (vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0], 2.0)
-        );
-        let (t, step) = nice_ticks(0.13, 0.87, 4);
-        assert!((step - 0.2).abs() < 1e-15, "{step}");
+    fn ticks_are_round_and_formatted_briefly() {
+        assert_eq!(ticks(0.0, 10.0, 6), [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        let t = ticks(0.13, 0.87, 4);
         let want = [0.2, 0.4, 0.6, 0.8];
-        assert_eq!(t.len(), want.len());
+        assert_eq!(t.len(), want.len(), "{t:?}");
         for (a, b) in t.iter().zip(want) {
             assert!((a - b).abs() < 1e-12, "{t:?}");
         }
-        assert_eq!(
-            nice_ticks(-3e9, 4e9, 7).0,
-            [-3e9, -2e9, -1e9, 0.0, 1e9, 2e9, 3e9, 4e9]
-        );
-        assert_eq!(nice_ticks(1.0, 1.0, 5), (vec![1.0], 0.0));
-        assert_eq!(nice_ticks(f64::NAN, 1.0, 5).0, Vec::<f64>::new());
-
+        assert!(ticks(f64::NAN, 1.0, 5).is_empty());
+        assert_eq!(step(&t), t[1] - t[0]);
+        assert_eq!(step(&[1.0]), 0.0);
         assert_eq!(format_tick(0.30000000000000004, 0.1), "0.3");
         assert_eq!(format_tick(2.5, 0.25), "2.50");
         assert_eq!(format_tick(-1e-17, 0.5), "0.0");
         assert_eq!(format_tick(2000.0, 500.0), "2000");
+        assert_eq!(downsample(&[0, 0, 0, 255, 255, 255, 10, 20, 30, 10, 20, 30], 1, 1, 2), [[69, 74, 79]]);
     }
 
     #[test]
-    fn axis_factors_out_large_powers() {
-        let a = Axis::new(0.0, 3.2e9, 4, true);
-        assert_eq!(a.power.as_deref(), Some("×10^9"));
-        assert_eq!(a.labels, ["0", "1", "2", "3", "4"]);
-        assert_eq!((a.lo, a.hi), (0.0, 4e9));
-        let b = Axis::new(0.5, 0.5, 4, false);
-        assert!(b.lo < 0.5 && b.hi > 0.5 && b.power.is_none());
+    fn large_and_small_ranges_share_a_power_of_ten() {
+        assert_eq!(shared_power(0.0, 3.2e9, 5), 9);
+        assert_eq!(shared_power(0.0, 0.004, 5), -3);
+        assert_eq!(shared_power(0.0, 20.0, 5), 0);
+        assert_eq!(power_text(10), "×10¹⁰");
+        assert_eq!(power_text(-3), "×10⁻³");
     }
 
     #[test]
-    fn plot_draws_axes_lines_and_legend() {
+    fn plot_draws_axes_lines_labels_and_legend() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("profile.png");
         let t: Vec<f64> = (0..200).map(|i| i as f64 * 0.05).collect();
@@ -505,15 +366,33 @@ mod tests {
         assert!(count(PALETTE[0]) > 150, "{}", count(PALETTE[0]));
         assert!(count(PALETTE[1]) > 150, "{}", count(PALETTE[1]));
         assert_eq!(count(PALETTE[2]), 0);
-        // A frame line: some row is black across most of the width.
-        let long_black_row = (0..h as usize).any(|y| {
-            px[y * w as usize..(y + 1) * w as usize]
-                .iter()
-                .filter(|&&q| q == BLACK)
+        let dark = |q: &[u8; 3]| q.iter().all(|&c| c < 80);
+        // A frame line: some row is dark across most of the width.
+        let long_dark_row = (0..h as usize)
+            .any(|y| px[y * w as usize..(y + 1) * w as usize].iter().filter(|q| dark(q)).count() > 600);
+        assert!(long_dark_row);
+        // Text: dark pixels in the title band, under the x axis (tick labels
+        // and label) and left of the y axis (tick labels, rotated label).
+        let dark_in = |xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+            ys.flat_map(|y| xs.clone().map(move |x| (x, y)))
+                .filter(|&(x, y)| dark(&px[(y * w + x) as usize]))
                 .count()
-                > 600
-        });
-        assert!(long_black_row);
+        };
+        assert!(dark_in(250..550, 0..30) > 100, "title");
+        assert!(dark_in(300..500, 460..500) > 50, "x label");
+        assert!(dark_in(0..25, 150..350) > 50, "rotated y label");
+        assert!(dark_in(0..800, 0..500) < 800 * 500 / 10);
+        let dec = ::png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&p).unwrap()));
+        let reader = dec.read_info().unwrap();
+        let text: Vec<(&str, &str)> = reader
+            .info()
+            .uncompressed_latin1_text
+            .iter()
+            .map(|c| (c.keyword.as_str(), c.text.as_str()))
+            .collect();
+        assert!(text.iter().any(|&(k, v)| k == "Software" && v.starts_with("slowlight")), "{text:?}");
+        assert!(text.contains(&("Title", "Probe time profiles")));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary left");
     }
 
     #[test]

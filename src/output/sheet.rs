@@ -5,28 +5,30 @@
 //! `columns` across (clamped to 1..=frame count), each over a dark strip
 //! holding its label (e.g. "t = 1.250 ns") in white, centred and cut to
 //! the frame width; 2-pixel grey lines separate the cells and frame the
-//! sheet. The strip is left out when no frame has a label. Text scale
-//! follows the frame width: 1 below 320 pixels, 2 below 640, else 3.
+//! sheet. The strip is left out when no frame has a label. The text
+//! ([`super::text`]) grows with the frame width: 13 pixels high up to
+//! 312-pixel frames, a 24th of the width above, at most 28.
 //! A frame shorter than `width` x `height` pixels is padded with black.
 //! [`burn_label`] writes white-on-black text into a frame's top-left corner.
 
-use super::font::{draw_text, text_size, GLYPH_HEIGHT};
+use super::text::{draw_text, text_size};
 
 const SEPARATOR: [u8; 3] = [96; 3];
 const STRIP: [u8; 3] = [24; 3];
 const TEXT: [u8; 3] = [255; 3];
 const SEP_WIDTH: usize = 2;
 
-fn text_scale(width: u32) -> u32 {
-    (1 + width / 320).min(3)
+/// Font height in pixels for labels of frames `width` pixels wide.
+fn text_height(width: u32) -> f32 {
+    (width as f32 / 24.0).clamp(13.0, 28.0)
 }
 
-/// The longest prefix of `text` at most `max_w` pixels wide at `scale`.
-fn fit(text: &str, max_w: u32, scale: u32) -> &str {
+/// The longest prefix of `text` at most `max_w` pixels wide at font height `size`.
+fn fit(text: &str, max_w: u32, size: f32) -> &str {
     let mut end = 0;
     for (i, c) in text.char_indices() {
         let next = i + c.len_utf8();
-        if text_size(&text[..next], scale).0 > max_w {
+        if text_size(&text[..next], size).0 > max_w {
             break;
         }
         end = next;
@@ -51,11 +53,11 @@ pub fn contact_sheet(
     let (w, h) = (width as usize, height as usize);
     let cols = columns.clamp(1, frames.len());
     let rows = frames.len().div_ceil(cols);
-    let s = text_scale(width);
-    let pad = 3 * s as usize;
+    let size = text_height(width);
+    let pad = (size / 4.0).round() as usize;
     let labelled = labels.iter().take(frames.len()).any(|l| !l.is_empty());
     let strip = if labelled {
-        GLYPH_HEIGHT as usize * s as usize + 2 * pad
+        text_size("", size).1 as usize + 2 * pad
     } else {
         0
     };
@@ -83,8 +85,8 @@ pub fn contact_sheet(
         }
         let label = labels
             .get(i)
-            .map_or("", |l| fit(l, width.saturating_sub(2 * s), s));
-        let tw = text_size(label, s).0 as usize;
+            .map_or("", |l| fit(l, width.saturating_sub(2 * pad as u32), size));
+        let tw = text_size(label, size).0 as usize;
         let tx = x0 + (w - tw.min(w)) / 2;
         let ty = y0 + h + pad;
         draw_text(
@@ -94,7 +96,7 @@ pub fn contact_sheet(
             tx as i32,
             ty as i32,
             label,
-            s,
+            size,
             TEXT,
             None,
         );
@@ -105,9 +107,9 @@ pub fn contact_sheet(
 /// Writes `text` in white on a black box into the top-left corner of a
 /// `width` x `height` frame (clipped; never panics).
 pub fn burn_label(frame: &mut [[u8; 3]], width: u32, height: u32, text: &str) {
-    let s = text_scale(width);
-    let m = 3 * s as i32;
-    draw_text(frame, width, height, m, m, text, s, TEXT, Some([0; 3]));
+    let size = text_height(width);
+    let m = (size / 4.0).round() as i32;
+    draw_text(frame, width, height, m, m, text, size, TEXT, Some([0; 3]));
 }
 
 #[cfg(test)]
@@ -123,7 +125,7 @@ mod tests {
             .map(String::from)
             .to_vec();
         let (img, w, h) = contact_sheet(&refs, 40, 30, &labels, 2);
-        let strip = 9 + 6usize;
+        let strip = text_size("", 13.0).1 as usize + 2 * 3;
         assert_eq!(
             (w as usize, h as usize),
             (2 * 40 + 3 * 2, 2 * (30 + strip) + 3 * 2)
@@ -136,15 +138,20 @@ mod tests {
         assert_eq!(at(0, 0), SEPARATOR);
         assert_eq!(at(42, 10), SEPARATOR, "vertical separator");
         assert_eq!(at(60, 60), SEPARATOR, "unused cell");
-        // Each strip holds white text, and the long label stays in its cell.
-        for (x0, y0) in [(2usize, 32usize), (44, 32), (2, 79)] {
-            let white = (y0..y0 + strip)
-                .flat_map(|y| (x0..x0 + 40).map(move |x| (x, y)))
-                .filter(|&(x, y)| at(x, y) == TEXT)
-                .count();
-            assert!(white > 20, "strip at {x0},{y0}: {white}");
+        // Each strip holds light text inside its padding, and the long
+        // label is cut to its cell.
+        let light = |p: [u8; 3]| p[0] > 128;
+        for (x0, y0) in [(2usize, 32usize), (44, 32), (2, 32 + strip + 2 + 30)] {
+            let count = |ys: std::ops::Range<usize>| {
+                ys.flat_map(|y| (x0..x0 + 40).map(move |x| (x, y)))
+                    .filter(|&(x, y)| light(at(x, y)))
+                    .count()
+            };
+            assert!(count(y0..y0 + strip) > 20, "strip at {x0},{y0}");
+            assert_eq!(count(y0..y0 + 2), 0, "top padding at {x0},{y0}");
+            assert_eq!(at(x0, y0 + strip / 2), STRIP, "left padding at {x0},{y0}");
         }
-        assert!((0..h as usize).all(|y| at(42, y) != TEXT && at(43, y) != TEXT));
+        assert!((0..h as usize).all(|y| !light(at(42, y)) && !light(at(43, y))));
     }
 
     #[test]
@@ -157,8 +164,10 @@ mod tests {
         assert_eq!(img[2 * 8 + 2], [9; 3]);
         assert_eq!(img[3 * 8 + 2], [9; 3]);
         assert_eq!(img[3 * 8 + 3], [0; 3]);
-        assert_eq!(fit("abc", 0, 1), "");
-        assert_eq!(fit("t = 1", 1000, 1), "t = 1");
+        assert_eq!(fit("abc", 0, 12.0), "");
+        assert_eq!(fit("t = 1", 1000, 12.0), "t = 1");
+        let cut = fit("t = 1.5 ns", 40, 12.0);
+        assert!(cut.len() < 10 && text_size(cut, 12.0).0 <= 40, "{cut}");
     }
 
     #[test]
@@ -166,14 +175,13 @@ mod tests {
         let mut f = vec![[100u8; 3]; 64 * 32];
         burn_label(&mut f, 64, 32, "t = 2 ns");
         let at = |x: usize, y: usize| f[y * 64 + x];
-        assert_eq!(
-            at(2, 2),
-            [0; 3],
-            "box starts one font pixel before the text"
-        );
-        assert_eq!(at(1, 1), [100; 3]);
-        assert!(f[..16 * 64].contains(&TEXT));
-        assert!(f[16 * 64..].iter().all(|&p| p == [100; 3]));
+        // Text at (3, 3), 13 pixels high, on a box 2 pixels wider all round.
+        let bottom = 3 + text_size("", 13.0).1 as usize + 2;
+        assert_eq!(at(1, 1), [0; 3], "box corner");
+        assert_eq!((at(0, 1), at(1, 0)), ([100; 3], [100; 3]));
+        assert_eq!(at(1, bottom - 1), [0; 3]);
+        assert!(f[..bottom * 64].iter().filter(|p| p[0] > 128).count() > 20, "white text");
+        assert!(f[bottom * 64..].iter().all(|&p| p == [100; 3]));
         burn_label(&mut f[..3], 64, 32, "x"); // short buffer: no panic
     }
 }
