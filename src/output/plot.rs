@@ -396,6 +396,21 @@ mod tests {
     }
 
     #[test]
+    fn smallest_plot_with_gaps_and_small_values_is_drawn() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("small.png");
+        let s = Series {
+            name: String::new(),
+            x: vec![0.0, 1.0, 2.0, 3.0, 4.0],
+            y: vec![-1e-3, 2e-3, f64::NAN, 3e-3, 1e-3],
+        };
+        line_plot(&p, &[s], "tiny", "x", "y", 160, 120).unwrap();
+        let (w, h, px) = read_png(&p);
+        assert_eq!((w, h), (160, 120));
+        assert!(px.iter().any(|q| q[2] > q[0] + 60), "the curve is drawn");
+    }
+
+    #[test]
     fn bad_input_is_an_error_naming_the_file() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("bad.png");
