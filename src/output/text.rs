@@ -22,14 +22,13 @@ static FONT: LazyLock<FontRef<'static>> =
 /// `text` at font height `size`.
 pub fn text_size(text: &str, size: f32) -> (u32, u32) {
     let font = FONT.as_scaled(size);
-    (layout(text, size).last().map_or(0.0, |&(_, x)| x).ceil() as u32, font.height().ceil() as u32)
+    (layout(text, size).1.ceil() as u32, font.height().ceil() as u32)
 }
 
-/// Each glyph of `text` with its pen x before it, and a final entry (the
-/// space glyph) at the end of the advance.
-fn layout(text: &str, size: f32) -> Vec<(ab_glyph::GlyphId, f32)> {
+/// Each glyph of `text` with its pen x (kerned), and the total advance.
+fn layout(text: &str, size: f32) -> (Vec<(ab_glyph::GlyphId, f32)>, f32) {
     let font = FONT.as_scaled(size);
-    let mut out = Vec::with_capacity(text.len() + 1);
+    let mut out = Vec::with_capacity(text.len());
     let mut x = 0.0;
     let mut prev = None;
     for c in text.chars() {
@@ -41,8 +40,7 @@ fn layout(text: &str, size: f32) -> Vec<(ab_glyph::GlyphId, f32)> {
         x += font.h_advance(id);
         prev = Some(id);
     }
-    out.push((font.glyph_id(' '), x));
-    out
+    (out, x)
 }
 
 /// Draws the one-line `text` at font height `size` with the top-left of its
@@ -75,8 +73,7 @@ pub fn draw_text(
     }
     let font = FONT.as_scaled(size);
     let baseline = y as f32 + font.ascent().round();
-    let glyphs = layout(text, size);
-    for &(id, pen) in &glyphs[..glyphs.len() - 1] {
+    for (id, pen) in layout(text, size).0 {
         let glyph = id.with_scale_and_position(size, point(x as f32 + pen, baseline));
         let Some(outline) = FONT.outline_glyph(glyph) else {
             continue; // a space
