@@ -6,9 +6,9 @@
 
 use glam::Vec3;
 use slowlight::geometry::{self, Backend};
-use slowlight::materials::Response;
+use slowlight::shading::Shading;
 use slowlight::photons::distant::{PortSide, PortSpec};
-use slowlight::photons::trace::{surface_responses, TraceSettings};
+use slowlight::photons::trace::TraceSettings;
 use slowlight::map::build::{build_map_with_ports, BuiltMap, MapSettings};
 use slowlight::base::units::C_METRES_PER_SECOND;
 use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
@@ -23,8 +23,8 @@ fn scene(text: &str) -> Scene {
 }
 
 fn map(scene: &Scene, stored: u64, seed: u64, ports: &[PortSpec]) -> BuiltMap {
-    let responses = surface_responses(scene);
-    let include = |i: usize| responses[i] != Response::Transparent;
+    let shading = Shading::new(scene);
+    let include = |i: usize| !shading.is_transparent(i);
     let accel = geometry::build(scene, &include, Backend::Bvh).expect("accelerator");
     let settings = MapSettings {
         trace: TraceSettings {
@@ -254,8 +254,8 @@ fn port_maps_name_one_source_per_distant_source_and_opening() {
     );
     // A port facing away from every source is an error, not an empty map.
     let s2 = scene("void light solar 0 0 3 1 1 1\nsolar source sun 0 0 4 0 0 1 1\nvoid antimatter port 1 void 0 0\nvoid plastic g 0 0 5 .5 .5 .5 0 0\ng polygon f 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\nport polygon p 0 0 12 -1 -1 1 1 -1 1 1 1 1 -1 1 1\n");
-    let responses = surface_responses(&s2);
-    let accel = geometry::build(&s2, &|i| responses[i] != Response::Transparent, Backend::Bvh).unwrap();
+    let shading = Shading::new(&s2);
+    let accel = geometry::build(&s2, &|i| !shading.is_transparent(i), Backend::Bvh).unwrap();
     let settings = MapSettings {
         trace: TraceSettings {
             target_stored: 1000,

@@ -35,7 +35,7 @@ use super::estimate_opts::EstimateOpts;
 use super::render::{render_frame, FrameJob};
 use crate::geometry::bench::{cornell_scene, run_ray_bench, tessellated_scene, RayBenchResult};
 use crate::geometry::Backend;
-use crate::materials::mean;
+use crate::shading::mean;
 use crate::base::sampling::Rng;
 use crate::photons::trace::TraceSettings;
 use crate::map::build::{build_map, MapSettings};

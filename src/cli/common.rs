@@ -2,8 +2,7 @@
 //! units and the ray-tracing back end.
 
 use crate::geometry::{self, Backend, Intersector};
-use crate::materials::Response;
-use crate::photons::trace::surface_responses;
+use crate::shading::Shading;
 use crate::map::estimate::Estimator;
 use crate::map::file::{MappedPhotons, PhotonMap};
 use crate::render::frame::RenderContext;
@@ -48,7 +47,7 @@ pub fn load_scene(files: &[PathBuf], allow_shell: bool) -> anyhow::Result<Scene>
 /// The scene with its accelerator over the surfaces that light interacts with.
 pub struct Loaded {
     pub scene: Scene,
-    pub responses: Vec<Response>,
+    pub shading: Shading,
     pub accel: Box<dyn Intersector>,
 }
 
@@ -62,19 +61,19 @@ impl Loaded {
     pub fn context<'a>(&'a self, map: &'a PhotonMap, r: &super::estimate_opts::Resolved) -> RenderContext<'a, MappedPhotons> {
         RenderContext {
             scene: &self.scene,
-            responses: &self.responses,
+            shading: &self.shading,
             accel: self.accel.as_ref(),
             estimator: Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()),
             direct: None,
         }
     }
 
-    /// Material responses and the accelerator for a parsed scene.
+    /// The shading and the accelerator for a parsed scene.
     pub fn new(scene: Scene, backend: Backend) -> anyhow::Result<Loaded> {
-        let responses = surface_responses(&scene);
+        let shading = Shading::new(&scene);
         // Transparent surfaces (antimatter, void) are left out: rays pass them.
-        let include = |i: usize| responses[i] != Response::Transparent;
+        let include = |i: usize| !shading.is_transparent(i);
         let accel = geometry::build(&scene, &include, backend).context("building the ray-tracing accelerator")?;
-        Ok(Loaded { scene, responses, accel })
+        Ok(Loaded { scene, shading, accel })
     }
 }

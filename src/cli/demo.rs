@@ -73,12 +73,12 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
 
     let t1 = Instant::now();
     let loaded = Loaded::new(scene, Backend::Bvh)?;
-    let (scene, responses, accel) = (&loaded.scene, &loaded.responses, &loaded.accel);
+    let (scene, shading, accel) = (&loaded.scene, &loaded.shading, &loaded.accel);
     let view = cornell_view()?;
     let (w, h) = view.resolution(a.size, a.size, 1.0);
     let camera = Camera::new(&view, w, h)?;
     let emitters = Emitters::from_scene(scene, 1e-3);
-    let preview = Preview { scene, accel: accel.as_ref(), emitters: &emitters, responses, shadow_samples: 16, spp: 4 };
+    let preview = Preview { scene, accel: accel.as_ref(), emitters: &emitters, shading, shadow_samples: 16, spp: 4 };
     let pixels = preview.render(&camera, w, h);
     let exposure = crate::output::tonemap::auto_exposure(&pixels);
     let meta = preview_meta(&view, exposure);

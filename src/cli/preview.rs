@@ -39,7 +39,7 @@ pub fn run(a: PreviewArgs) -> anyhow::Result<()> {
         scene: &loaded.scene,
         accel: loaded.accel.as_ref(),
         emitters: &emitters,
-        responses: &loaded.responses,
+        shading: &loaded.shading,
         shadow_samples: a.shadow_samples,
         spp: a.spp.max(1),
     };

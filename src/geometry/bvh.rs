@@ -230,13 +230,7 @@ impl Intersector for Bvh {
             t
         });
         (best != usize::MAX).then(|| {
-            let (p, n) = self.prims[best].surface_at(&r, best_t);
-            Hit {
-                t: best_t,
-                p,
-                n,
-                surface: self.surfaces[best],
-            }
+            Hit::new(best_t, self.prims[best].surface_at(&r, best_t), self.surfaces[best])
         })
     }
 

@@ -8,7 +8,7 @@
 //! normals are recomputed from our own copy of the primitive, so `Hit.n` is
 //! the front normal of [`Primitive`] exactly as with the BVH.
 
-use super::shapes::{PreparedRay, Primitive};
+use super::shapes::{PreparedRay, Primitive, SurfacePoint};
 use super::{GeometryError, Hit, Intersector, Ray};
 use embree3::{
     BufferUsage, BuildQuality, Device, Format, GeometryKind, IntersectContext,
@@ -154,22 +154,10 @@ impl Intersector for EmbreeScene {
             let (v, surface) = self.tris.get(prim)?;
             let (u, w) = (rh.hit.u, rh.hit.v);
             let p = v[0] * (1.0 - u - w) + v[1] * u + v[2] * w;
-            let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
-            Some(Hit {
-                t,
-                p,
-                n,
-                surface: *surface,
-            })
+            Some(Hit::new(t, SurfacePoint::on_triangle(v, p, [u, w]), *surface))
         } else if geom == self.user_geom {
             let (shape, surface) = self.analytic.get(prim)?;
-            let (p, n) = shape.surface_at(&PreparedRay::new(ray), t);
-            Some(Hit {
-                t,
-                p,
-                n,
-                surface: *surface,
-            })
+            Some(Hit::new(t, shape.surface_at(&PreparedRay::new(ray), t), *surface))
         } else {
             None
         }

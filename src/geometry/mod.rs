@@ -10,7 +10,8 @@
 //! * [`bench`](mod@bench): benchmark scenes and the ray-casting benchmark.
 //!
 //! [`build`] makes an intersector for a scene. Hits report the surface's
-//! front normal (never flipped towards the ray) and the surface index, and
+//! front normal (never flipped towards the ray), its (u, v) and tangent
+//! frame, and the surface index, and
 //! both back ends give the same answers up to the last bits of `t` (they use
 //! the same code for spheres, rings and cones).
 
@@ -20,10 +21,10 @@ pub mod bvh;
 pub mod embree;
 pub mod shapes;
 
-pub use shapes::{area, sample_point, SurfaceSampler};
+pub use shapes::{area, sample_point, SurfacePoint, SurfaceSampler};
 
 use crate::scene::{Scene, Shape};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// A ray `o + t·d`; `d` need not be normalised but usually is.
 #[derive(Clone, Copy, Debug)]
@@ -51,14 +52,33 @@ pub struct Hit {
     /// Unit geometric normal on the surface's front side (Radiance's
     /// orientation: polygons counter-clockwise, spheres outward, bubbles inward).
     pub n: Vec3,
+    /// Surface parameters (u, v) at the hit (see [`shapes::SurfacePoint`]).
+    pub uv: Vec2,
+    /// Local frame: unit tangents along u and `n × tangent`, with `n`.
+    pub tangent: Vec3,
+    pub bitangent: Vec3,
     /// Index of the surface in `Scene::surfaces`.
     pub surface: u32,
 }
 
 impl Hit {
+    /// The hit at `t` on a surface point of surface `surface`.
+    pub fn new(t: f32, sp: SurfacePoint, surface: u32) -> Self {
+        Hit { t, p: sp.p, n: sp.n, uv: sp.uv, tangent: sp.tangent, bitangent: sp.n.cross(sp.tangent), surface }
+    }
+
     /// True when the ray arrived from the front side of the surface.
     pub fn front(&self, ray: &Ray) -> bool {
         ray.d.dot(self.n) < 0.0
+    }
+
+    /// The normal turned towards the side the ray arrived from.
+    pub fn facing(&self, ray: &Ray) -> Vec3 {
+        if self.front(ray) {
+            self.n
+        } else {
+            -self.n
+        }
     }
 }
 

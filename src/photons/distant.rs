@@ -52,7 +52,8 @@ use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::base::sampling::{concentric_disk, cosine_hemisphere};
 use crate::scene::sky::SkyFunc;
-use crate::scene::{Material, Scene, Shape};
+use crate::scene::{Scene, Shape};
+use crate::shading::emitters::Emitter;
 use glam::{DVec3, Vec3};
 
 /// Which side of a port emits (Radiance's `-apo`, `-apo+`, `-apo-`, `-apo0`).
@@ -470,7 +471,8 @@ impl Ports {
 /// The distant sources of a scene: `(surface index, material id)`.
 fn distant_sources(scene: &Scene) -> impl Iterator<Item = (u32, u32)> + '_ {
     scene.surfaces.iter().enumerate().filter_map(|(i, s)| match (&s.shape, s.material) {
-        (Shape::Source { .. }, Some(m)) if matches!(scene.material(m), Material::Light { .. } | Material::Glow { .. }) => {
+        // Spotlights cannot be distant.
+        (Shape::Source { .. }, Some(m)) if Emitter::of(scene.material(m)).is_some_and(|e| e.spot.is_none()) => {
             Some((i as u32, m))
         }
         _ => None,

@@ -16,10 +16,11 @@
 
 use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::Response;
 use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
 use crate::base::sampling::cosine_hemisphere;
-use crate::scene::{Material, Rgb, Scene, Shape};
+use crate::scene::{Rgb, Scene, Shape};
+use crate::shading::emitters::Emitter as EmittingMaterial;
+use crate::shading::Shading;
 use glam::Vec3;
 
 /// Share of the distant-source photons emitted from the emission disks when
@@ -141,8 +142,8 @@ impl Emitters {
     pub fn with_ports(scene: &Scene, meters_per_unit: f64, ports: &[PortSpec]) -> anyhow::Result<Emitters> {
         let list = Self::local(scene, meters_per_unit);
         let sphere = EmissionSphere::of(scene);
-        let responses = crate::photons::trace::surface_responses(scene);
-        let transparent = |i: usize| responses[i] == Response::Transparent;
+        let shading = Shading::new(scene);
+        let transparent = |i: usize| shading.is_transparent(i);
         let (distant, ports) = distant_emitters(scene, meters_per_unit, sphere, ports, &transparent)?;
         let mut weights: Vec<f64> = list.iter().map(|e| mean3(e.power)).chain(distant.iter().map(|e| mean3(e.power))).collect();
         if ports.is_some() {
@@ -227,11 +228,8 @@ impl Emitters {
         for (i, s) in scene.surfaces.iter().enumerate() {
             let Some(mid) = s.material else { continue };
             let mat = scene.material(mid);
-            let (radiance, cone): (Rgb, Option<(f32, Vec3)>) = match mat {
-                Material::Light { color } | Material::Glow { color, .. } => (*color, None),
-                Material::Spotlight { color, angle, dir } => (*color, Some((*angle, *dir))),
-                _ => continue,
-            };
+            let Some(e) = EmittingMaterial::of(mat) else { continue };
+            let (radiance, cone): (Rgb, Option<(f32, Vec3)>) = (e.radiance, e.spot.map(|s| (s.angle, s.dir)));
             if matches!(s.shape, Shape::Source { .. }) {
                 continue; // distant sources are emitted separately
             }

@@ -15,11 +15,11 @@
 //! number of threads.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::{dielectric_event, glass_rt, mean, reflect, sample_lobes, Response, Scatter};
 use crate::photons::emitter::Emitters;
 use crate::base::sampling::{halton, Rng};
 use crate::base::photon::Photon;
 use crate::scene::Scene;
+use crate::shading::{Context, Lobe, Mode, Shaded, Shading};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -62,23 +62,10 @@ pub struct TraceResult {
 struct Tracer<'a> {
     accel: &'a dyn Intersector,
     emitters: &'a Emitters,
-    responses: Vec<Response>,
+    shading: Shading,
     /// 1 / number of photons emitted in the main pass.
     inv_emitted: f64,
     settings: &'a TraceSettings,
-}
-
-/// How each surface responds to light, indexed like `Scene::surfaces`.
-pub fn surface_responses(scene: &Scene) -> Vec<Response> {
-    let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
-    scene
-        .surfaces
-        .iter()
-        .map(|s| match s.material {
-            None => Response::Transparent,
-            Some(id) => Response::of(scene.material(id), &lookup),
-        })
-        .collect()
 }
 
 impl Tracer<'_> {
@@ -108,75 +95,38 @@ impl Tracer<'_> {
             if s > self.settings.max_path {
                 return;
             }
-            let front = hit.front(&ray);
-            let n = if front { hit.n } else { -hit.n };
-            let response = self.responses[hit.surface as usize];
-            unscattered &= response == Response::Transparent;
-            match response {
-                Response::Black => return,
-                Response::Transparent => {
+            let n = hit.facing(&ray);
+            let shaded = self.shading.at(&hit, &ray);
+            unscattered &= shaded == Shaded::Transparent;
+            let bsdf = match shaded {
+                Shaded::Emitter(_) => return,
+                Shaded::Transparent => {
                     ray.o = offset_origin(hit.p, n, ray.d);
                     continue;
                 }
-                Response::Lobes(l) => {
-                    if mean(l.diffuse_r) > 0.0 || mean(l.diffuse_t) > 0.0 {
-                        out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
-                        for c in 0..3 {
-                            flux_sum[c] += flux[c] as f64;
-                            if bounce == 0 {
-                                flux_sum[3 + c] += flux[c] as f64;
-                            }
-                        }
+                Shaded::Surface(bsdf) => bsdf,
+            };
+            if bsdf.is_diffuse() {
+                out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
+                for c in 0..3 {
+                    flux_sum[c] += flux[c] as f64;
+                    if bounce == 0 {
+                        flux_sum[3 + c] += flux[c] as f64;
                     }
-                    let u = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
-                    let p_diffuse = mean(l.diffuse_r);
-                    // Outside photons reflected diffusely may be aimed at the ports.
-                    let guided = if start.outside && u[0] < p_diffuse {
-                        self.emitters.guided_diffuse(hit.p, n, [u[1], u[2], rng.next_f32()])
-                    } else {
-                        None
-                    };
-                    let sc = match guided {
-                        Some((_, 0.0)) => return,
-                        Some((dir, k)) => Scatter { dir, weight: l.diffuse_r.map(|c| c / p_diffuse * k), diffuse: true, transmitted: false },
-                        None => match sample_lobes(&l, ray.d, n, u) {
-                            Some(sc) => sc,
-                            None => return,
-                        },
-                    };
-                    if !sc.transmitted || sc.diffuse {
-                        bounce += 1;
-                    }
-                    flux = [0, 1, 2].map(|c| flux[c] * sc.weight[c]);
-                    ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
-                }
-                Response::Glass { tn, n: eta } => {
-                    let (r, t) = glass_rt(-ray.d.dot(n), tn, eta);
-                    let (pr, pt) = (mean(r), mean(t));
-                    let u = rng.next_f32();
-                    let d = if u < pr {
-                        flux = [0, 1, 2].map(|c| flux[c] * r[c] / pr);
-                        bounce += 1;
-                        reflect(ray.d, n)
-                    } else if u < pr + pt {
-                        flux = [0, 1, 2].map(|c| flux[c] * t[c] / pt);
-                        ray.d
-                    } else {
-                        return;
-                    };
-                    ray = Ray::new(offset_origin(hit.p, n, d), d);
-                }
-                Response::Dielectric { color, n: eta } => {
-                    let ev = dielectric_event(ray.d, n, front, color, eta, hit.t * ray.d.length(), rng.next_f32());
-                    flux = [0, 1, 2].map(|c| flux[c] * ev.attenuation[c]);
-                    match ev.refracted_into {
-                        Some(m) => medium = m,
-                        None => bounce += 1,
-                    }
-                    let d = ev.dir;
-                    ray = Ray::new(offset_origin(hit.p, n, d), d);
                 }
             }
+            // Outside photons reflected diffusely may be aimed at the ports.
+            let guide = |u: [f32; 3]| self.emitters.guided_diffuse(hit.p, n, u);
+            let ctx = Context { mode: Mode::Importance, guide: start.outside.then_some(&guide as _) };
+            let Some(sc) = bsdf.sample(&ctx, ray.d, &mut rng) else { return };
+            if sc.lobe != Lobe::SpecularTransmission {
+                bounce += 1;
+            }
+            if let Some(m) = sc.medium {
+                medium = m;
+            }
+            flux = sc.apply(flux);
+            ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
             if bounce > max_bounces {
                 return;
             }
@@ -223,8 +173,7 @@ pub fn trace_photons(
 ) -> anyhow::Result<TraceResult> {
     anyhow::ensure!(!emitters.is_empty(), "the scene has no light sources (light, glow or spotlight surfaces, or distant sources)");
     anyhow::ensure!(settings.target_stored > 0, "the photon count must be at least 1");
-    let responses = surface_responses(scene);
-    let mut tracer = Tracer { accel, emitters, responses, inv_emitted: 0.0, settings };
+    let mut tracer = Tracer { accel, emitters, shading: Shading::new(scene), inv_emitted: 0.0, settings };
     let hidden = ProgressBar::hidden();
 
     // Prepass: the same photon indices are traced again in the main pass,

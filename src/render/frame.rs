@@ -18,14 +18,14 @@
 //! stream, so the image does not depend on the thread count.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::{dielectric_event, glass_rt, mean, reflect, Response};
 use crate::base::sampling::Rng;
 use crate::map::estimate::{Estimator, Quantity};
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::render::camera::Camera;
 use crate::render::direct::DirectLight;
-use crate::scene::{Material, Rgb, Scene};
+use crate::scene::{Rgb, Scene};
+use crate::shading::{mean, Context, Mode, Shaded, Shading};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -113,7 +113,7 @@ pub struct EyeEmission {
 /// Everything an eye path needs that does not change between pixels.
 pub struct RenderContext<'a, S: AsRef<[Photon]>> {
     pub scene: &'a Scene,
-    pub responses: &'a [Response],
+    pub shading: &'a Shading,
     pub accel: &'a dyn Intersector,
     pub estimator: Estimator<'a, S>,
     /// For `steady` frames and cubes: direct light by shadow rays instead of
@@ -146,7 +146,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 // Escaped: it sees the distant sources (sky, sun, ground glow)
                 // in its direction, unless the camera's far clip stopped it.
                 if tmax.is_infinite() {
-                    if let Some(l) = self.scene.sky_radiance(ray.d.normalize()) {
+                    if let Some(l) = self.shading.escaped(&ray) {
                         path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c]), s_eye: s });
                     }
                 }
@@ -154,93 +154,38 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             };
             tmax = f32::INFINITY;
             s += medium * hit.t * ray.d.length();
-            let front = hit.front(&ray);
-            let n = if front { hit.n } else { -hit.n };
-            match self.responses[hit.surface as usize] {
-                Response::Transparent => {
+            let n = hit.facing(&ray);
+            let bsdf = match self.shading.at(&hit, &ray) {
+                Shaded::Transparent => {
                     passes += 1;
                     ray.o = offset_origin(hit.p, n, ray.d);
                     continue;
                 }
-                Response::Black => {
-                    let surface = &self.scene.surfaces[hit.surface as usize];
-                    if front {
-                        if let Some(Material::Light { color } | Material::Glow { color, .. } | Material::Spotlight { color, .. }) =
-                            surface.material.map(|m| self.scene.material(m))
-                        {
-                            let spot_ok = match self.scene.material(surface.material.unwrap_or(0)) {
-                                Material::Spotlight { angle, dir, .. } => {
-                                    (-ray.d.normalize()).dot(dir.normalize_or_zero()) >= (angle.to_radians() * 0.5).cos()
-                                }
-                                _ => true,
-                            };
-                            if spot_ok {
-                                path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * color[c]), s_eye: s });
-                            }
-                        }
+                Shaded::Emitter(e) => {
+                    if let Some(l) = e.seen() {
+                        path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c]), s_eye: s });
                     }
                     return;
                 }
-                Response::Lobes(l) => {
-                    let inv_pi = std::f32::consts::FRAC_1_PI;
-                    if mean(l.diffuse_r) > 0.0 || mean(l.diffuse_t) > 0.0 {
-                        path.vertices.push(EyeVertex {
-                            p: hit.p,
-                            n,
-                            weight_r: [0, 1, 2].map(|c| weight[c] * l.diffuse_r[c] * inv_pi),
-                            weight_t: [0, 1, 2].map(|c| weight[c] * l.diffuse_t[c] * inv_pi),
-                            s_eye: s,
-                        });
-                    }
-                    let (pr, pt) = (mean(l.spec_r), mean(l.spec_t));
-                    if pr + pt <= 0.0 {
-                        return;
-                    }
-                    // Follow one specular lobe, picked by its albedo.
-                    let (d, w) = if rng.next_f32() * (pr + pt) < pr {
-                        let d = if l.rough > 0.0 {
-                            crate::materials::sample_lobes(
-                                &crate::materials::Lobes { spec_r: l.spec_r, rough: l.rough, ..Default::default() },
-                                ray.d.normalize(),
-                                n,
-                                [0.0, rng.next_f32(), rng.next_f32()],
-                            )
-                            .map(|sc| sc.dir)
-                        } else {
-                            Some(reflect(ray.d, n))
-                        };
-                        let Some(d) = d else { return };
-                        (d, l.spec_r.map(|v| v * (pr + pt) / pr))
-                    } else {
-                        (ray.d, l.spec_t.map(|v| v * (pr + pt) / pt))
-                    };
-                    weight = [0, 1, 2].map(|c| weight[c] * w[c]);
-                    ray = Ray::new(offset_origin(hit.p, n, d), d);
-                }
-                Response::Glass { tn, n: eta } => {
-                    let (r, t) = glass_rt(-ray.d.normalize().dot(n), tn, eta);
-                    let (pr, pt) = (mean(r), mean(t));
-                    if pr + pt <= 0.0 {
-                        return;
-                    }
-                    let (d, w) = if rng.next_f32() * (pr + pt) < pr {
-                        (reflect(ray.d, n), r.map(|v| v * (pr + pt) / pr))
-                    } else {
-                        (ray.d, t.map(|v| v * (pr + pt) / pt))
-                    };
-                    weight = [0, 1, 2].map(|c| weight[c] * w[c]);
-                    ray = Ray::new(offset_origin(hit.p, n, d), d);
-                }
-                Response::Dielectric { color, n: eta } => {
-                    let ev = dielectric_event(ray.d, n, front, color, eta, hit.t * ray.d.length(), rng.next_f32());
-                    weight = [0, 1, 2].map(|c| weight[c] * ev.attenuation[c]);
-                    if let Some(m) = ev.refracted_into {
-                        medium = m;
-                    }
-                    let d = ev.dir;
-                    ray = Ray::new(offset_origin(hit.p, n, d), d);
-                }
+                Shaded::Surface(bsdf) => bsdf,
+            };
+            if bsdf.is_diffuse() {
+                let inv_pi = std::f32::consts::FRAC_1_PI;
+                let (rho, tau) = (bsdf.diffuse_reflectance(), bsdf.diffuse_transmittance());
+                path.vertices.push(EyeVertex {
+                    p: hit.p,
+                    n,
+                    weight_r: [0, 1, 2].map(|c| weight[c] * rho[c] * inv_pi),
+                    weight_t: [0, 1, 2].map(|c| weight[c] * tau[c] * inv_pi),
+                    s_eye: s,
+                });
             }
+            let Some(sc) = bsdf.sample(&Context::new(Mode::Radiance), ray.d, rng) else { return };
+            weight = sc.apply(weight);
+            if let Some(m) = sc.medium {
+                medium = m;
+            }
+            ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
             depth += 1;
         }
     }

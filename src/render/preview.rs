@@ -6,12 +6,12 @@
 //! `MAX_DEPTH` specular bounces. Pixel values are radiance in W/sr/m².
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::materials::{glass_rt, mean, reflect, Response};
 use crate::photons::emitter::Emitters;
 use crate::base::sampling::Rng;
 use crate::render::camera::Camera;
 use crate::render::direct::DirectLight;
-use crate::scene::{Material, Rgb, Scene};
+use crate::scene::{Rgb, Scene};
+use crate::shading::{mean, Context, Mode, Shaded, Shading};
 use rayon::prelude::*;
 
 const MAX_DEPTH: u32 = 6;
@@ -20,7 +20,7 @@ pub struct Preview<'a> {
     pub scene: &'a Scene,
     pub accel: &'a dyn Intersector,
     pub emitters: &'a Emitters,
-    pub responses: &'a [Response],
+    pub shading: &'a Shading,
     pub shadow_samples: u32,
     pub spp: u32,
 }
@@ -60,49 +60,33 @@ impl Preview<'_> {
         while depth <= MAX_DEPTH {
             let Some(hit) = self.accel.intersect(&ray, tmax) else { break };
             tmax = f32::INFINITY;
-            let front = hit.front(&ray);
-            let n = if front { hit.n } else { -hit.n };
-            let surface = &self.scene.surfaces[hit.surface as usize];
-            match self.responses[hit.surface as usize] {
-                Response::Black => {
-                    let emitted = surface.material.map(|m| self.scene.material(m));
-                    if let (true, Some(Material::Light { color } | Material::Glow { color, .. } | Material::Spotlight { color, .. })) =
-                        (front, emitted)
-                    {
+            let n = hit.facing(&ray);
+            let bsdf = match self.shading.at(&hit, &ray) {
+                Shaded::Emitter(e) => {
+                    // The preview shows spotlights from any angle in front.
+                    if e.front {
                         for c in 0..3 {
-                            out[c] += weight[c] * color[c];
+                            out[c] += weight[c] * e.radiance[c];
                         }
                     }
                     break;
                 }
-                Response::Transparent => {
+                Shaded::Transparent => {
                     ray.o = offset_origin(hit.p, n, ray.d);
                     continue;
                 }
-                Response::Lobes(l) => {
-                    if mean(l.diffuse_r) > 0.0 {
-                        let e = self.direct().irradiance(hit.p, n, rng, sample);
-                        for c in 0..3 {
-                            out[c] += weight[c] * l.diffuse_r[c] / std::f32::consts::PI * e[c];
-                        }
-                    }
-                    if mean(l.spec_r) <= 0.0 {
-                        break;
-                    }
-                    weight = [0, 1, 2].map(|c| weight[c] * l.spec_r[c]);
-                    let d = reflect(ray.d, n);
-                    ray = Ray::new(offset_origin(hit.p, n, d), d);
-                }
-                Response::Glass { tn, n: eta } => {
-                    let (_, t) = glass_rt(-ray.d.dot(n), tn, eta);
-                    weight = [0, 1, 2].map(|c| weight[c] * t[c]);
-                    ray.o = offset_origin(hit.p, n, ray.d);
-                }
-                Response::Dielectric { .. } => {
-                    // The preview does not refract: it shows what lies behind.
-                    ray.o = offset_origin(hit.p, n, ray.d);
+                Shaded::Surface(bsdf) => bsdf,
+            };
+            let rho = bsdf.diffuse_reflectance();
+            if mean(rho) > 0.0 {
+                let e = self.direct().irradiance(hit.p, n, rng, sample);
+                for c in 0..3 {
+                    out[c] += weight[c] * rho[c] / std::f32::consts::PI * e[c];
                 }
             }
+            let Some(sc) = bsdf.sample(&Context::new(Mode::Preview), ray.d, rng) else { break };
+            weight = sc.apply(weight);
+            ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
             depth += 1;
         }
         out

@@ -4,9 +4,8 @@
 use crate::support::*;
 use glam::Vec3;
 use slowlight::geometry::{self, Backend, Ray};
-use slowlight::materials::Response;
+use slowlight::shading::Shading;
 use slowlight::base::sampling::Rng;
-use slowlight::photons::trace::surface_responses;
 use slowlight::map::estimate::{Estimator, Kernel, PhotonFilter, Quantity};
 use slowlight::map::Neighbours;
 use slowlight::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
@@ -22,12 +21,12 @@ chrome polygon wall 0 0 12  3 -3 -1  3 3 -1  3 3 3  3 -3 3
     );
     let sc = scene(&text);
     let m = map(&sc, 300_000, 3);
-    let responses = surface_responses(&sc);
-    let include = |i: usize| responses[i] != Response::Transparent;
+    let shading = Shading::new(&sc);
+    let include = |i: usize| !shading.is_transparent(i);
     let accel = geometry::build(&sc, &include, Backend::Bvh).unwrap();
     let ctx = RenderContext {
         scene: &sc,
-        responses: &responses,
+        shading: &shading,
         accel: accel.as_ref(),
         estimator: Estimator::new(&m.tree, settings(100, Kernel::Box, 1.0), PhotonFilter::default()),
         direct: None,

@@ -6,8 +6,8 @@
 
 use glam::Vec3;
 use slowlight::geometry::{self, Backend};
-use slowlight::materials::Response;
-use slowlight::photons::trace::{surface_responses, TraceSettings};
+use slowlight::shading::Shading;
+use slowlight::photons::trace::TraceSettings;
 use slowlight::map::build::{build_map, BuiltMap, MapSettings};
 use slowlight::base::units::C_METRES_PER_SECOND;
 use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
@@ -61,8 +61,8 @@ pub fn scene(text: &str) -> Scene {
 
 /// Traces about `stored` photons with `seed` into a map, on the current rayon pool.
 pub fn map(scene: &Scene, stored: u64, seed: u64) -> BuiltMap {
-    let responses = surface_responses(scene);
-    let include = |i: usize| responses[i] != Response::Transparent;
+    let shading = Shading::new(scene);
+    let include = |i: usize| !shading.is_transparent(i);
     let accel = geometry::build(scene, &include, Backend::Bvh).expect("accelerator");
     let settings = MapSettings {
         trace: TraceSettings {

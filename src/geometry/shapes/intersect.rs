@@ -4,7 +4,7 @@
 
 use super::Primitive;
 use crate::geometry::Ray;
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{DVec3, Vec2, Vec3, Vec3A};
 
 /// A ray with the per-ray constants of the watertight triangle test and of
 /// slab tests, computed once per query.
@@ -281,14 +281,16 @@ impl Primitive {
         }
     }
 
-    /// Hit point and unit front normal for a hit at `t` found by [`Primitive::intersect`].
-    pub fn surface_at(&self, r: &PreparedRay, t: f32) -> (Vec3, Vec3) {
+    /// The surface point of a hit at `t` found by [`Primitive::intersect`].
+    pub fn surface_at(&self, r: &PreparedRay, t: f32) -> SurfacePoint {
         let p = match self {
             // Barycentric interpolation keeps the point on the triangle's plane.
-            Primitive::Triangle(v) => match intersect_triangle(r, v, f32::INFINITY) {
-                Some((_, b)) => v[0] * b[0] + v[1] * b[1] + v[2] * b[2],
-                None => r.o + r.d * t,
-            },
+            Primitive::Triangle(v) => {
+                return match intersect_triangle(r, v, f32::INFINITY) {
+                    Some((_, b)) => SurfacePoint::on_triangle(v, v[0] * b[0] + v[1] * b[1] + v[2] * b[2], [b[1], b[2]]),
+                    None => SurfacePoint::on_triangle(v, r.o + r.d * t, [0.0; 2]),
+                }
+            }
             // Analytic shapes: `o + t d` is off the surface by the rounding of
             // `t` times the ray length, so project the point back onto it.
             _ => {
@@ -318,7 +320,62 @@ impl Primitive {
                 .as_vec3()
             }
         };
-        (p, self.normal_at(p))
+        let n = self.normal_at(p);
+        let (uv, tangent) = self.parameters(p);
+        SurfacePoint { p, n, uv, tangent }
+    }
+
+    /// Surface (u, v) and the unit tangent along u of an analytic shape at a
+    /// point on it. u ∈ [0, 1) turns once around the centre or axis (spheres
+    /// about +z from +x; rings and cones from the first vector of
+    /// `any_orthonormal_pair` of the normal or axis); v is θ/π on spheres,
+    /// (r − r0)/(r1 − r0) on rings and the fraction of the way from `p0` to
+    /// `p1` on cones.
+    fn parameters(&self, p: Vec3) -> (Vec2, Vec3) {
+        let turn = |x: f32, y: f32| (y.atan2(x) * (0.5 * std::f32::consts::FRAC_1_PI)).rem_euclid(1.0);
+        // d/du of a cos φ + b sin φ, with a fallback where φ is undefined.
+        let along = |a: Vec3, b: Vec3, x: f32, y: f32| (b * x - a * y).try_normalize().unwrap_or(b);
+        match *self {
+            Primitive::Triangle(_) => (Vec2::ZERO, Vec3::ZERO),
+            Primitive::Sphere { center, radius, .. } => {
+                let q = (p - center) / radius;
+                let v = q.z.clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI;
+                (Vec2::new(turn(q.x, q.y), v), along(Vec3::X, Vec3::Y, q.x, q.y))
+            }
+            Primitive::Ring { center, normal, r0, r1 } => {
+                let (a, b) = normal.any_orthonormal_pair();
+                let q = p - center;
+                let (x, y) = (q.dot(a), q.dot(b));
+                (Vec2::new(turn(x, y), (q.length() - r0) / (r1 - r0)), along(a, b, x, y))
+            }
+            Primitive::Cone { p0, p1, .. } => {
+                let axis = (p1 - p0).normalize_or_zero();
+                let (a, b) = axis.any_orthonormal_pair();
+                let q = p - p0;
+                let (x, y) = (q.dot(a), q.dot(b));
+                (Vec2::new(turn(x, y), q.dot(axis) / (p1 - p0).length()), along(a, b, x, y))
+            }
+        }
+    }
+}
+
+/// Where a ray meets a primitive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    pub p: Vec3,
+    /// Unit front normal.
+    pub n: Vec3,
+    /// Surface parameters (triangles: the barycentric weights of vertices 1 and 2).
+    pub uv: Vec2,
+    /// Unit tangent along u, perpendicular to `n`.
+    pub tangent: Vec3,
+}
+
+impl SurfacePoint {
+    /// The point `p` with parameters `uv` on triangle `v` (tangent along its first edge).
+    pub fn on_triangle(v: &[Vec3; 3], p: Vec3, uv: [f32; 2]) -> Self {
+        let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+        SurfacePoint { p, n, uv: Vec2::from_array(uv), tangent: (v[1] - v[0]).normalize_or_zero() }
     }
 }
 
@@ -332,8 +389,8 @@ mod tests {
     fn hit(p: &Primitive, o: [f32; 3], d: [f32; 3]) -> Option<(f32, Vec3, Vec3)> {
         let r = PreparedRay::new(&Ray::new(Vec3::from_array(o), Vec3::from_array(d)));
         let t = p.intersect(&r, f32::INFINITY)?;
-        let (pt, n) = p.surface_at(&r, t);
-        Some((t, pt, n))
+        let sp = p.surface_at(&r, t);
+        Some((t, sp.p, sp.n))
     }
 
     fn close(a: Vec3, b: [f32; 3]) -> bool {

@@ -19,7 +19,7 @@ mod intersect;
 mod sample;
 mod triangulate;
 
-pub use intersect::{intersect_triangle, PreparedRay};
+pub use intersect::{intersect_triangle, PreparedRay, SurfacePoint};
 pub use sample::{area, sample_point, SurfaceSampler};
 pub use triangulate::triangulate;
 

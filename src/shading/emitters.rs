@@ -1,0 +1,53 @@
+//! Radiance's emitters `light`, `glow` and `spotlight`: seen from the front
+//! they show their radiance; they absorb what reaches them (photons end
+//! there, eye paths stop).
+//!
+//! | material | parameters |
+//! |---|---|
+//! | `light` | `red green blue`: radiance in W/sr/m² per channel |
+//! | `glow` | `red green blue` radiance, `maxrad` (how far it acts as a source; 0 never, < 0 everywhere) |
+//! | `spotlight` | `red green blue` radiance, `angle` (full cone angle, degrees), `xdir ydir zdir` (cone axis) |
+//!
+//! A pattern modifying a local emitter is not applied (photon emission
+//! ignores it too); distant sources apply theirs (see `Shading::escaped`).
+
+use crate::scene::{Material, Rgb};
+use glam::Vec3;
+
+/// A spotlight's cone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spot {
+    /// Full angle in degrees.
+    pub angle: f32,
+    pub dir: Vec3,
+}
+
+/// An emitting material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Emitter {
+    pub radiance: Rgb,
+    pub spot: Option<Spot>,
+    /// Unit cone axis and cos(angle / 2), for what a ray sees.
+    pub(super) beam: Option<(Vec3, f32)>,
+    /// False for an `illum`'s alternate: it absorbs without being seen.
+    pub shown: bool,
+}
+
+impl Emitter {
+    /// The emitter a material is, if it is one.
+    pub fn of(material: &Material) -> Option<Emitter> {
+        let (radiance, spot) = match *material {
+            Material::Light { color } | Material::Glow { color, .. } => (color, None),
+            Material::Spotlight { color, angle, dir } => (color, Some(Spot { angle, dir })),
+            _ => return None,
+        };
+        let beam = spot.map(|s| (s.dir.normalize_or_zero(), (s.angle.to_radians() * 0.5).cos()));
+        Some(Emitter { radiance, spot, beam, shown: true })
+    }
+
+    /// True if a ray travelling along `d` looks into the beam (always, for
+    /// `light` and `glow`).
+    pub fn in_beam(&self, d: Vec3) -> bool {
+        self.beam.is_none_or(|(axis, cos_half)| (-d.normalize()).dot(axis) >= cos_half)
+    }
+}

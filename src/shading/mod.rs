@@ -1,0 +1,341 @@
+//! Shading: what a surface does to light where a ray meets it, in
+//! Radiance's definitions, for photons, eye paths and the preview alike.
+//!
+//! [`Shading`] is built once from a scene and owns what it needs. Every
+//! integrator makes one call per hit, [`Shading::at`], and gets a
+//! [`Shaded`]: transparent (antimatter, a void `illum`: the ray goes on),
+//! an emitter with its radiance, or a surface with its [`Bsdf`]. The Bsdf
+//! makes every scattering decision: [`Bsdf::sample`] for the transport mode
+//! of the [`Context`] (Mitsuba's radiance/importance, plus the preview),
+//! [`Bsdf::eval`], and the diffuse parts photon storage and gathering need.
+//! Rays that leave the scene see the distant sources through
+//! [`Shading::escaped`], where their patterns are evaluated.
+//!
+//! As in Radiance, the modifier chain gives a colour factor through a
+//! [`Pattern`](patterns::Pattern) and the material builds its lobes from it.
+//! Today only the sky functions modifying distant sources are patterns.
+//!
+//! | file | material or part |
+//! |---|---|
+//! | `plastic.rs` | `plastic`, `metal` |
+//! | `trans.rs` | `trans` |
+//! | `mirror.rs` | `mirror` |
+//! | `glass.rs` | `glass` (thin sheet) |
+//! | `dielectric.rs` | `dielectric` |
+//! | `emitters.rs` | `light`, `glow`, `spotlight` |
+//! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
+//! | `lambert.rs`, `ward.rs`, `fresnel.rs` | Lambertian and Ward lobes, Fresnel and Snell |
+//! | `patterns/` | patterns (sky functions) |
+//!
+//! `illum` shows its alternate material (transparent without one), and
+//! `antimatter` is transparent.
+
+pub mod dielectric;
+pub mod emitters;
+pub mod fresnel;
+pub mod glass;
+pub mod lambert;
+pub mod lobes;
+pub mod mirror;
+pub mod patterns;
+pub mod plastic;
+pub mod trans;
+pub mod ward;
+
+use crate::base::sampling::Rng;
+use crate::geometry::{Hit, Ray};
+use crate::scene::{Material, Rgb, Scene, Shape};
+use dielectric::Dielectric;
+use emitters::Emitter;
+use glam::{Vec2, Vec3};
+use glass::Glass;
+use lobes::Lobes;
+use patterns::{Pattern, PatternContext, Patterns, SkyPattern};
+use std::sync::Arc;
+
+/// The mean of the three channels (the albedo lobes are picked by).
+pub fn mean(c: Rgb) -> f32 {
+    (c[0] + c[1] + c[2]) / 3.0
+}
+
+fn scale(c: Rgb, k: f32) -> Rgb {
+    [c[0] * k, c[1] * k, c[2] * k]
+}
+
+/// Which way light is carried along the path being sampled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Photons: every lobe by Russian roulette, absorption ends the path.
+    Importance,
+    /// Eye paths: one specular lobe (the photon map stands for the diffuse ones).
+    Radiance,
+    /// The preview: deterministic mirror reflection, straight through glass.
+    Preview,
+}
+
+/// How [`Bsdf::sample`] is asked.
+#[derive(Clone, Copy)]
+pub struct Context<'a> {
+    pub mode: Mode,
+    /// Photons only: aims a diffuse reflection (photon ports) from three
+    /// uniform numbers, giving the direction and a weight factor (0:
+    /// absorbed), or `None` to sample the lobe as usual.
+    pub guide: Option<&'a dyn Fn([f32; 3]) -> Option<(Vec3, f32)>>,
+}
+
+impl Context<'_> {
+    pub fn new(mode: Mode) -> Self {
+        Context { mode, guide: None }
+    }
+}
+
+/// The lobe a sample came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lobe {
+    DiffuseReflection,
+    DiffuseTransmission,
+    /// Ward, mirror, Fresnel reflection.
+    SpecularReflection,
+    /// Straight through (trans, glass) or refracted (dielectric).
+    SpecularTransmission,
+}
+
+impl Lobe {
+    /// True if the ray goes to the other side of the surface.
+    pub fn transmits(self) -> bool {
+        matches!(self, Lobe::DiffuseTransmission | Lobe::SpecularTransmission)
+    }
+}
+
+/// One sampled scattering event.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub dir: Vec3,
+    /// Throughput factor per channel, still to be divided by `prob`.
+    pub weight: Rgb,
+    /// Probability of the discrete choice made, where it is not already in `weight` (else 1).
+    pub prob: f32,
+    pub lobe: Lobe,
+    /// A delta lobe (mirror, straight through, Fresnel): not in [`Bsdf::eval`].
+    pub delta: bool,
+    /// Index of the medium the ray now travels in, when it refracted into one.
+    pub medium: Option<f32>,
+}
+
+impl Sample {
+    /// The throughput `t` after this event.
+    pub fn apply(&self, t: Rgb) -> Rgb {
+        [0, 1, 2].map(|c| t[c] * self.weight[c] / self.prob)
+    }
+}
+
+/// How a material scatters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scatterer {
+    Lobes(Lobes),
+    Glass(Glass),
+    Dielectric(Dielectric),
+}
+
+/// A surface's scattering at one hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bsdf {
+    /// Unit normal on the side the ray arrives from.
+    pub n: Vec3,
+    /// The ray arrived from the front side.
+    pub front: bool,
+    /// Length of the segment that ended here (for absorption inside dielectrics).
+    inside_len: f32,
+    kind: Scatterer,
+}
+
+impl Bsdf {
+    /// Samples how a ray travelling along `d` (not necessarily unit, the
+    /// one that met the surface) scatters, drawing uniform numbers from
+    /// `rng` as the mode needs them; `None` is absorption (or an eye path
+    /// that ends).
+    pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
+        match &self.kind {
+            Scatterer::Lobes(l) => l.sample(ctx, d, self.n, rng),
+            Scatterer::Glass(g) => g.sample(ctx.mode, d, self.n, rng),
+            Scatterer::Dielectric(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+        }
+    }
+
+    /// f·|cos θi| of the non-delta lobes for unit `d` onto the surface and
+    /// unit `wi` away from it (the transport mode does not change it).
+    pub fn eval(&self, _ctx: &Context, d: Vec3, wi: Vec3) -> Rgb {
+        match &self.kind {
+            Scatterer::Lobes(l) => l.eval(d, self.n, wi),
+            Scatterer::Glass(_) | Scatterer::Dielectric(_) => [0.0; 3],
+        }
+    }
+
+    /// Diffuse reflectance ρ, for radiance = ρ/π · irradiance.
+    pub fn diffuse_reflectance(&self) -> Rgb {
+        match &self.kind {
+            Scatterer::Lobes(l) => l.diffuse_r,
+            _ => [0.0; 3],
+        }
+    }
+
+    /// Diffuse transmittance τ (light from behind), radiance = τ/π · irradiance.
+    pub fn diffuse_transmittance(&self) -> Rgb {
+        match &self.kind {
+            Scatterer::Lobes(l) => l.diffuse_t,
+            _ => [0.0; 3],
+        }
+    }
+
+    /// True where photons are stored and eye paths gather: any diffuse lobe.
+    pub fn is_diffuse(&self) -> bool {
+        match &self.kind {
+            Scatterer::Lobes(l) => l.is_diffuse(),
+            _ => false,
+        }
+    }
+}
+
+/// An emitter met by a ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Emission {
+    pub radiance: Rgb,
+    /// The ray arrived from the front side (and the emitter is shown).
+    pub front: bool,
+    /// The ray looks into a spotlight's beam (always true for other emitters).
+    pub in_beam: bool,
+}
+
+impl Emission {
+    /// The radiance the ray sees: from the front, inside the beam.
+    pub fn seen(&self) -> Option<Rgb> {
+        (self.front && self.in_beam).then_some(self.radiance)
+    }
+}
+
+/// What a ray finds where it meets a surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shaded {
+    /// It goes on unchanged (antimatter, void `illum`).
+    Transparent,
+    /// A light source: the path ends.
+    Emitter(Emission),
+    Surface(Bsdf),
+}
+
+/// What a surface is, once its material is resolved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Shader {
+    Transparent,
+    Emitter(Emitter),
+    Scatter(Scatterer),
+}
+
+impl Shader {
+    /// `lookup` resolves an `illum`'s alternate (one level, as Radiance).
+    fn of(material: &Material, lookup: &dyn Fn(u32) -> Option<Material>) -> Shader {
+        let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
+        match *material {
+            Material::Plastic { color, spec, rough } => lobes(plastic::plastic(color, spec, rough)),
+            Material::Metal { color, spec, rough } => lobes(plastic::metal(color, spec, rough)),
+            Material::Trans { color, spec, rough, trans, tspec } => lobes(trans::trans(color, spec, rough, trans, tspec)),
+            Material::Mirror { color } => lobes(mirror::mirror(color)),
+            Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
+            Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),
+            Material::Light { .. } | Material::Glow { .. } | Material::Spotlight { .. } => {
+                Emitter::of(material).map_or(Shader::Transparent, Shader::Emitter)
+            }
+            // An emitter as the alternate absorbs unseen (Radiance would show it).
+            Material::Illum { alternate, .. } => match alternate.and_then(lookup).map(|m| Shader::of(&m, &|_| None)) {
+                Some(Shader::Emitter(e)) => Shader::Emitter(Emitter { shown: false, ..e }),
+                Some(s) => s,
+                None => Shader::Transparent,
+            },
+            Material::Antimatter { .. } => Shader::Transparent,
+        }
+    }
+}
+
+/// A distant source (`source` with `light` or `glow`) as rays leaving the scene see it.
+#[derive(Clone, Debug, PartialEq)]
+struct DistantSource {
+    axis: Vec3,
+    /// Full angle, degrees.
+    angle: f32,
+    radiance: Rgb,
+    pattern: Option<Patterns>,
+}
+
+/// The shading of every surface of a scene, indexed like `Scene::surfaces`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shading {
+    surfaces: Arc<[Shader]>,
+    distant: Arc<[DistantSource]>,
+}
+
+impl Shading {
+    pub fn new(scene: &Scene) -> Shading {
+        let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
+        let surfaces = scene
+            .surfaces
+            .iter()
+            .map(|s| match s.material {
+                None => Shader::Transparent,
+                Some(id) => Shader::of(scene.material(id), &lookup),
+            })
+            .collect();
+        let distant = scene
+            .distant
+            .iter()
+            .filter_map(|&i| {
+                let s = &scene.surfaces[i as usize];
+                let (Shape::Source { dir, angle }, Some(mid)) = (&s.shape, s.material) else { return None };
+                let nm = &scene.materials[mid as usize];
+                let radiance = match nm.material {
+                    Material::Light { color } | Material::Glow { color, .. } => color,
+                    _ => return None,
+                };
+                let pattern = nm.pattern.clone().map(|f| Patterns::Sky(SkyPattern(f)));
+                Some(DistantSource { axis: *dir, angle: *angle, radiance, pattern })
+            })
+            .collect();
+        Shading { surfaces, distant }
+    }
+
+    /// True for surfaces light passes untouched (left out of the accelerator).
+    pub fn is_transparent(&self, surface: usize) -> bool {
+        self.surfaces[surface] == Shader::Transparent
+    }
+
+    /// What `ray` finds at `hit`.
+    #[inline]
+    pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded {
+        match &self.surfaces[hit.surface as usize] {
+            Shader::Transparent => Shaded::Transparent,
+            Shader::Emitter(e) => Shaded::Emitter(Emission { radiance: e.radiance, front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }),
+            Shader::Scatter(kind) => {
+                Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len: hit.t * ray.d.length(), kind: *kind })
+            }
+        }
+    }
+
+    /// Radiance seen along a ray that leaves the scene: the distant source
+    /// with the smallest angle that contains its direction (as Radiance's
+    /// `sourcehit`), its colour times its pattern.
+    pub fn escaped(&self, ray: &Ray) -> Option<Rgb> {
+        let dir = ray.d.normalize();
+        let mut best: Option<(f32, Rgb)> = None;
+        for s in self.distant.iter() {
+            let cos_half = (s.angle.to_radians() * 0.5).cos();
+            if dir.dot(s.axis.normalize_or_zero()) < cos_half || best.is_some_and(|(a, _)| a <= s.angle) {
+                continue;
+            }
+            let f = match &s.pattern {
+                Some(p) => p.color(&PatternContext { p: ray.o, d: dir, n: -dir, uv: Vec2::ZERO }),
+                None => [1.0; 3],
+            };
+            best = Some((s.angle, [0, 1, 2].map(|c| s.radiance[c] * f[c])));
+        }
+        best.map(|(_, l)| l)
+    }
+}
