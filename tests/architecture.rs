@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 /// Bottom to top; a module may use only those before it.
-const LAYERS: [&str; 10] = ["base", "scene", "geometry", "materials", "photons", "map", "render", "output", "pipeline", "cli"];
+const LAYERS: [&str; 10] = ["base", "scene", "geometry", "shading", "photons", "map", "render", "output", "pipeline", "cli"];
 
 fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {

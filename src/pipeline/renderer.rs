@@ -221,7 +221,7 @@ impl Renderer {
         let mask = cfg.shadow_direct(&mut r, &self.map, emitters)?;
         let ctx = RenderContext {
             scene: &world.scene,
-            responses: &world.responses,
+            shading: &world.shading,
             accel: world.accel.as_ref(),
             estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()),
             direct: mask.map(|m| DirectLight::new(emitters, world.accel.as_ref(), shadow_samples, Some(m))),

@@ -1,15 +1,14 @@
-//! A loaded scene ready to trace: the parsed description, how each surface
-//! responds to light, and the ray-tracing accelerator over the surfaces
+//! A loaded scene ready to trace: the parsed description, its shading (how
+//! each surface scatters light), and the ray-tracing accelerator over the surfaces
 //! light interacts with. It owns all three, so a caller (a Python object, a
 //! server, a worker) can keep it in an `Arc`.
 
 use crate::geometry::{self, Backend, Intersector};
-use crate::materials::Response;
-use crate::photons::trace::surface_responses;
 use crate::scene::parser::LoadOptions;
 use crate::photons::emitter::Emitters;
 use crate::render::camera::Camera;
 use crate::render::preview::Preview;
+use crate::shading::Shading;
 use crate::scene::view::View;
 use crate::scene::{Rgb, Scene};
 use anyhow::Context;
@@ -17,18 +16,18 @@ use std::path::Path;
 
 pub struct World {
     pub scene: Scene,
-    pub responses: Vec<Response>,
+    pub shading: Shading,
     pub accel: Box<dyn Intersector>,
 }
 
 impl World {
-    /// Responses and the accelerator for a parsed scene.
+    /// The shading and the accelerator for a parsed scene.
     pub fn new(scene: Scene, backend: Backend) -> anyhow::Result<World> {
-        let responses = surface_responses(&scene);
+        let shading = Shading::new(&scene);
         // Transparent surfaces (antimatter, void) are left out: rays pass them.
-        let include = |i: usize| responses[i] != Response::Transparent;
+        let include = |i: usize| !shading.is_transparent(i);
         let accel = geometry::build(&scene, &include, backend).context("building the ray-tracing accelerator")?;
-        Ok(World { scene, responses, accel })
+        Ok(World { scene, shading, accel })
     }
 
     /// Reads the scene files in order (as oconv would) and prepares them.
@@ -43,7 +42,7 @@ impl World {
         let camera = Camera::new(view, width, height)?;
         // Radiance does not depend on the unit.
         let emitters = Emitters::from_scene(&self.scene, 1.0);
-        let p = Preview { scene: &self.scene, accel: self.accel.as_ref(), emitters: &emitters, responses: &self.responses, shadow_samples, spp: spp.max(1) };
+        let p = Preview { scene: &self.scene, accel: self.accel.as_ref(), emitters: &emitters, shading: &self.shading, shadow_samples, spp: spp.max(1) };
         Ok(p.render(&camera, width, height))
     }
 }

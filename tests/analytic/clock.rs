@@ -23,7 +23,7 @@ chrome polygon wall 0 0 12  3 -3 -1  3 3 -1  3 3 3  3 -3 3
     let w = world(&sc);
     let ctx = RenderContext {
         scene: &w.scene,
-        responses: &w.responses,
+        shading: &w.shading,
         accel: w.accel.as_ref(),
         estimator: Estimator::new(&m.tree, settings(100, Kernel::Box, 1.0), PhotonFilter::default()),
         direct: None,

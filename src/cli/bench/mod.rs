@@ -40,7 +40,6 @@ use std::sync::Arc;
 use crate::map::build::{build_map, MapSettings};
 use crate::map::file::{load_tpm, write_tpm};
 use crate::map::PHOTON_SIZE;
-use crate::materials::mean;
 use crate::render::camera::Camera;
 use crate::render::frame::{EyePath, FrameSettings, RenderContext};
 use anyhow::{bail, Context};

@@ -2,6 +2,7 @@
 //! Radiance's rpict.
 
 use super::*;
+use crate::shading::mean;
 
 #[derive(Args, Debug)]
 pub(super) struct RenderBenchArgs {
