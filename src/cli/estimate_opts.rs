@@ -49,6 +49,12 @@ pub struct EstimateOpts {
     /// (direct photons too), or auto (shadow when every source is local).
     #[arg(long, value_enum, default_value_t = DirectMode::Auto)]
     pub direct: DirectMode,
+    /// Each indirect photon is spread evenly over its arrival time ±
+    /// TIME_BLUR × its time of flight (0.4 of that for one-bounce photons;
+    /// direct light is never spread), which averages the noise of slowly
+    /// varying multi-bounce light in frames, cubes and probes; 0 = none.
+    #[arg(long, default_value_t = 0.05)]
+    pub time_blur: f64,
 }
 
 impl EstimateOpts {
@@ -66,6 +72,7 @@ impl EstimateOpts {
             sources: self.sources.clone(),
             bounces: self.bounces,
             direct: self.direct,
+            time_blur: self.time_blur,
         }
     }
 }
@@ -73,7 +80,7 @@ impl EstimateOpts {
 /// The estimator flags Radiance-form commands (`rpict`, `rtrace`) accept
 /// among their own; each takes one value.
 pub const ESTIMATE_FLAGS: &[&str] =
-    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct"];
+    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur"];
 
 /// Applies one of [`ESTIMATE_FLAGS`] with its value to `cfg`; `cmd` names
 /// the command in errors.
@@ -87,6 +94,7 @@ pub fn apply_flag(cfg: &mut EstimateConfig, flag: &str, v: &str, cmd: &str) -> a
         "--bounces" => cfg.bounces = Some(parse_bounces(v).map_err(|e| anyhow::anyhow!("{cmd}: {e}"))?),
         "--source" => cfg.sources.push(v.to_string()),
         "--pulse" => cfg.pulse = Some(parse_time(v).map_err(|e| anyhow::anyhow!("{cmd}: --pulse: {e}"))?),
+        "--time-blur" => cfg.time_blur = v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-blur needs a number, found '{v}'"))?,
         "--time-scale" => cfg.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-scale needs a number, found '{v}'"))?),
         _ => anyhow::bail!("{cmd}: unknown option '{flag}'"),
     }

@@ -48,10 +48,6 @@ pub struct ProbeArgs {
     /// Photons gathered per point (shared by all bins).
     #[arg(short = 'N', long = "photons", default_value_t = 500)]
     pub n: usize,
-    /// Relative half-width of the time box of indirect photons (see
-    /// `render --time-blur`).
-    #[arg(long, default_value_t = 0.05)]
-    pub time_blur: f64,
     #[command(flatten)]
     pub est: EstimateOpts,
     /// Allow shell `!command` lines in the scene (off by default).
@@ -71,7 +67,7 @@ pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
     };
     let points = read_points(&a.points)?;
     let bins = TimeBins::new(a.times.0, a.times.1, a.times.2).map_err(anyhow::Error::msg)?;
-    let cfg = ProbeConfig { bins, estimate: a.est.config(a.n), time_blur: a.time_blur };
+    let cfg = ProbeConfig { bins, estimate: a.est.config(a.n) };
     let results = renderer.probe(&points, &cfg)?;
     let profiles: Vec<&Vec<f64>> = results.iter().map(|r| &r.density).collect();
     let summaries: Vec<ProfileSummary> = results.iter().map(|r| r.summary).collect();

@@ -63,12 +63,6 @@ pub struct RenderArgs {
     /// With --times: AMCW time-of-flight phase, amplitude and depth at this modulation frequency (e.g. 20MHz).
     #[arg(long)]
     pub tof: Option<String>,
-    /// With --times: each indirect photon is spread evenly over its arrival
-    /// time ± TIME_BLUR × its time of flight (0.4 of that for one-bounce
-    /// photons; direct light is never spread), which averages the noise of
-    /// slowly varying multi-bounce light; 0 = plain bins.
-    #[arg(long, default_value_t = 0.05)]
-    pub time_blur: f64,
     /// With --times: frames per second of .mp4/.gif outputs.
     #[arg(long, default_value_t = 30.0)]
     pub fps: f32,
@@ -113,7 +107,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
         match a.times {
             Some((t0, t1, count)) => {
                 let bins = TimeBins::new(t0, t1, count).map_err(anyhow::Error::msg)?;
-                let opts = CubeOptions { time_blur: a.time_blur, fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone() };
+                let opts = CubeOptions { fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone() };
                 render_cube_job(&renderer, &job, bins, &opts)?
             }
             None => {
@@ -138,7 +132,6 @@ fn with_suffix(p: &std::path::Path, suffix: &str) -> PathBuf {
 
 /// Cube-only settings.
 pub struct CubeOptions {
-    pub time_blur: f64,
     pub fps: f32,
     pub streak: Option<String>,
     pub tof: Option<String>,
@@ -155,7 +148,6 @@ pub fn render_cube_job(renderer: &Renderer, job: &FrameJob, bins: TimeBins, a: &
         bins,
         estimate: f.estimate.clone(),
         spp: f.spp,
-        time_blur: a.time_blur,
         exposure: job.exposure,
         progress: true,
     };

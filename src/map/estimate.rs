@@ -49,6 +49,7 @@
 //! or on a perpendicular wall does not leak in.
 
 use super::kdtree::{Budget, Metric, Neighbours, PhotonTree};
+use super::window::TimeQuery;
 use crate::base::photon::Photon;
 use crate::base::TimeBins;
 use glam::Vec3;
@@ -203,30 +204,6 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                     .knn_spatial(x, bounces, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
                 self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
             }
-            Quantity::Step => {
-                self.tree
-                    .knn_window(x, f32::NEG_INFINITY, s0, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
-                self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
-            }
-            Quantity::Pulse { width, shape } => {
-                let half = (st.c * width * 0.5) as f32;
-                let (lo, hi, sigma_s) = match shape {
-                    PulseShape::Box => (s0 - half, s0 + half, 0.0),
-                    // exp(−π τ²/Δt²) is below 1e-3 beyond 1.5 Δt.
-                    PulseShape::Gaussian => (s0 - 3.0 * half, s0 + 3.0 * half, 2.0 * half),
-                };
-                self.tree
-                    .knn_window(x, lo, hi, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
-                let photons = self.tree.photons();
-                self.surface_sum(scratch, |i| match shape {
-                    PulseShape::Box => 1.0,
-                    PulseShape::Gaussian => {
-                        let u = (photons[i as usize].s() - s0) / sigma_s;
-                        (-PI * u * u).exp()
-                    }
-                })
-                .map(|v| v * area_scale)
-            }
             Quantity::Seed => {
                 // The prototype's estimate is a plain box sum over the 4D ball.
                 self.tree
@@ -244,25 +221,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 }
                 sum.map(|v| v * share / (PI * r2) * area_scale)
             }
-            Quantity::Density => {
-                let (direct, indirect) = self.filter.bounce_parts();
-                let mut h = [0.0f32; 3];
-                if direct {
-                    h = self.direct_density(x, n, s0, scratch);
-                }
-                if indirect {
-                    let w = st.time_scale;
-                    let accept = |p: &Photon| p.bounce() > 0 && accept(p);
-                    self.tree
-                        .knn(x, s0, Metric { s_weight: w }, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
-                    let c_w = (st.c as f32) * w;
-                    let v = self.volume_sum(scratch);
-                    for c in 0..3 {
-                        h[c] += v[c] * c_w * area_scale;
-                    }
-                }
-                h
-            }
+            // Sharp in time: no photon is spread, nothing is cut before it arrives.
+            q => self.windowed(q, t, &TimeQuery { x, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: 0.0, weight: [1.0; 3] }, scratch),
         }
     }
 
@@ -408,59 +368,6 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         scratch.spread = diff;
     }
 
-    /// `density` of the direct photons: the N nearest in 3D (all times) at
-    /// `x`, each spread in path length over its own width τ, the distance to
-    /// its ⌈N/4⌉-th neighbour in s among them. The widths do not depend on
-    /// the query time, so the estimate integrates over time to the steady
-    /// one of the same photons exactly, and a sharp front stays as sharp as
-    /// the photons' own spread of arrival times across the disc.
-    fn direct_density(&self, x: Vec3, n: Vec3, s0: f32, scratch: &mut Neighbours) -> [f32; 3] {
-        let st = &self.settings;
-        let accept = |p: &Photon| p.faces(n, NORMAL_COS) && self.filter.accepts(p);
-        let max_d2 = st.max_radius * st.max_radius;
-        self.tree.knn_spatial(x, (0, 0), Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
-        let Some((r2, box_share)) = self.radius2(scratch) else {
-            return [0.0; 3];
-        };
-        let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
-        let norm = match st.kernel {
-            Kernel::Box => box_share / (PI * r2),
-            Kernel::Epanechnikov => 2.0 / (PI * r2),
-        } * area_scale
-            * st.c as f32;
-        // Identical path lengths would give zero widths; no width below this.
-        let tau_min = 1e-3 * r2.sqrt();
-        let photons = self.tree.photons();
-        let sorted = scratch.sort_by_s(photons);
-        let m = sorted.len();
-        // About N/2 photons then overlap any t (noise ≈ 1.4/√N), while a
-        // front of spread Δ gains widths of only about Δ/4.
-        let k = m.div_ceil(4).clamp(1, m.saturating_sub(1).max(1));
-        let mut sum = [0.0f32; 3];
-        for (j, &(s, i)) in sorted.iter().enumerate() {
-            let lo = sorted[j.saturating_sub(k)].0;
-            let hi = sorted[(j + k).min(m - 1)].0;
-            let tau = (s - lo).max(hi - s).max(tau_min);
-            let u = (s - s0) / tau;
-            if u.abs() >= 1.0 {
-                continue;
-            }
-            let p = &photons[i as usize];
-            let w = match st.kernel {
-                Kernel::Box => 0.5 / tau,
-                Kernel::Epanechnikov => {
-                    let d2 = (p.pos() - x).length_squared();
-                    (1.0 - d2 / r2).max(0.0) * 0.75 * (1.0 - u * u) / tau
-                }
-            };
-            let f = p.flux();
-            for c in 0..3 {
-                sum[c] += w * f[c];
-            }
-        }
-        sum.map(|v| v * norm)
-    }
-
     /// The kernel radius² and the share of the box sum to keep. With N
     /// neighbours found, r is the N-th distance and N−1 of N count; when the
     /// radius bound stopped the search first, r is the bound and it is a
@@ -499,30 +406,6 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         sum.map(|v| v * scale)
     }
 
-    /// Σ Φ over the neighbours with the 3D kernel, per unit area per unit s (scene units).
-    fn volume_sum(&self, nb: &Neighbours) -> [f32; 3] {
-        let Some((r2, box_share)) = self.radius2(nb) else {
-            return [0.0; 3];
-        };
-        let r3 = r2 * r2.sqrt();
-        let photons = self.tree.photons();
-        let mut sum = [0.0f32; 3];
-        let scale = match self.settings.kernel {
-            Kernel::Box => box_share / (4.0 / 3.0 * PI * r3),
-            Kernel::Epanechnikov => 15.0 / (8.0 * PI * r3),
-        };
-        for (d2, i) in nb.iter() {
-            let k = match self.settings.kernel {
-                Kernel::Box => 1.0,
-                Kernel::Epanechnikov => 1.0 - d2 / r2,
-            };
-            let f = photons[i as usize].flux();
-            for c in 0..3 {
-                sum[c] += k * f[c];
-            }
-        }
-        sum.map(|v| v * scale)
-    }
 }
 
 /// A binned gather ([`Estimator::binned`]): where, on which time axis, and
@@ -592,30 +475,19 @@ impl MapStats {
 
     /// Default bound on the search radius (`-am 0`): twice the radius
     /// that would hold N photons if the map's photons were spread evenly over
-    /// the bounding box's surface (and, for the 4D and windowed searches,
-    /// evenly over the path-length spread). Regions with fewer photons get
-    /// a fixed-radius estimate instead of a search across the scene, which
-    /// is also what keeps light from leaking backwards in time.
-    pub fn auto_max_radius(&self, quantity: Quantity, n: usize, time_scale: f32, c: f64) -> f32 {
+    /// the bounding box's surface (and, for the seed's 4D search, evenly
+    /// over the path-length spread). Regions with fewer photons get a
+    /// fixed-radius estimate instead of a search across the scene.
+    pub fn auto_max_radius(&self, quantity: Quantity, n: usize) -> f32 {
         let per_area = self.photons.max(1) as f32 / self.area.max(f32::MIN_POSITIVE);
         let spread = self
             .s_spread
             .max(self.diagonal * 1e-3)
             .max(f32::MIN_POSITIVE);
         let r = match quantity {
-            Quantity::Steady | Quantity::Step => (n as f32 / (PI * per_area)).sqrt(),
-            Quantity::Pulse { width, shape } => {
-                let window = (c * width) as f32 * if shape == PulseShape::Box { 1.0 } else { 3.0 };
-                (n as f32 * spread / (PI * per_area * window.max(f32::MIN_POSITIVE))).sqrt()
-            }
-            Quantity::Density | Quantity::Seed => {
-                let w = if quantity == Quantity::Seed {
-                    1.0
-                } else {
-                    time_scale
-                };
-                (3.0 * n as f32 * spread * w / (4.0 * PI * per_area)).cbrt()
-            }
+            // All but the seed's search in 3D at all times.
+            Quantity::Steady | Quantity::Step | Quantity::Pulse { .. } | Quantity::Density => (n as f32 / (PI * per_area)).sqrt(),
+            Quantity::Seed => (3.0 * n as f32 * spread / (4.0 * PI * per_area)).cbrt(),
         };
         2.0 * r
     }

@@ -14,6 +14,7 @@
 //! | `clock` | world (surface at t) or camera (t − eye distance/c) | world |
 //! | `sources`, `bounces` | only photons of these sources / bounce counts | all |
 //! | `direct` | direct light by shadow rays, by photons, or auto | auto |
+//! | `time_blur` | each indirect photon spread over its arrival ± this × its time of flight (0.4 of that after one bounce) | 0.05 |
 
 use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
 use crate::map::file::PhotonMap;
@@ -56,6 +57,7 @@ pub struct EstimateConfig {
     pub sources: Vec<String>,
     pub bounces: Option<(u8, u8)>,
     pub direct: DirectMode,
+    pub time_blur: f64,
 }
 
 impl Default for EstimateConfig {
@@ -72,6 +74,7 @@ impl Default for EstimateConfig {
             sources: Vec::new(),
             bounces: None,
             direct: DirectMode::Auto,
+            time_blur: 0.05,
         }
     }
 }
@@ -83,6 +86,8 @@ pub struct Resolved {
     pub settings: EstimatorSettings,
     pub filter: PhotonFilter,
     pub clock: Clock,
+    /// Relative half-width of indirect photons' time boxes.
+    pub blur: f64,
 }
 
 impl EstimateConfig {
@@ -125,6 +130,7 @@ impl EstimateConfig {
             anyhow::bail!("--quantity {} needs a time (e.g. --time 5ns, or a time after the bandwidth in -ap)", quantity.name());
         }
         anyhow::ensure!(self.max_radius >= 0.0 && self.max_radius.is_finite(), "-am must be a non-negative radius in scene units");
+        anyhow::ensure!(self.time_blur >= 0.0 && self.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", self.time_blur);
         let h = &map.header;
         let time_scale = match self.time_scale {
             Some(w) => {
@@ -134,12 +140,13 @@ impl EstimateConfig {
             None => stats.auto_time_scale(),
         };
         let max_radius =
-            if self.max_radius > 0.0 { self.max_radius } else { stats.auto_max_radius(quantity, n, time_scale, h.c) };
+            if self.max_radius > 0.0 { self.max_radius } else { stats.auto_max_radius(quantity, n) };
         Ok(Resolved {
             quantity,
             settings: EstimatorSettings { n, max_radius, kernel: self.kernel, time_scale, c: h.c, meters_per_unit: h.meters_per_unit },
             filter: PhotonFilter { sources: self.source_mask(map)?, bounces: self.bounces },
             clock: self.clock,
+            blur: self.time_blur,
         })
     }
 
@@ -166,8 +173,8 @@ impl EstimateConfig {
         Ok(Some(allowed))
     }
 
-    /// Decides whether a `steady` estimate (or a cube or probe, which
-    /// resolve as one) takes direct light from shadow rays. If so, restricts
+    /// Decides whether an estimate (all but `seed`, the prototype's) takes
+    /// direct light from shadow rays. If so, restricts
     /// `r`'s photons to bounce ≥ 1 and returns the mask of sources (indexed
     /// like the map's and the scene's emitters) to sample.
     pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<Vec<bool>>> {
@@ -175,9 +182,9 @@ impl EstimateConfig {
             && emitters.list.iter().zip(&map.header.sources).all(|(e, s)| e.name == s.name && e.modifier == s.modifier);
         let wanted = match self.direct {
             DirectMode::Photons => false,
-            DirectMode::Auto => r.quantity == Quantity::Steady && local && self.bounces.is_none(),
+            DirectMode::Auto => r.quantity != Quantity::Seed && local && self.bounces.is_none(),
             DirectMode::Shadow => {
-                anyhow::ensure!(r.quantity == Quantity::Steady, "--direct shadow applies to --quantity steady only");
+                anyhow::ensure!(r.quantity != Quantity::Seed, "--direct shadow does not apply to --quantity seed (the prototype's estimate, from photons only)");
                 anyhow::ensure!(local, "--direct shadow needs every source of the map to be a local source of this scene");
                 anyhow::ensure!(self.bounces.is_none(), "--direct shadow cannot be combined with --bounces");
                 true

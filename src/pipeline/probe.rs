@@ -62,14 +62,12 @@ pub fn read_points(path: &Path) -> anyhow::Result<Vec<ProbePoint>> {
 pub struct ProbeConfig {
     pub bins: TimeBins,
     pub estimate: EstimateConfig,
-    /// Relative half-width of indirect photons' time boxes (0 to 1).
-    pub time_blur: f64,
 }
 
 impl ProbeConfig {
     /// `bins` with the defaults (N = 500, time blur 0.05).
     pub fn new(bins: TimeBins) -> ProbeConfig {
-        ProbeConfig { bins, estimate: EstimateConfig { n: 500, ..EstimateConfig::default() }, time_blur: 0.05 }
+        ProbeConfig { bins, estimate: EstimateConfig { n: 500, ..EstimateConfig::default() } }
     }
 }
 
@@ -97,7 +95,6 @@ impl Renderer {
     pub fn probe(&self, points: &[ProbePoint], cfg: &ProbeConfig) -> anyhow::Result<Vec<Profile>> {
         let map = self.map();
         let bins = cfg.bins;
-        anyhow::ensure!(cfg.time_blur >= 0.0 && cfg.time_blur <= 1.0, "--time-blur must be between 0 and 1");
         let est_cfg = cfg.estimate.as_steady();
         let mut r = self.resolve(&est_cfg, None)?;
         let direct = match self.world() {
@@ -114,7 +111,7 @@ impl Renderer {
         for pt in points {
             let mut acc = vec![[0.0f32; 3]; bins.count];
             let earliest = direct.as_ref().map_or(0.0, |d| d.earliest_arrival(pt.p, map.header.c));
-            let q = BinnedQuery { x: pt.p, n: pt.n, delay: 0.0, earliest, bins: &bins, blur: cfg.time_blur, weight: [1.0; 3] };
+            let q = BinnedQuery { x: pt.p, n: pt.n, delay: 0.0, earliest, bins: &bins, blur: r.blur, weight: [1.0; 3] };
             est.binned(&q, &mut nb, &mut acc);
             let mut e = est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb);
             if let Some(d) = &direct {

@@ -124,8 +124,6 @@ pub struct CubeConfig {
     /// Resolved as `steady`: the cube gathers in 3D with the steady bandwidth.
     pub estimate: EstimateConfig,
     pub spp: u32,
-    /// Relative half-width of indirect photons' time boxes (0 to 1).
-    pub time_blur: f64,
     /// PNG exposure; `None` chooses one from the steady image.
     pub exposure: Option<f32>,
     pub progress: bool,
@@ -141,7 +139,6 @@ impl CubeConfig {
             bins,
             estimate: EstimateConfig { n: 500, ..EstimateConfig::default() },
             spp: 1,
-            time_blur: 0.05,
             exposure: None,
             progress: false,
         }
@@ -239,6 +236,7 @@ impl Renderer {
             time: cfg.time.unwrap_or(0.0),
             spp: cfg.spp.max(1),
             interpolate: cfg.interpolate,
+            blur: resolved.blur,
             ..Default::default()
         };
         let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering rows"));
@@ -253,7 +251,6 @@ impl Renderer {
     /// in memory, and chooses its exposure unless given.
     pub fn cube(&self, cfg: &CubeConfig) -> anyhow::Result<CubeResult> {
         let bins = cfg.bins;
-        anyhow::ensure!(cfg.time_blur >= 0.0 && cfg.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", cfg.time_blur);
         let need = Cube::bytes(cfg.width, cfg.height, bins.count);
         if let Some(avail) = crate::map::build::available_memory() {
             anyhow::ensure!(
@@ -268,9 +265,9 @@ impl Renderer {
         }
         let steady = cfg.estimate.as_steady();
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
-        let (ctx, _) = self.context(&steady, None, CUBE_SHADOW_SAMPLES)?;
+        let (ctx, resolved) = self.context(&steady, None, CUBE_SHADOW_SAMPLES)?;
         let clock = cfg.estimate.clock;
-        let settings = CubeSettings { clock, spp: cfg.spp, ..CubeSettings::new(bins, cfg.time_blur) };
+        let settings = CubeSettings { clock, spp: cfg.spp, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering cube"));
         let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
         if let Some(b) = bar {
@@ -315,7 +312,7 @@ impl Renderer {
     /// Values at points or along rays, one at a time in order (rtrace).
     pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
         let (ctx, resolved) = self.context(cfg, time, POINT_SHADOW_SAMPLES)?;
-        let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), ..Default::default() };
+        let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), blur: resolved.blur, ..Default::default() };
         Ok(PointTracer {
             scratch: Neighbours::with_capacity(cfg.n),
             ctx,
@@ -367,16 +364,7 @@ impl PointTracer<'_> {
     /// The value at point `p` with normal `d`, or along the ray from `p` in direction `d`.
     pub fn value(&mut self, p: Vec3, d: Vec3) -> Rgb {
         match self.kind {
-            PointKind::Irradiance => {
-                let mut e = self.ctx.estimator.irradiance(self.resolved.quantity, p, d, self.settings.time, &mut self.scratch);
-                if let Some(direct) = &self.ctx.direct {
-                    let ed = direct.irradiance(p, d, &mut self.rng, 0);
-                    for c in 0..3 {
-                        e[c] += ed[c];
-                    }
-                }
-                e
-            }
+            PointKind::Irradiance => self.ctx.irradiance(&self.settings, p, d, &mut self.scratch, &mut self.rng),
             PointKind::Radiance => {
                 self.ctx.trace_eye(Ray::new(p, d), f32::INFINITY, self.settings.max_depth, &mut self.rng, &mut self.path);
                 self.ctx.shade(&self.path, &self.settings, &mut self.scratch, &mut self.rng)

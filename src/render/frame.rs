@@ -19,11 +19,12 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::base::sampling::Rng;
-use crate::map::estimate::{Estimator, Quantity};
+use crate::map::estimate::{Estimator, PulseShape, Quantity};
+use crate::map::window::{TimeQuery, Window};
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::render::camera::Camera;
-use crate::render::direct::DirectLight;
+use crate::render::direct::{DirectAt, DirectLight};
 use crate::scene::{Rgb, Scene};
 use crate::shading::{mean, Context, Mode, Shaded, Shading};
 use glam::Vec3;
@@ -55,8 +56,11 @@ pub struct FrameSettings {
     /// Maximum number of specular bounces along an eye path.
     pub max_depth: u32,
     pub seed: u64,
-    /// `steady` frames with one eye ray per pixel: the photon map is
-    /// searched at every other pixel of every other row. A pixel between
+    /// Relative half-width of indirect photons' time boxes in `density`,
+    /// `step` and `pulse` (see [`crate::map::window`]).
+    pub blur: f64,
+    /// Frames with one eye ray per pixel (all quantities but `seed`): the
+    /// photon map is searched at every other pixel of every other row. A pixel between
     /// two searched or interpolated ones (along its row, or else its
     /// column) that see the same plane close by (well inside the photon
     /// search radius) takes the mean of their photon estimates instead of
@@ -67,7 +71,7 @@ pub struct FrameSettings {
 
 impl Default for FrameSettings {
     fn default() -> Self {
-        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0, interpolate: false }
+        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0, blur: 0.05, interpolate: false }
     }
 }
 
@@ -223,7 +227,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 let est = match given.filter(|_| single) {
                     Some(g) => g,
                     None => {
-                        let e = self.estimator.irradiance(settings.quantity, v.p, v.n, t, scratch);
+                        let e = self.photon_estimate(settings, v.p, v.n, t, scratch);
                         PixelEstimate { e, r: scratch.max_dist2().sqrt(), p: v.p, n: v.n }
                     }
                 };
@@ -231,8 +235,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                     *r = Some(est);
                 }
                 let mut e = est.e;
-                if let (Quantity::Steady, Some(d)) = (settings.quantity, &self.direct) {
-                    let ed = d.irradiance(v.p, v.n, rng, 0);
+                if let Some(d) = &self.direct {
+                    let ed = self.direct_light(d, settings.quantity, v.p, v.n, t, rng);
                     for k in 0..3 {
                         e[k] += ed[k];
                     }
@@ -242,7 +246,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             }
             if mean(v.weight_t) > 0.0 {
-                let e = self.estimator.irradiance(settings.quantity, v.p, -v.n, t, scratch);
+                let e = self.photon_estimate(settings, v.p, -v.n, t, scratch);
                 for k in 0..3 {
                     out[k] += v.weight_t[k] * e[k];
                 }
@@ -253,7 +257,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             let f = match settings.quantity {
                 Quantity::Steady => 1.0,
                 Quantity::Step | Quantity::Seed => (t >= 0.0) as u8 as f32,
-                Quantity::Pulse { width, .. } => (t >= 0.0 && t <= width) as u8 as f32,
+                Quantity::Pulse { width, shape: PulseShape::Box } => (t >= 0.0 && t <= width) as u8 as f32,
+                Quantity::Pulse { width, shape: PulseShape::Gaussian } => Window::Gauss { t: 0.0, width }.at(t) as f32,
                 // A pulse at t = 0, spread over the estimator's time window.
                 Quantity::Density => {
                     let half = self.density_half_window();
@@ -271,6 +276,57 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         out
     }
 
+    /// Irradiance at `p` (normal `n`) at `settings.time`: the photon
+    /// estimate plus, with `direct`, the direct light by shadow rays.
+    pub fn irradiance(&self, settings: &FrameSettings, p: Vec3, n: Vec3, scratch: &mut Neighbours, rng: &mut Rng) -> Rgb {
+        let t = settings.time;
+        let mut e = self.photon_estimate(settings, p, n, t, scratch);
+        if let Some(d) = &self.direct {
+            let ed = self.direct_light(d, settings.quantity, p, n, t, rng);
+            for k in 0..3 {
+                e[k] += ed[k];
+            }
+        }
+        e
+    }
+
+    /// The photon estimate at `x` (normal `n`) at time `t` on the world
+    /// clock: steady and seed as they are, the others from the 3D
+    /// neighbourhood weighted in time (see [`crate::map::window`]), cut
+    /// where light cannot yet have arrived.
+    fn photon_estimate(&self, settings: &FrameSettings, x: Vec3, n: Vec3, t: f64, scratch: &mut Neighbours) -> Rgb {
+        match settings.quantity {
+            Quantity::Steady | Quantity::Seed => self.estimator.irradiance(settings.quantity, x, n, t, scratch),
+            q => {
+                let c = self.estimator.settings.c;
+                let earliest = self.direct.as_ref().map_or(f64::NEG_INFINITY, |d| d.earliest_arrival(x, c));
+                let at = TimeQuery { x, n, delay: 0.0, earliest, blur: settings.blur, weight: [1.0; 3] };
+                self.estimator.windowed(q, t, &at, scratch)
+            }
+        }
+    }
+
+    /// The direct light at `p` by shadow rays for `quantity` at time `t`:
+    /// `steady` and `step` by the same strata and random numbers, so that
+    /// `step` equals `steady` once everything has arrived; `density` and
+    /// `pulse` by the sources' cells and their exact spread of arrival times.
+    fn direct_light(&self, d: &DirectLight, quantity: Quantity, p: Vec3, n: Vec3, t: f64, rng: &mut Rng) -> Rgb {
+        let c = self.estimator.settings.c;
+        let (window, scale, cells) = match quantity {
+            Quantity::Steady => return d.irradiance(p, n, rng, 0),
+            // The seed's form takes direct light from its photons.
+            Quantity::Seed => return [0.0; 3],
+            Quantity::Step => (Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0, false),
+            Quantity::Pulse { width, shape: PulseShape::Box } => (Window::Box { lo: t - width, hi: t }, 1.0, true),
+            Quantity::Pulse { width, shape: PulseShape::Gaussian } => (Window::Gauss { t, width }, 1.0, true),
+            Quantity::Density => {
+                let half = self.density_half_window();
+                (Window::Box { lo: t - half, hi: t + half }, 0.5 / half, true)
+            }
+        };
+        d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale, cells }, rng)
+    }
+
     /// Half-width in seconds of the temporal window used to draw emitters in
     /// `density` frames: the bound on the search radius in path length, or
     /// 10 ps when the radius is unbounded.
@@ -285,7 +341,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
     /// Renders one frame, row 0 at the top, in the quantity's radiance unit.
     pub fn render(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
-        if settings.interpolate && settings.spp <= 1 && settings.quantity == Quantity::Steady {
+        if settings.interpolate && settings.spp <= 1 && settings.quantity != Quantity::Seed {
             return self.render_interpolated(camera, width, height, settings, progress);
         }
         let mut pixels = vec![[0.0f32; 3]; (width * height) as usize];
