@@ -278,6 +278,8 @@ mod tests {
                     .intersect(&ray, f32::INFINITY)
                     .expect("inside a closed box");
                 assert!(h.front(&ray), "{b:?}: wall {} faces outwards", h.surface);
+                // Both back ends give the local frame (tangent, bitangent, normal), right-handed.
+                assert!((h.tangent.cross(h.bitangent) - h.n).length() < 1e-5, "{b:?}: {h:?}");
             }
         }
     }

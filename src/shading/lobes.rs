@@ -9,6 +9,7 @@
 //! stands for the diffuse ones), and the preview follows the mirror
 //! direction of the specular reflection.
 
+use super::fresnel::reflect;
 use super::{lambert, mean, scale, ward, Context, Lobe, Mode, Sample};
 use crate::base::sampling::Rng;
 use crate::scene::Rgb;
@@ -77,7 +78,7 @@ impl Lobes {
                 let dir = ward::sample(d, n, self.rough, [rng.next_f32(), rng.next_f32()]);
                 (dir.dot(n) > 0.0).then_some(dir)?
             } else {
-                super::fresnel::reflect(d, n)
+                reflect(d, n)
             };
             let weight = self.spec_r.map(|v| v * (pr + pt) / pr);
             Some(Sample { dir, weight, prob: 1.0, lobe: Lobe::SpecularReflection, delta: self.rough <= 0.0, medium: None })
@@ -109,7 +110,7 @@ impl Lobes {
             }
             Mode::Radiance => self.follow_specular(d, n, rng),
             Mode::Preview => (mean(self.spec_r) > 0.0).then(|| Sample {
-                dir: super::fresnel::reflect(d, n),
+                dir: reflect(d, n),
                 weight: self.spec_r,
                 prob: 1.0,
                 lobe: Lobe::SpecularReflection,

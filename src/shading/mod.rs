@@ -42,6 +42,9 @@ pub mod plastic;
 pub mod trans;
 pub mod ward;
 
+#[cfg(test)]
+mod tests;
+
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
 use crate::scene::{Material, Rgb, Scene, Shape};
@@ -73,14 +76,17 @@ pub enum Mode {
     Preview,
 }
 
+/// Aims a photon's diffuse reflection (photon ports): from three uniform
+/// numbers, the direction and a weight factor (0: absorbed), or `None` to
+/// sample the lobe as usual.
+pub type Guide<'a> = &'a dyn Fn([f32; 3]) -> Option<(Vec3, f32)>;
+
 /// How [`Bsdf::sample`] is asked.
 #[derive(Clone, Copy)]
 pub struct Context<'a> {
     pub mode: Mode,
-    /// Photons only: aims a diffuse reflection (photon ports) from three
-    /// uniform numbers, giving the direction and a weight factor (0:
-    /// absorbed), or `None` to sample the lobe as usual.
-    pub guide: Option<&'a dyn Fn([f32; 3]) -> Option<(Vec3, f32)>>,
+    /// Photons only: aims diffuse reflections.
+    pub guide: Option<Guide<'a>>,
 }
 
 impl Context<'_> {

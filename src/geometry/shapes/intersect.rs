@@ -607,4 +607,45 @@ mod tests {
             assert!(hits >= 1, "leak at s = {s}, origin {o}");
         }
     }
+
+    #[test]
+    fn hits_carry_uv_and_an_orthonormal_frame() {
+        let prims = [
+            Primitive::Triangle([Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 3.0, 0.0)]),
+            Primitive::Sphere { center: Vec3::new(0.5, 0.0, 0.0), radius: 2.0, inward: true },
+            Primitive::Ring { center: Vec3::ZERO, normal: Vec3::new(0.0, 0.6, 0.8), r0: 0.5, r1: 2.0 },
+            Primitive::Cone { p0: Vec3::new(0.0, 0.0, -1.0), p1: Vec3::new(0.3, 0.2, 1.0), r0: 2.0, r1: 1.0, inward: false },
+        ];
+        let mut rng = Pcg32::new(12);
+        for prim in prims {
+            let mut hits = 0;
+            for _ in 0..2000 {
+                let o = rng.direction() * 6.0;
+                let target = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+                let r = PreparedRay::new(&Ray::new(o, target - o));
+                let Some(t) = prim.intersect(&r, f32::INFINITY) else { continue };
+                hits += 1;
+                let sp = prim.surface_at(&r, t);
+                assert!((sp.tangent.length() - 1.0).abs() < 1e-5 && sp.tangent.dot(sp.n).abs() < 1e-4, "{prim:?}: {sp:?}");
+                assert!(sp.uv.cmpge(Vec2::splat(-1e-6)).all() && sp.uv.cmple(Vec2::splat(1.0 + 1e-6)).all(), "{sp:?}");
+                match prim {
+                    // Triangles: (u, v) are the barycentric weights of vertices 1 and 2.
+                    Primitive::Triangle(v) => {
+                        let q = v[0] + (v[1] - v[0]) * sp.uv.x + (v[2] - v[0]) * sp.uv.y;
+                        assert!((q - sp.p).length() < 1e-5);
+                    }
+                    // Analytic shapes: moving along the tangent increases u.
+                    _ => {
+                        let du = (prim.parameters(sp.p + sp.tangent * 1e-3).0.x - sp.uv.x + 0.5).rem_euclid(1.0) - 0.5;
+                        assert!(du > 0.0, "{prim:?}: u does not grow along the tangent ({du})");
+                    }
+                }
+            }
+            assert!(hits > 100, "{prim:?}: {hits} hits");
+        }
+        // A sphere's poles are v = 0 (+z) and v = 1 (−z).
+        let s = Primitive::Sphere { center: Vec3::ZERO, radius: 1.0, inward: false };
+        assert!((s.parameters(Vec3::Z).0.y).abs() < 1e-6 && (s.parameters(-Vec3::Z).0.y - 1.0).abs() < 1e-6);
+    }
+
 }

@@ -1,0 +1,407 @@
+//! Checks of the one scatter path against evaluation and against analytic
+//! reflectances, as pbrt-v4's `bsdfs_test.cpp` and Mitsuba 3's BSDF tests:
+//!
+//! * χ² tests per lobe type: sampled directions binned on a (θ, φ) grid
+//!   against the counts expected from integrating `eval` over each cell
+//!   (cells expected to hold fewer than 5 pooled; absorption is one more
+//!   cell), at significance 0.01 / number of χ² tests;
+//! * energy per material (white furnace): ∫ f cos dω by quadrature and the
+//!   mean sampled weight both equal the reflectance Radiance's parameters
+//!   give, and never exceed 1;
+//! * delta lobes: directions and weights against the mirror law, Snell's law
+//!   and the Fresnel and thin-slab formulas written out here.
+
+use super::*;
+use std::f64::consts::PI;
+
+/// Number of χ² tests below, for the Bonferroni-corrected significance.
+const CHI2_TESTS: f64 = 12.0;
+
+fn bsdf(m: Material) -> Bsdf {
+    let Shader::Scatter(kind) = Shader::of(&m, &|_| None) else { panic!("{m:?} does not scatter") };
+    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind }
+}
+
+/// Travel direction of a ray arriving at `theta` degrees from the normal +z.
+fn incoming(theta: f64) -> Vec3 {
+    let t = theta.to_radians();
+    Vec3::new(t.sin() as f32, 0.0, -t.cos() as f32)
+}
+
+fn dir(theta: f64, phi: f64) -> Vec3 {
+    Vec3::new((theta.sin() * phi.cos()) as f32, (theta.sin() * phi.sin()) as f32, theta.cos() as f32)
+}
+
+/// ∫ g dω over the cell [t0, t1] × [p0, p1] by the midpoint rule on k × k points.
+fn integrate(g: &dyn Fn(Vec3) -> f64, (t0, t1): (f64, f64), (p0, p1): (f64, f64), k: usize) -> f64 {
+    let (dt, dp) = ((t1 - t0) / k as f64, (p1 - p0) / k as f64);
+    let mut sum = 0.0;
+    for i in 0..k {
+        let t = t0 + (i as f64 + 0.5) * dt;
+        for j in 0..k {
+            sum += g(dir(t, p0 + (j as f64 + 0.5) * dp)) * t.sin();
+        }
+    }
+    sum * dt * dp
+}
+
+/// ∫ g over the whole sphere.
+fn sphere_integral(g: &dyn Fn(Vec3) -> f64) -> f64 {
+    let n = 120;
+    (0..n).map(|i| integrate(g, (PI * i as f64 / n as f64, PI * (i + 1) as f64 / n as f64), (0.0, 2.0 * PI), 24)).sum()
+}
+
+/// ln Γ(x) (Lanczos, g = 7).
+fn ln_gamma(x: f64) -> f64 {
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    let x = x - 1.0;
+    let t = x + 7.5;
+    let s: f64 = C[0] + (1..9).map(|i| C[i] / (x + i as f64)).sum::<f64>();
+    0.5 * (2.0 * PI).ln() + (x + 0.5) * t.ln() - t + s.ln()
+}
+
+/// Upper regularised incomplete gamma Q(a, x): the χ² tail P(X ≥ 2x) for 2a degrees of freedom.
+fn gamma_q(a: f64, x: f64) -> f64 {
+    let front = (-x + a * x.ln() - ln_gamma(a)).exp();
+    if x < a + 1.0 {
+        // Series for P, then Q = 1 − P.
+        let (mut term, mut sum, mut ap) = (1.0 / a, 1.0 / a, a);
+        while term.abs() > sum.abs() * 1e-15 {
+            ap += 1.0;
+            term *= x / ap;
+            sum += term;
+        }
+        1.0 - sum * front
+    } else {
+        // Lentz's continued fraction for Q.
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let (mut c, mut d) = (1.0 / tiny, 1.0 / b);
+        let mut h = d;
+        for i in 1..1000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            d = if d.abs() < tiny { 1.0 / tiny } else { 1.0 / d };
+            c = b + an / c;
+            c = if c.abs() < tiny { tiny } else { c };
+            let delta = d * c;
+            h *= delta;
+            if (delta - 1.0).abs() < 1e-15 {
+                break;
+            }
+        }
+        front * h
+    }
+}
+
+#[test]
+fn chi2_tail_matches_tables() {
+    // 99 % points of χ²: 6.635 (1 dof), 23.209 (10 dof), 135.807 (100 dof).
+    for (x2, dof) in [(6.635, 1.0), (23.209, 10.0), (135.807, 100.0)] {
+        let p = gamma_q(dof / 2.0, x2 / 2.0);
+        assert!((p - 0.01).abs() < 2e-4, "{dof} dof: {p}");
+    }
+}
+
+/// Samples `b` from direction `d` in `mode` and runs Pearson's χ² against
+/// the density `density` (per steradian; what it misses is absorption).
+fn chi2_test(name: &str, b: &Bsdf, mode: Mode, d: Vec3, density: &dyn Fn(Vec3) -> f64) {
+    const NT: usize = 16;
+    const NP: usize = 32;
+    const N: usize = 200_000;
+    let cell = |w: Vec3| {
+        let t = (w.z.clamp(-1.0, 1.0) as f64).acos();
+        let p = (w.y as f64).atan2(w.x as f64).rem_euclid(2.0 * PI);
+        ((t / PI * NT as f64) as usize).min(NT - 1) * NP + ((p / (2.0 * PI) * NP as f64) as usize).min(NP - 1)
+    };
+    let mut observed = vec![0.0f64; NT * NP + 1];
+    let mut rng = Rng::new(17, name.len() as u64);
+    let ctx = Context::new(mode);
+    for _ in 0..N {
+        match b.sample(&ctx, d, &mut rng) {
+            Some(s) => observed[cell(s.dir)] += 1.0,
+            None => observed[NT * NP] += 1.0,
+        }
+    }
+    let mut expected: Vec<f64> = (0..NT * NP)
+        .map(|i| {
+            let (it, ip) = (i / NP, i % NP);
+            let th = (PI * it as f64 / NT as f64, PI * (it + 1) as f64 / NT as f64);
+            let ph = (2.0 * PI * ip as f64 / NP as f64, 2.0 * PI * (ip + 1) as f64 / NP as f64);
+            N as f64 * integrate(density, th, ph, 12)
+        })
+        .collect();
+    let total: f64 = expected.iter().sum();
+    expected.push((N as f64 - total).max(0.0));
+    // Pool the cells expected to hold fewer than 5 into one.
+    let (mut x2, mut dof, mut pool_o, mut pool_e) = (0.0, 0usize, 0.0, 0.0);
+    for (o, e) in observed.iter().zip(&expected) {
+        if *e < 5.0 {
+            pool_o += o;
+            pool_e += e;
+        } else {
+            x2 += (o - e).powi(2) / e;
+            dof += 1;
+        }
+    }
+    if pool_e >= 5.0 {
+        x2 += (pool_o - pool_e).powi(2) / pool_e;
+        dof += 1;
+    } else {
+        assert!(pool_o < 5.0 + 10.0 * pool_e.sqrt().max(1.0), "{name}: {pool_o} samples where {pool_e} were expected");
+    }
+    let p = gamma_q((dof - 1) as f64 / 2.0, x2 / 2.0);
+    assert!(p > 0.01 / CHI2_TESTS, "{name}: χ² = {x2:.1} on {} dof, p = {p:.2e}", dof - 1);
+}
+
+/// The sampling density of photon roulette: Σ albedo_i · pdf_i = mean(eval).
+fn importance_density(b: &Bsdf, d: Vec3) -> impl Fn(Vec3) -> f64 + '_ {
+    move |w| mean(b.eval(&Context::new(Mode::Importance), d, w)) as f64
+}
+
+fn plastic(c: f32, spec: f32, rough: f32) -> Material {
+    Material::Plastic { color: [c; 3], spec, rough }
+}
+
+#[test]
+fn lambertian_reflection_sampling_matches_eval() {
+    let b = bsdf(plastic(0.7, 0.0, 0.0));
+    for theta in [0.0, 60.0] {
+        let d = incoming(theta);
+        chi2_test(&format!("lambert {theta}"), &b, Mode::Importance, d, &importance_density(&b, d));
+    }
+}
+
+#[test]
+fn lambertian_transmission_sampling_matches_eval() {
+    let b = bsdf(Material::Trans { color: [0.8, 0.6, 0.7], spec: 0.0, rough: 0.0, trans: 0.7, tspec: 0.0 });
+    let d = incoming(30.0);
+    chi2_test("diffuse transmission", &b, Mode::Importance, d, &importance_density(&b, d));
+}
+
+#[test]
+fn ward_sampling_matches_eval() {
+    // Metal with s = 1: only the coloured Ward lobe; grazing incidence loses
+    // part of it below the surface (the absorbed cell).
+    for (alpha, theta) in [(0.15, 0.0), (0.3, 45.0), (0.3, 75.0)] {
+        let b = bsdf(Material::Metal { color: [0.9, 0.7, 0.5], spec: 1.0, rough: alpha });
+        let d = incoming(theta);
+        chi2_test(&format!("ward {alpha} {theta}"), &b, Mode::Importance, d, &importance_density(&b, d));
+        // Eye paths follow the same lobe, at its full weight.
+        let spec = mean([0.9, 0.7, 0.5]) as f64;
+        let eye = |w| importance_density(&b, d)(w) / spec;
+        chi2_test(&format!("ward eye {alpha} {theta}"), &b, Mode::Radiance, d, &eye);
+    }
+}
+
+#[test]
+fn mixed_lobes_sampling_matches_eval() {
+    let b = bsdf(plastic(0.5, 0.2, 0.2));
+    let d = incoming(40.0);
+    chi2_test("plastic", &b, Mode::Importance, d, &importance_density(&b, d));
+    let b = bsdf(Material::Trans { color: [0.7, 0.8, 0.9], spec: 0.1, rough: 0.25, trans: 0.5, tspec: 0.0 });
+    chi2_test("trans", &b, Mode::Importance, d, &importance_density(&b, d));
+}
+
+/// Mean and standard error of the sampled throughput per channel (absorbed: 0).
+fn sampled_albedo(b: &Bsdf, mode: Mode, d: Vec3, seed: u64) -> ([f64; 3], [f64; 3]) {
+    let n = 200_000;
+    let mut rng = Rng::new(seed, 5);
+    let (mut s1, mut s2) = ([0.0f64; 3], [0.0f64; 3]);
+    for _ in 0..n {
+        if let Some(s) = b.sample(&Context::new(mode), d, &mut rng) {
+            let w = s.apply([1.0; 3]);
+            for c in 0..3 {
+                s1[c] += w[c] as f64;
+                s2[c] += (w[c] as f64).powi(2);
+            }
+        }
+    }
+    let m = s1.map(|s| s / n as f64);
+    (m, [0, 1, 2].map(|c| ((s2[c] / n as f64 - m[c] * m[c]).max(0.0) / n as f64).sqrt()))
+}
+
+/// ∫ eval dω per channel, by quadrature.
+fn integrated_albedo(b: &Bsdf, d: Vec3) -> [f64; 3] {
+    [0, 1, 2].map(|c| sphere_integral(&|w| b.eval(&Context::new(Mode::Importance), d, w)[c] as f64))
+}
+
+fn assert_close(name: &str, got: [f64; 3], want: [f64; 3], tol: [f64; 3]) {
+    for c in 0..3 {
+        assert!((got[c] - want[c]).abs() <= tol[c], "{name}[{c}]: {} vs {} (±{})", got[c], want[c], tol[c]);
+    }
+}
+
+#[test]
+fn white_furnace_per_material() {
+    // Reflectances from Radiance's parameters (normal incidence, where the
+    // Ward lobes lose nothing below the surface).
+    let c = [0.8f32, 0.5, 0.3];
+    let (s, t, ts) = (0.1f32, 0.6f32, 0.3f32);
+    let cd = |k: f32| c.map(|v| (v * k) as f64);
+    let spec = [s as f64; 3];
+    let add = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|k| a[k] + b[k]);
+    // name, material, ∫ eval (diffuse + Ward), total with the delta lobes, what eye paths follow (the specular lobes)
+    type Case = (&'static str, Material, [f64; 3], [f64; 3], [f64; 3]);
+    let cases: [Case; 4] = [
+        ("plastic", Material::Plastic { color: c, spec: s, rough: 0.1 }, add(cd(1.0 - s), spec), add(cd(1.0 - s), spec), spec),
+        ("metal", Material::Metal { color: c, spec: 0.6, rough: 0.15 }, cd(1.0), cd(1.0), cd(0.6)),
+        (
+            "trans",
+            Material::Trans { color: c, spec: s, rough: 0.1, trans: t, tspec: ts },
+            add(cd((1.0 - s) * (1.0 - t * ts)), spec),
+            add(cd(1.0 - s), spec),
+            add(cd((1.0 - s) * t * ts), spec),
+        ),
+        ("mirror", Material::Mirror { color: c }, [0.0; 3], cd(1.0), cd(1.0)),
+    ];
+    for (name, m, eval_albedo, total, eye) in cases {
+        let b = bsdf(m);
+        let d = incoming(0.0);
+        // Quadrature of a lobe of width α on a 1.5° grid: within 0.3 %.
+        assert_close(name, integrated_albedo(&b, d), eval_albedo, eval_albedo.map(|v| 3e-3 * v + 1e-6));
+        let (got, se) = sampled_albedo(&b, Mode::Importance, d, 1);
+        assert_close(name, got, total, se.map(|e| 5.0 * e + 1e-6));
+        let (got, se) = sampled_albedo(&b, Mode::Radiance, d, 3);
+        assert_close(name, got, eye, se.map(|e| 5.0 * e + 1e-6));
+        // Oblique incidence: never more than what comes in.
+        let d = incoming(70.0);
+        assert!(integrated_albedo(&b, d).iter().all(|&a| a <= 1.0 + 3e-3), "{name}");
+        let (got, se) = sampled_albedo(&b, Mode::Importance, d, 2);
+        assert!((0..3).all(|k| got[k] <= total[k] + 5.0 * se[k]), "{name}: {got:?}");
+    }
+}
+
+/// Thin-slab reflectance and transmittance at normal incidence with
+/// single-face Fresnel r and single-pass transmittance τ, summed over the
+/// inter-reflections.
+fn slab(r: f64, tau: f64) -> (f64, f64) {
+    let k = 1.0 - r * r * tau * tau;
+    (r + (1.0 - r).powi(2) * r * tau * tau / k, (1.0 - r).powi(2) * tau / k)
+}
+
+#[test]
+fn glass_matches_the_thin_slab_formula() {
+    let (n, tn) = (1.52f32, [1.0f32, 0.9, 0.8]);
+    let b = bsdf(Material::Glass { color: tn, n });
+    let r1 = ((n as f64 - 1.0) / (n as f64 + 1.0)).powi(2);
+    let d = incoming(0.0);
+    let mut rng = Rng::new(4, 4);
+    // Sums of the weights and their squares, reflected and transmitted, per channel.
+    let (mut sums, count) = ([[0.0f64; 3]; 4], 400_000);
+    for _ in 0..count {
+        let Some(s) = b.sample(&Context::new(Mode::Importance), d, &mut rng) else { continue };
+        assert!(s.delta && s.medium.is_none());
+        let k = match s.lobe {
+            Lobe::SpecularReflection => {
+                assert!((s.dir - Vec3::Z).length() < 1e-6, "mirror direction");
+                0
+            }
+            _ => {
+                assert_eq!(s.dir, d, "straight through");
+                2
+            }
+        };
+        let w = s.apply([1.0; 3]);
+        for c in 0..3 {
+            sums[k][c] += w[c] as f64;
+            sums[k + 1][c] += (w[c] as f64).powi(2);
+        }
+    }
+    let n = count as f64;
+    for c in 0..3 {
+        let (r, t) = slab(r1, tn[c] as f64);
+        for (k, want) in [(0, r), (2, t)] {
+            let m = sums[k][c] / n;
+            let se = ((sums[k + 1][c] / n - m * m) / n).sqrt();
+            assert!((m - want).abs() < 5.0 * se + 1e-6, "{} [{c}] = {m} vs {want}", ["R", "", "T"][k]);
+        }
+    }
+}
+
+#[test]
+fn dielectric_follows_snell_and_fresnel() {
+    let eta = 1.33f32;
+    let b = bsdf(Material::Dielectric { color: [1.0; 3], n: eta, hartmann: 0.0 });
+    let theta = 50f64.to_radians();
+    let d = incoming(50.0);
+    let sin_t = theta.sin() / eta as f64;
+    // Fresnel for unpolarised light, written out.
+    let (ci, ct) = (theta.cos(), (1.0 - sin_t * sin_t).sqrt());
+    let e = eta as f64;
+    let rs = ((ci - e * ct) / (ci + e * ct)).powi(2);
+    let rp = ((ct - e * ci) / (ct + e * ci)).powi(2);
+    let f = 0.5 * (rs + rp);
+    let mut rng = Rng::new(8, 1);
+    let (count, mut reflected) = (200_000, 0usize);
+    for _ in 0..count {
+        let s = b.sample(&Context::new(Mode::Importance), d, &mut rng).expect("never absorbed");
+        assert_eq!(s.apply([1.0; 3]), [1.0; 3]);
+        match s.medium {
+            None => {
+                reflected += 1;
+                let want = Vec3::new(d.x, d.y, -d.z);
+                assert!((s.dir - want).length() < 1e-6);
+            }
+            Some(m) => {
+                assert_eq!(m, eta);
+                assert!((s.dir.x as f64 - sin_t).abs() < 1e-6 && s.dir.z < 0.0, "{}", s.dir);
+            }
+        }
+    }
+    let p = reflected as f64 / count as f64;
+    assert!((p - f).abs() < 5.0 * (f * (1.0 - f) / count as f64).sqrt(), "{p} vs {f}");
+    // From inside beyond the critical angle: always reflected.
+    let inside = Bsdf { front: false, inside_len: 2.0, ..b };
+    let d = incoming(60.0);
+    for _ in 0..1000 {
+        let s = inside.sample(&Context::new(Mode::Radiance), d, &mut rng).unwrap();
+        assert!(s.medium.is_none() && (s.dir - Vec3::new(d.x, d.y, -d.z)).length() < 1e-6);
+    }
+}
+
+#[test]
+fn delta_lobes_go_where_the_laws_say() {
+    let d = incoming(35.0);
+    let mirror_dir = Vec3::new(d.x, d.y, -d.z);
+    let mut rng = Rng::new(2, 2);
+    // Mirror and smooth metal: the mirror direction at full weight.
+    for m in [Material::Mirror { color: [0.9, 0.8, 0.7] }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
+        let b = bsdf(m);
+        for mode in [Mode::Radiance, Mode::Preview] {
+            let s = b.sample(&Context::new(mode), d, &mut rng).unwrap();
+            assert!(s.delta && (s.dir - mirror_dir).length() < 1e-6);
+            assert_close("mirror", s.apply([1.0; 3]).map(|v| v as f64), [0.9, 0.8, 0.7], [1e-6; 3]);
+        }
+        assert!(b.eval(&Context::new(Mode::Radiance), d, mirror_dir) == [0.0; 3], "a delta lobe has no density");
+    }
+    // trans's specular transmission: straight on, its own reflectance (1−s)·t·ts·C.
+    let b = bsdf(Material::Trans { color: [0.5; 3], spec: 0.0, rough: 0.0, trans: 1.0, tspec: 1.0 });
+    let s = b.sample(&Context::new(Mode::Radiance), d, &mut rng).unwrap();
+    assert!(s.lobe == Lobe::SpecularTransmission && s.dir == d);
+    assert_eq!(s.apply([1.0; 3]), [0.5; 3]);
+}
+
+#[test]
+fn emitters_and_transparent_materials() {
+    let spot = Material::Spotlight { color: [5.0; 3], angle: 40.0, dir: -Vec3::Z };
+    let Shader::Emitter(e) = Shader::of(&spot, &|_| None) else { panic!() };
+    assert!(e.in_beam(Vec3::Z) && e.in_beam(dir(19f64.to_radians(), 1.0)));
+    assert!(!e.in_beam(dir(21f64.to_radians(), 1.0)));
+    assert_eq!(Shader::of(&Material::Antimatter { cancels: vec![] }, &|_| None), Shader::Transparent);
+    let void_illum = Material::Illum { color: [1.0; 3], alternate: None };
+    assert_eq!(Shader::of(&void_illum, &|_| None), Shader::Transparent);
+    let illum = Material::Illum { color: [1.0; 3], alternate: Some(0) };
+    assert_eq!(Shader::of(&illum, &|_| Some(plastic(0.5, 0.0, 0.0))), Shader::of(&plastic(0.5, 0.0, 0.0), &|_| None));
+}
