@@ -12,7 +12,7 @@
 //! [`Shading::escaped`], where their patterns are evaluated.
 //!
 //! As in Radiance, the modifier chain gives a colour factor through a
-//! [`Pattern`](patterns::Pattern) and the material builds its lobes from it.
+//! [`patterns::Pattern`] and the material builds its lobes from it.
 //! Today only the sky functions modifying distant sources are patterns.
 //!
 //! | file | material or part |
