@@ -12,7 +12,7 @@
 //! [`Shading::escaped`], where their patterns are evaluated.
 //!
 //! As in Radiance, the modifier chain gives a colour factor through a
-//! [`Pattern`](patterns::Pattern) and the material builds its lobes from it.
+//! [`patterns::Pattern`] and the material builds its lobes from it.
 //! Today only the sky functions modifying distant sources are patterns.
 //!
 //! | file | material or part |
@@ -41,6 +41,9 @@ pub mod patterns;
 pub mod plastic;
 pub mod trans;
 pub mod ward;
+
+#[cfg(test)]
+mod tests;
 
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
@@ -73,14 +76,17 @@ pub enum Mode {
     Preview,
 }
 
+/// Aims a photon's diffuse reflection (photon ports): from three uniform
+/// numbers, the direction and a weight factor (0: absorbed), or `None` to
+/// sample the lobe as usual.
+pub type Guide<'a> = &'a dyn Fn([f32; 3]) -> Option<(Vec3, f32)>;
+
 /// How [`Bsdf::sample`] is asked.
 #[derive(Clone, Copy)]
 pub struct Context<'a> {
     pub mode: Mode,
-    /// Photons only: aims a diffuse reflection (photon ports) from three
-    /// uniform numbers, giving the direction and a weight factor (0:
-    /// absorbed), or `None` to sample the lobe as usual.
-    pub guide: Option<&'a dyn Fn([f32; 3]) -> Option<(Vec3, f32)>>,
+    /// Photons only: aims diffuse reflections.
+    pub guide: Option<Guide<'a>>,
 }
 
 impl Context<'_> {
