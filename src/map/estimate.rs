@@ -533,41 +533,26 @@ mod tests {
             let e = est.irradiance(Quantity::Steady, x, Vec3::Z, 0.0, &mut nb)[0];
             // Relative noise of a 400-neighbour estimate is about 1/√400 = 5 %.
             assert!((e - 2.0).abs() < 0.2, "{kernel:?} steady {e}");
-            // The direct photons' density spreads each photon over ~N/4
-            // neighbours in s: noise ≈ 1.7/√N = 9 % per point, 2.2 % over
-            // 16 points 0.03 apart (r ≈ 0.025).
-            let h = (0..16)
-                .map(|i| {
-                    let x = Vec3::new(0.27 + 0.03 * i as f32, 0.5, 0.0);
-                    est.irradiance(Quantity::Density, x, Vec3::Z, 0.5, &mut nb)[0]
-                })
-                .sum::<f32>()
-                / 16.0;
-            assert!((h - 2.0).abs() < 0.1, "{kernel:?} density {h}");
-            let step = est.irradiance(Quantity::Step, x, Vec3::Z, 0.25, &mut nb)[0];
-            assert!((step - 0.5).abs() < 0.05, "{kernel:?} step {step}");
-            let pulse = est.irradiance(
-                Quantity::Pulse {
-                    width: 0.2,
-                    shape: PulseShape::Box,
-                },
-                x,
-                Vec3::Z,
-                0.5,
-                &mut nb,
-            )[0];
+            // Single-time estimates weigh the same 400 photons in time. Mean
+            // over 16 points 0.05 apart (disjoint discs, r ≈ 0.025): density
+            // counts about N/4 = 100 photons (10 % each, 2.5 % over 16),
+            // step at 0.25 about 100, the 0.2 pulses about 80 (11-13 %, ~3 %
+            // over 16). Tolerances are 3 of those standard errors.
+            let mean = |q: Quantity, t: f64, nb: &mut Neighbours| {
+                (0..16).map(|i| est.irradiance(q, Vec3::new(0.1 + 0.05 * i as f32, 0.5, 0.0), Vec3::Z, t, nb)[0]).sum::<f32>() / 16.0
+            };
+            let h = mean(Quantity::Density, 0.5, &mut nb);
+            assert!((h - 2.0).abs() < 0.15, "{kernel:?} density {h}");
+            let step = mean(Quantity::Step, 0.25, &mut nb);
+            assert!((step - 0.5).abs() < 0.04, "{kernel:?} step {step}");
+            // A box pulse emitted over [0, 0.2] delivers at 0.5 what arrived over [0.3, 0.5].
+            let pulse = mean(Quantity::Pulse { width: 0.2, shape: PulseShape::Box }, 0.5, &mut nb);
             assert!((pulse - 0.4).abs() < 0.04, "{kernel:?} pulse {pulse}");
-            let g = est.irradiance(
-                Quantity::Pulse {
-                    width: 0.2,
-                    shape: PulseShape::Gaussian,
-                },
-                x,
-                Vec3::Z,
-                0.5,
-                &mut nb,
-            )[0];
+            let g = mean(Quantity::Pulse { width: 0.2, shape: PulseShape::Gaussian }, 0.5, &mut nb);
             assert!((g - 0.4).abs() < 0.04, "{kernel:?} gaussian pulse {g}");
+            // After everything has arrived, step is the steady sum of the same photons.
+            let late = est.irradiance(Quantity::Step, x, Vec3::Z, 2.0, &mut nb)[0];
+            assert!((late - e).abs() <= 1e-5 * e, "{kernel:?} step {late} vs steady {e}");
         }
     }
 

@@ -16,8 +16,12 @@
 //!   what a steady one does, and the steady frames' interpolation between
 //!   pixels applies unchanged.
 //!
-//! `density`'s window follows the neighbourhood: its width is the time a 4D
-//! ball of the same radius r spans, 2r/(w·c) with w the time-axis weight.
+//! `density`'s window follows the neighbourhood: t ± τ with τ the time from
+//! t to the ⌈N/4⌉-th nearest arrival among the N photons (so about N/4 of
+//! them count, noise ≈ 2/√N), and at least r/(w·c), the half-extent in time
+//! of a 4D ball of the same radius r (w: the time-axis weight). It adapts
+//! as the old 4D ball did: narrow where arrivals crowd (fronts), wide in
+//! the slow tail. Before the earliest arrival nothing is estimated.
 
 use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, NORMAL_COS};
 use super::kdtree::{Budget, Neighbours};
@@ -82,6 +86,37 @@ impl Window {
         }
     }
 
+    /// The mass a window weighs in of the arrivals of a small square piece
+    /// of a source whose corners (u, v) = (0, 0), (1, 0), (0, 1), (1, 1)
+    /// arrive at `t`: the time is taken as linear over the piece, c + a·u +
+    /// b·v, whose spread is that of the sum of two uniform variables.
+    pub fn span_mass(&self, t: [f64; 4]) -> f64 {
+        let a = 0.5 * ((t[1] - t[0]) + (t[3] - t[2]));
+        let b = 0.5 * ((t[2] - t[0]) + (t[3] - t[1]));
+        let mean = 0.25 * (t[0] + t[1] + t[2] + t[3]);
+        let lo = mean - 0.5 * (a.abs() + b.abs());
+        let (p, q) = (a.abs().min(b.abs()), a.abs().max(b.abs()));
+        match *self {
+            Window::Box { lo: wl, hi: wh } => span_cdf(wh - lo, p, q) - span_cdf(wl - lo, p, q),
+            Window::Gauss { .. } => {
+                const STEPS: usize = 16;
+                let h = (p + q) / STEPS as f64;
+                if h <= 0.0 {
+                    return self.at(lo);
+                }
+                let mut below = 0.0;
+                (0..STEPS)
+                    .map(|i| {
+                        let next = span_cdf((i + 1) as f64 * h, p, q);
+                        let m = (next - below) * self.at(lo + (i as f64 + 0.5) * h);
+                        below = next;
+                        m
+                    })
+                    .sum()
+            }
+        }
+    }
+
     /// No arrival outside [lo, hi] gets a weight above 1e-6 (for cheap rejection).
     fn support(&self) -> (f64, f64) {
         match *self {
@@ -92,17 +127,16 @@ impl Window {
     }
 }
 
-/// The window of `quantity` at time `t` (seconds) for a neighbourhood of
-/// radius `r` (scene units): with the factor that turns the windowed sum
-/// into the quantity (1/width for a density). `None` for `steady` and `seed`.
-pub fn window_for(quantity: Quantity, t: f64, r: f32, time_scale: f32, c: f64) -> Option<(Window, f64)> {
+/// The window of `quantity` at time `t` (seconds), with the factor that
+/// turns the windowed sum into the quantity (1/width for a density, whose
+/// half-width `half` the caller chooses). A box pulse emitted over
+/// [0, width] delivers at t what arrived over [t − width, t]. `None` for
+/// `steady` and `seed`.
+pub fn window_for(quantity: Quantity, t: f64, half: f64) -> Option<(Window, f64)> {
     match quantity {
-        Quantity::Density => {
-            let width = 2.0 * r as f64 / (time_scale as f64 * c);
-            Some((Window::Box { lo: t - 0.5 * width, hi: t + 0.5 * width }, 1.0 / width))
-        }
+        Quantity::Density => Some((Window::Box { lo: t - half, hi: t + half }, 0.5 / half)),
         Quantity::Step => Some((Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0)),
-        Quantity::Pulse { width, shape: PulseShape::Box } => Some((Window::Box { lo: t - 0.5 * width, hi: t + 0.5 * width }, 1.0)),
+        Quantity::Pulse { width, shape: PulseShape::Box } => Some((Window::Box { lo: t - width, hi: t }, 1.0)),
         Quantity::Pulse { width, shape: PulseShape::Gaussian } => Some((Window::Gauss { t, width }, 1.0)),
         Quantity::Steady | Quantity::Seed => None,
     }
@@ -150,7 +184,24 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let Some((r2, box_share)) = self.radius2(scratch) else {
             return [0.0; 3];
         };
-        let Some((window, scale)) = window_for(quantity, t, r2.sqrt(), st.time_scale, st.c) else {
+        let inv_c = 1.0 / st.c;
+        let photons = self.tree.photons();
+        let half = match quantity {
+            Quantity::Density if t < q.earliest => return [0.0; 3],
+            Quantity::Density => {
+                let floor = r2.sqrt() as f64 / (st.time_scale as f64 * st.c);
+                let mut gaps = std::mem::take(&mut scratch.gaps);
+                gaps.clear();
+                gaps.extend(scratch.iter().map(|(_, i)| (photons[i as usize].s() as f64 * inv_c + q.delay - t).abs() as f32));
+                let k = gaps.len().div_ceil(4).max(1) - 1;
+                let (_, kth, _) = gaps.select_nth_unstable_by(k, f32::total_cmp);
+                let tau = *kth as f64;
+                scratch.gaps = gaps;
+                tau.max(floor)
+            }
+            _ => 0.0,
+        };
+        let Some((window, scale)) = window_for(quantity, t, half) else {
             return [0.0; 3];
         };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
@@ -160,8 +211,6 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         } * area_scale
             * scale as f32;
         let (lo, hi) = window.support();
-        let inv_c = 1.0 / st.c;
-        let photons = self.tree.photons();
         let mut sum = [0.0f64; 3];
         for (d2, i) in scratch.iter() {
             let p = &photons[i as usize];
@@ -209,6 +258,23 @@ pub fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
     }
 }
 
+/// P(X + Y ≤ s) for X, Y uniform on [0, p] and [0, q], p ≤ q: a trapezoid.
+fn span_cdf(s: f64, p: f64, q: f64) -> f64 {
+    if s <= 0.0 {
+        0.0
+    } else if s >= p + q {
+        1.0
+    } else if p <= 0.0 {
+        s / q
+    } else if s <= p {
+        s * s / (2.0 * p * q)
+    } else if s <= q {
+        (2.0 * s - p) / (2.0 * q)
+    } else {
+        1.0 - (p + q - s) * (p + q - s) / (2.0 * p * q)
+    }
+}
+
 /// The error function, |error| < 1.2e-7 (Numerical Recipes' erfc by Chebyshev fit).
 pub fn erf(x: f64) -> f64 {
     let z = x.abs();
@@ -248,6 +314,25 @@ mod tests {
         assert!((g.mean_over(-10.0, 10.0) - 0.1 / 20.0).abs() < 1e-9);
         // A narrow box at the centre sees the peak weight 1.
         assert!((g.mean_over(-1e-6, 1e-6) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn span_mass_is_the_spread_of_a_linear_time() {
+        // Corners at 0, 1, 2, 3 (a = 1, b = 2): the sum of U[0, 1] and U[0, 2].
+        let t = [0.0, 1.0, 2.0, 3.0];
+        let all = Window::Box { lo: f64::NEG_INFINITY, hi: 10.0 };
+        assert_eq!(all.span_mass(t), 1.0);
+        // Below 0.5: 0.5² / (2·1·2); below 1.5: (3 − 1)/4; by symmetry half below 1.5.
+        assert!((Window::Box { lo: -1.0, hi: 0.5 }.span_mass(t) - 0.0625).abs() < 1e-12);
+        assert!((Window::Box { lo: -1.0, hi: 1.5 }.span_mass(t) - 0.5).abs() < 1e-12);
+        // A Monte Carlo of c + a·u + b·v agrees in a window.
+        let mut rng = crate::base::sampling::Rng::new(3, 0);
+        let w = Window::Box { lo: 0.7, hi: 2.2 };
+        let hits = (0..200_000).filter(|_| w.at(rng.next_f32() as f64 + 2.0 * rng.next_f32() as f64) == 1.0).count();
+        assert!((hits as f64 / 2e5 - w.span_mass(t)).abs() < 0.005);
+        // All corners at one time: a point arrival.
+        assert_eq!(Window::Box { lo: 0.0, hi: 1.0 }.span_mass([0.5; 4]), 1.0);
+        assert_eq!(Window::Box { lo: 0.6, hi: 1.0 }.span_mass([0.5; 4]), 0.0);
     }
 
     #[test]

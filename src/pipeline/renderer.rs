@@ -8,7 +8,7 @@
 //!
 //! | estimate | shadow samples | why |
 //! |---|---|---|
-//! | frame | 4 (rotated per pixel sample) | neighbouring pixels average the strata |
+//! | frame | 4 (jittered per pixel) | neighbouring pixels average the strata |
 //! | cube | 16 (per eye ray, split over 4 rays) | a point's response spreads over several bins |
 //! | probe, point | 256 | one estimate carries the whole result |
 
@@ -33,7 +33,7 @@ use crate::scene::Rgb;
 use glam::Vec3;
 use std::sync::{Arc, OnceLock};
 
-/// Shadow rays per source per eye vertex in frames.
+/// Shadow rays per source per eye vertex in frames (strata, jittered per pixel).
 pub const FRAME_SHADOW_SAMPLES: u32 = 4;
 /// In cubes: a point's direct response spreads over several bins.
 pub const CUBE_SHADOW_SAMPLES: u32 = 16;

@@ -78,28 +78,39 @@ pub struct DirectAt {
     pub window: Window,
     /// Multiplies the result (1/width for a density).
     pub scale: f64,
-    /// Mesh sources by their cells and exact spread of distances.
-    pub cells: bool,
 }
 
 /// Light of one part of a source reaching a point.
 enum Arrival<'t> {
     /// A stratum's irradiance share (W/m²) split evenly over point arrivals (s).
     Points { share: Rgb, times: &'t [f64] },
+    /// A stratum's share arriving with the spread of a linear function over
+    /// it, from its corners' times (s): see [`Window::span_mass`].
+    Span { share: Rgb, t: [f64; 4] },
     /// A fine triangle: radiance × geometry factor (W/m² once multiplied),
     /// arriving with the triangular density on the sorted corner times (s).
     Triangle { radiance: Rgb, g: f32, t: [f64; 3] },
 }
 
 /// Where [`DirectLight::source_samples`] samples from: `rotate` shifts the
-/// strata between calls; with `times`, each sample also reports distances.
+/// strata between calls; `times` says which distances each sample reports.
 #[derive(Clone, Copy, Debug)]
 struct SampleAt {
     p: Vec3,
     n: Vec3,
     rotate: u32,
-    times: bool,
+    times: Times,
     part: Part,
+}
+
+/// The distances a stratum reports with its share.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Times {
+    None,
+    /// A SUB × SUB grid inside it (point arrivals, for bins).
+    Grid,
+    /// Its four corners (a linear spread of arrivals, for windows).
+    Corners,
 }
 
 pub struct DirectLight<'a> {
@@ -260,7 +271,7 @@ impl<'a> DirectLight<'a> {
         let mut e = [0.0f32; 3];
         for idx in 0..self.emitters.list.len() {
             if self.included(idx) {
-                let at = SampleAt { p, n, rotate, times: false, part: Part::ALL };
+                let at = SampleAt { p, n, rotate, times: Times::None, part: Part::ALL };
                 self.source_samples(idx, &at, rng, &mut |share, _| {
                     for c in 0..3 {
                         e[c] += share[c];
@@ -273,10 +284,11 @@ impl<'a> DirectLight<'a> {
 
     /// Calls `f(irradiance share in W/m², distances in scene units)` for
     /// every unoccluded shadow sample of source `idx` seen from `at.p` whose
-    /// stratum is in `at.part`. With `at.times`,
+    /// stratum is in `at.part`. With `Times::Corners`, the distances are to
+    /// the stratum's four corners (u, v) = (0, 0), (1, 0), (0, 1), (1, 1); with `Times::Grid`,
     /// the distances are to a SUB × SUB grid of points spread evenly (by
     /// area) over the sample's stratum (visibility is taken as the ray's
-    /// across the stratum); without, the slice is empty.
+    /// across the stratum); with `Times::None`, the slice is empty.
     fn source_samples(&self, idx: usize, at: &SampleAt, rng: &mut Rng, f: &mut impl FnMut(Rgb, &[f32])) {
         let SampleAt { p, n, rotate, times, part } = *at;
         let k = self.samples.max(1);
@@ -308,14 +320,20 @@ impl<'a> DirectLight<'a> {
             let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
             let h = 1.0 / (side as usize * SUB) as f32;
             let share = [0, 1, 2].map(|c| radiance[c] * g);
-            if times {
-                let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
-                    let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
-                    (em.point(u).0 - p).length()
-                });
-                f(share, &dist);
-            } else {
-                f(share, &[]);
+            match times {
+                Times::Grid => {
+                    let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
+                        let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
+                        (em.point(u).0 - p).length()
+                    });
+                    f(share, &dist);
+                }
+                Times::Corners => {
+                    let s = side as f32;
+                    let dist: [f32; 4] = std::array::from_fn(|j| (em.point([(cx + (j % 2) as f32) / s, (cy + (j / 2) as f32) / s]).0 - p).length());
+                    f(share, &dist);
+                }
+                Times::None => f(share, &[]),
             }
         }
     }
@@ -329,7 +347,7 @@ impl<'a> DirectLight<'a> {
         let DirectBins { p, n, delay, c, bins, weight, part } = *q;
         let inv_dt = 1.0 / bins.dt as f32;
         let end = bins.t0 + bins.count as f64 * bins.dt;
-        self.arrivals(&SampleAt { p, n, rotate: 0, times: true, part }, c, delay, true, rng, &mut |arrival| match arrival {
+        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, c, delay, true, rng, &mut |arrival| match arrival {
             Arrival::Points { share, times } => {
                 let scale = inv_dt / (SUB * SUB) as f32;
                 for &t in times {
@@ -340,6 +358,7 @@ impl<'a> DirectLight<'a> {
                     }
                 }
             }
+            Arrival::Span { .. } => unreachable!("bins take grid arrivals"),
             Arrival::Triangle { radiance, g, t } => {
                 if t[2] < bins.t0 || t[0] >= end {
                     return;
@@ -362,19 +381,22 @@ impl<'a> DirectLight<'a> {
 
     /// The direct light at `q.p` weighted in time by `q.window` (irradiance
     /// × the window's weight of each arrival, times `q.scale`): `step`,
-    /// `pulse` and `density` at one time. With `q.cells`, mesh sources are
-    /// taken by their cells and the exact spread of their distances (see
-    /// the module notes); without, every source by the strata `irradiance`
-    /// uses, with the same random numbers, so a window that holds every
+    /// `pulse` and `density` at one time. Every source is taken by the
+    /// strata [`irradiance`](Self::irradiance) uses, with the same random
+    /// numbers, each stratum's light spread over its arrival times as a
+    /// linear function of its corners' (so a front is as sharp as the
+    /// source's own spread of distances); a window that holds every
     /// arrival gives exactly the steady value.
     pub fn windowed(&self, q: &DirectAt, rng: &mut Rng) -> Rgb {
         let mut e = [0.0f64; 3];
         let window = q.window;
-        let at = SampleAt { p: q.p, n: q.n, rotate: 0, times: true, part: Part::ALL };
-        self.arrivals(&at, q.c, q.delay, q.cells, rng, &mut |arrival| match arrival {
-            Arrival::Points { share, times } => {
-                let hits: f64 = times.iter().map(|&t| window.at(t)).sum();
-                let f = if hits == times.len() as f64 { 1.0 } else { (hits / times.len() as f64) as f32 };
+        let at = SampleAt { p: q.p, n: q.n, rotate: 0, times: Times::Corners, part: Part::ALL };
+        self.arrivals(&at, q.c, q.delay, false, rng, &mut |arrival| match arrival {
+            Arrival::Points { .. } => unreachable!("windows take corner arrivals"),
+            Arrival::Span { share, t } => {
+                let m = window.span_mass(t);
+                // Exactly the steady share once everything has arrived.
+                let f = if m == 1.0 { 1.0 } else { m as f32 };
                 for k in 0..3 {
                     e[k] += (share[k] * f) as f64;
                 }
@@ -408,7 +430,10 @@ impl<'a> DirectLight<'a> {
                     for (t, &s) in times.iter_mut().zip(dist) {
                         *t = s as f64 / c + delay;
                     }
-                    f(Arrival::Points { share, times: &times[..dist.len()] });
+                    match at.times {
+                        Times::Corners => f(Arrival::Span { share, t: [times[0], times[1], times[2], times[3]] }),
+                        _ => f(Arrival::Points { share, times: &times[..dist.len()] }),
+                    }
                 });
                 continue;
             };

@@ -307,24 +307,25 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     }
 
     /// The direct light at `p` by shadow rays for `quantity` at time `t`:
-    /// `steady` and `step` by the same strata and random numbers, so that
-    /// `step` equals `steady` once everything has arrived; `density` and
-    /// `pulse` by the sources' cells and their exact spread of arrival times.
+    /// all by the same strata and random numbers, each stratum's light
+    /// spread over its range of arrival times, so that `step` equals
+    /// `steady` once everything has arrived and pulses that tile time add
+    /// up to it.
     fn direct_light(&self, d: &DirectLight, quantity: Quantity, p: Vec3, n: Vec3, t: f64, rng: &mut Rng) -> Rgb {
         let c = self.estimator.settings.c;
-        let (window, scale, cells) = match quantity {
+        let (window, scale) = match quantity {
             Quantity::Steady => return d.irradiance(p, n, rng, 0),
             // The seed's form takes direct light from its photons.
             Quantity::Seed => return [0.0; 3],
-            Quantity::Step => (Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0, false),
-            Quantity::Pulse { width, shape: PulseShape::Box } => (Window::Box { lo: t - width, hi: t }, 1.0, true),
-            Quantity::Pulse { width, shape: PulseShape::Gaussian } => (Window::Gauss { t, width }, 1.0, true),
+            Quantity::Step => (Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0),
+            Quantity::Pulse { width, shape: PulseShape::Box } => (Window::Box { lo: t - width, hi: t }, 1.0),
+            Quantity::Pulse { width, shape: PulseShape::Gaussian } => (Window::Gauss { t, width }, 1.0),
             Quantity::Density => {
                 let half = self.density_half_window();
-                (Window::Box { lo: t - half, hi: t + half }, 0.5 / half, true)
+                (Window::Box { lo: t - half, hi: t + half }, 0.5 / half)
             }
         };
-        d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale, cells }, rng)
+        d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale }, rng)
     }
 
     /// Half-width in seconds of the temporal window used to draw emitters in

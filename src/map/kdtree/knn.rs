@@ -25,6 +25,8 @@ pub struct Neighbours {
     pub(super) hints: [Option<Hint>; 2],
     /// Scratch of the binned estimates (their spread photons' running sums).
     pub(crate) spread: Vec<[f32; 3]>,
+    /// Scratch of the single-time estimates (their photons' distances in time).
+    pub(crate) gaps: Vec<f32>,
 }
 
 /// A previous spatial query: its point, N-th distance and settings.
@@ -43,6 +45,7 @@ impl Neighbours {
             k,
             hints: [None; 2],
             spread: Vec::new(),
+            gaps: Vec::new(),
         }
     }
 
@@ -72,17 +75,6 @@ impl Neighbours {
 
     pub fn clear(&mut self) {
         self.heap.clear();
-    }
-
-    /// Replaces each neighbour's dist² by its photon's path length and sorts
-    /// by it: `(s, index)` pairs, nearest first in s. The heap is spent (the
-    /// next query resets it); read [`max_dist2`](Self::max_dist2) before.
-    pub fn sort_by_s(&mut self, photons: &[Photon]) -> &[(f32, u32)] {
-        for e in self.heap.iter_mut() {
-            e.0 = photons[e.1 as usize].s();
-        }
-        self.heap.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        &self.heap
     }
 
     pub(super) fn reset(&mut self, k: usize) {
