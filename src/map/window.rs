@@ -16,12 +16,15 @@
 //!   what a steady one does, and the steady frames' interpolation between
 //!   pixels applies unchanged.
 //!
-//! `density`'s window follows the neighbourhood: t ± τ with τ the time from
-//! t to the ⌈N/4⌉-th nearest arrival among the N photons (so about N/4 of
-//! them count, noise ≈ 2/√N), and at least r/(w·c), the half-extent in time
-//! of a 4D ball of the same radius r (w: the time-axis weight). It adapts
-//! as the old 4D ball did: narrow where arrivals crowd (fronts), wide in
-//! the slow tail. Before the earliest arrival nothing is estimated.
+//! The width in time follows the neighbourhood: each photon's box is at
+//! least as wide as the time to its ⌈N/4⌉-th neighbour in arrival time on
+//! either side, so about N/2 boxes overlap any t (noise ≈ 1.4/√N) while a
+//! front stays as sharp as the photons' own spread of arrivals (as the old
+//! 4D ball adapted, but from one 3D search). `density` is the boxes' height
+//! at t. The boxes do not depend on t, so density integrates over time to
+//! the steady value of the same photons exactly. A box depends on its
+//! neighbours in time, so parts by source or bounce are each estimated with
+//! their own widths. Before the earliest arrival nothing is estimated.
 
 use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, NORMAL_COS};
 use super::kdtree::{Budget, Neighbours};
@@ -184,62 +187,78 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let Some((r2, box_share)) = self.radius2(scratch) else {
             return [0.0; 3];
         };
-        let inv_c = 1.0 / st.c;
-        let photons = self.tree.photons();
-        let half = match quantity {
-            Quantity::Density if t < q.earliest => return [0.0; 3],
-            Quantity::Density => {
-                let floor = r2.sqrt() as f64 / (st.time_scale as f64 * st.c);
-                let mut gaps = std::mem::take(&mut scratch.gaps);
-                gaps.clear();
-                gaps.extend(scratch.iter().map(|(_, i)| (photons[i as usize].s() as f64 * inv_c + q.delay - t).abs() as f32));
-                let k = gaps.len().div_ceil(4).max(1) - 1;
-                let (_, kth, _) = gaps.select_nth_unstable_by(k, f32::total_cmp);
-                let tau = *kth as f64;
-                scratch.gaps = gaps;
-                tau.max(floor)
-            }
-            _ => 0.0,
-        };
-        let Some((window, scale)) = window_for(quantity, t, half) else {
+        if t < q.earliest {
             return [0.0; 3];
+        }
+        // `density` is the boxes' height at t itself; the other windows weigh their boxes.
+        let window = match quantity {
+            Quantity::Density => None,
+            _ => match window_for(quantity, t, 0.0) {
+                Some((w, _)) => Some(w),
+                None => return [0.0; 3],
+            },
         };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
         let norm = match st.kernel {
             Kernel::Box => box_share / (PI * r2),
             Kernel::Epanechnikov => 2.0 / (PI * r2),
-        } * area_scale
-            * scale as f32;
-        let (lo, hi) = window.support();
+        } * area_scale;
+        let inv_c = 1.0 / st.c;
+        let photons = self.tree.photons();
+        // The neighbours by arrival time (as integers: a non-negative f32's
+        // bits order as its value): each photon's box is at least as wide as
+        // the gap to its ⌈N/4⌉-th neighbour in time on either side.
+        let mut timed = std::mem::take(&mut scratch.timed);
+        timed.clear();
+        timed.extend(scratch.iter().map(|(d2, i)| {
+            let tp = (photons[i as usize].s() as f64 * inv_c + q.delay).max(0.0) as f32;
+            (u64::from(tp.to_bits()) << 32 | u64::from(i), d2)
+        }));
+        timed.sort_unstable_by_key(|e| e.0);
+        let time = |e: &(u64, f32)| f32::from_bits((e.0 >> 32) as u32) as f64;
+        let m = timed.len();
+        let k = m.div_ceil(4).clamp(1, m.saturating_sub(1).max(1));
+        // Equal arrivals would give zero widths; none below this.
+        let tau_min = 1e-3 * r2.sqrt() as f64 * inv_c;
+        let (lo, hi) = window.map_or((t, t), |w| w.support());
         let mut sum = [0.0f64; 3];
-        for (d2, i) in scratch.iter() {
+        for (j, e) in timed.iter().enumerate() {
+            let (i, d2) = (e.0 as u32, e.1);
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
             let tp = flight + q.delay;
-            let w = match p.bounce() {
+            let gap = (time(e) - time(&timed[j.saturating_sub(k)])).max(time(&timed[(j + k).min(m - 1)]) - time(e));
+            let blur = match p.bounce() {
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * q.blur * flight,
                 _ => q.blur * flight,
             };
+            let w = blur.max(gap).max(tau_min);
             let (a, b) = ((tp - w).max(q.earliest), tp + w);
-            if b < lo || a >= hi {
+            if b.max(a) < lo || a > hi {
                 continue;
             }
-            // A box wholly before the earliest arrival goes to that time.
-            let share = if b <= a { window.at(a) } else { window.mean_over(a, b) };
+            let share = match window {
+                None if b > a && a <= t && t < b => 1.0 / (b - a),
+                None => 0.0,
+                // A box wholly before the earliest arrival goes to that time.
+                Some(win) if b <= a => win.at(a),
+                Some(win) => win.mean_over(a, b),
+            };
             if share == 0.0 {
                 continue;
             }
-            let k = match st.kernel {
+            let kern = match st.kernel {
                 Kernel::Box => 1.0,
                 Kernel::Epanechnikov => 1.0 - d2 / r2,
             } as f64
                 * share;
             let f = p.flux();
             for c in 0..3 {
-                sum[c] += k * f[c] as f64;
+                sum[c] += kern * f[c] as f64;
             }
         }
+        scratch.timed = timed;
         [0, 1, 2].map(|c| (sum[c] as f32) * norm * q.weight[c])
     }
 }

@@ -25,8 +25,8 @@ pub struct Neighbours {
     pub(super) hints: [Option<Hint>; 2],
     /// Scratch of the binned estimates (their spread photons' running sums).
     pub(crate) spread: Vec<[f32; 3]>,
-    /// Scratch of the single-time estimates (their photons' distances in time).
-    pub(crate) gaps: Vec<f32>,
+    /// Scratch of the single-time estimates: (arrival time bits << 32 | index, dist²).
+    pub(crate) timed: Vec<(u64, f32)>,
 }
 
 /// A previous spatial query: its point, N-th distance and settings.
@@ -45,7 +45,7 @@ impl Neighbours {
             k,
             hints: [None; 2],
             spread: Vec::new(),
-            gaps: Vec::new(),
+            timed: Vec::new(),
         }
     }
 

@@ -1,0 +1,154 @@
+//! Single-time estimates (frames and points at one time) against the steady
+//! estimate, the cube and causality, on the Cornell box: one 2M-photon map,
+//! N = 400, at the 14 points of scripts/compare_radiance_cornell.py.
+
+use glam::Vec3;
+use slowlight::base::TimeBins;
+use slowlight::geometry::Backend;
+use slowlight::map::build::MapSettings;
+use slowlight::map::PhotonMap;
+use slowlight::pipeline::{CubeConfig, EstimateConfig, FrameConfig, QuantityKind, Renderer, World};
+use slowlight::render::camera::Camera;
+use slowlight::scene::view::View;
+use slowlight::scene::Shape;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
+
+const C_MM: f64 = 2.99792458e11;
+const N: usize = 400;
+
+fn cornell() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell")
+}
+
+/// The scene and a 2M-photon map, built once for every test here.
+fn renderer() -> &'static Renderer {
+    static R: OnceLock<Renderer> = OnceLock::new();
+    R.get_or_init(|| {
+        let world = Arc::new(World::load(&[cornell().join("cornell.rad")], &Default::default(), Backend::Bvh).unwrap());
+        let map = Arc::new(PhotonMap::build(&world, &MapSettings::new(2_000_000, C_MM)).unwrap());
+        Renderer::new(world, map)
+    })
+}
+
+/// The 14 points (0.1 mm in front of their surfaces) and normals.
+fn points(r: &Renderer) -> Vec<(Vec3, Vec3)> {
+    let spots = [
+        ("floor", 0.19, 0.18),
+        ("floor", 0.73, 0.72),
+        ("floor", 0.09, 0.93),
+        ("floor", 0.90, 0.05),
+        ("ceiling", 0.20, 0.20),
+        ("ceiling", 0.80, 0.80),
+        ("back_wall", 0.30, 0.50),
+        ("back_wall", 0.70, 0.80),
+        ("right_wall", 0.50, 0.50),
+        ("left_wall", 0.50, 0.50),
+        ("short_top", 0.50, 0.50),
+        ("tall_top", 0.50, 0.50),
+        ("short_side1", 0.50, 0.50),
+        ("tall_side2", 0.50, 0.50),
+    ];
+    let scene = &r.world().unwrap().scene;
+    spots
+        .iter()
+        .map(|&(name, u, v)| {
+            let s = scene.surfaces.iter().find(|s| s.name == name).unwrap_or_else(|| panic!("no surface {name}"));
+            let Shape::Polygon { vertices: q } = &s.shape else { panic!("{name} is not a polygon") };
+            let p = q[0] * (1.0 - u) * (1.0 - v) + q[1] * u * (1.0 - v) + q[2] * u * v + q[3] * (1.0 - u) * v;
+            let n = (q[1] - q[0]).cross(q[3] - q[0]).normalize();
+            (p + 0.1 * n, n)
+        })
+        .collect()
+}
+
+fn grey(v: [f32; 3]) -> f64 {
+    (v[0] as f64 + v[1] as f64 + v[2] as f64) / 3.0
+}
+
+fn config(q: QuantityKind) -> EstimateConfig {
+    EstimateConfig { n: N, quantity: Some(q), ..EstimateConfig::default() }
+}
+
+#[test]
+fn step_after_the_response_equals_steady() {
+    let r = renderer();
+    let pts = points(r);
+    let steady = r.irradiance(&pts, &config(QuantityKind::Steady), None).unwrap();
+    let step = r.irradiance(&pts, &config(QuantityKind::Step), Some(200e-9)).unwrap();
+    for (i, (a, b)) in steady.iter().zip(&step).enumerate() {
+        let (a, b) = (grey(*a), grey(*b));
+        assert!(a > 0.0, "point {i}: no steady light");
+        assert!((b / a - 1.0).abs() < 0.01, "point {i}: step at 200 ns {b} W/m² vs steady {a} W/m²");
+    }
+}
+
+#[test]
+fn box_pulses_tiling_time_sum_to_steady() {
+    // 80 pulses of 0.5 ns at t = 0.5, 1.0, …, 40 ns: each delivers what
+    // arrived over [t − 0.5 ns, t], so together they hold 0..40 ns.
+    let r = renderer();
+    let pts = points(r);
+    let steady = r.irradiance(&pts, &config(QuantityKind::Steady), None).unwrap();
+    let pulse = EstimateConfig { pulse: Some(0.5e-9), ..config(QuantityKind::Pulse) };
+    let mut sum = vec![0.0f64; pts.len()];
+    for i in 1..=80 {
+        let e = r.irradiance(&pts, &pulse, Some(i as f64 * 0.5e-9)).unwrap();
+        for (s, v) in sum.iter_mut().zip(&e) {
+            *s += grey(*v);
+        }
+    }
+    let mut err: Vec<f64> = sum.iter().zip(&steady).map(|(s, e)| (s / grey(*e) - 1.0).abs()).collect();
+    err.sort_by(f64::total_cmp);
+    let median = 0.5 * (err[6] + err[7]);
+    assert!(median < 0.02, "median |sum of pulses / steady − 1| = {median} (all: {err:?})");
+}
+
+fn view() -> View {
+    View::from_file(&cornell().join("cornell.vf")).unwrap()
+}
+
+#[test]
+fn a_frame_agrees_with_the_cube_bin_at_its_time() {
+    let r = renderer();
+    let (w, h) = (64, 64);
+    for t in [2e-9, 5e-9] {
+        let frame = r.frame(&FrameConfig { time: Some(t), estimate: config(QuantityKind::Density), ..FrameConfig::new(view(), w, h) }).unwrap();
+        let bins = TimeBins::new(t - 0.1e-9, t + 0.1e-9, 1).unwrap();
+        let cube = r.cube(&CubeConfig { estimate: EstimateConfig { n: N, ..EstimateConfig::default() }, exposure: Some(1.0), ..CubeConfig::new(view(), w, h, bins) }).unwrap();
+        let (f, c) = (frame.mean(), cube.mean());
+        assert!(c > 0.0 && (f / c - 1.0).abs() < 0.03, "t = {t:e} s: frame mean {f} vs cube bin mean {c} W/sr/m²/s");
+    }
+}
+
+#[test]
+fn nothing_is_seen_before_light_can_arrive() {
+    let r = renderer();
+    let world = r.world().unwrap();
+    let lamp = world.scene.surfaces.iter().find(|s| s.name == "light").unwrap();
+    let Shape::Polygon { vertices: q } = &lamp.shape else { panic!() };
+    // Distance to the lamp rectangle (axis-aligned, y = const).
+    let (lo, hi) = (q.iter().fold(Vec3::INFINITY, |a, &v| a.min(v)), q.iter().fold(Vec3::NEG_INFINITY, |a, &v| a.max(v)));
+    let (w, h) = (64, 64);
+    let camera = Camera::new(&view(), w, h).unwrap();
+    for quantity in [QuantityKind::Density, QuantityKind::Step] {
+        let t = 1.0e-9;
+        let frame = r.frame(&FrameConfig { time: Some(t), estimate: config(quantity), interpolate: false, ..FrameConfig::new(view(), w, h) }).unwrap();
+        let (mut dark, mut lit) = (0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let (ray, tmax) = camera.ray(x as f64 + 0.5, y as f64 + 0.5).unwrap();
+                let Some(hit) = world.accel.intersect(&ray, tmax) else { continue };
+                let d = (hit.p - hit.p.clamp(lo, hi)).length() as f64;
+                let v = grey(frame.pixels[(y * w + x) as usize]);
+                if d / C_MM > t * 1.001 {
+                    assert_eq!(v, 0.0, "{quantity:?}: pixel ({x}, {y}) is {d} mm from the lamp but lit at {t:e} s");
+                    dark += 1;
+                } else if v > 0.0 {
+                    lit += 1;
+                }
+            }
+        }
+        assert!(dark > 100 && lit > 10, "{quantity:?}: {dark} dark and {lit} lit pixels");
+    }
+}
