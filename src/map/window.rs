@@ -16,15 +16,20 @@
 //!   what a steady one does, and the steady frames' interpolation between
 //!   pixels applies unchanged.
 //!
-//! The width in time follows the neighbourhood: each photon's box is at
-//! least as wide as the time to its ⌈N/4⌉-th neighbour in arrival time on
-//! either side, so about N/2 boxes overlap any t (noise ≈ 1.4/√N) while a
-//! front stays as sharp as the photons' own spread of arrivals (as the old
-//! 4D ball adapted, but from one 3D search). `density` is the boxes' height
-//! at t. The boxes do not depend on t, so density integrates over time to
-//! the steady value of the same photons exactly. A box depends on its
-//! neighbours in time, so parts by source or bounce are each estimated with
-//! their own widths. Before the earliest arrival nothing is estimated.
+//! For `density` the width in time follows the neighbourhood: each
+//! photon's box is at least as wide as the time to its ⌈N/4⌉-th neighbour
+//! in arrival time on either side, so about N/2 boxes overlap any t (noise
+//! ≈ 1.4/√N) while a front stays as sharp as the photons' own spread of
+//! arrivals (as the old 4D ball adapted, but from one 3D search); a box
+//! reaches back no further than the ⌈N/4⌉-th earlier arrival, so none
+//! starts before the neighbourhood's first light. Density is
+//! the boxes' height at t; the boxes do not depend on t, so it integrates
+//! over time to the steady value of the same photons exactly. Such a box
+//! depends on its neighbours in time, so parts by source or bounce are
+//! each estimated with their own widths. `step` and `pulse` integrate over
+//! time already and keep the photons' own boxes: nothing counts before it
+//! arrives (less its blur). Before the earliest arrival nothing is
+//! estimated.
 
 use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, NORMAL_COS};
 use super::kdtree::{Budget, Neighbours};
@@ -162,21 +167,10 @@ pub struct TimeQuery {
 
 impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
     /// `quantity` (density, step or pulse) at time `t` seconds at `q.x`,
-    /// from the photons the filter accepts: direct and indirect photons
-    /// each get a neighbourhood of their own, as in [`Estimator::binned`].
-    /// Scaled by `q.weight`.
+    /// from the N nearest photons the filter accepts (the neighbourhood of
+    /// the steady estimate), scaled by `q.weight`.
     pub fn windowed(&self, quantity: Quantity, t: f64, q: &TimeQuery, scratch: &mut Neighbours) -> [f32; 3] {
-        let (direct, indirect) = self.filter.bounce_parts();
-        let mut sum = [0.0f32; 3];
-        for (bounces, wanted) in [((0u8, 0u8), direct), ((1, u8::MAX), indirect)] {
-            if wanted {
-                let v = self.windowed_part(quantity, t, q, bounces, scratch);
-                for c in 0..3 {
-                    sum[c] += v[c];
-                }
-            }
-        }
-        sum
+        self.windowed_part(quantity, t, q, self.filter.bounces.unwrap_or((0, u8::MAX)), scratch)
     }
 
     fn windowed_part(&self, quantity: Quantity, t: f64, q: &TimeQuery, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
@@ -206,15 +200,19 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let inv_c = 1.0 / st.c;
         let photons = self.tree.photons();
         // The neighbours by arrival time (as integers: a non-negative f32's
-        // bits order as its value): each photon's box is at least as wide as
-        // the gap to its ⌈N/4⌉-th neighbour in time on either side.
+        // bits order as its value). For `density` each photon's box is at
+        // least as wide as the gap to its ⌈N/4⌉-th neighbour in time on either
+        // side; the cumulative windows need no widening, and stay causal.
+        let widen = quantity == Quantity::Density;
         let mut timed = std::mem::take(&mut scratch.timed);
         timed.clear();
         timed.extend(scratch.iter().map(|(d2, i)| {
             let tp = (photons[i as usize].s() as f64 * inv_c + q.delay).max(0.0) as f32;
             (u64::from(tp.to_bits()) << 32 | u64::from(i), d2)
         }));
-        timed.sort_unstable_by_key(|e| e.0);
+        if widen {
+            timed.sort_unstable_by_key(|e| e.0);
+        }
         let time = |e: &(u64, f32)| f32::from_bits((e.0 >> 32) as u32) as f64;
         let m = timed.len();
         let k = m.div_ceil(4).clamp(1, m.saturating_sub(1).max(1));
@@ -227,14 +225,21 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
             let tp = flight + q.delay;
-            let gap = (time(e) - time(&timed[j.saturating_sub(k)])).max(time(&timed[(j + k).min(m - 1)]) - time(e));
             let blur = match p.bounce() {
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * q.blur * flight,
                 _ => q.blur * flight,
             };
-            let w = blur.max(gap).max(tau_min);
-            let (a, b) = ((tp - w).max(q.earliest), tp + w);
+            // Widened boxes reach back no further than the ⌈N/4⌉-th earlier
+            // arrival: none starts before the neighbourhood's first light.
+            let (back, ahead) = if widen {
+                let (early, late) = (time(e) - time(&timed[j.saturating_sub(k)]), time(&timed[(j + k).min(m - 1)]) - time(e));
+                let w = early.max(late).max(blur).max(tau_min);
+                (w.min(early.max(blur).max(tau_min)), w)
+            } else {
+                (blur.max(tau_min), blur.max(tau_min))
+            };
+            let (a, b) = ((tp - back).max(q.earliest), tp + ahead);
             if b.max(a) < lo || a > hi {
                 continue;
             }

@@ -39,8 +39,10 @@ chrome polygon wall 0 0 12  3 -3 -1  3 3 -1  3 3 3  3 -3 3
     let v = path.vertices[0];
     check_abs("diffuse eye path length (m)", v.s_eye as f64, 1.5, 1e-5);
 
-    // The camera clock at t equals the world clock at t − 1.5 m / c.
-    let t = 12e-9;
+    // The camera clock at t equals the world clock at t − 1.5 m / c. The
+    // point is √5 m from the lamp (7.46 ns): at 14 ns the camera sees it at
+    // 9 ns, lit.
+    let t = 14e-9;
     let mut step = |clock, time| {
         let fs = FrameSettings { quantity: Quantity::Step, clock, time, ..Default::default() };
         ctx.shade(&path, &fs, &mut nb, &mut Rng::new(0, 0))[0]

@@ -61,6 +61,11 @@ pub(super) struct RenderReport {
     pub(super) speedup_cpu: Option<f64>,
     /// The same with `--no-interp` (one photon search per pixel), all threads.
     pub(super) speedup_no_interp: Option<f64>,
+    /// Transient frames as processes (all threads): what, seconds, and
+    /// Radiance's steady rpict time over it.
+    pub(super) transient: Vec<(String, f64, Option<f64>)>,
+    /// `rtrace -I` points per second at a time (all threads, a process).
+    pub(super) rtrace_points_per_s: f64,
 }
 
 /// Photon-map estimates a frame makes: one per diffuse side with a non-zero
@@ -169,6 +174,37 @@ pub(super) fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         rows.push(RenderRow::new(label.into(), "slowlight", t, m.seconds, m.cpu_seconds));
         rpict.push(m);
     }
+    // Transient frames, the seed's own command among them (`-ap map 100 5e-9`).
+    let (t_front, t_late) = (format!("{:e}", 1.2e-9), format!("{:e}", a.time));
+    let transient_runs = [
+        (format!("rpict at 1.2 ns (front), N={}", a.n), vec![n.clone(), t_front]),
+        (format!("rpict at {}, N={}", super::super::args::fmt_time(a.time), a.n), vec![n.clone(), t_late]),
+        ("rpict -ap map 100 5e-9 (seed)".to_string(), vec!["100".to_string(), "5e-9".to_string()]),
+    ];
+    let mut transient = Vec::new();
+    for (label, ap) in transient_runs {
+        let mut cmd = slowlight_command(threads)?;
+        cmd.current_dir(dir).args(["rpict", "-ap", "cornell.tpm"]).args(&ap);
+        cmd.args(["-x", &size, "-y", &size, "-vf", "cornell.vf", "-o", "transient.hdr", "cornell.rad"]);
+        let (out, err) = (dir.join("rpict.out"), dir.join("rpict.err"));
+        let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "slowlight rpict", &out, &err))?;
+        rows.push(RenderRow::new(label.clone(), "slowlight", threads, m.seconds, m.cpu_seconds));
+        transient.push((label, m.seconds, None));
+    }
+    // rtrace at a time: points on the floor, one per line.
+    const POINTS: usize = 20_000;
+    let pts: String = (0..POINTS).map(|i| format!("{} 0.5 {} 0 1 0\n", 10.0 + (i % 200) as f64 * 2.7, 10.0 + (i / 200) as f64 * 5.3)).collect();
+    std::fs::write(dir.join("points.txt"), pts)?;
+    // The harness gives children no standard input: the shell redirects it, then becomes slowlight.
+    let exe = std::env::current_exe().context("cannot find the slowlight executable")?;
+    let line = format!("exec '{}' --threads {threads} rtrace -h -I -ap cornell.tpm {n} {:e} cornell.rad < points.txt", exe.display(), a.time);
+    let mut cmd = Command::new("sh");
+    cmd.current_dir(dir).args(["-c", &line]);
+    let (out, err) = (dir.join("rtrace.out"), dir.join("rtrace.err"));
+    let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "slowlight rtrace", &out, &err))?;
+    let rtrace_points_per_s = POINTS as f64 / m.seconds.max(1e-9);
+    rows.push(RenderRow::new(format!("rtrace -I {POINTS} points at {}", super::super::args::fmt_time(a.time)), "slowlight", threads, m.seconds, m.cpu_seconds));
+
     let mut radiance_mean = None;
     let (mut speedup, mut speedup_one, mut speedup_cpu, mut speedup_no_interp) = (None, None, None, None);
     if let Some(rad) = &radiance {
@@ -194,6 +230,9 @@ pub(super) fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         speedup_no_interp = Some(m.seconds / rpict[1].seconds);
         speedup_one = rpict.get(2).map(|s| m.seconds / s.seconds);
         speedup_cpu = m.cpu_seconds.zip(rpict[0].cpu_seconds).map(|(r, s)| r / s);
+        for t in &mut transient {
+            t.2 = Some(m.seconds / t.1);
+        }
     }
 
     println!(
@@ -229,6 +268,13 @@ pub(super) fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         }
     }
     println!("{summary}");
+    for (label, seconds, ratio) in &transient {
+        match ratio {
+            Some(r) => println!("bench render: transient {label}: {seconds:.3} s, Radiance's steady rpict / this {r:.2} (target >= 5)"),
+            None => println!("bench render: transient {label}: {seconds:.3} s"),
+        }
+    }
+    println!("bench render: rtrace -I at a time: {:.0} points/s", rtrace_points_per_s);
     let report = RenderReport {
         machine,
         width: w,
@@ -242,6 +288,8 @@ pub(super) fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
         speedup_one_thread: speedup_one,
         speedup_cpu,
         speedup_no_interp,
+        transient,
+        rtrace_points_per_s,
     };
     write_json(&a.radiance.json, &report)
 }
