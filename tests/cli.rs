@@ -430,7 +430,7 @@ fn bad_cube_and_estimator_options_are_clear_errors() {
         (vec!["--streak", "row=3", "-o", dir.path().join("f.png").to_str().unwrap()], "need --times"),
         (vec!["--quantity", "fuzzy", "-o", dir.path().join("f.png").to_str().unwrap()], "--quantity"),
         (vec!["--quantity", "step", "-o", dir.path().join("f.png").to_str().unwrap()], "needs a time"),
-        (vec!["--direct", "shadow", "--time", "1ns", "-o", dir.path().join("f.png").to_str().unwrap()], "steady only"),
+        (vec!["--direct", "shadow", "--quantity", "seed", "--time", "1ns", "-o", dir.path().join("f.png").to_str().unwrap()], "does not apply to --quantity seed"),
         (vec!["--times", "0..1ns:3", "--direct", "sideways", "-o", o], "[possible values: auto, shadow, photons]"),
         (vec!["--times", "0..1ns:3", "--time-blur", "1.5", "-o", o], "--time-blur must be between 0 and 1"),
         (vec!["--times", "0..1ns:3", "--time-blur", "NaN", "-o", o], "--time-blur must be between 0 and 1"),

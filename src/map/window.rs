@@ -17,9 +17,9 @@
 //!   pixels applies unchanged.
 //!
 //! For `density` the width in time follows the neighbourhood: each
-//! photon's box is at least as wide as the time to its ⌈N/4⌉-th neighbour
-//! in arrival time on either side, so about N/2 boxes overlap any t (noise
-//! ≈ 1.4/√N) while a front stays as sharp as the photons' own spread of
+//! multi-bounce photon's box is at least as wide as the time to its ⌈N/4⌉-th neighbour
+//! in arrival time on either side, up to ± [`MAX_WIDEN`] of its time of
+//! flight, so up to about N/2 boxes overlap any t (noise ≈ 1.4/√N) while a front stays as sharp as the photons' own spread of
 //! arrivals (as the old 4D ball adapted, but from one 3D search); a box
 //! reaches back no further than the ⌈N/4⌉-th earlier arrival, so none
 //! starts before the neighbourhood's first light. Density is
@@ -35,6 +35,10 @@ use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR
 use super::kdtree::{Budget, Neighbours};
 use crate::base::photon::Photon;
 use std::f32::consts::PI;
+
+/// The widest a `density` box grows by its gaps in time, as a share of the
+/// photon's time of flight.
+pub const MAX_WIDEN: f64 = 0.1;
 
 /// The weight a single-time estimate gives an arrival at time τ (seconds).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,11 +103,7 @@ impl Window {
     /// arrive at `t`: the time is taken as linear over the piece, c + a·u +
     /// b·v, whose spread is that of the sum of two uniform variables.
     pub fn span_mass(&self, t: [f64; 4]) -> f64 {
-        let a = 0.5 * ((t[1] - t[0]) + (t[3] - t[2]));
-        let b = 0.5 * ((t[2] - t[0]) + (t[3] - t[1]));
-        let mean = 0.25 * (t[0] + t[1] + t[2] + t[3]);
-        let lo = mean - 0.5 * (a.abs() + b.abs());
-        let (p, q) = (a.abs().min(b.abs()), a.abs().max(b.abs()));
+        let (lo, p, q) = span(t);
         match *self {
             Window::Box { lo: wl, hi: wh } => span_cdf(wh - lo, p, q) - span_cdf(wl - lo, p, q),
             Window::Gauss { .. } => {
@@ -232,10 +232,14 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             };
             // Widened boxes reach back no further than the ⌈N/4⌉-th earlier
             // arrival: none starts before the neighbourhood's first light.
-            let (back, ahead) = if widen {
+            // Multi-bounce light varies slowly: only its boxes widen.
+            let (back, ahead) = if widen && p.bounce() >= 2 {
                 let (early, late) = (time(e) - time(&timed[j.saturating_sub(k)]), time(&timed[(j + k).min(m - 1)]) - time(e));
-                let w = early.max(late).max(blur).max(tau_min);
-                (w.min(early.max(blur).max(tau_min)), w)
+                let own = blur.max(tau_min);
+                // No wider than ± MAX_WIDEN of the time of flight, which keeps
+                // the slope of a decaying tail.
+                let w = early.max(late).min(MAX_WIDEN * flight).max(own);
+                (w.min(early.max(own)), w)
             } else {
                 (blur.max(tau_min), blur.max(tau_min))
             };
@@ -280,6 +284,15 @@ pub fn triangular_cdf(x: f64, [a, b, c]: [f64; 3]) -> f64 {
     } else {
         1.0 - (c - x) * (c - x) / ((c - a) * (c - b))
     }
+}
+
+/// The linear fit c + a·u + b·v to a square's corner times `t` (see
+/// [`Window::span_mass`]): its earliest time and the two spreads |a| ≤ |b|.
+pub fn span(t: [f64; 4]) -> (f64, f64, f64) {
+    let a = 0.5 * ((t[1] - t[0]) + (t[3] - t[2]));
+    let b = 0.5 * ((t[2] - t[0]) + (t[3] - t[1]));
+    let mean = 0.25 * (t[0] + t[1] + t[2] + t[3]);
+    (mean - 0.5 * (a.abs() + b.abs()), a.abs().min(b.abs()), a.abs().max(b.abs()))
 }
 
 /// P(X + Y ≤ s) for X, Y uniform on [0, p] and [0, q], p ≤ q: a trapezoid.

@@ -20,7 +20,7 @@ use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::Emitters;
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
-use crate::map::window::{triangular_cdf, Window};
+use crate::map::window::{span, triangular_cdf, Window};
 use crate::scene::Rgb;
 use glam::Vec3;
 use std::sync::OnceLock;
@@ -28,6 +28,10 @@ use std::sync::OnceLock;
 /// Arrival distances per stratum of an analytic source in cubes: a SUB × SUB
 /// grid inside it.
 pub const SUB: usize = 4;
+
+/// Pieces per side of a stratum whose spread of arrivals a single-time
+/// estimate takes as linear (SPAN² per stratum).
+pub const SPAN: usize = 2;
 
 /// Fine triangles per side of a cell of a mesh source (FINE² per cell).
 pub const FINE: usize = 4;
@@ -78,6 +82,8 @@ pub struct DirectAt {
     pub window: Window,
     /// Multiplies the result (1/width for a density).
     pub scale: f64,
+    /// The earliest arrival at `p` (s): no stratum's spread starts before it.
+    pub earliest: f64,
 }
 
 /// Light of one part of a source reaching a point.
@@ -329,8 +335,12 @@ impl<'a> DirectLight<'a> {
                     f(share, &dist);
                 }
                 Times::Corners => {
-                    let s = side as f32;
-                    let dist: [f32; 4] = std::array::from_fn(|j| (em.point([(cx + (j % 2) as f32) / s, (cy + (j / 2) as f32) / s]).0 - p).length());
+                    let s = (side as usize * SPAN) as f32;
+                    let g = SPAN + 1;
+                    let dist: [f32; (SPAN + 1) * (SPAN + 1)] = std::array::from_fn(|j| {
+                        let u = [(cx * SPAN as f32 + (j % g) as f32) / s, (cy * SPAN as f32 + (j / g) as f32) / s];
+                        (em.point(u).0 - p).length()
+                    });
                     f(share, &dist);
                 }
                 Times::None => f(share, &[]),
@@ -393,12 +403,15 @@ impl<'a> DirectLight<'a> {
         let at = SampleAt { p: q.p, n: q.n, rotate: 0, times: Times::Corners, part: Part::ALL };
         self.arrivals(&at, q.c, q.delay, false, rng, &mut |arrival| match arrival {
             Arrival::Points { .. } => unreachable!("windows take corner arrivals"),
-            Arrival::Span { share, t } => {
+            Arrival::Span { share, mut t } => {
+                // The linear fit may reach a little before the nearest point of the source.
+                let (lo, _, _) = span(t);
+                if lo < q.earliest {
+                    t = t.map(|v| v + (q.earliest - lo));
+                }
                 let m = window.span_mass(t);
-                // Exactly the steady share once everything has arrived.
-                let f = if m == 1.0 { 1.0 } else { m as f32 };
                 for k in 0..3 {
-                    e[k] += (share[k] * f) as f64;
+                    e[k] += share[k] as f64 * m;
                 }
             }
             Arrival::Triangle { radiance, g, t } => {
@@ -431,7 +444,15 @@ impl<'a> DirectLight<'a> {
                         *t = s as f64 / c + delay;
                     }
                     match at.times {
-                        Times::Corners => f(Arrival::Span { share, t: [times[0], times[1], times[2], times[3]] }),
+                        // SPAN × SPAN pieces, each with its share and its corners' times.
+                        Times::Corners => {
+                            let (g, piece) = (SPAN + 1, share.map(|v| v / (SPAN * SPAN) as f32));
+                            for j in 0..SPAN * SPAN {
+                                let (x, y) = (j % SPAN, j / SPAN);
+                                let c = |dx: usize, dy: usize| times[(y + dy) * g + x + dx];
+                                f(Arrival::Span { share: piece, t: [c(0, 0), c(1, 0), c(0, 1), c(1, 1)] });
+                            }
+                        }
                         _ => f(Arrival::Points { share, times: &times[..dist.len()] }),
                     }
                 });

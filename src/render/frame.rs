@@ -259,10 +259,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 Quantity::Step | Quantity::Seed => (t >= 0.0) as u8 as f32,
                 Quantity::Pulse { width, shape: PulseShape::Box } => (t >= 0.0 && t <= width) as u8 as f32,
                 Quantity::Pulse { width, shape: PulseShape::Gaussian } => Window::Gauss { t: 0.0, width }.at(t) as f32,
-                // A pulse at t = 0, spread over the estimator's time window.
+                // A pulse at t = 0, spread over the estimator's time window after it.
                 Quantity::Density => {
                     let half = self.density_half_window();
-                    if t.abs() <= half {
+                    if (0.0..2.0 * half).contains(&t) {
                         (1.0 / (2.0 * half)) as f32
                     } else {
                         0.0
@@ -320,12 +320,13 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             Quantity::Step => (Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0),
             Quantity::Pulse { width, shape: PulseShape::Box } => (Window::Box { lo: t - width, hi: t }, 1.0),
             Quantity::Pulse { width, shape: PulseShape::Gaussian } => (Window::Gauss { t, width }, 1.0),
+            // What arrived over the window just before t: nothing shows before it arrives.
             Quantity::Density => {
                 let half = self.density_half_window();
-                (Window::Box { lo: t - half, hi: t + half }, 0.5 / half)
+                (Window::Box { lo: t - 2.0 * half, hi: t }, 0.5 / half)
             }
         };
-        d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale }, rng)
+        d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale, earliest: d.earliest_arrival(p, c) }, rng)
     }
 
     /// Half-width in seconds of the temporal window used to draw emitters in
