@@ -17,7 +17,7 @@
 //!   pixels applies unchanged.
 //!
 //! For `density` the width in time follows the neighbourhood: each
-//! multi-bounce photon's box is at least as wide as the time to its ⌈N/4⌉-th neighbour
+//! photon's box is at least as wide as the time to its ⌈N/4⌉-th neighbour
 //! in arrival time on either side, up to ± [`MAX_WIDEN`] of its time of
 //! flight, so up to about N/2 boxes overlap any t (noise ≈ 1.4/√N) while a front stays as sharp as the photons' own spread of
 //! arrivals (as the old 4D ball adapted, but from one 3D search); a box
@@ -232,8 +232,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             };
             // Widened boxes reach back no further than the ⌈N/4⌉-th earlier
             // arrival: none starts before the neighbourhood's first light.
-            // Multi-bounce light varies slowly: only its boxes widen.
-            let (back, ahead) = if widen && p.bounce() >= 2 {
+            let (back, ahead) = if widen {
                 let (early, late) = (time(e) - time(&timed[j.saturating_sub(k)]), time(&timed[(j + k).min(m - 1)]) - time(e));
                 let own = blur.max(tau_min);
                 // No wider than ± MAX_WIDEN of the time of flight, which keeps
