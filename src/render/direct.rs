@@ -237,6 +237,17 @@ impl<'a> DirectLight<'a> {
         self.nearest_distance(p) as f64 / c
     }
 
+    /// The nearest and farthest distance from `p` to source `idx`, for a
+    /// mesh of up to [`EXACT_REACH`] triangles (distance is convex: the
+    /// farthest point is a vertex).
+    fn distance_range(&self, idx: usize, p: Vec3) -> Option<(f32, f32)> {
+        let tris = self.emitters.list[idx].triangles().filter(|t| t.len() <= EXACT_REACH)?;
+        let near = tris.iter().fold(f32::INFINITY, |b, t| b.min(triangle_distance(p, t)));
+        let far = tris.iter().flatten().fold(0.0f32, |b, v| b.max((*v - p).length()));
+        // The strata's linear spreads reach a little past the vertices' range.
+        Some((near * (1.0 - 1e-3), far * (1.0 + 1e-3)))
+    }
+
     /// A lower bound on the distance from `p` to the included sources:
     /// exact for meshes of up to [`EXACT_REACH`] triangles, to their bounding
     /// box for larger ones, 0 if any is analytic.
@@ -357,7 +368,7 @@ impl<'a> DirectLight<'a> {
         let DirectBins { p, n, delay, c, bins, weight, part } = *q;
         let inv_dt = 1.0 / bins.dt as f32;
         let end = bins.t0 + bins.count as f64 * bins.dt;
-        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, c, delay, true, rng, &mut |arrival| match arrival {
+        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, c, delay, true, &|_| false, rng, &mut |arrival| match arrival {
             Arrival::Points { share, times } => {
                 let scale = inv_dt / (SUB * SUB) as f32;
                 for &t in times {
@@ -401,7 +412,16 @@ impl<'a> DirectLight<'a> {
         let mut e = [0.0f64; 3];
         let window = q.window;
         let at = SampleAt { p: q.p, n: q.n, rotate: 0, times: Times::Corners, part: Part::ALL };
-        self.arrivals(&at, q.c, q.delay, false, rng, &mut |arrival| match arrival {
+        // A source all of whose light arrives outside the window needs no
+        // shadow ray (nothing of it counts; a window holding all of it keeps
+        // the steady random numbers).
+        let outside = |idx: usize| {
+            self.distance_range(idx, q.p).is_some_and(|(near, far)| {
+                let (a, b) = (near as f64 / q.c + q.delay, far as f64 / q.c + q.delay);
+                window.mean_over(a, b.max(a * (1.0 + 1e-9) + f64::MIN_POSITIVE)) == 0.0
+            })
+        };
+        self.arrivals(&at, q.c, q.delay, false, &outside, rng, &mut |arrival| match arrival {
             Arrival::Points { .. } => unreachable!("windows take corner arrivals"),
             Arrival::Span { share, mut t } => {
                 // The linear fit may reach a little before the nearest point of the source.
@@ -428,14 +448,14 @@ impl<'a> DirectLight<'a> {
     /// `at.p` (times in seconds: distance / `c` + `delay`): a mesh source's
     /// fine triangles of visible cells when `cells` (and it has them), else
     /// each unoccluded stratum with its point arrivals.
-    fn arrivals(&self, at: &SampleAt, c: f64, delay: f64, cells: bool, rng: &mut Rng, f: &mut impl FnMut(Arrival)) {
+    fn arrivals(&self, at: &SampleAt, c: f64, delay: f64, cells: bool, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, f: &mut impl FnMut(Arrival)) {
         let SampleAt { p, n, part, .. } = *at;
         let all_cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
         });
         let mut times = [0.0f64; SUB * SUB];
         for (idx, em) in self.emitters.list.iter().enumerate() {
-            if !self.included(idx) {
+            if !self.included(idx) || skip(idx) {
                 continue;
             }
             let Some(source_cells) = all_cells[idx].as_ref().filter(|_| cells) else {
