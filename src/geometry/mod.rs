@@ -54,9 +54,9 @@ pub struct Hit {
     pub n: Vec3,
     /// Surface parameters (u, v) at the hit (see [`shapes::SurfacePoint`]).
     pub uv: Vec2,
-    /// Local frame: unit tangents along u and `n × tangent`, with `n`.
+    /// Direction of growing u in the surface, perpendicular to `n` (not
+    /// normalised: photon paths, most of the hits, never need it; see [`Hit::frame`]).
     pub tangent: Vec3,
-    pub bitangent: Vec3,
     /// Index of the surface in `Scene::surfaces`.
     pub surface: u32,
 }
@@ -64,7 +64,13 @@ pub struct Hit {
 impl Hit {
     /// The hit at `t` on a surface point of surface `surface`.
     pub fn new(t: f32, sp: SurfacePoint, surface: u32) -> Self {
-        Hit { t, p: sp.p, n: sp.n, uv: sp.uv, tangent: sp.tangent, bitangent: sp.n.cross(sp.tangent), surface }
+        Hit { t, p: sp.p, n: sp.n, uv: sp.uv, tangent: sp.tangent, surface }
+    }
+
+    /// The local frame's unit tangent along u and `n × tangent` (with `n`, right-handed).
+    pub fn frame(&self) -> (Vec3, Vec3) {
+        let t = self.tangent.normalize_or_zero();
+        (t, self.n.cross(t))
     }
 
     /// True when the ray arrived from the front side of the surface.
@@ -273,7 +279,8 @@ mod tests {
                     .expect("inside a closed box");
                 assert!(h.front(&ray), "{b:?}: wall {} faces outwards", h.surface);
                 // Both back ends give the local frame (tangent, bitangent, normal), right-handed.
-                assert!((h.tangent.cross(h.bitangent) - h.n).length() < 1e-5, "{b:?}: {h:?}");
+                let (t, b2) = h.frame();
+                assert!((t.cross(b2) - h.n).length() < 1e-5, "{b:?}: {h:?}");
             }
         }
     }

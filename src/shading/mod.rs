@@ -320,7 +320,9 @@ impl Shading {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Emission { radiance: e.radiance, front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }),
             Shader::Scatter(kind) => {
-                Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len: hit.t * ray.d.length(), kind: *kind })
+                // Only a dielectric attenuates by the length travelled inside.
+                let inside_len = if matches!(kind, Scatterer::Dielectric(_)) { hit.t * ray.d.length() } else { 0.0 };
+                Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len, kind: *kind })
             }
         }
     }

@@ -367,7 +367,8 @@ pub struct SurfacePoint {
     pub n: Vec3,
     /// Surface parameters (triangles: the barycentric weights of vertices 1 and 2).
     pub uv: Vec2,
-    /// Unit tangent along u, perpendicular to `n`.
+    /// Tangent along u, perpendicular to `n`: unit for analytic shapes, a
+    /// triangle's first edge as it is (normalised only when asked, by `Hit::frame`).
     pub tangent: Vec3,
 }
 
@@ -375,7 +376,7 @@ impl SurfacePoint {
     /// The point `p` with parameters `uv` on triangle `v` (tangent along its first edge).
     pub fn on_triangle(v: &[Vec3; 3], p: Vec3, uv: [f32; 2]) -> Self {
         let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
-        SurfacePoint { p, n, uv: Vec2::from_array(uv), tangent: (v[1] - v[0]).normalize_or_zero() }
+        SurfacePoint { p, n, uv: Vec2::from_array(uv), tangent: v[1] - v[0] }
     }
 }
 
@@ -626,7 +627,9 @@ mod tests {
                 let Some(t) = prim.intersect(&r, f32::INFINITY) else { continue };
                 hits += 1;
                 let sp = prim.surface_at(&r, t);
-                assert!((sp.tangent.length() - 1.0).abs() < 1e-5 && sp.tangent.dot(sp.n).abs() < 1e-4, "{prim:?}: {sp:?}");
+                let unit = sp.tangent.normalize_or_zero();
+                assert!(unit.length() > 0.5 && unit.dot(sp.n).abs() < 1e-4, "{prim:?}: {sp:?}");
+                assert!(matches!(prim, Primitive::Triangle(_)) || (sp.tangent.length() - 1.0).abs() < 1e-5, "{prim:?}: {sp:?}");
                 assert!(sp.uv.cmpge(Vec2::splat(-1e-6)).all() && sp.uv.cmple(Vec2::splat(1.0 + 1e-6)).all(), "{sp:?}");
                 match prim {
                     // Triangles: (u, v) are the barycentric weights of vertices 1 and 2.
