@@ -42,10 +42,10 @@ pub struct EstimateOpts {
     /// Only photons with this many bounces: 0 (direct), 1..3 or 2.. .
     #[arg(long, value_parser = parse_bounces)]
     pub bounces: Option<(u8, u8)>,
-    /// Direct light in `steady` estimates and `--times` cubes: shadow (shadow
-    /// rays to the local sources, as Radiance does, photons for the indirect
-    /// part; in cubes and probes each ray's share is spread over the arrival
-    /// times, distance/c, of its part of the source), photons
+    /// Direct light in every estimate but `seed`: shadow (shadow rays to the
+    /// local sources, as Radiance does, photons for the indirect part; at a
+    /// time and in cubes and probes each ray's share is spread over the
+    /// arrival times, distance/c, of its part of the source), photons
     /// (direct photons too), or auto (shadow when every source is local).
     #[arg(long, value_enum, default_value_t = DirectMode::Auto)]
     pub direct: DirectMode,
