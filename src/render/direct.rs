@@ -30,7 +30,8 @@ use std::sync::OnceLock;
 pub const SUB: usize = 4;
 
 /// Pieces per side of a stratum whose spread of arrivals a single-time
-/// estimate takes as linear (SPAN² per stratum).
+/// estimate takes as linear (SPAN² per stratum; the convexity correction
+/// assumes 2).
 pub const SPAN: usize = 2;
 
 /// Fine triangles per side of a cell of a mesh source (FINE² per cell).
@@ -346,13 +347,21 @@ impl<'a> DirectLight<'a> {
                     f(share, &dist);
                 }
                 Times::Corners => {
+                    // The grid's distances, then its geometry factors (which
+                    // weigh the pieces: near parts of a source send more light).
                     let s = (side as usize * SPAN) as f32;
                     let g = SPAN + 1;
-                    let dist: [f32; (SPAN + 1) * (SPAN + 1)] = std::array::from_fn(|j| {
+                    let mut vals = [0.0f32; 2 * (SPAN + 1) * (SPAN + 1)];
+                    for j in 0..g * g {
                         let u = [(cx * SPAN as f32 + (j % g) as f32) / s, (cy * SPAN as f32 + (j / g) as f32) / s];
-                        (em.point(u).0 - p).length()
-                    });
-                    f(share, &dist);
+                        let (q, nq) = em.point(u);
+                        let v = q - p;
+                        let d2 = v.length_squared();
+                        let d = d2.sqrt();
+                        vals[j] = d;
+                        vals[g * g + j] = (v.dot(n) / d).max(0.0) * (-v.dot(nq) / d).max(0.0) / d2;
+                    }
+                    f(share, &vals);
                 }
                 Times::None => f(share, &[]),
             }
@@ -453,27 +462,46 @@ impl<'a> DirectLight<'a> {
         let all_cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
         });
-        let mut times = [0.0f64; SUB * SUB];
+        let mut times = [0.0f64; if SUB * SUB > (SPAN + 1) * (SPAN + 1) { SUB * SUB } else { (SPAN + 1) * (SPAN + 1) }];
         for (idx, em) in self.emitters.list.iter().enumerate() {
             if !self.included(idx) || skip(idx) {
                 continue;
             }
             let Some(source_cells) = all_cells[idx].as_ref().filter(|_| cells) else {
-                self.source_samples(idx, at, rng, &mut |share, dist| {
-                    for (t, &s) in times.iter_mut().zip(dist) {
+                self.source_samples(idx, at, rng, &mut |share, vals| {
+                    let g = SPAN + 1;
+                    let n_times = if at.times == Times::Corners { g * g } else { vals.len() };
+                    for (t, &s) in times.iter_mut().zip(&vals[..n_times]) {
                         *t = s as f64 / c + delay;
                     }
                     match at.times {
-                        // SPAN × SPAN pieces, each with its share and its corners' times.
+                        // SPAN × SPAN pieces, each with its corners' times and a
+                        // part of the share by its corners' geometry factors.
                         Times::Corners => {
-                            let (g, piece) = (SPAN + 1, share.map(|v| v / (SPAN * SPAN) as f32));
+                            // Distance is convex over a source: the pieces' linear fits
+                            // put the stratum's light late. Shift them all so their mean
+                            // time is Simpson's mean over the 3 × 3 grid.
+                            let sum = |idx: &[usize]| idx.iter().map(|&i| times[i]).sum::<f64>();
+                            let (corners, mids, centre) = (sum(&[0, 2, 6, 8]), sum(&[1, 3, 5, 7]), times[4]);
+                            let shift = (corners + 4.0 * mids + 16.0 * centre) / 36.0 - (corners + 2.0 * mids + 4.0 * centre) / 16.0;
+                            for t in &mut times[..g * g] {
+                                *t += shift;
+                            }
+                            let w = &vals[g * g..];
+                            let corner = |x: usize, y: usize, dx: usize, dy: usize| (y + dy) * g + x + dx;
+                            let weight = |j: usize| {
+                                let (x, y) = (j % SPAN, j / SPAN);
+                                w[corner(x, y, 0, 0)] + w[corner(x, y, 1, 0)] + w[corner(x, y, 0, 1)] + w[corner(x, y, 1, 1)]
+                            };
+                            let total: f32 = (0..SPAN * SPAN).map(weight).sum();
                             for j in 0..SPAN * SPAN {
                                 let (x, y) = (j % SPAN, j / SPAN);
-                                let c = |dx: usize, dy: usize| times[(y + dy) * g + x + dx];
-                                f(Arrival::Span { share: piece, t: [c(0, 0), c(1, 0), c(0, 1), c(1, 1)] });
+                                let k = if total > 0.0 { weight(j) / total } else { 1.0 / (SPAN * SPAN) as f32 };
+                                let c = |dx: usize, dy: usize| times[corner(x, y, dx, dy)];
+                                f(Arrival::Span { share: share.map(|v| v * k), t: [c(0, 0), c(1, 0), c(0, 1), c(1, 1)] });
                             }
                         }
-                        _ => f(Arrival::Points { share, times: &times[..dist.len()] }),
+                        _ => f(Arrival::Points { share, times: &times[..n_times] }),
                     }
                 });
                 continue;
