@@ -122,5 +122,9 @@ mod tests {
         assert_eq!((cfg.kernel, cfg.bounces, cfg.pulse), (Kernel::Epanechnikov, Some((2, 255)), Some(50e-12)));
         let e = apply_flag(&mut cfg, "--direct", "sideways", "rtrace").unwrap_err().to_string();
         assert!(e.contains("rtrace: --direct: expected auto, shadow, photons, found 'sideways'"), "{e}");
+        let e = apply_flag(&mut cfg, "--time-blur", "wide", "rpict").unwrap_err().to_string();
+        assert!(e.contains("rpict: --time-blur needs a number, found 'wide'"), "{e}");
+        let e = apply_flag(&mut cfg, "--bounces", "3..1", "rtrace").unwrap_err().to_string();
+        assert!(e.contains("rtrace: --bounces: empty range"), "{e}");
     }
 }

@@ -135,18 +135,16 @@ impl Window {
     }
 }
 
-/// The window of `quantity` at time `t` (seconds), with the factor that
-/// turns the windowed sum into the quantity (1/width for a density, whose
-/// half-width `half` the caller chooses). A box pulse emitted over
-/// [0, width] delivers at t what arrived over [t − width, t]. `None` for
-/// `steady` and `seed`.
-pub fn window_for(quantity: Quantity, t: f64, half: f64) -> Option<(Window, f64)> {
+/// The window of the cumulative quantities at time `t` (seconds): `step`,
+/// and `pulse`, where a box pulse emitted over [0, width] delivers at t what
+/// arrived over [t − width, t]. `None` for the others (a density is read at
+/// t; steady and seed have no time).
+pub fn window_for(quantity: Quantity, t: f64) -> Option<Window> {
     match quantity {
-        Quantity::Density => Some((Window::Box { lo: t - half, hi: t + half }, 0.5 / half)),
-        Quantity::Step => Some((Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0)),
-        Quantity::Pulse { width, shape: PulseShape::Box } => Some((Window::Box { lo: t - width, hi: t }, 1.0)),
-        Quantity::Pulse { width, shape: PulseShape::Gaussian } => Some((Window::Gauss { t, width }, 1.0)),
-        Quantity::Steady | Quantity::Seed => None,
+        Quantity::Step => Some(Window::Box { lo: f64::NEG_INFINITY, hi: t }),
+        Quantity::Pulse { width, shape: PulseShape::Box } => Some(Window::Box { lo: t - width, hi: t }),
+        Quantity::Pulse { width, shape: PulseShape::Gaussian } => Some(Window::Gauss { t, width }),
+        Quantity::Density | Quantity::Steady | Quantity::Seed => None,
     }
 }
 
@@ -187,8 +185,8 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         // `density` is the boxes' height at t itself; the other windows weigh their boxes.
         let window = match quantity {
             Quantity::Density => None,
-            _ => match window_for(quantity, t, 0.0) {
-                Some((w, _)) => Some(w),
+            _ => match window_for(quantity, t) {
+                Some(w) => Some(w),
                 None => return [0.0; 3],
             },
         };

@@ -20,7 +20,7 @@
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::base::sampling::Rng;
 use crate::map::estimate::{Estimator, PulseShape, Quantity};
-use crate::map::window::{TimeQuery, Window};
+use crate::map::window::{window_for, TimeQuery, Window};
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::render::camera::Camera;
@@ -317,14 +317,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             Quantity::Steady => return d.irradiance(p, n, rng, 0),
             // The seed's form takes direct light from its photons.
             Quantity::Seed => return [0.0; 3],
-            Quantity::Step => (Window::Box { lo: f64::NEG_INFINITY, hi: t }, 1.0),
-            Quantity::Pulse { width, shape: PulseShape::Box } => (Window::Box { lo: t - width, hi: t }, 1.0),
-            Quantity::Pulse { width, shape: PulseShape::Gaussian } => (Window::Gauss { t, width }, 1.0),
             // What arrived over the window just before t: nothing shows before it arrives.
             Quantity::Density => {
                 let half = self.density_half_window();
                 (Window::Box { lo: t - 2.0 * half, hi: t }, 0.5 / half)
             }
+            q => (window_for(q, t).expect("step and pulse have windows"), 1.0),
         };
         d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale, earliest: d.earliest_arrival(p, c) }, rng)
     }
