@@ -151,6 +151,10 @@ fn map_info_points_and_corruption() {
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("checksum"), "{}", text(&o));
     assert!(!text(&o).contains("panicked"));
+    // Every command that loads the map checks the blocks, not only `info`.
+    let o = run(&["rtrace", "-ap", bad.to_str().unwrap(), "50", cornell().to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("bad.tpm") && text(&o).contains("checksum mismatch"), "{}", text(&o));
 }
 
 #[test]

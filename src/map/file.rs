@@ -17,9 +17,10 @@
 //!
 //! Writing goes to a temporary file in the target directory that is renamed
 //! into place, so readers never see a half-written map. Loading validates
-//! every size against the file length before trusting any count, and
-//! (with `verify`) every block checksum and the kd-tree order; a damaged
-//! file gives an error naming it, never a panic.
+//! every size against the file length before trusting any count, then
+//! every block checksum (in parallel: a flipped byte is never a silent wrong
+//! picture) and, with `check_order`, the kd-tree order; a damaged file gives
+//! an error naming it and the block, never a panic.
 
 use super::kdtree::PhotonTree;
 use crate::base::photon::{Photon, PHOTON_SIZE};
@@ -143,8 +144,8 @@ impl std::fmt::Debug for MappedPhotons {
 pub struct PhotonMap {
     pub header: TpmHeader,
     pub tree: PhotonTree<MappedPhotons>,
-    /// True when the block checksums and tree order were verified (they are
-    /// only checked on request; a mismatch is an error, not `false`).
+    /// True when the block checksums were verified: always for a loaded
+    /// file (a mismatch is an error), false for a map built in memory.
     pub checksums_ok: bool,
 }
 
@@ -256,8 +257,8 @@ impl PhotonMap {
     }
 
     /// Loads a `.tpm` file ([`load_tpm`]).
-    pub fn load(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
-        load_tpm(path, verify)
+    pub fn load(path: &Path, check_order: bool) -> Result<PhotonMap, PmapError> {
+        load_tpm(path, check_order)
     }
 
     /// Writes the map to `path` atomically ([`write_tpm`]).
@@ -413,12 +414,13 @@ fn read_u32(b: &[u8], at: usize) -> u32 {
     u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
 }
 
-/// Memory-maps a `.tpm` file. With `verify`, also checks every block CRC
-/// (in parallel) and the kd-tree order, which reads the whole file.
+/// Memory-maps a `.tpm` file and checks every block CRC in parallel (about
+/// 0.1 s per GB on two cores). With `check_order`, also checks the kd-tree
+/// order (`slowlight info`).
 ///
 /// The file must not be modified while the map is alive (a general
 /// limitation of memory mapping).
-pub fn load_tpm(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
+pub fn load_tpm(path: &Path, check_order: bool) -> Result<PhotonMap, PmapError> {
     check_endian(path)?;
     let file = File::open(path).map_err(io_err(path))?;
     // SAFETY: the mapping is read-only; concurrent truncation by another
@@ -515,7 +517,7 @@ pub fn load_tpm(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
     if bytemuck::try_cast_slice::<u8, Photon>(photon_bytes).is_err() {
         return Err(invalid(path, "photon data is misaligned in memory"));
     }
-    if verify {
+    {
         let table = start + len * PHOTON_SIZE;
         let block_bytes = header.block_size as usize * PHOTON_SIZE;
         let bad = photon_bytes
@@ -536,14 +538,14 @@ pub fn load_tpm(path: &Path, verify: bool) -> Result<PhotonMap, PmapError> {
         }
     }
     let tree = PhotonTree::from_tree_order(MappedPhotons { map, start, len });
-    if verify {
+    if check_order {
         tree.check_order()
             .map_err(|i| invalid(path, format!("photon {i} is out of kd-tree order")))?;
     }
     Ok(PhotonMap {
         header,
         tree,
-        checksums_ok: verify,
+        checksums_ok: true,
     })
 }
 
@@ -784,12 +786,9 @@ mod tests {
                 .ends_with("block 1 (photons 16..32) checksum mismatch"),
             "{e}"
         );
-        // Without verification the damage is not looked for.
-        assert!(
-            !load_tpm(&write_bytes(dir.path(), &b), false)
-                .unwrap()
-                .checksums_ok
-        );
+        // The blocks are verified on every load, not only by `info`.
+        let e = load_tpm(&write_bytes(dir.path(), &b), false).unwrap_err();
+        assert!(e.to_string().ends_with("block 1 (photons 16..32) checksum mismatch"), "{e}");
 
         let mut b = bytes.clone();
         b.extend_from_slice(b"junk");
