@@ -455,3 +455,45 @@ fn bad_cube_and_estimator_options_are_clear_errors() {
     let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.ends_with(".tmp")).collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+#[test]
+fn shards_merge_into_the_same_bytes_and_bad_sets_are_refused() {
+    let (one, many) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let scene = cornell();
+    let mkpmap = |dir: &Path, extra: &[&str]| {
+        let mut a = vec!["mkpmap", "-apt", "m.tpm", "40k", "2.99792458e11", "-apr", "3"];
+        a.extend_from_slice(extra);
+        a.push(scene.to_str().unwrap());
+        let o = run(&a, dir);
+        assert!(o.status.success(), "{}", text(&o));
+    };
+    mkpmap(one.path(), &[]);
+    for k in ["0/3", "1/3", "2/3"] {
+        mkpmap(many.path(), &["--shard", k]);
+    }
+    let shard = |k: u32| format!("m.tpm.shard-{k}-of-3");
+    // Any order; the output name comes from the shards'.
+    let o = run(&["merge-maps", &shard(2), &shard(0), &shard(1)], many.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (std::fs::read(one.path().join("m.tpm")).unwrap(), std::fs::read(many.path().join("m.tpm")).unwrap());
+    assert!(a == b, "3 shards joined differ from one process ({} vs {} bytes)", b.len(), a.len());
+
+    // A shard is not a map, a missing or duplicated shard is named, and so is a foreign one.
+    let o = run(&["info", &shard(1)], many.path());
+    assert!(!o.status.success() && text(&o).contains("shard 1/3") && text(&o).contains("merge-maps"), "{}", text(&o));
+    let o = run(&["merge-maps", "-o", "x.tpm", &shard(0), &shard(2)], many.path());
+    assert!(!o.status.success() && text(&o).contains("shard 1/3 of") && text(&o).contains("missing"), "{}", text(&o));
+    let o = run(&["merge-maps", "-o", "x.tpm", &shard(0), &shard(1), &shard(1), &shard(2)], many.path());
+    assert!(!o.status.success() && text(&o).contains("are both shard 1/3"), "{}", text(&o));
+    let other = tempfile::tempdir().unwrap();
+    let o = run(&["mkpmap", "-apt", "m.tpm", "40k", "2.99792458e11", "-apr", "4", "--shard", "1/3", scene.to_str().unwrap()], other.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let foreign = other.path().join(shard(1));
+    let o = run(&["merge-maps", "-o", "x.tpm", &shard(0), foreign.to_str().unwrap(), &shard(2)], many.path());
+    assert!(!o.status.success() && text(&o).contains("from another map") && text(&o).contains("seed"), "{}", text(&o));
+    let o = run(&["merge-maps", "-o", "x.tpm", "m.tpm"], many.path());
+    assert!(!o.status.success() && text(&o).contains("not a shard"), "{}", text(&o));
+    assert!(!many.path().join("x.tpm").exists(), "a refused merge wrote its output");
+    let o = run(&["mkpmap", "-apt", "m.tpm", "40k", "2.99792458e11", "--shard", "3/3", scene.to_str().unwrap()], many.path());
+    assert!(!o.status.success() && text(&o).contains("0 <= K < N"), "{}", text(&o));
+}

@@ -10,6 +10,11 @@
 //! `#` comments). Unlike Radiance, light scattered outside (the ground)
 //! still enters through the ports. The `photons` form takes `--port MOD`
 //! and `--ports-file FILE` (forward ports).
+//!
+//! Both take `--shard K/N` (0 ≤ K < N): trace only the K-th of N contiguous
+//! shares of the photons and write `FILE.shard-K-of-N`; `slowlight
+//! merge-maps` joins the N files into the map one process writes, byte for
+//! byte (the header records the command line without `--shard`).
 
 use super::args::{fmt_time, parse_count, parse_units};
 use super::common::SceneArgs;
@@ -19,7 +24,8 @@ use crate::map::build::{build_map, MapSettings};
 use crate::base::units::C_METRES_PER_SECOND;
 use crate::map::file::write_tpm;
 use crate::map::PHOTON_SIZE;
-use crate::photons::trace::TraceSettings;
+use crate::map::merge::shard_path;
+use crate::photons::trace::{Shard, TraceSettings};
 use anyhow::{bail, Context};
 use clap::Args;
 use std::path::PathBuf;
@@ -39,6 +45,7 @@ pub struct MapJob {
     /// Photon ports for the distant sources.
     pub ports: Vec<PortSpec>,
     pub scene: SceneArgs,
+    pub shard: Shard,
 }
 
 #[derive(Args, Debug)]
@@ -83,6 +90,9 @@ pub struct PhotonsArgs {
     /// File listing photon port modifiers (whitespace-separated, # comments), as Radiance's -apO.
     #[arg(long = "ports-file", value_name = "FILE")]
     pub ports_file: Option<PathBuf>,
+    /// Trace only shard K of N (0-based) and write OUTPUT.shard-K-of-N; join them with merge-maps.
+    #[arg(long, value_name = "K/N", default_value = "0/1")]
+    pub shard: Shard,
 }
 
 pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
@@ -105,6 +115,7 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
         overwrite: a.force,
         verbose: true,
         scene: a.scene,
+        shard: a.shard,
     })
 }
 
@@ -147,6 +158,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
     let mut backend = Backend::Bvh;
     let mut files = Vec::new();
     let mut ports = Vec::new();
+    let mut shard = Shard::WHOLE;
     let mut i = 0;
     while i < args.len() {
         let a = args[i].as_str();
@@ -228,6 +240,10 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 backend = value(args, i + 1, a, "bvh or embree")?.parse()?;
                 i += 2;
             }
+            "--shard" => {
+                shard = value(args, i + 1, a, "K/N")?.parse().map_err(|e| anyhow::anyhow!("mkpmap: --shard: {e}"))?;
+                i += 2;
+            }
             _ if a.starts_with('-') && a.len() > 1 => bail!("mkpmap: unknown option '{a}'"),
             _ => {
                 files.push(PathBuf::from(a));
@@ -250,6 +266,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
         verbose,
         ports,
         scene: SceneArgs { scene: files, allow_shell, backend },
+        shard,
     })
 }
 
@@ -257,10 +274,30 @@ pub fn run_mkpmap(a: MkpmapArgs) -> anyhow::Result<()> {
     run_job(parse_mkpmap(&a.args)?)
 }
 
+/// The command line as recorded in the header: without `--shard K/N`, so
+/// that the joined shards and one process write the same bytes.
+fn recorded_command_line() -> String {
+    let args: Vec<String> = std::env::args().collect();
+    let mut kept = Vec::with_capacity(args.len());
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--shard" => i += 2,
+            a if a.starts_with("--shard=") => i += 1,
+            a => {
+                kept.push(a);
+                i += 1;
+            }
+        }
+    }
+    kept.join(" ")
+}
+
 pub fn run_job(job: MapJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    if !job.overwrite && job.output.exists() {
-        bail!("{}: exists; use -fo+ (or --force) to overwrite", job.output.display());
+    let output = if job.shard == Shard::WHOLE { job.output.clone() } else { shard_path(&job.output, job.shard.index, job.shard.of) };
+    if !job.overwrite && output.exists() {
+        bail!("{}: exists; use -fo+ (or --force) to overwrite", output.display());
     }
     let world = job.scene.load()?;
     let t_load = t0.elapsed();
@@ -271,14 +308,15 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
             max_bounces: job.max_bounces,
             max_path: job.max_path,
             progress: true,
+            shard: job.shard,
         },
         c: job.c,
-        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        command_line: recorded_command_line(),
         ports: job.ports,
     };
     let built = build_map(&world.scene, world.accel.as_ref(), &settings)?;
     let t2 = Instant::now();
-    write_tpm(&job.output, &built.header, &built.tree, job.overwrite)?;
+    write_tpm(&output, &built.header, &built.tree, job.overwrite)?;
     let t_write = t2.elapsed();
     let n = built.tree.len();
     let smax = built.tree.photons().iter().map(|p| p.s()).fold(0.0f32, f32::max);
@@ -293,7 +331,10 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
         p[2]
     );
     eprintln!("mkpmap: path lengths up to {smax:.4} scene units (times up to {})", fmt_time(smax as f64 / job.c));
-    eprintln!("mkpmap: wrote {}", job.output.display());
+    match built.header.shard {
+        Some(s) => eprintln!("mkpmap: wrote {} (shard {}/{}; join all {} with merge-maps)", output.display(), s.index, s.of, s.of),
+        None => eprintln!("mkpmap: wrote {}", output.display()),
+    }
     if job.verbose {
         eprintln!(
             "mkpmap: timings: scene {:.3} s, tracing {:.3} s, kd-tree {:.3} s, file {:.3} s; {:.2} M stored photons/s overall",

@@ -11,6 +11,7 @@ mod cube;
 mod demo;
 mod estimate_opts;
 mod info;
+mod merge_maps;
 mod mkpmap;
 mod points;
 mod preview;
@@ -49,6 +50,8 @@ enum Command {
     Photons(mkpmap::PhotonsArgs),
     /// Print a photon map's header, with units, and verify its checksums.
     Info(info::InfoArgs),
+    /// Join the shards of `mkpmap --shard K/N` into the map one process would write (same bytes).
+    MergeMaps(merge_maps::MergeMapsArgs),
     /// Write a photon map as a PLY point cloud coloured by time of flight.
     Points(points::PointsArgs),
     /// Render a frame from a photon map (format from the extension).
@@ -97,6 +100,7 @@ pub fn main() -> ExitCode {
         Command::Mkpmap(a) => mkpmap::run_mkpmap(a),
         Command::Photons(a) => mkpmap::run_photons(a),
         Command::Info(a) => info::run(a),
+        Command::MergeMaps(a) => merge_maps::run(a),
         Command::Points(a) => points::run(a),
         Command::Render(a) => render::run_render(a),
         Command::Rpict(a) => render::run_rpict(a),

@@ -7,7 +7,7 @@ use crate::base::photon::{Photon, PHOTON_SIZE};
 use crate::geometry::Intersector;
 use crate::photons::distant::PortSpec;
 use crate::photons::emitter::Emitters;
-use crate::photons::trace::{trace_photons, TraceSettings};
+use crate::photons::trace::{trace_photons, Shard, TraceSettings};
 use crate::scene::Scene;
 use crate::base::units::C_METRES_PER_SECOND;
 use std::time::{Duration, Instant};
@@ -96,7 +96,7 @@ pub fn build_map(
         "the speed of light must be a positive number of scene units per second, got {}",
         settings.c
     );
-    check_memory(settings.trace.target_stored)?;
+    check_memory(settings.trace.target_stored / settings.trace.shard.of as u64)?;
     let meters_per_unit = C_METRES_PER_SECOND / settings.c;
     let emitters = Emitters::with_ports(scene, meters_per_unit, &settings.ports)?;
     let t0 = Instant::now();
@@ -104,7 +104,9 @@ pub fn build_map(
     let trace_time = t0.elapsed();
     let t1 = Instant::now();
     let photons: Vec<Photon> = traced.photons;
-    let tree = PhotonTree::build(photons);
+    // A shard keeps emission order: merge-maps builds the tree of them all.
+    let shard = Some(settings.trace.shard).filter(|&s| s != Shard::WHOLE);
+    let tree = if shard.is_some() { PhotonTree::from_tree_order(photons) } else { PhotonTree::build(photons) };
     let build_time = t1.elapsed();
     let (lo, hi) = scene.bounds().unwrap_or_default();
     let header = TpmHeader {
@@ -139,6 +141,7 @@ pub fn build_map(
         block_size: 0,
         record_size: PHOTON_SIZE as u32,
         created_by: crate::base::progress::software(),
+        shard,
     };
     Ok(BuiltMap {
         header,

@@ -23,6 +23,7 @@
 //! an error naming it and the block, never a panic.
 
 use super::kdtree::PhotonTree;
+use crate::photons::trace::Shard;
 use crate::base::photon::{Photon, PHOTON_SIZE};
 use memmap2::Mmap;
 use rayon::prelude::*;
@@ -76,6 +77,10 @@ pub struct TpmHeader {
     pub block_size: u32,
     pub record_size: u32,
     pub created_by: String,
+    /// Set in a shard's file (`mkpmap --shard K/N`): its photons are in
+    /// emission order, not tree order, and only `merge-maps` reads it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
 }
 
 /// Errors reading or writing a `.tpm` file; each names the file.
@@ -421,6 +426,16 @@ fn read_u32(b: &[u8], at: usize) -> u32 {
 /// The file must not be modified while the map is alive (a general
 /// limitation of memory mapping).
 pub fn load_tpm(path: &Path, check_order: bool) -> Result<PhotonMap, PmapError> {
+    read_tpm(path, check_order, false)
+}
+
+/// Maps a shard's file (or a whole map's), checksums verified; its photons
+/// are in the order they were written.
+pub fn load_shard(path: &Path) -> Result<PhotonMap, PmapError> {
+    read_tpm(path, false, true)
+}
+
+fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonMap, PmapError> {
     check_endian(path)?;
     let file = File::open(path).map_err(io_err(path))?;
     // SAFETY: the mapping is read-only; concurrent truncation by another
@@ -537,6 +552,14 @@ pub fn load_tpm(path: &Path, check_order: bool) -> Result<PhotonMap, PmapError> 
             });
         }
     }
+    if let Some(sh) = header.shard {
+        if !allow_shard {
+            return Err(invalid(
+                path,
+                format!("this is shard {}/{} of a photon map; join all {} with `slowlight merge-maps`", sh.index, sh.of, sh.of),
+            ));
+        }
+    }
     let tree = PhotonTree::from_tree_order(MappedPhotons { map, start, len });
     if check_order {
         tree.check_order()
@@ -580,6 +603,7 @@ mod tests {
             block_size,
             record_size: 0,
             created_by: "test".into(),
+            shard: None,
         }
     }
 

@@ -14,11 +14,14 @@
 //!   neighbourhood weighted by a window in time.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
+//! - [`merge`]: shards of a map (`mkpmap --shard K/N`) joined into the map
+//!   one process would have written.
 
 pub mod build;
 pub mod estimate;
 pub mod file;
 pub mod kdtree;
+pub mod merge;
 pub mod window;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};

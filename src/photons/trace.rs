@@ -10,9 +10,10 @@
 //!
 //! Parameters (see `TraceSettings`): the target number of stored photons,
 //! the seed (`-apr`), the bounce limit (`-lr`) and the maximum path length
-//! (`-ld`). Work is split into fixed chunks of photon indices and every
-//! photon has its own random stream, so the result is the same on any
-//! number of threads.
+//! (`-ld`) and the shard (`--shard K/N`). Work is split into fixed chunks
+//! of photon indices and every photon has its own random stream, so the
+//! result is the same on any number of threads, and the shards of a map,
+//! concatenated in order, are the photons one process would store.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::Emitters;
@@ -41,16 +42,54 @@ pub struct TraceSettings {
     /// Maximum optical path length in scene units (`-ld`); infinite by default.
     pub max_path: f32,
     pub progress: bool,
+    /// Which contiguous share of the emitted photons' chunks to trace.
+    pub shard: Shard,
+}
+
+/// Shard `index` of `of` (0-based): a contiguous range of the chunks of
+/// photon indices. Every shard runs the same prepass, so all agree on the
+/// number emitted and on each photon's flux.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    pub index: u32,
+    pub of: u32,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 0, of: 1 };
+
+    /// The photon indices of this shard out of `emitted`, on chunk edges.
+    pub fn range(self, emitted: u64) -> (u64, u64) {
+        let chunks = emitted.div_ceil(CHUNK);
+        let edge = |k: u32| (chunks * k as u64 / self.of as u64 * CHUNK).min(emitted);
+        (edge(self.index), edge(self.index + 1))
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    /// `K/N` with 0 ≤ K < N.
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || format!("a shard is K/N with 0 <= K < N (e.g. 2/4), found '{s}'");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, of): (u32, u32) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if of == 0 || index >= of {
+            return Err(bad());
+        }
+        Ok(Shard { index, of })
+    }
 }
 
 impl Default for TraceSettings {
     fn default() -> Self {
-        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false }
+        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false, shard: Shard::WHOLE }
     }
 }
 
 pub struct TraceResult {
     pub photons: Vec<Photon>,
+    /// Photons emitted by the whole map (not only this shard).
     pub emitted: u64,
     /// Flux summed over stored photons, W per channel (before RGBE rounding).
     pub stored_flux: [f64; 3],
@@ -164,7 +203,8 @@ impl Tracer<'_> {
 }
 
 /// Emits photons until about `settings.target_stored` are stored; together
-/// the emitted photons carry exactly the sources' power.
+/// the emitted photons carry exactly the sources' power. A shard traces
+/// only its range of them ([`Shard::range`]).
 pub fn trace_photons(
     scene: &Scene,
     accel: &dyn Intersector,
@@ -190,8 +230,9 @@ pub fn trace_photons(
     drop(pre_photons);
 
     tracer.inv_emitted = 1.0 / emitted as f64;
-    let bar = if settings.progress { crate::base::progress::progress_bar(emitted, "tracing photons") } else { hidden };
-    let (photons, sums) = tracer.run(0, emitted, &bar);
+    let (lo, hi) = settings.shard.range(emitted);
+    let bar = if settings.progress { crate::base::progress::progress_bar(hi - lo, "tracing photons") } else { hidden };
+    let (photons, sums) = tracer.run(lo, hi, &bar);
     bar.finish_and_clear();
     Ok(TraceResult {
         photons,
@@ -201,3 +242,32 @@ pub fn trace_photons(
     })
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_tile_the_emitted_photons_on_chunk_edges() {
+        for emitted in [1, CHUNK - 1, CHUNK, 10 * CHUNK + 3, 1_000_003] {
+            for of in [1, 2, 3, 7, 40] {
+                let mut next = 0;
+                for index in 0..of {
+                    let (lo, hi) = Shard { index, of }.range(emitted);
+                    assert_eq!(lo, next, "shard {index}/{of} of {emitted}");
+                    assert!(lo % CHUNK == 0 && (hi % CHUNK == 0 || hi == emitted));
+                    next = hi;
+                }
+                assert_eq!(next, emitted);
+            }
+        }
+    }
+
+    #[test]
+    fn shard_syntax() {
+        assert_eq!("2/4".parse::<Shard>(), Ok(Shard { index: 2, of: 4 }));
+        for bad in ["4/4", "1/0", "x/2", "3", "-1/2"] {
+            assert!(bad.parse::<Shard>().unwrap_err().contains("K/N"), "{bad}");
+        }
+    }
+}
