@@ -274,18 +274,21 @@ pub fn run_mkpmap(a: MkpmapArgs) -> anyhow::Result<()> {
     run_job(parse_mkpmap(&a.args)?)
 }
 
-/// The command line as recorded in the header: without `--shard K/N`, so
-/// that the joined shards and one process write the same bytes.
+/// The command line as recorded in the header: the program's file name and
+/// its arguments without `--shard K/N` and `--threads N`, which do not
+/// change the photons, so that joined shards and one process, on any
+/// machine, write the same bytes.
 fn recorded_command_line() -> String {
     let args: Vec<String> = std::env::args().collect();
-    let mut kept = Vec::with_capacity(args.len());
-    let mut i = 0;
+    let program = args.first().map(|a| std::path::Path::new(a).file_name().map_or(a.clone(), |f| f.to_string_lossy().into_owned()));
+    let mut kept: Vec<String> = program.into_iter().collect();
+    let mut i = 1;
     while i < args.len() {
         match args[i].as_str() {
-            "--shard" => i += 2,
-            a if a.starts_with("--shard=") => i += 1,
+            "--shard" | "--threads" => i += 2,
+            a if a.starts_with("--shard=") || a.starts_with("--threads=") => i += 1,
             a => {
-                kept.push(a);
+                kept.push(a.to_string());
                 i += 1;
             }
         }
