@@ -45,7 +45,8 @@ pub struct MapJob {
     /// Photon ports for the distant sources.
     pub ports: Vec<PortSpec>,
     pub scene: SceneArgs,
-    pub shard: Shard,
+    /// `--shard K/N` (even 0/1): write `output.shard-K-of-N` for merge-maps.
+    pub shard: Option<Shard>,
 }
 
 #[derive(Args, Debug)]
@@ -91,8 +92,8 @@ pub struct PhotonsArgs {
     #[arg(long = "ports-file", value_name = "FILE")]
     pub ports_file: Option<PathBuf>,
     /// Trace only shard K of N (0-based) and write OUTPUT.shard-K-of-N; join them with merge-maps.
-    #[arg(long, value_name = "K/N", default_value = "0/1")]
-    pub shard: Shard,
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
 }
 
 pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
@@ -158,7 +159,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
     let mut backend = Backend::Bvh;
     let mut files = Vec::new();
     let mut ports = Vec::new();
-    let mut shard = Shard::WHOLE;
+    let mut shard = None;
     let mut i = 0;
     while i < args.len() {
         let a = args[i].as_str();
@@ -241,7 +242,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 i += 2;
             }
             "--shard" => {
-                shard = value(args, i + 1, a, "K/N")?.parse().map_err(|e| anyhow::anyhow!("mkpmap: --shard: {e}"))?;
+                shard = Some(value(args, i + 1, a, "K/N")?.parse().map_err(|e| anyhow::anyhow!("mkpmap: --shard: {e}"))?);
                 i += 2;
             }
             _ if a.starts_with('-') && a.len() > 1 => bail!("mkpmap: unknown option '{a}'"),
@@ -298,7 +299,10 @@ fn recorded_command_line() -> String {
 
 pub fn run_job(job: MapJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let output = if job.shard == Shard::WHOLE { job.output.clone() } else { shard_path(&job.output, job.shard.index, job.shard.of) };
+    let output = match job.shard {
+        Some(s) => shard_path(&job.output, s.index, s.of),
+        None => job.output.clone(),
+    };
     if !job.overwrite && output.exists() {
         bail!("{}: exists; use -fo+ (or --force) to overwrite", output.display());
     }

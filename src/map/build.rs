@@ -7,7 +7,7 @@ use crate::base::photon::{Photon, PHOTON_SIZE};
 use crate::geometry::Intersector;
 use crate::photons::distant::PortSpec;
 use crate::photons::emitter::Emitters;
-use crate::photons::trace::{trace_photons, Shard, TraceSettings};
+use crate::photons::trace::{trace_photons, TraceSettings};
 use crate::scene::Scene;
 use crate::base::units::C_METRES_PER_SECOND;
 use std::time::{Duration, Instant};
@@ -96,7 +96,7 @@ pub fn build_map(
         "the speed of light must be a positive number of scene units per second, got {}",
         settings.c
     );
-    check_memory(settings.trace.target_stored / settings.trace.shard.of as u64)?;
+    check_memory(settings.trace.target_stored / settings.trace.shard.map_or(1, |s| s.of as u64))?;
     let meters_per_unit = C_METRES_PER_SECOND / settings.c;
     let emitters = Emitters::with_ports(scene, meters_per_unit, &settings.ports)?;
     let t0 = Instant::now();
@@ -105,7 +105,7 @@ pub fn build_map(
     let t1 = Instant::now();
     let photons: Vec<Photon> = traced.photons;
     // A shard keeps emission order: merge-maps builds the tree of them all.
-    let shard = Some(settings.trace.shard).filter(|&s| s != Shard::WHOLE);
+    let shard = settings.trace.shard;
     let tree = if shard.is_some() { PhotonTree::from_tree_order(photons) } else { PhotonTree::build(photons) };
     let build_time = t1.elapsed();
     let (lo, hi) = scene.bounds().unwrap_or_default();

@@ -42,8 +42,9 @@ pub struct TraceSettings {
     /// Maximum optical path length in scene units (`-ld`); infinite by default.
     pub max_path: f32,
     pub progress: bool,
-    /// Which contiguous share of the emitted photons' chunks to trace.
-    pub shard: Shard,
+    /// Which contiguous share of the emitted photons' chunks to trace
+    /// (`None`: all, for a whole map).
+    pub shard: Option<Shard>,
 }
 
 /// Shard `index` of `of` (0-based): a contiguous range of the chunks of
@@ -83,7 +84,7 @@ impl std::str::FromStr for Shard {
 
 impl Default for TraceSettings {
     fn default() -> Self {
-        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false, shard: Shard::WHOLE }
+        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false, shard: None }
     }
 }
 
@@ -230,7 +231,7 @@ pub fn trace_photons(
     drop(pre_photons);
 
     tracer.inv_emitted = 1.0 / emitted as f64;
-    let (lo, hi) = settings.shard.range(emitted);
+    let (lo, hi) = settings.shard.unwrap_or(Shard::WHOLE).range(emitted);
     let bar = if settings.progress { crate::base::progress::progress_bar(hi - lo, "tracing photons") } else { hidden };
     let (photons, sums) = tracer.run(lo, hi, &bar);
     bar.finish_and_clear();
