@@ -10,7 +10,7 @@ use crate::geometry::Backend;
 use crate::map::build::{build_map, MapSettings};
 use crate::map::file::{load_tpm, write_tpm};
 use crate::output::write_image;
-use crate::pipeline::{EstimateConfig, FrameConfig, Renderer, World};
+use crate::pipeline::{EstimateConfig, FrameConfig, Passes, Renderer, World};
 use crate::scene::parser::{parse_str, LoadOptions};
 use crate::scene::view::View;
 use crate::scene::Scene;
@@ -91,8 +91,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     write_tpm(&map_path, &built.header, &built.tree, true)?;
     drop(built);
     let t_map = t2.elapsed();
-    let renderer = Renderer::new(world, Arc::new(load_tpm(&map_path, false)?));
-    let stored = renderer.map().tree.len();
+    let renderer = Passes::single(Renderer::new(world, Arc::new(load_tpm(&map_path, false)?)));
+    let stored = renderer.first().map().tree.len();
 
     // Steady frame first: it sets the exposure of every transient frame.
     let t3 = Instant::now();
@@ -100,7 +100,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let mut frame_cfg = FrameConfig { estimate, progress: true, ..FrameConfig::new(view.clone(), w, h) };
     let steady = renderer.frame(&frame_cfg)?;
     let e_steady = steady.auto_exposure();
-    let tau = renderer.mean_time_of_flight();
+    let tau = renderer.first().mean_time_of_flight();
     let e_density = e_steady * tau as f32;
     let mut written = vec![(png.clone(), "steady preview, direct light only".to_string()), (hdr.clone(), "same, radiance in W/sr/m² (Radiance RGBE)".to_string())];
     for ext in ["png", "hdr"] {

@@ -55,6 +55,10 @@ pub struct EstimateOpts {
     /// varying multi-bounce light in frames, cubes and probes; 0 = none.
     #[arg(long, default_value_t = 0.05)]
     pub time_blur: f64,
+    /// With progressive passes (`-ap p0.tpm,p1.tpm,… N`): pass i takes
+    /// N·(i+1)^(ALPHA−1) photons per estimate, shrinking radius and time window.
+    #[arg(long, default_value_t = crate::pipeline::passes::DEFAULT_ALPHA, value_parser = crate::pipeline::passes::parse_alpha)]
+    pub alpha: f64,
 }
 
 impl EstimateOpts {
@@ -73,6 +77,8 @@ impl EstimateOpts {
             bounces: self.bounces,
             direct: self.direct,
             time_blur: self.time_blur,
+            seed: 0,
+            alpha: self.alpha,
         }
     }
 }
@@ -80,7 +86,7 @@ impl EstimateOpts {
 /// The estimator flags Radiance-form commands (`rpict`, `rtrace`) accept
 /// among their own; each takes one value.
 pub const ESTIMATE_FLAGS: &[&str] =
-    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur"];
+    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur", "--alpha"];
 
 /// Applies one of [`ESTIMATE_FLAGS`] with its value to `cfg`; `cmd` names
 /// the command in errors.
@@ -95,6 +101,7 @@ pub fn apply_flag(cfg: &mut EstimateConfig, flag: &str, v: &str, cmd: &str) -> a
         "--source" => cfg.sources.push(v.to_string()),
         "--pulse" => cfg.pulse = Some(parse_time(v).map_err(|e| anyhow::anyhow!("{cmd}: --pulse: {e}"))?),
         "--time-blur" => cfg.time_blur = v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-blur needs a number, found '{v}'"))?,
+        "--alpha" => cfg.alpha = crate::pipeline::passes::parse_alpha(v).map_err(|e| anyhow::anyhow!("{cmd}: --alpha: {e}"))?,
         "--time-scale" => cfg.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-scale needs a number, found '{v}'"))?),
         _ => anyhow::bail!("{cmd}: unknown option '{flag}'"),
     }

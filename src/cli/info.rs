@@ -33,6 +33,9 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     println!("command:            {}", h.command_line);
     println!("speed of light c:   {} scene units/s ({} m per scene unit)", h.c, mpu);
     println!("photons emitted:    {}", h.emitted);
+    if h.pass > 0 {
+        println!("progressive pass:   {} (photon indices {} to {}; estimate with -ap p0.tpm,…,p{}.tpm N)", h.pass, h.pass * h.emitted, (h.pass + 1) * h.emitted - 1, h.pass);
+    }
     println!("photons stored:     {} ({:.1} MB)", h.stored, (h.stored as f64 * PHOTON_SIZE as f64) / 1e6);
     println!(
         "  by bounce:        direct {}, 1 bounce {}, 2 bounces {}, 3 or more {}",

@@ -15,6 +15,10 @@
 //! shares of the photons and write `FILE.shard-K-of-N`; `slowlight
 //! merge-maps` joins the N files into the map one process writes, byte for
 //! byte (the header records the command line without `--shard`).
+//!
+//! `--pass i` traces progressive pass i: its own photons, continuing the
+//! sequence of passes 0 … i−1 (pass 0 is the default map). Estimates over
+//! `-ap p0.tpm,p1.tpm,… N` shrink their bandwidth pass by pass.
 
 use super::args::{fmt_time, parse_count, parse_units};
 use super::common::SceneArgs;
@@ -47,6 +51,8 @@ pub struct MapJob {
     pub scene: SceneArgs,
     /// `--shard K/N` (even 0/1): write `output.shard-K-of-N` for merge-maps.
     pub shard: Option<Shard>,
+    /// `--pass i`: progressive pass i (0 is the default map).
+    pub pass: u64,
 }
 
 #[derive(Args, Debug)]
@@ -94,6 +100,9 @@ pub struct PhotonsArgs {
     /// Trace only shard K of N (0-based) and write OUTPUT.shard-K-of-N; join them with merge-maps.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// Progressive pass index: pass i traces its own photons (see -ap a.tpm,b.tpm,… N).
+    #[arg(long, default_value_t = 0)]
+    pub pass: u64,
 }
 
 pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
@@ -117,6 +126,7 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
         verbose: true,
         scene: a.scene,
         shard: a.shard,
+        pass: a.pass,
     })
 }
 
@@ -160,6 +170,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
     let mut files = Vec::new();
     let mut ports = Vec::new();
     let mut shard = None;
+    let mut pass = 0u64;
     let mut i = 0;
     while i < args.len() {
         let a = args[i].as_str();
@@ -245,6 +256,10 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 shard = Some(value(args, i + 1, a, "K/N")?.parse().map_err(|e| anyhow::anyhow!("mkpmap: --shard: {e}"))?);
                 i += 2;
             }
+            "--pass" => {
+                pass = number(args, i + 1, a, "a pass index (0, 1, 2 …)")?;
+                i += 2;
+            }
             _ if a.starts_with('-') && a.len() > 1 => bail!("mkpmap: unknown option '{a}'"),
             _ => {
                 files.push(PathBuf::from(a));
@@ -268,6 +283,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
         ports,
         scene: SceneArgs { scene: files, allow_shell, backend },
         shard,
+        pass,
     })
 }
 
@@ -316,6 +332,7 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
             max_path: job.max_path,
             progress: true,
             shard: job.shard,
+            pass: job.pass,
         },
         c: job.c,
         command_line: recorded_command_line(),

@@ -12,7 +12,7 @@ use super::view_args::ViewArgs;
 use crate::base::TimeBins;
 use crate::map::file::load_tpm;
 use crate::output::write_image;
-use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Renderer};
+use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Passes};
 use crate::scene::view::View;
 use anyhow::{bail, Context};
 use clap::Args;
@@ -78,10 +78,16 @@ pub struct FrameJob {
     pub outputs: Vec<PathBuf>,
 }
 
-/// The map and the scene, ready to render.
-pub fn renderer(scene: &SceneArgs, map: &std::path::Path) -> anyhow::Result<Renderer> {
+/// The scene and the map, or the progressive passes' maps given as a
+/// comma-separated list (`p0.tpm,p1.tpm,…`), ready to render.
+pub fn renderer(scene: &SceneArgs, map: &std::path::Path) -> anyhow::Result<Passes> {
     let world = Arc::new(scene.load()?);
-    Ok(Renderer::new(world, Arc::new(load_tpm(map, false)?)))
+    let spec = map.to_string_lossy();
+    let maps = spec
+        .split(',')
+        .map(|m| Ok((m.to_string(), Arc::new(load_tpm(std::path::Path::new(m), false)?))))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Passes::new(world, maps)
 }
 
 pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
@@ -92,6 +98,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     let est = a.est.config(n);
     let jobs: Vec<(EstimateConfig, Vec<PathBuf>)> = if a.split_sources {
         renderer
+            .first()
             .map()
             .header
             .sources
@@ -138,7 +145,7 @@ pub struct CubeOptions {
 }
 
 /// Renders the cube of `job`'s view over `bins` and writes its outputs.
-pub fn render_cube_job(renderer: &Renderer, job: &FrameJob, bins: TimeBins, a: &CubeOptions) -> anyhow::Result<()> {
+pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &CubeOptions) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let f = &job.frame;
     let cfg = CubeConfig {
@@ -157,10 +164,13 @@ pub fn render_cube_job(renderer: &Renderer, job: &FrameJob, bins: TimeBins, a: &
         "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
         f.width, f.height, bins.count, fmt_time(bins.t0), fmt_time(end), fmt_time(bins.dt), result.clock.name(), f.estimate.n, t0.elapsed().as_secs_f64()
     );
+    if renderer.len() > 1 {
+        eprintln!("cube: the mean of {}", renderer.describe(&f.estimate));
+    }
     let meta = super::cube::CubeMeta {
         view: f.view.to_radiance(),
         clock: result.clock.name().to_string(),
-        c: renderer.map().header.c,
+        c: renderer.first().map().header.c,
         n: f.estimate.n,
         exposure: result.exposure,
         exposure_note: result.exposure_note.clone(),
@@ -198,11 +208,14 @@ pub fn parse_frequency(s: &str) -> anyhow::Result<f64> {
 }
 
 /// Renders a frame and writes every requested output.
-pub fn render_job(renderer: &Renderer, job: &FrameJob) -> anyhow::Result<()> {
+pub fn render_job(renderer: &Passes, job: &FrameJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let frame = renderer.frame(&job.frame)?;
     let exposure = job.exposure.unwrap_or_else(|| frame.auto_exposure());
-    let meta = frame.image_meta(exposure);
+    let mut meta = frame.image_meta(exposure);
+    if renderer.len() > 1 {
+        meta.attrs.push(("PASSES".to_string(), renderer.describe(&job.frame.estimate)));
+    }
     for out in &job.outputs {
         write_image(out, frame.width, frame.height, &frame.pixels, &meta)?;
         if out.as_os_str() != "-" {

@@ -135,7 +135,10 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     if job.header {
         writeln!(out, "#?RADIANCE")?;
         writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
-        writeln!(out, "QUANTITY={}", tracer.resolved.quantity.name())?;
+        writeln!(out, "QUANTITY={}", tracer.first().resolved.quantity.name())?;
+        if renderer.len() > 1 {
+            writeln!(out, "PASSES={}", renderer.describe(&job.est))?;
+        }
         writeln!(out, "UNIT={}", tracer.unit())?;
         if let Some(t) = job.time {
             writeln!(out, "TIME={t:e} s")?;

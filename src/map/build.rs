@@ -142,6 +142,7 @@ pub fn build_map(
         record_size: PHOTON_SIZE as u32,
         created_by: crate::base::progress::software(),
         shard,
+        pass: settings.trace.pass,
     };
     Ok(BuiltMap {
         header,

@@ -81,6 +81,14 @@ pub struct TpmHeader {
     /// emission order, not tree order, and only `merge-maps` reads it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<Shard>,
+    /// Progressive pass index (`mkpmap --pass i`); 0, the default, is
+    /// not written, so pass 0 is today's map byte for byte.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub pass: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 /// Errors reading or writing a `.tpm` file; each names the file.
@@ -604,6 +612,7 @@ mod tests {
             record_size: 0,
             created_by: "test".into(),
             shard: None,
+            pass: 0,
         }
     }
 

@@ -45,6 +45,10 @@ pub struct TraceSettings {
     /// Which contiguous share of the emitted photons' chunks to trace
     /// (`None`: all, for a whole map).
     pub shard: Option<Shard>,
+    /// Progressive pass (`--pass i`): pass i traces the photon indices
+    /// `[i·E, (i+1)·E)`, E emitted per pass, so passes continue one
+    /// low-discrepancy sequence and depend on their index only.
+    pub pass: u64,
 }
 
 /// Shard `index` of `of` (0-based): a contiguous range of the chunks of
@@ -84,7 +88,7 @@ impl std::str::FromStr for Shard {
 
 impl Default for TraceSettings {
     fn default() -> Self {
-        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false, shard: None }
+        TraceSettings { target_stored: 100_000, seed: 0, max_bounces: 0, max_path: f32::INFINITY, progress: false, shard: None, pass: 0 }
     }
 }
 
@@ -232,6 +236,9 @@ pub fn trace_photons(
 
     tracer.inv_emitted = 1.0 / emitted as f64;
     let (lo, hi) = settings.shard.unwrap_or(Shard::WHOLE).range(emitted);
+    let first = settings.pass.checked_mul(emitted).filter(|f| f.checked_add(emitted).is_some());
+    let first = first.ok_or_else(|| anyhow::anyhow!("pass {} of {emitted} photons runs past 2^64 photon indices", settings.pass))?;
+    let (lo, hi) = (first + lo, first + hi);
     let bar = if settings.progress { crate::base::progress::progress_bar(hi - lo, "tracing photons") } else { hidden };
     let (photons, sums) = tracer.run(lo, hi, &bar);
     bar.finish_and_clear();

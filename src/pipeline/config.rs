@@ -58,6 +58,12 @@ pub struct EstimateConfig {
     pub bounces: Option<(u8, u8)>,
     pub direct: DirectMode,
     pub time_blur: f64,
+    /// Seed of the eye rays' and shadow rays' random numbers (a progressive
+    /// pass adds its index).
+    pub seed: u64,
+    /// Progressive passes' α in (0, 1]: pass i takes N·(i+1)^(α−1) photons
+    /// per estimate (see [`super::passes`]).
+    pub alpha: f64,
 }
 
 impl Default for EstimateConfig {
@@ -75,6 +81,8 @@ impl Default for EstimateConfig {
             bounces: None,
             direct: DirectMode::Auto,
             time_blur: 0.05,
+            seed: 0,
+            alpha: super::passes::DEFAULT_ALPHA,
         }
     }
 }

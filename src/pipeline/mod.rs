@@ -19,17 +19,21 @@
 //!   their resolution against a map.
 //! - [`renderer`]: [`Renderer`], owning a world and a map: frames, cubes,
 //!   values at points.
+//! - [`passes`]: [`Passes`], progressive passes (one map each) with
+//!   shrinking bandwidths, averaged.
 //! - [`probe`]: time profiles at points and their summaries.
 //!
 //! Everything here owns its data (`Arc` where shared), so a Python object,
 //! a server or a distributed worker can hold it.
 
 pub mod config;
+pub mod passes;
 pub mod probe;
 pub mod renderer;
 pub mod world;
 
 pub use config::{DirectMode, EstimateConfig, QuantityKind, Resolved};
+pub use passes::{PassTracer, Passes};
 pub use probe::{ProbeConfig, ProbePoint, Profile, ProfileSummary};
 pub use renderer::{CubeConfig, CubeResult, Frame, FrameConfig, PointKind, PointTracer, Renderer};
 pub use world::World;

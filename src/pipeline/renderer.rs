@@ -237,6 +237,7 @@ impl Renderer {
             spp: cfg.spp.max(1),
             interpolate: cfg.interpolate,
             blur: resolved.blur,
+            seed: cfg.estimate.seed,
             ..Default::default()
         };
         let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering rows"));
@@ -267,7 +268,7 @@ impl Renderer {
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
         let (ctx, resolved) = self.context(&steady, None, CUBE_SHADOW_SAMPLES)?;
         let clock = cfg.estimate.clock;
-        let settings = CubeSettings { clock, spp: cfg.spp, ..CubeSettings::new(bins, resolved.blur) };
+        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering cube"));
         let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
         if let Some(b) = bar {
@@ -320,7 +321,7 @@ impl Renderer {
             settings,
             kind,
             path: EyePath::default(),
-            rng: Rng::new(0, 0),
+            rng: Rng::new(cfg.seed, 0),
         })
     }
 
