@@ -497,3 +497,25 @@ fn shards_merge_into_the_same_bytes_and_bad_sets_are_refused() {
     let o = run(&["mkpmap", "-apt", "m.tpm", "40k", "2.99792458e11", "--shard", "3/3", scene.to_str().unwrap()], many.path());
     assert!(!o.status.success() && text(&o).contains("0 <= K < N"), "{}", text(&o));
 }
+
+#[test]
+fn progressive_passes_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = cornell();
+    for i in ["0", "1"] {
+        let o = run(&["mkpmap", "-apt", &format!("p{i}.tpm"), "30k", "2.99792458e11", "--pass", i, scene.to_str().unwrap()], dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let o = run(&["info", "p1.tpm"], dir.path());
+    assert!(text(&o).contains("progressive pass:   1"), "{}", text(&o));
+    let pts = dir.path().join("pts.txt");
+    std::fs::write(&pts, "278 0.1 279 0 1 0 floor\n").unwrap();
+    let o = run(&["rtrace", "-I", "-ap", "p0.tpm,p1.tpm", "50", scene.to_str().unwrap()], dir.path());
+    assert!(o.status.success() && text(&o).contains("PASSES=2 passes 0..1, alpha 0.5714, N 50 to 37"), "{}", text(&o));
+    let o = run(&["probe", "p1.tpm,p0.tpm", scene.to_str().unwrap(), "--points", "pts.txt", "--times", "0..20ns:40", "-o", "p.csv"], dir.path());
+    assert!(o.status.success() && dir.path().join("p.csv").exists(), "{}", text(&o));
+    let o = run(&["rtrace", "-I", "-ap", "p0.tpm,p0.tpm", "50", scene.to_str().unwrap()], dir.path());
+    assert!(!o.status.success() && text(&o).contains("are both pass 0"), "{}", text(&o));
+    let o = run(&["rtrace", "-I", "-ap", "p0.tpm", "50", "--alpha", "1.5", scene.to_str().unwrap()], dir.path());
+    assert!(!o.status.success() && text(&o).contains("(0, 1]"), "{}", text(&o));
+}

@@ -63,7 +63,7 @@ fn maps() -> &'static (Arc<World>, Vec<Arc<PhotonMap>>) {
 
 fn passes(which: &[usize]) -> anyhow::Result<Passes> {
     let (w, maps) = maps();
-    Passes::new(w.clone(), which.iter().map(|&i| (format!("p{i}.tpm"), maps[i].clone())).collect())
+    Passes::new(Some(w.clone()), which.iter().map(|&i| (format!("p{i}.tpm"), maps[i].clone())).collect())
 }
 
 fn points() -> Vec<(Vec3, Vec3)> {
@@ -112,6 +112,6 @@ fn passes_of_other_maps_or_twice_the_same_are_refused() {
     let e = passes(&[1, 0, 1]).err().unwrap().to_string();
     assert!(e.contains("are both pass 1"), "{e}");
     let other = Arc::new(PhotonMap::build(w, &MapSettings::new(20_000, C_MM / 1000.0)).unwrap());
-    let e = Passes::new(w.clone(), vec![("a.tpm".into(), maps[0].clone()), ("m.tpm".into(), other)]).err().unwrap().to_string();
+    let e = Passes::new(Some(w.clone()), vec![("a.tpm".into(), maps[0].clone()), ("m.tpm".into(), other)]).err().unwrap().to_string();
     assert!(e.contains("m.tpm: not a pass of the same map as a.tpm"), "{e}");
 }

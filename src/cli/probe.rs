@@ -15,11 +15,10 @@ use super::cube::parse_times;
 use super::estimate_opts::EstimateOpts;
 use crate::base::TimeBins;
 use crate::geometry::Backend;
-use crate::map::file::load_tpm;
 use crate::output::atomic::write_atomic;
 use crate::output::plot::{line_plot, Series};
 use crate::pipeline::probe::read_points;
-use crate::pipeline::{ProbeConfig, ProfileSummary, Renderer, World};
+use crate::pipeline::{Passes, ProbeConfig, ProfileSummary, World};
 use crate::scene::parser::LoadOptions;
 use clap::Args;
 use std::path::PathBuf;
@@ -60,11 +59,11 @@ fn cell(t: f64) -> String {
 }
 
 pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
-    let map = Arc::new(load_tpm(&a.map, false)?);
-    let renderer = match a.scene.is_empty() {
-        true => Renderer::map_only(map),
-        false => Renderer::new(Arc::new(World::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell }, Backend::Bvh)?), map),
+    let world = match a.scene.is_empty() {
+        true => None,
+        false => Some(Arc::new(World::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell }, Backend::Bvh)?)),
     };
+    let renderer = Passes::new(world, super::render::load_maps(&a.map)?)?;
     let points = read_points(&a.points)?;
     let bins = TimeBins::new(a.times.0, a.times.1, a.times.2).map_err(anyhow::Error::msg)?;
     let cfg = ProbeConfig { bins, estimate: a.est.config(a.n) };

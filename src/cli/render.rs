@@ -82,12 +82,15 @@ pub struct FrameJob {
 /// comma-separated list (`p0.tpm,p1.tpm,…`), ready to render.
 pub fn renderer(scene: &SceneArgs, map: &std::path::Path) -> anyhow::Result<Passes> {
     let world = Arc::new(scene.load()?);
-    let spec = map.to_string_lossy();
-    let maps = spec
+    Passes::new(Some(world), load_maps(map)?)
+}
+
+/// The maps of `a.tpm` or of a list of passes `p0.tpm,p1.tpm,…`.
+pub fn load_maps(spec: &std::path::Path) -> anyhow::Result<Vec<(String, Arc<crate::map::PhotonMap>)>> {
+    spec.to_string_lossy()
         .split(',')
         .map(|m| Ok((m.to_string(), Arc::new(load_tpm(std::path::Path::new(m), false)?))))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    Passes::new(world, maps)
+        .collect()
 }
 
 pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {

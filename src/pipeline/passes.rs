@@ -18,6 +18,7 @@
 //! not depend on the order the maps are given in.
 
 use super::config::EstimateConfig;
+use super::probe::{summarise, ProbeConfig, ProbePoint, Profile};
 use super::renderer::{CubeConfig, CubeResult, Frame, FrameConfig, PointKind, PointTracer, Renderer};
 use super::world::World;
 use crate::map::file::PhotonMap;
@@ -54,7 +55,8 @@ impl Passes {
     /// The passes of `maps` (any order; one map is a plain render). Refuses
     /// maps of different scenes, photon counts or speeds of light, and a
     /// pass given twice.
-    pub fn new(world: Arc<World>, maps: Vec<(String, Arc<PhotonMap>)>) -> anyhow::Result<Passes> {
+    /// Without a world (`None`), estimates come from the photons alone.
+    pub fn new(world: Option<Arc<World>>, maps: Vec<(String, Arc<PhotonMap>)>) -> anyhow::Result<Passes> {
         anyhow::ensure!(!maps.is_empty(), "no photon map given");
         let (name0, h0) = (&maps[0].0, &maps[0].1.header);
         for (name, m) in &maps[1..] {
@@ -67,7 +69,11 @@ impl Passes {
         for w in passes.windows(2) {
             anyhow::ensure!(w[0].0 != w[1].0, "{} and {} are both pass {}", w[0].1, w[1].1, w[0].0);
         }
-        let passes = passes.into_iter().map(|(i, _, m)| (i, Renderer::new(world.clone(), m))).collect();
+        let renderer = |m| match &world {
+            Some(w) => Renderer::new(w.clone(), m),
+            None => Renderer::map_only(m),
+        };
+        let passes = passes.into_iter().map(|(i, _, m)| (i, renderer(m))).collect();
         Ok(Passes { passes })
     }
 
@@ -135,6 +141,28 @@ impl Passes {
         let k = self.len() as f64;
         result.cube.data.iter_mut().zip(&sum).for_each(|(v, &s)| *v = (s / k) as f32);
         Ok(result)
+    }
+
+    /// Time profiles at points averaged over the passes, then summarised.
+    pub fn probe(&self, points: &[ProbePoint], cfg: &ProbeConfig) -> anyhow::Result<Vec<Profile>> {
+        let mut sums: Vec<(Vec<f64>, f64)> = Vec::new();
+        for (pass, r) in &self.passes {
+            let profiles = r.probe(points, &ProbeConfig { estimate: self.config(&cfg.estimate, *pass), ..cfg.clone() })?;
+            sums.resize(profiles.len(), (vec![0.0; cfg.bins.count], 0.0));
+            for ((d, e), p) in sums.iter_mut().zip(&profiles) {
+                d.iter_mut().zip(&p.density).for_each(|(s, v)| *s += v);
+                *e += p.summary.steady;
+            }
+        }
+        let k = self.len() as f64;
+        Ok(sums
+            .into_iter()
+            .map(|(d, e)| {
+                let density: Vec<f64> = d.iter().map(|v| v / k).collect();
+                let summary = summarise(&density, &cfg.bins, e / k);
+                Profile { density, summary }
+            })
+            .collect())
     }
 
     /// Values at points, one after the other, averaged over the passes (rtrace).

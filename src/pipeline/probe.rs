@@ -105,7 +105,7 @@ impl Renderer {
             None => None,
         };
         let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
-        let mut rng = Rng::new(0, 0);
+        let mut rng = Rng::new(est_cfg.seed, 0);
         let mut nb = Neighbours::with_capacity(est_cfg.n);
         let mut out = Vec::with_capacity(points.len());
         for pt in points {
