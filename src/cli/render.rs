@@ -13,6 +13,7 @@ use crate::base::TimeBins;
 use crate::map::file::load_tpm;
 use crate::output::write_image;
 use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Passes};
+use crate::render::frame::ALL_ROWS;
 use crate::scene::view::View;
 use anyhow::{bail, Context};
 use clap::Args;
@@ -112,7 +113,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
         vec![(est, a.outputs.clone())]
     };
     for (estimate, outputs) in jobs {
-        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true };
+        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true, rows: ALL_ROWS };
         let job = FrameJob { frame, exposure: a.exposure, outputs };
         match a.times {
             Some((t0, t1, count)) => {
@@ -160,6 +161,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         spp: f.spp,
         exposure: job.exposure,
         progress: true,
+        rows: f.rows,
     };
     let result = renderer.cube(&cfg)?;
     let end = bins.t0 + bins.dt * bins.count as f64;
@@ -360,7 +362,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
         outputs.push(PathBuf::from("-"));
     }
     let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
-    let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, progress: true };
+    let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, progress: true, rows: ALL_ROWS };
     Ok((map, scene, FrameJob { frame, exposure, outputs }))
 }
 

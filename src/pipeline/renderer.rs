@@ -27,7 +27,7 @@ use crate::photons::emitter::Emitters;
 use crate::render::camera::Camera;
 use crate::render::cube::{Cube, CubeSettings};
 use crate::render::direct::DirectLight;
-use crate::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
+use crate::render::frame::{clamp_rows, Clock, EyePath, FrameSettings, RenderContext, ALL_ROWS};
 use crate::scene::view::View;
 use crate::scene::Rgb;
 use glam::Vec3;
@@ -56,12 +56,15 @@ pub struct FrameConfig {
     pub interpolate: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// The rows to render, `[first, end)` ([`ALL_ROWS`], or a shard's
+    /// [`shard_rows`](crate::render::frame::shard_rows)).
+    pub rows: (u32, u32),
 }
 
 impl FrameConfig {
     /// A steady frame of `view` at `width` × `height` with the defaults.
     pub fn new(view: View, width: u32, height: u32) -> FrameConfig {
-        FrameConfig { view, width, height, time: None, estimate: EstimateConfig::default(), spp: 1, interpolate: true, progress: false }
+        FrameConfig { view, width, height, time: None, estimate: EstimateConfig::default(), spp: 1, interpolate: true, progress: false, rows: ALL_ROWS }
     }
 }
 
@@ -71,6 +74,8 @@ pub struct Frame {
     pub view: View,
     pub width: u32,
     pub height: u32,
+    /// The rows `pixels` hold, `[first, end)`: all unless a shard.
+    pub rows: (u32, u32),
     pub pixels: Vec<Rgb>,
     pub time: Option<f64>,
     /// The estimator as resolved against the map.
@@ -127,6 +132,8 @@ pub struct CubeConfig {
     /// PNG exposure; `None` chooses one from the steady image.
     pub exposure: Option<f32>,
     pub progress: bool,
+    /// The rows to render (see [`FrameConfig::rows`]); the cube holds only them.
+    pub rows: (u32, u32),
 }
 
 impl CubeConfig {
@@ -141,6 +148,7 @@ impl CubeConfig {
             spp: 1,
             exposure: None,
             progress: false,
+            rows: ALL_ROWS,
         }
     }
 }
@@ -238,21 +246,24 @@ impl Renderer {
             interpolate: cfg.interpolate,
             blur: resolved.blur,
             seed: cfg.estimate.seed,
+            rows: cfg.rows,
             ..Default::default()
         };
-        let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering rows"));
+        let rows = clamp_rows(cfg.rows, cfg.height);
+        let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering rows"));
         let pixels = ctx.render(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-        Ok(Frame { view: cfg.view.clone(), width: cfg.width, height: cfg.height, pixels, time: cfg.time, resolved })
+        Ok(Frame { view: cfg.view.clone(), width: cfg.width, height: cfg.height, rows, pixels, time: cfg.time, resolved })
     }
 
     /// Renders a transient cube in one pass, refusing one that would not fit
     /// in memory, and chooses its exposure unless given.
     pub fn cube(&self, cfg: &CubeConfig) -> anyhow::Result<CubeResult> {
         let bins = cfg.bins;
-        let need = Cube::bytes(cfg.width, cfg.height, bins.count);
+        let rows = clamp_rows(cfg.rows, cfg.height);
+        let need = Cube::bytes(cfg.width, rows.1 - rows.0, bins.count);
         if let Some(avail) = crate::map::build::available_memory() {
             anyhow::ensure!(
                 need < avail / 2,
@@ -268,8 +279,8 @@ impl Renderer {
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
         let (ctx, resolved) = self.context(&steady, None, CUBE_SHADOW_SAMPLES)?;
         let clock = cfg.estimate.clock;
-        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, ..CubeSettings::new(bins, resolved.blur) };
-        let bar = cfg.progress.then(|| progress_bar(cfg.height as u64, "rendering cube"));
+        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, ..CubeSettings::new(bins, resolved.blur) };
+        let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering cube"));
         let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
         if let Some(b) = bar {
             b.finish_and_clear();

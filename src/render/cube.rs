@@ -24,7 +24,7 @@
 
 use super::camera::Camera;
 use super::direct::{DirectBins, Part};
-use super::frame::{Clock, EyePath, RenderContext};
+use super::frame::{clamp_rows, Clock, EyePath, RenderContext, ALL_ROWS};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
 use crate::map::estimate::BinnedQuery;
@@ -49,12 +49,15 @@ pub struct CubeSettings {
     pub seed: u64,
     /// Maximum number of specular bounces along an eye path.
     pub max_depth: u32,
+    /// The image rows to render, `[first, end)`: a shard of the cube, bit
+    /// for bit those rows of the whole (see [`super::frame::FrameSettings::rows`]).
+    pub rows: (u32, u32),
 }
 
 impl CubeSettings {
-    /// `bins` with the defaults of frames: world clock, 1 ray per pixel, seed 0, 8 specular bounces.
+    /// `bins` with the defaults of frames: world clock, 1 ray per pixel, seed 0, 8 specular bounces, every row.
     pub fn new(bins: TimeBins, blur: f64) -> CubeSettings {
-        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8 }
+        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8, rows: ALL_ROWS }
     }
 }
 
@@ -111,16 +114,18 @@ impl Cube {
 }
 
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
-    /// Renders the cube of `settings`.
+    /// Renders the cube of `settings` (its rows: the cube's height is theirs).
     pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, settings: &CubeSettings, progress: Option<&indicatif::ProgressBar>) -> Cube {
-        let CubeSettings { bins, clock, blur, spp, seed, max_depth } = *settings;
+        let CubeSettings { bins, clock, blur, spp, seed, max_depth, rows } = *settings;
+        let (y0, y1) = clamp_rows(rows, height);
         let t = bins.count;
-        let mut data = vec![0.0f32; width as usize * height as usize * t * 3];
+        let mut data = vec![0.0f32; width as usize * (y1 - y0) as usize * t * 3];
         let spp = spp.max(1);
         let c = self.estimator.settings.c;
         data.par_chunks_mut(width as usize * t * 3).enumerate().for_each_init(
             || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n), vec![[0.0f32; 3]; t]),
-            |(path, scratch, acc), (y, row)| {
+            |(path, scratch, acc), (i, row)| {
+                let y = y0 as usize + i;
                 scratch.forget(); // a row's result must not depend on the thread's previous rows
                 for x in 0..width as usize {
                     acc.iter_mut().for_each(|v| *v = [0.0; 3]);
@@ -181,7 +186,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             },
         );
-        Cube { width, height, bins, data }
+        Cube { width, height: y1 - y0, bins, data }
     }
 
     /// A source seen directly along `path` is a pulse at its emission time.

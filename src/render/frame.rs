@@ -67,12 +67,34 @@ pub struct FrameSettings {
     /// its own, as Radiance's rpict interpolates between its `-ps` samples;
     /// direct light and everything else is still computed per pixel.
     pub interpolate: bool,
+    /// The image rows to render, `[first, end)` (clamped to the height): a
+    /// shard of the frame. Each pixel keeps its own random stream, so the
+    /// rows are those of the whole frame, bit for bit.
+    pub rows: (u32, u32),
 }
 
 impl Default for FrameSettings {
     fn default() -> Self {
-        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0, blur: 0.05, interpolate: false }
+        FrameSettings { quantity: Quantity::Steady, clock: Clock::World, time: 0.0, spp: 1, max_depth: 8, seed: 0, blur: 0.05, interpolate: false, rows: ALL_ROWS }
     }
+}
+
+/// Every row of an image.
+pub const ALL_ROWS: (u32, u32) = (0, u32::MAX);
+
+/// The rows of shard `index` of `of` of an image `height` rows high: whole
+/// row pairs, so that an interpolated frame's odd rows find their even
+/// neighbours' estimates in the same shard.
+pub fn shard_rows(height: u32, index: u32, of: u32) -> (u32, u32) {
+    let pairs = height.div_ceil(2) as u64;
+    let edge = |k: u32| ((2 * (pairs * k as u64 / of as u64)) as u32).min(height);
+    (edge(index), edge(index + 1))
+}
+
+/// `rows` clamped to an image `height` rows high.
+pub fn clamp_rows(rows: (u32, u32), height: u32) -> (u32, u32) {
+    let end = rows.1.min(height);
+    (rows.0.min(end), end)
 }
 
 /// A pixel's photon estimate at its one diffuse point, kept for its
@@ -339,16 +361,19 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         }
     }
 
-    /// Renders one frame, row 0 at the top, in the quantity's radiance unit.
+    /// Renders one frame (its `settings.rows`), row 0 at the top, in the
+    /// quantity's radiance unit.
     pub fn render(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
         if settings.interpolate && settings.spp <= 1 && settings.quantity != Quantity::Seed {
             return self.render_interpolated(camera, width, height, settings, progress);
         }
-        let mut pixels = vec![[0.0f32; 3]; (width * height) as usize];
+        let (y0, y1) = clamp_rows(settings.rows, height);
+        let mut pixels = vec![[0.0f32; 3]; (width * (y1 - y0)) as usize];
         let spp = settings.spp.max(1);
         pixels.par_chunks_mut(width as usize).enumerate().for_each_init(
             || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n)),
-            |(path, scratch), (y, row)| {
+            |(path, scratch), (i, row)| {
+                let y = y0 as usize + i;
                 scratch.forget(); // a row's result must not depend on the thread's previous rows
                 for (x, px) in row.iter_mut().enumerate() {
                     let mut rng = Rng::new(settings.seed, (y as u64) * width as u64 + x as u64);
@@ -380,9 +405,14 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// does not depend on the thread count.
     fn render_interpolated(&self, camera: &Camera, width: u32, height: u32, settings: &FrameSettings, progress: Option<&indicatif::ProgressBar>) -> Vec<Rgb> {
         let (w, h) = (width as usize, height as usize);
-        let mut pixels = vec![[0.0f32; 3]; w * h];
-        // The even rows' estimates, row k holding image row 2k.
-        let mut kept: Vec<Option<PixelEstimate>> = vec![None; w * h.div_ceil(2)];
+        let (y0, y1) = clamp_rows(settings.rows, height);
+        // Row pairs [a, b) are ours; a shard ending on an even row also
+        // needs that row's estimates for its last odd row.
+        let (a, b) = (y0 as usize / 2, (y1 as usize).div_ceil(2));
+        let kb = (b + 1).min(h.div_ceil(2));
+        let mut pixels = vec![[0.0f32; 3]; 2 * w * (kb - a)];
+        // The even rows' estimates, row k holding image row 2(a + k).
+        let mut kept: Vec<Option<PixelEstimate>> = vec![None; w * (kb - a)];
         let init = || (RowPaths::default(), Neighbours::with_capacity(self.estimator.settings.n));
         let done = || {
             if let Some(bar) = progress {
@@ -392,7 +422,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         // A chunk is a row pair: the even row, then the odd one.
         pixels.par_chunks_mut(2 * w).zip(kept.par_chunks_mut(w)).enumerate().for_each_init(init, |(rp, scratch), (k, (px, est))| {
             scratch.forget(); // a row's result must not depend on the thread's previous rows
-            self.trace_row(camera, 2 * k, width, settings, rp);
+            self.trace_row(camera, 2 * (a + k), width, settings, rp);
             let RowPaths { paths, rngs } = rp;
             let row = &mut px[..w];
             for x in (0..w).step_by(2) {
@@ -402,12 +432,14 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 let given = interpolable(&paths[x], est[x - 1], est.get(x + 1).copied().flatten());
                 row[x] = self.shade_with(&paths[x], settings, scratch, &mut rngs[x], given, Some(&mut est[x]));
             }
-            done();
+            if a + k < b {
+                done();
+            }
         });
         let kept = &kept;
         pixels.par_chunks_mut(2 * w).enumerate().for_each_init(init, |(rp, scratch), (k, px)| {
-            let y = 2 * k + 1;
-            if y >= h {
+            let y = 2 * (a + k) + 1;
+            if y >= h || a + k >= b {
                 return;
             }
             scratch.forget();
@@ -421,6 +453,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             }
             done();
         });
+        let first = (y0 as usize - 2 * a) * w;
+        pixels.drain(..first);
+        pixels.truncate(w * (y1 - y0) as usize);
         pixels
     }
 
