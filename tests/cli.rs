@@ -519,3 +519,50 @@ fn progressive_passes_from_the_command_line() {
     let o = run(&["rtrace", "-I", "-ap", "p0.tpm", "50", "--alpha", "1.5", scene.to_str().unwrap()], dir.path());
     assert!(!o.status.success() && text(&o).contains("(0, 1]"), "{}", text(&o));
 }
+
+#[test]
+fn render_shards_merge_into_the_same_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let (m, v, s) = (map.to_str().unwrap().to_string(), vf.to_str().unwrap().to_string(), cornell().to_str().unwrap().to_string());
+    let render = |sub: &str, extra: &[&str]| {
+        let d = dir.path().join(sub);
+        std::fs::create_dir_all(&d).unwrap();
+        let mut a = vec!["render", &m, &s, "-vf", &v, "-x", "48", "-y", "37"];
+        a.extend_from_slice(extra);
+        let o = run(&a, &d);
+        assert!(o.status.success(), "{}", text(&o));
+        d
+    };
+    let frame = ["--time", "3ns", "-o", "f.png", "-o", "f.hdr", "-o", "f.exr"];
+    let cube = ["--times", "0..8ns:16", "-N", "100", "-o", "c.npy", "-o", "sheet.png", "--streak", "row=20"];
+    for (job, files) in [(&frame[..], &["f.png", "f.hdr", "f.exr"][..]), (&cube[..], &["c.npy", "sheet.png", "streak-row20.png"][..])] {
+        let one = render("one", job);
+        for k in ["2/3", "0/3", "1/3"] {
+            render("many", &[job, &["--shard", k]].concat());
+        }
+        let first = job[job.iter().position(|&a| a == "-o").unwrap() + 1];
+        let shards: Vec<String> = (0..3).map(|k| format!("{first}.shard-{k}-of-3")).collect();
+        let many = dir.path().join("many");
+        let o = run(&["merge", &shards[1], &shards[2], &shards[0]], &many);
+        assert!(o.status.success(), "{}", text(&o));
+        for f in files {
+            let (a, b) = (std::fs::read(one.join(f)), std::fs::read(many.join(f)));
+            assert!(a.is_ok() && a.ok() == b.ok(), "{f}: 3 shards merged differ from one render");
+        }
+        let o = run(&["merge", &shards[0], &shards[2]], &many);
+        assert!(!o.status.success() && text(&o).contains("shard 1/3 of") && text(&o).contains("missing"), "{}", text(&o));
+        let o = run(&["merge", &shards[0], &shards[1], &shards[1], &shards[2]], &many);
+        assert!(!o.status.success() && text(&o).contains("are both shard 1/3"), "{}", text(&o));
+        std::fs::remove_dir_all(&one).unwrap();
+    }
+    // A shard of another job is refused by name.
+    render("other", &["--time", "4ns", "-o", "f.png", "--shard", "1/3"]);
+    let other = dir.path().join("other/f.png.shard-1-of-3");
+    let many = dir.path().join("many");
+    let o = run(&["merge", "f.png.shard-0-of-3", other.to_str().unwrap(), "f.png.shard-2-of-3"], &many);
+    assert!(!o.status.success() && text(&o).contains("not part of the same render"), "{}", text(&o));
+    let o = run(&["merge", map.to_str().unwrap()], &many);
+    assert!(!o.status.success() && text(&o).contains("not a slowlight partial output"), "{}", text(&o));
+}

@@ -2,7 +2,7 @@
 //! shadow-ray direct light.
 
 /// Contiguous time bins: bin i covers [t0 + i·dt, t0 + (i+1)·dt), seconds.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeBins {
     pub t0: f64,
     pub dt: f64,

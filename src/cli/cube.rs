@@ -45,6 +45,7 @@ pub fn parse_times(s: &str) -> Result<(f64, f64, usize), String> {
 }
 
 /// What the cube's outputs share: view string, units, clock, exposure.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CubeMeta {
     pub view: String,
     pub clock: String,

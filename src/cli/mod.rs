@@ -11,6 +11,7 @@ mod cube;
 mod demo;
 mod estimate_opts;
 mod info;
+mod merge;
 mod merge_maps;
 mod mkpmap;
 mod points;
@@ -52,6 +53,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Join the shards of `mkpmap --shard K/N` into the map one process would write (same bytes).
     MergeMaps(merge_maps::MergeMapsArgs),
+    /// Join the partial outputs of `render --shard K/N` and write the job's outputs (same bytes as one render).
+    Merge(merge::MergeArgs),
     /// Write a photon map as a PLY point cloud coloured by time of flight.
     Points(points::PointsArgs),
     /// Render a frame from a photon map (format from the extension).
@@ -101,6 +104,7 @@ pub fn main() -> ExitCode {
         Command::Photons(a) => mkpmap::run_photons(a),
         Command::Info(a) => info::run(a),
         Command::MergeMaps(a) => merge_maps::run(a),
+        Command::Merge(a) => merge::run(a),
         Command::Points(a) => points::run(a),
         Command::Render(a) => render::run_render(a),
         Command::Rpict(a) => render::run_rpict(a),

@@ -13,7 +13,10 @@ use crate::base::TimeBins;
 use crate::map::file::load_tpm;
 use crate::output::write_image;
 use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Passes};
-use crate::render::frame::ALL_ROWS;
+use crate::output::partial::{write_partial, PartialHeader};
+use crate::output::ImageMeta;
+use crate::render::cube::Cube;
+use crate::render::frame::{shard_rows, ALL_ROWS};
 use crate::scene::view::View;
 use anyhow::{bail, Context};
 use clap::Args;
@@ -70,6 +73,10 @@ pub struct RenderArgs {
     /// Write one set of outputs per light source (file names get the source name).
     #[arg(long)]
     pub split_sources: bool,
+    /// Render only shard K of N (0-based) of the rows and write
+    /// FIRST_OUTPUT.shard-K-of-N; `slowlight merge` writes the outputs from all N.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::photons::trace::Shard>,
 }
 
 /// A frame request after parsing either form.
@@ -77,6 +84,8 @@ pub struct FrameJob {
     pub frame: FrameConfig,
     pub exposure: Option<f32>,
     pub outputs: Vec<PathBuf>,
+    /// Render this shard of the rows into a partial output.
+    pub shard: Option<crate::photons::trace::Shard>,
 }
 
 /// The scene and the map, or the progressive passes' maps given as a
@@ -113,8 +122,9 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
         vec![(est, a.outputs.clone())]
     };
     for (estimate, outputs) in jobs {
-        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true, rows: ALL_ROWS };
-        let job = FrameJob { frame, exposure: a.exposure, outputs };
+        let rows = a.shard.map_or(ALL_ROWS, |s| shard_rows(height, s.index, s.of));
+        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true, rows };
+        let job = FrameJob { frame, exposure: a.exposure, outputs, shard: a.shard };
         match a.times {
             Some((t0, t1, count)) => {
                 let bins = TimeBins::new(t0, t1, count).map_err(anyhow::Error::msg)?;
@@ -142,6 +152,7 @@ fn with_suffix(p: &std::path::Path, suffix: &str) -> PathBuf {
 }
 
 /// Cube-only settings.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CubeOptions {
     pub fps: f32,
     pub streak: Option<String>,
@@ -181,20 +192,62 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         exposure_note: result.exposure_note.clone(),
         fps: a.fps,
     };
-    let cube = &result.cube;
-    super::cube::write_cube_outputs(cube, &job.outputs, &meta)?;
-    let near = job.outputs.first().cloned().unwrap_or_else(|| PathBuf::from("."));
+    if let Some(sh) = job.shard {
+        let record = CubeRecord { outputs: job.outputs.clone(), bins, meta, options: a.clone() };
+        let header = partial_header("cube", sh, f, f.rows, bins.count, serde_json::to_value(record)?);
+        return write_shard(&job.outputs, sh, &header, &result.cube.data);
+    }
+    write_cube_job(&result.cube, &job.outputs, &meta, a)
+}
+
+/// What a cube shard records to write the whole job's outputs.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub struct CubeRecord {
+    pub outputs: Vec<PathBuf>,
+    pub bins: TimeBins,
+    pub meta: super::cube::CubeMeta,
+    pub options: CubeOptions,
+}
+
+/// What a frame shard records to write the whole job's outputs.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub struct FrameRecord {
+    pub outputs: Vec<PathBuf>,
+    /// The image metadata without the exposure, which the whole image sets.
+    pub meta: ImageMeta,
+    /// `--exposure`, if given.
+    pub exposure: Option<f32>,
+}
+
+fn partial_header(kind: &str, sh: crate::photons::trace::Shard, f: &FrameConfig, rows: (u32, u32), bins: usize, job: serde_json::Value) -> PartialHeader {
+    let rows = crate::render::frame::clamp_rows(rows, f.height);
+    PartialHeader { kind: kind.into(), index: sh.index, of: sh.of, width: f.width, height: f.height, rows, bins, job, created_by: crate::base::progress::software() }
+}
+
+/// Writes a shard's partial output beside the job's first output.
+fn write_shard(outputs: &[PathBuf], sh: crate::photons::trace::Shard, header: &PartialHeader, values: &[f32]) -> anyhow::Result<()> {
+    let first = outputs.first().context("no output given")?;
+    let path = crate::map::merge::shard_path(first, sh.index, sh.of);
+    write_partial(&path, header, values)?;
+    eprintln!("wrote {} (rows {}..{} of {}; shard {}/{}: join all {} with slowlight merge)", path.display(), header.rows.0, header.rows.1, header.height, sh.index, sh.of, sh.of);
+    Ok(())
+}
+
+/// Writes a cube's outputs: the files of `outputs`, the streak and the ToF images.
+pub fn write_cube_job(cube: &Cube, outputs: &[PathBuf], meta: &super::cube::CubeMeta, a: &CubeOptions) -> anyhow::Result<()> {
+    super::cube::write_cube_outputs(cube, outputs, meta)?;
+    let near = outputs.first().cloned().unwrap_or_else(|| PathBuf::from("."));
     if let Some(sp) = &a.streak {
         let y: u32 = sp
             .strip_prefix("row=")
             .and_then(|v| v.parse().ok())
             .ok_or_else(|| anyhow::anyhow!("--streak: expected row=Y, found '{sp}'"))?;
-        anyhow::ensure!(y < f.height, "--streak row={y}: the image has rows 0 to {}", f.height - 1);
-        super::cube::write_streak(cube, y, &near, &meta)?;
+        anyhow::ensure!(y < cube.height, "--streak row={y}: the image has rows 0 to {}", cube.height - 1);
+        super::cube::write_streak(cube, y, &near, meta)?;
     }
     if let Some(fr) = &a.tof {
         let hz = parse_frequency(fr)?;
-        super::cube::write_tof(cube, hz, &near, &meta)?;
+        super::cube::write_tof(cube, hz, &near, meta)?;
     }
     Ok(())
 }
@@ -212,36 +265,41 @@ pub fn parse_frequency(s: &str) -> anyhow::Result<f64> {
     Ok(v * mul)
 }
 
-/// Renders a frame and writes every requested output.
+/// Renders a frame and writes every requested output (or, for a shard, its partial output).
 pub fn render_job(renderer: &Passes, job: &FrameJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let frame = renderer.frame(&job.frame)?;
-    let exposure = job.exposure.unwrap_or_else(|| frame.auto_exposure());
-    let mut meta = frame.image_meta(exposure);
+    let mut meta = frame.image_meta(0.0);
     if renderer.len() > 1 {
         meta.attrs.push(("PASSES".to_string(), renderer.describe(&job.frame.estimate)));
-    }
-    for out in &job.outputs {
-        write_image(out, frame.width, frame.height, &frame.pixels, &meta)?;
-        if out.as_os_str() != "-" {
-            eprintln!("wrote {}", out.display());
-        }
     }
     let r = &frame.resolved;
     let when = match frame.time {
         Some(t) => format!("t = {} ({} clock)", fmt_time(t), r.clock.name()),
         None => "steady".to_string(),
     };
-    eprintln!(
-        "{} {}x{} frame, {when} in {}, N = {}, {:.2} s (PNG exposure {exposure:.4e})",
-        r.quantity.name(),
-        frame.width,
-        frame.height,
-        r.quantity.radiance_unit(),
-        r.settings.n,
-        t0.elapsed().as_secs_f64()
-    );
+    let what = format!("{} {}x{} frame, {when} in {}, N = {}", r.quantity.name(), frame.width, frame.height, r.quantity.radiance_unit(), r.settings.n);
+    if let Some(sh) = job.shard {
+        let record = FrameRecord { outputs: job.outputs.clone(), meta, exposure: job.exposure };
+        let header = partial_header("frame", sh, &job.frame, frame.rows, 0, serde_json::to_value(record)?);
+        eprintln!("{what}, rows {}..{}, {:.2} s", frame.rows.0, frame.rows.1, t0.elapsed().as_secs_f64());
+        return write_shard(&job.outputs, sh, &header, bytemuck::cast_slice(&frame.pixels));
+    }
+    let exposure = write_frame(&frame.pixels, frame.width, frame.height, meta, job.exposure, &job.outputs)?;
+    eprintln!("{what}, {:.2} s (PNG exposure {exposure:.4e})", t0.elapsed().as_secs_f64());
     Ok(())
+}
+
+/// Writes a frame's outputs with `exposure` or the automatic one; returns it.
+pub fn write_frame(pixels: &[crate::scene::Rgb], width: u32, height: u32, mut meta: ImageMeta, exposure: Option<f32>, outputs: &[PathBuf]) -> anyhow::Result<f32> {
+    meta.exposure = exposure.unwrap_or_else(|| crate::output::tonemap::auto_exposure(pixels));
+    for out in outputs {
+        write_image(out, width, height, pixels, &meta)?;
+        if out.as_os_str() != "-" {
+            eprintln!("wrote {}", out.display());
+        }
+    }
+    Ok(meta.exposure)
 }
 
 #[derive(Args, Debug)]
@@ -363,7 +421,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     }
     let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
     let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, progress: true, rows: ALL_ROWS };
-    Ok((map, scene, FrameJob { frame, exposure, outputs }))
+    Ok((map, scene, FrameJob { frame, exposure, outputs, shard: None }))
 }
 
 pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {

@@ -84,20 +84,67 @@ fn layer_attributes(path: &Path, attrs: &[(&str, &str)]) -> Result<LayerAttribut
     Ok(layer_attrs)
 }
 
-/// Runs the EXR encoder on a temporary file and commits it.
+/// Runs the EXR encoder in memory, puts the header's attributes in name
+/// order and writes the bytes to a temporary file that it commits. The exr
+/// crate keeps attributes in a `HashMap`, whose order changes from run to
+/// run; sorted, the same image gives the same bytes.
 fn write_file(
     path: &Path,
-    encode: impl FnOnce(&mut std::fs::File) -> ::exr::error::UnitResult,
+    encode: impl FnOnce(&mut std::io::Cursor<Vec<u8>>) -> ::exr::error::UnitResult,
 ) -> Result<(), OutputError> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    encode(&mut buf).map_err(|e| OutputError::format(path, format!("cannot write EXR: {e}")))?;
+    let mut bytes = buf.into_inner();
+    sort_attributes(&mut bytes).ok_or_else(|| OutputError::format(path, "the EXR encoder wrote an unexpected header"))?;
     let mut file = AtomicFile::create(path)?;
-    encode(file.file()).map_err(|e| OutputError::format(path, format!("cannot write EXR: {e}")))?;
+    std::io::Write::write_all(file.file(), &bytes).map_err(|e| OutputError::io(path, e))?;
     file.commit()
+}
+
+/// Sorts the attributes of a single-part EXR header by name, in place: the
+/// header keeps its length, so the offsets after it stay valid.
+fn sort_attributes(bytes: &mut [u8]) -> Option<()> {
+    let cstr = |at: usize| bytes.get(at..)?.iter().position(|&b| b == 0).map(|n| at + n + 1);
+    let mut at = 8;
+    let mut attrs: Vec<(usize, usize)> = Vec::new();
+    while *bytes.get(at)? != 0 {
+        let after_type = cstr(cstr(at)?)?;
+        let size = i32::from_le_bytes(bytes.get(after_type..after_type + 4)?.try_into().ok()?);
+        let end = after_type + 4 + usize::try_from(size).ok()?;
+        bytes.get(..end)?;
+        attrs.push((at, end));
+        at = end;
+    }
+    let name = |&(a, _): &(usize, usize)| bytes[a..].split(|&b| b == 0).next().unwrap_or_default().to_vec();
+    let mut sorted = attrs.clone();
+    sorted.sort_by_key(name);
+    let header: Vec<u8> = sorted.iter().flat_map(|&(a, b)| bytes[a..b].to_vec()).collect();
+    bytes[8..at].copy_from_slice(&header);
+    Some(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use ::exr::prelude::{read_all_flat_layers_from_file, read_first_rgba_layer_from_file};
+
+    #[test]
+    fn the_same_image_gives_the_same_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let px = vec![[1.0f32, 2.0, 3.0]; 4];
+        let attrs: Vec<(String, String)> = (0..12).map(|i| (format!("KEY{i}"), format!("value {i}"))).collect();
+        let attrs: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+        let files: Vec<Vec<u8>> = (0..4)
+            .map(|i| {
+                let p = dir.path().join(format!("{i}.exr"));
+                write_exr(&p, 2, 2, &px, &attrs).unwrap();
+                std::fs::read(&p).unwrap()
+            })
+            .collect();
+        assert!(files.windows(2).all(|w| w[0] == w[1]), "EXR bytes depend on the attribute map's order");
+        let img = read_all_flat_layers_from_file(dir.path().join("0.exr")).unwrap();
+        assert_eq!(img.layer_data[0].attributes.other.len(), 12);
+    }
 
     #[test]
     fn rgb_round_trip_with_attributes() {

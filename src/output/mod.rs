@@ -17,6 +17,7 @@ pub mod colormap;
 pub mod exr;
 pub mod hdr;
 pub mod npy;
+pub mod partial;
 pub mod plot;
 pub mod ply;
 pub mod png;
@@ -87,7 +88,7 @@ pub fn format_from_path(path: &Path) -> Result<ImageFormat, OutputError> {
 }
 
 /// What is stored beside the pixels.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImageMeta {
     /// Radiance view string (as [`crate::scene::view::View::to_radiance`]),
     /// stored as `VIEW=` (HDR), `radiance_view` (EXR, where `view` is a
