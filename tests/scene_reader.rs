@@ -430,10 +430,10 @@ fn shell_commands_are_refused_and_not_run() {
         format!("t.rad:2: refusing to run shell command 'touch {}' found in the scene (pass --allow-shell to allow it)", flag.display())
     );
     assert!(!flag.exists(), "the refused command must not run");
-    // A pipe through xform is not native either.
-    let e = parse("!xform a.rad | xform -t 1 0 0").unwrap_err();
+    // A pipeline is native only when every program in it is.
+    let e = parse("!genbox m b 1 1 1 | sed s/m/n/ | xform -t 1 0 0").unwrap_err();
     assert!(
-        e.starts_with("t.rad:1: refusing to run shell command 'xform a.rad | xform -t 1 0 0'"),
+        e.starts_with("t.rad:1: refusing to run shell command 'genbox m b 1 1 1 | sed s/m/n/ | xform -t 1 0 0'"),
         "{e}"
     );
 }

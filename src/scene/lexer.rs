@@ -258,6 +258,33 @@ pub fn split_command(cmd: &str) -> Option<Vec<String>> {
     Some(words)
 }
 
+/// Splits `a | b | c` into the words of each command, for pipelines of
+/// native programs. `None` when any part needs a real shell (see
+/// [`split_command`]) or a part is empty; `|` inside quotes does not split.
+pub fn split_pipeline(cmd: &str) -> Option<Vec<Vec<String>>> {
+    let mut parts = Vec::new();
+    let (mut start, mut quote, mut escaped) = (0, None, false);
+    for (i, c) in cmd.char_indices() {
+        match (quote, c) {
+            _ if escaped => escaped = false,
+            (Some('\''), '\'') | (Some('"'), '"') => quote = None,
+            (Some('"'), '\\') | (None, '\\') => escaped = true,
+            (Some(_), _) => {}
+            (None, '\'' | '"') => quote = Some(c),
+            (None, '|') => {
+                parts.push(&cmd[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&cmd[start..]);
+    parts
+        .into_iter()
+        .map(|p| split_command(p).filter(|w| !w.is_empty()))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -341,5 +368,22 @@ mod tests {
             assert_eq!(split_command(shellish), None, "{shellish}");
         }
         assert_eq!(split_command("  ").unwrap(), Vec::<String>::new());
+    }
+
+    #[test]
+    fn pipeline_splitting() {
+        let p = split_pipeline("genbox m b 1 1 1 | xform -n 'x|y' -t 1 0 0|xform -rz 9").unwrap();
+        assert_eq!(
+            p,
+            [
+                vec!["genbox", "m", "b", "1", "1", "1"],
+                vec!["xform", "-n", "x|y", "-t", "1", "0", "0"],
+                vec!["xform", "-rz", "9"]
+            ]
+        );
+        assert_eq!(split_pipeline("genbox m b 1 1 1").unwrap().len(), 1);
+        for shellish in ["a || b", "a | ", "| a", "a | b > c", "a | $B"] {
+            assert_eq!(split_pipeline(shellish), None, "{shellish}");
+        }
     }
 }

@@ -4,7 +4,7 @@
 
 pub mod cformat;
 pub mod error;
-pub mod genbox;
+pub mod generators;
 pub mod lexer;
 pub mod model;
 pub mod parser;

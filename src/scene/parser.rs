@@ -33,11 +33,11 @@
 //! are read, and a count above [`MAX_ARGS`] is an error.
 
 use super::error::SceneError;
-use super::lexer::{split_command, Item, Lexer, Tok};
+use super::lexer::{split_pipeline, Item, Lexer, Tok};
 use super::model::{Location, MaterialId, NamedMaterial, Scene, Shape, Surface};
 use super::types::{self, Args, Build, List, MaterialType, PatternFn, ShapeFn};
 use super::xform::{self, RunError, SurfKind, XformCtx};
-use super::{genbox, sky};
+use super::{generators, sky};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -613,40 +613,71 @@ impl<'o> Loader<'o> {
                 format!("includes and commands nested more than {MAX_DEPTH} deep"),
             ));
         }
-        if let Some(words) = split_command(raw) {
-            let program = words.first().map_or("", String::as_str);
-            let native = match program {
-                "xform" => return self.xform(&words, line, src, ctx),
-                "genbox" => genbox::genbox(&words[1..]),
-                "gensky" => sky::gensky(&words[1..]),
-                "gendaylit" => sky::gendaylit(&words[1..]),
-                _ => return self.shell(raw, &shown, line, src, ctx),
-            };
-            let text = native.map_err(|e| src.err(line, format!("{program}: {e}")))?;
-            let out = self.output_source(&shown, line, src);
-            return self.generated(&text, &out, ctx);
+        match split_pipeline(raw) {
+            Some(stages) if stages.iter().all(|w| generators::is_native(&w[0])) => {
+                let out = self.output_source(&shown, line, src);
+                self.pipeline(&stages, None, &out, line, src, ctx)
+            }
+            _ => self.shell(raw, &shown, line, src, ctx),
         }
-        self.shell(raw, &shown, line, src, ctx)
     }
 
-    fn xform(
+    /// Runs native `stages` (`a | xform ... | xform ...`): the last xform
+    /// is the outermost transform; an xform without files reads the stages
+    /// before it, and the first stage's generator runs once (`text`).
+    fn pipeline(
         &mut self,
-        words: &[String],
+        stages: &[Vec<String>],
+        mut text: Option<String>,
+        out: &Source,
         line: usize,
         src: &Source,
         ctx: &XformCtx,
     ) -> Result<(), SceneError> {
-        let r = xform::for_each_run(words, &mut |run: xform::XformRun| {
+        let Some((last, before)) = stages.split_last() else {
+            return Ok(());
+        };
+        let program = last[0].as_str();
+        if program != "xform" {
+            if !before.is_empty() {
+                return Err(src.err(line, format!("{program}: only xform reads the output of a command before it")));
+            }
+            let text = match text {
+                Some(t) => t,
+                None => self.generate(last, line, src)?,
+            };
+            return self.generated(&text, out, ctx);
+        }
+        let dir = src.dir.clone();
+        let argfile = move |f: &str| {
+            let path = dir.join(f);
+            std::fs::read_to_string(&path).map_err(|e| format!("cannot open argument file '{}': {e}", path.display()))
+        };
+        let r = xform::for_each_run(last, &argfile, &mut |run: xform::XformRun| {
             let sub = run.ctx.within(ctx);
-            run.files
-                .iter()
-                .try_for_each(|f| self.include(f, line, src, &sub))
+            if !run.files.is_empty() {
+                return run.files.iter().try_for_each(|f| self.include(f, line, src, &sub));
+            }
+            if before.is_empty() {
+                return Err(src.err(line, "xform: no file given and no command before it to read"));
+            }
+            if text.is_none() && before.len() == 1 && before[0][0] != "xform" {
+                text = Some(self.generate(&before[0], line, src)?);
+            }
+            self.pipeline(before, text.clone(), out, line, src, &sub)
         });
         match r {
             Ok(()) => Ok(()),
             Err(RunError::Args(m)) => Err(src.err(line, format!("xform: {m}"))),
             Err(RunError::Inner(e)) => Err(e),
         }
+    }
+
+    /// Output of the native generator `words[0]`.
+    fn generate(&self, words: &[String], line: usize, src: &Source) -> Result<String, SceneError> {
+        let env = generators::Env { dir: &src.dir, lang: None };
+        let fail = |e: String| src.err(line, format!("{}: {e}", words[0]));
+        generators::run(words, &env).unwrap_or_else(|| Err("not a native generator".into())).map_err(fail)
     }
 
     fn include(
@@ -656,7 +687,8 @@ impl<'o> Loader<'o> {
         src: &Source,
         ctx: &XformCtx,
     ) -> Result<(), SceneError> {
-        let path = src.dir.join(file);
+        // As xform's getpath: along RAYPATH, `.` being the file's directory.
+        let path = generators::find_on_raypath(file, &src.dir).unwrap_or_else(|| src.dir.join(file));
         let shown = path.display().to_string();
         let cant = |e: &dyn fmt::Display| {
             let resolved = if shown == file {

@@ -19,9 +19,14 @@
 //! * `-I` turns surfaces inside out; a mirroring transform (odd number of
 //!   `-m?` or a negative `-s`) reverses polygon vertex order so normals stay
 //!   on the right side.
+//! * `-f file`: each line of the file (blank and `#` lines skipped) holds
+//!   more arguments that replace `-f file`, one copy per line, named
+//!   `i<k>.id` (or `name.<k>.id` after `-n name`), as xform's `doargf`.
+//! * Without files xform reads standard input: in a scene, the output of
+//!   the native command before it in a pipeline (`!genbox ... | xform ...`).
 //! * `-c` and `-e` are accepted; commands inside the files are always
-//!   expanded, relative to the directory of the file holding them.
-//! * `-f` (argument files) and reading standard input are not supported.
+//!   expanded, relative to the directory of the file holding them (the
+//!   output is the same: `-c` only defers the expansion to the reader).
 //!
 //! Math is in f64 with Radiance's row-vector convention (`p' = p·M`).
 
@@ -356,18 +361,90 @@ pub enum RunError<E> {
     Inner(E),
 }
 
+/// Reads an `-f` argument file by name.
+pub type ArgFile<'a> = &'a dyn Fn(&str) -> Result<String, String>;
+
 /// Parses an xform command line (`args[0]` is `xform`) and calls `f` for
-/// each copy it makes, in Radiance's order.
+/// each copy it makes, in Radiance's order; `argfile` reads `-f` files.
+/// A run without files reads standard input (the command before it).
 pub fn for_each_run<E>(
     args: &[String],
+    argfile: ArgFile,
     f: &mut dyn FnMut(XformRun) -> Result<(), E>,
 ) -> Result<(), RunError<E>> {
-    runs(args, 1, f)
+    runs(args, 1, argfile, 0, f)
+}
+
+/// The words of one argument-file line, as xform's `doargf` splits them
+/// (a leading `!` and `xform ` dropped, quotes only around whole words).
+fn argline_words(line: &str) -> Vec<String> {
+    let line = line.strip_prefix('!').unwrap_or(line);
+    let line = line.strip_prefix("xform ").unwrap_or(line);
+    let mut words = Vec::new();
+    let mut rest = line.trim_start();
+    while !rest.is_empty() {
+        let (word, after) = match rest.chars().next() {
+            Some(q @ ('"' | '\'')) => {
+                let body = &rest[1..];
+                body.find(q).map_or((body, ""), |e| (&body[..e], &body[e + 1..]))
+            }
+            _ => rest.split_at(rest.find(char::is_whitespace).unwrap_or(rest.len())),
+        };
+        words.push(word.to_string());
+        rest = after.trim_start();
+    }
+    words
+}
+
+/// xform's `doargf`: each line of the file at `args[fi + 1]` replaces
+/// `-f file`, making one copy named `i<k>` (or `<-n name>.<k>`).
+fn argfile_runs<E>(
+    args: &[String],
+    fi: usize,
+    copies: u64,
+    argfile: ArgFile,
+    depth: usize,
+    f: &mut dyn FnMut(XformRun) -> Result<(), E>,
+) -> Result<(), RunError<E>> {
+    let file = match args.get(fi + 1) {
+        Some(n) if n == "-" => {
+            return Err(RunError::Args("'-f -' (arguments from standard input) is not supported".into()))
+        }
+        Some(n) if !n.starts_with('-') => n,
+        _ => return Err(RunError::Args("missing file for -f option".into())),
+    };
+    if depth >= MAX_ARRAYS {
+        return Err(RunError::Args(format!("argument files nested more than {MAX_ARRAYS} deep")));
+    }
+    let text = argfile(file).map_err(RunError::Args)?.replace("\\\n", " ");
+    let lines: Vec<&str> = text.lines().filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
+    if lines.is_empty() {
+        return Err(RunError::Args(format!("empty argument file \"{file}\"")));
+    }
+    let total = copies.saturating_mul(lines.len() as u64);
+    if total > MAX_COPIES {
+        return Err(RunError::Args(format!("{total} copies are too many (at most {MAX_COPIES})")));
+    }
+    for (k, l) in lines.iter().enumerate() {
+        let mut av: Vec<String> = args[..fi].to_vec();
+        av.extend(argline_words(l));
+        av.extend_from_slice(&args[fi + 2..]);
+        match (2..av.len()).find(|&i| av[i - 1] == "-n") {
+            Some(i) => av[i] = format!("{}.{k}", av[i]),
+            None => {
+                av.splice(1..1, ["-n".to_string(), format!("i{k}")]);
+            }
+        }
+        runs(&av, total, argfile, depth + 1, f)?;
+    }
+    Ok(())
 }
 
 fn runs<E>(
     args: &[String],
     copies: u64,
+    argfile: ArgFile,
+    depth: usize,
     f: &mut dyn FnMut(XformRun) -> Result<(), E>,
 ) -> Result<(), RunError<E>> {
     if args.iter().filter(|a| *a == "-a").count() > MAX_ARRAYS {
@@ -375,10 +452,8 @@ fn runs<E>(
             "more than {MAX_ARRAYS} '-a' options"
         )));
     }
-    if args.iter().skip(1).any(|a| a == "-f") {
-        return Err(RunError::Args(
-            "'-f' (argument file) is not supported".into(),
-        ));
+    if let Some(fi) = args.iter().skip(1).position(|a| a == "-f") {
+        return argfile_runs(args, fi + 1, copies, argfile, depth, f);
     }
     let Some(ai) = args.iter().skip(1).position(|a| a == "-a").map(|p| p + 1) else {
         return f(parse_run(args).map_err(RunError::Args)?).map_err(RunError::Inner);
@@ -420,7 +495,7 @@ fn runs<E>(
         if oldid.is_none() {
             av.splice(1..1, ["-n".to_string(), newid]);
         }
-        runs(&av, total, f)?;
+        runs(&av, total, argfile, depth, f)?;
     }
     Ok(())
 }
@@ -462,9 +537,6 @@ fn parse_run(args: &[String]) -> Result<XformRun, String> {
         };
         return Err(format!("command line error at '{bad}'{hint}"));
     }
-    if a == args.len() {
-        return Err("no file given (reading standard input is not supported)".into());
-    }
     let ctx = XformCtx {
         xf,
         reverse,
@@ -491,9 +563,18 @@ mod tests {
         a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
     }
 
+    /// `args.txt` as in xform's manual page: one transform per line.
+    fn test_argfile(name: &str) -> Result<String, String> {
+        match name {
+            "args.txt" => Ok("# rows\n-t 0 0 0\n\n!xform -n row -t 0 1 0 \\\n  -rz 90\n-s 2 'q.rad'\n".into()),
+            "empty.txt" => Ok("# nothing\n\n".into()),
+            _ => Err(format!("cannot open argument file '{name}'")),
+        }
+    }
+
     fn all_runs(cmd: &str) -> Vec<XformRun> {
         let mut v = Vec::new();
-        for_each_run::<()>(&sv(cmd), &mut |r| {
+        for_each_run::<()>(&sv(cmd), &test_argfile, &mut |r| {
             v.push(r);
             Ok(())
         })
@@ -577,17 +658,40 @@ mod tests {
             "mirror and -I cancel for vertex order"
         );
         assert_eq!(r.files, ["x.rad", "y.rad"]);
-        let err = |c: &str| match for_each_run::<()>(&sv(c), &mut |_| Ok(())) {
+        let err = |c: &str| match for_each_run::<()>(&sv(c), &test_argfile, &mut |_| Ok(())) {
             Err(RunError::Args(m)) => m,
             other => panic!("{c}: {other:?}"),
         };
         assert!(err("xform -t 1 0 0 -n x f.rad").contains("must come before"));
-        assert!(err("xform -t 1 0 0").contains("no file"));
+        assert!(all_runs("xform -t 1 0 0")[0].files.is_empty(), "reads standard input");
         assert!(err("xform -a 0 f.rad").contains("missing count"));
         assert!(err("xform -a 1000 -a 1001 f.rad").contains("too large"));
-        assert!(err("xform -f args.txt").contains("-f"));
+        assert!(err("xform -f nope.txt").contains("cannot open argument file 'nope.txt'"));
+        assert!(err("xform -f empty.txt").contains("empty argument file"));
+        assert!(err("xform -f").contains("missing file for -f"));
+        assert!(err("xform -f - b.rad").contains("standard input"));
         assert!(err(&format!("xform{} f.rad", " -a 1".repeat(17))).contains("more than 16"));
         assert!(err("xform -q f.rad").contains("'-q'"));
+    }
+
+    #[test]
+    fn argument_files_make_one_copy_per_line() {
+        let runs = all_runs("xform -m red -f args.txt b.rad");
+        let got: Vec<_> = runs
+            .iter()
+            .map(|r| (r.ctx.prefix.clone().unwrap(), r.ctx.xf.point([1.0, 0.0, 0.0]), r.files.clone(), r.ctx.newmod.clone()))
+            .collect();
+        assert_eq!(got.len(), 3);
+        assert_eq!(got[0].0, "i0");
+        assert!(close(got[0].1, [1.0, 0.0, 0.0]));
+        assert_eq!(got[0].2, ["b.rad"]);
+        // `-n row` on the line is renamed row.1; -t then -rz 90: (1,1,0) -> (-1,1,0).
+        assert_eq!(got[1].0, "row.1");
+        assert!(close(got[1].1, [-1.0, 1.0, 0.0]), "{:?}", got[1].1);
+        assert_eq!(got[2].0, "i2");
+        assert!(close(got[2].1, [2.0, 0.0, 0.0]));
+        assert_eq!(got[2].2, ["q.rad", "b.rad"]);
+        assert!(got.iter().all(|g| g.3.as_deref() == Some("red")));
     }
 
     #[test]

@@ -16,7 +16,8 @@ use std::fmt::Write;
 /// Identifier letters genbox uses for vertex numbers (its `let[]`).
 const LET: &[u8; 64] = b"0123456789._ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz";
 
-use super::cformat::fmt_g;
+use super::super::cformat::fmt_g;
+use super::header;
 
 const USAGE: &str = "usage: genbox material name xsize ysize zsize [-i] [-b bevel | -r round]";
 
@@ -103,8 +104,9 @@ impl Gen<'_> {
     }
 }
 
-/// Runs genbox with `args` (without the program name) and returns its output.
-pub fn genbox(args: &[String]) -> Result<String, String> {
+/// Runs genbox (`words[0]` is the program name) and returns its output.
+pub fn genbox(words: &[String]) -> Result<String, String> {
+    let args = &words[1..];
     if args.len() < 5 {
         return Err(USAGE.into());
     }
@@ -140,12 +142,7 @@ pub fn genbox(args: &[String]) -> Result<String, String> {
         bevel,
         reverse,
     };
-    g.out.push_str("# genbox");
-    for a in args {
-        g.out.push(' ');
-        g.out.push_str(a);
-    }
-    g.out.push('\n');
+    g.out = header(words);
     if bevel > 0.0 {
         for f in [
             [0o51, 0o55, 0o54, 0o50],
@@ -227,7 +224,7 @@ mod tests {
     use super::*;
 
     fn args(s: &str) -> Vec<String> {
-        s.split_whitespace().map(String::from).collect()
+        format!("genbox {s}").split_whitespace().map(String::from).collect()
     }
 
     #[test]
