@@ -7,9 +7,12 @@
 //! Makes a box from the origin to (xsize, ysize, zsize) out of six polygons
 //! named `name.1540` etc. With `-b` the edges are bevelled (6 faces, 12
 //! bevels, 8 corner triangles); with `-r` they are rounded instead (6 faces,
-//! 12 cylinders, 8 spheres). `-i` reverses every polygon so the normals point
-//! inward. Numbers are printed with C's `%18.12g`, as genbox does, so the
-//! output matches Radiance's byte for byte.
+//! 12 cylinders, 8 spheres). `-i` turns the normals inward as Radiance 6.0a
+//! does: every vertex is mirrored through the box's centre (same names).
+//! Numbers are printed with C's `%18.12g`, as genbox does, so the output
+//! matches Radiance's byte for byte. Radiance's mesh forms (`-o`, and `-r`
+//! with `-i` or `-n N`, which tessellate the rounded edges into polygons)
+//! are refused.
 
 use std::fmt::Write;
 
@@ -19,7 +22,7 @@ const LET: &[u8; 64] = b"0123456789._ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopq
 use super::super::cformat::fmt_g;
 use super::header;
 
-const USAGE: &str = "usage: genbox material name xsize ysize zsize [-i] [-b bevel | -r round]";
+const USAGE: &str = "usage: genbox material name xsize ysize zsize [-i] [-b bevel | -r round [-n nsegs][-s]] [-o]";
 
 struct Gen<'a> {
     out: String,
@@ -39,7 +42,7 @@ impl Gen<'_> {
     fn vertex(&mut self, v: u32) {
         let mut v = v;
         for i in 0..3 {
-            let far = v & 1 != 0;
+            let far = (v & 1 != 0) ^ self.reverse;
             let x = if v & 0o10 != 0 {
                 if far {
                     self.size[i] - self.bevel
@@ -67,22 +70,16 @@ impl Gen<'_> {
             id,
             3 * vs.len()
         );
-        let order: Vec<u32> = if self.reverse {
-            vs.iter().rev().copied().collect()
-        } else {
-            vs.to_vec()
-        };
-        for v in order {
+        for &v in vs {
             self.vertex(v);
         }
     }
 
     fn cylinder(&mut self, v0: u32, v1: u32) {
-        let id = [char::from(b'0' + v0 as u8), char::from(b'0' + v1 as u8)];
         let _ = write!(
             self.out,
             "\n{} cylinder {}.{}{}\n0\n0\n7\n",
-            self.mat, self.name, id[0], id[1]
+            self.mat, self.name, LET[v0 as usize] as char, LET[v1 as usize] as char
         );
         self.vertex(v0);
         self.vertex(v1);
@@ -96,7 +93,7 @@ impl Gen<'_> {
             "\n{} sphere {}.{}\n0\n0\n4\n",
             self.mat,
             self.name,
-            char::from(b'0' + v0 as u8)
+            LET[v0 as usize] as char
         );
         self.vertex(v0);
         self.num(self.bevel);
@@ -117,22 +114,41 @@ pub fn genbox(words: &[String]) -> Result<String, String> {
             .ok_or_else(|| format!("'{s}' is not a number; {USAGE}"))
     };
     let size = [number(&args[2])?, number(&args[3])?, number(&args[4])?];
-    let (mut bevel, mut round, mut reverse) = (0.0, false, false);
+    if size.iter().any(|&x| x <= 0.0) {
+        return Err(format!("sizes must be positive; {USAGE}"));
+    }
+    let (mut bevel, mut round, mut reverse, mut nsegs) = (0.0, false, false, 1);
     let mut i = 5;
     while i < args.len() {
-        match args[i].as_str() {
-            opt @ ("-r" | "-b") => {
-                round = opt == "-r";
-                bevel = number(
-                    args.get(i + 1)
-                        .ok_or_else(|| format!("'{opt}' needs a number; {USAGE}"))?,
-                )?;
+        let opt = args[i].as_str();
+        let value = || args.get(i + 1).ok_or_else(|| format!("'{opt}' needs a number; {USAGE}"));
+        match opt {
+            "-r" | "-b" => {
+                round |= opt == "-r";
+                bevel = number(value()?)?;
+                if bevel <= 0.0 {
+                    return Err(format!("'{opt}' needs a positive size; {USAGE}"));
+                }
+                i += 1;
+            }
+            "-n" => {
+                nsegs = value()?.parse::<u32>().ok().filter(|&n| n > 0).ok_or_else(|| format!("'-n' needs a positive count; {USAGE}"))?;
                 i += 1;
             }
             "-i" => reverse = true,
+            "-s" => {}
+            "-o" => return Err("-o writes Wavefront .OBJ, not a scene; leave it out".into()),
             other => return Err(format!("unknown option '{other}'; {USAGE}")),
         }
         i += 1;
+    }
+    // Radiance rounds with a mesh of 2^k segments when -i (32 by default)
+    // or -n asks for more than one.
+    if round && (if reverse && nsegs == 1 { 32 } else { nsegs }) > 2 {
+        return Err(
+            "rounded edges in segments (-r with -i or -n) make a polygon mesh, which is not supported natively yet"
+                .into(),
+        );
     }
     let mut g = Gen {
         out: String::new(),
@@ -318,17 +334,18 @@ mod tests {
     }
 
     #[test]
-    fn inward_reverses_vertices() {
+    fn inward_mirrors_vertices_through_the_centre() {
+        // As Radiance 6.0a's genbox: face 1540 (y = 0) moves to y = 1.
         let out = genbox(&args("m b 1 1 1 -i")).unwrap();
         let first: Vec<&str> = out.lines().skip(6).take(4).collect();
         let v = |x: &str, y: &str, z: &str| format!("\t{x:>18}\t{y:>18}\t{z:>18}");
         assert_eq!(
             first,
             [
-                v("0", "0", "0"),
-                v("0", "0", "1"),
-                v("1", "0", "1"),
-                v("1", "0", "0")
+                v("0", "1", "1"),
+                v("0", "1", "0"),
+                v("1", "1", "0"),
+                v("1", "1", "1")
             ]
         );
     }
@@ -358,13 +375,13 @@ mod tests {
         );
         let rad = format!("\t{:>18}\n", "0.25");
         let cyl = format!(
-            "\nm cylinder b.hi\n0\n0\n7\n{}{}{rad}",
+            "\nm cylinder b.st\n0\n0\n7\n{}{}{rad}",
             v("0.25", "0.25", "0.25"),
             v("1.75", "0.25", "0.25")
         );
         assert!(r.contains(&cyl));
         assert!(r.contains(&format!(
-            "\nm sphere b.o\n0\n0\n4\n{}{rad}",
+            "\nm sphere b.z\n0\n0\n4\n{}{rad}",
             v("1.75", "1.75", "1.75")
         )));
     }
@@ -377,5 +394,10 @@ mod tests {
             .contains("'x' is not a number"));
         assert!(genbox(&args("m b 1 1 1 -r")).is_err());
         assert!(genbox(&args("m b 1 1 1 -q")).is_err());
+        assert!(genbox(&args("m b 1 0 1")).unwrap_err().contains("positive"));
+        assert!(genbox(&args("m b 1 1 1 -b 0")).unwrap_err().contains("positive"));
+        assert!(genbox(&args("m b 1 1 1 -r .1 -i")).unwrap_err().contains("polygon mesh"));
+        assert!(genbox(&args("m b 1 1 1 -r .1 -n 4")).unwrap_err().contains("polygon mesh"));
+        assert!(genbox(&args("m b 1 1 1 -o")).unwrap_err().contains("OBJ"));
     }
 }

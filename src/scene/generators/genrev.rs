@@ -45,7 +45,7 @@ fn normal(z0: f64, r0: f64, z1: f64, r1: f64) -> (f64, f64) {
 }
 
 /// The surface from the compiled profile (`Z`SYS`(t)`, `R`SYS`(t)`).
-pub(crate) fn revolve(words: &[String], f: &dyn Functions, nseg: usize, smooth: bool) -> Result<String, String> {
+fn revolve(words: &[String], f: &dyn Functions, nseg: usize, smooth: bool) -> Result<String, String> {
     let (mat, name) = (&words[1], &words[2]);
     let at = |i: usize| -> Result<(f64, f64), String> {
         let t = [i as f64 / nseg as f64];

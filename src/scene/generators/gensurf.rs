@@ -246,7 +246,10 @@ impl Surf<'_> {
             let st = [s, j as f64 / self.n as f64];
             let pt = &mut row[(j + 1) as usize];
             if self.check_valid && self.f.call(VNAME, &st)? <= 0.0 {
-                *pt = Point::default();
+                // The normal is left from the buffer's last row, as in
+                // gensurf, where the interpolation still reads it.
+                pt.valid = false;
+                pt.p = [0.0; 3];
             } else {
                 pt.valid = true;
                 for (k, name) in NAMES.iter().enumerate() {
@@ -363,7 +366,7 @@ impl Surf<'_> {
 
 /// The surface from the compiled `X`SYS(s,t)`, `Y`SYS`, `Z`SYS` (and
 /// `valid` if defined), m by n squares.
-pub(crate) fn surface(
+fn surface(
     words: &[String],
     f: &dyn Functions,
     m: usize,

@@ -36,7 +36,7 @@ fn line3(out: &mut String, p: [f64; 3]) {
 }
 
 /// The worm from the compiled `X`SYS`(t)` ... `R`SYS`(t)`.
-pub(crate) fn worm(words: &[String], f: &dyn Functions, nseg: usize) -> Result<String, String> {
+fn worm(words: &[String], f: &dyn Functions, nseg: usize) -> Result<String, String> {
     let (mat, name) = (&words[1], &words[2]);
     let mut out = header(words);
     let (mut lastp, mut lastr) = ([0.0; 3], 0.0);

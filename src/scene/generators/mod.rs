@@ -251,38 +251,7 @@ pub fn find_on_raypath(name: &str, dir: &Path) -> Option<PathBuf> {
 }
 
 #[cfg(test)]
-pub(crate) mod testfns {
-    //! [`Functions`] from Rust closures, standing in for the language in
-    //! tests: each closure implements what a recorded command's expression
-    //! computes.
-    use super::Functions;
-    use std::collections::HashMap;
-
-    type F = Box<dyn Fn(&[f64]) -> f64>;
-
-    #[derive(Default)]
-    pub struct Closures(pub HashMap<String, (usize, F)>);
-
-    impl Closures {
-        pub fn with(mut self, name: &str, nargs: usize, f: impl Fn(&[f64]) -> f64 + 'static) -> Self {
-            self.0.insert(name.to_string(), (nargs, Box::new(f)));
-            self
-        }
-    }
-
-    impl Functions for Closures {
-        fn call(&self, name: &str, args: &[f64]) -> Result<f64, String> {
-            let (_, f) = self.0.get(name).ok_or_else(|| format!("undefined function '{name}'"))?;
-            Ok(f(args))
-        }
-        fn arity(&self, name: &str) -> Option<usize> {
-            self.0.get(name).map(|(n, _)| *n)
-        }
-        fn eval(&self, expr: &str) -> Result<f64, String> {
-            expr.parse().map_err(|_| format!("cannot evaluate '{expr}' in a test"))
-        }
-    }
-}
+mod recorded;
 
 #[cfg(test)]
 mod tests {
