@@ -1,6 +1,6 @@
-//! Scene input: the Radiance `.rad` reader (with native `!xform`, `!genbox`
-//! and sky generators) and its table of Radiance types (`types/`), view
-//! files (`.vf`), and the parsed scene model.
+//! Scene input: the Radiance `.rad` reader (with native `!xform` and the
+//! generators of `generators/`, sky generators in `sky/`) and its table of
+//! Radiance types (`types/`), view files (`.vf`), and the parsed scene model.
 
 pub mod cformat;
 pub mod error;

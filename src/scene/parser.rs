@@ -22,12 +22,16 @@
 //! radii turn the surface inside out, a cone with equal radii is a
 //! cylinder).
 //!
-//! Commands: `!xform` (see [`super::xform`]), `!genbox`, `!gensky` and
-//! `!gendaylit` run natively and their output is read in place; includes are
-//! relative to the directory of the including file (the current directory
-//! for [`parse_str`]). Any other command is refused unless
-//! [`LoadOptions::allow_shell`] is set, in which case it runs with `sh -c` in
-//! that directory and its standard output is read.
+//! Commands: `!xform` (see [`super::xform`]) and the generators of
+//! [`super::generators`] (`genbox`, `genprism`, `genblinds`, `genrev`,
+//! `gensurf`, `genworm`, `gensky`, `gendaylit`) run natively and their
+//! output is read in place, also as pipelines (`!genbox ... | xform ... |
+//! xform ...`: an xform without files reads the command before it). xform's
+//! files are found relative to the directory of the including file, then
+//! along `RAYPATH` (the current directory for [`parse_str`]). Any other
+//! command, or a pipeline with any other program in it, is refused unless
+//! [`LoadOptions::allow_shell`] is set, in which case it runs with `sh -c`
+//! in that directory and its standard output is read.
 //!
 //! Argument counts are never trusted for allocation: lists grow as tokens
 //! are read, and a count above [`MAX_ARGS`] is an error.
