@@ -28,6 +28,11 @@
 //!   expanded, relative to the directory of the file holding them (the
 //!   output is the same: `-c` only defers the expansion to the reader).
 //!
+//! * Surfaces are transformed by [`XformCtx::surface`]. Radiance's xform
+//!   appends its transform words (`-rz 30 -t 1 0 0`) to the string
+//!   arguments of patterns, textures, mixtures and instances; here their
+//!   builders get the same transform as [`XformCtx::xf`] instead.
+//!
 //! Math is in f64 with Radiance's row-vector convention (`p' = p·M`).
 
 /// 4×4 matrix, row-vector convention: row 3 holds the translation.

@@ -70,7 +70,7 @@ impl Prism<'_> {
     fn rside(&mut self, n0: usize, n1: usize) {
         let (l, c, u) = (self.l, self.crad, self.u[n1]);
         let s = self.dir * (l[1] * u[0] - l[0] * u[1]) / self.len;
-        let t = if s < -FTINY || s > FTINY {
+        let t = if !(-FTINY..=FTINY).contains(&s) {
             let co = (1.0 - s * s).sqrt();
             [(co - 1.0) * u[1], (1.0 - co) * u[0], s]
         } else {

@@ -85,35 +85,17 @@ fn revolve(words: &[String], f: &dyn Functions, nseg: usize, smooth: bool) -> Re
                     let _ = writeln!(out, "\t0\t{}", if up { 1 } else { -1 });
                 }
             }
-            if !(inward || outward) {
+            let (ty, args) = if !(inward || outward) {
                 let ty = if down { "tube" } else { "cylinder" };
-                let _ = write!(
-                    out,
-                    "\n{modname} {ty} {name}.{i}\n0\n0\n7\n\t0\t0\t{}\n\t0\t0\t{}\n\t{}\n",
-                    g18(lastz),
-                    g18(z),
-                    g18(r)
-                );
+                (ty, format!("7\n\t0\t0\t{}\n\t0\t0\t{}\n\t{}\n", g18(lastz), g18(z), g18(r)))
             } else if !(up || down) {
-                let _ = write!(
-                    out,
-                    "\n{modname} ring {name}.{i}\n0\n0\n8\n\t0\t0\t{}\n\t0\t0\t{}\n\t{}\t{}\n",
-                    g18(z),
-                    g18(if inward { 1.0 } else { -1.0 }),
-                    g18(lastr),
-                    g18(r)
-                );
+                let dir = g18(if inward { 1.0 } else { -1.0 });
+                ("ring", format!("8\n\t0\t0\t{}\n\t0\t0\t{dir}\n\t{}\t{}\n", g18(z), g18(lastr), g18(r)))
             } else {
                 let ty = if down { "cup" } else { "cone" };
-                let _ = write!(
-                    out,
-                    "\n{modname} {ty} {name}.{i}\n0\n0\n8\n\t0\t0\t{}\n\t0\t0\t{}\n\t{}\t{}\n",
-                    g18(lastz),
-                    g18(z),
-                    g18(lastr),
-                    g18(r)
-                );
-            }
+                (ty, format!("8\n\t0\t0\t{}\n\t0\t0\t{}\n\t{}\t{}\n", g18(lastz), g18(z), g18(lastr), g18(r)))
+            };
+            let _ = write!(out, "\n{modname} {ty} {name}.{i}\n0\n0\n{args}");
         }
         (lastz, lastr, z, r) = (z, r, nextz, nextr);
         (lastn, n) = (n, nextn);

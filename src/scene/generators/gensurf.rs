@@ -178,7 +178,7 @@ fn normalize(v: V3) -> (V3, bool) {
     if d == 0.0 {
         return (v, false);
     }
-    let s = if d <= 1.0 + FTINY && d >= 1.0 - FTINY { 2.0 - (0.5 + 0.5 * d) } else { 1.0 / d.sqrt() };
+    let s = if (1.0 - FTINY..=1.0 + FTINY).contains(&d) { 2.0 - (0.5 + 0.5 * d) } else { 1.0 / d.sqrt() };
     ([v[0] * s, v[1] * s, v[2] * s], true)
 }
 
@@ -192,9 +192,9 @@ fn invert4(mut m: [[f64; 4]; 4]) -> Option<[[f64; 4]; 4]> {
     for i in 0..4 {
         let mut best = FTINY;
         let mut piv = None;
-        for k in i..4 {
-            if m[k][i].abs() > best {
-                best = m[k][i].abs();
+        for (k, row) in m.iter().enumerate().skip(i) {
+            if row[i].abs() > best {
+                best = row[i].abs();
                 piv = Some(k);
             }
         }

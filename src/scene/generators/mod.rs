@@ -70,9 +70,7 @@ pub fn header(words: &[String]) -> String {
         let inner = |q: char| w.char_indices().any(|(i, c)| c == q && i > 0 && i + 1 < w.len());
         let quote = if inner('"') {
             Some('\'')
-        } else if inner('\'') {
-            Some('"')
-        } else if w.is_empty() || w.chars().any(char::is_whitespace) {
+        } else if inner('\'') || w.is_empty() || w.chars().any(char::is_whitespace) {
             Some('"')
         } else {
             None
@@ -226,7 +224,7 @@ pub fn compile<'a>(
 /// A segment count, as `eval(arg) + .5` truncated; zero or less is an error.
 pub fn count(f: &dyn Functions, expr: &str, usage: &str) -> Result<usize, String> {
     let n = f.eval(expr)? + 0.5;
-    if n >= 1.0 && n < 1e9 {
+    if (1.0..1e9).contains(&n) {
         Ok(n as usize)
     } else {
         Err(format!("'{expr}' is not a positive count; {usage}"))
@@ -249,9 +247,6 @@ pub fn find_on_raypath(name: &str, dir: &Path) -> Option<PathBuf> {
         full.is_file().then_some(full)
     })
 }
-
-#[cfg(test)]
-mod recorded;
 
 #[cfg(test)]
 mod tests {
@@ -290,3 +285,6 @@ mod tests {
         assert!(is_native("xform") && is_native("genprism") && !is_native("cnt"));
     }
 }
+
+#[cfg(test)]
+mod recorded;

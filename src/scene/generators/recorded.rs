@@ -66,9 +66,12 @@ fn definitions() -> HashMap<&'static str, F> {
 /// Stand-in for the function language: see the module comment.
 struct Fake(HashMap<&'static str, F>);
 
+/// A built-in function handed over by the generator: name, arguments, body.
+type Given<'a> = (&'a str, usize, &'a dyn Fn(&[f64]) -> f64);
+
 struct Compiled<'a> {
     fns: HashMap<String, (usize, F)>,
-    builtins: Vec<(&'a str, usize, &'a dyn Fn(&[f64]) -> f64)>,
+    builtins: Vec<Given<'a>>,
 }
 
 impl Language for Fake {
