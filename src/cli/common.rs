@@ -12,8 +12,9 @@ pub struct SceneArgs {
     /// Radiance scene files (.rad), read in order as oconv would.
     #[arg(required = true, value_name = "SCENE.rad")]
     pub scene: Vec<PathBuf>,
-    /// Allow `!command` lines other than the built-in xform, genbox, gensky
-    /// and gendaylit to run through the shell (Radiance's behaviour). Off by default.
+    /// Allow `!command` lines other than the built-in xform and generators
+    /// (genbox, genprism, genblinds, gensky, gendaylit, ...) to run through the
+    /// shell (Radiance's behaviour). Off by default.
     #[arg(long)]
     pub allow_shell: bool,
     /// Ray-tracing back end: `bvh` (built in) or `embree` (needs the `embree` feature).
