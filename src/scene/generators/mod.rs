@@ -282,6 +282,11 @@ mod tests {
             assert!(e.contains("needs the function language"), "{cmd}: {e}");
         }
         assert!(run(&sv("cat x"), &env).is_none());
+        let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/generators");
+        assert_eq!(find_on_raypath("./verts.txt", &data), Some(data.join("./verts.txt")));
+        assert_eq!(find_on_raypath("./nothing.cal", &data), None);
+        let abs = data.join("xyz.txt");
+        assert_eq!(find_on_raypath(abs.to_str().unwrap(), Path::new("elsewhere")), Some(abs.clone()));
         assert!(is_native("xform") && is_native("genprism") && !is_native("cnt"));
     }
 }

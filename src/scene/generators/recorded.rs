@@ -190,3 +190,22 @@ fn comparison_can_fail() {
     assert!(compare("\nm polygon a\n", "\nm polygon b\n").is_err());
     assert!(compare("\nm polygon a\n", "\nm polygon a\n\nm polygon b\n").is_err());
 }
+
+#[test]
+fn language_errors_and_options_reach_the_caller() {
+    let dir = data_dir();
+    let lang = Fake(definitions());
+    let env = Env { dir: &dir, lang: Some(&lang) };
+    let err = |cmd: &str| run(&split_command(cmd).unwrap(), &env).unwrap().unwrap_err();
+    assert!(err("genrev m r t 1+t 0").contains("'0' is not a positive count"));
+    assert!(err("genworm m w t 0 0 .1 -3").contains("not a positive count"));
+    assert!(err("gensurf m s s t 0 0 3").contains("not a positive count"));
+    assert!(err("genrev m r t 'q(t)' 8").contains("does not know 'R`SYS`(t)=q(t);'"));
+    assert!(err("genrev m r t 1+t 8 -x").contains("unknown option '-x'"));
+    assert!(err("genrev m r t 1+t 8 -e").contains("'-e' needs an argument"));
+    assert!(err("gensurf m d s t zdata6.txt 3 3").contains("bad number of data points"));
+    // `-f` hands over the file found (here by its ./ name) before the definitions.
+    let e = err("genrev m r t 1+t 8 -f ./verts.txt -s");
+    assert!(e.starts_with("no file expected: File("), "{e}");
+    assert!(e.contains("verts.txt"), "{e}");
+}
