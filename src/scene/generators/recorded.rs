@@ -26,7 +26,7 @@ const NOT_EXACT: [&str; 2] = ["surf_sphere_smooth", "surf_valid_smooth"];
 /// Definition texts of the recorded commands and what they compute.
 fn definitions() -> HashMap<&'static str, F> {
     use std::f64::consts::PI;
-    let defs: [(&str, F); 32] = [
+    let defs: [(&str, F); 34] = [
         ("Z`SYS`(t)=t;", |a| a[0]),
         ("R`SYS`(t)=1+t;", |a| 1.0 + a[0]),
         ("Z`SYS`(t)=cos(PI*t);", |a| (PI * a[0]).cos()),
@@ -59,6 +59,8 @@ fn definitions() -> HashMap<&'static str, F> {
         ("Z`SYS(s,t)=.5*s*s;", |a| 0.5 * a[0] * a[0]),
         ("valid(s,t)=.8-s*t", |a| 0.8 - a[0] * a[1]),
         ("X`SYS(s,t)=2*s;", |a| 2.0 * a[0]),
+        ("R`SYS`(t)=1;", |_| 1.0),
+        ("R`SYS`(t)=if(t-.5,.9,.1);", |a| if a[0] - 0.5 > 0.0 { 0.9 } else { 0.1 }),
     ];
     defs.into_iter().collect()
 }
