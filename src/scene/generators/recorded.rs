@@ -120,7 +120,7 @@ fn data_dir() -> PathBuf {
 }
 
 /// `id: command` lines of a commands.txt.
-pub(crate) fn commands(dir: &Path) -> Vec<(String, String)> {
+fn commands(dir: &Path) -> Vec<(String, String)> {
     let text = std::fs::read_to_string(dir.join("commands.txt")).unwrap();
     text.lines()
         .filter(|l| !l.is_empty() && !l.starts_with('#'))
@@ -137,7 +137,7 @@ fn is_number(w: &str) -> Option<f64> {
 
 /// Compares two generator outputs primitive by primitive (blank-line
 /// separated), words exactly and numbers to 1e-9 relative.
-pub(crate) fn compare(ours: &str, theirs: &str) -> Result<(), String> {
+fn compare(ours: &str, theirs: &str) -> Result<(), String> {
     let (a, b): (Vec<&str>, Vec<&str>) = (ours.split("\n\n").collect(), theirs.split("\n\n").collect());
     if a.len() != b.len() {
         return Err(format!("{} primitives, Radiance has {}", a.len(), b.len()));
