@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Starts a one-node Slurm cluster on this machine (Debian's slurm-wlm and
 # munge, slurmctld + slurmd on localhost), runs a 4-shard mkpmap through
-# submit.sh (job array + dependent merge) and checks that the joined map
-# has the same bytes as one process. Not part of `cargo test`: it needs
+# submit.sh (job array + dependent merge), then a 4-shard cube render
+# (render-array.sbatch + merge-render.sbatch), and checks that the joined
+# map and the merged outputs have the same bytes as one process. Not part of `cargo test`: it needs
 # root for the packages and takes about 2 minutes after the build.
 #   bash deploy/slurm/test-local-cluster.sh
 set -euo pipefail
@@ -75,6 +76,28 @@ for _ in $(seq 600); do
   sleep 1
 done
 [ "$state" = COMPLETED ] || { echo "merge job did not finish (state $state)"; exit 1; }
+
 mkdir one && (cd one && cp ../cornell.rad . && "$SLOWLIGHT" --threads "$cpus" mkpmap -fo+ -apt "${args[@]}" 2>/dev/null)
 # The map records its command line; one process ran the same one.
 cmp one/cornell.tpm cornell.tpm && echo "slurm: 4 shards joined = one process, byte for byte ($(stat -c %s cornell.tpm) bytes)"
+
+wait_for() {
+  local job=$1 state=""
+  for _ in $(seq 600); do
+    state=$(scontrol show job "$job" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p')
+    case "$state" in
+      COMPLETED) return 0 ;;
+      FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY) echo "job $job $state"; cat slowlight-*.log; return 1 ;;
+    esac
+    sleep 1
+  done
+  echo "job $job did not finish (state $state)"
+  return 1
+}
+cp "$root/examples/cornell/cornell.vf" .
+render=(cornell.tpm cornell.rad -vf cornell.vf -x 96 -y 96 --times 0..10ns:40 -N 200 -o cube.npy -o sheet.png)
+array=$(sbatch --parsable --export=ALL --array=0-3 "$root/deploy/slurm/render-array.sbatch" "${render[@]}")
+merge=$(sbatch --parsable --export=ALL --dependency=afterok:"${array%%;*}" "$root/deploy/slurm/merge-render.sbatch" cube.npy 4)
+wait_for "$merge"
+(cd one && cp ../cornell.vf . && "$SLOWLIGHT" --threads "$cpus" render ../cornell.tpm cornell.rad -vf cornell.vf -x 96 -y 96 --times 0..10ns:40 -N 200 -o cube.npy -o sheet.png 2>/dev/null)
+cmp one/cube.npy cube.npy && cmp one/sheet.png sheet.png && echo "slurm: 4 render shards merged = one render, byte for byte (cube.npy, sheet.png)"
