@@ -11,7 +11,8 @@ use slowlight::map::build::MapSettings;
 use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
 use slowlight::map::{Neighbours, PhotonMap};
 use slowlight::photons::distant::{PortSide, PortSpec};
-use slowlight::pipeline::World;
+use slowlight::pipeline::{EstimateConfig, QuantityKind, Renderer, World};
+use std::sync::Arc;
 use slowlight::scene::parser::{parse_str, LoadOptions};
 use slowlight::scene::Scene;
 
@@ -250,4 +251,84 @@ fn port_maps_name_one_source_per_distant_source_and_opening() {
     assert!(e.contains("normals must point into the interior"), "{e}");
     let e = build(&[PortSpec { modifier: "nope".into(), side: PortSide::Forward }]).err().unwrap().to_string();
     assert!(e.contains("'nope' is not used by any surface"), "{e}");
+}
+
+/// Steady irradiance (mean of R, G, B) at each point from a renderer over
+/// `scene` and its map: shadow rays for direct light where `direct` allows.
+fn rendered(s: &Scene, m: PhotonMap, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> Vec<f64> {
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let e = r.irradiance(points, cfg, time).expect("irradiance");
+    e.iter().map(|v| (v[0] + v[1] + v[2]) as f64 / 3.0).collect()
+}
+
+/// A lone floor: what it reflects leaves the scene, so there is no indirect
+/// light and the estimate is the shadow rays' alone.
+const FLOOR: &str = "void plastic grey 0 0 5 .2 .2 .2 0 0
+grey polygon floor 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
+";
+
+#[test]
+fn shadow_rays_give_a_tilted_sun_exactly_e_cos_theta() {
+    // L = 1e6 in a 0.5° disc from 40° off the zenith: E = L Ω cos 40°.
+    let (th, ph) = (40f64.to_radians(), 0.7f64);
+    let w = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+    let s = scene(&format!("void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.5\n{FLOOR}", w[0], w[1], w[2]));
+    let omega = std::f64::consts::TAU * (1.0 - (0.25f64.to_radians()).cos());
+    let expect = 1e6 * omega * th.cos();
+    let pts = [(Vec3::new(1.0, 2.0, 0.0), Vec3::Z), (Vec3::new(-3.0, 0.5, 0.0), Vec3::Z)];
+    let e = rendered(&s, map(&s, 20_000, 1, &[]), &pts, &EstimateConfig::default(), None);
+    for v in e {
+        assert!((v / expect - 1.0).abs() < 1e-4, "{v:.4} vs {expect:.4} W/m²");
+    }
+}
+
+#[test]
+fn shadow_rays_give_a_uniform_sky_pi_l_on_a_horizontal_plane() {
+    let s = scene(&format!("void glow skyglow 0 0 4 2 2 2 0\nskyglow source sky 0 0 4 0 0 1 180\n{FLOOR}"));
+    let pts = [(Vec3::new(1.0, 2.0, 0.0), Vec3::Z), (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.866, 0.0, 0.5))];
+    let e = rendered(&s, map(&s, 20_000, 1, &[]), &pts, &EstimateConfig::default(), None);
+    let pi_l = std::f64::consts::PI * 2.0;
+    assert!((e[0] / pi_l - 1.0).abs() < 1e-4, "horizontal: {:.5} vs {pi_l:.5}", e[0]);
+    // Tilted 60° from the zenith: the sky fills (1 + cos 60°)/2 of its view.
+    let tilted = pi_l * 0.75;
+    assert!((e[1] / tilted - 1.0).abs() < 0.02, "tilted: {:.5} vs {tilted:.5}", e[1]);
+}
+
+#[test]
+fn shadow_ray_sun_arrives_on_the_photons_wavefront() {
+    // The sun's plane wave reaches floor points at times that differ by
+    // (p1 − p2)·ω / c, and a direct photon landing at p carries the path
+    // length of the shadow-ray arrival there (to the disc's spread).
+    let w = Vec3::new(0.5, -0.3, 0.8124).normalize();
+    let s = scene(&format!("void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.5\n{FLOOR}", w.x, w.y, w.z));
+    let m = map(&s, 50_000, 3, &[]);
+    // The direct photon nearest the emission sphere's centre (the floor's
+    // middle): its own direction in the disc moves it off the mean arrival
+    // by at most |x − C| sin(α/2) / c there.
+    let photon = *m.tree.photons().iter().filter(|p| p.bounce() == 0).min_by(|a, b| a.pos().length().total_cmp(&b.pos().length())).expect("a direct photon");
+    let spread = photon.pos().length() as f64 * 0.25f64.to_radians().sin() / C;
+    let pts = [Vec3::new(-8.0, -8.0, 0.0), Vec3::new(7.0, 6.0, 0.0), photon.pos()];
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let step = EstimateConfig { quantity: Some(QuantityKind::Step), ..EstimateConfig::default() };
+    // The arrival: where the step crosses half its final value (bisection to 1 fs).
+    let arrival = |p: Vec3| {
+        let full = r.irradiance(&[(p, Vec3::Z)], &step, Some(1e-6)).unwrap()[0][0];
+        let (mut lo, mut hi) = (0.0f64, 1e-6);
+        while hi - lo > 1e-15 {
+            let mid = 0.5 * (lo + hi);
+            if r.irradiance(&[(p, Vec3::Z)], &step, Some(mid)).unwrap()[0][0] < 0.5 * full {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let t: Vec<f64> = pts.iter().map(|&p| arrival(p)).collect();
+    let geometric = (pts[0] - pts[1]).dot(w) as f64 / C;
+    assert!(((t[1] - t[0]) - geometric).abs() < 1e-12, "difference {:.6e} s vs {:.6e} s", t[1] - t[0], geometric);
+    let photon_t = photon.s() as f64 / C;
+    assert!(spread < 1e-11 && (t[2] - photon_t).abs() < spread + 1e-13, "shadow-ray arrival {:.6e} s vs the photon's {:.6e} s", t[2], photon_t);
 }

@@ -331,6 +331,21 @@ impl DistantEmitter {
         })
     }
 
+    /// The unit direction towards the source and the cosine of its half-angle.
+    pub fn cone(&self) -> (DVec3, f64) {
+        (self.table.axis, self.table.cos_max)
+    }
+
+    /// Radiance arriving from unit direction `w` (towards the source),
+    /// W/sr/m² per channel: colour × pattern inside the cone, 0 outside.
+    pub fn radiance(&self, w: DVec3) -> [f64; 3] {
+        if w.dot(self.table.axis) < self.table.cos_max {
+            return [0.0; 3];
+        }
+        let k = self.pattern.as_ref().map_or(1.0, |p| p.eval(w));
+        self.color.map(|c| c * k)
+    }
+
     /// The port surface this emitter emits from, if any.
     pub fn port_surface(&self) -> Option<u32> {
         match self.aperture {

@@ -1,7 +1,7 @@
 //! The estimator configuration every estimate starts from, typed, and its
 //! resolution against a map: the automatic time-axis weight and radius
 //! bound, the photon filter, and whether direct light comes from shadow
-//! rays or from the direct photons.
+//! rays (local and distant sources) or from the direct photons.
 //!
 //! | field | meaning | default |
 //! |---|---|---|
@@ -17,6 +17,7 @@
 //! | `time_blur` | each indirect photon spread over its arrival ± this × its time of flight (0.4 of that after one bounce) | 0.05 |
 
 use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
+use crate::map::build::time_origin_distant;
 use crate::map::file::PhotonMap;
 use crate::photons::emitter::Emitters;
 use crate::render::frame::Clock;
@@ -35,10 +36,10 @@ pub enum QuantityKind {
 /// Where direct light comes from in `steady` estimates and cubes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum DirectMode {
-    /// Shadow rays when every source of the map is a local source of the scene.
+    /// Shadow rays when every source of the map is a source of the scene.
     #[default]
     Auto,
-    /// Shadow rays to the local sources, photons for the indirect part.
+    /// Shadow rays to every source (local, sun, sky), photons for the indirect part.
     Shadow,
     /// The map's direct photons.
     Photons,
@@ -174,19 +175,21 @@ impl EstimateConfig {
     }
 
     /// Decides whether an estimate (all but `seed`, the prototype's) takes
-    /// direct light from shadow rays. If so, restricts
-    /// `r`'s photons to bounce ≥ 1 and returns the mask of sources (indexed
-    /// like the map's and the scene's emitters) to sample.
-    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<Vec<bool>>> {
-        let local = emitters.list.len() == map.header.sources.len()
-            && emitters.list.iter().zip(&map.header.sources).all(|(e, s)| e.name == s.name && e.modifier == s.modifier);
+    /// direct light from shadow rays. If so, restricts `r`'s photons to
+    /// bounce ≥ 1 and returns the sources to sample: that needs every source
+    /// of the map to be a local source of the scene (same index, name and
+    /// modifier) or a part of one of its distant sources (`NAME` or
+    /// `NAME@PORT`, on the same time origin), and a `--source` selection
+    /// to take each distant source whole (all its ports) or not at all.
+    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<DirectSources>> {
+        let sources = direct_sources(map, emitters, r.filter.sources.as_deref());
         let wanted = match self.direct {
             DirectMode::Photons => false,
-            DirectMode::Auto => r.quantity != Quantity::Seed && local && self.bounces.is_none(),
+            DirectMode::Auto => r.quantity != Quantity::Seed && sources.is_ok() && self.bounces.is_none(),
             DirectMode::Shadow => {
                 anyhow::ensure!(r.quantity != Quantity::Seed, "--direct shadow does not apply to --quantity seed (the prototype's estimate, from photons only)");
-                anyhow::ensure!(local, "--direct shadow needs every source of the map to be a local source of this scene");
                 anyhow::ensure!(self.bounces.is_none(), "--direct shadow cannot be combined with --bounces");
+                sources.as_ref().map_err(|e| anyhow::anyhow!("--direct shadow: {e}"))?;
                 true
             }
         };
@@ -194,8 +197,74 @@ impl EstimateConfig {
             return Ok(None);
         }
         r.filter.bounces = Some((1, u8::MAX));
-        Ok(Some(r.filter.sources.clone().unwrap_or_else(|| vec![true; emitters.list.len()])))
+        Ok(sources.ok())
     }
+}
+
+/// The sources direct light samples by shadow rays (see [`EstimateConfig::shadow_direct`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DirectSources {
+    /// Local sources to sample, indexed like the emitters' `list` (and the map's first sources).
+    pub local: Vec<bool>,
+    /// Names of the distant `source` surfaces to sample.
+    pub distant: Vec<String>,
+    /// Names of the map's photon ports (the part after `@` of its distant
+    /// sources, with and without a trailing side sign).
+    pub ports: Vec<String>,
+}
+
+/// Maps the map's sources onto the scene's local and distant sources, with
+/// the selection `allowed` (indexed like the map's sources; None = all).
+fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>) -> Result<DirectSources, String> {
+    let sources = &map.header.sources;
+    let nl = emitters.list.len();
+    let is_allowed = |i: usize| allowed.is_none_or(|a| a.get(i).copied().unwrap_or(false));
+    if sources.len() < nl || !emitters.list.iter().zip(sources).all(|(e, s)| e.name == s.name && e.modifier == s.modifier) {
+        return Err("the map's local sources are not those of this scene".into());
+    }
+    let mut out = DirectSources { local: (0..nl).map(is_allowed).collect(), distant: Vec::new(), ports: Vec::new() };
+    // Per distant source of the scene: (any part allowed, any part left out).
+    let mut parts: Vec<(String, bool, bool)> = Vec::new();
+    for (i, s) in sources.iter().enumerate().skip(nl) {
+        let (base, port) = match s.name.split_once('@') {
+            Some((b, p)) => (b, Some(p)),
+            None => (s.name.as_str(), None),
+        };
+        if !emitters.distant.iter().any(|e| e.name == base) {
+            return Err(format!("the map's source '{}' is not a source of this scene", s.name));
+        }
+        if let Some(p) = port.filter(|p| *p != "outside") {
+            for name in [p, p.trim_end_matches(['+', '-'])] {
+                if !out.ports.iter().any(|q| q == name) {
+                    out.ports.push(name.to_string());
+                }
+            }
+        }
+        let ok = is_allowed(i);
+        match parts.iter_mut().find(|(b, _, _)| b == base) {
+            Some(e) => {
+                e.1 |= ok;
+                e.2 |= !ok;
+            }
+            None => parts.push((base.to_string(), ok, !ok)),
+        }
+    }
+    if parts.is_empty() {
+        return Ok(out);
+    }
+    let origin = emitters.sphere.map(|sp| time_origin_distant(sp.center.to_array(), sp.radius));
+    if origin.as_deref() != Some(map.header.time_origin.as_str()) {
+        return Err("the map's distant sources start from another time origin (another scene?)".into());
+    }
+    for (base, some, left_out) in parts {
+        if some && left_out {
+            return Err(format!("--source takes only some parts of '{base}'; shadow rays sample a distant source whole"));
+        }
+        if some {
+            out.distant.push(base);
+        }
+    }
+    Ok(out)
 }
 
 /// What the automatic choices need to know about `map`.

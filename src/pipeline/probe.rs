@@ -18,7 +18,7 @@ use crate::base::TimeBins;
 use crate::map::estimate::{BinnedQuery, Estimator, Quantity};
 use crate::map::kdtree::Neighbours;
 use crate::output::tonemap::luminance;
-use crate::render::direct::{DirectBins, DirectLight, Part};
+use crate::render::direct::{DirectBins, Part};
 use anyhow::Context;
 use glam::Vec3;
 use std::path::Path;
@@ -97,11 +97,8 @@ impl Renderer {
         let bins = cfg.bins;
         let est_cfg = cfg.estimate.as_steady();
         let mut r = self.resolve(&est_cfg, None)?;
-        let direct = match self.world() {
-            Some(world) => {
-                let emitters = self.emitters().expect("a renderer with a world has its emitters");
-                est_cfg.shadow_direct(&mut r, map, emitters)?.map(|m| DirectLight::new(emitters, world.accel.as_ref(), POINT_SHADOW_SAMPLES, Some(m)))
-            }
+        let direct = match self.emitters() {
+            Some(emitters) => est_cfg.shadow_direct(&mut r, map, emitters)?.map(|s| self.direct_light(&s, POINT_SHADOW_SAMPLES)).transpose()?,
             None => None,
         };
         let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());

@@ -12,7 +12,7 @@
 //! | cube | 16 (per eye ray, split over 4 rays) | a point's response spreads over several bins |
 //! | probe, point | 256 | one estimate carries the whole result |
 
-use super::config::{map_stats, EstimateConfig, Resolved};
+use super::config::{map_stats, DirectSources, EstimateConfig, Resolved};
 use super::world::World;
 use crate::base::progress::progress_bar;
 use crate::base::sampling::Rng;
@@ -27,6 +27,7 @@ use crate::photons::emitter::Emitters;
 use crate::render::camera::Camera;
 use crate::render::cube::{Cube, CubeSettings};
 use crate::render::direct::DirectLight;
+use crate::render::distant::DistantDirect;
 use crate::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
 use crate::scene::view::View;
 use crate::scene::Rgb;
@@ -215,15 +216,26 @@ impl Renderer {
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
-        let mask = cfg.shadow_direct(&mut r, &self.map, emitters)?;
+        let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
+        let direct = sources.map(|s| self.direct_light(&s, shadow_samples)).transpose()?;
         let ctx = RenderContext {
             scene: &world.scene,
             shading: &world.shading,
             accel: world.accel.as_ref(),
             estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()),
-            direct: mask.map(|m| DirectLight::new(emitters, world.accel.as_ref(), shadow_samples, Some(m))),
+            direct,
         };
         Ok((ctx, r))
+    }
+
+    /// Shadow rays to `sources` with `samples` strata per source (and per
+    /// hemisphere and port for the sky).
+    pub(crate) fn direct_light(&self, sources: &DirectSources, samples: u32) -> anyhow::Result<DirectLight<'_>> {
+        let (world, emitters) = self.need_world()?;
+        let scene = &world.scene;
+        let include = |surface: u32| sources.distant.iter().any(|n| *n == scene.surfaces[surface as usize].name);
+        let distant = DistantDirect::new(scene, emitters, &include, &sources.ports)?;
+        Ok(DirectLight::new(emitters, world.accel.as_ref(), samples, Some(sources.local.clone())).with_distant(distant))
     }
 
     /// Renders a frame.

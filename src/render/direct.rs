@@ -17,6 +17,7 @@
 //! distances.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::render::distant::{DistantDirect, Report};
 use crate::photons::emitter::Emitters;
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
@@ -131,6 +132,8 @@ pub struct DirectLight<'a> {
     cells: OnceLock<Vec<Option<Cells>>>,
     /// Per mesh source, its bounding box, made on first use.
     boxes: OnceLock<Vec<Option<(Vec3, Vec3)>>>,
+    /// The distant sources sampled with the local ones.
+    distant: Option<DistantDirect<'a>>,
 }
 
 /// A mesh source cut into cells (one shadow ray each) and each cell into
@@ -225,7 +228,24 @@ fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
 
 impl<'a> DirectLight<'a> {
     pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
-        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new() }
+        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None }
+    }
+
+    /// The same, also sampling the distant sources of `distant`.
+    pub fn with_distant(self, distant: Option<DistantDirect<'a>>) -> Self {
+        DirectLight { distant, ..self }
+    }
+
+    /// Calls `f` for every distant sample, reporting path lengths as `times` asks.
+    fn distant_samples(&self, at: &SampleAt, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+        if let Some(d) = &self.distant {
+            let report = match at.times {
+                Times::None => Report::None,
+                Times::Grid => Report::Grid,
+                Times::Corners => Report::Corners,
+            };
+            d.samples(self.accel, at.p, at.n, self.samples, at.rotate, (at.part.index, at.part.of), report, rng, f);
+        }
     }
 
     fn included(&self, idx: usize) -> bool {
@@ -235,7 +255,14 @@ impl<'a> DirectLight<'a> {
     /// The earliest time (seconds after emission, for `c` in scene units
     /// per second) at which light of the included sources can reach `p`.
     pub fn earliest_arrival(&self, p: Vec3, c: f64) -> f64 {
-        self.nearest_distance(p) as f64 / c
+        let local = self.nearest_distance(p).map_or(f64::INFINITY, |d| d as f64);
+        let distant = self.distant.as_ref().map_or(f64::INFINITY, |d| d.earliest_path(p));
+        let s = local.min(distant);
+        if s.is_finite() {
+            s.max(0.0) / c
+        } else {
+            0.0
+        }
     }
 
     /// The nearest and farthest distance from `p` to source `idx`, for a
@@ -249,10 +276,10 @@ impl<'a> DirectLight<'a> {
         Some((near * (1.0 - 1e-3), far * (1.0 + 1e-3)))
     }
 
-    /// A lower bound on the distance from `p` to the included sources:
+    /// A lower bound on the distance from `p` to the included local sources:
     /// exact for meshes of up to [`EXACT_REACH`] triangles, to their bounding
-    /// box for larger ones, 0 if any is analytic.
-    fn nearest_distance(&self, p: Vec3) -> f32 {
+    /// box for larger ones, 0 if any is analytic; `None` without any.
+    fn nearest_distance(&self, p: Vec3) -> Option<f32> {
         let boxes = self.boxes.get_or_init(|| {
             self.emitters
                 .list
@@ -273,14 +300,10 @@ impl<'a> DirectLight<'a> {
             match (em.triangles(), boxes[idx]) {
                 (Some(tris), _) if tris.len() <= EXACT_REACH => best = tris.iter().fold(best, |b, t| b.min(triangle_distance(p, t))),
                 (_, Some((lo, hi))) => best = best.min((p - p.clamp(lo, hi)).length()),
-                _ => return 0.0,
+                _ => return Some(0.0),
             }
         }
-        if best.is_finite() {
-            best
-        } else {
-            0.0
-        }
+        best.is_finite().then_some(best)
     }
 
     /// Irradiance at `p` (normal `n`) from all included sources, W/m².
@@ -297,6 +320,12 @@ impl<'a> DirectLight<'a> {
                 });
             }
         }
+        let at = SampleAt { p, n, rotate, times: Times::None, part: Part::ALL };
+        self.distant_samples(&at, rng, &mut |share, _| {
+            for c in 0..3 {
+                e[c] += share[c];
+            }
+        });
         e
     }
 
@@ -462,48 +491,12 @@ impl<'a> DirectLight<'a> {
         let all_cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
         });
-        let mut times = [0.0f64; if SUB * SUB > (SPAN + 1) * (SPAN + 1) { SUB * SUB } else { (SPAN + 1) * (SPAN + 1) }];
         for (idx, em) in self.emitters.list.iter().enumerate() {
             if !self.included(idx) || skip(idx) {
                 continue;
             }
             let Some(source_cells) = all_cells[idx].as_ref().filter(|_| cells) else {
-                self.source_samples(idx, at, rng, &mut |share, vals| {
-                    let g = SPAN + 1;
-                    let n_times = if at.times == Times::Corners { g * g } else { vals.len() };
-                    for (t, &s) in times.iter_mut().zip(&vals[..n_times]) {
-                        *t = s as f64 / c + delay;
-                    }
-                    match at.times {
-                        // SPAN × SPAN pieces, each with its corners' times and a
-                        // part of the share by its corners' geometry factors.
-                        Times::Corners => {
-                            // Distance is convex over a source: the pieces' linear fits
-                            // put the stratum's light late. Shift them all so their mean
-                            // time is Simpson's mean over the 3 × 3 grid.
-                            let sum = |idx: &[usize]| idx.iter().map(|&i| times[i]).sum::<f64>();
-                            let (corners, mids, centre) = (sum(&[0, 2, 6, 8]), sum(&[1, 3, 5, 7]), times[4]);
-                            let shift = (corners + 4.0 * mids + 16.0 * centre) / 36.0 - (corners + 2.0 * mids + 4.0 * centre) / 16.0;
-                            for t in &mut times[..g * g] {
-                                *t += shift;
-                            }
-                            let w = &vals[g * g..];
-                            let corner = |x: usize, y: usize, dx: usize, dy: usize| (y + dy) * g + x + dx;
-                            let weight = |j: usize| {
-                                let (x, y) = (j % SPAN, j / SPAN);
-                                w[corner(x, y, 0, 0)] + w[corner(x, y, 1, 0)] + w[corner(x, y, 0, 1)] + w[corner(x, y, 1, 1)]
-                            };
-                            let total: f32 = (0..SPAN * SPAN).map(weight).sum();
-                            for j in 0..SPAN * SPAN {
-                                let (x, y) = (j % SPAN, j / SPAN);
-                                let k = if total > 0.0 { weight(j) / total } else { 1.0 / (SPAN * SPAN) as f32 };
-                                let c = |dx: usize, dy: usize| times[corner(x, y, dx, dy)];
-                                f(Arrival::Span { share: share.map(|v| v * k), t: [c(0, 0), c(1, 0), c(0, 1), c(1, 1)] });
-                            }
-                        }
-                        _ => f(Arrival::Points { share, times: &times[..n_times] }),
-                    }
-                });
+                self.source_samples(idx, at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, f));
                 continue;
             };
             let radiance = em.radiance();
@@ -527,6 +520,7 @@ impl<'a> DirectLight<'a> {
                 }
             }
         }
+        self.distant_samples(at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, f));
     }
 
     /// Whether a shadow ray from `p` to a random point of `cell` (front
@@ -549,6 +543,48 @@ impl<'a> DirectLight<'a> {
             }
         }
         false
+    }
+}
+
+/// Reports one stratum's share with its distances or path lengths `vals`
+/// (scene units; arriving at vals / `c` + `delay`) as `f` takes them: with
+/// `Times::Corners`, SPAN × SPAN pieces, each with its corners' times and a
+/// part of the share by its corners' integrand; otherwise point arrivals.
+fn spread(share: Rgb, vals: &[f32], mode: Times, c: f64, delay: f64, f: &mut impl FnMut(Arrival)) {
+    let mut times = [0.0f64; if SUB * SUB > (SPAN + 1) * (SPAN + 1) { SUB * SUB } else { (SPAN + 1) * (SPAN + 1) }];
+    let g = SPAN + 1;
+    let n_times = if mode == Times::Corners { g * g } else { vals.len() };
+    for (t, &s) in times.iter_mut().zip(&vals[..n_times]) {
+        *t = s as f64 / c + delay;
+    }
+    match mode {
+        // SPAN × SPAN pieces, each with its corners' times and a
+        // part of the share by its corners' integrand.
+        Times::Corners => {
+            // Distance is convex over a source: the pieces' linear fits
+            // put the stratum's light late. Shift them all so their mean
+            // time is Simpson's mean over the 3 × 3 grid.
+            let sum = |idx: &[usize]| idx.iter().map(|&i| times[i]).sum::<f64>();
+            let (corners, mids, centre) = (sum(&[0, 2, 6, 8]), sum(&[1, 3, 5, 7]), times[4]);
+            let shift = (corners + 4.0 * mids + 16.0 * centre) / 36.0 - (corners + 2.0 * mids + 4.0 * centre) / 16.0;
+            for t in &mut times[..g * g] {
+                *t += shift;
+            }
+            let w = &vals[g * g..];
+            let corner = |x: usize, y: usize, dx: usize, dy: usize| (y + dy) * g + x + dx;
+            let weight = |j: usize| {
+                let (x, y) = (j % SPAN, j / SPAN);
+                w[corner(x, y, 0, 0)] + w[corner(x, y, 1, 0)] + w[corner(x, y, 0, 1)] + w[corner(x, y, 1, 1)]
+            };
+            let total: f32 = (0..SPAN * SPAN).map(weight).sum();
+            for j in 0..SPAN * SPAN {
+                let (x, y) = (j % SPAN, j / SPAN);
+                let k = if total > 0.0 { weight(j) / total } else { 1.0 / (SPAN * SPAN) as f32 };
+                let c = |dx: usize, dy: usize| times[corner(x, y, dx, dy)];
+                f(Arrival::Span { share: share.map(|v| v * k), t: [c(0, 0), c(1, 0), c(0, 1), c(1, 1)] });
+            }
+        }
+        _ => f(Arrival::Points { share, times: &times[..n_times] }),
     }
 }
 

@@ -3,5 +3,6 @@
 pub mod camera;
 pub mod cube;
 pub mod direct;
+pub mod distant;
 pub mod frame;
 pub mod preview;

@@ -1,0 +1,259 @@
+//! Direct light of distant sources (the sun, the sky and ground glows) by
+//! shadow rays, on the photons' time origin (see
+//! [`photons::distant`](crate::photons::distant)): light from direction ω
+//! reaches p after the path length `s(ω) = R − (p − C)·ω` (C, R: the
+//! emission sphere), exactly what a photon arriving at p unscattered carries.
+//!
+//! * A **narrow** source (half-angle ≤ [`NARROW_DEG`], the sun) is sampled
+//!   uniformly over its cone in stratified cells of equal solid angle Ω/k:
+//!   each unoccluded ray adds `L(ω) cos θ Ω / k`.
+//! * The **wide** sources (sky, ground) are summed into one radiance
+//!   `L(ω)` (each source inside its own cone). Without ports, k stratified
+//!   cosine-weighted directions each add `π L(ω) / k`. With ports each port
+//!   polygon is sampled by area as well (`L cos θ cos θ_q A / (d² k)`), and
+//!   directions are split between the strategies so that none is counted
+//!   twice: a ray belongs to the first port it crosses, and hemisphere rays
+//!   that cross a port add nothing.
+//!
+//! A ray counts if nothing blocks it out to infinity (ports are antimatter,
+//! absent from the accelerator). Each sample reports the path lengths of a
+//! grid over its stratum (for bins), or of its 3 × 3 corners together with
+//! the integrand there (for windows), as the local sources do.
+
+use crate::base::sampling::{basis, cosine_hemisphere, Rng};
+use crate::geometry::shapes::SurfaceSampler;
+use crate::geometry::{offset_origin, Backend, Intersector, Ray};
+use crate::photons::distant::{DistantEmitter, EmissionSphere};
+use crate::photons::emitter::Emitters;
+use crate::scene::{Rgb, Scene};
+use glam::{DVec3, Vec3};
+
+/// Sources of at most this half-angle (degrees) are sampled over their cone.
+pub const NARROW_DEG: f64 = 5.0;
+
+/// One port polygon or ring, sampled by area.
+struct Port {
+    surface: u32,
+    sampler: SurfaceSampler,
+}
+
+/// The ports of a scene and an accelerator over them alone.
+struct PortSet {
+    ports: Vec<Port>,
+    accel: Box<dyn Intersector>,
+}
+
+/// The distant sources to sample and where their time origin is.
+pub struct DistantDirect<'a> {
+    narrow: Vec<&'a DistantEmitter>,
+    wide: Vec<&'a DistantEmitter>,
+    ports: Option<PortSet>,
+    center: DVec3,
+    radius: f64,
+}
+
+/// How one direct sample reports its arrival (see `direct::Times`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Report {
+    None,
+    Grid,
+    Corners,
+}
+
+/// A direction sampler over the unit square: the direction at u and the
+/// integrand per unit of the square's measure there (0 where it adds nothing).
+type DirAt<'f> = &'f dyn Fn([f32; 2]) -> (DVec3, f32);
+
+impl<'a> DistantDirect<'a> {
+    /// The distant sources of `emitters` whose `source` surfaces `include`
+    /// accepts, with the scene surfaces named `port_names` as ports. `None`
+    /// when no distant source is included.
+    pub fn new(scene: &Scene, emitters: &'a Emitters, include: &dyn Fn(u32) -> bool, port_names: &[String]) -> anyhow::Result<Option<DistantDirect<'a>>> {
+        let Some(EmissionSphere { center, radius }) = emitters.sphere else { return Ok(None) };
+        let (mut narrow, mut wide) = (Vec::new(), Vec::new());
+        let mut seen = Vec::new();
+        for e in &emitters.distant {
+            if seen.contains(&e.surface) || !include(e.surface) {
+                continue;
+            }
+            seen.push(e.surface);
+            let (_, cos_max) = e.cone();
+            if cos_max >= NARROW_DEG.to_radians().cos() {
+                narrow.push(e);
+            } else {
+                wide.push(e);
+            }
+        }
+        if narrow.is_empty() && wide.is_empty() {
+            return Ok(None);
+        }
+        let is_port: Vec<bool> = scene.surfaces.iter().map(|s| port_names.contains(&s.name)).collect();
+        let ports: Vec<Port> = scene
+            .surfaces
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| is_port[*i])
+            .filter_map(|(i, s)| SurfaceSampler::new(&s.shape).map(|sampler| Port { surface: i as u32, sampler }))
+            .collect();
+        let ports = if ports.is_empty() || wide.is_empty() {
+            None
+        } else {
+            Some(PortSet { ports, accel: crate::geometry::build(scene, &|i| is_port[i], Backend::Bvh)? })
+        };
+        Ok(Some(DistantDirect { narrow, wide, ports, center: center.as_dvec3(), radius: radius as f64 }))
+    }
+
+    /// Path length of the plane wave from direction `w` at `p`.
+    fn path(&self, p: Vec3, w: DVec3) -> f64 {
+        self.radius - (p.as_dvec3() - self.center).dot(w)
+    }
+
+    /// A lower bound on the path length of any included source's light at `p`.
+    pub fn earliest_path(&self, p: Vec3) -> f64 {
+        let v = p.as_dvec3() - self.center;
+        let len = v.length();
+        self.narrow
+            .iter()
+            .chain(&self.wide)
+            .map(|e| {
+                let (axis, cos_max) = e.cone();
+                // The largest (p − C)·ω over the cone: |v| cos(max(0, β − α)).
+                let beta = (v.dot(axis) / len.max(1e-30)).clamp(-1.0, 1.0).acos();
+                let reach = len * (beta - cos_max.clamp(-1.0, 1.0).acos()).max(0.0).cos();
+                self.radius - reach
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The wide sources' radiance from `w`.
+    fn wide_radiance(&self, w: DVec3) -> [f64; 3] {
+        self.wide.iter().fold([0.0; 3], |a, e| {
+            let l = e.radiance(w);
+            [a[0] + l[0], a[1] + l[1], a[2] + l[2]]
+        })
+    }
+
+    /// The first port `ray` crosses, if any.
+    fn first_port(&self, ray: &Ray) -> Option<u32> {
+        self.ports.as_ref()?.accel.intersect(ray, f32::INFINITY).map(|h| h.surface)
+    }
+
+    /// True if a ray from `p` along `w` escapes the scene.
+    fn escapes(accel: &dyn Intersector, p: Vec3, n: Vec3, w: Vec3) -> bool {
+        !accel.occluded(&Ray::new(offset_origin(p, n, w), w), f32::INFINITY)
+    }
+
+    /// Calls `f(irradiance share in W/m², path lengths)` for every
+    /// unoccluded shadow sample of the distant sources from `p` (normal
+    /// `n`): `k` strata per narrow source, per hemisphere and per port,
+    /// those ≡ `part.0` mod `part.1` (shares scaled by `part.1`), shifted by
+    /// `rotate`. Path lengths as `report` asks (see the module notes).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn samples(&self, accel: &dyn Intersector, p: Vec3, n: Vec3, k: u32, rotate: u32, part: (u32, u32), report: Report, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+        let strata = Strata { k: k.max(1), rotate, part, report };
+        for e in &self.narrow {
+            let (axis, cos_max) = e.cone();
+            let omega = std::f64::consts::TAU * (1.0 - cos_max);
+            let (t, b) = basis64(axis);
+            let dir = |u: [f32; 2]| {
+                let z = 1.0 - u[0] as f64 * (1.0 - cos_max);
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let phi = std::f64::consts::TAU * u[1] as f64;
+                let w = (t * (r * phi.cos()) + b * (r * phi.sin()) + axis * z).normalize();
+                let cos_r = w.dot(n.as_dvec3()).max(0.0);
+                (w, (cos_r * omega) as f32)
+            };
+            self.stratified(&strata, p, &dir, &|w| e.radiance(w), &|_| true, accel, n, rng, f);
+        }
+        if self.wide.is_empty() {
+            return;
+        }
+        let hemi = |u: [f32; 2]| (cosine_hemisphere(n, u).as_dvec3(), std::f32::consts::PI);
+        // Directions through a port are the ports' to count.
+        let no_port = |ray: &Ray| self.first_port(ray).is_none();
+        let radiance = |w: DVec3| self.wide_radiance(w);
+        self.stratified(&strata, p, &hemi, &radiance, &no_port, accel, n, rng, f);
+        let Some(ports) = &self.ports else { return };
+        for port in &ports.ports {
+            let area = port.sampler.area() as f64;
+            let dir = |u: [f32; 2]| {
+                let (q, nq) = port.sampler.sample(u);
+                let v = (q - p).as_dvec3();
+                let d2 = v.length_squared();
+                let w = v / d2.sqrt();
+                let cos_r = w.dot(n.as_dvec3()).max(0.0);
+                let cos_q = w.dot(nq.as_dvec3()).abs();
+                (w, (cos_r * cos_q * area / d2.max(1e-30)) as f32)
+            };
+            let mine = |ray: &Ray| self.first_port(ray) == Some(port.surface);
+            self.stratified(&strata, p, &dir, &radiance, &mine, accel, n, rng, f);
+        }
+    }
+
+    /// One strategy's stratified samples: `dir` maps the unit square to
+    /// directions and their integrand per measure, `radiance` is the
+    /// sources' radiance, `keep` says whether the strategy counts a ray.
+    #[allow(clippy::too_many_arguments)]
+    fn stratified(&self, s: &Strata, p: Vec3, dir: DirAt, radiance: &dyn Fn(DVec3) -> [f64; 3], keep: &dyn Fn(&Ray) -> bool, accel: &dyn Intersector, n: Vec3, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+        let side = (s.k as f32).sqrt().ceil() as u32;
+        let scale = s.part.1 as f32 / s.k as f32;
+        for i in (s.part.0..s.k).step_by(s.part.1 as usize) {
+            let cell = (i + s.rotate.wrapping_mul(7)) % (side * side);
+            let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
+            let u = [(cx + rng.next_f32()) / side as f32, (cy + rng.next_f32()) / side as f32];
+            let (w, g) = dir(u);
+            if g <= 0.0 {
+                continue;
+            }
+            let l = radiance(w);
+            if l.iter().all(|&v| v <= 0.0) {
+                continue;
+            }
+            let wf = w.as_vec3();
+            let ray = Ray::new(offset_origin(p, n, wf), wf);
+            if !keep(&ray) || !Self::escapes(accel, p, n, wf) {
+                continue;
+            }
+            let share = l.map(|v| v as f32 * g * scale);
+            match s.report {
+                Report::None => f(share, &[]),
+                Report::Grid => {
+                    const SUB: usize = super::direct::SUB;
+                    let h = 1.0 / (side as usize * SUB) as f32;
+                    let paths: [f32; SUB * SUB] = std::array::from_fn(|j| {
+                        let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
+                        self.path(p, dir(u).0) as f32
+                    });
+                    f(share, &paths);
+                }
+                Report::Corners => {
+                    const G: usize = super::direct::SPAN + 1;
+                    let span = (side as usize * super::direct::SPAN) as f32;
+                    let mut vals = [0.0f32; 2 * G * G];
+                    for j in 0..G * G {
+                        let u = [(cx * super::direct::SPAN as f32 + (j % G) as f32) / span, (cy * super::direct::SPAN as f32 + (j / G) as f32) / span];
+                        let (w, g) = dir(u);
+                        vals[j] = self.path(p, w) as f32;
+                        vals[G * G + j] = g * crate::photons::emitter::mean3(radiance(w)) as f32;
+                    }
+                    f(share, &vals);
+                }
+            }
+        }
+    }
+}
+
+/// Which strata a call takes and what it reports.
+struct Strata {
+    k: u32,
+    rotate: u32,
+    part: (u32, u32),
+    report: Report,
+}
+
+fn basis64(n: DVec3) -> (DVec3, DVec3) {
+    let (t, _) = basis(n.as_vec3());
+    // Re-orthogonalise in f64 so the narrow cone keeps its exact solid angle.
+    let t = (t.as_dvec3() - n * n.dot(t.as_dvec3())).normalize();
+    (t, n.cross(t))
+}
