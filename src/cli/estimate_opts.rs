@@ -55,6 +55,12 @@ pub struct EstimateOpts {
     /// varying multi-bounce light in frames, cubes and probes; 0 = none.
     #[arg(long, default_value_t = 0.05)]
     pub time_blur: f64,
+    /// Final gather (Radiance's -ab 1 -ad M): M stratified cosine-weighted
+    /// rays per estimate find the photon density (and the direct light)
+    /// where they land; each gathered photon arrives delayed by its ray's
+    /// length/c. 0 = none (the photon estimate at the point itself).
+    #[arg(long)]
+    pub gather: Option<u32>,
 }
 
 impl EstimateOpts {
@@ -73,14 +79,34 @@ impl EstimateOpts {
             bounces: self.bounces,
             direct: self.direct,
             time_blur: self.time_blur,
+            gather: self.gather,
         }
     }
+}
+
+/// Radiance's `-ab B` and `-ad M` as a final gather: `-ab 0` none, `-ab 1`
+/// or more M rays (Radiance's default 1024 without -ad); slowlight gathers
+/// once and the photon map supplies the further bounces. `cmd` names the
+/// command in errors and notes.
+pub fn apply_ambient(cfg: &mut EstimateConfig, ab: Option<&str>, ad: Option<&str>, cmd: &str) -> anyhow::Result<()> {
+    let num = |flag: &str, v: &str| v.parse::<i64>().map_err(|_| anyhow::anyhow!("{cmd}: {flag} needs a whole number, found '{v}'"));
+    let ad = ad.map(|v| num("-ad", v)).transpose()?;
+    if let Some(ad) = ad {
+        anyhow::ensure!(ad >= 0, "{cmd}: -ad must not be negative, found {ad}");
+    }
+    if let Some(ab) = ab.map(|v| num("-ab", v)).transpose()? {
+        if ab > 1 {
+            eprintln!("{cmd}: note: -ab {ab}: slowlight gathers once (-ab 1); the photon map supplies the further bounces");
+        }
+        cfg.gather = Some(if ab >= 1 { ad.unwrap_or(1024).min(u32::MAX as i64) as u32 } else { 0 });
+    }
+    Ok(())
 }
 
 /// The estimator flags Radiance-form commands (`rpict`, `rtrace`) accept
 /// among their own; each takes one value.
 pub const ESTIMATE_FLAGS: &[&str] =
-    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur"];
+    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur", "--gather"];
 
 /// Applies one of [`ESTIMATE_FLAGS`] with its value to `cfg`; `cmd` names
 /// the command in errors.
@@ -95,6 +121,7 @@ pub fn apply_flag(cfg: &mut EstimateConfig, flag: &str, v: &str, cmd: &str) -> a
         "--source" => cfg.sources.push(v.to_string()),
         "--pulse" => cfg.pulse = Some(parse_time(v).map_err(|e| anyhow::anyhow!("{cmd}: --pulse: {e}"))?),
         "--time-blur" => cfg.time_blur = v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-blur needs a number, found '{v}'"))?,
+        "--gather" => cfg.gather = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --gather needs a number of rays, found '{v}'"))?),
         "--time-scale" => cfg.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-scale needs a number, found '{v}'"))?),
         _ => anyhow::bail!("{cmd}: unknown option '{flag}'"),
     }

@@ -7,7 +7,7 @@
 
 use super::args::{fmt_time, parse_time};
 use super::common::SceneArgs;
-use super::estimate_opts::{apply_flag, EstimateOpts, ESTIMATE_FLAGS};
+use super::estimate_opts::{apply_ambient, apply_flag, EstimateOpts, ESTIMATE_FLAGS};
 use super::view_args::ViewArgs;
 use crate::base::TimeBins;
 use crate::map::file::load_tpm;
@@ -236,7 +236,7 @@ pub struct RpictArgs {
 /// Radiance options that only matter to Radiance's own ambient calculation;
 /// accepted so pasted command lines work, with a note.
 const IGNORED_WITH_VALUE: &[&str] =
-    &["-ab", "-aa", "-ar", "-ad", "-as", "-av", "-aw", "-lw", "-dj", "-ds", "-dt", "-dc", "-dr", "-dp", "-ss", "-st", "-pj", "-pm", "-pd", "-t", "-sj"];
+    &["-aa", "-ar", "-as", "-av", "-aw", "-lw", "-dj", "-ds", "-dt", "-dc", "-dr", "-dp", "-ss", "-st", "-pj", "-pm", "-pd", "-t", "-sj"];
 
 /// Parses Radiance's rpict command line into a frame job and scene options.
 pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, FrameJob)> {
@@ -252,6 +252,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let mut interpolate = true;
     let mut exposure = None;
     let mut allow_shell = false;
+    let (mut ab, mut ad) = (None, None);
     let mut i = 0;
     let need = |i: usize, opt: &str, what: &str| -> anyhow::Result<String> {
         args.get(i).cloned().with_context(|| format!("rpict: {opt} needs {what}"))
@@ -321,6 +322,15 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 allow_shell = true;
                 i += 1;
             }
+            "-ab" | "-ad" => {
+                let v = need(i + 1, a, "a number")?;
+                if a == "-ab" {
+                    ab = Some(v)
+                } else {
+                    ad = Some(v)
+                }
+                i += 2;
+            }
             _ if IGNORED_WITH_VALUE.contains(&a) => {
                 eprintln!("rpict: note: {a} {} ignored (slowlight takes all indirect light from the photon map)", args.get(i + 1).map_or("", |s| s));
                 i += 2;
@@ -335,6 +345,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
             }
         }
     }
+    apply_ambient(&mut est, ab.as_deref(), ad.as_deref(), "rpict")?;
     let map = map.context("rpict: no photon map; give -ap map.tpm N [T]")?;
     anyhow::ensure!(!files.is_empty(), "rpict: no scene files given");
     anyhow::ensure!(xmax > 0 && ymax > 0 && xmax <= 16384 && ymax <= 16384, "rpict: -x and -y must be between 1 and 16384");

@@ -10,7 +10,7 @@
 
 use super::args::parse_time;
 use super::common::SceneArgs;
-use super::estimate_opts::{apply_flag, ESTIMATE_FLAGS};
+use super::estimate_opts::{apply_ambient, apply_flag, ESTIMATE_FLAGS};
 use crate::pipeline::{EstimateConfig, PointKind};
 use anyhow::{bail, Context};
 use clap::Args;
@@ -44,6 +44,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
     };
     let mut have_map = false;
+    let (mut ab, mut ad) = (None, None);
     let mut i = 0;
     let need = |i: usize, opt: &str, what: &str| -> anyhow::Result<String> {
         args.get(i).cloned().with_context(|| format!("rtrace: {opt} needs {what}"))
@@ -91,7 +92,16 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
                 job.scene.allow_shell = true;
                 i += 1;
             }
-            "-ab" | "-aa" | "-ar" | "-ad" | "-as" | "-av" | "-aw" | "-lw" | "-lr" | "-dj" | "-ds" | "-dt" | "-dc" | "-dr" | "-dp" | "-ss" | "-st" | "-n" => {
+            "-ab" | "-ad" => {
+                let v = need(i + 1, a, "a number")?;
+                if a == "-ab" {
+                    ab = Some(v)
+                } else {
+                    ad = Some(v)
+                }
+                i += 2;
+            }
+            "-aa" | "-ar" | "-as" | "-av" | "-aw" | "-lw" | "-lr" | "-dj" | "-ds" | "-dt" | "-dc" | "-dr" | "-dp" | "-ss" | "-st" | "-n" => {
                 eprintln!("rtrace: note: {a} {} ignored (slowlight takes all light from the photon map)", args.get(i + 1).map_or("", |s| s));
                 i += 2;
             }
@@ -103,6 +113,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
             }
         }
     }
+    apply_ambient(&mut job.est, ab.as_deref(), ad.as_deref(), "rtrace")?;
     anyhow::ensure!(have_map, "rtrace: no photon map; give -ap map.tpm N [T]");
     anyhow::ensure!(!job.scene.scene.is_empty(), "rtrace: no scene files given");
     Ok(job)

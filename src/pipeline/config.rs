@@ -15,6 +15,7 @@
 //! | `sources`, `bounces` | only photons of these sources / bounce counts | all |
 //! | `direct` | direct light by shadow rays, by photons, or auto | auto |
 //! | `time_blur` | each indirect photon spread over its arrival ± this × its time of flight (0.4 of that after one bounce) | 0.05 |
+//! | `gather` | final-gather rays per estimate (Radiance `-ab 1 -ad M`; 0 = none) | automatic, see [`EstimateConfig::gather_rays`] |
 
 use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
 use crate::map::build::time_origin_distant;
@@ -59,6 +60,8 @@ pub struct EstimateConfig {
     pub bounces: Option<(u8, u8)>,
     pub direct: DirectMode,
     pub time_blur: f64,
+    /// Final-gather rays per estimate (0 = none; None = automatic).
+    pub gather: Option<u32>,
 }
 
 impl Default for EstimateConfig {
@@ -76,6 +79,7 @@ impl Default for EstimateConfig {
             bounces: None,
             direct: DirectMode::Auto,
             time_blur: 0.05,
+            gather: None,
         }
     }
 }
@@ -89,6 +93,8 @@ pub struct Resolved {
     pub clock: Clock,
     /// Relative half-width of indirect photons' time boxes.
     pub blur: f64,
+    /// Final-gather rays per estimate (0 = none).
+    pub gather: u32,
 }
 
 impl EstimateConfig {
@@ -148,7 +154,18 @@ impl EstimateConfig {
             filter: PhotonFilter { sources: self.source_mask(map)?, bounces: self.bounces },
             clock: self.clock,
             blur: self.time_blur,
+            gather: self.gather_rays(quantity),
         })
+    }
+
+    /// Final-gather rays for `quantity`: as given, else none (see
+    /// docs/estimators.md, "Final gather", for the measurements behind it).
+    /// `seed` never gathers.
+    pub fn gather_rays(&self, quantity: Quantity) -> u32 {
+        if quantity == Quantity::Seed {
+            return 0;
+        }
+        self.gather.unwrap_or(0)
     }
 
     /// The sources `sources` names (by name or modifier), indexed like the map's.

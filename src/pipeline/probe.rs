@@ -5,11 +5,12 @@
 //! value, and the decay time constant of the tail (log-linear fit from the
 //! 90 % rise time to where the profile falls below 1e-3 of its peak).
 //!
-//! With the scene, direct light comes from shadow rays to its local sources
+//! With the scene, direct light comes from shadow rays to its sources
 //! (256 strata each, every stratum spread over its arrival times), as in
 //! frames and cubes, so arrivals are those of the point itself rather than
 //! of its photon neighbourhood; `--direct photons`, `--bounces` or no scene
-//! use the direct photons.
+//! use the direct photons. With `--gather M` the indirect part is gathered
+//! (see [`crate::render::gather`]), each gathered photon binned once.
 
 use super::config::EstimateConfig;
 use super::renderer::{Renderer, POINT_SHADOW_SAMPLES};
@@ -18,7 +19,7 @@ use crate::base::TimeBins;
 use crate::map::estimate::{BinnedQuery, Estimator, Quantity};
 use crate::map::kdtree::Neighbours;
 use crate::output::tonemap::luminance;
-use crate::render::direct::{DirectBins, Part};
+use crate::render::frame::FrameSettings;
 use anyhow::Context;
 use glam::Vec3;
 use std::path::Path;
@@ -96,32 +97,35 @@ impl Renderer {
         let map = self.map();
         let bins = cfg.bins;
         let est_cfg = cfg.estimate.as_steady();
-        let mut r = self.resolve(&est_cfg, None)?;
-        let direct = match self.emitters() {
-            Some(emitters) => est_cfg.shadow_direct(&mut r, map, emitters)?.map(|s| self.direct_light(&s, POINT_SHADOW_SAMPLES)).transpose()?,
-            None => None,
-        };
-        let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
         let mut rng = Rng::new(0, 0);
         let mut nb = Neighbours::with_capacity(est_cfg.n);
         let mut out = Vec::with_capacity(points.len());
-        for pt in points {
-            let mut acc = vec![[0.0f32; 3]; bins.count];
-            let earliest = direct.as_ref().map_or(0.0, |d| d.earliest_arrival(pt.p, map.header.c));
-            let q = BinnedQuery { x: pt.p, n: pt.n, delay: 0.0, earliest, bins: &bins, blur: r.blur, weight: [1.0; 3] };
-            est.binned(&q, &mut nb, &mut acc);
-            let mut e = est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb);
-            if let Some(d) = &direct {
-                let q = DirectBins { p: pt.p, n: pt.n, delay: 0.0, c: map.header.c, bins: &bins, weight: [1.0; 3], part: Part::ALL };
-                d.add_binned(&q, &mut rng, &mut acc);
-                let ed = d.irradiance(pt.p, pt.n, &mut rng, 1);
-                for c in 0..3 {
-                    e[c] += ed[c];
-                }
-            }
+        let mut acc = vec![[0.0f32; 3]; bins.count];
+        let mut push = |acc: &[[f32; 3]], e: [f32; 3]| {
             let density: Vec<f64> = acc.iter().map(|v| luminance(*v) as f64).collect();
             let summary = summarise(&density, &bins, luminance(e) as f64);
             out.push(Profile { density, summary });
+        };
+        if self.world().is_some() {
+            // Shadow rays and the gather as the configuration resolves them.
+            let (ctx, r) = self.context(&est_cfg, None, POINT_SHADOW_SAMPLES)?;
+            let settings = FrameSettings { quantity: Quantity::Steady, blur: r.blur, ..Default::default() };
+            for pt in points {
+                acc.iter_mut().for_each(|v| *v = [0.0; 3]);
+                ctx.binned_irradiance(pt.p, pt.n, &bins, r.blur, &mut nb, &mut rng, &mut acc);
+                let e = ctx.irradiance(&settings, pt.p, pt.n, &mut nb, &mut rng);
+                push(&acc, e);
+            }
+        } else {
+            let r = self.resolve(&est_cfg, None)?;
+            let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
+            for pt in points {
+                acc.iter_mut().for_each(|v| *v = [0.0; 3]);
+                let q = BinnedQuery { x: pt.p, n: pt.n, delay: 0.0, earliest: 0.0, bins: &bins, blur: r.blur, weight: [1.0; 3] };
+                est.binned(&q, &mut nb, &mut acc);
+                let e = est.irradiance(Quantity::Steady, pt.p, pt.n, 0.0, &mut nb);
+                push(&acc, e);
+            }
         }
         Ok(out)
     }

@@ -28,6 +28,7 @@ use crate::render::camera::Camera;
 use crate::render::cube::{Cube, CubeSettings};
 use crate::render::direct::DirectLight;
 use crate::render::distant::DistantDirect;
+use crate::render::gather::Gather;
 use crate::render::frame::{Clock, EyePath, FrameSettings, RenderContext};
 use crate::scene::view::View;
 use crate::scene::Rgb;
@@ -195,10 +196,6 @@ impl Renderer {
         self.world.as_deref()
     }
 
-    pub(crate) fn emitters(&self) -> Option<&Emitters> {
-        self.emitters.as_deref()
-    }
-
     fn need_world(&self) -> anyhow::Result<(&World, &Emitters)> {
         match (&self.world, &self.emitters) {
             (Some(w), Some(e)) => Ok((w, e)),
@@ -217,13 +214,20 @@ impl Renderer {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
         let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
-        let direct = sources.map(|s| self.direct_light(&s, shadow_samples)).transpose()?;
+        let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
+        // At gather hits one shadow stratum per source: the rays average them.
+        let gather = if r.gather > 0 {
+            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1)).transpose()? })
+        } else {
+            None
+        };
         let ctx = RenderContext {
             scene: &world.scene,
             shading: &world.shading,
             accel: world.accel.as_ref(),
             estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()),
             direct,
+            gather,
         };
         Ok((ctx, r))
     }

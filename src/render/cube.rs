@@ -24,6 +24,7 @@
 
 use super::camera::Camera;
 use super::direct::{DirectBins, Part};
+use super::gather::GatherBins;
 use super::frame::{Clock, EyePath, RenderContext};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
@@ -31,6 +32,7 @@ use crate::map::estimate::BinnedQuery;
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::scene::Rgb;
+use glam::Vec3;
 use rayon::prelude::*;
 
 /// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
@@ -140,7 +142,13 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             let earliest = delay(v.s_eye) + self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(v.p, c));
                             let q = BinnedQuery { x: v.p, n: v.n, delay: delay(v.s_eye), earliest, bins: &bins, blur, weight: v.weight_r.map(|w| w * w_spp) };
                             if v.weight_r.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(&q, scratch, acc);
+                                match &self.gather {
+                                    Some(g) => {
+                                        let gq = GatherBins { p: v.p, n: v.n, delay: q.delay, bins: &bins, blur, weight: q.weight };
+                                        self.gather_binned(g, &gq, max_depth, scratch, &mut rng, acc);
+                                    }
+                                    None => self.estimator.binned(&q, scratch, acc),
+                                }
                             }
                             if v.weight_t.iter().any(|&w| w > 0.0) {
                                 self.estimator.binned(&BinnedQuery { n: -v.n, weight: v.weight_t.map(|w| w * w_spp), ..q }, scratch, acc);
@@ -182,6 +190,23 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             },
         );
         Cube { width, height, bins, data }
+    }
+
+    /// The time profile of irradiance at `p` (normal `n`) into `acc` (W/m²/s
+    /// per bin): the photons' (or the gather's) and the shadow rays'.
+    #[allow(clippy::too_many_arguments)]
+    pub fn binned_irradiance(&self, p: Vec3, n: Vec3, bins: &TimeBins, blur: f64, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
+        let c = self.estimator.settings.c;
+        match &self.gather {
+            Some(g) => self.gather_binned(g, &GatherBins { p, n, delay: 0.0, bins, blur, weight: [1.0; 3] }, 8, scratch, rng, acc),
+            None => {
+                let earliest = self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(p, c));
+                self.estimator.binned(&BinnedQuery { x: p, n, delay: 0.0, earliest, bins, blur, weight: [1.0; 3] }, scratch, acc);
+            }
+        }
+        if let Some(d) = &self.direct {
+            d.add_binned(&DirectBins { p, n, delay: 0.0, c, bins, weight: [1.0; 3], part: Part::ALL }, rng, acc);
+        }
     }
 
     /// A source seen directly along `path` is a pulse at its emission time.

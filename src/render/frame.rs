@@ -25,6 +25,7 @@ use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::render::camera::Camera;
 use crate::render::direct::{DirectAt, DirectLight};
+use crate::render::gather::Gather;
 use crate::scene::{Rgb, Scene};
 use crate::shading::{mean, Context, Mode, Shaded, Shading};
 use glam::Vec3;
@@ -75,6 +76,10 @@ impl Default for FrameSettings {
     }
 }
 
+/// Share of a gather's harmonic mean ray length within which neighbouring
+/// pixels may take its mean (as the search radius bounds photon estimates).
+const GATHER_REACH: f32 = 0.1;
+
 /// A pixel's photon estimate at its one diffuse point, kept for its
 /// neighbours to interpolate.
 #[derive(Clone, Copy, Debug)]
@@ -123,6 +128,8 @@ pub struct RenderContext<'a, S: AsRef<[Photon]>> {
     /// For `steady` frames and cubes: direct light by shadow rays instead of
     /// direct photons (the estimator's filter must then exclude bounce 0).
     pub direct: Option<DirectLight<'a>>,
+    /// A final gather at every eye vertex in place of its photon estimate.
+    pub gather: Option<Gather<'a>>,
 }
 
 /// Vertices along one eye path; reused to avoid allocating per pixel.
@@ -226,10 +233,17 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             if mean(v.weight_r) > 0.0 {
                 let est = match given.filter(|_| single) {
                     Some(g) => g,
-                    None => {
-                        let e = self.photon_estimate(settings, v.p, v.n, t, scratch);
-                        PixelEstimate { e, r: scratch.max_dist2().sqrt(), p: v.p, n: v.n }
-                    }
+                    None => match &self.gather {
+                        // Interpolated within a tenth of the gather rays' harmonic mean length.
+                        Some(g) => {
+                            let (e, len) = self.gathered(g, settings, v.p, v.n, t, scratch, rng);
+                            PixelEstimate { e, r: GATHER_REACH * len, p: v.p, n: v.n }
+                        }
+                        None => {
+                            let e = self.photon_estimate(settings, v.p, v.n, t, scratch);
+                            PixelEstimate { e, r: scratch.max_dist2().sqrt(), p: v.p, n: v.n }
+                        }
+                    },
                 };
                 if let Some(r) = record.as_deref_mut().filter(|_| single && mean(v.weight_t) <= 0.0) {
                     *r = Some(est);
@@ -280,7 +294,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// estimate plus, with `direct`, the direct light by shadow rays.
     pub fn irradiance(&self, settings: &FrameSettings, p: Vec3, n: Vec3, scratch: &mut Neighbours, rng: &mut Rng) -> Rgb {
         let t = settings.time;
-        let mut e = self.photon_estimate(settings, p, n, t, scratch);
+        let mut e = match &self.gather {
+            Some(g) => self.gathered(g, settings, p, n, t, scratch, rng).0,
+            None => self.photon_estimate(settings, p, n, t, scratch),
+        };
         if let Some(d) = &self.direct {
             let ed = self.direct_light(d, settings.quantity, p, n, t, rng);
             for k in 0..3 {
@@ -294,7 +311,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// clock: steady and seed as they are, the others from the 3D
     /// neighbourhood weighted in time (see [`crate::map::window`]), cut
     /// where light cannot yet have arrived.
-    fn photon_estimate(&self, settings: &FrameSettings, x: Vec3, n: Vec3, t: f64, scratch: &mut Neighbours) -> Rgb {
+    pub(crate) fn photon_estimate(&self, settings: &FrameSettings, x: Vec3, n: Vec3, t: f64, scratch: &mut Neighbours) -> Rgb {
         match settings.quantity {
             Quantity::Steady | Quantity::Seed => self.estimator.irradiance(settings.quantity, x, n, t, scratch),
             q => {
@@ -311,7 +328,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// spread over its range of arrival times, so that `step` equals
     /// `steady` once everything has arrived and pulses that tile time add
     /// up to it.
-    fn direct_light(&self, d: &DirectLight, quantity: Quantity, p: Vec3, n: Vec3, t: f64, rng: &mut Rng) -> Rgb {
+    pub(crate) fn direct_light(&self, d: &DirectLight, quantity: Quantity, p: Vec3, n: Vec3, t: f64, rng: &mut Rng) -> Rgb {
         let c = self.estimator.settings.c;
         let (window, scale) = match quantity {
             Quantity::Steady => return d.irradiance(p, n, rng, 0),

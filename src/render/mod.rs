@@ -5,4 +5,5 @@ pub mod cube;
 pub mod direct;
 pub mod distant;
 pub mod frame;
+pub mod gather;
 pub mod preview;

@@ -27,6 +27,7 @@ chrome polygon wall 0 0 12  3 -3 -1  3 3 -1  3 3 3  3 -3 3
         accel: w.accel.as_ref(),
         estimator: Estimator::new(&m.tree, settings(100, Kernel::Box, 1.0), PhotonFilter::default()),
         direct: None,
+        gather: None,
     };
     let mut path = EyePath::default();
     let mut rng = Rng::new(0, 0);
