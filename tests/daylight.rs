@@ -332,3 +332,71 @@ fn shadow_ray_sun_arrives_on_the_photons_wavefront() {
     let photon_t = photon.s() as f64 / C;
     assert!(spread < 1e-11 && (t[2] - photon_t).abs() < spread + 1e-13, "shadow-ray arrival {:.6e} s vs the photon's {:.6e} s", t[2], photon_t);
 }
+
+/// A large wall (x = 0, facing +x, ρ = 0.5) under a sun from `w` (w.x > 0)
+/// and nothing else: a point p = (d, 0, 0) facing the wall gets no direct
+/// light, only the wall's reflection.
+fn sunlit_wall(w: Vec3) -> Scene {
+    scene(&format!(
+        "void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.5\n\
+         void plastic white 0 0 5 .5 .5 .5 0 0\n\
+         white polygon wall 0 0 12  0 -200 -200  0 200 -200  0 200 200  0 -200 200\n",
+        w.x, w.y, w.z
+    ))
+}
+
+#[test]
+fn gather_of_a_sunlit_wall_gives_rho_e_and_arrives_after_the_bounce_path() {
+    let w = Vec3::new(0.6, 0.3, 0.7416).normalize();
+    let s = sunlit_wall(w);
+    let m = map(&s, 20_000, 5, &[]);
+    let sphere = slowlight::photons::distant::EmissionSphere::of(&s).expect("bounds");
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let d = 1.0f32;
+    let (p, n) = (Vec3::new(d, 0.0, 0.0), -Vec3::X);
+    // Steady: the 400 m wall fills all but ~1e-5 of p's cosine-weighted
+    // hemisphere, so E = ρ E_sun cos θ_wall.
+    let omega = std::f64::consts::TAU * (1.0 - (0.25f64.to_radians()).cos());
+    let expect = 0.5 * 1e6 * omega * w.x as f64;
+    let gather = EstimateConfig { gather: Some(1024), ..EstimateConfig::default() };
+    let e = r.irradiance(&[(p, n)], &gather, None).unwrap()[0][0] as f64;
+    assert!((e / expect - 1.0).abs() < 2e-3, "gathered {e:.4} vs ρ E cos θ = {expect:.4} W/m²");
+    // Without the gather the estimate at p (in mid-air, no photons) is empty.
+    let plain = r.irradiance(&[(p, n)], &EstimateConfig { gather: Some(0), ..EstimateConfig::default() }, None).unwrap()[0][0];
+    assert_eq!(plain, 0.0);
+    // In time: light of the sun's direction ω first leaves the wall at x*
+    // where the ray to p mirrors ω, after s(x*) = R − (x* − C)·ω on the
+    // wavefront, and takes |x* − p| = d / ω.x more; the earliest over the
+    // disc (a fine grid of its directions) is the first light at p.
+    let bounce_path = |w: glam::DVec3| {
+        let (p, c) = (p.as_dvec3(), sphere.center.as_dvec3());
+        let x_star = p + glam::DVec3::new(-w.x, w.y, w.z) * (d as f64 / w.x);
+        (sphere.radius as f64 - (x_star - c).dot(w) + d as f64 / w.x) / C
+    };
+    let axis = w.as_dvec3();
+    let (t1, t2) = (axis.any_orthonormal_vector(), axis.cross(axis.any_orthonormal_vector()));
+    let half = 0.25f64.to_radians();
+    let t_min = (0..=40)
+        .flat_map(|i| (0..72).map(move |j| (i as f64 / 40.0 * half, j as f64 * std::f64::consts::TAU / 72.0)))
+        .map(|(a, phi)| bounce_path(axis * a.cos() + (t1 * phi.cos() + t2 * phi.sin()) * a.sin()))
+        .fold(f64::INFINITY, f64::min);
+    let step = EstimateConfig { quantity: Some(QuantityKind::Step), gather: Some(4096), ..EstimateConfig::default() };
+    let at = |t: f64| r.irradiance(&[(p, n)], &step, Some(t)).unwrap()[0][0] as f64;
+    assert_eq!(at(t_min - 1e-12), 0.0, "light before the bounce path's time");
+    // The first light, found by bisection, within 20 ps of it.
+    let (mut lo, mut hi) = (t_min - 1e-12, t_min + 1e-9);
+    assert!(at(hi) > 0.0);
+    while hi - lo > 1e-13 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    assert!(hi >= t_min && hi < t_min + 20e-12, "first gathered light at {:.4e} s, bounce path at {t_min:.4e} s", hi);
+    // Everything has arrived long after: the step equals the steady value.
+    let late = at(t_min + 1e-6);
+    assert!((late / e - 1.0).abs() < 2e-3, "step {late:.4} vs steady {e:.4}");
+}

@@ -148,6 +148,7 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
         writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
         writeln!(out, "QUANTITY={}", tracer.resolved.quantity.name())?;
         writeln!(out, "UNIT={}", tracer.unit())?;
+        writeln!(out, "FINAL_GATHER={}", tracer.resolved.gather_note())?;
         if let Some(t) = job.time {
             writeln!(out, "TIME={t:e} s")?;
         }

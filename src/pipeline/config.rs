@@ -97,6 +97,16 @@ pub struct Resolved {
     pub gather: u32,
 }
 
+impl Resolved {
+    /// The final gather as output headers state it.
+    pub fn gather_note(&self) -> String {
+        match self.gather {
+            0 => "none (the photon estimate at each point; --gather M or -ab 1 -ad M to gather)".to_string(),
+            m => format!("{m} rays (-ab 1 -ad {m}; --gather 0 for none)"),
+        }
+    }
+}
+
 impl EstimateConfig {
     /// The same configuration measuring `steady`: cubes and probes gather in
     /// 3D with the steady bandwidth and bin the photons they find.

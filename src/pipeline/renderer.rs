@@ -41,6 +41,11 @@ pub const FRAME_SHADOW_SAMPLES: u32 = 4;
 pub const CUBE_SHADOW_SAMPLES: u32 = 16;
 /// At probes and rtrace points, where one estimate is the whole result.
 pub const POINT_SHADOW_SAMPLES: u32 = 256;
+/// Final-gather rays of steady values at points (rtrace) by default:
+/// within 4 % of a converged Radiance reference in the daylit room at 2M
+/// photons where the photon estimate alone is off by up to 16 %
+/// (docs/estimators.md, "Final gather").
+pub const POINT_GATHER: u32 = 1024;
 
 /// A frame to render.
 #[derive(Clone, Debug)]
@@ -105,6 +110,7 @@ impl Frame {
             ("PHOTONS_PER_ESTIMATE".to_string(), r.settings.n.to_string()),
             ("MAX_RADIUS".to_string(), format!("{} scene units", r.settings.max_radius)),
             ("TIME_SCALE".to_string(), r.settings.time_scale.to_string()),
+            ("FINAL_GATHER".to_string(), r.gather_note()),
         ];
         if let Some(t) = self.time {
             attrs.insert(0, ("TIME".to_string(), format!("{t:e} s")));
@@ -326,8 +332,11 @@ impl Renderer {
     }
 
     /// Values at points or along rays, one at a time in order (rtrace).
+    /// Steady values gather with [`POINT_GATHER`] rays unless `cfg.gather` says otherwise.
     pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
-        let (ctx, resolved) = self.context(cfg, time, POINT_SHADOW_SAMPLES)?;
+        let steady = self.resolve(cfg, time)?.quantity == Quantity::Steady;
+        let cfg = EstimateConfig { gather: Some(cfg.gather.unwrap_or(if steady { POINT_GATHER } else { 0 })), ..cfg.clone() };
+        let (ctx, resolved) = self.context(&cfg, time, POINT_SHADOW_SAMPLES)?;
         let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), blur: resolved.blur, ..Default::default() };
         Ok(PointTracer {
             scratch: Neighbours::with_capacity(cfg.n),
