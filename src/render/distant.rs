@@ -17,7 +17,7 @@
 //!
 //! A ray counts if nothing blocks it out to infinity (ports are antimatter,
 //! absent from the accelerator). Each sample reports the path lengths of a
-//! grid over its stratum (for bins), or of its 3 × 3 corners together with
+//! 16 × 16 grid over its stratum (for bins), or of its 3 × 3 corners together with
 //! the integrand there (for windows), as the local sources do.
 
 use crate::base::sampling::{basis, cosine_hemisphere, Rng};
@@ -30,6 +30,10 @@ use glam::{DVec3, Vec3};
 
 /// Sources of at most this half-angle (degrees) are sampled over their cone.
 pub const NARROW_DEG: f64 = 5.0;
+
+/// For bins, a stratum's arrivals are taken at (GRID_BLOCKS · SUB)² points
+/// of it, reported in blocks of SUB² (cheap: no ray, one dot product each).
+const GRID_BLOCKS: usize = 4;
 
 /// One port polygon or ring, sampled by area.
 struct Port {
@@ -218,13 +222,21 @@ impl<'a> DistantDirect<'a> {
             match s.report {
                 Report::None => f(share, &[]),
                 Report::Grid => {
+                    // A fine grid: the sky's arrivals spread over tens of ns
+                    // across one stratum, so coarse grids show as rings in bins.
                     const SUB: usize = super::direct::SUB;
-                    let h = 1.0 / (side as usize * SUB) as f32;
-                    let paths: [f32; SUB * SUB] = std::array::from_fn(|j| {
-                        let u = [(cx * SUB as f32 + (j % SUB) as f32 + 0.5) * h, (cy * SUB as f32 + (j / SUB) as f32 + 0.5) * h];
-                        self.path(p, dir(u).0) as f32
-                    });
-                    f(share, &paths);
+                    let fine = SUB * GRID_BLOCKS;
+                    let h = 1.0 / (side as usize * fine) as f32;
+                    let part = share.map(|v| v / (GRID_BLOCKS * GRID_BLOCKS) as f32);
+                    for block in 0..GRID_BLOCKS * GRID_BLOCKS {
+                        let (bx, by) = (block % GRID_BLOCKS * SUB, block / GRID_BLOCKS * SUB);
+                        let paths: [f32; SUB * SUB] = std::array::from_fn(|j| {
+                            let (ix, iy) = (bx + j % SUB, by + j / SUB);
+                            let u = [(cx * fine as f32 + ix as f32 + 0.5) * h, (cy * fine as f32 + iy as f32 + 0.5) * h];
+                            self.path(p, dir(u).0) as f32
+                        });
+                        f(part, &paths);
+                    }
                 }
                 Report::Corners => {
                     const G: usize = super::direct::SPAN + 1;
