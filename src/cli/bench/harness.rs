@@ -17,8 +17,17 @@ pub(super) struct Measured {
 /// Runs `cmd` with stdout and stderr sent to files (no pipe can fill up),
 /// and fails with the end of its stderr if it does not exit with 0.
 pub(super) fn measure(cmd: &mut Command, name: &str, stdout: &Path, stderr: &Path) -> anyhow::Result<Measured> {
+    measure_input(cmd, name, None, stdout, stderr)
+}
+
+/// [`measure`] with standard input read from `stdin` (none if `None`).
+pub(super) fn measure_input(cmd: &mut Command, name: &str, stdin: Option<&Path>, stdout: &Path, stderr: &Path) -> anyhow::Result<Measured> {
     let open = |p: &Path| File::create(p).with_context(|| format!("{}: cannot create", p.display()));
-    cmd.stdin(std::process::Stdio::null()).stdout(open(stdout)?).stderr(open(stderr)?);
+    let input = match stdin {
+        Some(p) => std::process::Stdio::from(File::open(p).with_context(|| format!("{}: cannot open", p.display()))?),
+        None => std::process::Stdio::null(),
+    };
+    cmd.stdin(input).stdout(open(stdout)?).stderr(open(stderr)?);
     let t0 = Instant::now();
     let child = cmd.spawn().with_context(|| format!("cannot start {name} ({:?})", cmd.get_program()))?;
     let (status, usage) = wait_with_usage(child).with_context(|| format!("waiting for {name}"))?;

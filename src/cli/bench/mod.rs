@@ -21,6 +21,11 @@
 //!   same view and size, and the speed ratios, process against process
 //!   (load, render, write).
 //!
+//! * `bench gather [--photons 1m] [--ad 1024] [-N 50]`: slowlight's final
+//!   gather against Radiance's `rtrace -ab 1 -aa 0 -ad M -ap MAP N` at the
+//!   Cornell reference points (process against process, with each RMS
+//!   error), then a gathered cube's cost against an ungathered one.
+//!
 //! Radiance is taken from `--radiance DIR` (a bin folder), else from PATH,
 //! else from an installed pyradiance (`pip install pyradiance==1.3.1`);
 //! `--no-radiance` skips it. Processes are timed with `wait4`: wall time,
@@ -52,6 +57,7 @@ use std::time::Instant;
 
 
 mod cube;
+mod gather;
 mod harness;
 mod mkpmap;
 mod radiance;
@@ -59,6 +65,7 @@ mod rays;
 mod render;
 
 use cube::*;
+use gather::*;
 use harness::*;
 use mkpmap::*;
 use radiance::*;
@@ -84,6 +91,7 @@ enum What {
     Render(RenderBenchArgs),
     /// The one-pass transient cube against a single frame at the same size and N.
     Cube(CubeBenchArgs),
+    Gather(GatherBenchArgs),
     /// The measured part of `bench mkpmap`, run as a child process; prints JSON.
     #[command(hide = true)]
     Pipeline(PipelineArgs),
@@ -108,6 +116,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         What::Mkpmap(a) => bench_mkpmap(a),
         What::Render(a) => bench_render(a),
         What::Cube(a) => bench_cube(a),
+        What::Gather(a) => bench_gather(a),
         What::Pipeline(a) => run_pipeline(a),
     }
 }
