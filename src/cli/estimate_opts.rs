@@ -43,10 +43,12 @@ pub struct EstimateOpts {
     #[arg(long, value_parser = parse_bounces)]
     pub bounces: Option<(u8, u8)>,
     /// Direct light in every estimate but `seed`: shadow (shadow rays to the
-    /// local sources, as Radiance does, photons for the indirect part; at a
-    /// time and in cubes and probes each ray's share is spread over the
-    /// arrival times, distance/c, of its part of the source), photons
-    /// (direct photons too), or auto (shadow when every source is local).
+    /// local sources, the sun and the sky (through the map's ports), as
+    /// Radiance does for its sources, photons for the indirect part; at a
+    /// time and in cubes and probes each ray's share is spread over its
+    /// arrival times, distance/c or the sun's wavefront), photons (direct
+    /// photons too), or auto (shadow when every source of the map is one of
+    /// the scene's and, with daylight, no glass stands in the way).
     #[arg(long, value_enum, default_value_t = DirectMode::Auto)]
     pub direct: DirectMode,
     /// Each indirect photon is spread evenly over its arrival time ±

@@ -219,7 +219,8 @@ impl Renderer {
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
-        let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
+        let glazed = world.scene.materials.iter().any(|m| matches!(m.material.type_name(), "glass" | "dielectric" | "trans"));
+        let sources = cfg.shadow_direct(&mut r, &self.map, emitters, glazed)?;
         let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {
