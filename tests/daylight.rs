@@ -287,12 +287,19 @@ fn shadow_rays_give_a_tilted_sun_exactly_e_cos_theta() {
 fn shadow_rays_give_a_uniform_sky_pi_l_on_a_horizontal_plane() {
     let s = scene(&format!("void glow skyglow 0 0 4 2 2 2 0\nskyglow source sky 0 0 4 0 0 1 180\n{FLOOR}"));
     let pts = [(Vec3::new(1.0, 2.0, 0.0), Vec3::Z), (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.866, 0.0, 0.5))];
-    let e = rendered(&s, map(&s, 20_000, 1, &[]), &pts, &EstimateConfig::default(), None);
+    let m = map(&s, 20_000, 1, &[]);
+    let no_gather = EstimateConfig { gather: Some(0), ..EstimateConfig::default() };
+    let e = rendered(&s, m, &pts, &no_gather, None);
     let pi_l = std::f64::consts::PI * 2.0;
     assert!((e[0] / pi_l - 1.0).abs() < 1e-4, "horizontal: {:.5} vs {pi_l:.5}", e[0]);
     // Tilted 60° from the zenith: the sky fills (1 + cos 60°)/2 of its view.
     let tilted = pi_l * 0.75;
     assert!((e[1] / tilted - 1.0).abs() < 0.02, "tilted: {:.5} vs {tilted:.5}", e[1]);
+    // With the default gather the tilted point also sees the floor below
+    // its horizon, of radiance ρ L (the floor gets π L): + ρ π L (1 − cos 60°)/2.
+    let e = rendered(&s, map(&s, 20_000, 1, &[]), &pts[1..], &EstimateConfig::default(), None);
+    let with_floor = pi_l * (0.75 + 0.2 * 0.25);
+    assert!((e[0] / with_floor - 1.0).abs() < 0.02, "tilted, gathered: {:.5} vs {with_floor:.5}", e[0]);
 }
 
 #[test]

@@ -41,7 +41,7 @@ pub const FRAME_SHADOW_SAMPLES: u32 = 4;
 pub const CUBE_SHADOW_SAMPLES: u32 = 16;
 /// At probes and rtrace points, where one estimate is the whole result.
 pub const POINT_SHADOW_SAMPLES: u32 = 256;
-/// Final-gather rays of steady values at points (rtrace) by default:
+/// Final-gather rays of values at points (rtrace) by default:
 /// within 4 % of a converged Radiance reference in the daylit room at 2M
 /// photons where the photon estimate alone is off by up to 16 %
 /// (docs/estimators.md, "Final gather").
@@ -333,10 +333,11 @@ impl Renderer {
     }
 
     /// Values at points or along rays, one at a time in order (rtrace).
-    /// Steady values gather with [`POINT_GATHER`] rays unless `cfg.gather` says otherwise.
+    /// Values gather with [`POINT_GATHER`] rays unless `cfg.gather` says
+    /// otherwise (every quantity alike, so that a step ends at the steady
+    /// value; `seed` never gathers).
     pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
-        let steady = self.resolve(cfg, time)?.quantity == Quantity::Steady;
-        let cfg = EstimateConfig { gather: Some(cfg.gather.unwrap_or(if steady { POINT_GATHER } else { 0 })), ..cfg.clone() };
+        let cfg = EstimateConfig { gather: Some(cfg.gather.unwrap_or(POINT_GATHER)), ..cfg.clone() };
         let (ctx, resolved) = self.context(&cfg, time, POINT_SHADOW_SAMPLES)?;
         let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), blur: resolved.blur, ..Default::default() };
         Ok(PointTracer {
