@@ -155,5 +155,25 @@ mod tests {
         assert!(e.contains("rpict: --time-blur needs a number, found 'wide'"), "{e}");
         let e = apply_flag(&mut cfg, "--bounces", "3..1", "rtrace").unwrap_err().to_string();
         assert!(e.contains("rtrace: --bounces: empty range"), "{e}");
+        apply_flag(&mut cfg, "--gather", "256", "rpict").unwrap();
+        assert_eq!(cfg.gather, Some(256));
+        let e = apply_flag(&mut cfg, "--gather", "many", "rpict").unwrap_err().to_string();
+        assert!(e.contains("rpict: --gather needs a number of rays, found 'many'"), "{e}");
+    }
+
+    #[test]
+    fn radiance_ambient_options_set_the_gather() {
+        let gather = |ab: Option<&str>, ad: Option<&str>| {
+            let mut cfg = EstimateConfig::default();
+            apply_ambient(&mut cfg, ab, ad, "rtrace").map(|_| cfg.gather)
+        };
+        assert_eq!(gather(Some("1"), Some("4096")).unwrap(), Some(4096));
+        assert_eq!(gather(Some("2"), None).unwrap(), Some(1024));
+        assert_eq!(gather(Some("0"), Some("4096")).unwrap(), Some(0));
+        assert_eq!(gather(None, Some("4096")).unwrap(), None);
+        let e = gather(Some("one"), None).unwrap_err().to_string();
+        assert!(e.contains("rtrace: -ab needs a whole number, found 'one'"), "{e}");
+        let e = gather(Some("1"), Some("-5")).unwrap_err().to_string();
+        assert!(e.contains("rtrace: -ad must not be negative"), "{e}");
     }
 }

@@ -107,6 +107,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
     /// The gathered irradiance at `p` (normal `n`) at time `t` (world clock
     /// at p) and the harmonic mean length of the gather rays that hit.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn gathered(&self, g: &Gather, settings: &FrameSettings, p: Vec3, n: Vec3, t: f64, scratch: &mut Neighbours, rng: &mut Rng) -> (Rgb, f32) {
         let c = self.estimator.settings.c;
         let mut e = [0.0f32; 3];
