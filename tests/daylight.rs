@@ -11,7 +11,8 @@ use slowlight::map::build::MapSettings;
 use slowlight::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
 use slowlight::map::{Neighbours, PhotonMap};
 use slowlight::photons::distant::{PortSide, PortSpec};
-use slowlight::pipeline::World;
+use slowlight::pipeline::{EstimateConfig, QuantityKind, Renderer, World};
+use std::sync::Arc;
 use slowlight::scene::parser::{parse_str, LoadOptions};
 use slowlight::scene::Scene;
 
@@ -250,4 +251,159 @@ fn port_maps_name_one_source_per_distant_source_and_opening() {
     assert!(e.contains("normals must point into the interior"), "{e}");
     let e = build(&[PortSpec { modifier: "nope".into(), side: PortSide::Forward }]).err().unwrap().to_string();
     assert!(e.contains("'nope' is not used by any surface"), "{e}");
+}
+
+/// Steady irradiance (mean of R, G, B) at each point from a renderer over
+/// `scene` and its map: shadow rays for direct light where `direct` allows.
+fn rendered(s: &Scene, m: PhotonMap, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> Vec<f64> {
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let e = r.irradiance(points, cfg, time).expect("irradiance");
+    e.iter().map(|v| (v[0] + v[1] + v[2]) as f64 / 3.0).collect()
+}
+
+/// A lone floor: what it reflects leaves the scene, so there is no indirect
+/// light and the estimate is the shadow rays' alone.
+const FLOOR: &str = "void plastic grey 0 0 5 .2 .2 .2 0 0
+grey polygon floor 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
+";
+
+#[test]
+fn shadow_rays_give_a_tilted_sun_exactly_e_cos_theta() {
+    // L = 1e6 in a 0.5° disc from 40° off the zenith: E = L Ω cos 40°.
+    let (th, ph) = (40f64.to_radians(), 0.7f64);
+    let w = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+    let s = scene(&format!("void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.5\n{FLOOR}", w[0], w[1], w[2]));
+    let omega = std::f64::consts::TAU * (1.0 - (0.25f64.to_radians()).cos());
+    let expect = 1e6 * omega * th.cos();
+    let pts = [(Vec3::new(1.0, 2.0, 0.0), Vec3::Z), (Vec3::new(-3.0, 0.5, 0.0), Vec3::Z)];
+    let e = rendered(&s, map(&s, 20_000, 1, &[]), &pts, &EstimateConfig::default(), None);
+    for v in e {
+        assert!((v / expect - 1.0).abs() < 1e-4, "{v:.4} vs {expect:.4} W/m²");
+    }
+}
+
+#[test]
+fn shadow_rays_give_a_uniform_sky_pi_l_on_a_horizontal_plane() {
+    let s = scene(&format!("void glow skyglow 0 0 4 2 2 2 0\nskyglow source sky 0 0 4 0 0 1 180\n{FLOOR}"));
+    let pts = [(Vec3::new(1.0, 2.0, 0.0), Vec3::Z), (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.866, 0.0, 0.5))];
+    let m = map(&s, 20_000, 1, &[]);
+    let no_gather = EstimateConfig { gather: Some(0), ..EstimateConfig::default() };
+    let e = rendered(&s, m, &pts, &no_gather, None);
+    let pi_l = std::f64::consts::PI * 2.0;
+    assert!((e[0] / pi_l - 1.0).abs() < 1e-4, "horizontal: {:.5} vs {pi_l:.5}", e[0]);
+    // Tilted 60° from the zenith: the sky fills (1 + cos 60°)/2 of its view.
+    let tilted = pi_l * 0.75;
+    assert!((e[1] / tilted - 1.0).abs() < 0.02, "tilted: {:.5} vs {tilted:.5}", e[1]);
+    // With the default gather the tilted point also sees the floor below
+    // its horizon, of radiance ρ L (the floor gets π L): + ρ π L (1 − cos 60°)/2.
+    let e = rendered(&s, map(&s, 20_000, 1, &[]), &pts[1..], &EstimateConfig::default(), None);
+    let with_floor = pi_l * (0.75 + 0.2 * 0.25);
+    assert!((e[0] / with_floor - 1.0).abs() < 0.02, "tilted, gathered: {:.5} vs {with_floor:.5}", e[0]);
+}
+
+#[test]
+fn shadow_ray_sun_arrives_on_the_photons_wavefront() {
+    // The sun's plane wave reaches floor points at times that differ by
+    // (p1 − p2)·ω / c, and a direct photon landing at p carries the path
+    // length of the shadow-ray arrival there (to the disc's spread).
+    let w = Vec3::new(0.5, -0.3, 0.8124).normalize();
+    let s = scene(&format!("void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.5\n{FLOOR}", w.x, w.y, w.z));
+    let m = map(&s, 50_000, 3, &[]);
+    // The direct photon nearest the emission sphere's centre (the floor's
+    // middle): its own direction in the disc moves it off the mean arrival
+    // by at most |x − C| sin(α/2) / c there.
+    let photon = *m.tree.photons().iter().filter(|p| p.bounce() == 0).min_by(|a, b| a.pos().length().total_cmp(&b.pos().length())).expect("a direct photon");
+    let spread = photon.pos().length() as f64 * 0.25f64.to_radians().sin() / C;
+    let pts = [Vec3::new(-8.0, -8.0, 0.0), Vec3::new(7.0, 6.0, 0.0), photon.pos()];
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let step = EstimateConfig { quantity: Some(QuantityKind::Step), ..EstimateConfig::default() };
+    // The arrival: where the step crosses half its final value (bisection to 1 fs).
+    let arrival = |p: Vec3| {
+        let full = r.irradiance(&[(p, Vec3::Z)], &step, Some(1e-6)).unwrap()[0][0];
+        let (mut lo, mut hi) = (0.0f64, 1e-6);
+        while hi - lo > 1e-15 {
+            let mid = 0.5 * (lo + hi);
+            if r.irradiance(&[(p, Vec3::Z)], &step, Some(mid)).unwrap()[0][0] < 0.5 * full {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let t: Vec<f64> = pts.iter().map(|&p| arrival(p)).collect();
+    let geometric = (pts[0] - pts[1]).dot(w) as f64 / C;
+    assert!(((t[1] - t[0]) - geometric).abs() < 1e-12, "difference {:.6e} s vs {:.6e} s", t[1] - t[0], geometric);
+    let photon_t = photon.s() as f64 / C;
+    assert!(spread < 1e-11 && (t[2] - photon_t).abs() < spread + 1e-13, "shadow-ray arrival {:.6e} s vs the photon's {:.6e} s", t[2], photon_t);
+}
+
+/// A large wall (x = 0, facing +x, ρ = 0.5) under a sun from `w` (w.x > 0)
+/// and nothing else: a point p = (d, 0, 0) facing the wall gets no direct
+/// light, only the wall's reflection.
+fn sunlit_wall(w: Vec3) -> Scene {
+    scene(&format!(
+        "void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.5\n\
+         void plastic white 0 0 5 .5 .5 .5 0 0\n\
+         white polygon wall 0 0 12  0 -200 -200  0 200 -200  0 200 200  0 -200 200\n",
+        w.x, w.y, w.z
+    ))
+}
+
+#[test]
+fn gather_of_a_sunlit_wall_gives_rho_e_and_arrives_after_the_bounce_path() {
+    let w = Vec3::new(0.6, 0.3, 0.7416).normalize();
+    let s = sunlit_wall(w);
+    let m = map(&s, 20_000, 5, &[]);
+    let sphere = slowlight::photons::distant::EmissionSphere::of(&s).expect("bounds");
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let d = 1.0f32;
+    let (p, n) = (Vec3::new(d, 0.0, 0.0), -Vec3::X);
+    // Steady: the 400 m wall fills all but ~1e-5 of p's cosine-weighted
+    // hemisphere, so E = ρ E_sun cos θ_wall.
+    let omega = std::f64::consts::TAU * (1.0 - (0.25f64.to_radians()).cos());
+    let expect = 0.5 * 1e6 * omega * w.x as f64;
+    let gather = EstimateConfig { gather: Some(1024), ..EstimateConfig::default() };
+    let e = r.irradiance(&[(p, n)], &gather, None).unwrap()[0][0] as f64;
+    assert!((e / expect - 1.0).abs() < 2e-3, "gathered {e:.4} vs ρ E cos θ = {expect:.4} W/m²");
+    // Without the gather the estimate at p (in mid-air, no photons) is empty.
+    let plain = r.irradiance(&[(p, n)], &EstimateConfig { gather: Some(0), ..EstimateConfig::default() }, None).unwrap()[0][0];
+    assert_eq!(plain, 0.0);
+    // In time: light of the sun's direction ω first leaves the wall at x*
+    // where the ray to p mirrors ω, after s(x*) = R − (x* − C)·ω on the
+    // wavefront, and takes |x* − p| = d / ω.x more; the earliest over the
+    // disc (a fine grid of its directions) is the first light at p.
+    let bounce_path = |w: glam::DVec3| {
+        let (p, c) = (p.as_dvec3(), sphere.center.as_dvec3());
+        let x_star = p + glam::DVec3::new(-w.x, w.y, w.z) * (d as f64 / w.x);
+        (sphere.radius as f64 - (x_star - c).dot(w) + d as f64 / w.x) / C
+    };
+    let axis = w.as_dvec3();
+    let (t1, t2) = (axis.any_orthonormal_vector(), axis.cross(axis.any_orthonormal_vector()));
+    let half = 0.25f64.to_radians();
+    let t_min = (0..=40)
+        .flat_map(|i| (0..72).map(move |j| (i as f64 / 40.0 * half, j as f64 * std::f64::consts::TAU / 72.0)))
+        .map(|(a, phi)| bounce_path(axis * a.cos() + (t1 * phi.cos() + t2 * phi.sin()) * a.sin()))
+        .fold(f64::INFINITY, f64::min);
+    let step = EstimateConfig { quantity: Some(QuantityKind::Step), gather: Some(4096), ..EstimateConfig::default() };
+    let at = |t: f64| r.irradiance(&[(p, n)], &step, Some(t)).unwrap()[0][0] as f64;
+    assert_eq!(at(t_min - 1e-12), 0.0, "light before the bounce path's time");
+    // The first light, found by bisection, within 20 ps of it.
+    let (mut lo, mut hi) = (t_min - 1e-12, t_min + 1e-9);
+    assert!(at(hi) > 0.0);
+    while hi - lo > 1e-13 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    assert!(hi >= t_min && hi < t_min + 20e-12, "first gathered light at {:.4e} s, bounce path at {t_min:.4e} s", hi);
+    // Everything has arrived long after: the step equals the steady value.
+    let late = at(t_min + 1e-6);
+    assert!((late / e - 1.0).abs() < 2e-3, "step {late:.4} vs steady {e:.4}");
 }

@@ -43,10 +43,12 @@ pub struct EstimateOpts {
     #[arg(long, value_parser = parse_bounces)]
     pub bounces: Option<(u8, u8)>,
     /// Direct light in every estimate but `seed`: shadow (shadow rays to the
-    /// local sources, as Radiance does, photons for the indirect part; at a
-    /// time and in cubes and probes each ray's share is spread over the
-    /// arrival times, distance/c, of its part of the source), photons
-    /// (direct photons too), or auto (shadow when every source is local).
+    /// local sources, the sun and the sky (through the map's ports), as
+    /// Radiance does for its sources, photons for the indirect part; at a
+    /// time and in cubes and probes each ray's share is spread over its
+    /// arrival times, distance/c or the sun's wavefront), photons (direct
+    /// photons too), or auto (shadow when every source of the map is one of
+    /// the scene's and, with daylight, no glass stands in the way).
     #[arg(long, value_enum, default_value_t = DirectMode::Auto)]
     pub direct: DirectMode,
     /// Each indirect photon is spread evenly over its arrival time ±
@@ -59,6 +61,12 @@ pub struct EstimateOpts {
     /// N·(i+1)^(ALPHA−1) photons per estimate, shrinking radius and time window.
     #[arg(long, default_value_t = crate::pipeline::passes::DEFAULT_ALPHA, value_parser = crate::pipeline::passes::parse_alpha)]
     pub alpha: f64,
+    /// Final gather (Radiance's -ab 1 -ad M): M stratified cosine-weighted
+    /// rays per estimate find the photon density (and the direct light)
+    /// where they land; each gathered photon arrives delayed by its ray's
+    /// length/c. 0 = none (the photon estimate at the point itself).
+    #[arg(long)]
+    pub gather: Option<u32>,
 }
 
 impl EstimateOpts {
@@ -79,14 +87,34 @@ impl EstimateOpts {
             time_blur: self.time_blur,
             seed: 0,
             alpha: self.alpha,
+            gather: self.gather,
         }
     }
+}
+
+/// Radiance's `-ab B` and `-ad M` as a final gather: `-ab 0` none, `-ab 1`
+/// or more M rays (Radiance's default 1024 without -ad); slowlight gathers
+/// once and the photon map supplies the further bounces. `cmd` names the
+/// command in errors and notes.
+pub fn apply_ambient(cfg: &mut EstimateConfig, ab: Option<&str>, ad: Option<&str>, cmd: &str) -> anyhow::Result<()> {
+    let num = |flag: &str, v: &str| v.parse::<i64>().map_err(|_| anyhow::anyhow!("{cmd}: {flag} needs a whole number, found '{v}'"));
+    let ad = ad.map(|v| num("-ad", v)).transpose()?;
+    if let Some(ad) = ad {
+        anyhow::ensure!(ad >= 0, "{cmd}: -ad must not be negative, found {ad}");
+    }
+    if let Some(ab) = ab.map(|v| num("-ab", v)).transpose()? {
+        if ab > 1 {
+            eprintln!("{cmd}: note: -ab {ab}: slowlight gathers once (-ab 1); the photon map supplies the further bounces");
+        }
+        cfg.gather = Some(if ab >= 1 { ad.unwrap_or(1024).min(u32::MAX as i64) as u32 } else { 0 });
+    }
+    Ok(())
 }
 
 /// The estimator flags Radiance-form commands (`rpict`, `rtrace`) accept
 /// among their own; each takes one value.
 pub const ESTIMATE_FLAGS: &[&str] =
-    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur", "--alpha"];
+    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur", "--gather", "--alpha"];
 
 /// Applies one of [`ESTIMATE_FLAGS`] with its value to `cfg`; `cmd` names
 /// the command in errors.
@@ -102,6 +130,7 @@ pub fn apply_flag(cfg: &mut EstimateConfig, flag: &str, v: &str, cmd: &str) -> a
         "--pulse" => cfg.pulse = Some(parse_time(v).map_err(|e| anyhow::anyhow!("{cmd}: --pulse: {e}"))?),
         "--time-blur" => cfg.time_blur = v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-blur needs a number, found '{v}'"))?,
         "--alpha" => cfg.alpha = crate::pipeline::passes::parse_alpha(v).map_err(|e| anyhow::anyhow!("{cmd}: --alpha: {e}"))?,
+        "--gather" => cfg.gather = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --gather needs a number of rays, found '{v}'"))?),
         "--time-scale" => cfg.time_scale = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-scale needs a number, found '{v}'"))?),
         _ => anyhow::bail!("{cmd}: unknown option '{flag}'"),
     }
@@ -133,5 +162,25 @@ mod tests {
         assert!(e.contains("rpict: --time-blur needs a number, found 'wide'"), "{e}");
         let e = apply_flag(&mut cfg, "--bounces", "3..1", "rtrace").unwrap_err().to_string();
         assert!(e.contains("rtrace: --bounces: empty range"), "{e}");
+        apply_flag(&mut cfg, "--gather", "256", "rpict").unwrap();
+        assert_eq!(cfg.gather, Some(256));
+        let e = apply_flag(&mut cfg, "--gather", "many", "rpict").unwrap_err().to_string();
+        assert!(e.contains("rpict: --gather needs a number of rays, found 'many'"), "{e}");
+    }
+
+    #[test]
+    fn radiance_ambient_options_set_the_gather() {
+        let gather = |ab: Option<&str>, ad: Option<&str>| {
+            let mut cfg = EstimateConfig::default();
+            apply_ambient(&mut cfg, ab, ad, "rtrace").map(|_| cfg.gather)
+        };
+        assert_eq!(gather(Some("1"), Some("4096")).unwrap(), Some(4096));
+        assert_eq!(gather(Some("2"), None).unwrap(), Some(1024));
+        assert_eq!(gather(Some("0"), Some("4096")).unwrap(), Some(0));
+        assert_eq!(gather(None, Some("4096")).unwrap(), None);
+        let e = gather(Some("one"), None).unwrap_err().to_string();
+        assert!(e.contains("rtrace: -ab needs a whole number, found 'one'"), "{e}");
+        let e = gather(Some("1"), Some("-5")).unwrap_err().to_string();
+        assert!(e.contains("rtrace: -ad must not be negative"), "{e}");
     }
 }

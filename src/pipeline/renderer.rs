@@ -12,7 +12,7 @@
 //! | cube | 16 (per eye ray, split over 4 rays) | a point's response spreads over several bins |
 //! | probe, point | 256 | one estimate carries the whole result |
 
-use super::config::{map_stats, EstimateConfig, Resolved};
+use super::config::{map_stats, DirectSources, EstimateConfig, Resolved};
 use super::world::World;
 use crate::base::progress::progress_bar;
 use crate::base::sampling::Rng;
@@ -27,6 +27,8 @@ use crate::photons::emitter::Emitters;
 use crate::render::camera::Camera;
 use crate::render::cube::{Cube, CubeSettings};
 use crate::render::direct::DirectLight;
+use crate::render::distant::DistantDirect;
+use crate::render::gather::Gather;
 use crate::render::frame::{clamp_rows, Clock, EyePath, FrameSettings, RenderContext, ALL_ROWS};
 use crate::scene::view::View;
 use crate::scene::Rgb;
@@ -39,6 +41,11 @@ pub const FRAME_SHADOW_SAMPLES: u32 = 4;
 pub const CUBE_SHADOW_SAMPLES: u32 = 16;
 /// At probes and rtrace points, where one estimate is the whole result.
 pub const POINT_SHADOW_SAMPLES: u32 = 256;
+/// Final-gather rays of values at points (rtrace) by default:
+/// within 4 % of a converged Radiance reference in the daylit room at 2M
+/// photons where the photon estimate alone is off by up to 16 %
+/// (docs/estimators.md, "Final gather").
+pub const POINT_GATHER: u32 = 1024;
 
 /// A frame to render.
 #[derive(Clone, Debug)]
@@ -108,6 +115,7 @@ impl Frame {
             ("PHOTONS_PER_ESTIMATE".to_string(), r.settings.n.to_string()),
             ("MAX_RADIUS".to_string(), format!("{} scene units", r.settings.max_radius)),
             ("TIME_SCALE".to_string(), r.settings.time_scale.to_string()),
+            ("FINAL_GATHER".to_string(), r.gather_note()),
         ];
         if let Some(t) = self.time {
             attrs.insert(0, ("TIME".to_string(), format!("{t:e} s")));
@@ -202,10 +210,6 @@ impl Renderer {
         self.world.as_deref()
     }
 
-    pub(crate) fn emitters(&self) -> Option<&Emitters> {
-        self.emitters.as_deref()
-    }
-
     fn need_world(&self) -> anyhow::Result<(&World, &Emitters)> {
         match (&self.world, &self.emitters) {
             (Some(w), Some(e)) => Ok((w, e)),
@@ -223,15 +227,34 @@ impl Renderer {
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
-        let mask = cfg.shadow_direct(&mut r, &self.map, emitters)?;
+        let glazed = world.scene.materials.iter().any(|m| matches!(m.material.type_name(), "glass" | "dielectric" | "trans"));
+        let sources = cfg.shadow_direct(&mut r, &self.map, emitters, glazed)?;
+        let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
+        // At gather hits one shadow stratum per source: the rays average them.
+        let gather = if r.gather > 0 {
+            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1)).transpose()? })
+        } else {
+            None
+        };
         let ctx = RenderContext {
             scene: &world.scene,
             shading: &world.shading,
             accel: world.accel.as_ref(),
             estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()),
-            direct: mask.map(|m| DirectLight::new(emitters, world.accel.as_ref(), shadow_samples, Some(m))),
+            direct,
+            gather,
         };
         Ok((ctx, r))
+    }
+
+    /// Shadow rays to `sources` with `samples` strata per source (and per
+    /// hemisphere and port for the sky).
+    pub(crate) fn direct_light(&self, sources: &DirectSources, samples: u32) -> anyhow::Result<DirectLight<'_>> {
+        let (world, emitters) = self.need_world()?;
+        let scene = &world.scene;
+        let include = |surface: u32| sources.distant.iter().any(|n| *n == scene.surfaces[surface as usize].name);
+        let distant = DistantDirect::new(scene, emitters, &include, &sources.ports)?;
+        Ok(DirectLight::new(emitters, world.accel.as_ref(), samples, Some(sources.local.clone())).with_distant(distant))
     }
 
     /// Renders a frame.
@@ -322,8 +345,12 @@ impl Renderer {
     }
 
     /// Values at points or along rays, one at a time in order (rtrace).
+    /// Values gather with [`POINT_GATHER`] rays unless `cfg.gather` says
+    /// otherwise (every quantity alike, so that a step ends at the steady
+    /// value; `seed` never gathers).
     pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
-        let (ctx, resolved) = self.context(cfg, time, POINT_SHADOW_SAMPLES)?;
+        let cfg = EstimateConfig { gather: Some(cfg.gather.unwrap_or(POINT_GATHER)), ..cfg.clone() };
+        let (ctx, resolved) = self.context(&cfg, time, POINT_SHADOW_SAMPLES)?;
         let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), blur: resolved.blur, ..Default::default() };
         Ok(PointTracer {
             scratch: Neighbours::with_capacity(cfg.n),

@@ -3,5 +3,7 @@
 pub mod camera;
 pub mod cube;
 pub mod direct;
+pub mod distant;
 pub mod frame;
+pub mod gather;
 pub mod preview;
