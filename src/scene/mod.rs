@@ -4,6 +4,7 @@
 
 pub mod cformat;
 pub mod error;
+pub mod bsdf;
 pub mod genbox;
 pub mod lexer;
 pub mod model;
