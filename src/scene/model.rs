@@ -54,6 +54,10 @@ pub enum Material {
     Illum { color: Rgb, alternate: Option<MaterialId> },
     /// `antimatter`: rays and photons pass through it.
     Antimatter { cancels: Vec<MaterialId> },
+    /// `BSDF` (`aperture` false) or `aBSDF`: scattering from an LBNL BSDF
+    /// file, oriented by the up vector; `thickness` in scene units; extra
+    /// diffuse reflectance front and back and transmittance.
+    Bsdf { file: Arc<crate::scene::bsdf::BsdfFile>, up: Vec3, thickness: f32, diffuse: [Rgb; 3], aperture: bool },
 }
 
 impl Material {
@@ -70,6 +74,8 @@ impl Material {
             Material::Spotlight { .. } => "spotlight",
             Material::Illum { .. } => "illum",
             Material::Antimatter { .. } => "antimatter",
+            Material::Bsdf { aperture: false, .. } => "BSDF",
+            Material::Bsdf { aperture: true, .. } => "aBSDF",
         }
     }
 

@@ -143,6 +143,11 @@ impl Source {
         SceneError::at(&self.name, line, msg)
     }
 
+    /// The folder relative names in this text are found from.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     fn loc(&self, line: usize) -> Location {
         Location {
             file: self.file.clone(),

@@ -22,6 +22,7 @@
 //! | `mirror.rs` | `mirror` |
 //! | `glass.rs` | `glass` (thin sheet) |
 //! | `dielectric.rs` | `dielectric` |
+//! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
 //! | `lambert.rs`, `ward.rs`, `fresnel.rs` | Lambertian and Ward lobes, Fresnel and Snell |
@@ -30,6 +31,7 @@
 //! `illum` shows its alternate material (transparent without one), and
 //! `antimatter` is transparent.
 
+pub mod bsdf;
 pub mod dielectric;
 pub mod emitters;
 pub mod fresnel;
@@ -136,67 +138,78 @@ impl Sample {
 }
 
 /// How a material scatters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 enum Scatterer {
     Lobes(Lobes),
     Glass(Glass),
     Dielectric(Dielectric),
+    /// Shared by every surface of the material.
+    Bsdf(Arc<bsdf::BsdfMaterial>),
 }
 
 /// A surface's scattering at one hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bsdf {
+pub struct Bsdf<'a> {
     /// Unit normal on the side the ray arrives from.
     pub n: Vec3,
     /// The ray arrived from the front side.
     pub front: bool,
     /// Length of the segment that ended here (for absorption inside dielectrics).
     inside_len: f32,
-    kind: Scatterer,
+    kind: &'a Scatterer,
 }
 
-impl Bsdf {
+impl Bsdf<'_> {
+    fn file_bsdf<'m>(&self, m: &'m bsdf::BsdfMaterial) -> bsdf::At<'m> {
+        bsdf::At { m, n: self.n, front: self.front }
+    }
+
     /// Samples how a ray travelling along `d` (not necessarily unit, the
     /// one that met the surface) scatters, drawing uniform numbers from
     /// `rng` as the mode needs them; `None` is absorption (or an eye path
     /// that ends).
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
-        match &self.kind {
+        match self.kind {
             Scatterer::Lobes(l) => l.sample(ctx, d, self.n, rng),
             Scatterer::Glass(g) => g.sample(ctx.mode, d, self.n, rng),
             Scatterer::Dielectric(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+            Scatterer::Bsdf(m) => self.file_bsdf(m).sample(ctx, d, rng),
         }
     }
 
     /// f·|cos θi| of the non-delta lobes for unit `d` onto the surface and
     /// unit `wi` away from it (the transport mode does not change it).
     pub fn eval(&self, _ctx: &Context, d: Vec3, wi: Vec3) -> Rgb {
-        match &self.kind {
+        match self.kind {
             Scatterer::Lobes(l) => l.eval(d, self.n, wi),
             Scatterer::Glass(_) | Scatterer::Dielectric(_) => [0.0; 3],
+            Scatterer::Bsdf(m) => self.file_bsdf(m).eval(d, wi),
         }
     }
 
     /// Diffuse reflectance ρ, for radiance = ρ/π · irradiance.
     pub fn diffuse_reflectance(&self) -> Rgb {
-        match &self.kind {
+        match self.kind {
             Scatterer::Lobes(l) => l.diffuse_r,
+            Scatterer::Bsdf(m) => m.diffuse_reflectance(self.front),
             _ => [0.0; 3],
         }
     }
 
     /// Diffuse transmittance τ (light from behind), radiance = τ/π · irradiance.
     pub fn diffuse_transmittance(&self) -> Rgb {
-        match &self.kind {
+        match self.kind {
             Scatterer::Lobes(l) => l.diffuse_t,
+            Scatterer::Bsdf(m) => m.diffuse_transmittance(self.front),
             _ => [0.0; 3],
         }
     }
 
     /// True where photons are stored and eye paths gather: any diffuse lobe.
     pub fn is_diffuse(&self) -> bool {
-        match &self.kind {
+        match self.kind {
             Scatterer::Lobes(l) => l.is_diffuse(),
+            Scatterer::Bsdf(m) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
     }
@@ -221,16 +234,16 @@ impl Emission {
 
 /// What a ray finds where it meets a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Shaded {
+pub enum Shaded<'a> {
     /// It goes on unchanged (antimatter, void `illum`).
     Transparent,
     /// A light source: the path ends.
     Emitter(Emission),
-    Surface(Bsdf),
+    Surface(Bsdf<'a>),
 }
 
 /// What a surface is, once its material is resolved.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 enum Shader {
     Transparent,
     Emitter(Emitter),
@@ -242,6 +255,9 @@ impl Shader {
     fn of(material: &Material, lookup: &dyn Fn(u32) -> Option<Material>) -> Shader {
         let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
         match *material {
+            Material::Bsdf { ref file, up, ref diffuse, .. } => {
+                Shader::Scatter(Scatterer::Bsdf(Arc::new(bsdf::BsdfMaterial::new(file, up, diffuse.as_flattened()))))
+            }
             Material::Plastic { color, spec, rough } => lobes(plastic::plastic(color, spec, rough)),
             Material::Metal { color, spec, rough } => lobes(plastic::metal(color, spec, rough)),
             Material::Trans { color, spec, rough, trans, tspec } => lobes(trans::trans(color, spec, rough, trans, tspec)),
@@ -282,12 +298,14 @@ pub struct Shading {
 impl Shading {
     pub fn new(scene: &Scene) -> Shading {
         let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
+        // Once per material: surfaces share what it holds (a BSDF's tables).
+        let shaders: Vec<Shader> = scene.materials.iter().map(|m| Shader::of(&m.material, &lookup)).collect();
         let surfaces = scene
             .surfaces
             .iter()
             .map(|s| match s.material {
                 None => Shader::Transparent,
-                Some(id) => Shader::of(scene.material(id), &lookup),
+                Some(id) => shaders[id as usize].clone(),
             })
             .collect();
         let distant = scene
@@ -315,14 +333,14 @@ impl Shading {
 
     /// What `ray` finds at `hit`.
     #[inline]
-    pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded {
+    pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
         match &self.surfaces[hit.surface as usize] {
             Shader::Transparent => Shaded::Transparent,
-            Shader::Emitter(e) => Shaded::Emitter(Emission { radiance: e.radiance, front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }),
+            &Shader::Emitter(e) => Shaded::Emitter(Emission { radiance: e.radiance, front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }),
             Shader::Scatter(kind) => {
                 // Only a dielectric attenuates by the length travelled inside.
                 let inside_len = if matches!(kind, Scatterer::Dielectric(_)) { hit.t * ray.d.length() } else { 0.0 };
-                Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len, kind: *kind })
+                Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len, kind })
             }
         }
     }

@@ -17,9 +17,10 @@ use std::f64::consts::PI;
 /// Number of χ² tests below, for the Bonferroni-corrected significance.
 const CHI2_TESTS: f64 = 12.0;
 
-fn bsdf(m: Material) -> Bsdf {
+/// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
+fn bsdf(m: Material) -> Bsdf<'static> {
     let Shader::Scatter(kind) = Shader::of(&m, &|_| None) else { panic!("{m:?} does not scatter") };
-    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind }
+    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)) }
 }
 
 /// Travel direction of a ray arriving at `theta` degrees from the normal +z.

@@ -10,10 +10,12 @@
 //! (sphere, bubble), `cone.rs` (cone, cup, cylinder, tube, ring, as
 //! Radiance's cone.c), `source.rs`, `plastic.rs` (plastic, metal, trans),
 //! `mirror.rs`, `glass.rs` (glass, dielectric), `light.rs` (light, glow,
-//! spotlight, illum), `antimatter.rs`, `brightfunc.rs` (sky functions).
+//! spotlight, illum), `antimatter.rs`, `brightfunc.rs` (sky functions),
+//! `bsdf.rs` (BSDF, aBSDF: LBNL XML files).
 
 mod antimatter;
 mod brightfunc;
+mod bsdf;
 mod cone;
 mod glass;
 mod light;
@@ -197,6 +199,8 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("glow", NO_STRINGS, Count::Exactly(4, "red green blue maxrad"), light::GLOW),
     material("spotlight", NO_STRINGS, Count::Exactly(7, "red green blue angle xdir ydir zdir"), light::SPOTLIGHT),
     material("illum", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), light::ILLUM),
+    material("BSDF", Count::AtLeast(6, "thick BSDFfile ux uy uz funcfile [transform]"), Count::Any, bsdf::BSDF),
+    material("aBSDF", Count::AtLeast(5, "BSDFfile ux uy uz funcfile [transform]"), Count::Any, bsdf::ABSDF),
     material("antimatter", Count::AtLeast(1, "the modifiers it cancels"), Count::Exactly(0, "none"), antimatter::ANTIMATTER),
     // Sky functions only; `SkyFunc` checks the arguments.
     TypeDef { name: "brightfunc", strings: Count::Any, ints: NO_INTEGERS, reals: Count::Any, build: Build::Pattern(brightfunc::brightfunc) },
@@ -217,8 +221,6 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "metfunc",
     "transfunc",
     "BRTDfunc",
-    "BSDF",
-    "aBSDF",
     "plasdata",
     "metdata",
     "transdata",

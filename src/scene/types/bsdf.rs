@@ -1,0 +1,91 @@
+//! `BSDF` and `aBSDF`: a material from an LBNL BSDF XML file (read here, at
+//! parse time, so that a bad file is an error of the scene).
+//!
+//! `mod BSDF id 6+ thick BSDFfile ux uy uz funcfile [transform] 0 0|3|6|9 …`
+//! and `mod aBSDF id 5+ BSDFfile ux uy uz funcfile [transform] 0 0|3|6|9 …`;
+//! the reals are extra diffuse reflectance (front, back) and transmittance.
+//! The file is found beside the scene file, then on `RAYPATH`, then from the
+//! current directory. Thickness and up vector must be numbers (names defined
+//! in the function file are not supported yet); the transform turns the up
+//! vector and scales the thickness (as m_bsdf.c).
+
+use super::{Args, MaterialType, UNTRANSFORMED};
+use crate::scene::bsdf::xml;
+use crate::scene::error::SceneError;
+use crate::scene::model::Material;
+use crate::scene::xform::parse_transform;
+use glam::Vec3;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+pub(super) const BSDF: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: bsdf };
+pub(super) const ABSDF: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: absdf };
+
+fn bsdf(a: &Args) -> Result<Material, SceneError> {
+    build(a, true)
+}
+
+fn absdf(a: &Args) -> Result<Material, SceneError> {
+    build(a, false)
+}
+
+/// Where `name` is: beside the scene file, on RAYPATH, or from here.
+fn find(a: &Args, name: &str) -> PathBuf {
+    let p = PathBuf::from(name);
+    if p.is_absolute() {
+        return p;
+    }
+    let beside = a.src.dir().join(&p);
+    if beside.is_file() {
+        return beside;
+    }
+    let on_path = std::env::var_os("RAYPATH").and_then(|rp| std::env::split_paths(&rp).map(|d| d.join(&p)).find(|f| f.is_file()));
+    on_path.unwrap_or(p)
+}
+
+fn build(a: &Args, thick: bool) -> Result<Material, SceneError> {
+    let s = &a.p.strings;
+    let first = thick as usize;
+    let line = a.p.m.line;
+    let number = |i: usize, what: &str| -> Result<f64, SceneError> {
+        s[i].text.parse::<f64>().map_err(|_| {
+            a.err(
+                s[i].line,
+                format!(
+                    "{}: not supported yet: {what} from a function file ('{}' in '{}'); give a number",
+                    a.p.desc(),
+                    s[i].text,
+                    s[first + 4].text
+                ),
+            )
+        })
+    };
+    let thickness = if thick { number(0, "thickness")? } else { 0.0 };
+    let up = [number(first + 1, "up vector")?, number(first + 2, "up vector")?, number(first + 3, "up vector")?];
+    let args: Vec<String> = s[first + 5..].iter().map(|t| t.text.to_string()).collect();
+    let (xf, used) = parse_transform(&args).map_err(|e| a.err(line, format!("{}: transform: {e}", a.p.desc())))?;
+    if used != args.len() {
+        return Err(a.err(s[first + 5 + used].line, format!("{}: unexpected transform argument '{}'", a.p.desc(), args[used])));
+    }
+    let up = xf.vector(up);
+    if up.iter().all(|&c| c == 0.0) {
+        return Err(a.err(s[first + 1].line, format!("{}: the up vector is zero", a.p.desc())));
+    }
+    let n = a.reals.len();
+    if n > 9 || n % 3 != 0 {
+        return Err(a.err(line, format!("{} needs 0, 3, 6 or 9 reals (front, back diffuse reflectance, diffuse transmittance), found {n}", a.p.desc())));
+    }
+    let tok = &s[first];
+    let file = xml::load(&find(a, tok.text)).map_err(|e| a.err(tok.line, format!("{}: BSDF file: {e}", a.p.desc())))?;
+    let mut extra = [[0.0f32; 3]; 3];
+    for (k, c) in a.reals.chunks_exact(3).enumerate() {
+        extra[k] = [c[0] as f32, c[1] as f32, c[2] as f32];
+    }
+    Ok(Material::Bsdf {
+        file: Arc::new(file),
+        up: Vec3::new(up[0] as f32, up[1] as f32, up[2] as f32),
+        thickness: (thickness * xf.sca) as f32,
+        diffuse: extra,
+        aperture: !thick,
+    })
+}
