@@ -167,7 +167,7 @@ fn chi2_test(name: &str, b: &Bsdf, mode: Mode, d: Vec3, density: &dyn Fn(Vec3) -
 }
 
 /// The sampling density of photon roulette: Σ albedo_i · pdf_i = mean(eval).
-fn importance_density(b: &Bsdf, d: Vec3) -> impl Fn(Vec3) -> f64 + '_ {
+fn importance_density<'a>(b: &'a Bsdf<'a>, d: Vec3) -> impl Fn(Vec3) -> f64 + 'a {
     move |w| mean(b.eval(&Context::new(Mode::Importance), d, w)) as f64
 }
 

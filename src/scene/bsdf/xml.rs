@@ -158,6 +158,9 @@ impl<'a, 'i> Reader<'a, 'i> {
         let Some(t) = child(layer, "Material").and_then(|m| child(m, "Thickness")) else { return Ok(0.0) };
         let unit = t.attribute("unit");
         let k = to_meters(unit).ok_or_else(|| self.err(t, format!("unknown unit '{}' (expected meter, foot, inch, centimeter or millimeter)", unit.unwrap_or(""))))?;
+        if text(t).is_empty() {
+            return Ok(0.0); // as Radiance's atof: genBSDF writes empty ones
+        }
         let v: f64 = text(t).parse().map_err(|_| self.err(t, format!("Thickness '{}' is not a number", text(t))))?;
         if v < 0.0 {
             return Err(self.err(t, format!("negative Thickness {v}")));

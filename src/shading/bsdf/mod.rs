@@ -293,3 +293,6 @@ impl At<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
