@@ -15,7 +15,7 @@ use super::*;
 use std::f64::consts::PI;
 
 /// Number of χ² tests below, for the Bonferroni-corrected significance.
-const CHI2_TESTS: f64 = 12.0;
+const CHI2_TESTS: f64 = 20.0;
 
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
@@ -118,6 +118,12 @@ fn chi2_tail_matches_tables() {
 /// Samples `b` from direction `d` in `mode` and runs Pearson's χ² against
 /// the density `density` (per steradian; what it misses is absorption).
 fn chi2_test(name: &str, b: &Bsdf, mode: Mode, d: Vec3, density: &dyn Fn(Vec3) -> f64) {
+    chi2_test_k(name, b, mode, d, density, 12);
+}
+
+/// [`chi2_test`] with `k` × `k` quadrature points per cell (tabulated data
+/// has steps inside the cells, where 12 points are not enough).
+fn chi2_test_k(name: &str, b: &Bsdf, mode: Mode, d: Vec3, density: &dyn Fn(Vec3) -> f64, k: usize) {
     const NT: usize = 16;
     const NP: usize = 32;
     const N: usize = 200_000;
@@ -140,7 +146,7 @@ fn chi2_test(name: &str, b: &Bsdf, mode: Mode, d: Vec3, density: &dyn Fn(Vec3) -
             let (it, ip) = (i / NP, i % NP);
             let th = (PI * it as f64 / NT as f64, PI * (it + 1) as f64 / NT as f64);
             let ph = (2.0 * PI * ip as f64 / NP as f64, 2.0 * PI * (ip + 1) as f64 / NP as f64);
-            N as f64 * integrate(density, th, ph, 12)
+            N as f64 * integrate(density, th, ph, k)
         })
         .collect();
     let total: f64 = expected.iter().sum();
@@ -405,4 +411,68 @@ fn emitters_and_transparent_materials() {
     assert_eq!(Shader::of(&void_illum, &|_| None), Shader::Transparent);
     let illum = Material::Illum { color: [1.0; 3], alternate: Some(0) };
     assert_eq!(Shader::of(&illum, &|_| Some(plastic(0.5, 0.0, 0.0))), Shader::of(&plastic(0.5, 0.0, 0.0), &|_| None));
+}
+
+/// A `BSDF` material from a test file of tests/data/bsdf, up = y, with extra diffuse reals.
+fn file_bsdf(name: &str, diffuse: [Rgb; 3]) -> Material {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bsdf").join(name);
+    let file = crate::scene::bsdf::xml::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    Material::Bsdf { file: Arc::new(file), up: Vec3::Y, thickness: 0.0, diffuse, aperture: false }
+}
+
+/// What eye paths sample at a BSDF: its non-diffuse part (eval less the
+/// diffuse lobes), normalised by its albedo.
+fn bsdf_eye_density<'a>(b: &'a Bsdf<'a>, d: Vec3) -> impl Fn(Vec3) -> f64 + 'a {
+    let (rho, tau) = (mean(b.diffuse_reflectance()) as f64, mean(b.diffuse_transmittance()) as f64);
+    let n = b.n;
+    let spec = move |w: Vec3| {
+        let c = w.dot(n) as f64;
+        let diffuse = if c > 0.0 { rho * c } else { -tau * c } / PI;
+        (mean(b.eval(&Context::new(Mode::Radiance), d, w)) as f64 - diffuse).max(0.0)
+    };
+    // On the χ² grid, finely: the data has steps in φ too.
+    let total: f64 = (0..16 * 32)
+        .map(|i| {
+            let (t, p) = ((i / 32) as f64, (i % 32) as f64);
+            integrate(&spec, (PI * t / 16.0, PI * (t + 1.0) / 16.0), (PI * p / 16.0, PI * (p + 1.0) / 16.0), 48)
+        })
+        .sum();
+    move |w| spec(w) / total
+}
+
+#[test]
+fn bsdf_file_sampling_matches_eval() {
+    // Klems and both kinds of tree; from the front, obliquely, and from the back.
+    let extra = [[0.05; 3], [0.1; 3], [0.02; 3]];
+    for (file, theta) in [("klems_quarter.xml", 20.0f64), ("klems_quarter.xml", 140.0), ("tt4.xml", 50.0), ("tt4.xml", 165.0), ("tt3.xml", 35.0)] {
+        let mut b = bsdf(file_bsdf(file, extra));
+        let mut d = incoming(theta.min(180.0 - theta));
+        if theta > 90.0 {
+            // A ray onto the back: the normal faces it.
+            b = Bsdf { n: -Vec3::Z, front: false, ..b };
+            d = -d;
+        }
+        chi2_test_k(&format!("{file} {theta}"), &b, Mode::Importance, d, &importance_density(&b, d), 48);
+        if theta < 90.0 && file != "tt3.xml" {
+            chi2_test_k(&format!("{file} eye {theta}"), &b, Mode::Radiance, d, &bsdf_eye_density(&b, d), 48);
+        }
+    }
+}
+
+#[test]
+fn bsdf_file_energy_balance() {
+    // The sampled throughput equals ∫ eval (quadrature) and stays below 1 for
+    // physical data; eye paths carry the non-diffuse part only.
+    for (file, theta) in [("klems_half.xml", 30.0), ("tt4.xml", 60.0), ("tt3.xml", 10.0)] {
+        let b = bsdf(file_bsdf(file, [[0.1, 0.05, 0.02], [0.0; 3], [0.0; 3]]));
+        let d = incoming(theta);
+        let quad = integrated_albedo(&b, d);
+        let (got, se) = sampled_albedo(&b, Mode::Importance, d, 11);
+        // Quadrature on the 1.5° grid of piecewise-constant data: within 1 %.
+        assert_close(file, got, quad, [0, 1, 2].map(|c| 5.0 * se[c] + 1e-2 * quad[c]));
+        assert!(quad.iter().all(|&a| a <= 1.0), "{file}: {quad:?}");
+        let (eye, se) = sampled_albedo(&b, Mode::Radiance, d, 12);
+        let diffuse = [0, 1, 2].map(|c| (b.diffuse_reflectance()[c] + b.diffuse_transmittance()[c]) as f64);
+        assert_close(&format!("{file} eye"), eye, [0, 1, 2].map(|c| quad[c] - diffuse[c]), [0, 1, 2].map(|c| 5.0 * se[c] + 1e-2 * quad[c]));
+    }
 }

@@ -152,3 +152,4 @@ fn up_vector_turns_the_frame() {
     assert!(va[1] > 0.0 && (va[1] - vb[1]).abs() < 1e-6 * va[1], "{va:?} vs {vb:?}");
     assert_ne!(at(&a, d, w), at(&a, turn(d), turn(w)), "the data is anisotropic");
 }
+
