@@ -89,3 +89,51 @@ fn build(a: &Args, thick: bool) -> Result<Material, SceneError> {
         aperture: !thick,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::model::Material;
+    use crate::scene::types::tests::parse;
+    use glam::Vec3;
+
+    fn data(name: &str) -> String {
+        format!("{}/tests/data/bsdf/{name}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    #[test]
+    fn bsdf_and_absdf_load_their_files() {
+        let s = parse(&format!(
+            "void BSDF b 6 0.01 {} 0 0 1 . 0 3 .1 .2 .3\nvoid aBSDF a 9 {} 0 1 0 . -rz 90 -s 2\n0\n9 0 0 0 .1 .1 .1 .2 .2 .2\n",
+            data("sawtooth.xml"),
+            data("tt3.xml")
+        ))
+        .unwrap();
+        let Material::Bsdf { file, up, thickness, diffuse, aperture } = &s.materials[0].material else { panic!() };
+        assert!(matches!(file.data, crate::scene::bsdf::Distribution::Klems(_)));
+        assert_eq!((*up, *thickness, *diffuse, *aperture), (Vec3::Z, 0.01, [[0.1, 0.2, 0.3], [0.0; 3], [0.0; 3]], false));
+        assert_eq!(s.materials[0].material.type_name(), "BSDF");
+        let Material::Bsdf { up, diffuse, aperture, .. } = &s.materials[1].material else { panic!() };
+        // -rz 90 turns +y to −x.
+        assert!((*up - Vec3::new(-2.0, 0.0, 0.0)).length() < 1e-6, "{up}");
+        assert_eq!((diffuse[2], *aperture), ([0.2; 3], true));
+    }
+
+    #[test]
+    fn bsdf_errors_name_the_line_and_what_is_wrong() {
+        let saw = data("sawtooth.xml");
+        let e = parse(&format!("void BSDF m\n6 0 {saw} ux uy uz blinds.cal\n0 0\n")).unwrap_err();
+        assert_eq!(e, "t.rad:2: BSDF 'm': not supported yet: up vector from a function file ('ux' in 'blinds.cal'); give a number");
+        let e = parse(&format!("void BSDF m\n6 thick {saw} 0 0 1 blinds.cal\n0 0\n")).unwrap_err();
+        assert_eq!(e, "t.rad:2: BSDF 'm': not supported yet: thickness from a function file ('thick' in 'blinds.cal'); give a number");
+        let e = parse(&format!("void BSDF m 6 0 {saw} 0 0 1 .\n0\n4 1 1 1 1\n")).unwrap_err();
+        assert_eq!(e, "t.rad:1: BSDF 'm' needs 0, 3, 6 or 9 reals (front, back diffuse reflectance, diffuse transmittance), found 4");
+        let e = parse(&format!("void BSDF m 6 0 {saw} 0 0 0 . 0 0\n")).unwrap_err();
+        assert_eq!(e, "t.rad:1: BSDF 'm': the up vector is zero");
+        let e = parse(&format!("void BSDF m 5 {saw} 0 0 1 . 0 0\n")).unwrap_err();
+        assert!(e.starts_with("t.rad:1: BSDF 'm' needs at least 6 string arguments"), "{e}");
+        let e = parse("void aBSDF m\n5 no_such.xml 0 0 1 .\n0 0\n").unwrap_err();
+        assert!(e.starts_with("t.rad:2: aBSDF 'm': BSDF file: no_such.xml:0: cannot read:"), "{e}");
+        let e = parse(&format!("void aBSDF m 5 {} 0 0 1 . 0 0\n", data("minimalBSDFt.xml"))).unwrap_err();
+        assert!(e.starts_with("t.rad:1: aBSDF 'm': BSDF file: ") && e.ends_with("minimalBSDFt.xml:14: <DataDefinition> has no <IncidentDataStructure>"), "{e}");
+    }
+}
