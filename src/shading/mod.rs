@@ -255,8 +255,8 @@ impl Shader {
     fn of(material: &Material, lookup: &dyn Fn(u32) -> Option<Material>) -> Shader {
         let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
         match *material {
-            Material::Bsdf { ref file, up, ref diffuse, .. } => {
-                Shader::Scatter(Scatterer::Bsdf(Arc::new(bsdf::BsdfMaterial::new(file, up, diffuse.as_flattened()))))
+            Material::Bsdf { ref file, up, ref diffuse, aperture, .. } => {
+                Shader::Scatter(Scatterer::Bsdf(Arc::new(bsdf::BsdfMaterial::new(file, up, diffuse.as_flattened(), aperture))))
             }
             Material::Plastic { color, spec, rough } => lobes(plastic::plastic(color, spec, rough)),
             Material::Metal { color, spec, rough } => lobes(plastic::metal(color, spec, rough)),

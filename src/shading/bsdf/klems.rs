@@ -143,6 +143,16 @@ impl Klems {
         self.pair(wi, wo).map_or([0.0; 3], |(i, o)| self.value(i, o))
     }
 
+    /// The smaller projected solid angle of the patch pair of `wi` → `wo` (SDqueryMtxProjSA), 0 if none.
+    pub fn cell_psa(&self, wi: [f64; 3], wo: [f64; 3]) -> f64 {
+        self.pair(wi, wo).map_or(0.0, |(i, o)| self.inc.omega[i].min(self.out.omega[o]))
+    }
+
+    /// The smallest patch of either basis (get_extrema's minProjSA).
+    pub fn min_psa(&self) -> f64 {
+        self.inc.omega.iter().chain(&self.out.omega).copied().fold(f64::INFINITY, f64::min)
+    }
+
     /// The cumulative table for `wi` and whether it runs over the incident patches.
     fn table(&self, wi: [f64; 3]) -> Option<(&[f64], bool)> {
         let (ni, no) = (self.inc.omega.len(), self.out.omega.len());

@@ -14,7 +14,12 @@
 //! |---|---|
 //! | photons | roulette over diffuse reflection, diffuse transmission, non-diffuse reflection and transmission by albedo (pmapmat.c's `bsdfPhotonScatter`); stored where a diffuse part exists |
 //! | eye paths | the photon map stands for the diffuse parts; the path follows the non-diffuse reflection or transmission, picked by albedo |
-//! | preview | only the diffuse parts show (the aBSDF's through part is followed) |
+//! | preview | only the diffuse parts show (an aBSDF's through part is followed) |
+//!
+//! `aBSDF`: the peak of the transmission straight through (found as
+//! m_bsdf.c's `compute_through`) is, for eye paths, a delta lobe along the
+//! ray, and scattered transmission samples within the finest cell of it are
+//! left out; photons sample the whole BSDF, as Radiance's photon map does.
 //!
 //! Files: `klems.rs` (matrices), `tensor.rs` (trees). Approximations are
 //! listed in docs/materials.md.
@@ -85,7 +90,30 @@ impl Part {
             Part::Tree(t) => t.sample(wi, u),
         }
     }
+
+    fn cell_psa(&self, wi: [f64; 3], wo: [f64; 3]) -> f64 {
+        match self {
+            Part::Klems(k) => k.cell_psa(wi, wo),
+            Part::Tree(t) => t.cell_psa(wi, wo),
+        }
+    }
+
+    fn min_psa(&self) -> f64 {
+        match self {
+            Part::Klems(k) => k.min_psa(),
+            Part::Tree(t) => t.min_psa(),
+        }
+    }
 }
+
+/// Where m_bsdf.c's `compute_through` looks for the peak around the
+/// through direction, in units of the finest cell's width.
+const THROUGH_OFFSETS: [[f64; 2]; 29] = [
+    [0.0, 0.0], [-0.6, 0.0], [0.0, 0.6], [0.0, -0.6], [0.6, 0.0], [-0.6, 0.6], [-0.6, -0.6], [0.6, 0.6], [0.6, -0.6],
+    [-1.2, 0.0], [0.0, 1.2], [0.0, -1.2], [1.2, 0.0], [-1.2, 1.2], [-1.2, -1.2], [1.2, 1.2], [1.2, -1.2], [-1.8, 0.0],
+    [0.0, 1.8], [0.0, -1.8], [1.8, 0.0], [-1.8, 1.8], [-1.8, -1.8], [1.8, 1.8], [1.8, -1.8], [-2.4, 0.0], [0.0, 2.4],
+    [0.0, -2.4], [2.4, 0.0],
+];
 
 /// Indices into the four sides.
 const RF: usize = 0;
@@ -103,6 +131,8 @@ pub struct BsdfMaterial {
     /// The reals: diffuse reflectance front, back, and diffuse transmittance.
     extra: [Rgb; 3],
     up: Vec3,
+    /// `aBSDF`: a peak straight through is a delta lobe for eye paths.
+    aperture: bool,
 }
 
 /// Parts whose largest albedo is at most this are dropped (bsdf.c).
@@ -111,7 +141,7 @@ const INSIGNIFICANT: f64 = 0.001;
 impl BsdfMaterial {
     /// The material of `file` with up vector `up` and the 0, 3, 6 or 9
     /// reals `extra` (diffuse reflectance front, back, transmittance).
-    pub fn new(file: &BsdfFile, up: Vec3, extra: &[f32]) -> BsdfMaterial {
+    pub fn new(file: &BsdfFile, up: Vec3, extra: &[f32], aperture: bool) -> BsdfMaterial {
         let mut parts: [Option<Part>; 4] = Default::default();
         let mut lamb = [[0.0; 3]; 4];
         match &file.data {
@@ -149,7 +179,7 @@ impl BsdfMaterial {
         for (k, c) in extra.chunks_exact(3).take(3).enumerate() {
             e[k] = [c[0], c[1], c[2]];
         }
-        BsdfMaterial { parts, lamb, extra: e, up }
+        BsdfMaterial { parts, lamb, extra: e, up, aperture }
     }
 
     /// The transmission part for light from the front or back, borrowing the other's.
@@ -192,6 +222,56 @@ impl BsdfMaterial {
         };
         let p = part.map_or([0.0; 3], |p| p.eval(wi, wo));
         [0, 1, 2].map(|c| diffuse[c] * std::f32::consts::FRAC_1_PI + p[c])
+    }
+
+    /// The aBSDF's through part for light from local `v` (m_bsdf.c's
+    /// `compute_through`): the BTDF at 29 points about the straight-through
+    /// direction, the finest-cell ones that stand out forming the peak
+    /// (value × cell size, less the Lambertian part), and the radius² about
+    /// the through direction that scattered samples then leave out.
+    /// `None` without a clear peak (under 0.05 %, or too little surround).
+    pub fn through(&self, v: [f64; 3]) -> Option<(Rgb, f64)> {
+        let front = v[2] > 0.0;
+        let part = self.transmission(front)?;
+        let min_psa = part.min_psa();
+        let r = min_psa.sqrt();
+        let mut samples = THROUGH_OFFSETS.map(|o| {
+            let t = DVec3::new(-v[0] + o[0] * r, -v[1] + o[1] * r, -v[2]).normalize();
+            let t = [t.x, t.y, t.z];
+            let c = self.value(v, t);
+            (luminance(c) as f64, t, c)
+        });
+        samples.sort_by(|a, b| b.0.total_cmp(&a.0));
+        if samples[0].0 <= 1e-6 {
+            return None;
+        }
+        let (mut peak, mut surround) = ([0.0f64; 3], [0.0f64; 3]);
+        let (mut peak_y, mut om_peak, mut om_surround, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for (i, &(y, t, c)) in samples.iter().enumerate() {
+            if i > 0 && y == samples[i - 1].0 {
+                continue; // the same cell again
+            }
+            let om = part.cell_psa(v, t);
+            let add = |acc: &mut [f64; 3]| (0..3).for_each(|k| acc[k] += c[k] as f64 * om);
+            if om > 1.5 * min_psa || peak_y > 8.0 * y * n {
+                if i == 0 {
+                    return None;
+                }
+                add(&mut surround);
+                om_surround += om;
+                continue;
+            }
+            add(&mut peak);
+            om_peak += om;
+            peak_y += y;
+            n += 1.0;
+        }
+        if om_surround < 0.2 * om_peak {
+            return None;
+        }
+        let lamb = self.diffuse_transmittance(front).map(|x| x as f64 / std::f64::consts::PI);
+        let cthru: Rgb = [0, 1, 2].map(|k| (peak[k] - om_peak * lamb[k]).max(0.0) as f32);
+        (luminance(cthru) >= 0.0005).then_some((cthru, min_psa))
     }
 
     /// Y albedo of the non-diffuse reflection and transmission for local `wi`.
@@ -282,14 +362,31 @@ impl At<'_> {
                 (pick < p[3]).then(|| spec(false, 1.0, rng))?
             }
             Mode::Radiance => {
-                let total = hr + ht;
+                let through = if self.m.aperture { self.m.through(v) } else { None };
+                let pt = through.map_or(0.0, |(c, _)| mean(c) as f64);
+                let total = hr + ht + pt;
                 if total <= 0.0 {
                     return None;
                 }
-                let reflect = (rng.next_f32() as f64) * total < hr;
-                spec(reflect, total as f32, rng)
+                let pick = (rng.next_f32() as f64) * total;
+                if pick < pt {
+                    let (c, _) = through?;
+                    return Some(Sample { dir: d, weight: scale(c, (total / pt) as f32), prob: 1.0, lobe: Lobe::SpecularTransmission, delta: true, medium: None });
+                }
+                let s = spec(pick < pt + hr, total as f32, rng)?;
+                // The peak went straight through: samples near it are left out (m_bsdf.c).
+                if let (Some((_, r2)), Lobe::SpecularTransmission) = (through, s.lobe) {
+                    let w = local(&f, s.dir);
+                    if (v[0] + w[0]).powi(2) + (v[1] + w[1]).powi(2) <= r2 {
+                        return None;
+                    }
+                }
+                Some(s)
             }
-            Mode::Preview => None,
+            Mode::Preview => {
+                let (c, _) = self.m.aperture.then(|| self.m.through(v)).flatten()?;
+                Some(Sample { dir: d, weight: c, prob: 1.0, lobe: Lobe::SpecularTransmission, delta: true, medium: None })
+            }
         }
     }
 }

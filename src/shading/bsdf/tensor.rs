@@ -86,12 +86,14 @@ fn spin(v: [f64; 3], angle: f64) -> [f64; 3] {
     [v[0] * c - v[1] * s, v[0] * s + v[1] * c, v[2]]
 }
 
-/// The leaf value at `pos` (SDlookupTre).
-fn lookup(mut node: &Node, ndim: usize, pos: &[f64; 4]) -> f32 {
+/// The leaf value at `pos` and the leaf's width (SDlookupTre).
+fn lookup(mut node: &Node, ndim: usize, pos: &[f64; 4]) -> (f32, f64) {
     let mut p = *pos;
+    let mut size = 1.0;
     loop {
         match node {
             Node::Branch(kids) => {
+                size *= 0.5;
                 let mut n = 0;
                 for (d, c) in p.iter_mut().enumerate().take(ndim) {
                     *c *= 2.0;
@@ -105,7 +107,7 @@ fn lookup(mut node: &Node, ndim: usize, pos: &[f64; 4]) -> f32 {
             Node::Grid { log2, values } => {
                 let k = 1usize << log2;
                 let idx = (0..ndim).fold(0, |acc, d| (acc << log2) | ((p[d] * k as f64) as usize).min(k - 1));
-                return values[idx];
+                return (values[idx], size / k as f64);
             }
         }
     }
@@ -260,11 +262,30 @@ impl Tree {
     pub fn eval(&self, wi: [f64; 3], wo: [f64; 3]) -> Rgb {
         let Some((i, o)) = self.oriented(wi, wo) else { return [0.0; 3] };
         let p = self.point(i, o);
-        let y = lookup(&self.y, self.ndim, &p);
+        let (y, _) = lookup(&self.y, self.ndim, &p);
         match &self.uv {
-            Some((u, v)) => yuv_to_rgb(y, lookup(u, self.ndim, &p), lookup(v, self.ndim, &p)),
+            Some((u, v)) => yuv_to_rgb(y, lookup(u, self.ndim, &p).0, lookup(v, self.ndim, &p).0),
             None => [y; 3],
         }
+    }
+
+    /// Projected solid angle of the leaf holding the pair (SDqueryTreProjSA), 0 outside the tree.
+    pub fn cell_psa(&self, wi: [f64; 3], wo: [f64; 3]) -> f64 {
+        let Some((i, o)) = self.oriented(wi, wo) else { return 0.0 };
+        let (_, w) = lookup(&self.y, self.ndim, &self.point(i, o));
+        PI * w * w
+    }
+
+    /// Projected solid angle of the smallest leaf (get_extrema's minProjSA).
+    pub fn min_psa(&self) -> f64 {
+        fn smallest(n: &Node) -> f64 {
+            match n {
+                Node::Branch(kids) => 0.5 * kids.iter().map(smallest).fold(1.0, f64::min),
+                Node::Grid { log2, .. } => 1.0 / (1u64 << log2) as f64,
+            }
+        }
+        let w = smallest(&self.y);
+        PI * w * w
     }
 
     /// The slice sampled for light from `wi` (SDgetTreCDist, build_scaffold);

@@ -13,7 +13,7 @@
 //! 10⁻⁵ relative.
 
 use super::*;
-use crate::scene::bsdf::xml;
+use crate::scene::bsdf::{xml, BsdfFile};
 use std::path::Path;
 
 fn data(name: &str) -> std::path::PathBuf {
@@ -22,7 +22,7 @@ fn data(name: &str) -> std::path::PathBuf {
 
 fn material(name: &str) -> BsdfMaterial {
     let f = xml::load(&data(name)).unwrap_or_else(|e| panic!("{e}"));
-    BsdfMaterial::new(&f, Vec3::Y, &[])
+    BsdfMaterial::new(&f, Vec3::Y, &[], false)
 }
 
 /// A direction from (θ, φ) in degrees, pointing away (pyradiance's vec_from_deg).
@@ -143,7 +143,7 @@ fn reciprocity_holds_where_the_function_had_it() {
 fn up_vector_turns_the_frame() {
     // An anisotropic tree seen with up = x instead of y: the same value for directions turned by 90°.
     let f = xml::load(&data("tt4.xml")).unwrap();
-    let (a, b) = (BsdfMaterial::new(&f, Vec3::Y, &[]), BsdfMaterial::new(&f, Vec3::X, &[]));
+    let (a, b) = (BsdfMaterial::new(&f, Vec3::Y, &[], false), BsdfMaterial::new(&f, Vec3::X, &[], false));
     let at = |m: &BsdfMaterial, d: Vec3, w: Vec3| At { m, n: Vec3::Z, front: true }.eval(d, w);
     let (d, w) = (Vec3::new(0.3, 0.4, -0.866).normalize(), Vec3::new(-0.5, 0.2, 0.84).normalize());
     // up = x: local y is world x, local x = up × z = −y: world (x, y) is local (−y, x)... turned by −90°.
@@ -153,3 +153,58 @@ fn up_vector_turns_the_frame() {
     assert_ne!(at(&a, d, w), at(&a, turn(d), turn(w)), "the data is anisotropic");
 }
 
+
+/// A clear aperture on the Klems quarter basis: 0.7 straight through
+/// (the diagonal, as a BSDF 0.7/Ω of each patch) over a uniform 0.02/sr.
+fn aperture_file() -> BsdfFile {
+    let b = crate::scene::bsdf::Basis::standard("LBNL/Klems Quarter").unwrap();
+    let n = b.len();
+    let mut data = String::new();
+    for o in 0..n {
+        for i in 0..n {
+            let v = 0.02 + if i == o { 0.7 / b.proj_solid_angle(i) } else { 0.0 };
+            data += &format!("{v:.7} ");
+        }
+        data.push('\n');
+    }
+    let doc = format!(
+        "<WindowElement><Optical><Layer><DataDefinition><IncidentDataStructure>Columns</IncidentDataStructure></DataDefinition>\n\
+         <WavelengthData><Wavelength>Visible</Wavelength><WavelengthDataBlock><WavelengthDataDirection>Transmission Back</WavelengthDataDirection>\n\
+         <ColumnAngleBasis>LBNL/Klems Quarter</ColumnAngleBasis><RowAngleBasis>LBNL/Klems Quarter</RowAngleBasis>\n\
+         <ScatteringData>{data}</ScatteringData></WavelengthDataBlock></WavelengthData></Layer></Optical></WindowElement>"
+    );
+    xml::parse(&doc, "aperture.xml").unwrap()
+}
+
+#[test]
+fn absdf_through_part_is_the_peak_less_the_diffuse() {
+    // compute_through's rules on this matrix: the through patch is the
+    // finest-cell sample that stands out, its value × Ω less the Lambertian
+    // 0.02 (taken out of the matrix as π·0.02) is 0.7; the surround is the
+    // uniform rest. From either side (the back borrows the front's data).
+    let m = BsdfMaterial::new(&aperture_file(), Vec3::Y, &[], true);
+    for v in [[0.0, 0.0, 1.0], from_deg(35.0, 100.0), from_deg(180.0, 0.0), from_deg(150.0, 10.0)] {
+        let (c, r2) = m.through(v).expect("a clear peak");
+        assert!(c.iter().all(|&x| (x - 0.7).abs() < 1e-5), "{v:?}: {c:?}");
+        assert!((r2 - 0.07134).abs() < 1e-4, "the finest patch: {r2}");
+    }
+    // No peak without the diagonal, nor in a BSDF without transmission.
+    assert!(material("klems_quarter.xml").through([0.0, 0.0, 1.0]).is_none());
+    assert!(material("sawtooth.xml").through([0.0, 0.0, 1.0]).is_none());
+    // Eye paths go straight through with the peak's share, and leave out
+    // scattered samples near it: the mean throughput is what is not in the peak's patch, plus 0.7.
+    let at = At { m: &m, n: Vec3::Z, front: true };
+    let d = -Vec3::Z;
+    let mut rng = Rng::new(3, 4);
+    let (mut straight, mut sum, n) = (0.0, 0.0, 100_000);
+    for _ in 0..n {
+        if let Some(s) = at.sample(&Context::new(Mode::Radiance), d, &mut rng) {
+            sum += s.weight[1] as f64;
+            straight += (s.delta && s.dir == d) as u8 as f64 * s.weight[1] as f64;
+        }
+    }
+    let (hr, ht) = m.non_diffuse_albedo([0.0, 0.0, 1.0]);
+    assert!(hr == 0.0 && (ht - 0.7).abs() < 1e-5, "only the diagonal is left above the Lambertian part: {ht}");
+    // Through: 0.7 on average; scattered: the diagonal's 0.7 all lies in the left-out patch.
+    assert!((straight / n as f64 - 0.7).abs() < 0.01 && (sum / n as f64 - 0.7).abs() < 0.01, "{straight} {sum}");
+}
