@@ -159,8 +159,8 @@ impl<T> Default for Sides<T> {
 /// The scattering data of a file.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Distribution {
-    Klems(Sides<KlemsMatrix>),
-    Tree(Sides<TensorTree>),
+    Klems(Box<Sides<KlemsMatrix>>),
+    Tree(Box<Sides<TensorTree>>),
 }
 
 /// A loaded BSDF file.

@@ -143,10 +143,10 @@ impl<'a, 'i> Reader<'a, 'i> {
         let def = self.need(layer, "DataDefinition")?;
         let ids = self.need(def, "IncidentDataStructure")?;
         let data = match text(ids).to_ascii_lowercase().as_str() {
-            "columns" => Distribution::Klems(self.klems(layer, def, false)?),
-            "rows" => Distribution::Klems(self.klems(layer, def, true)?),
-            "tensortree3" => Distribution::Tree(self.trees(layer, 3)?),
-            "tensortree4" => Distribution::Tree(self.trees(layer, 4)?),
+            "columns" => Distribution::Klems(Box::new(self.klems(layer, def, false)?)),
+            "rows" => Distribution::Klems(Box::new(self.klems(layer, def, true)?)),
+            "tensortree3" => Distribution::Tree(Box::new(self.trees(layer, 3)?)),
+            "tensortree4" => Distribution::Tree(Box::new(self.trees(layer, 4)?)),
             other => {
                 return Err(self.err(ids, format!("IncidentDataStructure '{other}' is not supported (expected Columns, Rows, TensorTree3 or TensorTree4)")))
             }

@@ -37,7 +37,7 @@ use tensor::{Kind, Tree};
 
 /// Radiance's CIE XYZ → RGB (its standard primaries, equal-energy white).
 const XYZ_TO_RGB: [[f32; 3]; 3] = [
-    [2.565_313, -1.166_850, -0.398_463],
+    [2.565_313, -1.166_85, -0.398_463],
     [-1.022_108, 1.978_287, 0.043_822],
     [0.074_724, -0.251_940, 1.177_215],
 ];

@@ -167,7 +167,7 @@ fn slice<B>(
 }
 
 /// The smallest leaf value, over dimension 0 below `limit0` only.
-fn min_value(node: &Node, ndim: usize, lo0: f64, size: f64, limit0: f64) -> f32 {
+fn min_value(node: &Node, lo0: f64, size: f64, limit0: f64) -> f32 {
     if lo0 >= limit0 {
         return f32::INFINITY;
     }
@@ -175,7 +175,7 @@ fn min_value(node: &Node, ndim: usize, lo0: f64, size: f64, limit0: f64) -> f32 
         Node::Branch(kids) => kids
             .iter()
             .enumerate()
-            .map(|(n, k)| min_value(k, ndim, lo0 + if n & 1 != 0 { size * 0.5 } else { 0.0 }, size * 0.5, limit0))
+            .map(|(n, k)| min_value(k, lo0 + if n & 1 != 0 { size * 0.5 } else { 0.0 }, size * 0.5, limit0))
             .fold(f32::INFINITY, f32::min),
         Node::Grid { log2, values } => {
             let rows = 1usize << log2;
@@ -217,7 +217,7 @@ impl Tree {
         let ndim = t.ndim as usize;
         let mut y = t.y.clone();
         // The 3D tree uses only the lower half of dimension 0.
-        let min = min_value(&y, ndim, 0.0, 1.0, if ndim == 3 { 0.5 } else { 1.0 });
+        let min = min_value(&y, 0.0, 1.0, if ndim == 3 { 0.5 } else { 1.0 });
         let lamb = if min < 1.5 / std::f32::consts::PI && min > 0.01 / std::f32::consts::PI {
             subtract(&mut y, min);
             std::f32::consts::PI * min
