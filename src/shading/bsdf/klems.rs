@@ -52,6 +52,20 @@ impl Side {
     }
 }
 
+/// For each of `n` rows, the running sums of `value(row, k)·omega[k]`, from 0.
+fn cumulative(n: usize, omega: &[f64], value: impl Fn(usize, usize) -> f32) -> Vec<f64> {
+    let mut t = Vec::with_capacity(n * (omega.len() + 1));
+    for r in 0..n {
+        let mut s = 0.0;
+        t.push(0.0);
+        for (k, om) in omega.iter().enumerate() {
+            s += value(r, k) as f64 * om;
+            t.push(s);
+        }
+    }
+    t
+}
+
 /// A matrix ready to evaluate and sample.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Klems {
@@ -100,24 +114,8 @@ impl Klems {
             }
         };
         let (ni, no) = (inc.omega.len(), out.omega.len());
-        let mut rows = Vec::with_capacity(ni * (no + 1));
-        for i in 0..ni {
-            let mut s = 0.0;
-            rows.push(0.0);
-            for o in 0..no {
-                s += y[o * ni + i] as f64 * out.omega[o];
-                rows.push(s);
-            }
-        }
-        let mut cols = Vec::with_capacity(no * (ni + 1));
-        for o in 0..no {
-            let mut s = 0.0;
-            cols.push(0.0);
-            for i in 0..ni {
-                s += y[o * ni + i] as f64 * inc.omega[i];
-                cols.push(s);
-            }
-        }
+        let rows = cumulative(ni, &out.omega, |i, o| y[o * ni + i]);
+        let cols = cumulative(no, &inc.omega, |o, i| y[o * ni + i]);
         (Klems { inc, out, y, rgb, rows, cols }, lamb)
     }
 

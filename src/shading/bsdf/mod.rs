@@ -341,14 +341,13 @@ impl At<'_> {
                 let mut pick = rng.next_f32();
                 let u = [rng.next_f32(), rng.next_f32()];
                 if pick < p[0] {
-                    if let Some(guide) = ctx.guide {
-                        return match guide([u[0], u[1], rng.next_f32()]) {
-                            Some((_, 0.0)) => None,
-                            Some((dir, k)) => Some(Sample { dir, weight: scale(dr, k / p[0]), prob: 1.0, lobe: Lobe::DiffuseReflection, delta: false, medium: None }),
-                            None => Some(Sample { dir: lambert::sample(self.n, u), weight: scale(dr, 1.0 / p[0]), prob: 1.0, lobe: Lobe::DiffuseReflection, delta: false, medium: None }),
-                        };
-                    }
-                    return Some(Sample { dir: lambert::sample(self.n, u), weight: scale(dr, 1.0 / p[0]), prob: 1.0, lobe: Lobe::DiffuseReflection, delta: false, medium: None });
+                    // Photon ports may aim the diffuse reflection.
+                    let (dir, k) = match ctx.guide.and_then(|g| g([u[0], u[1], rng.next_f32()])) {
+                        Some((_, 0.0)) => return None,
+                        Some(aimed) => aimed,
+                        None => (lambert::sample(self.n, u), 1.0),
+                    };
+                    return Some(Sample { dir, weight: scale(dr, k / p[0]), prob: 1.0, lobe: Lobe::DiffuseReflection, delta: false, medium: None });
                 }
                 pick -= p[0];
                 if pick < p[1] {
