@@ -13,6 +13,9 @@ The generated files were made first, from tests/data/bsdf with RAYPATH=.:
 Directions are (theta, phi) in degrees in the BSDF's frame (z the normal,
 y up), pointing away from the surface (theta > 90: the back).
 
+Run with --check to compare a fresh evaluation with the recorded file
+(the recorded values are what the Rust tests compare against).
+
 Lines:
   lamb FILE rLambFront rLambBack tLambFront tLambBack        (CIE Y)
   eval FILE ti pi to po v0 v1 v2                             (1/sr)
@@ -56,4 +59,14 @@ def main(out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else os.path.join(HERE, "radiance_values.txt"))
+    recorded = os.path.join(HERE, "radiance_values.txt")
+    if sys.argv[1:] == ["--check"]:
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            fresh = os.path.join(d, "fresh.txt")
+            main(fresh)
+            data = lambda f: [l for l in open(f) if not l.startswith("#")]
+            same = data(fresh) == data(recorded)
+        print("recorded values reproduced" if same else "recorded values differ from this Radiance")
+        sys.exit(0 if same else 1)
+    main(sys.argv[1] if len(sys.argv) > 1 else recorded)
