@@ -476,3 +476,29 @@ fn bsdf_file_energy_balance() {
         assert_close(&format!("{file} eye"), eye, [0, 1, 2].map(|c| quad[c] - diffuse[c]), [0, 1, 2].map(|c| 5.0 * se[c] + 1e-2 * quad[c]));
     }
 }
+
+#[test]
+fn a_bsdf_scene_shades_its_surfaces_from_one_table() {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let text = format!(
+        "void BSDF saw 6 0 {dir}/tests/data/bsdf/sawtooth.xml 0 1 0 . 0 6 .1 .1 .1 .3 .3 .3\n\
+         saw polygon a 0 0 9 0 0 0 1 0 0 0 1 0\n\
+         saw polygon b 0 0 9 0 0 1 1 0 1 0 1 1\n"
+    );
+    let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = |surface: usize| Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: surface as u32 };
+    let from_above = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+    let from_below = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
+    let (Shaded::Surface(a), Shaded::Surface(b), Shaded::Surface(c)) =
+        (shading.at(&hit(0), &from_above), shading.at(&hit(1), &from_above), shading.at(&hit(0), &from_below))
+    else {
+        panic!("BSDF surfaces scatter")
+    };
+    let (Scatterer::Bsdf(ma), Scatterer::Bsdf(mb)) = (a.kind, b.kind) else { panic!() };
+    assert!(Arc::ptr_eq(ma, mb), "one material, one table");
+    // sawtooth.xml reflects on the front only and has no Lambertian part: the reals are the diffuse parts.
+    assert_eq!((a.front, a.diffuse_reflectance(), a.diffuse_transmittance()), (true, [0.1; 3], [0.0; 3]));
+    assert_eq!((c.front, c.n, c.diffuse_reflectance()), (false, -Vec3::Z, [0.3; 3]));
+    assert!(a.is_diffuse() && mean(a.eval(&Context::new(Mode::Radiance), -Vec3::Z, Vec3::Z)) > 0.1 / std::f32::consts::PI);
+}
