@@ -2,6 +2,7 @@
 //! and sky generators) and its table of Radiance types (`types/`), view
 //! files (`.vf`), and the parsed scene model.
 
+pub mod cal;
 pub mod cformat;
 pub mod error;
 pub mod genbox;

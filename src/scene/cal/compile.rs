@@ -1,0 +1,591 @@
+//! The reader of Radiance's function language (calexpr.c, caldefn.c):
+//! tokens, the recursive-descent grammar and the symbol table, building a
+//! [`Program`] source by source. Grammar, with Radiance's precedence:
+//!
+//! ```text
+//! statement := ';' | '$'N '=' E1 | name ['(' param {',' param} ')'] ('='|':') E1
+//! E1 := E1 ('+'|'-') E2 | E2          E2 := E2 ('*'|'/') E3 | E3
+//! E3 := E4 '^' E3 | E4  (right)        E4 := '-' E5 | '+' E5 | E5
+//! E5 := '(' E1 ')' | '$'N | number | name | name '(' E1 {',' E1} ')'
+//! ```
+//!
+//! So `-x^2` is `(-x)^2` and `2^-3` is `2^(-3)`; `--x` is an error, as in
+//! rcalc. Names resolve when read, to the most qualified existing name in
+//! the current context (caldefn.c's `varinsert`), so a later definition
+//! replaces an earlier one everywhere it is used. In the renderer dialect
+//! constant subexpressions, `:` constants and calls of constant functions
+//! with constant arguments are folded when read (E_RCONST), and
+//! redefinitions give warnings (E_REDEFW).
+
+use super::builtins;
+use super::eval::fold;
+use super::program::{Callee, Def, Node, NodeId, Pos, Program, Slot, SlotId};
+use super::{CalError, Dialect};
+use std::collections::HashMap;
+
+/// Deepest nesting of parentheses, calls and operators before the reader
+/// gives up (its own stack).
+const MAX_NESTING: u32 = 200;
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Num(f64),
+    Name(String),
+    Chan(u32),
+    Punct(u8),
+    Eof,
+}
+
+struct Parser<'a> {
+    text: &'a [u8],
+    i: usize,
+    line: u32,
+    col: u32,
+    tok: Tok,
+    tpos: Pos,
+    src: u32,
+    name: &'a str,
+    nesting: u32,
+    /// Parameters of the function being defined.
+    params: Vec<String>,
+}
+
+fn is_id(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_' || c == b'.' || c == b'`'
+}
+
+impl<'a> Parser<'a> {
+    fn err<T>(&self, msg: &str) -> Result<T, CalError> {
+        Err(CalError::Syntax { file: self.name.to_string(), line: self.tpos.line, col: self.tpos.col, msg: msg.to_string() })
+    }
+
+    fn bump(&mut self) {
+        if self.text[self.i] == b'\n' {
+            self.line += 1;
+            self.col = 1;
+        } else {
+            self.col += 1;
+        }
+        self.i += 1;
+    }
+
+    fn peek(&self) -> Option<u8> {
+        self.text.get(self.i).copied()
+    }
+
+    /// Skips white space and `{ … }` comments, which nest.
+    fn skip(&mut self) -> Result<(), CalError> {
+        while let Some(c) = self.peek() {
+            if c.is_ascii_whitespace() {
+                self.bump();
+            } else if c == b'{' {
+                let start = Pos { src: self.src, line: self.line, col: self.col };
+                let mut depth = 0u32;
+                loop {
+                    match self.peek() {
+                        None => {
+                            self.tpos = start;
+                            return self.err("'}' expected to close this comment");
+                        }
+                        Some(b'{') => depth += 1,
+                        Some(b'}') => depth -= 1,
+                        _ => {}
+                    }
+                    self.bump();
+                    if depth == 0 {
+                        break;
+                    }
+                }
+            } else {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn digits(&mut self, s: &mut String) {
+        while let Some(c) = self.peek().filter(u8::is_ascii_digit) {
+            s.push(c as char);
+            self.bump();
+        }
+    }
+
+    fn next(&mut self) -> Result<(), CalError> {
+        self.skip()?;
+        self.tpos = Pos { src: self.src, line: self.line, col: self.col };
+        let Some(c) = self.peek() else {
+            self.tok = Tok::Eof;
+            return Ok(());
+        };
+        self.tok = if c.is_ascii_alphabetic() || c == b'`' {
+            let start = self.i;
+            while self.peek().is_some_and(is_id) {
+                self.bump();
+            }
+            Tok::Name(String::from_utf8_lossy(&self.text[start..self.i]).into_owned())
+        } else if c.is_ascii_digit() || c == b'.' {
+            let mut s = String::new();
+            self.digits(&mut s);
+            if self.peek() == Some(b'.') {
+                s.push('.');
+                self.bump();
+                if s.len() == 1 && !self.peek().is_some_and(|c| c.is_ascii_digit()) {
+                    return self.err("badly formed number");
+                }
+                self.digits(&mut s);
+            }
+            if matches!(self.peek(), Some(b'e' | b'E')) {
+                s.push('e');
+                self.bump();
+                if let Some(c @ (b'+' | b'-')) = self.peek() {
+                    s.push(c as char);
+                    self.bump();
+                }
+                if !self.peek().is_some_and(|c| c.is_ascii_digit()) {
+                    return self.err("missing exponent");
+                }
+                self.digits(&mut s);
+            }
+            match s.parse::<f64>() {
+                Ok(x) => Tok::Num(x),
+                Err(_) => return self.err("badly formed number"),
+            }
+        } else if c == b'$' {
+            self.bump();
+            let mut s = String::new();
+            self.digits(&mut s);
+            Tok::Chan(s.parse().unwrap_or(0))
+        } else {
+            self.bump();
+            Tok::Punct(c)
+        };
+        Ok(())
+    }
+
+    fn is(&self, c: u8) -> bool {
+        self.tok == Tok::Punct(c)
+    }
+
+    fn expect(&mut self, c: u8) -> Result<(), CalError> {
+        if !self.is(c) {
+            return self.err(&format!("'{}' expected", c as char));
+        }
+        self.next()
+    }
+}
+
+/// Builds a [`Program`]: sources are read in order into one symbol table.
+pub struct Builder {
+    prog: Program,
+    index: HashMap<String, SlotId>,
+}
+
+impl Builder {
+    pub fn new(dialect: Dialect) -> Builder {
+        let mut b = Builder { prog: Program { dialect, ..Program::default() }, index: HashMap::new() };
+        let base: &[(&str, &str)] = match dialect {
+            // rcalc 6.0a knows PI without any file.
+            Dialect::Rcalc => &[("PI : 3.14159265358979323846;", "<rcalc>")],
+            Dialect::Renderer => &[(super::RAY_CHANNELS, "<func.c>"), (super::RAYINIT_CAL, "rayinit.cal")],
+        };
+        for (text, name) in base {
+            if let Err(e) = b.add_source(text, name, "") {
+                unreachable!("built-in source {name} does not compile: {e}");
+            }
+        }
+        b
+    }
+
+    pub fn finish(self) -> Program {
+        self.prog
+    }
+
+    pub(crate) fn program(&self) -> &Program {
+        &self.prog
+    }
+
+    fn node(&mut self, n: Node, pos: Pos) -> NodeId {
+        let h = |id: &NodeId| self.prog.heights[*id as usize];
+        let height = 1 + match n {
+            Node::Neg(a) => h(&a),
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => h(&a).max(h(&b)),
+            Node::Call { args, n, .. } => {
+                self.prog.arglist[args as usize..(args + n) as usize].iter().map(h).max().unwrap_or(0)
+            }
+            _ => 0,
+        };
+        self.prog.nodes.push(n);
+        self.prog.heights.push(height);
+        self.prog.pos.push(pos);
+        (self.prog.nodes.len() - 1) as NodeId
+    }
+
+    fn slot_exact(&mut self, qname: &str, lib_name: &str) -> SlotId {
+        if let Some(&s) = self.index.get(qname) {
+            return s;
+        }
+        let lib = builtins::lookup(lib_name, self.prog.dialect);
+        self.prog.slots.push(Slot { name: qname.to_string(), def: None, lib });
+        let s = (self.prog.slots.len() - 1) as SlotId;
+        self.index.insert(qname.to_string(), s);
+        s
+    }
+
+    /// caldefn.c's `varlookup`: the most qualified existing name.
+    pub(crate) fn lookup(&self, name: &str, ctx: &str) -> Option<SlotId> {
+        (0..).map_while(|lvl| qualname(name, lvl, ctx)).find_map(|q| self.index.get(&q).copied())
+    }
+
+    /// caldefn.c's `varinsert`: link a name used in an expression.
+    fn reference(&mut self, name: &str, ctx: &str) -> SlotId {
+        if let Some(s) = self.lookup(name, ctx) {
+            return s;
+        }
+        if builtins::lookup(name, self.prog.dialect).is_some() {
+            return self.slot_exact(name, name);
+        }
+        let q = qualname(name, 0, ctx).unwrap_or_else(|| name.to_string());
+        self.slot_exact(&q, &q)
+    }
+
+    /// Reads one source (a file's text or an `-e` string) in context `ctx`
+    /// (as Radiance's `setcontext` gives it: "" or "`name").
+    pub fn add_source(&mut self, text: &str, name: &str, ctx: &str) -> Result<(), CalError> {
+        let mut p = self.parser(text, name);
+        p.next()?;
+        while p.tok != Tok::Eof {
+            self.statement(&mut p, ctx)?;
+        }
+        Ok(())
+    }
+
+    /// Reads one expression (a primitive's string argument); its node.
+    pub fn add_expression(&mut self, text: &str, name: &str, ctx: &str) -> Result<NodeId, CalError> {
+        let mut p = self.parser(text, name);
+        p.next()?;
+        let e = self.e1(&mut p, ctx)?;
+        if p.tok != Tok::Eof {
+            return p.err("unexpected character");
+        }
+        self.prog.exprs.push(e);
+        Ok(e)
+    }
+
+    fn parser<'a>(&mut self, text: &'a str, name: &'a str) -> Parser<'a> {
+        self.prog.sources.push(name.to_string());
+        let src = (self.prog.sources.len() - 1) as u32;
+        Parser { text: text.as_bytes(), i: 0, line: 1, col: 1, tok: Tok::Eof, tpos: Pos::default(), src, name, nesting: 0, params: Vec::new() }
+    }
+
+    fn statement(&mut self, p: &mut Parser, ctx: &str) -> Result<(), CalError> {
+        if p.is(b';') {
+            return p.next();
+        }
+        if let Tok::Chan(ch) = p.tok {
+            if self.prog.dialect == Dialect::Rcalc {
+                p.next()?;
+                p.expect(b'=')?;
+                let e = self.e1(p, ctx)?;
+                let outs = &mut self.prog.outputs;
+                match outs.binary_search_by_key(&ch, |o| o.0) {
+                    Ok(i) => outs[i].1 = e,
+                    Err(i) => outs.insert(i, (ch, e)),
+                }
+                return self.end_statement(p);
+            }
+        }
+        let Tok::Name(name) = p.tok.clone() else {
+            return p.err("illegal variable name");
+        };
+        let def_pos = p.tpos;
+        p.next()?;
+        let mut nparams = None;
+        if p.is(b'(') {
+            p.params.clear();
+            loop {
+                p.next()?;
+                match &p.tok {
+                    Tok::Name(n) if n.as_bytes()[0].is_ascii_alphabetic() && !n.contains('`') => p.params.push(n.clone()),
+                    _ => return p.err("illegal parameter name"),
+                }
+                p.next()?;
+                if !p.is(b',') {
+                    break;
+                }
+            }
+            p.expect(b')')?;
+            nparams = Some(p.params.len() as u32);
+        }
+        let constant = match p.tok {
+            Tok::Punct(b'=') => false,
+            Tok::Punct(b':') => true,
+            _ => return p.err("'=' or ':' expected"),
+        };
+        p.next()?;
+        let body = self.e1(p, ctx);
+        p.params.clear();
+        let body = body?;
+        let def = match nparams {
+            Some(nparams) => Def::Func { body, nparams, constant },
+            None => Def::Var { body, constant },
+        };
+        let q = qualname(&name, 0, ctx).unwrap_or(name);
+        let s = self.slot_exact(&q, &q);
+        let slot = &self.prog.slots[s as usize];
+        if self.prog.dialect == Dialect::Renderer {
+            let (old, lib) = (slot.def, slot.lib);
+            let body_of = |d: Def| match d {
+                Def::Var { body, .. } | Def::Func { body, .. } => body,
+            };
+            if let Some(old) = old {
+                let same_kind = matches!((old, def), (Def::Var { .. }, Def::Var { .. }) | (Def::Func { .. }, Def::Func { .. }));
+                if !same_kind || !self.prog.same_expr(body_of(old), body) {
+                    let what = match old {
+                        Def::Var { constant: true, .. } | Def::Func { constant: true, .. } => "redefined constant expression",
+                        _ => "redefined",
+                    };
+                    let at = format!("{}:{}:{}", p.name, def_pos.line, def_pos.col);
+                    self.prog.warnings.push(format!("{at}: {q}: {what}"));
+                }
+            } else if nparams.is_some() && lib.is_some() {
+                let at = format!("{}:{}:{}", p.name, def_pos.line, def_pos.col);
+                self.prog.warnings.push(format!("{at}: {q}: definition hides library function"));
+            }
+        }
+        self.prog.slots[s as usize].def = Some(def);
+        self.end_statement(p)
+    }
+
+    fn end_statement(&mut self, p: &mut Parser) -> Result<(), CalError> {
+        if p.tok != Tok::Eof {
+            p.expect(b';')?;
+        }
+        Ok(())
+    }
+
+    fn folds(&self) -> bool {
+        self.prog.dialect == Dialect::Renderer
+    }
+
+    fn num(&self, id: NodeId) -> Option<f64> {
+        match self.prog.nodes[id as usize] {
+            Node::Num(x) => Some(x),
+            _ => None,
+        }
+    }
+
+    /// Folds a node whose operands are numbers (Radiance's `rconst`).
+    fn constant(&mut self, id: NodeId, pos: Pos, p: &Parser) -> Result<NodeId, CalError> {
+        let bad = |p: &Parser, m: String| {
+            Err(CalError::Syntax { file: p.name.to_string(), line: pos.line, col: pos.col, msg: format!("bad constant expression: {m}") })
+        };
+        // calexpr.c: dividing by zero while folding is an error.
+        if let Node::Div(_, b) = self.prog.nodes[id as usize] {
+            if self.num(b) == Some(0.0) && self.folds() {
+                return bad(p, "division by zero".into());
+            }
+        }
+        match fold(&self.prog, id) {
+            Ok(v) => {
+                // Reuse the slot: the folded tree stays unreferenced.
+                Ok(self.node(Node::Num(v), pos))
+            }
+            Err(e) => bad(p, e.message),
+        }
+    }
+
+    fn binary(&mut self, n: Node, a: NodeId, b: NodeId, pos: Pos, p: &Parser) -> Result<NodeId, CalError> {
+        let id = self.node(n, pos);
+        if self.num(a).is_some() && self.num(b).is_some() && !matches!(n, Node::Div(..) if !self.folds() && self.num(b) == Some(0.0)) {
+            return self.constant(id, pos, p);
+        }
+        Ok(id)
+    }
+
+    fn nest(&mut self, p: &mut Parser) -> Result<(), CalError> {
+        p.nesting += 1;
+        if p.nesting > MAX_NESTING {
+            return p.err("expression nested too deeply");
+        }
+        Ok(())
+    }
+
+    fn e1(&mut self, p: &mut Parser, ctx: &str) -> Result<NodeId, CalError> {
+        self.nest(p)?;
+        let mut a = self.e2(p, ctx)?;
+        while let Tok::Punct(op @ (b'+' | b'-')) = p.tok {
+            let pos = p.tpos;
+            p.next()?;
+            let b = self.e2(p, ctx)?;
+            let n = if op == b'+' { Node::Add(a, b) } else { Node::Sub(a, b) };
+            a = self.binary(n, a, b, pos, p)?;
+        }
+        p.nesting -= 1;
+        Ok(a)
+    }
+
+    fn e2(&mut self, p: &mut Parser, ctx: &str) -> Result<NodeId, CalError> {
+        let mut a = self.e3(p, ctx)?;
+        while let Tok::Punct(op @ (b'*' | b'/')) = p.tok {
+            let pos = p.tpos;
+            p.next()?;
+            let b = self.e3(p, ctx)?;
+            let n = if op == b'*' { Node::Mul(a, b) } else { Node::Div(a, b) };
+            a = self.binary(n, a, b, pos, p)?;
+        }
+        Ok(a)
+    }
+
+    fn e3(&mut self, p: &mut Parser, ctx: &str) -> Result<NodeId, CalError> {
+        let a = self.e4(p, ctx)?;
+        if p.is(b'^') {
+            let pos = p.tpos;
+            p.next()?;
+            self.nest(p)?;
+            let b = self.e3(p, ctx)?;
+            p.nesting -= 1;
+            return self.binary(Node::Pow(a, b), a, b, pos, p);
+        }
+        Ok(a)
+    }
+
+    fn e4(&mut self, p: &mut Parser, ctx: &str) -> Result<NodeId, CalError> {
+        if p.is(b'-') {
+            let pos = p.tpos;
+            p.next()?;
+            let a = self.e5(p, ctx)?;
+            if let Some(x) = self.num(a) {
+                return Ok(self.node(Node::Num(-x), pos));
+            }
+            if let Node::Neg(inner) = self.prog.nodes[a as usize] {
+                return Ok(inner); // calexpr.c: no -(-E)
+            }
+            return Ok(self.node(Node::Neg(a), pos));
+        }
+        if p.is(b'+') {
+            p.next()?;
+        }
+        self.e5(p, ctx)
+    }
+
+    fn e5(&mut self, p: &mut Parser, ctx: &str) -> Result<NodeId, CalError> {
+        let pos = p.tpos;
+        match p.tok.clone() {
+            Tok::Punct(b'(') => {
+                p.next()?;
+                let e = self.e1(p, ctx)?;
+                p.expect(b')')?;
+                Ok(e)
+            }
+            Tok::Chan(c) => {
+                p.next()?;
+                Ok(self.node(Node::Chan(c), pos))
+            }
+            Tok::Num(x) => {
+                p.next()?;
+                Ok(self.node(Node::Num(x), pos))
+            }
+            Tok::Name(name) => {
+                p.next()?;
+                let param = p.params.iter().position(|q| *q == name).map(|i| i as u32);
+                if p.is(b'(') {
+                    let f = match param {
+                        Some(i) => Callee::Param(i),
+                        None => Callee::Slot(self.reference(&name, ctx)),
+                    };
+                    let mut args = Vec::new();
+                    loop {
+                        p.next()?;
+                        args.push(self.e1(p, ctx)?);
+                        if !p.is(b',') {
+                            break;
+                        }
+                    }
+                    p.expect(b')')?;
+                    let start = self.prog.arglist.len() as u32;
+                    self.prog.arglist.extend_from_slice(&args);
+                    let id = self.node(Node::Call { f, args: start, n: args.len() as u32 }, pos);
+                    if self.folds() && self.constant_call(f, &args) {
+                        return self.constant(id, pos, p);
+                    }
+                    return Ok(id);
+                }
+                if let Some(i) = param {
+                    return Ok(self.node(Node::Arg(i), pos));
+                }
+                let s = self.reference(&name, ctx);
+                let id = self.node(Node::Var(s), pos);
+                if self.folds() && matches!(self.prog.slots[s as usize].def, Some(Def::Var { constant: true, .. })) {
+                    return self.constant(id, pos, p);
+                }
+                Ok(id)
+            }
+            Tok::Eof => p.err("unexpected end of input, expression expected"),
+            _ => p.err("unexpected character, expression expected"),
+        }
+    }
+
+    fn constant_fn(&self, s: SlotId) -> bool {
+        let slot = &self.prog.slots[s as usize];
+        match slot.def {
+            Some(Def::Func { constant, .. }) => constant,
+            Some(Def::Var { .. }) => false,
+            None => slot.lib.is_some_and(|b| b.is_constant()),
+        }
+    }
+
+    /// calexpr.c's `isconstvar` for a call: a constant function whose
+    /// arguments are numbers or constant functions passed by name.
+    fn constant_call(&self, f: Callee, args: &[NodeId]) -> bool {
+        let Callee::Slot(s) = f else { return false };
+        self.constant_fn(s)
+            && args.iter().all(|&a| match self.prog.nodes[a as usize] {
+                Node::Num(_) => true,
+                Node::Var(v) => self.constant_fn(v),
+                _ => false,
+            })
+    }
+}
+
+/// caldefn.c's `qualname`: `name` qualified for search level `lvl` of
+/// context `ctx` ("" or "`a`b"); None past the global level. A trailing
+/// mark makes a name global, a leading one local (no outer search).
+pub(crate) fn qualname(name: &str, lvl: usize, ctx: &str) -> Option<String> {
+    let mut nam = name;
+    if let Some(rest) = nam.strip_prefix('`') {
+        if lvl > 0 {
+            return None;
+        }
+        nam = rest;
+    }
+    if let Some(g) = nam.strip_suffix('`') {
+        return if lvl > 0 { None } else { Some(g.to_string()) };
+    }
+    let mut c = ctx;
+    for _ in 0..lvl {
+        if c.is_empty() {
+            return None;
+        }
+        c = match c[1..].find('`') {
+            Some(i) => &c[i + 1..],
+            None => "",
+        };
+    }
+    Some(format!("{nam}{c}"))
+}
+
+/// Radiance's `setcontext`: the context path for a context name (a `.cal`
+/// file's name without its suffix): a leading mark, non-name characters as
+/// `_`.
+pub fn context_path(name: &str) -> String {
+    let name = name.trim_start_matches('`');
+    if name.is_empty() {
+        return String::new();
+    }
+    let mut c = String::from("`");
+    c.extend(name.bytes().map(|b| if is_id(b) { b as char } else { '_' }));
+    while c.len() > 1 && c.ends_with('`') {
+        c.pop();
+    }
+    c
+}

@@ -1,0 +1,477 @@
+//! Evaluation of a compiled [`Program`] with Radiance's semantics: variables
+//! are computed at most once per evaluation point (a clock, as calcomp's
+//! `eclock`; `:` constants once for good), function arguments are computed
+//! lazily on first use and then kept for the call, and a variable that
+//! refers back to itself reads its stale value (0 at first) instead of
+//! recursing, as calcomp does. All state lives in the [`Evaluator`], one per
+//! thread; after its first evaluations it allocates nothing.
+
+use super::builtins::Builtin;
+use super::noise::{fnoise3, NoiseCache};
+use super::program::{Callee, Def, Node, NodeId, Program, SlotId};
+use super::{EvalError, FnHandle, RayState, VarHandle, ExprHandle, CHANNELS};
+use std::sync::Arc;
+
+const NONE: u32 = u32::MAX;
+const FOREVER: u32 = u32::MAX;
+/// Budget of nested evaluation frames (the sum of the heights of the
+/// expressions being evaluated), so that recursion ends in an error well
+/// before a 2 MiB thread stack does.
+const FRAME_LIMIT: u32 = 6000;
+
+#[derive(Clone, Copy, Debug)]
+struct Act {
+    /// Start of the call's argument nodes in `arglist`, or NONE for values
+    /// given by the caller of the API.
+    args: u32,
+    n: u32,
+    parent: u32,
+    /// Where the cached argument values live in `vals`.
+    base: u32,
+    mask: u64,
+    slot: SlotId,
+}
+
+#[derive(Clone, Copy)]
+enum Args {
+    Nodes { start: u32, n: u32, act: u32 },
+    Act(u32),
+}
+
+/// Per-thread evaluation state over a shared program.
+#[derive(Debug)]
+pub struct Evaluator {
+    prog: Arc<Program>,
+    st: State,
+}
+
+#[derive(Debug)]
+struct State {
+    clock: u32,
+    stamp: Vec<u32>,
+    cache: Vec<f64>,
+    chan: Vec<f64>,
+    /// `$N` is readable (false while folding constants).
+    chan_ok: bool,
+    ray_args: Vec<f64>,
+    has_ray: bool,
+    acts: Vec<Act>,
+    vals: Vec<f64>,
+    frames: u32,
+    err: Option<EvalError>,
+    noise: NoiseCache,
+}
+
+impl Evaluator {
+    pub fn new(prog: Arc<Program>) -> Evaluator {
+        let st = State::new(&prog, true);
+        Evaluator { prog, st }
+    }
+
+    pub fn program(&self) -> &Arc<Program> {
+        &self.prog
+    }
+
+    /// Starts a new evaluation point with no ray (generators, rcalc without
+    /// input): variables are recomputed from here on.
+    pub fn new_point(&mut self) {
+        self.st.tick();
+    }
+
+    /// Sets the ray channels (Dx … Lv and the BRDF extras, `arg(n)`) and
+    /// starts a new evaluation point.
+    pub fn set_ray(&mut self, r: &RayState) {
+        r.channels(&mut self.st.chan[..CHANNELS]);
+        self.st.ray_args.clear();
+        self.st.ray_args.extend_from_slice(r.args);
+        self.st.has_ray = true;
+        self.st.tick();
+    }
+
+    /// Sets `$1 $2 …` to `fields` (missing ones read 0, as rcalc) and starts
+    /// a new evaluation point.
+    pub fn set_inputs(&mut self, fields: &[f64]) {
+        let c = &mut self.st.chan;
+        if c.len() < fields.len() {
+            c.resize(fields.len(), 0.0);
+        }
+        c[..fields.len()].copy_from_slice(fields);
+        c[fields.len()..].fill(0.0);
+        self.st.tick();
+    }
+
+    /// The value of a variable at the current point.
+    pub fn var(&mut self, h: VarHandle) -> Result<f64, EvalError> {
+        let v = self.st.var(&self.prog, h.0, NONE);
+        self.st.result(v)
+    }
+
+    /// The value of an expression compiled with `add_expression`.
+    pub fn expr(&mut self, h: ExprHandle) -> Result<f64, EvalError> {
+        let node = self.prog.exprs[h.0 as usize];
+        let v = self.st.ev(&self.prog, node, NONE);
+        self.st.result(v)
+    }
+
+    /// Calls a function with numeric arguments.
+    pub fn call(&mut self, f: FnHandle, args: &[f64]) -> Result<f64, EvalError> {
+        let v = self.st.call_direct(&self.prog, f.0, args);
+        self.st.result(v)
+    }
+
+    /// `call` with two arguments, for generators' `x(s,t)`.
+    pub fn call2(&mut self, f: FnHandle, a: f64, b: f64) -> Result<f64, EvalError> {
+        self.call(f, &[a, b])
+    }
+
+    /// rcalc's output channels `$N = e;` in order of N, as (N, value).
+    pub fn outputs(&mut self, out: &mut Vec<(u32, f64)>) -> Result<(), EvalError> {
+        out.clear();
+        for &(ch, node) in &self.prog.outputs {
+            let v = self.st.ev(&self.prog, node, NONE);
+            self.st.result(v)?;
+            out.push((ch, v));
+        }
+        Ok(())
+    }
+}
+
+/// Evaluates a node of a program under construction with no channels:
+/// compile-time folding of constant expressions.
+pub(crate) fn fold(prog: &Program, node: NodeId) -> Result<f64, EvalError> {
+    let mut st = State::new(prog, false);
+    let v = st.ev(prog, node, NONE);
+    st.result(v)
+}
+
+impl State {
+    fn new(prog: &Program, chan_ok: bool) -> State {
+        let n = prog.slots.len();
+        State {
+            clock: 1,
+            stamp: vec![0; n],
+            cache: vec![0.0; n],
+            chan: vec![0.0; CHANNELS],
+            chan_ok,
+            ray_args: Vec::new(),
+            has_ray: false,
+            acts: Vec::new(),
+            vals: Vec::new(),
+            frames: 0,
+            err: None,
+            noise: NoiseCache::default(),
+        }
+    }
+
+    fn tick(&mut self) {
+        self.clock += 1;
+        if self.clock == FOREVER {
+            for s in &mut self.stamp {
+                if *s != FOREVER {
+                    *s = 0;
+                }
+            }
+            self.clock = 1;
+        }
+    }
+
+    fn result(&mut self, v: f64) -> Result<f64, EvalError> {
+        match self.err.take() {
+            None => Ok(v),
+            Some(e) => {
+                // An error leaves activations behind; the next call starts clean.
+                self.acts.clear();
+                self.vals.clear();
+                self.frames = 0;
+                Err(e)
+            }
+        }
+    }
+
+    fn fail(&mut self, prog: &Program, at: NodeId, msg: String) -> f64 {
+        if self.err.is_none() {
+            let at = if (at as usize) < prog.pos.len() { prog.where_(at) } else { "<call>".into() };
+            self.err = Some(EvalError { message: format!("{at}: {msg}") });
+        }
+        0.0
+    }
+
+    fn ev(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
+        match p.nodes[id as usize] {
+            Node::Num(x) => x,
+            Node::Chan(c) => self.chan(p, c, id),
+            Node::Var(s) => self.var(p, s, id),
+            Node::Arg(i) => self.arg(p, act, i, id),
+            Node::Neg(a) => -self.ev(p, a, act),
+            Node::Add(a, b) => self.ev(p, a, act) + self.ev(p, b, act),
+            Node::Sub(a, b) => self.ev(p, a, act) - self.ev(p, b, act),
+            Node::Mul(a, b) => self.ev(p, a, act) * self.ev(p, b, act),
+            Node::Div(a, b) => {
+                // calexpr.c: the divisor first; division by zero gives 0.
+                let d = self.ev(p, b, act);
+                if d == 0.0 {
+                    0.0
+                } else {
+                    self.ev(p, a, act) / d
+                }
+            }
+            Node::Pow(a, b) => {
+                let x = self.ev(p, a, act);
+                x.powf(self.ev(p, b, act))
+            }
+            Node::Call { f, args, n } => self.call(p, f, args, n, act, id),
+        }
+    }
+
+    fn chan(&mut self, p: &Program, c: u32, id: NodeId) -> f64 {
+        if !self.chan_ok {
+            return self.fail(p, id, "ray parameter used in constant expression".into());
+        }
+        match self.chan.get((c as usize).wrapping_sub(1)) {
+            Some(&v) if c > 0 => v,
+            _ if c > 0 && p.dialect == super::Dialect::Rcalc => 0.0,
+            _ => self.fail(p, id, format!("illegal channel number ${c}")),
+        }
+    }
+
+    fn var(&mut self, p: &Program, s: SlotId, id: NodeId) -> f64 {
+        let si = s as usize;
+        match p.slots[si].def {
+            Some(Def::Var { body, constant }) => {
+                let st = self.stamp[si];
+                if st == self.clock || st == FOREVER {
+                    return self.cache[si];
+                }
+                // Stamped before evaluation: a self-reference reads the old value.
+                self.stamp[si] = if constant { FOREVER } else { self.clock };
+                let v = self.framed(p, body, NONE);
+                self.cache[si] = v;
+                v
+            }
+            _ => {
+                let name = p.slot_name(s).to_string();
+                self.fail(p, id, format!("undefined variable `{name}`"))
+            }
+        }
+    }
+
+    /// Evaluates `node` as a new frame of the recursion budget.
+    fn framed(&mut self, p: &Program, node: NodeId, act: u32) -> f64 {
+        let h = p.heights[node as usize];
+        if self.frames + h > FRAME_LIMIT {
+            return self.fail(p, node, format!("recursion too deep ({} nested calls)", self.acts.len()));
+        }
+        self.frames += h;
+        let v = self.ev(p, node, act);
+        self.frames -= h;
+        v
+    }
+
+    fn arg(&mut self, p: &Program, act: u32, i: u32, id: NodeId) -> f64 {
+        if act == NONE {
+            return self.fail(p, id, "function parameter used outside a call".into());
+        }
+        let a = self.acts[act as usize];
+        if i < 64 && a.mask >> i & 1 != 0 {
+            return self.vals[(a.base + i) as usize];
+        }
+        if i >= a.n || a.args == NONE {
+            let name = p.slot_name(a.slot).to_string();
+            return self.fail(p, id, format!("{name}: too few arguments"));
+        }
+        let e = p.arglist[(a.args + i) as usize];
+        let v = self.framed(p, e, a.parent);
+        if i < 64 {
+            let a = &mut self.acts[act as usize];
+            a.mask |= 1 << i;
+            self.vals[(a.base + i) as usize] = v;
+        }
+        v
+    }
+
+    /// The slot named by parameter `i` of activation `act` (a function passed
+    /// by name, possibly through several calls).
+    fn argf(&mut self, p: &Program, mut act: u32, mut i: u32, id: NodeId) -> Option<SlotId> {
+        loop {
+            if act == NONE {
+                self.fail(p, id, "function parameter used outside a call".into());
+                return None;
+            }
+            let a = self.acts[act as usize];
+            if a.args == NONE || i >= a.n {
+                let name = p.slot_name(a.slot).to_string();
+                let what = if a.args == NONE { "argument not a function" } else { "too few arguments" };
+                self.fail(p, id, format!("{name}: {what}"));
+                return None;
+            }
+            match p.nodes[p.arglist[(a.args + i) as usize] as usize] {
+                Node::Var(s) => return Some(s),
+                Node::Arg(j) => {
+                    act = a.parent;
+                    i = j;
+                }
+                _ => {
+                    let name = p.slot_name(a.slot).to_string();
+                    self.fail(p, id, format!("{name}: argument not a function"));
+                    return None;
+                }
+            }
+        }
+    }
+
+    fn push(&mut self, args: u32, n: u32, parent: u32, slot: SlotId) -> u32 {
+        let base = self.vals.len() as u32;
+        self.vals.resize(self.vals.len() + n as usize, 0.0);
+        self.acts.push(Act { args, n, parent, base, mask: 0, slot });
+        (self.acts.len() - 1) as u32
+    }
+
+    fn pop(&mut self) {
+        if let Some(a) = self.acts.pop() {
+            self.vals.truncate(a.base as usize);
+        }
+    }
+
+    fn call(&mut self, p: &Program, f: Callee, args: u32, n: u32, act: u32, id: NodeId) -> f64 {
+        if self.err.is_some() {
+            return 0.0;
+        }
+        let s = match f {
+            Callee::Slot(s) => s,
+            Callee::Param(i) => match self.argf(p, act, i, id) {
+                Some(s) => s,
+                None => return 0.0,
+            },
+        };
+        let slot = &p.slots[s as usize];
+        match (slot.def, slot.lib) {
+            (Some(Def::Func { body, .. }), _) => {
+                let a = self.push(args, n, act, s);
+                let v = self.framed(p, body, a);
+                self.pop();
+                v
+            }
+            (_, Some(b)) => self.builtin(p, b, Args::Nodes { start: args, n, act }, id),
+            _ => {
+                let name = p.slot_name(s).to_string();
+                self.fail(p, id, format!("undefined function `{name}`"))
+            }
+        }
+    }
+
+    fn call_direct(&mut self, p: &Program, s: SlotId, vals: &[f64]) -> f64 {
+        let n = vals.len() as u32;
+        let a = self.push(NONE, n, NONE, s);
+        let base = self.acts[a as usize].base as usize;
+        self.vals[base..base + vals.len()].copy_from_slice(vals);
+        self.acts[a as usize].mask = if n >= 64 { !0 } else { (1u64 << n) - 1 };
+        let slot = &p.slots[s as usize];
+        let at = p.nodes.len() as NodeId;
+        let v = match (slot.def, slot.lib) {
+            (Some(Def::Func { body, .. }), _) => self.framed(p, body, a),
+            (_, Some(b)) => self.builtin(p, b, Args::Act(a), at),
+            _ => {
+                let name = p.slot_name(s).to_string();
+                self.fail(p, at, format!("undefined function `{name}`"))
+            }
+        };
+        self.pop();
+        v
+    }
+
+    fn get(&mut self, p: &Program, a: Args, k: u32, id: NodeId) -> f64 {
+        match a {
+            Args::Nodes { start, n, act } => {
+                if k >= n {
+                    return self.fail(p, id, "too few arguments".into());
+                }
+                self.ev(p, p.arglist[(start + k) as usize], act)
+            }
+            Args::Act(act) => self.arg(p, act, k, id),
+        }
+    }
+
+    fn count(&self, a: Args) -> u32 {
+        match a {
+            Args::Nodes { n, .. } => n,
+            Args::Act(act) => self.acts[act as usize].n,
+        }
+    }
+
+    fn builtin(&mut self, p: &Program, b: Builtin, a: Args, id: NodeId) -> f64 {
+        use Builtin::*;
+        let n = self.count(a);
+        if n < b.nargs() {
+            return self.fail(p, id, format!("{}: too few arguments", builtin_name(p, id, b)));
+        }
+        match b {
+            If => {
+                if self.get(p, a, 0, id) > 0.0 {
+                    self.get(p, a, 1, id)
+                } else {
+                    self.get(p, a, 2, id)
+                }
+            }
+            Select => {
+                // C's (int)(x + .5): truncation toward zero.
+                let k = (self.get(p, a, 0, id) + 0.5) as i64;
+                if k == 0 {
+                    f64::from(n - 1)
+                } else if k < 1 || k > i64::from(n) - 1 {
+                    0.0 // calfunc.c: domain error, 0
+                } else {
+                    self.get(p, a, k as u32, id)
+                }
+            }
+            Min | Max => {
+                let mut m = self.get(p, a, 0, id);
+                for k in 1..n {
+                    let x = self.get(p, a, k, id);
+                    if (b == Min && x < m) || (b == Max && x > m) {
+                        m = x;
+                    }
+                }
+                m
+            }
+            Atan2 => {
+                let y = self.get(p, a, 0, id);
+                y.atan2(self.get(p, a, 1, id))
+            }
+            Arg => {
+                if !self.has_ray {
+                    return self.fail(p, id, "arg(n) called without a context".into());
+                }
+                let k = (self.get(p, a, 0, id) + 0.5) as i64;
+                if k < 1 {
+                    self.ray_args.len() as f64
+                } else {
+                    match self.ray_args.get(k as usize - 1) {
+                        Some(&v) => v,
+                        None => self.fail(p, id, format!("missing real argument {k}")),
+                    }
+                }
+            }
+            Noise3 | Noise3x | Noise3y | Noise3z | Fnoise3 => {
+                let x = [self.get(p, a, 0, id), self.get(p, a, 1, id), self.get(p, a, 2, id)];
+                match b {
+                    Fnoise3 => fnoise3(x),
+                    Noise3x => self.noise.noise3(x, 0),
+                    Noise3y => self.noise.noise3(x, 1),
+                    Noise3z => self.noise.noise3(x, 2),
+                    _ => self.noise.noise3(x, 3),
+                }
+            }
+            _ => {
+                let x = self.get(p, a, 0, id);
+                b.math1(x)
+            }
+        }
+    }
+}
+
+fn builtin_name(p: &Program, id: NodeId, b: Builtin) -> String {
+    match p.nodes.get(id as usize) {
+        Some(Node::Call { f: Callee::Slot(s), .. }) => p.slot_name(*s).to_string(),
+        _ => format!("{b:?}").to_lowercase(),
+    }
+}

@@ -1,0 +1,338 @@
+//! Radiance's function language: `.cal` files and `-e` expressions, read
+//! once into a [`Program`] and evaluated per ray by many threads.
+//!
+//! # Use
+//!
+//! ```
+//! use slowlight::scene::cal::{Compiler, Dialect, Evaluator, RayState};
+//! use std::sync::Arc;
+//! let mut c = Compiler::new(Dialect::Renderer);
+//! c.source("stripes(w) = if(frac(Px/w) - .5, 1, .2); k = stripes(A1);", "<-e>", "").unwrap();
+//! let prog = Arc::new(c.finish());
+//! let k = prog.variable("k", "").unwrap();
+//! let mut ev = Evaluator::new(prog.clone());        // one per thread
+//! let args = [0.5];
+//! ev.set_ray(&RayState { p: [0.3, 0., 0.], args: &args, ..RayState::default() });
+//! assert_eq!(ev.var(k).unwrap(), 1.0);
+//! let f = prog.function("stripes", "").unwrap();
+//! assert_eq!(ev.call(f, &[1.0]).unwrap(), 0.2);    // Px = 0.3: frac(.3) - .5 < 0
+//! ```
+//!
+//! * [`Compiler`]: `file(path, ctx)`, `source(text, name, ctx)` (an `-e`
+//!   string), `expression(text, name, ctx)` (a primitive's string argument,
+//!   giving an [`ExprHandle`]), then `finish()`. [`Dialect::Renderer`]
+//!   starts from what rtrace defines (the ray channels below, `arg`, `erf`,
+//!   `erfc`, the noise functions, and all of `rayinit.cal`, embedded);
+//!   [`Dialect::Rcalc`] from what rcalc defines (the calfunc library, `PI`)
+//!   and reads `$N = e;` output assignments.
+//! * Contexts: a pattern's file `wood.cal` is read in context
+//!   `context_for_file("wood.cal")` = "`wood" as Radiance's getfunc does;
+//!   its names are then `name`wood`, and names not defined there are found
+//!   in the global context (rayinit.cal). Use "" for `-e` strings.
+//! * [`Program::variable`] / [`Program::function`] look up a name in a
+//!   context and give a handle; [`Evaluator`] (`Send`, one per thread,
+//!   reusable, no allocation in steady state) evaluates: `set_ray` (or
+//!   `set_inputs` for `$N`, or `new_point` for generators) starts a new
+//!   point, then `var`, `expr`, `call`, `call2`.
+//!
+//! # Ray state
+//!
+//! [`RayState`] holds what func.c's `chanvalue` gives a pattern, already in
+//! the primitive's local frame: the caller applies the modifier's
+//! transform (`-t`, `-s`, `-rx` … after the string arguments, composed with
+//! the instance's) to D, N, P (P as a point, D and N as directions divided
+//! by the scale), and sets S, T (origin) and I, J, K (the frame's unit
+//! vectors) from it; distances T and Ts are multiplied by the scale. With no
+//! transform: S = 1, origin 0, I J K the axes. The channels are
+//! `$1-3` D, `$4-6` N, `$7-9` P, `$10` T, `$11` Rdot, `$12` S, `$13-15`
+//! Tx Ty Tz, `$16-24` I J K, `$25` Ts, `$26-27` Lu Lv, as func.c; slowlight
+//! adds `$28-34` NxP NyP NzP RdotP CrP CgP CbP and `$35-37` DxA DyA DzA,
+//! which Radiance sets by other means.
+//!
+//! # Errors and numbers
+//!
+//! Syntax errors are `file:line:column: … expected` (a [`CalError`]).
+//! Evaluation errors (undefined name, too few arguments, recursion deeper
+//! than a fixed frame budget, `arg(n)` past the primitive's arguments) are an
+//! [`EvalError`] naming where the name was used; Radiance quits on them.
+//! Division by zero gives 0, as Radiance (which also warns); other
+//! operations follow IEEE and the C library, as Radiance 6.0a does: NaN and
+//! infinities propagate (`sqrt(-1)` is NaN, `log(0)` is −inf), and
+//! `select` out of range gives 0. Redefining a name replaces it everywhere
+//! (Radiance's hard links); in the renderer dialect a changed definition is
+//! recorded in [`Program::warnings`] ("redefined constant expression"), as
+//! rtrace warns. Numbers already folded from a constant keep its old value.
+//! Documented in `docs/function-language.md`.
+
+mod builtins;
+mod compile;
+mod eval;
+mod noise;
+mod program;
+#[cfg(test)]
+mod tests;
+
+pub use builtins::Builtin;
+pub use compile::context_path;
+pub use eval::Evaluator;
+pub use noise::{fnoise3, perlin_noise};
+pub use program::Program;
+
+use std::path::{Path, PathBuf};
+
+/// Radiance's rayinit.cal (Radiance 6.0a, LBNL BSD-style licence, see
+/// tests/data/cal/README.md), read as the renderer's base context.
+pub(crate) const RAYINIT_CAL: &str = include_str!("rayinit.cal");
+
+/// func.c's channel variables, plus the BRDF and prism extras.
+pub(crate) const RAY_CHANNELS: &str = "Dx=$1;Dy=$2;Dz=$3;Nx=$4;Ny=$5;Nz=$6;Px=$7;Py=$8;Pz=$9;\
+T=$10;Ts=$25;Rdot=$11;S=$12;Tx=$13;Ty=$14;Tz=$15;Ix=$16;Iy=$17;Iz=$18;Jx=$19;Jy=$20;Jz=$21;\
+Kx=$22;Ky=$23;Kz=$24;Lu=$26;Lv=$27;NxP=$28;NyP=$29;NzP=$30;RdotP=$31;CrP=$32;CgP=$33;CbP=$34;\
+DxA=$35;DyA=$36;DzA=$37;";
+
+/// Number of ray channels.
+pub const CHANNELS: usize = 37;
+
+/// Which program's language: rcalc's (input and output channels, no
+/// folding) or the renderer's (ray channels, rayinit.cal, folding of
+/// constants).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Dialect {
+    #[default]
+    Renderer,
+    Rcalc,
+}
+
+/// A reading error: syntax (with file, line and column) or a file not found.
+#[derive(Debug, thiserror::Error)]
+pub enum CalError {
+    #[error("{file}:{line}:{col}: {msg}")]
+    Syntax { file: String, line: u32, col: u32, msg: String },
+    #[error("cannot find function file \"{name}\" (looked in {looked})")]
+    NotFound { name: String, looked: String },
+    #[error("{path}: {err}")]
+    Io { path: String, err: std::io::Error },
+}
+
+/// An evaluation error: the message starts with `file:line:col` of the use.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct EvalError {
+    pub message: String,
+}
+
+/// A variable of a program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VarHandle(pub(crate) u32);
+/// A function of a program (defined or from the library).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FnHandle(pub(crate) u32);
+/// An expression compiled with [`Compiler::expression`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExprHandle(pub(crate) u32);
+
+/// What a pattern sees at a hit, in the primitive's frame (see the module
+/// documentation for the transform); `args` are its real arguments.
+#[derive(Clone, Copy, Debug)]
+pub struct RayState<'a> {
+    /// Dx Dy Dz: ray direction.
+    pub d: [f64; 3],
+    /// Nx Ny Nz: surface normal.
+    pub n: [f64; 3],
+    /// Px Py Pz: intersection point.
+    pub p: [f64; 3],
+    /// T: distance from the ray's start (the eye for primary rays).
+    pub t: f64,
+    /// Ts: single-ray (shadow) distance.
+    pub ts: f64,
+    /// Rdot: cosine between ray and normal, in [-1, 1].
+    pub rdot: f64,
+    /// S: scale of the transform.
+    pub s: f64,
+    /// Tx Ty Tz: origin of the transform.
+    pub origin: [f64; 3],
+    /// Ix…Kz: unit vectors of the transform.
+    pub i: [f64; 3],
+    pub j: [f64; 3],
+    pub k: [f64; 3],
+    /// Lu Lv: local (u, v) of mesh surfaces.
+    pub uv: [f64; 2],
+    /// NxP NyP NzP, RdotP, CrP CgP CbP: the perturbed normal, its dot product
+    /// and the material colour (*func and *data materials).
+    pub n_perturbed: [f64; 3],
+    pub rdot_perturbed: f64,
+    pub c_perturbed: [f64; 3],
+    /// DxA DyA DzA: direction to the target source (prism1, prism2).
+    pub to_source: [f64; 3],
+    /// The primitive's real arguments: `arg(n)`, A1…A10, AC.
+    pub args: &'a [f64],
+}
+
+impl Default for RayState<'_> {
+    fn default() -> Self {
+        RayState {
+            d: [0.0; 3],
+            n: [0.0; 3],
+            p: [0.0; 3],
+            t: 0.0,
+            ts: 0.0,
+            rdot: 0.0,
+            s: 1.0,
+            origin: [0.0; 3],
+            i: [1.0, 0.0, 0.0],
+            j: [0.0, 1.0, 0.0],
+            k: [0.0, 0.0, 1.0],
+            uv: [0.0; 2],
+            n_perturbed: [0.0; 3],
+            rdot_perturbed: 0.0,
+            c_perturbed: [0.0; 3],
+            to_source: [0.0; 3],
+            args: &[],
+        }
+    }
+}
+
+impl RayState<'_> {
+    /// The channels `$1 … $37` in order.
+    fn channels(&self, c: &mut [f64]) {
+        let scalars = [self.t, self.rdot.clamp(-1.0, 1.0), self.s];
+        let parts: [&[f64]; 14] = [
+            &self.d, &self.n, &self.p, &scalars, &self.origin, &self.i, &self.j, &self.k,
+            std::slice::from_ref(&self.ts), &self.uv, &self.n_perturbed,
+            std::slice::from_ref(&self.rdot_perturbed), &self.c_perturbed, &self.to_source,
+        ];
+        let mut at = 0;
+        for part in parts {
+            c[at..at + part.len()].copy_from_slice(part);
+            at += part.len();
+        }
+    }
+}
+
+/// Reads sources into a [`Program`].
+pub struct Compiler {
+    b: compile::Builder,
+    raypath: Option<String>,
+}
+
+impl Compiler {
+    pub fn new(dialect: Dialect) -> Compiler {
+        Compiler { b: compile::Builder::new(dialect), raypath: None }
+    }
+
+    /// Uses this search path instead of the environment's RAYPATH.
+    pub fn with_raypath(mut self, raypath: &str) -> Compiler {
+        self.raypath = Some(raypath.to_string());
+        self
+    }
+
+    /// Reads a `.cal` file found on RAYPATH (relative names also beside
+    /// `scene_dir`) in context `ctx`; its path.
+    pub fn file(&mut self, name: &str, scene_dir: Option<&Path>, ctx: &str) -> Result<PathBuf, CalError> {
+        let path = match &self.raypath {
+            Some(rp) => find_in(name, rp, scene_dir)?,
+            None => find_on_raypath(name, scene_dir)?,
+        };
+        let text = std::fs::read_to_string(&path).map_err(|err| CalError::Io { path: path.display().to_string(), err })?;
+        self.b.add_source(&text, &path.display().to_string(), ctx)?;
+        Ok(path)
+    }
+
+    /// Reads definitions from a string (an `-e` argument).
+    pub fn source(&mut self, text: &str, name: &str, ctx: &str) -> Result<(), CalError> {
+        self.b.add_source(text, name, ctx)
+    }
+
+    /// Reads one expression (a primitive's string argument).
+    pub fn expression(&mut self, text: &str, name: &str, ctx: &str) -> Result<ExprHandle, CalError> {
+        self.b.add_expression(text, name, ctx)?;
+        Ok(ExprHandle((self.b.program().exprs.len() - 1) as u32))
+    }
+
+    pub fn finish(self) -> Program {
+        self.b.finish()
+    }
+}
+
+/// The context Radiance's getfunc gives a pattern's file argument: the
+/// name without `.cal`, or "" for ".".
+pub fn context_for_file(arg: &str) -> String {
+    if arg == "." {
+        return String::new();
+    }
+    context_path(arg.strip_suffix(".cal").filter(|s| !s.is_empty()).unwrap_or(arg))
+}
+
+impl Program {
+    fn slot(&self, name: &str, ctx: &str) -> Option<u32> {
+        (0..)
+            .map_while(|lvl| compile::qualname(name, lvl, ctx))
+            .find_map(|q| self.slots.iter().position(|s| s.name == q))
+            .map(|s| s as u32)
+    }
+
+    /// A defined variable, looked up from context `ctx` as Radiance does.
+    pub fn variable(&self, name: &str, ctx: &str) -> Option<VarHandle> {
+        let s = self.slot(name, ctx)?;
+        matches!(self.slots[s as usize].def, Some(program::Def::Var { .. })).then_some(VarHandle(s))
+    }
+
+    /// A defined or library function.
+    pub fn function(&self, name: &str, ctx: &str) -> Option<FnHandle> {
+        let s = self.slot(name, ctx).or_else(|| self.slot(&format!("{name}`"), ""))?;
+        let slot = &self.slots[s as usize];
+        (matches!(slot.def, Some(program::Def::Func { .. })) || (slot.def.is_none() && slot.lib.is_some()))
+            .then_some(FnHandle(s))
+    }
+
+    /// The number of parameters of a defined function (None for the library).
+    pub fn nparams(&self, f: FnHandle) -> Option<u32> {
+        match self.slots[f.0 as usize].def {
+            Some(program::Def::Func { nparams, .. }) => Some(nparams),
+            _ => None,
+        }
+    }
+
+    /// Warnings of the renderer dialect (redefinitions), as rtrace prints them.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// rcalc's output channels, in order.
+    pub fn output_channels(&self) -> impl Iterator<Item = u32> + '_ {
+        self.outputs.iter().map(|o| o.0)
+    }
+}
+
+/// Radiance's default library path when RAYPATH is not set.
+pub const DEFAULT_RAYPATH: &str = ".:/usr/local/lib/ray";
+
+/// Finds a file as Radiance's `getpath` with RAYPATH (default
+/// [`DEFAULT_RAYPATH`]): absolute names and names starting with `./` or
+/// `../` as they are, others in each RAYPATH folder in turn (`.` is the
+/// current directory), then, if `scene_dir` is given, beside the scene file
+/// that names it (slowlight reads scenes from other folders than the
+/// current one). The error lists every place tried.
+pub fn find_on_raypath(name: &str, scene_dir: Option<&Path>) -> Result<PathBuf, CalError> {
+    let rp = std::env::var("RAYPATH").unwrap_or_else(|_| DEFAULT_RAYPATH.to_string());
+    find_in(name, &rp, scene_dir)
+}
+
+/// [`find_on_raypath`] with an explicit search path.
+pub fn find_in(name: &str, raypath: &str, scene_dir: Option<&Path>) -> Result<PathBuf, CalError> {
+    let p = Path::new(name);
+    let explicit = p.is_absolute() || name.starts_with("./") || name.starts_with("../");
+    let cands: Vec<PathBuf> = if explicit {
+        vec![p.to_path_buf()]
+    } else {
+        let dirs = raypath.split(':').map(|d| PathBuf::from(if d.is_empty() { "." } else { d }));
+        dirs.chain(scene_dir.map(Path::to_path_buf)).map(|d| d.join(p)).collect()
+    };
+    match cands.iter().find(|c| c.is_file()) {
+        Some(c) => Ok(c.clone()),
+        None => Err(CalError::NotFound {
+            name: name.to_string(),
+            looked: cands.iter().map(|c| c.display().to_string()).collect::<Vec<_>>().join(", "),
+        }),
+    }
+}
