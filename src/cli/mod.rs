@@ -5,6 +5,7 @@
 
 pub mod args;
 mod bench;
+mod calc;
 mod check;
 mod common;
 mod cube;
@@ -61,6 +62,9 @@ enum Command {
     /// Radiance's rtrace: `rtrace -h -I -ap map.tpm 200 [T] scene.rad < points.txt`.
     #[command(disable_help_flag = true)]
     Rtrace(rtrace::RtraceArgs),
+    /// Radiance's rcalc: `calc -e '$1=sqrt($1)' -f file.cal < records`.
+    #[command(disable_help_flag = true)]
+    Calc(RawArgs),
     /// Radiance's gensky, natively: prints the same sky primitives.
     #[command(disable_help_flag = true)]
     Gensky(RawArgs),
@@ -102,6 +106,7 @@ pub fn main() -> ExitCode {
         Command::Rpict(a) => render::run_rpict(a),
         Command::Probe(a) => probe::run(a),
         Command::Rtrace(a) => rtrace::run(a),
+        Command::Calc(a) => calc::run(&a.args),
         Command::Gensky(a) => print_generated(crate::scene::sky::gensky(&a.args)),
         Command::Gendaylit(a) => print_generated(crate::scene::sky::gendaylit(&a.args)),
     };

@@ -12,10 +12,12 @@
 //! So `-x^2` is `(-x)^2` and `2^-3` is `2^(-3)`; `--x` is an error, as in
 //! rcalc. Names resolve when read, to the most qualified existing name in
 //! the current context (caldefn.c's `varinsert`), so a later definition
-//! replaces an earlier one everywhere it is used. In the renderer dialect
-//! constant subexpressions, `:` constants and calls of constant functions
-//! with constant arguments are folded when read (E_RCONST), and
-//! redefinitions give warnings (E_REDEFW).
+//! replaces an earlier one everywhere it is used. Constant subexpressions,
+//! `:` constants and calls of constant functions with constant arguments
+//! are folded when read (E_RCONST, which rcalc 6.0a and rtrace both use; a
+//! folded constant keeps its value if redefined later, with a warning);
+//! `x / c` becomes `x * (1/c)` and a constant divisor without an inverse is
+//! an error, as in Radiance 6.0a.
 
 use super::builtins;
 use super::eval::fold;
@@ -332,25 +334,24 @@ impl Builder {
         let q = qualname(&name, 0, ctx).unwrap_or(name);
         let s = self.slot_exact(&q, &q);
         let slot = &self.prog.slots[s as usize];
-        if self.prog.dialect == Dialect::Renderer {
-            let (old, lib) = (slot.def, slot.lib);
-            let body_of = |d: Def| match d {
-                Def::Var { body, .. } | Def::Func { body, .. } => body,
-            };
-            if let Some(old) = old {
-                let same_kind = matches!((old, def), (Def::Var { .. }, Def::Var { .. }) | (Def::Func { .. }, Def::Func { .. }));
-                if !same_kind || !self.prog.same_expr(body_of(old), body) {
-                    let what = match old {
-                        Def::Var { constant: true, .. } | Def::Func { constant: true, .. } => "redefined constant expression",
-                        _ => "redefined",
-                    };
-                    let at = format!("{}:{}:{}", p.name, def_pos.line, def_pos.col);
-                    self.prog.warnings.push(format!("{at}: {q}: {what}"));
+        let (old, lib) = (slot.def, slot.lib);
+        let body_of = |d: Def| match d {
+            Def::Var { body, .. } | Def::Func { body, .. } => body,
+        };
+        let at = format!("{}:{}:{}", p.name, def_pos.line, def_pos.col);
+        if let Some(old) = old {
+            let same_kind = matches!((old, def), (Def::Var { .. }, Def::Var { .. }) | (Def::Func { .. }, Def::Func { .. }));
+            if !same_kind || !self.prog.same_expr(body_of(old), body) {
+                let was_constant = matches!(old, Def::Var { constant: true, .. } | Def::Func { constant: true, .. });
+                // rcalc warns of changed constants only; rtrace (E_REDEFW) of all.
+                if was_constant {
+                    self.prog.warnings.push(format!("{at}: {q}: constant redefined"));
+                } else if self.prog.dialect == Dialect::Renderer {
+                    self.prog.warnings.push(format!("{at}: {q}: redefined"));
                 }
-            } else if nparams.is_some() && lib.is_some() {
-                let at = format!("{}:{}:{}", p.name, def_pos.line, def_pos.col);
-                self.prog.warnings.push(format!("{at}: {q}: definition hides library function"));
             }
+        } else if nparams.is_some() && lib.is_some() && self.prog.dialect == Dialect::Renderer {
+            self.prog.warnings.push(format!("{at}: {q}: definition hides library function"));
         }
         self.prog.slots[s as usize].def = Some(def);
         self.end_statement(p)
@@ -361,10 +362,6 @@ impl Builder {
             p.expect(b';')?;
         }
         Ok(())
-    }
-
-    fn folds(&self) -> bool {
-        self.prog.dialect == Dialect::Renderer
     }
 
     fn num(&self, id: NodeId) -> Option<f64> {
@@ -379,12 +376,6 @@ impl Builder {
         let bad = |p: &Parser, m: String| {
             Err(CalError::Syntax { file: p.name.to_string(), line: pos.line, col: pos.col, msg: format!("bad constant expression: {m}") })
         };
-        // calexpr.c: dividing by zero while folding is an error.
-        if let Node::Div(_, b) = self.prog.nodes[id as usize] {
-            if self.num(b) == Some(0.0) && self.folds() {
-                return bad(p, "division by zero".into());
-            }
-        }
         match fold(&self.prog, id) {
             Ok(v) => {
                 // Reuse the slot: the folded tree stays unreferenced.
@@ -395,11 +386,22 @@ impl Builder {
     }
 
     fn binary(&mut self, n: Node, a: NodeId, b: NodeId, pos: Pos, p: &Parser) -> Result<NodeId, CalError> {
-        let id = self.node(n, pos);
-        if self.num(a).is_some() && self.num(b).is_some() && !matches!(n, Node::Div(..) if !self.folds() && self.num(b) == Some(0.0)) {
-            return self.constant(id, pos, p);
-        }
-        Ok(id)
+        let n = match (n, self.num(a), self.num(b)) {
+            (_, Some(_), Some(_)) => {
+                let id = self.node(n, pos);
+                return self.constant(id, pos, p);
+            }
+            // calexpr.c: a constant divisor becomes a factor, and must have an inverse.
+            (Node::Div(..), None, Some(c)) => {
+                if !(1.0 / c).is_finite() {
+                    return Err(CalError::Syntax { file: p.name.to_string(), line: pos.line, col: pos.col, msg: "divide by zero constant".into() });
+                }
+                let r = self.node(Node::Num(1.0 / c), pos);
+                Node::Mul(a, r)
+            }
+            _ => n,
+        };
+        Ok(self.node(n, pos))
     }
 
     fn nest(&mut self, p: &mut Parser) -> Result<(), CalError> {
@@ -505,7 +507,7 @@ impl Builder {
                     let start = self.prog.arglist.len() as u32;
                     self.prog.arglist.extend_from_slice(&args);
                     let id = self.node(Node::Call { f, args: start, n: args.len() as u32 }, pos);
-                    if self.folds() && self.constant_call(f, &args) {
+                    if self.constant_call(f, &args) {
                         return self.constant(id, pos, p);
                     }
                     return Ok(id);
@@ -515,7 +517,7 @@ impl Builder {
                 }
                 let s = self.reference(&name, ctx);
                 let id = self.node(Node::Var(s), pos);
-                if self.folds() && matches!(self.prog.slots[s as usize].def, Some(Def::Var { constant: true, .. })) {
+                if matches!(self.prog.slots[s as usize].def, Some(Def::Var { constant: true, .. })) {
                     return self.constant(id, pos, p);
                 }
                 Ok(id)

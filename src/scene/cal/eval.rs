@@ -51,7 +51,8 @@ struct State {
     stamp: Vec<u32>,
     cache: Vec<f64>,
     chan: Vec<f64>,
-    /// `$N` is readable (false while folding constants).
+    /// `$N` is readable; false while folding constants, when division by
+    /// zero and `select` out of range are errors too.
     chan_ok: bool,
     ray_args: Vec<f64>,
     has_ray: bool,
@@ -210,6 +211,9 @@ impl State {
                 // calexpr.c: the divisor first; division by zero gives 0.
                 let d = self.ev(p, b, act);
                 if d == 0.0 {
+                    if !self.chan_ok {
+                        return self.fail(p, id, "division by zero".into());
+                    }
                     0.0
                 } else {
                     self.ev(p, a, act) / d
@@ -418,6 +422,9 @@ impl State {
                 if k == 0 {
                     f64::from(n - 1)
                 } else if k < 1 || k > i64::from(n) - 1 {
+                    if !self.chan_ok {
+                        return self.fail(p, id, "select: domain error".into());
+                    }
                     0.0 // calfunc.c: domain error, 0
                 } else {
                     self.get(p, a, k as u32, id)
