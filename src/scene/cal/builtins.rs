@@ -73,6 +73,12 @@ pub fn lookup(name: &str, dialect: Dialect) -> Option<Builtin> {
     find(&COMMON).or_else(|| if dialect == Dialect::Renderer { find(&RENDERER) } else { None })
 }
 
+/// The names of the library of `dialect`.
+pub fn names(dialect: Dialect) -> impl Iterator<Item = &'static str> {
+    let extra: &[(&str, Builtin)] = if dialect == Dialect::Renderer { &RENDERER } else { &[] };
+    COMMON.iter().chain(extra).map(|(n, _)| *n)
+}
+
 impl Builtin {
     /// Arguments it reads (`select`, `min`, `max`: at least this many).
     pub fn nargs(self) -> u32 {

@@ -190,6 +190,10 @@ impl Builder {
             Dialect::Rcalc => &[("PI : 3.14159265358979323846;", "<rcalc>")],
             Dialect::Renderer => &[(super::RAY_CHANNELS, "<func.c>"), (super::RAYINIT_CAL, "rayinit.cal")],
         };
+        // Library names have slots from the start, so that they can be looked up.
+        for name in builtins::names(dialect) {
+            b.slot_exact(name, name);
+        }
         for (text, name) in base {
             if let Err(e) = b.add_source(text, name, "") {
                 unreachable!("built-in source {name} does not compile: {e}");

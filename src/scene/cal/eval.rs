@@ -210,6 +210,10 @@ impl State {
             Node::Div(a, b) => {
                 // calexpr.c: the divisor first; division by zero gives 0.
                 let d = self.ev(p, b, act);
+                // rcalc 6.0a: a NaN divisor is a division by zero when folding.
+                if !self.chan_ok && d.is_nan() {
+                    return self.fail(p, id, "division by zero".into());
+                }
                 if d == 0.0 {
                     if !self.chan_ok {
                         return self.fail(p, id, "division by zero".into());
@@ -417,8 +421,8 @@ impl State {
                 }
             }
             Select => {
-                // C's (int)(x + .5): truncation toward zero.
-                let k = (self.get(p, a, 0, id) + 0.5) as i64;
+                // Rounded down, as rcalc 6.0a does (select(-0.8, …) is out of range).
+                let k = (self.get(p, a, 0, id) + 0.5).floor() as i64;
                 if k == 0 {
                     f64::from(n - 1)
                 } else if k < 1 || k > i64::from(n) - 1 {

@@ -19,3 +19,311 @@ fn precedence_as_rcalc() {
     // rcalc 6.0a: -2^2 = 4, 2^-2 = .25, 2^3^2 = 512, 2^3^2*2 = 1024, -x^2 = 9 (x = 3)
     assert_eq!(rc("$1=-2^2;$2=2^-2;$3=2^3^2;$4=2 ^ 3 ^ 2 * 2;$5=-x^2;x=3;$6=2*-3;$7=2^+3"), [4.0, 0.25, 512.0, 1024.0, 9.0, -6.0, 8.0]);
 }
+
+fn renderer(text: &str) -> (Arc<Program>, Evaluator) {
+    let mut c = Compiler::new(Dialect::Renderer);
+    c.source(text, "t.cal", "").unwrap();
+    let p = Arc::new(c.finish());
+    let ev = Evaluator::new(p.clone());
+    (p, ev)
+}
+
+fn rc_err(text: &str) -> String {
+    let mut c = Compiler::new(Dialect::Rcalc);
+    match c.source(text, "e.cal", "") {
+        Err(e) => e.to_string(),
+        Ok(()) => {
+            let mut ev = Evaluator::new(Arc::new(c.finish()));
+            ev.set_inputs(&[1.0]);
+            ev.outputs(&mut Vec::new()).unwrap_err().to_string()
+        }
+    }
+}
+
+#[test]
+fn numbers_comments_names() {
+    // rcalc: 1e3, .5, 5., 1.5e+2, 1.e2; nested comments are white space
+    assert_eq!(rc("$1=1e3;$2=.5;$3=5.;$4=1.5e+2;$5=1.e2;$6=1 { a { nested } comment } + 2"), [1000.0, 0.5, 5.0, 150.0, 100.0, 3.0]);
+    assert_eq!(rc("a.b`c = 3; $1 = a.b`c;; $2=x_1; x_1=4"), [3.0, 4.0]);
+}
+
+#[test]
+fn syntax_errors_name_place_and_expectation() {
+    assert_eq!(rc_err("$1=--2"), "e.cal:1:5: unexpected character, expression expected");
+    assert_eq!(rc_err("$1=1e"), "e.cal:1:4: missing exponent");
+    assert_eq!(rc_err("$1=."), "e.cal:1:4: badly formed number");
+    assert_eq!(rc_err("$1=3 $2=4"), "e.cal:1:6: ';' expected");
+    assert_eq!(rc_err("x=3;\n  f(a = 2"), "e.cal:2:7: ')' expected");
+    assert_eq!(rc_err("x = 1 { open"), "e.cal:1:7: '}' expected to close this comment");
+    assert_eq!(rc_err("$1=$1/(1-1)"), "e.cal:1:6: divide by zero constant");
+    assert!(rc_err("$1=1/0").contains("bad constant expression: ") , "{}", rc_err("$1=1/0"));
+    assert!(rc_err("$1=select(5,1,2)").contains("bad constant expression"));
+    assert_eq!(rc_err("f(a`b) = 1"), "e.cal:1:3: illegal parameter name");
+    let deep = format!("$1={}1{}", "(".repeat(300), ")".repeat(300));
+    assert!(rc_err(&deep).contains("nested too deeply"));
+}
+
+#[test]
+fn evaluation_errors_name_the_use() {
+    assert_eq!(rc_err("$1 = 2 +\n und"), "e.cal:2:2: undefined variable `und`");
+    assert_eq!(rc_err("$1 = undf(1)"), "e.cal:1:6: undefined function `undf`");
+    assert_eq!(rc_err("f(a,b)=b; $1=f(2)"), "e.cal:1:8: f: too few arguments");
+    let e = rc_err("f(x)=f(x)+1; $1=f(1)");
+    assert!(e.contains("recursion too deep"), "{e}");
+    // exponential recursion ends too (each call stops once an error is set)
+    assert!(rc_err("f(x)=f(x)+f(x); $1=f(1)").contains("recursion too deep"));
+}
+
+#[test]
+fn recursion_error_fits_a_small_thread_stack() {
+    let h = std::thread::Builder::new().stack_size(2 << 20).spawn(|| rc_err("f(x)=if(x,f(x-1)*1+0,0)*(1+1); $1=f(1e9)"));
+    assert!(h.unwrap().join().unwrap().contains("recursion too deep"));
+}
+
+#[test]
+fn radiance_semantics_of_variables_and_arguments() {
+    // rcalc 6.0a: a self-referring variable reads its stale value (0)
+    assert_eq!(rc("$1=x;x=y;y=x"), [0.0]);
+    // lazy arguments: the unused branch is never evaluated (no error)
+    assert_eq!(rc("$1=if(1, 2, undefined_thing); $2=select(1, 7, 1/und2)"), [2.0, 7.0]);
+    // functions passed by name, through two calls, and library functions
+    assert_eq!(rc("g(f,x)=f(x);k(f,x)=g(f,x);h(x)=x*2;$1=k(h,3);$2=g(sqrt,16)"), [6.0, 4.0]);
+    // extra arguments are ignored; select(0,…) is the count; rounding down
+    assert_eq!(rc("f(a)=a;$1=f(2,3);$2=select(0,5,6,7);$3=select(2.4,5,6,7)"), [2.0, 3.0, 6.0]);
+    // a later definition replaces an earlier one everywhere (hard links)
+    assert_eq!(rc("a=1;b=a*2;a=5;$1=b"), [10.0]);
+}
+
+#[test]
+fn constants_fold_and_warn_when_redefined() {
+    // rcalc 6.0a: "a: constant redefined", the folded use keeps 2
+    let mut c = Compiler::new(Dialect::Rcalc);
+    c.source("a:2;$1=$1*a;a:3;$2=$1*a", "k", "").unwrap();
+    let p = c.finish();
+    assert_eq!(p.warnings(), ["k:1:13: a: constant redefined"]);
+    let mut ev = Evaluator::new(Arc::new(p));
+    ev.set_inputs(&[3.0]);
+    let mut out = Vec::new();
+    ev.outputs(&mut out).unwrap();
+    assert_eq!(out, [(1, 6.0), (2, 9.0)]);
+    // a ray channel in a constant is an error in the renderer
+    let mut c = Compiler::new(Dialect::Renderer);
+    let e = c.source("k : Px; y = k;", "r.cal", "").unwrap_err().to_string();
+    assert!(e.starts_with("r.cal:1:13: bad constant expression") && e.contains("ray parameter"), "{e}");
+}
+
+#[test]
+fn variables_follow_the_ray_and_are_cached_per_point() {
+    let (p, mut ev) = renderer("r = rand(Px) + Py; s = r*0 + A2; u = U; v = V;");
+    let (r, s) = (p.variable("r", "").unwrap(), p.variable("s", "").unwrap());
+    let args = [4.0, 5.0];
+    ev.set_ray(&RayState { p: [0.25, 1.0, 0.0], n: [0.0, 0.0, 1.0], args: &args, ..RayState::default() });
+    assert_eq!(ev.var(r).unwrap(), builtins::rand(0.25) + 1.0);
+    assert_eq!(ev.var(s).unwrap(), 5.0);
+    ev.set_ray(&RayState { p: [0.5, 2.0, 0.0], n: [0.0, 0.0, 1.0], args: &args, ..RayState::default() });
+    assert_eq!(ev.var(r).unwrap(), builtins::rand(0.5) + 2.0);
+    // rayinit.cal's U, V on a plane with normal +z: U = Px, V = Py
+    let (u, v) = (p.variable("u", "").unwrap(), p.variable("v", "").unwrap());
+    assert_eq!((ev.var(u).unwrap(), ev.var(v).unwrap()), (0.5, 2.0));
+    // arg(n) past the arguments
+    let (p, mut ev) = renderer("z = A3;");
+    ev.set_ray(&RayState { args: &args, ..RayState::default() });
+    let e = ev.var(p.variable("z", "").unwrap()).unwrap_err();
+    assert!(e.message.contains("missing real argument 3"), "{e}");
+}
+
+#[test]
+fn rayinit_functions() {
+    let (p, mut ev) = renderer("");
+    let f = |n: &str| p.function(n, "").unwrap();
+    ev.new_point();
+    assert_eq!(ev.call(f("abs"), &[-3.0]).unwrap(), 3.0);
+    assert_eq!(ev.call(f("sgn"), &[-0.5]).unwrap(), -1.0);
+    assert_eq!(ev.call(f("bound"), &[0.0, 2.0, 1.0]).unwrap(), 1.0);
+    assert_eq!(ev.call2(f("mod"), 7.5, 2.0).unwrap(), 1.5);
+    assert_eq!(ev.call(f("linterp"), &[0.25, 2.0, 6.0]).unwrap(), 3.0);
+    assert_eq!(ev.call(f("erf"), &[0.0]).unwrap(), 0.0);
+    let pi = ev.var(p.variable("PI", "").unwrap()).unwrap();
+    assert_eq!(pi, std::f64::consts::PI);
+    assert_eq!(ev.var(p.variable("DEGREE", "").unwrap()).unwrap(), std::f64::consts::PI / 180.0);
+    // dot and cross take functions: D, N are rayinit's select functions
+    let (p, mut ev) = renderer("c = cross(3, D, N); d = dot(D, N);");
+    ev.set_ray(&RayState { d: [1.0, 0.0, 0.0], n: [0.0, 1.0, 0.0], ..RayState::default() });
+    assert_eq!(ev.var(p.variable("c", "").unwrap()).unwrap(), 1.0);
+    assert_eq!(ev.var(p.variable("d", "").unwrap()).unwrap(), 0.0);
+}
+
+#[test]
+fn contexts_as_radiance() {
+    let mut c = Compiler::new(Dialect::Renderer);
+    c.source("k = 2; f(x) = x*k;", "wood.cal", &context_for_file("wood.cal")).unwrap();
+    c.source("k = 5;", "-e", "").unwrap();
+    let p = c.finish();
+    assert_eq!(context_for_file("lib/wood.cal"), "`lib_wood");
+    let mut ev = Evaluator::new(Arc::new(p));
+    ev.new_point();
+    let prog = ev.program().clone();
+    assert_eq!(ev.call(prog.function("f", "`wood").unwrap(), &[3.0]).unwrap(), 6.0);
+    assert_eq!(ev.var(prog.variable("k", "").unwrap()).unwrap(), 5.0);
+    assert_eq!(ev.var(prog.variable("k`wood", "").unwrap()).unwrap(), 2.0);
+    // rayinit's PI is found from the file's context
+    assert!(prog.variable("PI", "`wood").is_some());
+}
+
+#[test]
+fn noise3_quirk_at_a_new_point() {
+    // noise3.c: noise3x at a point not seen before returns noise3 there
+    let (p, mut ev) = renderer("a = noise3x(Px,.4,.5); b = noise3(Px,.4,.5) + noise3x(Px,.4,.5);");
+    ev.set_ray(&RayState { p: [0.3, 0.0, 0.0], ..RayState::default() });
+    let a = ev.var(p.variable("a", "").unwrap()).unwrap();
+    assert_eq!(a, perlin_noise(0.3, 0.4, 0.5));
+    let mut ev = Evaluator::new(p.clone());
+    ev.set_ray(&RayState { p: [0.3, 0.0, 0.0], ..RayState::default() });
+    let b = ev.var(p.variable("b", "").unwrap()).unwrap();
+    let d = (perlin_noise(0.3, 0.4, 0.5) - perlin_noise(0.3 - 0.0005, 0.4, 0.5)) / 0.0005;
+    assert_eq!(b, perlin_noise(0.3, 0.4, 0.5) + d);
+}
+
+#[test]
+fn noise_matches_rtrace() {
+    let text = include_str!("../../../tests/data/cal/noise3_rtrace.txt");
+    let fs = ["noise3(X,Y,Z)", "noise3x(X,Y,Z)", "noise3y(X,Y,Z)", "noise3z(X,Y,Z)", "fnoise3(X,Y,Z)", "noise3x(X,Y,Z) + 0*noise3(X,Y,Z)"];
+    let mut c = Compiler::new(Dialect::Renderer);
+    c.source("X = Px*1.37; Y = Py*0.91 + 0.2; Z = 0.37*Px - 1.1;", "nz.cal", "").unwrap();
+    let hs: Vec<_> = fs.iter().map(|f| c.expression(&format!("2 + 0*noise3(X,Y,Z) + {f}"), "e", "").unwrap()).collect();
+    let p = Arc::new(c.finish());
+    let mut n = 0;
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        let v: Vec<f64> = line.split_whitespace().map(|w| w.parse().unwrap()).collect();
+        for (k, &h) in hs.iter().enumerate() {
+            // a fresh evaluator per value, as each rtrace run was a new process
+            let mut ev = Evaluator::new(p.clone());
+            ev.set_ray(&RayState { p: [v[0], v[1], 0.0], ..RayState::default() });
+            let got = ev.expr(h).unwrap();
+            let want = v[2 + k];
+            // rtrace prints 7 digits of a float colour
+            assert!((got - want).abs() <= 2e-6 * want.abs().max(1.0), "{} at {:?}: {got} vs rtrace {want}", fs[k], &v[..2]);
+            n += 1;
+        }
+    }
+    assert_eq!(n, 240);
+}
+
+/// Parses `V` lines: rcalc's values ("nan" for NaN).
+fn values(l: &str) -> Vec<f64> {
+    l.split_whitespace().map(|w| if w == "nan" { f64::NAN } else { w.parse().unwrap() }).collect()
+}
+
+fn same(g: f64, w: f64) -> bool {
+    (g.is_nan() && w.is_nan()) || g == w || (g - w).abs() <= 1e-12 * g.abs().max(w.abs())
+}
+
+fn inputs(l: &str) -> Vec<Vec<f64>> {
+    l.split(" | ").map(values).collect()
+}
+
+/// Expressions on which rcalc 6.0a differs for a reason not emulated:
+/// its library functions return 0 when errno was set while their
+/// arguments were computed (a division by zero, a sqrt of a negative).
+const ERRNO_CASES: [&str; 2] = [
+    "atan2(((3.633)), tan(if(10, $2, 3))*2.826 / $1--4.334)",
+    "select(3,-1.234 * a - select(-0.2,$1,$3,1e-1)+b,f(-3.527^-0.558/b-10,-(-(-2.495))),min(10,$3) ^ 3 * 3.852/g(sqrt,$1))",
+];
+
+#[test]
+fn generated_expressions_match_rcalc() {
+    let text = include_str!("../../../tests/data/cal/rcalc_exprs.txt");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let defs = lines.next().unwrap().strip_prefix("D ").unwrap();
+    let recs = inputs(lines.next().unwrap().strip_prefix("I ").unwrap());
+    let (mut checked, mut refused, mut errno) = (0, 0, 0);
+    while let Some(l) = lines.next() {
+        if let Some(x) = l.strip_prefix("X ") {
+            let (e, _) = x.rsplit_once(" : ").unwrap();
+            let mut c = Compiler::new(Dialect::Rcalc);
+            c.source(defs, "D", "").unwrap();
+            assert!(c.source(&format!("$1={e}"), "X", "").is_err(), "rcalc refuses {e}");
+            refused += 1;
+            continue;
+        }
+        let e = l.strip_prefix("E ").unwrap();
+        let want = values(lines.next().unwrap().strip_prefix("V ").unwrap());
+        let mut c = Compiler::new(Dialect::Rcalc);
+        c.source(defs, "D", "").unwrap();
+        c.source(&format!("$1={e}"), "E", "").unwrap_or_else(|err| panic!("{e}: {err}"));
+        let mut ev = Evaluator::new(Arc::new(c.finish()));
+        let mut out = Vec::new();
+        let mut differs = false;
+        for (rec, &w) in recs.iter().zip(&want) {
+            ev.set_inputs(rec);
+            ev.outputs(&mut out).unwrap();
+            differs |= !same(out[0].1, w);
+            if !ERRNO_CASES.contains(&e) {
+                assert!(same(out[0].1, w), "{e} at {rec:?}: {} vs rcalc {w}", out[0].1);
+                checked += 1;
+            }
+        }
+        if ERRNO_CASES.contains(&e) {
+            assert!(differs, "{e} now matches rcalc: remove it from ERRNO_CASES");
+            errno += 1;
+        }
+    }
+    assert_eq!((checked, refused, errno), (598 * 6, 2, 2));
+}
+
+/// Library calls where rcalc 6.0a gives 0 at some input because a domain
+/// error or division by zero happened inside (errno, see ERRNO_CASES);
+/// each is checked to still differ.
+const KNOWN_LIB: &[&str] = &[
+    "LaFortune.cal snf($1)",
+    "LaFortune.cal sum($1,$2,$3,$1)",
+    "WalterBTDF.cal G($1)",
+    "klems_full.cal kfindrow($1,$2)",
+    "klems_half.cal khfindrow($1,$2)",
+    "klems_quarter.cal kqfindrow($1,$2)",
+    "landscape.cal weight($1,$2,$3)",
+    "norm.cal u($1)",
+    "spharm.cal SphericalHarmonicB($1,$2,$3)",
+];
+
+#[test]
+fn library_files_match_rcalc() {
+    let text = include_str!("../../../tests/data/cal/rcalc_lib.txt");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/cal/lib");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("S "));
+    let recs = inputs(lines.next().unwrap().strip_prefix("I ").unwrap());
+    let mut ev: Option<Evaluator> = None;
+    let mut checked = 0;
+    let mut differ = Vec::new();
+    let mut file = String::new();
+    while let Some(l) = lines.next() {
+        if let Some(f) = l.strip_prefix("F ") {
+            file = f.to_string();
+            continue;
+        }
+        let call = l.strip_prefix("E ").unwrap();
+        let want = values(lines.next().unwrap().strip_prefix("V ").unwrap());
+        let mut c = Compiler::new(Dialect::Rcalc).with_raypath(dir);
+        c.file(&file, None, "").unwrap();
+        c.source(&format!("$1={call}"), "E", "").unwrap();
+        let e = ev.insert(Evaluator::new(Arc::new(c.finish())));
+        let mut out = Vec::new();
+        let known = KNOWN_LIB.contains(&format!("{file} {call}").as_str());
+        let mut differs = false;
+        for (rec, &w) in recs.iter().zip(&want) {
+            e.set_inputs(rec);
+            e.outputs(&mut out).unwrap_or_else(|err| panic!("{file} {call}: {err}"));
+            differs |= !same(out[0].1, w);
+            if !known {
+                assert!(same(out[0].1, w), "{file}: {call} at {rec:?}: {} vs rcalc {w}", out[0].1);
+                checked += 1;
+            }
+        }
+        if known {
+            differ.push(format!("{file} {call}"));
+            assert!(differs, "{file} {call} now matches rcalc: remove it from KNOWN_LIB");
+        }
+    }
+    assert_eq!(differ.len(), KNOWN_LIB.len());
+    assert_eq!(checked, (492 - KNOWN_LIB.len()) * 6);
+}
