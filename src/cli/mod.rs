@@ -5,7 +5,7 @@
 
 pub mod args;
 mod bench;
-mod calc;
+pub(crate) mod calc;
 mod check;
 mod common;
 mod cube;

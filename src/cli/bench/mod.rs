@@ -51,6 +51,7 @@ use std::process::Command;
 use std::time::Instant;
 
 
+mod cal;
 mod cube;
 mod harness;
 mod mkpmap;
@@ -58,6 +59,7 @@ mod radiance;
 mod rays;
 mod render;
 
+use cal::*;
 use cube::*;
 use harness::*;
 use mkpmap::*;
@@ -82,6 +84,8 @@ enum What {
     Mkpmap(MkpmapBenchArgs),
     /// Frames from a photon map: time and estimates/s, against Radiance's rpict.
     Render(RenderBenchArgs),
+    /// The function language against rcalc: records/s on the same definitions and input.
+    Cal(CalBenchArgs),
     /// The one-pass transient cube against a single frame at the same size and N.
     Cube(CubeBenchArgs),
     /// The measured part of `bench mkpmap`, run as a child process; prints JSON.
@@ -105,6 +109,7 @@ pub(super) struct RadianceOpts {
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     match a.what {
         What::Rays(a) => bench_rays(a),
+        What::Cal(a) => bench_cal(a),
         What::Mkpmap(a) => bench_mkpmap(a),
         What::Render(a) => bench_render(a),
         What::Cube(a) => bench_cube(a),
