@@ -327,3 +327,166 @@ fn library_files_match_rcalc() {
     assert_eq!(differ.len(), KNOWN_LIB.len());
     assert_eq!(checked, (492 - KNOWN_LIB.len()) * 6);
 }
+
+mod props {
+    //! Property tests: no panic on any input, and precedence against an
+    //! independent shunting-yard evaluator on a small subset.
+    use super::*;
+    use proptest::prelude::*;
+
+    #[derive(Clone, Debug)]
+    enum Tok {
+        Num(f64),
+        In(usize),
+        Op(char),
+        Neg,
+        Open,
+        Close,
+    }
+
+    /// Radiance's precedences: unary minus on a primary above `^` (right),
+    /// above `* /`, above `+ -` (left).
+    fn reference(toks: &[Tok], inputs: &[f64]) -> f64 {
+        let prec = |c: char| match c {
+            'n' => 4,
+            '^' => 3,
+            '*' | '/' => 2,
+            _ => 1,
+        };
+        let mut out: Vec<f64> = Vec::new();
+        let mut ops: Vec<char> = Vec::new();
+        let apply = |out: &mut Vec<f64>, op: char| {
+            if op == 'n' {
+                let a = out.pop().unwrap();
+                out.push(-a);
+                return;
+            }
+            let b = out.pop().unwrap();
+            let a = out.pop().unwrap();
+            out.push(match op {
+                '+' => a + b,
+                '-' => a - b,
+                '*' => a * b,
+                '/' => if b == 0.0 { 0.0 } else { a / b },
+                _ => a.powf(b),
+            });
+        };
+        for t in toks {
+            match t {
+                Tok::Num(x) => out.push(*x),
+                Tok::In(i) => out.push(inputs[*i]),
+                Tok::Neg => ops.push('n'),
+                Tok::Open => ops.push('('),
+                Tok::Close => {
+                    while let Some(op) = ops.pop() {
+                        if op == '(' {
+                            break;
+                        }
+                        apply(&mut out, op);
+                    }
+                    // a unary minus before the parenthesis applies now
+                    while ops.last() == Some(&'n') {
+                        apply(&mut out, 'n');
+                        ops.pop();
+                    }
+                }
+                Tok::Op(c) => {
+                    while let Some(&top) = ops.last() {
+                        let pops = top != '(' && (prec(top) > prec(*c) || (prec(top) == prec(*c) && *c != '^'));
+                        if !pops {
+                            break;
+                        }
+                        apply(&mut out, top);
+                        ops.pop();
+                    }
+                    ops.push(*c);
+                }
+            }
+            // a unary minus applies to the primary just completed
+            if matches!(t, Tok::Num(_) | Tok::In(_)) {
+                while ops.last() == Some(&'n') {
+                    apply(&mut out, 'n');
+                    ops.pop();
+                }
+            }
+        }
+        while let Some(op) = ops.pop() {
+            apply(&mut out, op);
+        }
+        out.pop().unwrap()
+    }
+
+    fn expr(depth: u32) -> BoxedStrategy<Vec<Tok>> {
+        let leaf = prop_oneof![(1u32..9).prop_map(|n| vec![Tok::Num(f64::from(n))]), (0usize..3).prop_map(|i| vec![Tok::In(i)])];
+        let primary = if depth == 0 {
+            leaf.boxed()
+        } else {
+            prop_oneof![3 => leaf, 1 => expr(depth - 1).prop_map(|mut e| { e.insert(0, Tok::Open); e.push(Tok::Close); e })].boxed()
+        };
+        let term = (any::<bool>(), primary).prop_map(|(neg, mut p)| {
+            if neg {
+                p.insert(0, Tok::Neg);
+            }
+            p
+        });
+        (term.clone(), prop::collection::vec((prop::sample::select(vec!['+', '-', '*', '/', '^']), term), 0..4))
+            .prop_map(|(first, rest)| {
+                let mut v = first;
+                for (op, t) in rest {
+                    v.push(Tok::Op(op));
+                    v.extend(t);
+                }
+                v
+            })
+            .boxed()
+    }
+
+    fn text(toks: &[Tok]) -> String {
+        toks.iter()
+            .map(|t| match t {
+                Tok::Num(x) => format!("{x}"),
+                Tok::In(i) => format!("${}", i + 1),
+                Tok::Op(c) => c.to_string(),
+                Tok::Neg => "-".into(),
+                Tok::Open => "(".into(),
+                Tok::Close => ")".into(),
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    proptest! {
+        #[test]
+        fn precedence_matches_reference(toks in expr(3), ins in prop::array::uniform3(-3i32..4)) {
+            let inputs = ins.map(|i| f64::from(i) * 0.5 + 0.25);
+            let src = format!("$1 = {};", text(&toks));
+            let mut c = Compiler::new(Dialect::Rcalc);
+            match c.source(&src, "p", "") {
+                // a constant divisor that is 0 or has no finite inverse is refused, as rcalc
+                Err(e) => prop_assert!(e.to_string().contains("divide by zero") || e.to_string().contains("bad constant"), "{src}: {e}"),
+                Ok(()) => {
+                    let mut ev = Evaluator::new(Arc::new(c.finish()));
+                    ev.set_inputs(&inputs);
+                    let mut out = Vec::new();
+                    ev.outputs(&mut out).unwrap();
+                    let (got, want) = (out[0].1, reference(&toks, &inputs));
+                    // x / c is read as x * (1/c): a few ulps
+                    let ok = (got.is_nan() && want.is_nan()) || got == want || (got - want).abs() <= 1e-9 * got.abs().max(want.abs());
+                    prop_assert!(ok, "{src}: {got} vs reference {want}");
+                }
+            }
+        }
+
+        #[test]
+        fn any_text_compiles_or_errs(s in "[-+*/^(),;=:$ a-z0-9.`{}\n]{0,80}") {
+            let mut c = Compiler::new(Dialect::Rcalc);
+            if c.source(&s, "f", "").is_ok() {
+                let mut ev = Evaluator::new(Arc::new(c.finish()));
+                ev.set_inputs(&[1.0, 2.0]);
+                let _ = ev.outputs(&mut Vec::new());
+            }
+            let mut c = Compiler::new(Dialect::Renderer);
+            let _ = c.source(&s, "f", "`ctx");
+        }
+    }
+}
