@@ -56,6 +56,7 @@ pub fn run_records(opts: CalcOptions, input: impl BufRead, out: &mut impl Write)
     let mut records = 0u64;
     let mut input = input;
     let mut lineno = 0u64;
+    let mut text = String::new();
     loop {
         if opts.no_input {
             if records == 1 {
@@ -90,13 +91,118 @@ pub fn run_records(opts: CalcOptions, input: impl BufRead, out: &mut impl Write)
                     out.write_all(b"\t")?;
                 }
                 if let Some(&(_, v)) = next.next_if(|o| o.0 == ch) {
-                    out.write_all(fmt_g(v, 9).as_bytes())?;
+                    write_g9(&mut text, v);
+                    out.write_all(text.as_bytes())?;
                 }
             }
             out.write_all(b"\n")?;
         }
     }
     Ok(records)
+}
+
+/// C's `%.9g` of `v` into `s` (reused, so that output allocates nothing):
+/// the digits of `%.8e`, laid out as `%g` does. Same as `cformat::fmt_g(v, 9)`.
+fn write_g9(s: &mut String, v: f64) {
+    use std::fmt::Write;
+    s.clear();
+    if !v.is_finite() || v == 0.0 {
+        s.push_str(&fmt_g(v, 9));
+        return;
+    }
+    let _ = write!(s, "{:.8e}", v);
+    // "-d.dddddddde-7": keep the digits on the stack, then lay them out.
+    let b = s.as_bytes();
+    let epos = b.iter().position(|&c| c == b'e').unwrap_or(b.len());
+    let mut exp: i32 = 0;
+    let (eneg, edig) = match b.get(epos + 1) {
+        Some(b'-') => (true, &b[epos + 2..]),
+        _ => (false, &b[(epos + 1).min(b.len())..]),
+    };
+    for &c in edig {
+        exp = exp * 10 + i32::from(c - b'0');
+    }
+    if eneg {
+        exp = -exp;
+    }
+    let neg = b[0] == b'-';
+    let mut d = [0u8; 20];
+    let mut n = 0;
+    for &c in &b[..epos] {
+        if c.is_ascii_digit() && n < d.len() {
+            d[n] = c;
+            n += 1;
+        }
+    }
+    while n > 1 && d[n - 1] == b'0' {
+        n -= 1;
+    }
+    let digits = std::str::from_utf8(&d[..n]).unwrap_or("0");
+    let mut o = [0u8; 40];
+    let mut k = 0;
+    let mut put = |bytes: &[u8]| {
+        o[k..k + bytes.len()].copy_from_slice(bytes);
+        k += bytes.len();
+    };
+    if neg {
+        put(b"-");
+    }
+    if !(-4..9).contains(&exp) {
+        put(&digits.as_bytes()[..1]);
+        if n > 1 {
+            put(b".");
+            put(&digits.as_bytes()[1..]);
+        }
+        put(if exp < 0 { b"e-" } else { b"e+" });
+        let a = exp.unsigned_abs();
+        if a >= 100 {
+            put(&[b'0' + (a / 100) as u8]);
+        }
+        put(&[b'0' + (a / 10 % 10) as u8, b'0' + (a % 10) as u8]);
+    } else if exp < 0 {
+        put(b"0.");
+        for _ in 0..(-exp - 1) {
+            put(b"0");
+        }
+        put(digits.as_bytes());
+    } else {
+        let e = exp as usize;
+        if n > e + 1 {
+            put(&digits.as_bytes()[..e + 1]);
+            put(b".");
+            put(&digits.as_bytes()[e + 1..]);
+        } else {
+            put(digits.as_bytes());
+            for _ in 0..(e + 1 - n) {
+                put(b"0");
+            }
+        }
+    }
+    s.clear();
+    s.push_str(std::str::from_utf8(&o[..k]).unwrap_or(""));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn g9_is_c_printf() {
+        // C's printf("%.9g"): values printed by glibc
+        let cases = [(3.14159265358979, "3.14159265"), (1.0 / 3.0, "0.333333333"), (1e-5, "1e-05"), (123456789.0, "123456789"),
+            (1234567890.0, "1.23456789e+09"), (-0.000123, "-0.000123"), (100.0, "100"), (2.5e300, "2.5e+300"), (0.5, "0.5"), (999999999.6, "1e+09")];
+        let mut s = String::new();
+        for (v, want) in cases {
+            write_g9(&mut s, v);
+            assert_eq!(s, want);
+        }
+        let mut x = 1.234567891e-7;
+        for _ in 0..400 {
+            write_g9(&mut s, x);
+            assert_eq!(s, fmt_g(x, 9), "{x}");
+            x *= -3.7;
+        }
+    }
 }
 
 pub fn run(args: &[String]) -> anyhow::Result<()> {

@@ -43,13 +43,13 @@ pub(super) fn bench_cal(a: CalBenchArgs) -> anyhow::Result<()> {
     }
     std::fs::write(&input, &text)?;
     let args = vec!["-e".to_string(), DEFS.to_string()];
-    let ours = best_of(a.repeat, |t: &(f64, usize)| t.0, || {
+    let ours = best_of(a.repeat, |t: &(f64, Vec<u8>)| t.0, || {
         let opts = parse_args(&args)?;
         let mut out = Vec::with_capacity(text.len() * 3);
         let t0 = Instant::now();
         let n = run_records(opts, text.as_bytes(), &mut out)?;
         anyhow::ensure!(n == a.records, "slowlight read {n} records");
-        Ok((t0.elapsed().as_secs_f64(), out.len()))
+        Ok((t0.elapsed().as_secs_f64(), out))
     })?;
     let rate = a.records as f64 / ours.0;
     println!("slowlight calc (in process, 1 thread): {:.3} s, {:.0} records/s", ours.0, rate);
@@ -61,8 +61,8 @@ pub(super) fn bench_cal(a: CalBenchArgs) -> anyhow::Result<()> {
         })?;
         let theirs = a.records as f64 / m.seconds;
         println!("rcalc ({}): {:.3} s, {:.0} records/s", rad.version, m.seconds, theirs);
-        let same = std::fs::read(&out)?.len() == ours.1;
-        println!("slowlight / rcalc records per second: {:.2}x (same output size: {same})", rate / theirs);
+        let same = std::fs::read(&out)? == ours.1;
+        println!("slowlight / rcalc records per second: {:.2}x (output identical to rcalc's: {same})", rate / theirs);
     }
     Ok(())
 }

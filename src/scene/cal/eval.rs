@@ -220,14 +220,34 @@ impl State {
                     }
                     0.0
                 } else {
-                    self.ev(p, a, act) / d
+                    self.operand(p, a, act) / d
                 }
             }
             Node::Pow(a, b) => {
-                let x = self.ev(p, a, act);
-                x.powf(self.ev(p, b, act))
+                let x = self.operand(p, a, act);
+                x.powf(self.operand(p, b, act))
             }
             Node::Call { f, args, n } => self.call(p, f, args, n, act, id),
+        }
+    }
+
+    /// An operand: numbers, channels and already computed arguments without
+    /// a recursive call (most operands are leaves).
+    #[inline(always)]
+    fn operand(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
+        match p.nodes[id as usize] {
+            Node::Num(x) => x,
+            Node::Chan(c) if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() => self.chan[c as usize - 1],
+            Node::Arg(i) if act != NONE && i < 64 => {
+                let a = &self.acts[act as usize];
+                if a.mask >> i & 1 != 0 {
+                    self.vals[(a.base + i) as usize]
+                } else {
+                    self.arg(p, act, i, id)
+                }
+            }
+            Node::Var(v) if self.stamp[v as usize] == self.clock => self.cache[v as usize],
+            _ => self.ev(p, id, act),
         }
     }
 
@@ -340,6 +360,7 @@ impl State {
         }
     }
 
+    #[inline(never)]
     fn call(&mut self, p: &Program, f: Callee, args: u32, n: u32, act: u32, id: NodeId) -> f64 {
         if self.err.is_some() {
             return 0.0;
@@ -393,7 +414,7 @@ impl State {
                 if k >= n {
                     return self.fail(p, id, "too few arguments".into());
                 }
-                self.ev(p, p.arglist[(start + k) as usize], act)
+                self.operand(p, p.arglist[(start + k) as usize], act)
             }
             Args::Act(act) => self.arg(p, act, k, id),
         }
@@ -406,6 +427,7 @@ impl State {
         }
     }
 
+    #[inline(never)]
     fn builtin(&mut self, p: &Program, b: Builtin, a: Args, id: NodeId) -> f64 {
         use Builtin::*;
         let n = self.count(a);
