@@ -182,6 +182,15 @@ fn write_g9(s: &mut String, v: f64) {
     s.push_str(std::str::from_utf8(&o[..k]).unwrap_or(""));
 }
 
+pub fn run(args: &[String]) -> anyhow::Result<()> {
+    let opts = parse_args(args)?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    run_records(opts, std::io::stdin().lock(), &mut out)?;
+    out.flush()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,7 +198,7 @@ mod tests {
     #[test]
     fn g9_is_c_printf() {
         // C's printf("%.9g"): values printed by glibc
-        let cases = [(3.14159265358979, "3.14159265"), (1.0 / 3.0, "0.333333333"), (1e-5, "1e-05"), (123456789.0, "123456789"),
+        let cases = [(std::f64::consts::PI, "3.14159265"), (1.0 / 3.0, "0.333333333"), (1e-5, "1e-05"), (123456789.0, "123456789"),
             (1234567890.0, "1.23456789e+09"), (-0.000123, "-0.000123"), (100.0, "100"), (2.5e300, "2.5e+300"), (0.5, "0.5"), (999999999.6, "1e+09")];
         let mut s = String::new();
         for (v, want) in cases {
@@ -203,13 +212,4 @@ mod tests {
             x *= -3.7;
         }
     }
-}
-
-pub fn run(args: &[String]) -> anyhow::Result<()> {
-    let opts = parse_args(args)?;
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    run_records(opts, std::io::stdin().lock(), &mut out)?;
-    out.flush()?;
-    Ok(())
 }

@@ -121,6 +121,7 @@ impl Builtin {
 }
 
 /// calfunc.c's `rand`: a hash of x to [0, 1).
+#[allow(clippy::approx_constant)] // Radiance's literals, not E and PI/4
 pub fn rand(mut x: f64) -> f64 {
     x *= 1.0 / (1.0 + x * x) + 2.71828182845904;
     x += 0.785398163397447 - x.floor();

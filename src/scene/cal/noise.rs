@@ -199,9 +199,9 @@ pub fn fnoise3(x: [f64; 3]) -> f64 {
             v[j1] = beg[j1] + s;
             v[j2] = beg[j2] + s;
         }
-        for i in 0..3 {
+        for (i, b) in beg.iter_mut().enumerate() {
             if branch & 1 << i != 0 {
-                beg[i] += s;
+                *b += s;
             }
         }
     }
