@@ -60,6 +60,10 @@ struct State {
     vals: Vec<f64>,
     frames: u32,
     err: Option<EvalError>,
+    /// calcomp's errno: set by a division by zero (or by NaN) and by `select`
+    /// out of range; a library function or `^` during whose evaluation it
+    /// was set gives 0 (rcalc's "range error", "Illegal power").
+    errno: bool,
     noise: NoiseCache,
 }
 
@@ -160,6 +164,7 @@ impl State {
             vals: Vec::new(),
             frames: 0,
             err: None,
+            errno: false,
             noise: NoiseCache::default(),
         }
     }
@@ -218,14 +223,22 @@ impl State {
                     if !self.chan_ok {
                         return self.fail(p, id, "division by zero".into());
                     }
+                    self.errno = true;
                     0.0
                 } else {
+                    self.errno |= d.is_nan();
                     self.operand(p, a, act) / d
                 }
             }
             Node::Pow(a, b) => {
+                let last = std::mem::take(&mut self.errno);
                 let x = self.operand(p, a, act);
-                x.powf(self.operand(p, b, act))
+                let v = x.powf(self.operand(p, b, act));
+                if self.errno {
+                    return 0.0;
+                }
+                self.errno = last;
+                v
             }
             Node::Call { f, args, n } => self.call(p, f, args, n, act, id),
         }
@@ -380,7 +393,7 @@ impl State {
                 self.pop();
                 v
             }
-            (_, Some(b)) => self.builtin(p, b, Args::Nodes { start: args, n, act }, id),
+            (_, Some(b)) => self.library(p, b, Args::Nodes { start: args, n, act }, id),
             _ => {
                 let name = p.slot_name(s).to_string();
                 self.fail(p, id, format!("undefined function `{name}`"))
@@ -398,7 +411,7 @@ impl State {
         let at = p.nodes.len() as NodeId;
         let v = match (slot.def, slot.lib) {
             (Some(Def::Func { body, .. }), _) => self.framed(p, body, a),
-            (_, Some(b)) => self.builtin(p, b, Args::Act(a), at),
+            (_, Some(b)) => self.library(p, b, Args::Act(a), at),
             _ => {
                 let name = p.slot_name(s).to_string();
                 self.fail(p, at, format!("undefined function `{name}`"))
@@ -427,6 +440,17 @@ impl State {
         }
     }
 
+    /// calfunc.c's `libfunc`: errno cleared before, checked after.
+    fn library(&mut self, p: &Program, b: Builtin, a: Args, id: NodeId) -> f64 {
+        let last = std::mem::take(&mut self.errno);
+        let v = self.builtin(p, b, a, id);
+        if self.errno {
+            return 0.0; // errno stays set: enclosing library calls give 0 too
+        }
+        self.errno = last;
+        v
+    }
+
     #[inline(never)]
     fn builtin(&mut self, p: &Program, b: Builtin, a: Args, id: NodeId) -> f64 {
         use Builtin::*;
@@ -451,6 +475,7 @@ impl State {
                     if !self.chan_ok {
                         return self.fail(p, id, "select: domain error".into());
                     }
+                    self.errno = true;
                     0.0 // calfunc.c: domain error, 0
                 } else {
                     self.get(p, a, k as u32, id)

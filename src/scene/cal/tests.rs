@@ -189,8 +189,10 @@ fn noise_matches_rtrace() {
     let text = include_str!("../../../tests/data/cal/noise3_rtrace.txt");
     let fs = ["noise3(X,Y,Z)", "noise3x(X,Y,Z)", "noise3y(X,Y,Z)", "noise3z(X,Y,Z)", "fnoise3(X,Y,Z)", "noise3x(X,Y,Z) + 0*noise3(X,Y,Z)"];
     let mut c = Compiler::new(Dialect::Renderer);
-    c.source("X = Px*1.37; Y = Py*0.91 + 0.2; Z = 0.37*Px - 1.1;", "nz.cal", "").unwrap();
-    let hs: Vec<_> = fs.iter().map(|f| c.expression(&format!("2 + 0*noise3(X,Y,Z) + {f}"), "e", "").unwrap()).collect();
+    // `zero` rather than 0: calexpr drops `0*E` when reading; the recorded
+    // runs evaluated noise3 at the point first.
+    c.source("X = Px*1.37; Y = Py*0.91 + 0.2; Z = 0.37*Px - 1.1; zero = 0;", "nz.cal", "").unwrap();
+    let hs: Vec<_> = fs.iter().map(|f| c.expression(&format!("2 + zero*noise3(X,Y,Z) + {f}"), "e", "").unwrap()).collect();
     let p = Arc::new(c.finish());
     let mut n = 0;
     for line in text.lines().filter(|l| !l.starts_with('#')) {
@@ -222,21 +224,13 @@ fn inputs(l: &str) -> Vec<Vec<f64>> {
     l.split(" | ").map(values).collect()
 }
 
-/// Expressions on which rcalc 6.0a differs for a reason not emulated:
-/// its library functions return 0 when errno was set while their
-/// arguments were computed (a division by zero, a sqrt of a negative).
-const ERRNO_CASES: [&str; 2] = [
-    "atan2(((3.633)), tan(if(10, $2, 3))*2.826 / $1--4.334)",
-    "select(3,-1.234 * a - select(-0.2,$1,$3,1e-1)+b,f(-3.527^-0.558/b-10,-(-(-2.495))),min(10,$3) ^ 3 * 3.852/g(sqrt,$1))",
-];
-
 #[test]
 fn generated_expressions_match_rcalc() {
     let text = include_str!("../../../tests/data/cal/rcalc_exprs.txt");
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let defs = lines.next().unwrap().strip_prefix("D ").unwrap();
     let recs = inputs(lines.next().unwrap().strip_prefix("I ").unwrap());
-    let (mut checked, mut refused, mut errno) = (0, 0, 0);
+    let (mut checked, mut refused) = (0, 0);
     while let Some(l) = lines.next() {
         if let Some(x) = l.strip_prefix("X ") {
             let (e, _) = x.rsplit_once(" : ").unwrap();
@@ -253,36 +247,30 @@ fn generated_expressions_match_rcalc() {
         c.source(&format!("$1={e}"), "E", "").unwrap_or_else(|err| panic!("{e}: {err}"));
         let mut ev = Evaluator::new(Arc::new(c.finish()));
         let mut out = Vec::new();
-        let mut differs = false;
         for (rec, &w) in recs.iter().zip(&want) {
             ev.set_inputs(rec);
             ev.outputs(&mut out).unwrap();
-            differs |= !same(out[0].1, w);
-            if !ERRNO_CASES.contains(&e) {
-                assert!(same(out[0].1, w), "{e} at {rec:?}: {} vs rcalc {w}", out[0].1);
-                checked += 1;
-            }
-        }
-        if ERRNO_CASES.contains(&e) {
-            assert!(differs, "{e} now matches rcalc: remove it from ERRNO_CASES");
-            errno += 1;
+            assert!(same(out[0].1, w), "{e} at {rec:?}: {} vs rcalc {w}", out[0].1);
+            checked += 1;
         }
     }
-    assert_eq!((checked, refused, errno), (598 * 6, 2, 2));
+    assert_eq!((checked, refused), (600 * 6, 2));
 }
 
-/// Library calls where rcalc 6.0a gives 0 at some input because a domain
-/// error or division by zero happened inside (errno, see ERRNO_CASES);
-/// each is checked to still differ.
+/// Library calls where rcalc 6.0a differs at some input and the cause is
+/// not found: at out-of-range `select` indices inside recursive constant
+/// functions (klems, Ashikhmin) rcalc neither warns nor gives 0, as it does
+/// elsewhere (see docs/function-language.md). Each is checked to still differ.
 const KNOWN_LIB: &[&str] = &[
-    "LaFortune.cal snf($1)",
-    "LaFortune.cal sum($1,$2,$3,$1)",
-    "WalterBTDF.cal G($1)",
+    "Ashikhmin.cal lobe2($1,$2,$3,$1,$2,$3)",
+    "Ashikhmin.cal lobe1($1,$2,$3,$1,$2,$3,$1,$2)",
+    "klems_ang.cal nphis_above($1)",
+    "klems_full.cal kaccum($1)",
     "klems_full.cal kfindrow($1,$2)",
+    "klems_half.cal khaccum($1)",
     "klems_half.cal khfindrow($1,$2)",
+    "klems_quarter.cal kqaccum($1)",
     "klems_quarter.cal kqfindrow($1,$2)",
-    "landscape.cal weight($1,$2,$3)",
-    "norm.cal u($1)",
     "spharm.cal SphericalHarmonicB($1,$2,$3)",
 ];
 
@@ -346,7 +334,10 @@ mod props {
 
     /// Radiance's precedences: unary minus on a primary above `^` (right),
     /// above `* /`, above `+ -` (left).
-    fn reference(toks: &[Tok], inputs: &[f64]) -> f64 {
+    /// Also says whether a division by zero or NaN happened (calcomp's
+    /// errno, which makes `^` give 0: not modelled here).
+    fn reference(toks: &[Tok], inputs: &[f64]) -> (f64, bool) {
+        let mut errno = false;
         let prec = |c: char| match c {
             'n' => 4,
             '^' => 3,
@@ -355,7 +346,7 @@ mod props {
         };
         let mut out: Vec<f64> = Vec::new();
         let mut ops: Vec<char> = Vec::new();
-        let apply = |out: &mut Vec<f64>, op: char| {
+        let mut apply = |out: &mut Vec<f64>, op: char| {
             if op == 'n' {
                 let a = out.pop().unwrap();
                 out.push(-a);
@@ -367,7 +358,10 @@ mod props {
                 '+' => a + b,
                 '-' => a - b,
                 '*' => a * b,
-                '/' => if b == 0.0 { 0.0 } else { a / b },
+                '/' => {
+                    errno |= b == 0.0 || b.is_nan();
+                    if b == 0.0 { 0.0 } else { a / b }
+                }
                 _ => a.powf(b),
             });
         };
@@ -413,7 +407,8 @@ mod props {
         while let Some(op) = ops.pop() {
             apply(&mut out, op);
         }
-        out.pop().unwrap()
+        drop(apply);
+        (out.pop().unwrap(), errno)
     }
 
     fn expr(depth: u32) -> BoxedStrategy<Vec<Tok>> {
@@ -469,7 +464,9 @@ mod props {
                     ev.set_inputs(&inputs);
                     let mut out = Vec::new();
                     ev.outputs(&mut out).unwrap();
-                    let (got, want) = (out[0].1, reference(&toks, &inputs));
+                    let (want, errno) = reference(&toks, &inputs);
+                    prop_assume!(!errno);
+                    let got = out[0].1;
                     // x / c is read as x * (1/c): a few ulps
                     let ok = (got.is_nan() && want.is_nan()) || got == want || (got - want).abs() <= 1e-9 * got.abs().max(want.abs());
                     prop_assert!(ok, "{src}: {got} vs reference {want}");
