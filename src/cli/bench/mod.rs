@@ -56,6 +56,7 @@ use std::process::Command;
 use std::time::Instant;
 
 
+mod cal;
 mod cube;
 mod gather;
 mod harness;
@@ -64,6 +65,7 @@ mod radiance;
 mod rays;
 mod render;
 
+use cal::*;
 use cube::*;
 use gather::*;
 use harness::*;
@@ -89,6 +91,8 @@ enum What {
     Mkpmap(MkpmapBenchArgs),
     /// Frames from a photon map: time and estimates/s, against Radiance's rpict.
     Render(RenderBenchArgs),
+    /// The function language against rcalc: records/s on the same definitions and input.
+    Cal(CalBenchArgs),
     /// The one-pass transient cube against a single frame at the same size and N.
     Cube(CubeBenchArgs),
     Gather(GatherBenchArgs),
@@ -113,6 +117,7 @@ pub(super) struct RadianceOpts {
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     match a.what {
         What::Rays(a) => bench_rays(a),
+        What::Cal(a) => bench_cal(a),
         What::Mkpmap(a) => bench_mkpmap(a),
         What::Render(a) => bench_render(a),
         What::Cube(a) => bench_cube(a),
