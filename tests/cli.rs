@@ -204,7 +204,7 @@ fn bad_options_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     for (args, want) in [
         (vec!["mkpmap", "-apt", "m.tpm", "2m", "fast", "x.rad"], "speed of light"),
-        (vec!["mkpmap", "-apt", "m.tpm", "2m", "3e8", "x.oct"], "octree"),
+        (vec!["mkpmap", "-apt", "m.tpm", "2m", "3e8", "x.oct"], "x.oct: cannot open"),
         (vec!["photons", "x.rad", "-o", "m.tpm", "-n", "lots"], "count"),
         (vec!["info", "nonexistent.tpm"], "nonexistent.tpm"),
         (vec!["render", "nonexistent.tpm", "x.rad", "-o", "a.png", "--time", "soon"], "time"),

@@ -1,7 +1,8 @@
 //! Errors from reading a Radiance scene.
 //!
 //! Every error displays as `file:line: what is wrong` (or `file: ...` when no
-//! line applies, e.g. a file that cannot be opened). For text produced by a
+//! line applies, e.g. a file that cannot be opened; `file: byte N: ...` in
+//! binary files). For text produced by a
 //! command in the scene (`!genbox`, `!gensky`, a shell command) the "file" is
 //! `scene.rad:12 (output of 'cmd')`, so the message still starts with the
 //! scene file and the line of the command.
@@ -33,6 +34,9 @@ pub enum SceneError {
     /// Anything wrong at a known place in the scene text.
     #[error("{pos}: {msg}")]
     At { pos: Pos, msg: String },
+    /// Anything wrong in a binary file (octree, mesh) at a byte offset.
+    #[error("{file}: byte {offset}: {msg}")]
+    Binary { file: String, offset: usize, msg: String },
 }
 
 impl SceneError {
@@ -46,11 +50,15 @@ impl SceneError {
         }
     }
 
+    pub fn binary(file: &str, offset: usize, msg: impl Into<String>) -> Self {
+        SceneError::Binary { file: file.to_string(), offset, msg: msg.into() }
+    }
+
     /// Where the error is, if it has a line.
     pub fn pos(&self) -> Option<&Pos> {
         match self {
             SceneError::At { pos, .. } => Some(pos),
-            SceneError::Open { .. } => None,
+            SceneError::Open { .. } | SceneError::Binary { .. } => None,
         }
     }
 }

@@ -1,4 +1,5 @@
-//! Scene input: the Radiance `.rad` reader (with native `!xform`, `!genbox`
+//! Scene input: the Radiance `.rad` reader and octrees (`octree.rs` the
+//! binary format, `octree_scene.rs` into the model) (with native `!xform`, `!genbox`
 //! and sky generators) and its table of Radiance types (`types/`), view
 //! files (`.vf`), and the parsed scene model.
 
@@ -7,6 +8,8 @@ pub mod error;
 pub mod genbox;
 pub mod lexer;
 pub mod model;
+pub mod octree;
+mod octree_scene;
 pub mod parser;
 pub mod sky;
 mod types;
@@ -16,14 +19,9 @@ pub mod xform;
 pub use model::*;
 
 impl Scene {
-    /// Reads Radiance scene files in order, as oconv would.
+    /// Reads Radiance scene files in order, as oconv would; an octree
+    /// (told by its header) stands for the scene it was made from.
     pub fn load<P: AsRef<std::path::Path>>(paths: &[P], opts: &parser::LoadOptions) -> anyhow::Result<Scene> {
-        if let Some(oct) = paths.iter().map(AsRef::as_ref).find(|f| f.extension().is_some_and(|e| e == "oct")) {
-            anyhow::bail!(
-                "{}: octree files cannot be read; pass the .rad files the octree was made from",
-                oct.display()
-            );
-        }
         Ok(parser::load_files(paths, opts)?)
     }
 }

@@ -59,18 +59,27 @@ pub fn load_files<P: AsRef<Path>>(paths: &[P], opts: &LoadOptions) -> Result<Sce
     let mut ld = Loader::new(opts);
     for p in paths {
         let path = p.as_ref();
+        if super::octree::is_octree(path) {
+            ld.read_octree(path)?;
+        } else {
+            ld.read_top_file(path)?;
+        }
+    }
+    Ok(ld.scene)
+}
+
+impl Loader<'_> {
+    /// Reads one scene file given on the command line (or listed in an octree).
+    pub(super) fn read_top_file(&mut self, path: &Path) -> Result<(), SceneError> {
         let name = path.display().to_string();
         let text = match read_text(path) {
             Ok(t) => t,
             Err(ReadError::Io(source)) => return Err(SceneError::Open { file: name, source }),
-            Err(ReadError::Utf8 { line, byte }) => {
-                return Err(SceneError::at(&name, line, utf8_msg(byte)))
-            }
+            Err(ReadError::Utf8 { line, byte }) => return Err(SceneError::at(&name, line, utf8_msg(byte))),
         };
         let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-        ld.read_file(path, canon, &text, &XformCtx::identity())?;
+        self.read_file(path, canon, &text, &XformCtx::identity())
     }
-    Ok(ld.scene)
 }
 
 /// Parses scene text; `name` is used as the file name in errors and
@@ -112,8 +121,8 @@ impl fmt::Display for Desc<'_> {
 pub(super) struct Prim<'t> {
     /// The modifier; its line is the primitive's.
     pub m: Tok<'t>,
-    id: Tok<'t>,
-    ty: &'t str,
+    pub id: Tok<'t>,
+    pub ty: &'t str,
     pub strings: Vec<Tok<'t>>,
 }
 
@@ -129,16 +138,26 @@ impl Prim<'_> {
 /// Text being parsed: a file, or the output of a command.
 pub(super) struct Source {
     /// Name used in error positions.
-    name: String,
+    pub name: String,
     /// File recorded in primitive locations.
     file: Arc<PathBuf>,
     /// For command output: every primitive is located at the command's line.
     fixed_line: Option<usize>,
     /// Base for relative includes.
-    dir: PathBuf,
+    pub dir: PathBuf,
 }
 
 impl Source {
+    /// A file read as it is (primitive locations are its "lines").
+    pub fn of_file(path: &Path) -> Source {
+        Source {
+            name: path.display().to_string(),
+            file: Arc::new(path.to_path_buf()),
+            fixed_line: None,
+            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        }
+    }
+
     pub fn err(&self, line: usize, msg: impl Into<String>) -> SceneError {
         SceneError::at(&self.name, line, msg)
     }
@@ -260,9 +279,11 @@ fn real(t: &Tok, src: &Source, d: &Desc, i: usize) -> Result<f64, SceneError> {
     }
 }
 
-struct Loader<'o> {
-    opts: &'o LoadOptions,
-    scene: Scene,
+pub(super) struct Loader<'o> {
+    pub opts: &'o LoadOptions,
+    pub scene: Scene,
+    /// Primitives read, as oconv counts them (an octree's staleness check).
+    pub count: usize,
     /// The modifier namespace: materials and aliases, latest definition wins.
     mods: HashMap<String, MaterialId>,
     /// Sky patterns (`brightfunc`), in the same namespace as `mods` (a name
@@ -273,15 +294,16 @@ struct Loader<'o> {
     seen: HashSet<PathBuf>,
     depth: usize,
     /// Reused buffers for real arguments and their lines.
-    reals: Vec<f64>,
-    lines: Vec<usize>,
+    pub reals: Vec<f64>,
+    pub lines: Vec<usize>,
 }
 
 impl<'o> Loader<'o> {
-    fn new(opts: &'o LoadOptions) -> Self {
+    pub fn new(opts: &'o LoadOptions) -> Self {
         Loader {
             opts,
             scene: Scene::default(),
+            count: 0,
             mods: HashMap::new(),
             patterns: HashMap::new(),
             open: Vec::new(),
@@ -292,7 +314,7 @@ impl<'o> Loader<'o> {
         }
     }
 
-    fn read_file(
+    pub(super) fn read_file(
         &mut self,
         path: &Path,
         canon: PathBuf,
@@ -302,12 +324,7 @@ impl<'o> Loader<'o> {
         if self.seen.insert(canon.clone()) {
             self.scene.files.push(path.to_path_buf());
         }
-        let src = Source {
-            name: path.display().to_string(),
-            file: Arc::new(path.to_path_buf()),
-            fixed_line: None,
-            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
-        };
+        let src = Source::of_file(path);
         self.open.push((canon, src.name.clone()));
         self.depth += 1;
         let r = self.parse(text, &src, ctx);
@@ -360,6 +377,7 @@ impl<'o> Loader<'o> {
             let old = next(lx, src, || {
                 format!("the modifier that alias '{}' stands for", clip(id.text))
             })?;
+            self.count += 1;
             return self.alias(m, id, old, src);
         };
         let d = Desc {
@@ -386,23 +404,32 @@ impl<'o> Loader<'o> {
             self.reals.push(real(&t, src, &d, i + 1)?);
             self.lines.push(t.line);
         }
-        if let Some(msg) = def.strings.check(List::Strings, ns) {
-            return Err(src.err(ns_line, format!("{d} {msg}")));
-        }
-        if let Some(msg) = def.reals.check(List::Reals, nr) {
-            return Err(src.err(nr_line, format!("{d} {msg}")));
-        }
         let p = Prim {
             m,
             id,
             ty: ty.text,
             strings,
         };
+        self.build(def, &p, [ns_line, nr_line], src, ctx)
+    }
+
+    /// Checks the counts of a primitive whose reals are in `self.reals`
+    /// (their lines in `self.lines`; `lines` those of the string and real
+    /// counts) and builds it.
+    pub(super) fn build(&mut self, def: &types::TypeDef, p: &Prim, lines: [usize; 2], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        let d = p.desc();
+        if let Some(msg) = def.strings.check(List::Strings, p.strings.len()) {
+            return Err(src.err(lines[0], format!("{d} {msg}")));
+        }
+        if let Some(msg) = def.reals.check(List::Reals, self.reals.len()) {
+            return Err(src.err(lines[1], format!("{d} {msg}")));
+        }
+        self.count += 1;
         let mut reals = std::mem::take(&mut self.reals);
         let r = match &def.build {
-            Build::Surface(kind, shape) => self.surface(*kind, *shape, &p, &mut reals, src, ctx),
-            Build::Material(t) => self.material(t, &p, &mut reals, src, ctx),
-            Build::Pattern(f) => self.pattern(*f, &p, &reals, src, ctx),
+            Build::Surface(kind, shape) => self.surface(*kind, *shape, p, &mut reals, src, ctx),
+            Build::Material(t) => self.material(t, p, &mut reals, src, ctx),
+            Build::Pattern(f) => self.pattern(*f, p, &reals, src, ctx),
         };
         self.reals = reals;
         r
@@ -565,7 +592,7 @@ impl<'o> Loader<'o> {
 
     /// `mod alias new old` (readobj.c): with `void` or `inherit` a new name
     /// for `old`; another modifier would have to be a pattern.
-    fn alias(&mut self, m: Tok, id: Tok, old: Tok, src: &Source) -> Result<(), SceneError> {
+    pub(super) fn alias(&mut self, m: Tok, id: Tok, old: Tok, src: &Source) -> Result<(), SceneError> {
         let target = self.mods.get(old.text).copied().ok_or_else(|| {
             src.err(
                 old.line,
