@@ -142,3 +142,152 @@ fn every_command_takes_an_octree() {
     assert!(out.status.success(), "{text} {}", String::from_utf8_lossy(&out.stderr));
     assert!(text.contains("surfaces: 9 (1 cone, 1 cylinder, 3 polygons, 1 ring, 2 sources, 1 sphere)"), "{text}");
 }
+
+// ---- instances ----
+
+use glam::Vec3;
+use slowlight::geometry::bench::Pcg32;
+use slowlight::geometry::{self, Backend, Ray};
+use slowlight::photons::emitter::Emitters;
+
+const INSTANCES: &str = "tests/data/octree/instances.rad";
+
+/// Nearest positive root of |o + t d - c| = r, if any.
+fn sphere_t(o: Vec3, d: Vec3, c: Vec3, r: f32) -> Option<f32> {
+    let (oc, a) = (o - c, d.length_squared());
+    let b = oc.dot(d);
+    let disc = b * b - a * (oc.length_squared() - r * r);
+    if disc < 0.0 {
+        return None;
+    }
+    [(-b - disc.sqrt()) / a, (-b + disc.sqrt()) / a].into_iter().find(|&t| t > 1e-4)
+}
+
+/// The z = 4 square [0, 3]² of the lamp.
+fn lamp_t(o: Vec3, d: Vec3) -> Option<f32> {
+    let t = (4.0 - o.z) / d.z;
+    let p = o + d * t;
+    (t > 0.0 && (0.0..=3.0).contains(&p.x) && (0.0..=3.0).contains(&p.y)).then_some(t)
+}
+
+#[test]
+fn instanced_geometry_has_the_analytic_hit_distances() {
+    let scene = load(INSTANCES).unwrap();
+    assert_eq!((scene.instances.len(), scene.objects.len(), scene.surfaces.len()), (3, 2, 0));
+    let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+    let mut rng = Pcg32::new(7);
+    let (big, small) = ((Vec3::new(5.0, 0.0, 0.0), 2.0), (Vec3::new(0.0, 5.0, 0.0), 1.0));
+    let mut hits = [0; 3];
+    for _ in 0..20_000 {
+        let o = Vec3::new(1.5, 1.5, 1.0);
+        let d = rng.direction();
+        let want = [sphere_t(o, d, big.0, big.1), sphere_t(o, d, small.0, small.1), lamp_t(o, d)];
+        let nearest = want.iter().enumerate().filter_map(|(k, t)| t.map(|t| (k, t))).min_by(|a, b| a.1.total_cmp(&b.1));
+        let h = accel.intersect(&Ray::new(o, d), f32::INFINITY);
+        match (nearest, h) {
+            (None, None) => {}
+            (Some((k, t)), Some(h)) => {
+                assert!((h.t - t).abs() <= 1e-4 * t, "{k}: t {} vs analytic {t}", h.t);
+                assert!((h.p - (o + d * t)).length() <= 1e-4 * t.max(1.0), "{k}: {} vs {}", h.p, o + d * t);
+                let (s, m) = scene.hit_surface(h.surface).unwrap();
+                let material = &scene.materials[m.unwrap() as usize].name;
+                match k {
+                    0 => assert!((h.n - (h.p - big.0) / big.1).length() < 1e-4 && material == "red", "{h:?} {material}"),
+                    // The instance's modifier replaces the stored red.
+                    1 => assert!((h.n - (h.p - small.0) / small.1).length() < 1e-4 && material == "blue", "{h:?} {material}"),
+                    _ => assert!((h.n - Vec3::NEG_Z).length() < 1e-5 && s.name == "panel" && material == "glow", "{h:?}"),
+                }
+                assert!(accel.occluded(&Ray::new(o, d), t * 1.001) && !accel.occluded(&Ray::new(o, d), t * 0.999));
+                hits[k] += 1;
+            }
+            (want, got) => panic!("analytic {want:?}, traced {got:?} along {d}"),
+        }
+    }
+    assert!(hits.iter().all(|&n| n > 100), "{hits:?}");
+}
+
+#[test]
+fn light_sources_inside_instances_emit() {
+    let scene = load(INSTANCES).unwrap();
+    let e = Emitters::from_scene(&scene, 1.0);
+    assert_eq!(e.list.len(), 1);
+    // Radiance 10 over the 3 x 3 square: 10 * 9 * pi W per channel.
+    let want = 10.0 * 9.0 * std::f64::consts::PI;
+    assert!(e.list[0].power.iter().all(|p| (p - want).abs() < 1e-3 * want), "{:?}", e.list[0].power);
+    for u in [[0.1, 0.2], [0.9, 0.7], [0.5, 0.5]] {
+        let (p, n) = e.list[0].point(u);
+        assert!((p.z - 4.0).abs() < 1e-5 && (0.0..=3.0).contains(&p.x) && (0.0..=3.0).contains(&p.y) && n == Vec3::NEG_Z, "{p} {n}");
+    }
+    assert_eq!(e.list[0].name, "lamp.panel");
+}
+
+#[test]
+fn a_thousand_instances_cost_one_object_and_their_placements() {
+    use slowlight::geometry::bvh::Bvh;
+    use slowlight::geometry::instance::Instanced;
+    use slowlight::scene::xform::parse_transform;
+    use slowlight::scene::{Block, Instance, Location, Object, Shape, Surface};
+    let loc = Location { file: std::sync::Arc::new("<test>".into()), line: 1 };
+    // 100k triangles: a 224 x 224 grid of quads, each split in two.
+    let n = 224;
+    let mut surfaces = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let (x, y) = (i as f32, j as f32);
+            let quad = [Vec3::new(x, y, 0.0), Vec3::new(x + 1.0, y, 0.0), Vec3::new(x + 1.0, y + 1.0, 0.1), Vec3::new(x, y + 1.0, 0.0)];
+            for tri in [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]] {
+                surfaces.push(Surface { name: "t".into(), shape: Shape::Polygon { vertices: tri.to_vec() }, material: None, modifier: "void".into(), loc: loc.clone() });
+            }
+        }
+    }
+    assert!(surfaces.len() > 100_000);
+    let mut scene = Scene { objects: vec![Object { file: "grid.oct".into(), surfaces }], ..Scene::default() };
+    scene.blocks.push(Block { object: 0, material: None, first: 0 });
+    for k in 0..1000 {
+        let args: Vec<String> = format!("-rz {k} -t {} 0 {}", k % 10 * 300, k / 10 * 5).split_whitespace().map(String::from).collect();
+        let xform = parse_transform(&args).unwrap().0;
+        scene.instances.push(Instance { name: format!("i{k}"), object: 0, xform, block: 0, modifier: "void".into(), loc: loc.clone() });
+    }
+    let one = geometry::instance::object_bvh(&scene, 0, &|_| true);
+    let accel = Instanced::new(&scene, Bvh::new(Vec::new()), &|_| true);
+    let (top, objects) = accel.bytes();
+    assert_eq!(objects, one.bytes(), "the object's BVH is stored once");
+    assert!(top < 1000 * 256, "{top} bytes for 1000 placements");
+    eprintln!("1000 instances of {} triangles: object {objects} bytes, placements {} bytes per instance", one.len(), top / 1000);
+}
+
+#[test]
+fn instance_errors_are_clear() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let p = write("a.rad", "void instance x 1 nowhere.oct 0 0\n");
+    let e = load(&p).unwrap_err();
+    assert!(e.starts_with(&format!("{p}:1: instance 'x': cannot find octree 'nowhere.oct' on RAYPATH or in ")), "{e}");
+    let p = write("b.rad", "void instance x 1 b.rad 0 0\n");
+    assert_eq!(load(&p).unwrap_err(), format!("{p}:1: 'b.rad' is not a Radiance octree"));
+    let p = write("c.rad", &format!("void instance x 3 {} -s 0 0 0\n", std::fs::canonicalize("tests/data/octree/unit.oct").unwrap().display()));
+    assert_eq!(load(&p).unwrap_err(), format!("{p}:1: instance 'x': '-s' needs a non-zero scale factor"));
+    let p = write("d.rad", "void instance x 2 unit.oct -q 0 0\n");
+    std::fs::copy("tests/data/octree/unit.oct", dir.path().join("unit.oct")).unwrap();
+    assert_eq!(load(&p).unwrap_err(), format!("{p}:1: instance 'x': expected a transform option, found '-q'"));
+
+    // A normal octree whose scene instances the octree itself.
+    let rad = write("self.rad", "void instance me 1 self.oct 0 0\n");
+    let mut b = b"#?RADIANCE\nFORMAT=Radiance_octree\n\n".to_vec();
+    b.extend_from_slice(&287u16.to_be_bytes());
+    for s in ["0", "0", "0", "1", rad.as_str(), ""] {
+        b.extend_from_slice(s.as_bytes());
+        b.push(0);
+    }
+    b.extend_from_slice(&1u32.to_be_bytes());
+    b.push(0);
+    let oct = dir.path().join("self.oct");
+    std::fs::write(&oct, &b).unwrap();
+    let e = load(&rad).unwrap_err();
+    let canon = std::fs::canonicalize(&oct).unwrap();
+    assert_eq!(e, format!("{rad}:1: instance cycle: {} -> {}", canon.display(), canon.display()));
+}

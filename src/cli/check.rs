@@ -45,6 +45,10 @@ pub fn summary(scene: &Scene, meters_per_unit: f64, unit: &str) -> String {
     }
     let surf: Vec<String> = by_type.iter().map(|(t, n)| plural(*n, t)).collect();
     out += &format!("surfaces: {} ({})\n", scene.surfaces.len(), surf.join(", "));
+    if !scene.instances.is_empty() {
+        let stored: usize = scene.objects.iter().map(|o| o.surfaces.len()).sum();
+        out += &format!("instances: {} of {} (their {stored} surfaces stored once)\n", scene.instances.len(), plural(scene.objects.len(), "octree"));
+    }
     let mut mats: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
     for m in &scene.materials {
         mats.entry(m.material.type_name()).or_default().push(&m.name);

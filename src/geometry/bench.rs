@@ -397,8 +397,7 @@ pub fn cornell_scene() -> Scene {
     Scene {
         materials,
         surfaces,
-        files: Vec::new(),
-        distant: Vec::new(),
+        ..Scene::default()
     }
 }
 

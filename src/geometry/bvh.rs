@@ -90,21 +90,20 @@ struct BuildPrim {
     index: u32,
 }
 
-/// A BVH over primitives, each tagged with the index of its scene surface.
-pub struct Bvh {
+/// A hierarchy over boxes: the nodes, and the input indices of the boxes in
+/// leaf order (a leaf's `first..first + count` indexes `order`). The
+/// primitive BVH and the top level of instanced geometry both use it.
+pub(crate) struct BoxTree {
     nodes: Vec<Node>,
-    prims: Vec<Primitive>,
-    surfaces: Vec<u32>,
+    pub order: Vec<u32>,
 }
 
-impl Bvh {
-    /// Builds the hierarchy; primitives with empty or non-finite bounds are dropped.
-    pub fn new(input: Vec<(Primitive, u32)>) -> Self {
-        let mut items: Vec<BuildPrim> = input
-            .iter()
+impl BoxTree {
+    /// Builds the tree; boxes that are empty or not finite are dropped.
+    pub fn new(boxes: impl Iterator<Item = (Vec3, Vec3)>) -> Self {
+        let mut items: Vec<BuildPrim> = boxes
             .enumerate()
-            .filter_map(|(i, (p, _))| {
-                let (lo, hi) = p.bounds();
+            .filter_map(|(i, (lo, hi))| {
                 (lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()).then(|| BuildPrim {
                     bounds: Aabb { lo, hi },
                     centroid: (lo + hi) * 0.5,
@@ -113,35 +112,21 @@ impl Bvh {
             })
             .collect();
         if items.is_empty() {
-            return Bvh {
-                nodes: Vec::new(),
-                prims: Vec::new(),
-                surfaces: Vec::new(),
-            };
+            return BoxTree { nodes: Vec::new(), order: Vec::new() };
         }
         let nodes = build_node(&mut items, 0, 0);
-        let prims = items.iter().map(|b| input[b.index as usize].0).collect();
-        let surfaces = items.iter().map(|b| input[b.index as usize].1).collect();
-        Bvh {
-            nodes,
-            prims,
-            surfaces,
-        }
+        BoxTree { nodes, order: items.iter().map(|b| b.index).collect() }
     }
 
-    /// Number of primitives (triangles and analytic shapes) in the hierarchy.
-    pub fn len(&self) -> usize {
-        self.prims.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.prims.is_empty()
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<Node>() + self.order.len() * 4
     }
 
     /// Visits leaves front to back, calling `leaf(range, tmax) -> new tmax`;
     /// returns early when `leaf` returns a negative value (any-hit).
     #[inline(always)]
-    fn traverse(
+    pub fn traverse(
         &self,
         r: &PreparedRay,
         mut tmax: f32,
@@ -197,6 +182,44 @@ impl Bvh {
                 }
             }
         }
+    }
+}
+
+/// A BVH over primitives, each tagged with the index of its scene surface.
+pub struct Bvh {
+    tree: BoxTree,
+    prims: Vec<Primitive>,
+    surfaces: Vec<u32>,
+}
+
+impl Bvh {
+    /// Builds the hierarchy; primitives with empty or non-finite bounds are dropped.
+    pub fn new(input: Vec<(Primitive, u32)>) -> Self {
+        let mut tree = BoxTree::new(input.iter().map(|(p, _)| p.bounds()));
+        let prims = tree.order.iter().map(|&i| input[i as usize].0).collect();
+        let surfaces = tree.order.iter().map(|&i| input[i as usize].1).collect();
+        // The primitives are in leaf order now: the order itself is not needed.
+        tree.order = Vec::new();
+        Bvh { tree, prims, surfaces }
+    }
+
+    /// Number of primitives (triangles and analytic shapes) in the hierarchy.
+    pub fn len(&self) -> usize {
+        self.prims.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.prims.is_empty()
+    }
+
+    /// Bytes held (nodes, primitives, their surfaces).
+    pub fn bytes(&self) -> usize {
+        self.tree.bytes() + self.prims.len() * (std::mem::size_of::<Primitive>() + 4)
+    }
+
+    #[inline(always)]
+    fn traverse(&self, r: &PreparedRay, tmax: f32, leaf: impl FnMut(std::ops::Range<usize>, f32) -> f32) {
+        self.tree.traverse(r, tmax, leaf)
     }
 }
 

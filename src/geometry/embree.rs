@@ -7,6 +7,10 @@
 //! optimisations that could let rays slip between triangles). Hit points and
 //! normals are recomputed from our own copy of the primitive, so `Hit.n` is
 //! the front normal of [`Primitive`] exactly as with the BVH.
+//!
+//! Instances are not instanced here: [`super::build`] flattens them into
+//! world-space primitives (one copy of the geometry per instance), where
+//! the BVH back end keeps one copy per object ([`super::instance`]).
 
 use super::shapes::{PreparedRay, Primitive, SurfacePoint};
 use super::{GeometryError, Hit, Intersector, Ray};

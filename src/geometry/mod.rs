@@ -7,11 +7,14 @@
 //! * [`shapes`]: Radiance shapes as primitives (polygons triangulated, the
 //!   rest analytic), watertight triangle test, area sampling of emitters.
 //! * [`bvh`]: the BVH back end; [`embree`] (feature `embree`): the Embree one.
+//! * [`instance`]: two-level acceleration for instanced octrees (the BVH
+//!   back end; Embree gets them flattened into world space).
 //! * [`bench`](mod@bench): benchmark scenes and the ray-casting benchmark.
 //!
 //! [`build`] makes an intersector for a scene. Hits report the surface's
 //! front normal (never flipped towards the ray), its (u, v) and tangent
-//! frame, and the surface index, and
+//! frame, and the surface index (instanced surfaces after the scene's own,
+//! see [`crate::scene::instance`]), and
 //! both back ends give the same answers up to the last bits of `t` (they use
 //! the same code for spheres, rings and cones).
 
@@ -19,6 +22,7 @@ pub mod bench;
 pub mod bvh;
 #[cfg(feature = "embree")]
 pub mod embree;
+pub mod instance;
 pub mod shapes;
 
 pub use shapes::{area, sample_point, SurfacePoint, SurfaceSampler};
@@ -174,6 +178,22 @@ pub(crate) fn scene_primitives(
     out
 }
 
+/// The primitives of the instanced surfaces placed in world space, with
+/// their hit indices (for back ends without instancing).
+#[cfg(feature = "embree")]
+pub(crate) fn flattened_instances(scene: &Scene, include: &dyn Fn(usize) -> bool) -> Vec<(shapes::Primitive, u32)> {
+    let mut out = Vec::new();
+    let mut tmp = Vec::new();
+    for (i, s) in scene.instanced_in_world(&|_| true) {
+        if include(i as usize) {
+            tmp.clear();
+            shapes::primitives(&s.shape, &mut tmp);
+            out.extend(tmp.iter().map(|p| (*p, i)));
+        }
+    }
+    out
+}
+
 /// Builds an intersector over the scene's surfaces for which
 /// `include(surface_index)` is true (the tracer excludes e.g. antimatter or
 /// void surfaces); distant `Source` shapes are never included.
@@ -184,9 +204,14 @@ pub fn build(
 ) -> Result<Box<dyn Intersector>, GeometryError> {
     let prims = scene_primitives(scene, include);
     match backend {
-        Backend::Bvh => Ok(Box::new(bvh::Bvh::new(prims))),
+        Backend::Bvh if scene.instances.is_empty() => Ok(Box::new(bvh::Bvh::new(prims))),
+        Backend::Bvh => Ok(Box::new(instance::Instanced::new(scene, bvh::Bvh::new(prims), include))),
         #[cfg(feature = "embree")]
-        Backend::Embree => Ok(Box::new(embree::EmbreeScene::new(prims)?)),
+        Backend::Embree => {
+            let mut prims = prims;
+            prims.extend(flattened_instances(scene, include));
+            Ok(Box::new(embree::EmbreeScene::new(prims)?))
+        }
         #[cfg(not(feature = "embree"))]
         Backend::Embree => Err(GeometryError::EmbreeUnavailable),
     }

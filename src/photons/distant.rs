@@ -453,7 +453,8 @@ impl Ports {
         };
         for _ in 0..64 {
             let Some(h) = self.accel.intersect(&r, t) else { return false };
-            if self.side[h.surface as usize].is_some_and(|s| s.emits(r.d, h.n)) {
+            // Ports are the scene's own surfaces, never instanced ones.
+            if self.side.get(h.surface as usize).copied().flatten().is_some_and(|s| s.emits(r.d, h.n)) {
                 return true;
             }
             r.o = offset_origin(h.p, h.n, r.d);

@@ -1,7 +1,7 @@
 //! Light sources as photon emitters.
 //!
 //! Every surface whose material is `light`, `glow` or `spotlight` emits from
-//! its front side with Lambertian radiance L, so its power per channel is
+//! its front side (surfaces inside instances too, placed in the world) with Lambertian radiance L, so its power per channel is
 //! L·A·π (times the cone's share for a spotlight). A spotlight's cone is a
 //! hard cut-off around its direction, as in Radiance. Powers are in W: the
 //! area is converted to m² with the scene's metres per unit.
@@ -50,7 +50,7 @@ pub struct SourceDesc {
 
 /// One emitting surface.
 pub struct Emitter {
-    /// Index into `Scene::surfaces`.
+    /// Hit index of the surface (`Scene::surfaces`, then the instanced ones).
     pub surface: u32,
     pub name: String,
     pub modifier: String,
@@ -225,7 +225,10 @@ impl Emitters {
 
     fn local(scene: &Scene, meters_per_unit: f64) -> Vec<Emitter> {
         let mut list = Vec::new();
-        for (i, s) in scene.surfaces.iter().enumerate() {
+        // Sources inside instances emit from their place in the world.
+        let placed = scene.instanced_in_world(&|m| m.is_some_and(|m| EmittingMaterial::of(scene.material(m)).is_some()));
+        let own = scene.surfaces.iter().enumerate().map(|(i, s)| (i as u32, s));
+        for (i, s) in own.chain(placed.iter().map(|(i, s)| (*i, s))) {
             let Some(mid) = s.material else { continue };
             let mat = scene.material(mid);
             let Some(e) = EmittingMaterial::of(mat) else { continue };
@@ -250,7 +253,7 @@ impl Emitters {
                 continue;
             }
             list.push(Emitter {
-                surface: i as u32,
+                surface: i,
                 name: s.name.clone(),
                 modifier: s.modifier.clone(),
                 kind: mat.type_name(),

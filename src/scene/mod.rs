@@ -6,6 +6,7 @@
 pub mod cformat;
 pub mod error;
 pub mod genbox;
+pub mod instance;
 pub mod lexer;
 pub mod model;
 pub mod octree;
@@ -16,6 +17,7 @@ mod types;
 pub mod view;
 pub mod xform;
 
+pub use instance::{Block, Instance, Object};
 pub use model::*;
 
 impl Scene {

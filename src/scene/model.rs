@@ -146,6 +146,11 @@ pub struct Scene {
     /// Indices of the distant `source` surfaces (sun, sky, ground), kept by
     /// the reader so that escaped rays need not scan every surface.
     pub distant: Vec<u32>,
+    /// Instanced geometry (see [`super::instance`]): each distinct octree
+    /// once, its placements, and the (object, modifier) pairs hits report.
+    pub objects: Vec<super::instance::Object>,
+    pub instances: Vec<super::instance::Instance>,
+    pub blocks: Vec<super::instance::Block>,
 }
 
 impl Scene {
@@ -176,28 +181,44 @@ impl Scene {
         best.map(|(_, l)| l)
     }
 
-    /// Bounding box of the finite surfaces (distant sources excluded), in scene units.
+    /// Bounding box of the finite surfaces (distant sources excluded) and
+    /// of the instances, in scene units.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for s in &self.surfaces {
-            let (a, b) = match &s.shape {
-                Shape::Polygon { vertices } => vertices.iter().fold(
-                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                    |(a, b), v| (a.min(*v), b.max(*v)),
-                ),
-                Shape::Sphere { center, radius, .. } => (*center - *radius, *center + *radius),
-                Shape::Ring { center, r1, .. } => (*center - *r1, *center + *r1),
-                Shape::Cylinder { p0, p1, radius, .. } => (p0.min(*p1) - *radius, p0.max(*p1) + *radius),
-                Shape::Cone { p0, p1, r0, r1, .. } => {
-                    let r = r0.max(*r1);
-                    (p0.min(*p1) - r, p0.max(*p1) + r)
-                }
-                Shape::Source { .. } => continue,
-            };
+        for (a, b) in self.surfaces.iter().filter_map(|s| s.shape.bounds()) {
             lo = lo.min(a);
             hi = hi.max(b);
         }
+        for inst in &self.instances {
+            let Some((a, b)) = self.objects[inst.object as usize].bounds() else { continue };
+            for k in 0..8 {
+                let c = Vec3::new([a.x, b.x][k & 1], [a.y, b.y][(k >> 1) & 1], [a.z, b.z][k >> 2]);
+                let w = inst.xform.apply_point(c);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+        }
         (lo.x <= hi.x).then_some((lo, hi))
+    }
+}
+
+impl Shape {
+    /// Bounding box of a finite shape (`None` for a distant source).
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        Some(match self {
+            Shape::Polygon { vertices } => vertices.iter().fold(
+                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(a, b), v| (a.min(*v), b.max(*v)),
+            ),
+            Shape::Sphere { center, radius, .. } => (*center - *radius, *center + *radius),
+            Shape::Ring { center, r1, .. } => (*center - *r1, *center + *r1),
+            Shape::Cylinder { p0, p1, radius, .. } => (p0.min(*p1) - *radius, p0.max(*p1) + *radius),
+            Shape::Cone { p0, p1, r0, r1, .. } => {
+                let r = r0.max(*r1);
+                (p0.min(*p1) - r, p0.max(*p1) + r)
+            }
+            Shape::Source { .. } => return None,
+        })
     }
 }

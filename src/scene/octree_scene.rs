@@ -11,14 +11,26 @@
 //!   the working directory as Radiance does. It is refused as stale when a
 //!   listed file is newer than the octree or when the files no longer hold
 //!   the number of primitives the octree counted.
+//! * `mod instance id / 1+ octree xform-args / 0 / 0`: the octree is looked
+//!   for on `RAYPATH` (`:`-separated folders), then in the folder of the
+//!   scene file. Each distinct octree is read once (its own namespace of
+//!   names) into a [`super::instance::Object`]; its materials join the
+//!   scene's table. A modifier other than `void` replaces the stored
+//!   materials. An `!xform` around the instance applies after the
+//!   instance's own transform (`-m` replaces its modifier, `-n` prefixes
+//!   its name). An octree that instances itself, directly or not, is an
+//!   `instance cycle` error; other instances inside an instanced octree are
+//!   not supported yet (Radiance allows them).
 
 use super::error::SceneError;
+use super::instance::{Block, Instance, Object};
 use super::lexer::Tok;
+use super::model::{Material, MaterialId};
 use super::octree::{self, FrozenObject, Octree};
 use super::parser::{clip, Loader, Prim, Source};
 use super::types;
-use super::xform::XformCtx;
-use std::path::Path;
+use super::xform::{parse_transform, XformCtx};
+use std::path::{Path, PathBuf};
 
 impl Loader<'_> {
     /// Reads an octree given as a scene argument.
@@ -99,4 +111,107 @@ impl Loader<'_> {
         self.lines.resize(o.reals.len(), line);
         self.build(def, &p, [line, line], src, &XformCtx::identity())
     }
+}
+
+impl Loader<'_> {
+    /// `instance`: reads the octree (once) and places it.
+    pub(super) fn instance(&mut self, p: &Prim, src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        let line = p.m.line;
+        let d = p.desc();
+        let modifier = ctx.newmod.as_deref().unwrap_or(p.m.text);
+        let material = match modifier {
+            "void" => None,
+            name => Some(self.modifier_id(name, line, src)?),
+        };
+        let args: Vec<String> = p.strings[1..].iter().map(|t| t.text.to_string()).collect();
+        let (xf, used) = parse_transform(&args).map_err(|e| src.err(line, format!("{d}: {e}")))?;
+        if let Some(extra) = args.get(used) {
+            return Err(src.err(p.strings[1 + used].line, format!("{d}: expected a transform option, found '{}'", clip(extra))));
+        }
+        let file = p.strings[0].text;
+        let path = find_on_raypath(file, &src.dir)
+            .ok_or_else(|| src.err(p.strings[0].line, format!("{d}: cannot find octree '{}' on RAYPATH or in '{}'", clip(file), src.dir.display())))?;
+        let object = self.object_of(&path, file, line, src)?;
+        let block = match self.scene.blocks.iter().position(|b| b.object == object && b.material == material) {
+            Some(b) => b,
+            None => {
+                let first = self.scene.blocks.iter().map(|b| self.scene.objects[b.object as usize].surfaces.len() as u32).sum();
+                self.scene.blocks.push(Block { object, material, first });
+                self.scene.blocks.len() - 1
+            }
+        };
+        self.scene.instances.push(Instance {
+            name: ctx.name(p.id.text),
+            object,
+            xform: xf.then(&ctx.xf),
+            block: block as u32,
+            modifier: modifier.to_string(),
+            loc: super::model::Location { file: std::sync::Arc::new(PathBuf::from(&src.name)), line },
+        });
+        Ok(())
+    }
+
+    fn modifier_id(&self, name: &str, line: usize, src: &Source) -> Result<MaterialId, SceneError> {
+        self.lookup(&Tok { text: name, line, quoted: false }, src)
+    }
+
+    /// The object of the octree at `path`, read on first use.
+    fn object_of(&mut self, path: &Path, file: &str, line: usize, src: &Source) -> Result<u32, SceneError> {
+        let canon = std::fs::canonicalize(path).map_err(|e| src.err(line, format!("cannot open octree '{}': {e}", clip(file))))?;
+        if let Some(&k) = self.instanced.get(&canon) {
+            return Ok(k);
+        }
+        if let Some(i) = self.chain.iter().position(|c| *c == canon) {
+            let names: Vec<String> = self.chain[i..].iter().chain([&canon]).map(|c| c.display().to_string()).collect();
+            return Err(src.err(line, format!("instance cycle: {}", names.join(" -> "))));
+        }
+        if !octree::is_octree(path) {
+            return Err(src.err(line, format!("'{}' is not a Radiance octree", clip(file))));
+        }
+        let mut inner = Loader::new(self.opts);
+        inner.chain = self.chain.iter().cloned().chain([canon.clone()]).collect();
+        inner.read_octree(path)?;
+        if let Some(nested) = inner.scene.instances.first() {
+            return Err(src.err(line, format!("octree '{}' holds instance '{}': instances inside instances are not supported yet", clip(file), clip(&nested.name))));
+        }
+        let shift = self.scene.materials.len() as MaterialId;
+        for mut m in inner.scene.materials {
+            shift_ids(&mut m.material, shift);
+            self.scene.materials.push(m);
+        }
+        let mut surfaces = inner.scene.surfaces;
+        for s in &mut surfaces {
+            s.material = s.material.map(|m| m + shift);
+        }
+        self.scene.files.extend(inner.scene.files);
+        self.scene.objects.push(Object { file: path.to_path_buf(), surfaces });
+        let k = self.scene.objects.len() as u32 - 1;
+        self.instanced.insert(canon, k);
+        Ok(k)
+    }
+}
+
+/// Material ids inside a material, moved into a larger table.
+fn shift_ids(m: &mut Material, by: MaterialId) {
+    match m {
+        Material::Illum { alternate: Some(a), .. } => *a += by,
+        Material::Antimatter { cancels } => cancels.iter_mut().for_each(|c| *c += by),
+        _ => {}
+    }
+}
+
+/// `file` as Radiance's `getpath` finds it: as given when absolute or
+/// starting with `.`, else in each `RAYPATH` folder, then in `dir`.
+fn find_on_raypath(file: &str, dir: &Path) -> Option<PathBuf> {
+    let f = Path::new(file);
+    if f.is_absolute() || file.starts_with("./") || file.starts_with("../") {
+        return f.exists().then(|| f.to_path_buf());
+    }
+    let raypath = std::env::var("RAYPATH").unwrap_or_default();
+    raypath
+        .split(':')
+        .filter(|d| !d.is_empty())
+        .map(|d| Path::new(d).join(f))
+        .chain([dir.join(f)])
+        .find(|p| p.is_file())
 }

@@ -9,7 +9,8 @@
 //! material). Surfaces need a material (or `void`: no material).
 //!
 //! Supported (the table in `types/mod.rs`): the surfaces polygon, sphere,
-//! bubble, ring, cylinder, tube, cone, cup and source; the materials
+//! bubble, ring, cylinder, tube, cone, cup and source; `instance` (an
+//! octree placed by a transform, `octree_scene.rs`); the materials
 //! plastic, metal, trans, mirror, glass, dielectric, light, glow,
 //! spotlight, illum and antimatter; the pattern `brightfunc` for the sky
 //! functions of `skybright.cal` and `perezlum.cal` only (evaluated natively
@@ -296,6 +297,10 @@ pub(super) struct Loader<'o> {
     /// Reused buffers for real arguments and their lines.
     pub reals: Vec<f64>,
     pub lines: Vec<usize>,
+    /// Instanced octrees read so far (canonical path → `Scene::objects` index).
+    pub instanced: HashMap<PathBuf, u32>,
+    /// The octrees being read as instances, outermost first (cycle detection).
+    pub chain: Vec<PathBuf>,
 }
 
 impl<'o> Loader<'o> {
@@ -311,6 +316,8 @@ impl<'o> Loader<'o> {
             depth: 0,
             reals: Vec::new(),
             lines: Vec::new(),
+            instanced: HashMap::new(),
+            chain: Vec::new(),
         }
     }
 
@@ -430,6 +437,7 @@ impl<'o> Loader<'o> {
             Build::Surface(kind, shape) => self.surface(*kind, *shape, p, &mut reals, src, ctx),
             Build::Material(t) => self.material(t, p, &mut reals, src, ctx),
             Build::Pattern(f) => self.pattern(*f, p, &reals, src, ctx),
+            Build::Instance => self.instance(p, src, ctx),
         };
         self.reals = reals;
         r
@@ -450,7 +458,7 @@ impl<'o> Loader<'o> {
         }
     }
 
-    fn lookup(&self, t: &Tok, src: &Source) -> Result<MaterialId, SceneError> {
+    pub(super) fn lookup(&self, t: &Tok, src: &Source) -> Result<MaterialId, SceneError> {
         self.mods
             .get(t.text)
             .copied()

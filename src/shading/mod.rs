@@ -272,7 +272,8 @@ struct DistantSource {
     pattern: Option<Patterns>,
 }
 
-/// The shading of every surface of a scene, indexed like `Scene::surfaces`.
+/// The shading of every surface of a scene, indexed like hits (`Scene::surfaces`,
+/// then the instanced surfaces).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Shading {
     surfaces: Arc<[Shader]>,
@@ -282,10 +283,9 @@ pub struct Shading {
 impl Shading {
     pub fn new(scene: &Scene) -> Shading {
         let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
-        let surfaces = scene
-            .surfaces
-            .iter()
-            .map(|s| match s.material {
+        // Every hit index: the scene's own surfaces, then the instanced ones.
+        let surfaces = (0..scene.hit_surfaces() as u32)
+            .map(|i| match scene.hit_surface(i).and_then(|(_, m)| m) {
                 None => Shader::Transparent,
                 Some(id) => Shader::of(scene.material(id), &lookup),
             })

@@ -46,6 +46,9 @@ pub(super) enum Build {
     Surface(SurfKind, ShapeFn),
     Material(MaterialType),
     Pattern(PatternFn),
+    /// `instance`: an octree placed by a transform (the loader reads it,
+    /// see `octree_scene.rs`).
+    Instance,
 }
 
 /// Builds and checks a shape from its transformed reals and whether it is
@@ -198,6 +201,7 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("spotlight", NO_STRINGS, Count::Exactly(7, "red green blue angle xdir ydir zdir"), light::SPOTLIGHT),
     material("illum", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), light::ILLUM),
     material("antimatter", Count::AtLeast(1, "the modifiers it cancels"), Count::Exactly(0, "none"), antimatter::ANTIMATTER),
+    TypeDef { name: "instance", strings: Count::AtLeast(1, "the octree, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
     // Sky functions only; `SkyFunc` checks the arguments.
     TypeDef { name: "brightfunc", strings: Count::Any, ints: NO_INTEGERS, reals: Count::Any, build: Build::Pattern(brightfunc::brightfunc) },
 ];
@@ -206,7 +210,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texfunc",
     "texdata",
-    "instance",
     "mesh",
     "plastic2",
     "metal2",
