@@ -8,6 +8,7 @@ pub mod error;
 pub mod genbox;
 pub mod instance;
 pub mod lexer;
+pub mod mesh;
 pub mod model;
 pub mod octree;
 mod octree_scene;

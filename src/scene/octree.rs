@@ -79,21 +79,21 @@ pub fn is_octree(path: &Path) -> bool {
     if f.take(64 * 1024).read_to_end(&mut head).is_err() {
         return false;
     }
-    header_end(&head).is_some_and(|(has_format, _)| has_format)
+    header_end(&head, FORMAT).is_some_and(|(has_format, _)| has_format)
 }
 
-/// Whether the header names the octree format, and where the binary data
+/// Whether the header holds the line `format`, and where the binary data
 /// starts; `None` if no empty line ends a header.
-fn header_end(b: &[u8]) -> Option<(bool, usize)> {
+pub(super) fn header_end(b: &[u8], format: &str) -> Option<(bool, usize)> {
     let mut pos = 0;
-    let mut format = false;
+    let mut found = false;
     while pos < b.len() {
         let end = b[pos..].iter().position(|&c| c == b'\n')? + pos;
         let line = &b[pos..end];
         if line.is_empty() {
-            return Some((format, end + 1));
+            return Some((found, end + 1));
         }
-        format |= line.trim_ascii_end() == FORMAT.as_bytes();
+        found |= line.trim_ascii_end() == format.as_bytes();
         pos = end + 1;
     }
     None
@@ -108,10 +108,10 @@ pub fn read(path: &Path) -> Result<Octree, SceneError> {
 
 /// Parses octree bytes; `name` is the file named in errors.
 pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
-    let Some((true, start)) = header_end(bytes) else {
+    let Some((true, start)) = header_end(bytes, FORMAT) else {
         return Err(SceneError::binary(name, 0, format!("not a Radiance octree: no header with '{FORMAT}' and an empty line")));
     };
-    let mut r = Bytes { name, b: bytes, pos: start };
+    let mut r = Bytes { name, kind: "octree", b: bytes, pos: start };
     let magic = r.int(2, "the magic number")?;
     let index_size = match magic - MAGIC {
         s @ (2 | 4 | 8) => s as usize,
@@ -123,17 +123,7 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
             ))
         }
     };
-    let mut cube = [0.0; 4];
-    for (i, c) in cube.iter_mut().enumerate() {
-        let at = r.pos;
-        let s = r.string("a number of the cube")?;
-        *c = s
-            .trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| SceneError::binary(name, at, format!("expected number {} of the cube, found '{}'", i + 1, super::parser::clip(&s))))?;
-    }
+    let cube = r.cube()?;
     let mut files = Vec::new();
     loop {
         let s = r.string("a scene file name or the empty string ending them")?;
@@ -163,7 +153,7 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
 
 /// Skips the tree (pre-order), without recursion: `pending` counts the
 /// nodes still to read.
-fn skip_tree(r: &mut Bytes, index_size: usize) -> Result<(), SceneError> {
+pub(super) fn skip_tree(r: &mut Bytes, index_size: usize) -> Result<(), SceneError> {
     let mut pending: u64 = 1;
     while pending > 0 {
         let at = r.pos;
@@ -174,20 +164,20 @@ fn skip_tree(r: &mut Bytes, index_size: usize) -> Result<(), SceneError> {
                 let len = usize::try_from(n).ok().and_then(|n| n.checked_mul(index_size));
                 match len {
                     Some(len) if len <= r.b.len() - r.pos => r.pos += len,
-                    _ => return Err(SceneError::binary(r.name, at, format!("truncated octree: a leaf of {n} objects runs past the end of the file"))),
+                    _ => return Err(SceneError::binary(r.name, at, format!("truncated {}: a leaf of {n} objects runs past the end of the file", r.kind))),
                 }
                 pending -= 1;
             }
             2 => pending += 7,
-            k => return Err(SceneError::binary(r.name, at, format!("damaged octree: node type {k} (expected 0, 1 or 2)"))),
+            k => return Err(SceneError::binary(r.name, at, format!("damaged {}: node type {k} (expected 0, 1 or 2)", r.kind))),
         }
     }
     Ok(())
 }
 
-/// The objects of a frozen octree: the type table, then the objects up to
-/// the end marker.
-fn objects(r: &mut Bytes, index_size: usize) -> Result<Vec<FrozenObject>, SceneError> {
+/// The objects of a frozen octree (or a mesh's materials): the type table,
+/// then the objects up to the end marker.
+pub(super) fn objects(r: &mut Bytes, index_size: usize) -> Result<Vec<FrozenObject>, SceneError> {
     let mut types = Vec::new();
     loop {
         let s = r.string("a type name or the empty string ending them")?;
@@ -238,20 +228,34 @@ fn objects(r: &mut Bytes, index_size: usize) -> Result<Vec<FrozenObject>, SceneE
     }
 }
 
-/// A cursor over the file's bytes.
-struct Bytes<'a> {
-    name: &'a str,
-    b: &'a [u8],
-    pos: usize,
+/// A cursor over the file's bytes; `kind` names the format in messages.
+pub(super) struct Bytes<'a> {
+    pub name: &'a str,
+    pub kind: &'a str,
+    pub b: &'a [u8],
+    pub pos: usize,
 }
 
 impl Bytes<'_> {
     fn truncated(&self, what: &str) -> SceneError {
-        SceneError::binary(self.name, self.pos, format!("truncated octree: expected {what}"))
+        SceneError::binary(self.name, self.pos, format!("truncated {}: expected {what}", self.kind))
+    }
+
+    /// The cube: 4 ASCII numbers, the minimum corner and the edge length.
+    pub fn cube(&mut self) -> Result<[f64; 4], SceneError> {
+        let mut cube = [0.0; 4];
+        for (i, c) in cube.iter_mut().enumerate() {
+            let at = self.pos;
+            let s = self.string("a number of the cube")?;
+            *c = s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                SceneError::binary(self.name, at, format!("expected number {} of the cube, found '{}'", i + 1, super::parser::clip(&s)))
+            })?;
+        }
+        Ok(cube)
     }
 
     /// A big-endian, sign-extended integer of `size` bytes.
-    fn int(&mut self, size: usize, what: &str) -> Result<i64, SceneError> {
+    pub fn int(&mut self, size: usize, what: &str) -> Result<i64, SceneError> {
         let b = self.b.get(self.pos..self.pos + size).ok_or_else(|| self.truncated(what))?;
         let first = b[0] as i8 as i64;
         let v = b[1..].iter().fold(first, |v, &c| (v << 8) | c as i64);
@@ -260,7 +264,7 @@ impl Bytes<'_> {
     }
 
     /// A real: 4-byte mantissa, a fraction of 2³¹−1, and 1-byte exponent (portio.c).
-    fn real(&mut self, what: &str) -> Result<f64, SceneError> {
+    pub fn real(&mut self, what: &str) -> Result<f64, SceneError> {
         let m = self.int(4, what)?;
         let e = self.int(1, what)?;
         if m == 0 {
@@ -271,7 +275,7 @@ impl Bytes<'_> {
     }
 
     /// A NUL-terminated string (bytes that are not UTF-8 are replaced).
-    fn string(&mut self, what: &str) -> Result<String, SceneError> {
+    pub fn string(&mut self, what: &str) -> Result<String, SceneError> {
         let rest = &self.b[self.pos..];
         let n = rest.iter().position(|&c| c == 0).ok_or_else(|| self.truncated(what))?;
         let s = String::from_utf8_lossy(&rest[..n]).into_owned();
