@@ -83,3 +83,25 @@ fn damaged_meshes_are_errors_with_offsets() {
         }
     }
 }
+
+#[test]
+fn mesh_primitives_place_rtm_and_obj_files() {
+    use slowlight::geometry::{self, Backend, Ray};
+    use slowlight::scene::parser::{load_files, LoadOptions};
+    use slowlight::scene::Material;
+    let scene = load_files(&["tests/data/mesh/meshes.rad"], &LoadOptions::default()).unwrap();
+    assert_eq!((scene.objects.len(), scene.instances.len()), (2, 2));
+    let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+    // Straight down at x = 0.25, y = 0.5: the pyramid face over x = 0, whose plane is z = x.
+    for (x, z0, grey) in [(0.25, 1.0, 0.1), (2.25, 0.0, 0.9)] {
+        let h = accel.intersect(&Ray::new(Vec3::new(x, 0.5, 5.0), Vec3::NEG_Z), f32::INFINITY).unwrap();
+        let want = z0 + (x - (x as i32) as f32);
+        assert!((h.p.z - want).abs() < 1e-5, "hit {} vs {want}", h.p);
+        assert!((h.n - Vec3::new(-1.0, 0.0, 1.0).normalize()).length() < 1e-4, "{}", h.n);
+        // The .rtm's own blue; the .obj's usemtl blue is the scene's (0.9 grey) blue.
+        let m = scene.hit_surface(h.surface).and_then(|(_, m)| m).unwrap();
+        let nm = &scene.materials[m as usize];
+        assert_eq!(nm.name, "blue");
+        assert!(matches!(nm.material, Material::Plastic { color, .. } if (color[0] - grey).abs() < 1e-6), "{:?}", nm.material);
+    }
+}

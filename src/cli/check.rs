@@ -47,7 +47,7 @@ pub fn summary(scene: &Scene, meters_per_unit: f64, unit: &str) -> String {
     out += &format!("surfaces: {} ({})\n", scene.surfaces.len(), surf.join(", "));
     if !scene.instances.is_empty() {
         let stored: usize = scene.objects.iter().map(|o| o.surfaces.len()).sum();
-        out += &format!("instances: {} of {} (their {stored} surfaces stored once)\n", scene.instances.len(), plural(scene.objects.len(), "octree"));
+        out += &format!("instances: {} of {} (octrees and meshes; their {stored} surfaces stored once)\n", scene.instances.len(), plural(scene.objects.len(), "object"));
     }
     let mut mats: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
     for m in &scene.materials {

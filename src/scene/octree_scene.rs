@@ -25,8 +25,9 @@
 use super::error::SceneError;
 use super::instance::{Block, Instance, Object};
 use super::lexer::Tok;
-use super::model::{Material, MaterialId};
-use super::octree::{self, FrozenObject, Octree};
+use super::mesh;
+use super::model::{Material, MaterialId, Shape};
+use super::octree::{self, FrozenObject};
 use super::parser::{clip, Loader, Prim, Source};
 use super::types;
 use super::xform::{parse_transform, XformCtx};
@@ -38,7 +39,7 @@ impl Loader<'_> {
         let oct = octree::read(path)?;
         if oct.frozen() {
             self.scene.files.push(path.to_path_buf());
-            return self.frozen(&oct, path);
+            return self.frozen(&oct.objects, path);
         }
         let name = path.display().to_string();
         let made = std::fs::metadata(path).and_then(|m| m.modified()).map_err(|source| SceneError::Open { file: name.clone(), source })?;
@@ -67,10 +68,10 @@ impl Loader<'_> {
     }
 
     /// Builds the objects of a frozen octree into the scene.
-    pub(super) fn frozen(&mut self, oct: &Octree, path: &Path) -> Result<(), SceneError> {
+    pub(super) fn frozen(&mut self, objects: &[FrozenObject], path: &Path) -> Result<(), SceneError> {
         let src = Source::of_file(path);
-        for (i, o) in oct.objects.iter().enumerate() {
-            self.object(&oct.objects, i, &src).map_err(|e| match e {
+        for (i, o) in objects.iter().enumerate() {
+            self.object(objects, i, &src).map_err(|e| match e {
                 SceneError::At { pos, msg } if pos.file == src.name => {
                     SceneError::binary(&src.name, o.offset, format!("object {} ({} '{}'): {msg}", i + 1, o.ty, clip(&o.name)))
                 }
@@ -129,9 +130,10 @@ impl Loader<'_> {
             return Err(src.err(p.strings[1 + used].line, format!("{d}: expected a transform option, found '{}'", clip(extra))));
         }
         let file = p.strings[0].text;
+        let what = if p.ty == "mesh" { "mesh" } else { "octree" };
         let path = find_on_raypath(file, &src.dir)
-            .ok_or_else(|| src.err(p.strings[0].line, format!("{d}: cannot find octree '{}' on RAYPATH or in '{}'", clip(file), src.dir.display())))?;
-        let object = self.object_of(&path, file, line, src)?;
+            .ok_or_else(|| src.err(p.strings[0].line, format!("{d}: cannot find {what} '{}' on RAYPATH or in '{}'", clip(file), src.dir.display())))?;
+        let object = if p.ty == "mesh" { self.mesh_of(&path, file, line, src)? } else { self.object_of(&path, file, line, src)? };
         let block = match self.scene.blocks.iter().position(|b| b.object == object && b.material == material) {
             Some(b) => b,
             None => {
@@ -184,10 +186,58 @@ impl Loader<'_> {
             s.material = s.material.map(|m| m + shift);
         }
         self.scene.files.extend(inner.scene.files);
+        Ok(self.add_object(path, canon, surfaces))
+    }
+
+    fn add_object(&mut self, path: &Path, canon: PathBuf, surfaces: Vec<super::model::Surface>) -> u32 {
         self.scene.objects.push(Object { file: path.to_path_buf(), surfaces });
         let k = self.scene.objects.len() as u32 - 1;
         self.instanced.insert(canon, k);
-        Ok(k)
+        k
+    }
+
+    /// The object of the mesh (`.rtm`, or `.obj`) at `path`, read on first
+    /// use: a polygon per face with the face's material (an `.rtm`'s own
+    /// materials; for an `.obj`, the scene's materials its `usemtl` name).
+    fn mesh_of(&mut self, path: &Path, file: &str, line: usize, src: &Source) -> Result<u32, SceneError> {
+        let canon = std::fs::canonicalize(path).map_err(|e| src.err(line, format!("cannot open mesh '{}': {e}", clip(file))))?;
+        if let Some(&k) = self.instanced.get(&canon) {
+            return Ok(k);
+        }
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Open { file: shown.clone(), source })?;
+        let (mesh, ids) = if mesh::is_rtm(&bytes) {
+            let m = mesh::parse_rtm(&bytes, &shown)?;
+            let mut inner = Loader::new(self.opts);
+            inner.frozen(&m.materials, path)?;
+            let shift = self.scene.materials.len() as MaterialId;
+            let ids: Vec<Option<MaterialId>> = m.materials.iter().map(|o| inner.mods.get(&o.name).map(|&id| id + shift)).collect();
+            for mut nm in inner.scene.materials {
+                shift_ids(&mut nm.material, shift);
+                self.scene.materials.push(nm);
+            }
+            (m, ids)
+        } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+            let text = String::from_utf8(bytes).map_err(|_| src.err(line, format!("mesh '{}' is not a text .obj file", clip(file))))?;
+            let m = mesh::parse_obj(&text, &shown)?;
+            let ids = m.names.iter().map(|n| self.modifier_id(n, line, src).map(Some)).collect::<Result<_, _>>()?;
+            (m, ids)
+        } else {
+            return Err(src.err(line, format!("'{}' is neither a Radiance mesh (.rtm) nor a Wavefront .obj file", clip(file))));
+        };
+        let loc = super::model::Location { file: std::sync::Arc::new(path.to_path_buf()), line: 0 };
+        let surfaces = mesh
+            .faces
+            .into_iter()
+            .enumerate()
+            .map(|(k, f)| {
+                let material = f.material.and_then(|m| ids[m]);
+                let modifier = f.material.map_or("void".to_string(), |m| mesh.materials.get(m).map_or_else(|| mesh.names[m].clone(), |o| o.name.clone()));
+                super::model::Surface { name: format!("face{k}"), shape: Shape::Polygon { vertices: f.v }, material, modifier, loc: super::model::Location { line: k + 1, ..loc.clone() } }
+            })
+            .collect();
+        self.scene.files.push(path.to_path_buf());
+        Ok(self.add_object(path, canon, surfaces))
     }
 }
 

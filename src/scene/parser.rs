@@ -10,7 +10,8 @@
 //!
 //! Supported (the table in `types/mod.rs`): the surfaces polygon, sphere,
 //! bubble, ring, cylinder, tube, cone, cup and source; `instance` (an
-//! octree placed by a transform, `octree_scene.rs`); the materials
+//! octree placed by a transform) and `mesh` (an .rtm or .obj placed so),
+//! both in `octree_scene.rs`; the materials
 //! plastic, metal, trans, mirror, glass, dielectric, light, glow,
 //! spotlight, illum and antimatter; the pattern `brightfunc` for the sky
 //! functions of `skybright.cal` and `perezlum.cal` only (evaluated natively
@@ -286,7 +287,7 @@ pub(super) struct Loader<'o> {
     /// Primitives read, as oconv counts them (an octree's staleness check).
     pub count: usize,
     /// The modifier namespace: materials and aliases, latest definition wins.
-    mods: HashMap<String, MaterialId>,
+    pub mods: HashMap<String, MaterialId>,
     /// Sky patterns (`brightfunc`), in the same namespace as `mods` (a name
     /// is in at most one of the two).
     patterns: HashMap<String, sky::SkyFunc>,

@@ -46,8 +46,8 @@ pub(super) enum Build {
     Surface(SurfKind, ShapeFn),
     Material(MaterialType),
     Pattern(PatternFn),
-    /// `instance`: an octree placed by a transform (the loader reads it,
-    /// see `octree_scene.rs`).
+    /// `instance` and `mesh`: an octree or a mesh placed by a transform
+    /// (the loader reads it, see `octree_scene.rs`).
     Instance,
 }
 
@@ -202,6 +202,7 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("illum", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), light::ILLUM),
     material("antimatter", Count::AtLeast(1, "the modifiers it cancels"), Count::Exactly(0, "none"), antimatter::ANTIMATTER),
     TypeDef { name: "instance", strings: Count::AtLeast(1, "the octree, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
+    TypeDef { name: "mesh", strings: Count::AtLeast(1, "the .rtm or .obj file, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
     // Sky functions only; `SkyFunc` checks the arguments.
     TypeDef { name: "brightfunc", strings: Count::Any, ints: NO_INTEGERS, reals: Count::Any, build: Build::Pattern(brightfunc::brightfunc) },
 ];
@@ -210,7 +211,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texfunc",
     "texdata",
-    "mesh",
     "plastic2",
     "metal2",
     "trans2",
