@@ -103,19 +103,29 @@ impl BoxTree {
     pub fn new(boxes: impl Iterator<Item = (Vec3, Vec3)>) -> Self {
         let mut items: Vec<BuildPrim> = boxes
             .enumerate()
-            .filter_map(|(i, (lo, hi))| {
-                (lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()).then(|| BuildPrim {
-                    bounds: Aabb { lo, hi },
-                    centroid: (lo + hi) * 0.5,
-                    index: i as u32,
-                })
-            })
+            .filter(|(_, (lo, hi))| lo.is_finite() && hi.is_finite() && lo.cmple(*hi).all())
+            .map(|(i, (lo, hi))| BuildPrim { bounds: Aabb { lo, hi }, centroid: (lo + hi) * 0.5, index: i as u32 })
             .collect();
         if items.is_empty() {
             return BoxTree { nodes: Vec::new(), order: Vec::new() };
         }
         let nodes = build_node(&mut items, 0, 0);
         BoxTree { nodes, order: items.iter().map(|b| b.index).collect() }
+    }
+
+    /// True if `hit(leaf range, tmax)` holds for a leaf the ray reaches
+    /// (stops at the first).
+    pub fn any(&self, r: &PreparedRay, tmax: f32, mut hit: impl FnMut(std::ops::Range<usize>, f32) -> bool) -> bool {
+        let mut found = false;
+        self.traverse(r, tmax, |range, t| {
+            found = hit(range, t);
+            if found {
+                -1.0
+            } else {
+                t
+            }
+        });
+        found
     }
 
     /// Bytes held.
@@ -259,18 +269,7 @@ impl Intersector for Bvh {
 
     fn occluded(&self, ray: &Ray, tmax: f32) -> bool {
         let r = PreparedRay::new(ray);
-        let mut hit = false;
-        self.traverse(&r, tmax, |range, t| {
-            hit = self.prims[range]
-                .iter()
-                .any(|p| p.intersect(&r, t).is_some());
-            if hit {
-                -1.0
-            } else {
-                t
-            }
-        });
-        hit
+        self.tree.any(&r, tmax, |range, t| self.prims[range].iter().any(|p| p.intersect(&r, t).is_some()))
     }
 
     fn backend(&self) -> &'static str {

@@ -138,19 +138,12 @@ impl Intersector for Instanced {
             return true;
         }
         let r = PreparedRay::new(ray);
-        let mut hit = false;
-        self.tree.traverse(&r, tmax, |range, t| {
-            hit = self.tree.order[range].iter().any(|&k| {
+        self.tree.any(&r, tmax, |range, t| {
+            self.tree.order[range].iter().any(|&k| {
                 let pl = &self.placed[k as usize];
                 self.objects[pl.object as usize].occluded(&self.local_ray(k as usize, ray), t)
-            });
-            if hit {
-                -1.0
-            } else {
-                t
-            }
-        });
-        hit
+            })
+        })
     }
 
     fn backend(&self) -> &'static str {

@@ -25,7 +25,7 @@
 //! names is not followed). Other statements are ignored, as obj2mesh does.
 
 use super::error::SceneError;
-use super::octree::{header_end, objects, skip_tree, Bytes, FrozenObject};
+use super::octree::{header_end, objects, open, skip_tree, FrozenObject};
 use glam::{Vec2, Vec3};
 
 const FORMAT: &str = "FORMAT=Radiance_tmesh";
@@ -98,15 +98,7 @@ type Ids = ([u32; 3], i64);
 
 /// Parses `.rtm` bytes; `name` is the file named in errors.
 pub fn parse_rtm(bytes: &[u8], name: &str) -> Result<MeshFile, SceneError> {
-    let Some((true, start)) = header_end(bytes, FORMAT) else {
-        return Err(SceneError::binary(name, 0, format!("not a Radiance mesh: no header with '{FORMAT}' and an empty line")));
-    };
-    let mut r = Bytes { name, kind: "mesh", b: bytes, pos: start };
-    let magic = r.int(2, "the magic number")?;
-    let index = match magic - MAGIC {
-        s @ (2 | 4 | 8) => s as usize,
-        _ => return Err(SceneError::binary(name, start, format!("unsupported mesh magic number {magic} (expected 321, 323 or 327: 2-, 4- or 8-byte object indices)"))),
-    };
+    let (mut r, index) = open(bytes, name, FORMAT, "mesh", MAGIC)?;
     let cube = r.cube()?;
     let mut uvlim = [0.0; 4];
     for u in uvlim.iter_mut() {

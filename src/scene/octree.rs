@@ -108,30 +108,9 @@ pub fn read(path: &Path) -> Result<Octree, SceneError> {
 
 /// Parses octree bytes; `name` is the file named in errors.
 pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
-    let Some((true, start)) = header_end(bytes, FORMAT) else {
-        return Err(SceneError::binary(name, 0, format!("not a Radiance octree: no header with '{FORMAT}' and an empty line")));
-    };
-    let mut r = Bytes { name, kind: "octree", b: bytes, pos: start };
-    let magic = r.int(2, "the magic number")?;
-    let index_size = match magic - MAGIC {
-        s @ (2 | 4 | 8) => s as usize,
-        _ => {
-            return Err(SceneError::binary(
-                name,
-                start,
-                format!("unsupported octree magic number {magic} (expected 285, 287 or 291: 2-, 4- or 8-byte object indices)"),
-            ))
-        }
-    };
+    let (mut r, index_size) = open(bytes, name, FORMAT, "octree", MAGIC)?;
     let cube = r.cube()?;
-    let mut files = Vec::new();
-    loop {
-        let s = r.string("a scene file name or the empty string ending them")?;
-        if s.is_empty() {
-            break;
-        }
-        files.push(s);
-    }
+    let files = r.strings("a scene file name or the empty string ending them")?;
     let count = r.int(index_size, "the object count")?;
     if count < 0 {
         return Err(SceneError::binary(name, r.pos - index_size, format!("negative object count {count}")));
@@ -149,6 +128,25 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
         }
     }
     Ok(oct)
+}
+
+/// Checks the header (it must hold `format`) and the magic number
+/// (`magic` + the size of an object index, 2, 4 or 8); returns the cursor
+/// after them and the index size. `kind` names the format in messages.
+pub(super) fn open<'a>(bytes: &'a [u8], name: &'a str, format: &str, kind: &'a str, magic: i64) -> Result<(Bytes<'a>, usize), SceneError> {
+    let Some((true, start)) = header_end(bytes, format) else {
+        return Err(SceneError::binary(name, 0, format!("not a Radiance {kind}: no header with '{format}' and an empty line")));
+    };
+    let mut r = Bytes { name, kind, b: bytes, pos: start };
+    let m = r.int(2, "the magic number")?;
+    match m - magic {
+        s @ (2 | 4 | 8) => Ok((r, s as usize)),
+        _ => Err(SceneError::binary(
+            name,
+            start,
+            format!("unsupported {kind} magic number {m} (expected {}, {} or {}: 2-, 4- or 8-byte object indices)", magic + 2, magic + 4, magic + 8),
+        )),
+    }
 }
 
 /// Skips the tree (pre-order), without recursion: `pending` counts the
@@ -178,14 +176,7 @@ pub(super) fn skip_tree(r: &mut Bytes, index_size: usize) -> Result<(), SceneErr
 /// The objects of a frozen octree (or a mesh's materials): the type table,
 /// then the objects up to the end marker.
 pub(super) fn objects(r: &mut Bytes, index_size: usize) -> Result<Vec<FrozenObject>, SceneError> {
-    let mut types = Vec::new();
-    loop {
-        let s = r.string("a type name or the empty string ending them")?;
-        if s.is_empty() {
-            break;
-        }
-        types.push(s);
-    }
+    let types = r.strings("a type name or the empty string ending them")?;
     let mut out = Vec::new();
     loop {
         let offset = r.pos;
@@ -272,6 +263,18 @@ impl Bytes<'_> {
         }
         let d = (m as f64 + 0.5 - (m < 0) as i64 as f64) / 2_147_483_647.0;
         Ok(d * 2f64.powi(e as i32))
+    }
+
+    /// NUL-terminated strings up to an empty one.
+    pub fn strings(&mut self, what: &str) -> Result<Vec<String>, SceneError> {
+        let mut out = Vec::new();
+        loop {
+            let s = self.string(what)?;
+            if s.is_empty() {
+                return Ok(out);
+            }
+            out.push(s);
+        }
     }
 
     /// A NUL-terminated string (bytes that are not UTF-8 are replaced).
