@@ -105,3 +105,22 @@ fn mesh_primitives_place_rtm_and_obj_files() {
         assert!(matches!(nm.material, Material::Plastic { color, .. } if (color[0] - grey).abs() < 1e-6), "{:?}", nm.material);
     }
 }
+
+#[test]
+fn our_obj2mesh_writes_what_our_reader_reads() {
+    let obj = "tests/data/mesh/cab.obj";
+    let o = parse_obj(&std::fs::read_to_string(obj).unwrap(), obj).unwrap();
+    let ours = parse_rtm(&slowlight::output::rtm::rtm_bytes(&o, "test").unwrap(), "ours.rtm").unwrap();
+    let theirs = parse_rtm(&std::fs::read("tests/data/mesh/cab.rtm").unwrap(), "cab.rtm").unwrap();
+    // Both triangulate the same faces (not necessarily the same way): the
+    // same area vectors, and the same triangles where the .obj has triangles.
+    let sum = |fs: &[MeshFace]| fs.iter().map(|f| area(&f.v)).sum::<Vec3>();
+    let total: f32 = theirs.faces.iter().map(|f| area(&f.v).length()).sum();
+    assert!((sum(&ours.faces) - sum(&theirs.faces)).length() <= 1e-5 * total);
+    let mine: f32 = ours.faces.iter().map(|f| area(&f.v).length()).sum();
+    assert!((mine - total).abs() <= 1e-5 * total, "{mine} vs {total}");
+    let written: Vec<_> = ours.faces.iter().map(|f| canonical(&f.v)).collect();
+    for f in o.faces.iter().filter(|f| f.v.len() == 3 && area(&f.v).length() > 0.0) {
+        assert!(written.iter().any(|t| near(t, &canonical(&f.v))));
+    }
+}

@@ -12,6 +12,7 @@ mod demo;
 mod estimate_opts;
 mod info;
 mod mkpmap;
+mod obj2mesh;
 mod points;
 mod preview;
 mod probe;
@@ -61,6 +62,8 @@ enum Command {
     /// Radiance's rtrace: `rtrace -h -I -ap map.tpm 200 [T] scene.rad < points.txt`.
     #[command(disable_help_flag = true)]
     Rtrace(rtrace::RtraceArgs),
+    /// Radiance's obj2mesh (no materials): `obj2mesh in.obj out.rtm`.
+    Obj2mesh(obj2mesh::Obj2meshArgs),
     /// Radiance's gensky, natively: prints the same sky primitives.
     #[command(disable_help_flag = true)]
     Gensky(RawArgs),
@@ -102,6 +105,7 @@ pub fn main() -> ExitCode {
         Command::Rpict(a) => render::run_rpict(a),
         Command::Probe(a) => probe::run(a),
         Command::Rtrace(a) => rtrace::run(a),
+        Command::Obj2mesh(a) => obj2mesh::run(a),
         Command::Gensky(a) => print_generated(crate::scene::sky::gensky(&a.args)),
         Command::Gendaylit(a) => print_generated(crate::scene::sky::gendaylit(&a.args)),
     };

@@ -1,5 +1,6 @@
 //! Output writers: Radiance RGBE pictures (`.hdr`/`.pic`), OpenEXR float
-//! images, tone-mapped PNG previews, PLY point clouds and NumPy arrays.
+//! images, tone-mapped PNG previews, PLY point clouds, NumPy arrays and
+//! Radiance meshes (`.rtm`, `rtm.rs`).
 //!
 //! Every file is written atomically ([`atomic`]): a temporary file beside
 //! the destination is renamed over it only once complete, so an interrupted
@@ -20,6 +21,7 @@ pub mod npy;
 pub mod plot;
 pub mod ply;
 pub mod png;
+pub mod rtm;
 pub mod sheet;
 pub mod text;
 pub mod tonemap;

@@ -86,6 +86,35 @@ pub fn decode_dir(dc: i32) -> Option<Vec3> {
     Some(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32))
 }
 
+/// Radiance's `encodedir`: a unit vector to its 4-byte code (0 only for
+/// a zero vector).
+pub fn encode_dir(d: Vec3) -> i32 {
+    const SCALE: f64 = 11584.5;
+    let mut dc = 0;
+    let cd: [i32; 3] = std::array::from_fn(|i| {
+        if d[i] < 0.0 {
+            dc |= 1 << i;
+        }
+        (d[i].abs() as f64 * SCALE + 0.5) as i32
+    });
+    if cd == [0; 3] {
+        return 0;
+    }
+    let cm = if cd[0] <= cd[1] {
+        dc |= 0o10 | cd[0] << 5;
+        cd[1]
+    } else {
+        dc |= cd[1] << 5;
+        cd[0]
+    };
+    dc |= if cd[2] <= cm { 0o20 | cd[2] << 18 } else { cm << 18 };
+    if dc == 0 {
+        0o10
+    } else {
+        dc
+    }
+}
+
 /// One patch's vertices (positions, normals, uv) as read.
 struct Patch {
     v: Vec<Vec3>,
@@ -291,6 +320,18 @@ mod tests {
         assert!((d - Vec3::ONE.normalize()).length() < 1e-4, "{d}");
         let mx = decode_dir(0o1 | 0o20).unwrap();
         assert!((mx - Vec3::NEG_X).length() < 1e-6, "{mx}");
+    }
+
+    #[test]
+    fn direction_codes_round_trip_within_radiance_accuracy() {
+        let mut rng = crate::base::sampling::Rng::new(5, 0);
+        for _ in 0..10_000 {
+            let d = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.5).normalize();
+            let back = decode_dir(encode_dir(d)).unwrap();
+            // dircode.c: at most 0.0058 degrees off.
+            let angle = 2.0 * ((d - back).length() as f64 / 2.0).asin();
+            assert!(angle.to_degrees() < 0.006, "{d} -> {back}");
+        }
     }
 
     #[test]
