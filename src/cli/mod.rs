@@ -15,6 +15,7 @@ mod info;
 mod merge;
 mod merge_maps;
 mod mkpmap;
+mod obj2mesh;
 mod points;
 mod preview;
 mod probe;
@@ -71,6 +72,8 @@ enum Command {
     /// Radiance's rcalc: `calc -e '$1=sqrt($1)' -f file.cal < records`.
     #[command(disable_help_flag = true)]
     Calc(RawArgs),
+    /// Radiance's obj2mesh (no materials): `obj2mesh in.obj out.rtm`.
+    Obj2mesh(obj2mesh::Obj2meshArgs),
     /// Radiance's gensky, natively: prints the same sky primitives.
     #[command(disable_help_flag = true)]
     Gensky(RawArgs),
@@ -115,6 +118,7 @@ pub fn main() -> ExitCode {
         Command::Probe(a) => probe::run(a),
         Command::Rtrace(a) => rtrace::run(a),
         Command::Calc(a) => calc::run(&a.args),
+        Command::Obj2mesh(a) => obj2mesh::run(a),
         Command::Gensky(a) => print_generated(crate::scene::sky::gensky(&a.args)),
         Command::Gendaylit(a) => print_generated(crate::scene::sky::gendaylit(&a.args)),
     };

@@ -288,7 +288,8 @@ struct DistantSource {
     pattern: Option<Patterns>,
 }
 
-/// The shading of every surface of a scene, indexed like `Scene::surfaces`.
+/// The shading of every surface of a scene, indexed like hits (`Scene::surfaces`,
+/// then the instanced surfaces).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Shading {
     surfaces: Arc<[Shader]>,
@@ -300,10 +301,9 @@ impl Shading {
         let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
         // Once per material: surfaces share what it holds (a BSDF's tables).
         let shaders: Vec<Shader> = scene.materials.iter().map(|m| Shader::of(&m.material, &lookup)).collect();
-        let surfaces = scene
-            .surfaces
-            .iter()
-            .map(|s| match s.material {
+        // Every hit index: the scene's own surfaces, then the instanced ones.
+        let surfaces = (0..scene.hit_surfaces() as u32)
+            .map(|i| match scene.hit_surface(i).and_then(|(_, m)| m) {
                 None => Shader::Transparent,
                 Some(id) => shaders[id as usize].clone(),
             })

@@ -48,6 +48,9 @@ pub(super) enum Build {
     Surface(SurfKind, ShapeFn),
     Material(MaterialType),
     Pattern(PatternFn),
+    /// `instance` and `mesh`: an octree or a mesh placed by a transform
+    /// (the loader reads it, see `octree_scene.rs`).
+    Instance,
 }
 
 /// Builds and checks a shape from its transformed reals and whether it is
@@ -202,6 +205,8 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("BSDF", Count::AtLeast(6, "thick BSDFfile ux uy uz funcfile [transform]"), Count::Any, bsdf::BSDF),
     material("aBSDF", Count::AtLeast(5, "BSDFfile ux uy uz funcfile [transform]"), Count::Any, bsdf::ABSDF),
     material("antimatter", Count::AtLeast(1, "the modifiers it cancels"), Count::Exactly(0, "none"), antimatter::ANTIMATTER),
+    TypeDef { name: "instance", strings: Count::AtLeast(1, "the octree, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
+    TypeDef { name: "mesh", strings: Count::AtLeast(1, "the .rtm or .obj file, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
     // Sky functions only; `SkyFunc` checks the arguments.
     TypeDef { name: "brightfunc", strings: Count::Any, ints: NO_INTEGERS, reals: Count::Any, build: Build::Pattern(brightfunc::brightfunc) },
 ];
@@ -210,8 +215,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texfunc",
     "texdata",
-    "instance",
-    "mesh",
     "plastic2",
     "metal2",
     "trans2",

@@ -1,0 +1,267 @@
+//! Octrees as scene input: what [`super::octree`] reads, turned into the
+//! model by the same type registry and builders as `.rad` text.
+//!
+//! * A frozen octree (`oconv -f`): each stored object is handed to its
+//!   type's builder with its lists, as the text reader does; its modifier
+//!   (an object index) is looked up by that object's name, which is what
+//!   Radiance resolved when it froze the scene. Locations of its surfaces
+//!   and materials are `file.oct:N`, N the 1-based object number; errors in
+//!   an object name the octree, the object's byte offset and the object.
+//! * A normal octree: the scene files it lists are read again, relative to
+//!   the working directory as Radiance does. It is refused as stale when a
+//!   listed file is newer than the octree or when the files no longer hold
+//!   the number of primitives the octree counted.
+//! * `mod instance id / 1+ octree xform-args / 0 / 0`: the octree is looked
+//!   for on `RAYPATH` (`:`-separated folders), then in the folder of the
+//!   scene file. Each distinct octree is read once (its own namespace of
+//!   names) into a [`super::instance::Object`]; its materials join the
+//!   scene's table. A modifier other than `void` replaces the stored
+//!   materials. An `!xform` around the instance applies after the
+//!   instance's own transform (`-m` replaces its modifier, `-n` prefixes
+//!   its name). An octree that instances itself, directly or not, is an
+//!   `instance cycle` error; other instances inside an instanced octree are
+//!   not supported yet (Radiance allows them).
+
+use super::error::SceneError;
+use super::instance::{Block, Instance, Object};
+use super::lexer::Tok;
+use super::mesh;
+use super::model::{Material, MaterialId, Shape};
+use super::octree::{self, FrozenObject};
+use super::parser::{clip, Loader, Prim, Source};
+use super::types;
+use super::xform::{parse_transform, XformCtx};
+use std::path::{Path, PathBuf};
+
+impl Loader<'_> {
+    /// Reads an octree given as a scene argument.
+    pub(super) fn read_octree(&mut self, path: &Path) -> Result<(), SceneError> {
+        let oct = octree::read(path)?;
+        if oct.frozen() {
+            self.scene.files.push(path.to_path_buf());
+            return self.frozen(&oct.objects, path);
+        }
+        let name = path.display().to_string();
+        let made = std::fs::metadata(path).and_then(|m| m.modified()).map_err(|source| SceneError::Open { file: name.clone(), source })?;
+        for f in &oct.files {
+            let t = std::fs::metadata(f).and_then(|m| m.modified()).map_err(|e| {
+                SceneError::binary(&name, 0, format!("cannot open '{}', a scene file the octree lists: {e}", clip(f)))
+            })?;
+            if t > made {
+                return Err(SceneError::binary(&name, 0, format!("octree stale: '{}' is newer than the octree (run oconv again)", clip(f))));
+            }
+        }
+        self.scene.files.push(path.to_path_buf());
+        let before = self.count;
+        for f in &oct.files {
+            self.read_top_file(Path::new(f))?;
+        }
+        let read = (self.count - before) as i64;
+        if read != oct.count {
+            return Err(SceneError::binary(
+                &name,
+                0,
+                format!("octree stale: its files now hold {read} primitives, the octree counted {} (run oconv again)", oct.count),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Builds the objects of a frozen octree into the scene.
+    pub(super) fn frozen(&mut self, objects: &[FrozenObject], path: &Path) -> Result<(), SceneError> {
+        let src = Source::of_file(path);
+        for (i, o) in objects.iter().enumerate() {
+            self.object(objects, i, &src).map_err(|e| match e {
+                SceneError::At { pos, msg } if pos.file == src.name => {
+                    SceneError::binary(&src.name, o.offset, format!("object {} ({} '{}'): {msg}", i + 1, o.ty, clip(&o.name)))
+                }
+                e => e,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Object `i`: through the registry like a primitive of scene text,
+    /// located at "line" `i + 1`.
+    fn object<'t>(&mut self, objs: &'t [FrozenObject], i: usize, src: &Source) -> Result<(), SceneError> {
+        let o = &objs[i];
+        let line = i + 1;
+        let tok = |text: &'t str| Tok { text, line, quoted: false };
+        let m = tok(o.modifier.map_or("void", |k| objs[k].name.as_str()));
+        let id = tok(&o.name);
+        if o.ty == "alias" {
+            // Frozen aliases keep their target as the modifier (readobj.c),
+            // or as a string when a pattern modifies them.
+            self.count += 1;
+            return match o.strings.first() {
+                None => self.alias(tok("void"), id, m, src),
+                Some(old) => self.alias(m, id, tok(old), src),
+            };
+        }
+        let def = match types::find(&o.ty) {
+            Some(def) => def,
+            None if types::UNSUPPORTED.contains(&o.ty.as_str()) => {
+                return Err(src.err(line, format!("primitive type '{}' is not supported yet", o.ty)))
+            }
+            None => return Err(src.err(line, format!("unknown primitive type '{}'", clip(&o.ty)))),
+        };
+        let p = Prim { m, id, ty: &o.ty, strings: o.strings.iter().map(|s| tok(s.as_str())).collect() };
+        self.reals.clear();
+        self.reals.extend_from_slice(&o.reals);
+        self.lines.clear();
+        self.lines.resize(o.reals.len(), line);
+        self.build(def, &p, [line, line], src, &XformCtx::identity())
+    }
+}
+
+impl Loader<'_> {
+    /// `instance`: reads the octree (once) and places it.
+    pub(super) fn instance(&mut self, p: &Prim, src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        let line = p.m.line;
+        let d = p.desc();
+        let modifier = ctx.newmod.as_deref().unwrap_or(p.m.text);
+        let material = match modifier {
+            "void" => None,
+            name => Some(self.modifier_id(name, line, src)?),
+        };
+        let args: Vec<String> = p.strings[1..].iter().map(|t| t.text.to_string()).collect();
+        let (xf, used) = parse_transform(&args).map_err(|e| src.err(line, format!("{d}: {e}")))?;
+        if let Some(extra) = args.get(used) {
+            return Err(src.err(p.strings[1 + used].line, format!("{d}: expected a transform option, found '{}'", clip(extra))));
+        }
+        let file = p.strings[0].text;
+        let what = if p.ty == "mesh" { "mesh" } else { "octree" };
+        let path = find_on_raypath(file, &src.dir)
+            .ok_or_else(|| src.err(p.strings[0].line, format!("{d}: cannot find {what} '{}' on RAYPATH or in '{}'", clip(file), src.dir.display())))?;
+        let object = if p.ty == "mesh" { self.mesh_of(&path, file, line, src)? } else { self.object_of(&path, file, line, src)? };
+        let block = match self.scene.blocks.iter().position(|b| b.object == object && b.material == material) {
+            Some(b) => b,
+            None => {
+                let first = self.scene.blocks.iter().map(|b| self.scene.objects[b.object as usize].surfaces.len() as u32).sum();
+                self.scene.blocks.push(Block { object, material, first });
+                self.scene.blocks.len() - 1
+            }
+        };
+        self.scene.instances.push(Instance {
+            name: ctx.name(p.id.text),
+            object,
+            xform: xf.then(&ctx.xf),
+            block: block as u32,
+            modifier: modifier.to_string(),
+            loc: super::model::Location { file: std::sync::Arc::new(PathBuf::from(&src.name)), line },
+        });
+        Ok(())
+    }
+
+    fn modifier_id(&self, name: &str, line: usize, src: &Source) -> Result<MaterialId, SceneError> {
+        self.lookup(&Tok { text: name, line, quoted: false }, src)
+    }
+
+    /// The object of the octree at `path`, read on first use.
+    fn object_of(&mut self, path: &Path, file: &str, line: usize, src: &Source) -> Result<u32, SceneError> {
+        let canon = std::fs::canonicalize(path).map_err(|e| src.err(line, format!("cannot open octree '{}': {e}", clip(file))))?;
+        if let Some(&k) = self.instanced.get(&canon) {
+            return Ok(k);
+        }
+        if let Some(i) = self.chain.iter().position(|c| *c == canon) {
+            let names: Vec<String> = self.chain[i..].iter().chain([&canon]).map(|c| c.display().to_string()).collect();
+            return Err(src.err(line, format!("instance cycle: {}", names.join(" -> "))));
+        }
+        if !octree::is_octree(path) {
+            return Err(src.err(line, format!("'{}' is not a Radiance octree", clip(file))));
+        }
+        let mut inner = Loader::new(self.opts);
+        inner.chain = self.chain.iter().cloned().chain([canon.clone()]).collect();
+        inner.read_octree(path)?;
+        if let Some(nested) = inner.scene.instances.first() {
+            return Err(src.err(line, format!("octree '{}' holds instance '{}': instances inside instances are not supported yet", clip(file), clip(&nested.name))));
+        }
+        let shift = self.scene.materials.len() as MaterialId;
+        for mut m in inner.scene.materials {
+            shift_ids(&mut m.material, shift);
+            self.scene.materials.push(m);
+        }
+        let mut surfaces = inner.scene.surfaces;
+        for s in &mut surfaces {
+            s.material = s.material.map(|m| m + shift);
+        }
+        self.scene.files.extend(inner.scene.files);
+        Ok(self.add_object(path, canon, surfaces))
+    }
+
+    fn add_object(&mut self, path: &Path, canon: PathBuf, surfaces: Vec<super::model::Surface>) -> u32 {
+        self.scene.objects.push(Object { file: path.to_path_buf(), surfaces });
+        let k = self.scene.objects.len() as u32 - 1;
+        self.instanced.insert(canon, k);
+        k
+    }
+
+    /// The object of the mesh (`.rtm`, or `.obj`) at `path`, read on first
+    /// use: a polygon per face with the face's material (an `.rtm`'s own
+    /// materials; for an `.obj`, the scene's materials its `usemtl` name).
+    fn mesh_of(&mut self, path: &Path, file: &str, line: usize, src: &Source) -> Result<u32, SceneError> {
+        let canon = std::fs::canonicalize(path).map_err(|e| src.err(line, format!("cannot open mesh '{}': {e}", clip(file))))?;
+        if let Some(&k) = self.instanced.get(&canon) {
+            return Ok(k);
+        }
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Open { file: shown.clone(), source })?;
+        let (mesh, ids) = if mesh::is_rtm(&bytes) {
+            let m = mesh::parse_rtm(&bytes, &shown)?;
+            let mut inner = Loader::new(self.opts);
+            inner.frozen(&m.materials, path)?;
+            let shift = self.scene.materials.len() as MaterialId;
+            let ids: Vec<Option<MaterialId>> = m.materials.iter().map(|o| inner.mods.get(&o.name).map(|&id| id + shift)).collect();
+            for mut nm in inner.scene.materials {
+                shift_ids(&mut nm.material, shift);
+                self.scene.materials.push(nm);
+            }
+            (m, ids)
+        } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+            let text = String::from_utf8(bytes).map_err(|_| src.err(line, format!("mesh '{}' is not a text .obj file", clip(file))))?;
+            let m = mesh::parse_obj(&text, &shown)?;
+            let ids = m.names.iter().map(|n| self.modifier_id(n, line, src).map(Some)).collect::<Result<_, _>>()?;
+            (m, ids)
+        } else {
+            return Err(src.err(line, format!("'{}' is neither a Radiance mesh (.rtm) nor a Wavefront .obj file", clip(file))));
+        };
+        let loc = super::model::Location { file: std::sync::Arc::new(path.to_path_buf()), line: 0 };
+        let surfaces = mesh
+            .faces
+            .into_iter()
+            .enumerate()
+            .map(|(k, f)| {
+                let material = f.material.and_then(|m| ids[m]);
+                let modifier = f.material.map_or("void".to_string(), |m| mesh.materials.get(m).map_or_else(|| mesh.names[m].clone(), |o| o.name.clone()));
+                super::model::Surface { name: format!("face{k}"), shape: Shape::Polygon { vertices: f.v }, material, modifier, loc: super::model::Location { line: k + 1, ..loc.clone() } }
+            })
+            .collect();
+        self.scene.files.push(path.to_path_buf());
+        Ok(self.add_object(path, canon, surfaces))
+    }
+}
+
+/// Material ids inside a material, moved into a larger table.
+fn shift_ids(m: &mut Material, by: MaterialId) {
+    match m {
+        Material::Illum { alternate: Some(a), .. } => *a += by,
+        Material::Antimatter { cancels } => cancels.iter_mut().for_each(|c| *c += by),
+        _ => {}
+    }
+}
+
+/// `file` as Radiance's `getpath` finds it: as given when absolute or
+/// starting with `.`, else in each `RAYPATH` folder, then in `dir`.
+fn find_on_raypath(file: &str, dir: &Path) -> Option<PathBuf> {
+    let f = Path::new(file);
+    if f.is_absolute() || file.starts_with("./") || file.starts_with("../") {
+        return f.exists().then(|| f.to_path_buf());
+    }
+    let raypath = std::env::var("RAYPATH").unwrap_or_default();
+    raypath
+        .split(':')
+        .filter(|d| !d.is_empty())
+        .map(|d| Path::new(d).join(f))
+        .chain([dir.join(f)])
+        .find(|p| p.is_file())
+}
