@@ -180,7 +180,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
         f.width, f.height, bins.count, fmt_time(bins.t0), fmt_time(end), fmt_time(bins.dt), result.clock.name(), f.estimate.n, t0.elapsed().as_secs_f64()
     );
-    if renderer.len() > 1 {
+    if !renderer.is_plain() {
         eprintln!("cube: the mean of {}", renderer.describe(&f.estimate));
     }
     let meta = super::cube::CubeMeta {
@@ -270,7 +270,7 @@ pub fn render_job(renderer: &Passes, job: &FrameJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let frame = renderer.frame(&job.frame)?;
     let mut meta = frame.image_meta(0.0);
-    if renderer.len() > 1 {
+    if !renderer.is_plain() {
         meta.attrs.push(("PASSES".to_string(), renderer.describe(&job.frame.estimate)));
     }
     let r = &frame.resolved;

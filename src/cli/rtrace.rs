@@ -147,7 +147,7 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
         writeln!(out, "#?RADIANCE")?;
         writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
         writeln!(out, "QUANTITY={}", tracer.first().resolved.quantity.name())?;
-        if renderer.len() > 1 {
+        if !renderer.is_plain() {
             writeln!(out, "PASSES={}", renderer.describe(&job.est))?;
         }
         writeln!(out, "UNIT={}", tracer.unit())?;

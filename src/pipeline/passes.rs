@@ -91,6 +91,11 @@ impl Passes {
         self.passes.is_empty()
     }
 
+    /// One map of pass 0: the plain estimate, with nothing to state.
+    pub fn is_plain(&self) -> bool {
+        self.passes.len() == 1 && self.passes[0].0 == 0
+    }
+
     /// The first pass's renderer (for the map's header, the scene …).
     pub fn first(&self) -> &Renderer {
         &self.passes[0].1
@@ -105,8 +110,9 @@ impl Passes {
     pub fn describe(&self, est: &EstimateConfig) -> String {
         let (lo, hi) = (self.passes[0].0, self.passes[self.passes.len() - 1].0);
         format!(
-            "{} passes {lo}..{hi}, alpha {:.4}, N {} to {} per estimate",
+            "{} pass{} {lo}..{hi}, alpha {:.4}, N {} to {} per estimate",
             self.len(),
+            if self.len() == 1 { "" } else { "es" },
             est.alpha,
             photons_for_pass(est.n, lo, est.alpha),
             photons_for_pass(est.n, hi, est.alpha)

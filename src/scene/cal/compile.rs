@@ -396,8 +396,8 @@ impl Builder {
                 return self.constant(id, pos, p);
             }
             // calexpr.c: E*0, 0*E and 0/E are the zero.
-            (Node::Mul(..), None, Some(z)) if z == 0.0 => return Ok(b),
-            (Node::Mul(..) | Node::Div(..), Some(z), None) if z == 0.0 => return Ok(a),
+            (Node::Mul(..), None, Some(0.0)) => return Ok(b),
+            (Node::Mul(..) | Node::Div(..), Some(0.0), None) => return Ok(a),
             // calexpr.c: a constant divisor becomes a factor, and must have an inverse.
             (Node::Div(..), None, Some(c)) => {
                 if !(1.0 / c).is_finite() {

@@ -407,7 +407,6 @@ mod props {
         while let Some(op) = ops.pop() {
             apply(&mut out, op);
         }
-        drop(apply);
         (out.pop().unwrap(), errno)
     }
 
