@@ -92,6 +92,29 @@ impl EstimateOpts {
     }
 }
 
+/// `-ab` and `-ad` as a Radiance-form parser meets them, applied once the
+/// whole line is read ([`apply_ambient`]).
+#[derive(Default)]
+pub struct Ambient {
+    ab: Option<String>,
+    ad: Option<String>,
+}
+
+impl Ambient {
+    /// Keeps the value of `flag` (`-ab` or `-ad`).
+    pub fn set(&mut self, flag: &str, v: String) {
+        if flag == "-ab" {
+            self.ab = Some(v)
+        } else {
+            self.ad = Some(v)
+        }
+    }
+
+    pub fn apply(&self, cfg: &mut EstimateConfig, cmd: &str) -> anyhow::Result<()> {
+        apply_ambient(cfg, self.ab.as_deref(), self.ad.as_deref(), cmd)
+    }
+}
+
 /// Radiance's `-ab B` and `-ad M` as a final gather: `-ab 0` none, `-ab 1`
 /// or more M rays (Radiance's default 1024 without -ad); slowlight gathers
 /// once and the photon map supplies the further bounces. `cmd` names the

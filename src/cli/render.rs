@@ -7,7 +7,7 @@
 
 use super::args::{fmt_time, parse_time};
 use super::common::SceneArgs;
-use super::estimate_opts::{apply_ambient, apply_flag, EstimateOpts, ESTIMATE_FLAGS};
+use super::estimate_opts::{apply_flag, Ambient, EstimateOpts, ESTIMATE_FLAGS};
 use super::view_args::ViewArgs;
 use crate::base::TimeBins;
 use crate::map::file::load_tpm;
@@ -328,7 +328,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let mut interpolate = true;
     let mut exposure = None;
     let mut allow_shell = false;
-    let (mut ab, mut ad) = (None, None);
+    let mut ambient = Ambient::default();
     let mut i = 0;
     let need = |i: usize, opt: &str, what: &str| -> anyhow::Result<String> {
         args.get(i).cloned().with_context(|| format!("rpict: {opt} needs {what}"))
@@ -399,12 +399,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 i += 1;
             }
             "-ab" | "-ad" => {
-                let v = need(i + 1, a, "a number")?;
-                if a == "-ab" {
-                    ab = Some(v)
-                } else {
-                    ad = Some(v)
-                }
+                ambient.set(a, need(i + 1, a, "a number")?);
                 i += 2;
             }
             _ if IGNORED_WITH_VALUE.contains(&a) => {
@@ -421,7 +416,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
             }
         }
     }
-    apply_ambient(&mut est, ab.as_deref(), ad.as_deref(), "rpict")?;
+    ambient.apply(&mut est, "rpict")?;
     let map = map.context("rpict: no photon map; give -ap map.tpm N [T]")?;
     anyhow::ensure!(!files.is_empty(), "rpict: no scene files given");
     anyhow::ensure!(xmax > 0 && ymax > 0 && xmax <= 16384 && ymax <= 16384, "rpict: -x and -y must be between 1 and 16384");

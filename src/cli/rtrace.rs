@@ -10,7 +10,7 @@
 
 use super::args::parse_time;
 use super::common::SceneArgs;
-use super::estimate_opts::{apply_ambient, apply_flag, ESTIMATE_FLAGS};
+use super::estimate_opts::{apply_flag, Ambient, ESTIMATE_FLAGS};
 use crate::pipeline::{EstimateConfig, PointKind};
 use anyhow::{bail, Context};
 use clap::Args;
@@ -44,7 +44,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
     };
     let mut have_map = false;
-    let (mut ab, mut ad) = (None, None);
+    let mut ambient = Ambient::default();
     let mut i = 0;
     let need = |i: usize, opt: &str, what: &str| -> anyhow::Result<String> {
         args.get(i).cloned().with_context(|| format!("rtrace: {opt} needs {what}"))
@@ -93,12 +93,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
                 i += 1;
             }
             "-ab" | "-ad" => {
-                let v = need(i + 1, a, "a number")?;
-                if a == "-ab" {
-                    ab = Some(v)
-                } else {
-                    ad = Some(v)
-                }
+                ambient.set(a, need(i + 1, a, "a number")?);
                 i += 2;
             }
             "-aa" | "-ar" | "-as" | "-av" | "-aw" | "-lw" | "-lr" | "-dj" | "-ds" | "-dt" | "-dc" | "-dr" | "-dp" | "-ss" | "-st" | "-n" => {
@@ -113,7 +108,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
             }
         }
     }
-    apply_ambient(&mut job.est, ab.as_deref(), ad.as_deref(), "rtrace")?;
+    ambient.apply(&mut job.est, "rtrace")?;
     anyhow::ensure!(have_map, "rtrace: no photon map; give -ap map.tpm N [T]");
     anyhow::ensure!(!job.scene.scene.is_empty(), "rtrace: no scene files given");
     Ok(job)
