@@ -518,6 +518,8 @@ fn progressive_passes_from_the_command_line() {
     assert!(!o.status.success() && text(&o).contains("are both pass 0"), "{}", text(&o));
     let o = run(&["rtrace", "-I", "-ap", "p0.tpm", "50", "--alpha", "1.5", scene.to_str().unwrap()], dir.path());
     assert!(!o.status.success() && text(&o).contains("(0, 1]"), "{}", text(&o));
+    let o = run(&["mkpmap", "-apt", "px.tpm", "30k", "2.99792458e11", "--pass", "two", scene.to_str().unwrap()], dir.path());
+    assert!(o.status.code() == Some(1) && text(&o).contains("--pass needs a pass index") && !text(&o).contains("panicked"), "{}", text(&o));
 }
 
 #[test]
