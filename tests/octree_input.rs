@@ -47,7 +47,7 @@ fn assert_close(a: &str, b: &str) {
 
 /// Surfaces and materials as everything downstream sees them (locations apart).
 fn model(s: &Scene) -> Vec<String> {
-    let mats = s.materials.iter().map(|m| format!("{} {:?} {:?}", m.name, m.material, m.pattern));
+    let mats = s.materials.iter().map(|m| format!("{} {:?} {:?}", m.name, m.material, m.modifier.map(|i| &s.modifiers[i as usize].kind)));
     let surfs = s.surfaces.iter().map(|x| format!("{} {} {:?} {:?}", x.name, x.modifier, x.material, x.shape));
     mats.chain(surfs).chain([format!("{:?}", s.distant)]).collect()
 }

@@ -71,7 +71,7 @@ fn material(name: &str, material: Material, loc: &Location) -> NamedMaterial {
     NamedMaterial {
         name: name.to_string(),
         material,
-        pattern: None,
+        modifier: None,
         loc: loc.clone(),
     }
 }

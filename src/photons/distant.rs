@@ -562,7 +562,7 @@ pub fn distant_emitters(
         let Some(sphere) = sphere else { continue };
         let axis = dir.as_dvec3().normalize();
         let cos_max = (angle.clamp(1e-4, 360.0) as f64 * 0.5).to_radians().cos();
-        let pattern = nm.pattern.clone();
+        let pattern = scene.sky_func(nm).cloned();
         let lum = |w: DVec3| pattern.as_ref().map_or(1.0, |p| p.eval(w));
         let grouped = !port_faces.is_empty();
         let modifier = if grouped { s.name.clone() } else { s.modifier.clone() };

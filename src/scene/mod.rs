@@ -13,6 +13,7 @@ pub mod instance;
 pub mod lexer;
 pub mod mesh;
 pub mod model;
+pub mod modifier;
 pub mod octree;
 mod octree_scene;
 pub mod parser;
@@ -23,6 +24,7 @@ pub mod xform;
 
 pub use instance::{Block, Instance, Object};
 pub use model::*;
+pub use modifier::{ModKind, Modifier, ModifierId};
 
 impl Scene {
     /// Reads Radiance scene files in order, as oconv would; an octree

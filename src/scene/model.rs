@@ -4,6 +4,7 @@
 //! (geometry, photon tracing, rendering) consumes. Nothing here refers back
 //! to the parser, so data flows one way.
 
+use super::modifier::{ModKind, Modifier, ModifierId};
 use glam::Vec3;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -58,6 +59,9 @@ pub enum Material {
     /// file, oriented by the up vector; `thickness` in scene units; extra
     /// diffuse reflectance front and back and transmittance.
     Bsdf { file: Arc<crate::scene::bsdf::BsdfFile>, up: Vec3, thickness: f32, diffuse: [Rgb; 3], aperture: bool },
+    /// `mixfunc` between two materials (`None`: void, seen through): the
+    /// foreground with the probability its coefficient gives.
+    Mix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModifierId },
 }
 
 impl Material {
@@ -76,6 +80,7 @@ impl Material {
             Material::Antimatter { .. } => "antimatter",
             Material::Bsdf { aperture: false, .. } => "BSDF",
             Material::Bsdf { aperture: true, .. } => "aBSDF",
+            Material::Mix { .. } => "mixfunc",
         }
     }
 
@@ -93,10 +98,9 @@ impl Material {
 pub struct NamedMaterial {
     pub name: String,
     pub material: Material,
-    /// Sky brightness pattern (`brightfunc` from `skybright.cal` or
-    /// `perezlum.cal`) modifying a `light` or `glow`: its radiance in
-    /// direction D is the colour times `pattern.eval(D)`.
-    pub pattern: Option<crate::scene::sky::SkyFunc>,
+    /// The head of its modifier chain (patterns, textures, mixtures), if
+    /// not void.
+    pub modifier: Option<ModifierId>,
     pub loc: Location,
 }
 
@@ -157,11 +161,36 @@ pub struct Scene {
     pub objects: Vec<super::instance::Object>,
     pub instances: Vec<super::instance::Instance>,
     pub blocks: Vec<super::instance::Block>,
+    /// Patterns, textures and mixtures, referred to by materials.
+    pub modifiers: Vec<Modifier>,
+    /// The function language read for them (every `.cal` file and
+    /// expression of the scene, one program as in Radiance).
+    pub cal: Option<CalProgram>,
+}
+
+/// The scene's compiled function language (equal when it is the same program).
+#[derive(Clone, Debug)]
+pub struct CalProgram(pub Arc<crate::scene::cal::Program>);
+
+impl PartialEq for CalProgram {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
 impl Scene {
     pub fn material(&self, id: MaterialId) -> &Material {
         &self.materials[id as usize].material
+    }
+
+    /// The sky function of a material whose whole chain is one native
+    /// sky `brightfunc` (`skybright.cal`, `perezlum.cal`).
+    pub fn sky_func(&self, nm: &NamedMaterial) -> Option<&crate::scene::sky::SkyFunc> {
+        let m = &self.modifiers[nm.modifier? as usize];
+        match &m.kind {
+            ModKind::Sky(f) if m.next.is_none() => Some(f),
+            _ => None,
+        }
     }
 
     /// Radiance seen along a ray that leaves the scene in unit direction
@@ -181,7 +210,7 @@ impl Scene {
             if dir.dot(axis.normalize_or_zero()) < cos_half || best.is_some_and(|(a, _)| a <= *angle) {
                 continue;
             }
-            let f = nm.pattern.as_ref().map_or(1.0, |p| p.eval(dir.as_dvec3()) as f32);
+            let f = self.sky_func(nm).map_or(1.0, |p| p.eval(dir.as_dvec3()) as f32);
             best = Some((*angle, color.map(|c| c * f)));
         }
         best.map(|(_, l)| l)

@@ -27,6 +27,7 @@ use super::instance::{Block, Instance, Object};
 use super::lexer::Tok;
 use super::mesh;
 use super::model::{Material, MaterialId, Shape};
+use super::modifier::{ModKind, ModifierId};
 use super::octree::{self, FrozenObject};
 use super::parser::{clip, Loader, Prim, Source};
 use super::types;
@@ -172,15 +173,14 @@ impl Loader<'_> {
         }
         let mut inner = Loader::new(self.opts);
         inner.chain = self.chain.iter().cloned().chain([canon.clone()]).collect();
-        inner.read_octree(path)?;
+        inner.cal = std::mem::take(&mut self.cal);
+        let read = inner.read_octree(path);
+        self.cal = std::mem::take(&mut inner.cal);
+        read?;
         if let Some(nested) = inner.scene.instances.first() {
             return Err(src.err(line, format!("octree '{}' holds instance '{}': instances inside instances are not supported yet", clip(file), clip(&nested.name))));
         }
-        let shift = self.scene.materials.len() as MaterialId;
-        for mut m in inner.scene.materials {
-            shift_ids(&mut m.material, shift);
-            self.scene.materials.push(m);
-        }
+        let shift = self.absorb(&mut inner.scene);
         let mut surfaces = inner.scene.surfaces;
         for s in &mut surfaces {
             s.material = s.material.map(|m| m + shift);
@@ -209,13 +209,12 @@ impl Loader<'_> {
         let (mesh, ids) = if mesh::is_rtm(&bytes) {
             let m = mesh::parse_rtm(&bytes, &shown)?;
             let mut inner = Loader::new(self.opts);
-            inner.frozen(&m.materials, path)?;
-            let shift = self.scene.materials.len() as MaterialId;
+            inner.cal = std::mem::take(&mut self.cal);
+            let read = inner.frozen(&m.materials, path);
+            self.cal = std::mem::take(&mut inner.cal);
+            read?;
+            let shift = self.absorb(&mut inner.scene);
             let ids: Vec<Option<MaterialId>> = m.materials.iter().map(|o| inner.mods.get(&o.name).map(|&id| id + shift)).collect();
-            for mut nm in inner.scene.materials {
-                shift_ids(&mut nm.material, shift);
-                self.scene.materials.push(nm);
-            }
             (m, ids)
         } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
             let text = String::from_utf8(bytes).map_err(|_| src.err(line, format!("mesh '{}' is not a text .obj file", clip(file))))?;
@@ -242,11 +241,37 @@ impl Loader<'_> {
 }
 
 /// Material ids inside a material, moved into a larger table.
-fn shift_ids(m: &mut Material, by: MaterialId) {
-    match m {
-        Material::Illum { alternate: Some(a), .. } => *a += by,
-        Material::Antimatter { cancels } => cancels.iter_mut().for_each(|c| *c += by),
-        _ => {}
+impl Loader<'_> {
+    /// Moves an inner loader's materials and modifiers into this scene,
+    /// renumbered after the ones here; the shift of material ids.
+    fn absorb(&mut self, inner: &mut super::model::Scene) -> MaterialId {
+        let shift = self.scene.materials.len() as MaterialId;
+        let mshift = self.scene.modifiers.len() as ModifierId;
+        let sm = |m: &mut Option<MaterialId>| *m = m.map(|m| m + shift);
+        let sx = |m: &mut Option<ModifierId>| *m = m.map(|m| m + mshift);
+        for mut nm in inner.materials.drain(..) {
+            match &mut nm.material {
+                Material::Illum { alternate, .. } => sm(alternate),
+                Material::Antimatter { cancels } => cancels.iter_mut().for_each(|c| *c += shift),
+                Material::Mix { fore, back, coef } => {
+                    sm(fore);
+                    sm(back);
+                    *coef += mshift;
+                }
+                _ => {}
+            }
+            sx(&mut nm.modifier);
+            self.scene.materials.push(nm);
+        }
+        for mut m in inner.modifiers.drain(..) {
+            sx(&mut m.next);
+            if let ModKind::Mixfunc { fore, back, .. } = &mut m.kind {
+                sx(fore);
+                sx(back);
+            }
+            self.scene.modifiers.push(m);
+        }
+        shift
     }
 }
 

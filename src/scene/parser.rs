@@ -40,10 +40,11 @@
 
 use super::error::SceneError;
 use super::lexer::{split_pipeline, Item, Lexer, Tok};
-use super::model::{Location, MaterialId, NamedMaterial, Scene, Shape, Surface};
-use super::types::{self, Args, Build, List, MaterialType, PatternFn, ShapeFn};
+use super::model::{CalProgram, Location, Material, MaterialId, NamedMaterial, Scene, Shape, Surface};
+use super::modifier::{Modifier, ModifierId};
+use super::types::{self, Args, Build, List, MaterialType, PatternArgs, PatternBuilt, PatternFn, ShapeFn};
 use super::xform::{self, RunError, SurfKind, XformCtx};
-use super::{generators, sky};
+use super::generators;
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -71,10 +72,29 @@ pub fn load_files<P: AsRef<Path>>(paths: &[P], opts: &LoadOptions) -> Result<Sce
             ld.read_top_file(path)?;
         }
     }
-    Ok(ld.scene)
+    ld.finish()
 }
 
 impl Loader<'_> {
+    /// The scene read, with its function language compiled; each function
+    /// modifier is tried once on a plain ray, so that an undefined name or
+    /// a missing argument is an error now rather than mid-render.
+    pub(super) fn finish(mut self) -> Result<Scene, SceneError> {
+        if !self.scene.modifiers.is_empty() {
+            let prog = Arc::new(std::mem::take(&mut self.cal).compiler.finish());
+            for w in prog.warnings() {
+                eprintln!("warning: {w}");
+            }
+            let mut ev = super::cal::Evaluator::new(prog.clone());
+            for m in &self.scene.modifiers {
+                super::modifier::try_once(m, &mut ev)
+                    .map_err(|e| SceneError::at(&m.loc.file.display().to_string(), m.loc.line, format!("{} '{}': {e}", m.kind.type_name(), clip(&m.name))))?;
+            }
+            self.scene.cal = Some(CalProgram(prog));
+        }
+        Ok(self.scene)
+    }
+
     /// Reads one scene file given on the command line (or listed in an octree).
     pub(super) fn read_top_file(&mut self, path: &Path) -> Result<(), SceneError> {
         let name = path.display().to_string();
@@ -99,7 +119,7 @@ pub fn parse_str(text: &str, name: &str, opts: &LoadOptions) -> Result<Scene, Sc
         dir: PathBuf::new(),
     };
     ld.parse(text, &src, &XformCtx::identity())?;
-    Ok(ld.scene)
+    ld.finish()
 }
 
 /// Text for messages: long tokens (binary junk) are cut short.
@@ -297,9 +317,11 @@ pub(super) struct Loader<'o> {
     pub count: usize,
     /// The modifier namespace: materials and aliases, latest definition wins.
     pub mods: HashMap<String, MaterialId>,
-    /// Sky patterns (`brightfunc`), in the same namespace as `mods` (a name
-    /// is in at most one of the two).
-    patterns: HashMap<String, sky::SkyFunc>,
+    /// Patterns, textures and pattern mixtures, in the same namespace as
+    /// `mods` (a name is in at most one of the two).
+    pub modnames: HashMap<String, ModifierId>,
+    /// The function language of the scene's patterns.
+    pub cal: types::func::CalState,
     /// Files being read (canonical path, display name), for cycle detection.
     open: Vec<(PathBuf, String)>,
     seen: HashSet<PathBuf>,
@@ -320,7 +342,8 @@ impl<'o> Loader<'o> {
             scene: Scene::default(),
             count: 0,
             mods: HashMap::new(),
-            patterns: HashMap::new(),
+            modnames: HashMap::new(),
+            cal: types::func::CalState::default(),
             open: Vec::new(),
             seen: HashSet::new(),
             depth: 0,
@@ -492,11 +515,11 @@ impl<'o> Loader<'o> {
             }
             name => match self.mods.get(name) {
                 Some(&id) => Some(id),
-                None if self.patterns.contains_key(name) => {
+                None if self.modnames.contains_key(name) => {
                     return Err(src.err(
                         p.m.line,
                         format!(
-                            "{} is modified by pattern '{}': patterns can only modify a light or glow material",
+                            "{} is modified by pattern '{}': a surface's modifier must be a material (put the pattern on the material)",
                             p.desc(),
                             clip(name)
                         ),
@@ -544,37 +567,7 @@ impl<'o> Loader<'o> {
         src: &Source,
         ctx: &XformCtx,
     ) -> Result<(), SceneError> {
-        let mut pattern = None;
-        match p.m.text {
-            "void" => {}
-            "inherit" => {
-                return Err(src.err(p.m.line, "'inherit' can only be the modifier of an alias"))
-            }
-            name if self.patterns.contains_key(name) => {
-                if !t.patterned {
-                    return Err(src.err(
-                        p.m.line,
-                        format!(
-                            "{} cannot be modified by pattern '{}': sky patterns are supported on light and glow only",
-                            p.desc(),
-                            clip(name)
-                        ),
-                    ));
-                }
-                pattern = self.patterns.get(name).cloned();
-            }
-            name if self.mods.contains_key(name) => {
-                return Err(src.err(
-                    p.m.line,
-                    format!(
-                        "{} cannot be modified by material '{}': only patterns and textures modify materials, and those are not supported yet",
-                        p.desc(),
-                        clip(name)
-                    ),
-                ));
-            }
-            name => return Err(src.err(p.m.line, format!("undefined modifier '{}'", clip(name)))),
-        }
+        let modifier = self.chain_head(p, src)?;
         (t.transform)(ctx, r);
         self.check_range(r, p, src)?;
         let lookup = |s: &Tok| self.lookup(s, src);
@@ -584,50 +577,105 @@ impl<'o> Loader<'o> {
         self.scene.materials.push(NamedMaterial {
             name: p.id.text.to_string(),
             material,
-            pattern,
+            modifier,
             loc: src.loc(p.m.line),
         });
-        self.patterns.remove(p.id.text);
+        self.modnames.remove(p.id.text);
         self.mods.insert(p.id.text.to_string(), id);
         Ok(())
     }
 
-    /// `void brightfunc NAME 2 func file.cal 0 N reals`: a sky function
-    /// (built by `build`), named in the modifier namespace.
-    fn pattern(&mut self, build: PatternFn, p: &Prim, r: &[f64], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
-        if p.m.text != "void" {
-            return Err(src.err(
+    /// The modifier chain a material or pattern starts: its modifier,
+    /// void or a pattern (a material there is an error, as Radiance's
+    /// "conflicting material").
+    fn chain_head(&self, p: &Prim, src: &Source) -> Result<Option<ModifierId>, SceneError> {
+        match p.m.text {
+            "void" => Ok(None),
+            "inherit" => Err(src.err(p.m.line, "'inherit' can only be the modifier of an alias")),
+            name if self.modnames.contains_key(name) => Ok(self.modnames.get(name).copied()),
+            name if self.mods.contains_key(name) => Err(src.err(
                 p.m.line,
-                format!("{} must have modifier void (patterns of patterns are not supported)", p.desc()),
-            ));
+                format!("{} cannot be modified by material '{}': only patterns, textures and mixtures of them modify materials and patterns", p.desc(), clip(name)),
+            )),
+            name => Err(src.err(p.m.line, format!("undefined modifier '{}'", clip(name)))),
         }
-        let lookup = |s: &Tok| self.lookup(s, src);
-        let f = build(&Args { p, reals: r, src, lookup: &lookup }, ctx)?;
-        self.mods.remove(p.id.text);
-        self.patterns.insert(p.id.text.to_string(), f);
+    }
+
+    /// What `name` stands for here (Radiance's `lastmod`).
+    fn named(&self, name: &str) -> Option<types::Named> {
+        match name {
+            "void" => Some(types::Named::Void),
+            _ => self
+                .mods
+                .get(name)
+                .map(|&m| types::Named::Material(m))
+                .or_else(|| self.modnames.get(name).map(|&m| types::Named::Modifier(m))),
+        }
+    }
+
+    /// A pattern, texture or mixture (built by `build`), named in the
+    /// modifier namespace; a mixture of materials becomes a material.
+    fn pattern(&mut self, build: PatternFn, p: &Prim, r: &[f64], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
+        let next = self.chain_head(p, src)?;
+        let mut cal = std::mem::take(&mut self.cal);
+        let built = {
+            let named = |n: &str| self.named(n);
+            let mut a = PatternArgs { p, reals: r, src, dir: &src.dir, ctx, cal: &mut cal, named: &named };
+            build(&mut a)
+        };
+        self.cal = cal;
+        let args: Arc<[f64]> = r.into();
+        let loc = src.loc(p.m.line);
+        let name = p.id.text.to_string();
+        let push = |ld: &mut Self, kind, next, to_local, to_world| {
+            ld.scene.modifiers.push(Modifier { name: name.clone(), kind, next, to_local, to_world, args: args.clone(), loc: loc.clone() });
+            (ld.scene.modifiers.len() - 1) as ModifierId
+        };
+        match built? {
+            PatternBuilt::Modifier { kind, to_local, to_world } => {
+                let id = push(self, kind, next, to_local, to_world);
+                self.mods.remove(p.id.text);
+                self.modnames.insert(name.clone(), id);
+            }
+            PatternBuilt::MaterialMix { fore, back, coef, to_local, to_world } => {
+                if next.is_some() {
+                    return Err(src.err(p.m.line, format!("{} mixes materials and must have modifier void (Radiance: inappropriate modifier)", p.desc())));
+                }
+                let coef = push(self, coef, None, to_local, to_world);
+                let id = MaterialId::try_from(self.scene.materials.len()).map_err(|_| src.err(p.m.line, "too many materials"))?;
+                self.scene.materials.push(NamedMaterial { name: name.clone(), material: Material::Mix { fore, back, coef }, modifier: None, loc: loc.clone() });
+                self.modnames.remove(p.id.text);
+                self.mods.insert(name.clone(), id);
+            }
+        }
         Ok(())
     }
 
     /// `mod alias new old` (readobj.c): with `void` or `inherit` a new name
     /// for `old`; another modifier would have to be a pattern.
     pub(super) fn alias(&mut self, m: Tok, id: Tok, old: Tok, src: &Source) -> Result<(), SceneError> {
-        let target = self.mods.get(old.text).copied().ok_or_else(|| {
-            src.err(
-                old.line,
-                format!(
-                    "alias '{}' refers to undefined modifier '{}'",
-                    clip(id.text),
-                    clip(old.text)
-                ),
-            )
-        })?;
         match m.text {
             "void" | "inherit" => {}
+            // A copy of material `old` modified by pattern `name` (readobj.c).
+            name if self.modnames.contains_key(name) => {
+                let Some(&target) = self.mods.get(old.text) else {
+                    return Err(src.err(old.line, format!("alias '{}' with pattern '{}' needs a material to copy, and '{}' is not one", clip(id.text), clip(name), clip(old.text))));
+                };
+                let mut copy = self.scene.materials[target as usize].clone();
+                copy.name = id.text.to_string();
+                copy.modifier = self.modnames.get(name).copied();
+                copy.loc = src.loc(m.line);
+                let nid = MaterialId::try_from(self.scene.materials.len()).map_err(|_| src.err(m.line, "too many materials"))?;
+                self.scene.materials.push(copy);
+                self.modnames.remove(id.text);
+                self.mods.insert(id.text.to_string(), nid);
+                return Ok(());
+            }
             name if self.mods.contains_key(name) => {
                 return Err(src.err(
                     m.line,
                     format!(
-                        "alias '{}' would put material '{}' under material '{}': only patterns and textures modify materials, and those are not supported yet",
+                        "alias '{}' would put material '{}' under material '{}': only patterns, textures and mixtures modify materials",
                         clip(id.text),
                         clip(old.text),
                         clip(name)
@@ -636,8 +684,18 @@ impl<'o> Loader<'o> {
             }
             name => return Err(src.err(m.line, format!("undefined modifier '{}'", clip(name)))),
         }
-        self.patterns.remove(id.text);
-        self.mods.insert(id.text.to_string(), target);
+        if let Some(&target) = self.mods.get(old.text) {
+            self.modnames.remove(id.text);
+            self.mods.insert(id.text.to_string(), target);
+        } else if let Some(&target) = self.modnames.get(old.text) {
+            self.mods.remove(id.text);
+            self.modnames.insert(id.text.to_string(), target);
+        } else {
+            return Err(src.err(
+                old.line,
+                format!("alias '{}' refers to undefined modifier '{}'", clip(id.text), clip(old.text)),
+            ));
+        }
         Ok(())
     }
 
@@ -858,13 +916,13 @@ mod tests {
         let names: Vec<&str> = s.distant.iter().map(|&i| s.surfaces[i as usize].name.as_str()).collect();
         assert_eq!(names, ["sun", "sky", "ground"]);
         let glow = s.materials.iter().find(|m| m.name == "skyglow").unwrap();
-        let Some(sky::SkyFunc::Skybright { sky_type: 1, sun, .. }) = &glow.pattern else {
-            panic!("skyglow has no clear-sky pattern: {:?}", glow.pattern)
+        let Some(crate::scene::sky::SkyFunc::Skybright { sky_type: 1, sun, .. }) = s.sky_func(glow) else {
+            panic!("skyglow has no clear-sky pattern: {:?}", glow.modifier)
         };
         // gensky +s writes the same unit sun vector into `source sun` and the pattern.
         let Shape::Source { dir, .. } = s.surfaces[s.distant[0] as usize].shape else { panic!() };
         assert!((sun.as_vec3() - dir).length() < 1e-5, "{sun} vs {dir}");
-        assert!(s.materials.iter().find(|m| m.name == "solar").unwrap().pattern.is_none());
+        assert!(s.materials.iter().find(|m| m.name == "solar").unwrap().modifier.is_none());
         // Looking up: the sky; looking down: the ground glow (its own pattern, 0.8 green).
         let up = s.sky_radiance(Vec3::Z).unwrap();
         assert!(up[0] > 0.0 && up[0] == up[2], "{up:?}");
@@ -875,20 +933,55 @@ mod tests {
     }
 
     #[test]
-    fn unsupported_pattern_uses_are_explained() {
-        let e = parse("void brightfunc f\n2 fn my.cal\n0 0").unwrap_err();
-        assert_eq!(e, "t.rad:2: brightfunc 'f' uses 'my.cal': only skybright.cal and perezlum.cal are supported (no general .cal interpreter yet)");
+    fn pattern_errors_are_explained() {
+        let e = parse("void brightfunc f\n2 fn my_missing.cal\n0 0").unwrap_err();
+        assert!(e.starts_with("t.rad:2: brightfunc 'f': cannot find function file \"my_missing.cal\" (looked in "), "{e}");
         let e = parse("void brightfunc f 2 skybr skybright.cal 0 2 2 1").unwrap_err();
         assert!(e.starts_with("t.rad:1: brightfunc 'f': skybright.cal"), "{e}");
-        let sky = "void brightfunc f 2 skybr skybright.cal 0 3 2 10 2\n";
-        let e = parse(&format!("{sky}f plastic p 0 0 5 1 1 1 0 0")).unwrap_err();
-        assert!(e.contains("supported on light and glow only"), "{e}");
-        let e = parse(&format!("{sky}f sphere s 0 0 4 0 0 0 1")).unwrap_err();
-        assert!(e.contains("patterns can only modify a light or glow"), "{e}");
-        let e = parse(&format!("{sky}f brightfunc g 2 skybr skybright.cal 0 3 2 1 1")).unwrap_err();
-        assert!(e.contains("must have modifier void"), "{e}");
+        let e = parse("void brightfunc f 1 x 0 0").unwrap_err();
+        assert!(e.contains("needs at least 2 string arguments (expression funcfile [transform])"), "{e}");
+        let e = parse("void colorfunc f 4 1 (2 3 . 0 0").unwrap_err();
+        assert!(e.starts_with("t.rad:1: t.rad: colorfunc 'f' string 2:1:"), "{e}");
+        let e = parse("void brightfunc f 2 undefined_thing . 0 0").unwrap_err();
+        assert!(e.contains("brightfunc 'f'") && e.contains("undefined_thing"), "{e}");
+        let e = parse("void brightfunc f 2 arg(3) . 0 2 1 2").unwrap_err();
+        assert!(e.contains("brightfunc 'f'"), "{e}");
+        let e = parse("void brightfunc f 4 Px . -s q 0 0").unwrap_err();
+        assert!(e.contains("bad transform"), "{e}");
+        let pat = "void brightfunc f 2 .5 . 0 0\n";
+        let e = parse(&format!("{pat}f sphere s 0 0 4 0 0 0 1")).unwrap_err();
+        assert!(e.contains("a surface's modifier must be a material"), "{e}");
         // A later material of the same name replaces the pattern.
-        let s = parse(&format!("{sky}void glow f 0 0 4 1 1 1 0\nf glow g 0 0 4 1 1 1 0")).unwrap_err();
+        let s = parse(&format!("{pat}void glow f 0 0 4 1 1 1 0\nf glow g 0 0 4 1 1 1 0")).unwrap_err();
         assert!(s.contains("cannot be modified by material 'f'"), "{s}");
+        let e = parse("void mixfunc m 4 nothere void .5 . 0 0").unwrap_err();
+        assert!(e.contains("undefined modifier 'nothere'"), "{e}");
+    }
+
+    #[test]
+    fn chains_link_patterns_materials_and_aliases() {
+        let s = parse_str(
+            "void brightfunc a 2 .5 . 0 0\n\
+             a colorfunc b 6 1 2 3 . -s 2 0 0\n\
+             b plastic p 0 0 5 1 1 1 0 0\n\
+             void plastic q 0 0 5 1 1 1 0 0\n\
+             void mixfunc mx 4 p q .25 . 0 0\n\
+             a alias pa q\n\
+             void alias b2 b\n\
+             b2 plastic r 0 0 5 1 1 1 0 0\n",
+            "t.rad",
+            &LoadOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(s.modifiers.len(), 3, "{:?}", s.modifiers);
+        let m = |n: &str| s.materials.iter().position(|m| m.name == n).unwrap();
+        assert_eq!(s.materials[m("p")].modifier, Some(1));
+        assert_eq!(s.modifiers[1].next, Some(0));
+        assert_eq!(s.modifiers[1].to_local.sca, 0.5);
+        assert_eq!(s.materials[m("q")].modifier, None);
+        assert_eq!(s.materials[m("mx")].material, Material::Mix { fore: Some(m("p") as u32), back: Some(m("q") as u32), coef: 2 });
+        assert_eq!(s.materials[m("pa")].modifier, Some(0));
+        assert_eq!(s.materials[m("r")].modifier, Some(1));
+        assert!(s.cal.is_some());
     }
 }

@@ -11,9 +11,12 @@
 //! Rays that leave the scene see the distant sources through
 //! [`Shading::escaped`], where their patterns are evaluated.
 //!
-//! As in Radiance, the modifier chain gives a colour factor through a
-//! [`patterns::Pattern`] and the material builds its lobes from it.
-//! Today only the sky functions modifying distant sources are patterns.
+//! As in Radiance, the modifier chain gives a colour factor and a normal
+//! perturbation ([`patterns::Chains`]) and the material builds its lobes
+//! from them at the hit; materials without a chain keep lobes built once.
+//! A `mixfunc` between materials picks one side per ray with the
+//! probability its coefficient gives (Radiance blends both; the choice is
+//! unbiased and made from the hit, so it is the same at any thread count).
 //!
 //! | file | material or part |
 //! |---|---|
@@ -26,7 +29,7 @@
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
 //! | `lambert.rs`, `ward.rs`, `fresnel.rs` | Lambertian and Ward lobes, Fresnel and Snell |
-//! | `patterns/` | patterns (sky functions) |
+//! | `patterns/` | the modifier chain: patterns, textures, mixtures |
 //!
 //! `illum` shows its alternate material (transparent without one), and
 //! `antimatter` is transparent.
@@ -49,13 +52,13 @@ mod tests;
 
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
-use crate::scene::{Material, Rgb, Scene, Shape};
+use crate::scene::{Material, ModifierId, Rgb, Scene, Shape};
 use dielectric::Dielectric;
 use emitters::Emitter;
 use glam::{Vec2, Vec3};
 use glass::Glass;
 use lobes::Lobes;
-use patterns::{Pattern, PatternContext, Patterns, SkyPattern};
+use patterns::{Chains, Modified, PatternContext};
 use std::sync::Arc;
 
 /// The mean of the three channels (the albedo lobes are picked by).
@@ -147,16 +150,51 @@ enum Scatterer {
     Bsdf(Arc<bsdf::BsdfMaterial>),
 }
 
+impl Scatterer {
+    /// Its scattering at a hit whose pattern colour is `pcol` (`material`
+    /// rebuilds lobes that take the colour, as Radiance's materials do).
+    fn at(&self, material: Option<&Material>, pcol: Rgb) -> Kind<'_> {
+        let tint = |c: Rgb| [0, 1, 2].map(|k| c[k] * pcol[k]);
+        match (self, material) {
+            (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
+            (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
+            (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
+            (_, Some(&Material::Trans { color, spec, rough, trans, tspec })) => Kind::Lobes(trans::trans(tint(color), spec, rough, trans, tspec)),
+            (_, Some(&Material::Mirror { color })) => Kind::Lobes(mirror::mirror(tint(color))),
+            (_, Some(&Material::Glass { color, n })) => Kind::Glass(Glass { tn: tint(color), n }),
+            (_, Some(&Material::Dielectric { color, n, .. })) => Kind::Dielectric(Dielectric { color: tint(color), n }),
+            (Scatterer::Lobes(l), _) => Kind::Lobes(*l),
+            (Scatterer::Glass(g), _) => Kind::Glass(*g),
+            (Scatterer::Dielectric(d), _) => Kind::Dielectric(*d),
+        }
+    }
+}
+
+/// A surface's scattering as evaluated at one hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind<'a> {
+    Lobes(Lobes),
+    Glass(Glass),
+    Dielectric(Dielectric),
+    /// The file's BSDF, scaled by the pattern colour.
+    Bsdf(&'a bsdf::BsdfMaterial, Rgb),
+}
+
 /// A surface's scattering at one hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bsdf<'a> {
-    /// Unit normal on the side the ray arrives from.
+    /// Unit shading normal on the side the ray arrives from (perturbed by
+    /// textures).
     pub n: Vec3,
     /// The ray arrived from the front side.
     pub front: bool,
     /// Length of the segment that ended here (for absorption inside dielectrics).
     inside_len: f32,
-    kind: &'a Scatterer,
+    kind: Kind<'a>,
+}
+
+fn times(c: Rgb, k: Rgb) -> Rgb {
+    [c[0] * k[0], c[1] * k[1], c[2] * k[2]]
 }
 
 impl Bsdf<'_> {
@@ -169,47 +207,47 @@ impl Bsdf<'_> {
     /// `rng` as the mode needs them; `None` is absorption (or an eye path
     /// that ends).
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
-        match self.kind {
-            Scatterer::Lobes(l) => l.sample(ctx, d, self.n, rng),
-            Scatterer::Glass(g) => g.sample(ctx.mode, d, self.n, rng),
-            Scatterer::Dielectric(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
-            Scatterer::Bsdf(m) => self.file_bsdf(m).sample(ctx, d, rng),
+        match &self.kind {
+            Kind::Lobes(l) => l.sample(ctx, d, self.n, rng),
+            Kind::Glass(g) => g.sample(ctx.mode, d, self.n, rng),
+            Kind::Dielectric(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+            Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
 
     /// f·|cos θi| of the non-delta lobes for unit `d` onto the surface and
     /// unit `wi` away from it (the transport mode does not change it).
     pub fn eval(&self, _ctx: &Context, d: Vec3, wi: Vec3) -> Rgb {
-        match self.kind {
-            Scatterer::Lobes(l) => l.eval(d, self.n, wi),
-            Scatterer::Glass(_) | Scatterer::Dielectric(_) => [0.0; 3],
-            Scatterer::Bsdf(m) => self.file_bsdf(m).eval(d, wi),
+        match &self.kind {
+            Kind::Lobes(l) => l.eval(d, self.n, wi),
+            Kind::Glass(_) | Kind::Dielectric(_) => [0.0; 3],
+            Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
     }
 
     /// Diffuse reflectance ρ, for radiance = ρ/π · irradiance.
     pub fn diffuse_reflectance(&self) -> Rgb {
-        match self.kind {
-            Scatterer::Lobes(l) => l.diffuse_r,
-            Scatterer::Bsdf(m) => m.diffuse_reflectance(self.front),
+        match &self.kind {
+            Kind::Lobes(l) => l.diffuse_r,
+            Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
     }
 
     /// Diffuse transmittance τ (light from behind), radiance = τ/π · irradiance.
     pub fn diffuse_transmittance(&self) -> Rgb {
-        match self.kind {
-            Scatterer::Lobes(l) => l.diffuse_t,
-            Scatterer::Bsdf(m) => m.diffuse_transmittance(self.front),
+        match &self.kind {
+            Kind::Lobes(l) => l.diffuse_t,
+            Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
     }
 
     /// True where photons are stored and eye paths gather: any diffuse lobe.
     pub fn is_diffuse(&self) -> bool {
-        match self.kind {
-            Scatterer::Lobes(l) => l.is_diffuse(),
-            Scatterer::Bsdf(m) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
+        match &self.kind {
+            Kind::Lobes(l) => l.is_diffuse(),
+            Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
     }
@@ -248,11 +286,25 @@ enum Shader {
     Transparent,
     Emitter(Emitter),
     Scatter(Scatterer),
+    /// A material with a modifier chain: the shader it would be without
+    /// one, changed per hit by the chain (the material rebuilds coloured lobes).
+    Patterned(Box<Shader>, Box<Material>, ModifierId),
+    /// `mixfunc` between materials: foreground, background, coefficient.
+    Mix(Box<[Shader; 2]>, ModifierId),
 }
 
 impl Shader {
-    /// `lookup` resolves an `illum`'s alternate (one level, as Radiance).
-    fn of(material: &Material, lookup: &dyn Fn(u32) -> Option<Material>) -> Shader {
+    /// `lookup` resolves an `illum`'s alternate and a mixture's sides, with
+    /// their chains.
+    fn of(material: &Material, chain: Option<ModifierId>, lookup: &dyn Fn(u32) -> Option<(Material, Option<ModifierId>)>) -> Shader {
+        let base = Shader::plain(material, lookup);
+        match (chain, &base) {
+            (Some(c), Shader::Emitter(_) | Shader::Scatter(_)) => Shader::Patterned(Box::new(base), Box::new(material.clone()), c),
+            _ => base,
+        }
+    }
+
+    fn plain(material: &Material, lookup: &dyn Fn(u32) -> Option<(Material, Option<ModifierId>)>) -> Shader {
         let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
         match *material {
             Material::Bsdf { ref file, up, ref diffuse, aperture, .. } => {
@@ -268,14 +320,29 @@ impl Shader {
                 Emitter::of(material).map_or(Shader::Transparent, Shader::Emitter)
             }
             // An emitter as the alternate absorbs unseen (Radiance would show it).
-            Material::Illum { alternate, .. } => match alternate.and_then(lookup).map(|m| Shader::of(&m, &|_| None)) {
+            Material::Illum { alternate, .. } => match alternate.and_then(lookup).map(|(m, c)| Shader::of(&m, c, &|_| None)) {
                 Some(Shader::Emitter(e)) => Shader::Emitter(Emitter { shown: false, ..e }),
                 Some(s) => s,
                 None => Shader::Transparent,
             },
             Material::Antimatter { .. } => Shader::Transparent,
+            Material::Mix { fore, back, coef } => {
+                let side = |m: Option<u32>| m.and_then(lookup).map_or(Shader::Transparent, |(m, c)| Shader::of(&m, c, lookup));
+                Shader::Mix(Box::new([side(fore), side(back)]), coef)
+            }
         }
     }
+}
+
+/// A deterministic number in [0, 1) from a hit and the ray that made it
+/// (picks a mixture's side: uncorrelated between photons and pixels).
+fn hit_unit(p: Vec3, d: Vec3) -> f32 {
+    let mut h: u64 = 0x9E37_79B9_7F4A_7C15;
+    for x in [p.x, p.y, p.z, d.x, d.y, d.z] {
+        h = (h ^ x.to_bits() as u64).wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+        h ^= h >> 33;
+    }
+    (h >> 40) as f32 / (1u64 << 24) as f32
 }
 
 /// A distant source (`source` with `light` or `glow`) as rays leaving the scene see it.
@@ -285,7 +352,7 @@ struct DistantSource {
     /// Full angle, degrees.
     angle: f32,
     radiance: Rgb,
-    pattern: Option<Patterns>,
+    pattern: Option<ModifierId>,
 }
 
 /// The shading of every surface of a scene, indexed like hits (`Scene::surfaces`,
@@ -294,13 +361,14 @@ struct DistantSource {
 pub struct Shading {
     surfaces: Arc<[Shader]>,
     distant: Arc<[DistantSource]>,
+    chains: Chains,
 }
 
 impl Shading {
     pub fn new(scene: &Scene) -> Shading {
-        let lookup = |id: u32| scene.materials.get(id as usize).map(|m| m.material.clone());
+        let lookup = |id: u32| scene.materials.get(id as usize).map(|m| (m.material.clone(), m.modifier));
         // Once per material: surfaces share what it holds (a BSDF's tables).
-        let shaders: Vec<Shader> = scene.materials.iter().map(|m| Shader::of(&m.material, &lookup)).collect();
+        let shaders: Vec<Shader> = scene.materials.iter().map(|m| Shader::of(&m.material, m.modifier, &lookup)).collect();
         // Every hit index: the scene's own surfaces, then the instanced ones.
         let surfaces = (0..scene.hit_surfaces() as u32)
             .map(|i| match scene.hit_surface(i).and_then(|(_, m)| m) {
@@ -319,11 +387,10 @@ impl Shading {
                     Material::Light { color } | Material::Glow { color, .. } => color,
                     _ => return None,
                 };
-                let pattern = nm.pattern.clone().map(|f| Patterns::Sky(SkyPattern(f)));
-                Some(DistantSource { axis: *dir, angle: *angle, radiance, pattern })
+                Some(DistantSource { axis: *dir, angle: *angle, radiance, pattern: nm.modifier })
             })
             .collect();
-        Shading { surfaces, distant }
+        Shading { surfaces, distant, chains: Chains::new(scene) }
     }
 
     /// True for surfaces light passes untouched (left out of the accelerator).
@@ -334,15 +401,46 @@ impl Shading {
     /// What `ray` finds at `hit`.
     #[inline]
     pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
-        match &self.surfaces[hit.surface as usize] {
+        self.shade(&self.surfaces[hit.surface as usize], hit, ray)
+    }
+
+    fn shade<'s>(&'s self, shader: &'s Shader, hit: &Hit, ray: &Ray) -> Shaded<'s> {
+        match shader {
             Shader::Transparent => Shaded::Transparent,
-            &Shader::Emitter(e) => Shaded::Emitter(Emission { radiance: e.radiance, front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }),
-            Shader::Scatter(kind) => {
-                // Only a dielectric attenuates by the length travelled inside.
-                let inside_len = if matches!(kind, Scatterer::Dielectric(_)) { hit.t * ray.d.length() } else { 0.0 };
-                Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len, kind })
+            Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
+            Shader::Scatter(s) => self.surface(s.at(None, [1.0; 3]), &Modified::NONE, hit, ray),
+            Shader::Patterned(base, material, chain) => {
+                let m = self.chains.eval(*chain, &Self::context(hit, ray));
+                match &**base {
+                    Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, m.pcol)),
+                    Shader::Scatter(s) => self.surface(s.at(Some(material), m.pcol), &m, hit, ray),
+                    other => self.shade(other, hit, ray),
+                }
+            }
+            Shader::Mix(sides, coef) => {
+                let c = self.chains.coefficient(*coef, &Self::context(hit, ray));
+                let side = if hit_unit(hit.p, ray.d) < c { &sides[0] } else { &sides[1] };
+                self.shade(side, hit, ray)
             }
         }
+    }
+
+    fn emission(e: &Emitter, hit: &Hit, ray: &Ray, pcol: Rgb) -> Emission {
+        Emission { radiance: times(e.radiance, pcol), front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }
+    }
+
+    fn surface<'s>(&self, kind: Kind<'s>, m: &Modified, hit: &Hit, ray: &Ray) -> Shaded<'s> {
+        // Only a dielectric attenuates by the length travelled inside.
+        let inside_len = if matches!(kind, Kind::Dielectric(_)) { hit.t * ray.d.length() } else { 0.0 };
+        let front = hit.front(ray);
+        let n = m.normal(hit.facing(ray), front, ray.d.normalize_or_zero());
+        Shaded::Surface(Bsdf { n, front, inside_len, kind })
+    }
+
+    /// What a pattern sees at a hit.
+    fn context(hit: &Hit, ray: &Ray) -> PatternContext {
+        let len = ray.d.length();
+        PatternContext { p: hit.p, d: ray.d / len, n: hit.n, uv: hit.uv, t: hit.t * len }
     }
 
     /// Radiance seen along a ray that leaves the scene: the distant source
@@ -356,8 +454,8 @@ impl Shading {
             if dir.dot(s.axis.normalize_or_zero()) < cos_half || best.is_some_and(|(a, _)| a <= s.angle) {
                 continue;
             }
-            let f = match &s.pattern {
-                Some(p) => p.color(&PatternContext { p: ray.o, d: dir, n: -dir, uv: Vec2::ZERO }),
+            let f = match s.pattern {
+                Some(p) => self.chains.eval(p, &PatternContext { p: ray.o, d: dir, n: -dir, uv: Vec2::ZERO, t: 0.0 }).pcol,
                 None => [1.0; 3],
             };
             best = Some((s.angle, [0, 1, 2].map(|c| s.radiance[c] * f[c])));

@@ -19,8 +19,8 @@ const CHI2_TESTS: f64 = 20.0;
 
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
-    let Shader::Scatter(kind) = Shader::of(&m, &|_| None) else { panic!("{m:?} does not scatter") };
-    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)) }
+    let Shader::Scatter(kind) = Shader::of(&m, None, &|_| None) else { panic!("{m:?} does not scatter") };
+    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)).at(None, [1.0; 3]) }
 }
 
 /// Travel direction of a ray arriving at `theta` degrees from the normal +z.
@@ -403,14 +403,14 @@ fn delta_lobes_go_where_the_laws_say() {
 #[test]
 fn emitters_and_transparent_materials() {
     let spot = Material::Spotlight { color: [5.0; 3], angle: 40.0, dir: -Vec3::Z };
-    let Shader::Emitter(e) = Shader::of(&spot, &|_| None) else { panic!() };
+    let Shader::Emitter(e) = Shader::of(&spot, None, &|_| None) else { panic!() };
     assert!(e.in_beam(Vec3::Z) && e.in_beam(dir(19f64.to_radians(), 1.0)));
     assert!(!e.in_beam(dir(21f64.to_radians(), 1.0)));
-    assert_eq!(Shader::of(&Material::Antimatter { cancels: vec![] }, &|_| None), Shader::Transparent);
+    assert_eq!(Shader::of(&Material::Antimatter { cancels: vec![] }, None, &|_| None), Shader::Transparent);
     let void_illum = Material::Illum { color: [1.0; 3], alternate: None };
-    assert_eq!(Shader::of(&void_illum, &|_| None), Shader::Transparent);
+    assert_eq!(Shader::of(&void_illum, None, &|_| None), Shader::Transparent);
     let illum = Material::Illum { color: [1.0; 3], alternate: Some(0) };
-    assert_eq!(Shader::of(&illum, &|_| Some(plastic(0.5, 0.0, 0.0))), Shader::of(&plastic(0.5, 0.0, 0.0), &|_| None));
+    assert_eq!(Shader::of(&illum, None, &|_| Some((plastic(0.5, 0.0, 0.0), None))), Shader::of(&plastic(0.5, 0.0, 0.0), None, &|_| None));
 }
 
 /// A `BSDF` material from a test file of tests/data/bsdf, up = y, with extra diffuse reals.
@@ -495,8 +495,8 @@ fn a_bsdf_scene_shades_its_surfaces_from_one_table() {
     else {
         panic!("BSDF surfaces scatter")
     };
-    let (Scatterer::Bsdf(ma), Scatterer::Bsdf(mb)) = (a.kind, b.kind) else { panic!() };
-    assert!(Arc::ptr_eq(ma, mb), "one material, one table");
+    let (Kind::Bsdf(ma, _), Kind::Bsdf(mb, _)) = (a.kind, b.kind) else { panic!() };
+    assert!(std::ptr::eq(ma, mb), "one material, one table");
     // sawtooth.xml reflects on the front only and has no Lambertian part: the reals are the diffuse parts.
     assert_eq!((a.front, a.diffuse_reflectance(), a.diffuse_transmittance()), (true, [0.1; 3], [0.0; 3]));
     assert_eq!((c.front, c.n, c.diffuse_reflectance()), (false, -Vec3::Z, [0.3; 3]));

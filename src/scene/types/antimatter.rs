@@ -5,7 +5,7 @@ use super::{Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
 use crate::scene::model::Material;
 
-pub(super) const ANTIMATTER: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: antimatter };
+pub(super) const ANTIMATTER: MaterialType = MaterialType { transform: UNTRANSFORMED, build: antimatter };
 
 fn antimatter(a: &Args) -> Result<Material, SceneError> {
     let mut cancels = Vec::new();

@@ -18,8 +18,8 @@ use glam::Vec3;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-pub(super) const BSDF: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: bsdf };
-pub(super) const ABSDF: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: absdf };
+pub(super) const BSDF: MaterialType = MaterialType { transform: UNTRANSFORMED, build: bsdf };
+pub(super) const ABSDF: MaterialType = MaterialType { transform: UNTRANSFORMED, build: absdf };
 
 fn bsdf(a: &Args) -> Result<Material, SceneError> {
     build(a, true)

@@ -6,14 +6,13 @@ use super::{Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
 use crate::scene::model::Material;
 
-pub(super) const GLASS: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: glass };
+pub(super) const GLASS: MaterialType = MaterialType { transform: UNTRANSFORMED, build: glass };
 pub(super) const DIELECTRIC: MaterialType = MaterialType {
     transform: |ctx, r| {
         for t in &mut r[..3] {
             *t = ctx.transmission(*t);
         }
     },
-    patterned: false,
     build: dielectric,
 };
 

@@ -1,16 +1,16 @@
 //! The emitters `light`, `glow` (a source only within its maximum radius,
 //! which scales with a transform) and `spotlight` (a cone about a direction,
 //! which turns with it), and `illum`, a secondary source that photons see as
-//! its alternate material. Sky patterns may modify light and glow.
+//! its alternate material. Patterns scale their radiance, as Radiance.
 
 use super::{v3, Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
 use crate::scene::model::Material;
 
-pub(super) const LIGHT: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: true, build: light };
-pub(super) const GLOW: MaterialType = MaterialType { transform: |ctx, r| r[3] = ctx.length(r[3]), patterned: true, build: glow };
-pub(super) const SPOTLIGHT: MaterialType = MaterialType { transform: |ctx, r| ctx.vector(&mut r[4..7]), patterned: false, build: spotlight };
-pub(super) const ILLUM: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: illum };
+pub(super) const LIGHT: MaterialType = MaterialType { transform: UNTRANSFORMED, build: light };
+pub(super) const GLOW: MaterialType = MaterialType { transform: |ctx, r| r[3] = ctx.length(r[3]), build: glow };
+pub(super) const SPOTLIGHT: MaterialType = MaterialType { transform: |ctx, r| ctx.vector(&mut r[4..7]), build: spotlight };
+pub(super) const ILLUM: MaterialType = MaterialType { transform: UNTRANSFORMED, build: illum };
 
 fn light(a: &Args) -> Result<Material, SceneError> {
     Ok(Material::Light { color: a.rgb() })

@@ -5,7 +5,7 @@ use super::{Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
 use crate::scene::model::Material;
 
-pub(super) const MIRROR: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: mirror };
+pub(super) const MIRROR: MaterialType = MaterialType { transform: UNTRANSFORMED, build: mirror };
 
 fn mirror(a: &Args) -> Result<Material, SceneError> {
     if let Some(s) = a.p.strings.first() {

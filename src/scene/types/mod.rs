@@ -10,13 +10,13 @@
 //! (sphere, bubble), `cone.rs` (cone, cup, cylinder, tube, ring, as
 //! Radiance's cone.c), `source.rs`, `plastic.rs` (plastic, metal, trans),
 //! `mirror.rs`, `glass.rs` (glass, dielectric), `light.rs` (light, glow,
-//! spotlight, illum), `antimatter.rs`, `brightfunc.rs` (sky functions),
+//! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files).
 
 mod antimatter;
-mod brightfunc;
 mod bsdf;
 mod cone;
+pub(super) mod func;
 mod glass;
 mod light;
 mod mirror;
@@ -29,8 +29,9 @@ use super::error::SceneError;
 use super::lexer::Tok;
 use super::model::{Material, MaterialId, Rgb, Shape};
 use super::parser::{Prim, Source};
-use super::sky::SkyFunc;
-use super::xform::{SurfKind, XformCtx};
+use super::cal::ExprHandle;
+use super::modifier::{ModKind, ModifierId};
+use super::xform::{SurfKind, Transform, XformCtx};
 use glam::Vec3;
 
 /// One Radiance type.
@@ -47,6 +48,7 @@ pub(super) enum Build {
     /// A surface: its kind under `!xform` and its shape builder.
     Surface(SurfKind, ShapeFn),
     Material(MaterialType),
+    /// A pattern, texture or mixture (a mixture of materials is a material).
     Pattern(PatternFn),
     /// `instance` and `mesh`: an octree or a mesh placed by a transform
     /// (the loader reads it, see `octree_scene.rs`).
@@ -58,15 +60,73 @@ pub(super) enum Build {
 /// names the index of the offending real.
 pub(super) type ShapeFn = fn(&[f64], bool) -> Result<Shape, (usize, String)>;
 
-/// Builds a pattern (`brightfunc`): the sky function, under the transform.
-pub(super) type PatternFn = fn(&Args, &XformCtx) -> Result<SkyFunc, SceneError>;
+/// Builds a pattern, texture or mixture.
+pub(super) type PatternFn = fn(&mut PatternArgs) -> Result<PatternBuilt, SceneError>;
+
+/// What a modifier name in a string argument stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Named {
+    Void,
+    Material(MaterialId),
+    Modifier(ModifierId),
+}
+
+/// A pattern as its builder sees it.
+pub(super) struct PatternArgs<'a, 't> {
+    pub p: &'a Prim<'t>,
+    pub reals: &'a [f64],
+    pub src: &'a Source,
+    /// The folder of the file being read (function files are found there too).
+    pub dir: &'a std::path::Path,
+    pub ctx: &'a XformCtx,
+    pub cal: &'a mut func::CalState,
+    /// What a name means at this point of the scene (`lastmod`).
+    pub named: &'a dyn Fn(&str) -> Option<Named>,
+}
+
+impl PatternArgs<'_, '_> {
+    /// The modifier named by string `i` (a mixture's side).
+    fn side(&self, i: usize) -> Result<Named, SceneError> {
+        let t = &self.p.strings[i];
+        (self.named)(t.text).ok_or_else(|| self.src.err(t.line, format!("{}: undefined modifier '{}'", self.p.desc(), super::parser::clip(t.text))))
+    }
+}
+
+/// What a pattern builder makes.
+pub(super) enum PatternBuilt {
+    Modifier { kind: ModKind, to_local: Transform, to_world: Transform },
+    /// A mixture of materials: a material, whose coefficient is a modifier.
+    MaterialMix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModKind, to_local: Transform, to_world: Transform },
+}
+
+impl PatternBuilt {
+    fn modifier(kind: ModKind, to_local: Transform, to_world: Transform) -> PatternBuilt {
+        PatternBuilt::Modifier { kind, to_local, to_world }
+    }
+
+    /// A mixture: of patterns if neither side is a material, else of
+    /// materials (a pattern side then counts as void, as in Radiance).
+    fn mixture(sides: [Named; 2], coef: ExprHandle, to_local: Transform, to_world: Transform) -> PatternBuilt {
+        let material = |n: Named| match n {
+            Named::Material(m) => Some(m),
+            _ => None,
+        };
+        let pattern = |n: Named| match n {
+            Named::Modifier(m) => Some(m),
+            _ => None,
+        };
+        if sides.iter().any(|n| matches!(n, Named::Material(_))) {
+            PatternBuilt::MaterialMix { fore: material(sides[0]), back: material(sides[1]), coef: ModKind::Coefficient(coef), to_local, to_world }
+        } else {
+            PatternBuilt::modifier(ModKind::Mixfunc { fore: pattern(sides[0]), back: pattern(sides[1]), coef }, to_local, to_world)
+        }
+    }
+}
 
 /// How a material type is built.
 pub(super) struct MaterialType {
     /// What `!xform` does to its reals (as xform.c).
     pub transform: fn(&XformCtx, &mut [f64]),
-    /// Whether a sky pattern may modify it.
-    pub patterned: bool,
     pub build: fn(&Args) -> Result<Material, SceneError>,
 }
 
@@ -181,6 +241,11 @@ const fn material(name: &'static str, strings: Count, reals: Count, m: MaterialT
     TypeDef { name, strings, ints: NO_INTEGERS, reals, build: Build::Material(m) }
 }
 
+/// A pattern type: its builder checks the strings; reals go to its functions.
+const fn pattern(name: &'static str, build: PatternFn) -> TypeDef {
+    TypeDef { name, strings: Count::Any, ints: NO_INTEGERS, reals: Count::Any, build: Build::Pattern(build) }
+}
+
 /// Every type the reader builds.
 pub(super) static TYPES: &[TypeDef] = &[
     surface("polygon", Count::Multiple(3, 9), SurfKind::Polygon, polygon::polygon),
@@ -207,13 +272,14 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("antimatter", Count::AtLeast(1, "the modifiers it cancels"), Count::Exactly(0, "none"), antimatter::ANTIMATTER),
     TypeDef { name: "instance", strings: Count::AtLeast(1, "the octree, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
     TypeDef { name: "mesh", strings: Count::AtLeast(1, "the .rtm or .obj file, then its transform"), ints: NO_INTEGERS, reals: Count::Exactly(0, "none"), build: Build::Instance },
-    // Sky functions only; `SkyFunc` checks the arguments.
-    TypeDef { name: "brightfunc", strings: Count::Any, ints: NO_INTEGERS, reals: Count::Any, build: Build::Pattern(brightfunc::brightfunc) },
+    pattern("brightfunc", func::brightfunc),
+    pattern("colorfunc", func::colorfunc),
+    pattern("texfunc", func::texfunc),
+    pattern("mixfunc", func::mixfunc),
 ];
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
 pub(super) const UNSUPPORTED: &[&str] = &[
-    "texfunc",
     "texdata",
     "plastic2",
     "metal2",
@@ -229,11 +295,9 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "transdata",
     "brightdata",
     "brighttext",
-    "colorfunc",
     "colordata",
     "colortext",
     "colorpict",
-    "mixfunc",
     "mixdata",
     "mixtext",
     "mixpict",

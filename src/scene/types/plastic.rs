@@ -5,9 +5,9 @@ use super::{Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
 use crate::scene::model::Material;
 
-pub(super) const PLASTIC: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: plastic };
-pub(super) const METAL: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: metal };
-pub(super) const TRANS: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: trans };
+pub(super) const PLASTIC: MaterialType = MaterialType { transform: UNTRANSFORMED, build: plastic };
+pub(super) const METAL: MaterialType = MaterialType { transform: UNTRANSFORMED, build: metal };
+pub(super) const TRANS: MaterialType = MaterialType { transform: UNTRANSFORMED, build: trans };
 
 fn plastic(a: &Args) -> Result<Material, SceneError> {
     Ok(Material::Plastic {

@@ -1,51 +1,223 @@
-//! Patterns: functions evaluated where a ray meets a surface (or leaves
-//! the scene) that modify what the material there shows, as Radiance's
-//! modifier chain does. A pattern gives a colour factor from a
-//! [`PatternContext`] (position, direction, normal, surface (u, v), as
-//! pbrt's `TextureEvalContext`).
+//! Patterns, textures and mixtures evaluated where a ray meets a surface
+//! (or leaves the scene), as Radiance's modifier chain does: each link of a
+//! material's chain ([`crate::scene::Modifier`]) multiplies the colour
+//! factor `pcol` or adds to the normal perturbation `pert`, and a mixture
+//! blends what its two sides give. The material then builds its lobes
+//! from them (`Shading::at`).
 //!
-//! Each pattern lives in a file of its own and is one variant of
-//! [`Patterns`], so that shading dispatches without a virtual call:
+//! [`Chains::eval`] takes a [`PatternContext`] (position, direction,
+//! normal, surface (u, v), distance, as pbrt's `TextureEvalContext`) in
+//! world space; each modifier sees it in its own frame. Function-language
+//! modifiers run on a per-thread [`Evaluator`] of the scene's program,
+//! made once per thread, so evaluation allocates nothing.
 //!
-//! * `sky.rs`: the `brightfunc`s of `skybright.cal` and `perezlum.cal`
-//!   (Radiance's sky luminance distributions).
+//! A value that is not finite, or an evaluation error, leaves that link
+//! out at that point (Radiance's "compute error" rule) and is reported
+//! once per scene.
 
-mod sky;
+use crate::scene::cal::{Evaluator, Program, RayState};
+use crate::scene::{ModKind, Modifier, ModifierId, Rgb, Scene};
+use glam::{DVec3, Vec2, Vec3};
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
-pub use sky::SkyPattern;
-
-use crate::scene::Rgb;
-use glam::{Vec2, Vec3};
-
-/// Where and how a pattern is looked at.
+/// Where and how a pattern is looked at, in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PatternContext {
     /// Point on the surface (the ray origin for distant sources).
     pub p: Vec3,
     /// Unit direction of the ray that looks (Radiance's `Dx Dy Dz`).
     pub d: Vec3,
-    /// Unit surface normal (towards the viewer for distant sources).
+    /// Unit normal on the surface's front side (towards the viewer for
+    /// distant sources).
     pub n: Vec3,
     /// Surface (u, v) (zero for distant sources).
     pub uv: Vec2,
+    /// Distance along the ray to the point (`T`).
+    pub t: f32,
 }
 
-/// Something evaluated at a shading point.
-pub trait Pattern {
-    /// The colour factor at `ctx`.
-    fn color(&self, ctx: &PatternContext) -> Rgb;
+/// What a chain does at a point: the colour factor and the normal perturbation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Modified {
+    pub pcol: Rgb,
+    pub pert: Vec3,
 }
 
-/// Every pattern slowlight knows.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Patterns {
-    Sky(SkyPattern),
-}
+impl Modified {
+    pub const NONE: Modified = Modified { pcol: [1.0; 3], pert: Vec3::ZERO };
 
-impl Pattern for Patterns {
-    fn color(&self, ctx: &PatternContext) -> Rgb {
-        match self {
-            Patterns::Sky(p) => p.color(ctx),
+    /// True if the normal is perturbed (Radiance's `hastexture`).
+    pub fn has_texture(&self) -> bool {
+        self.pert.length_squared() > 1e-12
+    }
+
+    /// Radiance's `raynormal`: the unit normal `n` facing the ray along unit
+    /// `d` (front or back), perturbed, and kept on the ray's side.
+    pub fn normal(&self, n: Vec3, front: bool, d: Vec3) -> Vec3 {
+        if !self.has_texture() {
+            return n;
         }
+        let Some(mut m) = (n + if front { self.pert } else { -self.pert }).try_normalize() else { return n };
+        let dot = -m.dot(d);
+        if dot <= 0.0 {
+            m = (m + 2.0 * dot * d).normalize_or(n);
+        }
+        m
+    }
+}
+
+/// The scene's modifiers, ready to be evaluated by many threads.
+#[derive(Clone, Debug)]
+pub struct Chains {
+    mods: Arc<[Modifier]>,
+    prog: Option<Arc<Program>>,
+    warned: Arc<AtomicBool>,
+}
+
+impl PartialEq for Chains {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.mods, &other.mods)
+    }
+}
+
+thread_local! {
+    static EVALUATOR: RefCell<Option<Evaluator>> = const { RefCell::new(None) };
+}
+
+impl Chains {
+    pub fn new(scene: &Scene) -> Chains {
+        Chains {
+            mods: scene.modifiers.clone().into(),
+            prog: scene.cal.as_ref().map(|c| c.0.clone()),
+            warned: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// The colour factor and perturbation of the chain starting at `head`.
+    pub fn eval(&self, head: ModifierId, at: &PatternContext) -> Modified {
+        let mut out = Modified::NONE;
+        self.with_evaluator(|ev| self.apply(head, at, ev, &mut out));
+        out
+    }
+
+    /// The coefficient of a mixture of materials, in [0, 1].
+    pub fn coefficient(&self, id: ModifierId, at: &PatternContext) -> f32 {
+        self.with_evaluator(|ev| {
+            let m = &self.mods[id as usize];
+            match (&m.kind, ev) {
+                (&ModKind::Coefficient(e), Some(ev)) => {
+                    ev.set_ray(&ray_state(m, at));
+                    self.value(m, ev.expr(e)).map_or(1.0, |c| c.clamp(0.0, 1.0) as f32)
+                }
+                _ => 1.0,
+            }
+        })
+    }
+
+    fn with_evaluator<R>(&self, f: impl FnOnce(Option<&mut Evaluator>) -> R) -> R {
+        let Some(prog) = &self.prog else { return f(None) };
+        EVALUATOR.with(|cell| {
+            let mut slot = cell.borrow_mut();
+            if !slot.as_ref().is_some_and(|e| Arc::ptr_eq(e.program(), prog)) {
+                *slot = Some(Evaluator::new(prog.clone()));
+            }
+            f(slot.as_mut())
+        })
+    }
+
+    /// A function value, or `None` (and a warning, once) when it failed.
+    fn value(&self, m: &Modifier, v: Result<f64, crate::scene::cal::EvalError>) -> Option<f64> {
+        let problem = match v {
+            Ok(x) if x.is_finite() => return Some(x),
+            Ok(x) => format!("gave {x}"),
+            Err(e) => e.to_string(),
+        };
+        if !self.warned.swap(true, Ordering::Relaxed) {
+            eprintln!(
+                "warning: {} '{}' ({}): {problem}; left out where this happens (Radiance's compute-error rule; further cases not reported)",
+                m.kind.type_name(),
+                m.name,
+                m.loc
+            );
+        }
+        None
+    }
+
+    fn apply(&self, head: ModifierId, at: &PatternContext, mut ev: Option<&mut Evaluator>, out: &mut Modified) {
+        let mut next = Some(head);
+        while let Some(id) = next {
+            let m = &self.mods[id as usize];
+            next = m.next;
+            match &m.kind {
+                ModKind::Sky(f) => {
+                    let k = f.eval(at.d.as_dvec3()) as f32;
+                    out.pcol = out.pcol.map(|c| c * k);
+                }
+                ModKind::Brightfunc(e) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    if let Some(k) = self.value(m, ev.expr(*e)) {
+                        out.pcol = out.pcol.map(|c| c * k as f32);
+                    }
+                }
+                ModKind::Colorfunc(es) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    if let [Some(r), Some(g), Some(b)] = es.map(|e| self.value(m, ev.expr(e))) {
+                        out.pcol = [out.pcol[0] * r as f32, out.pcol[1] * g as f32, out.pcol[2] * b as f32];
+                    }
+                }
+                ModKind::Texfunc(es) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    if let [Some(x), Some(y), Some(z)] = es.map(|e| self.value(m, ev.expr(e))) {
+                        let w = DVec3::from_array(m.to_world.vector([x, y, z])) / m.to_world.sca;
+                        out.pert += w.as_vec3();
+                    }
+                }
+                ModKind::Mixfunc { fore, back, coef } => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    let Some(c) = self.value(m, ev.expr(*coef)) else { continue };
+                    let c = c.clamp(0.0, 1.0) as f32;
+                    let mut sides = [Modified::NONE; 2];
+                    for (side, s) in [fore, back].into_iter().zip(&mut sides) {
+                        if let Some(h) = side {
+                            self.apply(*h, at, Some(&mut *ev), s);
+                        }
+                    }
+                    let [f, b] = sides;
+                    out.pcol = [0, 1, 2].map(|k| out.pcol[k] * (c * f.pcol[k] + (1.0 - c) * b.pcol[k]));
+                    out.pert += c * f.pert + (1.0 - c) * b.pert;
+                }
+                ModKind::Coefficient(_) => {}
+            }
+        }
+    }
+}
+
+/// What modifier `m` sees at `at` (func.c's `chanvalue`, with the
+/// modifier's inverse transform).
+fn ray_state<'a>(m: &'a Modifier, at: &PatternContext) -> RayState<'a> {
+    let x = &m.to_local;
+    let row = |i: usize| [x.m[i][0] / x.sca, x.m[i][1] / x.sca, x.m[i][2] / x.sca];
+    let dir = |v: Vec3| x.vector(v.as_dvec3().to_array()).map(|c| c / x.sca);
+    RayState {
+        d: dir(at.d),
+        n: dir(at.n),
+        p: x.point(at.p.as_dvec3().to_array()),
+        t: at.t as f64 * x.sca,
+        ts: at.t as f64 * x.sca,
+        rdot: -(at.d.dot(at.n)) as f64,
+        s: x.sca,
+        origin: [x.m[3][0], x.m[3][1], x.m[3][2]],
+        i: row(0),
+        j: row(1),
+        k: row(2),
+        uv: [at.uv.x as f64, at.uv.y as f64],
+        args: &m.args,
+        ..RayState::default()
     }
 }

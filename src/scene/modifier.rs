@@ -1,0 +1,110 @@
+//! Patterns, textures and mixtures: Radiance's modifiers that are not
+//! materials. A material names the head of its chain
+//! ([`super::NamedMaterial::modifier`]); each link names the one it is
+//! itself modified by (`next`), down to `void`. Where a ray meets the
+//! surface, every link applies: patterns multiply the material's colour,
+//! textures add to its normal, and a mixture blends what its two sides
+//! give (Radiance's raytexture and raymixture; the shading stage
+//! evaluates them, see `shading::patterns`).
+//!
+//! Function-language modifiers keep handles into the scene's one
+//! [`super::cal::Program`] ([`super::Scene::cal`]); their frame is the
+//! transform written after their file argument, composed with the
+//! `!xform` they were read under (as Radiance's xform appends it).
+
+use super::cal::ExprHandle;
+use super::model::Location;
+use super::sky::SkyFunc;
+use super::xform::Transform;
+use std::sync::Arc;
+
+/// Index into [`super::Scene::modifiers`].
+pub type ModifierId = u32;
+
+/// One pattern, texture or mixture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Modifier {
+    pub name: String,
+    pub kind: ModKind,
+    /// The modifier this one is modified by (`None`: void).
+    pub next: Option<ModifierId>,
+    /// World to the modifier's frame (what its ray channels see).
+    pub to_local: Transform,
+    /// The modifier's frame to world (turns a texture's perturbation).
+    pub to_world: Transform,
+    /// Its real arguments (`arg(n)`, `A1` …).
+    pub args: Arc<[f64]>,
+    pub loc: Location,
+}
+
+/// What a modifier computes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModKind {
+    /// `brightfunc` of `skybright.cal` or `perezlum.cal`, evaluated natively
+    /// (the photon tracer samples it exactly).
+    Sky(SkyFunc),
+    /// `brightfunc`: a grey factor.
+    Brightfunc(ExprHandle),
+    /// `colorfunc`: a factor per channel.
+    Colorfunc([ExprHandle; 3]),
+    /// `texfunc`: a perturbation added to the surface normal.
+    Texfunc([ExprHandle; 3]),
+    /// `mixfunc` of two patterns or textures (`None`: void): the sides'
+    /// results blended by `coef` (clipped to [0, 1]).
+    Mixfunc { fore: Option<ModifierId>, back: Option<ModifierId>, coef: ExprHandle },
+    /// The coefficient of a `mixfunc` between materials (the material is
+    /// [`super::Material::Mix`]).
+    Coefficient(ExprHandle),
+}
+
+impl ModKind {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ModKind::Sky(_) | ModKind::Brightfunc(_) => "brightfunc",
+            ModKind::Colorfunc(_) => "colorfunc",
+            ModKind::Texfunc(_) => "texfunc",
+            ModKind::Mixfunc { .. } | ModKind::Coefficient(_) => "mixfunc",
+        }
+    }
+}
+
+/// Evaluates a function modifier's expressions once on a plain ray (an
+/// error is one that rendering would meet).
+pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
+    let exprs: &[ExprHandle] = match &m.kind {
+        ModKind::Sky(_) => &[],
+        ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
+        ModKind::Colorfunc(e) | ModKind::Texfunc(e) => e,
+    };
+    ev.set_ray(&super::cal::RayState { d: [0.0, 0.0, -1.0], n: [0.0, 0.0, 1.0], rdot: 1.0, args: &m.args, ..Default::default() });
+    exprs.iter().try_for_each(|&e| ev.expr(e).map(|_| ()))
+}
+
+/// The inverse of a transform (affine, aspect-preserving), with the scale
+/// inverted.
+pub fn inverse(t: &Transform) -> Transform {
+    let g = glam::DMat4::from_cols_array_2d(&t.m).inverse();
+    Transform { m: g.to_cols_array_2d(), sca: 1.0 / t.sca }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::xform::parse_transform;
+
+    #[test]
+    fn inverse_undoes_a_transform() {
+        let args: Vec<String> = "-s 2 -rz 30 -t 1 2 3".split(' ').map(String::from).collect();
+        let (t, n) = parse_transform(&args).unwrap();
+        assert_eq!(n, args.len());
+        let inv = inverse(&t);
+        let p = [0.3, -1.5, 2.0];
+        let q = inv.point(t.point(p));
+        for k in 0..3 {
+            assert!((q[k] - p[k]).abs() < 1e-12, "{q:?}");
+        }
+        assert!((inv.sca - 0.5).abs() < 1e-15);
+        // Scaled by 2 then moved by (1, 2, 3): the origin lands at (1, 2, 3).
+        assert_eq!(inv.point([1.0, 2.0, 3.0]).map(|x| (x * 1e9).round() / 1e9), [0.0, 0.0, 0.0]);
+    }
+}
