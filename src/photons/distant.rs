@@ -52,7 +52,8 @@ use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::base::sampling::{concentric_disk, cosine_hemisphere};
 use crate::scene::sky::SkyFunc;
-use crate::scene::{Scene, Shape};
+use crate::scene::{ModifierId, Scene, Shape};
+use crate::shading::patterns::{Chains, PatternContext};
 use crate::shading::emitters::Emitter;
 use glam::{DVec3, Vec3};
 
@@ -223,11 +224,33 @@ pub struct DistantEmitter {
     /// Power through the aperture per channel, W (the table's quadrature).
     pub power: [f64; 3],
     color: [f64; 3],
-    pattern: Option<SkyFunc>,
+    pattern: Option<SkyPattern>,
     table: DirTable,
     aperture: Aperture,
     /// Square metres per square scene unit.
     m2: f64,
+}
+
+/// The pattern of a distant source: a native sky function, or any chain.
+#[derive(Clone)]
+enum SkyPattern {
+    Native(SkyFunc),
+    Chain(Chains, ModifierId),
+}
+
+impl SkyPattern {
+    /// The factor per channel for unit direction `w` towards the source
+    /// (seen as by a ray leaving the scene along `w`).
+    fn eval(&self, w: DVec3) -> [f64; 3] {
+        match self {
+            SkyPattern::Native(f) => [f.eval(w); 3],
+            SkyPattern::Chain(chains, head) => {
+                let d = w.as_vec3();
+                let at = PatternContext { p: Vec3::ZERO, d, n: -d, uv: glam::Vec2::ZERO, t: 0.0 };
+                chains.eval(*head, &at).pcol.map(|c| c as f64)
+            }
+        }
+    }
 }
 
 /// Where a distant photon starts, its direction, path length and power
@@ -265,7 +288,7 @@ impl DistantEmitter {
     pub fn sample(&self, u: [f32; 4], sphere: EmissionSphere, accel: &dyn Intersector) -> Option<DistantStart> {
         let (w, pdf) = self.table.sample([u[0], u[1]]);
         let omega = w.as_vec3();
-        let pattern = self.pattern.as_ref().map_or(1.0, |p| p.eval(w));
+        let pattern = self.pattern.as_ref().map_or([1.0; 3], |p| p.eval(w));
         let d = -omega;
         let (o, cos, area) = match &self.aperture {
             Aperture::Disk { spots } => {
@@ -322,12 +345,12 @@ impl DistantEmitter {
             }
         };
         let s0 = (sphere.radius as f64 - (o.as_dvec3() - sphere.center.as_dvec3()).dot(w)).max(0.0) as f32;
-        let k = area * self.m2 * pattern * cos / pdf;
+        let k = area * self.m2 * cos / pdf;
         Some(DistantStart {
             o,
             d,
             s0,
-            power: self.color.map(|c| c * k),
+            power: [0, 1, 2].map(|c| self.color[c] * pattern[c] * k),
         })
     }
 
@@ -342,8 +365,8 @@ impl DistantEmitter {
         if w.dot(self.table.axis) < self.table.cos_max {
             return [0.0; 3];
         }
-        let k = self.pattern.as_ref().map_or(1.0, |p| p.eval(w));
-        self.color.map(|c| c * k)
+        let k = self.pattern.as_ref().map_or([1.0; 3], |p| p.eval(w));
+        [0, 1, 2].map(|c| self.color[c] * k[c])
     }
 
     /// The port surface this emitter emits from, if any.
@@ -551,6 +574,7 @@ pub fn distant_emitters(
         anyhow::ensure!(found, "photon port modifier '{}' is not used by any surface", spec.modifier);
     }
     let mut out = Vec::new();
+    let chains = Chains::new(scene);
     for (si, mid) in distant_sources(scene) {
         let s = &scene.surfaces[si as usize];
         let Shape::Source { dir, angle } = s.shape else { continue };
@@ -562,8 +586,13 @@ pub fn distant_emitters(
         let Some(sphere) = sphere else { continue };
         let axis = dir.as_dvec3().normalize();
         let cos_max = (angle.clamp(1e-4, 360.0) as f64 * 0.5).to_radians().cos();
-        let pattern = scene.sky_func(nm).cloned();
-        let lum = |w: DVec3| pattern.as_ref().map_or(1.0, |p| p.eval(w));
+        let pattern = match (scene.sky_func(nm), nm.modifier) {
+            (Some(f), _) => Some(SkyPattern::Native(f.clone())),
+            (None, Some(head)) => Some(SkyPattern::Chain(chains.clone(), head)),
+            (None, None) => None,
+        };
+        // The table follows the channels' mean; each photon carries its own colour.
+        let lum = |w: DVec3| pattern.as_ref().map_or(1.0, |p| p.eval(w).iter().sum::<f64>() / 3.0);
         let grouped = !port_faces.is_empty();
         let modifier = if grouped { s.name.clone() } else { s.modifier.clone() };
         let kind = nm.material.type_name();

@@ -18,8 +18,9 @@ use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
 use crate::base::sampling::cosine_hemisphere;
-use crate::scene::{Rgb, Scene, Shape};
+use crate::scene::{ModifierId, Rgb, Scene, Shape};
 use crate::shading::emitters::Emitter as EmittingMaterial;
+use crate::shading::patterns::{Chains, PatternContext};
 use crate::shading::Shading;
 use glam::Vec3;
 
@@ -63,6 +64,10 @@ pub struct Emitter {
     sampler: SurfaceSampler,
     /// Spotlight cone: unit axis and cosine of the half-angle.
     cone: Option<(Vec3, f32)>,
+    /// The material's pattern chain, scaling the radiance by point and direction.
+    pattern: Option<(Chains, ModifierId)>,
+    /// The pattern's mean over the emitted photons, per channel (1 without one).
+    mean: [f64; 3],
 }
 
 impl Emitter {
@@ -75,8 +80,33 @@ impl Emitter {
         self.emits_towards(d).then_some((p, n, d))
     }
 
+    /// Radiance of the front side without its pattern, W/sr/m² per channel.
     pub fn radiance(&self) -> Rgb {
         self.radiance
+    }
+
+    /// Radiance leaving point `q` (front normal `nq`) in unit direction `w`,
+    /// with the pattern (evaluated as on a ray arriving at the source along −w).
+    pub fn radiance_towards(&self, q: Vec3, nq: Vec3, w: Vec3) -> Rgb {
+        match &self.pattern {
+            None => self.radiance,
+            Some((chains, head)) => {
+                let at = PatternContext { p: q, d: -w, n: nq, uv: glam::Vec2::ZERO, t: 0.0 };
+                let k = chains.eval(*head, &at).pcol;
+                [0, 1, 2].map(|c| self.radiance[c] * k[c])
+            }
+        }
+    }
+
+    /// The power a photon leaving `p` (normal `n`) along `d` stands for:
+    /// the mean power, or with a pattern the power the pattern gives there.
+    pub fn power_towards(&self, p: Vec3, n: Vec3, d: Vec3) -> [f64; 3] {
+        if self.pattern.is_none() {
+            return self.power;
+        }
+        let l = self.radiance_towards(p, n, d);
+        let unit = |c: usize| self.radiance[c] as f64 * self.mean[c];
+        [0, 1, 2].map(|c| if unit(c) > 0.0 { self.power[c] * l[c] as f64 / unit(c) } else { 0.0 })
     }
 
     /// Area in scene units².
@@ -92,6 +122,29 @@ impl Emitter {
     /// A uniformly chosen point on the emitter and its front normal.
     pub fn point(&self, u: [f32; 2]) -> (Vec3, Vec3) {
         self.sampler.sample(u)
+    }
+
+    /// The mean of the pattern over emission as photons sample it (area-
+    /// uniform points, cosine directions, inside a spotlight's cone), by a
+    /// fixed low-discrepancy set, so that the power is deterministic.
+    fn mean_pattern(&self) -> [f64; 3] {
+        const N: u32 = 4096;
+        // The R4 sequence (Roberts 2018): well spread in four dimensions.
+        let g = 1.167_303_978_261_418_7_f64;
+        let alpha = [1.0 / g, 1.0 / (g * g), 1.0 / (g * g * g), 1.0 / (g * g * g * g)];
+        let (mut sum, mut n) = ([0.0f64; 3], 0u32);
+        for i in 0..N {
+            let u = alpha.map(|a| ((0.5 + a * i as f64) % 1.0) as f32);
+            let Some((p, nq, d)) = self.sample(u) else { continue };
+            let l = self.radiance_towards(p, nq, d);
+            for c in 0..3 {
+                if self.radiance[c] > 0.0 {
+                    sum[c] += (l[c] / self.radiance[c]) as f64;
+                }
+            }
+            n += 1;
+        }
+        sum.map(|x| if n > 0 { x / n as f64 } else { 0.0 })
     }
 
     /// False where a spotlight's cone excludes direction `d` (leaving the source).
@@ -199,7 +252,7 @@ impl Emitters {
         match self.list.get(i) {
             Some(e) => {
                 let (p, n, d) = e.sample(u)?;
-                Some(Start { o: offset_origin(p, n, d), d, s0: 0.0, power: e.power, distant: false, outside: false })
+                Some(Start { o: offset_origin(p, n, d), d, s0: 0.0, power: e.power_towards(p, n, d), distant: false, outside: false })
             }
             None => {
                 let sphere = self.sphere?;
@@ -227,6 +280,7 @@ impl Emitters {
         let mut list = Vec::new();
         // Sources inside instances emit from their place in the world.
         let placed = scene.instanced_in_world(&|m| m.is_some_and(|m| EmittingMaterial::of(scene.material(m)).is_some()));
+        let chains = Chains::new(scene);
         let own = scene.surfaces.iter().enumerate().map(|(i, s)| (i as u32, s));
         for (i, s) in own.chain(placed.iter().map(|(i, s)| (*i, s))) {
             let Some(mid) = s.material else { continue };
@@ -248,20 +302,26 @@ impl Emitters {
                     (cone_share(n, axis, cos_half), Some((axis, cos_half)))
                 }
             };
-            let power = radiance.map(|l| l as f64 * area_m2 * std::f64::consts::PI * share);
-            if power.iter().all(|&p| p <= 0.0) {
-                continue;
-            }
-            list.push(Emitter {
+            let mut e = Emitter {
                 surface: i,
                 name: s.name.clone(),
                 modifier: s.modifier.clone(),
                 kind: mat.type_name(),
-                power,
+                power: [0.0; 3],
                 radiance,
                 sampler,
                 cone,
-            });
+                pattern: scene.materials[mid as usize].modifier.map(|h| (chains.clone(), h)),
+                mean: [1.0; 3],
+            };
+            if e.pattern.is_some() {
+                e.mean = e.mean_pattern();
+            }
+            e.power = [0, 1, 2].map(|c| radiance[c] as f64 * e.mean[c] * area_m2 * std::f64::consts::PI * share);
+            if e.power.iter().all(|&p| p <= 0.0) {
+                continue;
+            }
+            list.push(e);
         }
         list
     }

@@ -177,7 +177,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             for v in &path.vertices {
                                 if v.weight_r.iter().any(|&w| w > 0.0) {
                                     let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
-                                    let q = DirectBins { p: v.p, n: v.n, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_r.map(|w| w * w_d), part };
+                                    let q = DirectBins { p: v.p, n: v.ns, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_r.map(|w| w * w_d), part };
                                     d.add_binned(&q, &mut rng, acc);
                                 }
                             }

@@ -341,7 +341,6 @@ impl<'a> DirectLight<'a> {
         let k = self.samples.max(1);
         let side = (k as f32).sqrt().ceil() as u32;
         let em = &self.emitters.list[idx];
-        let radiance = em.radiance();
         // Areas and distances are both in scene units: A/d² is a solid angle.
         let scale = em.area() / k as f32 * part.of as f32;
         for i in (part.index..k).step_by(part.of as usize) {
@@ -357,8 +356,7 @@ impl<'a> DirectLight<'a> {
             if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
                 continue;
             }
-            let shadow = Ray::new(offset_origin(p, n, w), w);
-            if self.accel.occluded(&shadow, dist * (1.0 - 1e-4)) {
+            if !self.visible(p, n, w, q) {
                 continue;
             }
             let g = cos_r * cos_e / d2 * scale;
@@ -366,6 +364,7 @@ impl<'a> DirectLight<'a> {
             // stratum's u is an even spread over its area.
             let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
             let h = 1.0 / (side as usize * SUB) as f32;
+            let radiance = em.radiance_towards(q, nq, -w);
             let share = [0, 1, 2].map(|c| radiance[c] * g);
             match times {
                 Times::Grid => {
@@ -499,7 +498,6 @@ impl<'a> DirectLight<'a> {
                 self.source_samples(idx, at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, f));
                 continue;
             };
-            let radiance = em.radiance();
             let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
             for (cell, fine) in chosen {
                 if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
@@ -514,6 +512,7 @@ impl<'a> DirectLight<'a> {
                         continue;
                     }
                     let g = cos_r * cos_e / d2 * tri.area;
+                    let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
                     let mut t = tri.corners.map(|q| (q - p).length() as f64 / c + delay);
                     t.sort_by(f64::total_cmp);
                     f(Arrival::Triangle { radiance, g, t });
@@ -538,11 +537,26 @@ impl<'a> DirectLight<'a> {
             let dist = to.length();
             let w = to / dist;
             if w.dot(n) > 0.0 && -w.dot(nq) > 0.0 {
-                let shadow = Ray::new(offset_origin(p, n, w), w);
-                return !self.accel.occluded(&shadow, dist * (1.0 - 1e-4));
+                return self.visible(p, n, w, q);
             }
         }
         false
+    }
+
+    /// Whether source point `q` (in unit direction `w` from `p`) is seen
+    /// from `p`: the shadow ray starts off the surface and stops just short
+    /// of `q`, both measured from its own origin (the offset scales with the
+    /// coordinates, not with the distance, so a margin relative to the
+    /// distance from `p` could let the source occlude itself).
+    fn visible(&self, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> bool {
+        let o = offset_origin(p, n, w);
+        let to = q - o;
+        let dist = to.length();
+        if dist <= 0.0 || to.dot(w) <= 0.0 {
+            return true;
+        }
+        let margin = (q.abs().max_element() + 1.0) * 1e-4;
+        dist <= margin || !self.accel.occluded(&Ray::new(o, to / dist), dist - margin)
     }
 }
 

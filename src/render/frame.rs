@@ -126,6 +126,8 @@ pub struct EyeVertex {
     pub p: Vec3,
     /// Normal on the side the eye path arrives from.
     pub n: Vec3,
+    /// The shading normal there (`n` perturbed by textures): direct light's cosine.
+    pub ns: Vec3,
     /// Path throughput times ρ/π (reflection) at this vertex.
     pub weight_r: Rgb,
     /// Path throughput times τ/π (diffuse transmission, light from behind).
@@ -208,6 +210,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 path.vertices.push(EyeVertex {
                     p: hit.p,
                     n,
+                    ns: bsdf.n,
                     weight_r: [0, 1, 2].map(|c| weight[c] * rho[c] * inv_pi),
                     weight_t: [0, 1, 2].map(|c| weight[c] * tau[c] * inv_pi),
                     s_eye: s,
@@ -272,7 +275,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
                 let mut e = est.e;
                 if let Some(d) = &self.direct {
-                    let ed = self.direct_light(d, settings.quantity, v.p, v.n, t, rng);
+                    let ed = self.direct_light(d, settings.quantity, v.p, v.ns, t, rng);
                     for k in 0..3 {
                         e[k] += ed[k];
                     }

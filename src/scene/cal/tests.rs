@@ -344,17 +344,24 @@ mod props {
             '*' | '/' => 2,
             _ => 1,
         };
-        let mut out: Vec<f64> = Vec::new();
+        // Values with whether they are constant: calexpr.c folds E*0, 0*E
+        // and 0/E to the zero when E is not constant.
+        let mut out: Vec<(f64, bool)> = Vec::new();
         let mut ops: Vec<char> = Vec::new();
-        let mut apply = |out: &mut Vec<f64>, op: char| {
+        let mut apply = |out: &mut Vec<(f64, bool)>, op: char| {
             if op == 'n' {
-                let a = out.pop().unwrap();
-                out.push(-a);
+                let (a, k) = out.pop().unwrap();
+                out.push((-a, k));
                 return;
             }
-            let b = out.pop().unwrap();
-            let a = out.pop().unwrap();
-            out.push(match op {
+            let (b, kb) = out.pop().unwrap();
+            let (a, ka) = out.pop().unwrap();
+            let zero = |x: f64, k: bool| k && x == 0.0;
+            if (op == '*' && ((zero(b, kb) && !ka) || (zero(a, ka) && !kb))) || (op == '/' && zero(a, ka) && !kb) {
+                out.push((0.0, true));
+                return;
+            }
+            out.push((match op {
                 '+' => a + b,
                 '-' => a - b,
                 '*' => a * b,
@@ -363,12 +370,12 @@ mod props {
                     if b == 0.0 { 0.0 } else { a / b }
                 }
                 _ => a.powf(b),
-            });
+            }, ka && kb));
         };
         for t in toks {
             match t {
-                Tok::Num(x) => out.push(*x),
-                Tok::In(i) => out.push(inputs[*i]),
+                Tok::Num(x) => out.push((*x, true)),
+                Tok::In(i) => out.push((inputs[*i], false)),
                 Tok::Neg => ops.push('n'),
                 Tok::Open => ops.push('('),
                 Tok::Close => {
@@ -407,7 +414,7 @@ mod props {
         while let Some(op) = ops.pop() {
             apply(&mut out, op);
         }
-        (out.pop().unwrap(), errno)
+        (out.pop().unwrap().0, errno)
     }
 
     fn expr(depth: u32) -> BoxedStrategy<Vec<Tok>> {
