@@ -616,7 +616,16 @@ impl<'o> Loader<'o> {
     /// A pattern, texture or mixture (built by `build`), named in the
     /// modifier namespace; a mixture of materials becomes a material.
     fn pattern(&mut self, build: PatternFn, p: &Prim, r: &[f64], src: &Source, ctx: &XformCtx) -> Result<(), SceneError> {
-        let next = self.chain_head(p, src)?;
+        // A pattern modified by a material (Radiance's rayshade walks on to
+        // it) makes a material: that one, with this pattern on its chain.
+        let under = match p.m.text {
+            name if !self.modnames.contains_key(name) => self.mods.get(name).copied(),
+            _ => None,
+        };
+        let next = match under {
+            Some(m) => self.scene.materials[m as usize].modifier,
+            None => self.chain_head(p, src)?,
+        };
         let mut cal = std::mem::take(&mut self.cal);
         let built = {
             let named = |n: &str| self.named(n);
@@ -634,11 +643,22 @@ impl<'o> Loader<'o> {
         match built? {
             PatternBuilt::Modifier { kind, to_local, to_world } => {
                 let id = push(self, kind, next, to_local, to_world);
-                self.mods.remove(p.id.text);
-                self.modnames.insert(name.clone(), id);
+                if let Some(m) = under {
+                    let mut nm = self.scene.materials[m as usize].clone();
+                    nm.name = name.clone();
+                    nm.modifier = Some(id);
+                    nm.loc = loc.clone();
+                    let mid = MaterialId::try_from(self.scene.materials.len()).map_err(|_| src.err(p.m.line, "too many materials"))?;
+                    self.scene.materials.push(nm);
+                    self.modnames.remove(p.id.text);
+                    self.mods.insert(name.clone(), mid);
+                } else {
+                    self.mods.remove(p.id.text);
+                    self.modnames.insert(name.clone(), id);
+                }
             }
             PatternBuilt::MaterialMix { fore, back, coef, to_local, to_world } => {
-                if next.is_some() {
+                if next.is_some() || under.is_some() {
                     return Err(src.err(p.m.line, format!("{} mixes materials and must have modifier void (Radiance: inappropriate modifier)", p.desc())));
                 }
                 let coef = push(self, coef, None, to_local, to_world);

@@ -26,6 +26,10 @@
 //!   Cornell reference points (process against process, with each RMS
 //!   error), then a gathered cube's cost against an ungathered one.
 //!
+//! * `bench patterns [--photons 1m]`: photon tracing with every material
+//!   modified by a `.cal` colorfunc against plain materials, per emitted
+//!   photon, same run (the function language's cost in the hot loop).
+//!
 //! Radiance is taken from `--radiance DIR` (a bin folder), else from PATH,
 //! else from an installed pyradiance (`pip install pyradiance==1.3.1`);
 //! `--no-radiance` skips it. Processes are timed with `wait4`: wall time,
@@ -61,6 +65,7 @@ mod cube;
 mod gather;
 mod harness;
 mod mkpmap;
+mod patterns;
 mod radiance;
 mod rays;
 mod render;
@@ -70,6 +75,7 @@ use cube::*;
 use gather::*;
 use harness::*;
 use mkpmap::*;
+use patterns::*;
 use radiance::*;
 use rays::*;
 use render::*;
@@ -96,6 +102,8 @@ enum What {
     /// The one-pass transient cube against a single frame at the same size and N.
     Cube(CubeBenchArgs),
     Gather(GatherBenchArgs),
+    /// Photon tracing with every material patterned by a .cal function, against plain materials.
+    Patterns(PatternsBenchArgs),
     /// The measured part of `bench mkpmap`, run as a child process; prints JSON.
     #[command(hide = true)]
     Pipeline(PipelineArgs),
@@ -122,6 +130,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         What::Render(a) => bench_render(a),
         What::Cube(a) => bench_cube(a),
         What::Gather(a) => bench_gather(a),
+        What::Patterns(a) => bench_patterns(a),
         What::Pipeline(a) => run_pipeline(a),
     }
 }

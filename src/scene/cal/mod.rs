@@ -84,6 +84,14 @@ use std::path::{Path, PathBuf};
 /// tests/data/cal/README.md), read as the renderer's base context.
 pub(crate) const RAYINIT_CAL: &str = include_str!("rayinit.cal");
 
+/// Library files of Radiance 6.0a built in (LBNL BSD-style licence, see
+/// tests/data/cal/README.md).
+const BUILT_IN_FILES: [(&str, &str); 3] = [
+    ("skybright.cal", include_str!("lib/skybright.cal")),
+    ("perezlum.cal", include_str!("lib/perezlum.cal")),
+    ("tmesh.cal", include_str!("lib/tmesh.cal")),
+];
+
 /// func.c's channel variables, plus the BRDF and prism extras.
 pub(crate) const RAY_CHANNELS: &str = "Dx=$1;Dy=$2;Dz=$3;Nx=$4;Ny=$5;Nz=$6;Px=$7;Py=$8;Pz=$9;\
 T=$10;Ts=$25;Rdot=$11;S=$12;Tx=$13;Ty=$14;Tz=$15;Ix=$16;Iy=$17;Iz=$18;Jx=$19;Jy=$20;Jz=$21;\
@@ -228,10 +236,23 @@ impl Compiler {
 
     /// Reads a `.cal` file found on RAYPATH (relative names also beside
     /// `scene_dir`) in context `ctx`; its path.
+    ///
+    /// Radiance's `skybright.cal`, `perezlum.cal` and `tmesh.cal` (what
+    /// gensky, gendaylit and obj2rad output name) are built in: used when
+    /// the search finds no file of that name.
     pub fn file(&mut self, name: &str, scene_dir: Option<&Path>, ctx: &str) -> Result<PathBuf, CalError> {
-        let path = match &self.raypath {
-            Some(rp) => find_in(name, rp, scene_dir)?,
-            None => find_on_raypath(name, scene_dir)?,
+        let found = match &self.raypath {
+            Some(rp) => find_in(name, rp, scene_dir),
+            None => find_on_raypath(name, scene_dir),
+        };
+        let path = match found {
+            Ok(p) => p,
+            Err(e) => {
+                let base = name.rsplit(['/', '\\']).next().unwrap_or(name);
+                let Some((_, text)) = BUILT_IN_FILES.iter().find(|(n, _)| *n == base) else { return Err(e) };
+                self.b.add_source(text, &format!("{base} (built in)"), ctx)?;
+                return Ok(PathBuf::from(base));
+            }
         };
         let text = std::fs::read_to_string(&path).map_err(|err| CalError::Io { path: path.display().to_string(), err })?;
         self.b.add_source(&text, &path.display().to_string(), ctx)?;

@@ -151,18 +151,18 @@ fn sky_function(a: &PatternArgs) -> Result<Option<SkyFunc>, SceneError> {
     }
     let strings: Vec<String> = p.strings.iter().map(|t| t.text.to_string()).collect();
     let mut f = SkyFunc::from_brightfunc(&strings, a.reals).map_err(|e| a.src.err(p.m.line, format!("{}: {e}", p.desc())))?;
-    turn_sun(&mut f, a.ctx).map_err(|m| a.src.err(p.m.line, format!("{}: {m}", p.desc())))?;
-    Ok(Some(f))
+    Ok(turn_sun(&mut f, a.ctx).then_some(f))
 }
 
-/// Under `!xform` the sun direction turns with the scene; a transform that
-/// tilts the z axis would change the sky's zenith and is refused.
-fn turn_sun(f: &mut SkyFunc, ctx: &XformCtx) -> Result<(), String> {
+/// Under `!xform` the sun direction turns with the scene. A transform that
+/// tilts the z axis changes the sky's zenith: false, and the file is
+/// evaluated by the function language instead, in the transformed frame.
+fn turn_sun(f: &mut SkyFunc, ctx: &XformCtx) -> bool {
     let mut z = [0.0, 0.0, 1.0];
     ctx.vector(&mut z);
     let zn = super::norm(z);
     if zn <= 0.0 || (z[2] / zn - 1.0).abs() > 1e-6 {
-        return Err("a transform that tilts the z axis is not supported on sky functions (rotate about z only)".into());
+        return false;
     }
     let sun = match f {
         SkyFunc::Skybright { sun, .. } | SkyFunc::Perezlum { sun, .. } => sun,
@@ -173,7 +173,7 @@ fn turn_sun(f: &mut SkyFunc, ctx: &XformCtx) -> Result<(), String> {
     if len > 0.0 {
         *sun = glam::DVec3::from_array(v) / len;
     }
-    Ok(())
+    true
 }
 
 #[cfg(test)]
@@ -191,9 +191,16 @@ mod tests {
         let s = load_files(&[&main], &LoadOptions::default()).unwrap();
         let Some(sky::SkyFunc::Skybright { sun, .. }) = s.sky_func(&s.materials[0]) else { panic!() };
         assert!((sun.y - 1.0).abs() < 1e-9 && sun.x.abs() < 1e-9, "{sun}");
+        // Tilted: Radiance's skybright.cal in the function language, in the tilted frame.
         std::fs::write(&main, "!xform -rx 10 sky.rad\n").unwrap();
-        let e = load_files(&[&main], &LoadOptions::default()).unwrap_err().to_string();
-        assert!(e.contains("tilts the z axis"), "{e}");
+        std::fs::write(dir.join("skybright.cal"), "skybr = Dz;\n").unwrap();
+        let s = load_files(&[&main], &LoadOptions::default()).unwrap();
+        assert!(s.sky_func(&s.materials[0]).is_none());
+        assert!(matches!(s.modifiers[0].kind, crate::scene::ModKind::Brightfunc(_)));
+        // Without the file, Radiance's own skybright.cal (built in).
+        std::fs::remove_file(dir.join("skybright.cal")).unwrap();
+        let s = load_files(&[&main], &LoadOptions::default()).unwrap();
+        assert!(matches!(s.modifiers[0].kind, crate::scene::ModKind::Brightfunc(_)));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
