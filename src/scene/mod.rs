@@ -28,6 +28,10 @@ impl Scene {
     /// Reads Radiance scene files in order, as oconv would; an octree
     /// (told by its header) stands for the scene it was made from.
     pub fn load<P: AsRef<std::path::Path>>(paths: &[P], opts: &parser::LoadOptions) -> anyhow::Result<Scene> {
-        Ok(parser::load_files(paths, opts)?)
+        let scene = parser::load_files(paths, opts)?;
+        for w in &scene.warnings {
+            eprintln!("slowlight: warning: {w}");
+        }
+        Ok(scene)
     }
 }

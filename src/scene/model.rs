@@ -37,8 +37,22 @@ pub enum Material {
     /// `trans`: plastic that also transmits (`trans` = fraction transmitted
     /// of what is not specularly reflected, `tspec` = specular part of that).
     Trans { color: Rgb, spec: f32, rough: f32, trans: f32, tspec: f32 },
-    /// `mirror`: perfect specular reflector.
-    Mirror { color: Rgb },
+    /// `mirror`: perfect specular reflector; `alternate` is the material
+    /// Radiance shows where the ray is not part of the direct calculation.
+    Mirror { color: Rgb, alternate: Option<MaterialId> },
+    /// `plastic2` (`metal` false) and `metal2`: plastic and metal with an
+    /// anisotropic Ward highlight, roughness `rough` along u and v; u is
+    /// `orient` (world space) projected onto the surface.
+    Plastic2 { color: Rgb, spec: f32, rough: [f32; 2], orient: Vec3, metal: bool },
+    /// `trans2`: trans with the anisotropic lobes of `plastic2`.
+    Trans2 { color: Rgb, spec: f32, rough: [f32; 2], trans: f32, tspec: f32, orient: Vec3 },
+    /// `ashik2`: Ashikhmin–Shirley, diffuse and specular colours, Phong powers along u and v.
+    Ashik2 { diffuse: Rgb, spec: Rgb, power: [f32; 2], orient: Vec3 },
+    /// `interface`: a boundary between two dielectrics, `[inside, outside]`
+    /// (transmission per unit length and index of each).
+    Interface { color: [Rgb; 2], n: [f32; 2] },
+    /// `mist`: a participating medium's boundary; rays pass it (the medium is ignored).
+    Mist,
     /// `glass`: thin glass with multiple inter-reflection (Radiance's model);
     /// `color` is the transmissivity at normal incidence.
     Glass { color: Rgb, n: f32 },
@@ -67,6 +81,12 @@ impl Material {
             Material::Metal { .. } => "metal",
             Material::Trans { .. } => "trans",
             Material::Mirror { .. } => "mirror",
+            Material::Plastic2 { metal: false, .. } => "plastic2",
+            Material::Plastic2 { metal: true, .. } => "metal2",
+            Material::Trans2 { .. } => "trans2",
+            Material::Ashik2 { .. } => "ashik2",
+            Material::Interface { .. } => "interface",
+            Material::Mist => "mist",
             Material::Glass { .. } => "glass",
             Material::Dielectric { .. } => "dielectric",
             Material::Light { .. } => "light",
@@ -76,6 +96,14 @@ impl Material {
             Material::Antimatter { .. } => "antimatter",
             Material::Bsdf { aperture: false, .. } => "BSDF",
             Material::Bsdf { aperture: true, .. } => "aBSDF",
+        }
+    }
+
+    /// What a scene that uses this material is warned of when it loads.
+    pub fn warning(&self) -> Option<&'static str> {
+        match self {
+            Material::Mist => Some("mist medium ignored (participating media are not supported yet): its surfaces are transparent"),
+            _ => None,
         }
     }
 
@@ -157,6 +185,8 @@ pub struct Scene {
     pub objects: Vec<super::instance::Object>,
     pub instances: Vec<super::instance::Instance>,
     pub blocks: Vec<super::instance::Block>,
+    /// `file:line: what` for what the reader accepted with a caveat.
+    pub warnings: Vec<String>,
 }
 
 impl Scene {

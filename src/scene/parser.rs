@@ -578,7 +578,10 @@ impl<'o> Loader<'o> {
         (t.transform)(ctx, r);
         self.check_range(r, p, src)?;
         let lookup = |s: &Tok| self.lookup(s, src);
-        let material = (t.build)(&Args { p, reals: r, src, lookup: &lookup })?;
+        let material = (t.build)(&Args { p, reals: r, src, lookup: &lookup, ctx })?;
+        if let Some(w) = material.warning() {
+            self.scene.warnings.push(format!("{}: {}: {w}", src.loc(p.m.line), p.desc()));
+        }
         let id = MaterialId::try_from(self.scene.materials.len())
             .map_err(|_| src.err(p.m.line, "too many materials"))?;
         self.scene.materials.push(NamedMaterial {
@@ -602,7 +605,7 @@ impl<'o> Loader<'o> {
             ));
         }
         let lookup = |s: &Tok| self.lookup(s, src);
-        let f = build(&Args { p, reals: r, src, lookup: &lookup }, ctx)?;
+        let f = build(&Args { p, reals: r, src, lookup: &lookup, ctx }, ctx)?;
         self.mods.remove(p.id.text);
         self.patterns.insert(p.id.text.to_string(), f);
         Ok(())

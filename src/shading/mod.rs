@@ -22,20 +22,26 @@
 //! | `mirror.rs` | `mirror` |
 //! | `glass.rs` | `glass` (thin sheet) |
 //! | `dielectric.rs` | `dielectric` |
+//! | `interface.rs` | `interface` (two dielectrics) |
+//! | `aniso.rs` | `plastic2`, `metal2`, `trans2` (anisotropic Ward) |
+//! | `ashikhmin.rs` | `ashik2` |
 //! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
 //! | `lambert.rs`, `ward.rs`, `fresnel.rs` | Lambertian and Ward lobes, Fresnel and Snell |
 //! | `patterns/` | patterns (sky functions) |
 //!
-//! `illum` shows its alternate material (transparent without one), and
-//! `antimatter` is transparent.
+//! `illum` shows its alternate material (transparent without one);
+//! `antimatter` and `mist` (its medium ignored) are transparent.
 
+pub mod aniso;
+pub mod ashikhmin;
 pub mod bsdf;
 pub mod dielectric;
 pub mod emitters;
 pub mod fresnel;
 pub mod glass;
+pub mod interface;
 pub mod lambert;
 pub mod lobes;
 pub mod mirror;
@@ -143,6 +149,9 @@ enum Scatterer {
     Lobes(Lobes),
     Glass(Glass),
     Dielectric(Dielectric),
+    Interface(interface::Interface),
+    Aniso(aniso::Aniso),
+    Ashikhmin(ashikhmin::Ashikhmin),
     /// Shared by every surface of the material.
     Bsdf(Arc<bsdf::BsdfMaterial>),
 }
@@ -173,6 +182,9 @@ impl Bsdf<'_> {
             Scatterer::Lobes(l) => l.sample(ctx, d, self.n, rng),
             Scatterer::Glass(g) => g.sample(ctx.mode, d, self.n, rng),
             Scatterer::Dielectric(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+            Scatterer::Interface(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+            Scatterer::Aniso(m) => m.sample(ctx, d, self.n, rng),
+            Scatterer::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
             Scatterer::Bsdf(m) => self.file_bsdf(m).sample(ctx, d, rng),
         }
     }
@@ -182,7 +194,9 @@ impl Bsdf<'_> {
     pub fn eval(&self, _ctx: &Context, d: Vec3, wi: Vec3) -> Rgb {
         match self.kind {
             Scatterer::Lobes(l) => l.eval(d, self.n, wi),
-            Scatterer::Glass(_) | Scatterer::Dielectric(_) => [0.0; 3],
+            Scatterer::Aniso(m) => m.eval(d, self.n, wi),
+            Scatterer::Ashikhmin(m) => m.eval(d, self.n, wi),
+            Scatterer::Glass(_) | Scatterer::Dielectric(_) | Scatterer::Interface(_) => [0.0; 3],
             Scatterer::Bsdf(m) => self.file_bsdf(m).eval(d, wi),
         }
     }
@@ -191,6 +205,8 @@ impl Bsdf<'_> {
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self.kind {
             Scatterer::Lobes(l) => l.diffuse_r,
+            Scatterer::Aniso(m) => m.diffuse_r,
+            Scatterer::Ashikhmin(m) => m.diffuse,
             Scatterer::Bsdf(m) => m.diffuse_reflectance(self.front),
             _ => [0.0; 3],
         }
@@ -200,6 +216,7 @@ impl Bsdf<'_> {
     pub fn diffuse_transmittance(&self) -> Rgb {
         match self.kind {
             Scatterer::Lobes(l) => l.diffuse_t,
+            Scatterer::Aniso(m) => m.diffuse_t,
             Scatterer::Bsdf(m) => m.diffuse_transmittance(self.front),
             _ => [0.0; 3],
         }
@@ -209,6 +226,8 @@ impl Bsdf<'_> {
     pub fn is_diffuse(&self) -> bool {
         match self.kind {
             Scatterer::Lobes(l) => l.is_diffuse(),
+            Scatterer::Aniso(m) => m.is_diffuse(),
+            Scatterer::Ashikhmin(m) => m.is_diffuse(),
             Scatterer::Bsdf(m) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -254,6 +273,7 @@ impl Shader {
     /// `lookup` resolves an `illum`'s alternate (one level, as Radiance).
     fn of(material: &Material, lookup: &dyn Fn(u32) -> Option<Material>) -> Shader {
         let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
+        let aniso = |a| Shader::Scatter(Scatterer::Aniso(a));
         match *material {
             Material::Bsdf { ref file, up, ref diffuse, aperture, .. } => {
                 Shader::Scatter(Scatterer::Bsdf(Arc::new(bsdf::BsdfMaterial::new(file, up, diffuse.as_flattened(), aperture))))
@@ -261,7 +281,14 @@ impl Shader {
             Material::Plastic { color, spec, rough } => lobes(plastic::plastic(color, spec, rough)),
             Material::Metal { color, spec, rough } => lobes(plastic::metal(color, spec, rough)),
             Material::Trans { color, spec, rough, trans, tspec } => lobes(trans::trans(color, spec, rough, trans, tspec)),
-            Material::Mirror { color } => lobes(mirror::mirror(color)),
+            Material::Mirror { color, .. } => lobes(mirror::mirror(color)),
+            Material::Plastic2 { color, spec, rough, orient, metal: false } => aniso(aniso::plastic2(color, spec, rough, orient)),
+            Material::Plastic2 { color, spec, rough, orient, metal: true } => aniso(aniso::metal2(color, spec, rough, orient)),
+            Material::Trans2 { color, spec, rough, trans, tspec, orient } => aniso(aniso::trans2(color, spec, rough, trans, tspec, orient)),
+            Material::Ashik2 { diffuse, spec, power, orient } => {
+                Shader::Scatter(Scatterer::Ashikhmin(ashikhmin::Ashikhmin { diffuse, spec, power, orient }))
+            }
+            Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
             Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),
             Material::Light { .. } | Material::Glow { .. } | Material::Spotlight { .. } => {
@@ -273,7 +300,7 @@ impl Shader {
                 Some(s) => s,
                 None => Shader::Transparent,
             },
-            Material::Antimatter { .. } => Shader::Transparent,
+            Material::Antimatter { .. } | Material::Mist => Shader::Transparent,
         }
     }
 }
@@ -338,8 +365,8 @@ impl Shading {
             Shader::Transparent => Shaded::Transparent,
             &Shader::Emitter(e) => Shaded::Emitter(Emission { radiance: e.radiance, front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }),
             Shader::Scatter(kind) => {
-                // Only a dielectric attenuates by the length travelled inside.
-                let inside_len = if matches!(kind, Scatterer::Dielectric(_)) { hit.t * ray.d.length() } else { 0.0 };
+                // Only the boundaries of media attenuate by the length travelled.
+                let inside_len = if matches!(kind, Scatterer::Dielectric(_) | Scatterer::Interface(_)) { hit.t * ray.d.length() } else { 0.0 };
                 Shaded::Surface(Bsdf { n: hit.facing(ray), front: hit.front(ray), inside_len, kind })
             }
         }

@@ -271,7 +271,7 @@ fn white_furnace_per_material() {
             add(cd(1.0 - s), spec),
             add(cd((1.0 - s) * t * ts), spec),
         ),
-        ("mirror", Material::Mirror { color: c }, [0.0; 3], cd(1.0), cd(1.0)),
+        ("mirror", Material::Mirror { color: c, alternate: None }, [0.0; 3], cd(1.0), cd(1.0)),
     ];
     for (name, m, eval_albedo, total, eye) in cases {
         let b = bsdf(m);
@@ -384,7 +384,7 @@ fn delta_lobes_go_where_the_laws_say() {
     let mirror_dir = Vec3::new(d.x, d.y, -d.z);
     let mut rng = Rng::new(2, 2);
     // Mirror and smooth metal: the mirror direction at full weight.
-    for m in [Material::Mirror { color: [0.9, 0.8, 0.7] }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
+    for m in [Material::Mirror { color: [0.9, 0.8, 0.7], alternate: None }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
         let b = bsdf(m);
         for mode in [Mode::Radiance, Mode::Preview] {
             let s = b.sample(&Context::new(mode), d, &mut rng).unwrap();

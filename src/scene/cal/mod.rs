@@ -293,6 +293,12 @@ impl Program {
         }
     }
 
+    /// The value of an expression that reads no ray parameter, computed
+    /// once (a material's constant argument); else the error says what it read.
+    pub fn constant(&self, e: ExprHandle) -> Result<f64, EvalError> {
+        eval::fold(self, self.exprs[e.0 as usize])
+    }
+
     /// Warnings of the renderer dialect (redefinitions), as rtrace prints them.
     pub fn warnings(&self) -> &[String] {
         &self.warnings

@@ -9,10 +9,12 @@
 //! Files, one a family whose builders share code: `polygon.rs`, `sphere.rs`
 //! (sphere, bubble), `cone.rs` (cone, cup, cylinder, tube, ring, as
 //! Radiance's cone.c), `source.rs`, `plastic.rs` (plastic, metal, trans),
-//! `mirror.rs`, `glass.rs` (glass, dielectric), `light.rs` (light, glow,
+//! `aniso.rs` (plastic2, metal2, trans2, ashik2: oriented by functions),
+//! `mirror.rs`, `glass.rs` (glass, dielectric, interface), `mist.rs`, `light.rs` (light, glow,
 //! spotlight, illum), `antimatter.rs`, `brightfunc.rs` (sky functions),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files).
 
+mod aniso;
 mod antimatter;
 mod brightfunc;
 mod bsdf;
@@ -20,6 +22,7 @@ mod cone;
 mod glass;
 mod light;
 mod mirror;
+mod mist;
 mod plastic;
 mod polygon;
 mod source;
@@ -81,6 +84,8 @@ pub(super) struct Args<'a, 't> {
     pub src: &'a Source,
     /// The material a modifier named in a string argument stands for.
     pub lookup: &'a dyn Fn(&Tok) -> Result<MaterialId, SceneError>,
+    /// The enclosing `!xform` (xform.c appends it to a function's transform).
+    pub ctx: &'a XformCtx,
 }
 
 impl Args<'_, '_> {
@@ -195,9 +200,15 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("plastic", NO_STRINGS, Count::Exactly(5, "red green blue spec rough"), plastic::PLASTIC),
     material("metal", NO_STRINGS, Count::Exactly(5, "red green blue spec rough"), plastic::METAL),
     material("trans", NO_STRINGS, Count::Exactly(7, "red green blue spec rough trans tspec"), plastic::TRANS),
+    material("plastic2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(6, "red green blue spec urough vrough"), aniso::PLASTIC2),
+    material("metal2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(6, "red green blue spec urough vrough"), aniso::METAL2),
+    material("trans2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(8, "red green blue spec urough vrough trans tspec"), aniso::TRANS2),
+    material("ashik2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(8, "dred dgrn dblu sred sgrn sblu u-power v-power"), aniso::ASHIK2),
     material("mirror", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), mirror::MIRROR),
     material("glass", NO_STRINGS, Count::Either(3, 4, "red green blue [index]"), glass::GLASS),
     material("dielectric", NO_STRINGS, Count::Exactly(5, "red green blue index hartmann"), glass::DIELECTRIC),
+    material("interface", NO_STRINGS, Count::Exactly(8, "r1 g1 b1 n1 r2 g2 b2 n2"), glass::INTERFACE),
+    material("mist", Count::Any, Count::AtMost(7, "extinction, albedo and eccentricity"), mist::MIST),
     material("light", NO_STRINGS, Count::Exactly(3, "red green blue"), light::LIGHT),
     material("glow", NO_STRINGS, Count::Exactly(4, "red green blue maxrad"), light::GLOW),
     material("spotlight", NO_STRINGS, Count::Exactly(7, "red green blue angle xdir ydir zdir"), light::SPOTLIGHT),
@@ -215,11 +226,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texfunc",
     "texdata",
-    "plastic2",
-    "metal2",
-    "trans2",
-    "ashik2",
-    "interface",
     "plasfunc",
     "metfunc",
     "transfunc",
@@ -237,7 +243,6 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "mixdata",
     "mixtext",
     "mixpict",
-    "mist",
     "prism1",
     "prism2",
     "spectrum",
@@ -352,7 +357,7 @@ mod tests {
                     trans: 0.6,
                     tspec: 0.2
                 },
-                Material::Mirror { color: [0.9; 3] },
+                Material::Mirror { color: [0.9; 3], alternate: None },
                 Material::Glass {
                     color: [0.96; 3],
                     n: 1.52
