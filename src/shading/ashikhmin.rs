@@ -101,7 +101,7 @@ impl Ashikhmin {
         if cos_i <= 0.0 {
             return None;
         }
-        let k = cos_i / cos_i.max(-d.dot(f.n).max(0.001));
+        let k = cos_i / cos_i.max((-d.dot(f.n)).max(0.001));
         Some(Sample { dir: wi, weight: scale(c, k), prob: 1.0, lobe: Lobe::SpecularReflection, delta: false, medium: None })
     }
 

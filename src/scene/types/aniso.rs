@@ -108,7 +108,7 @@ mod tests {
     fn orientations_are_evaluated_and_turned() {
         let s = parse(
             "void plastic2 p 4 0 0 1 . 0 6 .5 .5 .5 .05 .1 .2\n\
-             void metal2 m 7 a b 2*a . -rz 90 0 6 1 1 1 .9 .1 .1\n\
+             void metal2 m 6 a b 2*a . -rz 90 0 6 1 1 1 .9 .1 .1\n\
              void trans2 t 4 1 0 0 . 0 8 .5 .5 .5 0 .1 .1 .5 .5\n\
              void ashik2 k 4 0 1 0 . 0 8 .3 .1 .05 .05 .05 .08 5 30\n",
         );
@@ -117,7 +117,7 @@ mod tests {
         assert!(e.starts_with("t.rad:2: metal2 'm': orientation 'a': not supported yet"), "{e}");
         let s = parse(
             "void plastic2 p 4 0 0 1 . 0 6 .5 .5 .5 .05 .1 .2\n\
-             void metal2 m 7 sqrt(4) 0 -1/2 . -rz 90 0 6 1 1 1 .9 .1 .1\n\
+             void metal2 m 6 sqrt(4) 0 -1/2 . -rz 90 0 6 1 1 1 .9 .1 .1\n\
              void trans2 t 4 1 0 0 . 0 8 .5 .5 .5 0 .1 .1 .5 .5\n\
              void ashik2 k 4 0 1 0 . 0 8 .3 .1 .05 .05 .05 .08 5 30\n",
         )
@@ -143,6 +143,6 @@ mod tests {
         let e = parse("void plastic2 p 4 0 0 1 no_such.cal 0 6 .5 .5 .5 .05 .1 .2\n").unwrap_err();
         assert!(e.starts_with("t.rad:1: plastic2 'p': cannot find function file \"no_such.cal\""), "{e}");
         let e = parse("void plastic2 p 5 0 0 1 . -q 0 6 .5 .5 .5 .05 .1 .2\n").unwrap_err();
-        assert!(e.starts_with("t.rad:1: plastic2 'p': transform"), "{e}");
+        assert_eq!(e, "t.rad:1: plastic2 'p': unexpected transform argument '-q'");
     }
 }
