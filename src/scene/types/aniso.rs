@@ -18,10 +18,10 @@ use crate::scene::model::Material;
 use crate::scene::xform::parse_transform;
 use glam::Vec3;
 
-pub(super) const PLASTIC2: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: plastic2 };
-pub(super) const METAL2: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: metal2 };
-pub(super) const TRANS2: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: trans2 };
-pub(super) const ASHIK2: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: ashik2 };
+pub(super) const PLASTIC2: MaterialType = MaterialType { transform: UNTRANSFORMED, build: plastic2 };
+pub(super) const METAL2: MaterialType = MaterialType { transform: UNTRANSFORMED, build: metal2 };
+pub(super) const TRANS2: MaterialType = MaterialType { transform: UNTRANSFORMED, build: trans2 };
+pub(super) const ASHIK2: MaterialType = MaterialType { transform: UNTRANSFORMED, build: ashik2 };
 
 /// The orientation vector of `ux uy uz funcfile [transform]`, in world space.
 fn orientation(a: &Args) -> Result<Vec3, SceneError> {

@@ -7,7 +7,7 @@ use super::{Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
 use crate::scene::model::Material;
 
-pub(super) const MIST: MaterialType = MaterialType { transform: UNTRANSFORMED, patterned: false, build: mist };
+pub(super) const MIST: MaterialType = MaterialType { transform: UNTRANSFORMED, build: mist };
 
 fn mist(a: &Args) -> Result<Material, SceneError> {
     let n = a.reals.len();
