@@ -44,11 +44,11 @@ pub enum Material {
     /// `plastic2` (`metal` false) and `metal2`: plastic and metal with an
     /// anisotropic Ward highlight, roughness `rough` along u and v; u is
     /// `orient` (world space) projected onto the surface.
-    Plastic2 { color: Rgb, spec: f32, rough: [f32; 2], orient: Vec3, metal: bool },
+    Plastic2 { color: Rgb, spec: f32, rough: [f32; 2], orient: Orient, metal: bool },
     /// `trans2`: trans with the anisotropic lobes of `plastic2`.
-    Trans2 { color: Rgb, spec: f32, rough: [f32; 2], trans: f32, tspec: f32, orient: Vec3 },
+    Trans2 { color: Rgb, spec: f32, rough: [f32; 2], trans: f32, tspec: f32, orient: Orient },
     /// `ashik2`: Ashikhmin–Shirley, diffuse and specular colours, Phong powers along u and v.
-    Ashik2 { diffuse: Rgb, spec: Rgb, power: [f32; 2], orient: Vec3 },
+    Ashik2 { diffuse: Rgb, spec: Rgb, power: [f32; 2], orient: Orient },
     /// `interface`: a boundary between two dielectrics, `[inside, outside]`
     /// (transmission per unit length and index of each).
     Interface { color: [Rgb; 2], n: [f32; 2] },
@@ -76,6 +76,34 @@ pub enum Material {
     /// `mixfunc` between two materials (`None`: void, seen through): the
     /// foreground with the probability its coefficient gives.
     Mix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModifierId },
+}
+
+/// The orientation vector of an anisotropic material (projected onto the
+/// surface at each hit): constant, or from its expressions per hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Orient {
+    /// In world space.
+    Fixed(Vec3),
+    /// A [`super::ModKind::Orientation`] modifier.
+    Func(super::ModifierId),
+}
+
+impl Orient {
+    /// The constant vector (zero for one that varies: it is set per hit).
+    pub fn fixed(self) -> Vec3 {
+        match self {
+            Orient::Fixed(v) => v,
+            Orient::Func(_) => Vec3::ZERO,
+        }
+    }
+
+    /// The modifier giving it per hit.
+    pub fn func(self) -> Option<super::ModifierId> {
+        match self {
+            Orient::Fixed(_) => None,
+            Orient::Func(id) => Some(id),
+        }
+    }
 }
 
 impl Material {

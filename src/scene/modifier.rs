@@ -55,6 +55,10 @@ pub enum ModKind {
     /// The coefficient of a `mixfunc` between materials (the material is
     /// [`super::Material::Mix`]).
     Coefficient(ExprHandle),
+    /// The orientation vector `ux uy uz` of plastic2, metal2, trans2 or
+    /// ashik2 where it varies over the surface (the modifier is named after
+    /// the material; it is not a link of a chain).
+    Orientation([ExprHandle; 3]),
 }
 
 impl ModKind {
@@ -64,6 +68,7 @@ impl ModKind {
             ModKind::Colorfunc(_) => "colorfunc",
             ModKind::Texfunc(_) => "texfunc",
             ModKind::Mixfunc { .. } | ModKind::Coefficient(_) => "mixfunc",
+            ModKind::Orientation(_) => "orientation of",
         }
     }
 }
@@ -74,7 +79,7 @@ pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), supe
     let exprs: &[ExprHandle] = match &m.kind {
         ModKind::Sky(_) => &[],
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
-        ModKind::Colorfunc(e) | ModKind::Texfunc(e) => e,
+        ModKind::Colorfunc(e) | ModKind::Texfunc(e) | ModKind::Orientation(e) => e,
     };
     ev.set_ray(&super::cal::RayState { d: [0.0, 0.0, -1.0], n: [0.0, 0.0, 1.0], rdot: 1.0, args: &m.args, ..Default::default() });
     exprs.iter().try_for_each(|&e| ev.expr(e).map(|_| ()))

@@ -193,7 +193,7 @@ impl Source {
         &self.dir
     }
 
-    fn loc(&self, line: usize) -> Location {
+    pub(super) fn loc(&self, line: usize) -> Location {
         Location {
             file: self.file.clone(),
             line: self.fixed_line.unwrap_or(line),
@@ -570,8 +570,13 @@ impl<'o> Loader<'o> {
         let modifier = self.chain_head(p, src)?;
         (t.transform)(ctx, r);
         self.check_range(r, p, src)?;
+        let cal = std::cell::RefCell::new(std::mem::take(&mut self.cal));
+        let modifiers = std::cell::RefCell::new(std::mem::take(&mut self.scene.modifiers));
         let lookup = |s: &Tok| self.lookup(s, src);
-        let material = (t.build)(&Args { p, reals: r, src, lookup: &lookup, ctx })?;
+        let built = (t.build)(&Args { p, reals: r, src, lookup: &lookup, ctx, cal: &cal, modifiers: &modifiers });
+        self.cal = cal.into_inner();
+        self.scene.modifiers = modifiers.into_inner();
+        let material = built?;
         if let Some(w) = material.warning() {
             self.scene.warnings.push(format!("{}: {}: {w}", src.loc(p.m.line), p.desc()));
         }

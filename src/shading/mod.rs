@@ -58,7 +58,7 @@ mod tests;
 
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
-use crate::scene::{Material, ModifierId, Rgb, Scene, Shape};
+use crate::scene::{Material, ModifierId, Orient, Rgb, Scene, Shape};
 use dielectric::Dielectric;
 use emitters::Emitter;
 use glam::{Vec2, Vec3};
@@ -153,8 +153,9 @@ enum Scatterer {
     Glass(Glass),
     Dielectric(Dielectric),
     Interface(interface::Interface),
-    Aniso(aniso::Aniso),
-    Ashikhmin(ashikhmin::Ashikhmin),
+    /// With the orientation modifier, where it varies over the surface.
+    Aniso(aniso::Aniso, Option<ModifierId>),
+    Ashikhmin(ashikhmin::Ashikhmin, Option<ModifierId>),
     /// Shared by every surface of the material.
     Bsdf(Arc<bsdf::BsdfMaterial>),
 }
@@ -173,17 +174,17 @@ impl Scatterer {
             (_, Some(&Material::Glass { color, n })) => Kind::Glass(Glass { tn: tint(color), n }),
             (_, Some(&Material::Dielectric { color, n, .. })) => Kind::Dielectric(Dielectric { color: tint(color), n }),
             // As aniso.c, ashikhmin.c (the diffuse colour only) and dielectric.c (both media).
-            (_, Some(&Material::Plastic2 { color, spec, rough, orient, metal: false })) => Kind::Aniso(aniso::plastic2(tint(color), spec, rough, orient)),
-            (_, Some(&Material::Plastic2 { color, spec, rough, orient, metal: true })) => Kind::Aniso(aniso::metal2(tint(color), spec, rough, orient)),
-            (_, Some(&Material::Trans2 { color, spec, rough, trans, tspec, orient })) => Kind::Aniso(aniso::trans2(tint(color), spec, rough, trans, tspec, orient)),
-            (Scatterer::Ashikhmin(a), Some(Material::Ashik2 { .. })) => Kind::Ashikhmin(ashikhmin::Ashikhmin { diffuse: tint(a.diffuse), ..*a }),
+            (_, Some(&Material::Plastic2 { color, spec, rough, orient, metal: false })) => Kind::Aniso(aniso::plastic2(tint(color), spec, rough, orient.fixed())),
+            (_, Some(&Material::Plastic2 { color, spec, rough, orient, metal: true })) => Kind::Aniso(aniso::metal2(tint(color), spec, rough, orient.fixed())),
+            (_, Some(&Material::Trans2 { color, spec, rough, trans, tspec, orient })) => Kind::Aniso(aniso::trans2(tint(color), spec, rough, trans, tspec, orient.fixed())),
+            (Scatterer::Ashikhmin(a, _), Some(Material::Ashik2 { .. })) => Kind::Ashikhmin(ashikhmin::Ashikhmin { diffuse: tint(a.diffuse), ..*a }),
             (_, Some(&Material::Interface { color, n })) => Kind::Interface(interface::Interface { color: color.map(tint), n }),
             (Scatterer::Lobes(l), _) => Kind::Lobes(*l),
             (Scatterer::Glass(g), _) => Kind::Glass(*g),
             (Scatterer::Dielectric(d), _) => Kind::Dielectric(*d),
             (Scatterer::Interface(m), _) => Kind::Interface(*m),
-            (Scatterer::Aniso(m), _) => Kind::Aniso(*m),
-            (Scatterer::Ashikhmin(m), _) => Kind::Ashikhmin(*m),
+            (Scatterer::Aniso(m, _), _) => Kind::Aniso(*m),
+            (Scatterer::Ashikhmin(m, _), _) => Kind::Ashikhmin(*m),
         }
     }
 }
@@ -337,7 +338,7 @@ impl Shader {
 
     fn plain(material: &Material, lookup: &dyn Fn(u32) -> Option<(Material, Option<ModifierId>)>) -> Shader {
         let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
-        let aniso = |a| Shader::Scatter(Scatterer::Aniso(a));
+        let aniso = |a, o: Orient| Shader::Scatter(Scatterer::Aniso(a, o.func()));
         match *material {
             Material::Bsdf { ref file, up, ref diffuse, aperture, .. } => {
                 Shader::Scatter(Scatterer::Bsdf(Arc::new(bsdf::BsdfMaterial::new(file, up, diffuse.as_flattened(), aperture))))
@@ -346,11 +347,11 @@ impl Shader {
             Material::Metal { color, spec, rough } => lobes(plastic::metal(color, spec, rough)),
             Material::Trans { color, spec, rough, trans, tspec } => lobes(trans::trans(color, spec, rough, trans, tspec)),
             Material::Mirror { color, .. } => lobes(mirror::mirror(color)),
-            Material::Plastic2 { color, spec, rough, orient, metal: false } => aniso(aniso::plastic2(color, spec, rough, orient)),
-            Material::Plastic2 { color, spec, rough, orient, metal: true } => aniso(aniso::metal2(color, spec, rough, orient)),
-            Material::Trans2 { color, spec, rough, trans, tspec, orient } => aniso(aniso::trans2(color, spec, rough, trans, tspec, orient)),
+            Material::Plastic2 { color, spec, rough, orient, metal: false } => aniso(aniso::plastic2(color, spec, rough, orient.fixed()), orient),
+            Material::Plastic2 { color, spec, rough, orient, metal: true } => aniso(aniso::metal2(color, spec, rough, orient.fixed()), orient),
+            Material::Trans2 { color, spec, rough, trans, tspec, orient } => aniso(aniso::trans2(color, spec, rough, trans, tspec, orient.fixed()), orient),
             Material::Ashik2 { diffuse, spec, power, orient } => {
-                Shader::Scatter(Scatterer::Ashikhmin(ashikhmin::Ashikhmin { diffuse, spec, power, orient }))
+                Shader::Scatter(Scatterer::Ashikhmin(ashikhmin::Ashikhmin { diffuse, spec, power, orient: orient.fixed() }, orient.func()))
             }
             Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
@@ -447,12 +448,12 @@ impl Shading {
         match shader {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
-            Shader::Scatter(s) => self.surface(s.at(None, [1.0; 3]), &Modified::NONE, hit, ray),
+            Shader::Scatter(s) => self.surface(self.oriented(s, s.at(None, [1.0; 3]), hit, ray), &Modified::NONE, hit, ray),
             Shader::Patterned(base, material, chain) => {
                 let m = self.chains.eval(*chain, &Self::context(hit, ray));
                 match &**base {
                     Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, m.pcol)),
-                    Shader::Scatter(s) => self.surface(s.at(Some(material), m.pcol), &m, hit, ray),
+                    Shader::Scatter(s) => self.surface(self.oriented(s, s.at(Some(material), m.pcol), hit, ray), &m, hit, ray),
                     other => self.shade(other, hit, ray),
                 }
             }
@@ -461,6 +462,18 @@ impl Shading {
                 let side = if hit_unit(hit.p, ray.d) < c { &sides[0] } else { &sides[1] };
                 self.shade(side, hit, ray)
             }
+        }
+    }
+
+    /// An anisotropic material's orientation where it varies: its
+    /// expressions at this hit (aniso.c's getacoords).
+    fn oriented<'s>(&self, s: &Scatterer, kind: Kind<'s>, hit: &Hit, ray: &Ray) -> Kind<'s> {
+        match (s, kind) {
+            (Scatterer::Aniso(_, Some(id)), Kind::Aniso(a)) => Kind::Aniso(aniso::Aniso { orient: self.chains.vector(*id, &Self::context(hit, ray)), ..a }),
+            (Scatterer::Ashikhmin(_, Some(id)), Kind::Ashikhmin(a)) => {
+                Kind::Ashikhmin(ashikhmin::Ashikhmin { orient: self.chains.vector(*id, &Self::context(hit, ray)), ..a })
+            }
+            (_, k) => k,
         }
     }
 

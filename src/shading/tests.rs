@@ -529,7 +529,7 @@ fn wgmd_albedo_matches_its_isotropic_closed_form() {
 }
 
 fn plastic2(c: Rgb, spec: f32, rough: [f32; 2], metal: bool) -> Material {
-    Material::Plastic2 { color: c, spec, rough, orient: Vec3::new(1.0, 1.0, 0.3), metal }
+    Material::Plastic2 { color: c, spec, rough, orient: Orient::Fixed(Vec3::new(1.0, 1.0, 0.3)), metal }
 }
 
 /// Checks that each sample's weight is f·cos / pdf of its direction for a
@@ -565,11 +565,11 @@ fn anisotropic_ward_sampling_matches_eval() {
     let d = incoming(40.0);
     let a = aniso::plastic2([0.5; 3], 0.2, [0.2, 0.35], Vec3::new(1.0, 1.0, 0.3));
     chi2_test_k("plastic2", &bsdf(plastic2([0.5; 3], 0.2, [0.2, 0.35], false)), Mode::Importance, d, &|w| a.importance_pdf(d, Vec3::Z, w) as f64, 24);
-    let t2 = Material::Trans2 { color: [0.7, 0.8, 0.9], spec: 0.1, rough: [0.2, 0.3], trans: 0.6, tspec: 0.5, orient: Vec3::X };
+    let t2 = Material::Trans2 { color: [0.7, 0.8, 0.9], spec: 0.1, rough: [0.2, 0.3], trans: 0.6, tspec: 0.5, orient: Orient::Fixed(Vec3::X) };
     let a = aniso::trans2([0.7, 0.8, 0.9], 0.1, [0.2, 0.3], 0.6, 0.5, Vec3::X);
     chi2_test_k("trans2", &bsdf(t2), Mode::Importance, d, &|w| a.importance_pdf(d, Vec3::Z, w) as f64, 24);
     // The rough transmission alone: weight = its transmittance, density = f·cos.
-    let t = Material::Trans2 { color: [1.0; 3], spec: 0.0, rough: [0.2, 0.3], trans: 1.0, tspec: 1.0, orient: Vec3::X };
+    let t = Material::Trans2 { color: [1.0; 3], spec: 0.0, rough: [0.2, 0.3], trans: 1.0, tspec: 1.0, orient: Orient::Fixed(Vec3::X) };
     let f = aniso::Frame::new(Vec3::X, Vec3::Z, [0.2, 0.3]);
     weight_is_eval_over_pdf("trans2 transmission", &bsdf(t), Mode::Radiance, d, &|w| f.transmission(d, w) as f64);
 }
@@ -587,7 +587,7 @@ fn anisotropic_ward_is_reciprocal_and_oriented() {
     // α 0.1 along u, 0.3 along v: with u along x and then along y, a
     // direction tilted by 2θh off the mirror one towards y sees the ratio
     // exp(tan²θh (1/0.1² − 1/0.3²)).
-    let m = |orient| bsdf(Material::Plastic2 { color: [1.0; 3], spec: 1.0, rough: [0.1, 0.3], orient, metal: true });
+    let m = |orient| bsdf(Material::Plastic2 { color: [1.0; 3], spec: 1.0, rough: [0.1, 0.3], orient: Orient::Fixed(orient), metal: true });
     let d = incoming(0.0);
     let (bx, by) = (m(Vec3::X), m(Vec3::Y));
     let off_y = dir(0.3, PI / 2.0);
@@ -595,9 +595,9 @@ fn anisotropic_ward_is_reciprocal_and_oriented() {
     let want = (0.15f64.tan().powi(2) * (100.0 - 1.0 / 0.09)).exp();
     assert!((ratio / want - 1.0).abs() < 1e-3, "{ratio} vs {want}");
     // An orientation along the normal: any tangent, the quadratic mean roughness.
-    let iso = bsdf(Material::Plastic2 { color: [1.0; 3], spec: 1.0, rough: [0.1, 0.3], orient: Vec3::Z, metal: true });
+    let iso = bsdf(Material::Plastic2 { color: [1.0; 3], spec: 1.0, rough: [0.1, 0.3], orient: Orient::Fixed(Vec3::Z), metal: true });
     let r = (0.5f32 * (0.01 + 0.09)).sqrt();
-    let want = bsdf(Material::Plastic2 { color: [1.0; 3], spec: 1.0, rough: [r, r], orient: Vec3::X, metal: true });
+    let want = bsdf(Material::Plastic2 { color: [1.0; 3], spec: 1.0, rough: [r, r], orient: Orient::Fixed(Vec3::X), metal: true });
     for w in [off_y, dir(0.2, 1.0)] {
         assert!((mean(iso.eval(&ctx, d, w)) - mean(want.eval(&ctx, d, w))).abs() < 1e-4 * mean(want.eval(&ctx, d, w)));
     }
@@ -613,7 +613,7 @@ fn white_furnace_anisotropic_materials() {
     let plus = |a: [f64; 3], x: f64| a.map(|v| v + x);
     let metal = [0, 1, 2].map(|k| c[k] as f64 * (1.0 - s as f64 + spec));
     // name, material, albedo at normal incidence, what eye paths follow there
-    let t2 = Material::Trans2 { color: c, spec: s, rough: [au, av], trans: 0.6, tspec: 0.5, orient: Vec3::Y };
+    let t2 = Material::Trans2 { color: c, spec: s, rough: [au, av], trans: 0.6, tspec: 0.5, orient: Orient::Fixed(Vec3::Y) };
     let cases = [
         ("plastic2", plastic2(c, s, [au, av], false), plus(cd(1.0 - s), spec), [spec; 3]),
         ("metal2", plastic2(c, s, [au, av], true), metal, cd(0.0).map(|_| 0.0)),
@@ -637,7 +637,7 @@ fn white_furnace_anisotropic_materials() {
 }
 
 fn ashik(diffuse: Rgb, spec: Rgb, power: [f32; 2]) -> Material {
-    Material::Ashik2 { diffuse, spec, power, orient: Vec3::new(1.0, 0.5, 0.0) }
+    Material::Ashik2 { diffuse, spec, power, orient: Orient::Fixed(Vec3::new(1.0, 0.5, 0.0)) }
 }
 
 #[test]
@@ -742,10 +742,10 @@ fn anisotropic_materials_match_rtrace() {
     let text = include_str!("../../tests/data/materials/rtrace.txt");
     let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
     let material = |name: &str| match name {
-        "plastic2" => Material::Plastic2 { color: [0.6, 0.4, 0.2], spec: 0.08, rough: [0.1, 0.25], orient: Vec3::X, metal: false },
-        "metal2" => Material::Plastic2 { color: [0.9, 0.7, 0.5], spec: 0.8, rough: [0.15, 0.06], orient: Vec3::Y, metal: true },
-        "trans2" => Material::Trans2 { color: [0.6, 0.5, 0.4], spec: 0.05, rough: [0.1, 0.2], trans: 0.5, tspec: 0.0, orient: Vec3::new(1.0, 1.0, 0.0) },
-        "ashik2" => Material::Ashik2 { diffuse: [0.3, 0.1, 0.05], spec: [0.2, 0.2, 0.3], power: [20.0, 80.0], orient: Vec3::new(1.0, 1.0, 0.0) },
+        "plastic2" => Material::Plastic2 { color: [0.6, 0.4, 0.2], spec: 0.08, rough: [0.1, 0.25], orient: Orient::Fixed(Vec3::X), metal: false },
+        "metal2" => Material::Plastic2 { color: [0.9, 0.7, 0.5], spec: 0.8, rough: [0.15, 0.06], orient: Orient::Fixed(Vec3::Y), metal: true },
+        "trans2" => Material::Trans2 { color: [0.6, 0.5, 0.4], spec: 0.05, rough: [0.1, 0.2], trans: 0.5, tspec: 0.0, orient: Orient::Fixed(Vec3::new(1.0, 1.0, 0.0)) },
+        "ashik2" => Material::Ashik2 { diffuse: [0.3, 0.1, 0.05], spec: [0.2, 0.2, 0.3], power: [20.0, 80.0], orient: Orient::Fixed(Vec3::new(1.0, 1.0, 0.0)) },
         _ => panic!("{name}"),
     };
     let mut worst = 0.0f64;
@@ -766,4 +766,24 @@ fn anisotropic_materials_match_rtrace() {
     }
     assert_eq!(lines, 32);
     assert!(worst < 2e-3, "{worst}");
+}
+
+#[test]
+fn orientation_varies_over_the_surface() {
+    // u along x where Px > 0, along y elsewhere: a per-hit orientation.
+    let scene = crate::scene::parser::parse_str(
+        "void plastic2 brushed 4 if(Px,1,0) if(Px,0,1) 0 . 0 6 .5 .5 .5 .1 .1 .3\n\
+         brushed polygon floor 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n",
+        "t.rad",
+        &Default::default(),
+    )
+    .unwrap();
+    let shading = Shading::new(&scene);
+    let at = |x: f32| {
+        let hit = Hit { t: 1.0, p: Vec3::new(x, 0.0, 0.0), n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+        let Shaded::Surface(b) = shading.at(&hit, &Ray::new(Vec3::new(x, 0.0, 1.0), -Vec3::Z)) else { panic!() };
+        let Kind::Aniso(a) = b.kind else { panic!("{:?}", b.kind) };
+        a.orient
+    };
+    assert_eq!((at(0.5), at(-0.5)), (Vec3::X, Vec3::Y));
 }

@@ -252,6 +252,14 @@ impl Compiler {
     pub fn finish(self) -> Program {
         self.b.finish()
     }
+
+    /// The value of an expression read so far if it reads no ray parameter
+    /// and no argument (a material's constant orientation); else the error
+    /// says what it read.
+    pub fn constant(&self, e: ExprHandle) -> Result<f64, EvalError> {
+        let p = self.b.program();
+        eval::fold(p, p.exprs[e.0 as usize])
+    }
 }
 
 /// The context Radiance's getfunc gives a pattern's file argument: the
@@ -291,12 +299,6 @@ impl Program {
             Some(program::Def::Func { nparams, .. }) => Some(nparams),
             _ => None,
         }
-    }
-
-    /// The value of an expression that reads no ray parameter, computed
-    /// once (a material's constant argument); else the error says what it read.
-    pub fn constant(&self, e: ExprHandle) -> Result<f64, EvalError> {
-        eval::fold(self, self.exprs[e.0 as usize])
     }
 
     /// Warnings of the renderer dialect (redefinitions), as rtrace prints them.

@@ -59,6 +59,17 @@ impl PatternArgs<'_, '_> {
     }
 }
 
+impl CalState {
+    /// getfunc for a material's `ux uy uz funcfile [transform]`: the three
+    /// expressions and frames, and their values where all three are constant.
+    pub(super) fn orientation(&mut self, a: &super::Args) -> Result<(Funcs, Option<[f64; 3]>), SceneError> {
+        let site = Site { p: a.p, src: a.src, dir: a.src.dir(), ctx: a.ctx };
+        let f = self.funcs(&site, 3, 0b111)?;
+        let c: Result<Vec<f64>, _> = f.exprs.iter().map(|&e| self.compiler.constant(e)).collect();
+        Ok((f, c.ok().map(|v| [v[0], v[1], v[2]])))
+    }
+}
+
 /// Radiance's `isxfopt`: a transform option starts the transform.
 fn is_xf_option(s: &str) -> bool {
     let b = s.as_bytes();

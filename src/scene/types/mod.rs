@@ -146,6 +146,10 @@ pub(super) struct Args<'a, 't> {
     pub lookup: &'a dyn Fn(&Tok) -> Result<MaterialId, SceneError>,
     /// The enclosing `!xform` (xform.c appends it to a function's transform).
     pub ctx: &'a XformCtx,
+    /// The scene's function language and modifiers (a material's own
+    /// functions, such as an orientation that varies, are read into them).
+    pub cal: &'a std::cell::RefCell<func::CalState>,
+    pub modifiers: &'a std::cell::RefCell<Vec<super::modifier::Modifier>>,
 }
 
 impl Args<'_, '_> {

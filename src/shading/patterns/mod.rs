@@ -116,6 +116,25 @@ impl Chains {
         })
     }
 
+    /// The orientation vector of modifier `id` ([`ModKind::Orientation`]) at
+    /// `at`, in world space; zero where it fails (Radiance then takes any
+    /// tangent).
+    pub fn vector(&self, id: ModifierId, at: &PatternContext) -> Vec3 {
+        self.with_evaluator(|ev| {
+            let m = &self.mods[id as usize];
+            match (&m.kind, ev) {
+                (ModKind::Orientation(es), Some(ev)) => {
+                    ev.set_ray(&ray_state(m, at));
+                    match es.map(|e| self.value(m, ev.expr(e))) {
+                        [Some(x), Some(y), Some(z)] => DVec3::from_array(m.to_world.vector([x, y, z])).as_vec3(),
+                        _ => Vec3::ZERO,
+                    }
+                }
+                _ => Vec3::ZERO,
+            }
+        })
+    }
+
     fn with_evaluator<R>(&self, f: impl FnOnce(Option<&mut Evaluator>) -> R) -> R {
         let Some(prog) = &self.prog else { return f(None) };
         EVALUATOR.with(|cell| {
@@ -192,7 +211,7 @@ impl Chains {
                     out.pcol = [0, 1, 2].map(|k| out.pcol[k] * (c * f.pcol[k] + (1.0 - c) * b.pcol[k]));
                     out.pert += c * f.pert + (1.0 - c) * b.pert;
                 }
-                ModKind::Coefficient(_) => {}
+                ModKind::Coefficient(_) | ModKind::Orientation(_) => {}
             }
         }
     }
