@@ -105,7 +105,7 @@ mod tests {
              void metal2 m 6 sqrt(4) 0 -1/2 . -rz 90 0 6 1 1 1 .9 .1 .1\n\
              void trans2 t 4 1 0 0 . 0 8 .5 .5 .5 0 .1 .1 .5 .5\n\
              void ashik2 k 4 0 1 0 . 0 8 .3 .1 .05 .05 .05 .08 5 30\n\
-             void plastic2 f 4 Nx arg(4) 0 . -rz 90 0 6 .5 .5 .5 .05 .1 .2\n",
+             void plastic2 f 6 Nx arg(4) 0 . -rz 90 0 6 .5 .5 .5 .05 .1 .2\n",
         )
         .unwrap();
         let m: Vec<_> = s.materials.iter().map(|m| m.material.clone()).collect();
