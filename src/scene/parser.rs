@@ -193,7 +193,7 @@ impl Source {
         &self.dir
     }
 
-    fn loc(&self, line: usize) -> Location {
+    pub(super) fn loc(&self, line: usize) -> Location {
         Location {
             file: self.file.clone(),
             line: self.fixed_line.unwrap_or(line),
@@ -570,8 +570,16 @@ impl<'o> Loader<'o> {
         let modifier = self.chain_head(p, src)?;
         (t.transform)(ctx, r);
         self.check_range(r, p, src)?;
+        let cal = std::cell::RefCell::new(std::mem::take(&mut self.cal));
+        let modifiers = std::cell::RefCell::new(std::mem::take(&mut self.scene.modifiers));
         let lookup = |s: &Tok| self.lookup(s, src);
-        let material = (t.build)(&Args { p, reals: r, src, lookup: &lookup })?;
+        let built = (t.build)(&Args { p, reals: r, src, lookup: &lookup, ctx, cal: &cal, modifiers: &modifiers });
+        self.cal = cal.into_inner();
+        self.scene.modifiers = modifiers.into_inner();
+        let material = built?;
+        if let Some(w) = material.warning() {
+            self.scene.warnings.push(format!("{}: {}: {w}", src.loc(p.m.line), p.desc()));
+        }
         let id = MaterialId::try_from(self.scene.materials.len())
             .map_err(|_| src.err(p.m.line, "too many materials"))?;
         self.scene.materials.push(NamedMaterial {
@@ -916,11 +924,8 @@ mod tests {
         );
         let e = parse("void plastic x\n1 'a b'\n0\n5 1 1 1 0 0\n").unwrap_err();
         assert_eq!(e, "t.rad:2: plastic 'x' takes no string arguments, found 1");
-        let e = parse("void mirror x 1 void 0 3 1 1 1").unwrap_err();
-        assert!(
-            e.contains("alternate material for mirror is not supported yet"),
-            "{e}"
-        );
+        let e = parse("void mirror x 1 nothing 0 3 1 1 1").unwrap_err();
+        assert!(e.contains("nothing"), "{e}");
     }
 
     #[test]

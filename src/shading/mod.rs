@@ -25,20 +25,26 @@
 //! | `mirror.rs` | `mirror` |
 //! | `glass.rs` | `glass` (thin sheet) |
 //! | `dielectric.rs` | `dielectric` |
+//! | `interface.rs` | `interface` (two dielectrics) |
+//! | `aniso.rs` | `plastic2`, `metal2`, `trans2` (anisotropic Ward) |
+//! | `ashikhmin.rs` | `ashik2` |
 //! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
 //! | `lambert.rs`, `ward.rs`, `fresnel.rs` | Lambertian and Ward lobes, Fresnel and Snell |
 //! | `patterns/` | the modifier chain: patterns, textures, mixtures |
 //!
-//! `illum` shows its alternate material (transparent without one), and
-//! `antimatter` is transparent.
+//! `illum` shows its alternate material (transparent without one);
+//! `antimatter` and `mist` (its medium ignored) are transparent.
 
+pub mod aniso;
+pub mod ashikhmin;
 pub mod bsdf;
 pub mod dielectric;
 pub mod emitters;
 pub mod fresnel;
 pub mod glass;
+pub mod interface;
 pub mod lambert;
 pub mod lobes;
 pub mod mirror;
@@ -52,7 +58,7 @@ mod tests;
 
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
-use crate::scene::{Material, ModifierId, Rgb, Scene, Shape};
+use crate::scene::{Material, ModifierId, Orient, Rgb, Scene, Shape};
 use dielectric::Dielectric;
 use emitters::Emitter;
 use glam::{Vec2, Vec3};
@@ -146,6 +152,10 @@ enum Scatterer {
     Lobes(Lobes),
     Glass(Glass),
     Dielectric(Dielectric),
+    Interface(interface::Interface),
+    /// With the orientation modifier, where it varies over the surface.
+    Aniso(aniso::Aniso, Option<ModifierId>),
+    Ashikhmin(ashikhmin::Ashikhmin, Option<ModifierId>),
     /// Shared by every surface of the material.
     Bsdf(Arc<bsdf::BsdfMaterial>),
 }
@@ -160,12 +170,21 @@ impl Scatterer {
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
             (_, Some(&Material::Trans { color, spec, rough, trans, tspec })) => Kind::Lobes(trans::trans(tint(color), spec, rough, trans, tspec)),
-            (_, Some(&Material::Mirror { color })) => Kind::Lobes(mirror::mirror(tint(color))),
+            (_, Some(&Material::Mirror { color, .. })) => Kind::Lobes(mirror::mirror(tint(color))),
             (_, Some(&Material::Glass { color, n })) => Kind::Glass(Glass { tn: tint(color), n }),
             (_, Some(&Material::Dielectric { color, n, .. })) => Kind::Dielectric(Dielectric { color: tint(color), n }),
+            // As aniso.c, ashikhmin.c (the diffuse colour only) and dielectric.c (both media).
+            (_, Some(&Material::Plastic2 { color, spec, rough, orient, metal: false })) => Kind::Aniso(aniso::plastic2(tint(color), spec, rough, orient.fixed())),
+            (_, Some(&Material::Plastic2 { color, spec, rough, orient, metal: true })) => Kind::Aniso(aniso::metal2(tint(color), spec, rough, orient.fixed())),
+            (_, Some(&Material::Trans2 { color, spec, rough, trans, tspec, orient })) => Kind::Aniso(aniso::trans2(tint(color), spec, rough, trans, tspec, orient.fixed())),
+            (Scatterer::Ashikhmin(a, _), Some(Material::Ashik2 { .. })) => Kind::Ashikhmin(ashikhmin::Ashikhmin { diffuse: tint(a.diffuse), ..*a }),
+            (_, Some(&Material::Interface { color, n })) => Kind::Interface(interface::Interface { color: color.map(tint), n }),
             (Scatterer::Lobes(l), _) => Kind::Lobes(*l),
             (Scatterer::Glass(g), _) => Kind::Glass(*g),
             (Scatterer::Dielectric(d), _) => Kind::Dielectric(*d),
+            (Scatterer::Interface(m), _) => Kind::Interface(*m),
+            (Scatterer::Aniso(m, _), _) => Kind::Aniso(*m),
+            (Scatterer::Ashikhmin(m, _), _) => Kind::Ashikhmin(*m),
         }
     }
 }
@@ -176,6 +195,9 @@ enum Kind<'a> {
     Lobes(Lobes),
     Glass(Glass),
     Dielectric(Dielectric),
+    Interface(interface::Interface),
+    Aniso(aniso::Aniso),
+    Ashikhmin(ashikhmin::Ashikhmin),
     /// The file's BSDF, scaled by the pattern colour.
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
 }
@@ -211,6 +233,9 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.sample(ctx, d, self.n, rng),
             Kind::Glass(g) => g.sample(ctx.mode, d, self.n, rng),
             Kind::Dielectric(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+            Kind::Interface(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
+            Kind::Aniso(m) => m.sample(ctx, d, self.n, rng),
+            Kind::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
@@ -220,7 +245,9 @@ impl Bsdf<'_> {
     pub fn eval(&self, _ctx: &Context, d: Vec3, wi: Vec3) -> Rgb {
         match &self.kind {
             Kind::Lobes(l) => l.eval(d, self.n, wi),
-            Kind::Glass(_) | Kind::Dielectric(_) => [0.0; 3],
+            Kind::Aniso(m) => m.eval(d, self.n, wi),
+            Kind::Ashikhmin(m) => m.eval(d, self.n, wi),
+            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
     }
@@ -229,6 +256,8 @@ impl Bsdf<'_> {
     pub fn diffuse_reflectance(&self) -> Rgb {
         match &self.kind {
             Kind::Lobes(l) => l.diffuse_r,
+            Kind::Aniso(m) => m.diffuse_r,
+            Kind::Ashikhmin(m) => m.diffuse,
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -238,6 +267,7 @@ impl Bsdf<'_> {
     pub fn diffuse_transmittance(&self) -> Rgb {
         match &self.kind {
             Kind::Lobes(l) => l.diffuse_t,
+            Kind::Aniso(m) => m.diffuse_t,
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -247,6 +277,8 @@ impl Bsdf<'_> {
     pub fn is_diffuse(&self) -> bool {
         match &self.kind {
             Kind::Lobes(l) => l.is_diffuse(),
+            Kind::Aniso(m) => m.is_diffuse(),
+            Kind::Ashikhmin(m) => m.is_diffuse(),
             Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -306,6 +338,7 @@ impl Shader {
 
     fn plain(material: &Material, lookup: &dyn Fn(u32) -> Option<(Material, Option<ModifierId>)>) -> Shader {
         let lobes = |l| Shader::Scatter(Scatterer::Lobes(l));
+        let aniso = |a, o: Orient| Shader::Scatter(Scatterer::Aniso(a, o.func()));
         match *material {
             Material::Bsdf { ref file, up, ref diffuse, aperture, .. } => {
                 Shader::Scatter(Scatterer::Bsdf(Arc::new(bsdf::BsdfMaterial::new(file, up, diffuse.as_flattened(), aperture))))
@@ -313,7 +346,14 @@ impl Shader {
             Material::Plastic { color, spec, rough } => lobes(plastic::plastic(color, spec, rough)),
             Material::Metal { color, spec, rough } => lobes(plastic::metal(color, spec, rough)),
             Material::Trans { color, spec, rough, trans, tspec } => lobes(trans::trans(color, spec, rough, trans, tspec)),
-            Material::Mirror { color } => lobes(mirror::mirror(color)),
+            Material::Mirror { color, .. } => lobes(mirror::mirror(color)),
+            Material::Plastic2 { color, spec, rough, orient, metal: false } => aniso(aniso::plastic2(color, spec, rough, orient.fixed()), orient),
+            Material::Plastic2 { color, spec, rough, orient, metal: true } => aniso(aniso::metal2(color, spec, rough, orient.fixed()), orient),
+            Material::Trans2 { color, spec, rough, trans, tspec, orient } => aniso(aniso::trans2(color, spec, rough, trans, tspec, orient.fixed()), orient),
+            Material::Ashik2 { diffuse, spec, power, orient } => {
+                Shader::Scatter(Scatterer::Ashikhmin(ashikhmin::Ashikhmin { diffuse, spec, power, orient: orient.fixed() }, orient.func()))
+            }
+            Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
             Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),
             Material::Light { .. } | Material::Glow { .. } | Material::Spotlight { .. } => {
@@ -325,7 +365,7 @@ impl Shader {
                 Some(s) => s,
                 None => Shader::Transparent,
             },
-            Material::Antimatter { .. } => Shader::Transparent,
+            Material::Antimatter { .. } | Material::Mist => Shader::Transparent,
             Material::Mix { fore, back, coef } => {
                 let side = |m: Option<u32>| m.and_then(lookup).map_or(Shader::Transparent, |(m, c)| Shader::of(&m, c, lookup));
                 Shader::Mix(Box::new([side(fore), side(back)]), coef)
@@ -408,12 +448,12 @@ impl Shading {
         match shader {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
-            Shader::Scatter(s) => self.surface(s.at(None, [1.0; 3]), &Modified::NONE, hit, ray),
+            Shader::Scatter(s) => self.surface(self.oriented(s, s.at(None, [1.0; 3]), hit, ray), &Modified::NONE, hit, ray),
             Shader::Patterned(base, material, chain) => {
                 let m = self.chains.eval(*chain, &Self::context(hit, ray));
                 match &**base {
                     Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, m.pcol)),
-                    Shader::Scatter(s) => self.surface(s.at(Some(material), m.pcol), &m, hit, ray),
+                    Shader::Scatter(s) => self.surface(self.oriented(s, s.at(Some(material), m.pcol), hit, ray), &m, hit, ray),
                     other => self.shade(other, hit, ray),
                 }
             }
@@ -425,13 +465,25 @@ impl Shading {
         }
     }
 
+    /// An anisotropic material's orientation where it varies: its
+    /// expressions at this hit (aniso.c's getacoords).
+    fn oriented<'s>(&self, s: &Scatterer, kind: Kind<'s>, hit: &Hit, ray: &Ray) -> Kind<'s> {
+        match (s, kind) {
+            (Scatterer::Aniso(_, Some(id)), Kind::Aniso(a)) => Kind::Aniso(aniso::Aniso { orient: self.chains.vector(*id, &Self::context(hit, ray)), ..a }),
+            (Scatterer::Ashikhmin(_, Some(id)), Kind::Ashikhmin(a)) => {
+                Kind::Ashikhmin(ashikhmin::Ashikhmin { orient: self.chains.vector(*id, &Self::context(hit, ray)), ..a })
+            }
+            (_, k) => k,
+        }
+    }
+
     fn emission(e: &Emitter, hit: &Hit, ray: &Ray, pcol: Rgb) -> Emission {
         Emission { radiance: times(e.radiance, pcol), front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }
     }
 
     fn surface<'s>(&self, kind: Kind<'s>, m: &Modified, hit: &Hit, ray: &Ray) -> Shaded<'s> {
-        // Only a dielectric attenuates by the length travelled inside.
-        let inside_len = if matches!(kind, Kind::Dielectric(_)) { hit.t * ray.d.length() } else { 0.0 };
+        // Only the boundaries of media attenuate by the length travelled.
+        let inside_len = if matches!(kind, Kind::Dielectric(_) | Kind::Interface(_)) { hit.t * ray.d.length() } else { 0.0 };
         let front = hit.front(ray);
         let n = m.normal(hit.facing(ray), front, ray.d.normalize_or_zero());
         Shaded::Surface(Bsdf { n, front, inside_len, kind })

@@ -273,6 +273,14 @@ impl Compiler {
     pub fn finish(self) -> Program {
         self.b.finish()
     }
+
+    /// The value of an expression read so far if it reads no ray parameter
+    /// and no argument (a material's constant orientation); else the error
+    /// says what it read.
+    pub fn constant(&self, e: ExprHandle) -> Result<f64, EvalError> {
+        let p = self.b.program();
+        eval::fold(p, p.exprs[e.0 as usize])
+    }
 }
 
 /// The context Radiance's getfunc gives a pattern's file argument: the
