@@ -99,3 +99,6 @@ mod tests {
         assert_eq!(fmt_time(2.5e-10), "250.000 ps");
     }
 }
+
+/// The global `--mem` budget in bytes, when given.
+pub static MEM: std::sync::OnceLock<u64> = std::sync::OnceLock::new();

@@ -53,6 +53,8 @@ pub struct MapJob {
     pub shard: Option<Shard>,
     /// `--pass i`: progressive pass i (0 is the default map).
     pub pass: u64,
+    /// `--mem SIZE`: past this budget, build out of core.
+    pub mem: Option<u64>,
 }
 
 #[derive(Args, Debug)]
@@ -127,6 +129,7 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
         scene: a.scene,
         shard: a.shard,
         pass: a.pass,
+        mem: None,
     })
 }
 
@@ -171,6 +174,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
     let mut ports = Vec::new();
     let mut shard = None;
     let mut pass = 0u64;
+    let mut mem = None;
     let mut i = 0;
     while i < args.len() {
         let a = args[i].as_str();
@@ -260,6 +264,11 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 pass = number(args, i + 1, a, "a pass index (0, 1, 2 …)")?;
                 i += 2;
             }
+            "--mem" => {
+                let v = value(args, i + 1, a, "a memory size (e.g. 8G, 512M)")?;
+                mem = Some(crate::map::external::parse_mem(v).map_err(|e| anyhow::anyhow!("mkpmap: --mem: {e}"))?);
+                i += 2;
+            }
             _ if a.starts_with('-') && a.len() > 1 => bail!("mkpmap: unknown option '{a}'"),
             _ => {
                 files.push(PathBuf::from(a));
@@ -284,6 +293,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
         scene: SceneArgs { scene: files, allow_shell, backend },
         shard,
         pass,
+        mem,
     })
 }
 
@@ -338,6 +348,35 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
         command_line: recorded_command_line(),
         ports: job.ports,
     };
+    let mem = job.mem.or(super::args::MEM.get().copied());
+    if let Some(mem) = mem.filter(|&m| crate::map::external::needs_external(job.count, m)) {
+        let e = crate::map::external::build_external(&world.scene, world.accel.as_ref(), &settings, mem, &output, job.overwrite)?;
+        let h = &e.header;
+        eprintln!(
+            "mkpmap: stored {} photons ({:.1} MB) from {} emitted, out of core within --mem {}: {} traced parts, {} ranges split on disk, {} built in memory, {} blocks for queries in place",
+            h.stored,
+            (h.stored * PHOTON_SIZE as u64) as f64 / 1e6,
+            h.emitted,
+            crate::map::external::fmt_bytes(mem),
+            e.parts,
+            e.splits,
+            e.leaves,
+            h.paged.as_ref().map_or(0, |p| p.block_crcs.len())
+        );
+        eprintln!("mkpmap: path lengths up to {:.4} scene units (times up to {})", h.s_max, fmt_time(h.s_max as f64 / job.c));
+        eprintln!("mkpmap: wrote {}", output.display());
+        if job.verbose {
+            eprintln!(
+                "mkpmap: timings: scene {:.3} s, tracing {:.3} s, kd-tree {:.3} s, file {:.3} s; {:.2} M stored photons/s overall",
+                t_load.as_secs_f64(),
+                e.trace_time.as_secs_f64(),
+                e.build_time.as_secs_f64(),
+                e.write_time.as_secs_f64(),
+                h.stored as f64 / 1e6 / t0.elapsed().as_secs_f64()
+            );
+        }
+        return Ok(());
+    }
     let built = build_map(&world.scene, world.accel.as_ref(), &settings)?;
     let t2 = Instant::now();
     write_tpm(&output, &built.header, &built.tree, job.overwrite)?;

@@ -34,6 +34,10 @@ pub struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, global = true)]
     threads: Option<usize>,
+    /// Memory budget (e.g. 8G, 512M): mkpmap builds out of core past it,
+    /// and queries read a map built so block by block within it.
+    #[arg(long, global = true, value_parser = crate::map::external::parse_mem)]
+    mem: Option<u64>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -102,6 +106,9 @@ pub fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     }
+    if let Some(m) = cli.mem {
+        let _ = args::MEM.set(m);
+    }
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
@@ -136,8 +143,8 @@ fn subcommand(argv: &[String]) -> Option<&str> {
     let mut i = 1;
     while let Some(a) = argv.get(i) {
         match a.as_str() {
-            "--threads" => i += 2,
-            _ if a.starts_with("--threads=") => i += 1,
+            "--threads" | "--mem" => i += 2,
+            _ if a.starts_with("--threads=") || a.starts_with("--mem=") => i += 1,
             _ => return Some(a),
         }
     }

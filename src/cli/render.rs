@@ -96,10 +96,22 @@ pub fn renderer(scene: &SceneArgs, map: &std::path::Path) -> anyhow::Result<Pass
 }
 
 /// The maps of `a.tpm` or of a list of passes `p0.tpm,p1.tpm,…`.
+/// With `--mem`, each map gets an equal share of the budget: a map that
+/// fits it is loaded whole, a map built out of core (`mkpmap --mem`) is
+/// read block by block, and any other is refused with what it needs.
 pub fn load_maps(spec: &std::path::Path) -> anyhow::Result<Vec<(String, Arc<crate::map::PhotonMap>)>> {
-    spec.to_string_lossy()
-        .split(',')
-        .map(|m| Ok((m.to_string(), Arc::new(load_tpm(std::path::Path::new(m), false)?))))
+    let names: Vec<String> = spec.to_string_lossy().split(',').map(String::from).collect();
+    let share = super::args::MEM.get().map(|m| m / names.len() as u64);
+    names
+        .into_iter()
+        .map(|m| {
+            let path = std::path::Path::new(&m);
+            let map = match share {
+                Some(mem) => crate::map::paged::open_within(path, mem)?,
+                None => load_tpm(path, false)?,
+            };
+            Ok((m.clone(), Arc::new(map)))
+        })
         .collect()
 }
 

@@ -156,6 +156,11 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
         let line = line.context("reading standard input")?;
         let Some((p, d)) = parse_line(&line, k + 1)? else { continue };
         let v = tracer.value(p, d);
+        // A damaged block of a map read in place stops the output before the value it spoiled.
+        if let Err(e) = renderer.damage() {
+            out.flush()?;
+            return Err(e);
+        }
         writeln!(out, "{:e}\t{:e}\t{:e}", v[0], v[1], v[2])?;
     }
     out.flush()?;

@@ -108,15 +108,27 @@ pub fn build_map(
     let shard = settings.trace.shard;
     let tree = if shard.is_some() { PhotonTree::from_tree_order(photons) } else { PhotonTree::build(photons) };
     let build_time = t1.elapsed();
+    let header = map_header(scene, &emitters, settings, traced.emitted, tree.len() as u64, traced.stored_flux);
+    Ok(BuiltMap {
+        header,
+        tree,
+        trace_time,
+        build_time,
+    })
+}
+
+/// The header of a map of `settings` before the fields derived from its
+/// photons are filled in on writing.
+pub(crate) fn map_header(scene: &Scene, emitters: &Emitters, settings: &MapSettings, emitted: u64, stored: u64, stored_flux: [f64; 3]) -> TpmHeader {
     let (lo, hi) = scene.bounds().unwrap_or_default();
-    let header = TpmHeader {
+    TpmHeader {
         version: TPM_VERSION,
         c: settings.c,
-        meters_per_unit,
-        emitted: traced.emitted,
-        stored: tree.len() as u64,
+        meters_per_unit: C_METRES_PER_SECOND / settings.c,
+        emitted,
+        stored,
         total_power: emitters.total_power(),
-        stored_flux: traced.stored_flux,
+        stored_flux,
         bbox_min: lo.to_array(),
         bbox_max: hi.to_array(),
         s_min: 0.0,
@@ -141,13 +153,8 @@ pub fn build_map(
         block_size: 0,
         record_size: PHOTON_SIZE as u32,
         created_by: crate::base::progress::software(),
-        shard,
+        shard: settings.trace.shard,
         pass: settings.trace.pass,
-    };
-    Ok(BuiltMap {
-        header,
-        tree,
-        trace_time,
-        build_time,
-    })
+        paged: None,
+    }
 }

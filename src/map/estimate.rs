@@ -425,6 +425,13 @@ pub struct BinnedQuery<'a> {
     pub weight: [f32; 3],
 }
 
+/// The 5th-to-95th percentile spread of the sampled path lengths `s`.
+pub fn s_spread_of(mut s: Vec<f32>) -> f32 {
+    s.sort_by(f32::total_cmp);
+    let q = |f: f32| if s.is_empty() { 0.0 } else { s[((s.len() - 1) as f32 * f) as usize] };
+    q(0.95) - q(0.05)
+}
+
 /// What the automatic choices need to know about a map.
 #[derive(Clone, Copy, Debug)]
 pub struct MapStats {
@@ -439,24 +446,22 @@ pub struct MapStats {
 
 impl MapStats {
     pub fn new(photons: &[Photon], bbox_min: Vec3, bbox_max: Vec3) -> MapStats {
-        let d = (bbox_max - bbox_min).max(Vec3::ZERO);
-        let mut s: Vec<f32> = photons
+        let s: Vec<f32> = photons
             .iter()
             .step_by((photons.len() / 20_000).max(1))
             .map(|p| p.s())
             .collect();
-        s.sort_by(f32::total_cmp);
-        let q = |f: f32| {
-            if s.is_empty() {
-                0.0
-            } else {
-                s[((s.len() - 1) as f32 * f) as usize]
-            }
-        };
+        MapStats::with_spread(photons.len(), bbox_min, bbox_max, s_spread_of(s))
+    }
+
+    /// The statistics of a map of `photons` whose spread of s is known (a
+    /// map read in place keeps it in its header).
+    pub fn with_spread(photons: usize, bbox_min: Vec3, bbox_max: Vec3, s_spread: f32) -> MapStats {
+        let d = (bbox_max - bbox_min).max(Vec3::ZERO);
         MapStats {
-            photons: photons.len(),
+            photons,
             area: 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x),
-            s_spread: q(0.95) - q(0.05),
+            s_spread,
             diagonal: d.length(),
         }
     }

@@ -15,6 +15,14 @@
 //! | D + 28·N          | 4·⌈N/B⌉         | CRC-32 of each block of B = `block_size` photons  |
 //! | end − 8           | 8               | trailer `b"SLTPMEND"`                             |
 //!
+//! A map built out of core (`mkpmap --mem`, `map::external`) has the same
+//! layout and a `paged` header field ([`PagedInfo`]): the depth of its
+//! blocks (the subtrees of that depth in the implicit tree), a checksum of
+//! each block and one of the nodes above them, and the statistics that
+//! queries would otherwise sample from all photons. Every reader loads it as
+//! a whole map (the field is ignored by older ones: serde skips unknown
+//! fields); `map::paged` opens it in place, block by block.
+//!
 //! Writing goes to a temporary file in the target directory that is renamed
 //! into place, so readers never see a half-written map. Loading validates
 //! every size against the file length before trusting any count, then
@@ -85,6 +93,26 @@ pub struct TpmHeader {
     /// not written, so pass 0 is today's map byte for byte.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub pass: u64,
+    /// Set in a map built out of core: its blocks for queries in place.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paged: Option<PagedInfo>,
+}
+
+/// The blocks of a map built out of core (see the module documentation).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PagedInfo {
+    /// The blocks are the 2^depth subtrees at this depth of the tree.
+    pub depth: u32,
+    /// CRC-32 of the 2^depth − 1 nodes above the blocks, in file order.
+    pub top_crc: u32,
+    /// CRC-32 of each block's photons, blocks in file order.
+    pub block_crcs: Vec<u32>,
+    /// 5th-to-95th percentile spread of s over the photons at a stride of
+    /// ⌊N/20000⌋, as `MapStats` samples a whole map.
+    pub s_spread: f32,
+    /// Flux-weighted mean s (scene units) over the photons at a stride of
+    /// ⌊N/100000⌋, as the cube's exposure samples a whole map; 0 if no flux.
+    pub mean_s: f64,
 }
 
 fn is_zero(v: &u64) -> bool {
@@ -125,11 +153,14 @@ pub enum PmapError {
     },
     #[error("{}: {what}", path.display())]
     Invalid { path: PathBuf, what: String },
+    /// A damaged block met in a map opened in place; `what` names the file.
+    #[error("{what}")]
+    Damaged { what: String },
 }
 
 /// Photons borrowed from a memory-mapped `.tpm` file.
 pub struct MappedPhotons {
-    map: Mmap,
+    map: std::sync::Arc<Mmap>,
     start: usize,
     len: usize,
 }
@@ -139,6 +170,13 @@ impl AsRef<[Photon]> for MappedPhotons {
         // Cannot fail: load_tpm checked range and alignment (the map is page
         // aligned and `start` a multiple of 64).
         bytemuck::cast_slice(&self.map[self.start..self.start + self.len * PHOTON_SIZE])
+    }
+}
+
+impl MappedPhotons {
+    /// `len` photons from byte `start` of `map` (checked by the caller).
+    pub(crate) fn shared(map: std::sync::Arc<Mmap>, start: usize, len: usize) -> MappedPhotons {
+        MappedPhotons { map, start, len }
     }
 }
 
@@ -230,29 +268,83 @@ fn block_stats(block: &[Photon]) -> BlockStats {
 /// `stored`, `stored_flux`, bounding box, s range, `record_size`, a default
 /// `block_size`), and the per-block statistics of the file's blocks.
 fn finished_header(header: &TpmHeader, photons: &[Photon]) -> (TpmHeader, Vec<BlockStats>) {
-    let mut h = header.clone();
-    if h.block_size == 0 {
-        h.block_size = DEFAULT_BLOCK_SIZE;
+    let mut st = StreamStats::new(header);
+    st.add(photons);
+    st.finish()
+}
+
+/// [`finished_header`] over photons handed in pieces, in file order, each
+/// piece but the last a whole number of blocks (the out-of-core writer).
+pub(crate) struct StreamStats {
+    header: TpmHeader,
+    stats: Vec<BlockStats>,
+    stored: u64,
+}
+
+impl StreamStats {
+    pub(crate) fn new(header: &TpmHeader) -> StreamStats {
+        let mut header = header.clone();
+        if header.block_size == 0 {
+            header.block_size = DEFAULT_BLOCK_SIZE;
+        }
+        StreamStats { header, stats: Vec::new(), stored: 0 }
     }
-    let stats: Vec<BlockStats> = photons
-        .par_chunks(h.block_size as usize)
-        .map(block_stats)
-        .collect();
-    let mut total = BlockStats::new(0);
-    for st in &stats {
-        total.include(st.flux, st.lo, st.hi);
+
+    pub(crate) fn block_size(&self) -> usize {
+        self.header.block_size as usize
     }
-    let (mut lo, mut hi) = (total.lo, total.hi);
-    if photons.is_empty() {
-        (lo, hi) = ([0.0; 4], [0.0; 4]);
+
+    pub(crate) fn add(&mut self, photons: &[Photon]) {
+        debug_assert!(self.stored % self.header.block_size as u64 == 0);
+        self.stats.par_extend(photons.par_chunks(self.block_size()).map(block_stats));
+        self.stored += photons.len() as u64;
     }
-    h.version = TPM_VERSION;
-    h.stored = photons.len() as u64;
-    h.record_size = PHOTON_SIZE as u32;
-    h.stored_flux = total.flux;
-    (h.bbox_min, h.bbox_max) = ([lo[0], lo[1], lo[2]], [hi[0], hi[1], hi[2]]);
-    (h.s_min, h.s_max) = (lo[3], hi[3]);
-    (h, stats)
+
+    fn finish(self) -> (TpmHeader, Vec<BlockStats>) {
+        let mut h = self.header;
+        let mut total = BlockStats::new(0);
+        for st in &self.stats {
+            total.include(st.flux, st.lo, st.hi);
+        }
+        let (mut lo, mut hi) = (total.lo, total.hi);
+        if self.stored == 0 {
+            (lo, hi) = ([0.0; 4], [0.0; 4]);
+        }
+        h.version = TPM_VERSION;
+        h.stored = self.stored;
+        h.record_size = PHOTON_SIZE as u32;
+        h.stored_flux = total.flux;
+        (h.bbox_min, h.bbox_max) = ([lo[0], lo[1], lo[2]], [hi[0], hi[1], hi[2]]);
+        (h.s_min, h.s_max) = (lo[3], hi[3]);
+        (h, self.stats)
+    }
+
+    /// The finished header and the block checksum table.
+    pub(crate) fn finish_with_crcs(self) -> (TpmHeader, Vec<u32>) {
+        let (h, stats) = self.finish();
+        (h, stats.iter().map(|s| s.crc).collect())
+    }
+}
+
+/// The prefix of a file with header `json` (padded to `json_len` with
+/// spaces, which JSON ignores): magic, version, length, CRC, JSON, zeros
+/// to the 64-byte edge where the photons start.
+pub(crate) fn file_prefix(json: &[u8], json_len: usize) -> Vec<u8> {
+    let mut json = json.to_vec();
+    json.resize(json_len, b' ');
+    let mut head = Vec::with_capacity(data_offset(json_len));
+    head.extend_from_slice(TPM_MAGIC);
+    head.extend_from_slice(&TPM_VERSION.to_le_bytes());
+    head.extend_from_slice(&(json_len as u32).to_le_bytes());
+    head.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
+    head.extend_from_slice(&json);
+    head.resize(data_offset(json_len), 0);
+    head
+}
+
+/// Where the photons start in a file whose header is `json_len` bytes.
+pub(crate) fn photons_offset(json_len: usize) -> usize {
+    data_offset(json_len)
 }
 
 impl PhotonMap {
@@ -265,8 +357,18 @@ impl PhotonMap {
         let bytes: &[u8] = bytemuck::cast_slice(photons);
         let mut anon = memmap2::MmapMut::map_anon(bytes.len().max(1))?;
         anon[..bytes.len()].copy_from_slice(bytes);
-        let stored = MappedPhotons { map: anon.make_read_only()?, start: 0, len: photons.len() };
+        let stored = MappedPhotons { map: std::sync::Arc::new(anon.make_read_only()?), start: 0, len: photons.len() };
         Ok(PhotonMap { header, tree: PhotonTree::from_tree_order(stored), checksums_ok: false })
+    }
+
+    /// The first damaged block a query met in a map opened in place
+    /// (`map::paged`), as an error naming the file and the block; results
+    /// computed from it are not to be used.
+    pub fn damage(&self) -> Result<(), PmapError> {
+        match self.tree.paging().and_then(|p| p.pager.damage()) {
+            Some(what) => Err(PmapError::Damaged { what }),
+            None => Ok(()),
+        }
     }
 
     /// Loads a `.tpm` file ([`load_tpm`]).
@@ -443,7 +545,62 @@ pub fn load_shard(path: &Path) -> Result<PhotonMap, PmapError> {
     read_tpm(path, false, true)
 }
 
+/// A mapped `.tpm` file whose prefix, header, sizes and trailer are checked
+/// (not yet its photon blocks): the map, its header and the photons' range.
+pub(crate) struct CheckedFile {
+    pub map: Mmap,
+    pub header: TpmHeader,
+    pub start: usize,
+    pub len: usize,
+}
+
 fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonMap, PmapError> {
+    let CheckedFile { map, header, start, len } = open_checked(path)?;
+    let stored = len as u64;
+    let photon_bytes = &map[start..start + len * PHOTON_SIZE];
+    {
+        let table = start + len * PHOTON_SIZE;
+        let block_bytes = header.block_size as usize * PHOTON_SIZE;
+        let bad = photon_bytes
+            .par_chunks(block_bytes)
+            .enumerate()
+            .filter(|(b, bytes)| crc32fast::hash(bytes) != read_u32(&map, table + 4 * b))
+            .map(|(b, _)| b as u64)
+            .min();
+        if let Some(block) = bad {
+            let first = block * header.block_size as u64;
+            let end = (first + header.block_size as u64).min(stored);
+            return Err(PmapError::BlockChecksum {
+                path: path.to_path_buf(),
+                block,
+                first,
+                end,
+            });
+        }
+    }
+    if let Some(sh) = header.shard {
+        if !allow_shard {
+            return Err(invalid(
+                path,
+                format!("this is shard {}/{} of a photon map; join all {} with `slowlight merge-maps`", sh.index, sh.of, sh.of),
+            ));
+        }
+    }
+    let tree = PhotonTree::from_tree_order(MappedPhotons { map: std::sync::Arc::new(map), start, len });
+    if check_order {
+        tree.check_order()
+            .map_err(|i| invalid(path, format!("photon {i} is out of kd-tree order")))?;
+    }
+    Ok(PhotonMap {
+        header,
+        tree,
+        checksums_ok: true,
+    })
+}
+
+
+/// Maps `path` and checks everything but the photon blocks ([`CheckedFile`]).
+pub(crate) fn open_checked(path: &Path) -> Result<CheckedFile, PmapError> {
     check_endian(path)?;
     let file = File::open(path).map_err(io_err(path))?;
     // SAFETY: the mapping is read-only; concurrent truncation by another
@@ -536,48 +693,10 @@ fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonM
     }
 
     let (start, len) = (data_off as usize, stored as usize);
-    let photon_bytes = &map[start..start + len * PHOTON_SIZE];
-    if bytemuck::try_cast_slice::<u8, Photon>(photon_bytes).is_err() {
+    if bytemuck::try_cast_slice::<u8, Photon>(&map[start..start + len * PHOTON_SIZE]).is_err() {
         return Err(invalid(path, "photon data is misaligned in memory"));
     }
-    {
-        let table = start + len * PHOTON_SIZE;
-        let block_bytes = header.block_size as usize * PHOTON_SIZE;
-        let bad = photon_bytes
-            .par_chunks(block_bytes)
-            .enumerate()
-            .filter(|(b, bytes)| crc32fast::hash(bytes) != read_u32(&map, table + 4 * b))
-            .map(|(b, _)| b as u64)
-            .min();
-        if let Some(block) = bad {
-            let first = block * header.block_size as u64;
-            let end = (first + header.block_size as u64).min(stored);
-            return Err(PmapError::BlockChecksum {
-                path: path.to_path_buf(),
-                block,
-                first,
-                end,
-            });
-        }
-    }
-    if let Some(sh) = header.shard {
-        if !allow_shard {
-            return Err(invalid(
-                path,
-                format!("this is shard {}/{} of a photon map; join all {} with `slowlight merge-maps`", sh.index, sh.of, sh.of),
-            ));
-        }
-    }
-    let tree = PhotonTree::from_tree_order(MappedPhotons { map, start, len });
-    if check_order {
-        tree.check_order()
-            .map_err(|i| invalid(path, format!("photon {i} is out of kd-tree order")))?;
-    }
-    Ok(PhotonMap {
-        header,
-        tree,
-        checksums_ok: true,
-    })
+    Ok(CheckedFile { map, header, start, len })
 }
 
 #[cfg(test)]
@@ -613,6 +732,7 @@ mod tests {
             created_by: "test".into(),
             shard: None,
             pass: 0,
+            paged: None,
         }
     }
 

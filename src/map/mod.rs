@@ -14,6 +14,9 @@
 //!   neighbourhood weighted by a window in time.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
+//! - [`external`]: the build out of core (`mkpmap --mem`): photons traced
+//!   in parts, spilled, split by external medians, blocks built in memory.
+//! - [`paged`]: such a map queried in place, each block verified on first touch.
 //! - [`merge`]: shards of a map (`mkpmap --shard K/N`) joined into the map
 //!   one process would have written.
 
@@ -21,7 +24,9 @@ pub mod build;
 pub mod estimate;
 pub mod file;
 pub mod kdtree;
+pub mod external;
 pub mod merge;
+pub mod paged;
 pub mod window;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};

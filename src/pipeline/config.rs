@@ -311,7 +311,11 @@ fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>
 /// What the automatic choices need to know about `map`.
 pub fn map_stats(map: &PhotonMap) -> MapStats {
     let h = &map.header;
-    MapStats::new(map.tree.photons(), Vec3::from(h.bbox_min), Vec3::from(h.bbox_max))
+    match &h.paged {
+        // Sampled at build time: a map read in place does not read every block.
+        Some(p) => MapStats::with_spread(h.stored as usize, Vec3::from(h.bbox_min), Vec3::from(h.bbox_max), p.s_spread),
+        None => MapStats::new(map.tree.photons(), Vec3::from(h.bbox_min), Vec3::from(h.bbox_max)),
+    }
 }
 
 /// Parses `0`, `1..3` or `2..` into an inclusive bounce range.

@@ -130,6 +130,7 @@ impl Passes {
         }
         let mut frame = first.ok_or_else(|| anyhow::anyhow!("no passes"))?;
         frame.pixels = mean(&sum, self.len());
+        self.damage()?;
         Ok(frame)
     }
 
@@ -146,6 +147,7 @@ impl Passes {
         let mut result = first.ok_or_else(|| anyhow::anyhow!("no passes"))?;
         let k = self.len() as f64;
         result.cube.data.iter_mut().zip(&sum).for_each(|(v, &s)| *v = (s / k) as f32);
+        self.damage()?;
         Ok(result)
     }
 
@@ -161,6 +163,7 @@ impl Passes {
             }
         }
         let k = self.len() as f64;
+        self.damage()?;
         Ok(sums
             .into_iter()
             .map(|(d, e)| {
@@ -180,7 +183,18 @@ impl Passes {
     /// Irradiance at each (point, normal), averaged over the passes.
     pub fn irradiance(&self, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<Rgb>> {
         let mut t = self.points(cfg, time, PointKind::Irradiance)?;
-        Ok(points.iter().map(|&(p, n)| t.value(p, n)).collect())
+        let values = points.iter().map(|&(p, n)| t.value(p, n)).collect();
+        self.damage()?;
+        Ok(values)
+    }
+
+    /// The first damaged block any query met in a map opened in place
+    /// (checked before a result is returned: never a silent wrong picture).
+    pub fn damage(&self) -> anyhow::Result<()> {
+        for (_, r) in &self.passes {
+            r.map().damage()?;
+        }
+        Ok(())
     }
 }
 

@@ -328,6 +328,10 @@ impl Renderer {
     /// Flux-weighted mean time of flight of the map's photons, seconds: the
     /// time scale that turns a steady exposure into one for time densities.
     pub fn mean_time_of_flight(&self) -> f64 {
+        if let Some(p) = &self.map.header.paged {
+            // Sampled at build time, the same way (a paged map is not read whole).
+            return if p.mean_s > 0.0 { p.mean_s / self.map.header.c } else { 1e-9 };
+        }
         let photons = self.map.tree.photons();
         let stride = (photons.len() / 100_000).max(1);
         let (mut num, mut den) = (0.0f64, 0.0f64);

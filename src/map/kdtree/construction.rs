@@ -46,6 +46,21 @@ impl PhotonTree<Vec<Photon>> {
     }
 }
 
+/// Builds `p` in place as the subtree whose keys lie within `lo..=hi`, as
+/// [`PhotonTree::build`] builds each subrange (the external build of
+/// `map::external` hands its blocks here with the bounds of their place in
+/// the whole tree). `lo`/`hi` and `s_weight` are [`key_bounds`] and
+/// [`s_weight_of_bounds`] of the whole map, narrowed by the splits above.
+pub fn build_range_within(p: &mut [Photon], s_weight: f32, lo: [f32; 4], hi: [f32; 4]) {
+    build_range(p, s_weight.abs(), lo, hi)
+}
+
+/// The normalising s weight of key bounds `lo..hi` (NaN keys left out of
+/// them), as [`PhotonTree::build`] takes it from all its photons' bounds.
+pub fn bounds_and_s_weight(lo: [f32; 4], hi: [f32; 4]) -> f32 {
+    s_weight_of_bounds(lo, hi)
+}
+
 /// Builds the subtree of `p`, whose keys lie within `lo..=hi`. The bounds are
 /// handed down from the parent (the split value replaces one side) instead
 /// of being rescanned at every level, which halves the passes over the data;

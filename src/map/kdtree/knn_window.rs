@@ -3,7 +3,7 @@
 //! window.
 
 use super::knn::{Budget, Knn, Neighbours};
-use super::{search, PhotonTree, Query, TreeLayout};
+use super::{PhotonTree, Query};
 use crate::base::photon::Photon;
 use glam::Vec3;
 
@@ -24,8 +24,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         if k > 0 {
             let q = Query::new(x, 0.0, 0.0, Some((s_lo, s_hi)));
             // The 4D tree: only its s splits can cull on the window.
-            search(
-                &TreeLayout(self.photons()),
+            self.tree_search(
                 &q,
                 &mut Knn {
                     out,

@@ -43,6 +43,15 @@
 //! fixed-size stack (scanning subtrees of at most 16 photons linearly, which
 //! is ~30 % faster than descending to single photons) and never allocate.
 //!
+//! A paged tree (a map built out of core, `mkpmap --mem`, and queried in
+//! place) has a [`Pager`]: the subtrees at its page depth are blocks, and a
+//! traversal asks the pager for a block (verify its checksum on first
+//! touch, map it in) before it reads a photon of it. The top levels above
+//! are the same implicit tree, so a paged search visits the photons in the
+//! order the plain search does and finds the same neighbours. Paged trees
+//! answer spatial-only queries on the 4D tree (a 3D index over all photons
+//! would touch every block).
+//!
 //! Files: `construction.rs` (the build and the order check), `select.rs`
 //! (median selection), one query each in `knn.rs`, `within.rs`,
 //! `knn_spatial.rs` and `knn_window.rs`, the 3D index in
@@ -59,13 +68,33 @@ mod spatial_index;
 mod testing;
 mod within;
 
-pub use construction::normalising_s_weight;
+pub use construction::{bounds_and_s_weight, build_range_within, normalising_s_weight};
 pub use knn::{Budget, Neighbours};
 pub use spatial_index::{SpatialIndex, SPATIAL_INDEX_BYTES};
 
 use crate::base::photon::Photon;
 use glam::Vec3;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
+
+/// Gives a paged tree's blocks (the subtrees at its page depth) to
+/// traversals: verified and mapped in on first touch.
+pub trait Pager: Send + Sync + std::fmt::Debug {
+    /// Block `block` (photons `lo..hi` in tree order) is about to be read;
+    /// false if it is damaged, then the traversal skips it and the pager
+    /// remembers the damage for its owner to report.
+    fn touch(&self, block: usize, lo: usize, hi: usize) -> bool;
+    /// The first damaged block met, as an error message naming it.
+    fn damage(&self) -> Option<String>;
+    /// Blocks verified so far, of all.
+    fn verified(&self) -> (usize, usize);
+}
+
+/// A tree's pager and the depth of its blocks (2^depth of them).
+#[derive(Clone, Debug)]
+pub struct Paging {
+    pub depth: u32,
+    pub pager: Arc<dyn Pager>,
+}
 
 /// Distance used by the queries: `|x_p − x|² + (s_weight·(s_p − s))²`.
 /// `s_weight = 1` is the isotropic 4D metric; `s_weight = 0` is purely
@@ -88,6 +117,8 @@ pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
     photons: S,
     /// The spatial index: direct photons (bounce 0), then the rest.
     spatial: [OnceLock<SpatialIndex>; 2],
+    /// Set for a map queried in place block by block.
+    paging: Option<Paging>,
 }
 
 /// Subranges whose halves are at most this long are built sequentially.
@@ -105,6 +136,25 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         PhotonTree {
             photons,
             spatial: [OnceLock::new(), OnceLock::new()],
+            paging: None,
+        }
+    }
+
+    /// A tree in tree order whose blocks are read through `paging`.
+    pub(crate) fn paged(photons: S, paging: Paging) -> Self {
+        PhotonTree { paging: Some(paging), ..Self::from_tree_order(photons) }
+    }
+
+    pub fn paging(&self) -> Option<&Paging> {
+        self.paging.as_ref()
+    }
+
+    /// The 4D tree search, block by block when paged.
+    fn tree_search(&self, q: &Query, v: &mut impl Visitor) {
+        let t = TreeLayout(self.photons());
+        match &self.paging {
+            Some(p) => search_paged(&t, p, q, v),
+            None => search(&t, q, v),
         }
     }
 
@@ -124,7 +174,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// Spatial-only queries go to the spatial index, the rest to the 4D tree.
     fn dispatch(&self, q: &Query, v: &mut impl Visitor) {
         if q.use_s {
-            search(&TreeLayout(self.photons()), q, v);
+            self.tree_search(q, v);
         } else {
             self.spatial_search((0, u8::MAX), q, v);
         }
@@ -216,11 +266,54 @@ impl Layout for TreeLayout<'_> {
     }
 }
 
+/// The near and far children of node `mid` of `lo..hi` for `q`: their
+/// ranges, the far side's distance² to the splitting plane, and whether each
+/// side can hold photons inside the s window.
+#[inline(always)]
+fn children(t: &impl Layout, q: &Query, lo: usize, mid: usize, hi: usize) -> ((usize, usize), (usize, usize), f32, bool, bool) {
+    let (axis, split) = t.split(mid);
+    let (left, right) = ((lo, mid), (mid + 1, hi));
+    let (near, far, plane2, far_ok, near_ok);
+    if axis < 3 {
+        let d = q.x[axis] - split;
+        (near, far) = if d < 0.0 {
+            (left, right)
+        } else {
+            (right, left)
+        };
+        (plane2, near_ok, far_ok) = (d * d, true, true);
+    } else {
+        let t = q.s_weight * (q.s - split);
+        plane2 = if q.use_s { t * t } else { 0.0 };
+        (near, far) = if q.s < split {
+            (left, right)
+        } else {
+            (right, left)
+        };
+        // Left keys are <= split, right keys >= split.
+        let (l_ok, r_ok) = q
+            .window
+            .map_or((true, true), |(a, b)| (a <= split, split <= b));
+        (near_ok, far_ok) = if near == left {
+            (l_ok, r_ok)
+        } else {
+            (r_ok, l_ok)
+        };
+    }
+    (near, far, plane2, near_ok, far_ok)
+}
+
 fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
+    search_range(t, 0, t.len(), q, v)
+}
+
+/// The search of the subtree `lo..hi` (a subtree of the implicit layout is
+/// an implicit tree itself).
+fn search_range(t: &impl Layout, lo: usize, hi: usize, q: &Query, v: &mut impl Visitor) {
     // Deferred far subtrees with their distance² to the splitting plane.
     let mut stack = [(0usize, 0usize, 0f32); STACK_DEPTH];
     let mut sp = 0;
-    let (mut lo, mut hi) = (0, t.len());
+    let (mut lo, mut hi) = (lo, hi);
     loop {
         while lo < hi {
             if hi - lo <= LEAF_SCAN {
@@ -231,35 +324,7 @@ fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
             }
             let mid = lo + (hi - lo) / 2;
             t.offer(mid, q, v);
-            let (axis, split) = t.split(mid);
-            let (left, right) = ((lo, mid), (mid + 1, hi));
-            let (near, far, plane2, far_ok, near_ok);
-            if axis < 3 {
-                let d = q.x[axis] - split;
-                (near, far) = if d < 0.0 {
-                    (left, right)
-                } else {
-                    (right, left)
-                };
-                (plane2, near_ok, far_ok) = (d * d, true, true);
-            } else {
-                let t = q.s_weight * (q.s - split);
-                plane2 = if q.use_s { t * t } else { 0.0 };
-                (near, far) = if q.s < split {
-                    (left, right)
-                } else {
-                    (right, left)
-                };
-                // Left keys are <= split, right keys >= split.
-                let (l_ok, r_ok) = q
-                    .window
-                    .map_or((true, true), |(a, b)| (a <= split, split <= b));
-                (near_ok, far_ok) = if near == left {
-                    (l_ok, r_ok)
-                } else {
-                    (r_ok, l_ok)
-                };
-            }
+            let (near, far, plane2, near_ok, far_ok) = children(t, q, lo, mid, hi);
             if far_ok && far.0 < far.1 && plane2 <= v.bound() {
                 stack[sp] = (far.0, far.1, plane2);
                 sp += 1;
@@ -278,6 +343,52 @@ fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
             let (l, h, plane2) = stack[sp];
             if plane2 <= v.bound() {
                 (lo, hi) = (l, h);
+                break;
+            }
+        }
+    }
+}
+
+/// [`search`] over a paged tree: the same traversal of the top levels
+/// (tracking each subtree's heap number, children 2h+1 and 2h+2), and each
+/// block reached handed to the pager before it is searched. The blocks are
+/// searched whole before the deferred subtrees above them, as the plain
+/// search would, so both visit the photons in the same order.
+fn search_paged(t: &impl Layout, paging: &Paging, q: &Query, v: &mut impl Visitor) {
+    let first_block = (1usize << paging.depth) - 1;
+    let mut stack = [(0usize, 0usize, 0f32, 0usize); STACK_DEPTH];
+    let mut sp = 0;
+    let (mut lo, mut hi, mut h) = (0, t.len(), 0usize);
+    loop {
+        while lo < hi {
+            if h >= first_block {
+                if paging.pager.touch(h - first_block, lo, hi) {
+                    search_range(t, lo, hi, q, v);
+                }
+                break;
+            }
+            // The build makes every range above the blocks longer than a bucket.
+            let mid = lo + (hi - lo) / 2;
+            t.offer(mid, q, v);
+            let (near, far, plane2, near_ok, far_ok) = children(t, q, lo, mid, hi);
+            let child = |r: (usize, usize)| if r.0 == lo { 2 * h + 1 } else { 2 * h + 2 };
+            if far_ok && far.0 < far.1 && plane2 <= v.bound() {
+                stack[sp] = (far.0, far.1, plane2, child(far));
+                sp += 1;
+            }
+            if !near_ok {
+                break;
+            }
+            (lo, hi, h) = (near.0, near.1, child(near));
+        }
+        loop {
+            if sp == 0 {
+                return;
+            }
+            sp -= 1;
+            let (l, hh, plane2, n) = stack[sp];
+            if plane2 <= v.bound() {
+                (lo, hi, h) = (l, hh, n);
                 break;
             }
         }

@@ -2,7 +2,7 @@
 //! kd-trees over the direct and over the other photons, each built on
 //! first use, and how the traversal reads them.
 
-use super::{search, Layout, PhotonTree, Query, TreeLayout, Visitor, LEAF_SCAN, PAR_BUILD_MIN};
+use super::{search, Layout, PhotonTree, Query, Visitor, LEAF_SCAN, PAR_BUILD_MIN};
 use crate::base::photon::Photon;
 
 /// A balanced 3D kd-tree over photon indices for spatial-only queries,
@@ -40,7 +40,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// query.
     pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 2]> {
         let p = self.photons();
-        if p.len() > INDEX_MASK as usize + 1 {
+        if p.len() > INDEX_MASK as usize + 1 || self.paging.is_some() {
             return None;
         }
         let wanted = [bounces.0 == 0, bounces.1 >= 1];
@@ -57,7 +57,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
                     search(&IndexLayout { photons: self.photons(), nodes: &index.nodes }, q, v);
                 }
             }
-            None => search(&TreeLayout(self.photons()), q, v),
+            None => self.tree_search(q, v),
         }
     }
 }
