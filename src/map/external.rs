@@ -64,10 +64,10 @@ pub struct ExternalMap {
 }
 
 /// The depth of the blocks for `n` photons: the least giving blocks of at
-/// most [`BLOCK_PHOTONS`], keeping every range above them longer than a bucket.
-pub fn page_depth(n: u64) -> u32 {
+/// most `block` photons (e.g. [`BLOCK_PHOTONS`]), keeping every range above them longer than a bucket.
+pub fn page_depth(n: u64, block: u64) -> u32 {
     let mut d = 0;
-    while n.div_ceil(1 << d) > BLOCK_PHOTONS && n >= min_photons(d + 1) {
+    while n.div_ceil(1 << d) > block && n >= min_photons(d + 1) {
         d += 1;
     }
     d
@@ -242,6 +242,23 @@ fn rank_bucket(counts: &[u64], rank: u64) -> (u32, u64) {
 /// their paged map to `output` (atomically; refuses an existing file
 /// unless `overwrite`).
 pub fn build_external(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings, mem: u64, output: &Path, overwrite: bool) -> anyhow::Result<ExternalMap> {
+    let leaf = ((mem / 2) as usize / PHOTON_SIZE).max(1);
+    build_external_with(scene, accel, settings, mem, Limits { leaf, block: BLOCK_PHOTONS }, output, overwrite)
+}
+
+/// Sizes of the build in photons: ranges of at most `leaf` are built in
+/// memory, blocks for queries in place hold at most `block`.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    pub leaf: usize,
+    pub block: u64,
+}
+
+/// [`build_external`] with explicit [`Limits`] (tests split small maps
+/// on disk into many blocks with it).
+pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &MapSettings, mem: u64, limits: Limits, output: &Path, overwrite: bool) -> anyhow::Result<ExternalMap> {
+    let Limits { leaf, block } = limits;
+    anyhow::ensure!(leaf > 16, "ranges built in memory must be longer than a bucket of the tree");
     anyhow::ensure!(settings.c.is_finite() && settings.c > 0.0, "the speed of light must be a positive number of scene units per second, got {}", settings.c);
     anyhow::ensure!(settings.trace.shard.is_none(), "--mem builds a whole map; trace shards (--shard) in memory and join them with merge-maps");
     anyhow::ensure!(
@@ -289,7 +306,7 @@ pub fn build_external(scene: &Scene, accel: &dyn Intersector, settings: &MapSett
 
     // 2–3. The tree, in a file sized for the header reserved below.
     let t1 = Instant::now();
-    let depth = page_depth(n as u64);
+    let depth = page_depth(n as u64, block.max(1));
     let (blocks, top) = layout(n, depth);
     let mut header = map_header(scene, &emitters, settings, emitted, n as u64, traced_flux);
     header.paged = Some(PagedInfo {
@@ -320,7 +337,6 @@ pub fn build_external(scene: &Scene, accel: &dyn Intersector, settings: &MapSett
     let tmp = builder.tempfile_in(dir).with_context(|| ctx("cannot create the output"))?;
     reserve(tmp.as_file(), total).with_context(|| ctx(&format!("reserving {} for the map", fmt_bytes(total))))?;
     let out = Store { file: tmp.as_file(), base: data_off as u64 };
-    let leaf = ((mem / 2) as usize / PHOTON_SIZE).max(1);
     let mut sp = Splitter { out, s_weight: bounds_and_s_weight(lo, hi), leaf, buf: Vec::new(), splits: 0, leaves: 0 };
     if n > 0 {
         sp.range(spill_store, out, 0, n, lo, hi).with_context(|| ctx("building the tree out of core"))?;
