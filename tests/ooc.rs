@@ -190,3 +190,33 @@ fn a_budget_too_small_says_what_a_query_needs() {
     let e = open_within(&incore, 4 << 20).unwrap_err().to_string();
     assert!(e.contains("needs") && e.contains("rebuild it with `mkpmap --mem`"), "{e}");
 }
+
+#[test]
+fn cli_refuses_a_budget_too_small_with_a_non_zero_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let rad = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/cornell/cornell.rad");
+    let run = |args: &[&str], stdin: &str| {
+        use std::io::Write;
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_slowlight"))
+            .args(args)
+            .current_dir(dir.path())
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+        let o = child.wait_with_output().unwrap();
+        (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let rad = rad.to_str().unwrap();
+    let (ok, err) = run(&["mkpmap", "-apt", "m.tpm", "2m", "2.99792458e11", "--mem", "1M", rad], "");
+    assert!(!ok && err.contains("--mem 1 MiB: the out-of-core build needs at least 64 MiB"), "{err}");
+    assert!(!dir.path().join("m.tpm").exists());
+    let (ok, err) = run(&["mkpmap", "-apt", "m.tpm", "20k", "2.99792458e11", rad], "");
+    assert!(ok, "{err}");
+    let (ok, err) = run(&["--mem", "64k", "rtrace", "-h", "-I", "-ap", "m.tpm", "50", rad], "278 1 278 0 1 0\n");
+    assert!(!ok && err.contains("m.tpm: this map needs") && err.contains("--mem 64 KiB is below that"), "{err}");
+    let (ok, err) = run(&["--mem", "lots", "rtrace", "-h", "-I", "-ap", "m.tpm", "50", rad], "");
+    assert!(!ok && err.contains("a memory size is a number"), "{err}");
+}

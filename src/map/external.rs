@@ -418,10 +418,12 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     Ok(ExternalMap { header, parts, splits, leaves, trace_time, build_time, write_time: t2.elapsed() })
 }
 
-/// `bytes` as `512 MiB` or `8.0 GiB`.
+/// `bytes` as `64 KiB`, `512 MiB` or `8.0 GiB` (rounded up).
 pub fn fmt_bytes(bytes: u64) -> String {
     if bytes >= 1 << 30 {
         format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+    } else if bytes < 1 << 20 {
+        format!("{} KiB", bytes.div_ceil(1 << 10))
     } else {
         format!("{} MiB", bytes.div_ceil(1 << 20))
     }
@@ -451,4 +453,67 @@ pub fn parse_mem(s: &str) -> Result<u64, String> {
         return Err(bad());
     }
     Ok(bytes as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ordered_bits_sort_as_total_cmp_and_invert() {
+        let keys = [f32::NEG_INFINITY, -3.5e30, -1.0, -1e-40, -0.0, 0.0, 1e-40, 0.5, 1.0, 2.0, 7e37, f32::INFINITY];
+        for a in keys {
+            assert_eq!(from_ordered(ordered(a)).to_bits(), a.to_bits());
+            for b in keys {
+                assert_eq!(ordered(a).cmp(&ordered(b)), a.total_cmp(&b), "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn rank_bucket_finds_the_bucket_of_a_rank() {
+        let counts = [0, 3, 0, 2, 5];
+        let want = [(1, 0), (1, 0), (1, 0), (3, 3), (3, 3), (4, 5), (4, 5), (4, 5), (4, 5), (4, 5)];
+        for (rank, w) in want.iter().enumerate() {
+            assert_eq!(rank_bucket(&counts, rank as u64), *w, "rank {rank}");
+        }
+    }
+
+    #[test]
+    fn memory_sizes() {
+        assert_eq!(parse_mem("8G"), Ok(8 << 30));
+        assert_eq!(parse_mem("512M"), Ok(512 << 20));
+        assert_eq!(parse_mem("64k"), Ok(64 << 10));
+        assert_eq!(parse_mem("1.5g"), Ok(3 << 29));
+        assert_eq!(parse_mem("4096"), Ok(4096));
+        for bad in ["", "G", "8X", "-1G", "0", "lots"] {
+            assert!(parse_mem(bad).unwrap_err().contains("memory size"), "{bad}");
+        }
+        assert_eq!((fmt_bytes(64 << 10), fmt_bytes(13 << 20), fmt_bytes(8 << 30)), ("64 KiB".into(), "13 MiB".into(), "8.0 GiB".into()));
+    }
+
+    #[test]
+    fn blocks_and_nodes_tile_the_tree() {
+        for n in [0usize, 1, 40, 1000, 12345] {
+            for depth in 0..4 {
+                if depth > 0 && (n as u64) < min_photons(depth) {
+                    continue;
+                }
+                let (blocks, top) = layout(n, depth);
+                assert_eq!((blocks.len(), top.len()), (1 << depth, (1 << depth) - 1));
+                // Block, node, block, … covering 0..n in order.
+                let mut next = 0;
+                for (b, &(lo, hi)) in blocks.iter().enumerate() {
+                    assert!(lo == next && hi - lo > 16 || depth == 0, "n {n} depth {depth}");
+                    next = hi;
+                    if b < top.len() {
+                        assert_eq!(top[b], next);
+                        next += 1;
+                    }
+                }
+                assert_eq!(next, n);
+            }
+        }
+        assert_eq!((page_depth(100, 1 << 18), page_depth(300_000, 20_000), page_depth(2_000_000_000, BLOCK_PHOTONS)), (0, 4, 13));
+    }
 }
