@@ -160,7 +160,7 @@ fn page_size() -> usize {
 
 impl Pager for FilePager {
     #[inline]
-    fn touch(&self, block: usize, _lo: usize, _hi: usize) -> bool {
+    fn touch(&self, block: usize) -> bool {
         if self.state[block].load(Ordering::Acquire) == OK && self.resident[block].load(Ordering::Relaxed) {
             let now = self.clock.load(Ordering::Relaxed);
             if self.last_use[block].load(Ordering::Relaxed) != now {

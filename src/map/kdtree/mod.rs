@@ -79,10 +79,11 @@ use std::sync::{Arc, OnceLock};
 /// Gives a paged tree's blocks (the subtrees at its page depth) to
 /// traversals: verified and mapped in on first touch.
 pub trait Pager: Send + Sync + std::fmt::Debug {
-    /// Block `block` (photons `lo..hi` in tree order) is about to be read;
-    /// false if it is damaged, then the traversal skips it and the pager
-    /// remembers the damage for its owner to report.
-    fn touch(&self, block: usize, lo: usize, hi: usize) -> bool;
+    /// Block `block` (the `block`-th subtree at the page depth, left to
+    /// right) is about to be read; false if it is damaged, then the
+    /// traversal skips it and the pager remembers the damage for its owner
+    /// to report.
+    fn touch(&self, block: usize) -> bool;
     /// The first damaged block met, as an error message naming it.
     fn damage(&self) -> Option<String>;
     /// Blocks verified so far, of all.
@@ -362,7 +363,7 @@ fn search_paged(t: &impl Layout, paging: &Paging, q: &Query, v: &mut impl Visito
     loop {
         while lo < hi {
             if h >= first_block {
-                if paging.pager.touch(h - first_block, lo, hi) {
+                if paging.pager.touch(h - first_block) {
                     search_range(t, lo, hi, q, v);
                 }
                 break;
