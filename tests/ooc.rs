@@ -50,7 +50,7 @@ fn points() -> Vec<(Vec3, Vec3)> {
 
 fn estimates(world: &Arc<World>, map: PhotonMap, cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<[f32; 3]>> {
     let p = Passes::single(Renderer::new(world.clone(), Arc::new(map)));
-    Ok(p.irradiance(&points(), cfg, time)?.into_iter().map(Into::into).collect())
+    p.irradiance(&points(), cfg, time)
 }
 
 fn key(p: &slowlight::map::Photon) -> ([u32; 3], u32, u16, u8) {

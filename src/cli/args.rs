@@ -59,6 +59,9 @@ pub fn parse_units(s: &str) -> Result<f64, String> {
 
 
 
+/// The global `--mem` budget in bytes, when given.
+pub static MEM: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,6 +102,3 @@ mod tests {
         assert_eq!(fmt_time(2.5e-10), "250.000 ps");
     }
 }
-
-/// The global `--mem` budget in bytes, when given.
-pub static MEM: std::sync::OnceLock<u64> = std::sync::OnceLock::new();

@@ -39,6 +39,23 @@ pub fn layout(n: usize, depth: u32) -> (Vec<(usize, usize)>, Vec<usize>) {
     (blocks, top)
 }
 
+/// Positions of the nodes above the blocks in heap order (root first,
+/// children of h at 2h+1 and 2h+2), as the paged search numbers them.
+fn heap_order(n: usize, depth: u32) -> Vec<usize> {
+    let count = (1usize << depth) - 1;
+    let mut pos = vec![0; count];
+    let mut ranges = vec![(0usize, n, 0usize)];
+    while let Some((lo, hi, h)) = ranges.pop() {
+        if h < count {
+            let mid = lo + (hi - lo) / 2;
+            pos[h] = mid;
+            ranges.push((lo, mid, 2 * h + 1));
+            ranges.push((mid + 1, hi, 2 * h + 2));
+        }
+    }
+    pos
+}
+
 /// Fewest photons for which blocks at `depth` leave no bucket above them:
 /// every range above depth d holds at least 2^(d+1)·17 − 1 photons.
 pub fn min_photons(depth: u32) -> u64 {
@@ -128,13 +145,16 @@ impl FilePager {
         }
     }
 
-    /// Unmaps the whole pages inside block `b` from this process; the
-    /// pages at its ends are shared with the nodes and blocks beside it.
+    /// Unmaps the pages of block `b` from this process.
     fn drop_pages(&self, b: usize) {
         let (lo, hi) = self.blocks[b];
+        // Whole pages, the ones shared with a neighbour included: the nodes
+        // above the blocks are read from a copy, and a neighbouring block
+        // still in use faults its page in again (a kernel mapping large
+        // folios around faults kept far more than a page per edge mapped).
         let page = page_size();
-        let first = (self.start + lo * PHOTON_SIZE).next_multiple_of(page);
-        let end = (self.start + hi * PHOTON_SIZE) / page * page;
+        let first = (self.start + lo * PHOTON_SIZE) / page * page;
+        let end = (self.start + hi * PHOTON_SIZE).next_multiple_of(page).min(self.map.len());
         if end > first {
             // SAFETY: a read-only shared file mapping: other threads reading
             // these pages fault them in again from the file, same bytes.
@@ -216,6 +236,11 @@ pub fn open_paged(path: &Path, budget: u64) -> Result<PhotonMap, PmapError> {
     if h.finalize() != info.top_crc {
         return Err(invalid(format!("checksum mismatch in the {} nodes above the blocks", top.len())));
     }
+    let photon = |i: usize| bytemuck::pod_read_unaligned(&map[start + i * PHOTON_SIZE..start + (i + 1) * PHOTON_SIZE]);
+    let top_heap: Vec<crate::base::photon::Photon> = heap_order(len, info.depth).into_iter().map(photon).collect();
+    // The pages read for the nodes leave the process: blocks come in on touch.
+    // SAFETY: a read-only shared file mapping; nothing reads it yet.
+    let _ = unsafe { map.unchecked_advise(memmap2::UncheckedAdvice::DontNeed) };
     let map = Arc::new(map);
     let n = blocks.len();
     let pager = FilePager {
@@ -235,7 +260,7 @@ pub fn open_paged(path: &Path, budget: u64) -> Result<PhotonMap, PmapError> {
         evicting: Mutex::new(()),
         damage: Mutex::new(None),
     };
-    let paging = Paging { depth: info.depth, pager: Arc::new(pager) };
+    let paging = Paging { depth: info.depth, pager: Arc::new(pager), top: top_heap };
     let tree = PhotonTree::paged(MappedPhotons::shared(map, start, len), paging);
     Ok(PhotonMap { header, tree, checksums_ok: false })
 }

@@ -90,11 +90,14 @@ pub trait Pager: Send + Sync + std::fmt::Debug {
     fn verified(&self) -> (usize, usize);
 }
 
-/// A tree's pager and the depth of its blocks (2^depth of them).
+/// A tree's pager, the depth of its blocks (2^depth of them) and a copy of
+/// the nodes above them in heap order (children of h at 2h+1 and 2h+2), so
+/// that the top levels never touch the file's pages between the blocks.
 #[derive(Clone, Debug)]
 pub struct Paging {
     pub depth: u32,
     pub pager: Arc<dyn Pager>,
+    pub top: Vec<Photon>,
 }
 
 /// Distance used by the queries: `|x_p − x|² + (s_weight·(s_p − s))²`.
@@ -271,8 +274,7 @@ impl Layout for TreeLayout<'_> {
 /// ranges, the far side's distance² to the splitting plane, and whether each
 /// side can hold photons inside the s window.
 #[inline(always)]
-fn children(t: &impl Layout, q: &Query, lo: usize, mid: usize, hi: usize) -> ((usize, usize), (usize, usize), f32, bool, bool) {
-    let (axis, split) = t.split(mid);
+fn children(q: &Query, (axis, split): (usize, f32), lo: usize, mid: usize, hi: usize) -> ((usize, usize), (usize, usize), f32, bool, bool) {
     let (left, right) = ((lo, mid), (mid + 1, hi));
     let (near, far, plane2, far_ok, near_ok);
     if axis < 3 {
@@ -325,7 +327,7 @@ fn search_range(t: &impl Layout, lo: usize, hi: usize, q: &Query, v: &mut impl V
             }
             let mid = lo + (hi - lo) / 2;
             t.offer(mid, q, v);
-            let (near, far, plane2, near_ok, far_ok) = children(t, q, lo, mid, hi);
+            let (near, far, plane2, near_ok, far_ok) = children(q, t.split(mid), lo, mid, hi);
             if far_ok && far.0 < far.1 && plane2 <= v.bound() {
                 stack[sp] = (far.0, far.1, plane2);
                 sp += 1;
@@ -370,8 +372,9 @@ fn search_paged(t: &impl Layout, paging: &Paging, q: &Query, v: &mut impl Visito
             }
             // The build makes every range above the blocks longer than a bucket.
             let mid = lo + (hi - lo) / 2;
-            t.offer(mid, q, v);
-            let (near, far, plane2, near_ok, far_ok) = children(t, q, lo, mid, hi);
+            let node = &paging.top[h];
+            q.offer(mid, node, v);
+            let (near, far, plane2, near_ok, far_ok) = children(q, (node.axis(), node.key(node.axis())), lo, mid, hi);
             let child = |r: (usize, usize)| if r.0 == lo { 2 * h + 1 } else { 2 * h + 2 };
             if far_ok && far.0 < far.1 && plane2 <= v.bound() {
                 stack[sp] = (far.0, far.1, plane2, child(far));
