@@ -59,6 +59,9 @@ pub fn parse_units(s: &str) -> Result<f64, String> {
 
 
 
+/// The global `--mem` budget in bytes, when given.
+pub static MEM: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+
 #[cfg(test)]
 mod tests {
     use super::*;
