@@ -720,7 +720,7 @@ impl<'o> Loader<'o> {
 
     /// Output of the native generator `words[0]`.
     fn generate(&self, words: &[String], line: usize, src: &Source) -> Result<String, SceneError> {
-        let env = generators::Env { dir: &src.dir, lang: None };
+        let env = generators::Env { dir: &src.dir, lang: Some(&generators::language::Cal) };
         let fail = |e: String| src.err(line, format!("{}: {e}", words[0]));
         generators::run(words, &env).unwrap_or_else(|| Err("not a native generator".into())).map_err(fail)
     }

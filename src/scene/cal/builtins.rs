@@ -1,7 +1,8 @@
 //! The library functions Radiance's calcomp provides (calfunc.c: if,
 //! select, rand, min, max and the C math functions) and those the renderer
 //! adds (func.c: arg, erf, erfc; noise3.c: noise3, noise3x/y/z, fnoise3).
-//! Which set a program sees depends on its [`super::Dialect`].
+//! Which set a program sees depends on its [`super::Dialect`]. A host
+//! program adds its own with [`super::Compiler::native`] ([`Builtin::Native`]).
 
 use super::Dialect;
 
@@ -33,6 +34,9 @@ pub enum Builtin {
     Noise3y,
     Noise3z,
     Fnoise3,
+    /// A function of the host program (calcomp's `funset`): an index into
+    /// `Program::natives`.
+    Native(u32),
 }
 
 const COMMON: [(&str, Builtin); 18] = [
@@ -80,7 +84,8 @@ pub fn names(dialect: Dialect) -> impl Iterator<Item = &'static str> {
 }
 
 impl Builtin {
-    /// Arguments it reads (`select`, `min`, `max`: at least this many).
+    /// Arguments it reads (`select`, `min`, `max`: at least this many; a
+    /// native's count is in its `Program::natives` entry).
     pub fn nargs(self) -> u32 {
         use Builtin::*;
         match self {
@@ -91,7 +96,8 @@ impl Builtin {
     }
 
     /// Constant functions (Radiance's `':'` library entries) may be folded at
-    /// compile time; `arg` depends on the primitive.
+    /// compile time; `arg` depends on the primitive. Natives are constant,
+    /// as every `funset` of Radiance's generators.
     pub fn is_constant(self) -> bool {
         self != Builtin::Arg
     }

@@ -21,7 +21,7 @@
 
 use super::builtins;
 use super::eval::fold;
-use super::program::{Callee, Def, Node, NodeId, Pos, Program, Slot, SlotId};
+use super::program::{Callee, Def, Native, NativeFn, Node, NodeId, Pos, Program, Slot, SlotId};
 use super::{CalError, Dialect};
 use std::collections::HashMap;
 
@@ -189,6 +189,8 @@ impl Builder {
             // rcalc 6.0a knows PI without any file.
             Dialect::Rcalc => &[("PI : 3.14159265358979323846;", "<rcalc>")],
             Dialect::Renderer => &[(super::RAY_CHANNELS, "<func.c>"), (super::RAYINIT_CAL, "rayinit.cal")],
+            // The generators' PI and curves come from the host (`constant`, `native`).
+            Dialect::Generator => &[],
         };
         // Library names have slots from the start, so that they can be looked up.
         for name in builtins::names(dialect) {
@@ -204,6 +206,124 @@ impl Builder {
 
     pub fn finish(self) -> Program {
         self.prog
+    }
+
+    /// Goes on building a finished program (its symbol table rebuilt).
+    pub fn resume(prog: Program) -> Builder {
+        let index = prog.slots.iter().enumerate().map(|(i, s)| (s.name.clone(), i as SlotId)).collect();
+        Builder { prog, index }
+    }
+
+    /// calcomp's `doptimize` (`epflatten`) on everything read so far: a
+    /// chain of sums (or of products) is one list, added (multiplied) left
+    /// to right, whatever the parentheses, and its constants are combined
+    /// into the first one's place: `a+(b+2)+3` is `(a+b)+5`.
+    pub fn optimize(&mut self) {
+        for s in 0..self.prog.slots.len() {
+            let def = match self.prog.slots[s].def {
+                Some(Def::Var { body, constant }) => Def::Var { body: self.flatten(body), constant },
+                Some(Def::Func { body, nparams, constant }) => Def::Func { body: self.flatten(body), nparams, constant },
+                None => continue,
+            };
+            self.prog.slots[s].def = Some(def);
+        }
+        for i in 0..self.prog.outputs.len() {
+            self.prog.outputs[i].1 = self.flatten(self.prog.outputs[i].1);
+        }
+        for i in 0..self.prog.exprs.len() {
+            self.prog.exprs[i] = self.flatten(self.prog.exprs[i]);
+        }
+    }
+
+    /// `id` with its sums and products flattened (new nodes; the old ones
+    /// stay unreferenced).
+    fn flatten(&mut self, id: NodeId) -> NodeId {
+        let pos = self.prog.pos[id as usize];
+        let n = self.prog.nodes[id as usize];
+        let add = matches!(n, Node::Add(..));
+        match n {
+            Node::Add(..) | Node::Mul(..) => {
+                let mut terms = Vec::new();
+                self.terms(id, add, &mut terms);
+                let mut first_num: Option<(usize, f64)> = None;
+                let mut kept = Vec::with_capacity(terms.len());
+                for t in terms {
+                    match (self.num(t), &mut first_num) {
+                        (Some(x), Some((_, c))) => *c = if add { *c + x } else { *c * x },
+                        (Some(x), None) => {
+                            first_num = Some((kept.len(), x));
+                            kept.push(t);
+                        }
+                        (None, _) => kept.push(self.flatten(t)),
+                    }
+                }
+                if let Some((k, c)) = first_num {
+                    kept[k] = self.node(Node::Num(c), self.prog.pos[kept[k] as usize]);
+                }
+                let mut acc = kept[0];
+                for &t in &kept[1..] {
+                    acc = self.node(if add { Node::Add(acc, t) } else { Node::Mul(acc, t) }, pos);
+                }
+                acc
+            }
+            Node::Neg(a) => {
+                let a = self.flatten(a);
+                self.node(Node::Neg(a), pos)
+            }
+            Node::Sub(a, b) | Node::Div(a, b) | Node::Pow(a, b) => {
+                let (a, b) = (self.flatten(a), self.flatten(b));
+                let n = match n {
+                    Node::Sub(..) => Node::Sub(a, b),
+                    Node::Div(..) => Node::Div(a, b),
+                    _ => Node::Pow(a, b),
+                };
+                self.node(n, pos)
+            }
+            Node::Call { f, args, n } => {
+                let new: Vec<NodeId> = (args..args + n).map(|i| self.prog.arglist[i as usize]).collect();
+                let new: Vec<NodeId> = new.into_iter().map(|a| self.flatten(a)).collect();
+                let start = self.prog.arglist.len() as u32;
+                self.prog.arglist.extend_from_slice(&new);
+                self.node(Node::Call { f, args: start, n }, pos)
+            }
+            Node::Num(_) | Node::Chan(_) | Node::Var(_) | Node::Arg(_) => id,
+        }
+    }
+
+    /// The terms of the chain of sums (`add`) or products at `id`, in order.
+    fn terms(&self, id: NodeId, add: bool, out: &mut Vec<NodeId>) {
+        match (self.prog.nodes[id as usize], add) {
+            (Node::Add(a, b), true) | (Node::Mul(a, b), false) => {
+                self.terms(a, add, out);
+                self.terms(b, add, out);
+            }
+            _ => out.push(id),
+        }
+    }
+
+    /// The global slot of a name the host defines.
+    fn host_slot(&mut self, name: &str) -> SlotId {
+        let q = qualname(name, 0, "").unwrap_or_else(|| name.to_string());
+        self.slot_exact(&q, &q)
+    }
+
+    /// calcomp's `varset(name, ':', value)`: a global constant.
+    pub fn define_constant(&mut self, name: &str, value: f64) {
+        self.prog.sources.push("<host>".into());
+        let pos = Pos { src: (self.prog.sources.len() - 1) as u32, line: 0, col: 0 };
+        let body = self.node(Node::Num(value), pos);
+        let s = self.host_slot(name);
+        self.prog.slots[s as usize].def = Some(Def::Var { body, constant: true });
+    }
+
+    /// calcomp's `funset(name, nargs, ':', f)`: a global library function; a
+    /// definition of the same name in the sources takes precedence.
+    pub fn define_native(&mut self, name: &str, nargs: u32, f: NativeFn) {
+        let s = self.host_slot(name);
+        let k = self.prog.natives.len() as u32;
+        let name = self.prog.slots[s as usize].name.clone();
+        self.prog.natives.push(Native { name, nargs, f });
+        self.prog.slots[s as usize].lib = Some(builtins::Builtin::Native(k));
     }
 
     pub(crate) fn program(&self) -> &Program {
@@ -398,6 +518,12 @@ impl Builder {
             // calexpr.c: E*0, 0*E and 0/E are the zero.
             (Node::Mul(..), None, Some(0.0)) => return Ok(b),
             (Node::Mul(..) | Node::Div(..), Some(0.0), None) => return Ok(a),
+            // calexpr.c: E - c is read as E + (-c) (the same number), so that
+            // `optimize` joins it to the sum around it.
+            (Node::Sub(..), None, Some(c)) => {
+                let r = self.node(Node::Num(-c), pos);
+                Node::Add(a, r)
+            }
             // calexpr.c: a constant divisor becomes a factor, and must have an inverse.
             (Node::Div(..), None, Some(c)) => {
                 if !(1.0 / c).is_finite() {
@@ -486,6 +612,8 @@ impl Builder {
                 p.expect(b')')?;
                 Ok(e)
             }
+            // The generators turn channels off (no E_INCHAN).
+            Tok::Chan(_) if self.prog.dialect == Dialect::Generator => p.err("unexpected character, expression expected"),
             Tok::Chan(c) => {
                 p.next()?;
                 Ok(self.node(Node::Chan(c), pos))

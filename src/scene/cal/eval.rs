@@ -149,6 +149,13 @@ pub(crate) fn fold(prog: &Program, node: NodeId) -> Result<f64, EvalError> {
     st.result(v)
 }
 
+/// Evaluates `node` of `prog` once, at a fresh point.
+pub(crate) fn value_of(prog: Program, node: NodeId) -> Result<f64, EvalError> {
+    let mut st = State::new(&prog, true);
+    let v = st.ev(&prog, node, NONE);
+    st.result(v)
+}
+
 impl State {
     fn new(prog: &Program, chan_ok: bool) -> State {
         let n = prog.slots.len();
@@ -455,6 +462,9 @@ impl State {
     fn builtin(&mut self, p: &Program, b: Builtin, a: Args, id: NodeId) -> f64 {
         use Builtin::*;
         let n = self.count(a);
+        if let Native(k) = b {
+            return self.native(p, k, a, id);
+        }
         if n < b.nargs() {
             return self.fail(p, id, format!("{}: too few arguments", builtin_name(p, id, b)));
         }
@@ -524,6 +534,25 @@ impl State {
                 b.math1(x)
             }
         }
+    }
+}
+
+impl State {
+    /// A host function: its arguments are computed in order onto the value
+    /// stack (calls among them push above them) and handed over as a slice.
+    fn native(&mut self, p: &Program, k: u32, a: Args, id: NodeId) -> f64 {
+        let nat = &p.natives[k as usize];
+        if self.count(a) < nat.nargs {
+            return self.fail(p, id, format!("{}: too few arguments", nat.name));
+        }
+        let start = self.vals.len();
+        for i in 0..nat.nargs {
+            let v = self.get(p, a, i, id);
+            self.vals.push(v);
+        }
+        let v = if self.err.is_some() { 0.0 } else { (nat.f)(&self.vals[start..]) };
+        self.vals.truncate(start);
+        v
     }
 }
 

@@ -24,7 +24,14 @@
 //!   starts from what rtrace defines (the ray channels below, `arg`, `erf`,
 //!   `erfc`, the noise functions, and all of `rayinit.cal`, embedded);
 //!   [`Dialect::Rcalc`] from what rcalc defines (the calfunc library, `PI`)
-//!   and reads `$N = e;` output assignments.
+//!   and reads `$N = e;` output assignments; [`Dialect::Generator`] from
+//!   the calfunc library alone, without channels, as genrev, gensurf and
+//!   genworm: the host adds its constants and functions with
+//!   `constant(name, value)` and `native(name, nargs, f)` (calcomp's
+//!   `varset` and `funset`; natives are constant functions, and a
+//!   definition of the same name in the sources takes precedence).
+//! * [`Program::value`] computes an expression once against a finished
+//!   program (calcomp's `eval`: a generator's segment counts).
 //! * Contexts: a pattern's file `wood.cal` is read in context
 //!   `context_for_file("wood.cal")` = "`wood" as Radiance's getfunc does;
 //!   its names are then `name`wood`, and names not defined there are found
@@ -76,7 +83,7 @@ pub use builtins::Builtin;
 pub use compile::context_path;
 pub use eval::Evaluator;
 pub use noise::{fnoise3, perlin_noise};
-pub use program::Program;
+pub use program::{NativeFn, Program};
 
 use std::path::{Path, PathBuf};
 
@@ -93,19 +100,24 @@ DxA=$35;DyA=$36;DzA=$37;";
 /// Number of ray channels.
 pub const CHANNELS: usize = 37;
 
-/// Which program's language: rcalc's (input and output channels, no
-/// folding) or the renderer's (ray channels, rayinit.cal, folding of
-/// constants).
+/// Which program's language: rcalc's (input and output channels), the
+/// renderer's (ray channels, rayinit.cal) or the generators' (neither).
+/// All three fold constants.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Dialect {
     #[default]
     Renderer,
     Rcalc,
+    /// genrev, gensurf, genworm: the calfunc library, no `$N`.
+    Generator,
 }
 
-/// A reading error: syntax (with file, line and column) or a file not found.
+/// A reading error: syntax (with file, line and column) or a file not
+/// found; or, from [`Program::value`], an evaluation error.
 #[derive(Debug, thiserror::Error)]
 pub enum CalError {
+    #[error(transparent)]
+    Eval(#[from] EvalError),
     #[error("{file}:{line}:{col}: {msg}")]
     Syntax { file: String, line: u32, col: u32, msg: String },
     #[error("cannot find function file \"{name}\" (looked in {looked})")]
@@ -249,6 +261,25 @@ impl Compiler {
         Ok(ExprHandle((self.b.program().exprs.len() - 1) as u32))
     }
 
+    /// Defines the global constant `name` (calcomp's `varset` with `:`).
+    pub fn constant(&mut self, name: &str, value: f64) {
+        self.b.define_constant(name, value);
+    }
+
+    /// Defines the global library function `name` of `nargs` arguments
+    /// (calcomp's `funset` with `:`): constant, so calls with constant
+    /// arguments are folded when read; a definition in the sources hides it.
+    pub fn native(&mut self, name: &str, nargs: u32, f: NativeFn) {
+        self.b.define_native(name, nargs, f);
+    }
+
+    /// Flattens sums and products of everything read so far, as calcomp's
+    /// `doptimize(1)` (genrev, gensurf and genworm call it before they
+    /// evaluate): `a*(b*c)` is computed `(a*b)*c`, and `2*x*3` as `6*x`.
+    pub fn optimize(&mut self) {
+        self.b.optimize();
+    }
+
     pub fn finish(self) -> Program {
         self.b.finish()
     }
@@ -285,12 +316,25 @@ impl Program {
             .then_some(FnHandle(s))
     }
 
-    /// The number of parameters of a defined function (None for the library).
+    /// The number of parameters of a defined or native function (None for
+    /// the library, whose functions take variable counts).
     pub fn nparams(&self, f: FnHandle) -> Option<u32> {
-        match self.slots[f.0 as usize].def {
-            Some(program::Def::Func { nparams, .. }) => Some(nparams),
+        let slot = &self.slots[f.0 as usize];
+        match (slot.def, slot.lib) {
+            (Some(program::Def::Func { nparams, .. }), _) => Some(nparams),
+            (None, Some(Builtin::Native(k))) => Some(self.natives[k as usize].nargs),
             _ => None,
         }
+    }
+
+    /// The value of the expression `text` (named `name` in errors) in
+    /// context `ctx`, computed once against this program's definitions,
+    /// as calcomp's `eval`. Reads a copy of the program: for values wanted
+    /// once (a count), not per point.
+    pub fn value(&self, text: &str, name: &str, ctx: &str) -> Result<f64, CalError> {
+        let mut b = compile::Builder::resume(self.clone());
+        let e = b.add_expression(text, name, ctx)?;
+        Ok(eval::value_of(b.finish(), e)?)
     }
 
     /// Warnings of the renderer dialect (redefinitions), as rtrace prints them.

@@ -4,6 +4,7 @@
 //! read by `eval.rs`; immutable once built, so it is `Send + Sync`.
 
 use super::builtins::Builtin;
+use std::sync::Arc;
 
 /// Index of a node in [`Program::nodes`].
 pub(crate) type NodeId = u32;
@@ -62,9 +63,27 @@ pub(crate) struct Slot {
     pub lib: Option<Builtin>,
 }
 
+/// The body of a native function: its arguments in, a value out. Shared
+/// by the threads that evaluate the program, so `Send + Sync`.
+pub type NativeFn = Arc<dyn Fn(&[f64]) -> f64 + Send + Sync>;
+
+/// A function of the host program (calcomp's `funset`).
+#[derive(Clone)]
+pub(crate) struct Native {
+    pub name: String,
+    pub nargs: u32,
+    pub f: NativeFn,
+}
+
+impl std::fmt::Debug for Native {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.name, self.nargs)
+    }
+}
+
 /// A compiled set of sources. Shared between threads behind an `Arc`; each
 /// thread evaluates it with its own [`super::Evaluator`].
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Program {
     pub(crate) nodes: Vec<Node>,
     /// Height of each node's subtree: the stack depth an evaluation of it takes.
@@ -80,6 +99,8 @@ pub struct Program {
     pub(crate) exprs: Vec<NodeId>,
     pub(crate) warnings: Vec<String>,
     pub(crate) dialect: super::Dialect,
+    /// Functions of the host program, indexed by `Builtin::Native`.
+    pub(crate) natives: Vec<Native>,
 }
 
 impl Program {

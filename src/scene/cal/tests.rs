@@ -486,3 +486,87 @@ mod props {
         }
     }
 }
+
+#[test]
+fn optimize_flattens_sums_and_products_as_rcalc() {
+    // rcalc 6.0a optimizes (doptimize) before it reads input:
+    //   echo 0.1 0.2 0.3 | rcalc -e '$1=($1*($2*$3)-0.006)*1e20'            -> 86.7361738
+    //   echo 0.010309278350515464 | rcalc -e '$1=($1+.1+.2-0.3103092783505)*1e18' -> 15524.0404
+    //   echo 0.05154639175257732 | rcalc -e '$1=(3*$1*5-0.7731958762886)*1e18'     -> 59729.9987
+    // Read as written these are 0, 15487.6 and 59841.0.
+    let run = |text: &str, inputs: &[f64], optimize: bool| {
+        let mut c = Compiler::new(Dialect::Rcalc);
+        c.source(text, "<-e>", "").unwrap();
+        if optimize {
+            c.optimize();
+        }
+        let mut ev = Evaluator::new(Arc::new(c.finish()));
+        ev.set_inputs(inputs);
+        let mut out = Vec::new();
+        ev.outputs(&mut out).unwrap();
+        out[0].1
+    };
+    let cases: [(&str, &[f64], f64); 3] = [
+        ("$1=($1*($2*$3)-0.006)*1e20", &[0.1, 0.2, 0.3], 86.7361738),
+        ("$1=($1+.1+.2-0.3103092783505)*1e18", &[0.010309278350515464], 15524.0404),
+        ("$1=(3*$1*5-0.7731958762886)*1e18", &[0.05154639175257732], 59729.9987),
+    ];
+    for (text, inputs, want) in cases {
+        let got = run(text, inputs, true);
+        assert!((got - want).abs() <= 1e-6 * want, "{text}: {got}, rcalc {want}");
+        let plain = run(text, inputs, false);
+        assert!((plain - want).abs() > 1e-3 * want, "{text}: the probe tells the orders apart");
+    }
+}
+
+#[test]
+fn host_constants_natives_and_values() {
+    let mut c = Compiler::new(Dialect::Generator);
+    c.constant("PI", std::f64::consts::PI);
+    c.native("twice", 1, Arc::new(|a: &[f64]| 2.0 * a[0]));
+    c.native("hyp", 2, Arc::new(|a: &[f64]| a[0].hypot(a[1])));
+    c.native("Z`SYS`", 1, Arc::new(|a: &[f64]| a[0] + 0.5));
+    c.source("f(t) = twice(t) + hyp(3, twice(t)); k = twice(PI); g(t) = Z`SYS(t) * 2; h(t) = hyp(t);", "-e", "").unwrap();
+    let p = Arc::new(c.finish());
+    let mut ev = Evaluator::new(p.clone());
+    let f = p.function("f", "").unwrap();
+    // Nested natives: twice(2) + hyp(3, 4).
+    assert_eq!(ev.call(f, &[2.0]).unwrap(), 9.0);
+    assert_eq!(ev.var(p.variable("k", "").unwrap()).unwrap(), 2.0 * std::f64::consts::PI);
+    assert_eq!(ev.call(p.function("g", "").unwrap(), &[1.0]).unwrap(), 3.0);
+    assert_eq!(ev.call(p.function("h", "").unwrap(), &[1.0]).unwrap_err().to_string(), "-e:1:80: hyp: too few arguments");
+    assert_eq!(ev.call(p.function("twice", "").unwrap(), &[4.0]).unwrap(), 8.0);
+    assert_eq!(p.nparams(p.function("hyp", "").unwrap()), Some(2));
+    assert_eq!(p.nparams(p.function("sin", "").unwrap()), None);
+    // calcomp's eval: an expression against the finished program, as often as wanted.
+    assert_eq!(p.value("f(2) + 1", "count", "").unwrap(), 10.0);
+    assert_eq!(p.value("twice(k) / PI", "count", "").unwrap(), 4.0);
+    assert_eq!(p.value("nothing", "count", "").unwrap_err().to_string(), "count:1:1: undefined variable `nothing`");
+    assert_eq!(p.value("1 +", "count", "").unwrap_err().to_string(), "count:1:4: unexpected end of input, expression expected");
+    // The generators have no channels and no renderer library.
+    let mut c = Compiler::new(Dialect::Generator);
+    assert!(c.source("x = $1;", "-e", "").unwrap_err().to_string().contains("unexpected character"));
+    c.source("y = noise3(1,2,3);", "-e", "").unwrap();
+    let p = c.finish();
+    assert!(p.value("y", "count", "").unwrap_err().to_string().contains("undefined function `noise3`"));
+}
+
+#[test]
+fn a_source_definition_hides_a_native_and_constant_natives_fold() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let mut c = Compiler::new(Dialect::Generator);
+    c.native("hermite", 5, Arc::new(|a: &[f64]| {
+        CALLS.fetch_add(1, Ordering::Relaxed);
+        a[4]
+    }));
+    c.source("v = hermite(1,2,3,4,.5); w(t) = hermite(1,2,3,4,t);", "-e", "").unwrap();
+    // Folded when read: one call, none when evaluated.
+    assert_eq!(CALLS.load(Ordering::Relaxed), 1);
+    c.source("hermite(a,b,c,d,t) = a+b+c+d+t;", "-e", "").unwrap();
+    let p = Arc::new(c.finish());
+    let mut ev = Evaluator::new(p.clone());
+    assert_eq!(ev.var(p.variable("v", "").unwrap()).unwrap(), 0.5);
+    assert_eq!(ev.call(p.function("w", "").unwrap(), &[1.0]).unwrap(), 11.0);
+    assert_eq!(CALLS.load(Ordering::Relaxed), 1);
+}

@@ -20,7 +20,9 @@
 //! is not a scene.
 
 use super::{cal_options, compile, count, g18, header, spline_builtins, Builtin, CalSource, Env, Functions};
+use crate::scene::cal::NativeFn;
 use std::fmt::Write;
+use std::sync::{Arc, OnceLock};
 
 const USAGE: &str = "usage: gensurf material name x(s,t) y(s,t) z(s,t) m n [-s][-e expr][-f file][-i]";
 const NAMES: [&str; 3] = ["X`SYS", "Y`SYS", "Z`SYS"];
@@ -123,16 +125,17 @@ pub fn gensurf(words: &[String], env: &Env) -> Result<String, String> {
     }
     // The counts are needed to read the data, and the data to compile: the
     // data functions look the values up once loaded.
-    let loaded = std::cell::OnceCell::<Data>::new();
-    let cell = &loaded;
-    let data_fn = |axis: usize| move |a: &[f64]| cell.get().map_or(0.0, |d| d.value(axis, a));
-    let (fx, fy, fz) = (data_fn(0), data_fn(1), data_fn(2));
+    let loaded = Arc::new(OnceLock::<Data>::new());
+    let data_fn = |axis: usize| -> NativeFn {
+        let cell = loaded.clone();
+        Arc::new(move |a: &[f64]| cell.get().map_or(0.0, |d| d.value(axis, a)))
+    };
     let mut builtins: Vec<Builtin> = spline_builtins().into();
     if file.is_some() {
-        builtins.push(Builtin { name: NAMES[2], nargs: 2, f: &fz });
+        builtins.push(Builtin { name: NAMES[2], nargs: 2, f: data_fn(2) });
         if all3 {
-            builtins.push(Builtin { name: NAMES[0], nargs: 2, f: &fx });
-            builtins.push(Builtin { name: NAMES[1], nargs: 2, f: &fy });
+            builtins.push(Builtin { name: NAMES[0], nargs: 2, f: data_fn(0) });
+            builtins.push(Builtin { name: NAMES[1], nargs: 2, f: data_fn(1) });
         }
     }
     let f = compile(env, &sources, &builtins)?;
@@ -140,7 +143,7 @@ pub fn gensurf(words: &[String], env: &Env) -> Result<String, String> {
     let n = count(&*f, &words[7], USAGE)?;
     if let Some(path) = &file {
         let d = Data::load(path, m, n, all3)?;
-        let _ = cell.set(d);
+        let _ = loaded.set(d);
     }
     surface(words, &*f, m, n, smooth, rev)
 }

@@ -11,7 +11,9 @@
 //! `genrev`, `gensurf` and `genworm` evaluate function-language expressions.
 //! They are written against the seam below ([`Language`] compiles the `-e`
 //! and `-f` texts and the generator's own definitions into [`Functions`]);
-//! without a language they fail with "needs the function language".
+//! [`language::Cal`] is that seam over slowlight's function language
+//! (`scene::cal`). Without a language they fail with "needs the function
+//! language".
 
 pub mod genblinds;
 pub mod genbox;
@@ -19,10 +21,13 @@ pub mod genprism;
 pub mod genrev;
 pub mod gensurf;
 pub mod genworm;
+pub mod language;
 
+use super::cal::NativeFn;
 use super::cformat::fmt_g;
 use super::sky;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Where a generator runs.
 #[derive(Clone, Copy)]
@@ -113,10 +118,11 @@ pub enum CalSource {
 
 /// A function the generator defines in C (`funset`): the language calls it
 /// with its arguments.
-pub struct Builtin<'a> {
-    pub name: &'a str,
+#[derive(Clone)]
+pub struct Builtin {
+    pub name: &'static str,
     pub nargs: usize,
-    pub f: &'a dyn Fn(&[f64]) -> f64,
+    pub f: NativeFn,
 }
 
 /// Compiled definitions, as calcomp's `funvalue`, `fundefined` and `eval`.
@@ -133,21 +139,21 @@ pub trait Functions {
 /// The function language: compiles sources in order, with the generator's
 /// constants and built-in functions defined first.
 pub trait Language {
-    fn compile<'a>(
+    fn compile(
         &self,
         sources: &[CalSource],
         constants: &[(&str, f64)],
-        builtins: &[Builtin<'a>],
-    ) -> Result<Box<dyn Functions + 'a>, String>;
+        builtins: &[Builtin],
+    ) -> Result<Box<dyn Functions>, String>;
 }
 
 /// The curve functions genrev, gensurf and genworm give the language, with
 /// `PI`: `hermite`, `bezier` and `bspline` of four control values and t.
-pub fn spline_builtins() -> [Builtin<'static>; 3] {
+pub fn spline_builtins() -> [Builtin; 3] {
     [
-        Builtin { name: "hermite", nargs: 5, f: &hermite },
-        Builtin { name: "bezier", nargs: 5, f: &bezier },
-        Builtin { name: "bspline", nargs: 5, f: &bspline },
+        Builtin { name: "hermite", nargs: 5, f: Arc::new(hermite) },
+        Builtin { name: "bezier", nargs: 5, f: Arc::new(bezier) },
+        Builtin { name: "bspline", nargs: 5, f: Arc::new(bspline) },
     ]
 }
 
@@ -210,11 +216,7 @@ pub fn cal_options(
 }
 
 /// Compiles `sources` with `env`'s language, or explains that there is none.
-pub fn compile<'a>(
-    env: &Env,
-    sources: &[CalSource],
-    builtins: &[Builtin<'a>],
-) -> Result<Box<dyn Functions + 'a>, String> {
+pub fn compile(env: &Env, sources: &[CalSource], builtins: &[Builtin]) -> Result<Box<dyn Functions>, String> {
     let lang = env.lang.ok_or(
         "needs the function language (Radiance's .cal expressions), which this build does not have yet",
     )?;

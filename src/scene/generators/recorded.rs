@@ -6,114 +6,27 @@
 //! 0, passes), and the whole text byte for byte except for the runs
 //! listed in [`NOT_EXACT`].
 //!
-//! genrev, gensurf and genworm run with a stand-in language ([`Fake`]): it
-//! knows each definition text those commands hand over (the `-e` texts,
-//! `Z`SYS`(t)=...;`) as a Rust closure computing the same expression, and
-//! refuses any other text, so the test also checks what is handed over.
+//! genrev, gensurf and genworm run with slowlight's function language
+//! ([`Cal`]), among them the cabin's, office's and renders' `!gen*` lines
+//! as written there (with `-e` and `-f noise2.cal`).
 
-use super::{run, Builtin, CalSource, Env, Functions, Language};
+use super::language::Cal;
+use super::{run, Env};
 use crate::scene::lexer::split_command;
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-type F = fn(&[f64]) -> f64;
-
-/// Runs that differ from Radiance in the last bits only: gensurf's smoothed
-/// normal matrices have entries of rounding noise (2e-16 where Radiance
-/// has -7e-17 or 0).
-const NOT_EXACT: [&str; 2] = ["surf_sphere_smooth", "surf_valid_smooth"];
-
-/// Definition texts of the recorded commands and what they compute.
-fn definitions() -> HashMap<&'static str, F> {
-    use std::f64::consts::PI;
-    let defs: [(&str, F); 34] = [
-        ("Z`SYS`(t)=t;", |a| a[0]),
-        ("R`SYS`(t)=1+t;", |a| 1.0 + a[0]),
-        ("Z`SYS`(t)=cos(PI*t);", |a| (PI * a[0]).cos()),
-        ("R`SYS`(t)=sin(PI*t);", |a| (PI * a[0]).sin()),
-        ("Z`SYS`(t)=if(t-.5,1,2*t);", |a| if a[0] - 0.5 > 0.0 { 1.0 } else { 2.0 * a[0] }),
-        ("R`SYS`(t)=if(t-.5,1+2*(t-.5),1);", |a| if a[0] - 0.5 > 0.0 { 1.0 + 2.0 * (a[0] - 0.5) } else { 1.0 }),
-        ("Z`SYS`(t)=if(t-.5,0,1-2*t);", |a| if a[0] - 0.5 > 0.0 { 0.0 } else { 1.0 - 2.0 * a[0] }),
-        ("zz(t)=t*t", |a| a[0] * a[0]),
-        ("rr(t)=.5+t", |a| 0.5 + a[0]),
-        ("Z`SYS`(t)=zz(t);", |a| a[0] * a[0]),
-        ("R`SYS`(t)=rr(t);", |a| 0.5 + a[0]),
-        ("X`SYS`(t)=t;", |a| a[0]),
-        ("Y`SYS`(t)=0;", |_| 0.0),
-        ("Z`SYS`(t)=0;", |_| 0.0),
-        ("R`SYS`(t)=.1;", |_| 0.1),
-        ("X`SYS`(t)=cos(2*PI*t);", |a| (2.0 * PI * a[0]).cos()),
-        ("Y`SYS`(t)=sin(2*PI*t);", |a| (2.0 * PI * a[0]).sin()),
-        ("R`SYS`(t)=.05+.1*t;", |a| 0.05 + 0.1 * a[0]),
-        ("Y`SYS`(t)=t*t;", |a| a[0] * a[0]),
-        ("R`SYS`(t)=if(t-.5,.2,.1);", |a| if a[0] - 0.5 > 0.0 { 0.2 } else { 0.1 }),
-        ("X`SYS(s,t)=s;", |a| a[0]),
-        ("Y`SYS(s,t)=t;", |a| a[1]),
-        ("Z`SYS(s,t)=0;", |_| 0.0),
-        ("Z`SYS(s,t)=s*t;", |a| a[0] * a[1]),
-        ("Z`SYS(s,t)=s*s+t*t;", |a| a[0] * a[0] + a[1] * a[1]),
-        ("X`SYS(s,t)=sin(PI*s)*cos(2*PI*t);", |a| (PI * a[0]).sin() * (2.0 * PI * a[1]).cos()),
-        ("Y`SYS(s,t)=sin(PI*s)*sin(2*PI*t);", |a| (PI * a[0]).sin() * (2.0 * PI * a[1]).sin()),
-        ("Z`SYS(s,t)=cos(PI*s);", |a| (PI * a[0]).cos()),
-        ("valid(s,t)=.7-s*t", |a| 0.7 - a[0] * a[1]),
-        ("Z`SYS(s,t)=.5*s*s;", |a| 0.5 * a[0] * a[0]),
-        ("valid(s,t)=.8-s*t", |a| 0.8 - a[0] * a[1]),
-        ("X`SYS(s,t)=2*s;", |a| 2.0 * a[0]),
-        ("R`SYS`(t)=1;", |_| 1.0),
-        ("R`SYS`(t)=if(t-.5,.9,.1);", |a| if a[0] - 0.5 > 0.0 { 0.9 } else { 0.1 }),
-    ];
-    defs.into_iter().collect()
-}
-
-/// Stand-in for the function language: see the module comment.
-struct Fake(HashMap<&'static str, F>);
-
-/// A built-in function handed over by the generator: name, arguments, body.
-type Given<'a> = (&'a str, usize, &'a dyn Fn(&[f64]) -> f64);
-
-struct Compiled<'a> {
-    fns: HashMap<String, (usize, F)>,
-    builtins: Vec<Given<'a>>,
-}
-
-impl Language for Fake {
-    fn compile<'a>(
-        &self,
-        sources: &[CalSource],
-        constants: &[(&str, f64)],
-        builtins: &[Builtin<'a>],
-    ) -> Result<Box<dyn Functions + 'a>, String> {
-        assert_eq!(constants, [("PI", std::f64::consts::PI)]);
-        let mut fns = HashMap::new();
-        for s in sources {
-            let CalSource::Text(t) = s else { return Err(format!("no file expected: {s:?}")) };
-            let f = *self.0.get(t.as_str()).ok_or_else(|| format!("the test language does not know '{t}'"))?;
-            let (name, rest) = t.split_once('(').ok_or("not a function definition")?;
-            let nargs = rest.split(')').next().unwrap_or("").split(',').count();
-            fns.insert(name.to_string(), (nargs, f));
-        }
-        let builtins = builtins.iter().map(|b| (b.name, b.nargs, b.f)).collect();
-        Ok(Box::new(Compiled { fns, builtins }))
-    }
-}
-
-impl Functions for Compiled<'_> {
-    fn call(&self, name: &str, args: &[f64]) -> Result<f64, String> {
-        if let Some((n, f)) = self.fns.get(name) {
-            assert_eq!(*n, args.len(), "{name}");
-            return Ok(f(args));
-        }
-        let (_, n, f) = self.builtins.iter().find(|b| b.0 == name).ok_or_else(|| format!("undefined '{name}'"))?;
-        assert_eq!(*n, args.len(), "{name}");
-        Ok(f(args))
-    }
-    fn arity(&self, name: &str) -> Option<usize> {
-        self.fns.get(name).map(|f| f.0).or_else(|| self.builtins.iter().find(|b| b.0 == name).map(|b| b.1))
-    }
-    fn eval(&self, expr: &str) -> Result<f64, String> {
-        expr.parse().map_err(|_| format!("the test language cannot evaluate '{expr}'"))
-    }
-}
+/// Runs that differ from Radiance in the last printed digits only. gensurf's
+/// smoothed normal matrices have entries of rounding noise (2e-16 where
+/// Radiance has -7e-17 or 0). The others come from how the recording
+/// binaries were compiled: they compute genrev's t = i/nseg and gensurf's
+/// s = i/m as i·(1/m) (`gensurf m n 'rand(s)' 'rand(t)' 0 7 7` gives
+/// rand(3·(1/7)), not rand(3/7); rand turns the last bit into the 11th
+/// digit), where slowlight divides as the C source does. That moves
+/// surf_noise_valid's rand, office_deskedge's 5.6e-17 (Radiance: 2.2e-16)
+/// in a smoothing line, and most of the 202 of 7651 lines of cabin_ground
+/// (smoothed noise) that differ in their last digits; computed as i·(1/m),
+/// these two are exact and cabin_ground still differs in a few lines.
+const NOT_EXACT: [&str; 5] = ["surf_sphere_smooth", "surf_valid_smooth", "cabin_ground", "surf_noise_valid", "office_deskedge"];
 
 fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/generators")
@@ -160,8 +73,7 @@ fn compare(ours: &str, theirs: &str) -> Result<(), String> {
 #[test]
 fn generators_match_recorded_radiance_output() {
     let dir = data_dir();
-    let lang = Fake(definitions());
-    let env = Env { dir: &dir, lang: Some(&lang) };
+    let env = Env { dir: &dir, lang: Some(&Cal) };
     let cmds = commands(&dir);
     assert!(cmds.len() >= 40, "the recorded set is there");
     let mut exact = 0;
@@ -196,18 +108,19 @@ fn comparison_can_fail() {
 #[test]
 fn language_errors_and_options_reach_the_caller() {
     let dir = data_dir();
-    let lang = Fake(definitions());
-    let env = Env { dir: &dir, lang: Some(&lang) };
+    let env = Env { dir: &dir, lang: Some(&Cal) };
     let err = |cmd: &str| run(&split_command(cmd).unwrap(), &env).unwrap().unwrap_err();
     assert!(err("genrev m r t 1+t 0").contains("'0' is not a positive count"));
     assert!(err("genworm m w t 0 0 .1 -3").contains("not a positive count"));
     assert!(err("gensurf m s s t 0 0 3").contains("not a positive count"));
-    assert!(err("genrev m r t 'q(t)' 8").contains("does not know 'R`SYS`(t)=q(t);'"));
+    assert_eq!(err("genrev m r t 'q(t)' 8"), "-e:1:11: undefined function `q`");
+    assert_eq!(err("genrev m r t 'q(t' 8"), "in 'R`SYS`(t)=q(t;': -e:1:14: ')' expected");
+    assert!(err("genrev m r t 1+t 'n+' -e n=2").starts_with("in 'n+': count:1:3: "));
     assert!(err("genrev m r t 1+t 8 -x").contains("unknown option '-x'"));
     assert!(err("genrev m r t 1+t 8 -e").contains("'-e' needs an argument"));
     assert!(err("gensurf m d s t zdata6.txt 3 3").contains("bad number of data points"));
-    // `-f` hands over the file found (here by its ./ name) before the definitions.
+    // `-f` reads the file found (here by its ./ name): not a .cal file.
     let e = err("genrev m r t 1+t 8 -f ./verts.txt -s");
-    assert!(e.starts_with("no file expected: File("), "{e}");
-    assert!(e.contains("verts.txt"), "{e}");
+    assert!(e.ends_with("verts.txt:1:1: illegal variable name"), "{e}");
 }
+
