@@ -290,14 +290,15 @@ impl Builder {
         }
     }
 
-    /// The terms of the chain of sums (`add`) or products at `id`, in order.
+    /// The terms of the chain of sums (`add`) or products at `id`, in order
+    /// (a loop: a chain is as long as the source's `+x+x…`).
     fn terms(&self, id: NodeId, add: bool, out: &mut Vec<NodeId>) {
-        match (self.prog.nodes[id as usize], add) {
-            (Node::Add(a, b), true) | (Node::Mul(a, b), false) => {
-                self.terms(a, add, out);
-                self.terms(b, add, out);
+        let mut todo = vec![id];
+        while let Some(n) = todo.pop() {
+            match (self.prog.nodes[n as usize], add) {
+                (Node::Add(a, b), true) | (Node::Mul(a, b), false) => todo.extend([b, a]),
+                _ => out.push(n),
             }
-            _ => out.push(id),
         }
     }
 

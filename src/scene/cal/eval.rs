@@ -114,7 +114,7 @@ impl Evaluator {
     /// The value of an expression compiled with `add_expression`.
     pub fn expr(&mut self, h: ExprHandle) -> Result<f64, EvalError> {
         let node = self.prog.exprs[h.0 as usize];
-        let v = self.st.ev(&self.prog, node, NONE);
+        let v = self.st.framed(&self.prog, node, NONE);
         self.st.result(v)
     }
 
@@ -133,7 +133,7 @@ impl Evaluator {
     pub fn outputs(&mut self, out: &mut Vec<(u32, f64)>) -> Result<(), EvalError> {
         out.clear();
         for &(ch, node) in &self.prog.outputs {
-            let v = self.st.ev(&self.prog, node, NONE);
+            let v = self.st.framed(&self.prog, node, NONE);
             self.st.result(v)?;
             out.push((ch, v));
         }
@@ -152,7 +152,7 @@ pub(crate) fn fold(prog: &Program, node: NodeId) -> Result<f64, EvalError> {
 /// Evaluates `node` of `prog` once, at a fresh point.
 pub(crate) fn value_of(prog: Program, node: NodeId) -> Result<f64, EvalError> {
     let mut st = State::new(&prog, true);
-    let v = st.ev(&prog, node, NONE);
+    let v = st.framed(&prog, node, NONE);
     st.result(v)
 }
 

@@ -570,3 +570,19 @@ fn a_source_definition_hides_a_native_and_constant_natives_fold() {
     assert_eq!(ev.call(p.function("w", "").unwrap(), &[1.0]).unwrap(), 11.0);
     assert_eq!(CALLS.load(Ordering::Relaxed), 1);
 }
+
+#[test]
+fn optimize_takes_long_chains_in_a_small_stack() {
+    // 200000 terms: the chain is collected in a loop, and evaluating it
+    // (as an output, also unoptimized) is a depth error, not a stack overflow.
+    let text = format!("$1 = 1{};", "+2*$1".repeat(200_000));
+    let h = std::thread::Builder::new().stack_size(2 << 20).spawn(move || {
+        let mut c = Compiler::new(Dialect::Rcalc);
+        c.source(&text, "long.cal", "").unwrap();
+        c.optimize();
+        let mut ev = Evaluator::new(Arc::new(c.finish()));
+        ev.set_inputs(&[1.0]);
+        ev.outputs(&mut Vec::new()).unwrap_err().to_string()
+    });
+    assert!(h.unwrap().join().unwrap().contains("recursion too deep"));
+}
