@@ -6,6 +6,7 @@
 
 pub mod cal;
 pub mod cformat;
+pub mod data;
 pub mod error;
 pub mod bsdf;
 pub mod generators;
