@@ -17,11 +17,11 @@
 //! channels are stored as 0 (negative, NaN) or the largest RGBE value.
 
 use super::OutputError;
+pub use crate::scene::picture::from_rgbe;
+use crate::scene::picture::{read_scanline, MAXELEN, MINELEN};
 use std::io::{self, BufRead, Write};
 use std::path::Path;
 
-const MINELEN: usize = 8;
-const MAXELEN: usize = 0x7fff;
 const MINRUN: usize = 4;
 
 /// Header contents other than the fixed lines.
@@ -62,19 +62,6 @@ pub fn to_rgbe(c: [f32; 3]) -> [u8; 4] {
         (g * scale) as u8,
         (b * scale) as u8,
         (e + 128) as u8,
-    ]
-}
-
-/// Radiance's `colr_color()`: RGBE to RGB.
-pub fn from_rgbe(c: [u8; 4]) -> [f32; 3] {
-    if c[3] == 0 {
-        return [0.0; 3];
-    }
-    let f = (2f64).powi(c[3] as i32 - (128 + 8));
-    [
-        ((c[0] as f64 + 0.5) * f) as f32,
-        ((c[1] as f64 + 0.5) * f) as f32,
-        ((c[2] as f64 + 0.5) * f) as f32,
     ]
 }
 
@@ -271,77 +258,6 @@ fn read_hdr_named(
         }
     }
     Ok((width, height, pixels, lines))
-}
-
-/// Radiance's `freadcolrs()` with its old-format fallback.
-fn read_scanline(r: &mut dyn BufRead, line: &mut [[u8; 4]]) -> io::Result<()> {
-    let len = line.len();
-    let mut first = [0u8; 4];
-    r.read_exact(&mut first)?;
-    let new_style = first[0] == 2 && first[1] == 2 && first[2] & 0x80 == 0;
-    if !new_style || !(MINELEN..=MAXELEN).contains(&len) {
-        line[0] = first;
-        return read_old_scanline(r, line);
-    }
-    if ((first[2] as usize) << 8 | first[3] as usize) != len {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidData,
-            "scanline length mismatch",
-        ));
-    }
-    let overrun = || io::Error::new(io::ErrorKind::InvalidData, "run overruns the scanline");
-    let mut b = [0u8; 1];
-    for i in 0..4 {
-        let mut j = 0;
-        while j < len {
-            r.read_exact(&mut b)?;
-            let code = b[0] as usize;
-            if code > 128 {
-                let n = code & 127;
-                r.read_exact(&mut b)?;
-                if j + n > len {
-                    return Err(overrun());
-                }
-                line[j..j + n].iter_mut().for_each(|c| c[i] = b[0]);
-                j += n;
-            } else {
-                if j + code > len {
-                    return Err(overrun());
-                }
-                for c in &mut line[j..j + code] {
-                    r.read_exact(&mut b)?;
-                    c[i] = b[0];
-                }
-                j += code;
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Flat pixels, where (1,1,1,n) repeats the previous pixel n << shift times.
-fn read_old_scanline(r: &mut dyn BufRead, line: &mut [[u8; 4]]) -> io::Result<()> {
-    let mut j = 1;
-    let mut shift = 0u32;
-    while j < line.len() {
-        let mut c = [0u8; 4];
-        r.read_exact(&mut c)?;
-        if c[0] == 1 && c[1] == 1 && c[2] == 1 {
-            let n = (c[3] as usize)
-                .checked_shl(shift)
-                .unwrap_or(usize::MAX)
-                .min(line.len() - j);
-            let prev = line[j - 1];
-            line[j..j + n].fill(prev);
-            j += n;
-            shift += 8;
-        } else {
-            line[j] = c;
-            j += 1;
-            shift = 0;
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

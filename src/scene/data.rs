@@ -414,6 +414,35 @@ fn is_flt(w: &str) -> bool {
     k == b.len()
 }
 
+/// The recorded rtrace references of tests/data/patterns.
+#[cfg(test)]
+pub(crate) mod reference {
+    use std::path::Path;
+
+    /// (x, y, rtrace's RGB) of each ray of case `name`.
+    pub(crate) fn reference(name: &str) -> Vec<(f64, f64, [f64; 3])> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns");
+        let read = |ext: &str| std::fs::read_to_string(dir.join(format!("{name}.{ext}"))).unwrap();
+        let nums = |l: &str| l.split_whitespace().map(|w| w.parse::<f64>().unwrap()).collect::<Vec<_>>();
+        let (rays, out) = (read("rays"), read("out"));
+        let v: Vec<_> = rays
+            .lines()
+            .zip(out.lines())
+            .map(|(r, o)| {
+                let (r, o) = (nums(r), nums(o));
+                (r[0], r[1], [o[0], o[1], o[2]])
+            })
+            .collect();
+        assert_eq!(v.len(), rays.lines().count(), "{name}: one output line a ray");
+        v
+    }
+
+    /// Within rtrace's printed precision (7 digits) and its float colours.
+    pub(crate) fn close(a: [f64; 3], b: [f64; 3]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 2e-6 * y.abs().max(x.abs()) + 1e-9)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -468,6 +497,46 @@ mod tests {
         let mut v = [0.0; 3];
         d.vector(&[0.25, 0.0], &mut v);
         assert!((v[0] - 2.5).abs() < 1e-12 && (v[2] - 4.5).abs() < 1e-12);
+    }
+
+    fn pattern_file(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns").join(name)
+    }
+
+    #[test]
+    fn brightdata_matches_rtrace() {
+        // brightdata ramp 4 noop ramp.dat . Px
+        let d = DataArray::read_path(&pattern_file("ramp.dat")).unwrap();
+        let refs = reference::reference("bright1d");
+        assert_eq!(refs.len(), 81);
+        for (x, _, want) in refs {
+            let v = d.value(&[x]);
+            assert!(reference::close([v; 3], want), "ramp at {x}: {v} vs rtrace {want:?}");
+        }
+        // brightdata down 4 noop down.dat . Px (decreasing explicit points)
+        let d = DataArray::read_path(&pattern_file("down.dat")).unwrap();
+        for (x, _, want) in reference::reference("brightdown") {
+            let v = d.value(&[x]);
+            assert!(reference::close([v; 3], want), "down at {x}: {v} vs rtrace {want:?}");
+        }
+        // brightdata grid 5 f grid.dat scale.cal Py Px, f(v) = A1 * v, A1 = 0.5
+        let d = DataArray::read_path(&pattern_file("grid.dat")).unwrap();
+        d.expect_dims(2, "grid").unwrap();
+        for (x, y, want) in reference::reference("bright2d") {
+            let v = 0.5 * d.value(&[y, x]);
+            assert!(reference::close([v; 3], want), "grid at ({x}, {y}): {v} vs rtrace {want:?}");
+        }
+    }
+
+    #[test]
+    fn colordata_matches_rtrace() {
+        // colordata cd 9 noop noop noop cr.dat cr.dat cb.dat . Px Py
+        let r = DataArray::read_path(&pattern_file("cr.dat")).unwrap();
+        let b = DataArray::read_path(&pattern_file("cb.dat")).unwrap();
+        for (x, y, want) in reference::reference("colordata") {
+            let (vr, vb) = (r.value(&[x, y]), b.value(&[x, y]));
+            assert!(reference::close([vr, vr, vb], want), "at ({x}, {y}): {vr} {vb} vs rtrace {want:?}");
+        }
     }
 
     #[test]

@@ -17,6 +17,7 @@ pub mod model;
 pub mod octree;
 mod octree_scene;
 pub mod parser;
+pub mod picture;
 pub mod sky;
 mod types;
 pub mod view;
