@@ -7,6 +7,7 @@
 pub mod cal;
 pub mod cformat;
 pub mod data;
+pub mod font;
 pub mod error;
 pub mod bsdf;
 pub mod generators;
