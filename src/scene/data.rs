@@ -260,15 +260,15 @@ impl DataArray {
 
     /// Radiance's `datavector`: the values along the last axis, each
     /// interpolated at `pt` in the other axes, added to `out` (which has
-    /// one entry per point of the last axis and should start at zero).
-    /// Needs at least 2 dimensions.
-    pub fn vector(&self, pt: &[f64], out: &mut [f64]) {
+    /// one entry per point of the last axis and should start at zero;
+    /// floats, as Radiance accumulates them). Needs at least 2 dimensions.
+    pub fn vector(&self, pt: &[f64], out: &mut [f32]) {
         debug_assert!(self.dims() >= 2 && out.len() == self.axes[self.dims() - 1].ne);
         self.interp(0, 0, pt, 1.0, Some(out));
     }
 
     /// data.c's `data_interp` over axes `d..`, starting at `base`.
-    fn interp(&self, d: usize, base: usize, pt: &[f64], coef: f64, rvec: Option<&mut [f64]>) -> f64 {
+    fn interp(&self, d: usize, base: usize, pt: &[f64], coef: f64, rvec: Option<&mut [f32]>) -> f64 {
         if (-FTINY..=FTINY).contains(&coef) {
             return 0.0;
         }
@@ -283,7 +283,7 @@ impl DataArray {
             Some(out) if nd == 2 => {
                 let v = &self.values;
                 for (k, o) in out.iter_mut().enumerate() {
-                    *o += c0 * v[a + k] as f64 + c1 * v[a + k + stride] as f64;
+                    *o = (*o as f64 + (c0 * v[a + k] as f64 + c1 * v[a + k + stride] as f64)) as f32;
                 }
                 0.0
             }
@@ -295,6 +295,14 @@ impl DataArray {
             _ => c0 * self.values[a] as f64 + c1 * self.values[a + 1] as f64,
         }
     }
+}
+
+/// [`DataArray::value`] of a 1-D array given as its axis and values (the
+/// vector of [`DataArray::vector`]).
+pub fn interp_1d(axis: &Axis, values: &[f32], t: f64) -> f64 {
+    let (i, x) = axis.locate(t);
+    let (c0, c1) = weights(i, x);
+    c0 * values[i] as f64 + c1 * values[i + 1] as f64
 }
 
 /// The words of a data or font file, as Radiance's `fgetval` reads them.
@@ -494,7 +502,7 @@ mod tests {
         // f(y, x) = y*10 + x on y in {0,1}, x in {0,1,2}.
         let d = parse("2\n0 1 2\n0 2 3\n0 1 2\n10 11 12\n").unwrap();
         assert!((d.value(&[0.5, 1.5]) - 6.5).abs() < 1e-12);
-        let mut v = [0.0; 3];
+        let mut v = [0.0f32; 3];
         d.vector(&[0.25, 0.0], &mut v);
         assert!((v[0] - 2.5).abs() < 1e-12 && (v[2] - 4.5).abs() < 1e-12);
     }

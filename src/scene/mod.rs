@@ -20,6 +20,7 @@ mod octree_scene;
 pub mod parser;
 pub mod picture;
 pub mod sky;
+pub mod spectrum;
 mod types;
 pub mod view;
 pub mod xform;

@@ -133,7 +133,7 @@ def main():
     # Spectra (one ray each: they are constant).
     one = [(0.0, 0.0)]
     specs = {
-        "spec_flat": "5 380 780 1 1 1",
+        "spec_flat": "8 380 780 1 1 1 1 1 1",
         "spec_ramp": "9 400 700 0 .2 .4 .6 .8 1 1.2",
         "spec_narrow": "5 500 560 1 2 3",
         "spec_down": "7 700 400 1 .5 .2 .1 0",
