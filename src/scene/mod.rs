@@ -15,6 +15,7 @@ pub mod instance;
 pub mod lexer;
 pub mod mesh;
 pub mod model;
+pub mod modifier;
 pub mod octree;
 mod octree_scene;
 pub mod parser;
@@ -27,6 +28,7 @@ pub mod xform;
 
 pub use instance::{Block, Instance, Object};
 pub use model::*;
+pub use modifier::{ModKind, Modifier, ModifierId};
 
 impl Scene {
     /// Reads Radiance scene files in order, as oconv would; an octree
