@@ -12,8 +12,11 @@
 //! transform written after their file argument, composed with the
 //! `!xform` they were read under (as Radiance's xform appends it).
 
-use super::cal::ExprHandle;
-use super::model::Location;
+use super::cal::{ExprHandle, FnHandle};
+use super::data::DataArray;
+use super::font::TextPattern;
+use super::model::{Location, Rgb};
+use super::picture::Picture;
 use super::sky::SkyFunc;
 use super::xform::Transform;
 use std::sync::Arc;
@@ -55,6 +58,57 @@ pub enum ModKind {
     /// The coefficient of a `mixfunc` between materials (the material is
     /// [`super::Material::Mix`]).
     Coefficient(ExprHandle),
+    /// `brightdata`, `colordata`, `colorpict`: data interpolated at
+    /// coordinates given by expressions, then passed through functions.
+    Data(Box<DataMod>),
+    /// `brighttext`, `colortext` (`ty`): one colour inside the glyphs,
+    /// another outside (the point seen in world coordinates).
+    Text { ty: &'static str, pattern: Arc<TextPattern> },
+    /// `spectrum`, `specfile` (`ty`): a constant colour factor.
+    Constant { ty: &'static str, rgb: Rgb },
+}
+
+/// A data pattern's data, coordinates and functions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DataMod {
+    pub source: DataSource,
+    /// One expression per dimension (for a picture: u, then v).
+    pub coords: Vec<ExprHandle>,
+    /// The function applied to the value (`brightdata`) or one per channel.
+    pub funcs: Vec<FuncRef>,
+}
+
+/// Where a data pattern's values come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DataSource {
+    /// One array (`brightdata`) or one per channel (`colordata`).
+    Arrays(Vec<Arc<DataArray>>),
+    /// `colorpict`.
+    Picture(Arc<Picture>),
+}
+
+/// A function named in a string argument, resolved once the scene's
+/// program is complete ([`resolve`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FuncRef {
+    pub name: String,
+    /// The context of the pattern's file, where the name is looked up.
+    pub ctx: String,
+    pub handle: Option<FnHandle>,
+    /// Its number of parameters (library functions count as 1).
+    pub nparams: u32,
+}
+
+/// Finds the functions a modifier names in the finished program.
+pub fn resolve(m: &mut Modifier, prog: &super::cal::Program) -> Result<(), String> {
+    if let ModKind::Data(d) = &mut m.kind {
+        for f in &mut d.funcs {
+            let h = prog.function(&f.name, &f.ctx).ok_or_else(|| format!("undefined function '{}'", f.name))?;
+            f.handle = Some(h);
+            f.nparams = prog.nparams(h).unwrap_or(1);
+        }
+    }
+    Ok(())
 }
 
 impl ModKind {
@@ -64,6 +118,12 @@ impl ModKind {
             ModKind::Colorfunc(_) => "colorfunc",
             ModKind::Texfunc(_) => "texfunc",
             ModKind::Mixfunc { .. } | ModKind::Coefficient(_) => "mixfunc",
+            ModKind::Data(d) => match (&d.source, d.funcs.len()) {
+                (DataSource::Picture(_), _) => "colorpict",
+                (_, 1) => "brightdata",
+                _ => "colordata",
+            },
+            ModKind::Text { ty, .. } | ModKind::Constant { ty, .. } => ty,
         }
     }
 }
@@ -72,7 +132,8 @@ impl ModKind {
 /// error is one that rendering would meet).
 pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
     let exprs: &[ExprHandle] = match &m.kind {
-        ModKind::Sky(_) => &[],
+        ModKind::Sky(_) | ModKind::Text { .. } | ModKind::Constant { .. } => &[],
+        ModKind::Data(d) => &d.coords,
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) => e,
     };

@@ -85,6 +85,9 @@ impl Loader<'_> {
             for w in prog.warnings() {
                 eprintln!("warning: {w}");
             }
+            for m in &mut self.scene.modifiers {
+                super::modifier::resolve(m, &prog).map_err(|e| SceneError::at(&m.loc.file.display().to_string(), m.loc.line, format!("{} '{}': {e}", m.kind.type_name(), clip(&m.name))))?;
+            }
             let mut ev = super::cal::Evaluator::new(prog.clone());
             for m in &self.scene.modifiers {
                 super::modifier::try_once(m, &mut ev)

@@ -11,11 +11,14 @@
 //! Radiance's cone.c), `source.rs`, `plastic.rs` (plastic, metal, trans),
 //! `mirror.rs`, `glass.rs` (glass, dielectric), `light.rs` (light, glow,
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
-//! `bsdf.rs` (BSDF, aBSDF: LBNL XML files).
+//! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
+//! colordata, colorpict), `text.rs` (brighttext, colortext),
+//! `spectrum.rs` (spectrum, specfile).
 
 mod antimatter;
 mod bsdf;
 mod cone;
+mod data;
 pub(super) mod func;
 mod glass;
 mod light;
@@ -23,7 +26,9 @@ mod mirror;
 mod plastic;
 mod polygon;
 mod source;
+mod spectrum;
 mod sphere;
+mod text;
 
 use super::error::SceneError;
 use super::lexer::Tok;
@@ -276,6 +281,13 @@ pub(super) static TYPES: &[TypeDef] = &[
     pattern("colorfunc", func::colorfunc),
     pattern("texfunc", func::texfunc),
     pattern("mixfunc", func::mixfunc),
+    pattern("brightdata", data::brightdata),
+    pattern("colordata", data::colordata),
+    pattern("colorpict", data::colorpict),
+    pattern("brighttext", text::brighttext),
+    pattern("colortext", text::colortext),
+    pattern("spectrum", spectrum::spectrum),
+    pattern("specfile", spectrum::specfile),
 ];
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
@@ -293,20 +305,15 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "plasdata",
     "metdata",
     "transdata",
-    "brightdata",
-    "brighttext",
-    "colordata",
-    "colortext",
-    "colorpict",
     "mixdata",
     "mixtext",
     "mixpict",
     "mist",
     "prism1",
     "prism2",
-    "spectrum",
-    "specfile",
     "specfunc",
+    "specdata",
+    "specpict",
 ];
 
 /// The entry of type `name`.

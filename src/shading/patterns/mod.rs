@@ -16,6 +16,8 @@
 //! once per scene.
 
 use crate::scene::cal::{Evaluator, Program, RayState};
+use crate::scene::data::MAX_DIMS;
+use crate::scene::modifier::{DataMod, DataSource};
 use crate::scene::{ModKind, Modifier, ModifierId, Rgb, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use std::cell::RefCell;
@@ -193,8 +195,51 @@ impl Chains {
                     out.pert += c * f.pert + (1.0 - c) * b.pert;
                 }
                 ModKind::Coefficient(_) => {}
+                ModKind::Constant { rgb, .. } => {
+                    out.pcol = [out.pcol[0] * rgb[0], out.pcol[1] * rgb[1], out.pcol[2] * rgb[2]];
+                }
+                ModKind::Text { pattern, .. } => {
+                    let c = pattern.value(at.p.as_dvec3().to_array());
+                    out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
+                }
+                ModKind::Data(d) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    if let Some(c) = self.data(m, d, ev) {
+                        out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
+                    }
+                }
             }
         }
+    }
+}
+
+impl Chains {
+    /// A data pattern's factor (p_data.c), `None` where a function failed.
+    fn data(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator) -> Option<[f64; 3]> {
+        let mut pt = [0.0; MAX_DIMS];
+        for (x, &e) in pt.iter_mut().zip(&d.coords) {
+            *x = self.value(m, ev.expr(e))?;
+        }
+        let col = match &d.source {
+            DataSource::Arrays(a) if d.funcs.len() == 1 => {
+                let v = a[0].value(&pt);
+                let b = self.value(m, ev.call(d.funcs[0].handle?, &[v]))?;
+                return Some([b; 3]);
+            }
+            DataSource::Arrays(a) => {
+                let r = a[0].value(&pt);
+                let v = |k: usize| if Arc::ptr_eq(&a[k], &a[0]) { r } else { a[k].value(&pt) };
+                [r, v(1), v(2)]
+            }
+            DataSource::Picture(p) => p.color(pt[0], pt[1]),
+        };
+        let mut out = [0.0; 3];
+        for (k, (o, f)) in out.iter_mut().zip(&d.funcs).enumerate() {
+            let args: &[f64] = if k > 0 && f.nparams < 3 { std::slice::from_ref(&col[k]) } else { &col };
+            *o = self.value(m, ev.call(f.handle?, args))?;
+        }
+        Some(out)
     }
 }
 
