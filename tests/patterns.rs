@@ -58,7 +58,10 @@ fn data_and_picture_patterns_match_rtrace() {
 
 #[test]
 fn spectral_patterns_match_rtrace() {
-    for case in ["spec_flat", "spec_ramp", "spec_narrow", "spec_down", "spec_wide", "spec_three", "specfile_even", "specfile_uneven"] {
+    // specfunc's step lies between its samples, so its jitter (random in
+    // rtrace, hashed here) does not change the value.
+    let cases = ["spec_flat", "spec_ramp", "spec_narrow", "spec_down", "spec_wide", "spec_three", "specfile_even", "specfile_uneven", "specdata", "specfunc"];
+    for case in cases {
         for (got, want) in compare(case) {
             assert!(close(got, want), "{case}: {got:?} vs rtrace {want:?}");
         }

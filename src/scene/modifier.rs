@@ -66,6 +66,12 @@ pub enum ModKind {
     Text { ty: &'static str, pattern: Arc<TextPattern> },
     /// `spectrum`, `specfile` (`ty`): a constant colour factor.
     Constant { ty: &'static str, rgb: Rgb },
+    /// `specdata`: a spectrum interpolated from data whose last axis is
+    /// the wavelength, at coordinates given by expressions, each sample
+    /// through `func(value, wavelength)`.
+    Specdata(Box<DataMod>),
+    /// `specfunc`: `func(wavelength)` sampled over `wl` (nm).
+    Specfunc { func: FuncRef, wl: [f64; 2] },
 }
 
 /// A data pattern's data, coordinates and functions.
@@ -101,12 +107,15 @@ pub struct FuncRef {
 
 /// Finds the functions a modifier names in the finished program.
 pub fn resolve(m: &mut Modifier, prog: &super::cal::Program) -> Result<(), String> {
-    if let ModKind::Data(d) = &mut m.kind {
-        for f in &mut d.funcs {
-            let h = prog.function(&f.name, &f.ctx).ok_or_else(|| format!("undefined function '{}'", f.name))?;
-            f.handle = Some(h);
-            f.nparams = prog.nparams(h).unwrap_or(1);
-        }
+    let funcs = match &mut m.kind {
+        ModKind::Data(d) | ModKind::Specdata(d) => &mut d.funcs[..],
+        ModKind::Specfunc { func, .. } => std::slice::from_mut(func),
+        _ => return Ok(()),
+    };
+    for f in funcs {
+        let h = prog.function(&f.name, &f.ctx).ok_or_else(|| format!("undefined function '{}'", f.name))?;
+        f.handle = Some(h);
+        f.nparams = prog.nparams(h).unwrap_or(1);
     }
     Ok(())
 }
@@ -124,6 +133,8 @@ impl ModKind {
                 _ => "colordata",
             },
             ModKind::Text { ty, .. } | ModKind::Constant { ty, .. } => ty,
+            ModKind::Specdata(_) => "specdata",
+            ModKind::Specfunc { .. } => "specfunc",
         }
     }
 }
@@ -132,8 +143,8 @@ impl ModKind {
 /// error is one that rendering would meet).
 pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
     let exprs: &[ExprHandle] = match &m.kind {
-        ModKind::Sky(_) | ModKind::Text { .. } | ModKind::Constant { .. } => &[],
-        ModKind::Data(d) => &d.coords,
+        ModKind::Sky(_) | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
+        ModKind::Data(d) | ModKind::Specdata(d) => &d.coords,
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) => e,
     };

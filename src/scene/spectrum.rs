@@ -28,6 +28,9 @@ use super::data::{Axis, DataArray};
 
 /// Radiance's `MAXCSAMP`.
 pub const MAX_SAMPLES: usize = 24;
+/// The longest wavelength axis of a `specdata` file slowlight takes (its
+/// samples are kept on the stack at each hit).
+pub const MAX_SPECDATA_POINTS: usize = 256;
 /// Radiance's `WLPART`: the RGB mode's range and band limits in nm.
 const WLPART: [f32; 4] = [780.0, 588.0, 480.0, 380.0];
 

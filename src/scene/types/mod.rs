@@ -13,7 +13,7 @@
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
 //! colordata, colorpict), `text.rs` (brighttext, colortext),
-//! `spectrum.rs` (spectrum, specfile).
+//! `spectrum.rs` (spectrum, specfile, specdata, specfunc).
 
 mod antimatter;
 mod bsdf;
@@ -288,6 +288,8 @@ pub(super) static TYPES: &[TypeDef] = &[
     pattern("colortext", text::colortext),
     pattern("spectrum", spectrum::spectrum),
     pattern("specfile", spectrum::specfile),
+    pattern("specdata", spectrum::specdata),
+    pattern("specfunc", spectrum::specfunc),
 ];
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
@@ -311,8 +313,6 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "mist",
     "prism1",
     "prism2",
-    "specfunc",
-    "specdata",
     "specpict",
 ];
 

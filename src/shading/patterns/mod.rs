@@ -17,6 +17,7 @@
 
 use crate::scene::cal::{Evaluator, Program, RayState};
 use crate::scene::data::MAX_DIMS;
+use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, MAX_SPECDATA_POINTS};
 use crate::scene::modifier::{DataMod, DataSource};
 use crate::scene::{ModKind, Modifier, ModifierId, Rgb, Scene};
 use glam::{DVec3, Vec2, Vec3};
@@ -202,6 +203,37 @@ impl Chains {
                     let c = pattern.value(at.p.as_dvec3().to_array());
                     out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
                 }
+                ModKind::Specdata(d) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    if let Some(c) = self.specdata(m, d, ev) {
+                        out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k]);
+                    }
+                }
+                ModKind::Specfunc { func, wl } => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    let Some(h) = func.handle else { continue };
+                    let mut failed = None;
+                    let mut seed = hash_point(at.p);
+                    let c = specfunc_rgb(wl[0], wl[1], |w| match ev.call(h, &[w]) {
+                        Ok(v) if v.is_finite() => v,
+                        other => {
+                            failed.get_or_insert(other);
+                            0.0
+                        }
+                    }, || {
+                        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        (seed >> 11) as f64 / (1u64 << 53) as f64
+                    });
+                    match (c, failed) {
+                        (Some(c), None) => out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k]),
+                        (_, Some(e)) => {
+                            self.value(m, e);
+                        }
+                        _ => {}
+                    }
+                }
                 ModKind::Data(d) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
                     ev.set_ray(&ray_state(m, at));
@@ -241,6 +273,48 @@ impl Chains {
         }
         Some(out)
     }
+}
+
+impl Chains {
+    /// A `specdata` factor (p_data.c's p_specdata), `None` where a function failed.
+    fn specdata(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator) -> Option<[f32; 3]> {
+        let DataSource::Arrays(a) = &d.source else { return None };
+        let data = &a[0];
+        let mut pt = [0.0; MAX_DIMS];
+        for (x, &e) in pt.iter_mut().zip(&d.coords) {
+            *x = self.value(m, ev.expr(e))?;
+        }
+        let axis = &data.axes()[data.dims() - 1];
+        let mut vector = [0f32; MAX_SPECDATA_POINTS];
+        let mut samples = [0f32; MAX_SPECDATA_POINTS];
+        let (vector, samples) = (&mut vector[..axis.ne], &mut samples[..axis.ne]);
+        data.vector(&pt, vector);
+        let h = d.funcs[0].handle?;
+        let mut failed = None;
+        let c = specdata_rgb(axis, vector, samples, |v, wl| match ev.call(h, &[v, wl]) {
+            Ok(x) if x.is_finite() => x,
+            other => {
+                failed.get_or_insert(other);
+                0.0
+            }
+        });
+        match failed {
+            None => Some(c),
+            Some(e) => {
+                self.value(m, e);
+                None
+            }
+        }
+    }
+}
+
+/// A 64-bit hash of a point, the seed of `specfunc`'s jitter there.
+fn hash_point(p: Vec3) -> u64 {
+    let mut h = 0xcbf29ce484222325u64;
+    for c in p.to_array() {
+        h = (h ^ c.to_bits() as u64).wrapping_mul(0x100000001b3);
+    }
+    h
 }
 
 /// What modifier `m` sees at `at` (func.c's `chanvalue`, with the
