@@ -115,7 +115,8 @@ impl Font {
             }
             glyphs[gn as usize] = Some(g);
         }
-        let (mwidth, mheight) = if ngly > 0 { ((wsum / ngly) as i32, (hsum / ngly) as i32) } else { (0, 0) };
+        let mean = |sum: u32| sum.checked_div(ngly).unwrap_or(0) as i32;
+        let (mwidth, mheight) = (mean(wsum), mean(hsum));
         Ok(Font { glyphs, mwidth, mheight })
     }
 
