@@ -79,3 +79,52 @@ fn text_patterns_match_rtrace() {
         assert!(bad * 2000 <= v.len(), "{case}: {bad} of {} points differ from rtrace", v.len());
     }
 }
+
+/// `slowlight rtrace` on every case: the glow seen directly gives the
+/// pattern's value (a diffuse ceiling above the glow, out of the rays'
+/// way, gives the map its photons).
+#[test]
+fn slowlight_rtrace_matches_rtrace() {
+    use std::process::{Command, Stdio};
+    let tmp = tempfile::tempdir().unwrap();
+    let ceiling = tmp.path().join("ceiling.rad");
+    std::fs::write(&ceiling, "void plastic grey 0 0 5 .5 .5 .5 0 0\ngrey polygon c 0 0 12 -30 -30 2 -30 30 2 30 30 2 30 -30 2\n").unwrap();
+    let map = tmp.path().join("m.tpm");
+    let mut cases: Vec<String> = Vec::new();
+    for e in std::fs::read_dir(dir()).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "out") {
+            cases.push(p.file_stem().unwrap().to_string_lossy().into_owned());
+        }
+    }
+    cases.sort();
+    assert_eq!(cases.len(), 29);
+    let exe = env!("CARGO_BIN_EXE_slowlight");
+    for case in &cases {
+        let rad = dir().join(format!("{case}.rad"));
+        let o = Command::new(exe)
+            .args(["mkpmap", "-fo+", "-apt", map.to_str().unwrap(), "1k", "2.99792458e11"])
+            .arg(&rad)
+            .arg(&ceiling)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{case}: {}", String::from_utf8_lossy(&o.stderr));
+        let rays = std::fs::File::open(dir().join(format!("{case}.rays"))).unwrap();
+        let o = Command::new(exe)
+            .args(["rtrace", "-h", "-ap", map.to_str().unwrap(), "50"])
+            .arg(&rad)
+            .arg(&ceiling)
+            .stdin(Stdio::from(rays))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{case}: {}", String::from_utf8_lossy(&o.stderr));
+        let got = numbers(&String::from_utf8(o.stdout).unwrap());
+        let want = numbers(&std::fs::read_to_string(dir().join(format!("{case}.out"))).unwrap());
+        assert_eq!(got.len(), want.len(), "{case}");
+        let bad = got.iter().zip(&want).filter(|(g, w)| !close([g[0] as f32, g[1] as f32, g[2] as f32], [w[0], w[1], w[2]])).count();
+        // Hit points are single precision: a ray exactly on a glyph edge or
+        // on the jump of datavalue one interval past the data (bright2d's
+        // (2, 4)) may land on the other side. Allow 1 ray in 500.
+        assert!(bad * 500 <= got.len(), "{case}: {bad} of {} rays differ from rtrace", got.len());
+    }
+}
