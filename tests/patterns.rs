@@ -60,7 +60,7 @@ fn data_and_picture_patterns_match_rtrace() {
 fn spectral_patterns_match_rtrace() {
     // specfunc's step lies between its samples, so its jitter (random in
     // rtrace, hashed here) does not change the value.
-    let cases = ["spec_flat", "spec_ramp", "spec_narrow", "spec_down", "spec_wide", "spec_three", "specfile_even", "specfile_uneven", "specdata", "specfunc"];
+    let cases = ["spec_flat", "spec_ramp", "spec_narrow", "spec_down", "spec_wide", "spec_three", "specfile_even", "specfile_uneven", "specdata", "specfunc", "specpict6", "specpict12"];
     for case in cases {
         for (got, want) in compare(case) {
             assert!(close(got, want), "{case}: {got:?} vs rtrace {want:?}");
@@ -98,7 +98,7 @@ fn slowlight_rtrace_matches_rtrace() {
         }
     }
     cases.sort();
-    assert_eq!(cases.len(), 29);
+    assert_eq!(cases.len(), 31);
     let exe = env!("CARGO_BIN_EXE_slowlight");
     for case in &cases {
         let rad = dir().join(format!("{case}.rad"));

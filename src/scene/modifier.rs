@@ -70,6 +70,9 @@ pub enum ModKind {
     /// the wavelength, at coordinates given by expressions, each sample
     /// through `func(value, wavelength)`.
     Specdata(Box<DataMod>),
+    /// `specpict`: a hyperspectral picture's spectrum at (u, v), each
+    /// sample through `func(value, wavelength)`.
+    Specpict(Box<DataMod>),
     /// `specfunc`: `func(wavelength)` sampled over `wl` (nm).
     Specfunc { func: FuncRef, wl: [f64; 2] },
 }
@@ -108,7 +111,7 @@ pub struct FuncRef {
 /// Finds the functions a modifier names in the finished program.
 pub fn resolve(m: &mut Modifier, prog: &super::cal::Program) -> Result<(), String> {
     let funcs = match &mut m.kind {
-        ModKind::Data(d) | ModKind::Specdata(d) => &mut d.funcs[..],
+        ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) => &mut d.funcs[..],
         ModKind::Specfunc { func, .. } => std::slice::from_mut(func),
         _ => return Ok(()),
     };
@@ -134,6 +137,7 @@ impl ModKind {
             },
             ModKind::Text { ty, .. } | ModKind::Constant { ty, .. } => ty,
             ModKind::Specdata(_) => "specdata",
+            ModKind::Specpict(_) => "specpict",
             ModKind::Specfunc { .. } => "specfunc",
         }
     }
@@ -144,7 +148,7 @@ impl ModKind {
 pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
     let exprs: &[ExprHandle] = match &m.kind {
         ModKind::Sky(_) | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
-        ModKind::Data(d) | ModKind::Specdata(d) => &d.coords,
+        ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) => &d.coords,
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) => e,
     };

@@ -21,7 +21,7 @@
 //! scanlines.
 
 use super::data::{locate, Axis, DataArray, DataError};
-use std::io::{self, BufRead};
+use std::io::{self, BufRead, Read};
 use std::path::Path;
 
 /// Shortest scanline written run-length encoded (Radiance's `MINELEN`).
@@ -140,6 +140,77 @@ impl Picture {
         let a = self.channels[0].axes();
         (a[1].siz as f64, a[0].siz as f64)
     }
+}
+
+/// Reads a hyperspectral picture (`FORMAT=Radiance_spectra`, with `NCOMP`
+/// and `WAVELENGTH_SPLITS`, standard scanline order) as `getspec` does: a
+/// 3-D array (y from the bottom, x, wavelength from the longest), the
+/// picture axes as in [`Picture`], the wavelength axis over the band
+/// centres. Found on RAYPATH or beside the scene.
+pub fn read_spectral(name: &str, scene_dir: Option<&Path>) -> Result<DataArray, DataError> {
+    let path = locate(name, scene_dir, "hyperspectral image")?;
+    let file = path.display().to_string();
+    let bad = |msg: String| DataError::File { file: file.clone(), msg };
+    let f = std::fs::File::open(&path).map_err(|e| bad(format!("cannot open hyperspectral image: {e}")))?;
+    let mut r = io::BufReader::new(f);
+    let (mut aspect, mut nc, mut wl) = (1.0f64, 0usize, [0f32; 4]);
+    let mut buf = Vec::new();
+    loop {
+        buf.clear();
+        if r.read_until(b'\n', &mut buf).map_err(|e| bad(format!("cannot read: {e}")))? == 0 {
+            return Err(bad("the picture header ends before its blank line".into()));
+        }
+        let line = String::from_utf8_lossy(&buf);
+        let line = line.trim_end_matches(['\n', '\r']);
+        if line.is_empty() {
+            break;
+        }
+        if let Some(v) = line.strip_prefix("PIXASPECT=") {
+            aspect *= atof(v);
+        } else if let Some(v) = line.strip_prefix("NCOMP=") {
+            nc = atoi(v).max(0) as usize;
+        } else if let Some(v) = line.strip_prefix("WAVELENGTH_SPLITS=") {
+            for (w, t) in wl.iter_mut().zip(v.split_whitespace()) {
+                *w = atof(t) as f32;
+            }
+        } else if let Some(f) = line.strip_prefix("FORMAT=") {
+            if f.trim() != "Radiance_spectra" {
+                return Err(bad(format!("picture format '{}' (expected Radiance_spectra)", f.trim())));
+            }
+        }
+    }
+    if nc <= 3 || nc > super::spectrum::MAX_SAMPLES || wl[3] < 1.0 || aspect <= 1e-6 {
+        return Err(bad(format!("NCOMP={nc}, WAVELENGTH_SPLITS={wl:?}, PIXASPECT={aspect}: expected 4 to 24 components and positive wavelengths")));
+    }
+    buf.clear();
+    r.read_until(b'\n', &mut buf).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let res = Resolution::parse(&String::from_utf8_lossy(&buf)).filter(|r| r.ymajor && r.ydecr && !r.xdecr);
+    let Some(res) = res else {
+        return Err(bad(format!("resolution string '{}' (expected -Y height +X width)", String::from_utf8_lossy(&buf).trim())));
+    };
+    let (sl, ns) = (res.xr, res.yr);
+    if sl < 2 || ns < 2 {
+        return Err(bad(format!("a {sl}x{ns} picture (a picture as data needs at least 2 pixels a side)")));
+    }
+    let (ysiz, xsiz) = if (sl as f64) <= ns as f64 * aspect { (aspect * ns as f64 / sl as f64, 1.0) } else { (1.0, sl as f64 / ns as f64 / aspect) };
+    let wsiz = wl[3] - wl[0];
+    let worg = (wl[0] as f64 + 0.5 * wsiz as f64 / nc as f64) as f32;
+    let wsiz = (wsiz as f64 * ((nc as f64 - 1.0) / nc as f64)) as f32;
+    let n = sl.checked_mul(ns).and_then(|n| n.checked_mul(nc)).filter(|&n| n <= 1 << 30).ok_or_else(|| bad("too large".into()))?;
+    let mut values = vec![0f32; n];
+    let mut pix = vec![0u8; (nc + 1) * sl];
+    for s in 0..ns {
+        r.read_exact(&mut pix).map_err(|e| bad(format!("scanline {} of {ns}: {e}", s + 1)))?;
+        let y = ns - 1 - s;
+        for (x, p) in pix.chunks_exact(nc + 1).enumerate() {
+            let e = p[nc];
+            for (k, &m) in p[..nc].iter().enumerate() {
+                values[(y * sl + x) * nc + k] = if e == 0 { 0.0 } else { from_rgbe([m, 0, 0, e])[0] };
+            }
+        }
+    }
+    let axes = vec![Axis::even(0.0, ysiz as f32, ns), Axis::even(0.0, xsiz as f32, sl), Axis::even(worg, wsiz, nc)];
+    DataArray::new(&file, axes, values)
 }
 
 /// C's `atof`: the longest leading number, 0 if none.

@@ -22,7 +22,7 @@
 //! slowlight uses 3 bands. `specfile` of a file with explicit wavelength
 //! points reproduces Radiance 6.0a: it samples 2n points but converts only
 //! the first n, over the whole range. `specpict` (hyperspectral pictures)
-//! is not supported.
+//! uses the same conversion ([`specpict_rgb`]).
 
 use super::data::{Axis, DataArray};
 
@@ -346,6 +346,19 @@ pub fn specdata_rgb(axis: &Axis, vector: &[f32], samples: &mut [f32], mut f: imp
     for (i, s) in samples.iter_mut().enumerate() {
         let wl = axis.org as f64 + i as f64 * step;
         *s = f(crate::scene::data::interp_1d(axis, vector, wl), wl) as f32;
+    }
+    convert_to_rgb(samples, axis.org as f64 - 0.5 * step, axis.org as f64 + axis.siz as f64 + 0.5 * step)
+}
+
+/// The `specpict` primitive at one point: `vector` holds the picture's
+/// spectrum there (from [`DataArray::vector`] of
+/// [`crate::scene::picture::read_spectral`]) along `axis`;
+/// `f(value, wavelength)` is the primitive's function; `samples` is
+/// scratch of `axis.ne` entries.
+pub fn specpict_rgb(axis: &Axis, vector: &[f32], samples: &mut [f32], mut f: impl FnMut(f64, f64) -> f64) -> [f32; 3] {
+    let step = axis.siz as f64 / (axis.ne as f64 - 1.0);
+    for (i, s) in samples.iter_mut().enumerate() {
+        *s = f(vector[i] as f64, axis.org as f64 + i as f64 * step) as f32;
     }
     convert_to_rgb(samples, axis.org as f64 - 0.5 * step, axis.org as f64 + axis.siz as f64 + 0.5 * step)
 }

@@ -13,7 +13,7 @@
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
 //! colordata, colorpict), `text.rs` (brighttext, colortext),
-//! `spectrum.rs` (spectrum, specfile, specdata, specfunc).
+//! `spectrum.rs` (spectrum, specfile, specdata, specfunc, specpict).
 
 mod antimatter;
 mod bsdf;
@@ -290,6 +290,7 @@ pub(super) static TYPES: &[TypeDef] = &[
     pattern("specfile", spectrum::specfile),
     pattern("specdata", spectrum::specdata),
     pattern("specfunc", spectrum::specfunc),
+    pattern("specpict", spectrum::specpict),
 ];
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
@@ -313,7 +314,6 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "mist",
     "prism1",
     "prism2",
-    "specpict",
 ];
 
 /// The entry of type `name`.

@@ -6,6 +6,7 @@
 //! | `spectrum` | none | `nmA nmB s1 s2 s3 ..` (5 or more) |
 //! | `specfile` | `datafile` (1-D over wavelength in nm) | none |
 //! | `specdata` | `func datafile funcfile x1 .. xN [transform]` (data of N+1 dimensions, the last wavelength, at most 256 points) | passed to the file |
+//! | `specpict` | `func picture funcfile u v [transform]` (a `Radiance_spectra` picture) | passed to the file |
 //! | `specfunc` | `func funcfile [transform]` | `nmA nmB A3 ..` |
 //!
 //! `specdata` multiplies by the spectrum `func(value, nm)` of the data
@@ -86,4 +87,16 @@ pub(super) fn specfunc(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> 
     let f = a.funcs(1, 0)?;
     let kind = ModKind::Specfunc { func: func_ref(a, 1), wl: [a.reals[0], a.reals[1]] };
     Ok(PatternBuilt::modifier(kind, f.to_local, f.to_world))
+}
+
+pub(super) fn specpict(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
+    let p = a.p;
+    if p.strings.len() < 5 {
+        return Err(a.src.err(p.m.line, format!("{} needs at least 5 string arguments (func picture funcfile u v [transform]), found {}", p.desc(), p.strings.len())));
+    }
+    let t = &p.strings[1];
+    let d = crate::scene::picture::read_spectral(t.text, Some(a.dir)).map_err(|e| a.src.err(t.line, format!("{}: {e}", p.desc())))?;
+    let f = a.funcs(2, 0b11 << 3)?;
+    let m = DataMod { source: DataSource::Arrays(vec![Arc::new(d)]), coords: f.exprs, funcs: vec![func_ref(a, 2)] };
+    Ok(PatternBuilt::modifier(ModKind::Specpict(Box::new(m)), f.to_local, f.to_world))
 }

@@ -17,7 +17,7 @@
 
 use crate::scene::cal::{Evaluator, Program, RayState};
 use crate::scene::data::MAX_DIMS;
-use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, MAX_SPECDATA_POINTS};
+use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, specpict_rgb, MAX_SPECDATA_POINTS};
 use crate::scene::modifier::{DataMod, DataSource};
 use crate::scene::{ModKind, Modifier, ModifierId, Rgb, Scene};
 use glam::{DVec3, Vec2, Vec3};
@@ -203,10 +203,11 @@ impl Chains {
                     let c = pattern.value(at.p.as_dvec3().to_array());
                     out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
                 }
-                ModKind::Specdata(d) => {
+                ModKind::Specdata(d) | ModKind::Specpict(d) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
                     ev.set_ray(&ray_state(m, at));
-                    if let Some(c) = self.specdata(m, d, ev) {
+                    let pict = matches!(m.kind, ModKind::Specpict(_));
+                    if let Some(c) = self.specdata(m, d, ev, pict) {
                         out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k]);
                     }
                 }
@@ -276,13 +277,18 @@ impl Chains {
 }
 
 impl Chains {
-    /// A `specdata` factor (p_data.c's p_specdata), `None` where a function failed.
-    fn specdata(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator) -> Option<[f32; 3]> {
+    /// A `specdata` or (`pict`) `specpict` factor (p_data.c), `None`
+    /// where a function failed.
+    fn specdata(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator, pict: bool) -> Option<[f32; 3]> {
         let DataSource::Arrays(a) = &d.source else { return None };
         let data = &a[0];
         let mut pt = [0.0; MAX_DIMS];
         for (x, &e) in pt.iter_mut().zip(&d.coords) {
             *x = self.value(m, ev.expr(e))?;
+        }
+        if pict {
+            // u, v: y major.
+            pt.swap(0, 1);
         }
         let axis = &data.axes()[data.dims() - 1];
         let mut vector = [0f32; MAX_SPECDATA_POINTS];
@@ -291,13 +297,14 @@ impl Chains {
         data.vector(&pt, vector);
         let h = d.funcs[0].handle?;
         let mut failed = None;
-        let c = specdata_rgb(axis, vector, samples, |v, wl| match ev.call(h, &[v, wl]) {
+        let mut f = |v: f64, wl: f64| match ev.call(h, &[v, wl]) {
             Ok(x) if x.is_finite() => x,
             other => {
                 failed.get_or_insert(other);
                 0.0
             }
-        });
+        };
+        let c = if pict { specpict_rgb(axis, vector, samples, &mut f) } else { specdata_rgb(axis, vector, samples, &mut f) };
         match failed {
             None => Some(c),
             Some(e) => {

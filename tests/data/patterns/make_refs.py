@@ -154,6 +154,16 @@ def main():
     write("step.cal", "stepf(w) = if(w - 580, 1, 0.25);\n")
     case("specfunc", "void specfunc sf 2 stepf step.cal\n0\n2 380 780\n", one)
 
+    # specpict: hyperspectral pictures (flat, nc + 1 bytes a pixel).
+    for name, nc in [("spic6", 6), ("spic12", 12)]:
+        body = bytearray()
+        for y in range(3):          # scanlines from the top
+            for x in range(4):
+                body += bytes([(40 * k + 50 * x + 30 * y) % 256 for k in range(nc)] + [128 + (x + y) % 3])
+        with open(name + ".hsr", "wb") as fo:
+            fo.write(f"#?RADIANCE\nNCOMP={nc}\nWAVELENGTH_SPLITS= 780 588 480 380\nFORMAT=Radiance_spectra\n\n-Y 3 +X 4\n".encode() + bytes(body))
+        case(f"specpict{nc}", f"void specpict sp 5 noop {name}.hsr . Px Py\n0\n0\n", grid(-0.3, 1.6, 11, -0.3, 1.3, 9))
+
 
 if __name__ == "__main__":
     main()
