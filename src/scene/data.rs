@@ -422,14 +422,14 @@ fn is_flt(w: &str) -> bool {
     k == b.len()
 }
 
-/// The recorded rtrace references of tests/data/patterns.
+/// The recorded rtrace references of tests/data/pattern_data.
 #[cfg(test)]
 pub(crate) mod reference {
     use std::path::Path;
 
     /// (x, y, rtrace's RGB) of each ray of case `name`.
     pub(crate) fn reference(name: &str) -> Vec<(f64, f64, [f64; 3])> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data");
         let read = |ext: &str| std::fs::read_to_string(dir.join(format!("{name}.{ext}"))).unwrap();
         let nums = |l: &str| l.split_whitespace().map(|w| w.parse::<f64>().unwrap()).collect::<Vec<_>>();
         let (rays, out) = (read("rays"), read("out"));
@@ -508,7 +508,7 @@ mod tests {
     }
 
     fn pattern_file(name: &str) -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns").join(name)
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data").join(name)
     }
 
     #[test]

@@ -432,7 +432,7 @@ mod tests {
     use crate::scene::data::reference::{close, reference};
 
     fn dir() -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns")
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data")
     }
 
     fn helvet() -> Arc<Font> {

@@ -342,7 +342,7 @@ mod tests {
     use crate::scene::data::reference::{close, reference};
 
     fn pattern_file(name: &str) -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns").join(name)
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data").join(name)
     }
 
     #[test]

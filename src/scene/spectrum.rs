@@ -410,7 +410,7 @@ mod tests {
 
     /// The reals of a case's first primitive.
     fn reals(case: &str) -> Vec<f64> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data");
         let rad = std::fs::read_to_string(dir.join(format!("{case}.rad"))).unwrap();
         let w: Vec<&str> = rad.split_whitespace().collect();
         let ns: usize = w[3].parse().unwrap();
@@ -428,7 +428,7 @@ mod tests {
 
     #[test]
     fn specfile_matches_rtrace() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data");
         for (case, file) in [("specfile_even", "spec1.dat"), ("specfile_uneven", "spec2.dat")] {
             let d = DataArray::read_path(&dir.join(file)).unwrap();
             let got = rgb(specfile_rgb(&d).unwrap());
@@ -439,7 +439,7 @@ mod tests {
     #[test]
     fn specdata_matches_rtrace() {
         // specdata sd 4 noop specd.dat . Px
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data");
         let d = DataArray::read_path(&dir.join("specd.dat")).unwrap();
         let axis = d.axes()[1].clone();
         for (x, _, w) in reference("specdata") {

@@ -1,5 +1,5 @@
 //! The data, picture, text and spectral patterns end to end: each case of
-//! tests/data/patterns (a glow square of radiance 1 in z = 0 modified by
+//! tests/data/pattern_data (a glow square of radiance 1 in z = 0 modified by
 //! one pattern, recorded with Radiance's `rtrace -h -ab 0 -ov`, see
 //! make_refs.py there) is read by the scene reader, and the modifier chain
 //! evaluated where each recorded ray meets the square must give rtrace's
@@ -12,7 +12,7 @@ use slowlight::shading::patterns::{Chains, PatternContext};
 use std::path::{Path, PathBuf};
 
 fn dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/patterns")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pattern_data")
 }
 
 fn numbers(text: &str) -> Vec<Vec<f64>> {
