@@ -6,6 +6,8 @@
 
 pub mod cal;
 pub mod cformat;
+pub mod data;
+pub mod font;
 pub mod error;
 pub mod bsdf;
 pub mod generators;
@@ -17,7 +19,9 @@ pub mod modifier;
 pub mod octree;
 mod octree_scene;
 pub mod parser;
+pub mod picture;
 pub mod sky;
+pub mod spectrum;
 mod types;
 pub mod view;
 pub mod xform;

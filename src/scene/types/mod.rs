@@ -12,12 +12,15 @@
 //! `aniso.rs` (plastic2, metal2, trans2, ashik2: oriented by functions),
 //! `mirror.rs`, `glass.rs` (glass, dielectric, interface), `mist.rs`, `light.rs` (light, glow,
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
-//! `bsdf.rs` (BSDF, aBSDF: LBNL XML files).
+//! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
+//! colordata, colorpict), `text.rs` (brighttext, colortext),
+//! `spectrum.rs` (spectrum, specfile, specdata, specfunc, specpict).
 
 mod aniso;
 mod antimatter;
 mod bsdf;
 mod cone;
+mod data;
 pub(super) mod func;
 mod glass;
 mod light;
@@ -26,7 +29,9 @@ mod mist;
 mod plastic;
 mod polygon;
 mod source;
+mod spectrum;
 mod sphere;
+mod text;
 
 use super::error::SceneError;
 use super::lexer::Tok;
@@ -291,6 +296,16 @@ pub(super) static TYPES: &[TypeDef] = &[
     pattern("colorfunc", func::colorfunc),
     pattern("texfunc", func::texfunc),
     pattern("mixfunc", func::mixfunc),
+    pattern("brightdata", data::brightdata),
+    pattern("colordata", data::colordata),
+    pattern("colorpict", data::colorpict),
+    pattern("brighttext", text::brighttext),
+    pattern("colortext", text::colortext),
+    pattern("spectrum", spectrum::spectrum),
+    pattern("specfile", spectrum::specfile),
+    pattern("specdata", spectrum::specdata),
+    pattern("specfunc", spectrum::specfunc),
+    pattern("specpict", spectrum::specpict),
 ];
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
@@ -303,19 +318,11 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "plasdata",
     "metdata",
     "transdata",
-    "brightdata",
-    "brighttext",
-    "colordata",
-    "colortext",
-    "colorpict",
     "mixdata",
     "mixtext",
     "mixpict",
     "prism1",
     "prism2",
-    "spectrum",
-    "specfile",
-    "specfunc",
 ];
 
 /// The entry of type `name`.

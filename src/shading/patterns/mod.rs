@@ -16,6 +16,9 @@
 //! once per scene.
 
 use crate::scene::cal::{Evaluator, Program, RayState};
+use crate::scene::data::MAX_DIMS;
+use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, specpict_rgb, MAX_SPECDATA_POINTS};
+use crate::scene::modifier::{DataMod, DataSource};
 use crate::scene::{ModKind, Modifier, ModifierId, Rgb, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use std::cell::RefCell;
@@ -212,9 +215,132 @@ impl Chains {
                     out.pert += c * f.pert + (1.0 - c) * b.pert;
                 }
                 ModKind::Coefficient(_) | ModKind::Orientation(_) => {}
+                ModKind::Constant { rgb, .. } => {
+                    out.pcol = [out.pcol[0] * rgb[0], out.pcol[1] * rgb[1], out.pcol[2] * rgb[2]];
+                }
+                ModKind::Text { pattern, .. } => {
+                    let c = pattern.value(at.p.as_dvec3().to_array());
+                    out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
+                }
+                ModKind::Specdata(d) | ModKind::Specpict(d) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    let pict = matches!(m.kind, ModKind::Specpict(_));
+                    if let Some(c) = self.specdata(m, d, ev, pict) {
+                        out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k]);
+                    }
+                }
+                ModKind::Specfunc { func, wl } => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    let Some(h) = func.handle else { continue };
+                    let mut failed = None;
+                    let mut seed = hash_point(at.p);
+                    let c = specfunc_rgb(wl[0], wl[1], |w| match ev.call(h, &[w]) {
+                        Ok(v) if v.is_finite() => v,
+                        other => {
+                            failed.get_or_insert(other);
+                            0.0
+                        }
+                    }, || {
+                        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        (seed >> 11) as f64 / (1u64 << 53) as f64
+                    });
+                    match (c, failed) {
+                        (Some(c), None) => out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k]),
+                        (_, Some(e)) => {
+                            self.value(m, e);
+                        }
+                        _ => {}
+                    }
+                }
+                ModKind::Data(d) => {
+                    let Some(ev) = ev.as_deref_mut() else { continue };
+                    ev.set_ray(&ray_state(m, at));
+                    if let Some(c) = self.data(m, d, ev) {
+                        out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
+                    }
+                }
             }
         }
     }
+}
+
+impl Chains {
+    /// A data pattern's factor (p_data.c), `None` where a function failed.
+    fn data(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator) -> Option<[f64; 3]> {
+        let mut pt = [0.0; MAX_DIMS];
+        for (x, &e) in pt.iter_mut().zip(&d.coords) {
+            *x = self.value(m, ev.expr(e))?;
+        }
+        let col = match &d.source {
+            DataSource::Arrays(a) if d.funcs.len() == 1 => {
+                let v = a[0].value(&pt);
+                let b = self.value(m, ev.call(d.funcs[0].handle?, &[v]))?;
+                return Some([b; 3]);
+            }
+            DataSource::Arrays(a) => {
+                let r = a[0].value(&pt);
+                let v = |k: usize| if Arc::ptr_eq(&a[k], &a[0]) { r } else { a[k].value(&pt) };
+                [r, v(1), v(2)]
+            }
+            DataSource::Picture(p) => p.color(pt[0], pt[1]),
+        };
+        let mut out = [0.0; 3];
+        for (k, (o, f)) in out.iter_mut().zip(&d.funcs).enumerate() {
+            let args: &[f64] = if k > 0 && f.nparams < 3 { std::slice::from_ref(&col[k]) } else { &col };
+            *o = self.value(m, ev.call(f.handle?, args))?;
+        }
+        Some(out)
+    }
+}
+
+impl Chains {
+    /// A `specdata` or (`pict`) `specpict` factor (p_data.c), `None`
+    /// where a function failed.
+    fn specdata(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator, pict: bool) -> Option<[f32; 3]> {
+        let DataSource::Arrays(a) = &d.source else { return None };
+        let data = &a[0];
+        let mut pt = [0.0; MAX_DIMS];
+        for (x, &e) in pt.iter_mut().zip(&d.coords) {
+            *x = self.value(m, ev.expr(e))?;
+        }
+        if pict {
+            // u, v: y major.
+            pt.swap(0, 1);
+        }
+        let axis = &data.axes()[data.dims() - 1];
+        let mut vector = [0f32; MAX_SPECDATA_POINTS];
+        let mut samples = [0f32; MAX_SPECDATA_POINTS];
+        let (vector, samples) = (&mut vector[..axis.ne], &mut samples[..axis.ne]);
+        data.vector(&pt, vector);
+        let h = d.funcs[0].handle?;
+        let mut failed = None;
+        let mut f = |v: f64, wl: f64| match ev.call(h, &[v, wl]) {
+            Ok(x) if x.is_finite() => x,
+            other => {
+                failed.get_or_insert(other);
+                0.0
+            }
+        };
+        let c = if pict { specpict_rgb(axis, vector, samples, &mut f) } else { specdata_rgb(axis, vector, samples, &mut f) };
+        match failed {
+            None => Some(c),
+            Some(e) => {
+                self.value(m, e);
+                None
+            }
+        }
+    }
+}
+
+/// A 64-bit hash of a point, the seed of `specfunc`'s jitter there.
+fn hash_point(p: Vec3) -> u64 {
+    let mut h = 0xcbf29ce484222325u64;
+    for c in p.to_array() {
+        h = (h ^ c.to_bits() as u64).wrapping_mul(0x100000001b3);
+    }
+    h
 }
 
 /// What modifier `m` sees at `at` (func.c's `chanvalue`, with the
