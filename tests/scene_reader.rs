@@ -374,7 +374,7 @@ fn aliases_and_redefinition() {
 fn each_error_class_names_file_and_line() {
     let cases = [
         ("void xyz a 0 0 0", "t.rad:1: unknown primitive type 'xyz'"),
-        ("\nvoid brightfunc sky 2 skyfunc sky.cal 0 0", "t.rad:2: brightfunc 'sky' uses 'sky.cal': only skybright.cal and perezlum.cal are supported (no general .cal interpreter yet)"),
+        ("\nvoid brightfunc sky 2 nosuchvar . 0 0", "t.rad:2: brightfunc 'sky': t.rad: brightfunc 'sky' string 1:1:1: undefined variable `nosuchvar`"),
         ("void polygon p 0 0\n7 0 0 0 1 0 0 0", "t.rad:2: polygon 'p' needs a multiple of 3 reals (at least 9), found 7"),
         ("void sphere s 0 0 3 0 0 0", "t.rad:1: sphere 's' needs 4 reals (x y z radius), found 3"),
         ("void plastic x 0 0 5 1 1\n'1' 0 0", "t.rad:2: expected a real number for argument 3 of plastic 'x', found '1'"),

@@ -308,7 +308,7 @@ impl Compiler {
     /// The value of an expression read so far if it reads no ray parameter
     /// and no argument (a material's constant orientation); else the error
     /// says what it read.
-    pub fn constant(&self, e: ExprHandle) -> Result<f64, EvalError> {
+    pub fn constant_value(&self, e: ExprHandle) -> Result<f64, EvalError> {
         let p = self.b.program();
         eval::fold(p, p.exprs[e.0 as usize])
     }

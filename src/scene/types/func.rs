@@ -65,7 +65,7 @@ impl CalState {
     pub(super) fn orientation(&mut self, a: &super::Args) -> Result<(Funcs, Option<[f64; 3]>), SceneError> {
         let site = Site { p: a.p, src: a.src, dir: a.src.dir(), ctx: a.ctx };
         let f = self.funcs(&site, 3, 0b111)?;
-        let c: Result<Vec<f64>, _> = f.exprs.iter().map(|&e| self.compiler.constant(e)).collect();
+        let c: Result<Vec<f64>, _> = f.exprs.iter().map(|&e| self.compiler.constant_value(e)).collect();
         Ok((f, c.ok().map(|v| [v[0], v[1], v[2]])))
     }
 }
