@@ -73,9 +73,21 @@ pub enum Material {
     /// file, oriented by the up vector; `thickness` in scene units; extra
     /// diffuse reflectance front and back and transmittance.
     Bsdf { file: Arc<crate::scene::bsdf::BsdfFile>, up: Vec3, thickness: f32, diffuse: [Rgb; 3], aperture: bool },
+    /// `plasfunc`, `metfunc`, `transfunc`: plastic, metal or trans with a
+    /// highlight given by a function of the light direction ([`super::ModKind::Brdf`]).
+    Func { color: Rgb, spec: f32, trans: f32, tspec: f32, kind: FuncKind, brdf: super::ModifierId },
     /// `mixfunc` between two materials (`None`: void, seen through): the
     /// foreground with the probability its coefficient gives.
     Mix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModifierId },
+}
+
+/// Which of the function materials: the highlight is tinted by the colour
+/// for metfunc (reflection) and transfunc (transmission).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FuncKind {
+    Plas,
+    Met,
+    Trans,
 }
 
 /// The orientation vector of an anisotropic material (projected onto the
@@ -129,6 +141,9 @@ impl Material {
             Material::Bsdf { aperture: false, .. } => "BSDF",
             Material::Bsdf { aperture: true, .. } => "aBSDF",
             Material::Mix { .. } => "mixfunc",
+            Material::Func { kind: FuncKind::Plas, .. } => "plasfunc",
+            Material::Func { kind: FuncKind::Met, .. } => "metfunc",
+            Material::Func { kind: FuncKind::Trans, .. } => "transfunc",
         }
     }
 

@@ -59,6 +59,10 @@ pub enum ModKind {
     /// ashik2 where it varies over the surface (the modifier is named after
     /// the material; it is not a link of a chain).
     Orientation([ExprHandle; 3]),
+    /// The reflectance function of plasfunc, metfunc or transfunc (named
+    /// after the material; not a link of a chain), called with `nargs` of
+    /// the light direction's x y z and the source solid angle.
+    Brdf { f: super::cal::FnHandle, nargs: u32 },
 }
 
 impl ModKind {
@@ -69,6 +73,7 @@ impl ModKind {
             ModKind::Texfunc(_) => "texfunc",
             ModKind::Mixfunc { .. } | ModKind::Coefficient(_) => "mixfunc",
             ModKind::Orientation(_) => "orientation of",
+            ModKind::Brdf { .. } => "reflectance function of",
         }
     }
 }
@@ -77,7 +82,7 @@ impl ModKind {
 /// error is one that rendering would meet).
 pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
     let exprs: &[ExprHandle] = match &m.kind {
-        ModKind::Sky(_) => &[],
+        ModKind::Sky(_) | ModKind::Brdf { .. } => &[],
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) | ModKind::Orientation(e) => e,
     };

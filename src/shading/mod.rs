@@ -43,6 +43,7 @@ pub mod bsdf;
 pub mod dielectric;
 pub mod emitters;
 pub mod fresnel;
+pub mod funcmat;
 pub mod glass;
 pub mod interface;
 pub mod lambert;
@@ -158,14 +159,23 @@ enum Scatterer {
     Ashikhmin(ashikhmin::Ashikhmin, Option<ModifierId>),
     /// Shared by every surface of the material.
     Bsdf(Arc<bsdf::BsdfMaterial>),
+    Func(funcmat::FuncBrdf),
 }
 
 impl Scatterer {
     /// Its scattering at a hit whose pattern colour is `pcol` (`material`
     /// rebuilds lobes that take the colour, as Radiance's materials do).
-    fn at(&self, material: Option<&Material>, pcol: Rgb) -> Kind<'_> {
+    /// Function materials evaluate through `chains` at `at`.
+    fn at<'s>(&'s self, material: Option<&Material>, pcol: Rgb, chains: &'s Chains, at: impl FnOnce() -> PatternContext) -> Kind<'s> {
         let tint = |c: Rgb| [0, 1, 2].map(|k| c[k] * pcol[k]);
         match (self, material) {
+            (Scatterer::Func(b), m) => {
+                let m = match m {
+                    Some(&Material::Func { color, spec, trans, tspec, kind, brdf }) => funcmat::FuncBrdf::new(tint(color), spec, trans, tspec, kind, brdf),
+                    _ => *b,
+                };
+                Kind::Func(funcmat::FuncAt { m, chains, at: at() })
+            }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
@@ -200,6 +210,7 @@ enum Kind<'a> {
     Ashikhmin(ashikhmin::Ashikhmin),
     /// The file's BSDF, scaled by the pattern colour.
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
+    Func(funcmat::FuncAt<'a>),
 }
 
 /// A surface's scattering at one hit.
@@ -236,6 +247,7 @@ impl Bsdf<'_> {
             Kind::Interface(m) => Some(m.sample(ctx.mode, d, self.n, self.front, self.inside_len, rng)),
             Kind::Aniso(m) => m.sample(ctx, d, self.n, rng),
             Kind::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
+            Kind::Func(m) => m.sample(ctx, d, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
@@ -247,6 +259,7 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.eval(d, self.n, wi),
             Kind::Aniso(m) => m.eval(d, self.n, wi),
             Kind::Ashikhmin(m) => m.eval(d, self.n, wi),
+            Kind::Func(m) => m.eval(d, self.n, wi),
             Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
@@ -258,6 +271,7 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.diffuse_r,
             Kind::Aniso(m) => m.diffuse_r,
             Kind::Ashikhmin(m) => m.diffuse,
+            Kind::Func(m) => m.m.diffuse_r,
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -268,6 +282,7 @@ impl Bsdf<'_> {
         match &self.kind {
             Kind::Lobes(l) => l.diffuse_t,
             Kind::Aniso(m) => m.diffuse_t,
+            Kind::Func(m) => m.m.diffuse_t,
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -279,6 +294,7 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.is_diffuse(),
             Kind::Aniso(m) => m.is_diffuse(),
             Kind::Ashikhmin(m) => m.is_diffuse(),
+            Kind::Func(m) => m.is_diffuse(),
             Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -352,6 +368,9 @@ impl Shader {
             Material::Trans2 { color, spec, rough, trans, tspec, orient } => aniso(aniso::trans2(color, spec, rough, trans, tspec, orient.fixed()), orient),
             Material::Ashik2 { diffuse, spec, power, orient } => {
                 Shader::Scatter(Scatterer::Ashikhmin(ashikhmin::Ashikhmin { diffuse, spec, power, orient: orient.fixed() }, orient.func()))
+            }
+            Material::Func { color, spec, trans, tspec, kind, brdf } => {
+                Shader::Scatter(Scatterer::Func(funcmat::FuncBrdf::new(color, spec, trans, tspec, kind, brdf)))
             }
             Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
@@ -448,12 +467,12 @@ impl Shading {
         match shader {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
-            Shader::Scatter(s) => self.surface(self.oriented(s, s.at(None, [1.0; 3]), hit, ray), &Modified::NONE, hit, ray),
+            Shader::Scatter(s) => self.surface(self.oriented(s, s.at(None, [1.0; 3], &self.chains, || Self::context(hit, ray)), hit, ray), &Modified::NONE, hit, ray),
             Shader::Patterned(base, material, chain) => {
                 let m = self.chains.eval(*chain, &Self::context(hit, ray));
                 match &**base {
                     Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, m.pcol)),
-                    Shader::Scatter(s) => self.surface(self.oriented(s, s.at(Some(material), m.pcol), hit, ray), &m, hit, ray),
+                    Shader::Scatter(s) => self.surface(self.oriented(s, s.at(Some(material), m.pcol, &self.chains, || Self::context(hit, ray)), hit, ray), &m, hit, ray),
                     other => self.shade(other, hit, ray),
                 }
             }

@@ -253,6 +253,13 @@ impl Compiler {
         self.b.finish()
     }
 
+    /// A function defined so far (or in the library), with its number of
+    /// parameters (None for the library), looked up from context `ctx`.
+    pub fn function(&self, name: &str, ctx: &str) -> Option<(FnHandle, Option<u32>)> {
+        let p = self.b.program();
+        p.function(name, ctx).map(|f| (f, p.nparams(f)))
+    }
+
     /// The value of an expression read so far if it reads no ray parameter
     /// and no argument (a material's constant orientation); else the error
     /// says what it read.

@@ -70,6 +70,21 @@ impl CalState {
     }
 }
 
+impl CalState {
+    /// getfunc for a material's `func funcfile [transform]`: the frames and
+    /// the function `func` with its number of parameters (None: library).
+    pub(super) fn brdf(&mut self, a: &super::Args) -> Result<(Funcs, crate::scene::cal::FnHandle, Option<u32>), SceneError> {
+        let site = Site { p: a.p, src: a.src, dir: a.src.dir(), ctx: a.ctx };
+        let f = self.funcs(&site, 1, 0)?;
+        let name = a.p.strings[0].text;
+        let ctx = context_for_file(a.p.strings[1].text);
+        let (h, n) = self.compiler.function(name, &ctx).ok_or_else(|| {
+            a.src.err(a.p.strings[0].line, format!("{}: function '{}' is not defined (in {} or the library)", a.p.desc(), clip(name), a.p.strings[1].text))
+        })?;
+        Ok((f, h, n))
+    }
+}
+
 /// Radiance's `isxfopt`: a transform option starts the transform.
 fn is_xf_option(s: &str) -> bool {
     let b = s.as_bytes();

@@ -15,6 +15,7 @@
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files).
 
 mod aniso;
+mod brdf;
 mod antimatter;
 mod bsdf;
 mod cone;
@@ -273,6 +274,9 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("metal2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(6, "red green blue spec urough vrough"), aniso::METAL2),
     material("trans2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(8, "red green blue spec urough vrough trans tspec"), aniso::TRANS2),
     material("ashik2", Count::AtLeast(4, "ux uy uz funcfile [transform]"), Count::Exactly(8, "dred dgrn dblu sred sgrn sblu u-power v-power"), aniso::ASHIK2),
+    material("plasfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::PLASFUNC),
+    material("metfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METFUNC),
+    material("transfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSFUNC),
     material("mirror", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), mirror::MIRROR),
     material("glass", NO_STRINGS, Count::Either(3, 4, "red green blue [index]"), glass::GLASS),
     material("dielectric", NO_STRINGS, Count::Exactly(5, "red green blue index hartmann"), glass::DIELECTRIC),
@@ -296,9 +300,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 /// Radiance types (otypes.h) that are recognised but not handled yet.
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texdata",
-    "plasfunc",
-    "metfunc",
-    "transfunc",
     "BRTDfunc",
     "plasdata",
     "metdata",

@@ -135,6 +135,31 @@ impl Chains {
         })
     }
 
+    /// The reflectance function of modifier `id` ([`ModKind::Brdf`]) at
+    /// `at` towards unit `wi`, with the perturbed normal `n` (facing the
+    /// ray), its `rdot` and the material colour; 0 where it fails
+    /// (m_brdf.c's compute error).
+    pub fn brdf(&self, id: ModifierId, at: &PatternContext, n: Vec3, rdot: f32, color: Rgb, wi: Vec3) -> f32 {
+        self.with_evaluator(|ev| {
+            let m = &self.mods[id as usize];
+            match (&m.kind, ev) {
+                (&ModKind::Brdf { f, nargs }, Some(ev)) => {
+                    let x = &m.to_local;
+                    let dir = |v: Vec3| x.vector(v.as_dvec3().to_array()).map(|c| c / x.sca);
+                    let mut r = ray_state(m, at);
+                    r.n_perturbed = dir(n);
+                    r.rdot_perturbed = rdot as f64;
+                    r.c_perturbed = color.map(f64::from);
+                    ev.set_ray(&r);
+                    let w = dir(wi);
+                    let args = [w[0], w[1], w[2], 0.0];
+                    self.value(m, ev.call(f, &args[..nargs as usize])).map_or(0.0, |v| v as f32)
+                }
+                _ => 0.0,
+            }
+        })
+    }
+
     fn with_evaluator<R>(&self, f: impl FnOnce(Option<&mut Evaluator>) -> R) -> R {
         let Some(prog) = &self.prog else { return f(None) };
         EVALUATOR.with(|cell| {
@@ -211,7 +236,7 @@ impl Chains {
                     out.pcol = [0, 1, 2].map(|k| out.pcol[k] * (c * f.pcol[k] + (1.0 - c) * b.pcol[k]));
                     out.pert += c * f.pert + (1.0 - c) * b.pert;
                 }
-                ModKind::Coefficient(_) | ModKind::Orientation(_) => {}
+                ModKind::Coefficient(_) | ModKind::Orientation(_) | ModKind::Brdf { .. } => {}
             }
         }
     }

@@ -1,0 +1,129 @@
+//! Radiance `plasfunc`, `metfunc` and `transfunc` (m_brdf.c): Lambertian
+//! reflection and transmission plus a highlight whose BRDF f is a function
+//! of the scene's function language, evaluated per hit and direction.
+//!
+//! | parameter | meaning |
+//! |---|---|
+//! | `func funcfile [transform]` (strings) | f(x, y, z[, ω]) of the direction to the light in the function's frame |
+//! | `red green blue` | colour C (times the pattern colour) |
+//! | `spec` (`rspec`) | s: diffuse reflection is (1 − t − s)·C, the highlight s·f (metfunc: s·C·f) |
+//! | `trans tspec` (transfunc) | t = trans·(1 − s) is transmitted, ts = t·tspec of it as tspec·C·f, the rest diffusely |
+//!
+//! Eye paths see the highlight only towards sources (shadow rays through
+//! [`FuncAt::eval`]), as Radiance does: it traces no rays for it. Photons
+//! play roulette over the lobes by albedo; the highlight, whose albedo is
+//! unknown, is chosen with probability mean(s) and sampled by cosine on its
+//! side, so its weight is f·cos/pdf = π·f (unbounded where f·π > 1, as an
+//! energy-gaining function allows). The solid angle ω of the fourth
+//! argument is 0: photons and shadow rays carry no source size.
+
+use super::patterns::{Chains, PatternContext};
+use super::{lambert, mean, scale, Context, Lobe, Mode, Sample};
+use crate::base::sampling::Rng;
+use crate::scene::model::FuncKind;
+use crate::scene::{ModifierId, Rgb};
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// A function material's lobes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FuncBrdf {
+    pub diffuse_r: Rgb,
+    pub diffuse_t: Rgb,
+    /// Factors of f for light in front and behind.
+    pub spec_r: Rgb,
+    pub spec_t: Rgb,
+    /// C: the function's CrP CgP CbP.
+    pub color: Rgb,
+    pub brdf: ModifierId,
+}
+
+impl FuncBrdf {
+    /// The lobes of m_brdf2 for colour `c` (already times the pattern).
+    pub fn new(c: Rgb, spec: f32, trans: f32, tspec: f32, kind: FuncKind, brdf: ModifierId) -> FuncBrdf {
+        let white = [1.0; 3];
+        FuncBrdf {
+            diffuse_r: scale(c, 1.0 - trans - spec),
+            diffuse_t: scale(c, trans - tspec),
+            spec_r: scale(if kind == FuncKind::Met { c } else { white }, spec),
+            spec_t: scale(c, tspec),
+            color: c,
+            brdf,
+        }
+    }
+}
+
+/// The lobes at one hit, with what the function needs to be evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FuncAt<'a> {
+    pub m: FuncBrdf,
+    pub chains: &'a Chains,
+    pub at: PatternContext,
+}
+
+impl FuncAt<'_> {
+    /// f towards unit `wi` for unit `d` onto the side of normal `n`; values ≤ 1e-6 count as 0 (m_brdf.c's FTINY).
+    fn f(&self, d: Vec3, n: Vec3, wi: Vec3) -> f32 {
+        let f = self.chains.brdf(self.m.brdf, &self.at, n, -d.dot(n), self.m.color, wi);
+        if f > 1e-6 {
+            f
+        } else {
+            0.0
+        }
+    }
+
+    pub fn is_diffuse(&self) -> bool {
+        mean(self.m.diffuse_r) > 0.0 || mean(self.m.diffuse_t) > 0.0
+    }
+
+    /// f·|cos θi| of all lobes towards unit `wi`.
+    pub fn eval(&self, d: Vec3, n: Vec3, wi: Vec3) -> Rgb {
+        let c = wi.dot(n);
+        let (fr, ft) = (lambert::eval(n, wi), lambert::eval(-n, wi));
+        let spec = if c > 0.0 { self.m.spec_r } else { self.m.spec_t };
+        let fs = if mean(spec) > 0.0 && c.abs() > 1e-6 { self.f(d, n, wi) * c.abs() } else { 0.0 };
+        [0, 1, 2].map(|k| self.m.diffuse_r[k] * fr + self.m.diffuse_t[k] * ft + spec[k] * fs)
+    }
+
+    /// Photons: roulette over diffuse reflection (aimed by `ctx.guide`),
+    /// diffuse transmission and the highlight in front and behind. Eye paths
+    /// and the preview trace nothing from these materials.
+    pub fn sample(&self, ctx: &Context, d: Vec3, n: Vec3, rng: &mut Rng) -> Option<Sample> {
+        if ctx.mode != Mode::Importance {
+            return None;
+        }
+        let d = d.normalize();
+        let u = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
+        let lobes = [self.m.diffuse_r, self.m.diffuse_t, self.m.spec_r, self.m.spec_t];
+        let p = lobes.map(mean);
+        if let Some(guide) = ctx.guide.filter(|_| u[0] < p[0]) {
+            if let Some((dir, k)) = guide([u[1], u[2], rng.next_f32()]) {
+                let weight = scale(self.m.diffuse_r, k / p[0]);
+                return (k > 0.0).then_some(Sample { dir, weight, prob: 1.0, lobe: Lobe::DiffuseReflection, delta: false, medium: None });
+            }
+        }
+        let mut pick = u[0];
+        let i = (0..4).find(|&i| {
+            let hit = p[i] > 0.0 && pick < p[i];
+            pick -= p[i].max(0.0);
+            hit
+        })?;
+        let side = if i % 2 == 0 { n } else { -n };
+        let dir = lambert::sample(side, [u[1], u[2]]);
+        let (k, lobe) = match i {
+            0 => (1.0, Lobe::DiffuseReflection),
+            1 => (1.0, Lobe::DiffuseTransmission),
+            // f cos / (cos / π).
+            2 => (PI * self.f(d, n, dir), Lobe::SpecularReflection),
+            _ => (PI * self.f(d, n, dir), Lobe::SpecularTransmission),
+        };
+        (k > 0.0).then_some(Sample { dir, weight: scale(lobes[i], k / p[i]), prob: 1.0, lobe, delta: false, medium: None })
+    }
+
+    /// The sampling density of photon roulette at `wi` (tests).
+    #[cfg(test)]
+    pub fn importance_pdf(&self, n: Vec3, wi: Vec3) -> f32 {
+        let p = [self.m.diffuse_r, self.m.diffuse_t, self.m.spec_r, self.m.spec_t].map(mean);
+        (p[0] + p[2]) * lambert::eval(n, wi) + (p[1] + p[3]) * lambert::eval(-n, wi)
+    }
+}
