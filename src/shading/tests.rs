@@ -20,7 +20,9 @@ const CHI2_TESTS: f64 = 33.0;
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
     let Shader::Scatter(kind) = Shader::of(&m, None, &|_| None) else { panic!("{m:?} does not scatter") };
-    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)).at(None, [1.0; 3]) }
+    let chains: &'static Chains = Box::leak(Box::new(Chains::new(&crate::scene::parser::parse_str("", "t.rad", &Default::default()).unwrap())));
+    let at = PatternContext { p: Vec3::ZERO, d: -Vec3::Z, n: Vec3::Z, uv: Vec2::ZERO, t: 1.0 };
+    Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)).at(None, [1.0; 3], chains, || at) }
 }
 
 /// Travel direction of a ray arriving at `theta` degrees from the normal +z.
@@ -786,4 +788,48 @@ fn orientation_varies_over_the_surface() {
         a.orient
     };
     assert_eq!((at(0.5), at(-0.5)), (Vec3::X, Vec3::Y));
+}
+
+// ---- plasfunc, metfunc ----
+
+/// The Bsdf at a hit from above on a polygon of the function material `m`
+/// (tests/data/materials/funcbrdf.cal), the ray arriving along `d`.
+fn with_function(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let text = format!("{m}\nf polygon floor 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n").replace("FILE", &format!("{dir}/tests/data/materials/funcbrdf.cal"));
+    let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    f(&b)
+}
+
+#[test]
+fn constant_function_brdf_is_lambertian() {
+    // f = CrP/π with spec .3: (1 − .3)·.6/π + .3·.6/π = .6/π, plastic's diffuse at spec 0.
+    let d = incoming(30.0);
+    let plain = bsdf(plastic(0.6, 0.0, 0.1));
+    with_function("void plasfunc f 2 lamb FILE 0 4 .6 .6 .6 .3", d, |b| {
+        for (t, p) in [(10.0, 0.0), (45.0, 1.0), (80.0, 4.0)] {
+            let (w, want) = (dir(f64::to_radians(t), p), plain.eval(&Context::new(Mode::Radiance), d, dir(f64::to_radians(t), p)));
+            assert_close("lamb", b.eval(&Context::new(Mode::Radiance), d, w).map(f64::from), want.map(f64::from), [1e-6; 3]);
+        }
+        assert!(b.sample(&Context::new(Mode::Radiance), d, &mut Rng::new(1, 1)).is_none(), "eye paths trace nothing");
+        let (m, e) = sampled_albedo(b, Mode::Importance, d, 3);
+        assert_close("lamb photons", m, [0.6; 3], e.map(|e| 5.0 * e + 1e-4));
+    });
+}
+
+#[test]
+fn phong_function_brdf_integrates_to_its_albedo() {
+    // Normalised Phong of exponent 20 at normal incidence: ∫ f cos dω = 1, so
+    // the surface reflects (1 − s)·C + s (metfunc: + s·C) by quadrature and by photon weights.
+    let d = -Vec3::Z;
+    for (m, want) in [("plasfunc", 0.2 * 0.5 + 0.8), ("metfunc", 0.2 * 0.5 + 0.8 * 0.5)] {
+        with_function(&format!("void {m} f 2 phong FILE 0 5 .5 .5 .5 .8 20"), d, |b| {
+            assert_close(m, integrated_albedo(b, d), [want; 3], [2e-3; 3]);
+            let (s, e) = sampled_albedo(b, Mode::Importance, d, 4);
+            assert_close(m, s, [want; 3], e.map(|e| 5.0 * e + 1e-4));
+        });
+    }
 }
