@@ -833,3 +833,30 @@ fn phong_function_brdf_integrates_to_its_albedo() {
         });
     }
 }
+
+#[test]
+fn function_materials_match_rtrace() {
+    // tests/data/materials/rtrace_func.txt (make_reference_func.sh there), as
+    // anisotropic_materials_match_rtrace: the Phong function of funcbrdf.cal.
+    let text = include_str!("../../tests/data/materials/rtrace_func.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "plasfunc" => "void plasfunc f 2 phong FILE 0 5 .6 .4 .2 .3 20",
+            _ => "void metfunc f 2 phong FILE 0 5 .9 .7 .5 .6 8",
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_function(m, -wo, |b| {
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 16);
+}
