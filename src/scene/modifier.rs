@@ -62,6 +62,10 @@ pub enum ModKind {
     /// ashik2 where it varies over the surface (the modifier is named after
     /// the material; it is not a link of a chain).
     Orientation([ExprHandle; 3]),
+    /// The reflectance function of plasfunc, metfunc or transfunc (named
+    /// after the material; not a link of a chain), called with `nargs` of
+    /// the light direction's x y z and the source solid angle.
+    Brdf { f: super::cal::FnHandle, nargs: u32 },
     /// `brightdata`, `colordata`, `colorpict`: data interpolated at
     /// coordinates given by expressions, then passed through functions.
     Data(Box<DataMod>),
@@ -144,6 +148,7 @@ impl ModKind {
             ModKind::Specdata(_) => "specdata",
             ModKind::Specpict(_) => "specpict",
             ModKind::Specfunc { .. } => "specfunc",
+            ModKind::Brdf { .. } => "reflectance function of",
         }
     }
 }
@@ -152,7 +157,7 @@ impl ModKind {
 /// error is one that rendering would meet).
 pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
     let exprs: &[ExprHandle] = match &m.kind {
-        ModKind::Sky(_) | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
+        ModKind::Sky(_) | ModKind::Brdf { .. } | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
         ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) => &d.coords,
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) | ModKind::Orientation(e) => e,
