@@ -239,14 +239,7 @@ impl Aniso {
                 let p = if i == 2 { pr } else { pt };
                 self.sample_lobe(i, scale(c, (pr + pt) / p), &f, d, [rng.next_f32(), rng.next_f32()])
             }
-            Mode::Preview => (mean(self.spec_r) > 0.0).then(|| Sample {
-                dir: reflect(d, n),
-                weight: self.spec_r,
-                prob: 1.0,
-                lobe: Lobe::SpecularReflection,
-                delta: true,
-                medium: None,
-            }),
+            Mode::Preview => super::lobes::preview_reflection(self.spec_r, d, n),
         }
     }
 

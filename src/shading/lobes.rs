@@ -109,14 +109,7 @@ impl Lobes {
                 }
             }
             Mode::Radiance => self.follow_specular(d, n, rng),
-            Mode::Preview => (mean(self.spec_r) > 0.0).then(|| Sample {
-                dir: reflect(d, n),
-                weight: self.spec_r,
-                prob: 1.0,
-                lobe: Lobe::SpecularReflection,
-                delta: true,
-                medium: None,
-            }),
+            Mode::Preview => preview_reflection(self.spec_r, d, n),
         }
     }
 
@@ -126,4 +119,10 @@ impl Lobes {
         let fs = ward::pdf(d, n, self.rough, wi);
         [0, 1, 2].map(|c| self.diffuse_r[c] * fr + self.diffuse_t[c] * ft + self.spec_r[c] * fs)
     }
+}
+
+/// The preview's deterministic mirror reflection of a surface with specular
+/// reflectance `spec_r` (none without one).
+pub(super) fn preview_reflection(spec_r: Rgb, d: Vec3, n: Vec3) -> Option<Sample> {
+    (mean(spec_r) > 0.0).then(|| Sample { dir: reflect(d, n), weight: spec_r, prob: 1.0, lobe: Lobe::SpecularReflection, delta: true, medium: None })
 }
