@@ -129,6 +129,7 @@ pub fn halton(index: u64, dim: usize, seed: u64) -> f32 {
 }
 
 /// An orthonormal basis (t, b, n) around unit `n` (Duff et al. 2017).
+#[inline]
 pub fn basis(n: Vec3) -> (Vec3, Vec3) {
     let sign = 1.0f32.copysign(n.z);
     let a = -1.0 / (sign + n.z);
@@ -140,6 +141,7 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
 }
 
 /// Cosine-weighted direction about unit `n` (pdf cos θ / π).
+#[inline]
 pub fn cosine_hemisphere(n: Vec3, u: [f32; 2]) -> Vec3 {
     let r = u[0].sqrt();
     let phi = 2.0 * PI * u[1];

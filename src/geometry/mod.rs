@@ -67,6 +67,7 @@ pub struct Hit {
 
 impl Hit {
     /// The hit at `t` on a surface point of surface `surface`.
+    #[inline]
     pub fn new(t: f32, sp: SurfacePoint, surface: u32) -> Self {
         Hit { t, p: sp.p, n: sp.n, uv: sp.uv, tangent: sp.tangent, surface }
     }
@@ -78,11 +79,13 @@ impl Hit {
     }
 
     /// True when the ray arrived from the front side of the surface.
+    #[inline]
     pub fn front(&self, ray: &Ray) -> bool {
         ray.d.dot(self.n) < 0.0
     }
 
     /// The normal turned towards the side the ray arrived from.
+    #[inline]
     pub fn facing(&self, ray: &Ray) -> Vec3 {
         if self.front(ray) {
             self.n

@@ -100,6 +100,7 @@ impl Emitter {
 
     /// The power a photon leaving `p` (normal `n`) along `d` stands for:
     /// the mean power, or with a pattern the power the pattern gives there.
+    #[inline]
     pub fn power_towards(&self, p: Vec3, n: Vec3, d: Vec3) -> [f64; 3] {
         if self.pattern.is_none() {
             return self.power;

@@ -25,31 +25,39 @@ use crate::scene::{ModifierId, Rgb};
 use glam::Vec3;
 use std::f32::consts::PI;
 
-/// A function material's lobes.
+/// A function material's lobes, kept as their parameters (small: every
+/// hit's `Bsdf` carries one by value).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FuncBrdf {
-    pub diffuse_r: Rgb,
-    pub diffuse_t: Rgb,
-    /// Factors of f for light in front and behind.
-    pub spec_r: Rgb,
-    pub spec_t: Rgb,
     /// C: the function's CrP CgP CbP.
     pub color: Rgb,
+    spec: f32,
+    trans: f32,
+    tspec: f32,
+    metal: bool,
     pub brdf: ModifierId,
 }
 
 impl FuncBrdf {
     /// The lobes of m_brdf2 for colour `c` (already times the pattern).
     pub fn new(c: Rgb, spec: f32, trans: f32, tspec: f32, kind: FuncKind, brdf: ModifierId) -> FuncBrdf {
+        FuncBrdf { color: c, spec, trans, tspec, metal: kind == FuncKind::Met, brdf }
+    }
+
+    /// The factors of diffuse reflection, diffuse transmission and f for
+    /// light in front and behind.
+    pub fn lobes(&self) -> [Rgb; 4] {
+        let c = self.color;
         let white = [1.0; 3];
-        FuncBrdf {
-            diffuse_r: scale(c, 1.0 - trans - spec),
-            diffuse_t: scale(c, trans - tspec),
-            spec_r: scale(if kind == FuncKind::Met { c } else { white }, spec),
-            spec_t: scale(c, tspec),
-            color: c,
-            brdf,
-        }
+        [scale(c, 1.0 - self.trans - self.spec), scale(c, self.trans - self.tspec), scale(if self.metal { c } else { white }, self.spec), scale(c, self.tspec)]
+    }
+
+    pub fn diffuse_r(&self) -> Rgb {
+        self.lobes()[0]
+    }
+
+    pub fn diffuse_t(&self) -> Rgb {
+        self.lobes()[1]
     }
 }
 
@@ -73,16 +81,17 @@ impl FuncAt<'_> {
     }
 
     pub fn is_diffuse(&self) -> bool {
-        mean(self.m.diffuse_r) > 0.0 || mean(self.m.diffuse_t) > 0.0
+        mean(self.m.diffuse_r()) > 0.0 || mean(self.m.diffuse_t()) > 0.0
     }
 
     /// f·|cos θi| of all lobes towards unit `wi`.
     pub fn eval(&self, d: Vec3, n: Vec3, wi: Vec3) -> Rgb {
         let c = wi.dot(n);
         let (fr, ft) = (lambert::eval(n, wi), lambert::eval(-n, wi));
-        let spec = if c > 0.0 { self.m.spec_r } else { self.m.spec_t };
+        let [dr, dt, sr, st] = self.m.lobes();
+        let spec = if c > 0.0 { sr } else { st };
         let fs = if mean(spec) > 0.0 && c.abs() > 1e-6 { self.f(d, n, wi) * c.abs() } else { 0.0 };
-        [0, 1, 2].map(|k| self.m.diffuse_r[k] * fr + self.m.diffuse_t[k] * ft + spec[k] * fs)
+        [0, 1, 2].map(|k| dr[k] * fr + dt[k] * ft + spec[k] * fs)
     }
 
     /// Photons: roulette over diffuse reflection (aimed by `ctx.guide`),
@@ -94,11 +103,11 @@ impl FuncAt<'_> {
         }
         let d = d.normalize();
         let u = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
-        let lobes = [self.m.diffuse_r, self.m.diffuse_t, self.m.spec_r, self.m.spec_t];
+        let lobes = self.m.lobes();
         let p = lobes.map(mean);
         if let Some(guide) = ctx.guide.filter(|_| u[0] < p[0]) {
             if let Some((dir, k)) = guide([u[1], u[2], rng.next_f32()]) {
-                let weight = scale(self.m.diffuse_r, k / p[0]);
+                let weight = scale(lobes[0], k / p[0]);
                 return (k > 0.0).then_some(Sample { dir, weight, prob: 1.0, lobe: Lobe::DiffuseReflection, delta: false, medium: None });
             }
         }
@@ -123,7 +132,7 @@ impl FuncAt<'_> {
     /// The sampling density of photon roulette at `wi` (tests).
     #[cfg(test)]
     pub fn importance_pdf(&self, n: Vec3, wi: Vec3) -> f32 {
-        let p = [self.m.diffuse_r, self.m.diffuse_t, self.m.spec_r, self.m.spec_t].map(mean);
+        let p = self.m.lobes().map(mean);
         (p[0] + p[2]) * lambert::eval(n, wi) + (p[1] + p[3]) * lambert::eval(-n, wi)
     }
 }

@@ -6,11 +6,13 @@ use crate::base::sampling::cosine_hemisphere;
 use glam::Vec3;
 
 /// A cosine-distributed direction about `n` (the side it scatters to).
+#[inline]
 pub fn sample(n: Vec3, u: [f32; 2]) -> Vec3 {
     cosine_hemisphere(n, u)
 }
 
 /// f·cos θ per unit reflectance towards `wi`: cos θ / π on `n`'s side, else 0.
+#[inline]
 pub fn eval(n: Vec3, wi: Vec3) -> f32 {
     wi.dot(n).max(0.0) * std::f32::consts::FRAC_1_PI
 }

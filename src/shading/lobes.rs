@@ -35,6 +35,7 @@ impl Lobes {
     /// Photon roulette over the four lobes with the uniform numbers `u`:
     /// `u[0]` picks a lobe by albedo (none: absorbed, `None`), the others
     /// sample it. `d` travels onto the surface, `n` faces it.
+    #[inline]
     fn roulette(&self, d: Vec3, n: Vec3, u: [f32; 3]) -> Option<Sample> {
         let lobes = [self.diffuse_r, self.diffuse_t, self.spec_r, self.spec_t];
         let p = lobes.map(mean);
@@ -90,6 +91,7 @@ impl Lobes {
 
     /// The scattering of `ctx.mode`. Photons may have their diffuse
     /// reflection aimed by `ctx.guide` (photon ports), with the lobe picked as usual.
+    #[inline]
     pub fn sample(&self, ctx: &Context, d: Vec3, n: Vec3, rng: &mut Rng) -> Option<Sample> {
         match ctx.mode {
             Mode::Importance => {

@@ -166,6 +166,7 @@ impl Scatterer {
     /// Its scattering at a hit whose pattern colour is `pcol` (`material`
     /// rebuilds lobes that take the colour, as Radiance's materials do).
     /// Function materials evaluate through `chains` at `at`.
+    #[inline]
     fn at<'s>(&'s self, material: Option<&Material>, pcol: Rgb, chains: &'s Chains, at: impl FnOnce() -> PatternContext) -> Kind<'s> {
         let tint = |c: Rgb| [0, 1, 2].map(|k| c[k] * pcol[k]);
         match (self, material) {
@@ -239,6 +240,7 @@ impl Bsdf<'_> {
     /// one that met the surface) scatters, drawing uniform numbers from
     /// `rng` as the mode needs them; `None` is absorption (or an eye path
     /// that ends).
+    #[inline]
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
         match &self.kind {
             Kind::Lobes(l) => l.sample(ctx, d, self.n, rng),
@@ -271,7 +273,7 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.diffuse_r,
             Kind::Aniso(m) => m.diffuse_r,
             Kind::Ashikhmin(m) => m.diffuse,
-            Kind::Func(m) => m.m.diffuse_r,
+            Kind::Func(m) => m.m.diffuse_r(),
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -282,13 +284,14 @@ impl Bsdf<'_> {
         match &self.kind {
             Kind::Lobes(l) => l.diffuse_t,
             Kind::Aniso(m) => m.diffuse_t,
-            Kind::Func(m) => m.m.diffuse_t,
+            Kind::Func(m) => m.m.diffuse_t(),
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
     }
 
     /// True where photons are stored and eye paths gather: any diffuse lobe.
+    #[inline(always)]
     pub fn is_diffuse(&self) -> bool {
         match &self.kind {
             Kind::Lobes(l) => l.is_diffuse(),
@@ -460,14 +463,30 @@ impl Shading {
     /// What `ray` finds at `hit`.
     #[inline]
     pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
-        self.shade(&self.surfaces[hit.surface as usize], hit, ray)
+        // Plain surfaces, most hits, first: in `shade` the compiler hoists
+        // the patterned and mixed cases' work above the match.
+        match &self.surfaces[hit.surface as usize] {
+            Shader::Transparent => Shaded::Transparent,
+            Shader::Scatter(s) => self.scatter(s, hit, ray),
+            shader => self.shade(shader, hit, ray),
+        }
     }
 
+    #[inline(always)]
+    fn scatter<'s>(&'s self, s: &'s Scatterer, hit: &Hit, ray: &Ray) -> Shaded<'s> {
+        let kind = match s {
+            Scatterer::Lobes(l) => Kind::Lobes(*l),
+            _ => self.oriented(s, s.at(None, [1.0; 3], &self.chains, || Self::context(hit, ray)), hit, ray),
+        };
+        self.surface(kind, &Modified::NONE, hit, ray)
+    }
+
+    #[inline(never)]
     fn shade<'s>(&'s self, shader: &'s Shader, hit: &Hit, ray: &Ray) -> Shaded<'s> {
         match shader {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
-            Shader::Scatter(s) => self.surface(self.oriented(s, s.at(None, [1.0; 3], &self.chains, || Self::context(hit, ray)), hit, ray), &Modified::NONE, hit, ray),
+            Shader::Scatter(s) => self.scatter(s, hit, ray),
             Shader::Patterned(base, material, chain) => {
                 let m = self.chains.eval(*chain, &Self::context(hit, ray));
                 match &**base {
@@ -486,6 +505,7 @@ impl Shading {
 
     /// An anisotropic material's orientation where it varies: its
     /// expressions at this hit (aniso.c's getacoords).
+    #[inline]
     fn oriented<'s>(&self, s: &Scatterer, kind: Kind<'s>, hit: &Hit, ray: &Ray) -> Kind<'s> {
         match (s, kind) {
             (Scatterer::Aniso(_, Some(id)), Kind::Aniso(a)) => Kind::Aniso(aniso::Aniso { orient: self.chains.vector(*id, &Self::context(hit, ray)), ..a }),
@@ -500,11 +520,12 @@ impl Shading {
         Emission { radiance: times(e.radiance, pcol), front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }
     }
 
+    #[inline(always)]
     fn surface<'s>(&self, kind: Kind<'s>, m: &Modified, hit: &Hit, ray: &Ray) -> Shaded<'s> {
         // Only the boundaries of media attenuate by the length travelled.
         let inside_len = if matches!(kind, Kind::Dielectric(_) | Kind::Interface(_)) { hit.t * ray.d.length() } else { 0.0 };
         let front = hit.front(ray);
-        let n = m.normal(hit.facing(ray), front, ray.d.normalize_or_zero());
+        let n = m.normal(hit.facing(ray), front, ray.d);
         Shaded::Surface(Bsdf { n, front, inside_len, kind })
     }
 

@@ -56,12 +56,14 @@ impl Modified {
         self.pert.length_squared() > 1e-12
     }
 
-    /// Radiance's `raynormal`: the unit normal `n` facing the ray along unit
-    /// `d` (front or back), perturbed, and kept on the ray's side.
+    /// Radiance's `raynormal`: the unit normal `n` facing the ray along `d`
+    /// (front or back), perturbed, and kept on the ray's side.
+    #[inline]
     pub fn normal(&self, n: Vec3, front: bool, d: Vec3) -> Vec3 {
         if !self.has_texture() {
             return n;
         }
+        let d = d.normalize_or_zero();
         let Some(mut m) = (n + if front { self.pert } else { -self.pert }).try_normalize() else { return n };
         let dot = -m.dot(d);
         if dot <= 0.0 {
