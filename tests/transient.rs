@@ -112,7 +112,7 @@ fn view() -> View {
 fn a_frame_agrees_with_the_cube_bin_at_its_time() {
     let r = renderer();
     let (w, h) = (64, 64);
-    for t in [2e-9, 5e-9] {
+    for t in [1.2e-9, 2e-9, 5e-9] {
         let frame = r.frame(&FrameConfig { time: Some(t), estimate: config(QuantityKind::Density), ..FrameConfig::new(view(), w, h) }).unwrap();
         // At the front the frame's direct light averages what arrived over
         // [t − 2h, t], h = the radius bound in time: the cube's bin too. Later,
@@ -122,6 +122,7 @@ fn a_frame_agrees_with_the_cube_bin_at_its_time() {
         let bins = if t < 3e-9 { TimeBins::new(t - 2.0 * half, t, 1) } else { TimeBins::new(t - 0.1e-9, t + 0.1e-9, 1) }.unwrap();
         let cube = r.cube(&CubeConfig { estimate: EstimateConfig { n: N, ..EstimateConfig::default() }, exposure: Some(1.0), ..CubeConfig::new(view(), w, h, bins) }).unwrap();
         let (f, c) = (frame.mean(), cube.mean());
+        eprintln!("t = {t:e} s: frame mean {f} vs cube bin mean {c} W/sr/m²/s");
         assert!(c > 0.0 && (f / c - 1.0).abs() < 0.03, "t = {t:e} s: frame mean {f} vs cube bin mean {c} W/sr/m²/s");
     }
 }

@@ -306,22 +306,18 @@ impl<'a> DirectLight<'a> {
         best.is_finite().then_some(best)
     }
 
-    /// Irradiance at `p` (normal `n`) from all included sources, W/m².
-    /// `rotate` shifts the strata between calls (e.g. the pixel sample index).
+    /// Irradiance at `p` (normal `n`) from all included sources, W/m²: mesh
+    /// sources by their cells, as cubes and single-time estimates take them
+    /// (so those integrate to this exactly), others by strata. `rotate`
+    /// shifts the strata between calls (e.g. the pixel sample index).
     pub fn irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32) -> Rgb {
         let mut e = [0.0f32; 3];
-        for idx in 0..self.emitters.list.len() {
-            if self.included(idx) {
-                let at = SampleAt { p, n, rotate, times: Times::None, part: Part::ALL };
-                self.source_samples(idx, &at, rng, &mut |share, _| {
-                    for c in 0..3 {
-                        e[c] += share[c];
-                    }
-                });
-            }
-        }
         let at = SampleAt { p, n, rotate, times: Times::None, part: Part::ALL };
-        self.distant_samples(&at, rng, &mut |share, _| {
+        self.arrivals(&at, 1.0, 0.0, true, &|_| false, rng, &mut |arrival| {
+            let share = match arrival {
+                Arrival::Points { share, .. } | Arrival::Span { share, .. } => share,
+                Arrival::Triangle { radiance, g, .. } => radiance.map(|v| v * g),
+            };
             for c in 0..3 {
                 e[c] += share[c];
             }
@@ -439,12 +435,13 @@ impl<'a> DirectLight<'a> {
 
     /// The direct light at `q.p` weighted in time by `q.window` (irradiance
     /// × the window's weight of each arrival, times `q.scale`): `step`,
-    /// `pulse` and `density` at one time. Every source is taken by the
-    /// strata [`irradiance`](Self::irradiance) uses, with the same random
-    /// numbers, each stratum's light spread over its arrival times as a
-    /// linear function of its corners' (so a front is as sharp as the
-    /// source's own spread of distances); a window that holds every
-    /// arrival gives exactly the steady value.
+    /// `pulse` and `density` at one time. Every source is taken as
+    /// [`irradiance`](Self::irradiance) takes it, with the same random
+    /// numbers: mesh sources by the cells cubes use, each fine triangle's
+    /// light with its exact triangular spread of arrivals; others by strata,
+    /// each spread as a linear function of its corners' times. A front is as
+    /// sharp as the source's own spread of distances, and a window that
+    /// holds every arrival gives exactly the steady value.
     pub fn windowed(&self, q: &DirectAt, rng: &mut Rng) -> Rgb {
         let mut e = [0.0f64; 3];
         let window = q.window;
@@ -458,7 +455,7 @@ impl<'a> DirectLight<'a> {
                 window.mean_over(a, b.max(a * (1.0 + 1e-9) + f64::MIN_POSITIVE)) == 0.0
             })
         };
-        self.arrivals(&at, q.c, q.delay, false, &outside, rng, &mut |arrival| match arrival {
+        self.arrivals(&at, q.c, q.delay, true, &outside, rng, &mut |arrival| match arrival {
             Arrival::Points { .. } => unreachable!("windows take corner arrivals"),
             Arrival::Span { share, mut t } => {
                 // The linear fit may reach a little before the nearest point of the source.
@@ -513,8 +510,11 @@ impl<'a> DirectLight<'a> {
                     }
                     let g = cos_r * cos_e / d2 * tri.area;
                     let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
-                    let mut t = tri.corners.map(|q| (q - p).length() as f64 / c + delay);
-                    t.sort_by(f64::total_cmp);
+                    let mut t = [0.0; 3];
+                    if at.times != Times::None {
+                        t = tri.corners.map(|q| (q - p).length() as f64 / c + delay);
+                        t.sort_by(f64::total_cmp);
+                    }
                     f(Arrival::Triangle { radiance, g, t });
                 }
             }
