@@ -113,13 +113,14 @@ fn a_frame_agrees_with_the_cube_bin_at_its_time() {
     let r = renderer();
     let (w, h) = (64, 64);
     for t in [1.2e-9, 2e-9, 5e-9] {
-        let frame = r.frame(&FrameConfig { time: Some(t), estimate: config(QuantityKind::Density), ..FrameConfig::new(view(), w, h) }).unwrap();
-        // At the front the frame's direct light averages what arrived over
-        // [t − 2h, t], h = the radius bound in time: the cube's bin too. Later,
-        // where the response varies slowly, a bin of ± 0.1 ns around t.
-        let st = &frame.resolved.settings;
-        let half = st.max_radius as f64 / (st.time_scale as f64 * st.c);
-        let bins = if t < 3e-9 { TimeBins::new(t - 2.0 * half, t, 1) } else { TimeBins::new(t - 0.1e-9, t + 0.1e-9, 1) }.unwrap();
+        // Four eye rays a pixel, as the cube takes direct light: at 64² one
+        // central ray aliases the sharp ring of a front (+5 % at 2 ns).
+        let frame = r.frame(&FrameConfig { time: Some(t), estimate: config(QuantityKind::Density), spp: 4, ..FrameConfig::new(view(), w, h) }).unwrap();
+        // The frame is the density at t; at the fronts (t < 3 ns) a bin of
+        // ± 0.025 ns (mitransient's 0.05 ns bins) around t, later, where the
+        // response varies slowly, ± 0.1 ns.
+        let half = if t < 3e-9 { 0.025e-9 } else { 0.1e-9 };
+        let bins = TimeBins::new(t - half, t + half, 1).unwrap();
         let cube = r.cube(&CubeConfig { estimate: EstimateConfig { n: N, ..EstimateConfig::default() }, exposure: Some(1.0), ..CubeConfig::new(view(), w, h, bins) }).unwrap();
         let (f, c) = (frame.mean(), cube.mean());
         eprintln!("t = {t:e} s: frame mean {f} vs cube bin mean {c} W/sr/m²/s");

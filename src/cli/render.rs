@@ -35,8 +35,10 @@ pub struct RenderArgs {
     /// Time of the frame (5ns, 250ps, 5e-9); omit for a steady frame.
     #[arg(long, value_parser = parse_time)]
     pub time: Option<f64>,
-    /// Photons per estimate (the bandwidth N): default 100 for a frame, 500
-    /// for a cube (--times), whose 3D gather is shared by all bins.
+    /// Photons per estimate (the bandwidth N): default 100 for a steady
+    /// frame, 500 for a frame at a time and a cube (--times), whose 3D
+    /// neighbourhood is spread over time (fewer would leave a frame at a time
+    /// noisier than the cube's bin).
     #[arg(short = 'N', long = "photons")]
     pub n: Option<usize>,
     #[command(flatten)]
@@ -119,7 +121,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     let (view, width, height) = a.view.resolve()?;
     let renderer = renderer(&a.scene, &a.map)?;
     anyhow::ensure!(a.fps > 0.0 && a.fps.is_finite(), "--fps must be positive");
-    let n = a.n.unwrap_or(if a.times.is_some() { 500 } else { 100 });
+    let n = a.n.unwrap_or(if a.times.is_some() || a.time.is_some() { 500 } else { 100 });
     let est = a.est.config(n);
     let jobs: Vec<(EstimateConfig, Vec<PathBuf>)> = if a.split_sources {
         renderer

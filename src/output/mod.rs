@@ -61,6 +61,8 @@ pub enum ImageFormat {
     Hdr,
     Exr,
     Png,
+    /// NumPy array (H, W, 3) float32, the values unscaled (no metadata).
+    Npy,
 }
 
 /// The image format for `path`'s extension; `-` (standard output) is HDR.
@@ -76,10 +78,11 @@ pub fn format_from_path(path: &Path) -> Result<ImageFormat, OutputError> {
         Some("hdr" | "pic" | "rgbe") => Ok(ImageFormat::Hdr),
         Some("exr") => Ok(ImageFormat::Exr),
         Some("png") => Ok(ImageFormat::Png),
+        Some("npy") => Ok(ImageFormat::Npy),
         other => Err(OutputError::format(
             path,
             format!(
-                "{} (supported: .hdr/.pic/.rgbe Radiance picture, .exr OpenEXR, .png 8-bit preview)",
+                "{} (supported: .hdr/.pic/.rgbe Radiance picture, .exr OpenEXR, .png 8-bit preview, .npy NumPy array)",
                 match other {
                     Some(e) => format!("unknown image extension '.{e}'"),
                     None => "no image extension".to_string(),
@@ -137,6 +140,7 @@ pub fn write_image(
             }
             exr::write_exr(path, width, height, pixels, &attrs)
         }
+        ImageFormat::Npy => npy::write_npy_f32(path, &[height as usize, width as usize, 3], pixels.as_flattened()),
         ImageFormat::Png => {
             let exposure = if meta.exposure.is_finite() && meta.exposure > 0.0 {
                 meta.exposure
@@ -232,6 +236,9 @@ mod tests {
         .unwrap();
         assert_eq!((w, h, back.len()), (3, 2, 6));
         assert!(header.iter().any(|l| l == "VIEW= -vtv -vp 0 0 0"));
+        write_image(&dir.path().join("a.npy"), 3, 2, &px, &meta).unwrap();
+        let (shape, values) = npy::read_npy_f32(&dir.path().join("a.npy")).unwrap();
+        assert_eq!((shape, &values[..3]), (vec![2, 3, 3], &[0.5, 0.25, 0.125][..]));
         assert!(header.iter().any(|l| l == "unit=W/sr/m2"));
 
         let e = write_image(&dir.path().join("b.hdr"), 4, 2, &px, &meta)

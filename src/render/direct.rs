@@ -111,6 +111,15 @@ struct SampleAt {
     part: Part,
 }
 
+/// How [`DirectLight::arrivals`] turns distances into times: distance /
+/// `c` (scene units per second) + `delay` (s), none before `earliest` (s).
+#[derive(Clone, Copy, Debug)]
+struct Timing {
+    c: f64,
+    delay: f64,
+    earliest: f64,
+}
+
 /// The distances a stratum reports with its share.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Times {
@@ -313,7 +322,7 @@ impl<'a> DirectLight<'a> {
     pub fn irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32) -> Rgb {
         let mut e = [0.0f32; 3];
         let at = SampleAt { p, n, rotate, times: Times::None, part: Part::ALL };
-        self.arrivals(&at, 1.0, 0.0, true, &|_| false, rng, &mut |arrival| {
+        self.arrivals(&at, &Timing { c: 1.0, delay: 0.0, earliest: f64::NEG_INFINITY }, &|_| false, rng, &mut |arrival| {
             let share = match arrival {
                 Arrival::Points { share, .. } | Arrival::Span { share, .. } => share,
                 Arrival::Triangle { radiance, g, .. } => radiance.map(|v| v * g),
@@ -401,7 +410,8 @@ impl<'a> DirectLight<'a> {
         let DirectBins { p, n, delay, c, bins, weight, part } = *q;
         let inv_dt = 1.0 / bins.dt as f32;
         let end = bins.t0 + bins.count as f64 * bins.dt;
-        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, c, delay, true, &|_| false, rng, &mut |arrival| match arrival {
+        let earliest = self.earliest_arrival(p, c) + delay;
+        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, &Timing { c, delay, earliest }, &|_| false, rng, &mut |arrival| match arrival {
             Arrival::Points { share, times } => {
                 let scale = inv_dt / (SUB * SUB) as f32;
                 for &t in times {
@@ -455,7 +465,7 @@ impl<'a> DirectLight<'a> {
                 window.mean_over(a, b.max(a * (1.0 + 1e-9) + f64::MIN_POSITIVE)) == 0.0
             })
         };
-        self.arrivals(&at, q.c, q.delay, true, &outside, rng, &mut |arrival| match arrival {
+        self.arrivals(&at, &Timing { c: q.c, delay: q.delay, earliest: q.earliest }, &outside, rng, &mut |arrival| match arrival {
             Arrival::Points { .. } => unreachable!("windows take corner arrivals"),
             Arrival::Span { share, mut t } => {
                 // The linear fit may reach a little before the nearest point of the source.
@@ -479,10 +489,11 @@ impl<'a> DirectLight<'a> {
     }
 
     /// Calls `f` for each part of the included sources' light arriving at
-    /// `at.p` (times in seconds: distance / `c` + `delay`): a mesh source's
-    /// fine triangles of visible cells when `cells` (and it has them), else
-    /// each unoccluded stratum with its point arrivals.
-    fn arrivals(&self, at: &SampleAt, c: f64, delay: f64, cells: bool, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, f: &mut impl FnMut(Arrival)) {
+    /// `at.p` (times as `timing` gives them): a mesh source's fine triangles
+    /// of visible cells when it has them, else each unoccluded stratum with
+    /// its point arrivals.
+    fn arrivals(&self, at: &SampleAt, timing: &Timing, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, f: &mut impl FnMut(Arrival)) {
+        let Timing { c, delay, earliest } = *timing;
         let SampleAt { p, n, part, .. } = *at;
         let all_cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
@@ -491,7 +502,7 @@ impl<'a> DirectLight<'a> {
             if !self.included(idx) || skip(idx) {
                 continue;
             }
-            let Some(source_cells) = all_cells[idx].as_ref().filter(|_| cells) else {
+            let Some(source_cells) = all_cells[idx].as_ref() else {
                 self.source_samples(idx, at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, f));
                 continue;
             };
@@ -512,8 +523,16 @@ impl<'a> DirectLight<'a> {
                     let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
                     let mut t = [0.0; 3];
                     if at.times != Times::None {
-                        t = tri.corners.map(|q| (q - p).length() as f64 / c + delay);
+                        let dist = tri.corners.map(|q| (q - p).length() as f64);
+                        // Distance is convex: the corners' linear spread puts the
+                        // light late. For a quadratic distance the triangle's mean
+                        // is (3·d(centroid) + the corners' mean) / 4; shift to it.
+                        let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) / 3.0);
+                        t = dist.map(|v| (v + shift) / c + delay);
                         t.sort_by(f64::total_cmp);
+                        if t[0] < earliest {
+                            t = t.map(|v| v + (earliest - t[0]));
+                        }
                     }
                     f(Arrival::Triangle { radiance, g, t });
                 }
@@ -680,6 +699,38 @@ mod tests {
             }
             let (sg, sw) = (got.iter().map(|v| v[0] as f64).sum::<f64>(), want.iter().sum::<f64>());
             assert!((sg / sw - 1.0).abs() < 2e-3, "{p}: total {sg} vs {sw}");
+        }
+    }
+
+    /// The density at one time (a window of ± 0.5 ps) against the binned
+    /// profile of the same cells at the same points: equal where the profile
+    /// is smooth over a bin.
+    #[test]
+    fn density_at_a_time_matches_the_binned_profile() {
+        let scene = parse_str(LAMP, "lamp.rad", &LoadOptions::default()).unwrap();
+        let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        let c = 1e9;
+        for samples in [4, 16] {
+            let direct = DirectLight::new(&emitters, accel.as_ref(), samples, None);
+            let bins = TimeBins::new(250.0e-9, 450.0e-9, 400).unwrap();
+            for p in [Vec3::new(50.0, 0.0, 40.0), Vec3::new(-120.0, 0.0, 200.0)] {
+                let n = Vec3::Y;
+                let mut got = vec![[0.0f32; 3]; bins.count];
+                direct.add_binned(&DirectBins { p, n, delay: 0.0, c, bins: &bins, weight: [1.0; 3], part: Part::ALL }, &mut Rng::new(1, 2), &mut got);
+                let peak = got.iter().map(|v| v[0]).fold(0.0, f32::max);
+                let earliest = direct.earliest_arrival(p, c);
+                for b in (0..bins.count).step_by(7) {
+                    let t = bins.t0 + (b as f64 + 0.5) * bins.dt;
+                    let h = 0.5e-12;
+                    let q = DirectAt { p, n, delay: 0.0, c, window: Window::Box { lo: t - h, hi: t + h }, scale: 0.5 / h, earliest };
+                    let at = direct.windowed(&q, &mut Rng::new(1, 2))[0];
+                    let smooth = b > 0 && b + 1 < bins.count && (got[b - 1][0] - got[b + 1][0]).abs() < 0.05 * peak;
+                    if smooth {
+                        assert!((at - got[b][0]).abs() < 0.03 * peak, "{samples} samples, {p}, t {t:e}: at t {at} vs bin {}", got[b][0]);
+                    }
+                }
+            }
         }
     }
 }

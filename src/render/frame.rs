@@ -102,6 +102,11 @@ pub fn clamp_rows(rows: (u32, u32), height: u32) -> (u32, u32) {
 /// pixels may take its mean (as the search radius bounds photon estimates).
 const GATHER_REACH: f32 = 0.1;
 
+/// Half-width (s) of the window whose mean is taken as the direct light's
+/// density at t: far narrower than any source's spread of arrivals, so it
+/// blurs no front, and independent of N.
+const DIRECT_DENSITY_HALF: f64 = 0.5e-12;
+
 /// A pixel's photon estimate at its one diffuse point, kept for its
 /// neighbours to interpolate.
 #[derive(Clone, Copy, Debug)]
@@ -359,11 +364,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             Quantity::Steady => return d.irradiance(p, n, rng, 0),
             // The seed's form takes direct light from its photons.
             Quantity::Seed => return [0.0; 3],
-            // What arrived over the window just before t: nothing shows before it arrives.
-            Quantity::Density => {
-                let half = self.density_half_window();
-                (Window::Box { lo: t - 2.0 * half, hi: t }, 0.5 / half)
-            }
+            // The density at t itself (the arrivals' exact spreads over a
+            // window too narrow to blur any front; independent of N).
+            Quantity::Density => (Window::Box { lo: t - DIRECT_DENSITY_HALF, hi: t + DIRECT_DENSITY_HALF }, 0.5 / DIRECT_DENSITY_HALF),
             q => (window_for(q, t).expect("step and pulse have windows"), 1.0),
         };
         d.windowed(&DirectAt { p, n, delay: 0.0, c, window, scale, earliest: d.earliest_arrival(p, c) }, rng)
