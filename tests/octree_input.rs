@@ -241,7 +241,7 @@ fn a_thousand_instances_cost_one_object_and_their_placements() {
         }
     }
     assert!(surfaces.len() > 100_000);
-    let mut scene = Scene { objects: vec![Object { file: "grid.oct".into(), surfaces }], ..Scene::default() };
+    let mut scene = Scene { objects: vec![Object { file: "grid.oct".into(), surfaces, nested: Vec::new() }], ..Scene::default() };
     scene.blocks.push(Block { object: 0, material: None, first: 0 });
     for k in 0..1000 {
         let args: Vec<String> = format!("-rz {k} -t {} 0 {}", k % 10 * 300, k / 10 * 5).split_whitespace().map(String::from).collect();
@@ -290,4 +290,87 @@ fn instance_errors_are_clear() {
     let e = load(&rad).unwrap_err();
     let canon = std::fs::canonicalize(&oct).unwrap();
     assert_eq!(e, format!("{rad}:1: instance cycle: {} -> {}", canon.display(), canon.display()));
+}
+
+// ---- nested instances (tests/data/nested, see make_refs.py there) ----
+
+use slowlight::scene::Material;
+
+/// Every ray of `case` against rtrace's first hit: distance, normal (up to
+/// its sign) and the glow's value, which names the material.
+fn nested_case(case: &str) -> [usize; 5] {
+    let d = Path::new("tests/data/nested");
+    let scene = load(d.join(format!("{case}.rad")).to_str().unwrap()).unwrap();
+    let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+    let num = |f: &str| -> Vec<Vec<f32>> {
+        std::fs::read_to_string(d.join(f)).unwrap().lines().map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect()).collect()
+    };
+    let (rays, out) = (num(&format!("{case}.rays")), num(&format!("{case}.out")));
+    assert_eq!(rays.len(), out.len());
+    let colours = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.5, 0.5, 0.5]];
+    let mut seen = [0; 5];
+    for (r, o) in rays.iter().zip(&out) {
+        let ray = Ray::new(Vec3::new(r[0], r[1], r[2]), Vec3::new(r[3], r[4], r[5]));
+        let h = accel.intersect(&ray, f32::INFINITY);
+        let value = [o[4], o[5], o[6]];
+        let k = colours.iter().position(|c| *c == value).unwrap_or_else(|| panic!("value {value:?}"));
+        seen[k] += 1;
+        let Some(h) = h else {
+            assert!(o[0] >= 1e9, "{case}: missed along {r:?}, rtrace hit at {}", o[0]);
+            continue;
+        };
+        assert!((h.t - o[0]).abs() <= 1e-4 * o[0], "{case}: t {} vs rtrace {} along {r:?}", h.t, o[0]);
+        let n = Vec3::new(o[1], o[2], o[3]);
+        assert!((h.n.dot(n).abs() - 1.0).abs() < 1e-4, "{case}: normal {} vs rtrace {n}", h.n);
+        let (_, m) = scene.hit_surface(h.surface).unwrap();
+        let Material::Glow { color, .. } = scene.materials[m.unwrap() as usize].material else { panic!() };
+        assert_eq!(color, value, "{case}: material along {r:?}");
+    }
+    seen
+}
+
+#[test]
+fn nested_instances_hit_as_rtrace() {
+    let top = load("tests/data/nested/top.rad").unwrap();
+    // 3 of mid.oct, each with its 2 of leaf.oct; mid and leaf stored once.
+    assert_eq!((top.instances.len(), top.objects.len()), (9, 2));
+    for case in ["top", "deep"] {
+        let seen = nested_case(case);
+        // Misses, red, green, blue and the white override all occur.
+        assert!(seen.iter().all(|&n| n > 10), "{case}: {seen:?}");
+    }
+}
+
+#[test]
+fn nesting_deeper_than_the_limit_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // One more than the loader's limit (MAX_DEPTH in octree_scene.rs).
+    let levels = 17;
+    // lvK.oct: a normal octree of lvK.rad, which instances lv(K+1).oct; the
+    // last holds a sphere.
+    for k in (1..=levels).rev() {
+        let rad = dir.path().join(format!("lv{k}.rad"));
+        let text = if k == levels { "void plastic p 0 0 5 .5 .5 .5 0 0\np sphere s 0 0 4 0 0 0 1\n".to_string() } else { format!("void instance x 1 lv{}.oct 0 0\n", k + 1) };
+        std::fs::write(&rad, text).unwrap();
+        let count: u32 = if k == levels { 2 } else { 1 };
+        let mut b = b"#?RADIANCE\nFORMAT=Radiance_octree\n\n".to_vec();
+        b.extend_from_slice(&287u16.to_be_bytes());
+        for s in ["0", "0", "0", "1", rad.to_str().unwrap(), ""] {
+            b.extend_from_slice(s.as_bytes());
+            b.push(0);
+        }
+        b.extend_from_slice(&count.to_be_bytes());
+        b.push(0);
+        std::fs::write(dir.path().join(format!("lv{k}.oct")), &b).unwrap();
+    }
+    // 16 octrees deep load; 17 do not.
+    let ok = dir.path().join("ok.rad");
+    std::fs::write(&ok, "void instance top 1 lv2.oct 0 0\n").unwrap();
+    let s = load(ok.to_str().unwrap()).unwrap();
+    assert_eq!((s.instances.len(), s.objects.len()), (16, 16));
+    let bad = dir.path().join("bad.rad");
+    std::fs::write(&bad, "void instance top 1 lv1.oct 0 0\n").unwrap();
+    let e = load(bad.to_str().unwrap()).unwrap_err();
+    assert!(e.starts_with(&format!("{}:1: ", dir.path().join("lv16.rad").display())), "{e}");
+    assert!(e.contains("instances nested more than 16 octrees deep") && e.contains("lv17.oct"), "{e}");
 }

@@ -8,6 +8,13 @@
 //! (object, modifier) pair, so a hundred instances of one octree share one
 //! block; an instance whose modifier is not `void` replaces the object's
 //! materials by its own (as Radiance does), and gets a block of its own.
+//!
+//! Instances inside an instanced octree are kept with its object
+//! ([`Object::nested`], placed in the object's frame, already expanded
+//! through any deeper levels) and expanded when the object is placed: each
+//! becomes an instance of its own with the composed transform. A non-void
+//! modifier of the outer instance replaces the materials of the nested
+//! ones too (Radiance's o_instance.c), else theirs apply.
 
 use super::model::{MaterialId, Scene, Shape, Surface};
 use super::xform::Transform;
@@ -20,6 +27,21 @@ use std::path::PathBuf;
 pub struct Object {
     pub file: PathBuf,
     pub surfaces: Vec<Surface>,
+    /// The instances inside it, in its own coordinates.
+    pub nested: Vec<Nested>,
+}
+
+/// An instance inside an instanced object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Nested {
+    pub name: String,
+    /// Index into `Scene::objects`.
+    pub object: u32,
+    /// Its object to this object's frame.
+    pub xform: Transform,
+    /// Its modifier replacing the stored materials, if not `void`.
+    pub material: Option<MaterialId>,
+    pub modifier: String,
 }
 
 /// One placement of an object.

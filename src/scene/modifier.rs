@@ -14,7 +14,7 @@
 
 use super::cal::{ExprHandle, FnHandle};
 use super::data::DataArray;
-use super::font::TextPattern;
+use super::font::{Text, TextPattern};
 use super::model::{Location, Rgb};
 use super::picture::Picture;
 use super::sky::SkyFunc;
@@ -52,12 +52,17 @@ pub enum ModKind {
     Colorfunc([ExprHandle; 3]),
     /// `texfunc`: a perturbation added to the surface normal.
     Texfunc([ExprHandle; 3]),
-    /// `mixfunc` of two patterns or textures (`None`: void): the sides'
-    /// results blended by `coef` (clipped to [0, 1]).
-    Mixfunc { fore: Option<ModifierId>, back: Option<ModifierId>, coef: ExprHandle },
-    /// The coefficient of a `mixfunc` between materials (the material is
-    /// [`super::Material::Mix`]).
-    Coefficient(ExprHandle),
+    /// `texdata`: a perturbation added to the surface normal, from three
+    /// arrays (x, y, z) interpolated at coordinates given by expressions,
+    /// component k being `funcs[k](dx, dy, dz)`.
+    Texdata(Box<DataMod>),
+    /// `mixfunc`, `mixdata`, `mixpict` or `mixtext` of two patterns or
+    /// textures (`None`: void): the sides' results blended by the
+    /// coefficient (clipped to [0, 1]).
+    Mix { fore: Option<ModifierId>, back: Option<ModifierId>, coef: Coef },
+    /// The coefficient of such a mixture between materials (the material
+    /// is [`super::Material::Mix`]).
+    Coefficient(Coef),
     /// The orientation vector `ux uy uz` of plastic2, metal2, trans2 or
     /// ashik2 where it varies over the surface (the modifier is named after
     /// the material; it is not a link of a chain).
@@ -95,6 +100,39 @@ pub struct DataMod {
     pub funcs: Vec<FuncRef>,
 }
 
+/// A mixture's coefficient, by type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Coef {
+    /// `mixfunc`: an expression.
+    Expr(ExprHandle),
+    /// `mixdata` (one array, `funcs[0](value)`) or `mixpict` (a picture,
+    /// `funcs[0](r, g, b)`).
+    Data(Box<DataMod>),
+    /// `mixtext`: 1 inside the glyphs (the foreground), else 0 (the point
+    /// seen in world coordinates).
+    Text(Arc<Text>),
+}
+
+impl Coef {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Coef::Expr(_) => "mixfunc",
+            Coef::Data(d) if matches!(d.source, DataSource::Picture(_)) => "mixpict",
+            Coef::Data(_) => "mixdata",
+            Coef::Text(_) => "mixtext",
+        }
+    }
+
+    /// Its coordinate or coefficient expressions.
+    fn exprs(&self) -> &[ExprHandle] {
+        match self {
+            Coef::Expr(e) => std::slice::from_ref(e),
+            Coef::Data(d) => &d.coords,
+            Coef::Text(_) => &[],
+        }
+    }
+}
+
 /// Where a data pattern's values come from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum DataSource {
@@ -119,7 +157,8 @@ pub struct FuncRef {
 /// Finds the functions a modifier names in the finished program.
 pub fn resolve(m: &mut Modifier, prog: &super::cal::Program) -> Result<(), String> {
     let funcs = match &mut m.kind {
-        ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) => &mut d.funcs[..],
+        ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) | ModKind::Texdata(d) => &mut d.funcs[..],
+        ModKind::Mix { coef: Coef::Data(d), .. } | ModKind::Coefficient(Coef::Data(d)) => &mut d.funcs[..],
         ModKind::Specfunc { func, .. } => std::slice::from_mut(func),
         _ => return Ok(()),
     };
@@ -137,7 +176,8 @@ impl ModKind {
             ModKind::Sky(_) | ModKind::Brightfunc(_) => "brightfunc",
             ModKind::Colorfunc(_) => "colorfunc",
             ModKind::Texfunc(_) => "texfunc",
-            ModKind::Mixfunc { .. } | ModKind::Coefficient(_) => "mixfunc",
+            ModKind::Texdata(_) => "texdata",
+            ModKind::Mix { coef, .. } | ModKind::Coefficient(coef) => coef.type_name(),
             ModKind::Orientation(_) => "orientation of",
             ModKind::Data(d) => match (&d.source, d.funcs.len()) {
                 (DataSource::Picture(_), _) => "colorpict",
@@ -158,8 +198,9 @@ impl ModKind {
 pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), super::cal::EvalError> {
     let exprs: &[ExprHandle] = match &m.kind {
         ModKind::Sky(_) | ModKind::Brdf { .. } | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
-        ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) => &d.coords,
-        ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
+        ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) | ModKind::Texdata(d) => &d.coords,
+        ModKind::Coefficient(c) | ModKind::Mix { coef: c, .. } => c.exprs(),
+        ModKind::Brightfunc(e) => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) | ModKind::Orientation(e) => e,
     };
     ev.set_ray(&super::cal::RayState { d: [0.0, 0.0, -1.0], n: [0.0, 0.0, 1.0], rdot: 1.0, args: &m.args, ..Default::default() });

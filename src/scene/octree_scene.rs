@@ -18,12 +18,14 @@
 //!   scene's table. A modifier other than `void` replaces the stored
 //!   materials. An `!xform` around the instance applies after the
 //!   instance's own transform (`-m` replaces its modifier, `-n` prefixes
-//!   its name). An octree that instances itself, directly or not, is an
-//!   `instance cycle` error; other instances inside an instanced octree are
-//!   not supported yet (Radiance allows them).
+//!   its name). Instances inside an instanced octree are read with it and
+//!   placed with it, their transforms composed (see `instance.rs`), up to
+//!   [`MAX_DEPTH`] octrees deep and [`MAX_INSTANCES`] placements in all.
+//!   An octree that instances itself, directly or not, is an `instance
+//!   cycle` error.
 
 use super::error::SceneError;
-use super::instance::{Block, Instance, Object};
+use super::instance::{Block, Instance, Nested, Object};
 use super::lexer::Tok;
 use super::mesh;
 use super::model::{Material, MaterialId, Shape};
@@ -33,6 +35,13 @@ use super::parser::{clip, Loader, Prim, Source};
 use super::types;
 use super::xform::{parse_transform, XformCtx};
 use std::path::{Path, PathBuf};
+
+/// Most octrees inside each other (the scene's own level not counted).
+pub const MAX_DEPTH: usize = 16;
+
+/// Most instances after nested ones are expanded (about 170 bytes each in
+/// the accelerator).
+pub const MAX_INSTANCES: usize = 10_000_000;
 
 impl Loader<'_> {
     /// Reads an octree given as a scene argument.
@@ -135,6 +144,29 @@ impl Loader<'_> {
         let path = find_on_raypath(file, &src.dir)
             .ok_or_else(|| src.err(p.strings[0].line, format!("{d}: cannot find {what} '{}' on RAYPATH or in '{}'", clip(file), src.dir.display())))?;
         let object = if p.ty == "mesh" { self.mesh_of(&path, file, line, src)? } else { self.object_of(&path, file, line, src)? };
+        let name = ctx.name(p.id.text);
+        let xform = xf.then(&ctx.xf);
+        let loc = super::model::Location { file: std::sync::Arc::new(PathBuf::from(&src.name)), line };
+        let nested = self.scene.objects[object as usize].nested.len();
+        if self.scene.instances.len() + 1 + nested > MAX_INSTANCES {
+            return Err(src.err(line, format!("{d}: more than {MAX_INSTANCES} instances once the instances inside '{}' are placed ({nested} of them)", clip(file))));
+        }
+        self.place(Instance { name: name.clone(), object, xform: xform.clone(), block: 0, modifier: modifier.to_string(), loc: loc.clone() }, material);
+        for k in 0..nested {
+            let n = &self.scene.objects[object as usize].nested[k];
+            let (m, modifier) = match material {
+                Some(_) => (material, modifier.to_string()),
+                None => (n.material, n.modifier.clone()),
+            };
+            let inst = Instance { name: format!("{name}.{}", n.name), object: n.object, xform: n.xform.then(&xform), block: 0, modifier, loc: loc.clone() };
+            self.place(inst, m);
+        }
+        Ok(())
+    }
+
+    /// Adds an instance with its block, that of (object, material).
+    fn place(&mut self, mut inst: Instance, material: Option<MaterialId>) {
+        let object = inst.object;
         let block = match self.scene.blocks.iter().position(|b| b.object == object && b.material == material) {
             Some(b) => b,
             None => {
@@ -143,15 +175,8 @@ impl Loader<'_> {
                 self.scene.blocks.len() - 1
             }
         };
-        self.scene.instances.push(Instance {
-            name: ctx.name(p.id.text),
-            object,
-            xform: xf.then(&ctx.xf),
-            block: block as u32,
-            modifier: modifier.to_string(),
-            loc: super::model::Location { file: std::sync::Arc::new(PathBuf::from(&src.name)), line },
-        });
-        Ok(())
+        inst.block = block as u32;
+        self.scene.instances.push(inst);
     }
 
     fn modifier_id(&self, name: &str, line: usize, src: &Source) -> Result<MaterialId, SceneError> {
@@ -171,26 +196,69 @@ impl Loader<'_> {
         if !octree::is_octree(path) {
             return Err(src.err(line, format!("'{}' is not a Radiance octree", clip(file))));
         }
+        if self.chain.len() >= MAX_DEPTH {
+            let names: Vec<String> = self.chain.iter().chain([&canon]).map(|c| c.display().to_string()).collect();
+            return Err(src.err(line, format!("instances nested more than {MAX_DEPTH} octrees deep: {}", names.join(" -> "))));
+        }
         let mut inner = Loader::new(self.opts);
         inner.chain = self.chain.iter().cloned().chain([canon.clone()]).collect();
         inner.cal = std::mem::take(&mut self.cal);
         let read = inner.read_octree(path);
         self.cal = std::mem::take(&mut inner.cal);
         read?;
-        if let Some(nested) = inner.scene.instances.first() {
-            return Err(src.err(line, format!("octree '{}' holds instance '{}': instances inside instances are not supported yet", clip(file), clip(&nested.name))));
-        }
         let shift = self.absorb(&mut inner.scene);
-        let mut surfaces = inner.scene.surfaces;
+        let mut surfaces = std::mem::take(&mut inner.scene.surfaces);
         for s in &mut surfaces {
             s.material = s.material.map(|m| m + shift);
         }
-        self.scene.files.extend(inner.scene.files);
-        Ok(self.add_object(path, canon, surfaces))
+        let nested = self.absorb_objects(&mut inner, shift);
+        self.scene.files.append(&mut inner.scene.files);
+        Ok(self.add_object(path, canon, surfaces, nested))
     }
 
-    fn add_object(&mut self, path: &Path, canon: PathBuf, surfaces: Vec<super::model::Surface>) -> u32 {
-        self.scene.objects.push(Object { file: path.to_path_buf(), surfaces });
+    /// Moves the objects an inner loader read into this scene (one already
+    /// here by its path is not added again) and returns its instances as
+    /// nested ones, their materials moved by `shift`.
+    fn absorb_objects(&mut self, inner: &mut Loader, shift: MaterialId) -> Vec<Nested> {
+        let mut canon = vec![PathBuf::new(); inner.scene.objects.len()];
+        for (c, &k) in &inner.instanced {
+            canon[k as usize] = c.clone();
+        }
+        let sm = |m: Option<MaterialId>| m.map(|m| m + shift);
+        // Nested objects are read before the object holding them, so `to` is
+        // filled for them when an object's own nested list is moved.
+        let mut to = Vec::with_capacity(canon.len());
+        for (k, mut o) in std::mem::take(&mut inner.scene.objects).into_iter().enumerate() {
+            if let Some(&here) = self.instanced.get(&canon[k]) {
+                to.push(here);
+                continue;
+            }
+            for s in &mut o.surfaces {
+                s.material = sm(s.material);
+            }
+            for n in &mut o.nested {
+                n.object = to[n.object as usize];
+                n.material = sm(n.material);
+            }
+            let nested = std::mem::take(&mut o.nested);
+            to.push(self.add_object(&o.file, std::mem::take(&mut canon[k]), o.surfaces, nested));
+        }
+        inner
+            .scene
+            .instances
+            .iter()
+            .map(|i| Nested {
+                name: i.name.clone(),
+                object: to[i.object as usize],
+                xform: i.xform.clone(),
+                material: sm(inner.scene.blocks[i.block as usize].material),
+                modifier: i.modifier.clone(),
+            })
+            .collect()
+    }
+
+    fn add_object(&mut self, path: &Path, canon: PathBuf, surfaces: Vec<super::model::Surface>, nested: Vec<Nested>) -> u32 {
+        self.scene.objects.push(Object { file: path.to_path_buf(), surfaces, nested });
         let k = self.scene.objects.len() as u32 - 1;
         self.instanced.insert(canon, k);
         k
@@ -236,7 +304,7 @@ impl Loader<'_> {
             })
             .collect();
         self.scene.files.push(path.to_path_buf());
-        Ok(self.add_object(path, canon, surfaces))
+        Ok(self.add_object(path, canon, surfaces, Vec::new()))
     }
 }
 
@@ -265,7 +333,7 @@ impl Loader<'_> {
         }
         for mut m in inner.modifiers.drain(..) {
             sx(&mut m.next);
-            if let ModKind::Mixfunc { fore, back, .. } = &mut m.kind {
+            if let ModKind::Mix { fore, back, .. } = &mut m.kind {
                 sx(fore);
                 sx(back);
             }

@@ -17,7 +17,7 @@
 use super::{PatternArgs, PatternBuilt};
 use crate::scene::cal::{context_for_file, Compiler, ExprHandle};
 use crate::scene::error::SceneError;
-use crate::scene::modifier::{inverse, ModKind};
+use crate::scene::modifier::{inverse, Coef, ModKind};
 use crate::scene::parser::clip;
 use crate::scene::sky::SkyFunc;
 use crate::scene::xform::{parse_transform, Transform, XformCtx};
@@ -107,7 +107,8 @@ impl CalState {
                 .map_err(|e| a.src.err(s[file_at].line, format!("{}: {e}", p.desc())))?;
         }
         let mut handles = Vec::new();
-        for (i, t) in s.iter().enumerate().filter(|(i, _)| exprs >> i & 1 == 1) {
+        // Strings past the 32nd (long transforms) are never expressions.
+        for (i, t) in s.iter().enumerate().filter(|&(i, _)| exprs.checked_shr(i as u32).unwrap_or(0) & 1 == 1) {
             let name = format!("{}: {} string {}", a.src.name, p.desc(), i + 1);
             let h = self.compiler.expression(t.text, &name, &ctx).map_err(|e| a.src.err(t.line, e.to_string()))?;
             handles.push(h);
@@ -155,7 +156,7 @@ pub(super) fn mixfunc(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
     need_strings(a, 4, "foreground background coef funcfile [transform]")?;
     let sides = [a.side(0)?, a.side(1)?];
     let f = a.funcs(3, 0b100)?;
-    Ok(PatternBuilt::mixture(sides, f.exprs[0], f.to_local, f.to_world))
+    Ok(PatternBuilt::mixture(sides, Coef::Expr(f.exprs[0]), f.to_local, f.to_world))
 }
 
 fn need_strings(a: &PatternArgs, n: usize, what: &str) -> Result<(), SceneError> {

@@ -13,7 +13,8 @@
 //! `mirror.rs`, `glass.rs` (glass, dielectric, interface), `mist.rs`, `light.rs` (light, glow,
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
-//! colordata, colorpict), `text.rs` (brighttext, colortext),
+//! colordata, colorpict, texdata, mixdata, mixpict), `text.rs`
+//! (brighttext, colortext, mixtext),
 //! `spectrum.rs` (spectrum, specfile, specdata, specfunc, specpict).
 
 mod aniso;
@@ -38,8 +39,7 @@ use super::error::SceneError;
 use super::lexer::Tok;
 use super::model::{Material, MaterialId, Rgb, Shape};
 use super::parser::{Prim, Source};
-use super::cal::ExprHandle;
-use super::modifier::{ModKind, ModifierId};
+use super::modifier::{Coef, ModKind, ModifierId};
 use super::xform::{SurfKind, Transform, XformCtx};
 use glam::Vec3;
 
@@ -115,7 +115,7 @@ impl PatternBuilt {
 
     /// A mixture: of patterns if neither side is a material, else of
     /// materials (a pattern side then counts as void, as in Radiance).
-    fn mixture(sides: [Named; 2], coef: ExprHandle, to_local: Transform, to_world: Transform) -> PatternBuilt {
+    fn mixture(sides: [Named; 2], coef: Coef, to_local: Transform, to_world: Transform) -> PatternBuilt {
         let material = |n: Named| match n {
             Named::Material(m) => Some(m),
             _ => None,
@@ -127,7 +127,7 @@ impl PatternBuilt {
         if sides.iter().any(|n| matches!(n, Named::Material(_))) {
             PatternBuilt::MaterialMix { fore: material(sides[0]), back: material(sides[1]), coef: ModKind::Coefficient(coef), to_local, to_world }
         } else {
-            PatternBuilt::modifier(ModKind::Mixfunc { fore: pattern(sides[0]), back: pattern(sides[1]), coef }, to_local, to_world)
+            PatternBuilt::modifier(ModKind::Mix { fore: pattern(sides[0]), back: pattern(sides[1]), coef }, to_local, to_world)
         }
     }
 }
@@ -303,8 +303,12 @@ pub(super) static TYPES: &[TypeDef] = &[
     pattern("brightdata", data::brightdata),
     pattern("colordata", data::colordata),
     pattern("colorpict", data::colorpict),
+    pattern("texdata", data::texdata),
+    pattern("mixdata", data::mixdata),
+    pattern("mixpict", data::mixpict),
     pattern("brighttext", text::brighttext),
     pattern("colortext", text::colortext),
+    pattern("mixtext", text::mixtext),
     pattern("spectrum", spectrum::spectrum),
     pattern("specfile", spectrum::specfile),
     pattern("specdata", spectrum::specdata),
@@ -314,14 +318,10 @@ pub(super) static TYPES: &[TypeDef] = &[
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
 pub(super) const UNSUPPORTED: &[&str] = &[
-    "texdata",
     "BRTDfunc",
     "plasdata",
     "metdata",
     "transdata",
-    "mixdata",
-    "mixtext",
-    "mixpict",
     "prism1",
     "prism2",
 ];

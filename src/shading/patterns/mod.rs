@@ -18,7 +18,7 @@
 use crate::scene::cal::{Evaluator, Program, RayState};
 use crate::scene::data::MAX_DIMS;
 use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, specpict_rgb, MAX_SPECDATA_POINTS};
-use crate::scene::modifier::{DataMod, DataSource};
+use crate::scene::modifier::{Coef, DataMod, DataSource};
 use crate::scene::{ModKind, Modifier, ModifierId, Rgb, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use std::cell::RefCell;
@@ -110,10 +110,7 @@ impl Chains {
         self.with_evaluator(|ev| {
             let m = &self.mods[id as usize];
             match (&m.kind, ev) {
-                (&ModKind::Coefficient(e), Some(ev)) => {
-                    ev.set_ray(&ray_state(m, at));
-                    self.value(m, ev.expr(e)).map_or(1.0, |c| c.clamp(0.0, 1.0) as f32)
-                }
+                (ModKind::Coefficient(c), ev) => self.coef(m, c, at, ev).map_or(1.0, |c| c.clamp(0.0, 1.0) as f32),
                 _ => 1.0,
             }
         })
@@ -224,15 +221,23 @@ impl Chains {
                         out.pert += w.as_vec3();
                     }
                 }
-                ModKind::Mixfunc { fore, back, coef } => {
+                ModKind::Texdata(d) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
                     ev.set_ray(&ray_state(m, at));
-                    let Some(c) = self.value(m, ev.expr(*coef)) else { continue };
+                    if let Some(v) = self.texdata(m, d, ev) {
+                        let w = DVec3::from_array(m.to_world.vector(v)) / m.to_world.sca;
+                        out.pert += w.as_vec3();
+                    }
+                }
+                ModKind::Mix { fore, back, coef } => {
+                    let Some(c) = self.coef(m, coef, at, ev.as_deref_mut()) else { continue };
                     let c = c.clamp(0.0, 1.0) as f32;
                     let mut sides = [Modified::NONE; 2];
-                    for (side, s) in [fore, back].into_iter().zip(&mut sides) {
-                        if let Some(h) = side {
-                            self.apply(*h, at, Some(&mut *ev), s);
+                    // A side of weight 0 is not evaluated (raymixture).
+                    let used = [c > FTINY, c < 1.0 - FTINY];
+                    for ((side, s), used) in [fore, back].into_iter().zip(&mut sides).zip(used) {
+                        if let (Some(h), true) = (side, used) {
+                            self.apply(*h, at, ev.as_deref_mut(), s);
                         }
                     }
                     let [f, b] = sides;
@@ -291,7 +296,52 @@ impl Chains {
     }
 }
 
+/// Radiance's `FTINY` (a mixture's side of weight below it is skipped).
+const FTINY: f32 = 1e-6;
+
 impl Chains {
+    /// A mixture's coefficient at `at` (before clipping), `None` where a
+    /// function failed.
+    fn coef(&self, m: &Modifier, c: &Coef, at: &PatternContext, ev: Option<&mut Evaluator>) -> Option<f64> {
+        if let Coef::Text(t) = c {
+            return Some(if t.inside(at.p.as_dvec3().to_array()) { 1.0 } else { 0.0 });
+        }
+        let ev = ev?;
+        ev.set_ray(&ray_state(m, at));
+        match c {
+            Coef::Expr(e) => self.value(m, ev.expr(*e)),
+            Coef::Data(d) => {
+                let mut pt = [0.0; MAX_DIMS];
+                for (x, &e) in pt.iter_mut().zip(&d.coords) {
+                    *x = self.value(m, ev.expr(e))?;
+                }
+                let f = d.funcs[0].handle?;
+                match &d.source {
+                    // mixdata: func(value); mixpict: func(r, g, b).
+                    DataSource::Arrays(a) => self.value(m, ev.call(f, &[a[0].value(&pt)])),
+                    DataSource::Picture(p) => self.value(m, ev.call(f, &p.color(pt[0], pt[1]))),
+                }
+            }
+            Coef::Text(_) => None,
+        }
+    }
+
+    /// A `texdata` perturbation in the modifier's frame (t_data.c): each
+    /// function of the three interpolated values.
+    fn texdata(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator) -> Option<[f64; 3]> {
+        let DataSource::Arrays(a) = &d.source else { return None };
+        let mut pt = [0.0; MAX_DIMS];
+        for (x, &e) in pt.iter_mut().zip(&d.coords) {
+            *x = self.value(m, ev.expr(e))?;
+        }
+        let dval = [a[0].value(&pt), a[1].value(&pt), a[2].value(&pt)];
+        let mut out = [0.0; 3];
+        for (o, f) in out.iter_mut().zip(&d.funcs) {
+            *o = self.value(m, ev.call(f.handle?, &dval))?;
+        }
+        Some(out)
+    }
+
     /// A data pattern's factor (p_data.c), `None` where a function failed.
     fn data(&self, m: &Modifier, d: &DataMod, ev: &mut Evaluator) -> Option<[f64; 3]> {
         let mut pt = [0.0; MAX_DIMS];
