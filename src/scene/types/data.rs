@@ -43,9 +43,27 @@ fn need(a: &PatternArgs, n: usize, what: &str) -> Result<(), SceneError> {
     Ok(())
 }
 
-fn read_data(a: &PatternArgs, i: usize) -> Result<Arc<DataArray>, SceneError> {
+fn read_data(a: &mut PatternArgs, i: usize) -> Result<Arc<DataArray>, SceneError> {
     let t = &a.p.strings[i];
-    DataArray::read(t.text, Some(a.dir)).map(Arc::new).map_err(|e| a.src.err(t.line, format!("{}: {e}", a.p.desc())))
+    let key = (t.text.to_string(), a.dir.to_path_buf());
+    if let Some(d) = a.cal.files.data.get(&key) {
+        return Ok(d.clone());
+    }
+    let d = DataArray::read(t.text, Some(a.dir)).map(Arc::new).map_err(|e| a.src.err(t.line, format!("{}: {e}", a.p.desc())))?;
+    a.cal.files.data.insert(key, d.clone());
+    Ok(d)
+}
+
+/// The picture named by string `i`.
+fn read_picture(a: &mut PatternArgs, i: usize) -> Result<Arc<Picture>, SceneError> {
+    let t = &a.p.strings[i];
+    let key = (t.text.to_string(), a.dir.to_path_buf());
+    if let Some(p) = a.cal.files.pictures.get(&key) {
+        return Ok(p.clone());
+    }
+    let p = Picture::read(t.text, Some(a.dir)).map(Arc::new).map_err(|e| a.src.err(t.line, format!("{}: {e}", a.p.desc())))?;
+    a.cal.files.pictures.insert(key, p.clone());
+    Ok(p)
 }
 
 /// The functions named by strings `names`, looked up in the context of
@@ -74,7 +92,7 @@ fn built(a: &mut PatternArgs, source: DataSource, nfunc: usize, file_at: usize, 
 
 /// Strings `first..first + 3`: three data files of the same number of
 /// dimensions (the same name is the same data, as p_data.c).
-fn three_arrays(a: &PatternArgs, first: usize) -> Result<Vec<Arc<DataArray>>, SceneError> {
+fn three_arrays(a: &mut PatternArgs, first: usize) -> Result<Vec<Arc<DataArray>>, SceneError> {
     let r = read_data(a, first)?;
     let mut arrays = vec![r.clone()];
     for i in first + 1..first + 3 {
@@ -104,9 +122,8 @@ pub(super) fn colordata(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError>
 
 pub(super) fn colorpict(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
     need(a, 7, "rfunc gfunc bfunc picture funcfile u v [transform]")?;
-    let t = &a.p.strings[3];
-    let pic = Picture::read(t.text, Some(a.dir)).map_err(|e| a.src.err(t.line, format!("{}: {e}", a.p.desc())))?;
-    built(a, DataSource::Picture(Arc::new(pic)), 3, 4, 2)
+    let pic = read_picture(a, 3)?;
+    built(a, DataSource::Picture(pic), 3, 4, 2)
 }
 
 pub(super) fn texdata(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
@@ -129,8 +146,7 @@ pub(super) fn mixdata(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
 pub(super) fn mixpict(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
     need(a, 7, "foreground background func picture funcfile u v [transform]")?;
     let sides = [a.side(0)?, a.side(1)?];
-    let t = &a.p.strings[3];
-    let pic = Picture::read(t.text, Some(a.dir)).map_err(|e| a.src.err(t.line, format!("{}: {e}", a.p.desc())))?;
-    let (d, to_local, to_world) = data_mod(a, DataSource::Picture(Arc::new(pic)), 2..3, 4, 2)?;
+    let pic = read_picture(a, 3)?;
+    let (d, to_local, to_world) = data_mod(a, DataSource::Picture(pic), 2..3, 4, 2)?;
     Ok(PatternBuilt::mixture(sides, Coef::Data(Box::new(d)), to_local, to_world))
 }

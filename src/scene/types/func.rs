@@ -21,20 +21,36 @@ use crate::scene::modifier::{inverse, Coef, ModKind};
 use crate::scene::parser::clip;
 use crate::scene::sky::SkyFunc;
 use crate::scene::xform::{parse_transform, Transform, XformCtx};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
+use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The scene's function language while it is read: one compiler, and the
-/// contexts whose file is already in.
+/// contexts whose file is already in; and the files of patterns read so far.
 pub(in crate::scene) struct CalState {
     pub compiler: Compiler,
     loaded: HashSet<String>,
+    pub(super) files: Files,
 }
 
 impl Default for CalState {
     fn default() -> Self {
-        CalState { compiler: Compiler::new(crate::scene::cal::Dialect::Renderer), loaded: HashSet::new() }
+        CalState { compiler: Compiler::new(crate::scene::cal::Dialect::Renderer), loaded: HashSet::new(), files: Files::default() }
     }
 }
+
+/// Data files, pictures and fonts by name and the folder of the scene file
+/// that names them, each read once (Radiance's getdata, getpict and
+/// getfont keep them by name: the cabin's tree names one picture in 2801
+/// patterns).
+#[derive(Default)]
+pub(super) struct Files {
+    pub data: HashMap<(String, PathBuf), Arc<crate::scene::data::DataArray>>,
+    pub pictures: HashMap<(String, PathBuf), Arc<crate::scene::picture::Picture>>,
+    pub fonts: FontCache,
+}
+
+pub(super) type FontCache = HashMap<(String, PathBuf), Arc<crate::scene::font::Font>>;
 
 /// A function modifier's expressions and frames.
 pub(super) struct Funcs {

@@ -15,6 +15,7 @@
 
 use super::{PatternArgs, PatternBuilt};
 use crate::scene::error::SceneError;
+use crate::scene::data::DataError;
 use crate::scene::font::{text_lines, Font, Text, TextPattern};
 use crate::scene::modifier::{Coef, ModKind};
 use crate::scene::xform::Transform;
@@ -26,7 +27,8 @@ fn text(a: &mut PatternArgs, colour: bool) -> Result<PatternBuilt, SceneError> {
     let reals = placed(a);
     let strings: Vec<String> = p.strings.iter().map(|t| t.text.to_string()).collect();
     let dir = a.dir;
-    let mut load = |name: &str| Font::read(name, Some(dir)).map(Arc::new);
+    let fonts = &mut a.cal.files.fonts;
+    let mut load = |name: &str| font(fonts, name, dir);
     let pattern = TextPattern::from_args(colour, &strings, &reals, Some(dir), &mut load).map_err(|e| a.src.err(p.m.line, format!("{}: {e}", p.desc())))?;
     Ok(PatternBuilt::modifier(ModKind::Text { ty, pattern: Arc::new(pattern) }, Transform::IDENTITY, Transform::IDENTITY))
 }
@@ -37,6 +39,17 @@ pub(super) fn brighttext(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError
 
 pub(super) fn colortext(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
     text(a, true)
+}
+
+/// Font `name`, read once per scene.
+fn font(cache: &mut super::func::FontCache, name: &str, dir: &std::path::Path) -> Result<Arc<Font>, DataError> {
+    let key = (name.to_string(), dir.to_path_buf());
+    if let Some(f) = cache.get(&key) {
+        return Ok(f.clone());
+    }
+    let f = Arc::new(Font::read(name, Some(dir))?);
+    cache.insert(key, f.clone());
+    Ok(f)
 }
 
 /// The reals with the anchor and motion vectors under the enclosing `!xform`.
@@ -69,8 +82,8 @@ pub(super) fn mixtext(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
     let strings: Vec<String> = p.strings[3..].iter().map(|t| t.text.to_string()).collect();
     let lines = text_lines(&strings, Some(a.dir)).map_err(|e| err(e.to_string()))?;
     let t = &p.strings[2];
-    let font = Font::read(t.text, Some(a.dir)).map_err(|e| a.src.err(t.line, format!("{}: {e}", p.desc())))?;
+    let font = font(&mut a.cal.files.fonts, t.text, a.dir).map_err(|e| a.src.err(t.line, format!("{}: {e}", p.desc())))?;
     let v = |k: usize| [reals[k], reals[k + 1], reals[k + 2]];
-    let text = Text::new(Arc::new(font), lines, v(0), v(3), v(6), reals.get(9).copied()).map_err(err)?;
+    let text = Text::new(font, lines, v(0), v(3), v(6), reals.get(9).copied()).map_err(err)?;
     Ok(PatternBuilt::mixture(sides, Coef::Text(Arc::new(text)), Transform::IDENTITY, Transform::IDENTITY))
 }
