@@ -334,6 +334,15 @@ fn nested_instances_hit_as_rtrace() {
     let top = load("tests/data/nested/top.rad").unwrap();
     // 3 of mid.oct, each with its 2 of leaf.oct; mid and leaf stored once.
     assert_eq!((top.instances.len(), top.objects.len()), (9, 2));
+    // leaf.oct placed directly and inside mid.oct is stored once, whichever comes first.
+    let dir = tempfile::tempdir().unwrap();
+    let abs = |f: &str| std::fs::canonicalize(Path::new("tests/data/nested").join(f)).unwrap().display().to_string();
+    for order in [["leaf.oct", "mid.oct"], ["mid.oct", "leaf.oct"]] {
+        let p = dir.path().join("both.rad");
+        std::fs::write(&p, format!("void instance a 1 {} 0 0\nvoid instance b 1 {} 0 0\n", abs(order[0]), abs(order[1]))).unwrap();
+        let s = load(p.to_str().unwrap()).unwrap();
+        assert_eq!((s.instances.len(), s.objects.len(), s.blocks.len()), (4, 2, 3), "{order:?}");
+    }
     for case in ["top", "deep"] {
         let seen = nested_case(case);
         // Misses, red, green, blue and the white override all occur.
@@ -367,7 +376,8 @@ fn nesting_deeper_than_the_limit_is_refused() {
     let ok = dir.path().join("ok.rad");
     std::fs::write(&ok, "void instance top 1 lv2.oct 0 0\n").unwrap();
     let s = load(ok.to_str().unwrap()).unwrap();
-    assert_eq!((s.instances.len(), s.objects.len()), (16, 16));
+    // Only the last octree has a surface: one instance is placed.
+    assert_eq!((s.instances.len(), s.objects.len(), s.objects[0].surfaces.len()), (1, 16, 1));
     let bad = dir.path().join("bad.rad");
     std::fs::write(&bad, "void instance top 1 lv1.oct 0 0\n").unwrap();
     let e = load(bad.to_str().unwrap()).unwrap_err();

@@ -151,7 +151,10 @@ impl Loader<'_> {
         if self.scene.instances.len() + 1 + nested > MAX_INSTANCES {
             return Err(src.err(line, format!("{d}: more than {MAX_INSTANCES} instances once the instances inside '{}' are placed ({nested} of them)", clip(file))));
         }
-        self.place(Instance { name: name.clone(), object, xform: xform.clone(), block: 0, modifier: modifier.to_string(), loc: loc.clone() }, material);
+        // An octree of instances only places them.
+        if !self.scene.objects[object as usize].surfaces.is_empty() {
+            self.place(Instance { name: name.clone(), object, xform: xform.clone(), block: 0, modifier: modifier.to_string(), loc: loc.clone() }, material);
+        }
         for k in 0..nested {
             let n = &self.scene.objects[object as usize].nested[k];
             let (m, modifier) = match material {
