@@ -1,0 +1,266 @@
+#!/usr/bin/env python3
+"""Steady irradiance of slowlight against converged Radiance on the corpus.
+
+For each Radiance test-suite scene (and the office) of
+/work/shared/radiance-tests that slowlight loads without --allow-shell,
+compares slowlight's steady irradiance at points on diffuse surfaces
+(scripts/data/corpus/CASE.pts) with Radiance 6.0a's rtrace, run as that
+corpus's README says. Not part of the test suite; results in
+docs/corpus-accuracy.md.
+
+    python3 scripts/corpus_accuracy.py                  # every case, table on stdout
+    python3 scripts/corpus_accuracy.py glass office     # some cases
+    python3 scripts/corpus_accuracy.py --make-points    # regenerate the point files
+
+Points (--make-points): a 24 x 24 grid of rays of the case's fisheye view
+(fish.vf, the office's fish.vp) traced by Radiance's rtrace (-opNM: hit,
+unperturbed normal, material); hits whose material is plastic, plastic2 or
+trans with a diffuse reflectance (mean colour x (1 - spec) [x (1 - trans)])
+of at least 0.05 are kept; a cheap irradiance (-ab 2 -ad 256) drops those
+below 2 % of the brightest; 16 are taken evenly along the list. Each point
+is lifted 1 mm (scene units: 1e-3, office 0.0131 = 1 mm) along the normal
+turned towards the eye.
+"""
+import argparse
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+CORPUS = Path(os.environ.get("CORPUS", "/work/shared/radiance-tests"))
+DATA = REPO / "scripts" / "data" / "corpus"
+WORK = Path(os.environ.get("CORPUS_WORK", "/tmp/corpus-accuracy"))
+
+C_M = "299792458"
+# case: (folder, view file, speed of light in scene units/s, point offset)
+CASES = {
+    **{c: ("renders", "fish.vf", C_M, 1e-3) for c in
+       ["dielectric", "glass", "inst", "mesh", "mirror", "patterns", "spectra", "tfunc", "trans"]},
+    "office": ("office", "fish.vp", "3934284226", 1e-3 / 0.0762),
+}
+# Cases that slowlight refuses today; checked again on every run.
+REFUSED = ["mist", "mixtex", "prism1", "prism2", "trans2", "wgmdf"]
+REF_OPTS = "-ab 10 -lr -12 -aa 0 -as 0 -lw 1e-6 -dj 0 -ds 0.05 -ad 4096".split()
+DIFFUSE = {"plastic", "plastic2", "trans"}
+
+
+def radiance_env():
+    import pyradiance
+    root = os.path.dirname(pyradiance.__file__)
+    env = dict(os.environ)
+    env["PATH"] = os.path.join(root, "bin") + os.pathsep + env["PATH"]
+    env["RAYPATH"] = ".:../lib:" + os.path.join(root, "lib")
+    return env
+
+
+def run(cmd, cwd, env, inp=None):
+    p = subprocess.run(cmd, cwd=cwd, env=env, input=inp, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))}: exit {p.returncode}\n{p.stderr[-2000:]}")
+    return p.stdout
+
+
+def nice(cmd):
+    return ["nice", "-n", "10", *cmd]
+
+
+def case_files(case):
+    folder = CORPUS / CASES.get(case, ("renders",))[0]
+    return folder, (folder / f"{case}.files").read_text().split()
+
+
+def tokens(path):
+    """Tokens of a Radiance scene file, comments and ! lines dropped; the
+    files a ! line names are returned apart."""
+    toks, incl = [], []
+    for line in path.read_text(errors="replace").splitlines():
+        s = line.strip()
+        if s.startswith("!"):
+            incl += [w for w in s[1:].split() if (path.parent / w).is_file()]
+            continue
+        toks += s.split("#", 1)[0].split()
+    return toks, incl
+
+
+def material_types(folder, files):
+    """name -> (type, real args) for every primitive of the files and the
+    files their ! commands name."""
+    out, seen, todo = {}, set(), list(files)
+    while todo:
+        f = folder / todo.pop()
+        if f in seen or not f.is_file() or f.suffix in (".oct", ".octf", ".rtm", ".hdr", ".pic", ".dat", ".cal"):
+            continue
+        seen.add(f)
+        toks, incl = tokens(f)
+        todo += incl
+        i = 0
+        try:
+            while i + 3 < len(toks):
+                _mod, typ, name = toks[i:i + 3]
+                i += 3
+                ns = int(toks[i]); i += 1 + ns
+                ni = int(toks[i]); i += 1 + ni
+                nr = int(toks[i]); reals = [float(x) for x in toks[i + 1:i + 1 + nr]]; i += 1 + nr
+                out[name] = (typ, reals)
+        except (ValueError, IndexError):
+            pass  # not a plain scene file (a mesh or a view): what was read stands
+    return out
+
+
+def diffuse_reflectance(typ, r):
+    if typ in ("plastic", "trans") and len(r) >= 5:
+        d = sum(r[:3]) / 3 * (1 - r[3])
+        return d * (1 - r[5]) if typ == "trans" and len(r) >= 7 else d
+    if typ == "plastic2" and len(r) >= 6:
+        return sum(r[:3]) / 3 * (1 - r[3])
+    return 0.0
+
+
+def make_points(case, env, n_pts=16):
+    folder, files = case_files(case)
+    view, offset = CASES[case][1], CASES[case][3]
+    oct_ = octree(case, env)
+    rays = run(["vwrays", "-fa", "-x", "24", "-y", "24", "-vf", view], folder, env)
+    rays = [l for l in rays.splitlines() if l.strip() and any(float(x) != 0 for x in l.split()[3:6])]
+    hits = run(["rtrace", "-h", "-fa", "-opNM", str(oct_)], folder, env, "\n".join(rays) + "\n")
+    mats = material_types(folder, files)
+    cand = []
+    for ray, h in zip(rays, hits.splitlines()):
+        w = h.split()
+        if len(w) < 7:
+            continue
+        typ, reals = mats.get(w[6], ("?", []))
+        if typ not in DIFFUSE or diffuse_reflectance(typ, reals) < 0.05:
+            continue
+        p = [float(x) for x in w[:3]]
+        n = [float(x) for x in w[3:6]]
+        d = [float(x) for x in ray.split()[3:6]]
+        if sum(a * b for a, b in zip(n, d)) > 0:
+            n = [-x for x in n]
+        cand.append(([p[k] + offset * n[k] for k in range(3)], n, w[6]))
+    pts = "".join(f"{p[0]:.6g} {p[1]:.6g} {p[2]:.6g} {n[0]:.6g} {n[1]:.6g} {n[2]:.6g}\n" for p, n, _ in cand)
+    quick = run(nice(["rtrace", "-h", "-I", "-ab", "2", "-ad", "256", "-aa", "0", "-lw", "1e-4", str(oct_)]), folder, env, pts)
+    e = [sum(map(float, l.split()[:3])) / 3 for l in quick.splitlines()]
+    lit = [c for c, v in zip(cand, e) if v >= 0.02 * max(e)]
+    step = max(1, len(lit) / n_pts)
+    chosen = [lit[int(k * step)] for k in range(min(n_pts, len(lit)))]
+    DATA.mkdir(parents=True, exist_ok=True)
+    with open(DATA / f"{case}.pts", "w") as f:
+        f.write(f"# {case}: {len(chosen)} points on diffuse surfaces (x y z nx ny nz; material in the comment),\n"
+                f"# made by scripts/corpus_accuracy.py --make-points from a 24x24 grid of {view}\n")
+        for p, n, m in chosen:
+            f.write(f"{p[0]:.6g} {p[1]:.6g} {p[2]:.6g} {n[0]:.6g} {n[1]:.6g} {n[2]:.6g} # {m}\n")
+    print(f"{case}: {len(cand)} diffuse hits, {len(lit)} lit, {len(chosen)} points", file=sys.stderr)
+
+
+def octree(case, env):
+    folder, files = case_files(case)
+    WORK.mkdir(parents=True, exist_ok=True)
+    oct_ = WORK / f"{case}.oct"
+    if not oct_.exists():
+        with open(oct_, "w") as f:
+            subprocess.run(["oconv", "-f", *files], cwd=folder, env=env, stdout=f, check=True)
+    return oct_
+
+
+def read_points(case):
+    return "".join(l.split("#")[0].strip() + "\n" for l in (DATA / f"{case}.pts").read_text().splitlines()
+                   if l.split("#")[0].strip())
+
+
+def values(text):
+    return [sum(map(float, l.split()[:3])) / 3 for l in text.splitlines() if l.strip()]
+
+
+def reference(case, env, runs):
+    folder, _ = case_files(case)
+    oct_, pts = octree(case, env), read_points(case)
+    out, t0 = [], time.time()
+    for k in range(runs):
+        if k:
+            time.sleep(1.1)  # -u+ in render.opt seeds from the clock
+        out.append(values(run(nice(["rtrace", "-h", "-I", *REF_OPTS, "@render.opt", str(oct_)]), folder, env, pts)))
+    return out, (time.time() - t0) / runs
+
+
+def slowlight(case, env, exe, photons, n, gathers):
+    folder, files = case_files(case)
+    tpm = WORK / f"{case}.tpm"
+    pts = read_points(case)
+    t0 = time.time()
+    run(nice([exe, "mkpmap", "-apt", str(tpm), photons, CASES[case][2], *files]), folder, env)
+    t_map = time.time() - t0
+    res = {}
+    for g in gathers:
+        t0 = time.time()
+        extra = [] if g is None else ["-ab", "0"]
+        res[g] = (values(run(nice([exe, "rtrace", "-h", "-I", *extra, "-ap", str(tpm), str(n), *files]), folder, env, pts)),
+                  time.time() - t0)
+    return t_map, res
+
+
+def pct(x):
+    return f"{100 * x:.1f} %"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("cases", nargs="*")
+    ap.add_argument("--make-points", action="store_true")
+    ap.add_argument("--runs", type=int, default=2, help="Radiance reference runs (default 2)")
+    ap.add_argument("--photons", default="2m")
+    ap.add_argument("-n", type=int, default=200)
+    ap.add_argument("--no-ab0", action="store_true", help="skip the -ab 0 (no final gather) column")
+    ap.add_argument("--no-build", action="store_true")
+    ap.add_argument("--detail", action="store_true", help="per-point table too")
+    a = ap.parse_args()
+    env = radiance_env()
+    env_b = dict(env, CARGO_BUILD_JOBS=env.get("CARGO_BUILD_JOBS", "1"))
+    if not a.no_build:
+        subprocess.run(nice(["cargo", "build", "--release", "--quiet"]), cwd=REPO, env=env_b, check=True)
+    exe = str(REPO / "target" / "release" / "slowlight")
+    cases = a.cases or list(CASES)
+    if a.make_points:
+        for c in cases:
+            make_points(c, env)
+        return
+    rows, detail = [], []
+    for c in cases:
+        refs, t_ref = reference(c, env, a.runs)
+        mean = [statistics.fmean(v) for v in zip(*refs)]
+        spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
+        t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0])
+        row = [c, str(len(mean)), f"{t_ref:.0f} s", pct(statistics.median(spread)), pct(max(spread)), f"{t_map:.0f} s"]
+        for g, (v, t) in res.items():
+            err = [abs(s - r) / r for s, r in zip(v, mean)]
+            row += [pct(statistics.median(err)), pct(max(err)), f"{t:.1f} s"]
+            if g is None:
+                ok = statistics.median(err) <= 0.10 and max(err) <= 0.25
+        row.append("yes" if ok else "no")
+        rows.append(row)
+        for k, r in enumerate(mean):
+            detail.append([c, str(k + 1), f"{r:.4g}", pct(spread[k])] +
+                          [f"{100 * (res[g][0][k] - r) / r:+.1f} %" for g in res])
+        print(" | ".join(row), file=sys.stderr, flush=True)
+    head = ["case", "points", "Radiance time/run", "ref. spread median", "ref. spread max", "mkpmap time",
+            "median err", "max err", "rtrace time"]
+    if not a.no_ab0:
+        head += ["median err -ab 0", "max err -ab 0", "rtrace -ab 0 time"]
+    head.append("target met")
+    print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    if a.detail:
+        h = ["case", "point", "reference W/m2", "ref. spread", "slowlight"] + ([] if a.no_ab0 else ["slowlight -ab 0"])
+        print("\n| " + " | ".join(h) + " |\n|" + "---|" * len(h))
+        for r in detail:
+            print("| " + " | ".join(r) + " |")
+
+
+if __name__ == "__main__":
+    main()
