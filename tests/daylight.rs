@@ -407,3 +407,30 @@ fn gather_of_a_sunlit_wall_gives_rho_e_and_arrives_after_the_bounce_path() {
     let late = at(t_min + 1e-6);
     assert!((late / e - 1.0).abs() < 2e-3, "step {late:.4} vs steady {e:.4}");
 }
+
+#[test]
+fn gather_without_shadow_rays_keeps_the_direct_photons_at_the_point() {
+    // A lone floor under the sun, direct light from photons (as daylight
+    // through glass gets it): every gather ray escapes, so the whole
+    // E = L Ω cos θ must come from the direct photons at the point itself
+    // (the gather used to drop them and return 0).
+    let th = 40f64.to_radians();
+    let s = scene(&format!("void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} 0 {} 0.5\n{FLOOR}", th.sin(), th.cos()));
+    let omega = std::f64::consts::TAU * (1.0 - (0.25f64.to_radians()).cos());
+    let expect = 1e6 * omega * th.cos();
+    let m = map(&s, 20_000, 2, &[]);
+    let world = Arc::new(World::new(s.clone(), Backend::Bvh).expect("accelerator"));
+    let r = Renderer::new(world, Arc::new(m));
+    let pts = [(Vec3::new(1.0, 2.0, 0.0), Vec3::Z), (Vec3::new(-3.0, 0.5, 0.0), Vec3::Z)];
+    let cfg = EstimateConfig { n: 400, direct: slowlight::pipeline::DirectMode::Photons, gather: Some(256), ..EstimateConfig::default() };
+    // 400 photons: relative noise about 1/√400 = 5 %; 4σ.
+    for (k, v) in r.irradiance(&pts, &cfg, None).unwrap().iter().enumerate() {
+        let e = (v[0] + v[1] + v[2]) as f64 / 3.0;
+        assert!((e / expect - 1.0).abs() < 0.2, "point {k}: gathered {e:.4} vs L Ω cos θ = {expect:.4} W/m²");
+    }
+    // The same at a time: the step long after arrival equals the steady value.
+    let steady = r.irradiance(&pts[..1], &cfg, None).unwrap()[0][0] as f64;
+    let step = EstimateConfig { quantity: Some(QuantityKind::Step), ..cfg.clone() };
+    let late = r.irradiance(&pts[..1], &step, Some(1e-6)).unwrap()[0][0] as f64;
+    assert!((late / steady - 1.0).abs() < 1e-3, "step {late:.4} vs steady {steady:.4}");
+}

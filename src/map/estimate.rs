@@ -198,12 +198,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let s0 = (st.c * t) as f32;
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
         match quantity {
-            Quantity::Steady => {
-                let bounces = self.filter.bounces.unwrap_or((0, u8::MAX));
-                self.tree
-                    .knn_spatial(x, bounces, Budget { k: st.n, max_dist2: max_d2 }, accept, scratch);
-                self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
-            }
+            Quantity::Steady => self.steady_part(x, n, self.filter.bounces.unwrap_or((0, u8::MAX)), scratch),
             Quantity::Seed => {
                 // The prototype's estimate is a plain box sum over the 4D ball.
                 self.tree
@@ -224,6 +219,16 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             // Sharp in time: no photon is spread, nothing is cut before it arrives.
             q => self.windowed(q, t, &TimeQuery { x, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: 0.0, weight: [1.0; 3] }, scratch),
         }
+    }
+
+    /// The steady irradiance at `x` (normal `n`) from the photons of
+    /// `bounces` (inclusive) that the filter accepts.
+    pub fn steady_part(&self, x: Vec3, n: Vec3, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
+        let st = &self.settings;
+        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && p.faces(n, NORMAL_COS) && self.filter.accepts(p);
+        self.tree.knn_spatial(x, bounces, Budget { k: st.n, max_dist2: st.max_radius * st.max_radius }, accept, scratch);
+        let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
+        self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
     }
 
     /// The time density of irradiance (W/m²/s) averaged over each bin of
@@ -259,7 +264,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         }
     }
 
-    fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+    /// [`Estimator::binned`] for the photons of `bounces` only.
+    pub fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         let BinnedQuery { x, n, delay, earliest, bins, blur, weight } = *q;
         let st = &self.settings;
         let accept = |p: &Photon| {

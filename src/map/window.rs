@@ -171,7 +171,8 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         self.windowed_part(quantity, t, q, self.filter.bounces.unwrap_or((0, u8::MAX)), scratch)
     }
 
-    fn windowed_part(&self, quantity: Quantity, t: f64, q: &TimeQuery, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
+    /// [`Estimator::windowed`] for the photons of `bounces` only.
+    pub fn windowed_part(&self, quantity: Quantity, t: f64, q: &TimeQuery, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
         let st = &self.settings;
         let n = q.n;
         let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && p.faces(n, NORMAL_COS) && self.filter.accepts(p);

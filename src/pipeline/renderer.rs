@@ -232,7 +232,8 @@ impl Renderer {
         let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {
-            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1)).transpose()? })
+            let direct_photons = sources.is_none() && r.filter.bounce_parts().0;
+            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1)).transpose()?, direct_photons })
         } else {
             None
         };

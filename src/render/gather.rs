@@ -5,7 +5,9 @@
 //! irradiance there: direct light by one shadow stratum per source (when
 //! the estimate has shadow rays) plus the photon estimate, so that
 //! E(p) = (π / M) Σ L_i. Rays that escape or meet a source add nothing:
-//! direct light at p is the shadow rays' (or the photons').
+//! direct light at p is the shadow rays' or, when the estimate has none
+//! (daylight through glass, `--direct photons`), the direct photons' at p,
+//! which the gather then adds itself.
 //!
 //! In time, light leaving x at t_x reaches p at t_x + s_g/c, s_g the gather
 //! segment's optical length: single-time estimates evaluate x at t − s_g/c
@@ -17,7 +19,8 @@ use crate::base::sampling::{cosine_hemisphere, Rng};
 use crate::base::photon::Photon;
 use crate::base::TimeBins;
 use crate::geometry::{offset_origin, Ray};
-use crate::map::estimate::BinnedQuery;
+use crate::map::estimate::{BinnedQuery, Quantity};
+use crate::map::window::TimeQuery;
 use crate::map::kdtree::Neighbours;
 use crate::render::direct::{DirectBins, DirectLight, Part};
 use crate::render::frame::{FrameSettings, RenderContext};
@@ -32,6 +35,10 @@ pub struct Gather<'a> {
     /// Direct light at the gather hits (one stratum per source), if the
     /// estimate takes direct light from shadow rays.
     pub direct: Option<DirectLight<'a>>,
+    /// Add the direct (bounce 0) photons at the gathering point itself:
+    /// set when the estimate has no shadow rays and its filter takes direct
+    /// photons, since the gather rays see only light that left surfaces.
+    pub direct_photons: bool,
 }
 
 /// A gather ray's first diffuse hit.
@@ -139,7 +146,20 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         }
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
         let mean_len = if hits > 0 { hits as f32 / inv_len } else { f32::INFINITY };
-        (e.map(|v| v * k), mean_len)
+        let mut e = e.map(|v| v * k);
+        if g.direct_photons {
+            let d = match settings.quantity {
+                Quantity::Steady | Quantity::Seed => self.estimator.steady_part(p, n, (0, 0), scratch),
+                q => {
+                    let at = TimeQuery { x: p, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
+                    self.estimator.windowed_part(q, t, &at, (0, 0), scratch)
+                }
+            };
+            for k in 0..3 {
+                e[k] += d[k];
+            }
+        }
+        (e, mean_len)
     }
 
     /// Adds the gathered light at `q.p` to `acc` as a time density, each
@@ -147,6 +167,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     pub(crate) fn gather_binned(&self, g: &Gather, q: &GatherBins, max_depth: u32, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
         let c = self.estimator.settings.c;
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
+        if g.direct_photons {
+            let bq = BinnedQuery { x: q.p, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
+            self.estimator.binned_part(&bq, (0, 0), scratch, acc);
+        }
         for i in 0..g.rays {
             let d = Self::gather_dir(g.rays, i, q.n, rng);
             let Some(h) = self.gather_hit(q.p, q.n, d, max_depth, rng) else { continue };
