@@ -130,9 +130,7 @@ ground polygon floor 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
 /// in its south wall, on a 30 × 30 m ground, under a clear sky with sun
 /// (March 21, noon, 40° N: the sun patch lies on the floor) and a ground
 /// glow. The opening holds an antimatter port facing into the room (+y).
-fn room() -> Scene {
-    scene(
-        "!gensky 3 21 12 +s -a 40 -o 105 -m 105
+const ROOM: &str = "!gensky 3 21 12 +s -a 40 -o 105 -m 105
 skyfunc glow skyglow 0 0 4 1 1 1 0
 skyglow source sky 0 0 4 0 0 1 180
 skyfunc glow groundglow 0 0 4 1 1 1 0
@@ -151,8 +149,10 @@ wall polygon s_high 0 0 12  0 0 2.2  4 0 2.2  4 0 3  0 0 3
 wall polygon s_left 0 0 12  0 0 1  1 0 1  1 0 2.2  0 0 2.2
 wall polygon s_right 0 0 12  3 0 1  4 0 1  4 0 2.2  3 0 2.2
 port polygon window 0 0 12  1 0 1  1 0 2.2  3 0 2.2  3 0 1
-",
-    )
+";
+
+fn room() -> Scene {
+    scene(ROOM)
 }
 
 #[test]
@@ -433,4 +433,16 @@ fn gather_without_shadow_rays_keeps_the_direct_photons_at_the_point() {
     let step = EstimateConfig { quantity: Some(QuantityKind::Step), ..cfg.clone() };
     let late = r.irradiance(&pts[..1], &step, Some(1e-6)).unwrap()[0][0] as f64;
     assert!((late / steady - 1.0).abs() < 1e-3, "step {late:.4} vs steady {steady:.4}");
+}
+
+#[test]
+fn ports_in_a_room_with_a_mesh_build_a_map() {
+    // Ports index the scene's own surfaces; a mesh's triangles (hit indices
+    // past them) used to panic the port accelerator ("index out of bounds").
+    let mesh = format!("{}/tests/data/mesh/quad.rtm", env!("CARGO_MANIFEST_DIR"));
+    let s = scene(&format!("{ROOM}void plastic red 0 0 5 .2 .8 .2 0 0\nvoid plastic blue 0 0 5 .9 .9 .9 0 0\nvoid mesh table 5 {mesh} -t 2 2 0.5 0 0\n"));
+    assert!(!s.instances.is_empty(), "the mesh is placed as an instance");
+    let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
+    let m = map(&s, 5_000, 1, &ports);
+    assert!(m.header.stored >= 5_000);
 }

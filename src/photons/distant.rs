@@ -637,7 +637,8 @@ pub fn distant_emitters(
             out.iter().any(|e| e.port_surface().is_some()),
             "no distant source shines through the photon ports: their normals must point into the interior (or use -apo- / -apo0)"
         );
-        let accel = crate::geometry::build(scene, &|i| side[i].is_some(), crate::geometry::Backend::Bvh)?;
+        // Hit indices past the scene's surfaces are instanced objects', never ports.
+        let accel = crate::geometry::build(scene, &|i| side.get(i).is_some_and(|s| s.is_some()), crate::geometry::Backend::Bvh)?;
         Some(Ports { accel, side, faces: guide })
     };
     Ok((out, ports))
