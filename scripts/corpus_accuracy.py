@@ -20,8 +20,15 @@ of at least 0.05 are kept; a cheap irradiance (-ab 2 -ad 256) drops those
 below 2 % of the brightest; 16 are taken evenly along the list. Each point
 is lifted 1 mm (scene units: 1e-3, office 0.0131 = 1 mm) along the normal
 turned towards the eye.
+
+Besides the cases as given: glass against a reference whose illum window
+is replaced by its glass (VARIANTS), and the daylit cases with photon
+ports on their window (PORTS). References are cached in CORPUS_WORK
+(default /tmp/corpus-accuracy) by the points' text.
 """
 import argparse
+import hashlib
+import json
 import os
 import re
 import shutil
@@ -43,8 +50,21 @@ CASES = {
        ["dielectric", "glass", "inst", "mesh", "mirror", "patterns", "spectra", "tfunc", "trans"]},
     "office": ("office", "fish.vp", "3934284226", 1e-3 / 0.0762),
 }
+# Cases whose Radiance reference also runs on changed files: case ->
+# (its own name, file replaced, replacement in DATA). glass's window is an
+# illum made by mkillum from the original sunset.hdr, not the stand-in sky
+# slowlight and rtrace both see through it: rtrace takes the illum's
+# recorded distribution as the window's light, slowlight (like Radiance's
+# photon map) its alternate material, clear glass.
+VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad")}
+
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mist", "mixtex", "prism1", "prism2", "trans2", "wgmdf"]
+# Photon ports for the daylit cases (mkpmap -apo MOD on the window's
+# modifier): an extra row each, against the same reference (glass: the
+# illum-free one). mirror's only opening is cut by antimatter (see the doc).
+PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "tfunc": "tfunc_mat", "trans": "yellow_trans",
+         "office": "window_glass"}
 REF_OPTS = "-ab 10 -lr -12 -aa 0 -as 0 -lw 1e-6 -dj 0 -ds 0.05 -ad 4096".split()
 DIFFUSE = {"plastic", "plastic2", "trans"}
 
@@ -69,9 +89,13 @@ def nice(cmd):
     return ["nice", "-n", "10", *cmd]
 
 
-def case_files(case):
+def case_files(case, variant=False):
     folder = CORPUS / CASES.get(case, ("renders",))[0]
-    return folder, (folder / f"{case}.files").read_text().split()
+    files = (folder / f"{case}.files").read_text().split()
+    if variant:
+        _, old, new = VARIANTS[case]
+        files = [str(DATA / new) if f == old else f for f in files]
+    return folder, files
 
 
 def tokens(path):
@@ -158,10 +182,10 @@ def make_points(case, env, n_pts=16):
     print(f"{case}: {len(cand)} diffuse hits, {len(lit)} lit, {len(chosen)} points", file=sys.stderr)
 
 
-def octree(case, env):
-    folder, files = case_files(case)
+def octree(case, env, variant=False):
+    folder, files = case_files(case, variant)
     WORK.mkdir(parents=True, exist_ok=True)
-    oct_ = WORK / f"{case}.oct"
+    oct_ = WORK / f"{case}{'-variant' if variant else ''}.oct"
     if not oct_.exists():
         with open(oct_, "w") as f:
             subprocess.run(["oconv", "-f", *files], cwd=folder, env=env, stdout=f, check=True)
@@ -177,23 +201,50 @@ def values(text):
     return [sum(map(float, l.split()[:3])) / 3 for l in text.splitlines() if l.strip()]
 
 
-def reference(case, env, runs):
+def reference(case, env, runs, variant=False):
+    """Radiance's values, runs x points, and the time per run; cached in
+    WORK by the points' text (the reference does not depend on slowlight)."""
     folder, _ = case_files(case)
-    oct_, pts = octree(case, env), read_points(case)
+    oct_, pts = octree(case, env, variant), read_points(case)
+    cache = WORK / f"{case}{'-variant' if variant else ''}.ref-{hashlib.sha1(pts.encode()).hexdigest()[:12]}-{runs}.json"
+    if cache.exists():
+        return json.loads(cache.read_text())
+    # The office has no render.opt: its rif sets no rendering options.
+    opts = ["@render.opt"] if (folder / "render.opt").exists() else ["-u+"]
     out, t0 = [], time.time()
     for k in range(runs):
         if k:
-            time.sleep(1.1)  # -u+ in render.opt seeds from the clock
-        out.append(values(run(nice(["rtrace", "-h", "-I", *REF_OPTS, "@render.opt", str(oct_)]), folder, env, pts)))
-    return out, (time.time() - t0) / runs
+            time.sleep(1.1)  # -u+ seeds from the clock
+        out.append(values(run(nice(["rtrace", "-h", "-I", *REF_OPTS, *opts, str(oct_)]), folder, env, pts)))
+    res = [out, (time.time() - t0) / runs]
+    cache.write_text(json.dumps(res))
+    return res
 
 
-def slowlight(case, env, exe, photons, n, gathers):
+def refusals(env, exe):
+    """The cases slowlight does not load, with its message."""
+    out = []
+    for c in REFUSED:
+        folder, files = case_files(c)
+        p = subprocess.run([exe, "check", *files], cwd=folder, env=env, capture_output=True, text=True)
+        msg = (p.stderr.strip().splitlines() or ["?"])[-1]
+        out.append((c, "loads now" if p.returncode == 0 else msg))
+    return out
+
+
+def slowlight(case, env, exe, photons, n, gathers, port=False):
     folder, files = case_files(case)
-    tpm = WORK / f"{case}.tpm"
+    tpm = WORK / f"{case}{'-port' if port else ''}.tpm"
     pts = read_points(case)
     t0 = time.time()
-    run(nice([exe, "mkpmap", "-apt", str(tpm), photons, CASES[case][2], *files]), folder, env)
+    mk = [exe, "mkpmap", "-fo+", "-apt", str(tpm), photons, CASES[case][2]]
+    try:
+        run(nice([*mk, *(["-apo", PORTS[case]] if port else []), *files]), folder, env)
+    except RuntimeError as e:
+        if not (port and "normals must point" in str(e)):
+            raise
+        t0 = time.time()  # the port faces the other way
+        run(nice([*mk, "-apo-", PORTS[case], *files]), folder, env)
     t_map = time.time() - t0
     res = {}
     for g in gathers:
@@ -230,12 +281,15 @@ def main():
             make_points(c, env)
         return
     rows, detail = [], []
-    for c in cases:
-        refs, t_ref = reference(c, env, a.runs)
+    jobs = [(c, False, False) for c in cases] + [(c, True, False) for c in cases if c in VARIANTS]
+    jobs += [(c, c in VARIANTS, True) for c in cases if c in PORTS]
+    for c, variant, port in jobs:
+        refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]
         spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
-        t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0])
-        row = [c, str(len(mean)), f"{t_ref:.0f} s", pct(statistics.median(spread)), pct(max(spread)), f"{t_map:.0f} s"]
+        t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port)
+        name = (VARIANTS[c][0] if variant else c) + (f", -apo {PORTS[c]}" if port else "")
+        row = [name, str(len(mean)), f"{t_ref:.0f} s", pct(statistics.median(spread)), pct(max(spread)), f"{t_map:.0f} s"]
         for g, (v, t) in res.items():
             err = [abs(s - r) / r for s, r in zip(v, mean)]
             row += [pct(statistics.median(err)), pct(max(err)), f"{t:.1f} s"]
@@ -244,7 +298,7 @@ def main():
         row.append("yes" if ok else "no")
         rows.append(row)
         for k, r in enumerate(mean):
-            detail.append([c, str(k + 1), f"{r:.4g}", pct(spread[k])] +
+            detail.append([name, str(k + 1), f"{r:.4g}", pct(spread[k])] +
                           [f"{100 * (res[g][0][k] - r) / r:+.1f} %" for g in res])
         print(" | ".join(row), file=sys.stderr, flush=True)
     head = ["case", "points", "Radiance time/run", "ref. spread median", "ref. spread max", "mkpmap time",
@@ -255,6 +309,9 @@ def main():
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
     for r in rows:
         print("| " + " | ".join(r) + " |")
+    print("\n| case | refusal |\n|---|---|")
+    for c, msg in refusals(env, exe):
+        print(f"| {c} | {msg} |")
     if a.detail:
         h = ["case", "point", "reference W/m2", "ref. spread", "slowlight"] + ([] if a.no_ab0 else ["slowlight -ab 0"])
         print("\n| " + " | ".join(h) + " |\n|" + "---|" * len(h))
