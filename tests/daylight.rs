@@ -446,3 +446,28 @@ fn ports_in_a_room_with_a_mesh_build_a_map() {
     let m = map(&s, 5_000, 1, &ports);
     assert!(m.header.stored >= 5_000);
 }
+
+#[test]
+fn a_glazed_port_gives_the_light_of_the_same_glazing_without_ports() {
+    // The window is glass and its own port: port photons start outside it
+    // and cross it inwards, and used to be dropped as light the port
+    // "already carried" (the corpus's trans and office lost 75-97 %).
+    let s = scene(&ROOM.replace("void antimatter port 1 void 0 0", "void glass port 0 0 3 .9 .9 .9"));
+    let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
+    // Floor in the sun patch, floor in the shade, back wall, ceiling.
+    let probes = [
+        (Vec3::new(2.0, 1.4, 0.05), Vec3::Z),
+        (Vec3::new(2.0, 3.8, 0.05), Vec3::Z),
+        (Vec3::new(2.0, 5.0, 1.5), -Vec3::Y),
+        (Vec3::new(2.0, 2.5, 3.0), -Vec3::Z),
+    ];
+    let open = map(&s, 1_000_000, 21, &[]);
+    let ported = map(&s, 1_000_000, 22, &ports);
+    for (k, &(p, n)) in probes.iter().enumerate() {
+        let e0 = irradiance(&open, p, n, disk(1.0), PhotonFilter::default());
+        let e1 = irradiance(&ported, p, n, disk(1.0), PhotonFilter::default());
+        // Loose: without ports few photons get in (~1 % of 1M; about 150 in
+        // a 1 m disc, ±8 %), and the bug lost nearly all the light.
+        assert!((e1 / e0 - 1.0).abs() < 0.25, "probe {k}: with ports {e1:.3} vs without {e0:.3} W/m²");
+    }
+}

@@ -124,8 +124,10 @@ impl Tracer<'_> {
         let mut rng = Rng::new(seed, index);
         let mut ray = Ray::new(start.o, start.d);
         let mut s = start.s0;
-        // Until a distant photon meets a surface, a port it crosses already carries it.
-        let mut unscattered = start.distant && self.emitters.has_ports();
+        // Until a photon of the outside part meets a surface, a port it
+        // crosses already carries it (a port's own photons start outside a
+        // glazed port and cross it: they are the port's light).
+        let mut unscattered = start.outside;
         let mut medium = 1.0f32;
         let mut bounce = 0u32;
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
