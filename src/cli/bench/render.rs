@@ -64,8 +64,9 @@ pub(super) struct RenderReport {
     /// Transient frames as processes (all threads): what, seconds, and
     /// Radiance's steady rpict time over it.
     pub(super) transient: Vec<(String, f64, Option<f64>)>,
-    /// `rtrace -I` points per second at a time (all threads, a process).
-    pub(super) rtrace_points_per_s: f64,
+    /// `rtrace -I` points per second at a time (all threads, a process):
+    /// with `-ab 0`, and with the default final gather.
+    pub(super) rtrace_points_per_s: [f64; 2],
 }
 
 /// Photon-map estimates a frame makes: one per diffuse side with a non-zero
@@ -197,13 +198,19 @@ pub(super) fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
     std::fs::write(dir.join("points.txt"), pts)?;
     // The harness gives children no standard input: the shell redirects it, then becomes slowlight.
     let exe = std::env::current_exe().context("cannot find the slowlight executable")?;
-    let line = format!("exec '{}' --threads {threads} rtrace -h -I -ap cornell.tpm {n} {:e} cornell.rad < points.txt", exe.display(), a.time);
-    let mut cmd = Command::new("sh");
-    cmd.current_dir(dir).args(["-c", &line]);
-    let (out, err) = (dir.join("rtrace.out"), dir.join("rtrace.err"));
-    let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "slowlight rtrace", &out, &err))?;
-    let rtrace_points_per_s = POINTS as f64 / m.seconds.max(1e-9);
-    rows.push(RenderRow::new(format!("rtrace -I {POINTS} points at {}", super::super::args::fmt_time(a.time)), "slowlight", threads, m.seconds, m.cpu_seconds));
+    // Without a final gather (-ab 0: the estimate at the point itself), then
+    // with rtrace's default gather on a twentieth of the points.
+    let mut rtrace_points_per_s = [0.0; 2];
+    for (k, (ab, count)) in [("-ab 0 ", POINTS), ("", POINTS / 20)].into_iter().enumerate() {
+        let line = format!("head -n {count} points.txt | exec '{}' --threads {threads} rtrace -h -I {ab}-ap cornell.tpm {n} {:e} cornell.rad", exe.display(), a.time);
+        let mut cmd = Command::new("sh");
+        cmd.current_dir(dir).args(["-c", &line]);
+        let (out, err) = (dir.join("rtrace.out"), dir.join("rtrace.err"));
+        let m = best_of(a.repeat, |m: &Measured| m.seconds, || measure(&mut cmd, "slowlight rtrace", &out, &err))?;
+        rtrace_points_per_s[k] = count as f64 / m.seconds.max(1e-9);
+        let what = if ab.is_empty() { "default final gather" } else { "-ab 0" };
+        rows.push(RenderRow::new(format!("rtrace -I {count} points at {}, {what}", super::super::args::fmt_time(a.time)), "slowlight", threads, m.seconds, m.cpu_seconds));
+    }
 
     let mut radiance_mean = None;
     let (mut speedup, mut speedup_one, mut speedup_cpu, mut speedup_no_interp) = (None, None, None, None);
@@ -274,7 +281,7 @@ pub(super) fn bench_render(a: RenderBenchArgs) -> anyhow::Result<()> {
             None => println!("bench render: transient {label}: {seconds:.3} s"),
         }
     }
-    println!("bench render: rtrace -I at a time: {:.0} points/s", rtrace_points_per_s);
+    println!("bench render: rtrace -I at a time: {:.0} points/s with -ab 0, {:.0} points/s with the default final gather", rtrace_points_per_s[0], rtrace_points_per_s[1]);
     let report = RenderReport {
         machine,
         width: w,
