@@ -76,6 +76,18 @@ pub enum Material {
     /// `plasfunc`, `metfunc`, `transfunc`: plastic, metal or trans with a
     /// highlight given by a function of the light direction ([`super::ModKind::Brdf`]).
     Func { color: Rgb, spec: f32, trans: f32, tspec: f32, kind: FuncKind, brdf: super::ModifierId },
+    /// `BRTDfunc`: diffuse reflectance front and back and transmittance;
+    /// the mirror and transmission colours and the directional-diffuse
+    /// functions (`dd`: any given) are a [`super::ModKind::Material`].
+    Brtd { diffuse: [Rgb; 3], funcs: ModifierId, dd: bool },
+    /// `WGMDfunc`: diffuse reflectance front and back and transmittance;
+    /// the expressions of specular reflection and transmission and the
+    /// orientation are a [`super::ModKind::Material`]; `mods` colour
+    /// specular reflection, specular transmission, diffuse transmission.
+    Wgmd { diffuse: [Rgb; 3], funcs: ModifierId, mods: [CompMod; 3] },
+    /// `prism1` (`two` false) and `prism2`: redirections whose coefficients
+    /// and directions are a [`super::ModKind::Material`].
+    Prism { funcs: ModifierId, two: bool },
     /// `mixfunc` between two materials (`None`: void, seen through): the
     /// foreground with the probability its coefficient gives.
     Mix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModifierId },
@@ -88,6 +100,17 @@ pub enum FuncKind {
     Plas,
     Met,
     Trans,
+}
+
+/// The modifier of one component of a WGMDfunc.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompMod {
+    /// `void`: white.
+    White,
+    /// `inherit`: the material's own modifier.
+    Inherit,
+    /// A pattern chain.
+    Chain(super::ModifierId),
 }
 
 /// The orientation vector of an anisotropic material (projected onto the
@@ -144,6 +167,10 @@ impl Material {
             Material::Func { kind: FuncKind::Plas, .. } => "plasfunc",
             Material::Func { kind: FuncKind::Met, .. } => "metfunc",
             Material::Func { kind: FuncKind::Trans, .. } => "transfunc",
+            Material::Brtd { .. } => "BRTDfunc",
+            Material::Wgmd { .. } => "WGMDfunc",
+            Material::Prism { two: false, .. } => "prism1",
+            Material::Prism { two: true, .. } => "prism2",
         }
     }
 

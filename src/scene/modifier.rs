@@ -66,6 +66,10 @@ pub enum ModKind {
     /// after the material; not a link of a chain), called with `nargs` of
     /// the light direction's x y z and the source solid angle.
     Brdf { f: super::cal::FnHandle, nargs: u32 },
+    /// The expressions and functions of BRTDfunc, WGMDfunc, prism1,
+    /// prism2 and the *data materials (named after the material; not a link
+    /// of a chain; `shading::patterns::material` evaluates them).
+    Material(Box<MaterialFuncs>),
     /// `brightdata`, `colordata`, `colorpict`: data interpolated at
     /// coordinates given by expressions, then passed through functions.
     Data(Box<DataMod>),
@@ -93,6 +97,19 @@ pub struct DataMod {
     pub coords: Vec<ExprHandle>,
     /// The function applied to the value (`brightdata`) or one per channel.
     pub funcs: Vec<FuncRef>,
+}
+
+/// A material's expressions and functions, by position as its type lists them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialFuncs {
+    /// The material type, for messages.
+    pub ty: &'static str,
+    pub exprs: Vec<ExprHandle>,
+    /// Functions with their number of parameters (`None`: none given, as
+    /// BRTDfunc's `0`).
+    pub funcs: Vec<Option<(FnHandle, u32)>>,
+    /// The data of plasdata, metdata and transdata.
+    pub data: Option<Arc<DataArray>>,
 }
 
 /// Where a data pattern's values come from.
@@ -149,6 +166,7 @@ impl ModKind {
             ModKind::Specpict(_) => "specpict",
             ModKind::Specfunc { .. } => "specfunc",
             ModKind::Brdf { .. } => "reflectance function of",
+            ModKind::Material(m) => m.ty,
         }
     }
 }
@@ -159,6 +177,7 @@ pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), supe
     let exprs: &[ExprHandle] = match &m.kind {
         ModKind::Sky(_) | ModKind::Brdf { .. } | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
         ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) => &d.coords,
+        ModKind::Material(m) => &m.exprs,
         ModKind::Brightfunc(e) | ModKind::Coefficient(e) | ModKind::Mixfunc { coef: e, .. } => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) | ModKind::Orientation(e) => e,
     };

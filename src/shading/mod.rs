@@ -28,6 +28,8 @@
 //! | `interface.rs` | `interface` (two dielectrics) |
 //! | `aniso.rs` | `plastic2`, `metal2`, `trans2` (anisotropic Ward) |
 //! | `ashikhmin.rs` | `ashik2` |
+//! | `funcmat.rs` | `plasfunc`, `metfunc`, `transfunc` |
+//! | `brtdfunc.rs` | `BRTDfunc` |
 //! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
@@ -39,6 +41,7 @@
 
 pub mod aniso;
 pub mod ashikhmin;
+pub mod brtdfunc;
 pub mod bsdf;
 pub mod dielectric;
 pub mod emitters;
@@ -75,6 +78,16 @@ pub fn mean(c: Rgb) -> f32 {
 
 fn scale(c: Rgb, k: f32) -> Rgb {
     [c[0] * k, c[1] * k, c[2] * k]
+}
+
+/// Russian roulette: the index `u` in [0, 1) falls on among probabilities
+/// `p` (summing to at most 1), `None` past them (absorbed).
+fn roulette(p: &[f32], mut u: f32) -> Option<usize> {
+    p.iter().position(|&q| {
+        let hit = q > 0.0 && u < q;
+        u -= q.max(0.0);
+        hit
+    })
 }
 
 /// Which way light is carried along the path being sampled.
@@ -160,6 +173,7 @@ enum Scatterer {
     /// Shared by every surface of the material.
     Bsdf(Arc<bsdf::BsdfMaterial>),
     Func(funcmat::FuncBrdf),
+    Brtd(brtdfunc::Brtd),
 }
 
 impl Scatterer {
@@ -177,6 +191,7 @@ impl Scatterer {
                 Kind::Func(funcmat::FuncAt { m, chains, at: at() })
             }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
+            (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m: *m, pcol, chains, at: at() }),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
             (_, Some(&Material::Trans { color, spec, rough, trans, tspec })) => Kind::Lobes(trans::trans(tint(color), spec, rough, trans, tspec)),
@@ -211,6 +226,7 @@ enum Kind<'a> {
     /// The file's BSDF, scaled by the pattern colour.
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
     Func(funcmat::FuncAt<'a>),
+    Brtd(brtdfunc::BrtdAt<'a>),
 }
 
 /// A surface's scattering at one hit.
@@ -248,6 +264,7 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.sample(ctx, d, self.n, rng),
             Kind::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
             Kind::Func(m) => m.sample(ctx, d, self.n, rng),
+            Kind::Brtd(m) => m.sample(ctx, self.front, d, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
@@ -260,6 +277,7 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.eval(d, self.n, wi),
             Kind::Ashikhmin(m) => m.eval(d, self.n, wi),
             Kind::Func(m) => m.eval(d, self.n, wi),
+            Kind::Brtd(m) => m.eval(self.front, self.n, wi),
             Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
@@ -272,6 +290,7 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.diffuse_r,
             Kind::Ashikhmin(m) => m.diffuse,
             Kind::Func(m) => m.m.diffuse_r,
+            Kind::Brtd(m) => m.diffuse_r(self.front),
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -283,6 +302,7 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.diffuse_t,
             Kind::Aniso(m) => m.diffuse_t,
             Kind::Func(m) => m.m.diffuse_t,
+            Kind::Brtd(m) => m.diffuse_t(),
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -295,6 +315,7 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.is_diffuse(),
             Kind::Ashikhmin(m) => m.is_diffuse(),
             Kind::Func(m) => m.is_diffuse(),
+            Kind::Brtd(m) => m.is_diffuse(self.front),
             Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -372,6 +393,8 @@ impl Shader {
             Material::Func { color, spec, trans, tspec, kind, brdf } => {
                 Shader::Scatter(Scatterer::Func(funcmat::FuncBrdf::new(color, spec, trans, tspec, kind, brdf)))
             }
+            Material::Brtd { diffuse, funcs, dd } => Shader::Scatter(Scatterer::Brtd(brtdfunc::Brtd { diffuse, funcs, dd })),
+            Material::Wgmd { .. } | Material::Prism { .. } => Shader::Transparent,
             Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
             Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),

@@ -15,7 +15,7 @@ use super::*;
 use std::f64::consts::PI;
 
 /// Number of χ² tests below, for the Bonferroni-corrected significance.
-const CHI2_TESTS: f64 = 33.0;
+const CHI2_TESTS: f64 = 35.0;
 
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
@@ -859,4 +859,85 @@ fn function_materials_match_rtrace() {
         lines += 1;
     }
     assert_eq!(lines, 16);
+}
+
+// ---- BRTDfunc ----
+
+/// The Bsdf at a hit on a polygon z = 0 of material `m` (FILE: a file of
+/// tests/data/materials), the ray arriving along `d` (from below if d.z > 0).
+fn with_material(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let text = format!("{m}\nm polygon floor 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n").replace("FILE", &format!("{dir}/tests/data/materials/"));
+    let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    f(&b)
+}
+
+const BRTD_DD: &str = "void BRTDfunc m 10 mr mr mr mt mt mt ddr ddg ddb FILEbrtd.cal 0 10 .3 .2 .1 .05 .1 .15 .1 .1 .1 20";
+const BRTD_PLAIN: &str = "void BRTDfunc m 10 .1 .1 .1 .2 .2 .2 0 0 0 . 0 9 .5 .4 .3 .2 .2 .2 .05 .1 .15";
+
+#[test]
+fn brtdfunc_matches_rtrace() {
+    // tests/data/materials/rtrace_brtd.txt (make_reference_brtd.sh there):
+    // f·cos · L·Ω from `eval` plus the mirror and transmission colours times
+    // the environment's radiance 1, from above and below.
+    let text = include_str!("../../tests/data/materials/rtrace_brtd.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = if w[0] == "brtd_dd" { BRTD_DD } else { BRTD_PLAIN };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let Kind::Brtd(k) = b.kind else { panic!("{:?}", b.kind) };
+            let [refl, trans] = k.specular(b.n);
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega + (refl[c] + trans[c]) as f64, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 18);
+}
+
+#[test]
+fn brtdfunc_sampling_matches_its_density() {
+    // No delta lobes: diffuse both ways and the directional-diffuse lobes.
+    let m = "void BRTDfunc m 10 0 0 0 0 0 0 ddr ddg ddb FILEbrtd.cal 0 10 .3 .2 .1 .05 .1 .15 .1 .1 .1 20";
+    for (name, d) in [("brtd front", incoming(30.0)), ("brtd back", -incoming(50.0))] {
+        with_material(m, d, |b| {
+            let Kind::Brtd(k) = b.kind else { panic!() };
+            chi2_test(name, b, Mode::Importance, d, &|w| k.importance_pdf(b.front, b.n, w) as f64);
+        });
+    }
+}
+
+#[test]
+fn brtdfunc_white_furnace() {
+    // At normal incidence both Phong lobes integrate to 1: the surface
+    // scatters diffuse (.3 .2 .1) + (.1 .1 .1), directional-diffuse
+    // (.3 .2 .1) + (.1 .2 .3), mirror .1 + .2 = .3 and straight through .2.
+    let d = -Vec3::Z;
+    with_material(BRTD_DD, d, |b| {
+        let want_eval = [0.8, 0.7, 0.6];
+        assert_close("brtd quadrature", integrated_albedo(b, d), want_eval, [3e-3; 3]);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 6);
+        assert_close("brtd photons", s, want_eval.map(|a| a + 0.5), e.map(|e| 5.0 * e + 1e-4));
+        // Eye paths: mirror or straight through, by albedo, weights summing to .5.
+        let (s, e) = sampled_albedo(b, Mode::Radiance, d, 7);
+        assert_close("brtd eye", s, [0.5; 3], e.map(|e| 5.0 * e + 1e-4));
+    });
+    // Seen from the back: the back diffuse reflectance, transmission both ways.
+    with_material(BRTD_PLAIN, Vec3::Z, |b| {
+        assert!(!b.front);
+        assert_eq!((b.diffuse_reflectance(), b.diffuse_transmittance()), ([0.2; 3], [0.05, 0.1, 0.15]));
+        let (s, e) = sampled_albedo(b, Mode::Importance, Vec3::Z, 8);
+        assert_close("brtd back photons", s, [0.55, 0.6, 0.65], e.map(|e| 5.0 * e + 1e-4));
+        assert!(s.iter().all(|&a| a <= 1.0));
+    });
 }

@@ -85,6 +85,16 @@ impl CalState {
     }
 }
 
+impl CalState {
+    /// getfunc for BRTDfunc, WGMDfunc, prism1, prism2 and the *data
+    /// materials: the file in string `file_at`, the expressions flagged in
+    /// `exprs`, the transform after the file.
+    pub(super) fn material(&mut self, a: &super::Args, file_at: usize, exprs: u32) -> Result<Funcs, SceneError> {
+        let site = Site { p: a.p, src: a.src, dir: a.src.dir(), ctx: a.ctx };
+        self.funcs(&site, file_at, exprs)
+    }
+}
+
 /// Radiance's `isxfopt`: a transform option starts the transform.
 fn is_xf_option(s: &str) -> bool {
     let b = s.as_bytes();

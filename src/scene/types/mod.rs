@@ -18,6 +18,7 @@
 
 mod aniso;
 mod brdf;
+mod brtdfunc;
 mod antimatter;
 mod bsdf;
 mod cone;
@@ -282,6 +283,7 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("plasfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::PLASFUNC),
     material("metfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METFUNC),
     material("transfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSFUNC),
+    material("BRTDfunc", Count::AtLeast(10, "rrefl grefl brefl rtrns gtrns btrns rbrtd gbrtd bbrtd funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), brtdfunc::BRTDFUNC),
     material("mirror", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), mirror::MIRROR),
     material("glass", NO_STRINGS, Count::Either(3, 4, "red green blue [index]"), glass::GLASS),
     material("dielectric", NO_STRINGS, Count::Exactly(5, "red green blue index hartmann"), glass::DIELECTRIC),
@@ -315,7 +317,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 /// Radiance types (otypes.h) that are recognised but not handled yet.
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texdata",
-    "BRTDfunc",
     "plasdata",
     "metdata",
     "transdata",

@@ -15,6 +15,9 @@
 //! out at that point (Radiance's "compute error" rule) and is reported
 //! once per scene.
 
+mod material;
+pub use material::MaterialEval;
+
 use crate::scene::cal::{Evaluator, Program, RayState};
 use crate::scene::data::MAX_DIMS;
 use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, specpict_rgb, MAX_SPECDATA_POINTS};
@@ -239,7 +242,7 @@ impl Chains {
                     out.pcol = [0, 1, 2].map(|k| out.pcol[k] * (c * f.pcol[k] + (1.0 - c) * b.pcol[k]));
                     out.pert += c * f.pert + (1.0 - c) * b.pert;
                 }
-                ModKind::Coefficient(_) | ModKind::Orientation(_) | ModKind::Brdf { .. } => {}
+                ModKind::Coefficient(_) | ModKind::Orientation(_) | ModKind::Brdf { .. } | ModKind::Material(_) => {}
                 ModKind::Constant { rgb, .. } => {
                     out.pcol = [out.pcol[0] * rgb[0], out.pcol[1] * rgb[1], out.pcol[2] * rgb[2]];
                 }
