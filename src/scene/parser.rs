@@ -576,7 +576,8 @@ impl<'o> Loader<'o> {
         let cal = std::cell::RefCell::new(std::mem::take(&mut self.cal));
         let modifiers = std::cell::RefCell::new(std::mem::take(&mut self.scene.modifiers));
         let lookup = |s: &Tok| self.lookup(s, src);
-        let built = (t.build)(&Args { p, reals: r, src, lookup: &lookup, ctx, cal: &cal, modifiers: &modifiers });
+        let named = |n: &str| self.named(n);
+        let built = (t.build)(&Args { p, reals: r, src, lookup: &lookup, named: &named, ctx, cal: &cal, modifiers: &modifiers });
         self.cal = cal.into_inner();
         self.scene.modifiers = modifiers.into_inner();
         let material = built?;

@@ -91,7 +91,7 @@ fn gauss_pdf(alpha: [f32; 2], x: f32, y: f32) -> f32 {
 }
 
 /// The local frame at one hit: unit normal on the incident side, u, v, roughness.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
     pub n: Vec3,
     pub u: Vec3,

@@ -30,6 +30,7 @@
 //! | `ashikhmin.rs` | `ashik2` |
 //! | `funcmat.rs` | `plasfunc`, `metfunc`, `transfunc` |
 //! | `brtdfunc.rs` | `BRTDfunc` |
+//! | `wgmdfunc.rs` | `WGMDfunc` |
 //! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
@@ -56,6 +57,7 @@ pub mod patterns;
 pub mod plastic;
 pub mod trans;
 pub mod ward;
+pub mod wgmdfunc;
 
 #[cfg(test)]
 mod tests;
@@ -174,6 +176,7 @@ enum Scatterer {
     Bsdf(Arc<bsdf::BsdfMaterial>),
     Func(funcmat::FuncBrdf),
     Brtd(brtdfunc::Brtd),
+    Wgmd(wgmdfunc::Wgmd),
 }
 
 impl Scatterer {
@@ -191,6 +194,7 @@ impl Scatterer {
                 Kind::Func(funcmat::FuncAt { m, chains, at: at() })
             }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
+            (Scatterer::Wgmd(m), _) => Kind::Wgmd(wgmdfunc::WgmdAt { m: *m, pcol, chains, at: at(), parts: Default::default() }),
             (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m: *m, pcol, chains, at: at() }),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
@@ -227,6 +231,8 @@ enum Kind<'a> {
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
     Func(funcmat::FuncAt<'a>),
     Brtd(brtdfunc::BrtdAt<'a>),
+    /// Resolved by `Shading::surface` once the normal is known.
+    Wgmd(wgmdfunc::WgmdAt<'a>),
 }
 
 /// A surface's scattering at one hit.
@@ -265,6 +271,7 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
             Kind::Func(m) => m.sample(ctx, d, self.n, rng),
             Kind::Brtd(m) => m.sample(ctx, self.front, d, self.n, rng),
+            Kind::Wgmd(m) => m.sample(ctx, d, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
@@ -278,6 +285,7 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.eval(d, self.n, wi),
             Kind::Func(m) => m.eval(d, self.n, wi),
             Kind::Brtd(m) => m.eval(self.front, self.n, wi),
+            Kind::Wgmd(m) => m.eval(d, wi),
             Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
@@ -291,6 +299,7 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.diffuse,
             Kind::Func(m) => m.m.diffuse_r,
             Kind::Brtd(m) => m.diffuse_r(self.front),
+            Kind::Wgmd(m) => m.parts.rd,
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -303,6 +312,7 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.diffuse_t,
             Kind::Func(m) => m.m.diffuse_t,
             Kind::Brtd(m) => m.diffuse_t(),
+            Kind::Wgmd(m) => m.parts.td,
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -316,6 +326,7 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.is_diffuse(),
             Kind::Func(m) => m.is_diffuse(),
             Kind::Brtd(m) => m.is_diffuse(self.front),
+            Kind::Wgmd(m) => m.is_diffuse(),
             Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -394,7 +405,8 @@ impl Shader {
                 Shader::Scatter(Scatterer::Func(funcmat::FuncBrdf::new(color, spec, trans, tspec, kind, brdf)))
             }
             Material::Brtd { diffuse, funcs, dd } => Shader::Scatter(Scatterer::Brtd(brtdfunc::Brtd { diffuse, funcs, dd })),
-            Material::Wgmd { .. } | Material::Prism { .. } => Shader::Transparent,
+            Material::Wgmd { diffuse, funcs, mods } => Shader::Scatter(Scatterer::Wgmd(wgmdfunc::Wgmd { diffuse, funcs, mods })),
+            Material::Prism { .. } => Shader::Transparent,
             Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
             Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),
@@ -528,6 +540,13 @@ impl Shading {
         let inside_len = if matches!(kind, Kind::Dielectric(_) | Kind::Interface(_)) { hit.t * ray.d.length() } else { 0.0 };
         let front = hit.front(ray);
         let n = m.normal(hit.facing(ray), front, ray.d.normalize_or_zero());
+        let kind = match kind {
+            Kind::Wgmd(mut w) => {
+                w.resolve(front, n);
+                Kind::Wgmd(w)
+            }
+            k => k,
+        };
         Shaded::Surface(Bsdf { n, front, inside_len, kind })
     }
 

@@ -15,7 +15,7 @@ use super::*;
 use std::f64::consts::PI;
 
 /// Number of χ² tests below, for the Bonferroni-corrected significance.
-const CHI2_TESTS: f64 = 35.0;
+const CHI2_TESTS: f64 = 37.0;
 
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
@@ -939,5 +939,85 @@ fn brtdfunc_white_furnace() {
         let (s, e) = sampled_albedo(b, Mode::Importance, Vec3::Z, 8);
         assert_close("brtd back photons", s, [0.55, 0.6, 0.65], e.map(|e| 5.0 * e + 1e-4));
         assert!(s.iter().all(|&a| a <= 1.0));
+    });
+}
+
+// ---- WGMDfunc ----
+
+const WGMD_ROUGH: &str = "void WGMDfunc m 13 void .08 .1 .2 void 0 0 0 void 1 0 0 . 0 9 .5 .4 .3 .2 .2 .2 .1 .1 .1";
+const WGMD_MIRROR: &str = "void WGMDfunc m 13 void .05 0 0 void .3 0 0 void 1 0 0 . 0 9 .3 .2 .1 .1 .1 .1 .2 .2 .2";
+const WGMD_PATTERN: &str = "void colorfunc cf 4 .8 .6 .4 . 0 0 cf WGMDfunc m 13 inherit .1 .15 .15 void 0 0 0 cf 0 1 0 . 0 9 .5 .5 .5 .3 .3 .3 .2 .2 .2";
+
+#[test]
+fn wgmdfunc_matches_rtrace() {
+    // tests/data/materials/rtrace_wgmd.txt (make_reference_wgmd.sh there), as
+    // brtdfunc_matches_rtrace: the delta parts see the environment's 1.
+    let text = include_str!("../../tests/data/materials/rtrace_wgmd.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "wgmd_rough" => WGMD_ROUGH,
+            "wgmd_mirror" => WGMD_MIRROR,
+            _ => WGMD_PATTERN,
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let Kind::Wgmd(k) = b.kind else { panic!("{:?}", b.kind) };
+            let p = k.parts;
+            let delta = |s: &wgmdfunc::Specular| if s.frame.is_none() { s.color } else { [0.0; 3] };
+            let (rs, ts) = (delta(&p.rs), delta(&p.ts));
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega + (rs[c] + ts[c]) as f64, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 27);
+}
+
+#[test]
+fn wgmdfunc_sampling_matches_its_density() {
+    // Rough reflection and transmission with both diffuse parts.
+    let m = "void WGMDfunc m 13 void .1 .15 .25 void .2 .2 .1 void 1 1 0 . 0 9 .3 .2 .1 .2 .2 .2 .15 .15 .15";
+    for (name, d) in [("wgmd front", incoming(35.0)), ("wgmd back", -incoming(20.0))] {
+        with_material(m, d, |b| {
+            let Kind::Wgmd(k) = b.kind else { panic!() };
+            chi2_test(name, b, Mode::Importance, d.normalize(), &|w| k.importance_pdf(d.normalize(), w) as f64);
+        });
+    }
+}
+
+#[test]
+fn wgmdfunc_white_furnace() {
+    // Rough lobes at normal incidence: diffuse .25 + .25, reflection
+    // .2 · its closed-form albedo, transmission .3 (a sample carries its
+    // transmittance); obliquely, below 1 with everything at its largest.
+    let m = "void WGMDfunc m 13 void .2 .1 .1 void .3 .15 .15 void 1 0 0 . 0 9 .25 .25 .25 .25 .25 .25 .25 .25 .25";
+    let want = 0.5 + 0.2 * wgmd_albedo(0.1, 0.1) + 0.3;
+    with_material(m, incoming(0.0), |b| {
+        assert_close("wgmd quadrature", integrated_albedo(b, incoming(0.0)), [want; 3], [3e-3; 3]);
+        let (s, e) = sampled_albedo(b, Mode::Importance, incoming(0.0), 9);
+        assert_close("wgmd photons", s, [want; 3], e.map(|e| 5.0 * e + 1e-4));
+    });
+    with_material(m, incoming(70.0), |b| {
+        let (s, e) = sampled_albedo(b, Mode::Importance, incoming(70.0), 11);
+        assert!((0..3).all(|k| s[k] <= 1.0 + 5.0 * e[k]), "{s:?}");
+    });
+    // The Fresnel mirror: s + F(1 − s) reflected, (1 − F) of the rest, and
+    // the diffuse parts once more (1 − F) at the light's cosine.
+    let d = incoming(60.0);
+    with_material(WGMD_MIRROR, d, |b| {
+        let f = |c: f64| (-5.85 * c).exp() - 0.002_029_43;
+        let fv = f(0.5);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 10);
+        // ∫ (1 − F(cos)) cos/π dω = 1 − 2∫ F(c) c dc.
+        let k = 1.0 - 2.0 * (1..=2000).map(|i| (i as f64 - 0.5) / 2000.0).map(|c| f(c) * c / 2000.0).sum::<f64>();
+        let want = [0.3, 0.2, 0.1].map(|rd| (0.05 + fv * 0.95) + (1.0 - fv) * (0.3 + (rd + 0.2) * k));
+        assert_close("wgmd mirror photons", s, want, e.map(|e| 5.0 * e + 1e-4));
     });
 }

@@ -19,6 +19,7 @@
 mod aniso;
 mod brdf;
 mod brtdfunc;
+mod wgmdfunc;
 mod antimatter;
 mod bsdf;
 mod cone;
@@ -151,6 +152,8 @@ pub(super) struct Args<'a, 't> {
     pub src: &'a Source,
     /// The material a modifier named in a string argument stands for.
     pub lookup: &'a dyn Fn(&Tok) -> Result<MaterialId, SceneError>,
+    /// What a name means at this point of the scene (`lastmod`).
+    pub named: &'a dyn Fn(&str) -> Option<Named>,
     /// The enclosing `!xform` (xform.c appends it to a function's transform).
     pub ctx: &'a XformCtx,
     /// The scene's function language and modifiers (a material's own
@@ -284,6 +287,7 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("metfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METFUNC),
     material("transfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSFUNC),
     material("BRTDfunc", Count::AtLeast(10, "rrefl grefl brefl rtrns gtrns btrns rbrtd gbrtd bbrtd funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), brtdfunc::BRTDFUNC),
+    material("WGMDfunc", Count::AtLeast(13, "rs_mod rs rs_urough rs_vrough ts_mod ts ts_urough ts_vrough td_mod ux uy uz funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), wgmdfunc::WGMDFUNC),
     material("mirror", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), mirror::MIRROR),
     material("glass", NO_STRINGS, Count::Either(3, 4, "red green blue [index]"), glass::GLASS),
     material("dielectric", NO_STRINGS, Count::Exactly(5, "red green blue index hartmann"), glass::DIELECTRIC),
