@@ -31,6 +31,7 @@
 //! | `funcmat.rs` | `plasfunc`, `metfunc`, `transfunc` |
 //! | `brtdfunc.rs` | `BRTDfunc` |
 //! | `wgmdfunc.rs` | `WGMDfunc` |
+//! | `prism.rs` | `prism1`, `prism2` |
 //! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
@@ -55,6 +56,7 @@ pub mod lobes;
 pub mod mirror;
 pub mod patterns;
 pub mod plastic;
+pub mod prism;
 pub mod trans;
 pub mod ward;
 pub mod wgmdfunc;
@@ -177,6 +179,7 @@ enum Scatterer {
     Func(funcmat::FuncBrdf),
     Brtd(brtdfunc::Brtd),
     Wgmd(wgmdfunc::Wgmd),
+    Prism(prism::Prism),
 }
 
 impl Scatterer {
@@ -195,6 +198,7 @@ impl Scatterer {
             }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
             (Scatterer::Wgmd(m), _) => Kind::Wgmd(wgmdfunc::WgmdAt { m: *m, pcol, chains, at: at(), parts: Default::default() }),
+            (Scatterer::Prism(m), _) => Kind::Prism(prism::PrismAt { m: *m, chains, at: at() }),
             (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m: *m, pcol, chains, at: at() }),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
@@ -233,6 +237,7 @@ enum Kind<'a> {
     Brtd(brtdfunc::BrtdAt<'a>),
     /// Resolved by `Shading::surface` once the normal is known.
     Wgmd(wgmdfunc::WgmdAt<'a>),
+    Prism(prism::PrismAt<'a>),
 }
 
 /// A surface's scattering at one hit.
@@ -272,6 +277,7 @@ impl Bsdf<'_> {
             Kind::Func(m) => m.sample(ctx, d, self.n, rng),
             Kind::Brtd(m) => m.sample(ctx, self.front, d, self.n, rng),
             Kind::Wgmd(m) => m.sample(ctx, d, rng),
+            Kind::Prism(m) => m.sample(ctx, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
@@ -286,7 +292,7 @@ impl Bsdf<'_> {
             Kind::Func(m) => m.eval(d, self.n, wi),
             Kind::Brtd(m) => m.eval(self.front, self.n, wi),
             Kind::Wgmd(m) => m.eval(d, wi),
-            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) => [0.0; 3],
+            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) | Kind::Prism(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
     }
@@ -406,7 +412,7 @@ impl Shader {
             }
             Material::Brtd { diffuse, funcs, dd } => Shader::Scatter(Scatterer::Brtd(brtdfunc::Brtd { diffuse, funcs, dd })),
             Material::Wgmd { diffuse, funcs, mods } => Shader::Scatter(Scatterer::Wgmd(wgmdfunc::Wgmd { diffuse, funcs, mods })),
-            Material::Prism { .. } => Shader::Transparent,
+            Material::Prism { funcs, two } => Shader::Scatter(Scatterer::Prism(prism::Prism { funcs, two })),
             Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
             Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),

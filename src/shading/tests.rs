@@ -1021,3 +1021,65 @@ fn wgmdfunc_white_furnace() {
         assert_close("wgmd mirror photons", s, want, e.map(|e| 5.0 * e + 1e-4));
     });
 }
+
+// ---- prism1, prism2 ----
+
+#[test]
+fn prisms_match_rtrace() {
+    // tests/data/materials/rtrace_prism.txt (make_reference_prism.sh there):
+    // through the patch, Radiance sees Σ coef · (10 + x + 2y + 3z) of the
+    // redirected directions in its environment.
+    let text = include_str!("../../tests/data/materials/rtrace_prism.txt");
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "prism1" => "void prism1 m 7 coef1 dx1 dy1 dz1 FILEprism.cal -rx 90 0 4 1.52 .2 .1 .2",
+            "prism2" => "void prism2 m 11 coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 FILEprism.cal -rx 90 0 4 1.52 .2 .1 .2",
+            _ => "void prism2 m 9 .6 Dx Dy -Dz .3 -Dy Dx Dz . 0 0",
+        };
+        let wo = dir(v[0].to_radians(), v[1].to_radians());
+        with_material(m, -wo, |b| {
+            let Kind::Prism(k) = b.kind else { panic!("{:?}", b.kind) };
+            let g: f64 = k.redirect(b.n).iter().map(|&(c, d)| c as f64 * (10.0 + d.x as f64 + 2.0 * d.y as f64 + 3.0 * d.z as f64)).sum();
+            assert!((g - v[2]).abs() <= 2e-3 * v[2].max(1.0), "{line}: {g} vs Radiance {}", v[2]);
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 21);
+}
+
+#[test]
+fn prisms_redirect_photons_and_eye_paths() {
+    // .6 towards the mirror image, .3 turned a quarter about z: photons
+    // carry 1 and go each way by its coefficient (.1 absorbed); eye paths
+    // always go, carrying .9.
+    let d = incoming(40.0);
+    with_material("void prism2 m 9 .6 Dx Dy -Dz .3 -Dy Dx Dz . 0 0", d, |b| {
+        let mut rng = Rng::new(3, 3);
+        let (n, mut counts) = (100_000, [0usize; 3]);
+        for _ in 0..n {
+            match b.sample(&Context::new(Mode::Importance), d, &mut rng) {
+                None => counts[2] += 1,
+                Some(s) => {
+                    assert!(s.delta && s.weight == [1.0; 3]);
+                    if (s.dir - Vec3::new(d.x, d.y, -d.z)).length() < 1e-5 {
+                        assert_eq!(s.lobe, Lobe::SpecularReflection);
+                        counts[0] += 1;
+                    } else {
+                        assert!((s.dir - Vec3::new(-d.y, d.x, d.z)).length() < 1e-5 && s.lobe == Lobe::SpecularTransmission, "{}", s.dir);
+                        counts[1] += 1;
+                    }
+                }
+            }
+        }
+        for (k, p) in [0.6, 0.3, 0.1].into_iter().enumerate() {
+            let f = counts[k] as f64 / n as f64;
+            assert!((f - p).abs() < 5.0 * (p * (1.0 - p) / n as f64).sqrt(), "{k}: {f} vs {p}");
+        }
+        let (s, e) = sampled_albedo(b, Mode::Radiance, d, 4);
+        assert_close("prism eye", s, [0.9; 3], e.map(|e| 5.0 * e + 1e-6));
+        assert!(!b.is_diffuse() && b.eval(&Context::new(Mode::Radiance), d, Vec3::Z) == [0.0; 3]);
+    });
+}

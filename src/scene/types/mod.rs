@@ -12,6 +12,7 @@
 //! `aniso.rs` (plastic2, metal2, trans2, ashik2: oriented by functions),
 //! `mirror.rs`, `glass.rs` (glass, dielectric, interface), `mist.rs`, `light.rs` (light, glow,
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
+//! `brtdfunc.rs` (BRTDfunc), `wgmdfunc.rs` (WGMDfunc), `prism.rs` (prism1, prism2),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
 //! colordata, colorpict), `text.rs` (brighttext, colortext),
 //! `spectrum.rs` (spectrum, specfile, specdata, specfunc, specpict).
@@ -31,6 +32,7 @@ mod mirror;
 mod mist;
 mod plastic;
 mod polygon;
+mod prism;
 mod source;
 mod spectrum;
 mod sphere;
@@ -288,6 +290,8 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("transfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSFUNC),
     material("BRTDfunc", Count::AtLeast(10, "rrefl grefl brefl rtrns gtrns btrns rbrtd gbrtd bbrtd funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), brtdfunc::BRTDFUNC),
     material("WGMDfunc", Count::AtLeast(13, "rs_mod rs rs_urough rs_vrough ts_mod ts ts_urough ts_vrough td_mod ux uy uz funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), wgmdfunc::WGMDFUNC),
+    material("prism1", Count::AtLeast(5, "coef dx dy dz funcfile [transform]"), Count::Any, prism::PRISM1),
+    material("prism2", Count::AtLeast(9, "coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 funcfile [transform]"), Count::Any, prism::PRISM2),
     material("mirror", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), mirror::MIRROR),
     material("glass", NO_STRINGS, Count::Either(3, 4, "red green blue [index]"), glass::GLASS),
     material("dielectric", NO_STRINGS, Count::Exactly(5, "red green blue index hartmann"), glass::DIELECTRIC),
@@ -327,8 +331,6 @@ pub(super) const UNSUPPORTED: &[&str] = &[
     "mixdata",
     "mixtext",
     "mixpict",
-    "prism1",
-    "prism2",
 ];
 
 /// The entry of type `name`.
