@@ -94,12 +94,33 @@ pub enum Material {
 }
 
 /// Which of the function materials: the highlight is tinted by the colour
-/// for metfunc (reflection) and transfunc (transmission).
+/// for metfunc (reflection) and transfunc (transmission); the *data ones
+/// take it from interpolated data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FuncKind {
     Plas,
     Met,
     Trans,
+    PlasData,
+    MetData,
+    TransData,
+}
+
+impl FuncKind {
+    /// metfunc, metdata: the highlight takes the colour.
+    pub fn metal(self) -> bool {
+        matches!(self, FuncKind::Met | FuncKind::MetData)
+    }
+
+    /// transfunc, transdata: transmits.
+    pub fn transmits(self) -> bool {
+        matches!(self, FuncKind::Trans | FuncKind::TransData)
+    }
+
+    /// plasdata, metdata, transdata.
+    pub fn data(self) -> bool {
+        matches!(self, FuncKind::PlasData | FuncKind::MetData | FuncKind::TransData)
+    }
 }
 
 /// The modifier of one component of a WGMDfunc.
@@ -167,6 +188,9 @@ impl Material {
             Material::Func { kind: FuncKind::Plas, .. } => "plasfunc",
             Material::Func { kind: FuncKind::Met, .. } => "metfunc",
             Material::Func { kind: FuncKind::Trans, .. } => "transfunc",
+            Material::Func { kind: FuncKind::PlasData, .. } => "plasdata",
+            Material::Func { kind: FuncKind::MetData, .. } => "metdata",
+            Material::Func { kind: FuncKind::TransData, .. } => "transdata",
             Material::Brtd { .. } => "BRTDfunc",
             Material::Wgmd { .. } => "WGMDfunc",
             Material::Prism { two: false, .. } => "prism1",

@@ -1,10 +1,13 @@
-//! Radiance `plasfunc`, `metfunc` and `transfunc` (m_brdf.c): Lambertian
-//! reflection and transmission plus a highlight whose BRDF f is a function
-//! of the scene's function language, evaluated per hit and direction.
+//! Radiance `plasfunc`, `metfunc` and `transfunc`, and `plasdata`,
+//! `metdata` and `transdata` (m_brdf.c): Lambertian reflection and
+//! transmission plus a highlight whose BRDF f is a function of the scene's
+//! function language, evaluated per hit and direction (for the *data
+//! types, of the value interpolated from a data file).
 //!
 //! | parameter | meaning |
 //! |---|---|
 //! | `func funcfile [transform]` (strings) | f(x, y, z[, ω]) of the direction to the light in the function's frame |
+//! | `func datafile funcfile x1 … xn [transform]` (*data) | f = func(v, x, y, z, ω) of the value v of the n-dimensional data at the coordinates x1(x, y, z, ω) … xn(…) |
 //! | `red green blue` | colour C (times the pattern colour) |
 //! | `spec` (`rspec`) | s: diffuse reflection is (1 − t − s)·C, the highlight s·f (metfunc: s·C·f) |
 //! | `trans tspec` (transfunc) | t = trans·(1 − s) is transmitted, ts = t·tspec of it as tspec·C·f, the rest diffusely |
@@ -36,6 +39,8 @@ pub struct FuncBrdf {
     /// C: the function's CrP CgP CbP.
     pub color: Rgb,
     pub brdf: ModifierId,
+    /// f from data (plasdata, metdata, transdata).
+    pub data: bool,
 }
 
 impl FuncBrdf {
@@ -45,10 +50,11 @@ impl FuncBrdf {
         FuncBrdf {
             diffuse_r: scale(c, 1.0 - trans - spec),
             diffuse_t: scale(c, trans - tspec),
-            spec_r: scale(if kind == FuncKind::Met { c } else { white }, spec),
+            spec_r: scale(if kind.metal() { c } else { white }, spec),
             spec_t: scale(c, tspec),
             color: c,
             brdf,
+            data: kind.data(),
         }
     }
 }
@@ -64,7 +70,15 @@ pub struct FuncAt<'a> {
 impl FuncAt<'_> {
     /// f towards unit `wi` for unit `d` onto the side of normal `n`; values ≤ 1e-6 count as 0 (m_brdf.c's FTINY).
     fn f(&self, d: Vec3, n: Vec3, wi: Vec3) -> f32 {
-        let f = self.chains.brdf(self.m.brdf, &self.at, n, -d.dot(n), self.m.color, wi);
+        let f = if self.m.data {
+            let v = self.chains.material(self.m.brdf, &self.at, n, self.m.color, |e| {
+                let v = e.data_value(1, wi)?;
+                e.call(0, Some(v), wi)
+            });
+            v.flatten().unwrap_or(0.0) as f32
+        } else {
+            self.chains.brdf(self.m.brdf, &self.at, n, -d.dot(n), self.m.color, wi)
+        };
         if f > 1e-6 {
             f
         } else {
@@ -120,10 +134,14 @@ impl FuncAt<'_> {
         (k > 0.0).then_some(Sample { dir, weight: scale(lobes[i], k / p[i]), prob: 1.0, lobe, delta: false, medium: None })
     }
 
-    /// The sampling density of photon roulette at `wi` (tests).
+    /// The sampling density of photon roulette at `wi`, for unit `d`,
+    /// highlight samples where f is 0 (absorbed) left out (tests).
     #[cfg(test)]
-    pub fn importance_pdf(&self, n: Vec3, wi: Vec3) -> f32 {
-        let p = [self.m.diffuse_r, self.m.diffuse_t, self.m.spec_r, self.m.spec_t].map(mean);
+    pub fn importance_pdf(&self, d: Vec3, n: Vec3, wi: Vec3) -> f32 {
+        let mut p = [self.m.diffuse_r, self.m.diffuse_t, self.m.spec_r, self.m.spec_t].map(mean);
+        if self.f(d, n, wi) <= 0.0 {
+            (p[2], p[3]) = (0.0, 0.0);
+        }
         (p[0] + p[2]) * lambert::eval(n, wi) + (p[1] + p[3]) * lambert::eval(-n, wi)
     }
 }

@@ -15,7 +15,7 @@ use super::*;
 use std::f64::consts::PI;
 
 /// Number of χ² tests below, for the Bonferroni-corrected significance.
-const CHI2_TESTS: f64 = 37.0;
+const CHI2_TESTS: f64 = 38.0;
 
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
@@ -1081,5 +1081,49 @@ fn prisms_redirect_photons_and_eye_paths() {
         let (s, e) = sampled_albedo(b, Mode::Radiance, d, 4);
         assert_close("prism eye", s, [0.9; 3], e.map(|e| 5.0 * e + 1e-6));
         assert!(!b.is_diffuse() && b.eval(&Context::new(Mode::Radiance), d, Vec3::Z) == [0.0; 3]);
+    });
+}
+
+// ---- plasdata, metdata, transdata ----
+
+#[test]
+fn data_materials_match_rtrace() {
+    // tests/data/materials/rtrace_data.txt (make_reference_data.sh there), as
+    // function_materials_match_rtrace: lobe.dat at brdfdata.cal's cosine.
+    let text = include_str!("../../tests/data/materials/rtrace_data.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "plasdata" => "void plasdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 5 .6 .4 .2 .3 2",
+            "metdata" => "void metdata m 4 noop FILElobe.dat FILEbrdfdata.cal cosl 0 4 .9 .7 .5 .6",
+            _ => "void transdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 7 .6 .5 .4 .2 .6 .5 1.5",
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 24);
+}
+
+#[test]
+fn data_material_sampling_and_energy() {
+    // Photon roulette's density (diffuse and cosine-sampled highlight on
+    // both sides) by χ², and its mean weight against quadrature of eval.
+    let m = "void transdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 7 .6 .5 .4 .2 .6 .5 1.5";
+    let d = incoming(25.0);
+    with_material(m, d, |b| {
+        let Kind::Func(k) = b.kind else { panic!("{:?}", b.kind) };
+        chi2_test("transdata", b, Mode::Importance, d, &|w| k.importance_pdf(d, b.n, w) as f64);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 12);
+        assert_close("transdata", s, integrated_albedo(b, d), e.map(|e| 5.0 * e + 2e-3));
     });
 }

@@ -288,6 +288,9 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("plasfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::PLASFUNC),
     material("metfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METFUNC),
     material("transfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSFUNC),
+    material("plasdata", Count::AtLeast(4, "func datafile funcfile x1 .. xn [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::PLASDATA),
+    material("metdata", Count::AtLeast(4, "func datafile funcfile x1 .. xn [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METDATA),
+    material("transdata", Count::AtLeast(4, "func datafile funcfile x1 .. xn [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSDATA),
     material("BRTDfunc", Count::AtLeast(10, "rrefl grefl brefl rtrns gtrns btrns rbrtd gbrtd bbrtd funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), brtdfunc::BRTDFUNC),
     material("WGMDfunc", Count::AtLeast(13, "rs_mod rs rs_urough rs_vrough ts_mod ts ts_urough ts_vrough td_mod ux uy uz funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), wgmdfunc::WGMDFUNC),
     material("prism1", Count::AtLeast(5, "coef dx dy dz funcfile [transform]"), Count::Any, prism::PRISM1),
@@ -325,9 +328,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 /// Radiance types (otypes.h) that are recognised but not handled yet.
 pub(super) const UNSUPPORTED: &[&str] = &[
     "texdata",
-    "plasdata",
-    "metdata",
-    "transdata",
     "mixdata",
     "mixtext",
     "mixpict",
