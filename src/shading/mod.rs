@@ -197,7 +197,7 @@ impl Scatterer {
                 Kind::Func(funcmat::FuncAt { m, chains, at: at() })
             }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
-            (Scatterer::Wgmd(m), _) => Kind::Wgmd(wgmdfunc::WgmdAt { m: *m, pcol, chains, at: at(), parts: Default::default() }),
+            (Scatterer::Wgmd(m), _) => Kind::WgmdHit(wgmdfunc::WgmdHit { m: *m, pcol, chains, at: at() }),
             (Scatterer::Prism(m), _) => Kind::Prism(prism::PrismAt { m: *m, chains, at: at() }),
             (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m: *m, pcol, chains, at: at() }),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
@@ -235,8 +235,9 @@ enum Kind<'a> {
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
     Func(funcmat::FuncAt<'a>),
     Brtd(brtdfunc::BrtdAt<'a>),
-    /// Resolved by `Shading::surface` once the normal is known.
-    Wgmd(wgmdfunc::WgmdAt<'a>),
+    /// Resolved into `Wgmd` by `Shading::surface` once the normal is known.
+    WgmdHit(wgmdfunc::WgmdHit<'a>),
+    Wgmd(wgmdfunc::WgmdAt),
     Prism(prism::PrismAt<'a>),
 }
 
@@ -277,6 +278,8 @@ impl Bsdf<'_> {
             Kind::Func(m) => m.sample(ctx, d, self.n, rng),
             Kind::Brtd(m) => m.sample(ctx, self.front, d, self.n, rng),
             Kind::Wgmd(m) => m.sample(ctx, d, rng),
+            // Resolved by `Shading::surface` before a Bsdf is handed out.
+            Kind::WgmdHit(_) => None,
             Kind::Prism(m) => m.sample(ctx, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
@@ -292,7 +295,7 @@ impl Bsdf<'_> {
             Kind::Func(m) => m.eval(d, self.n, wi),
             Kind::Brtd(m) => m.eval(self.front, self.n, wi),
             Kind::Wgmd(m) => m.eval(d, wi),
-            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) | Kind::Prism(_) => [0.0; 3],
+            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) | Kind::Prism(_) | Kind::WgmdHit(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
     }
@@ -547,10 +550,7 @@ impl Shading {
         let front = hit.front(ray);
         let n = m.normal(hit.facing(ray), front, ray.d.normalize_or_zero());
         let kind = match kind {
-            Kind::Wgmd(mut w) => {
-                w.resolve(front, n);
-                Kind::Wgmd(w)
-            }
+            Kind::WgmdHit(w) => Kind::Wgmd(w.resolve(front, n)),
             k => k,
         };
         Shaded::Surface(Bsdf { n, front, inside_len, kind })

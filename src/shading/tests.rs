@@ -967,7 +967,7 @@ fn wgmdfunc_matches_rtrace() {
         with_material(m, -wo, |b| {
             let Kind::Wgmd(k) = b.kind else { panic!("{:?}", b.kind) };
             let p = k.parts;
-            let delta = |s: &wgmdfunc::Specular| if s.frame.is_none() { s.color } else { [0.0; 3] };
+            let delta = |s: &wgmdfunc::Specular| if s.alpha[1] == 0.0 { s.color } else { [0.0; 3] };
             let (rs, ts) = (delta(&p.rs), delta(&p.ts));
             let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
             for c in 0..3 {

@@ -53,8 +53,8 @@ pub struct Specular {
     pub color: Rgb,
     /// Unit normal facing the ray.
     pub n: Vec3,
-    /// The rough lobe's frame; `None`: a delta lobe.
-    pub frame: Option<Frame>,
+    /// Roughness along u and v; zero: a delta lobe.
+    pub alpha: [f32; 2],
 }
 
 /// Everything a WGMDfunc does at one hit (resolved once the normal is known).
@@ -67,8 +67,17 @@ pub struct Parts {
     pub td_n: Vec3,
     pub rs: Specular,
     pub ts: Specular,
+    /// The orientation vector (world space).
+    pub u: Vec3,
     /// The Fresnel estimate applies (a bright enough mirror).
     pub fresnel: bool,
+}
+
+impl Parts {
+    /// The rough lobe's frame of part `s`, `None` for a delta lobe.
+    pub fn frame(&self, s: &Specular) -> Option<Frame> {
+        (s.alpha[1] > 0.0).then(|| Frame::new(self.u, s.n, s.alpha))
+    }
 }
 
 /// m_wgmdf.c's FRESNE.
@@ -84,23 +93,21 @@ fn bright(c: Rgb) -> f32 {
     0.265_074 * c[0] + 0.670_115 * c[1] + 0.064_811 * c[2]
 }
 
-/// A WGMDfunc at one hit.
+/// A WGMDfunc met at a hit, before the shading normal is known.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WgmdAt<'a> {
+pub struct WgmdHit<'a> {
     pub m: Wgmd,
     /// The material's own pattern colour.
     pub pcol: Rgb,
     pub chains: &'a Chains,
     pub at: PatternContext,
-    /// Set by [`WgmdAt::resolve`].
-    pub parts: Parts,
 }
 
-impl WgmdAt<'_> {
+impl WgmdHit<'_> {
     /// Evaluates the component modifiers and expressions for the ray
     /// arriving on side `front` with the material's shading normal `n`
     /// (facing the ray).
-    pub fn resolve(&mut self, front: bool, n: Vec3) {
+    pub fn resolve(&self, front: bool, n: Vec3) -> WgmdAt {
         let at = self.at;
         let facing = if front { at.n } else { -at.n };
         // A component's colour and normal.
@@ -137,8 +144,8 @@ impl WgmdAt<'_> {
             });
             match v.flatten() {
                 Some((coef, a)) if coef > 1e-6 => {
-                    let frame = (a[1] > 1e-6).then(|| Frame::new(u, sn, [a[0] as f32, a[1] as f32]));
-                    Specular { color: scale(pcol, coef as f32), n: sn, frame }
+                    let alpha = if a[1] > 1e-6 { [a[0] as f32, a[1] as f32] } else { [0.0; 2] };
+                    Specular { color: scale(pcol, coef as f32), n: sn, alpha }
                 }
                 _ => none,
             }
@@ -151,9 +158,10 @@ impl WgmdAt<'_> {
             td_n,
             rs: specular(0, comp(m.mods[0])),
             ts: specular(3, comp(m.mods[1])),
+            u,
             fresnel: false,
         };
-        if p.rs.frame.is_none() && bright(p.rs.color) >= 0.017_999 {
+        if p.rs.alpha[1] <= 0.0 && bright(p.rs.color) >= 0.017_999 {
             let f = fresne(p.rs.n.dot(-at.d).abs());
             p.rs.color = p.rs.color.map(|c| c + f * (1.0 - c));
             p.rd = scale(p.rd, 1.0 - f);
@@ -161,8 +169,17 @@ impl WgmdAt<'_> {
             p.ts.color = scale(p.ts.color, 1.0 - f);
             p.fresnel = true;
         }
-        self.parts = p;
+        WgmdAt { parts: p }
     }
+}
+
+/// A WGMDfunc at one hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WgmdAt {
+    pub parts: Parts,
+}
+
+impl WgmdAt {
 
     pub fn is_diffuse(&self) -> bool {
         mean(self.parts.rd) > 0.0 || mean(self.parts.td) > 0.0
@@ -182,8 +199,8 @@ impl WgmdAt<'_> {
         let p = &self.parts;
         let k = self.fresadj(wi);
         let (fr, ft) = (lambert::eval(p.rd_n, wi) * k, lambert::eval(-p.td_n, wi) * k);
-        let fs = p.rs.frame.map_or(0.0, |f| f.reflection(d, wi));
-        let fst = p.ts.frame.map_or(0.0, |f| f.transmission(d, wi));
+        let fs = p.frame(&p.rs).map_or(0.0, |f| f.reflection(d, wi));
+        let fst = p.frame(&p.ts).map_or(0.0, |f| f.transmission(d, wi));
         [0, 1, 2].map(|c| p.rd[c] * fr + p.td[c] * ft + p.rs.color[c] * fs + p.ts.color[c] * fst)
     }
 
@@ -205,14 +222,14 @@ impl WgmdAt<'_> {
                 let dir = lambert::sample(-p.td_n, v);
                 s(dir, self.fresadj(dir), Lobe::DiffuseTransmission, false)
             }
-            2 => match p.rs.frame {
+            2 => match p.frame(&p.rs) {
                 Some(f) => {
                     let (dir, k) = f.sample_reflection(d, v)?;
                     s(dir, k, Lobe::SpecularReflection, false)
                 }
                 None => Some(Self::mirror(&p.rs, d, c)),
             },
-            _ => match p.ts.frame {
+            _ => match p.frame(&p.ts) {
                 Some(f) => s(f.sample_transmission(d, v)?, 1.0, Lobe::SpecularTransmission, false),
                 None => s(d, 1.0, Lobe::SpecularTransmission, true),
             },
@@ -257,8 +274,8 @@ impl WgmdAt<'_> {
         let p = &self.parts;
         let pr = [p.rd, p.td, p.rs.color, p.ts.color].map(|c| mean(c).max(0.0));
         let norm = pr.iter().sum::<f32>().max(1.0);
-        let rs = p.rs.frame.map_or(0.0, |f| f.reflection_pdf(d, wi));
-        let ts = p.ts.frame.map_or(0.0, |f| f.transmission(d, wi));
+        let rs = p.frame(&p.rs).map_or(0.0, |f| f.reflection_pdf(d, wi));
+        let ts = p.frame(&p.ts).map_or(0.0, |f| f.transmission(d, wi));
         (pr[0] * lambert::eval(p.rd_n, wi) + pr[1] * lambert::eval(-p.td_n, wi) + pr[2] * rs + pr[3] * ts) / norm
     }
 }
