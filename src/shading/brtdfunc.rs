@@ -52,7 +52,7 @@ pub struct Brtd {
 /// A BRTDfunc at one hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BrtdAt<'a> {
-    pub m: Brtd,
+    pub m: &'a Brtd,
     /// The pattern colour.
     pub pcol: Rgb,
     pub chains: &'a Chains,

@@ -186,6 +186,7 @@ impl Scatterer {
     /// Its scattering at a hit whose pattern colour is `pcol` (`material`
     /// rebuilds lobes that take the colour, as Radiance's materials do).
     /// Function materials evaluate through `chains` at `at`.
+    #[inline]
     fn at<'s>(&'s self, material: Option<&Material>, pcol: Rgb, chains: &'s Chains, at: impl FnOnce() -> PatternContext) -> Kind<'s> {
         let tint = |c: Rgb| [0, 1, 2].map(|k| c[k] * pcol[k]);
         match (self, material) {
@@ -197,9 +198,9 @@ impl Scatterer {
                 Kind::Func(funcmat::FuncAt { m, chains, at: at() })
             }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
-            (Scatterer::Wgmd(m), _) => Kind::WgmdHit(wgmdfunc::WgmdHit { m: *m, pcol, chains, at: at() }),
+            (Scatterer::Wgmd(m), _) => Kind::Wgmd(wgmdfunc::WgmdHit { m, pcol, chains, at: at() }),
             (Scatterer::Prism(m), _) => Kind::Prism(prism::PrismAt { m: *m, chains, at: at() }),
-            (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m: *m, pcol, chains, at: at() }),
+            (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m, pcol, chains, at: at() }),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
             (_, Some(&Material::Trans { color, spec, rough, trans, tspec })) => Kind::Lobes(trans::trans(tint(color), spec, rough, trans, tspec)),
@@ -235,9 +236,7 @@ enum Kind<'a> {
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
     Func(funcmat::FuncAt<'a>),
     Brtd(brtdfunc::BrtdAt<'a>),
-    /// Resolved into `Wgmd` by `Shading::surface` once the normal is known.
-    WgmdHit(wgmdfunc::WgmdHit<'a>),
-    Wgmd(wgmdfunc::WgmdAt),
+    Wgmd(wgmdfunc::WgmdHit<'a>),
     Prism(prism::PrismAt<'a>),
 }
 
@@ -267,6 +266,7 @@ impl Bsdf<'_> {
     /// one that met the surface) scatters, drawing uniform numbers from
     /// `rng` as the mode needs them; `None` is absorption (or an eye path
     /// that ends).
+    #[inline]
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
         match &self.kind {
             Kind::Lobes(l) => l.sample(ctx, d, self.n, rng),
@@ -277,9 +277,7 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
             Kind::Func(m) => m.sample(ctx, d, self.n, rng),
             Kind::Brtd(m) => m.sample(ctx, self.front, d, self.n, rng),
-            Kind::Wgmd(m) => m.sample(ctx, d, rng),
-            // Resolved by `Shading::surface` before a Bsdf is handed out.
-            Kind::WgmdHit(_) => None,
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).sample(ctx, d, rng),
             Kind::Prism(m) => m.sample(ctx, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
@@ -294,8 +292,8 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.eval(d, self.n, wi),
             Kind::Func(m) => m.eval(d, self.n, wi),
             Kind::Brtd(m) => m.eval(self.front, self.n, wi),
-            Kind::Wgmd(m) => m.eval(d, wi),
-            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) | Kind::Prism(_) | Kind::WgmdHit(_) => [0.0; 3],
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).eval(d, wi),
+            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) | Kind::Prism(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
     }
@@ -306,9 +304,9 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.diffuse_r,
             Kind::Aniso(m) => m.diffuse_r,
             Kind::Ashikhmin(m) => m.diffuse,
-            Kind::Func(m) => m.m.diffuse_r,
+            Kind::Func(m) => m.m.diffuse_r(),
             Kind::Brtd(m) => m.diffuse_r(self.front),
-            Kind::Wgmd(m) => m.parts.rd,
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).rd,
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -319,15 +317,16 @@ impl Bsdf<'_> {
         match &self.kind {
             Kind::Lobes(l) => l.diffuse_t,
             Kind::Aniso(m) => m.diffuse_t,
-            Kind::Func(m) => m.m.diffuse_t,
+            Kind::Func(m) => m.m.diffuse_t(),
             Kind::Brtd(m) => m.diffuse_t(),
-            Kind::Wgmd(m) => m.parts.td,
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).td,
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
     }
 
     /// True where photons are stored and eye paths gather: any diffuse lobe.
+    #[inline(always)]
     pub fn is_diffuse(&self) -> bool {
         match &self.kind {
             Kind::Lobes(l) => l.is_diffuse(),
@@ -335,7 +334,7 @@ impl Bsdf<'_> {
             Kind::Ashikhmin(m) => m.is_diffuse(),
             Kind::Func(m) => m.is_diffuse(),
             Kind::Brtd(m) => m.is_diffuse(self.front),
-            Kind::Wgmd(m) => m.is_diffuse(),
+            Kind::Wgmd(m) => m.is_diffuse(self.front),
             Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -504,14 +503,30 @@ impl Shading {
     /// What `ray` finds at `hit`.
     #[inline]
     pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
-        self.shade(&self.surfaces[hit.surface as usize], hit, ray)
+        // Plain surfaces, most hits, first: in `shade` the compiler hoists
+        // the patterned and mixed cases' work above the match.
+        match &self.surfaces[hit.surface as usize] {
+            Shader::Transparent => Shaded::Transparent,
+            Shader::Scatter(s) => self.scatter(s, hit, ray),
+            shader => self.shade(shader, hit, ray),
+        }
     }
 
+    #[inline(always)]
+    fn scatter<'s>(&'s self, s: &'s Scatterer, hit: &Hit, ray: &Ray) -> Shaded<'s> {
+        let kind = match s {
+            Scatterer::Lobes(l) => Kind::Lobes(*l),
+            _ => self.oriented(s, s.at(None, [1.0; 3], &self.chains, || Self::context(hit, ray)), hit, ray),
+        };
+        self.surface(kind, &Modified::NONE, hit, ray)
+    }
+
+    #[inline(never)]
     fn shade<'s>(&'s self, shader: &'s Shader, hit: &Hit, ray: &Ray) -> Shaded<'s> {
         match shader {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
-            Shader::Scatter(s) => self.surface(self.oriented(s, s.at(None, [1.0; 3], &self.chains, || Self::context(hit, ray)), hit, ray), &Modified::NONE, hit, ray),
+            Shader::Scatter(s) => self.scatter(s, hit, ray),
             Shader::Patterned(base, material, chain) => {
                 let m = self.chains.eval(*chain, &Self::context(hit, ray));
                 match &**base {
@@ -530,6 +545,7 @@ impl Shading {
 
     /// An anisotropic material's orientation where it varies: its
     /// expressions at this hit (aniso.c's getacoords).
+    #[inline]
     fn oriented<'s>(&self, s: &Scatterer, kind: Kind<'s>, hit: &Hit, ray: &Ray) -> Kind<'s> {
         match (s, kind) {
             (Scatterer::Aniso(_, Some(id)), Kind::Aniso(a)) => Kind::Aniso(aniso::Aniso { orient: self.chains.vector(*id, &Self::context(hit, ray)), ..a }),
@@ -544,15 +560,12 @@ impl Shading {
         Emission { radiance: times(e.radiance, pcol), front: e.shown && hit.front(ray), in_beam: e.in_beam(ray.d) }
     }
 
+    #[inline(always)]
     fn surface<'s>(&self, kind: Kind<'s>, m: &Modified, hit: &Hit, ray: &Ray) -> Shaded<'s> {
         // Only the boundaries of media attenuate by the length travelled.
         let inside_len = if matches!(kind, Kind::Dielectric(_) | Kind::Interface(_)) { hit.t * ray.d.length() } else { 0.0 };
         let front = hit.front(ray);
-        let n = m.normal(hit.facing(ray), front, ray.d.normalize_or_zero());
-        let kind = match kind {
-            Kind::WgmdHit(w) => Kind::Wgmd(w.resolve(front, n)),
-            k => k,
-        };
+        let n = m.normal(hit.facing(ray), front, ray.d);
         Shaded::Surface(Bsdf { n, front, inside_len, kind })
     }
 

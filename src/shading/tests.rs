@@ -966,7 +966,7 @@ fn wgmdfunc_matches_rtrace() {
         let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
         with_material(m, -wo, |b| {
             let Kind::Wgmd(k) = b.kind else { panic!("{:?}", b.kind) };
-            let p = k.parts;
+            let p = k.resolve(b.front, b.n);
             let delta = |s: &wgmdfunc::Specular| if s.alpha[1] == 0.0 { s.color } else { [0.0; 3] };
             let (rs, ts) = (delta(&p.rs), delta(&p.ts));
             let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
@@ -987,7 +987,8 @@ fn wgmdfunc_sampling_matches_its_density() {
     for (name, d) in [("wgmd front", incoming(35.0)), ("wgmd back", -incoming(20.0))] {
         with_material(m, d, |b| {
             let Kind::Wgmd(k) = b.kind else { panic!() };
-            chi2_test(name, b, Mode::Importance, d.normalize(), &|w| k.importance_pdf(d.normalize(), w) as f64);
+            let p = k.resolve(b.front, b.n);
+            chi2_test(name, b, Mode::Importance, d.normalize(), &|w| p.importance_pdf(d.normalize(), w) as f64);
         });
     }
 }
@@ -1126,4 +1127,11 @@ fn data_material_sampling_and_energy() {
         let (s, e) = sampled_albedo(b, Mode::Importance, d, 12);
         assert_close("transdata", s, integrated_albedo(b, d), e.map(|e| 5.0 * e + 2e-3));
     });
+}
+
+#[test]
+fn a_hit_stays_small() {
+    // Every hit's Bsdf is copied by value (see funcmat.rs): the programmable
+    // materials keep references and resolve their parts where needed.
+    assert!(std::mem::size_of::<Bsdf>() <= 128, "{}", std::mem::size_of::<Bsdf>());
 }

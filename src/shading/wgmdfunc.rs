@@ -24,7 +24,9 @@
 //! light's cosine (so f stays reciprocal). Transmission is not bent by a
 //! texture. Photons play roulette over the four parts by albedo; eye paths
 //! follow one of the specular parts (picked by albedo) and gather the
-//! diffuse ones from the photon map.
+//! diffuse ones from the photon map. The parts are resolved (modifiers
+//! and expressions evaluated) at each query of a hit, which keeps a hit's
+//! `Bsdf` small.
 
 use super::aniso::Frame;
 use super::fresnel::reflect;
@@ -93,10 +95,10 @@ fn bright(c: Rgb) -> f32 {
     0.265_074 * c[0] + 0.670_115 * c[1] + 0.064_811 * c[2]
 }
 
-/// A WGMDfunc met at a hit, before the shading normal is known.
+/// A WGMDfunc at one hit (small: the parts are resolved where needed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WgmdHit<'a> {
-    pub m: Wgmd,
+    pub m: &'a Wgmd,
     /// The material's own pattern colour.
     pub pcol: Rgb,
     pub chains: &'a Chains,
@@ -107,7 +109,7 @@ impl WgmdHit<'_> {
     /// Evaluates the component modifiers and expressions for the ray
     /// arriving on side `front` with the material's shading normal `n`
     /// (facing the ray).
-    pub fn resolve(&self, front: bool, n: Vec3) -> WgmdAt {
+    pub fn resolve(&self, front: bool, n: Vec3) -> Parts {
         let at = self.at;
         let facing = if front { at.n } else { -at.n };
         // A component's colour and normal.
@@ -119,7 +121,7 @@ impl WgmdHit<'_> {
                 (m.pcol, m.normal(facing, front, at.d))
             }
         };
-        let m = &self.m;
+        let m = self.m;
         let funcs = m.funcs;
         let chains = self.chains;
         let u = chains
@@ -169,26 +171,23 @@ impl WgmdHit<'_> {
             p.ts.color = scale(p.ts.color, 1.0 - f);
             p.fresnel = true;
         }
-        WgmdAt { parts: p }
+        p
+    }
+
+    /// True where photons are stored: a diffuse part is given (patterns
+    /// may still make it black here).
+    pub fn is_diffuse(&self, front: bool) -> bool {
+        let d = &self.m.diffuse;
+        mean(d[if front { 0 } else { 1 }]) > 0.0 || mean(d[2]) > 0.0
     }
 }
 
-/// A WGMDfunc at one hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WgmdAt {
-    pub parts: Parts,
-}
-
-impl WgmdAt {
-
-    pub fn is_diffuse(&self) -> bool {
-        mean(self.parts.rd) > 0.0 || mean(self.parts.td) > 0.0
-    }
+impl Parts {
 
     /// The diffuse parts' factor towards `wi` (1 − F at the light's cosine).
     fn fresadj(&self, wi: Vec3) -> f32 {
-        if self.parts.fresnel {
-            1.0 - fresne(self.parts.rs.n.dot(wi).abs())
+        if self.fresnel {
+            1.0 - fresne(self.rs.n.dot(wi).abs())
         } else {
             1.0
         }
@@ -196,7 +195,7 @@ impl WgmdAt {
 
     /// f·|cos θi| of the non-delta parts for unit `d` onto the surface, unit `wi` away.
     pub fn eval(&self, d: Vec3, wi: Vec3) -> Rgb {
-        let p = &self.parts;
+        let p = self;
         let k = self.fresadj(wi);
         let (fr, ft) = (lambert::eval(p.rd_n, wi) * k, lambert::eval(-p.td_n, wi) * k);
         let fs = p.frame(&p.rs).map_or(0.0, |f| f.reflection(d, wi));
@@ -211,7 +210,7 @@ impl WgmdAt {
     /// Part `i` (0 diffuse reflection, 1 diffuse transmission, 2 specular
     /// reflection, 3 specular transmission) sampled with weight `c` times its own factor.
     fn sample_part(&self, i: usize, c: Rgb, d: Vec3, v: [f32; 2]) -> Option<Sample> {
-        let p = &self.parts;
+        let p = self;
         let s = |dir, k: f32, lobe, delta| Some(Sample { dir, weight: scale(c, k), prob: 1.0, lobe, delta, medium: None });
         match i {
             0 => {
@@ -239,7 +238,7 @@ impl WgmdAt {
     /// The scattering of `ctx.mode` (see the module doc).
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
         let d = d.normalize();
-        let p = &self.parts;
+        let p = self;
         match ctx.mode {
             Mode::Importance => {
                 let u = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
@@ -271,7 +270,7 @@ impl WgmdAt {
     /// The density of photon roulette's non-delta choices at `wi` (tests).
     #[cfg(test)]
     pub fn importance_pdf(&self, d: Vec3, wi: Vec3) -> f32 {
-        let p = &self.parts;
+        let p = self;
         let pr = [p.rd, p.td, p.rs.color, p.ts.color].map(|c| mean(c).max(0.0));
         let norm = pr.iter().sum::<f32>().max(1.0);
         let rs = p.frame(&p.rs).map_or(0.0, |f| f.reflection_pdf(d, wi));

@@ -17,24 +17,40 @@
 use super::{PatternArgs, PatternBuilt};
 use crate::scene::cal::{context_for_file, Compiler, ExprHandle};
 use crate::scene::error::SceneError;
-use crate::scene::modifier::{inverse, ModKind};
+use crate::scene::modifier::{inverse, Coef, ModKind};
 use crate::scene::parser::clip;
 use crate::scene::sky::SkyFunc;
 use crate::scene::xform::{parse_transform, Transform, XformCtx};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
+use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The scene's function language while it is read: one compiler, and the
-/// contexts whose file is already in.
+/// contexts whose file is already in; and the files of patterns read so far.
 pub(in crate::scene) struct CalState {
     pub compiler: Compiler,
     loaded: HashSet<String>,
+    pub(super) files: Files,
 }
 
 impl Default for CalState {
     fn default() -> Self {
-        CalState { compiler: Compiler::new(crate::scene::cal::Dialect::Renderer), loaded: HashSet::new() }
+        CalState { compiler: Compiler::new(crate::scene::cal::Dialect::Renderer), loaded: HashSet::new(), files: Files::default() }
     }
 }
+
+/// Data files, pictures and fonts by name and the folder of the scene file
+/// that names them, each read once (Radiance's getdata, getpict and
+/// getfont keep them by name: the cabin's tree names one picture in 2801
+/// patterns).
+#[derive(Default)]
+pub(super) struct Files {
+    pub data: HashMap<(String, PathBuf), Arc<crate::scene::data::DataArray>>,
+    pub pictures: HashMap<(String, PathBuf), Arc<crate::scene::picture::Picture>>,
+    pub fonts: FontCache,
+}
+
+pub(super) type FontCache = HashMap<(String, PathBuf), Arc<crate::scene::font::Font>>;
 
 /// A function modifier's expressions and frames.
 pub(super) struct Funcs {
@@ -117,7 +133,8 @@ impl CalState {
                 .map_err(|e| a.src.err(s[file_at].line, format!("{}: {e}", p.desc())))?;
         }
         let mut handles = Vec::new();
-        for (i, t) in s.iter().enumerate().filter(|(i, _)| exprs >> i & 1 == 1) {
+        // Strings past the 32nd (long transforms) are never expressions.
+        for (i, t) in s.iter().enumerate().filter(|&(i, _)| exprs.checked_shr(i as u32).unwrap_or(0) & 1 == 1) {
             let name = format!("{}: {} string {}", a.src.name, p.desc(), i + 1);
             let h = self.compiler.expression(t.text, &name, &ctx).map_err(|e| a.src.err(t.line, e.to_string()))?;
             handles.push(h);
@@ -165,7 +182,7 @@ pub(super) fn mixfunc(a: &mut PatternArgs) -> Result<PatternBuilt, SceneError> {
     need_strings(a, 4, "foreground background coef funcfile [transform]")?;
     let sides = [a.side(0)?, a.side(1)?];
     let f = a.funcs(3, 0b100)?;
-    Ok(PatternBuilt::mixture(sides, f.exprs[0], f.to_local, f.to_world))
+    Ok(PatternBuilt::mixture(sides, Coef::Expr(f.exprs[0]), f.to_local, f.to_world))
 }
 
 fn need_strings(a: &PatternArgs, n: usize, what: &str) -> Result<(), SceneError> {
