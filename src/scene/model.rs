@@ -76,18 +76,62 @@ pub enum Material {
     /// `plasfunc`, `metfunc`, `transfunc`: plastic, metal or trans with a
     /// highlight given by a function of the light direction ([`super::ModKind::Brdf`]).
     Func { color: Rgb, spec: f32, trans: f32, tspec: f32, kind: FuncKind, brdf: super::ModifierId },
+    /// `BRTDfunc`: diffuse reflectance front and back and transmittance;
+    /// the mirror and transmission colours and the directional-diffuse
+    /// functions (`dd`: any given) are a [`super::ModKind::Material`].
+    Brtd { diffuse: [Rgb; 3], funcs: ModifierId, dd: bool },
+    /// `WGMDfunc`: diffuse reflectance front and back and transmittance;
+    /// the expressions of specular reflection and transmission and the
+    /// orientation are a [`super::ModKind::Material`]; `mods` colour
+    /// specular reflection, specular transmission, diffuse transmission.
+    Wgmd { diffuse: [Rgb; 3], funcs: ModifierId, mods: [CompMod; 3] },
+    /// `prism1` (`two` false) and `prism2`: redirections whose coefficients
+    /// and directions are a [`super::ModKind::Material`].
+    Prism { funcs: ModifierId, two: bool },
     /// `mixfunc` between two materials (`None`: void, seen through): the
     /// foreground with the probability its coefficient gives.
     Mix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModifierId },
 }
 
 /// Which of the function materials: the highlight is tinted by the colour
-/// for metfunc (reflection) and transfunc (transmission).
+/// for metfunc (reflection) and transfunc (transmission); the *data ones
+/// take it from interpolated data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FuncKind {
     Plas,
     Met,
     Trans,
+    PlasData,
+    MetData,
+    TransData,
+}
+
+impl FuncKind {
+    /// metfunc, metdata: the highlight takes the colour.
+    pub fn metal(self) -> bool {
+        matches!(self, FuncKind::Met | FuncKind::MetData)
+    }
+
+    /// transfunc, transdata: transmits.
+    pub fn transmits(self) -> bool {
+        matches!(self, FuncKind::Trans | FuncKind::TransData)
+    }
+
+    /// plasdata, metdata, transdata.
+    pub fn data(self) -> bool {
+        matches!(self, FuncKind::PlasData | FuncKind::MetData | FuncKind::TransData)
+    }
+}
+
+/// The modifier of one component of a WGMDfunc.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompMod {
+    /// `void`: white.
+    White,
+    /// `inherit`: the material's own modifier.
+    Inherit,
+    /// A pattern chain.
+    Chain(super::ModifierId),
 }
 
 /// The orientation vector of an anisotropic material (projected onto the
@@ -144,6 +188,13 @@ impl Material {
             Material::Func { kind: FuncKind::Plas, .. } => "plasfunc",
             Material::Func { kind: FuncKind::Met, .. } => "metfunc",
             Material::Func { kind: FuncKind::Trans, .. } => "transfunc",
+            Material::Func { kind: FuncKind::PlasData, .. } => "plasdata",
+            Material::Func { kind: FuncKind::MetData, .. } => "metdata",
+            Material::Func { kind: FuncKind::TransData, .. } => "transdata",
+            Material::Brtd { .. } => "BRTDfunc",
+            Material::Wgmd { .. } => "WGMDfunc",
+            Material::Prism { two: false, .. } => "prism1",
+            Material::Prism { two: true, .. } => "prism2",
         }
     }
 

@@ -71,6 +71,10 @@ pub enum ModKind {
     /// after the material; not a link of a chain), called with `nargs` of
     /// the light direction's x y z and the source solid angle.
     Brdf { f: super::cal::FnHandle, nargs: u32 },
+    /// The expressions and functions of BRTDfunc, WGMDfunc, prism1,
+    /// prism2 and the *data materials (named after the material; not a link
+    /// of a chain; `shading::patterns::material` evaluates them).
+    Material(Box<MaterialFuncs>),
     /// `brightdata`, `colordata`, `colorpict`: data interpolated at
     /// coordinates given by expressions, then passed through functions.
     Data(Box<DataMod>),
@@ -133,6 +137,19 @@ impl Coef {
     }
 }
 
+/// A material's expressions and functions, by position as its type lists them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialFuncs {
+    /// The material type, for messages.
+    pub ty: &'static str,
+    pub exprs: Vec<ExprHandle>,
+    /// Functions with their number of parameters (`None`: none given, as
+    /// BRTDfunc's `0`).
+    pub funcs: Vec<Option<(FnHandle, u32)>>,
+    /// The data of plasdata, metdata and transdata.
+    pub data: Option<Arc<DataArray>>,
+}
+
 /// Where a data pattern's values come from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum DataSource {
@@ -189,6 +206,7 @@ impl ModKind {
             ModKind::Specpict(_) => "specpict",
             ModKind::Specfunc { .. } => "specfunc",
             ModKind::Brdf { .. } => "reflectance function of",
+            ModKind::Material(m) => m.ty,
         }
     }
 }
@@ -199,6 +217,7 @@ pub fn try_once(m: &Modifier, ev: &mut super::cal::Evaluator) -> Result<(), supe
     let exprs: &[ExprHandle] = match &m.kind {
         ModKind::Sky(_) | ModKind::Brdf { .. } | ModKind::Text { .. } | ModKind::Constant { .. } | ModKind::Specfunc { .. } => &[],
         ModKind::Data(d) | ModKind::Specdata(d) | ModKind::Specpict(d) | ModKind::Texdata(d) => &d.coords,
+        ModKind::Material(m) => &m.exprs,
         ModKind::Coefficient(c) | ModKind::Mix { coef: c, .. } => c.exprs(),
         ModKind::Brightfunc(e) => std::slice::from_ref(e),
         ModKind::Colorfunc(e) | ModKind::Texfunc(e) | ModKind::Orientation(e) => e,

@@ -15,7 +15,7 @@ use super::*;
 use std::f64::consts::PI;
 
 /// Number of χ² tests below, for the Bonferroni-corrected significance.
-const CHI2_TESTS: f64 = 33.0;
+const CHI2_TESTS: f64 = 38.0;
 
 /// The material's Bsdf at a hit from the front on z = 0 (its shader kept for the test's life).
 fn bsdf(m: Material) -> Bsdf<'static> {
@@ -859,4 +859,279 @@ fn function_materials_match_rtrace() {
         lines += 1;
     }
     assert_eq!(lines, 16);
+}
+
+// ---- BRTDfunc ----
+
+/// The Bsdf at a hit on a polygon z = 0 of material `m` (FILE: a file of
+/// tests/data/materials), the ray arriving along `d` (from below if d.z > 0).
+fn with_material(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let text = format!("{m}\nm polygon floor 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n").replace("FILE", &format!("{dir}/tests/data/materials/"));
+    let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    f(&b)
+}
+
+const BRTD_DD: &str = "void BRTDfunc m 10 mr mr mr mt mt mt ddr ddg ddb FILEbrtd.cal 0 10 .3 .2 .1 .05 .1 .15 .1 .1 .1 20";
+const BRTD_PLAIN: &str = "void BRTDfunc m 10 .1 .1 .1 .2 .2 .2 0 0 0 . 0 9 .5 .4 .3 .2 .2 .2 .05 .1 .15";
+
+#[test]
+fn brtdfunc_matches_rtrace() {
+    // tests/data/materials/rtrace_brtd.txt (make_reference_brtd.sh there):
+    // f·cos · L·Ω from `eval` plus the mirror and transmission colours times
+    // the environment's radiance 1, from above and below.
+    let text = include_str!("../../tests/data/materials/rtrace_brtd.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = if w[0] == "brtd_dd" { BRTD_DD } else { BRTD_PLAIN };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let Kind::Brtd(k) = b.kind else { panic!("{:?}", b.kind) };
+            let [refl, trans] = k.specular(b.n);
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega + (refl[c] + trans[c]) as f64, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 18);
+}
+
+#[test]
+fn brtdfunc_sampling_matches_its_density() {
+    // No delta lobes: diffuse both ways and the directional-diffuse lobes.
+    let m = "void BRTDfunc m 10 0 0 0 0 0 0 ddr ddg ddb FILEbrtd.cal 0 10 .3 .2 .1 .05 .1 .15 .1 .1 .1 20";
+    for (name, d) in [("brtd front", incoming(30.0)), ("brtd back", -incoming(50.0))] {
+        with_material(m, d, |b| {
+            let Kind::Brtd(k) = b.kind else { panic!() };
+            chi2_test(name, b, Mode::Importance, d, &|w| k.importance_pdf(b.front, b.n, w) as f64);
+        });
+    }
+}
+
+#[test]
+fn brtdfunc_white_furnace() {
+    // At normal incidence both Phong lobes integrate to 1: the surface
+    // scatters diffuse (.3 .2 .1) + (.1 .1 .1), directional-diffuse
+    // (.3 .2 .1) + (.1 .2 .3), mirror .1 + .2 = .3 and straight through .2.
+    let d = -Vec3::Z;
+    with_material(BRTD_DD, d, |b| {
+        let want_eval = [0.8, 0.7, 0.6];
+        assert_close("brtd quadrature", integrated_albedo(b, d), want_eval, [3e-3; 3]);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 6);
+        assert_close("brtd photons", s, want_eval.map(|a| a + 0.5), e.map(|e| 5.0 * e + 1e-4));
+        // Eye paths: mirror or straight through, by albedo, weights summing to .5.
+        let (s, e) = sampled_albedo(b, Mode::Radiance, d, 7);
+        assert_close("brtd eye", s, [0.5; 3], e.map(|e| 5.0 * e + 1e-4));
+    });
+    // Seen from the back: the back diffuse reflectance, transmission both ways.
+    with_material(BRTD_PLAIN, Vec3::Z, |b| {
+        assert!(!b.front);
+        assert_eq!((b.diffuse_reflectance(), b.diffuse_transmittance()), ([0.2; 3], [0.05, 0.1, 0.15]));
+        let (s, e) = sampled_albedo(b, Mode::Importance, Vec3::Z, 8);
+        assert_close("brtd back photons", s, [0.55, 0.6, 0.65], e.map(|e| 5.0 * e + 1e-4));
+        assert!(s.iter().all(|&a| a <= 1.0));
+    });
+}
+
+// ---- WGMDfunc ----
+
+const WGMD_ROUGH: &str = "void WGMDfunc m 13 void .08 .1 .2 void 0 0 0 void 1 0 0 . 0 9 .5 .4 .3 .2 .2 .2 .1 .1 .1";
+const WGMD_MIRROR: &str = "void WGMDfunc m 13 void .05 0 0 void .3 0 0 void 1 0 0 . 0 9 .3 .2 .1 .1 .1 .1 .2 .2 .2";
+const WGMD_PATTERN: &str = "void colorfunc cf 4 .8 .6 .4 . 0 0 cf WGMDfunc m 13 inherit .1 .15 .15 void 0 0 0 cf 0 1 0 . 0 9 .5 .5 .5 .3 .3 .3 .2 .2 .2";
+
+#[test]
+fn wgmdfunc_matches_rtrace() {
+    // tests/data/materials/rtrace_wgmd.txt (make_reference_wgmd.sh there), as
+    // brtdfunc_matches_rtrace: the delta parts see the environment's 1.
+    let text = include_str!("../../tests/data/materials/rtrace_wgmd.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "wgmd_rough" => WGMD_ROUGH,
+            "wgmd_mirror" => WGMD_MIRROR,
+            _ => WGMD_PATTERN,
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let Kind::Wgmd(k) = b.kind else { panic!("{:?}", b.kind) };
+            let p = k.resolve(b.front, b.n);
+            let delta = |s: &wgmdfunc::Specular| if s.alpha[1] == 0.0 { s.color } else { [0.0; 3] };
+            let (rs, ts) = (delta(&p.rs), delta(&p.ts));
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega + (rs[c] + ts[c]) as f64, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 27);
+}
+
+#[test]
+fn wgmdfunc_sampling_matches_its_density() {
+    // Rough reflection and transmission with both diffuse parts.
+    let m = "void WGMDfunc m 13 void .1 .15 .25 void .2 .2 .1 void 1 1 0 . 0 9 .3 .2 .1 .2 .2 .2 .15 .15 .15";
+    for (name, d) in [("wgmd front", incoming(35.0)), ("wgmd back", -incoming(20.0))] {
+        with_material(m, d, |b| {
+            let Kind::Wgmd(k) = b.kind else { panic!() };
+            let p = k.resolve(b.front, b.n);
+            chi2_test(name, b, Mode::Importance, d.normalize(), &|w| p.importance_pdf(d.normalize(), w) as f64);
+        });
+    }
+}
+
+#[test]
+fn wgmdfunc_white_furnace() {
+    // Rough lobes at normal incidence: diffuse .25 + .25, reflection
+    // .2 · its closed-form albedo, transmission .3 (a sample carries its
+    // transmittance); obliquely, below 1 with everything at its largest.
+    let m = "void WGMDfunc m 13 void .2 .1 .1 void .3 .15 .15 void 1 0 0 . 0 9 .25 .25 .25 .25 .25 .25 .25 .25 .25";
+    let want = 0.5 + 0.2 * wgmd_albedo(0.1, 0.1) + 0.3;
+    with_material(m, incoming(0.0), |b| {
+        assert_close("wgmd quadrature", integrated_albedo(b, incoming(0.0)), [want; 3], [3e-3; 3]);
+        let (s, e) = sampled_albedo(b, Mode::Importance, incoming(0.0), 9);
+        assert_close("wgmd photons", s, [want; 3], e.map(|e| 5.0 * e + 1e-4));
+    });
+    with_material(m, incoming(70.0), |b| {
+        let (s, e) = sampled_albedo(b, Mode::Importance, incoming(70.0), 11);
+        assert!((0..3).all(|k| s[k] <= 1.0 + 5.0 * e[k]), "{s:?}");
+    });
+    // The Fresnel mirror: s + F(1 − s) reflected, (1 − F) of the rest, and
+    // the diffuse parts once more (1 − F) at the light's cosine.
+    let d = incoming(60.0);
+    with_material(WGMD_MIRROR, d, |b| {
+        let f = |c: f64| (-5.85 * c).exp() - 0.002_029_43;
+        let fv = f(0.5);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 10);
+        // ∫ (1 − F(cos)) cos/π dω = 1 − 2∫ F(c) c dc.
+        let k = 1.0 - 2.0 * (1..=2000).map(|i| (i as f64 - 0.5) / 2000.0).map(|c| f(c) * c / 2000.0).sum::<f64>();
+        let want = [0.3, 0.2, 0.1].map(|rd| (0.05 + fv * 0.95) + (1.0 - fv) * (0.3 + (rd + 0.2) * k));
+        assert_close("wgmd mirror photons", s, want, e.map(|e| 5.0 * e + 1e-4));
+    });
+}
+
+// ---- prism1, prism2 ----
+
+#[test]
+fn prisms_match_rtrace() {
+    // tests/data/materials/rtrace_prism.txt (make_reference_prism.sh there):
+    // through the patch, Radiance sees Σ coef · (10 + x + 2y + 3z) of the
+    // redirected directions in its environment.
+    let text = include_str!("../../tests/data/materials/rtrace_prism.txt");
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "prism1" => "void prism1 m 7 coef1 dx1 dy1 dz1 FILEprism.cal -rx 90 0 4 1.52 .2 .1 .2",
+            "prism2" => "void prism2 m 11 coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 FILEprism.cal -rx 90 0 4 1.52 .2 .1 .2",
+            _ => "void prism2 m 9 .6 Dx Dy -Dz .3 -Dy Dx Dz . 0 0",
+        };
+        let wo = dir(v[0].to_radians(), v[1].to_radians());
+        with_material(m, -wo, |b| {
+            let Kind::Prism(k) = b.kind else { panic!("{:?}", b.kind) };
+            let g: f64 = k.redirect(b.n).iter().map(|&(c, d)| c as f64 * (10.0 + d.x as f64 + 2.0 * d.y as f64 + 3.0 * d.z as f64)).sum();
+            assert!((g - v[2]).abs() <= 2e-3 * v[2].max(1.0), "{line}: {g} vs Radiance {}", v[2]);
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 21);
+}
+
+#[test]
+fn prisms_redirect_photons_and_eye_paths() {
+    // .6 towards the mirror image, .3 turned a quarter about z: photons
+    // carry 1 and go each way by its coefficient (.1 absorbed); eye paths
+    // always go, carrying .9.
+    let d = incoming(40.0);
+    with_material("void prism2 m 9 .6 Dx Dy -Dz .3 -Dy Dx Dz . 0 0", d, |b| {
+        let mut rng = Rng::new(3, 3);
+        let (n, mut counts) = (100_000, [0usize; 3]);
+        for _ in 0..n {
+            match b.sample(&Context::new(Mode::Importance), d, &mut rng) {
+                None => counts[2] += 1,
+                Some(s) => {
+                    assert!(s.delta && s.weight == [1.0; 3]);
+                    if (s.dir - Vec3::new(d.x, d.y, -d.z)).length() < 1e-5 {
+                        assert_eq!(s.lobe, Lobe::SpecularReflection);
+                        counts[0] += 1;
+                    } else {
+                        assert!((s.dir - Vec3::new(-d.y, d.x, d.z)).length() < 1e-5 && s.lobe == Lobe::SpecularTransmission, "{}", s.dir);
+                        counts[1] += 1;
+                    }
+                }
+            }
+        }
+        for (k, p) in [0.6, 0.3, 0.1].into_iter().enumerate() {
+            let f = counts[k] as f64 / n as f64;
+            assert!((f - p).abs() < 5.0 * (p * (1.0 - p) / n as f64).sqrt(), "{k}: {f} vs {p}");
+        }
+        let (s, e) = sampled_albedo(b, Mode::Radiance, d, 4);
+        assert_close("prism eye", s, [0.9; 3], e.map(|e| 5.0 * e + 1e-6));
+        assert!(!b.is_diffuse() && b.eval(&Context::new(Mode::Radiance), d, Vec3::Z) == [0.0; 3]);
+    });
+}
+
+// ---- plasdata, metdata, transdata ----
+
+#[test]
+fn data_materials_match_rtrace() {
+    // tests/data/materials/rtrace_data.txt (make_reference_data.sh there), as
+    // function_materials_match_rtrace: lobe.dat at brdfdata.cal's cosine.
+    let text = include_str!("../../tests/data/materials/rtrace_data.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "plasdata" => "void plasdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 5 .6 .4 .2 .3 2",
+            "metdata" => "void metdata m 4 noop FILElobe.dat FILEbrdfdata.cal cosl 0 4 .9 .7 .5 .6",
+            _ => "void transdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 7 .6 .5 .4 .2 .6 .5 1.5",
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 24);
+}
+
+#[test]
+fn data_material_sampling_and_energy() {
+    // Photon roulette's density (diffuse and cosine-sampled highlight on
+    // both sides) by χ², and its mean weight against quadrature of eval.
+    let m = "void transdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 7 .6 .5 .4 .2 .6 .5 1.5";
+    let d = incoming(25.0);
+    with_material(m, d, |b| {
+        let Kind::Func(k) = b.kind else { panic!("{:?}", b.kind) };
+        chi2_test("transdata", b, Mode::Importance, d, &|w| k.importance_pdf(d, b.n, w) as f64);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 12);
+        assert_close("transdata", s, integrated_albedo(b, d), e.map(|e| 5.0 * e + 2e-3));
+    });
+}
+
+#[test]
+fn a_hit_stays_small() {
+    // Every hit's Bsdf is copied by value (see funcmat.rs): the programmable
+    // materials keep references and resolve their parts where needed.
+    assert!(std::mem::size_of::<Bsdf>() <= 128, "{}", std::mem::size_of::<Bsdf>());
 }

@@ -12,6 +12,7 @@
 //! `aniso.rs` (plastic2, metal2, trans2, ashik2: oriented by functions),
 //! `mirror.rs`, `glass.rs` (glass, dielectric, interface), `mist.rs`, `light.rs` (light, glow,
 //! spotlight, illum), `antimatter.rs`, `func.rs` (brightfunc, colorfunc, texfunc, mixfunc),
+//! `brtdfunc.rs` (BRTDfunc), `wgmdfunc.rs` (WGMDfunc), `prism.rs` (prism1, prism2),
 //! `bsdf.rs` (BSDF, aBSDF: LBNL XML files), `data.rs` (brightdata,
 //! colordata, colorpict, texdata, mixdata, mixpict), `text.rs`
 //! (brighttext, colortext, mixtext),
@@ -19,6 +20,8 @@
 
 mod aniso;
 mod brdf;
+mod brtdfunc;
+mod wgmdfunc;
 mod antimatter;
 mod bsdf;
 mod cone;
@@ -30,6 +33,7 @@ mod mirror;
 mod mist;
 mod plastic;
 mod polygon;
+mod prism;
 mod source;
 mod spectrum;
 mod sphere;
@@ -150,6 +154,8 @@ pub(super) struct Args<'a, 't> {
     pub src: &'a Source,
     /// The material a modifier named in a string argument stands for.
     pub lookup: &'a dyn Fn(&Tok) -> Result<MaterialId, SceneError>,
+    /// What a name means at this point of the scene (`lastmod`).
+    pub named: &'a dyn Fn(&str) -> Option<Named>,
     /// The enclosing `!xform` (xform.c appends it to a function's transform).
     pub ctx: &'a XformCtx,
     /// The scene's function language and modifiers (a material's own
@@ -282,6 +288,13 @@ pub(super) static TYPES: &[TypeDef] = &[
     material("plasfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::PLASFUNC),
     material("metfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METFUNC),
     material("transfunc", Count::AtLeast(2, "func funcfile [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSFUNC),
+    material("plasdata", Count::AtLeast(4, "func datafile funcfile x1 .. xn [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::PLASDATA),
+    material("metdata", Count::AtLeast(4, "func datafile funcfile x1 .. xn [transform]"), Count::AtLeast(4, "red green blue spec A5 .."), brdf::METDATA),
+    material("transdata", Count::AtLeast(4, "func datafile funcfile x1 .. xn [transform]"), Count::AtLeast(6, "red green blue rspec trans tspec A7 .."), brdf::TRANSDATA),
+    material("BRTDfunc", Count::AtLeast(10, "rrefl grefl brefl rtrns gtrns btrns rbrtd gbrtd bbrtd funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), brtdfunc::BRTDFUNC),
+    material("WGMDfunc", Count::AtLeast(13, "rs_mod rs rs_urough rs_vrough ts_mod ts ts_urough ts_vrough td_mod ux uy uz funcfile [transform]"), Count::AtLeast(9, "rfdif gfdif bfdif rbdif gbdif bbdif rtdif gtdif btdif A10 .."), wgmdfunc::WGMDFUNC),
+    material("prism1", Count::AtLeast(5, "coef dx dy dz funcfile [transform]"), Count::Any, prism::PRISM1),
+    material("prism2", Count::AtLeast(9, "coef1 dx1 dy1 dz1 coef2 dx2 dy2 dz2 funcfile [transform]"), Count::Any, prism::PRISM2),
     material("mirror", Count::AtMost(1, "the alternate material"), Count::Exactly(3, "red green blue"), mirror::MIRROR),
     material("glass", NO_STRINGS, Count::Either(3, 4, "red green blue [index]"), glass::GLASS),
     material("dielectric", NO_STRINGS, Count::Exactly(5, "red green blue index hartmann"), glass::DIELECTRIC),
@@ -318,12 +331,6 @@ pub(super) static TYPES: &[TypeDef] = &[
 
 /// Radiance types (otypes.h) that are recognised but not handled yet.
 pub(super) const UNSUPPORTED: &[&str] = &[
-    "BRTDfunc",
-    "plasdata",
-    "metdata",
-    "transdata",
-    "prism1",
-    "prism2",
 ];
 
 /// The entry of type `name`.
