@@ -266,7 +266,7 @@ impl Bsdf<'_> {
     /// one that met the surface) scatters, drawing uniform numbers from
     /// `rng` as the mode needs them; `None` is absorption (or an eye path
     /// that ends).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
         match &self.kind {
             Kind::Lobes(l) => l.sample(ctx, d, self.n, rng),
@@ -501,7 +501,7 @@ impl Shading {
     }
 
     /// What `ray` finds at `hit`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
         // Plain surfaces, most hits, first: in `shade` the compiler hoists
         // the patterned and mixed cases' work above the match.
