@@ -82,7 +82,7 @@ fn out_of_core_map_has_the_photons_and_estimates_of_the_in_core_map() {
     // The time width is fixed so that it is not sampled from the photons
     // (the in-core map samples every k-th photon of its own order).
     let cfg = EstimateConfig { n: 100, time_scale: Some(2.0), ..EstimateConfig::default() };
-    for time in [None, Some(1.5e-9), Some(4e-9)] {
+    for time in [None, Some(2.5e-9), Some(4e-9)] {
         let want = estimates(&world, PhotonMap::build(&world, &settings()).unwrap(), &cfg, time).unwrap();
         let got_whole = estimates(&world, load_tpm(&path, false).unwrap(), &cfg, time).unwrap();
         // A budget of three blocks: blocks are dropped and mapped in again.

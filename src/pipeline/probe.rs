@@ -19,7 +19,7 @@ use crate::base::TimeBins;
 use crate::map::estimate::{BinnedQuery, Estimator, Quantity};
 use crate::map::kdtree::Neighbours;
 use crate::output::tonemap::luminance;
-use crate::render::frame::FrameSettings;
+use crate::render::frame::{FrameSettings, Site};
 use anyhow::Context;
 use glam::Vec3;
 use std::path::Path;
@@ -112,7 +112,7 @@ impl Renderer {
             let settings = FrameSettings { quantity: Quantity::Steady, blur: r.blur, ..Default::default() };
             for pt in points {
                 acc.iter_mut().for_each(|v| *v = [0.0; 3]);
-                ctx.binned_irradiance(pt.p, pt.n, &bins, r.blur, &mut nb, &mut rng, &mut acc);
+                ctx.binned_irradiance(Site { p: pt.p, n: pt.n }, &bins, r.blur, &mut nb, &mut rng, &mut acc);
                 let e = ctx.irradiance(&settings, pt.p, pt.n, &mut nb, &mut rng);
                 push(&acc, e);
             }

@@ -25,14 +25,13 @@
 use super::camera::Camera;
 use super::direct::{DirectBins, Part};
 use super::gather::GatherBins;
-use super::frame::{clamp_rows, Clock, EyePath, RenderContext, ALL_ROWS};
+use super::frame::{clamp_rows, Clock, EyePath, RenderContext, Site, ALL_ROWS};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
 use crate::map::estimate::BinnedQuery;
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::scene::Rgb;
-use glam::Vec3;
 use rayon::prelude::*;
 
 /// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
@@ -197,10 +196,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         Cube { width, height: y1 - y0, bins, data }
     }
 
-    /// The time profile of irradiance at `p` (normal `n`) into `acc` (W/m²/s
-    /// per bin): the photons' (or the gather's) and the shadow rays'.
-    #[allow(clippy::too_many_arguments)]
-    pub fn binned_irradiance(&self, p: Vec3, n: Vec3, bins: &TimeBins, blur: f64, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
+    /// The time profile of irradiance at `at` into `acc` (W/m²/s per bin):
+    /// the photons' (or the gather's) and the shadow rays'.
+    pub fn binned_irradiance(&self, at: Site, bins: &TimeBins, blur: f64, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
+        let Site { p, n } = at;
         let c = self.estimator.settings.c;
         match &self.gather {
             Some(g) => self.gather_binned(g, &GatherBins { p, n, delay: 0.0, bins, blur, weight: [1.0; 3] }, 8, scratch, rng, acc),

@@ -17,7 +17,7 @@
 //! distances.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::render::distant::{DistantDirect, Report};
+use crate::render::distant::{DistantDirect, Report, Strata};
 use crate::photons::emitter::Emitters;
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
@@ -253,7 +253,8 @@ impl<'a> DirectLight<'a> {
                 Times::Grid => Report::Grid,
                 Times::Corners => Report::Corners,
             };
-            d.samples(self.accel, at.p, at.n, self.samples, at.rotate, (at.part.index, at.part.of), report, rng, f);
+            let q = Strata { accel: self.accel, p: at.p, n: at.n, k: self.samples, rotate: at.rotate, part: (at.part.index, at.part.of), report };
+            d.samples(&q, rng, f);
         }
     }
 

@@ -148,13 +148,12 @@ impl<'a> DistantDirect<'a> {
     }
 
     /// Calls `f(irradiance share in W/m², path lengths)` for every
-    /// unoccluded shadow sample of the distant sources from `p` (normal
-    /// `n`): `k` strata per narrow source, per hemisphere and per port,
-    /// those ≡ `part.0` mod `part.1` (shares scaled by `part.1`), shifted by
-    /// `rotate`. Path lengths as `report` asks (see the module notes).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn samples(&self, accel: &dyn Intersector, p: Vec3, n: Vec3, k: u32, rotate: u32, part: (u32, u32), report: Report, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
-        let strata = Strata { k: k.max(1), rotate, part, report };
+    /// unoccluded shadow sample of the distant sources from `q.p` (normal
+    /// `q.n`) in the strata `q` names; path lengths as `q.report` asks (see
+    /// the module notes).
+    pub(crate) fn samples(&self, q: &Strata, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+        let strata = Strata { k: q.k.max(1), ..*q };
+        let (p, n) = (q.p, q.n);
         for e in &self.narrow {
             let (axis, cos_max) = e.cone();
             let omega = std::f64::consts::TAU * (1.0 - cos_max);
@@ -167,7 +166,7 @@ impl<'a> DistantDirect<'a> {
                 let cos_r = w.dot(n.as_dvec3()).max(0.0);
                 (w, (cos_r * omega) as f32)
             };
-            self.stratified(&strata, p, &dir, &|w| e.radiance(w), &|_| true, accel, n, rng, f);
+            self.stratified(&strata, &dir, &|w| e.radiance(w), &|_| true, rng, f);
         }
         if self.wide.is_empty() {
             return;
@@ -176,7 +175,7 @@ impl<'a> DistantDirect<'a> {
         // Directions through a port are the ports' to count.
         let no_port = |ray: &Ray| self.first_port(ray).is_none();
         let radiance = |w: DVec3| self.wide_radiance(w);
-        self.stratified(&strata, p, &hemi, &radiance, &no_port, accel, n, rng, f);
+        self.stratified(&strata, &hemi, &radiance, &no_port, rng, f);
         let Some(ports) = &self.ports else { return };
         for port in &ports.ports {
             let area = port.sampler.area() as f64;
@@ -190,15 +189,15 @@ impl<'a> DistantDirect<'a> {
                 (w, (cos_r * cos_q * area / d2.max(1e-30)) as f32)
             };
             let mine = |ray: &Ray| self.first_port(ray) == Some(port.surface);
-            self.stratified(&strata, p, &dir, &radiance, &mine, accel, n, rng, f);
+            self.stratified(&strata, &dir, &radiance, &mine, rng, f);
         }
     }
 
     /// One strategy's stratified samples: `dir` maps the unit square to
     /// directions and their integrand per measure, `radiance` is the
     /// sources' radiance, `keep` says whether the strategy counts a ray.
-    #[allow(clippy::too_many_arguments)]
-    fn stratified(&self, s: &Strata, p: Vec3, dir: DirAt, radiance: &dyn Fn(DVec3) -> [f64; 3], keep: &dyn Fn(&Ray) -> bool, accel: &dyn Intersector, n: Vec3, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+    fn stratified(&self, s: &Strata, dir: DirAt, radiance: &dyn Fn(DVec3) -> [f64; 3], keep: &dyn Fn(&Ray) -> bool, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+        let (p, n, accel) = (s.p, s.n, s.accel);
         let side = (s.k as f32).sqrt().ceil() as u32;
         let scale = s.part.1 as f32 / s.k as f32;
         for i in (s.part.0..s.k).step_by(s.part.1 as usize) {
@@ -255,12 +254,20 @@ impl<'a> DistantDirect<'a> {
     }
 }
 
-/// Which strata a call takes and what it reports.
-struct Strata {
-    k: u32,
-    rotate: u32,
-    part: (u32, u32),
-    report: Report,
+/// A query of [`DistantDirect::samples`]: where, which strata and what it
+/// reports.
+#[derive(Clone, Copy)]
+pub(crate) struct Strata<'a> {
+    pub accel: &'a dyn Intersector,
+    pub p: Vec3,
+    pub n: Vec3,
+    /// Strata per narrow source, per hemisphere and per port.
+    pub k: u32,
+    /// Shifts the strata between calls.
+    pub rotate: u32,
+    /// Only the strata ≡ `part.0` mod `part.1` (shares scaled by `part.1`).
+    pub part: (u32, u32),
+    pub report: Report,
 }
 
 fn basis64(n: DVec3) -> (DVec3, DVec3) {

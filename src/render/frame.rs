@@ -102,6 +102,14 @@ pub fn clamp_rows(rows: (u32, u32), height: u32) -> (u32, u32) {
 /// pixels may take its mean (as the search radius bounds photon estimates).
 const GATHER_REACH: f32 = 0.1;
 
+/// A point on a surface and the unit normal on the side its light is
+/// wanted from.
+#[derive(Clone, Copy, Debug)]
+pub struct Site {
+    pub p: Vec3,
+    pub n: Vec3,
+}
+
 /// Half-width (s) of the window whose mean is taken as the direct light's
 /// density at t: far narrower than any source's spread of arrivals, so it
 /// blurs no front, and independent of N.
@@ -266,7 +274,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                     None => match &self.gather {
                         // Interpolated within a tenth of the gather rays' harmonic mean length.
                         Some(g) => {
-                            let (e, len) = self.gathered(g, settings, v.p, v.n, t, scratch, rng);
+                            let (e, len) = self.gathered(g, settings, Site { p: v.p, n: v.n }, t, scratch, rng);
                             PixelEstimate { e, r: GATHER_REACH * len, p: v.p, n: v.n }
                         }
                         None => {
@@ -325,7 +333,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     pub fn irradiance(&self, settings: &FrameSettings, p: Vec3, n: Vec3, scratch: &mut Neighbours, rng: &mut Rng) -> Rgb {
         let t = settings.time;
         let mut e = match &self.gather {
-            Some(g) => self.gathered(g, settings, p, n, t, scratch, rng).0,
+            Some(g) => self.gathered(g, settings, Site { p, n }, t, scratch, rng).0,
             None => self.photon_estimate(settings, p, n, t, scratch),
         };
         if let Some(d) = &self.direct {

@@ -20,7 +20,7 @@ use crate::geometry::{offset_origin, Ray};
 use crate::map::estimate::BinnedQuery;
 use crate::map::kdtree::Neighbours;
 use crate::render::direct::{DirectBins, DirectLight, Part};
-use crate::render::frame::{FrameSettings, RenderContext};
+use crate::render::frame::{FrameSettings, RenderContext, Site};
 use crate::scene::Rgb;
 use crate::shading::{mean, Context, Mode, Shaded};
 use glam::Vec3;
@@ -105,10 +105,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         None
     }
 
-    /// The gathered irradiance at `p` (normal `n`) at time `t` (world clock
-    /// at p) and the harmonic mean length of the gather rays that hit.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn gathered(&self, g: &Gather, settings: &FrameSettings, p: Vec3, n: Vec3, t: f64, scratch: &mut Neighbours, rng: &mut Rng) -> (Rgb, f32) {
+    /// The gathered irradiance at `at` at time `t` (world clock at its
+    /// point) and the harmonic mean length of the gather rays that hit.
+    pub(crate) fn gathered(&self, g: &Gather, settings: &FrameSettings, at: Site, t: f64, scratch: &mut Neighbours, rng: &mut Rng) -> (Rgb, f32) {
+        let Site { p, n } = at;
         let c = self.estimator.settings.c;
         let mut e = [0.0f32; 3];
         let (mut inv_len, mut hits) = (0.0f32, 0u32);
