@@ -28,6 +28,10 @@
 //! | `interface.rs` | `interface` (two dielectrics) |
 //! | `aniso.rs` | `plastic2`, `metal2`, `trans2` (anisotropic Ward) |
 //! | `ashikhmin.rs` | `ashik2` |
+//! | `funcmat.rs` | `plasfunc`, `metfunc`, `transfunc` |
+//! | `brtdfunc.rs` | `BRTDfunc` |
+//! | `wgmdfunc.rs` | `WGMDfunc` |
+//! | `prism.rs` | `prism1`, `prism2` |
 //! | `bsdf/` | `BSDF`, `aBSDF` (LBNL BSDF files: Klems matrices, tensor trees) |
 //! | `emitters.rs` | `light`, `glow`, `spotlight` |
 //! | `lobes.rs` | the four-lobe surface of plastic, metal, trans and mirror |
@@ -39,6 +43,7 @@
 
 pub mod aniso;
 pub mod ashikhmin;
+pub mod brtdfunc;
 pub mod bsdf;
 pub mod dielectric;
 pub mod emitters;
@@ -51,8 +56,10 @@ pub mod lobes;
 pub mod mirror;
 pub mod patterns;
 pub mod plastic;
+pub mod prism;
 pub mod trans;
 pub mod ward;
+pub mod wgmdfunc;
 
 #[cfg(test)]
 mod tests;
@@ -75,6 +82,16 @@ pub fn mean(c: Rgb) -> f32 {
 
 fn scale(c: Rgb, k: f32) -> Rgb {
     [c[0] * k, c[1] * k, c[2] * k]
+}
+
+/// Russian roulette: the index `u` in [0, 1) falls on among probabilities
+/// `p` (summing to at most 1), `None` past them (absorbed).
+fn roulette(p: &[f32], mut u: f32) -> Option<usize> {
+    p.iter().position(|&q| {
+        let hit = q > 0.0 && u < q;
+        u -= q.max(0.0);
+        hit
+    })
 }
 
 /// Which way light is carried along the path being sampled.
@@ -160,6 +177,9 @@ enum Scatterer {
     /// Shared by every surface of the material.
     Bsdf(Arc<bsdf::BsdfMaterial>),
     Func(funcmat::FuncBrdf),
+    Brtd(brtdfunc::Brtd),
+    Wgmd(wgmdfunc::Wgmd),
+    Prism(prism::Prism),
 }
 
 impl Scatterer {
@@ -178,6 +198,9 @@ impl Scatterer {
                 Kind::Func(funcmat::FuncAt { m, chains, at: at() })
             }
             (Scatterer::Bsdf(m), _) => Kind::Bsdf(m, pcol),
+            (Scatterer::Wgmd(m), _) => Kind::Wgmd(wgmdfunc::WgmdHit { m, pcol, chains, at: at() }),
+            (Scatterer::Prism(m), _) => Kind::Prism(prism::PrismAt { m: *m, chains, at: at() }),
+            (Scatterer::Brtd(m), _) => Kind::Brtd(brtdfunc::BrtdAt { m, pcol, chains, at: at() }),
             (_, Some(&Material::Plastic { color, spec, rough })) => Kind::Lobes(plastic::plastic(tint(color), spec, rough)),
             (_, Some(&Material::Metal { color, spec, rough })) => Kind::Lobes(plastic::metal(tint(color), spec, rough)),
             (_, Some(&Material::Trans { color, spec, rough, trans, tspec })) => Kind::Lobes(trans::trans(tint(color), spec, rough, trans, tspec)),
@@ -212,6 +235,9 @@ enum Kind<'a> {
     /// The file's BSDF, scaled by the pattern colour.
     Bsdf(&'a bsdf::BsdfMaterial, Rgb),
     Func(funcmat::FuncAt<'a>),
+    Brtd(brtdfunc::BrtdAt<'a>),
+    Wgmd(wgmdfunc::WgmdHit<'a>),
+    Prism(prism::PrismAt<'a>),
 }
 
 /// A surface's scattering at one hit.
@@ -240,7 +266,7 @@ impl Bsdf<'_> {
     /// one that met the surface) scatters, drawing uniform numbers from
     /// `rng` as the mode needs them; `None` is absorption (or an eye path
     /// that ends).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, ctx: &Context, d: Vec3, rng: &mut Rng) -> Option<Sample> {
         match &self.kind {
             Kind::Lobes(l) => l.sample(ctx, d, self.n, rng),
@@ -250,6 +276,9 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.sample(ctx, d, self.n, rng),
             Kind::Ashikhmin(m) => m.sample(ctx, d, self.n, rng),
             Kind::Func(m) => m.sample(ctx, d, self.n, rng),
+            Kind::Brtd(m) => m.sample(ctx, self.front, d, self.n, rng),
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).sample(ctx, d, rng),
+            Kind::Prism(m) => m.sample(ctx, self.n, rng),
             Kind::Bsdf(m, tint) => self.file_bsdf(m).sample(ctx, d, rng).map(|s| Sample { weight: times(s.weight, *tint), ..s }),
         }
     }
@@ -262,7 +291,9 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.eval(d, self.n, wi),
             Kind::Ashikhmin(m) => m.eval(d, self.n, wi),
             Kind::Func(m) => m.eval(d, self.n, wi),
-            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) => [0.0; 3],
+            Kind::Brtd(m) => m.eval(self.front, self.n, wi),
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).eval(d, wi),
+            Kind::Glass(_) | Kind::Dielectric(_) | Kind::Interface(_) | Kind::Prism(_) => [0.0; 3],
             Kind::Bsdf(m, tint) => times(self.file_bsdf(m).eval(d, wi), *tint),
         }
     }
@@ -274,6 +305,8 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.diffuse_r,
             Kind::Ashikhmin(m) => m.diffuse,
             Kind::Func(m) => m.m.diffuse_r(),
+            Kind::Brtd(m) => m.diffuse_r(self.front),
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).rd,
             Kind::Bsdf(m, tint) => times(m.diffuse_reflectance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -285,6 +318,8 @@ impl Bsdf<'_> {
             Kind::Lobes(l) => l.diffuse_t,
             Kind::Aniso(m) => m.diffuse_t,
             Kind::Func(m) => m.m.diffuse_t(),
+            Kind::Brtd(m) => m.diffuse_t(),
+            Kind::Wgmd(m) => m.resolve(self.front, self.n).td,
             Kind::Bsdf(m, tint) => times(m.diffuse_transmittance(self.front), *tint),
             _ => [0.0; 3],
         }
@@ -298,6 +333,8 @@ impl Bsdf<'_> {
             Kind::Aniso(m) => m.is_diffuse(),
             Kind::Ashikhmin(m) => m.is_diffuse(),
             Kind::Func(m) => m.is_diffuse(),
+            Kind::Brtd(m) => m.is_diffuse(self.front),
+            Kind::Wgmd(m) => m.is_diffuse(self.front),
             Kind::Bsdf(m, _) => mean(m.diffuse_reflectance(self.front)) > 0.0 || mean(m.diffuse_transmittance(self.front)) > 0.0,
             _ => false,
         }
@@ -375,6 +412,9 @@ impl Shader {
             Material::Func { color, spec, trans, tspec, kind, brdf } => {
                 Shader::Scatter(Scatterer::Func(funcmat::FuncBrdf::new(color, spec, trans, tspec, kind, brdf)))
             }
+            Material::Brtd { diffuse, funcs, dd } => Shader::Scatter(Scatterer::Brtd(brtdfunc::Brtd { diffuse, funcs, dd })),
+            Material::Wgmd { diffuse, funcs, mods } => Shader::Scatter(Scatterer::Wgmd(wgmdfunc::Wgmd { diffuse, funcs, mods })),
+            Material::Prism { funcs, two } => Shader::Scatter(Scatterer::Prism(prism::Prism { funcs, two })),
             Material::Interface { color, n } => Shader::Scatter(Scatterer::Interface(interface::Interface { color, n })),
             Material::Glass { color, n } => Shader::Scatter(Scatterer::Glass(Glass { tn: color, n })),
             Material::Dielectric { color, n, .. } => Shader::Scatter(Scatterer::Dielectric(Dielectric { color, n })),
@@ -461,7 +501,7 @@ impl Shading {
     }
 
     /// What `ray` finds at `hit`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
         // Plain surfaces, most hits, first: in `shade` the compiler hoists
         // the patterned and mixed cases' work above the match.
