@@ -47,7 +47,8 @@ C_M = "299792458"
 # case: (folder, view file, speed of light in scene units/s, point offset)
 CASES = {
     **{c: ("renders", "fish.vf", C_M, 1e-3) for c in
-       ["dielectric", "glass", "inst", "mesh", "mirror", "patterns", "spectra", "tfunc", "trans"]},
+       ["dielectric", "glass", "inst", "mesh", "mirror", "patterns", "spectra", "tfunc", "trans",
+        "prism1", "prism2", "trans2", "wgmdf"]},
     "office": ("office", "fish.vp", "3934284226", 1e-3 / 0.0762),
 }
 # Cases whose Radiance reference also runs on changed files: case ->
@@ -59,7 +60,7 @@ CASES = {
 VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad")}
 
 # Cases that slowlight refuses today; checked again on every run.
-REFUSED = ["mist", "mixtex", "prism1", "prism2", "trans2", "wgmdf"]
+REFUSED = ["mixtex"]
 # Photon ports for the daylit cases (mkpmap -apo MOD on the window's
 # modifier): an extra row each, against the same reference (glass: the
 # illum-free one). mirror's only opening is cut by antimatter (see the doc).
