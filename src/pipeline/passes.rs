@@ -136,6 +136,12 @@ impl Passes {
 
     /// The cube averaged over the passes (the exposure is the first pass's).
     pub fn cube(&self, cfg: &CubeConfig) -> anyhow::Result<CubeResult> {
+        // One pass is its own average: no f64 copy of the whole cube.
+        if let [(pass, r)] = &self.passes[..] {
+            let c = r.cube(&CubeConfig { estimate: self.config(&cfg.estimate, *pass), ..cfg.clone() })?;
+            self.damage()?;
+            return Ok(c);
+        }
         let mut first: Option<CubeResult> = None;
         let mut sum: Vec<f64> = Vec::new();
         for (pass, r) in &self.passes {
