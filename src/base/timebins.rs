@@ -32,7 +32,8 @@ impl TimeBins {
     #[inline]
     pub fn index(&self, t: f64) -> Option<usize> {
         let u = (t - self.t0) / self.dt;
-        (u >= 0.0 && u < self.count as f64).then_some(u as usize)
+        // u < count ≤ 100000: through u32, a cheaper cast than to usize.
+        (u >= 0.0 && u < self.count as f64).then_some(u as u32 as usize)
     }
 
     /// Centre of bin `i`, seconds.

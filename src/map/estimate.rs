@@ -336,7 +336,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             // In bin units: the box covers [fa, fb), density `per` per bin.
             let (fa, fb) = ((lo - bins.t0) / bins.dt, (hi - bins.t0) / bins.dt);
             let per = (bins.dt / (b - a)) as f32;
-            let (ia, ib) = (fa as usize, (fb as usize).min(bins.count));
+            // Both in [0, count] (count ≤ 100000): through u32, a cheaper saturating cast.
+            let (ia, ib) = (fa as u32 as usize, (fb as u32 as usize).min(bins.count));
             let mut add = |j: usize, share: f32| {
                 for c in 0..3 {
                     out[j][c] += v[c] * per * share;

@@ -15,7 +15,7 @@
 //! pixels as no data; extra values are ignored.
 
 use super::colormap::colormap;
-use super::text::{draw_text, text_size};
+use super::text::{draw_text, text_size, Style};
 use super::plot;
 
 const WHITE: [u8; 3] = [255; 3];
@@ -127,33 +127,13 @@ pub fn false_color(
         }
         let tw = text_size(text, size).0 as i64;
         let tx = (x + si / 2 - tw / 2) as i32;
-        draw_text(
-            &mut out,
-            cw,
-            ch,
-            tx,
-            tick_text_top as i32,
-            text,
-            size,
-            BLACK,
-            None,
-        );
+        draw_text(&mut out, (cw, ch), (tx, tick_text_top as i32), text, &Style { size, color: BLACK, background: None });
     }
 
     // The label is centred in the room the no-data swatch leaves.
     let label_room = canvas_w - no_data_w;
     let lx = ((label_room - label_w) / 2).max(2 * si) as i32;
-    draw_text(
-        &mut out,
-        cw,
-        ch,
-        lx,
-        label_top as i32,
-        label,
-        size,
-        BLACK,
-        None,
-    );
+    draw_text(&mut out, (cw, ch), (lx, label_top as i32), label, &Style { size, color: BLACK, background: None });
     if has_no_data {
         let sx = canvas_w - 6 * si - no_data_text_w - 3 * si - swatch;
         let top = label_top + (line_h - swatch) / 2;
@@ -163,17 +143,7 @@ pub fn false_color(
             }
         }
         let tx = (sx + swatch + 3 * si) as i32;
-        draw_text(
-            &mut out,
-            cw,
-            ch,
-            tx,
-            label_top as i32,
-            NO_DATA,
-            size,
-            BLACK,
-            None,
-        );
+        draw_text(&mut out, (cw, ch), (tx, label_top as i32), NO_DATA, &Style { size, color: BLACK, background: None });
     }
     (out, cw, ch)
 }

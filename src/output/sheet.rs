@@ -11,7 +11,7 @@
 //! A frame shorter than `width` x `height` pixels is padded with black.
 //! [`burn_label`] writes white-on-black text into a frame's top-left corner.
 
-use super::text::{draw_text, text_size};
+use super::text::{draw_text, text_size, Style};
 
 const SEPARATOR: [u8; 3] = [96; 3];
 const STRIP: [u8; 3] = [24; 3];
@@ -89,17 +89,7 @@ pub fn contact_sheet(
         let tw = text_size(label, size).0 as usize;
         let tx = x0 + (w - tw.min(w)) / 2;
         let ty = y0 + h + pad;
-        draw_text(
-            &mut out,
-            sheet_w as u32,
-            sheet_h as u32,
-            tx as i32,
-            ty as i32,
-            label,
-            size,
-            TEXT,
-            None,
-        );
+        draw_text(&mut out, (sheet_w as u32, sheet_h as u32), (tx as i32, ty as i32), label, &Style { size, color: TEXT, background: None });
     }
     (out, sheet_w as u32, sheet_h as u32)
 }
@@ -109,7 +99,7 @@ pub fn contact_sheet(
 pub fn burn_label(frame: &mut [[u8; 3]], width: u32, height: u32, text: &str) {
     let size = text_height(width);
     let m = (size / 4.0).round() as i32;
-    draw_text(frame, width, height, m, m, text, size, TEXT, Some([0; 3]));
+    draw_text(frame, (width, height), (m, m), text, &Style { size, color: TEXT, background: Some([0; 3]) });
 }
 
 #[cfg(test)]

@@ -43,23 +43,21 @@ fn layout(text: &str, size: f32) -> (Vec<(ab_glyph::GlyphId, f32)>, f32) {
     (out, x)
 }
 
-/// Draws the one-line `text` at font height `size` with the top-left of its
-/// line box at (`x`, `y`) into the `width` x `height` image `img` (row 0 at
-/// the top), blending `color` by glyph coverage. With a `background`, the
-/// line box widened by an eighth of `size` on every side is filled first.
+/// How a label is drawn: font height `size` in pixels, `color` blended by
+/// glyph coverage, and with a `background` the line box widened by an
+/// eighth of `size` on every side filled first.
+#[derive(Clone, Copy, Debug)]
+pub struct Style {
+    pub size: f32,
+    pub color: [u8; 3],
+    pub background: Option<[u8; 3]>,
+}
+
+/// Draws the one-line `text` in `style` with the top-left of its line box at
+/// `(x, y)` into the `width` x `height` image `img` (row 0 at the top).
 /// Pixels outside the image (or beyond `img.len()`) are skipped.
-#[allow(clippy::too_many_arguments)] // mirrors the usual (image, position, text, style) call
-pub fn draw_text(
-    img: &mut [[u8; 3]],
-    width: u32,
-    height: u32,
-    x: i32,
-    y: i32,
-    text: &str,
-    size: f32,
-    color: [u8; 3],
-    background: Option<[u8; 3]>,
-) {
+pub fn draw_text(img: &mut [[u8; 3]], (width, height): (u32, u32), (x, y): (i32, i32), text: &str, style: &Style) {
+    let Style { size, color, background } = *style;
     let (w, h) = (width as i64, (height as i64).min(img.len() as i64 / (width.max(1) as i64)));
     let (x, y) = (x as i64, y as i64);
     if let Some(bg) = background {
@@ -117,7 +115,7 @@ mod tests {
         assert!((100..220).contains(&tw) && th == 16, "{tw}x{th}");
         let (w, h) = (tw + 20, th + 20);
         let mut img = vec![[0u8; 3]; (w * h) as usize];
-        draw_text(&mut img, w, h, 10, 10, "t = 1.250 ns (W/m²)", 16.0, [255; 3], None);
+        draw_text(&mut img, (w, h), (10, 10), "t = 1.250 ns (W/m²)", &Style { size: 16.0, color: [255; 3], background: None });
         let (x0, y0, x1, y1) = ink_box(&img, w, [0; 3]).expect("some ink");
         assert!(x0 >= 10 && y0 >= 10 && x1 <= 10 + tw + 1 && y1 <= 10 + th, "{:?}", (x0, y0, x1, y1));
         // The ink fills most of the box: not a stray pixel or a tiny glyph.
@@ -134,14 +132,14 @@ mod tests {
         let mut img = vec![[9u8; 3]; 12 * 6];
         // Mostly outside on every side; must neither panic nor wrap rows.
         for (x, y) in [(-8, -4), (9, 3), (-100, 100), (i32::MAX, i32::MIN)] {
-            draw_text(&mut img, 12, 6, x, y, "W8", 16.0, [255; 3], Some([1; 3]));
+            draw_text(&mut img, (12, 6), (x, y), "W8", &Style { size: 16.0, color: [255; 3], background: Some([1; 3]) });
         }
-        draw_text(&mut img[..5], 12, 6, 0, 0, "X", 8.0, [7; 3], None);
-        draw_text(&mut [], 0, 0, 0, 0, "X", 8.0, [7; 3], Some([1; 3]));
+        draw_text(&mut img[..5], (12, 6), (0, 0), "X", &Style { size: 8.0, color: [7; 3], background: None });
+        draw_text(&mut [], (0, 0), (0, 0), "X", &Style { size: 8.0, color: [7; 3], background: Some([1; 3]) });
 
         let (w, h) = (40u32, 30u32);
         let mut img = vec![[9u8; 3]; (w * h) as usize];
-        draw_text(&mut img, w, h, 8, 6, "H", 16.0, [255; 3], Some([0; 3]));
+        draw_text(&mut img, (w, h), (8, 6), "H", &Style { size: 16.0, color: [255; 3], background: Some([0; 3]) });
         let (tw, th) = text_size("H", 16.0);
         // Box = line box + 2 pixels (16 / 8) on each side.
         let at = |x: u32, y: u32| img[(y * w + x) as usize];

@@ -88,16 +88,127 @@ pub struct DirectAt {
     pub earliest: f64,
 }
 
-/// Light of one part of a source reaching a point.
+/// Light of one stratum of a source reaching a point.
 enum Arrival<'t> {
     /// A stratum's irradiance share (W/m²) split evenly over point arrivals (s).
     Points { share: Rgb, times: &'t [f64] },
     /// A stratum's share arriving with the spread of a linear function over
     /// it, from its corners' times (s): see [`Window::span_mass`].
     Span { share: Rgb, t: [f64; 4] },
+}
+
+/// What a caller of [`DirectLight::arrivals`] does with each part of the
+/// light. A trait rather than one closure over an enum: the fine triangles'
+/// method is then inlined into their loop, the hot loop of cubes.
+trait Receive {
     /// A fine triangle: radiance × geometry factor (W/m² once multiplied),
     /// arriving with the triangular density on the sorted corner times (s).
-    Triangle { radiance: Rgb, g: f32, t: [f64; 3] },
+    fn triangle(&mut self, radiance: Rgb, g: f32, t: [f64; 3]);
+    /// A stratum of an analytic, distant or large source.
+    fn stratum(&mut self, arrival: Arrival);
+}
+
+/// Sums irradiance (W/m²), ignoring times.
+struct Sum(Rgb);
+
+impl Receive for Sum {
+    #[inline]
+    fn triangle(&mut self, radiance: Rgb, g: f32, _: [f64; 3]) {
+        for (e, r) in self.0.iter_mut().zip(radiance) {
+            *e += r * g;
+        }
+    }
+
+    fn stratum(&mut self, arrival: Arrival) {
+        let (Arrival::Points { share, .. } | Arrival::Span { share, .. }) = arrival;
+        for (e, s) in self.0.iter_mut().zip(share) {
+            *e += s;
+        }
+    }
+}
+
+/// Adds arrivals to time bins as densities (see [`DirectLight::add_binned`]).
+struct Binned<'a> {
+    bins: &'a TimeBins,
+    weight: Rgb,
+    /// 1/dt, per second.
+    inv_dt: f32,
+    /// The parts of the cells taken: each stands for this many.
+    of: f32,
+    acc: &'a mut [Rgb],
+    /// The last triangle's radiance and its factor, reused while a source's
+    /// radiance is uniform.
+    last: (Rgb, Rgb),
+}
+
+impl Receive for Binned<'_> {
+    #[inline]
+    fn triangle(&mut self, radiance: Rgb, g: f32, t: [f64; 3]) {
+        let bins = self.bins;
+        if t[2] < bins.t0 || t[0] >= bins.t0 + bins.count as f64 * bins.dt {
+            return;
+        }
+        if radiance != self.last.0 {
+            self.last = (radiance, [0, 1, 2].map(|k| self.weight[k] * radiance[k] * self.inv_dt * self.of));
+        }
+        let w = self.last.1;
+        // `as` truncates and saturates (below 0, and for `last` past u32):
+        // floor().max(0.0) without libm's floor; u32 casts are the cheaper.
+        let first = ((t[0] - bins.t0) / bins.dt) as u32 as usize;
+        let last = (((t[2] - bins.t0) / bins.dt) as u32 as usize).min(bins.count - 1);
+        let mut below = triangular_cdf(bins.t0 + first as f64 * bins.dt, t);
+        for (b, out) in (first..).zip(&mut self.acc[first..=last]) {
+            let next = triangular_cdf(bins.t0 + (b + 1) as f64 * bins.dt, t);
+            let share = g * (next - below) as f32;
+            below = next;
+            for k in 0..3 {
+                out[k] += w[k] * share;
+            }
+        }
+    }
+
+    fn stratum(&mut self, arrival: Arrival) {
+        let Arrival::Points { share, times } = arrival else { unreachable!("bins take grid arrivals") };
+        let scale = self.inv_dt / (SUB * SUB) as f32;
+        let add = [0, 1, 2].map(|k| (self.weight[k], share[k]));
+        for &t in times {
+            if let Some(b) = self.bins.index(t) {
+                for (a, (w, s)) in self.acc[b].iter_mut().zip(add) {
+                    *a += w * s * scale;
+                }
+            }
+        }
+    }
+}
+
+/// Weighs arrivals by a time window (see [`DirectLight::windowed`]).
+struct Windowed<'a> {
+    window: &'a Window,
+    earliest: f64,
+    e: [f64; 3],
+}
+
+impl Receive for Windowed<'_> {
+    #[inline]
+    fn triangle(&mut self, radiance: Rgb, g: f32, t: [f64; 3]) {
+        let m = self.window.triangular_mass(t);
+        for (e, r) in self.e.iter_mut().zip(radiance) {
+            *e += (r * g) as f64 * m;
+        }
+    }
+
+    fn stratum(&mut self, arrival: Arrival) {
+        let Arrival::Span { share, mut t } = arrival else { unreachable!("windows take corner arrivals") };
+        // The linear fit may reach a little before the nearest point of the source.
+        let (lo, _, _) = span(t);
+        if lo < self.earliest {
+            t = t.map(|v| v + (self.earliest - lo));
+        }
+        let m = self.window.span_mass(t);
+        for (e, s) in self.e.iter_mut().zip(share) {
+            *e += s as f64 * m;
+        }
+    }
 }
 
 /// Where [`DirectLight::source_samples`] samples from: `rotate` shifts the
@@ -321,18 +432,10 @@ impl<'a> DirectLight<'a> {
     /// (so those integrate to this exactly), others by strata. `rotate`
     /// shifts the strata between calls (e.g. the pixel sample index).
     pub fn irradiance(&self, p: Vec3, n: Vec3, rng: &mut Rng, rotate: u32) -> Rgb {
-        let mut e = [0.0f32; 3];
         let at = SampleAt { p, n, rotate, times: Times::None, part: Part::ALL };
-        self.arrivals(&at, &Timing { c: 1.0, delay: 0.0, earliest: f64::NEG_INFINITY }, &|_| false, rng, &mut |arrival| {
-            let share = match arrival {
-                Arrival::Points { share, .. } | Arrival::Span { share, .. } => share,
-                Arrival::Triangle { radiance, g, .. } => radiance.map(|v| v * g),
-            };
-            for c in 0..3 {
-                e[c] += share[c];
-            }
-        });
-        e
+        let mut sum = Sum([0.0; 3]);
+        self.arrivals(&at, &Timing { c: 1.0, delay: 0.0, earliest: f64::NEG_INFINITY }, &|_| false, rng, &mut sum);
+        sum.0
     }
 
     /// Calls `f(irradiance share in W/m², distances in scene units)` for
@@ -403,45 +506,15 @@ impl<'a> DirectLight<'a> {
     }
 
     /// Adds the direct light at `q.p` to `q.bins` as a time density
-    /// (irradiance per second, times `q.weight`), arriving at distance/`q.c`
-    /// + `q.delay`: mesh sources by their cells (see the module notes),
+    /// (irradiance per second, times `q.weight`), arriving at
+    /// distance/`q.c` plus `q.delay`: mesh sources by their cells (see the module notes),
     /// others by strata split among their SUB × SUB arrival times, only
     /// those in `q.part`.
     pub fn add_binned(&self, q: &DirectBins, rng: &mut Rng, acc: &mut [Rgb]) {
         let DirectBins { p, n, delay, c, bins, weight, part } = *q;
-        let inv_dt = 1.0 / bins.dt as f32;
-        let end = bins.t0 + bins.count as f64 * bins.dt;
         let earliest = self.earliest_arrival(p, c) + delay;
-        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, &Timing { c, delay, earliest }, &|_| false, rng, &mut |arrival| match arrival {
-            Arrival::Points { share, times } => {
-                let scale = inv_dt / (SUB * SUB) as f32;
-                for &t in times {
-                    if let Some(b) = bins.index(t) {
-                        for k in 0..3 {
-                            acc[b][k] += weight[k] * share[k] * scale;
-                        }
-                    }
-                }
-            }
-            Arrival::Span { .. } => unreachable!("bins take grid arrivals"),
-            Arrival::Triangle { radiance, g, t } => {
-                if t[2] < bins.t0 || t[0] >= end {
-                    return;
-                }
-                let w = [0, 1, 2].map(|k| weight[k] * radiance[k] * inv_dt * part.of as f32);
-                let first = ((t[0] - bins.t0) / bins.dt).floor().max(0.0) as usize;
-                let last = (((t[2] - bins.t0) / bins.dt).floor() as usize).min(bins.count - 1);
-                let mut below = triangular_cdf(bins.t0 + first as f64 * bins.dt, t);
-                for (b, out) in acc.iter_mut().enumerate().take(last + 1).skip(first) {
-                    let next = triangular_cdf(bins.t0 + (b + 1) as f64 * bins.dt, t);
-                    let share = g * (next - below) as f32;
-                    below = next;
-                    for k in 0..3 {
-                        out[k] += w[k] * share;
-                    }
-                }
-            }
-        });
+        let mut to = Binned { bins, weight, inv_dt: 1.0 / bins.dt as f32, of: part.of as f32, acc, last: ([f32::NAN; 3], [0.0; 3]) };
+        self.arrivals(&SampleAt { p, n, rotate: 0, times: Times::Grid, part }, &Timing { c, delay, earliest }, &|_| false, rng, &mut to);
     }
 
     /// The direct light at `q.p` weighted in time by `q.window` (irradiance
@@ -454,7 +527,6 @@ impl<'a> DirectLight<'a> {
     /// sharp as the source's own spread of distances, and a window that
     /// holds every arrival gives exactly the steady value.
     pub fn windowed(&self, q: &DirectAt, rng: &mut Rng) -> Rgb {
-        let mut e = [0.0f64; 3];
         let window = q.window;
         let at = SampleAt { p: q.p, n: q.n, rotate: 0, times: Times::Corners, part: Part::ALL };
         // A source all of whose light arrives outside the window needs no
@@ -466,34 +538,16 @@ impl<'a> DirectLight<'a> {
                 window.mean_over(a, b.max(a * (1.0 + 1e-9) + f64::MIN_POSITIVE)) == 0.0
             })
         };
-        self.arrivals(&at, &Timing { c: q.c, delay: q.delay, earliest: q.earliest }, &outside, rng, &mut |arrival| match arrival {
-            Arrival::Points { .. } => unreachable!("windows take corner arrivals"),
-            Arrival::Span { share, mut t } => {
-                // The linear fit may reach a little before the nearest point of the source.
-                let (lo, _, _) = span(t);
-                if lo < q.earliest {
-                    t = t.map(|v| v + (q.earliest - lo));
-                }
-                let m = window.span_mass(t);
-                for k in 0..3 {
-                    e[k] += share[k] as f64 * m;
-                }
-            }
-            Arrival::Triangle { radiance, g, t } => {
-                let m = window.triangular_mass(t);
-                for k in 0..3 {
-                    e[k] += (radiance[k] * g) as f64 * m;
-                }
-            }
-        });
-        e.map(|v| (v * q.scale) as f32)
+        let mut to = Windowed { window: &window, earliest: q.earliest, e: [0.0; 3] };
+        self.arrivals(&at, &Timing { c: q.c, delay: q.delay, earliest: q.earliest }, &outside, rng, &mut to);
+        to.e.map(|v| (v * q.scale) as f32)
     }
 
-    /// Calls `f` for each part of the included sources' light arriving at
+    /// Gives `to` each part of the included sources' light arriving at
     /// `at.p` (times as `timing` gives them): a mesh source's fine triangles
     /// of visible cells when it has them, else each unoccluded stratum with
     /// its point arrivals.
-    fn arrivals(&self, at: &SampleAt, timing: &Timing, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, f: &mut impl FnMut(Arrival)) {
+    fn arrivals(&self, at: &SampleAt, timing: &Timing, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, to: &mut impl Receive) {
         let Timing { c, delay, earliest } = *timing;
         let SampleAt { p, n, part, .. } = *at;
         let all_cells = self.cells.get_or_init(|| {
@@ -504,7 +558,7 @@ impl<'a> DirectLight<'a> {
                 continue;
             }
             let Some(source_cells) = all_cells[idx].as_ref() else {
-                self.source_samples(idx, at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, f));
+                self.source_samples(idx, at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, &mut |a| to.stratum(a)));
                 continue;
             };
             let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
@@ -535,11 +589,11 @@ impl<'a> DirectLight<'a> {
                             t = t.map(|v| v + (earliest - t[0]));
                         }
                     }
-                    f(Arrival::Triangle { radiance, g, t });
+                    to.triangle(radiance, g, t);
                 }
             }
         }
-        self.distant_samples(at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, f));
+        self.distant_samples(at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, &mut |a| to.stratum(a)));
     }
 
     /// Whether a shadow ray from `p` to a random point of `cell` (front
