@@ -9,6 +9,7 @@ the back, left and right walls, and on faces of both blocks, 0.1 mm off the
 surface along the normal (which faces into the room).
 
   reference  rtrace -I -ab 30 -aa 0 -ad 4·AD -as 2·AD -lr -10 -lw 1e-9 -ds 0.02
+             -dj 1 -dt 0, each point traced REPEAT = 8 times and averaged
              (no irradiance cache: every value is its own Monte Carlo
              estimate, with about one ray per level below the first; also
              run at AD to show its convergence). The weight limit must be
@@ -106,6 +107,9 @@ def polygons(path):
     return out
 
 
+REPEAT = 8
+
+
 def sub(a, b):
     return tuple(x - y for x, y in zip(a, b))
 
@@ -179,11 +183,17 @@ def main():
         tmp = Path(tmp)
         oct_ = tmp / "cornell.oct"
         oct_.write_bytes(subprocess.run(["oconv", str(SCENE)], capture_output=True, env=env, check=True).stdout)
-        ref_opts = ["-h", "-I", "-ab", "30", "-aa", "0", "-lr", "-10", "-lw", "1e-9", "-ds", "0.02", "-dj", "0"]
+        # -dj 1: with -dj 0 each source subdivision is sampled at its centre,
+        # 2 % off at points lit through penumbrae. Radiance's random numbers
+        # follow the ray count, not the run: each point is traced REPEAT
+        # times in one run and averaged.
+        ref_opts = ["-h", "-I", "-ab", "30", "-aa", "0", "-lr", "-10", "-lw", "1e-9", "-ds", "0.02", "-dj", "1", "-dt", "0"]
+        repeated = "".join(line + "\n" for line in stdin.splitlines() for _ in range(REPEAT))
         refs = {}
         for ad in (a.ad, 4 * a.ad):
             cmd = ["rtrace", *ref_opts, "-ad", str(ad), "-as", str(ad // 2), str(oct_)]
-            refs[ad] = grey_values(run(cmd, stdin, env), m, "reference rtrace")
+            v = grey_values(run(cmd, repeated, env), m * REPEAT, "reference rtrace")
+            refs[ad] = [sum(v[i * REPEAT : (i + 1) * REPEAT]) / REPEAT for i in range(m)]
         ref = refs[4 * a.ad]
         conv = [refs[a.ad][i] / ref[i] - 1 for i in range(m)]
 
@@ -199,12 +209,12 @@ def main():
                 rad_pm[seed, n] = grey_values(run(cmd, stdin, env), m, "Radiance -ab -1")
                 if n == a.n:
                     # For scale: the same map with a final gather (-ab 1).
-                    cmd = ["rtrace", "-h", "-I", "-ab", "1", "-aa", "0", "-ad", "1024", "-as", "512", "-ds", "0.02", "-dj", "0"]
+                    cmd = ["rtrace", "-h", "-I", "-ab", "1", "-aa", "0", "-ad", "1024", "-as", "512", "-ds", "0.02", "-dj", "1"]
                     gather[seed, n] = grey_values(run(cmd + ["-ap", str(gpm), str(n), str(oct_)], stdin, env), m, "Radiance -ab 1")
                 cmd = [a.slowlight, "rtrace", "-h", "-I", "-ap", str(tpm), str(n), str(SCENE)]
                 sl[seed, n] = grey_values(run(cmd, stdin), m, "slowlight rtrace")
         direct = grey_values(
-            run(["rtrace", "-h", "-I", "-ab", "0", "-ds", "0.02", "-dj", "0", str(oct_)], stdin, env), m, "Radiance direct"
+            run(["rtrace", "-h", "-I", "-ab", "0", "-ds", "0.02", "-dj", "1", str(oct_)], stdin, env), m, "Radiance direct"
         )
 
     def errors(values, n):

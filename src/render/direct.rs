@@ -18,7 +18,7 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::render::distant::{DistantDirect, Report, Strata};
-use crate::photons::emitter::Emitters;
+use crate::photons::emitter::{Emitter, Emitters};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
 use crate::map::window::{span, triangular_cdf, Window};
@@ -261,6 +261,13 @@ pub struct DirectLight<'a> {
 struct Cells {
     coarse: Vec<[Vec3; 3]>,
     fine: Vec<Fine>,
+    /// Cells are the source's own triangles, too large to take a shadow
+    /// ray's visibility for the whole cell: a point seen in part of a
+    /// large cell would get all its light, or none (half a lamp for a
+    /// final gather's single stratum: a bias of several per cent in the
+    /// penumbrae, which gathers see from close by). Such cells weigh their
+    /// light by the geometry at the shadow ray's point, which is unbiased.
+    point_weighted: bool,
 }
 
 #[derive(Clone, Copy)]
@@ -293,8 +300,23 @@ impl Cells {
                 Fine { corners: *t, centroid: (t[0] + t[1] + t[2]) / 3.0, normal: cross.normalize_or_zero(), area: 0.5 * cross.length() }
             }));
         }
-        Some(Cells { coarse, fine })
+        Some(Cells { coarse, fine, point_weighted: m == 1 })
     }
+}
+
+/// A fine triangle's light at `p` (normal `n`): its geometry factor times
+/// area (cos·cos/d² · A), the vector to its centroid and its length; None
+/// if it does not face `p` or the source does not emit towards `p`.
+#[inline]
+fn fine_geometry(p: Vec3, n: Vec3, tri: &Fine, em: &Emitter) -> Option<(f32, Vec3, f32)> {
+    let v = tri.centroid - p;
+    let d2 = v.length_squared();
+    let d = d2.sqrt();
+    let (cos_r, cos_e) = (v.dot(n) / d, -v.dot(tri.normal) / d);
+    if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-v / d) {
+        return None;
+    }
+    Some((cos_r * cos_e / d2 * tri.area, v, d))
 }
 
 /// Cuts triangle `t` into m² congruent triangles of the same orientation.
@@ -563,18 +585,22 @@ impl<'a> DirectLight<'a> {
             };
             let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
             for (cell, fine) in chosen {
-                if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
+                // The share of the cell's light the fine triangles carry.
+                let mut scale = 1.0;
+                if source_cells.point_weighted {
+                    let Some(g) = self.point_geometry(p, n, cell, fine[0].normal, em, rng) else { continue };
+                    let sum: f32 = fine.iter().map(|t| fine_geometry(p, n, t, em).map_or(0.0, |(g, ..)| g)).sum();
+                    let area = 0.5 * (cell[1] - cell[0]).cross(cell[2] - cell[0]).length();
+                    if sum <= 0.0 {
+                        continue;
+                    }
+                    scale = g * area / sum;
+                } else if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
                     continue;
                 }
                 for tri in fine {
-                    let v = tri.centroid - p;
-                    let d2 = v.length_squared();
-                    let d = d2.sqrt();
-                    let (cos_r, cos_e) = (v.dot(n) / d, -v.dot(tri.normal) / d);
-                    if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-v / d) {
-                        continue;
-                    }
-                    let g = cos_r * cos_e / d2 * tri.area;
+                    let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
+                    let g = if source_cells.point_weighted { g * scale } else { g };
                     let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
                     let mut t = [0.0; 3];
                     if at.times != Times::None {
@@ -594,6 +620,23 @@ impl<'a> DirectLight<'a> {
             }
         }
         self.distant_samples(at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, &mut |a| to.stratum(a)));
+    }
+
+    /// The geometry factor cos·cos/d² (per unit area) at a random point of
+    /// `cell` (front normal `nq`) seen from `p`, if a shadow ray reaches it
+    /// and it faces `p` (a point behind either gives nothing, as it should).
+    fn point_geometry(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> Option<f32> {
+        let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
+        if b1 + b2 > 1.0 {
+            (b1, b2) = (1.0 - b1, 1.0 - b2);
+        }
+        let q = cell[0] + (cell[1] - cell[0]) * b1 + (cell[2] - cell[0]) * b2;
+        let v = q - p;
+        let d2 = v.length_squared();
+        let d = d2.sqrt();
+        let w = v / d;
+        let (cos_r, cos_e) = (w.dot(n), -w.dot(nq));
+        (cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) && self.visible(p, n, w, q)).then(|| cos_r * cos_e / d2)
     }
 
     /// Whether a shadow ray from `p` to a random point of `cell` (front

@@ -7,7 +7,7 @@
 
 use super::*;
 
-/// The reference: `x y z nx ny nz E` per line, `#` comments.
+/// The reference: `x y z nx ny nz E se` per line, `#` comments.
 const REFERENCE: &str = include_str!("../../../tests/data/radiance/cornell_irradiance.txt");
 
 #[derive(Args, Debug)]
@@ -38,7 +38,7 @@ fn reference() -> anyhow::Result<(String, Vec<f64>)> {
     let (mut points, mut values) = (String::new(), Vec::new());
     for (k, line) in REFERENCE.lines().enumerate().filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty()) {
         let v: Vec<&str> = line.split_whitespace().collect();
-        anyhow::ensure!(v.len() == 7, "cornell_irradiance.txt:{}: expected x y z nx ny nz E", k + 1);
+        anyhow::ensure!(v.len() == 8, "cornell_irradiance.txt:{}: expected x y z nx ny nz E se", k + 1);
         points.push_str(&v[..6].join(" "));
         points.push('\n');
         values.push(v[6].parse().with_context(|| format!("cornell_irradiance.txt:{}: bad value", k + 1))?);
