@@ -115,3 +115,173 @@ fn passes_of_other_maps_or_twice_the_same_are_refused() {
     let e = Passes::new(Some(w.clone()), vec![("a.tpm".into(), maps[0].clone()), ("m.tpm".into(), other)]).err().unwrap().to_string();
     assert!(e.contains("m.tpm: not a pass of the same map as a.tpm"), "{e}");
 }
+
+/// The `slowlight` binary, run in `dir` with `stdin` as its input.
+fn cli(args: &[&str], dir: &Path, stdin: &str) -> (bool, Vec<u8>, String) {
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_slowlight"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run slowlight");
+    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    (o.status.success(), o.stdout.clone(), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
+}
+
+fn ok(args: &[&str], dir: &Path) -> Vec<u8> {
+    let (success, out, text) = cli(args, dir, "");
+    assert!(success, "slowlight {}: {text}", args.join(" "));
+    out
+}
+
+/// Refused, with `want` in the message.
+fn refused(args: &[&str], dir: &Path, want: &str) {
+    let (success, _, text) = cli(args, dir, "");
+    assert!(!success && text.contains(want), "slowlight {}: expected an error with '{want}': {text}", args.join(" "));
+}
+
+fn same_files(a: &Path, b: &Path, names: &[&str]) {
+    for n in names {
+        let (x, y) = (std::fs::read(a.join(n)).unwrap_or_else(|e| panic!("{}: {e}", a.join(n).display())), std::fs::read(b.join(n)).unwrap_or_else(|e| panic!("{}: {e}", b.join(n).display())));
+        assert!(x == y, "{n}: {} and {} differ ({} vs {} bytes)", a.display(), b.display(), x.len(), y.len());
+    }
+}
+
+const PROBE_POINTS: &str = "278 0.1 279 0 1 0 floor\n278 548.7 279 0 -1 0 ceiling\n0.1 274 280 1 0 0 left\n553.5 274 280 -1 0 0 right\n278 274 559.1 0 0 -1 back\n";
+
+/// Three pass maps of 20k photons, made by `mkpmap --pass i` in `dir`.
+fn pass_maps(dir: &Path) -> String {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell/cornell.rad");
+    for i in ["0", "1", "2"] {
+        ok(&["mkpmap", "-apt", &format!("p{i}.tpm"), "20k", "2.99792458e11", "-apr", "5", "-lr", "12", "--pass", i, scene.to_str().unwrap()], dir);
+    }
+    std::fs::write(dir.join("pts.txt"), PROBE_POINTS).unwrap();
+    std::fs::create_dir_all(dir.join("a")).unwrap();
+    std::fs::create_dir_all(dir.join("b")).unwrap();
+    scene.to_str().unwrap().to_string()
+}
+
+fn view_file() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cornell/cornell.vf").to_str().unwrap().to_string()
+}
+
+#[test]
+fn passes_flag_gives_the_bytes_of_the_explicit_list() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = pass_maps(dir.path());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let (vf, list) = (view_file(), "../p0.tpm,../p1.tpm,../p2.tpm");
+    // A steady frame (interpolated), a frame at a time and a cube.
+    for (map, extra, d) in [(list, None, &a), ("../p0.tpm", Some("3"), &b)] {
+        let mut with = |args: &[&str]| {
+            let mut v: Vec<&str> = args.to_vec();
+            if let Some(p) = extra {
+                v.extend(["--passes", p]);
+            }
+            ok(&v, d)
+        };
+        with(&["render", map, &scene, "-vf", &vf, "-x", "24", "-y", "20", "-N", "40", "-o", "steady.hdr"]);
+        with(&["render", map, &scene, "-vf", &vf, "-x", "24", "-y", "20", "-N", "60", "--time", "2.5ns", "-o", "t.exr"]);
+        with(&["render", map, &scene, "-vf", &vf, "-x", "20", "-y", "16", "-N", "60", "--times", "0..8ns:16", "-o", "cube.npy"]);
+        with(&["rpict", "-ap", map, "40", "2ns", "-vf", &vf, "-x", "16", "-y", "16", "-o", "rpict.hdr", &scene]);
+        with(&["probe", map, &scene, "--points", "../pts.txt", "--times", "0..12ns:24", "-N", "80", "-o", "probe.csv"]);
+    }
+    same_files(&a, &b, &["steady.hdr", "t.exr", "cube.npy", "cube.json", "rpict.hdr", "probe.csv", "probe-summary.csv"]);
+    // rtrace, values at points; and a template map that is not pass 0.
+    let points = "278 0.1 279 0 1 0\n100 0.1 100 0 1 0\n278 548.7 279 0 -1 0\n";
+    let rtrace = |map: &str, extra: &[&str]| {
+        let mut v = vec!["rtrace", "-I", "-ap", map, "40", "1.5ns"];
+        v.extend_from_slice(extra);
+        v.push(&scene);
+        let (success, out, text) = cli(&v, dir.path(), points);
+        assert!(success, "{text}");
+        out
+    };
+    let explicit = rtrace("p0.tpm,p1.tpm,p2.tpm", &[]);
+    assert!(String::from_utf8_lossy(&explicit).contains("PASSES=3 passes 0..2"));
+    assert_eq!(String::from_utf8_lossy(&rtrace("p0.tpm", &["--passes", "3"])), String::from_utf8_lossy(&explicit));
+    assert_eq!(String::from_utf8_lossy(&rtrace("p2.tpm", &["--passes", "3"])), String::from_utf8_lossy(&explicit));
+    assert_eq!(String::from_utf8_lossy(&rtrace("p1.tpm,p0.tpm", &["--passes", "3"])), String::from_utf8_lossy(&explicit));
+    // A pass the average does not hold, and both flags at once, are refused.
+    refused(&["rtrace", "-I", "-ap", "p2.tpm", "40", "--passes", "2", &scene], dir.path(), "p2.tpm is pass 2, but --passes 2 averages passes 0..1");
+    refused(&["render", "p0.tpm", &scene, "-vf", &vf, "-x", "8", "-y", "8", "-o", "x.hdr", "--passes", "2", "--pass-of", "0/2"], dir.path(), "not both");
+}
+
+#[test]
+fn pass_outputs_merge_into_the_mean_in_any_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = pass_maps(dir.path());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let (vf, list) = (view_file(), "../p0.tpm,../p1.tpm,../p2.tpm");
+    let frame = ["-vf", vf.as_str(), "-x", "24", "-y", "20", "-N", "60", "--time", "2ns", "-o", "f.hdr", "-o", "f.png"];
+    let cube = ["-vf", vf.as_str(), "-x", "20", "-y", "15", "-N", "60", "--times", "0..8ns:16", "-o", "cube.npy", "--streak", "row=7"];
+    let probe = ["--points", "../pts.txt", "--times", "0..12ns:24", "-N", "80", "-o", "probe.csv"];
+    let mut args = |cmd: &str, map: &str, opts: &[&str], extra: &[&str], d: &Path| {
+        let mut v = vec![cmd, map, scene.as_str()];
+        v.extend_from_slice(opts);
+        v.extend_from_slice(extra);
+        ok(&v, d);
+    };
+    args("render", list, &frame, &[], &a);
+    args("render", list, &cube, &[], &a);
+    args("probe", list, &probe, &[], &a);
+    // Each pass from its own map or traced from pass 0's; the cube's passes also in 2 shards each.
+    for k in ["0", "1", "2"] {
+        let own = format!("../p{k}.tpm");
+        let of = format!("{k}/3");
+        args("render", &own, &frame, &["--pass-of", &of], &b);
+        args("probe", "../p0.tpm", &probe, &["--pass-of", &of], &b);
+        for s in ["0/2", "1/2"] {
+            args("render", "../p0.tpm", &cube, &["--pass-of", &of, "--shard", s], &b);
+        }
+    }
+    ok(&["merge", "f.hdr.pass-2-of-3", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3"], &b);
+    let cubes = ["cube.npy.pass-1-of-3.shard-1-of-2", "cube.npy.pass-0-of-3.shard-0-of-2", "cube.npy.pass-2-of-3.shard-0-of-2", "cube.npy.pass-0-of-3.shard-1-of-2", "cube.npy.pass-2-of-3.shard-1-of-2", "cube.npy.pass-1-of-3.shard-0-of-2"];
+    ok(&[&["merge"][..], &cubes].concat(), &b);
+    ok(&["merge", "probe.csv.pass-1-of-3", "probe.csv.pass-2-of-3", "probe.csv.pass-0-of-3"], &b);
+    same_files(&a, &b, &["f.hdr", "f.png", "cube.npy", "cube.json", "streak-row7.png", "streak-row7.exr", "probe.csv", "probe-summary.csv"]);
+
+    // Missing, duplicated and foreign passes are named, and nothing is written.
+    std::fs::remove_file(b.join("f.hdr")).unwrap();
+    refused(&["merge", "f.hdr.pass-2-of-3", "f.hdr.pass-0-of-3"], &b, "pass 1/3 of f.hdr.pass-2-of-3 missing");
+    refused(&["merge", "f.hdr.pass-2-of-3", "f.hdr.pass-0-of-3", "f.hdr.pass-2-of-3"], &b, "are both pass 2/3");
+    refused(&["merge", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "cube.npy.pass-2-of-3.shard-0-of-2"], &b, "is not part of the same frame");
+    let mut other = frame.to_vec();
+    other[7] = "61";
+    args("render", "../p2.tpm", &other, &["--pass-of", "2/3"], &dir.path().join("a"));
+    refused(&["merge", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "../a/f.hdr.pass-2-of-3"], &b, "../a/f.hdr.pass-2-of-3: pass 2/3 is not part of the same frame");
+    args("render", "../p1.tpm", &frame, &["--pass-of", "1/4"], &dir.path().join("a"));
+    refused(&["merge", "f.hdr.pass-0-of-3", "../a/f.hdr.pass-1-of-4", "f.hdr.pass-2-of-3"], &b, "pass 1/4 is not part of the same frame");
+    // Another map (another seed) traced for pass 1.
+    ok(&["mkpmap", "-apt", "q1.tpm", "20k", "2.99792458e11", "-apr", "6", "-lr", "12", "--pass", "1", &scene], dir.path());
+    args("render", "../q1.tpm", &frame, &["--pass-of", "1/3"], &dir.path().join("a"));
+    refused(&["merge", "f.hdr.pass-0-of-3", "../a/f.hdr.pass-1-of-3", "f.hdr.pass-2-of-3"], &b, "is not part of the same frame");
+    assert!(!b.join("f.hdr").exists(), "a refused merge wrote its output");
+}
+
+#[test]
+fn probe_shards_join_into_the_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = pass_maps(dir.path());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let probe = |d: &Path, extra: &[&str]| {
+        let mut v = vec!["probe", "../p0.tpm,../p1.tpm", scene.as_str(), "--points", "../pts.txt", "--times", "0..12ns:24", "-N", "80", "-o", "probe.csv", "--plot", "probe.png"];
+        v.extend_from_slice(extra);
+        ok(&v, d);
+    };
+    probe(&a, &[]);
+    for s in ["0/3", "1/3", "2/3"] {
+        probe(&b, &["--shard", s]);
+    }
+    ok(&["merge", "probe.csv.shard-2-of-3", "probe.csv.shard-0-of-3", "probe.csv.shard-1-of-3"], &b);
+    same_files(&a, &b, &["probe.csv", "probe-summary.csv", "probe.png"]);
+    // Each point has its own random stream: a shard's values are the whole file's.
+    let whole = std::fs::read_to_string(a.join("probe-summary.csv")).unwrap();
+    assert_eq!(whole.lines().count(), 6, "{whole}");
+    refused(&["merge", "probe.csv.shard-2-of-3", "probe.csv.shard-0-of-3"], &b, "shard 1/3 of probe.csv.shard-2-of-3 missing");
+    refused(&["merge", "probe.csv.shard-2-of-3", "probe.csv.shard-0-of-3", "probe.csv.shard-0-of-3"], &b, "are both shard 0/3");
+}

@@ -1,14 +1,21 @@
-//! `slowlight merge shards…`: joins the partial outputs of `render --shard
-//! K/N` (frames and cubes, by rows) and writes every output the whole job
-//! names, byte for byte as one `render` would: the automatic exposure,
-//! the streak and the time-of-flight images come from the joined image.
+//! `slowlight merge parts…`: joins the partial outputs of `render --shard
+//! K/N` (frames and cubes, by rows) and `probe --shard K/N` (by points),
+//! averages those of `--pass-of K/P` (progressive passes, each a file, any
+//! of them possibly split in shards), and writes every output the whole job
+//! names, byte for byte as one `render` or `probe` would: the automatic
+//! exposure, the streak and the time-of-flight images come from the joined
+//! image, and the passes are summed in pass order in f64 and divided by P,
+//! as one process averaging `-ap p0.tpm,…,pP-1.tpm N` does.
 //!
-//! Every shard is verified (checksum, lengths); a missing, duplicated or
-//! foreign shard (another job, size or version) is refused by name, and
-//! nothing is written then.
+//! Every part is verified (checksum, lengths); a missing, duplicated or
+//! foreign part (another job, size, pass set or version) is refused by
+//! name, and nothing is written then. The headers are checked first; the
+//! values are then read one file at a time.
 
-use super::render::{write_cube_job, write_frame, CubeRecord, FrameRecord};
-use crate::output::partial::{read_partial, PartialHeader};
+use super::render::{part_name, write_cube_job, write_frame, CubeRecord, FrameRecord};
+use crate::output::partial::{read_partial, read_partial_f64, read_partial_header, PartialHeader};
+use crate::pipeline::passes::mean_profiles;
+use crate::pipeline::ProbeConfig;
 use crate::render::cube::Cube;
 use crate::render::frame::shard_rows;
 use anyhow::{bail, Context};
@@ -17,55 +24,111 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct MergeArgs {
-    /// The partial outputs, in any order (sheet.png.shard-0-of-4 …).
+    /// The partial outputs, in any order (sheet.png.shard-0-of-4, cube.npy.pass-3-of-16 …).
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
 }
 
-/// A header without what differs between the shards of one job.
+/// A header without what differs between the parts of one job: the shard,
+/// its rows, and for passes the pass index and its own record (N, time
+/// scale and exposure of that pass), compared within a pass instead.
 fn identity(h: &PartialHeader) -> PartialHeader {
-    PartialHeader { index: 0, rows: (0, 0), ..h.clone() }
+    let pass = h.pass.clone().map(|p| crate::output::partial::PassPart { index: 0, ..p });
+    let job = if h.pass.is_some() { serde_json::Value::Null } else { h.job.clone() };
+    PartialHeader { index: 0, rows: (0, 0), pass, job, ..h.clone() }
 }
 
 pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     let mut parts = Vec::with_capacity(a.shards.len());
     for p in &a.shards {
-        let (h, v) = read_partial(p)?;
-        parts.push((p.clone(), h, v));
+        parts.push((p.clone(), read_partial_header(p)?));
     }
     let (first, h0) = (parts[0].0.clone(), parts[0].1.clone());
     let id = identity(&h0);
-    let mut seen: Vec<Option<PathBuf>> = vec![None; h0.of as usize];
-    for (p, h, _) in &parts {
+    let passes = h0.pass.as_ref().map_or(1, |p| p.of) as usize;
+    let shards = h0.of as usize;
+    // seen[pass][shard]
+    let mut seen: Vec<Vec<Option<usize>>> = vec![vec![None; shards]; passes];
+    for (k, (p, h)) in parts.iter().enumerate() {
         if identity(h) != id {
-            bail!("{}: shard {}/{} is not part of the same render as {}", p.display(), h.index, h.of, first.display());
+            bail!("{}: {} is not part of the same {} as {}", p.display(), part_name(h), h0.kind, first.display());
         }
         if h.rows != shard_rows(h.height, h.index, h.of) {
-            bail!("{}: rows {}..{} are not those of shard {}/{}", p.display(), h.rows.0, h.rows.1, h.index, h.of);
+            bail!("{}: rows {}..{} are not those of {}", p.display(), h.rows.0, h.rows.1, part_name(h));
         }
-        if let Some(q) = seen[h.index as usize].replace(p.clone()) {
-            bail!("{} and {} are both shard {}/{}", q.display(), p.display(), h.index, h.of);
+        let pass = h.pass.as_ref().map_or(0, |p| p.index) as usize;
+        if let Some(q) = seen[pass][h.index as usize].replace(k) {
+            bail!("{} and {} are both {}", parts[q].0.display(), p.display(), part_name(h));
         }
     }
-    let missing: Vec<String> = (0..h0.of).filter(|&k| seen[k as usize].is_none()).map(|k| format!("{k}/{}", h0.of)).collect();
+    let mut missing = Vec::new();
+    for (pass, row) in seen.iter().enumerate() {
+        for (shard, s) in row.iter().enumerate() {
+            if s.is_none() {
+                let h = PartialHeader { index: shard as u32, pass: h0.pass.clone().map(|p| crate::output::partial::PassPart { index: pass as u64, ..p }), ..h0.clone() };
+                missing.push(part_name(&h));
+            }
+        }
+    }
     if !missing.is_empty() {
-        bail!("merge: shard{} {} of {} missing (given {} of {})", if missing.len() > 1 { "s" } else { "" }, missing.join(", "), first.display(), parts.len(), h0.of);
+        bail!("merge: {} of {} missing (given {} of {})", missing.join(", "), first.display(), parts.len(), passes * shards);
     }
-    parts.sort_by_key(|(_, h, _)| h.index);
-    let values: Vec<f32> = parts.iter().flat_map(|(_, _, v)| v.iter().copied()).collect();
-    match h0.kind.as_str() {
-        "frame" => {
-            let r: FrameRecord = serde_json::from_value(h0.job.clone()).with_context(|| format!("{}: the frame's record", first.display()))?;
-            let pixels: Vec<[f32; 3]> = values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-            write_frame(&pixels, h0.width, h0.height, r.meta, r.exposure, &r.outputs)?;
+    // The shards of one pass share its record.
+    for row in &seen {
+        let k0 = row[0].unwrap_or(0);
+        for &k in row.iter().flatten() {
+            if parts[k].1.job != parts[k0].1.job {
+                bail!("{}: {} is not part of the same {} as {}", parts[k].0.display(), part_name(&parts[k].1), h0.kind, parts[k0].0.display());
+            }
         }
-        "cube" => {
-            let r: CubeRecord = serde_json::from_value(h0.job.clone()).with_context(|| format!("{}: the cube's record", first.display()))?;
-            let cube = Cube { width: h0.width, height: h0.height, bins: r.bins, data: values };
-            write_cube_job(&cube, &r.outputs, &r.meta, &r.options)?;
+    }
+    let order: Vec<usize> = seen.iter().flatten().flatten().copied().collect();
+    // The record of pass 0 (the first pass's exposure and settings, as one process states them).
+    let record = parts[order[0]].1.job.clone();
+    let row_len = h0.row_len();
+    match h0.kind.as_str() {
+        "frame" | "cube" => {
+            let values = if passes == 1 {
+                let mut values: Vec<f32> = Vec::with_capacity(h0.height as usize * row_len);
+                for &k in &order {
+                    values.extend(read_partial(&parts[k].0)?.1);
+                }
+                values
+            } else {
+                let mut sum = vec![0.0f64; h0.height as usize * row_len];
+                for &k in &order {
+                    let (h, v) = read_partial(&parts[k].0)?;
+                    let at = h.rows.0 as usize * row_len;
+                    sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x as f64);
+                }
+                let p = passes as f64;
+                sum.iter().map(|&s| (s / p) as f32).collect()
+            };
+            if h0.kind == "frame" {
+                let r: FrameRecord = serde_json::from_value(record).with_context(|| format!("{}: the frame's record", first.display()))?;
+                let pixels: Vec<[f32; 3]> = values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+                write_frame(&pixels, h0.width, h0.height, r.meta, r.exposure, &r.outputs)?;
+            } else {
+                let r: CubeRecord = serde_json::from_value(record).with_context(|| format!("{}: the cube's record", first.display()))?;
+                let cube = Cube { width: h0.width, height: h0.height, bins: r.bins, data: values };
+                write_cube_job(&cube, &r.outputs, &r.meta, &r.options)?;
+            }
+        }
+        "probe" => {
+            let r: super::probe::ProbeRecord = serde_json::from_value(record).with_context(|| format!("{}: the probe's record", first.display()))?;
+            let mut sum = vec![0.0f64; h0.height as usize * row_len];
+            for &k in &order {
+                let (h, v) = read_partial_f64(&parts[k].0)?;
+                let at = h.rows.0 as usize * row_len;
+                sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x);
+            }
+            let sums: Vec<(Vec<f64>, f64)> = sum.chunks_exact(row_len).map(|c| (c[..row_len - 1].to_vec(), c[row_len - 1])).collect();
+            let results = mean_profiles(sums, passes, &ProbeConfig::new(r.bins));
+            super::probe::write_probe_outputs(&r.names, &r.bins, &results, &r.output, r.plot.as_deref())?;
         }
         k => bail!("{}: unknown kind of partial output '{k}'", first.display()),
     }
-    eprintln!("merge: joined {} shards of a {}x{} {}", parts.len(), h0.width, h0.height, h0.kind);
+    let what = if passes > 1 { format!("{passes} passes of {shards} shard{}", if shards > 1 { "s" } else { "" }) } else { format!("{shards} shards") };
+    eprintln!("merge: joined {what} of a {}x{} {}", h0.width, h0.height, h0.kind);
     Ok(())
 }

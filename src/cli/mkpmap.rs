@@ -108,6 +108,11 @@ pub struct PhotonsArgs {
 }
 
 pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
+    run_job(photons_job(a)?)
+}
+
+/// The job of the `photons` form.
+fn photons_job(a: PhotonsArgs) -> anyhow::Result<MapJob> {
     let c = match a.c {
         Some(c) => c,
         None => C_METRES_PER_SECOND / parse_units(&a.units).map_err(anyhow::Error::msg)?,
@@ -116,7 +121,7 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
     if let Some(f) = &a.ports_file {
         ports.extend(read_port_file(f, PortSide::Forward)?);
     }
-    run_job(MapJob {
+    Ok(MapJob {
         output: a.output,
         ports,
         count: a.count,
@@ -131,6 +136,75 @@ pub fn run_photons(a: PhotonsArgs) -> anyhow::Result<()> {
         pass: a.pass,
         mem: None,
     })
+}
+
+/// The `photons` form's arguments alone, to read a recorded command line.
+#[derive(clap::Parser)]
+struct PhotonsLine {
+    #[command(flatten)]
+    args: PhotonsArgs,
+}
+
+/// The settings that traced the map `name` with header `h`, read back from
+/// its recorded command line (`mkpmap` or `photons` form), to trace more
+/// passes of it (`--passes`, `--pass-of`). The scene is the one the
+/// estimation command loads; `--mem` and `-n` are left out (the passes are
+/// traced in memory, on the threads of this process).
+pub fn pass_settings(name: &str, h: &crate::map::file::TpmHeader) -> anyhow::Result<MapSettings> {
+    let words: Vec<String> = h.command_line.split_whitespace().map(String::from).collect();
+    let mut i = 1;
+    while let Some(w) = words.get(i) {
+        match w.as_str() {
+            "--mem" | "--threads" => i += 2,
+            w if w.starts_with("--mem=") || w.starts_with("--threads=") => i += 1,
+            _ => break,
+        }
+    }
+    let context = || format!("{name}: reading the options of its recorded command line `{}` to trace its other passes", h.command_line);
+    let mut rest: Vec<String> = Vec::new();
+    let mut k = i + 1;
+    while k < words.len() {
+        match words[k].as_str() {
+            "-n" | "--mem" => k += 2,
+            _ => {
+                rest.push(words[k].clone());
+                k += 1;
+            }
+        }
+    }
+    let job = match words.get(i).map(String::as_str) {
+        Some("mkpmap") => parse_mkpmap(&rest).with_context(context)?,
+        Some("photons") => {
+            let line = <PhotonsLine as clap::Parser>::try_parse_from(std::iter::once("photons".to_string()).chain(rest)).map_err(|e| anyhow::anyhow!("{}", e.render()))
+                .with_context(context)?;
+            photons_job(line.args).with_context(context)?
+        }
+        _ => bail!("{name}: its header records no mkpmap or photons command line (`{}`), so its other passes cannot be traced; make them with mkpmap --pass i", h.command_line),
+    };
+    anyhow::ensure!(
+        job.c == h.c && job.seed == h.seed && job.max_bounces == h.max_bounces,
+        "{name}: its recorded command line `{}` does not give its header's speed of light, seed and bounce limit; make its passes with mkpmap --pass i",
+        h.command_line
+    );
+    Ok(map_settings(&job, h.command_line.clone()))
+}
+
+/// What `job` traces, recording `command_line`.
+fn map_settings(job: &MapJob, command_line: String) -> MapSettings {
+    MapSettings {
+        trace: TraceSettings {
+            target_stored: job.count,
+            seed: job.seed,
+            max_bounces: job.max_bounces,
+            max_path: job.max_path,
+            progress: true,
+            shard: job.shard,
+            pass: job.pass,
+        },
+        c: job.c,
+        command_line,
+        ports: job.ports.clone(),
+    }
 }
 
 /// Port modifiers from a file: whitespace-separated words, `#` to end of line a comment.
@@ -334,20 +408,7 @@ pub fn run_job(job: MapJob) -> anyhow::Result<()> {
     }
     let world = job.scene.load()?;
     let t_load = t0.elapsed();
-    let settings = MapSettings {
-        trace: TraceSettings {
-            target_stored: job.count,
-            seed: job.seed,
-            max_bounces: job.max_bounces,
-            max_path: job.max_path,
-            progress: true,
-            shard: job.shard,
-            pass: job.pass,
-        },
-        c: job.c,
-        command_line: recorded_command_line(),
-        ports: job.ports,
-    };
+    let settings = map_settings(&job, recorded_command_line());
     let mem = job.mem.or(super::args::MEM.get().copied());
     if let Some(mem) = mem.filter(|&m| crate::map::external::needs_external(job.count, m)) {
         let e = crate::map::external::build_external(&world.scene, world.accel.as_ref(), &settings, mem, &output, job.overwrite)?;

@@ -12,8 +12,9 @@ use super::view_args::ViewArgs;
 use crate::base::TimeBins;
 use crate::map::file::load_tpm;
 use crate::output::write_image;
+use crate::pipeline::passes::{describe_passes, PassOf};
 use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Passes};
-use crate::output::partial::{write_partial, PartialHeader};
+use crate::output::partial::{write_partial, PartialHeader, PassPart};
 use crate::output::ImageMeta;
 use crate::render::cube::Cube;
 use crate::render::frame::{shard_rows, ALL_ROWS};
@@ -79,6 +80,43 @@ pub struct RenderArgs {
     /// FIRST_OUTPUT.shard-K-of-N; `slowlight merge` writes the outputs from all N.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<crate::photons::trace::Shard>,
+    #[command(flatten)]
+    pub passes: PassArgs,
+}
+
+/// `--passes P` and `--pass-of K/P`, as every estimation command takes them.
+#[derive(Args, Debug, Clone, Copy, Default)]
+pub struct PassArgs {
+    /// Average progressive passes 0..P-1: the passes given as maps (`-ap
+    /// p0.tpm,… N`, or the one map) are read, the others traced in memory
+    /// in turn with the options the map records (as `mkpmap --pass i`
+    /// would write them) and dropped after their estimate: the same bytes
+    /// as the list of all P maps.
+    #[arg(long, value_name = "P")]
+    pub passes: Option<u64>,
+    /// Estimate only pass K of the mean of passes 0..P-1 (traced in memory
+    /// unless the map given is pass K) and write FIRST_OUTPUT.pass-K-of-P;
+    /// `slowlight merge` of all P writes the mean's outputs.
+    #[arg(long, value_name = "K/P")]
+    pub pass_of: Option<PassOf>,
+}
+
+impl PassArgs {
+    /// Reads `--passes P` or `--pass-of K/P` at `args[i]` (Radiance-form
+    /// parsers); returns the arguments used, 0 if neither.
+    pub fn apply(&mut self, args: &[String], i: usize, cmd: &str) -> anyhow::Result<usize> {
+        let flag = args[i].as_str();
+        if flag != "--passes" && flag != "--pass-of" {
+            return Ok(0);
+        }
+        let v = args.get(i + 1).with_context(|| format!("{cmd}: {flag} needs a value"))?;
+        if flag == "--passes" {
+            self.passes = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --passes needs a number of passes, found '{v}'"))?);
+        } else {
+            self.pass_of = Some(v.parse().map_err(|e| anyhow::anyhow!("{cmd}: --pass-of: {e}"))?);
+        }
+        Ok(2)
+    }
 }
 
 /// A frame request after parsing either form.
@@ -88,13 +126,69 @@ pub struct FrameJob {
     pub outputs: Vec<PathBuf>,
     /// Render this shard of the rows into a partial output.
     pub shard: Option<crate::photons::trace::Shard>,
+    /// Render this pass of a mean over passes into a partial output.
+    pub pass_of: Option<PassOf>,
 }
 
 /// The scene and the map, or the progressive passes' maps given as a
-/// comma-separated list (`p0.tpm,p1.tpm,…`), ready to render.
-pub fn renderer(scene: &SceneArgs, map: &std::path::Path) -> anyhow::Result<Passes> {
+/// comma-separated list (`p0.tpm,p1.tpm,…`), ready to render, with the
+/// passes that `--passes` or `--pass-of` asks for.
+pub fn renderer(scene: &SceneArgs, map: &std::path::Path, choice: PassArgs) -> anyhow::Result<Passes> {
     let world = Arc::new(scene.load()?);
-    Passes::new(Some(world), load_maps(map)?)
+    passes(Some(world), map, choice)
+}
+
+/// The passes of the maps of `spec` that `choice` asks for: those given,
+/// all of 0..P-1 (`--passes P`) or pass K alone (`--pass-of K/P`), the
+/// ones not given traced with the first map's recorded options.
+pub fn passes(world: Option<Arc<crate::pipeline::World>>, spec: &std::path::Path, choice: PassArgs) -> anyhow::Result<Passes> {
+    let maps = load_maps(spec)?;
+    let wanted: Vec<u64> = match (choice.passes, choice.pass_of) {
+        (Some(_), Some(_)) => bail!("give --passes P (the mean of all passes) or --pass-of K/P (one of them), not both"),
+        (Some(p), None) => {
+            anyhow::ensure!(p >= 1, "--passes needs at least 1 pass");
+            if let Some((name, m)) = maps.iter().find(|m| m.1.header.pass >= p) {
+                bail!("{name} is pass {}, but --passes {p} averages passes 0..{}", m.header.pass, p - 1);
+            }
+            (0..p).collect()
+        }
+        (None, Some(k)) => vec![k.index],
+        (None, None) => return Passes::new(world, maps),
+    };
+    let given = |i: &u64| maps.iter().any(|m| m.1.header.pass == *i);
+    let tracing = match wanted.iter().all(given) {
+        true => None,
+        false => Some(super::mkpmap::pass_settings(&maps[0].0, &maps[0].1.header)?),
+    };
+    Passes::select(world, maps, &wanted, tracing)
+}
+
+/// What a pass's partial output shares with every other pass of its job.
+fn pass_key(renderer: &Passes, f: &FrameConfig, job: &str) -> String {
+    let h = &renderer.first().map().header;
+    let sources: Vec<&str> = h.sources.iter().map(|s| s.name.as_str()).collect();
+    format!(
+        "map: c {:e}, emitted {}, seed {}, power {:?}, sources {sources:?}; view {}; {}x{}, time {:?}, spp {}, interpolate {}; estimate {:?}; {job}",
+        h.c,
+        h.emitted,
+        h.seed,
+        h.total_power,
+        f.view.to_radiance(),
+        f.width,
+        f.height,
+        f.time,
+        f.spp,
+        f.interpolate,
+        EstimateConfig { seed: 0, ..f.estimate.clone() }
+    )
+}
+
+/// The `PASSES` attribute of a job's outputs, if it averages passes.
+fn passes_note(renderer: &Passes, job: &FrameJob) -> Option<String> {
+    match job.pass_of {
+        Some(k) => (k.of > 1).then(|| describe_passes(&job.frame.estimate, 0, k.of - 1, k.of as usize)),
+        None => (!renderer.is_plain()).then(|| renderer.describe(&job.frame.estimate)),
+    }
 }
 
 /// The maps of `a.tpm` or of a list of passes `p0.tpm,p1.tpm,…`.
@@ -119,7 +213,7 @@ pub fn load_maps(spec: &std::path::Path) -> anyhow::Result<Vec<(String, Arc<crat
 
 pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     let (view, width, height) = a.view.resolve()?;
-    let renderer = renderer(&a.scene, &a.map)?;
+    let renderer = renderer(&a.scene, &a.map, a.passes)?;
     anyhow::ensure!(a.fps > 0.0 && a.fps.is_finite(), "--fps must be positive");
     let n = a.n.unwrap_or(if a.times.is_some() || a.time.is_some() { 500 } else { 100 });
     let est = a.est.config(n);
@@ -138,7 +232,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     for (estimate, outputs) in jobs {
         let rows = a.shard.map_or(ALL_ROWS, |s| shard_rows(height, s.index, s.of));
         let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true, rows };
-        let job = FrameJob { frame, exposure: a.exposure, outputs, shard: a.shard };
+        let job = FrameJob { frame, exposure: a.exposure, outputs, shard: a.shard, pass_of: a.passes.pass_of };
         match a.times {
             Some((t0, t1, count)) => {
                 let bins = TimeBins::new(t0, t1, count).map_err(anyhow::Error::msg)?;
@@ -194,8 +288,8 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {}, {:.2} s",
         f.width, f.height, bins.count, fmt_time(bins.t0), fmt_time(end), fmt_time(bins.dt), result.clock.name(), f.estimate.n, t0.elapsed().as_secs_f64()
     );
-    if !renderer.is_plain() {
-        eprintln!("cube: the mean of {}", renderer.describe(&f.estimate));
+    if let Some(note) = passes_note(renderer, job) {
+        eprintln!("cube: the mean of {note}");
     }
     let meta = super::cube::CubeMeta {
         view: f.view.to_radiance(),
@@ -206,10 +300,11 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         exposure_note: result.exposure_note.clone(),
         fps: a.fps,
     };
-    if let Some(sh) = job.shard {
+    if job.shard.is_some() || job.pass_of.is_some() {
+        let key = pass_key(renderer, f, &format!("bins {bins:?}, exposure {:?}, {a:?}, outputs {:?}", job.exposure, job.outputs));
         let record = CubeRecord { outputs: job.outputs.clone(), bins, meta, options: a.clone() };
-        let header = partial_header("cube", sh, f, f.rows, bins.count, serde_json::to_value(record)?);
-        return write_shard(&job.outputs, sh, &header, &result.cube.data);
+        let header = partial_header("cube", job, f.rows, bins.count, serde_json::to_value(record)?, key);
+        return write_part(&job.outputs, &header, &result.cube.data);
     }
     write_cube_job(&result.cube, &job.outputs, &meta, a)
 }
@@ -233,17 +328,58 @@ pub struct FrameRecord {
     pub exposure: Option<f32>,
 }
 
-fn partial_header(kind: &str, sh: crate::photons::trace::Shard, f: &FrameConfig, rows: (u32, u32), bins: usize, job: serde_json::Value) -> PartialHeader {
+/// The header of a shard's or a pass's partial output of `job`.
+fn partial_header(kind: &str, job: &FrameJob, rows: (u32, u32), bins: usize, record: serde_json::Value, key: String) -> PartialHeader {
+    let f = &job.frame;
+    let sh = job.shard.unwrap_or(crate::photons::trace::Shard::WHOLE);
     let rows = crate::render::frame::clamp_rows(rows, f.height);
-    PartialHeader { kind: kind.into(), index: sh.index, of: sh.of, width: f.width, height: f.height, rows, bins, job, created_by: crate::base::progress::software() }
+    let pass = job.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key });
+    PartialHeader {
+        kind: kind.into(),
+        index: sh.index,
+        of: sh.of,
+        width: f.width,
+        height: f.height,
+        rows,
+        bins,
+        job: record,
+        created_by: crate::base::progress::software(),
+        pass,
+        channels: 3,
+        value_bytes: 4,
+    }
 }
 
-/// Writes a shard's partial output beside the job's first output.
-fn write_shard(outputs: &[PathBuf], sh: crate::photons::trace::Shard, header: &PartialHeader, values: &[f32]) -> anyhow::Result<()> {
+/// `FIRST_OUTPUT[.pass-K-of-P][.shard-S-of-N]`: where a partial output goes.
+pub fn partial_path(first: &std::path::Path, header: &PartialHeader) -> PathBuf {
+    let mut path = first.to_path_buf();
+    if let Some(p) = &header.pass {
+        let mut name = path.into_os_string();
+        name.push(format!(".pass-{}-of-{}", p.index, p.of));
+        path = PathBuf::from(name);
+    }
+    if header.of > 1 || header.pass.is_none() {
+        path = crate::map::merge::shard_path(&path, header.index, header.of);
+    }
+    path
+}
+
+/// Says what a partial output is part of: `shard 1/4`, `pass 2/8`, `pass 2/8, shard 1/4`.
+pub fn part_name(h: &PartialHeader) -> String {
+    let shard = format!("shard {}/{}", h.index, h.of);
+    match &h.pass {
+        Some(p) if h.of > 1 => format!("pass {}/{}, {shard}", p.index, p.of),
+        Some(p) => format!("pass {}/{}", p.index, p.of),
+        None => shard,
+    }
+}
+
+/// Writes a shard's or a pass's partial output beside the job's first output.
+fn write_part(outputs: &[PathBuf], header: &PartialHeader, values: &[f32]) -> anyhow::Result<()> {
     let first = outputs.first().context("no output given")?;
-    let path = crate::map::merge::shard_path(first, sh.index, sh.of);
+    let path = partial_path(first, header);
     write_partial(&path, header, values)?;
-    eprintln!("wrote {} (rows {}..{} of {}; shard {}/{}: join all {} with slowlight merge)", path.display(), header.rows.0, header.rows.1, header.height, sh.index, sh.of, sh.of);
+    eprintln!("wrote {} (rows {}..{} of {}; {}: join all with slowlight merge)", path.display(), header.rows.0, header.rows.1, header.height, part_name(header));
     Ok(())
 }
 
@@ -284,8 +420,8 @@ pub fn render_job(renderer: &Passes, job: &FrameJob) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let frame = renderer.frame(&job.frame)?;
     let mut meta = frame.image_meta(0.0);
-    if !renderer.is_plain() {
-        meta.attrs.push(("PASSES".to_string(), renderer.describe(&job.frame.estimate)));
+    if let Some(note) = passes_note(renderer, job) {
+        meta.attrs.push(("PASSES".to_string(), note));
     }
     let r = &frame.resolved;
     let when = match frame.time {
@@ -293,11 +429,12 @@ pub fn render_job(renderer: &Passes, job: &FrameJob) -> anyhow::Result<()> {
         None => "steady".to_string(),
     };
     let what = format!("{} {}x{} frame, {when} in {}, N = {}", r.quantity.name(), frame.width, frame.height, r.quantity.radiance_unit(), r.settings.n);
-    if let Some(sh) = job.shard {
+    if job.shard.is_some() || job.pass_of.is_some() {
+        let key = pass_key(renderer, &job.frame, &format!("frame, exposure {:?}, outputs {:?}", job.exposure, job.outputs));
         let record = FrameRecord { outputs: job.outputs.clone(), meta, exposure: job.exposure };
-        let header = partial_header("frame", sh, &job.frame, frame.rows, 0, serde_json::to_value(record)?);
+        let header = partial_header("frame", job, frame.rows, 0, serde_json::to_value(record)?, key);
         eprintln!("{what}, rows {}..{}, {:.2} s", frame.rows.0, frame.rows.1, t0.elapsed().as_secs_f64());
-        return write_shard(&job.outputs, sh, &header, bytemuck::cast_slice(&frame.pixels));
+        return write_part(&job.outputs, &header, bytemuck::cast_slice(&frame.pixels));
     }
     let exposure = write_frame(&frame.pixels, frame.width, frame.height, meta, job.exposure, &job.outputs)?;
     eprintln!("{what}, {:.2} s (PNG exposure {exposure:.4e})", t0.elapsed().as_secs_f64());
@@ -329,7 +466,7 @@ const IGNORED_WITH_VALUE: &[&str] =
     &["-aa", "-ar", "-as", "-av", "-aw", "-lw", "-dj", "-ds", "-dt", "-dc", "-dr", "-dp", "-ss", "-st", "-pj", "-pm", "-pd", "-t", "-sj"];
 
 /// Parses Radiance's rpict command line into a frame job and scene options.
-pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, FrameJob)> {
+pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, FrameJob, PassArgs)> {
     let mut map: Option<PathBuf> = None;
     let mut n = 50usize;
     let mut time = None;
@@ -343,6 +480,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let mut exposure = None;
     let mut allow_shell = false;
     let mut ambient = Ambient::default();
+    let mut passes = PassArgs::default();
     let mut i = 0;
     let need = |i: usize, opt: &str, what: &str| -> anyhow::Result<String> {
         args.get(i).cloned().with_context(|| format!("rpict: {opt} needs {what}"))
@@ -350,6 +488,11 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     while i < args.len() {
         let a = args[i].as_str();
         let consumed = view.apply_args(&args[i..], "rpict command line")?;
+        if consumed > 0 {
+            i += consumed;
+            continue;
+        }
+        let consumed = passes.apply(args, i, "rpict")?;
         if consumed > 0 {
             i += consumed;
             continue;
@@ -441,15 +584,15 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     }
     let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
     let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, progress: true, rows: ALL_ROWS };
-    Ok((map, scene, FrameJob { frame, exposure, outputs, shard: None }))
+    Ok((map, scene, FrameJob { frame, exposure, outputs, shard: None, pass_of: passes.pass_of }, passes))
 }
 
 pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {
-    let (map_path, scene, job) = parse_rpict(&a.args)?;
+    let (map_path, scene, job, passes) = parse_rpict(&a.args)?;
     if job.outputs.iter().any(|o| o.as_os_str() == "-") && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
         bail!("rpict: refusing to write a binary picture to the terminal; redirect it (> frame.hdr) or use -o frame.hdr");
     }
-    render_job(&renderer(&scene, &map_path)?, &job)
+    render_job(&renderer(&scene, &map_path, passes)?, &job)
 }
 
 #[cfg(test)]
@@ -462,7 +605,7 @@ mod tests {
 
     #[test]
     fn seed_rpict_line_parses() {
-        let (map, scene, job) = parse_rpict(&args("-ap bonzo.tpm 100 5e-9 -vtv -vp 0 0 0 -vd 0 1 0 -x 64 -y 32 -ab 2 scene.rad")).unwrap();
+        let (map, scene, job, _) = parse_rpict(&args("-ap bonzo.tpm 100 5e-9 -vtv -vp 0 0 0 -vd 0 1 0 -x 64 -y 32 -ab 2 scene.rad")).unwrap();
         assert_eq!(map, PathBuf::from("bonzo.tpm"));
         assert_eq!(job.frame.estimate.n, 100);
         assert_eq!(job.frame.time, Some(5e-9));
@@ -470,9 +613,10 @@ mod tests {
         assert_eq!(job.outputs, vec![PathBuf::from("-")]);
         // Square 45° view into a 64x32 box: rpict keeps the aspect, so 32x32.
         assert_eq!((job.frame.width, job.frame.height), (32, 32));
-        let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 scene.rad")).unwrap();
+        let (_, _, job, _) = parse_rpict(&args("-ap m.tpm 50 scene.rad")).unwrap();
         assert_eq!(job.frame.time, None);
-        let (_, _, job) = parse_rpict(&args("-ap m.tpm 50 5ns -o f.hdr scene.rad")).unwrap();
+        let (_, _, job, p) = parse_rpict(&args("-ap m.tpm 50 5ns -o f.hdr --passes 16 scene.rad")).unwrap();
+        assert_eq!(p.passes, Some(16));
         assert_eq!(job.frame.time, Some(5e-9));
         assert_eq!(job.outputs, vec![PathBuf::from("f.hdr")]);
     }

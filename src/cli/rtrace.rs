@@ -32,6 +32,8 @@ pub struct RtraceJob {
     pub irradiance: bool,
     pub est: EstimateConfig,
     pub scene: SceneArgs,
+    /// `--passes P` (`--pass-of` is for commands with partial outputs).
+    pub passes: super::render::PassArgs,
 }
 
 pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
@@ -42,6 +44,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         irradiance: false,
         est: EstimateConfig { n: 50, ..EstimateConfig::default() },
         scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
+        passes: Default::default(),
     };
     let mut have_map = false;
     let mut ambient = Ambient::default();
@@ -51,6 +54,11 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
     };
     while i < args.len() {
         let a = args[i].as_str();
+        let consumed = job.passes.apply(args, i, "rtrace")?;
+        if consumed > 0 {
+            i += consumed;
+            continue;
+        }
         match a {
             "-ap" => {
                 job.map = PathBuf::from(need(i + 1, a, "a photon map file and a bandwidth")?);
@@ -109,6 +117,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         }
     }
     ambient.apply(&mut job.est, "rtrace")?;
+    anyhow::ensure!(job.passes.pass_of.is_none(), "rtrace: --pass-of is for render, rpict and probe, which write partial outputs; give rtrace the passes with --passes P or -ap p0.tpm,p1.tpm,… N");
     anyhow::ensure!(have_map, "rtrace: no photon map; give -ap map.tpm N [T]");
     anyhow::ensure!(!job.scene.scene.is_empty(), "rtrace: no scene files given");
     Ok(job)
@@ -133,25 +142,39 @@ fn parse_line(line: &str, lineno: usize) -> anyhow::Result<Option<(Vec3, Vec3)>>
 
 pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     let job = parse_rtrace(&a.args)?;
-    let renderer = super::render::renderer(&job.scene, &job.map)?;
+    let renderer = super::render::renderer(&job.scene, &job.map, job.passes)?;
     let kind = if job.irradiance { PointKind::Irradiance } else { PointKind::Radiance };
-    let mut tracer = renderer.points(&job.est, job.time, kind)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     if job.header {
+        let first = renderer.first_tracer(&job.est, job.time, kind)?;
         writeln!(out, "#?RADIANCE")?;
         writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
-        writeln!(out, "QUANTITY={}", tracer.first().resolved.quantity.name())?;
+        writeln!(out, "QUANTITY={}", first.resolved.quantity.name())?;
         if !renderer.is_plain() {
             writeln!(out, "PASSES={}", renderer.describe(&job.est))?;
         }
-        writeln!(out, "UNIT={}", tracer.unit())?;
-        writeln!(out, "FINAL_GATHER={}", tracer.first().resolved.gather_note())?;
+        writeln!(out, "UNIT={}", first.unit())?;
+        writeln!(out, "FINAL_GATHER={}", first.resolved.gather_note())?;
         if let Some(t) = job.time {
             writeln!(out, "TIME={t:e} s")?;
         }
         writeln!(out, "FORMAT=ascii\n")?;
     }
+    if renderer.traces() {
+        // Passes traced in turn: every input first, then pass by pass.
+        let mut inputs = Vec::new();
+        for (k, line) in std::io::stdin().lock().lines().enumerate() {
+            let line = line.context("reading standard input")?;
+            inputs.extend(parse_line(&line, k + 1)?);
+        }
+        for v in renderer.values(&inputs, &job.est, job.time, kind)? {
+            writeln!(out, "{:e}\t{:e}\t{:e}", v[0], v[1], v[2])?;
+        }
+        out.flush()?;
+        return Ok(());
+    }
+    let mut tracer = renderer.points(&job.est, job.time, kind)?;
     for (k, line) in std::io::stdin().lock().lines().enumerate() {
         let line = line.context("reading standard input")?;
         let Some((p, d)) = parse_line(&line, k + 1)? else { continue };

@@ -21,8 +21,10 @@ use super::config::EstimateConfig;
 use super::probe::{summarise, ProbeConfig, ProbePoint, Profile};
 use super::renderer::{CubeConfig, CubeResult, Frame, FrameConfig, PointKind, PointTracer, Renderer};
 use super::world::World;
-use crate::map::file::PhotonMap;
+use crate::map::build::MapSettings;
+use crate::map::file::{PhotonMap, TpmHeader};
 use crate::scene::Rgb;
+use anyhow::Context;
 use glam::Vec3;
 use std::sync::Arc;
 
@@ -38,9 +40,16 @@ pub fn photons_for_pass(n: usize, pass: u64, alpha: f64) -> usize {
     shrunk.max(MIN_PHOTONS.min(n))
 }
 
-/// One renderer per pass, in pass order.
+/// The passes to average, in pass order: each with its renderer when its
+/// map was given, or traced in memory when it is needed and dropped after
+/// (`--passes P`, `--pass-of K/P`).
 pub struct Passes {
-    passes: Vec<(u64, Renderer)>,
+    passes: Vec<(u64, Option<Renderer>)>,
+    /// The lowest pass given as a map (its header, scene and sources).
+    first: Renderer,
+    world: Option<Arc<World>>,
+    /// The settings the passes not given are traced with (`trace.pass` set per pass).
+    tracing: Option<MapSettings>,
 }
 
 /// An α for [`EstimateConfig::alpha`] from text, in (0, 1].
@@ -51,36 +60,83 @@ pub fn parse_alpha(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Pass `index` of an average over passes `0..of` (`--pass-of K/P`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassOf {
+    pub index: u64,
+    pub of: u64,
+}
+
+impl std::str::FromStr for PassOf {
+    type Err = String;
+
+    /// `K/P` with 0 ≤ K < P.
+    fn from_str(s: &str) -> Result<PassOf, String> {
+        let bad = || format!("a pass is K/P with 0 <= K < P (pass K of the mean of passes 0..P-1, e.g. 3/16), found '{s}'");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, of): (u64, u64) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if of == 0 || index >= of {
+            return Err(bad());
+        }
+        Ok(PassOf { index, of })
+    }
+}
+
+/// Whether two maps are passes of one map (scene sources, photon count, seed, speed of light).
+pub fn same_map(a: &TpmHeader, b: &TpmHeader) -> bool {
+    a.c == b.c && a.emitted == b.emitted && a.seed == b.seed && a.sources == b.sources && a.total_power == b.total_power
+}
+
 impl Passes {
     /// The passes of `maps` (any order; one map is a plain render). Refuses
     /// maps of different scenes, photon counts or speeds of light, and a
     /// pass given twice.
     /// Without a world (`None`), estimates come from the photons alone.
     pub fn new(world: Option<Arc<World>>, maps: Vec<(String, Arc<PhotonMap>)>) -> anyhow::Result<Passes> {
+        let wanted: Vec<u64> = maps.iter().map(|m| m.1.header.pass).collect();
+        Passes::select(world, maps, &wanted, None)
+    }
+
+    /// Passes `wanted` (any order): those among `maps` from their maps,
+    /// the others traced in turn with `tracing` (pass index set per pass),
+    /// each map in memory only while its pass is estimated. A given map of
+    /// a pass not wanted only stands for the map the passes belong to.
+    pub fn select(world: Option<Arc<World>>, maps: Vec<(String, Arc<PhotonMap>)>, wanted: &[u64], tracing: Option<MapSettings>) -> anyhow::Result<Passes> {
         anyhow::ensure!(!maps.is_empty(), "no photon map given");
         let (name0, h0) = (&maps[0].0, &maps[0].1.header);
         for (name, m) in &maps[1..] {
-            let h = &m.header;
-            let same = h.c == h0.c && h.emitted == h0.emitted && h.seed == h0.seed && h.sources == h0.sources && h.total_power == h0.total_power;
-            anyhow::ensure!(same, "{name}: not a pass of the same map as {name0} (scene, photon count, seed or speed of light differ)");
+            anyhow::ensure!(same_map(&m.header, h0), "{name}: not a pass of the same map as {name0} (scene, photon count, seed or speed of light differ)");
         }
-        let mut passes: Vec<(u64, String, Arc<PhotonMap>)> = maps.into_iter().map(|(n, m)| (m.header.pass, n, m)).collect();
-        passes.sort_by_key(|p| p.0);
-        for w in passes.windows(2) {
+        let mut given: Vec<(u64, String, Arc<PhotonMap>)> = maps.into_iter().map(|(n, m)| (m.header.pass, n, m)).collect();
+        given.sort_by_key(|p| p.0);
+        for w in given.windows(2) {
             anyhow::ensure!(w[0].0 != w[1].0, "{} and {} are both pass {}", w[0].1, w[1].1, w[0].0);
         }
-        let renderer = |m| match &world {
+        let renderer = |m: Arc<PhotonMap>| match &world {
             Some(w) => Renderer::new(w.clone(), m),
             None => Renderer::map_only(m),
         };
-        let passes = passes.into_iter().map(|(i, _, m)| (i, renderer(m))).collect();
-        Ok(Passes { passes })
+        let first = renderer(given[0].2.clone());
+        let mut wanted = wanted.to_vec();
+        wanted.sort_unstable();
+        wanted.dedup();
+        let mut passes = Vec::with_capacity(wanted.len());
+        for i in wanted {
+            let r = given.iter().find(|g| g.0 == i).map(|g| renderer(g.2.clone()));
+            if r.is_none() {
+                anyhow::ensure!(tracing.is_some(), "pass {i}: no map of it given");
+                anyhow::ensure!(world.is_some(), "pass {i}: tracing its photons needs the scene");
+            }
+            passes.push((i, r));
+        }
+        anyhow::ensure!(!passes.is_empty(), "no passes to estimate");
+        Ok(Passes { passes, first, world, tracing })
     }
 
     /// The passes of one map: a plain renderer.
     pub fn single(renderer: Renderer) -> Passes {
         let pass = renderer.map().header.pass;
-        Passes { passes: vec![(pass, renderer)] }
+        Passes { passes: vec![(pass, Some(renderer.clone()))], first: renderer, world: None, tracing: None }
     }
 
     pub fn len(&self) -> usize {
@@ -96,9 +152,14 @@ impl Passes {
         self.passes.len() == 1 && self.passes[0].0 == 0
     }
 
-    /// The first pass's renderer (for the map's header, the scene …).
+    /// Whether some pass is traced rather than given as a map.
+    pub fn traces(&self) -> bool {
+        self.passes.iter().any(|p| p.1.is_none())
+    }
+
+    /// The lowest given pass's renderer (for the map's header, the scene …).
     pub fn first(&self) -> &Renderer {
-        &self.passes[0].1
+        &self.first
     }
 
     /// `est` for pass `pass`: the shrunk N and the pass's seed.
@@ -108,26 +169,55 @@ impl Passes {
 
     /// What the passes are, for output headers: `8 passes 0..7, alpha 0.5714, N 500 to 208`.
     pub fn describe(&self, est: &EstimateConfig) -> String {
-        let (lo, hi) = (self.passes[0].0, self.passes[self.passes.len() - 1].0);
-        format!(
-            "{} pass{} {lo}..{hi}, alpha {:.4}, N {} to {} per estimate",
-            self.len(),
-            if self.len() == 1 { "" } else { "es" },
-            est.alpha,
-            photons_for_pass(est.n, lo, est.alpha),
-            photons_for_pass(est.n, hi, est.alpha)
-        )
+        describe_passes(est, self.passes[0].0, self.passes[self.passes.len() - 1].0, self.len())
+    }
+
+    /// Calls `f` with each pass's renderer in pass order, tracing the
+    /// passes not given (one map in memory at a time), with a heading per
+    /// pass when there are several.
+    fn each(&self, mut f: impl FnMut(u64, &Renderer) -> anyhow::Result<()>) -> anyhow::Result<()> {
+        let total = self.passes.len();
+        for (k, (pass, r)) in self.passes.iter().enumerate() {
+            match r {
+                Some(r) => {
+                    if total > 1 {
+                        eprintln!("pass {pass} ({} of {total}): from its map", k + 1);
+                    }
+                    f(*pass, r)?;
+                }
+                None => {
+                    let r = self.trace(*pass, k, total)?;
+                    f(*pass, &r)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Pass `pass`'s map traced in memory, as `mkpmap --pass` would write it.
+    fn trace(&self, pass: u64, k: usize, total: usize) -> anyhow::Result<Renderer> {
+        let (Some(world), Some(tracing)) = (&self.world, &self.tracing) else { anyhow::bail!("pass {pass}: no map of it given") };
+        let mut settings = tracing.clone();
+        settings.trace.pass = pass;
+        eprintln!("pass {pass} ({} of {total}): tracing {} photons", k + 1, settings.trace.target_stored);
+        let map = PhotonMap::build(world, &settings).with_context(|| format!("pass {pass}"))?;
+        anyhow::ensure!(
+            same_map(&map.header, &self.first.map().header),
+            "pass {pass}: traced with the map's recorded settings, it is not a pass of the same map (its scene's sources or photon count differ)"
+        );
+        Ok(Renderer::new(world.clone(), Arc::new(map)))
     }
 
     /// The frame averaged over the passes.
     pub fn frame(&self, cfg: &FrameConfig) -> anyhow::Result<Frame> {
         let mut first: Option<Frame> = None;
         let mut sum: Vec<[f64; 3]> = Vec::new();
-        for (pass, r) in &self.passes {
-            let f = r.frame(&FrameConfig { estimate: self.config(&cfg.estimate, *pass), ..cfg.clone() })?;
+        self.each(|pass, r| {
+            let f = r.frame(&FrameConfig { estimate: self.config(&cfg.estimate, pass), ..cfg.clone() })?;
             add(&mut sum, &f.pixels);
             first.get_or_insert(f);
-        }
+            Ok(())
+        })?;
         let mut frame = first.ok_or_else(|| anyhow::anyhow!("no passes"))?;
         frame.pixels = mean(&sum, self.len());
         self.damage()?;
@@ -136,72 +226,123 @@ impl Passes {
 
     /// The cube averaged over the passes (the exposure is the first pass's).
     pub fn cube(&self, cfg: &CubeConfig) -> anyhow::Result<CubeResult> {
-        // One pass is its own average: no f64 copy of the whole cube.
-        if let [(pass, r)] = &self.passes[..] {
-            let c = r.cube(&CubeConfig { estimate: self.config(&cfg.estimate, *pass), ..cfg.clone() })?;
-            self.damage()?;
-            return Ok(c);
-        }
         let mut first: Option<CubeResult> = None;
         let mut sum: Vec<f64> = Vec::new();
-        for (pass, r) in &self.passes {
-            let c = r.cube(&CubeConfig { estimate: self.config(&cfg.estimate, *pass), ..cfg.clone() })?;
-            sum.resize(c.cube.data.len(), 0.0);
-            sum.iter_mut().zip(&c.cube.data).for_each(|(s, &v)| *s += v as f64);
+        let one = self.len() == 1;
+        self.each(|pass, r| {
+            let c = r.cube(&CubeConfig { estimate: self.config(&cfg.estimate, pass), ..cfg.clone() })?;
+            // One pass is its own average: no f64 copy of the whole cube.
+            if !one {
+                sum.resize(c.cube.data.len(), 0.0);
+                sum.iter_mut().zip(&c.cube.data).for_each(|(s, &v)| *s += v as f64);
+            }
             first.get_or_insert(c);
-        }
+            Ok(())
+        })?;
         let mut result = first.ok_or_else(|| anyhow::anyhow!("no passes"))?;
-        let k = self.len() as f64;
-        result.cube.data.iter_mut().zip(&sum).for_each(|(v, &s)| *v = (s / k) as f32);
+        if !one {
+            let k = self.len() as f64;
+            result.cube.data.iter_mut().zip(&sum).for_each(|(v, &s)| *v = (s / k) as f32);
+        }
         self.damage()?;
         Ok(result)
     }
 
-    /// Time profiles at points averaged over the passes, then summarised.
-    pub fn probe(&self, points: &[ProbePoint], cfg: &ProbeConfig) -> anyhow::Result<Vec<Profile>> {
+    /// The passes' sums of the time profiles at points (density per bin,
+    /// steady value), in pass order, before they are divided by the number of passes.
+    pub fn probe_sums(&self, points: &[ProbePoint], cfg: &ProbeConfig) -> anyhow::Result<Vec<(Vec<f64>, f64)>> {
         let mut sums: Vec<(Vec<f64>, f64)> = Vec::new();
-        for (pass, r) in &self.passes {
-            let profiles = r.probe(points, &ProbeConfig { estimate: self.config(&cfg.estimate, *pass), ..cfg.clone() })?;
+        self.each(|pass, r| {
+            let profiles = r.probe(points, &ProbeConfig { estimate: self.config(&cfg.estimate, pass), ..cfg.clone() })?;
             sums.resize(profiles.len(), (vec![0.0; cfg.bins.count], 0.0));
             for ((d, e), p) in sums.iter_mut().zip(&profiles) {
                 d.iter_mut().zip(&p.density).for_each(|(s, v)| *s += v);
                 *e += p.summary.steady;
             }
-        }
-        let k = self.len() as f64;
+            Ok(())
+        })?;
         self.damage()?;
-        Ok(sums
-            .into_iter()
-            .map(|(d, e)| {
-                let density: Vec<f64> = d.iter().map(|v| v / k).collect();
-                let summary = summarise(&density, &cfg.bins, e / k);
-                Profile { density, summary }
-            })
-            .collect())
+        Ok(sums)
     }
 
-    /// Values at points, one after the other, averaged over the passes (rtrace).
+    /// Time profiles at points averaged over the passes, then summarised.
+    pub fn probe(&self, points: &[ProbePoint], cfg: &ProbeConfig) -> anyhow::Result<Vec<Profile>> {
+        let sums = self.probe_sums(points, cfg)?;
+        Ok(mean_profiles(sums, self.len(), cfg))
+    }
+
+    /// Values at points, one after the other, averaged over the passes
+    /// (rtrace reading its input as it comes); every map must be given.
     pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PassTracer<'_>> {
-        let tracers = self.passes.iter().map(|(pass, r)| r.points(&self.config(cfg, *pass), time, kind)).collect::<anyhow::Result<Vec<_>>>()?;
+        let tracers = self
+            .passes
+            .iter()
+            .map(|(pass, r)| match r {
+                Some(r) => r.points(&self.config(cfg, *pass), time, kind),
+                None => anyhow::bail!("pass {pass}: traced passes give values at a list of points (Passes::values), not one by one"),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         Ok(PassTracer { tracers })
+    }
+
+    /// The lowest given pass's tracer alone, for what a header states (quantity, unit, gather).
+    pub fn first_tracer(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
+        self.first.points(&self.config(cfg, self.first.map().header.pass), time, kind)
+    }
+
+    /// Values at each (point, direction) averaged over the passes, pass by
+    /// pass: the same numbers as [`Passes::points`] one at a time, since each
+    /// pass's random sequence runs on over the points in the same order.
+    pub fn values(&self, inputs: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<Vec<Rgb>> {
+        let mut sum = vec![[0.0f64; 3]; inputs.len()];
+        self.each(|pass, r| {
+            let mut t = r.points(&self.config(cfg, pass), time, kind)?;
+            for (s, &(p, d)) in sum.iter_mut().zip(inputs) {
+                let v = t.value(p, d);
+                (0..3).for_each(|c| s[c] += v[c] as f64);
+            }
+            Ok(())
+        })?;
+        self.damage()?;
+        Ok(mean(&sum, self.len()))
     }
 
     /// Irradiance at each (point, normal), averaged over the passes.
     pub fn irradiance(&self, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<Rgb>> {
-        let mut t = self.points(cfg, time, PointKind::Irradiance)?;
-        let values = points.iter().map(|&(p, n)| t.value(p, n)).collect();
-        self.damage()?;
-        Ok(values)
+        self.values(points, cfg, time, PointKind::Irradiance)
     }
 
     /// The first damaged block any query met in a map opened in place
     /// (checked before a result is returned: never a silent wrong picture).
     pub fn damage(&self) -> anyhow::Result<()> {
-        for (_, r) in &self.passes {
+        for r in self.passes.iter().filter_map(|p| p.1.as_ref()) {
             r.map().damage()?;
         }
         Ok(())
     }
+}
+
+/// What passes `lo..hi`, `count` of them, are, for output headers.
+pub fn describe_passes(est: &EstimateConfig, lo: u64, hi: u64, count: usize) -> String {
+    format!(
+        "{count} pass{} {lo}..{hi}, alpha {:.4}, N {} to {} per estimate",
+        if count == 1 { "" } else { "es" },
+        est.alpha,
+        photons_for_pass(est.n, lo, est.alpha),
+        photons_for_pass(est.n, hi, est.alpha)
+    )
+}
+
+/// Profiles from the sums of `passes` passes ([`Passes::probe_sums`]).
+pub fn mean_profiles(sums: Vec<(Vec<f64>, f64)>, passes: usize, cfg: &ProbeConfig) -> Vec<Profile> {
+    let k = passes as f64;
+    sums.into_iter()
+        .map(|(d, e)| {
+            let density: Vec<f64> = d.iter().map(|v| v / k).collect();
+            let summary = summarise(&density, &cfg.bins, e / k);
+            Profile { density, summary }
+        })
+        .collect()
 }
 
 /// One [`PointTracer`] per pass.

@@ -63,12 +63,15 @@ pub fn read_points(path: &Path) -> anyhow::Result<Vec<ProbePoint>> {
 pub struct ProbeConfig {
     pub bins: TimeBins,
     pub estimate: EstimateConfig,
+    /// The random stream of the k-th point is `first_point + k`, so a shard
+    /// of a point file (`probe --shard`) gives its points' values of the whole file.
+    pub first_point: u64,
 }
 
 impl ProbeConfig {
     /// `bins` with the defaults (N = 500, time blur 0.05).
     pub fn new(bins: TimeBins) -> ProbeConfig {
-        ProbeConfig { bins, estimate: EstimateConfig { n: 500, ..EstimateConfig::default() } }
+        ProbeConfig { bins, estimate: EstimateConfig { n: 500, ..EstimateConfig::default() }, first_point: 0 }
     }
 }
 
@@ -97,7 +100,6 @@ impl Renderer {
         let map = self.map();
         let bins = cfg.bins;
         let est_cfg = cfg.estimate.as_steady();
-        let mut rng = Rng::new(est_cfg.seed, 0);
         let mut nb = Neighbours::with_capacity(est_cfg.n);
         let mut out = Vec::with_capacity(points.len());
         let mut acc = vec![[0.0f32; 3]; bins.count];
@@ -110,7 +112,11 @@ impl Renderer {
             // Shadow rays and the gather as the configuration resolves them.
             let (ctx, r) = self.context(&est_cfg, None, POINT_SHADOW_SAMPLES)?;
             let settings = FrameSettings { quantity: Quantity::Steady, blur: r.blur, ..Default::default() };
-            for pt in points {
+            for (k, pt) in points.iter().enumerate() {
+                // Its own stream and no search hints from the previous point:
+                // a point's profile does not depend on the others (probe --shard).
+                let mut rng = Rng::new(est_cfg.seed, cfg.first_point + k as u64);
+                nb.forget();
                 acc.iter_mut().for_each(|v| *v = [0.0; 3]);
                 ctx.binned_irradiance(Site { p: pt.p, n: pt.n }, &bins, r.blur, &mut nb, &mut rng, &mut acc);
                 let e = ctx.irradiance(&settings, pt.p, pt.n, &mut nb, &mut rng);
@@ -120,6 +126,7 @@ impl Renderer {
             let r = self.resolve(&est_cfg, None)?;
             let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
             for pt in points {
+                nb.forget();
                 acc.iter_mut().for_each(|v| *v = [0.0; 3]);
                 let q = BinnedQuery { x: pt.p, n: pt.n, delay: 0.0, earliest: 0.0, bins: &bins, blur: r.blur, weight: [1.0; 3] };
                 est.binned(&q, &mut nb, &mut acc);
