@@ -206,6 +206,11 @@ fn passes_flag_gives_the_bytes_of_the_explicit_list() {
     assert_eq!(String::from_utf8_lossy(&rtrace("p0.tpm", &["--passes", "3"])), String::from_utf8_lossy(&explicit));
     assert_eq!(String::from_utf8_lossy(&rtrace("p2.tpm", &["--passes", "3"])), String::from_utf8_lossy(&explicit));
     assert_eq!(String::from_utf8_lossy(&rtrace("p1.tpm,p0.tpm", &["--passes", "3"])), String::from_utf8_lossy(&explicit));
+    // A map of the `photons` form traces its passes with its own options too.
+    for i in ["0", "1"] {
+        ok(&["photons", &scene, "-n", "15k", "-u", "mm", "--seed", "2", "--pass", i, "-o", &format!("r{i}.tpm")], dir.path());
+    }
+    assert_eq!(String::from_utf8_lossy(&rtrace("r1.tpm", &["--passes", "2"])), String::from_utf8_lossy(&rtrace("r0.tpm,r1.tpm", &[])));
     // A pass the average does not hold, and both flags at once, are refused.
     refused(&["rtrace", "-I", "-ap", "p2.tpm", "40", "--passes", "2", &scene], dir.path(), "p2.tpm is pass 2, but --passes 2 averages passes 0..1");
     refused(&["render", "p0.tpm", &scene, "-vf", &vf, "-x", "8", "-y", "8", "-o", "x.hdr", "--passes", "2", "--pass-of", "0/2"], dir.path(), "not both");
@@ -249,17 +254,17 @@ fn pass_outputs_merge_into_the_mean_in_any_order() {
     std::fs::remove_file(b.join("f.hdr")).unwrap();
     refused(&["merge", "f.hdr.pass-2-of-3", "f.hdr.pass-0-of-3"], &b, "pass 1/3 of f.hdr.pass-2-of-3 missing");
     refused(&["merge", "f.hdr.pass-2-of-3", "f.hdr.pass-0-of-3", "f.hdr.pass-2-of-3"], &b, "are both pass 2/3");
-    refused(&["merge", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "cube.npy.pass-2-of-3.shard-0-of-2"], &b, "is not part of the same frame");
+    refused(&["merge", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "cube.npy.pass-2-of-3.shard-0-of-2"], &b, "is not part of the same render");
     let mut other = frame.to_vec();
     other[7] = "61";
     args("render", "../p2.tpm", &other, &["--pass-of", "2/3"], &dir.path().join("a"));
-    refused(&["merge", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "../a/f.hdr.pass-2-of-3"], &b, "../a/f.hdr.pass-2-of-3: pass 2/3 is not part of the same frame");
+    refused(&["merge", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "../a/f.hdr.pass-2-of-3"], &b, "../a/f.hdr.pass-2-of-3: pass 2/3 is not part of the same render");
     args("render", "../p1.tpm", &frame, &["--pass-of", "1/4"], &dir.path().join("a"));
-    refused(&["merge", "f.hdr.pass-0-of-3", "../a/f.hdr.pass-1-of-4", "f.hdr.pass-2-of-3"], &b, "pass 1/4 is not part of the same frame");
+    refused(&["merge", "f.hdr.pass-0-of-3", "../a/f.hdr.pass-1-of-4", "f.hdr.pass-2-of-3"], &b, "pass 1/4 is not part of the same render");
     // Another map (another seed) traced for pass 1.
     ok(&["mkpmap", "-apt", "q1.tpm", "20k", "2.99792458e11", "-apr", "6", "-lr", "12", "--pass", "1", &scene], dir.path());
     args("render", "../q1.tpm", &frame, &["--pass-of", "1/3"], &dir.path().join("a"));
-    refused(&["merge", "f.hdr.pass-0-of-3", "../a/f.hdr.pass-1-of-3", "f.hdr.pass-2-of-3"], &b, "is not part of the same frame");
+    refused(&["merge", "f.hdr.pass-0-of-3", "../a/f.hdr.pass-1-of-3", "f.hdr.pass-2-of-3"], &b, "is not part of the same render");
     assert!(!b.join("f.hdr").exists(), "a refused merge wrote its output");
 }
 

@@ -45,13 +45,14 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     }
     let (first, h0) = (parts[0].0.clone(), parts[0].1.clone());
     let id = identity(&h0);
+    let job_name = if h0.kind == "probe" { "probe" } else { "render" };
     let passes = h0.pass.as_ref().map_or(1, |p| p.of) as usize;
     let shards = h0.of as usize;
     // seen[pass][shard]
     let mut seen: Vec<Vec<Option<usize>>> = vec![vec![None; shards]; passes];
     for (k, (p, h)) in parts.iter().enumerate() {
         if identity(h) != id {
-            bail!("{}: {} is not part of the same {} as {}", p.display(), part_name(h), h0.kind, first.display());
+            bail!("{}: {} is not part of the same {job_name} as {}", p.display(), part_name(h), first.display());
         }
         if h.rows != shard_rows(h.height, h.index, h.of) {
             bail!("{}: rows {}..{} are not those of {}", p.display(), h.rows.0, h.rows.1, part_name(h));
@@ -78,7 +79,7 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
         let k0 = row[0].unwrap_or(0);
         for &k in row.iter().flatten() {
             if parts[k].1.job != parts[k0].1.job {
-                bail!("{}: {} is not part of the same {} as {}", parts[k].0.display(), part_name(&parts[k].1), h0.kind, parts[k0].0.display());
+                bail!("{}: {} is not part of the same {job_name} as {}", parts[k].0.display(), part_name(&parts[k].1), parts[k0].0.display());
             }
         }
     }

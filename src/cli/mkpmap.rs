@@ -161,11 +161,14 @@ pub fn pass_settings(name: &str, h: &crate::map::file::TpmHeader) -> anyhow::Res
         }
     }
     let context = || format!("{name}: reading the options of its recorded command line `{}` to trace its other passes", h.command_line);
+    let mkpmap = words.get(i).map(String::as_str) == Some("mkpmap");
     let mut rest: Vec<String> = Vec::new();
     let mut k = i + 1;
     while k < words.len() {
         match words[k].as_str() {
-            "-n" | "--mem" => k += 2,
+            // mkpmap's -n is its number of processes (photons' -n its count).
+            "-n" if mkpmap => k += 2,
+            "--mem" => k += 2,
             _ => {
                 rest.push(words[k].clone());
                 k += 1;
