@@ -177,7 +177,7 @@ fn passes_flag_gives_the_bytes_of_the_explicit_list() {
     let (vf, list) = (view_file(), "../p0.tpm,../p1.tpm,../p2.tpm");
     // A steady frame (interpolated), a frame at a time and a cube.
     for (map, extra, d) in [(list, None, &a), ("../p0.tpm", Some("3"), &b)] {
-        let mut with = |args: &[&str]| {
+        let with = |args: &[&str]| {
             let mut v: Vec<&str> = args.to_vec();
             if let Some(p) = extra {
                 v.extend(["--passes", p]);
@@ -225,7 +225,7 @@ fn pass_outputs_merge_into_the_mean_in_any_order() {
     let frame = ["-vf", vf.as_str(), "-x", "24", "-y", "20", "-N", "60", "--time", "2ns", "-o", "f.hdr", "-o", "f.png"];
     let cube = ["-vf", vf.as_str(), "-x", "20", "-y", "15", "-N", "60", "--times", "0..8ns:16", "-o", "cube.npy", "--streak", "row=7"];
     let probe = ["--points", "../pts.txt", "--times", "0..12ns:24", "-N", "80", "-o", "probe.csv"];
-    let mut args = |cmd: &str, map: &str, opts: &[&str], extra: &[&str], d: &Path| {
+    let args = |cmd: &str, map: &str, opts: &[&str], extra: &[&str], d: &Path| {
         let mut v = vec![cmd, map, scene.as_str()];
         v.extend_from_slice(opts);
         v.extend_from_slice(extra);

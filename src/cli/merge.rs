@@ -10,7 +10,8 @@
 //! Every part is verified (checksum, lengths); a missing, duplicated or
 //! foreign part (another job, size, pass set or version) is refused by
 //! name, and nothing is written then. The headers are checked first; the
-//! values are then read one file at a time.
+//! values are then read one file at a time, the passes of one shard after
+//! another (memory: the whole image or cube in f32 and one shard's f64 sums).
 
 use super::render::{part_name, write_cube_job, write_frame, CubeRecord, FrameRecord};
 use crate::output::partial::{read_partial, read_partial_f64, read_partial_header, PartialHeader};
@@ -96,14 +97,23 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
                 }
                 values
             } else {
-                let mut sum = vec![0.0f64; h0.height as usize * row_len];
-                for &k in &order {
-                    let (h, v) = read_partial(&parts[k].0)?;
-                    let at = h.rows.0 as usize * row_len;
-                    sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x as f64);
-                }
+                // Shard by shard, each summed over the passes in pass order:
+                // the f64 sums of one shard's rows at a time.
                 let p = passes as f64;
-                sum.iter().map(|&s| (s / p) as f32).collect()
+                let mut values = vec![0.0f32; h0.height as usize * row_len];
+                let mut sum: Vec<f64> = Vec::new();
+                for shard in 0..shards {
+                    let (lo, hi) = shard_rows(h0.height, shard as u32, h0.of);
+                    sum.clear();
+                    sum.resize((hi - lo) as usize * row_len, 0.0);
+                    for row in &seen {
+                        let (_, v) = read_partial(&parts[row[shard].unwrap_or(0)].0)?;
+                        sum.iter_mut().zip(&v).for_each(|(s, &x)| *s += x as f64);
+                    }
+                    let at = lo as usize * row_len;
+                    values[at..at + sum.len()].iter_mut().zip(&sum).for_each(|(v, &s)| *v = (s / p) as f32);
+                }
+                values
             };
             if h0.kind == "frame" {
                 let r: FrameRecord = serde_json::from_value(record).with_context(|| format!("{}: the frame's record", first.display()))?;
