@@ -16,6 +16,11 @@
 //! light averages over passes too. Pass 0 alone is exactly the plain
 //! estimate, and the average is summed in pass order, so the result does
 //! not depend on the order the maps are given in.
+//!
+//! Passes not given as maps (`--passes P`, `--pass-of K/P`) are traced in
+//! memory in turn with the settings of the map given ([`Passes::select`]),
+//! each dropped once its pass is estimated: the same bytes as the list of
+//! all P maps from `mkpmap --pass i`.
 
 use super::config::EstimateConfig;
 use super::probe::{summarise, ProbeConfig, ProbePoint, Profile};
