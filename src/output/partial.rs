@@ -151,8 +151,11 @@ pub fn read_partial_header(path: &Path) -> Result<PartialHeader, OutputError> {
     serde_json::from_slice(&json).map_err(|e| bad(path, format!("header at byte 12: {e}")))
 }
 
+/// A partial output read and checked: its header, the file's bytes and where its values lie.
+type Checked = (PartialHeader, Vec<u8>, (usize, usize));
+
 /// The header, the file's bytes and where its values lie, all checked.
-fn read_values(path: &Path, size: u32) -> Result<(PartialHeader, Vec<u8>, (usize, usize)), OutputError> {
+fn read_values(path: &Path, size: u32) -> Result<Checked, OutputError> {
     let bytes = std::fs::read(path).map_err(|e| OutputError::io(path, e))?;
     let truncated = |at: usize| bad(path, format!("truncated at byte {} (needs at least {at})", bytes.len()));
     if bytes.len() < 12 || &bytes[..8] != MAGIC {
