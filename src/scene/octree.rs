@@ -130,6 +130,20 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
     Ok(oct)
 }
 
+/// Builds the scene of a frozen octree given as bytes, as loading the file
+/// does (`name` names it in messages and is where its instances and meshes
+/// are looked for). A normal octree is refused: its scene is in the files
+/// it lists. Used by the `read_octree` fuzz target.
+pub fn frozen_scene(bytes: &[u8], name: &str, opts: &super::parser::LoadOptions) -> Result<super::model::Scene, SceneError> {
+    let oct = parse(bytes, name)?;
+    if !oct.frozen() {
+        return Err(SceneError::binary(name, 0, "not a frozen octree: its scene is in the files it lists"));
+    }
+    let mut ld = super::parser::Loader::new(opts);
+    ld.frozen(&oct.objects, Path::new(name))?;
+    ld.finish()
+}
+
 /// Checks the header (it must hold `format`) and the magic number
 /// (`magic` + the size of an object index, 2, 4 or 8); returns the cursor
 /// after them and the index size. `kind` names the format in messages.
