@@ -9,7 +9,9 @@
 #
 # Each target starts from its working corpus fuzz/corpus/TARGET/ (not in
 # git, where new inputs go) and its seeds fuzz/seeds/TARGET/. The logs are
-# in fuzz/logs/TARGET.log. Exits non-zero if any target found a crash.
+# in fuzz/logs/TARGET.log. One libFuzzer process per target, on one core
+# (`-jobs=1` would only fork a child that logs to fuzz-0.log instead).
+# Exits non-zero if any target found a crash.
 set -u
 cd "$(dirname "$0")/../fuzz"
 secs=${1:-600}
@@ -26,7 +28,7 @@ for t in "${targets[@]}"; do
     mkdir -p "corpus/$t" "artifacts/$t"
     before=$(ls "artifacts/$t" | wc -l)
     nice -n 10 cargo +nightly fuzz run "$t" "corpus/$t" "seeds/$t" -- \
-        -max_total_time="$secs" -rss_limit_mb=2048 -max_len=65536 -jobs=1 -timeout=10 \
+        -max_total_time="$secs" -rss_limit_mb=2048 -max_len=65536 -timeout=10 \
         > "logs/$t.log" 2>&1
     rc=$?
     found=$(( $(ls "artifacts/$t" | wc -l) - before ))

@@ -238,7 +238,8 @@ impl<'a, 'i> Reader<'a, 'i> {
                 "ScatteringData of '{}'",
                 child(block, "WavelengthDataDirection").map(text).unwrap_or("")
             );
-            let vals = self.numbers(sd, &what, ni * no)?;
+            let n = ni.checked_mul(no).ok_or_else(|| self.err(sd, format!("{what}: bases of {ni} and {no} patches are too large")))?;
+            let vals = self.numbers(sd, &what, n)?;
             let mut y = vec![0.0f32; ni * no];
             for (k, v) in vals.into_iter().enumerate() {
                 // Radiance's matrix is y[o·ninc + i]; Columns already run over i.
@@ -317,7 +318,8 @@ impl<'a, 'i> Reader<'a, 'i> {
     /// Exactly `count` reals separated by white space or commas; negative ones become 0 (as Radiance).
     fn numbers(&self, n: XNode<'a, 'i>, what: &str, count: usize) -> Result<Vec<f32>, BsdfError> {
         let (s, start) = self.body(n);
-        let mut out = Vec::with_capacity(count);
+        // A value takes at least 2 bytes: a count the text cannot hold reserves no more than it can.
+        let mut out = Vec::with_capacity(count.min(s.len() / 2 + 1));
         for (off, tok) in tokens(s) {
             let v: f32 = tok.parse().map_err(|_| self.err_at(start + off, format!("{what}: '{}' is not a number", clip(tok))))?;
             out.push(v.max(0.0));
@@ -545,6 +547,22 @@ mod tests {
         assert_eq!(e, "t.xml:4: ScatteringData: extra characters after the tree");
         let e = parse(&tree_doc(3, &"{".repeat(50)), "t.xml").unwrap_err().to_string();
         assert!(e.contains("nested more than 40 deep"), "{e}");
+    }
+
+    #[test]
+    fn a_huge_custom_basis_is_an_error_without_a_huge_allocation() {
+        // Two rings of 4294967295 patches: the square matrix's size overflows 64 bits.
+        let big = "<AngleBasis><AngleBasisName>Big</AngleBasisName>\n\
+            <AngleBasisBlock><nPhis>4294967295</nPhis><ThetaBounds><UpperTheta>45</UpperTheta></ThetaBounds></AngleBasisBlock>\n\
+            <AngleBasisBlock><nPhis>4294967295</nPhis><ThetaBounds><LowerTheta>45</LowerTheta><UpperTheta>90</UpperTheta></ThetaBounds></AngleBasisBlock>\n\
+            </AngleBasis>\n";
+        let e = err(&klems_doc("Columns", big, &wd("Visible", &block("Reflection Back", "Big", "1 2"))));
+        assert_eq!(e, "t.xml:15: ScatteringData of 'Reflection Back': bases of 8589934590 and 8589934590 patches are too large");
+        let one = "<WavelengthDataBlock><WavelengthDataDirection>Reflection Back</WavelengthDataDirection>\n\
+                   <ColumnAngleBasis>Big</ColumnAngleBasis><RowAngleBasis>LBNL/Klems Quarter</RowAngleBasis>\n\
+                   <ScatteringData>1 2</ScatteringData></WavelengthDataBlock>\n";
+        let e = err(&klems_doc("Columns", big, &wd("Visible", one)));
+        assert_eq!(e, "t.xml:15: ScatteringData of 'Reflection Back' has 2 values, the bases need 352187318190");
     }
 
     #[test]
