@@ -379,6 +379,23 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn frozen_bytes_build_a_scene_and_a_normal_octree_is_refused() {
+        let scene = frozen_scene(&frozen_bytes(4), "t.oct", &Default::default()).unwrap();
+        assert_eq!((scene.materials.len(), scene.surfaces.len()), (1, 1));
+        // A normal octree: one scene file listed, no objects.
+        let mut b = b"#?RADIANCE\nFORMAT=Radiance_octree\n\n".to_vec();
+        put_int(&mut b, MAGIC + 4, 2);
+        for c in ["0", "0", "0", "1", "s.rad", ""] {
+            put_str(&mut b, c);
+        }
+        put_int(&mut b, 0, 4);
+        b.push(0);
+        assert_eq!(parse(&b, "n.oct").unwrap().files, ["s.rad"]);
+        let e = frozen_scene(&b, "n.oct", &Default::default()).unwrap_err().to_string();
+        assert_eq!(e, "n.oct: byte 0: not a frozen octree: its scene is in the files it lists");
+    }
+
+    #[test]
     fn refuses_other_files_and_magic_numbers() {
         let e = parse(b"void plastic p 0 0 5 1 1 1 0 0\n", "a.rad").unwrap_err().to_string();
         assert_eq!(e, "a.rad: byte 0: not a Radiance octree: no header with 'FORMAT=Radiance_octree' and an empty line");
