@@ -130,6 +130,20 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Octree, SceneError> {
     Ok(oct)
 }
 
+/// Builds the scene of a frozen octree given as bytes, as loading the file
+/// does (`name` names it in messages and is where its instances and meshes
+/// are looked for). A normal octree is refused: its scene is in the files
+/// it lists. Used by the `read_octree` fuzz target.
+pub fn frozen_scene(bytes: &[u8], name: &str, opts: &super::parser::LoadOptions) -> Result<super::model::Scene, SceneError> {
+    let oct = parse(bytes, name)?;
+    if !oct.frozen() {
+        return Err(SceneError::binary(name, 0, "not a frozen octree: its scene is in the files it lists"));
+    }
+    let mut ld = super::parser::Loader::new(opts);
+    ld.frozen(&oct.objects, Path::new(name))?;
+    ld.finish()
+}
+
 /// Checks the header (it must hold `format`) and the magic number
 /// (`magic` + the size of an object index, 2, 4 or 8); returns the cursor
 /// after them and the index size. `kind` names the format in messages.
@@ -362,6 +376,23 @@ pub(crate) mod tests {
             assert_eq!((o.objects[1].ty.as_str(), o.objects[1].modifier), ("sphere", Some(0)));
             assert!((o.objects[1].reals[3] + 3.0).abs() < 1e-8, "{:?}", o.objects[1].reals);
         }
+    }
+
+    #[test]
+    fn frozen_bytes_build_a_scene_and_a_normal_octree_is_refused() {
+        let scene = frozen_scene(&frozen_bytes(4), "t.oct", &Default::default()).unwrap();
+        assert_eq!((scene.materials.len(), scene.surfaces.len()), (1, 1));
+        // A normal octree: one scene file listed, no objects.
+        let mut b = b"#?RADIANCE\nFORMAT=Radiance_octree\n\n".to_vec();
+        put_int(&mut b, MAGIC + 4, 2);
+        for c in ["0", "0", "0", "1", "s.rad", ""] {
+            put_str(&mut b, c);
+        }
+        put_int(&mut b, 0, 4);
+        b.push(0);
+        assert_eq!(parse(&b, "n.oct").unwrap().files, ["s.rad"]);
+        let e = frozen_scene(&b, "n.oct", &Default::default()).unwrap_err().to_string();
+        assert_eq!(e, "n.oct: byte 0: not a frozen octree: its scene is in the files it lists");
     }
 
     #[test]
