@@ -1,7 +1,8 @@
 //! Correctness of the transient photon map against cases with closed-form
 //! answers: direct arrival from a small lamp, the integrating sphere, time
 //! integrals of the estimators, energy conservation, the refractive delay of
-//! a dielectric slab, and thread-count independence.
+//! a dielectric slab, a spotlight's focal distance, and thread-count
+//! independence.
 //!
 //! Each tolerance is derived in its test from the number of photons the
 //! checked quantity rests on (relative noise ≈ 1/√photons) plus the RGBE
@@ -23,6 +24,8 @@ mod energy;
 mod ior;
 #[path = "analytic/sphere.rs"]
 mod sphere;
+#[path = "analytic/spot.rs"]
+mod spot;
 #[path = "analytic/table.rs"]
 mod table;
 #[path = "analytic/threads.rs"]

@@ -6,6 +6,15 @@
 //! hard cut-off around its direction, as in Radiance. Powers are in W: the
 //! area is converted to m² with the scene's metres per unit.
 //!
+//! A spotlight's direction vector has the length of its focal distance f
+//! (ray.html: "the distance of the effective focus behind the source
+//! center"): Radiance's shadow rays (source.c, `srcray`) scale the source's
+//! solid angle at distance d by d²/(d + f)², the light falling off as from a
+//! point f behind the surface, while the cone stays measured from the point
+//! of the surface the light leaves. [`Emitter::falloff`] is that factor;
+//! photons take it at their first diffuse hit (see `trace`), shadow rays
+//! at every sample, so the two agree. Radiance's own photon map ignores f.
+//!
 //! Distant `source`s (sun, sky, ground) are emitted by
 //! [`distant`](super::distant), over the scene's emission disk or through
 //! photon ports. Source indices (stored in every photon) run over the local
@@ -36,6 +45,9 @@ pub struct Start {
     pub d: Vec3,
     pub s0: f32,
     pub power: [f64; 3],
+    /// A spotlight's focal distance (scene units; 0 for other sources):
+    /// the power still to be scaled by [`spot_falloff`] at the first diffuse hit.
+    pub focus: f32,
     pub distant: bool,
     /// From an emission disk while ports are used: guided towards the ports.
     pub outside: bool,
@@ -64,6 +76,10 @@ pub struct Emitter {
     sampler: SurfaceSampler,
     /// Spotlight cone: unit axis and cosine of the half-angle.
     cone: Option<(Vec3, f32)>,
+    /// Spotlight focal distance behind the surface, scene units (0 for others).
+    focus: f32,
+    /// Share of the cosine-distributed photons a spotlight's cone lets out (1 for others).
+    share: f64,
     /// The material's pattern chain, scaling the radiance by point and direction.
     pattern: Option<(Chains, ModifierId)>,
     /// The pattern's mean over the emitted photons, per channel (1 without one).
@@ -73,7 +89,7 @@ pub struct Emitter {
 impl Emitter {
     /// A point on the emitter, its normal and a direction leaving it, from four uniform numbers.
     /// Returns `None` when a spotlight sample falls outside its cone (the
-    /// power already accounts for that share, so the photon is simply lost).
+    /// photon is lost; those inside carry the power over the cone's share).
     pub fn sample(&self, u: [f32; 4]) -> Option<(Vec3, Vec3, Vec3)> {
         let (p, n) = self.sampler.sample([u[0], u[1]]);
         let d = cosine_hemisphere(n, [u[2], u[3]]);
@@ -151,6 +167,26 @@ impl Emitter {
     /// False where a spotlight's cone excludes direction `d` (leaving the source).
     pub fn emits_towards(&self, d: Vec3) -> bool {
         self.cone.map_or(true, |(axis, cos_half)| d.dot(axis) >= cos_half)
+    }
+
+    /// What reaches distance `d` (scene units) of the source, relative to
+    /// the inverse-square law: d²/(d + f)² for a spotlight of focal
+    /// distance f, as Radiance's `srcray` scales a spot's solid angle; 1 for
+    /// other emitters.
+    #[inline]
+    pub fn falloff(&self, d: f32) -> f32 {
+        spot_falloff(d, self.focus)
+    }
+}
+
+/// d²/(d + f)²: a spotlight's light at distance d relative to the inverse-square law (1 for f = 0).
+#[inline]
+pub fn spot_falloff(d: f32, focus: f32) -> f32 {
+    if focus > 0.0 {
+        let k = d / (d + focus);
+        k * k
+    } else {
+        1.0
     }
 }
 
@@ -253,14 +289,16 @@ impl Emitters {
         match self.list.get(i) {
             Some(e) => {
                 let (p, n, d) = e.sample(u)?;
-                Some(Start { o: offset_origin(p, n, d), d, s0: 0.0, power: e.power_towards(p, n, d), distant: false, outside: false })
+                // Only the cone's share of the photons leaves a spotlight: they carry all its power.
+                let power = e.power_towards(p, n, d).map(|w| w / e.share);
+                Some(Start { o: offset_origin(p, n, d), d, s0: 0.0, power, focus: e.focus, distant: false, outside: false })
             }
             None => {
                 let sphere = self.sphere?;
                 let e = &self.distant[i - self.list.len()];
                 let st = e.sample(u, sphere, accel)?;
                 let outside = self.ports.is_some() && e.port_surface().is_none();
-                Some(Start { o: st.o, d: st.d, s0: st.s0, power: st.power, distant: true, outside })
+                Some(Start { o: st.o, d: st.d, s0: st.s0, power: st.power, focus: 0.0, distant: true, outside })
             }
         }
     }
@@ -293,14 +331,14 @@ impl Emitters {
             }
             let Some(sampler) = SurfaceSampler::new(&s.shape) else { continue };
             let area_m2 = sampler.area() as f64 * meters_per_unit * meters_per_unit;
-            let (share, cone) = match cone {
-                None => (1.0, None),
+            let (share, cone, focus) = match cone {
+                None => (1.0, None, 0.0),
                 Some((angle, dir)) => {
                     let axis = dir.normalize_or_zero();
                     let cos_half = (angle.to_radians() * 0.5).cos();
                     // The cone is fixed in space: use the mean normal of the surface.
                     let n = sampler.sample([0.5, 0.5]).1;
-                    (cone_share(n, axis, cos_half), Some((axis, cos_half)))
+                    (cone_share(n, axis, cos_half), Some((axis, cos_half)), dir.length())
                 }
             };
             let mut e = Emitter {
@@ -312,6 +350,8 @@ impl Emitters {
                 radiance,
                 sampler,
                 cone,
+                focus,
+                share,
                 pattern: scene.materials[mid as usize].modifier.map(|h| (chains.clone(), h)),
                 mean: [1.0; 3],
             };

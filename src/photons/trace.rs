@@ -7,6 +7,9 @@
 //! for), with the flux they arrive with. The path length s accumulates n·d
 //! over each segment, n being the index of the medium crossed, so
 //! t = s / c is the true time of flight through glass and dielectrics.
+//! A spotlight's photon takes its focus's falloff (see
+//! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
+//! it has travelled.
 //!
 //! Parameters (see `TraceSettings`): the target number of stored photons,
 //! the seed (`-apr`), the bounce limit (`-lr`) and the maximum path length
@@ -16,7 +19,7 @@
 //! concatenated in order, are the photons one process would store.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use crate::photons::emitter::Emitters;
+use crate::photons::emitter::{spot_falloff, Emitters};
 use crate::base::sampling::{halton, Rng};
 use crate::base::photon::Photon;
 use crate::scene::Scene;
@@ -129,6 +132,9 @@ impl Tracer<'_> {
         // glazed port and cross it: they are the port's light).
         let mut unscattered = start.outside;
         let mut medium = 1.0f32;
+        // A spotlight's focus: the distance so far, until the first diffuse hit takes the falloff.
+        let mut focus = start.focus;
+        let mut travelled = 0.0f32;
         let mut bounce = 0u32;
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
@@ -137,7 +143,9 @@ impl Tracer<'_> {
                 return;
             }
             let Some(hit) = hit else { return };
-            s += medium * hit.t * ray.d.length();
+            let length = hit.t * ray.d.length();
+            s += medium * length;
+            travelled += length;
             if s > self.settings.max_path {
                 return;
             }
@@ -152,6 +160,14 @@ impl Tracer<'_> {
                 }
                 Shaded::Surface(bsdf) => bsdf,
             };
+            if focus > 0.0 && bsdf.is_diffuse() {
+                // Specular surfaces before it (mirrors, glass) pass the
+                // distance on, as Radiance's virtual sources and shadow rays
+                // through glass keep the spot's focus.
+                let k = spot_falloff(travelled, focus);
+                flux = flux.map(|f| f * k);
+                focus = 0.0;
+            }
             if bsdf.is_diffuse() {
                 out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
                 for c in 0..3 {

@@ -1,6 +1,7 @@
 //! Direct light by shadow rays, as Radiance computes it: each local source
 //! is sampled at `samples` stratified points and every unoccluded point adds
-//! L·A·cosθ_r·cosθ_e/(d²·k). Used by the preview and, for `steady`
+//! L·A·cosθ_r·cosθ_e/(d²·k) (for a spotlight of focal distance f,
+//! /((d + f)²·k), as Radiance's `srcray`). Used by the preview and, for `steady`
 //! estimates and transient cubes, in place of the direct photons (the photon
 //! map then supplies only the indirect light), which removes the photon
 //! noise and the density estimate's blur and edge bias from direct light.
@@ -365,7 +366,8 @@ impl<'a> DirectLight<'a> {
             if !self.visible(p, n, w, q) {
                 continue;
             }
-            let g = cos_r * cos_e / d2 * scale;
+            // A spotlight's focus dims it as from further back (Radiance's srcray).
+            let g = cos_r * cos_e / d2 * scale * em.falloff(dist);
             // The sampler is area-uniform in u, so an even grid in the
             // stratum's u is an even spread over its area.
             let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
@@ -520,7 +522,7 @@ impl<'a> DirectLight<'a> {
                     if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-v / d) {
                         continue;
                     }
-                    let g = cos_r * cos_e / d2 * tri.area;
+                    let g = cos_r * cos_e / d2 * tri.area * em.falloff(d);
                     let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
                     let mut t = [0.0; 3];
                     if at.times != Times::None {
