@@ -1,6 +1,7 @@
 //! Light sources as photon emitters.
 //!
-//! Every surface whose material is `light`, `glow` or `spotlight` emits from
+//! Every surface whose material is `light`, `glow` (unless its radius is
+//! negative: such a glow is only seen, as in Radiance) or `spotlight` emits from
 //! its front side (surfaces inside instances too, placed in the world) with Lambertian radiance L, so its power per channel is
 //! L·A·π (times the cone's share for a spotlight). A spotlight's cone is a
 //! hard cut-off around its direction, as in Radiance. Powers are in W: the
@@ -27,7 +28,7 @@ use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
 use crate::base::sampling::cosine_hemisphere;
-use crate::scene::{ModifierId, Rgb, Scene, Shape};
+use crate::scene::{Material, ModifierId, Rgb, Scene, Shape};
 use crate::shading::emitters::Emitter as EmittingMaterial;
 use crate::shading::patterns::{Chains, PatternContext};
 use crate::shading::Shading;
@@ -325,6 +326,11 @@ impl Emitters {
             let Some(mid) = s.material else { continue };
             let mat = scene.material(mid);
             let Some(e) = EmittingMaterial::of(mat) else { continue };
+            // A glow of negative radius never lights the scene (ray.html;
+            // source.c skips it and its ambient rays discard it): only seen.
+            if matches!(mat, Material::Glow { max_rad, .. } if *max_rad < -1e-6) {
+                continue;
+            }
             let (radiance, cone): (Rgb, Option<(f32, Vec3)>) = (e.radiance, e.spot.map(|s| (s.angle, s.dir)));
             if matches!(s.shape, Shape::Source { .. }) {
                 continue; // distant sources are emitted separately
@@ -391,6 +397,18 @@ pub fn mean3(c: [f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn negative_glow_does_not_emit() {
+        // ray.html: "If maxrad is negative, then the surface will never contribute to scene illumination."
+        let text = "void glow seen 0 0 4 1 1 1 -1\nseen sphere a 0 0 4 0 0 0 1\n\
+                    void glow lit 0 0 4 1 1 1 0.5\nlit sphere b 0 0 4 5 0 0 1\n\
+                    void glow ambient 0 0 4 1 1 1 0\nambient sphere c 0 0 4 10 0 0 1\n";
+        let scene = crate::scene::parser::parse_str(text, "glows.rad", &Default::default()).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        let names: Vec<&str> = emitters.list.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(names, ["b", "c"]);
+    }
 
     #[test]
     fn spotlight_share_matches_solid_angle_formula() {

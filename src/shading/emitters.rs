@@ -5,7 +5,7 @@
 //! | material | parameters |
 //! |---|---|
 //! | `light` | `red green blue`: radiance in W/sr/m² per channel |
-//! | `glow` | `red green blue` radiance, `maxrad` (how far it acts as a source; 0 never, < 0 everywhere) |
+//! | `glow` | `red green blue` radiance, `maxrad` (Radiance's radius of shadow testing; photons and shadow rays take every glow of maxrad ≥ 0 everywhere, and none of negative maxrad: it never lights the scene) |
 //! | `spotlight` | `red green blue` radiance, `angle` (full cone angle, degrees), `xdir ydir zdir` (cone axis) |
 //!
 //! A pattern modifying a local emitter is not applied (photon emission
