@@ -9,6 +9,7 @@
 //! * [`bvh`]: the BVH back end; [`embree`] (feature `embree`): the Embree one.
 //! * [`instance`]: two-level acceleration for instanced octrees (the BVH
 //!   back end; Embree gets them flattened into world space).
+//! * [`clip`]: Radiance's antimatter, a wrapper around either back end.
 //! * [`bench`](mod@bench): benchmark scenes and the ray-casting benchmark.
 //!
 //! [`build`] makes an intersector for a scene. Hits report the surface's
@@ -20,6 +21,7 @@
 
 pub mod bench;
 pub mod bvh;
+pub mod clip;
 #[cfg(feature = "embree")]
 pub mod embree;
 pub mod instance;

@@ -3,6 +3,7 @@
 //! light interacts with. It owns all three, so a caller (a Python object, a
 //! server, a worker) can keep it in an `Arc`.
 
+use crate::geometry::clip::Antimatter;
 use crate::geometry::{self, Backend, Intersector};
 use crate::scene::parser::LoadOptions;
 use crate::photons::emitter::Emitters;
@@ -24,9 +25,16 @@ impl World {
     /// The shading and the accelerator for a parsed scene.
     pub fn new(scene: Scene, backend: Backend) -> anyhow::Result<World> {
         let shading = Shading::new(&scene);
-        // Transparent surfaces (antimatter, void) are left out: rays pass them.
-        let include = |i: usize| !shading.is_transparent(i);
+        // Transparent surfaces (void, antimatter cancelling nothing) are left
+        // out: rays pass them. Antimatter that cancels materials is kept for
+        // the wrapper that blinds rays inside it.
+        let clip = Antimatter::of(&scene);
+        let include = |i: usize| !shading.is_transparent(i) || clip.as_ref().is_some_and(|c| c.is_antimatter(i));
         let accel = geometry::build(&scene, &include, backend).context("building the ray-tracing accelerator")?;
+        let accel: Box<dyn Intersector> = match clip {
+            Some(c) => Box::new(c.wrap(accel)),
+            None => accel,
+        };
         Ok(World { scene, shading, accel })
     }
 
