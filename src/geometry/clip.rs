@@ -2,32 +2,36 @@
 //! meets an antimatter surface from its front enters the volume and becomes
 //! blind to the surfaces of the materials the antimatter names; meeting one
 //! from the back it leaves, and sees them again. Where a ray leaves (or
-//! enters) the volume while inside an object of those materials (their
-//! surfaces skipped more often from the front than from the back), the
+//! enters) the volume while inside an object of those materials, the
 //! antimatter surface is shaded by the first named material with its
 //! normal flipped: the cut face of a wall looks like the wall.
 //!
 //! [`Clipped`] wraps an accelerator that holds the antimatter surfaces and
 //! answers nearest-hit and shadow queries so, for every ray (eye rays,
-//! photons, shadow rays, gathers): each ray starts blind to nothing, as in
-//! Radiance with the viewpoint outside every antimatter volume (its rule);
-//! a ray that starts inside one (after scattering there) sees its
-//! materials. The shaded cut face is reported as a hit on the first scene
-//! surface of that material (the shading is per material), normal
-//! flipped; without such a surface the face stays invisible. An
-//! antimatter of `void` only, or inside an instance, stays transparent
-//! (left out of the accelerator).
+//! photons, shadow rays, gathers). Radiance carries the blind set from ray
+//! to ray and counts the crossings of a ray's ancestors; here both are
+//! found from the geometry, which is the same for closed volumes with
+//! outward normals and rays that started outside them (Radiance's rules):
+//! a ray starts blind to an antimatter's materials when the first
+//! antimatter surface along it is met from the back (it starts inside,
+//! after glass or a scattering there), and a point is inside an object of
+//! a material when the first of its surfaces along the ray is met from the
+//! back. The shaded cut face is reported as a hit on the first surface of
+//! that material (the shading is per material), normal flipped; without
+//! such a surface the face stays invisible. An antimatter of `void` only,
+//! or inside an instance, stays transparent (left out of the accelerator).
 //!
 //! Parameters: the scene (which surfaces are antimatter, what they cancel)
 //! and the inner accelerator.
 
-use super::{offset_origin, Hit, Intersector, Ray};
+use super::{build, offset_origin, Backend, GeometryError, Hit, Intersector, Ray};
 use crate::scene::{Material, Scene};
+use glam::Vec3;
 
 /// Crossings followed along one ray, at most (a ray past them is taken as blocked).
 const MAX_CROSSINGS: usize = 64;
 
-/// Materials a ray can be blind to at once, and cancelled materials whose crossings it counts.
+/// Materials a ray can be blind to at once.
 const MAX_SET: usize = 16;
 
 const NONE: u32 = u32::MAX;
@@ -78,81 +82,105 @@ impl Antimatter {
         self.role.get(surface).is_some_and(|&r| r != NONE)
     }
 
-    /// `inner` (built with the antimatter surfaces) answering as Radiance's antimatter.
-    pub fn wrap(self, inner: Box<dyn Intersector>) -> Clipped {
-        Clipped { inner, clip: self }
+    /// `inner` (built from `scene` with the antimatter surfaces) answering
+    /// as Radiance's antimatter.
+    pub fn wrap(self, scene: &Scene, inner: Box<dyn Intersector>) -> Result<Clipped, GeometryError> {
+        let volumes = build(scene, &|i| self.is_antimatter(i), Backend::Bvh)?;
+        Ok(Clipped { inner, volumes, clip: self })
     }
 }
 
 /// An accelerator whose rays are blinded by antimatter (see the module notes).
 pub struct Clipped {
     inner: Box<dyn Intersector>,
+    /// The antimatter surfaces alone, to find whether a ray starts inside one.
+    volumes: Box<dyn Intersector>,
     clip: Antimatter,
 }
 
-/// A small set of materials with a count each, on the stack.
-struct Counts {
+/// The materials a ray is blind to, on the stack.
+struct Blind {
     ids: [u32; MAX_SET],
-    counts: [i32; MAX_SET],
     len: usize,
 }
 
-impl Counts {
-    fn new() -> Self {
-        Counts { ids: [NONE; MAX_SET], counts: [0; MAX_SET], len: 0 }
+impl Blind {
+    fn contains(&self, id: u32) -> bool {
+        self.ids[..self.len].contains(&id)
     }
 
-    fn get(&self, id: u32) -> i32 {
-        self.ids[..self.len].iter().position(|&x| x == id).map_or(0, |k| self.counts[k])
-    }
-
-    /// Adds `by` to `id`'s count (a full set drops new materials, as if never crossed).
-    fn add(&mut self, id: u32, by: i32) {
-        match self.ids[..self.len].iter().position(|&x| x == id) {
-            Some(k) => self.counts[k] += by,
-            None if self.len < MAX_SET => {
-                self.ids[self.len] = id;
-                self.counts[self.len] = by;
-                self.len += 1;
+    /// Enters (adds `ids`) or leaves (removes them); a full set takes no more.
+    fn update(&mut self, ids: &[u32], enter: bool) {
+        for &id in ids {
+            match (self.ids[..self.len].iter().position(|&x| x == id), enter) {
+                (None, true) if self.len < MAX_SET => {
+                    self.ids[self.len] = id;
+                    self.len += 1;
+                }
+                (Some(k), false) => {
+                    self.ids[k] = self.ids[self.len - 1];
+                    self.len -= 1;
+                }
+                _ => {}
             }
-            None => {}
         }
     }
+}
 
-    fn set(&mut self, id: u32, v: i32) {
-        let by = v - self.get(id);
-        self.add(id, by);
+impl Clipped {
+    fn role(&self, surface: u32) -> u32 {
+        self.clip.role.get(surface as usize).copied().unwrap_or(NONE)
+    }
+
+    fn material(&self, surface: u32) -> u32 {
+        self.clip.material.get(surface as usize).copied().unwrap_or(NONE)
+    }
+
+    /// True if `o` lies inside an object of one of `cancels`: the first of
+    /// their surfaces along `d` is met from the back (closed objects with
+    /// outward normals, as Radiance's count of crossings assumes).
+    fn inside_cancelled(&self, o: Vec3, d: Vec3, cancels: &[u32]) -> bool {
+        let mut o = o;
+        for _ in 0..MAX_CROSSINGS {
+            let Some(h) = self.inner.intersect(&Ray::new(o, d), f32::INFINITY) else { return false };
+            if cancels.contains(&self.material(h.surface)) {
+                return d.dot(h.n) > 0.0;
+            }
+            o = offset_origin(h.p, h.n, d);
+        }
+        false
     }
 }
 
 impl Intersector for Clipped {
     fn intersect(&self, ray: &Ray, tmax: f32) -> Option<Hit> {
-        // Materials the ray is blind to (count > 0), and the net front-minus-back
-        // crossings of the surfaces it skipped, per material.
-        let mut blind = Counts::new();
-        let mut crossed = Counts::new();
+        let mut blind = Blind { ids: [NONE; MAX_SET], len: 0 };
+        // A ray that starts inside an antimatter volume (its first antimatter
+        // surface met from the back) is blind to what it cancels, as
+        // Radiance's rays that entered it and scattered or passed glass there.
+        if let Some(h) = self.volumes.intersect(ray, f32::INFINITY) {
+            if ray.d.dot(h.n) > 0.0 {
+                blind.update(&self.clip.anti[self.role(h.surface) as usize].cancels, true);
+            }
+        }
         let (mut o, mut t0) = (ray.o, 0.0f32);
         for _ in 0..MAX_CROSSINGS {
             let h = self.inner.intersect(&Ray::new(o, ray.d), tmax - t0)?;
             let t = t0 + h.t;
-            let front = ray.d.dot(h.n) < 0.0;
-            let s = h.surface as usize;
-            match self.clip.role.get(s).copied().unwrap_or(NONE) {
+            match self.role(h.surface) {
                 NONE => {
-                    let m = self.clip.material.get(s).copied().unwrap_or(NONE);
-                    if m == NONE || blind.get(m) <= 0 {
+                    let m = self.material(h.surface);
+                    if m == NONE || !blind.contains(m) {
                         return Some(Hit { t, ..h });
                     }
-                    crossed.add(m, if front { 1 } else { -1 });
                 }
                 r => {
                     let a = &self.clip.anti[r as usize];
-                    for &m in &a.cancels {
-                        blind.set(m, front as i32);
-                    }
-                    let inside: i32 = a.cancels.iter().map(|&m| crossed.get(m)).sum();
-                    if let (true, Some(face)) = (inside > 0, a.face) {
-                        return Some(Hit { t, n: -h.n, surface: face, ..h });
+                    blind.update(&a.cancels, ray.d.dot(h.n) < 0.0);
+                    if let Some(face) = a.face {
+                        if self.inside_cancelled(offset_origin(h.p, h.n, ray.d), ray.d, &a.cancels) {
+                            return Some(Hit { t, n: -h.n, surface: face, ..h });
+                        }
                     }
                 }
             }
@@ -175,12 +203,11 @@ impl Intersector for Clipped {
     }
 }
 
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{build, Backend};
     use crate::scene::parser::{parse_str, LoadOptions};
-    use glam::Vec3;
 
     /// A wall slab x ∈ [0, 1] (outward normals), and an antimatter box
     /// cutting a hole through it around y = z = 0, a little longer than
@@ -197,7 +224,7 @@ mod tests {
         let scene = parse_str(text, "portal.rad", &LoadOptions::default()).unwrap();
         let clip = Antimatter::of(&scene).expect("antimatter");
         let accel = build(&scene, &|_| true, Backend::Bvh).unwrap();
-        clip.wrap(accel)
+        clip.wrap(&scene, accel).unwrap()
     }
 
     #[test]
@@ -222,6 +249,11 @@ mod tests {
         // it (x = 1.05): crossed in and out, so no cut face, nothing.
         let h = c.intersect(&Ray::new(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(1.55, 1.0, 0.0).normalize()), f32::INFINITY);
         assert!(h.is_none(), "{h:?}");
+        // Starting inside the hole and the wall (past glass there): blind to the wall.
+        assert!(c.intersect(&Ray::new(Vec3::new(0.5, 0.0, 0.0), Vec3::X), f32::INFINITY).is_none());
+        assert!(c.intersect(&Ray::new(Vec3::new(0.5, 0.0, 0.0), -Vec3::X), f32::INFINITY).is_none());
+        // Starting inside the wall beside the hole: the wall is there.
+        assert!(c.intersect(&Ray::new(Vec3::new(0.5, 3.0, 0.0), Vec3::X), f32::INFINITY).is_some());
     }
 
     #[test]

@@ -32,7 +32,7 @@ impl World {
         let include = |i: usize| !shading.is_transparent(i) || clip.as_ref().is_some_and(|c| c.is_antimatter(i));
         let accel = geometry::build(&scene, &include, backend).context("building the ray-tracing accelerator")?;
         let accel: Box<dyn Intersector> = match clip {
-            Some(c) => Box::new(c.wrap(accel)),
+            Some(c) => Box::new(c.wrap(&scene, accel).context("building the antimatter volumes")?),
             None => accel,
         };
         Ok(World { scene, shading, accel })
