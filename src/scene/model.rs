@@ -67,7 +67,7 @@ pub enum Material {
     Spotlight { color: Rgb, angle: f32, dir: Vec3 },
     /// `illum`: a secondary source; photons see its alternate material instead.
     Illum { color: Rgb, alternate: Option<MaterialId> },
-    /// `antimatter`: rays and photons pass through it.
+    /// `antimatter`: rays inside its volume do not see the materials it cancels (see `geometry::clip`).
     Antimatter { cancels: Vec<MaterialId> },
     /// `BSDF` (`aperture` false) or `aBSDF`: scattering from an LBNL BSDF
     /// file, oriented by the up vector; `thickness` in scene units; extra

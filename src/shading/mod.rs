@@ -39,7 +39,8 @@
 //! | `patterns/` | the modifier chain: patterns, textures, mixtures |
 //!
 //! `illum` shows its alternate material (transparent without one);
-//! `antimatter` and `mist` (its medium ignored) are transparent.
+//! `antimatter` and `mist` (its medium ignored) are transparent (what
+//! antimatter cancels, the accelerator hides: `geometry::clip`).
 
 pub mod aniso;
 pub mod ashikhmin;

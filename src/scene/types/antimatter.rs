@@ -1,5 +1,6 @@
-//! `antimatter`: rays and photons pass through it, for the modifiers named
-//! in its string arguments (`void` names none).
+//! `antimatter`: rays inside its volume do not see the modifiers named in
+//! its string arguments (`void` names none; the first shades its cut face);
+//! see `geometry::clip`.
 
 use super::{Args, MaterialType, UNTRANSFORMED};
 use crate::scene::error::SceneError;
