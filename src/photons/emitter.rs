@@ -167,7 +167,7 @@ impl Emitter {
 
     /// False where a spotlight's cone excludes direction `d` (leaving the source).
     pub fn emits_towards(&self, d: Vec3) -> bool {
-        self.cone.map_or(true, |(axis, cos_half)| d.dot(axis) >= cos_half)
+        self.cone.is_none_or(|(axis, cos_half)| d.dot(axis) >= cos_half)
     }
 
     /// What reaches distance `d` (scene units) of the source, relative to
