@@ -1,6 +1,7 @@
 //! Direct light by shadow rays, as Radiance computes it: each local source
 //! is sampled at `samples` stratified points and every unoccluded point adds
-//! L·A·cosθ_r·cosθ_e/(d²·k). Used by the preview and, for `steady`
+//! L·A·cosθ_r·cosθ_e/(d²·k) (for a spotlight of focal distance f,
+//! /((d + f)²·k), as Radiance's `srcray`). Used by the preview and, for `steady`
 //! estimates and transient cubes, in place of the direct photons (the photon
 //! map then supplies only the indirect light), which removes the photon
 //! noise and the density estimate's blur and edge bias from direct light.
@@ -316,7 +317,8 @@ fn fine_geometry(p: Vec3, n: Vec3, tri: &Fine, em: &Emitter) -> Option<(f32, Vec
     if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-v / d) {
         return None;
     }
-    Some((cos_r * cos_e / d2 * tri.area, v, d))
+    // A spotlight's focus dims it as from further back (Radiance's srcray).
+    Some((cos_r * cos_e / d2 * tri.area * em.falloff(d), v, d))
 }
 
 /// Cuts triangle `t` into m² congruent triangles of the same orientation.
@@ -490,7 +492,8 @@ impl<'a> DirectLight<'a> {
             if !self.visible(p, n, w, q) {
                 continue;
             }
-            let g = cos_r * cos_e / d2 * scale;
+            // A spotlight's focus dims it as from further back (Radiance's srcray).
+            let g = cos_r * cos_e / d2 * scale * em.falloff(dist);
             // The sampler is area-uniform in u, so an even grid in the
             // stratum's u is an even spread over its area.
             let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
@@ -636,7 +639,7 @@ impl<'a> DirectLight<'a> {
         let d = d2.sqrt();
         let w = v / d;
         let (cos_r, cos_e) = (w.dot(n), -w.dot(nq));
-        (cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) && self.visible(p, n, w, q)).then(|| cos_r * cos_e / d2)
+        (cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) && self.visible(p, n, w, q)).then(|| cos_r * cos_e / d2 * em.falloff(d))
     }
 
     /// Whether a shadow ray from `p` to a random point of `cell` (front
