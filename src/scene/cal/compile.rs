@@ -204,8 +204,130 @@ impl Builder {
         b
     }
 
-    pub fn finish(self) -> Program {
+    pub fn finish(mut self) -> Program {
+        self.lower();
         self.prog
+    }
+
+    /// Rewrites, for speed, what evaluates the same without the indirection
+    /// (same operations in the same order, so the same bits): a use of a
+    /// variable defined as a ray channel (rayinit's `Px = $7`) reads the
+    /// channel, and a call of a small function that calls only the library
+    /// is replaced by its body with the arguments in place of the parameters
+    /// (only where each parameter is used at most once or its argument is a
+    /// leaf: an argument is computed at its first use either way, and
+    /// leaves give the same value at each use). The redefinitions are done
+    /// by then: this runs on the finished symbol table.
+    fn lower(&mut self) {
+        let n = self.prog.nodes.len();
+        for id in 0..n {
+            if let Node::Var(s) = self.prog.nodes[id] {
+                if let Some(Def::Var { body, constant: false }) = self.prog.slots[s as usize].def {
+                    if let Node::Chan(c) = self.prog.nodes[body as usize] {
+                        if c >= 1 && (c as usize <= super::CHANNELS || self.prog.dialect == Dialect::Rcalc) {
+                            self.prog.nodes[id] = Node::Chan(c);
+                        }
+                    }
+                }
+            }
+        }
+        let mut changed = false;
+        for id in 0..n {
+            let Node::Call { f: Callee::Slot(s), args, n: nargs } = self.prog.nodes[id] else { continue };
+            let Some(Def::Func { body, nparams, .. }) = self.prog.slots[s as usize].def else { continue };
+            if nargs < nparams || !self.inlinable(body, args) {
+                continue;
+            }
+            let actual: Vec<NodeId> = self.prog.arglist[args as usize..(args + nparams) as usize].to_vec();
+            let root = self.copy_body(body, &actual);
+            self.prog.nodes[id] = self.prog.nodes[root as usize];
+            self.prog.pos[id] = self.prog.pos[root as usize];
+            changed = true;
+        }
+        if changed {
+            let mut h = vec![u32::MAX; self.prog.nodes.len()];
+            for id in 0..self.prog.nodes.len() {
+                self.prog.heights[id] = height(&self.prog, id as NodeId, &mut h);
+            }
+        }
+    }
+
+    /// A body of at most 48 nodes calling only library functions, each of
+    /// whose parameters is used at most once unless the call's argument
+    /// for it is a leaf.
+    fn inlinable(&self, body: NodeId, args: u32) -> bool {
+        let p = &self.prog;
+        let mut uses = [0u32; 16];
+        let mut todo = vec![body];
+        let mut size = 0;
+        while let Some(id) = todo.pop() {
+            size += 1;
+            if size > 48 {
+                return false;
+            }
+            match p.nodes[id as usize] {
+                Node::Num(_) | Node::Chan(_) | Node::Var(_) => {}
+                Node::Arg(i) => match uses.get_mut(i as usize) {
+                    Some(u) => *u += 1,
+                    None => return false,
+                },
+                Node::Neg(a) => todo.push(a),
+                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => {
+                    todo.extend([a, b]);
+                }
+                Node::Call { f: Callee::Slot(s), args, n } => {
+                    let slot = &p.slots[s as usize];
+                    if slot.def.is_some() || slot.lib.is_none() {
+                        return false;
+                    }
+                    todo.extend_from_slice(&p.arglist[args as usize..(args + n) as usize]);
+                }
+                Node::Call { f: Callee::Param(_), .. } => return false,
+            }
+        }
+        uses.iter().enumerate().all(|(i, &u)| {
+            u <= 1 || matches!(p.nodes[p.arglist[args as usize + i] as usize], Node::Num(_) | Node::Chan(_) | Node::Var(_) | Node::Arg(_))
+        })
+    }
+
+    /// A copy of the body `id` with parameter `i` replaced by node `actual[i]`.
+    fn copy_body(&mut self, id: NodeId, actual: &[NodeId]) -> NodeId {
+        let pos = self.prog.pos[id as usize];
+        let n = self.prog.nodes[id as usize];
+        let two = |b: &mut Self, a: NodeId, c: NodeId| (b.copy_body(a, actual), b.copy_body(c, actual));
+        let new = match n {
+            Node::Num(_) | Node::Chan(_) | Node::Var(_) => return id,
+            Node::Arg(i) => return actual[i as usize],
+            Node::Neg(a) => Node::Neg(self.copy_body(a, actual)),
+            Node::Add(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Add(a, b)
+            }
+            Node::Sub(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Sub(a, b)
+            }
+            Node::Mul(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Mul(a, b)
+            }
+            Node::Div(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Div(a, b)
+            }
+            Node::Pow(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Pow(a, b)
+            }
+            Node::Call { f, args, n } => {
+                let new: Vec<NodeId> = (args..args + n).map(|i| self.prog.arglist[i as usize]).collect();
+                let new: Vec<NodeId> = new.into_iter().map(|a| self.copy_body(a, actual)).collect();
+                let start = self.prog.arglist.len() as u32;
+                self.prog.arglist.extend_from_slice(&new);
+                Node::Call { f, args: start, n }
+            }
+        };
+        self.node(new, pos)
     }
 
     /// Goes on building a finished program (its symbol table rebuilt).
@@ -726,4 +848,20 @@ pub fn context_path(name: &str) -> String {
         c.pop();
     }
     c
+}
+
+/// The height of node `id` (1 + its tallest child), memoised in `memo`.
+fn height(p: &Program, id: NodeId, memo: &mut [u32]) -> u32 {
+    if memo[id as usize] != u32::MAX {
+        return memo[id as usize];
+    }
+    let mut h = |c: NodeId| height(p, c, memo);
+    let v = 1 + match p.nodes[id as usize] {
+        Node::Neg(a) => h(a),
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => h(a).max(h(b)),
+        Node::Call { args, n, .. } => (args..args + n).map(|i| h(p.arglist[i as usize])).max().unwrap_or(0),
+        _ => 0,
+    };
+    memo[id as usize] = v;
+    v
 }

@@ -215,10 +215,19 @@ impl State {
             Node::Chan(c) => self.chan(p, c, id),
             Node::Var(s) => self.var(p, s, id),
             Node::Arg(i) => self.arg(p, act, i, id),
-            Node::Neg(a) => -self.ev(p, a, act),
-            Node::Add(a, b) => self.ev(p, a, act) + self.ev(p, b, act),
-            Node::Sub(a, b) => self.ev(p, a, act) - self.ev(p, b, act),
-            Node::Mul(a, b) => self.ev(p, a, act) * self.ev(p, b, act),
+            Node::Neg(a) => -self.operand(p, a, act),
+            Node::Add(a, b) => {
+                let x = self.operand(p, a, act);
+                x + self.operand(p, b, act)
+            }
+            Node::Sub(a, b) => {
+                let x = self.operand(p, a, act);
+                x - self.operand(p, b, act)
+            }
+            Node::Mul(a, b) => {
+                let x = self.operand(p, a, act);
+                x * self.operand(p, b, act)
+            }
             Node::Div(a, b) => {
                 // calexpr.c: the divisor first; division by zero gives 0.
                 let d = self.ev(p, b, act);
@@ -266,7 +275,7 @@ impl State {
                     self.arg(p, act, i, id)
                 }
             }
-            Node::Var(v) if self.stamp[v as usize] == self.clock => self.cache[v as usize],
+            Node::Var(v) if self.stamp[v as usize] == self.clock || self.stamp[v as usize] == FOREVER => self.cache[v as usize],
             _ => self.ev(p, id, act),
         }
     }

@@ -38,17 +38,19 @@ fn lerp(t: f64, a: f64, b: f64) -> f64 {
     a + t * (b - a)
 }
 
+/// Perlin's gradient: which of x, y, z are u and v for each of the 16
+/// hashes (`h < 8 ? x : y`; `h < 4 ? y : h == 12 || h == 14 ? x : z`).
+const GRAD_U: [u8; 16] = [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1];
+const GRAD_V: [u8; 16] = [1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 0, 2, 0, 2];
+
+/// `(h&1 ? -u : u) + (h&2 ? -v : v)`, the signs by flipping the sign bit
+/// (what negation does) instead of branching on the hash.
 fn grad(hash: i32, x: f64, y: f64, z: f64) -> f64 {
-    let h = hash & 15;
-    let u = if h < 8 { x } else { y };
-    let v = if h < 4 {
-        y
-    } else if h == 12 || h == 14 {
-        x
-    } else {
-        z
-    };
-    (if h & 1 == 0 { u } else { -u }) + (if h & 2 == 0 { v } else { -v })
+    let h = (hash & 15) as usize;
+    let c = [x, y, z];
+    let u = f64::from_bits(c[GRAD_U[h] as usize].to_bits() ^ ((h as u64 & 1) << 63));
+    let v = f64::from_bits(c[GRAD_V[h] as usize].to_bits() ^ ((h as u64 >> 1 & 1) << 63));
+    u + v
 }
 
 /// C's `(int)x - (x<0)`, saturating where C is undefined.
@@ -203,6 +205,30 @@ pub fn fnoise3(x: [f64; 3]) -> f64 {
             if branch & 1 << i != 0 {
                 *b += s;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grad;
+
+    /// The table form against Perlin's branching definition, every hash.
+    #[test]
+    fn grad_is_perlins() {
+        let (x, y, z) = (0.3, -1.7, 2.25);
+        for hash in 0..64 {
+            let h = hash & 15;
+            let u = if h < 8 { x } else { y };
+            let v = if h < 4 {
+                y
+            } else if h == 12 || h == 14 {
+                x
+            } else {
+                z
+            };
+            let want: f64 = (if h & 1 == 0 { u } else { -u }) + (if h & 2 == 0 { v } else { -v });
+            assert_eq!(grad(hash, x, y, z).to_bits(), want.to_bits(), "hash {hash}");
         }
     }
 }
