@@ -21,7 +21,8 @@
 
 use super::builtins;
 use super::eval::fold;
-use super::program::{Callee, Def, Native, NativeFn, Node, NodeId, Pos, Program, Slot, SlotId};
+use super::builtins::Builtin;
+use super::program::{Callee, Def, Native, NativeFn, Node, NodeId, Op, Pos, Program, Slot, SlotId, OP_STACK};
 use super::{CalError, Dialect};
 use std::collections::HashMap;
 
@@ -245,11 +246,45 @@ impl Builder {
             changed = true;
         }
         if changed {
-            let mut h = vec![u32::MAX; self.prog.nodes.len()];
-            for id in 0..self.prog.nodes.len() {
-                self.prog.heights[id] = height(&self.prog, id as NodeId, &mut h);
+            self.prog.heights = heights(&self.prog);
+        }
+        self.postfix();
+    }
+
+    /// Postfix code for each arithmetic node (see [`Op`]) of height at most
+    /// 16 that is not part of its parent's code: the roots of definitions
+    /// and expressions, and the operands of what stays in the tree.
+    fn postfix(&mut self) {
+        let p = &mut self.prog;
+        let n = p.nodes.len();
+        let mut covered = vec![false; n];
+        for id in 0..n {
+            if p.heights[id] <= MAX_CODE_HEIGHT && simple(p, id as NodeId) {
+                let kids: Vec<NodeId> = children(p, id as NodeId).collect();
+                for k in kids {
+                    covered[k as usize] = true;
+                }
             }
         }
+        p.code.clear();
+        p.code_at = vec![u32::MAX; n];
+        let mut code = std::mem::take(&mut p.code);
+        for id in 0..n {
+            if covered[id] || p.heights[id] > MAX_CODE_HEIGHT || !simple(p, id as NodeId) {
+                continue;
+            }
+            let start = code.len();
+            let mut depth = 0;
+            let mut top = 0;
+            emit(p, id as NodeId, &mut code, &mut depth, &mut top);
+            if top > OP_STACK {
+                code.truncate(start);
+                continue;
+            }
+            code.push(Op::Ret);
+            p.code_at[id] = start as u32;
+        }
+        p.code = code;
     }
 
     /// A body of at most 48 nodes calling only library functions, each of
@@ -850,18 +885,104 @@ pub fn context_path(name: &str) -> String {
     c
 }
 
-/// The height of node `id` (1 + its tallest child), memoised in `memo`.
-fn height(p: &Program, id: NodeId, memo: &mut [u32]) -> u32 {
-    if memo[id as usize] != u32::MAX {
-        return memo[id as usize];
+/// Tallest node given postfix code (its value stack stays within `OP_STACK`).
+const MAX_CODE_HEIGHT: u32 = 16;
+
+/// The library functions postfix code calls, with their fixed arity.
+fn postfix_builtin(b: Builtin, n: u32) -> bool {
+    use Builtin::*;
+    match b {
+        If | Select | Min | Max | Arg | Native(_) => false,
+        _ => n == b.nargs(),
     }
-    let mut h = |c: NodeId| height(p, c, memo);
-    let v = 1 + match p.nodes[id as usize] {
-        Node::Neg(a) => h(a),
-        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => h(a).max(h(b)),
-        Node::Call { args, n, .. } => (args..args + n).map(|i| h(p.arglist[i as usize])).max().unwrap_or(0),
-        _ => 0,
+}
+
+/// A node postfix code computes itself (not by the tree walker).
+fn simple(p: &Program, id: NodeId) -> bool {
+    match p.nodes[id as usize] {
+        Node::Neg(_) | Node::Add(..) | Node::Sub(..) | Node::Mul(..) => true,
+        Node::Call { f: Callee::Slot(s), n, .. } => {
+            let slot = &p.slots[s as usize];
+            slot.def.is_none() && slot.lib.is_some_and(|b| postfix_builtin(b, n))
+        }
+        _ => false,
+    }
+}
+
+/// The operands of node `id`.
+fn children(p: &Program, id: NodeId) -> impl Iterator<Item = NodeId> + '_ {
+    let (two, args): ([Option<NodeId>; 2], &[NodeId]) = match p.nodes[id as usize] {
+        Node::Neg(a) => ([Some(a), None], &[]),
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => ([Some(a), Some(b)], &[]),
+        Node::Call { args, n, .. } => ([None, None], &p.arglist[args as usize..(args + n) as usize]),
+        _ => ([None, None], &[]),
     };
-    memo[id as usize] = v;
-    v
+    two.into_iter().flatten().chain(args.iter().copied())
+}
+
+/// Appends the postfix code of `id` (height at most `MAX_CODE_HEIGHT`, so
+/// the recursion is shallow); `depth` is the stack depth before it, `top`
+/// the deepest reached.
+fn emit(p: &Program, id: NodeId, code: &mut Vec<Op>, depth: &mut usize, top: &mut usize) {
+    let push = |code: &mut Vec<Op>, op: Op, depth: &mut usize, top: &mut usize| {
+        code.push(op);
+        *depth += 1;
+        *top = (*top).max(*depth);
+    };
+    match p.nodes[id as usize] {
+        Node::Num(x) => push(code, Op::Num(x), depth, top),
+        Node::Chan(c) => push(code, Op::Chan(c, id), depth, top),
+        Node::Var(s) => push(code, Op::Var(s, id), depth, top),
+        Node::Arg(i) => push(code, Op::Arg(i, id), depth, top),
+        Node::Neg(a) => {
+            emit(p, a, code, depth, top);
+            code.push(Op::Neg);
+        }
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => {
+            emit(p, a, code, depth, top);
+            emit(p, b, code, depth, top);
+            code.push(match p.nodes[id as usize] {
+                Node::Add(..) => Op::Add,
+                Node::Sub(..) => Op::Sub,
+                _ => Op::Mul,
+            });
+            *depth -= 1;
+        }
+        Node::Call { f: Callee::Slot(s), args, n } if simple(p, id) => {
+            let Some(b) = p.slots[s as usize].lib else { unreachable!("simple() checked the library function") };
+            push(code, Op::LibEnter, depth, top);
+            for &a in &p.arglist[args as usize..(args + n) as usize] {
+                emit(p, a, code, depth, top);
+            }
+            code.push(Op::Lib(b));
+            *depth -= n as usize;
+        }
+        _ => push(code, Op::Node(id), depth, top),
+    }
+}
+
+/// Every node's height (1 + its tallest operand), without recursion (a
+/// chain of sums may be as long as the source).
+fn heights(p: &Program) -> Vec<u32> {
+    let n = p.nodes.len();
+    let mut h = vec![0u32; n];
+    let mut todo: Vec<(NodeId, bool)> = Vec::new();
+    for root in 0..n as NodeId {
+        if h[root as usize] != 0 {
+            continue;
+        }
+        todo.push((root, false));
+        while let Some((id, expanded)) = todo.pop() {
+            if h[id as usize] != 0 {
+                continue;
+            }
+            if expanded {
+                h[id as usize] = 1 + children(p, id).map(|c| h[c as usize]).max().unwrap_or(0);
+            } else {
+                todo.push((id, true));
+                todo.extend(children(p, id).filter(|&c| h[c as usize] == 0).map(|c| (c, false)));
+            }
+        }
+    }
+    h
 }

@@ -8,7 +8,7 @@
 
 use super::builtins::Builtin;
 use super::noise::{fnoise3, NoiseCache};
-use super::program::{Callee, Def, Node, NodeId, Program, SlotId};
+use super::program::{Callee, Def, Node, NodeId, Op, Program, SlotId, OP_STACK};
 use super::{EvalError, FnHandle, RayState, VarHandle, ExprHandle, CHANNELS};
 use std::sync::Arc;
 
@@ -209,7 +209,97 @@ impl State {
         0.0
     }
 
+    /// The value of node `id`: by its postfix code if it has some.
+    #[inline]
     fn ev(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
+        match p.code_at.get(id as usize) {
+            Some(&at) if at != NONE => self.run(p, at as usize, act),
+            _ => self.tree(p, id, act),
+        }
+    }
+
+    /// Runs postfix code from `pc` (the same operations in the same order
+    /// as the tree walker, errno and the slow paths included).
+    fn run(&mut self, p: &Program, mut pc: usize, act: u32) -> f64 {
+        let mut st = [0.0f64; OP_STACK];
+        let mut sp = 0usize;
+        loop {
+            let v = match p.code[pc] {
+                Op::Num(x) => x,
+                Op::Chan(c, id) => {
+                    if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() {
+                        self.chan[c as usize - 1]
+                    } else {
+                        self.chan(p, c, id)
+                    }
+                }
+                Op::Var(s, id) => {
+                    let t = self.stamp[s as usize];
+                    if t == self.clock || t == FOREVER {
+                        self.cache[s as usize]
+                    } else {
+                        self.var(p, s, id)
+                    }
+                }
+                Op::Arg(i, id) => self.arg(p, act, i, id),
+                Op::Neg => {
+                    st[sp - 1] = -st[sp - 1];
+                    pc += 1;
+                    continue;
+                }
+                Op::Add | Op::Sub | Op::Mul => {
+                    sp -= 1;
+                    let (a, b) = (st[sp - 1], st[sp]);
+                    st[sp - 1] = match p.code[pc] {
+                        Op::Add => a + b,
+                        Op::Sub => a - b,
+                        _ => a * b,
+                    };
+                    pc += 1;
+                    continue;
+                }
+                Op::LibEnter => f64::from(u8::from(std::mem::take(&mut self.errno))),
+                Op::Lib(b) => {
+                    let n = b.nargs() as usize;
+                    sp -= n;
+                    let v = self.postfix_builtin(b, &st[sp..sp + n]);
+                    sp -= 1;
+                    let v = if self.errno {
+                        0.0
+                    } else {
+                        self.errno = st[sp] != 0.0;
+                        v
+                    };
+                    st[sp] = v;
+                    sp += 1;
+                    pc += 1;
+                    continue;
+                }
+                Op::Node(id) => self.tree(p, id, act),
+                Op::Ret => return st[0],
+            };
+            st[sp] = v;
+            sp += 1;
+            pc += 1;
+        }
+    }
+
+    /// A library function of postfix code on its computed arguments (what
+    /// `builtin` does with them).
+    fn postfix_builtin(&mut self, b: Builtin, x: &[f64]) -> f64 {
+        use Builtin::*;
+        match b {
+            Atan2 => x[0].atan2(x[1]),
+            Fnoise3 => fnoise3([x[0], x[1], x[2]]),
+            Noise3x => self.noise.noise3([x[0], x[1], x[2]], 0),
+            Noise3y => self.noise.noise3([x[0], x[1], x[2]], 1),
+            Noise3z => self.noise.noise3([x[0], x[1], x[2]], 2),
+            Noise3 => self.noise.noise3([x[0], x[1], x[2]], 3),
+            _ => b.math1(x[0]),
+        }
+    }
+
+    fn tree(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
         match p.nodes[id as usize] {
             Node::Num(x) => x,
             Node::Chan(c) => self.chan(p, c, id),

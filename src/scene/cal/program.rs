@@ -37,6 +37,32 @@ pub(crate) enum Node {
     Call { f: Callee, args: u32, n: u32 },
 }
 
+/// A step of the postfix code `compile.rs` makes of the arithmetic parts
+/// of the tree (what `eval.rs` runs without a call per node): each pushes
+/// onto a small value stack or combines its top. The node ids are for the
+/// slow paths (a variable not yet computed, an error's place).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Op {
+    Num(f64),
+    Chan(u32, NodeId),
+    Var(SlotId, NodeId),
+    Arg(u32, NodeId),
+    Neg,
+    Add,
+    Sub,
+    Mul,
+    /// Before a library call's arguments: saves errno on the stack and clears it.
+    LibEnter,
+    /// A library call of fixed arity (`Builtin::nargs`) on the arguments above the saved errno.
+    Lib(Builtin),
+    /// Any other node, evaluated by the tree walker.
+    Node(NodeId),
+    Ret,
+}
+
+/// Deepest value stack postfix code may use.
+pub(crate) const OP_STACK: usize = 32;
+
 /// Where a node came from, for error messages.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct Pos {
@@ -101,6 +127,10 @@ pub struct Program {
     pub(crate) dialect: super::Dialect,
     /// Functions of the host program, indexed by `Builtin::Native`.
     pub(crate) natives: Vec<Native>,
+    /// Postfix code of some nodes (made by `finish`), ending in `Op::Ret`.
+    pub(crate) code: Vec<Op>,
+    /// Per node: where its code starts in `code`, or `u32::MAX`.
+    pub(crate) code_at: Vec<u32>,
 }
 
 impl Program {
