@@ -274,10 +274,9 @@ impl Builder {
                 continue;
             }
             let start = code.len();
-            let mut depth = 0;
-            let mut top = 0;
-            emit(p, id as NodeId, &mut code, &mut depth, &mut top);
-            if top > OP_STACK {
+            let mut e = Emit { p, code: &mut code, depth: 0, top: 0, tmps: 0, params: None };
+            e.emit(id as NodeId);
+            if e.top + e.tmps > OP_STACK {
                 code.truncate(start);
                 continue;
             }
@@ -897,8 +896,14 @@ fn postfix_builtin(b: Builtin, n: u32) -> bool {
     }
 }
 
-/// A node postfix code computes itself (not by the tree walker).
+/// A node postfix code computes itself (not by the tree walker): an
+/// operator, a library call of fixed arity, or a call of a function whose
+/// body is all such (see [`inline_body`]).
 fn simple(p: &Program, id: NodeId) -> bool {
+    simple_lib(p, id) || inline_body(p, id).is_some()
+}
+
+fn simple_lib(p: &Program, id: NodeId) -> bool {
     match p.nodes[id as usize] {
         Node::Neg(_) | Node::Add(..) | Node::Sub(..) | Node::Mul(..) => true,
         Node::Call { f: Callee::Slot(s), n, .. } => {
@@ -906,6 +911,151 @@ fn simple(p: &Program, id: NodeId) -> bool {
             slot.def.is_none() && slot.lib.is_some_and(|b| postfix_builtin(b, n))
         }
         _ => false,
+    }
+}
+
+/// Postfix code runs a call of a defined function in place when its body
+/// (at most 48 nodes, at most 8 parameters) is operators, library calls
+/// and leaves: straight-line code, so an argument is computed where its
+/// parameter is first used, as the tree walker's lazy arguments are, and
+/// kept in a temporary for the later uses. The body and parameter count.
+fn inline_body(p: &Program, id: NodeId) -> Option<(NodeId, u32)> {
+    let Node::Call { f: Callee::Slot(s), n, .. } = p.nodes[id as usize] else { return None };
+    let Some(Def::Func { body, nparams, .. }) = p.slots[s as usize].def else { return None };
+    if n < nparams || nparams > 8 {
+        return None;
+    }
+    let mut todo = vec![body];
+    let mut size = 0;
+    while let Some(x) = todo.pop() {
+        size += 1;
+        match p.nodes[x as usize] {
+            Node::Num(_) | Node::Chan(_) | Node::Var(_) => {}
+            Node::Arg(i) if i < nparams => {}
+            _ if size <= 48 && simple_lib(p, x) => todo.extend(children(p, x)),
+            _ => return None,
+        }
+    }
+    Some((body, nparams))
+}
+
+/// A parameter of a call being emitted in place: its argument, its uses
+/// in the body and the temporary holding it once computed.
+struct Param {
+    arg: NodeId,
+    uses: u32,
+    tmp: Option<usize>,
+}
+
+/// Appends the postfix code of a node (height at most `MAX_CODE_HEIGHT`,
+/// so the recursion is shallow), tracking the stack depth (`top` the
+/// deepest) and the temporaries, which live at the stack's far end.
+struct Emit<'a> {
+    p: &'a Program,
+    code: &'a mut Vec<Op>,
+    depth: usize,
+    top: usize,
+    tmps: usize,
+    /// The parameters of the call whose body is being emitted.
+    params: Option<Vec<Param>>,
+}
+
+impl Emit<'_> {
+    fn push(&mut self, op: Op) {
+        self.code.push(op);
+        self.depth += 1;
+        self.top = self.top.max(self.depth);
+    }
+
+    fn emit(&mut self, id: NodeId) {
+        let p = self.p;
+        match p.nodes[id as usize] {
+            Node::Num(x) => self.push(Op::Num(x)),
+            Node::Chan(c) => self.push(Op::Chan(c, id)),
+            Node::Var(s) => self.push(Op::Var(s, id)),
+            Node::Arg(i) => self.param(i, id),
+            Node::Neg(a) => {
+                self.emit(a);
+                self.code.push(Op::Neg);
+            }
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => {
+                let k = |x: NodeId| match p.nodes[x as usize] {
+                    Node::Num(c) => Some(c),
+                    _ => None,
+                };
+                let op = match (p.nodes[id as usize], k(a), k(b)) {
+                    (Node::Add(..), _, Some(c)) => Some((a, Op::AddK(c))),
+                    (Node::Sub(..), _, Some(c)) => Some((a, Op::SubK(c))),
+                    (Node::Mul(..), _, Some(c)) => Some((a, Op::MulK(c))),
+                    (Node::Add(..), Some(c), None) => Some((b, Op::KAdd(c))),
+                    (Node::Sub(..), Some(c), None) => Some((b, Op::KSub(c))),
+                    (Node::Mul(..), Some(c), None) => Some((b, Op::KMul(c))),
+                    _ => None,
+                };
+                if let Some((x, op)) = op {
+                    self.emit(x);
+                    self.code.push(op);
+                    return;
+                }
+                self.emit(a);
+                self.emit(b);
+                self.code.push(match p.nodes[id as usize] {
+                    Node::Add(..) => Op::Add,
+                    Node::Sub(..) => Op::Sub,
+                    _ => Op::Mul,
+                });
+                self.depth -= 1;
+            }
+            Node::Call { f: Callee::Slot(s), args, n } if simple_lib(p, id) => {
+                let Some(b) = p.slots[s as usize].lib else { unreachable!("simple_lib() checked the library function") };
+                self.push(Op::LibEnter);
+                for &a in &p.arglist[args as usize..(args + n) as usize] {
+                    self.emit(a);
+                }
+                self.code.push(Op::Lib(b));
+                self.depth -= n as usize;
+            }
+            Node::Call { args, .. } if self.params.is_none() && inline_body(p, id).is_some() => {
+                let Some((body, nparams)) = inline_body(p, id) else { return };
+                let mut params: Vec<Param> =
+                    (0..nparams).map(|i| Param { arg: p.arglist[(args + i) as usize], uses: 0, tmp: None }).collect();
+                let mut todo = vec![body];
+                while let Some(x) = todo.pop() {
+                    match p.nodes[x as usize] {
+                        Node::Arg(i) => params[i as usize].uses += 1,
+                        _ => todo.extend(children(p, x)),
+                    }
+                }
+                self.params = Some(params);
+                self.emit(body);
+                self.params = None;
+            }
+            _ => self.push(Op::Node(id)),
+        }
+    }
+
+    /// A parameter's value: outside an in-place body the activation's
+    /// argument; inside one, the call's argument computed at its first use.
+    fn param(&mut self, i: u32, id: NodeId) {
+        let Some(params) = &mut self.params else { return self.push(Op::Arg(i, id)) };
+        let q = &mut params[i as usize];
+        let (arg, uses, tmp) = (q.arg, q.uses, q.tmp);
+        let leaf = matches!(self.p.nodes[arg as usize], Node::Num(_) | Node::Chan(_) | Node::Var(_) | Node::Arg(_));
+        if let Some(t) = tmp {
+            return self.push(Op::Load(t));
+        }
+        // The argument belongs to the caller: emitted outside the body.
+        let saved = self.params.take();
+        self.emit(arg);
+        self.params = saved;
+        if uses > 1 && !leaf {
+            let t = self.tmps;
+            self.tmps += 1;
+            self.code.push(Op::Tee(t));
+            if let Some(params) = &mut self.params {
+                params[i as usize].tmp = Some(t);
+            }
+        }
     }
 }
 
@@ -918,47 +1068,6 @@ fn children(p: &Program, id: NodeId) -> impl Iterator<Item = NodeId> + '_ {
         _ => ([None, None], &[]),
     };
     two.into_iter().flatten().chain(args.iter().copied())
-}
-
-/// Appends the postfix code of `id` (height at most `MAX_CODE_HEIGHT`, so
-/// the recursion is shallow); `depth` is the stack depth before it, `top`
-/// the deepest reached.
-fn emit(p: &Program, id: NodeId, code: &mut Vec<Op>, depth: &mut usize, top: &mut usize) {
-    let push = |code: &mut Vec<Op>, op: Op, depth: &mut usize, top: &mut usize| {
-        code.push(op);
-        *depth += 1;
-        *top = (*top).max(*depth);
-    };
-    match p.nodes[id as usize] {
-        Node::Num(x) => push(code, Op::Num(x), depth, top),
-        Node::Chan(c) => push(code, Op::Chan(c, id), depth, top),
-        Node::Var(s) => push(code, Op::Var(s, id), depth, top),
-        Node::Arg(i) => push(code, Op::Arg(i, id), depth, top),
-        Node::Neg(a) => {
-            emit(p, a, code, depth, top);
-            code.push(Op::Neg);
-        }
-        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => {
-            emit(p, a, code, depth, top);
-            emit(p, b, code, depth, top);
-            code.push(match p.nodes[id as usize] {
-                Node::Add(..) => Op::Add,
-                Node::Sub(..) => Op::Sub,
-                _ => Op::Mul,
-            });
-            *depth -= 1;
-        }
-        Node::Call { f: Callee::Slot(s), args, n } if simple(p, id) => {
-            let Some(b) = p.slots[s as usize].lib else { unreachable!("simple() checked the library function") };
-            push(code, Op::LibEnter, depth, top);
-            for &a in &p.arglist[args as usize..(args + n) as usize] {
-                emit(p, a, code, depth, top);
-            }
-            code.push(Op::Lib(b));
-            *depth -= n as usize;
-        }
-        _ => push(code, Op::Node(id), depth, top),
-    }
 }
 
 /// Every node's height (1 + its tallest operand), without recursion (a

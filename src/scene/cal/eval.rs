@@ -220,11 +220,14 @@ impl State {
 
     /// Runs postfix code from `pc` (the same operations in the same order
     /// as the tree walker, errno and the slow paths included).
-    fn run(&mut self, p: &Program, mut pc: usize, act: u32) -> f64 {
+    fn run(&mut self, p: &Program, pc: usize, act: u32) -> f64 {
+        // Indices masked to the stack's size: no bounds checks (the
+        // compiler keeps the depth within it).
+        const M: usize = OP_STACK - 1;
         let mut st = [0.0f64; OP_STACK];
         let mut sp = 0usize;
-        loop {
-            let v = match p.code[pc] {
+        for &op in &p.code[pc..] {
+            let v = match op {
                 Op::Num(x) => x,
                 Op::Chan(c, id) => {
                     if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() {
@@ -242,46 +245,56 @@ impl State {
                     }
                 }
                 Op::Arg(i, id) => self.arg(p, act, i, id),
-                Op::Neg => {
-                    st[sp - 1] = -st[sp - 1];
-                    pc += 1;
-                    continue;
-                }
-                Op::Add | Op::Sub | Op::Mul => {
-                    sp -= 1;
-                    let (a, b) = (st[sp - 1], st[sp]);
-                    st[sp - 1] = match p.code[pc] {
-                        Op::Add => a + b,
-                        Op::Sub => a - b,
-                        _ => a * b,
-                    };
-                    pc += 1;
-                    continue;
-                }
-                Op::LibEnter => f64::from(u8::from(std::mem::take(&mut self.errno))),
-                Op::Lib(b) => {
-                    let n = b.nargs() as usize;
-                    sp -= n;
-                    let v = self.postfix_builtin(b, &st[sp..sp + n]);
-                    sp -= 1;
-                    let v = if self.errno {
-                        0.0
-                    } else {
-                        self.errno = st[sp] != 0.0;
-                        v
-                    };
-                    st[sp] = v;
-                    sp += 1;
-                    pc += 1;
-                    continue;
-                }
                 Op::Node(id) => self.tree(p, id, act),
-                Op::Ret => return st[0],
+                Op::LibEnter => f64::from(u8::from(std::mem::take(&mut self.errno))),
+                Op::Load(k) => st[M - (k & M)],
+                Op::Tee(k) => {
+                    st[M - (k & M)] = st[sp.wrapping_sub(1) & M];
+                    continue;
+                }
+                Op::Ret => return st[sp.wrapping_sub(1) & M],
+                _ => {
+                    let t = sp.wrapping_sub(1) & M;
+                    match op {
+                        Op::Neg => st[t] = -st[t],
+                        Op::AddK(c) => st[t] += c,
+                        Op::SubK(c) => st[t] -= c,
+                        Op::MulK(c) => st[t] *= c,
+                        Op::KAdd(c) => st[t] = c + st[t],
+                        Op::KSub(c) => st[t] = c - st[t],
+                        Op::KMul(c) => st[t] = c * st[t],
+                        Op::Add | Op::Sub | Op::Mul => {
+                            let u = sp.wrapping_sub(2) & M;
+                            st[u] = match op {
+                                Op::Add => st[u] + st[t],
+                                Op::Sub => st[u] - st[t],
+                                _ => st[u] * st[t],
+                            };
+                            sp -= 1;
+                        }
+                        Op::Lib(b) => {
+                            let n = b.nargs() as usize;
+                            let b0 = sp.wrapping_sub(n);
+                            let x = [st[b0 & M], st[b0.wrapping_add(1) & M], st[b0.wrapping_add(2) & M]];
+                            let v = self.postfix_builtin(b, &x[..n]);
+                            sp -= n;
+                            let s = sp.wrapping_sub(1) & M;
+                            st[s] = if self.errno {
+                                0.0
+                            } else {
+                                self.errno = st[s] != 0.0;
+                                v
+                            };
+                        }
+                        _ => {}
+                    }
+                    continue;
+                }
             };
-            st[sp] = v;
+            st[sp & M] = v;
             sp += 1;
-            pc += 1;
         }
+        st[0]
     }
 
     /// A library function of postfix code on its computed arguments (what

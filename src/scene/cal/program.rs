@@ -51,17 +51,28 @@ pub(crate) enum Op {
     Add,
     Sub,
     Mul,
+    /// The top with a number on its right (`x + 2`) or left (`2 * x`),
+    /// operands in the order written.
+    AddK(f64),
+    SubK(f64),
+    MulK(f64),
+    KAdd(f64),
+    KSub(f64),
+    KMul(f64),
     /// Before a library call's arguments: saves errno on the stack and clears it.
     LibEnter,
     /// A library call of fixed arity (`Builtin::nargs`) on the arguments above the saved errno.
     Lib(Builtin),
+    /// Copies the top into temporary k (at the stack's far end) / pushes it.
+    Tee(usize),
+    Load(usize),
     /// Any other node, evaluated by the tree walker.
     Node(NodeId),
     Ret,
 }
 
 /// Deepest value stack postfix code may use.
-pub(crate) const OP_STACK: usize = 32;
+pub(crate) const OP_STACK: usize = 16;
 
 /// Where a node came from, for error messages.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
