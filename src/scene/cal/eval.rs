@@ -221,11 +221,13 @@ impl State {
     /// Runs postfix code from `pc` (the same operations in the same order
     /// as the tree walker, errno and the slow paths included).
     fn run(&mut self, p: &Program, pc: usize, act: u32) -> f64 {
-        // Indices masked to the stack's size: no bounds checks (the
-        // compiler keeps the depth within it).
+        // The top of the stack lives in `acc`, the rest in `st`; indices
+        // are masked to its size, so no bounds checks (the compiler keeps
+        // the depth within it).
         const M: usize = OP_STACK - 1;
         let mut st = [0.0f64; OP_STACK];
         let mut sp = 0usize;
+        let mut acc = 0.0f64;
         for &op in &p.code[pc..] {
             let v = match op {
                 Op::Num(x) => x,
@@ -248,41 +250,39 @@ impl State {
                 Op::Node(id) => self.tree(p, id, act),
                 Op::LibEnter => f64::from(u8::from(std::mem::take(&mut self.errno))),
                 Op::Load(k) => st[M - (k & M)],
-                Op::Tee(k) => {
-                    st[M - (k & M)] = st[sp.wrapping_sub(1) & M];
-                    continue;
-                }
-                Op::Ret => return st[sp.wrapping_sub(1) & M],
+                Op::Ret => return acc,
                 _ => {
-                    let t = sp.wrapping_sub(1) & M;
                     match op {
-                        Op::Neg => st[t] = -st[t],
-                        Op::AddK(c) => st[t] += c,
-                        Op::SubK(c) => st[t] -= c,
-                        Op::MulK(c) => st[t] *= c,
-                        Op::KAdd(c) => st[t] = c + st[t],
-                        Op::KSub(c) => st[t] = c - st[t],
-                        Op::KMul(c) => st[t] = c * st[t],
+                        Op::Neg => acc = -acc,
+                        Op::AddK(c) => acc += c,
+                        Op::SubK(c) => acc -= c,
+                        Op::MulK(c) => acc *= c,
+                        Op::KAdd(c) => acc = c + acc,
+                        Op::KSub(c) => acc = c - acc,
+                        Op::KMul(c) => acc = c * acc,
+                        Op::Tee(k) => st[M - (k & M)] = acc,
                         Op::Add | Op::Sub | Op::Mul => {
-                            let u = sp.wrapping_sub(2) & M;
-                            st[u] = match op {
-                                Op::Add => st[u] + st[t],
-                                Op::Sub => st[u] - st[t],
-                                _ => st[u] * st[t],
+                            sp = sp.wrapping_sub(1);
+                            let a = st[sp & M];
+                            acc = match op {
+                                Op::Add => a + acc,
+                                Op::Sub => a - acc,
+                                _ => a * acc,
                             };
-                            sp -= 1;
                         }
                         Op::Lib(b) => {
+                            // The arguments are the n - 1 below the top and the
+                            // top; below them the saved errno.
                             let n = b.nargs() as usize;
-                            let b0 = sp.wrapping_sub(n);
-                            let x = [st[b0 & M], st[b0.wrapping_add(1) & M], st[b0.wrapping_add(2) & M]];
+                            let b0 = sp.wrapping_sub(n - 1);
+                            let mut x = [st[b0 & M], st[b0.wrapping_add(1) & M], 0.0];
+                            x[n - 1] = acc;
                             let v = self.postfix_builtin(b, &x[..n]);
-                            sp -= n;
-                            let s = sp.wrapping_sub(1) & M;
-                            st[s] = if self.errno {
+                            sp = b0.wrapping_sub(1);
+                            acc = if self.errno {
                                 0.0
                             } else {
-                                self.errno = st[s] != 0.0;
+                                self.errno = st[sp & M] != 0.0;
                                 v
                             };
                         }
@@ -291,10 +291,11 @@ impl State {
                     continue;
                 }
             };
-            st[sp & M] = v;
-            sp += 1;
+            st[sp & M] = acc;
+            sp = sp.wrapping_add(1);
+            acc = v;
         }
-        st[0]
+        acc
     }
 
     /// A library function of postfix code on its computed arguments (what
