@@ -269,8 +269,8 @@ impl Builder {
         p.code.clear();
         p.code_at = vec![u32::MAX; n];
         let mut code = std::mem::take(&mut p.code);
-        for id in 0..n {
-            if covered[id] || p.heights[id] > MAX_CODE_HEIGHT || !simple(p, id as NodeId) {
+        for (id, &covered) in covered.iter().enumerate() {
+            if covered || p.heights[id] > MAX_CODE_HEIGHT || !simple(p, id as NodeId) {
                 continue;
             }
             let start = code.len();

@@ -252,6 +252,8 @@ impl State {
                 Op::Load(k) => st[M - (k & M)],
                 Op::Ret => return acc,
                 _ => {
+                    // `c + acc`, not `acc += c`: the operands in the order written.
+                    #[allow(clippy::assign_op_pattern)]
                     match op {
                         Op::Neg => acc = -acc,
                         Op::AddK(c) => acc += c,
