@@ -233,7 +233,7 @@ impl Renderer {
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {
             let direct_photons = sources.is_none() && r.filter.bounce_parts().0;
-            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1)).transpose()?, direct_photons })
+            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted())).transpose()?, direct_photons })
         } else {
             None
         };

@@ -255,6 +255,13 @@ pub struct DirectLight<'a> {
     boxes: OnceLock<Vec<Option<(Vec3, Vec3)>>>,
     /// The distant sources sampled with the local ones.
     distant: Option<DistantDirect<'a>>,
+    /// Cells weigh their light by the geometry at their shadow ray's point
+    /// instead of taking that ray's visibility for the whole cell, which is
+    /// unbiased but noisier where the cell is fully seen. For the final
+    /// gather's single stratum a source (half of a lamp of two triangles),
+    /// where a point seen in part of a cell would get all its light or
+    /// none, and its noise averages over the gather's rays.
+    point_weighted: bool,
 }
 
 /// A mesh source cut into cells (one shadow ray each) and each cell into
@@ -262,13 +269,6 @@ pub struct DirectLight<'a> {
 struct Cells {
     coarse: Vec<[Vec3; 3]>,
     fine: Vec<Fine>,
-    /// Cells are the source's own triangles, too large to take a shadow
-    /// ray's visibility for the whole cell: a point seen in part of a
-    /// large cell would get all its light, or none (half a lamp for a
-    /// final gather's single stratum: a bias of several per cent in the
-    /// penumbrae, which gathers see from close by). Such cells weigh their
-    /// light by the geometry at the shadow ray's point, which is unbiased.
-    point_weighted: bool,
 }
 
 #[derive(Clone, Copy)]
@@ -301,7 +301,7 @@ impl Cells {
                 Fine { corners: *t, centroid: (t[0] + t[1] + t[2]) / 3.0, normal: cross.normalize_or_zero(), area: 0.5 * cross.length() }
             }));
         }
-        Some(Cells { coarse, fine, point_weighted: m == 1 })
+        Some(Cells { coarse, fine })
     }
 }
 
@@ -372,7 +372,12 @@ fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
 
 impl<'a> DirectLight<'a> {
     pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
-        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None }
+        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false }
+    }
+
+    /// The same, with cells weighted by their shadow ray's point (see the field).
+    pub fn point_weighted(self) -> Self {
+        DirectLight { point_weighted: true, ..self }
     }
 
     /// The same, also sampling the distant sources of `distant`.
@@ -590,7 +595,7 @@ impl<'a> DirectLight<'a> {
             for (cell, fine) in chosen {
                 // The share of the cell's light the fine triangles carry.
                 let mut scale = 1.0;
-                if source_cells.point_weighted {
+                if self.point_weighted {
                     let Some(g) = self.point_geometry(p, n, cell, fine[0].normal, em, rng) else { continue };
                     let sum: f32 = fine.iter().map(|t| fine_geometry(p, n, t, em).map_or(0.0, |(g, ..)| g)).sum();
                     let area = 0.5 * (cell[1] - cell[0]).cross(cell[2] - cell[0]).length();
@@ -603,7 +608,7 @@ impl<'a> DirectLight<'a> {
                 }
                 for tri in fine {
                     let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
-                    let g = if source_cells.point_weighted { g * scale } else { g };
+                    let g = if self.point_weighted { g * scale } else { g };
                     let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
                     let mut t = [0.0; 3];
                     if at.times != Times::None {

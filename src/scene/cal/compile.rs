@@ -21,7 +21,8 @@
 
 use super::builtins;
 use super::eval::fold;
-use super::program::{Callee, Def, Native, NativeFn, Node, NodeId, Pos, Program, Slot, SlotId};
+use super::builtins::Builtin;
+use super::program::{Callee, Def, Native, NativeFn, Node, NodeId, Op, Pos, Program, Slot, SlotId, OP_STACK};
 use super::{CalError, Dialect};
 use std::collections::HashMap;
 
@@ -204,8 +205,163 @@ impl Builder {
         b
     }
 
-    pub fn finish(self) -> Program {
+    pub fn finish(mut self) -> Program {
+        self.lower();
         self.prog
+    }
+
+    /// Rewrites, for speed, what evaluates the same without the indirection
+    /// (same operations in the same order, so the same bits): a use of a
+    /// variable defined as a ray channel (rayinit's `Px = $7`) reads the
+    /// channel, and a call of a small function that calls only the library
+    /// is replaced by its body with the arguments in place of the parameters
+    /// (only where each parameter is used at most once or its argument is a
+    /// leaf: an argument is computed at its first use either way, and
+    /// leaves give the same value at each use). The redefinitions are done
+    /// by then: this runs on the finished symbol table.
+    fn lower(&mut self) {
+        let n = self.prog.nodes.len();
+        for id in 0..n {
+            if let Node::Var(s) = self.prog.nodes[id] {
+                if let Some(Def::Var { body, constant: false }) = self.prog.slots[s as usize].def {
+                    if let Node::Chan(c) = self.prog.nodes[body as usize] {
+                        if c >= 1 && (c as usize <= super::CHANNELS || self.prog.dialect == Dialect::Rcalc) {
+                            self.prog.nodes[id] = Node::Chan(c);
+                        }
+                    }
+                }
+            }
+        }
+        let mut changed = false;
+        for id in 0..n {
+            let Node::Call { f: Callee::Slot(s), args, n: nargs } = self.prog.nodes[id] else { continue };
+            let Some(Def::Func { body, nparams, .. }) = self.prog.slots[s as usize].def else { continue };
+            if nargs < nparams || !self.inlinable(body, args) {
+                continue;
+            }
+            let actual: Vec<NodeId> = self.prog.arglist[args as usize..(args + nparams) as usize].to_vec();
+            let root = self.copy_body(body, &actual);
+            self.prog.nodes[id] = self.prog.nodes[root as usize];
+            self.prog.pos[id] = self.prog.pos[root as usize];
+            changed = true;
+        }
+        if changed {
+            self.prog.heights = heights(&self.prog);
+        }
+        self.postfix();
+    }
+
+    /// Postfix code for each arithmetic node (see [`Op`]) of height at most
+    /// 16 that is not part of its parent's code: the roots of definitions
+    /// and expressions, and the operands of what stays in the tree.
+    fn postfix(&mut self) {
+        let p = &mut self.prog;
+        let n = p.nodes.len();
+        let mut covered = vec![false; n];
+        for id in 0..n {
+            if p.heights[id] <= MAX_CODE_HEIGHT && simple(p, id as NodeId) {
+                let kids: Vec<NodeId> = children(p, id as NodeId).collect();
+                for k in kids {
+                    covered[k as usize] = true;
+                }
+            }
+        }
+        p.code.clear();
+        p.code_at = vec![u32::MAX; n];
+        let mut code = std::mem::take(&mut p.code);
+        for (id, &covered) in covered.iter().enumerate() {
+            if covered || p.heights[id] > MAX_CODE_HEIGHT || !simple(p, id as NodeId) {
+                continue;
+            }
+            let start = code.len();
+            let mut e = Emit { p, code: &mut code, depth: 0, top: 0, tmps: 0, params: None };
+            e.emit(id as NodeId);
+            if e.top + e.tmps > OP_STACK {
+                code.truncate(start);
+                continue;
+            }
+            code.push(Op::Ret);
+            p.code_at[id] = start as u32;
+        }
+        p.code = code;
+    }
+
+    /// A body of at most 48 nodes calling only library functions, each of
+    /// whose parameters is used at most once unless the call's argument
+    /// for it is a leaf.
+    fn inlinable(&self, body: NodeId, args: u32) -> bool {
+        let p = &self.prog;
+        let mut uses = [0u32; 16];
+        let mut todo = vec![body];
+        let mut size = 0;
+        while let Some(id) = todo.pop() {
+            size += 1;
+            if size > 48 {
+                return false;
+            }
+            match p.nodes[id as usize] {
+                Node::Num(_) | Node::Chan(_) | Node::Var(_) => {}
+                Node::Arg(i) => match uses.get_mut(i as usize) {
+                    Some(u) => *u += 1,
+                    None => return false,
+                },
+                Node::Neg(a) => todo.push(a),
+                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => {
+                    todo.extend([a, b]);
+                }
+                Node::Call { f: Callee::Slot(s), args, n } => {
+                    let slot = &p.slots[s as usize];
+                    if slot.def.is_some() || slot.lib.is_none() {
+                        return false;
+                    }
+                    todo.extend_from_slice(&p.arglist[args as usize..(args + n) as usize]);
+                }
+                Node::Call { f: Callee::Param(_), .. } => return false,
+            }
+        }
+        uses.iter().enumerate().all(|(i, &u)| {
+            u <= 1 || matches!(p.nodes[p.arglist[args as usize + i] as usize], Node::Num(_) | Node::Chan(_) | Node::Var(_) | Node::Arg(_))
+        })
+    }
+
+    /// A copy of the body `id` with parameter `i` replaced by node `actual[i]`.
+    fn copy_body(&mut self, id: NodeId, actual: &[NodeId]) -> NodeId {
+        let pos = self.prog.pos[id as usize];
+        let n = self.prog.nodes[id as usize];
+        let two = |b: &mut Self, a: NodeId, c: NodeId| (b.copy_body(a, actual), b.copy_body(c, actual));
+        let new = match n {
+            Node::Num(_) | Node::Chan(_) | Node::Var(_) => return id,
+            Node::Arg(i) => return actual[i as usize],
+            Node::Neg(a) => Node::Neg(self.copy_body(a, actual)),
+            Node::Add(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Add(a, b)
+            }
+            Node::Sub(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Sub(a, b)
+            }
+            Node::Mul(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Mul(a, b)
+            }
+            Node::Div(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Div(a, b)
+            }
+            Node::Pow(a, b) => {
+                let (a, b) = two(self, a, b);
+                Node::Pow(a, b)
+            }
+            Node::Call { f, args, n } => {
+                let new: Vec<NodeId> = (args..args + n).map(|i| self.prog.arglist[i as usize]).collect();
+                let new: Vec<NodeId> = new.into_iter().map(|a| self.copy_body(a, actual)).collect();
+                let start = self.prog.arglist.len() as u32;
+                self.prog.arglist.extend_from_slice(&new);
+                Node::Call { f, args: start, n }
+            }
+        };
+        self.node(new, pos)
     }
 
     /// Goes on building a finished program (its symbol table rebuilt).
@@ -726,4 +882,216 @@ pub fn context_path(name: &str) -> String {
         c.pop();
     }
     c
+}
+
+/// Tallest node given postfix code (its value stack stays within `OP_STACK`).
+const MAX_CODE_HEIGHT: u32 = 16;
+
+/// The library functions postfix code calls, with their fixed arity.
+fn postfix_builtin(b: Builtin, n: u32) -> bool {
+    use Builtin::*;
+    match b {
+        If | Select | Min | Max | Arg | Native(_) => false,
+        _ => n == b.nargs(),
+    }
+}
+
+/// A node postfix code computes itself (not by the tree walker): an
+/// operator, a library call of fixed arity, or a call of a function whose
+/// body is all such (see [`inline_body`]).
+fn simple(p: &Program, id: NodeId) -> bool {
+    simple_lib(p, id) || inline_body(p, id).is_some()
+}
+
+fn simple_lib(p: &Program, id: NodeId) -> bool {
+    match p.nodes[id as usize] {
+        Node::Neg(_) | Node::Add(..) | Node::Sub(..) | Node::Mul(..) => true,
+        Node::Call { f: Callee::Slot(s), n, .. } => {
+            let slot = &p.slots[s as usize];
+            slot.def.is_none() && slot.lib.is_some_and(|b| postfix_builtin(b, n))
+        }
+        _ => false,
+    }
+}
+
+/// Postfix code runs a call of a defined function in place when its body
+/// (at most 48 nodes, at most 8 parameters) is operators, library calls
+/// and leaves: straight-line code, so an argument is computed where its
+/// parameter is first used, as the tree walker's lazy arguments are, and
+/// kept in a temporary for the later uses. The body and parameter count.
+fn inline_body(p: &Program, id: NodeId) -> Option<(NodeId, u32)> {
+    let Node::Call { f: Callee::Slot(s), n, .. } = p.nodes[id as usize] else { return None };
+    let Some(Def::Func { body, nparams, .. }) = p.slots[s as usize].def else { return None };
+    if n < nparams || nparams > 8 {
+        return None;
+    }
+    let mut todo = vec![body];
+    let mut size = 0;
+    while let Some(x) = todo.pop() {
+        size += 1;
+        match p.nodes[x as usize] {
+            Node::Num(_) | Node::Chan(_) | Node::Var(_) => {}
+            Node::Arg(i) if i < nparams => {}
+            _ if size <= 48 && simple_lib(p, x) => todo.extend(children(p, x)),
+            _ => return None,
+        }
+    }
+    Some((body, nparams))
+}
+
+/// A parameter of a call being emitted in place: its argument, its uses
+/// in the body and the temporary holding it once computed.
+struct Param {
+    arg: NodeId,
+    uses: u32,
+    tmp: Option<usize>,
+}
+
+/// Appends the postfix code of a node (height at most `MAX_CODE_HEIGHT`,
+/// so the recursion is shallow), tracking the stack depth (`top` the
+/// deepest) and the temporaries, which live at the stack's far end.
+struct Emit<'a> {
+    p: &'a Program,
+    code: &'a mut Vec<Op>,
+    depth: usize,
+    top: usize,
+    tmps: usize,
+    /// The parameters of the call whose body is being emitted.
+    params: Option<Vec<Param>>,
+}
+
+impl Emit<'_> {
+    fn push(&mut self, op: Op) {
+        self.code.push(op);
+        self.depth += 1;
+        self.top = self.top.max(self.depth);
+    }
+
+    fn emit(&mut self, id: NodeId) {
+        let p = self.p;
+        match p.nodes[id as usize] {
+            Node::Num(x) => self.push(Op::Num(x)),
+            Node::Chan(c) => self.push(Op::Chan(c, id)),
+            Node::Var(s) => self.push(Op::Var(s, id)),
+            Node::Arg(i) => self.param(i, id),
+            Node::Neg(a) => {
+                self.emit(a);
+                self.code.push(Op::Neg);
+            }
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => {
+                let k = |x: NodeId| match p.nodes[x as usize] {
+                    Node::Num(c) => Some(c),
+                    _ => None,
+                };
+                let op = match (p.nodes[id as usize], k(a), k(b)) {
+                    (Node::Add(..), _, Some(c)) => Some((a, Op::AddK(c))),
+                    (Node::Sub(..), _, Some(c)) => Some((a, Op::SubK(c))),
+                    (Node::Mul(..), _, Some(c)) => Some((a, Op::MulK(c))),
+                    (Node::Add(..), Some(c), None) => Some((b, Op::KAdd(c))),
+                    (Node::Sub(..), Some(c), None) => Some((b, Op::KSub(c))),
+                    (Node::Mul(..), Some(c), None) => Some((b, Op::KMul(c))),
+                    _ => None,
+                };
+                if let Some((x, op)) = op {
+                    self.emit(x);
+                    self.code.push(op);
+                    return;
+                }
+                self.emit(a);
+                self.emit(b);
+                self.code.push(match p.nodes[id as usize] {
+                    Node::Add(..) => Op::Add,
+                    Node::Sub(..) => Op::Sub,
+                    _ => Op::Mul,
+                });
+                self.depth -= 1;
+            }
+            Node::Call { f: Callee::Slot(s), args, n } if simple_lib(p, id) => {
+                let Some(b) = p.slots[s as usize].lib else { unreachable!("simple_lib() checked the library function") };
+                self.push(Op::LibEnter);
+                for &a in &p.arglist[args as usize..(args + n) as usize] {
+                    self.emit(a);
+                }
+                self.code.push(Op::Lib(b));
+                self.depth -= n as usize;
+            }
+            Node::Call { args, .. } if self.params.is_none() && inline_body(p, id).is_some() => {
+                let Some((body, nparams)) = inline_body(p, id) else { return };
+                let mut params: Vec<Param> =
+                    (0..nparams).map(|i| Param { arg: p.arglist[(args + i) as usize], uses: 0, tmp: None }).collect();
+                let mut todo = vec![body];
+                while let Some(x) = todo.pop() {
+                    match p.nodes[x as usize] {
+                        Node::Arg(i) => params[i as usize].uses += 1,
+                        _ => todo.extend(children(p, x)),
+                    }
+                }
+                self.params = Some(params);
+                self.emit(body);
+                self.params = None;
+            }
+            _ => self.push(Op::Node(id)),
+        }
+    }
+
+    /// A parameter's value: outside an in-place body the activation's
+    /// argument; inside one, the call's argument computed at its first use.
+    fn param(&mut self, i: u32, id: NodeId) {
+        let Some(params) = &mut self.params else { return self.push(Op::Arg(i, id)) };
+        let q = &mut params[i as usize];
+        let (arg, uses, tmp) = (q.arg, q.uses, q.tmp);
+        let leaf = matches!(self.p.nodes[arg as usize], Node::Num(_) | Node::Chan(_) | Node::Var(_) | Node::Arg(_));
+        if let Some(t) = tmp {
+            return self.push(Op::Load(t));
+        }
+        // The argument belongs to the caller: emitted outside the body.
+        let saved = self.params.take();
+        self.emit(arg);
+        self.params = saved;
+        if uses > 1 && !leaf {
+            let t = self.tmps;
+            self.tmps += 1;
+            self.code.push(Op::Tee(t));
+            if let Some(params) = &mut self.params {
+                params[i as usize].tmp = Some(t);
+            }
+        }
+    }
+}
+
+/// The operands of node `id`.
+fn children(p: &Program, id: NodeId) -> impl Iterator<Item = NodeId> + '_ {
+    let (two, args): ([Option<NodeId>; 2], &[NodeId]) = match p.nodes[id as usize] {
+        Node::Neg(a) => ([Some(a), None], &[]),
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => ([Some(a), Some(b)], &[]),
+        Node::Call { args, n, .. } => ([None, None], &p.arglist[args as usize..(args + n) as usize]),
+        _ => ([None, None], &[]),
+    };
+    two.into_iter().flatten().chain(args.iter().copied())
+}
+
+/// Every node's height (1 + its tallest operand), without recursion (a
+/// chain of sums may be as long as the source).
+fn heights(p: &Program) -> Vec<u32> {
+    let n = p.nodes.len();
+    let mut h = vec![0u32; n];
+    let mut todo: Vec<(NodeId, bool)> = Vec::new();
+    for root in 0..n as NodeId {
+        if h[root as usize] != 0 {
+            continue;
+        }
+        todo.push((root, false));
+        while let Some((id, expanded)) = todo.pop() {
+            if h[id as usize] != 0 {
+                continue;
+            }
+            if expanded {
+                h[id as usize] = 1 + children(p, id).map(|c| h[c as usize]).max().unwrap_or(0);
+            } else {
+                todo.push((id, true));
+                todo.extend(children(p, id).filter(|&c| h[c as usize] == 0).map(|c| (c, false)));
+            }
+        }
+    }
+    h
 }

@@ -8,7 +8,7 @@
 
 use super::builtins::Builtin;
 use super::noise::{fnoise3, NoiseCache};
-use super::program::{Callee, Def, Node, NodeId, Program, SlotId};
+use super::program::{Callee, Def, Node, NodeId, Op, Program, SlotId, OP_STACK};
 use super::{EvalError, FnHandle, RayState, VarHandle, ExprHandle, CHANNELS};
 use std::sync::Arc;
 
@@ -209,16 +209,131 @@ impl State {
         0.0
     }
 
+    /// The value of node `id`: by its postfix code if it has some.
+    #[inline]
     fn ev(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
+        match p.code_at.get(id as usize) {
+            Some(&at) if at != NONE => self.run(p, at as usize, act),
+            _ => self.tree(p, id, act),
+        }
+    }
+
+    /// Runs postfix code from `pc` (the same operations in the same order
+    /// as the tree walker, errno and the slow paths included).
+    fn run(&mut self, p: &Program, pc: usize, act: u32) -> f64 {
+        // The top of the stack lives in `acc`, the rest in `st`; indices
+        // are masked to its size, so no bounds checks (the compiler keeps
+        // the depth within it).
+        const M: usize = OP_STACK - 1;
+        let mut st = [0.0f64; OP_STACK];
+        let mut sp = 0usize;
+        let mut acc = 0.0f64;
+        for &op in &p.code[pc..] {
+            let v = match op {
+                Op::Num(x) => x,
+                Op::Chan(c, id) => {
+                    if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() {
+                        self.chan[c as usize - 1]
+                    } else {
+                        self.chan(p, c, id)
+                    }
+                }
+                Op::Var(s, id) => {
+                    let t = self.stamp[s as usize];
+                    if t == self.clock || t == FOREVER {
+                        self.cache[s as usize]
+                    } else {
+                        self.var(p, s, id)
+                    }
+                }
+                Op::Arg(i, id) => self.arg(p, act, i, id),
+                Op::Node(id) => self.tree(p, id, act),
+                Op::LibEnter => f64::from(u8::from(std::mem::take(&mut self.errno))),
+                Op::Load(k) => st[M - (k & M)],
+                Op::Ret => return acc,
+                _ => {
+                    // `c + acc`, not `acc += c`: the operands in the order written.
+                    #[allow(clippy::assign_op_pattern)]
+                    match op {
+                        Op::Neg => acc = -acc,
+                        Op::AddK(c) => acc += c,
+                        Op::SubK(c) => acc -= c,
+                        Op::MulK(c) => acc *= c,
+                        Op::KAdd(c) => acc = c + acc,
+                        Op::KSub(c) => acc = c - acc,
+                        Op::KMul(c) => acc = c * acc,
+                        Op::Tee(k) => st[M - (k & M)] = acc,
+                        Op::Add | Op::Sub | Op::Mul => {
+                            sp = sp.wrapping_sub(1);
+                            let a = st[sp & M];
+                            acc = match op {
+                                Op::Add => a + acc,
+                                Op::Sub => a - acc,
+                                _ => a * acc,
+                            };
+                        }
+                        Op::Lib(b) => {
+                            // The arguments are the n - 1 below the top and the
+                            // top; below them the saved errno.
+                            let n = b.nargs() as usize;
+                            let b0 = sp.wrapping_sub(n - 1);
+                            let mut x = [st[b0 & M], st[b0.wrapping_add(1) & M], 0.0];
+                            x[n - 1] = acc;
+                            let v = self.postfix_builtin(b, &x[..n]);
+                            sp = b0.wrapping_sub(1);
+                            acc = if self.errno {
+                                0.0
+                            } else {
+                                self.errno = st[sp & M] != 0.0;
+                                v
+                            };
+                        }
+                        _ => {}
+                    }
+                    continue;
+                }
+            };
+            st[sp & M] = acc;
+            sp = sp.wrapping_add(1);
+            acc = v;
+        }
+        acc
+    }
+
+    /// A library function of postfix code on its computed arguments (what
+    /// `builtin` does with them).
+    fn postfix_builtin(&mut self, b: Builtin, x: &[f64]) -> f64 {
+        use Builtin::*;
+        match b {
+            Atan2 => x[0].atan2(x[1]),
+            Fnoise3 => fnoise3([x[0], x[1], x[2]]),
+            Noise3x => self.noise.noise3([x[0], x[1], x[2]], 0),
+            Noise3y => self.noise.noise3([x[0], x[1], x[2]], 1),
+            Noise3z => self.noise.noise3([x[0], x[1], x[2]], 2),
+            Noise3 => self.noise.noise3([x[0], x[1], x[2]], 3),
+            _ => b.math1(x[0]),
+        }
+    }
+
+    fn tree(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
         match p.nodes[id as usize] {
             Node::Num(x) => x,
             Node::Chan(c) => self.chan(p, c, id),
             Node::Var(s) => self.var(p, s, id),
             Node::Arg(i) => self.arg(p, act, i, id),
-            Node::Neg(a) => -self.ev(p, a, act),
-            Node::Add(a, b) => self.ev(p, a, act) + self.ev(p, b, act),
-            Node::Sub(a, b) => self.ev(p, a, act) - self.ev(p, b, act),
-            Node::Mul(a, b) => self.ev(p, a, act) * self.ev(p, b, act),
+            Node::Neg(a) => -self.operand(p, a, act),
+            Node::Add(a, b) => {
+                let x = self.operand(p, a, act);
+                x + self.operand(p, b, act)
+            }
+            Node::Sub(a, b) => {
+                let x = self.operand(p, a, act);
+                x - self.operand(p, b, act)
+            }
+            Node::Mul(a, b) => {
+                let x = self.operand(p, a, act);
+                x * self.operand(p, b, act)
+            }
             Node::Div(a, b) => {
                 // calexpr.c: the divisor first; division by zero gives 0.
                 let d = self.ev(p, b, act);
@@ -266,7 +381,7 @@ impl State {
                     self.arg(p, act, i, id)
                 }
             }
-            Node::Var(v) if self.stamp[v as usize] == self.clock => self.cache[v as usize],
+            Node::Var(v) if self.stamp[v as usize] == self.clock || self.stamp[v as usize] == FOREVER => self.cache[v as usize],
             _ => self.ev(p, id, act),
         }
     }
