@@ -354,8 +354,11 @@ impl Renderer {
     /// otherwise (every quantity alike, so that a step ends at the steady
     /// value; `seed` never gathers).
     pub fn points(&self, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<PointTracer<'_>> {
-        let cfg = EstimateConfig { gather: Some(cfg.gather.unwrap_or(POINT_GATHER)), ..cfg.clone() };
-        let (ctx, resolved) = self.context(&cfg, time, POINT_SHADOW_SAMPLES)?;
+        let gather = cfg.gather.unwrap_or(POINT_GATHER);
+        let cfg = EstimateConfig { gather: Some(gather), ..cfg.clone() };
+        // The point's own direct light as finely sampled as its gather (in a
+        // penumbra 256 shadow rays leave the larger error).
+        let (ctx, resolved) = self.context(&cfg, time, POINT_SHADOW_SAMPLES.max(gather))?;
         let settings = FrameSettings { quantity: resolved.quantity, clock: resolved.clock, time: time.unwrap_or(0.0), blur: resolved.blur, ..Default::default() };
         Ok(PointTracer {
             scratch: Neighbours::with_capacity(cfg.n),
