@@ -579,6 +579,7 @@ impl<'a> DirectLight<'a> {
     /// its point arrivals.
     fn arrivals(&self, at: &SampleAt, timing: &Timing, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, to: &mut impl Receive) {
         let Timing { c, delay, earliest } = *timing;
+        let inv_c = 1.0 / c;
         let SampleAt { p, n, part, .. } = *at;
         let all_cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
@@ -616,8 +617,9 @@ impl<'a> DirectLight<'a> {
                         // Distance is convex: the corners' linear spread puts the
                         // light late. For a quadratic distance the triangle's mean
                         // is (3·d(centroid) + the corners' mean) / 4; shift to it.
-                        let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) / 3.0);
-                        t = dist.map(|v| (v + shift) / c + delay);
+                        // (Multiplications: the divisions were a tenth of a cube's direct light.)
+                        let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) * (1.0 / 3.0));
+                        t = dist.map(|v| (v + shift) * inv_c + delay);
                         t.sort_by(f64::total_cmp);
                         if t[0] < earliest {
                             t = t.map(|v| v + (earliest - t[0]));
