@@ -32,7 +32,7 @@
 
 use super::fresnel::reflect;
 use super::patterns::{Chains, PatternContext};
-use super::{lambert, mean, scale, Context, Lobe, Mode, Sample};
+use super::{bright, lambert, mean, scale, times, Context, Lobe, Mode, Sample};
 use crate::base::sampling::Rng;
 use crate::scene::{ModifierId, Rgb};
 use glam::Vec3;
@@ -57,15 +57,6 @@ pub struct BrtdAt<'a> {
     pub pcol: Rgb,
     pub chains: &'a Chains,
     pub at: PatternContext,
-}
-
-fn times(a: Rgb, b: Rgb) -> Rgb {
-    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
-}
-
-/// Radiance's `bright()` (its default primaries).
-fn bright(c: Rgb) -> f32 {
-    0.265_074 * c[0] + 0.670_115 * c[1] + 0.064_811 * c[2]
 }
 
 impl BrtdAt<'_> {

@@ -254,8 +254,14 @@ pub struct Bsdf<'a> {
     kind: Kind<'a>,
 }
 
+/// Channel by channel product.
 fn times(c: Rgb, k: Rgb) -> Rgb {
     [c[0] * k[0], c[1] * k[1], c[2] * k[2]]
+}
+
+/// Radiance's `bright()` (its default primaries), as the function materials weigh colours.
+fn bright(c: Rgb) -> f32 {
+    0.265_074 * c[0] + 0.670_115 * c[1] + 0.064_811 * c[2]
 }
 
 impl Bsdf<'_> {

@@ -31,7 +31,7 @@
 use super::aniso::Frame;
 use super::fresnel::reflect;
 use super::patterns::{Chains, PatternContext};
-use super::{lambert, mean, scale, Context, Lobe, Mode, Sample};
+use super::{bright, lambert, mean, scale, times, Context, Lobe, Mode, Sample};
 use crate::base::sampling::Rng;
 use crate::scene::model::CompMod;
 use crate::scene::{ModifierId, Rgb};
@@ -85,14 +85,6 @@ impl Parts {
 /// m_wgmdf.c's FRESNE.
 fn fresne(c: f32) -> f32 {
     (-5.85 * c).exp() - 0.002_029_43
-}
-
-fn times(a: Rgb, b: Rgb) -> Rgb {
-    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
-}
-
-fn bright(c: Rgb) -> f32 {
-    0.265_074 * c[0] + 0.670_115 * c[1] + 0.064_811 * c[2]
 }
 
 /// A WGMDfunc at one hit (small: the parts are resolved where needed).
