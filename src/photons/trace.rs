@@ -151,7 +151,7 @@ impl Tracer<'_> {
             }
             let n = hit.facing(&ray);
             let shaded = self.shading.at(&hit, &ray);
-            unscattered &= shaded == Shaded::Transparent;
+            unscattered &= matches!(shaded, Shaded::Transparent);
             let bsdf = match shaded {
                 Shaded::Emitter(_) => return,
                 Shaded::Transparent => {
@@ -160,7 +160,8 @@ impl Tracer<'_> {
                 }
                 Shaded::Surface(bsdf) => bsdf,
             };
-            if focus > 0.0 && bsdf.is_diffuse() {
+            let diffuse = bsdf.is_diffuse();
+            if focus > 0.0 && diffuse {
                 // Specular surfaces before it (mirrors, glass) pass the
                 // distance on, as Radiance's virtual sources and shadow rays
                 // through glass keep the spot's focus.
@@ -168,7 +169,7 @@ impl Tracer<'_> {
                 flux = flux.map(|f| f * k);
                 focus = 0.0;
             }
-            if bsdf.is_diffuse() {
+            if diffuse {
                 out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
                 for c in 0..3 {
                     flux_sum[c] += flux[c] as f64;

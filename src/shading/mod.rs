@@ -160,7 +160,12 @@ pub struct Sample {
 
 impl Sample {
     /// The throughput `t` after this event.
+    #[inline]
     pub fn apply(&self, t: Rgb) -> Rgb {
+        // x / 1 is x: most samples skip the three divisions.
+        if self.prob == 1.0 {
+            return [0, 1, 2].map(|c| t[c] * self.weight[c]);
+        }
         [0, 1, 2].map(|c| t[c] * self.weight[c] / self.prob)
     }
 }

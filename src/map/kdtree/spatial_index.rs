@@ -150,12 +150,22 @@ fn build_index(nodes: &mut [Entry], fork_depth: u32) {
     // finds the same axis at a fraction of a full scan per level.
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
-    let stride = if nodes.len() > 1024 { nodes.len() / 256 } else { 1 };
-    for e in nodes.iter().step_by(stride) {
+    let mut grow = |e: &Entry| {
         for a in 0..3 {
             lo[a] = lo[a].min(e.x[a]);
             hi[a] = hi[a].max(e.x[a]);
         }
+    };
+    // Plain loops: `step_by` compiles to a slower one, and most levels scan every entry.
+    if nodes.len() > 1024 {
+        let stride = nodes.len() / 256;
+        let mut i = 0;
+        while i < nodes.len() {
+            grow(&nodes[i]);
+            i += stride;
+        }
+    } else {
+        nodes.iter().for_each(grow);
     }
     let e: [f32; 3] = std::array::from_fn(|a| hi[a] - lo[a]);
     let axis = (1..3).fold(0, |best, a| if e[a] > e[best] { a } else { best });
