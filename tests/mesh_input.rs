@@ -124,3 +124,31 @@ fn our_obj2mesh_writes_what_our_reader_reads() {
         assert!(written.iter().any(|t| near(t, &canonical(&f.v))));
     }
 }
+
+/// Rays 1–3 meet a mesh whose vertex normals lean 30° (flat shading would be
+/// 15 % brighter), rays 4–7 a mesh coloured by its `Lu` (the triangles'
+/// barycentric u would be up to 2.6× off): Radiance's `rtrace -ab 0` within
+/// 1 % (the sphere's shadow-ray sampling), from the `.rtm` and the `.obj`.
+#[test]
+fn vertex_normals_and_uv_shade_as_radiance() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mesh/smooth");
+    let first = |text: &str| -> Vec<f64> { text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.split_whitespace().next().unwrap().parse().unwrap()).collect() };
+    let want = first(&std::fs::read_to_string(data.join("radiance_ab0.txt")).unwrap());
+    assert_eq!(want.len(), 7);
+    for scene in ["smooth.rad", "smooth-obj.rad"] {
+        let map = dir.path().join(format!("{scene}.tpm"));
+        let sl = |args: &[&str], stdin: std::process::Stdio| {
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_slowlight")).args(args).current_dir(&data).stdin(stdin).output().unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            String::from_utf8(o.stdout).unwrap()
+        };
+        sl(&["mkpmap", "-apt", map.to_str().unwrap(), "5k", "3e8", scene], std::process::Stdio::null());
+        let rays = std::fs::File::open(data.join("rays.txt")).unwrap();
+        let got = first(&sl(&["rtrace", "-h", "-ap", map.to_str().unwrap(), "50", scene], rays.into()));
+        assert_eq!(got.len(), want.len());
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert!((g / w - 1.0).abs() < 0.01, "{scene} ray {}: {g} vs Radiance {w}", i + 1);
+        }
+    }
+}

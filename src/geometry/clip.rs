@@ -179,7 +179,7 @@ impl Intersector for Clipped {
                     blind.update(&a.cancels, ray.d.dot(h.n) < 0.0);
                     if let Some(face) = a.face {
                         if self.inside_cancelled(offset_origin(h.p, h.n, ray.d), ray.d, &a.cancels) {
-                            return Some(Hit { t, n: -h.n, surface: face, ..h });
+                            return Some(Hit { t, n: -h.n, ns: -h.ns, surface: face, ..h });
                         }
                     }
                 }

@@ -25,6 +25,7 @@
 use super::bvh::{BoxTree, Bvh};
 use super::shapes::{self, PreparedRay};
 use super::{Hit, Intersector, Ray};
+use crate::scene::mesh::VertexAttrs;
 use crate::scene::{Scene, Shape};
 use glam::{Affine3A, DAffine3, DVec3, Vec3};
 
@@ -59,6 +60,8 @@ pub fn object_bvh(scene: &Scene, k: usize, include: &dyn Fn(usize) -> bool) -> B
 pub struct Instanced {
     own: Bvh,
     objects: Vec<Bvh>,
+    /// Per object, its surfaces' vertex normals and (u, v) (empty: none).
+    vertices: Vec<Vec<Option<VertexAttrs>>>,
     placed: Vec<Placed>,
     tree: BoxTree,
 }
@@ -91,7 +94,8 @@ impl Instanced {
                 })
             }));
         }
-        Instanced { own, objects, placed, tree: BoxTree::new(boxes.into_iter()) }
+        let vertices = scene.objects.iter().map(|o| o.vertices.clone()).collect();
+        Instanced { own, objects, vertices, placed, tree: BoxTree::new(boxes.into_iter()) }
     }
 
     /// Bytes held by the instance level (placements and top tree), and by the objects' BVHs.
@@ -118,11 +122,16 @@ impl Intersector for Instanced {
                 if let Some(h) = self.objects[pl.object as usize].intersect(&self.local_ray(k as usize, ray), t) {
                     t = h.t;
                     let m = pl.to_world.matrix3;
+                    let n = (m * h.n).normalize();
+                    // A mesh triangle's vertex normals and (u, v), interpolated in its own space.
+                    let attrs = self.vertices[pl.object as usize].get(h.surface as usize).and_then(Option::as_ref);
+                    let (ns, uv) = attrs.map_or((None, None), |a| a.at(h.p));
                     best = Some(Hit {
                         t: h.t,
                         p: pl.to_world.transform_point3(h.p),
-                        n: (m * h.n).normalize(),
-                        uv: h.uv,
+                        n,
+                        ns: ns.map_or(n, |v| (m * v).normalize()),
+                        uv: uv.unwrap_or(h.uv),
                         tangent: m * h.tangent,
                         surface: pl.base + h.surface,
                     });

@@ -58,6 +58,9 @@ pub struct Hit {
     /// Unit geometric normal on the surface's front side (Radiance's
     /// orientation: polygons counter-clockwise, spheres outward, bubbles inward).
     pub n: Vec3,
+    /// Unit shading normal before textures, on the same side: a mesh
+    /// triangle's interpolated vertex normal, else `n`.
+    pub ns: Vec3,
     /// Surface parameters (u, v) at the hit (see [`shapes::SurfacePoint`]).
     pub uv: Vec2,
     /// Direction of growing u in the surface, perpendicular to `n` (not
@@ -71,7 +74,7 @@ impl Hit {
     /// The hit at `t` on a surface point of surface `surface`.
     #[inline]
     pub fn new(t: f32, sp: SurfacePoint, surface: u32) -> Self {
-        Hit { t, p: sp.p, n: sp.n, uv: sp.uv, tangent: sp.tangent, surface }
+        Hit { t, p: sp.p, n: sp.n, ns: sp.n, uv: sp.uv, tangent: sp.tangent, surface }
     }
 
     /// The local frame's unit tangent along u and `n × tangent` (with `n`, right-handed).

@@ -27,6 +27,9 @@ use std::path::PathBuf;
 pub struct Object {
     pub file: PathBuf,
     pub surfaces: Vec<Surface>,
+    /// Per surface, a mesh triangle's vertex normals and (u, v); empty when
+    /// no surface has any.
+    pub vertices: Vec<Option<super::mesh::VertexAttrs>>,
     /// The instances inside it, in its own coordinates.
     pub nested: Vec<Nested>,
 }

@@ -44,6 +44,41 @@ pub struct MeshFace {
     pub material: Option<usize>,
 }
 
+/// A mesh triangle's corners with what they carry: Radiance's o_mesh.c
+/// interpolates the normals (as a normal perturbation) and (u, v) (as `Lu`,
+/// `Lv`) by the hit's barycentric weights, in the mesh's own coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexAttrs {
+    pub v: [Vec3; 3],
+    pub n: Option<[Vec3; 3]>,
+    pub uv: Option<[Vec2; 3]>,
+}
+
+impl VertexAttrs {
+    /// The barycentric weights of `p` (projected onto the triangle's
+    /// plane); `None` for a degenerate triangle.
+    pub fn weights(&self, p: Vec3) -> Option<[f32; 3]> {
+        let [a, b, c] = self.v;
+        let n = (b - a).cross(c - a);
+        let area2 = n.length_squared();
+        if area2 <= 0.0 || !area2.is_finite() {
+            return None;
+        }
+        let w1 = (p - a).cross(c - a).dot(n) / area2;
+        let w2 = (b - a).cross(p - a).dot(n) / area2;
+        Some([1.0 - w1 - w2, w1, w2])
+    }
+
+    /// The unit interpolated normal (if the corners have normals and it is
+    /// not zero) and (u, v) at `p`.
+    pub fn at(&self, p: Vec3) -> (Option<Vec3>, Option<Vec2>) {
+        let Some(w) = self.weights(p) else { return (None, None) };
+        let n = self.n.and_then(|n| (n[0] * w[0] + n[1] * w[1] + n[2] * w[2]).try_normalize());
+        let uv = self.uv.map(|t| t[0] * w[0] + t[1] * w[1] + t[2] * w[2]);
+        (n, uv)
+    }
+}
+
 /// A mesh as read: its materials (frozen objects for `.rtm`, names only
 /// for `.obj`) and faces.
 #[derive(Clone, Debug, PartialEq, Default)]

@@ -27,13 +27,14 @@
 use super::error::SceneError;
 use super::instance::{Block, Instance, Nested, Object};
 use super::lexer::Tok;
-use super::mesh;
+use super::mesh::{self, VertexAttrs};
 use super::model::{Material, MaterialId, Shape};
 use super::modifier::{ModKind, ModifierId};
 use super::octree::{self, FrozenObject};
 use super::parser::{clip, Loader, Prim, Source};
 use super::types;
 use super::xform::{parse_transform, XformCtx};
+use glam::Vec3;
 use std::path::{Path, PathBuf};
 
 /// Most octrees inside each other (the scene's own level not counted).
@@ -216,7 +217,7 @@ impl Loader<'_> {
         }
         let nested = self.absorb_objects(&mut inner, shift);
         self.scene.files.append(&mut inner.scene.files);
-        Ok(self.add_object(path, canon, surfaces, nested))
+        Ok(self.add_object(path, canon, surfaces, Vec::new(), nested))
     }
 
     /// Moves the objects an inner loader read into this scene (one already
@@ -244,7 +245,7 @@ impl Loader<'_> {
                 n.material = sm(n.material);
             }
             let nested = std::mem::take(&mut o.nested);
-            to.push(self.add_object(&o.file, std::mem::take(&mut canon[k]), o.surfaces, nested));
+            to.push(self.add_object(&o.file, std::mem::take(&mut canon[k]), o.surfaces, o.vertices, nested));
         }
         inner
             .scene
@@ -260,8 +261,8 @@ impl Loader<'_> {
             .collect()
     }
 
-    fn add_object(&mut self, path: &Path, canon: PathBuf, surfaces: Vec<super::model::Surface>, nested: Vec<Nested>) -> u32 {
-        self.scene.objects.push(Object { file: path.to_path_buf(), surfaces, nested });
+    fn add_object(&mut self, path: &Path, canon: PathBuf, surfaces: Vec<super::model::Surface>, vertices: Vec<Option<VertexAttrs>>, nested: Vec<Nested>) -> u32 {
+        self.scene.objects.push(Object { file: path.to_path_buf(), surfaces, vertices, nested });
         let k = self.scene.objects.len() as u32 - 1;
         self.instanced.insert(canon, k);
         k
@@ -296,18 +297,29 @@ impl Loader<'_> {
             return Err(src.err(line, format!("'{}' is neither a Radiance mesh (.rtm) nor a Wavefront .obj file", clip(file))));
         };
         let loc = super::model::Location { file: std::sync::Arc::new(path.to_path_buf()), line: 0 };
-        let surfaces = mesh
-            .faces
-            .into_iter()
-            .enumerate()
-            .map(|(k, f)| {
-                let material = f.material.and_then(|m| ids[m]);
-                let modifier = f.material.map_or("void".to_string(), |m| mesh.materials.get(m).map_or_else(|| mesh.names[m].clone(), |o| o.name.clone()));
-                super::model::Surface { name: format!("face{k}"), shape: Shape::Polygon { vertices: f.v }, material, modifier, loc: super::model::Location { line: k + 1, ..loc.clone() } }
-            })
-            .collect();
+        let (mut surfaces, mut vertices) = (Vec::with_capacity(mesh.faces.len()), Vec::new());
+        for (k, f) in mesh.faces.into_iter().enumerate() {
+            let material = f.material.and_then(|m| ids[m]);
+            let modifier = f.material.map_or("void".to_string(), |m| mesh.materials.get(m).map_or_else(|| mesh.names[m].clone(), |o| o.name.clone()));
+            let surface = |vertices: Vec<Vec3>| super::model::Surface { name: format!("face{k}"), shape: Shape::Polygon { vertices }, material, modifier: modifier.clone(), loc: super::model::Location { line: k + 1, ..loc.clone() } };
+            if f.n.is_none() && f.uv.is_none() {
+                surfaces.push(surface(f.v));
+                continue;
+            }
+            // Normals and (u, v) interpolate over triangles: a polygon
+            // face (from an .obj) becomes a fan of them, as obj2mesh makes.
+            vertices.resize(surfaces.len(), None);
+            for i in 1..f.v.len().saturating_sub(1) {
+                let c = [0, i, i + 1];
+                vertices.push(Some(VertexAttrs { v: c.map(|j| f.v[j]), n: f.n.as_ref().map(|n| c.map(|j| n[j])), uv: f.uv.as_ref().map(|t| c.map(|j| t[j])) }));
+                surfaces.push(surface(c.map(|j| f.v[j]).to_vec()));
+            }
+        }
+        if !vertices.is_empty() {
+            vertices.resize(surfaces.len(), None);
+        }
         self.scene.files.push(path.to_path_buf());
-        Ok(self.add_object(path, canon, surfaces, Vec::new()))
+        Ok(self.add_object(path, canon, surfaces, vertices, Vec::new()))
     }
 }
 

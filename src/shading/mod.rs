@@ -577,7 +577,12 @@ impl Shading {
         // Only the boundaries of media attenuate by the length travelled.
         let inside_len = if matches!(kind, Kind::Dielectric(_) | Kind::Interface(_)) { hit.t * ray.d.length() } else { 0.0 };
         let front = hit.front(ray);
-        let n = m.normal(hit.facing(ray), front, ray.d);
+        // A mesh's vertex normal perturbs the normal before textures do (o_mesh.c).
+        let n = if hit.ns == hit.n {
+            m.normal(hit.facing(ray), front, ray.d)
+        } else {
+            Modified { pert: m.pert + (hit.ns - hit.n), ..*m }.normal(hit.facing(ray), front, ray.d)
+        };
         Shaded::Surface(Bsdf { n, front, inside_len, kind })
     }
 

@@ -21,7 +21,7 @@ const CHI2_TESTS: f64 = 38.0;
 fn bsdf(m: Material) -> Bsdf<'static> {
     let Shader::Scatter(kind) = Shader::of(&m, None, &|_| None) else { panic!("{m:?} does not scatter") };
     let chains: &'static Chains = Box::leak(Box::new(Chains::new(&crate::scene::parser::parse_str("", "t.rad", &Default::default()).unwrap())));
-    let at = PatternContext { p: Vec3::ZERO, d: -Vec3::Z, n: Vec3::Z, uv: Vec2::ZERO, t: 1.0 };
+    let at = PatternContext { p: Vec3::ZERO, d: -Vec3::Z, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, t: 1.0 };
     Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)).at(None, [1.0; 3], chains, || at) }
 }
 
@@ -489,7 +489,7 @@ fn a_bsdf_scene_shades_its_surfaces_from_one_table() {
     );
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
-    let hit = |surface: usize| Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: surface as u32 };
+    let hit = |surface: usize| Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: surface as u32 };
     let from_above = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
     let from_below = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
     let (Shaded::Surface(a), Shaded::Surface(b), Shaded::Surface(c)) =
@@ -782,7 +782,7 @@ fn orientation_varies_over_the_surface() {
     .unwrap();
     let shading = Shading::new(&scene);
     let at = |x: f32| {
-        let hit = Hit { t: 1.0, p: Vec3::new(x, 0.0, 0.0), n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+        let hit = Hit { t: 1.0, p: Vec3::new(x, 0.0, 0.0), n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
         let Shaded::Surface(b) = shading.at(&hit, &Ray::new(Vec3::new(x, 0.0, 1.0), -Vec3::Z)) else { panic!() };
         let Kind::Aniso(a) = b.kind else { panic!("{:?}", b.kind) };
         a.orient
@@ -799,7 +799,7 @@ fn with_function(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
     let text = format!("{m}\nf polygon floor 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n").replace("FILE", &format!("{dir}/tests/data/materials/funcbrdf.cal"));
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
-    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
     let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
     f(&b)
 }
@@ -870,7 +870,7 @@ fn with_material(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
     let text = format!("{m}\nm polygon floor 0 0 12 -1 -1 0 1 -1 0 1 1 0 -1 1 0\n").replace("FILE", &format!("{dir}/tests/data/materials/"));
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
-    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+    let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
     let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
     f(&b)
 }
