@@ -34,6 +34,22 @@ fn plural(n: usize, word: &str) -> String {
     }
 }
 
+/// Distinct names in the order met, at most 12 of them (octrees of
+/// imported models repeat one name thousands of times).
+fn name_list(names: &[&str]) -> String {
+    const SHOWN: usize = 12;
+    let mut seen = std::collections::HashSet::new();
+    let distinct: Vec<&str> = names.iter().copied().filter(|n| seen.insert(*n)).collect();
+    let mut text = distinct.iter().take(SHOWN).copied().collect::<Vec<_>>().join(", ");
+    if distinct.len() > SHOWN {
+        text += &format!(", … {} more", distinct.len() - SHOWN);
+    }
+    if names.len() > distinct.len() {
+        text += &format!(" ({} definitions)", names.len());
+    }
+    text
+}
+
 /// The human-readable summary printed by `check` (and the demo).
 pub fn summary(scene: &Scene, meters_per_unit: f64, unit: &str) -> String {
     let mut out = String::new();
@@ -55,7 +71,7 @@ pub fn summary(scene: &Scene, meters_per_unit: f64, unit: &str) -> String {
     }
     out += &format!("materials: {}\n", scene.materials.len());
     for (t, names) in &mats {
-        out += &format!("  {t:<11} {}\n", names.join(", "));
+        out += &format!("  {t:<11} {}\n", name_list(names));
     }
     let emitters = Emitters::from_scene(scene, meters_per_unit);
     out += &format!("light sources: {}\n", emitters.list.len());
