@@ -165,6 +165,13 @@ impl Emitter {
         sum.map(|x| if n > 0 { x / n as f64 } else { 0.0 })
     }
 
+    /// Whether the source sends the same radiance from every point in every
+    /// direction in front of it (no pattern, cone or focus): then its light
+    /// at a point, unoccluded, is known in closed form.
+    pub fn is_uniform(&self) -> bool {
+        self.pattern.is_none() && self.cone.is_none() && self.focus == 0.0
+    }
+
     /// False where a spotlight's cone excludes direction `d` (leaving the source).
     pub fn emits_towards(&self, d: Vec3) -> bool {
         self.cone.is_none_or(|(axis, cos_half)| d.dot(axis) >= cos_half)

@@ -321,6 +321,72 @@ fn fine_geometry(p: Vec3, n: Vec3, tri: &Fine, em: &Emitter) -> Option<(f32, Vec
     Some((cos_r * cos_e / d2 * tri.area * em.falloff(d), v, d))
 }
 
+/// Gives `to` the light of a cell's fine triangles at `p` (normal `n`),
+/// each scaled by `scale`, with the arrival times `times` asks for.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn fine_arrivals(p: Vec3, n: Vec3, em: &Emitter, fine: &[Fine], scale: f32, times: Times, timing: &Timing, to: &mut impl Receive) {
+    let Timing { c, delay, earliest } = *timing;
+    let inv_c = 1.0 / c;
+    for tri in fine {
+        let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
+        let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
+        let mut t = [0.0; 3];
+        if times != Times::None {
+            let dist = tri.corners.map(|q| (q - p).length() as f64);
+            // Distance is convex: the corners' linear spread puts the
+            // light late. For a quadratic distance the triangle's mean
+            // is (3·d(centroid) + the corners' mean) / 4; shift to it.
+            // (Multiplications: the divisions were a tenth of a cube's direct light.)
+            let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) * (1.0 / 3.0));
+            t = dist.map(|v| (v + shift) * inv_c + delay);
+            t.sort_by(f64::total_cmp);
+            if t[0] < earliest {
+                t = t.map(|v| v + (earliest - t[0]));
+            }
+        }
+        to.triangle(radiance, g * scale, t);
+    }
+}
+
+/// Irradiance at `p` (normal `n`) per unit radiance of a uniform
+/// triangle `t` with front normal `nt` (∫ cos·cos/d² dA over it, 0 unless
+/// `p` is in front of it), from the part of it above p's tangent plane:
+/// Lambert's formula for a polygon, ½ Σ θ_i n·(v_i × v_{i+1})/|v_i × v_{i+1}|
+/// over its edges seen from p, θ_i the angle each spans.
+fn triangle_irradiance(p: Vec3, n: Vec3, t: &[Vec3; 3], nt: Vec3) -> f32 {
+    if (p - t[0]).dot(nt) <= 0.0 {
+        return 0.0;
+    }
+    let n = n.as_dvec3();
+    let v = t.map(|q| (q - p).as_dvec3());
+    // Clipped to n·v ≥ 0 (Sutherland–Hodgman): at most four corners.
+    let mut poly = [glam::DVec3::ZERO; 4];
+    let mut k = 0;
+    for i in 0..3 {
+        let (a, b) = (v[i], v[(i + 1) % 3]);
+        let (ha, hb) = (n.dot(a), n.dot(b));
+        if ha >= 0.0 {
+            poly[k] = a;
+            k += 1;
+        }
+        if (ha >= 0.0) != (hb >= 0.0) {
+            poly[k] = a + (b - a) * (ha / (ha - hb));
+            k += 1;
+        }
+    }
+    let mut s = 0.0;
+    for i in 0..k {
+        let (a, b) = (poly[i], poly[(i + 1) % k]);
+        let c = a.cross(b);
+        let len = c.length();
+        if len > 0.0 {
+            s += len.atan2(a.dot(b)) * n.dot(c) / len;
+        }
+    }
+    (0.5 * s.abs()) as f32
+}
+
 /// Cuts triangle `t` into m² congruent triangles of the same orientation.
 fn subdivide(t: &[Vec3; 3], m: usize, out: &mut Vec<[Vec3; 3]>) {
     let (ab, ac) = ((t[1] - t[0]) / m as f32, (t[2] - t[0]) / m as f32);
@@ -578,8 +644,7 @@ impl<'a> DirectLight<'a> {
     /// of visible cells when it has them, else each unoccluded stratum with
     /// its point arrivals.
     fn arrivals(&self, at: &SampleAt, timing: &Timing, skip: &dyn Fn(usize) -> bool, rng: &mut Rng, to: &mut impl Receive) {
-        let Timing { c, delay, earliest } = *timing;
-        let inv_c = 1.0 / c;
+        let Timing { c, delay, .. } = *timing;
         let SampleAt { p, n, part, .. } = *at;
         let all_cells = self.cells.get_or_init(|| {
             self.emitters.list.iter().map(|em| em.triangles().and_then(|t| Cells::new(t, self.samples.max(1)))).collect()
@@ -593,49 +658,82 @@ impl<'a> DirectLight<'a> {
                 continue;
             };
             let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
+            if self.point_weighted {
+                self.point_weighted_cells(p, n, em, chosen, rng, &mut |fine, scale| fine_arrivals(p, n, em, fine, scale, at.times, timing, to));
+                continue;
+            }
             for (cell, fine) in chosen {
-                // The share of the cell's light the fine triangles carry.
-                let mut scale = 1.0;
-                if self.point_weighted {
-                    let Some(g) = self.point_geometry(p, n, cell, fine[0].normal, em, rng) else { continue };
-                    let sum: f32 = fine.iter().map(|t| fine_geometry(p, n, t, em).map_or(0.0, |(g, ..)| g)).sum();
-                    let area = 0.5 * (cell[1] - cell[0]).cross(cell[2] - cell[0]).length();
-                    if sum <= 0.0 {
-                        continue;
-                    }
-                    scale = g * area / sum;
-                } else if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
-                    continue;
-                }
-                for tri in fine {
-                    let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
-                    let g = if self.point_weighted { g * scale } else { g };
-                    let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
-                    let mut t = [0.0; 3];
-                    if at.times != Times::None {
-                        let dist = tri.corners.map(|q| (q - p).length() as f64);
-                        // Distance is convex: the corners' linear spread puts the
-                        // light late. For a quadratic distance the triangle's mean
-                        // is (3·d(centroid) + the corners' mean) / 4; shift to it.
-                        // (Multiplications: the divisions were a tenth of a cube's direct light.)
-                        let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) * (1.0 / 3.0));
-                        t = dist.map(|v| (v + shift) * inv_c + delay);
-                        t.sort_by(f64::total_cmp);
-                        if t[0] < earliest {
-                            t = t.map(|v| v + (earliest - t[0]));
-                        }
-                    }
-                    to.triangle(radiance, g, t);
+                if self.cell_visible(p, n, cell, fine[0].normal, rng) {
+                    fine_arrivals(p, n, em, fine, 1.0, at.times, timing, to);
                 }
             }
         }
         self.distant_samples(at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, &mut |a| to.stratum(a)));
     }
 
-    /// The geometry factor cos·cos/d² (per unit area) at a random point of
-    /// `cell` (front normal `nq`) seen from `p`, if a shadow ray reaches it
-    /// and it faces `p` (a point behind either gives nothing, as it should).
-    fn point_geometry(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> Option<f32> {
+    /// Each chosen cell's light by one shadow ray to a random point q of it,
+    /// an unbiased estimate of ∫ V·G dA over the cell (V visibility, G the
+    /// geometry factor), given to `emit` as the scale of the cell's fine
+    /// triangles (which then carry that total, spread as their own light).
+    ///
+    /// For a uniform source the cell's unoccluded light E = ∫ G dA is
+    /// known ([`triangle_irradiance`]), and V·G(q)·A − α·(G(q)·A − E) is
+    /// as unbiased for any α that does not depend on q: α = 1 is exact
+    /// where the cell is fully seen, α = 0 where it is fully hidden. α is
+    /// the visibility of the previous cell's ray (the first cell takes the
+    /// last one's), which shows which of the two a point is in, so only
+    /// points in a penumbra keep the noise of their shadow rays. (A source
+    /// of one cell keeps α = 0.)
+    fn point_weighted_cells<'c>(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        em: &Emitter,
+        cells: impl Iterator<Item = (&'c [Vec3; 3], &'c [Fine])>,
+        rng: &mut Rng,
+        emit: &mut dyn FnMut(&'c [Fine], f32),
+    ) {
+        let uniform = em.is_uniform();
+        let total = |cell: &[Vec3; 3], fine: &[Fine], (g, seen): (f32, bool), alpha: bool| {
+            let area = 0.5 * (cell[1] - cell[0]).cross(cell[2] - cell[0]).length();
+            let point = if seen { g * area } else { 0.0 };
+            if alpha && uniform {
+                point - (g * area - triangle_irradiance(p, n, cell, fine[0].normal))
+            } else {
+                point
+            }
+        };
+        // The cell's total over its fine triangles' own sum of light.
+        let mut send = |fine: &'c [Fine], t: f32| {
+            if t == 0.0 {
+                return;
+            }
+            let sum: f32 = fine.iter().map(|f| fine_geometry(p, n, f, em).map_or(0.0, |(g, ..)| g)).sum();
+            if sum > 0.0 {
+                emit(fine, t / sum);
+            }
+        };
+        let (mut first, mut prev, mut count) = (None, false, 0u32);
+        for (cell, fine) in cells {
+            let s = self.point_sample(p, n, cell, fine[0].normal, em, rng);
+            if count == 0 {
+                first = Some((cell, fine, s));
+            } else {
+                send(fine, total(cell, fine, s, prev));
+            }
+            prev = s.1;
+            count += 1;
+        }
+        if let Some((cell, fine, s)) = first {
+            // A single cell's own ray cannot be its α.
+            send(fine, total(cell, fine, s, count > 1 && prev));
+        }
+    }
+
+    /// The geometry factor cos·cos/d² (per unit area; 0 if either faces
+    /// away) at a random point of `cell` (front normal `nq`) seen from `p`,
+    /// and whether a shadow ray reaches it (false if it faces away).
+    fn point_sample(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> (f32, bool) {
         let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
         if b1 + b2 > 1.0 {
             (b1, b2) = (1.0 - b1, 1.0 - b2);
@@ -646,7 +744,11 @@ impl<'a> DirectLight<'a> {
         let d = d2.sqrt();
         let w = v / d;
         let (cos_r, cos_e) = (w.dot(n), -w.dot(nq));
-        (cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) && self.visible(p, n, w, q)).then(|| cos_r * cos_e / d2 * em.falloff(d))
+        if cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) {
+            (cos_r * cos_e / d2 * em.falloff(d), self.visible(p, n, w, q))
+        } else {
+            (0.0, false)
+        }
     }
 
     /// Whether a shadow ray from `p` to a random point of `cell` (front
@@ -837,6 +939,94 @@ mod tests {
                     if smooth {
                         assert!((at - got[b][0]).abs() < 0.03 * peak, "{samples} samples, {p}, t {t:e}: at t {at} vs bin {}", got[b][0]);
                     }
+                }
+            }
+        }
+    }
+
+    /// ∫ cos·cos/d² dA over a triangle by the midpoint rule on 250² congruent pieces.
+    fn brute_irradiance(p: Vec3, n: Vec3, t: &[Vec3; 3], visible: impl Fn(Vec3) -> bool) -> f64 {
+        let nt = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+        let mut pieces = Vec::new();
+        subdivide(t, 250, &mut pieces);
+        let mut e = 0.0;
+        for c in &pieces {
+            let q = (c[0] + c[1] + c[2]) / 3.0;
+            let v = (q - p).as_dvec3();
+            let d2 = v.length_squared();
+            let (cos_r, cos_e) = (v.dot(n.as_dvec3()) / d2.sqrt(), -v.dot(nt.as_dvec3()) / d2.sqrt());
+            if cos_r > 0.0 && cos_e > 0.0 && visible(q) {
+                e += cos_r * cos_e / d2 * 0.5 * ((c[1] - c[0]).cross(c[2] - c[0]).length() as f64);
+            }
+        }
+        e
+    }
+
+    /// Lambert's polygon formula against the midpoint rule: a triangle
+    /// wholly in front of the point, one cut by its tangent plane, one
+    /// seen from behind (nothing).
+    #[test]
+    fn triangle_irradiance_matches_integration() {
+        let t = [Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.0, 3.0, 2.0), Vec3::new(2.0, 3.0, 0.0)];
+        let nt = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+        assert!(nt.y < 0.0, "the triangle faces down");
+        let cases = [
+            (Vec3::new(0.5, 0.0, 0.5), Vec3::Y),
+            (Vec3::new(-1.0, 1.0, 0.3), Vec3::X),
+            // The tangent plane x = 1 cuts the triangle.
+            (Vec3::new(1.0, 2.0, 0.2), Vec3::new(1.0, 0.2, 0.0).normalize()),
+            (Vec3::new(0.3, 2.9, 0.3), Vec3::new(0.0, 1.0, 1.0).normalize()),
+        ];
+        for (p, n) in cases {
+            let want = brute_irradiance(p, n, &t, |_| true);
+            let got = triangle_irradiance(p, n, &t, nt) as f64;
+            assert!(want > 1e-3 && (got / want - 1.0).abs() < 1e-3, "{p} {n}: {got} vs {want}");
+        }
+        assert_eq!(triangle_irradiance(Vec3::new(0.5, 4.0, 0.5), -Vec3::Y, &t, nt), 0.0);
+        // A point on the plane of a polygon large enough to fill its
+        // hemisphere sees π.
+        let big = [Vec3::new(-1e4, 1.0, -1e4), Vec3::new(-1e4, 1.0, 3e4), Vec3::new(3e4, 1.0, -1e4)];
+        let nb = (big[1] - big[0]).cross(big[2] - big[0]).normalize();
+        assert!((triangle_irradiance(Vec3::ZERO, Vec3::Y, &big, nb) - std::f32::consts::PI).abs() < 2e-3);
+    }
+
+    /// The final gather's one ray per cell with its control variate, over
+    /// many random streams, against the integral with visibility below a
+    /// lamp of two triangles half hidden by an opaque sheet at height 150
+    /// (x < 50): a point in full view (where it is exact, every stream
+    /// alike), one in the penumbra and one in the umbra (nothing).
+    #[test]
+    fn point_weighted_cells_are_unbiased_and_exact_in_full_view() {
+        let text = format!("{LAMP}void plastic black 0 0 5 0 0 0 0 0\nblack polygon sheet 0 0 12  -2000 150 -2000  50 150 -2000  50 150 2000  -2000 150 2000\n");
+        let scene = parse_str(&text, "lamp.rad", &LoadOptions::default()).unwrap();
+        let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        let direct = DirectLight::new(&emitters, accel.as_ref(), 1, None).point_weighted();
+        let tris = emitters.list[0].triangles().unwrap().to_vec();
+        assert_eq!(tris.len(), 2);
+        for (p, what) in [(Vec3::new(300.0, 0.0, 40.0), "lit"), (Vec3::new(50.0, 0.0, 40.0), "penumbra"), (Vec3::new(-300.0, 0.0, 60.0), "umbra")] {
+            let n = Vec3::Y;
+            // The sheet hides a source point q where the segment p–q crosses y = 150 at x < 50.
+            let seen = |q: Vec3| {
+                let s = (150.0 - p.y) / (q.y - p.y);
+                p.x + s * (q.x - p.x) >= 50.0
+            };
+            let want: f64 = 10.0 * tris.iter().map(|t| brute_irradiance(p, n, t, seen)).sum::<f64>();
+            let runs = 20000;
+            let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+            for k in 0..runs {
+                let e = direct.irradiance(p, n, &mut Rng::new(7, k), 0)[0] as f64;
+                sum += e;
+                sum2 += e * e;
+            }
+            let mean = sum / runs as f64;
+            let sd = (sum2 / runs as f64 - mean * mean).max(0.0).sqrt();
+            match what {
+                "lit" => assert!(sd < 1e-5 * mean && (mean / want - 1.0).abs() < 1e-3, "{what}: {mean} ± {sd} vs {want}"),
+                "umbra" => assert!(want == 0.0 && mean == 0.0 && sd == 0.0, "{what}: {mean} vs {want}"),
+                _ => {
+                    let tol = 4.0 * sd / (runs as f64).sqrt() + 1e-3 * want;
+                    assert!(sd > 0.0 && (mean - want).abs() < tol, "{what}: {mean} ± {sd} vs {want}");
                 }
             }
         }

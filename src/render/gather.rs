@@ -66,12 +66,34 @@ pub struct GatherBins<'a> {
     pub weight: Rgb,
 }
 
+/// Cell `i` of `m` cells of equal area that tile the unit square, as its
+/// lower corner and size: ⌊√m⌋ rows, the first m mod rows of them with one
+/// cell more, each row as tall as its share of the cells (so every ray of
+/// the gather stands for the same part of the hemisphere; a √m × √m grid
+/// when m is a square).
+fn stratum(m: u32, i: u32) -> ([f32; 2], [f32; 2]) {
+    let m = m.max(1);
+    let mut rows = (m as f64).sqrt() as u32;
+    while rows * rows > m {
+        rows -= 1;
+    }
+    while (rows + 1) * (rows + 1) <= m {
+        rows += 1;
+    }
+    let (q, r) = (m / rows, m % rows);
+    // Cells before row j: j·(q + 1) for the r wide rows, then q each.
+    let wide = r * (q + 1);
+    let (start, width, k) = if i < wide { (i / (q + 1) * (q + 1), q + 1, i % (q + 1)) } else { (i - (i - wide) % q, q, (i - wide) % q) };
+    let (w, m) = (width as f32, m as f32);
+    ([k as f32 / w, start as f32 / m], [1.0 / w, w / m])
+}
+
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
-    /// The direction of gather ray `i` of `g.rays` at normal `n` (stratified, jittered).
+    /// The direction of gather ray `i` of `g.rays` at normal `n`: jittered
+    /// in its cell of [`stratum`].
     fn gather_dir(rays: u32, i: u32, n: Vec3, rng: &mut Rng) -> Vec3 {
-        let side = (rays as f32).sqrt().ceil() as u32;
-        let (cx, cy) = ((i % side) as f32, (i / side) as f32);
-        cosine_hemisphere(n, [(cx + rng.next_f32()) / side as f32, (cy + rng.next_f32()) / side as f32])
+        let (lo, size) = stratum(rays, i);
+        cosine_hemisphere(n, [lo[0] + rng.next_f32() * size[0], lo[1] + rng.next_f32() * size[1]])
     }
 
     /// Follows a gather ray from `p` along `d` through transparent and
@@ -187,6 +209,32 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             }
             if mean(h.weight_t) > 0.0 {
                 self.estimator.binned(&BinnedQuery { n: -h.n, weight: w(h.weight_t), ..bq }, scratch, acc);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stratum;
+
+    /// The cells tile the unit square, each of area 1/m: every point of a
+    /// fine grid lies in exactly one cell, for squares and other counts.
+    #[test]
+    fn strata_tile_the_square_in_equal_cells() {
+        for m in [1, 2, 3, 7, 10, 50, 1000, 1024, 4097] {
+            let cells: Vec<_> = (0..m).map(|i| stratum(m, i)).collect();
+            for (lo, size) in &cells {
+                assert!((size[0] as f64 * size[1] as f64 - 1.0 / m as f64).abs() < 1e-6 / m as f64, "m {m}: {size:?}");
+                assert!(lo[0] >= 0.0 && lo[1] >= 0.0 && lo[0] + size[0] <= 1.0 + 1e-6 && lo[1] + size[1] <= 1.0 + 1e-6);
+            }
+            let g = 211;
+            for a in 0..g {
+                for b in 0..g {
+                    let u = [(a as f32 + 0.3719) / g as f32, (b as f32 + 0.6173) / g as f32];
+                    let inside = cells.iter().filter(|(lo, s)| (0..2).all(|k| u[k] >= lo[k] && u[k] < lo[k] + s[k])).count();
+                    assert_eq!(inside, 1, "m {m}: {u:?} in {inside} cells");
+                }
             }
         }
     }
