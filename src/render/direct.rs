@@ -257,10 +257,11 @@ pub struct DirectLight<'a> {
     distant: Option<DistantDirect<'a>>,
     /// Cells weigh their light by the geometry at their shadow ray's point
     /// instead of taking that ray's visibility for the whole cell, which is
-    /// unbiased but noisier where the cell is fully seen. For the final
-    /// gather's single stratum a source (half of a lamp of two triangles),
-    /// where a point seen in part of a cell would get all its light or
-    /// none, and its noise averages over the gather's rays.
+    /// unbiased (with a control variate for uniform sources: exact where
+    /// the cell is fully seen or fully hidden, see
+    /// [`DirectLight::point_weighted_cells`]). For the final gather's
+    /// single stratum a source triangle (half of a lamp of two), where a
+    /// point seen in part of a cell would get all its light or none.
     point_weighted: bool,
 }
 
@@ -381,7 +382,8 @@ fn triangle_irradiance(p: Vec3, n: Vec3, t: &[Vec3; 3], nt: Vec3) -> f32 {
         let c = a.cross(b);
         let len = c.length();
         if len > 0.0 {
-            s += len.atan2(a.dot(b)) * n.dot(c) / len;
+            // The angle in f32 (of f64 sides): a tenth of the cost, 1e-7 of it.
+            s += (len as f32).atan2(a.dot(b) as f32) as f64 * n.dot(c) / len;
         }
     }
     (0.5 * s.abs()) as f32
@@ -967,7 +969,7 @@ mod tests {
     /// seen from behind (nothing).
     #[test]
     fn triangle_irradiance_matches_integration() {
-        let t = [Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.0, 3.0, 2.0), Vec3::new(2.0, 3.0, 0.0)];
+        let t = [Vec3::new(0.0, 3.0, 0.0), Vec3::new(2.0, 3.0, 0.0), Vec3::new(0.0, 3.0, 2.0)];
         let nt = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
         assert!(nt.y < 0.0, "the triangle faces down");
         let cases = [
@@ -983,9 +985,8 @@ mod tests {
             assert!(want > 1e-3 && (got / want - 1.0).abs() < 1e-3, "{p} {n}: {got} vs {want}");
         }
         assert_eq!(triangle_irradiance(Vec3::new(0.5, 4.0, 0.5), -Vec3::Y, &t, nt), 0.0);
-        // A point on the plane of a polygon large enough to fill its
-        // hemisphere sees π.
-        let big = [Vec3::new(-1e4, 1.0, -1e4), Vec3::new(-1e4, 1.0, 3e4), Vec3::new(3e4, 1.0, -1e4)];
+        // A polygon large enough to fill the hemisphere gives π.
+        let big = [Vec3::new(-1e4, 1.0, -1e4), Vec3::new(3e4, 1.0, -1e4), Vec3::new(-1e4, 1.0, 3e4)];
         let nb = (big[1] - big[0]).cross(big[2] - big[0]).normalize();
         assert!((triangle_irradiance(Vec3::ZERO, Vec3::Y, &big, nb) - std::f32::consts::PI).abs() < 2e-3);
     }

@@ -1,9 +1,12 @@
 //! Final gather, Radiance's `-ab 1 -ad M` over a photon map: the light
-//! reaching an eye vertex p from other surfaces is found by `rays` stratified
-//! cosine-weighted rays. Each follows specular surfaces (as eye paths do) to
+//! reaching an eye vertex p from other surfaces is found by `rays`
+//! cosine-weighted rays, one in each of `rays` cells of equal area
+//! ([`Strata`]). Each follows specular surfaces (as eye paths do) to
 //! its first diffuse hit x, whose outgoing radiance is ρ/π times the
-//! irradiance there: direct light by one shadow stratum per source (when
-//! the estimate has shadow rays) plus the photon estimate, so that
+//! irradiance there: direct light by one shadow ray per source triangle
+//! (when the estimate has shadow rays; exact where x sees the whole of a
+//! uniform source, see `DirectLight::point_weighted`) plus the photon
+//! estimate, so that
 //! E(p) = (π / M) Σ L_i. Rays that escape or meet a source add nothing:
 //! direct light at p is the shadow rays' or, when the estimate has none
 //! (daylight through glass, `--direct photons`), the direct photons' at p,
@@ -32,7 +35,7 @@ use glam::Vec3;
 pub struct Gather<'a> {
     /// Rays per gather (Radiance's -ad).
     pub rays: u32,
-    /// Direct light at the gather hits (one stratum per source), if the
+    /// Direct light at the gather hits (one ray per source triangle), if the
     /// estimate takes direct light from shadow rays.
     pub direct: Option<DirectLight<'a>>,
     /// Add the direct (bounce 0) photons at the gathering point itself:
@@ -66,33 +69,45 @@ pub struct GatherBins<'a> {
     pub weight: Rgb,
 }
 
-/// Cell `i` of `m` cells of equal area that tile the unit square, as its
-/// lower corner and size: ⌊√m⌋ rows, the first m mod rows of them with one
-/// cell more, each row as tall as its share of the cells (so every ray of
-/// the gather stands for the same part of the hemisphere; a √m × √m grid
-/// when m is a square).
-fn stratum(m: u32, i: u32) -> ([f32; 2], [f32; 2]) {
-    let m = m.max(1);
-    let mut rows = (m as f64).sqrt() as u32;
-    while rows * rows > m {
-        rows -= 1;
+/// `m` cells of equal area that tile the unit square: ⌊√m⌋ rows, the
+/// first m mod rows of them with one cell more, each row as tall as its
+/// share of the cells (so every ray of the gather stands for the same part
+/// of the hemisphere; a √m × √m grid when m is a square).
+#[derive(Clone, Copy, Debug)]
+struct Strata {
+    m: u32,
+    /// Cells per narrow row, and the cells of the wide rows before the narrow ones.
+    q: u32,
+    wide: u32,
+}
+
+impl Strata {
+    fn new(m: u32) -> Strata {
+        let m = m.max(1);
+        let mut rows = (m as f64).sqrt() as u32;
+        while rows * rows > m {
+            rows -= 1;
+        }
+        while (rows + 1) * (rows + 1) <= m {
+            rows += 1;
+        }
+        let q = m / rows;
+        Strata { m, q, wide: (m % rows) * (q + 1) }
     }
-    while (rows + 1) * (rows + 1) <= m {
-        rows += 1;
+
+    /// Cell `i`: its lower corner and size.
+    fn cell(&self, i: u32) -> ([f32; 2], [f32; 2]) {
+        let Strata { m, q, wide } = *self;
+        let (start, width, k) = if i < wide { (i / (q + 1) * (q + 1), q + 1, i % (q + 1)) } else { (i - (i - wide) % q, q, (i - wide) % q) };
+        let (w, m) = (width as f32, m as f32);
+        ([k as f32 / w, start as f32 / m], [1.0 / w, w / m])
     }
-    let (q, r) = (m / rows, m % rows);
-    // Cells before row j: j·(q + 1) for the r wide rows, then q each.
-    let wide = r * (q + 1);
-    let (start, width, k) = if i < wide { (i / (q + 1) * (q + 1), q + 1, i % (q + 1)) } else { (i - (i - wide) % q, q, (i - wide) % q) };
-    let (w, m) = (width as f32, m as f32);
-    ([k as f32 / w, start as f32 / m], [1.0 / w, w / m])
 }
 
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
-    /// The direction of gather ray `i` of `g.rays` at normal `n`: jittered
-    /// in its cell of [`stratum`].
-    fn gather_dir(rays: u32, i: u32, n: Vec3, rng: &mut Rng) -> Vec3 {
-        let (lo, size) = stratum(rays, i);
+    /// The direction of gather ray `i` at normal `n`: jittered in its cell of `strata`.
+    fn gather_dir(strata: &Strata, i: u32, n: Vec3, rng: &mut Rng) -> Vec3 {
+        let (lo, size) = strata.cell(i);
         cosine_hemisphere(n, [lo[0] + rng.next_f32() * size[0], lo[1] + rng.next_f32() * size[1]])
     }
 
@@ -141,8 +156,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let c = self.estimator.settings.c;
         let mut e = [0.0f32; 3];
         let (mut inv_len, mut hits) = (0.0f32, 0u32);
+        let strata = Strata::new(g.rays);
         for i in 0..g.rays {
-            let d = Self::gather_dir(g.rays, i, n, rng);
+            let d = Self::gather_dir(&strata, i, n, rng);
             let Some(h) = self.gather_hit(p, n, d, settings.max_depth, rng) else { continue };
             inv_len += 1.0 / h.s.max(1e-6);
             hits += 1;
@@ -193,8 +209,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             let bq = BinnedQuery { x: q.p, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
             self.estimator.binned_part(&bq, (0, 0), scratch, acc);
         }
+        let strata = Strata::new(g.rays);
         for i in 0..g.rays {
-            let d = Self::gather_dir(g.rays, i, q.n, rng);
+            let d = Self::gather_dir(&strata, i, q.n, rng);
             let Some(h) = self.gather_hit(q.p, q.n, d, max_depth, rng) else { continue };
             let delay = q.delay + h.s as f64 / c;
             let w = |hw: Rgb| [0, 1, 2].map(|ch| q.weight[ch] * hw[ch] * k);
@@ -216,14 +233,15 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
 #[cfg(test)]
 mod tests {
-    use super::stratum;
+    use super::Strata;
 
     /// The cells tile the unit square, each of area 1/m: every point of a
     /// fine grid lies in exactly one cell, for squares and other counts.
     #[test]
     fn strata_tile_the_square_in_equal_cells() {
         for m in [1, 2, 3, 7, 10, 50, 1000, 1024, 4097] {
-            let cells: Vec<_> = (0..m).map(|i| stratum(m, i)).collect();
+            let strata = Strata::new(m);
+            let cells: Vec<_> = (0..m).map(|i| strata.cell(i)).collect();
             for (lo, size) in &cells {
                 assert!((size[0] as f64 * size[1] as f64 - 1.0 / m as f64).abs() < 1e-6 / m as f64, "m {m}: {size:?}");
                 assert!(lo[0] >= 0.0 && lo[1] >= 0.0 && lo[0] + size[0] <= 1.0 + 1e-6 && lo[1] + size[1] <= 1.0 + 1e-6);
