@@ -149,6 +149,9 @@ impl Tracer<'_> {
             if s > self.settings.max_path {
                 return;
             }
+            if self.shading.is_emitter(hit.surface) {
+                return; // a source absorbs the photon, whatever its pattern
+            }
             let n = hit.facing(&ray);
             let shaded = self.shading.at(&hit, &ray);
             unscattered &= shaded == Shaded::Transparent;

@@ -507,6 +507,17 @@ impl Shading {
         self.surfaces[surface] == Shader::Transparent
     }
 
+    /// True where a photon ends: a light source, patterned or not (the
+    /// photon tracer need not evaluate the pattern to know that).
+    #[inline]
+    pub fn is_emitter(&self, surface: u32) -> bool {
+        match &self.surfaces[surface as usize] {
+            Shader::Emitter(_) => true,
+            Shader::Patterned(base, ..) => matches!(**base, Shader::Emitter(_)),
+            _ => false,
+        }
+    }
+
     /// What `ray` finds at `hit`.
     #[inline(always)]
     pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {

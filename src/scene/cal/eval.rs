@@ -86,7 +86,13 @@ impl Evaluator {
     /// Sets the ray channels (Dx … Lv and the BRDF extras, `arg(n)`) and
     /// starts a new evaluation point.
     pub fn set_ray(&mut self, r: &RayState) {
-        r.channels(&mut self.st.chan[..CHANNELS]);
+        self.set_ray_reading(r, super::chans::ALL);
+    }
+
+    /// `set_ray` for expressions that read only the channels in `reads`
+    /// ([`Program::channels_read`]): the others are left as they were.
+    pub fn set_ray_reading(&mut self, r: &RayState, reads: u64) {
+        r.channels(&mut self.st.chan[..CHANNELS], reads);
         self.st.ray_args.clear();
         self.st.ray_args.extend_from_slice(r.args);
         self.st.has_ray = true;
@@ -114,7 +120,7 @@ impl Evaluator {
     /// The value of an expression compiled with `add_expression`.
     pub fn expr(&mut self, h: ExprHandle) -> Result<f64, EvalError> {
         let node = self.prog.exprs[h.0 as usize];
-        let v = self.st.framed(&self.prog, node, NONE);
+        let v = self.st.root(&self.prog, node);
         self.st.result(v)
     }
 
@@ -416,6 +422,21 @@ impl State {
                 self.fail(p, id, format!("undefined variable `{name}`"))
             }
         }
+    }
+
+    /// `framed(node)` at the top: an expression that names a variable (a
+    /// pattern's `pr`) goes to the variable without the tree walker between.
+    #[inline]
+    fn root(&mut self, p: &Program, node: NodeId) -> f64 {
+        let Node::Var(s) = p.nodes[node as usize] else { return self.framed(p, node, NONE) };
+        let h = p.heights[node as usize];
+        if self.frames + h > FRAME_LIMIT {
+            return self.fail(p, node, format!("recursion too deep ({} nested calls)", self.acts.len()));
+        }
+        self.frames += h;
+        let v = self.var(p, s, node);
+        self.frames -= h;
+        v
     }
 
     /// Evaluates `node` as a new frame of the recursion budget.

@@ -212,9 +212,30 @@ impl Default for RayState<'_> {
     }
 }
 
+/// Sets of ray channels, bit `c - 1` for `$c` (what [`Program::channels_read`]
+/// gives and [`Evaluator::set_ray_reading`] takes).
+pub mod chans {
+    pub const D: u64 = 0b111;
+    pub const N: u64 = 0b111 << 3;
+    pub const P: u64 = 0b111 << 6;
+    pub const T: u64 = 1 << 9;
+    pub const RDOT: u64 = 1 << 10;
+    pub const S: u64 = 1 << 11;
+    pub const ORIGIN: u64 = 0b111 << 12;
+    pub const I: u64 = 0b111 << 15;
+    pub const J: u64 = 0b111 << 18;
+    pub const K: u64 = 0b111 << 21;
+    pub const TS: u64 = 1 << 24;
+    pub const UV: u64 = 0b11 << 25;
+    /// `$28-37`: the perturbed normal, its Rdot, the material colour, the direction to the source.
+    pub const EXTRAS: u64 = 0b11_1111_1111 << 27;
+    pub const ALL: u64 = !0;
+}
+
 impl RayState<'_> {
-    /// The channels `$1 … $37` in order.
-    fn channels(&self, c: &mut [f64]) {
+    /// The channels `$1 … $37` in order; only the parts in `reads` (see
+    /// [`chans`]) are written.
+    fn channels(&self, c: &mut [f64], reads: u64) {
         let scalars = [self.t, self.rdot.clamp(-1.0, 1.0), self.s];
         let parts: [&[f64]; 14] = [
             &self.d, &self.n, &self.p, &scalars, &self.origin, &self.i, &self.j, &self.k,
@@ -223,7 +244,10 @@ impl RayState<'_> {
         ];
         let mut at = 0;
         for part in parts {
-            c[at..at + part.len()].copy_from_slice(part);
+            let bits = ((1u64 << part.len()) - 1) << at;
+            if reads & bits != 0 {
+                c[at..at + part.len()].copy_from_slice(part);
+            }
             at += part.len();
         }
     }
@@ -376,6 +400,41 @@ impl Program {
     /// Warnings of the renderer dialect (redefinitions), as rtrace prints them.
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// The ray channels (bit `c - 1` for `$c`, see [`chans`]) that
+    /// evaluating these expressions can read: those of the nodes reachable
+    /// through the definitions and functions they use. A channel left out
+    /// is never read by them, so the caller need not compute it.
+    pub fn channels_read(&self, exprs: &[ExprHandle]) -> u64 {
+        use program::{Def, Node};
+        let mut seen = vec![false; self.slots.len()];
+        let mut todo: Vec<u32> = exprs.iter().map(|e| self.exprs[e.0 as usize]).collect();
+        let mut reads = 0u64;
+        let mut def = |s: u32, todo: &mut Vec<u32>| {
+            if !std::mem::replace(&mut seen[s as usize], true) {
+                if let Some(Def::Var { body, .. } | Def::Func { body, .. }) = self.slots[s as usize].def {
+                    todo.push(body);
+                }
+            }
+        };
+        while let Some(id) = todo.pop() {
+            match self.nodes[id as usize] {
+                Node::Num(_) | Node::Arg(_) => {}
+                Node::Chan(c) => reads |= if (1..=64).contains(&c) { 1 << (c - 1) } else { 0 },
+                Node::Var(s) => def(s, &mut todo),
+                Node::Neg(a) => todo.push(a),
+                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => todo.extend([a, b]),
+                Node::Call { f, args, n } => {
+                    // A function passed by name is a `Var` among the arguments.
+                    if let program::Callee::Slot(s) = f {
+                        def(s, &mut todo);
+                    }
+                    todo.extend_from_slice(&self.arglist[args as usize..(args + n) as usize]);
+                }
+            }
+        }
+        reads
     }
 
     /// rcalc's output channels, in order.

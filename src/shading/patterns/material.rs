@@ -31,7 +31,7 @@ impl Chains {
         let ModKind::Material(funcs) = &m.kind else { return None };
         self.with_evaluator(|ev| {
             let ev = ev?;
-            let mut r = ray_state(m, at);
+            let mut r = ray_state(m, at, crate::scene::cal::chans::ALL);
             r.n_perturbed = local_dir(m, n);
             r.rdot_perturbed = -at.d.dot(n) as f64;
             r.c_perturbed = color.map(f64::from);

@@ -18,7 +18,7 @@
 mod material;
 pub use material::MaterialEval;
 
-use crate::scene::cal::{Evaluator, Program, RayState};
+use crate::scene::cal::{chans, Evaluator, Program, RayState};
 use crate::scene::data::MAX_DIMS;
 use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, specpict_rgb, MAX_SPECDATA_POINTS};
 use crate::scene::modifier::{Coef, DataMod, DataSource};
@@ -80,6 +80,9 @@ impl Modified {
 #[derive(Clone, Debug)]
 pub struct Chains {
     mods: Arc<[Modifier]>,
+    /// Per modifier: the ray channels its expressions can read (all for
+    /// the kinds that also call functions by handle).
+    reads: Arc<[u64]>,
     prog: Option<Arc<Program>>,
     warned: Arc<AtomicBool>,
 }
@@ -96,9 +99,23 @@ thread_local! {
 
 impl Chains {
     pub fn new(scene: &Scene) -> Chains {
+        let prog = scene.cal.as_ref().map(|c| c.0.clone());
+        let reads = scene
+            .modifiers
+            .iter()
+            .map(|m| {
+                let exprs: &[crate::scene::cal::ExprHandle] = match &m.kind {
+                    ModKind::Brightfunc(e) | ModKind::Coefficient(Coef::Expr(e)) | ModKind::Mix { coef: Coef::Expr(e), .. } => std::slice::from_ref(e),
+                    ModKind::Colorfunc(es) | ModKind::Texfunc(es) | ModKind::Orientation(es) => es,
+                    _ => return chans::ALL,
+                };
+                prog.as_ref().map_or(chans::ALL, |p| p.channels_read(exprs))
+            })
+            .collect();
         Chains {
             mods: scene.modifiers.clone().into(),
-            prog: scene.cal.as_ref().map(|c| c.0.clone()),
+            reads,
+            prog,
             warned: Arc::new(AtomicBool::new(false)),
         }
     }
@@ -115,7 +132,7 @@ impl Chains {
         self.with_evaluator(|ev| {
             let m = &self.mods[id as usize];
             match (&m.kind, ev) {
-                (ModKind::Coefficient(c), ev) => self.coef(m, c, at, ev).map_or(1.0, |c| c.clamp(0.0, 1.0) as f32),
+                (ModKind::Coefficient(c), ev) => self.coef(id, c, at, ev).map_or(1.0, |c| c.clamp(0.0, 1.0) as f32),
                 _ => 1.0,
             }
         })
@@ -129,7 +146,7 @@ impl Chains {
             let m = &self.mods[id as usize];
             match (&m.kind, ev) {
                 (ModKind::Orientation(es), Some(ev)) => {
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     match es.map(|e| self.value(m, ev.expr(e))) {
                         [Some(x), Some(y), Some(z)] => DVec3::from_array(m.to_world.vector([x, y, z])).as_vec3(),
                         _ => Vec3::ZERO,
@@ -151,7 +168,7 @@ impl Chains {
                 (&ModKind::Brdf { f, nargs }, Some(ev)) => {
                     let x = &m.to_local;
                     let dir = |v: Vec3| x.vector(v.as_dvec3().to_array()).map(|c| c / x.sca);
-                    let mut r = ray_state(m, at);
+                    let mut r = ray_state(m, at, chans::ALL);
                     r.n_perturbed = dir(n);
                     r.rdot_perturbed = rdot as f64;
                     r.c_perturbed = color.map(f64::from);
@@ -174,6 +191,13 @@ impl Chains {
             }
             f(slot.as_mut())
         })
+    }
+
+    /// Starts modifier `id`'s evaluation at `at`, with the channels it reads.
+    #[inline]
+    fn set_ray(&self, ev: &mut Evaluator, id: ModifierId, at: &PatternContext) {
+        let reads = self.reads[id as usize];
+        ev.set_ray_reading(&ray_state(&self.mods[id as usize], at, reads), reads);
     }
 
     /// A function value, or `None` (and a warning, once) when it failed.
@@ -206,21 +230,21 @@ impl Chains {
                 }
                 ModKind::Brightfunc(e) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     if let Some(k) = self.value(m, ev.expr(*e)) {
                         out.pcol = out.pcol.map(|c| c * k as f32);
                     }
                 }
                 ModKind::Colorfunc(es) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     if let [Some(r), Some(g), Some(b)] = es.map(|e| self.value(m, ev.expr(e))) {
                         out.pcol = [out.pcol[0] * r as f32, out.pcol[1] * g as f32, out.pcol[2] * b as f32];
                     }
                 }
                 ModKind::Texfunc(es) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     if let [Some(x), Some(y), Some(z)] = es.map(|e| self.value(m, ev.expr(e))) {
                         let w = DVec3::from_array(m.to_world.vector([x, y, z])) / m.to_world.sca;
                         out.pert += w.as_vec3();
@@ -228,14 +252,14 @@ impl Chains {
                 }
                 ModKind::Texdata(d) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     if let Some(v) = self.texdata(m, d, ev) {
                         let w = DVec3::from_array(m.to_world.vector(v)) / m.to_world.sca;
                         out.pert += w.as_vec3();
                     }
                 }
                 ModKind::Mix { fore, back, coef } => {
-                    let Some(c) = self.coef(m, coef, at, ev.as_deref_mut()) else { continue };
+                    let Some(c) = self.coef(id, coef, at, ev.as_deref_mut()) else { continue };
                     let c = c.clamp(0.0, 1.0) as f32;
                     let mut sides = [Modified::NONE; 2];
                     // A side of weight 0 is not evaluated (raymixture).
@@ -259,7 +283,7 @@ impl Chains {
                 }
                 ModKind::Specdata(d) | ModKind::Specpict(d) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     let pict = matches!(m.kind, ModKind::Specpict(_));
                     if let Some(c) = self.specdata(m, d, ev, pict) {
                         out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k]);
@@ -267,7 +291,7 @@ impl Chains {
                 }
                 ModKind::Specfunc { func, wl } => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     let Some(h) = func.handle else { continue };
                     let mut failed = None;
                     let mut seed = hash_point(at.p);
@@ -291,7 +315,7 @@ impl Chains {
                 }
                 ModKind::Data(d) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
-                    ev.set_ray(&ray_state(m, at));
+                    self.set_ray(ev, id, at);
                     if let Some(c) = self.data(m, d, ev) {
                         out.pcol = [0, 1, 2].map(|k| out.pcol[k] * c[k] as f32);
                     }
@@ -307,12 +331,13 @@ const FTINY: f32 = 1e-6;
 impl Chains {
     /// A mixture's coefficient at `at` (before clipping), `None` where a
     /// function failed.
-    fn coef(&self, m: &Modifier, c: &Coef, at: &PatternContext, ev: Option<&mut Evaluator>) -> Option<f64> {
+    fn coef(&self, id: ModifierId, c: &Coef, at: &PatternContext, ev: Option<&mut Evaluator>) -> Option<f64> {
         if let Coef::Text(t) = c {
             return Some(if t.inside(at.p.as_dvec3().to_array()) { 1.0 } else { 0.0 });
         }
         let ev = ev?;
-        ev.set_ray(&ray_state(m, at));
+        let m = &self.mods[id as usize];
+        self.set_ray(ev, id, at);
         match c {
             Coef::Expr(e) => self.value(m, ev.expr(*e)),
             Coef::Data(d) => {
@@ -424,25 +449,38 @@ fn hash_point(p: Vec3) -> u64 {
 }
 
 /// What modifier `m` sees at `at` (func.c's `chanvalue`, with the
-/// modifier's inverse transform).
-fn ray_state<'a>(m: &'a Modifier, at: &PatternContext) -> RayState<'a> {
+/// modifier's inverse transform): the parts in `reads` (see [`chans`]);
+/// the directions, the point, Rdot and the frame's axes only if read.
+#[inline]
+fn ray_state<'a>(m: &'a Modifier, at: &PatternContext, reads: u64) -> RayState<'a> {
     let x = &m.to_local;
     let row = |i: usize| [x.m[i][0] / x.sca, x.m[i][1] / x.sca, x.m[i][2] / x.sca];
     let dir = |v: Vec3| x.vector(v.as_dvec3().to_array()).map(|c| c / x.sca);
-    RayState {
-        d: dir(at.d),
-        n: dir(at.n),
-        p: x.point(at.p.as_dvec3().to_array()),
+    let mut r = RayState {
         t: at.t as f64 * x.sca,
         ts: at.t as f64 * x.sca,
-        rdot: -(at.d.dot(at.n)) as f64,
         s: x.sca,
         origin: [x.m[3][0], x.m[3][1], x.m[3][2]],
-        i: row(0),
-        j: row(1),
-        k: row(2),
         uv: [at.uv.x as f64, at.uv.y as f64],
         args: &m.args,
         ..RayState::default()
+    };
+    if reads & chans::D != 0 {
+        r.d = dir(at.d);
     }
+    if reads & chans::N != 0 {
+        r.n = dir(at.n);
+    }
+    if reads & chans::P != 0 {
+        r.p = x.point(at.p.as_dvec3().to_array());
+    }
+    if reads & chans::RDOT != 0 {
+        r.rdot = -(at.d.dot(at.n)) as f64;
+    }
+    for (axis, bits, i) in [(&mut r.i, chans::I, 0), (&mut r.j, chans::J, 1), (&mut r.k, chans::K, 2)] {
+        if reads & bits != 0 {
+            *axis = row(i);
+        }
+    }
+    r
 }
