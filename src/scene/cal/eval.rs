@@ -92,7 +92,9 @@ impl Evaluator {
     /// `set_ray` for expressions that read only the channels in `reads`
     /// ([`Program::channels_read`]): the others are left as they were.
     pub fn set_ray_reading(&mut self, r: &RayState, reads: u64) {
-        r.channels(&mut self.st.chan[..CHANNELS], reads);
+        if let Some(c) = self.st.chan.first_chunk_mut::<CHANNELS>() {
+            r.channels(c, reads);
+        }
         self.st.ray_args.clear();
         self.st.ray_args.extend_from_slice(r.args);
         self.st.has_ray = true;

@@ -235,21 +235,27 @@ pub mod chans {
 impl RayState<'_> {
     /// The channels `$1 … $37` in order; only the parts in `reads` (see
     /// [`chans`]) are written.
-    fn channels(&self, c: &mut [f64], reads: u64) {
-        let scalars = [self.t, self.rdot.clamp(-1.0, 1.0), self.s];
-        let parts: [&[f64]; 14] = [
-            &self.d, &self.n, &self.p, &scalars, &self.origin, &self.i, &self.j, &self.k,
-            std::slice::from_ref(&self.ts), &self.uv, &self.n_perturbed,
-            std::slice::from_ref(&self.rdot_perturbed), &self.c_perturbed, &self.to_source,
-        ];
-        let mut at = 0;
-        for part in parts {
-            let bits = ((1u64 << part.len()) - 1) << at;
-            if reads & bits != 0 {
+    #[inline]
+    fn channels(&self, c: &mut [f64; CHANNELS], reads: u64) {
+        let mut put = |at: usize, part: &[f64]| {
+            if reads >> at & ((1 << part.len()) - 1) != 0 {
                 c[at..at + part.len()].copy_from_slice(part);
             }
-            at += part.len();
-        }
+        };
+        put(0, &self.d);
+        put(3, &self.n);
+        put(6, &self.p);
+        put(9, &[self.t, self.rdot.clamp(-1.0, 1.0), self.s]);
+        put(12, &self.origin);
+        put(15, &self.i);
+        put(18, &self.j);
+        put(21, &self.k);
+        put(24, &[self.ts]);
+        put(25, &self.uv);
+        put(27, &self.n_perturbed);
+        put(30, &[self.rdot_perturbed]);
+        put(31, &self.c_perturbed);
+        put(34, &self.to_source);
     }
 }
 
