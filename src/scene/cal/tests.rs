@@ -132,6 +132,33 @@ fn variables_follow_the_ray_and_are_cached_per_point() {
     assert!(e.message.contains("missing real argument 3"), "{e}");
 }
 
+/// The channels an expression can read: through variables, user and
+/// rayinit functions, and a function passed by name; `$N` bit N - 1.
+#[test]
+fn channels_read_follow_definitions() {
+    let mut c = Compiler::new(Dialect::Renderer);
+    c.source("f(x) = x*Dy; g(h) = h(2); k : 3;", "t.cal", "").unwrap();
+    let e = [
+        c.expression("f(Px) + noise3(Pz, k, 0)", "a", "").unwrap(),
+        c.expression("g(N)", "b", "").unwrap(), // rayinit's N(i) = select(i, Nx, Ny, Nz)
+        c.expression("k + arg(0)", "c", "").unwrap(),
+        c.expression("Rdot + Lu", "d", "").unwrap(),
+    ];
+    let p = c.finish();
+    assert_eq!(p.channels_read(&e[..1]), 1 << 1 | 1 << 6 | 1 << 8);
+    assert_eq!(p.channels_read(&e[1..2]), chans::N);
+    assert_eq!(p.channels_read(&e[2..3]), 0);
+    assert_eq!(p.channels_read(&e[3..]), chans::RDOT | 1 << 25);
+    assert_eq!(p.channels_read(&e), 1 << 1 | chans::N | 1 << 6 | 1 << 8 | chans::RDOT | 1 << 25);
+    // The channels read are set, the others are left as they were.
+    let p = Arc::new(p);
+    let mut ev = Evaluator::new(p.clone());
+    ev.set_ray(&RayState { d: [0.0, 2.0, 0.0], p: [3.0, 0.0, 0.0], ..RayState::default() });
+    let full = ev.expr(e[0]).unwrap();
+    ev.set_ray_reading(&RayState { d: [0.0, 5.0, 0.0], p: [7.0, 0.0, 0.0], ..RayState::default() }, chans::P);
+    assert_eq!(ev.expr(e[0]).unwrap(), full - 6.0 + 14.0);
+}
+
 #[test]
 fn rayinit_functions() {
     let (p, mut ev) = renderer("");
