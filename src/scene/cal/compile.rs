@@ -994,6 +994,13 @@ impl Emit<'_> {
                 };
                 if let Some((x, op)) = op {
                     self.emit(x);
+                    if let (Op::MulK(k), Some(Op::Chan(c, cid))) = (op, self.code.last().copied()) {
+                        if let Ok(c) = u16::try_from(c) {
+                            self.code.pop();
+                            self.code.push(Op::ChanMulK(c, cid, k));
+                            return;
+                        }
+                    }
                     self.code.push(op);
                     return;
                 }

@@ -246,6 +246,15 @@ impl State {
                         self.chan(p, c, id)
                     }
                 }
+                Op::ChanMulK(c, id, k) => {
+                    let c = u32::from(c);
+                    let x = if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() {
+                        self.chan[c as usize - 1]
+                    } else {
+                        self.chan(p, c, id)
+                    };
+                    x * k
+                }
                 Op::Var(s, id) => {
                     let t = self.stamp[s as usize];
                     if t == self.clock || t == FOREVER {

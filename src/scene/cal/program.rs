@@ -63,6 +63,8 @@ pub(crate) enum Op {
     LibEnter,
     /// A library call of fixed arity (`Builtin::nargs`) on the arguments above the saved errno.
     Lib(Builtin),
+    /// `$c * k` (a scaled coordinate), one step: `Chan` then `MulK`.
+    ChanMulK(u16, NodeId, f64),
     /// Copies the top into temporary k (at the stack's far end) / pushes it.
     Tee(usize),
     Load(usize),
@@ -70,6 +72,9 @@ pub(crate) enum Op {
     Node(NodeId),
     Ret,
 }
+
+// A step is two words: the interpreter reads one per step.
+const _: () = assert!(std::mem::size_of::<Op>() == 16);
 
 /// Deepest value stack postfix code may use.
 pub(crate) const OP_STACK: usize = 16;
