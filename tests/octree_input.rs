@@ -241,7 +241,7 @@ fn a_thousand_instances_cost_one_object_and_their_placements() {
         }
     }
     assert!(surfaces.len() > 100_000);
-    let mut scene = Scene { objects: vec![Object { file: "grid.oct".into(), surfaces, nested: Vec::new() }], ..Scene::default() };
+    let mut scene = Scene { objects: vec![Object { file: "grid.oct".into(), surfaces, vertices: Vec::new(), nested: Vec::new() }], ..Scene::default() };
     scene.blocks.push(Block { object: 0, material: None, first: 0 });
     for k in 0..1000 {
         let args: Vec<String> = format!("-rz {k} -t {} 0 {}", k % 10 * 300, k / 10 * 5).split_whitespace().map(String::from).collect();

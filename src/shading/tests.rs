@@ -21,7 +21,7 @@ const CHI2_TESTS: f64 = 38.0;
 fn bsdf(m: Material) -> Bsdf<'static> {
     let Shader::Scatter(kind) = Shader::of(&m, None, &|_| None) else { panic!("{m:?} does not scatter") };
     let chains: &'static Chains = Box::leak(Box::new(Chains::new(&crate::scene::parser::parse_str("", "t.rad", &Default::default()).unwrap())));
-    let at = PatternContext { p: Vec3::ZERO, d: -Vec3::Z, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, t: 1.0 };
+    let at = PatternContext { p: Vec3::ZERO, d: -Vec3::Z, n: Vec3::Z, uv: Vec2::ZERO, t: 1.0 };
     Bsdf { n: Vec3::Z, front: true, inside_len: 0.0, kind: Box::leak(Box::new(kind)).at(None, [1.0; 3], chains, || at) }
 }
 
