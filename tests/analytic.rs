@@ -1,7 +1,8 @@
 //! Correctness of the transient photon map against cases with closed-form
 //! answers: direct arrival from a small lamp, the integrating sphere, time
 //! integrals of the estimators, energy conservation, the refractive delay of
-//! a dielectric slab, a spotlight's focal distance, and thread-count
+//! a dielectric slab, a spotlight's focal distance, direct light through
+//! glass and trans, and thread-count
 //! independence.
 //!
 //! Each tolerance is derived in its test from the number of photons the
@@ -20,6 +21,8 @@ mod clock;
 mod direct;
 #[path = "analytic/energy.rs"]
 mod energy;
+#[path = "analytic/glass.rs"]
+mod glass;
 #[path = "analytic/ior.rs"]
 mod ior;
 #[path = "analytic/sphere.rs"]

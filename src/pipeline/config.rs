@@ -216,11 +216,11 @@ impl EstimateConfig {
     /// modifier) or a part of one of its distant sources (`NAME` or
     /// `NAME@PORT`, on the same time origin), and a `--source` selection
     /// to take each distant source whole (all its ports) or not at all.
-    /// `glazed` (the scene has glass, dielectric or trans surfaces, which
-    /// shadow rays do not pass but direct photons do) keeps distant sources
-    /// with the photons.
-    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters, glazed: bool) -> anyhow::Result<Option<DirectSources>> {
-        let sources = direct_sources(map, emitters, r.filter.sources.as_deref(), glazed);
+    /// `bent` (some surface carries light unscattered where shadow rays do
+    /// not follow it, as refraction: `Shading::bends_direct_light`) keeps
+    /// all direct light with the photons, which hold that light as direct.
+    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters, bent: bool) -> anyhow::Result<Option<DirectSources>> {
+        let sources = direct_sources(map, emitters, r.filter.sources.as_deref(), bent);
         let wanted = match self.direct {
             DirectMode::Photons => false,
             DirectMode::Auto => r.quantity != Quantity::Seed && sources.is_ok() && self.bounces.is_none(),
@@ -251,9 +251,16 @@ pub struct DirectSources {
     pub ports: Vec<String>,
 }
 
+/// Why a scene that bends direct light keeps it with the photons.
+const BENT: &str = "the scene has surfaces that carry light unscattered off the straight line or by lobes shadow rays do not follow \
+    (dielectric, interface, prisms, BSDF, BRTDfunc, WGMDfunc, trans2, transfunc, transdata): direct light stays with the photons";
+
 /// Maps the map's sources onto the scene's local and distant sources, with
 /// the selection `allowed` (indexed like the map's sources; None = all).
-fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>, glazed: bool) -> Result<DirectSources, String> {
+fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>, bent: bool) -> Result<DirectSources, String> {
+    if bent {
+        return Err(BENT.into());
+    }
     let sources = &map.header.sources;
     let nl = emitters.list.len();
     let is_allowed = |i: usize| allowed.is_none_or(|a| a.get(i).copied().unwrap_or(false));
@@ -289,9 +296,6 @@ fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>
     }
     if parts.is_empty() {
         return Ok(out);
-    }
-    if glazed {
-        return Err("the scene has glass, dielectric or trans surfaces, which shadow rays do not pass: daylight stays with the direct photons".into());
     }
     let origin = emitters.sphere.map(|sp| time_origin_distant(sp.center.to_array(), sp.radius));
     if origin.as_deref() != Some(map.header.time_origin.as_str()) {

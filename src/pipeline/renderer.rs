@@ -227,8 +227,8 @@ impl Renderer {
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
-        let glazed = world.scene.materials.iter().any(|m| matches!(m.material.type_name(), "glass" | "dielectric" | "trans"));
-        let sources = cfg.shadow_direct(&mut r, &self.map, emitters, glazed)?;
+        let bent = world.shading.bends_direct_light();
+        let sources = cfg.shadow_direct(&mut r, &self.map, emitters, bent)?;
         let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {
@@ -255,7 +255,7 @@ impl Renderer {
         let scene = &world.scene;
         let include = |surface: u32| sources.distant.iter().any(|n| *n == scene.surfaces[surface as usize].name);
         let distant = DistantDirect::new(scene, emitters, &include, &sources.ports)?;
-        Ok(DirectLight::new(emitters, world.accel.as_ref(), samples, Some(sources.local.clone())).with_distant(distant))
+        Ok(DirectLight::new(emitters, world.accel.as_ref(), samples, Some(sources.local.clone())).through(&world.shading).with_distant(distant))
     }
 
     /// Renders a frame.

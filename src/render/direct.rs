@@ -19,6 +19,8 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::render::distant::{DistantDirect, Report, Strata};
+use crate::render::shadow::Shadow;
+use crate::shading::Shading;
 use crate::photons::emitter::{Emitter, Emitters};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
@@ -244,7 +246,8 @@ enum Times {
 
 pub struct DirectLight<'a> {
     pub emitters: &'a Emitters,
-    pub accel: &'a dyn Intersector,
+    /// Where shadow rays stop (and which surfaces they pass).
+    shadow: Shadow<'a>,
     /// Shadow rays per source per point.
     pub samples: u32,
     /// Sources to include, indexed like `emitters.list` (None = all).
@@ -372,7 +375,13 @@ fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
 
 impl<'a> DirectLight<'a> {
     pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
-        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false }
+        DirectLight { emitters, shadow: Shadow::opaque(accel), samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false }
+    }
+
+    /// The same, with shadow rays passing the surfaces of `shading` that
+    /// transmit them (see [`Shadow`]).
+    pub fn through(self, shading: &'a Shading) -> Self {
+        DirectLight { shadow: Shadow::through(self.shadow.accel, shading), ..self }
     }
 
     /// The same, with cells weighted by their shadow ray's point (see the field).
@@ -393,7 +402,7 @@ impl<'a> DirectLight<'a> {
                 Times::Grid => Report::Grid,
                 Times::Corners => Report::Corners,
             };
-            let q = Strata { accel: self.accel, p: at.p, n: at.n, k: self.samples, rotate: at.rotate, part: (at.part.index, at.part.of), report };
+            let q = Strata { shadow: &self.shadow, p: at.p, n: at.n, k: self.samples, rotate: at.rotate, part: (at.part.index, at.part.of), report };
             d.samples(&q, rng, f);
         }
     }
@@ -494,9 +503,7 @@ impl<'a> DirectLight<'a> {
             if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
                 continue;
             }
-            if !self.visible(p, n, w, q) {
-                continue;
-            }
+            let Some(through) = self.visible(p, n, w, q) else { continue };
             // A spotlight's focus dims it as from further back (Radiance's srcray).
             let g = cos_r * cos_e / d2 * scale * em.falloff(dist);
             // The sampler is area-uniform in u, so an even grid in the
@@ -504,7 +511,7 @@ impl<'a> DirectLight<'a> {
             let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
             let h = 1.0 / (side as usize * SUB) as f32;
             let radiance = em.radiance_towards(q, nq, -w);
-            let share = [0, 1, 2].map(|c| radiance[c] * g);
+            let share = [0, 1, 2].map(|c| radiance[c] * through[c] * g);
             match times {
                 Times::Grid => {
                     let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
@@ -596,21 +603,27 @@ impl<'a> DirectLight<'a> {
             for (cell, fine) in chosen {
                 // The share of the cell's light the fine triangles carry.
                 let mut scale = 1.0;
+                let through;
                 if self.point_weighted {
-                    let Some(g) = self.point_geometry(p, n, cell, fine[0].normal, em, rng) else { continue };
+                    let Some((g, t)) = self.point_geometry(p, n, cell, fine[0].normal, em, rng) else { continue };
+                    through = t;
                     let sum: f32 = fine.iter().map(|t| fine_geometry(p, n, t, em).map_or(0.0, |(g, ..)| g)).sum();
                     let area = 0.5 * (cell[1] - cell[0]).cross(cell[2] - cell[0]).length();
                     if sum <= 0.0 {
                         continue;
                     }
                     scale = g * area / sum;
-                } else if !self.cell_visible(p, n, cell, fine[0].normal, rng) {
-                    continue;
+                } else {
+                    let Some(t) = self.cell_visible(p, n, cell, fine[0].normal, rng) else { continue };
+                    through = t;
                 }
                 for tri in fine {
                     let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
                     let g = if self.point_weighted { g * scale } else { g };
-                    let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
+                    let mut radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
+                    if through != [1.0; 3] {
+                        radiance = [0, 1, 2].map(|c| radiance[c] * through[c]);
+                    }
                     let mut t = [0.0; 3];
                     if at.times != Times::None {
                         let dist = tri.corners.map(|q| (q - p).length() as f64);
@@ -633,9 +646,10 @@ impl<'a> DirectLight<'a> {
     }
 
     /// The geometry factor cos·cos/d² (per unit area) at a random point of
-    /// `cell` (front normal `nq`) seen from `p`, if a shadow ray reaches it
-    /// and it faces `p` (a point behind either gives nothing, as it should).
-    fn point_geometry(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> Option<f32> {
+    /// `cell` (front normal `nq`) seen from `p`, with the shadow ray's
+    /// transmission, if it reaches that point and the point faces `p` (a
+    /// point behind either gives nothing, as it should).
+    fn point_geometry(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> Option<(f32, Rgb)> {
         let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
         if b1 + b2 > 1.0 {
             (b1, b2) = (1.0 - b1, 1.0 - b2);
@@ -646,13 +660,16 @@ impl<'a> DirectLight<'a> {
         let d = d2.sqrt();
         let w = v / d;
         let (cos_r, cos_e) = (w.dot(n), -w.dot(nq));
-        (cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) && self.visible(p, n, w, q)).then(|| cos_r * cos_e / d2 * em.falloff(d))
+        if !(cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w)) {
+            return None;
+        }
+        self.visible(p, n, w, q).map(|t| (cos_r * cos_e / d2 * em.falloff(d), t))
     }
 
-    /// Whether a shadow ray from `p` to a random point of `cell` (front
-    /// normal `nq`) arrives; if that point is behind `p` or the source, the
-    /// ray goes to the cell's centre instead.
-    fn cell_visible(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> bool {
+    /// The transmission of a shadow ray from `p` to a random point of
+    /// `cell` (front normal `nq`), `None` if it is stopped; if that point
+    /// is behind `p` or the source, the ray goes to the cell's centre instead.
+    fn cell_visible(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> Option<Rgb> {
         let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
         if b1 + b2 > 1.0 {
             (b1, b2) = (1.0 - b1, 1.0 - b2);
@@ -667,23 +684,24 @@ impl<'a> DirectLight<'a> {
                 return self.visible(p, n, w, q);
             }
         }
-        false
+        None
     }
 
-    /// Whether source point `q` (in unit direction `w` from `p`) is seen
-    /// from `p`: the shadow ray starts off the surface and stops just short
-    /// of `q`, both measured from its own origin (the offset scales with the
-    /// coordinates, not with the distance, so a margin relative to the
-    /// distance from `p` could let the source occlude itself).
-    fn visible(&self, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> bool {
+    /// How much of source point `q` (in unit direction `w` from `p`) is
+    /// seen from `p` (`None`: none): the shadow ray starts off the surface
+    /// and stops just short of `q`, both measured from its own origin (the
+    /// offset scales with the coordinates, not with the distance, so a
+    /// margin relative to the distance from `p` could let the source
+    /// occlude itself).
+    fn visible(&self, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> Option<Rgb> {
         let o = offset_origin(p, n, w);
         let to = q - o;
         let dist = to.length();
-        if dist <= 0.0 || to.dot(w) <= 0.0 {
-            return true;
-        }
         let margin = (q.abs().max_element() + 1.0) * 1e-4;
-        dist <= margin || !self.accel.occluded(&Ray::new(o, to / dist), dist - margin)
+        if dist <= 0.0 || to.dot(w) <= 0.0 || dist <= margin {
+            return Some([1.0; 3]);
+        }
+        self.shadow.transmittance(&Ray::new(o, to / dist), dist - margin)
     }
 }
 

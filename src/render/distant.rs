@@ -15,14 +15,17 @@
 //!   twice: a ray belongs to the first port it crosses, and hemisphere rays
 //!   that cross a port add nothing.
 //!
-//! A ray counts if nothing blocks it out to infinity (ports are antimatter,
-//! absent from the accelerator). Each sample reports the path lengths of a
+//! A ray counts with what passes to infinity: all if nothing is in its
+//! way (ports are antimatter, absent from the accelerator), the
+//! transmission of the glass and trans it crosses (see
+//! [`shadow`](super::shadow)), nothing if another surface stops it. Each sample reports the path lengths of a
 //! 16 × 16 grid over its stratum (for bins), or of its 3 × 3 corners together with
 //! the integrand there (for windows), as the local sources do.
 
 use crate::base::sampling::{basis, cosine_hemisphere, Rng};
 use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Backend, Intersector, Ray};
+use crate::render::shadow::Shadow;
 use crate::photons::distant::{DistantEmitter, EmissionSphere};
 use crate::photons::emitter::Emitters;
 use crate::scene::{Rgb, Scene};
@@ -142,10 +145,6 @@ impl<'a> DistantDirect<'a> {
         self.ports.as_ref()?.accel.intersect(ray, f32::INFINITY).map(|h| h.surface)
     }
 
-    /// True if a ray from `p` along `w` escapes the scene.
-    fn escapes(accel: &dyn Intersector, p: Vec3, n: Vec3, w: Vec3) -> bool {
-        !accel.occluded(&Ray::new(offset_origin(p, n, w), w), f32::INFINITY)
-    }
 
     /// Calls `f(irradiance share in W/m², path lengths)` for every
     /// unoccluded shadow sample of the distant sources from `q.p` (normal
@@ -197,7 +196,7 @@ impl<'a> DistantDirect<'a> {
     /// directions and their integrand per measure, `radiance` is the
     /// sources' radiance, `keep` says whether the strategy counts a ray.
     fn stratified(&self, s: &Strata, dir: DirAt, radiance: &dyn Fn(DVec3) -> [f64; 3], keep: &dyn Fn(&Ray) -> bool, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
-        let (p, n, accel) = (s.p, s.n, s.accel);
+        let (p, n) = (s.p, s.n);
         let side = (s.k as f32).sqrt().ceil() as u32;
         let scale = s.part.1 as f32 / s.k as f32;
         for i in (s.part.0..s.k).step_by(s.part.1 as usize) {
@@ -214,10 +213,14 @@ impl<'a> DistantDirect<'a> {
             }
             let wf = w.as_vec3();
             let ray = Ray::new(offset_origin(p, n, wf), wf);
-            if !keep(&ray) || !Self::escapes(accel, p, n, wf) {
+            if !keep(&ray) {
                 continue;
             }
-            let share = l.map(|v| v as f32 * g * scale);
+            let Some(through) = s.shadow.transmittance(&ray, f32::INFINITY) else { continue };
+            let mut share = l.map(|v| v as f32 * g * scale);
+            if through != [1.0; 3] {
+                share = [0, 1, 2].map(|c| share[c] * through[c]);
+            }
             match s.report {
                 Report::None => f(share, &[]),
                 Report::Grid => {
@@ -258,7 +261,7 @@ impl<'a> DistantDirect<'a> {
 /// reports.
 #[derive(Clone, Copy)]
 pub(crate) struct Strata<'a> {
-    pub accel: &'a dyn Intersector,
+    pub shadow: &'a Shadow<'a>,
     pub p: Vec3,
     pub n: Vec3,
     /// Strata per narrow source, per hemisphere and per port.

@@ -7,3 +7,4 @@ pub mod distant;
 pub mod frame;
 pub mod gather;
 pub mod preview;
+pub mod shadow;

@@ -50,7 +50,7 @@ impl Preview<'_> {
     }
 
     fn direct(&self) -> DirectLight<'_> {
-        DirectLight::new(self.emitters, self.accel, self.shadow_samples, None)
+        DirectLight::new(self.emitters, self.accel, self.shadow_samples, None).through(self.shading)
     }
 
     fn radiance(&self, mut ray: Ray, mut tmax: f32, rng: &mut Rng, sample: u32) -> Rgb {

@@ -332,6 +332,20 @@ impl Bsdf<'_> {
         }
     }
 
+    /// The transmission a shadow ray along unit `d` keeps when it passes
+    /// this surface straight on: what photons carry through it unscattered
+    /// on the same line, on average (glass's sheet transmission at this
+    /// angle, the specular transmission of trans's four lobes). `None`: the
+    /// shadow ray stops here.
+    pub fn straight_through(&self, d: Vec3) -> Option<Rgb> {
+        let t = match &self.kind {
+            Kind::Lobes(l) => l.spec_t,
+            Kind::Glass(g) => glass::glass_rt(-d.dot(self.n), g.tn, g.n).1,
+            _ => return None,
+        };
+        (mean(t) > 0.0).then_some(t)
+    }
+
     /// True where photons are stored and eye paths gather: any diffuse lobe.
     #[inline(always)]
     pub fn is_diffuse(&self) -> bool {
@@ -443,6 +457,33 @@ impl Shader {
     }
 }
 
+impl Shader {
+    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`])
+    /// and whether it may carry light unscattered (a photon's bounce 0) off
+    /// the straight line or by a lobe shadow rays do not follow (refraction,
+    /// prisms, the function and data materials' transmission, BSDF files).
+    fn transmission(&self) -> (bool, bool) {
+        match self {
+            Shader::Transparent | Shader::Emitter(_) => (false, false),
+            Shader::Patterned(base, _, _) => base.transmission(),
+            Shader::Mix(sides, _) => {
+                let (a, b) = (sides[0].transmission(), sides[1].transmission());
+                (a.0 || b.0, a.1 || b.1)
+            }
+            Shader::Scatter(s) => match s {
+                Scatterer::Lobes(l) => (mean(l.spec_t) > 0.0, false),
+                Scatterer::Glass(g) => (mean(g.tn) > 0.0, false),
+                Scatterer::Ashikhmin(..) => (false, false),
+                Scatterer::Aniso(a, _) => (false, mean(a.spec_t) > 0.0),
+                Scatterer::Func(f) => (false, mean(f.lobes()[3]) > 0.0),
+                Scatterer::Dielectric(_) | Scatterer::Interface(_) | Scatterer::Bsdf(_) | Scatterer::Brtd(_) | Scatterer::Wgmd(_) | Scatterer::Prism(_) => {
+                    (false, true)
+                }
+            },
+        }
+    }
+}
+
 /// A deterministic number in [0, 1) from a hit and the ray that made it
 /// (picks a mixture's side: uncorrelated between photons and pixels).
 fn hit_unit(p: Vec3, d: Vec3) -> f32 {
@@ -505,6 +546,18 @@ impl Shading {
     /// True for surfaces light passes untouched (left out of the accelerator).
     pub fn is_transparent(&self, surface: usize) -> bool {
         self.surfaces[surface] == Shader::Transparent
+    }
+
+    /// True if some surface passes shadow rays ([`Bsdf::straight_through`]).
+    pub fn passes_shadow_rays(&self) -> bool {
+        self.surfaces.iter().any(|s| s.transmission().0)
+    }
+
+    /// True if some surface may carry light unscattered in a way shadow
+    /// rays do not follow (see `Shader::transmission`): direct light by
+    /// shadow rays would then miss what the direct photons hold.
+    pub fn bends_direct_light(&self) -> bool {
+        self.surfaces.iter().any(|s| s.transmission().1)
     }
 
     /// What `ray` finds at `hit`.
