@@ -179,6 +179,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                                     let q = DirectBins { p: v.p, n: v.ns, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_r.map(|w| w * w_d), part };
                                     d.add_binned(&q, &mut rng, acc);
                                 }
+                                // The far side of a surface that transmits diffusely.
+                                if v.weight_t.iter().any(|&w| w > 0.0) {
+                                    let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
+                                    let q = DirectBins { p: v.p, n: -v.ns, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_t.map(|w| w * w_d), part };
+                                    d.add_binned(&q, &mut rng, acc);
+                                }
                             }
                             self.add_emissions(path, &bins, delay, w_d, acc);
                         }

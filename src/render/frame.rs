@@ -298,7 +298,14 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             }
             if mean(v.weight_t) > 0.0 {
-                let e = self.photon_estimate(settings, v.p, -v.n, t, scratch);
+                // The far side's light, direct light there included.
+                let mut e = self.photon_estimate(settings, v.p, -v.n, t, scratch);
+                if let Some(d) = &self.direct {
+                    let ed = self.direct_light(d, settings.quantity, v.p, -v.ns, t, rng);
+                    for k in 0..3 {
+                        e[k] += ed[k];
+                    }
+                }
                 for k in 0..3 {
                     out[k] += v.weight_t[k] * e[k];
                 }

@@ -3,10 +3,11 @@
 //! cosine-weighted rays. Each follows specular surfaces (as eye paths do) to
 //! its first diffuse hit x, whose outgoing radiance is ρ/π times the
 //! irradiance there: direct light by one shadow stratum per source (when
-//! the estimate has shadow rays) plus the photon estimate, so that
+//! the estimate has shadow rays) plus the photon estimate, and where it
+//! transmits diffusely τ/π times the same on its far side, so that
 //! E(p) = (π / M) Σ L_i. Rays that escape or meet a source add nothing:
 //! direct light at p is the shadow rays' or, when the estimate has none
-//! (daylight through glass, `--direct photons`), the direct photons' at p,
+//! (dielectric or BSDF surfaces, `--direct photons`), the direct photons' at p,
 //! which the gather then adds itself.
 //!
 //! In time, light leaving x at t_x reaches p at t_x + s_g/c, s_g the gather
@@ -138,7 +139,14 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             }
             if mean(h.weight_t) > 0.0 {
-                let ex = self.photon_estimate(settings, h.p, -h.n, tx, scratch);
+                // The far side's light, direct light there included.
+                let mut ex = self.photon_estimate(settings, h.p, -h.n, tx, scratch);
+                if let Some(dl) = &g.direct {
+                    let ed = self.direct_light(dl, settings.quantity, h.p, -h.n, tx, rng);
+                    for k in 0..3 {
+                        ex[k] += ed[k];
+                    }
+                }
                 for k in 0..3 {
                     e[k] += h.weight_t[k] * ex[k];
                 }
@@ -186,7 +194,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             }
             if mean(h.weight_t) > 0.0 {
-                self.estimator.binned(&BinnedQuery { n: -h.n, weight: w(h.weight_t), ..bq }, scratch, acc);
+                let bt = BinnedQuery { n: -h.n, weight: w(h.weight_t), ..bq };
+                self.estimator.binned(&bt, scratch, acc);
+                if let Some(dl) = &g.direct {
+                    let dq = DirectBins { p: h.p, n: -h.n, delay, c, bins: q.bins, weight: bt.weight, part: Part::ALL };
+                    dl.add_binned(&dq, rng, acc);
+                }
             }
         }
     }
