@@ -59,10 +59,10 @@ fn the_sun_through_glass_and_trans_is_l_omega_cos_theta_times_t() {
     // trans .5, all of it specular: 0.5 C).
     let points = [Vec3::new(-3.5, 1.0, 0.001), Vec3::new(0.0, 0.0, 0.001), Vec3::new(3.5, 0.0, 0.001)];
     let t = [[0.9, 0.8, 0.7].map(|tn| glass_t(cos, tn)), [1.0; 3], [0.4, 0.35, 0.3]];
-    let got = direct(&sun_only(), &points, 16);
+    let got = direct(&sun_only(), &points, 256);
     for (k, (g, t)) in got.iter().zip(t).enumerate() {
         for c in 0..3 {
-            // The disc's 0.25° changes cos θ and T by under 1e-5.
+            // 256 strata of the disc, whose 0.25° change cos θ · T by 0.4 %.
             check_rel(&format!("point {k} channel {c}"), g[c], open[c] * t[c], 1e-4);
         }
     }
