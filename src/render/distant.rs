@@ -18,9 +18,10 @@
 //! A ray counts with what passes to infinity: all if nothing is in its
 //! way (ports are antimatter, absent from the accelerator), the
 //! transmission of the glass and trans it crosses (see
-//! [`shadow`](super::shadow)), nothing if another surface stops it. Each sample reports the path lengths of a
-//! 16 × 16 grid over its stratum (for bins), or of its 3 × 3 corners together with
-//! the integrand there (for windows), as the local sources do.
+//! [`shadow`](super::shadow)), nothing if another surface stops it. Each
+//! sample reports the path lengths of a 16 × 16 grid over its stratum (for
+//! bins), or of its 3 × 3 corners together with the integrand there (for
+//! windows), as the local sources do.
 
 use crate::base::sampling::{basis, cosine_hemisphere, Rng};
 use crate::geometry::shapes::SurfaceSampler;
@@ -144,7 +145,6 @@ impl<'a> DistantDirect<'a> {
     fn first_port(&self, ray: &Ray) -> Option<u32> {
         self.ports.as_ref()?.accel.intersect(ray, f32::INFINITY).map(|h| h.surface)
     }
-
 
     /// Calls `f(irradiance share in W/m², path lengths)` for every
     /// unoccluded shadow sample of the distant sources from `q.p` (normal
