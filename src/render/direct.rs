@@ -17,6 +17,8 @@
 //! rings) spread each stratum's share over a SUB × SUB grid of point
 //! distances.
 
+use crate::render::shadow::Shadow;
+use crate::shading::Shading;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::render::distant::{DistantDirect, Report, Strata};
 use crate::photons::emitter::{Emitter, Emitters};
@@ -244,7 +246,8 @@ enum Times {
 
 pub struct DirectLight<'a> {
     pub emitters: &'a Emitters,
-    pub accel: &'a dyn Intersector,
+    /// Where shadow rays stop (and which surfaces they pass).
+    shadow: Shadow<'a>,
     /// Shadow rays per source per point.
     pub samples: u32,
     /// Sources to include, indexed like `emitters.list` (None = all).
@@ -322,16 +325,27 @@ fn fine_geometry(p: Vec3, n: Vec3, tri: &Fine, em: &Emitter) -> Option<(f32, Vec
     Some((cos_r * cos_e / d2 * tri.area * em.falloff(d), v, d))
 }
 
+/// A cell's light as its shadow ray found it: the scale of its fine
+/// triangles' own light and the transmission of the surfaces it passed.
+#[derive(Clone, Copy)]
+struct CellLight {
+    scale: f32,
+    through: Rgb,
+}
+
 /// Gives `to` the light of a cell's fine triangles at `p` (normal `n`),
-/// each scaled by `scale`, with the arrival times `times` asks for.
-#[allow(clippy::too_many_arguments)]
+/// as `light` weighs it, with the arrival times `times` asks for.
 #[inline]
-fn fine_arrivals(p: Vec3, n: Vec3, em: &Emitter, fine: &[Fine], scale: f32, times: Times, timing: &Timing, to: &mut impl Receive) {
+fn fine_arrivals(p: Vec3, n: Vec3, em: &Emitter, fine: &[Fine], light: CellLight, times: Times, timing: &Timing, to: &mut impl Receive) {
+    let CellLight { scale, through } = light;
     let Timing { c, delay, earliest } = *timing;
     let inv_c = 1.0 / c;
     for tri in fine {
         let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
-        let radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
+        let mut radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
+        if through != [1.0; 3] {
+            radiance = [0, 1, 2].map(|c| radiance[c] * through[c]);
+        }
         let mut t = [0.0; 3];
         if times != Times::None {
             let dist = tri.corners.map(|q| (q - p).length() as f64);
@@ -440,7 +454,13 @@ fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
 
 impl<'a> DirectLight<'a> {
     pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
-        DirectLight { emitters, accel, samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false }
+        DirectLight { emitters, shadow: Shadow::opaque(accel), samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false }
+    }
+
+    /// The same, with shadow rays passing the surfaces of `shading` that
+    /// transmit them (see [`Shadow`]).
+    pub fn through(self, shading: &'a Shading) -> Self {
+        DirectLight { shadow: Shadow::through(self.shadow.accel, shading), ..self }
     }
 
     /// The same, with cells weighted by their shadow ray's point (see the field).
@@ -461,7 +481,7 @@ impl<'a> DirectLight<'a> {
                 Times::Grid => Report::Grid,
                 Times::Corners => Report::Corners,
             };
-            let q = Strata { accel: self.accel, p: at.p, n: at.n, k: self.samples, rotate: at.rotate, part: (at.part.index, at.part.of), report };
+            let q = Strata { shadow: &self.shadow, p: at.p, n: at.n, k: self.samples, rotate: at.rotate, part: (at.part.index, at.part.of), report };
             d.samples(&q, rng, f);
         }
     }
@@ -562,9 +582,7 @@ impl<'a> DirectLight<'a> {
             if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
                 continue;
             }
-            if !self.visible(p, n, w, q) {
-                continue;
-            }
+            let Some(through) = self.visible(p, n, w, q) else { continue };
             // A spotlight's focus dims it as from further back (Radiance's srcray).
             let g = cos_r * cos_e / d2 * scale * em.falloff(dist);
             // The sampler is area-uniform in u, so an even grid in the
@@ -572,7 +590,7 @@ impl<'a> DirectLight<'a> {
             let (cx, cy) = ((cell % side) as f32, (cell / side) as f32);
             let h = 1.0 / (side as usize * SUB) as f32;
             let radiance = em.radiance_towards(q, nq, -w);
-            let share = [0, 1, 2].map(|c| radiance[c] * g);
+            let share = [0, 1, 2].map(|c| radiance[c] * through[c] * g);
             match times {
                 Times::Grid => {
                     let dist: [f32; SUB * SUB] = std::array::from_fn(|j| {
@@ -661,12 +679,12 @@ impl<'a> DirectLight<'a> {
             };
             let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
             if self.point_weighted {
-                self.point_weighted_cells(p, n, em, chosen, rng, &mut |fine, scale| fine_arrivals(p, n, em, fine, scale, at.times, timing, to));
+                self.point_weighted_cells(p, n, em, chosen, rng, &mut |fine, light| fine_arrivals(p, n, em, fine, light, at.times, timing, to));
                 continue;
             }
             for (cell, fine) in chosen {
-                if self.cell_visible(p, n, cell, fine[0].normal, rng) {
-                    fine_arrivals(p, n, em, fine, 1.0, at.times, timing, to);
+                if let Some(through) = self.cell_visible(p, n, cell, fine[0].normal, rng) {
+                    fine_arrivals(p, n, em, fine, CellLight { scale: 1.0, through }, at.times, timing, to);
                 }
             }
         }
@@ -693,10 +711,13 @@ impl<'a> DirectLight<'a> {
         em: &Emitter,
         cells: impl Iterator<Item = (&'c [Vec3; 3], &'c [Fine])>,
         rng: &mut Rng,
-        emit: &mut dyn FnMut(&'c [Fine], f32),
+        emit: &mut dyn FnMut(&'c [Fine], CellLight),
     ) {
-        let uniform = em.is_uniform();
-        let total = |cell: &[Vec3; 3], fine: &[Fine], (g, seen): (f32, bool), alpha: bool| {
+        // With surfaces that pass shadow rays, their transmission varies
+        // over a cell, so E no longer bounds what the ray sees: no α.
+        let uniform = em.is_uniform() && !self.shadow.passes();
+        let total = |cell: &[Vec3; 3], fine: &[Fine], (g, seen): (f32, Option<Rgb>), alpha: bool| {
+            let seen = seen.is_some();
             let area = 0.5 * (cell[1] - cell[0]).cross(cell[2] - cell[0]).length();
             let point = if seen { g * area } else { 0.0 };
             if alpha && uniform {
@@ -706,13 +727,13 @@ impl<'a> DirectLight<'a> {
             }
         };
         // The cell's total over its fine triangles' own sum of light.
-        let mut send = |fine: &'c [Fine], t: f32| {
+        let mut send = |fine: &'c [Fine], t: f32, through: Option<Rgb>| {
             if t == 0.0 {
                 return;
             }
             let sum: f32 = fine.iter().map(|f| fine_geometry(p, n, f, em).map_or(0.0, |(g, ..)| g)).sum();
             if sum > 0.0 {
-                emit(fine, t / sum);
+                emit(fine, CellLight { scale: t / sum, through: through.unwrap_or([1.0; 3]) });
             }
         };
         let (mut first, mut prev, mut count) = (None, false, 0u32);
@@ -721,21 +742,22 @@ impl<'a> DirectLight<'a> {
             if count == 0 {
                 first = Some((cell, fine, s));
             } else {
-                send(fine, total(cell, fine, s, prev));
+                send(fine, total(cell, fine, s, prev), s.1);
             }
-            prev = s.1;
+            prev = s.1.is_some();
             count += 1;
         }
         if let Some((cell, fine, s)) = first {
             // A single cell's own ray cannot be its α.
-            send(fine, total(cell, fine, s, count > 1 && prev));
+            send(fine, total(cell, fine, s, count > 1 && prev), s.1);
         }
     }
 
     /// The geometry factor cos·cos/d² (per unit area; 0 if either faces
     /// away) at a random point of `cell` (front normal `nq`) seen from `p`,
-    /// and whether a shadow ray reaches it (false if it faces away).
-    fn point_sample(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> (f32, bool) {
+    /// and the transmission of a shadow ray to it (`None`: stopped, or it
+    /// faces away).
+    fn point_sample(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, em: &Emitter, rng: &mut Rng) -> (f32, Option<Rgb>) {
         let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
         if b1 + b2 > 1.0 {
             (b1, b2) = (1.0 - b1, 1.0 - b2);
@@ -749,14 +771,14 @@ impl<'a> DirectLight<'a> {
         if cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) {
             (cos_r * cos_e / d2 * em.falloff(d), self.visible(p, n, w, q))
         } else {
-            (0.0, false)
+            (0.0, None)
         }
     }
 
-    /// Whether a shadow ray from `p` to a random point of `cell` (front
-    /// normal `nq`) arrives; if that point is behind `p` or the source, the
-    /// ray goes to the cell's centre instead.
-    fn cell_visible(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> bool {
+    /// The transmission of a shadow ray from `p` to a random point of
+    /// `cell` (front normal `nq`), `None` if it is stopped; if that point
+    /// is behind `p` or the source, the ray goes to the cell's centre instead.
+    fn cell_visible(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> Option<Rgb> {
         let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
         if b1 + b2 > 1.0 {
             (b1, b2) = (1.0 - b1, 1.0 - b2);
@@ -771,23 +793,24 @@ impl<'a> DirectLight<'a> {
                 return self.visible(p, n, w, q);
             }
         }
-        false
+        None
     }
 
-    /// Whether source point `q` (in unit direction `w` from `p`) is seen
-    /// from `p`: the shadow ray starts off the surface and stops just short
-    /// of `q`, both measured from its own origin (the offset scales with the
-    /// coordinates, not with the distance, so a margin relative to the
-    /// distance from `p` could let the source occlude itself).
-    fn visible(&self, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> bool {
+    /// How much of source point `q` (in unit direction `w` from `p`) is
+    /// seen from `p` (`None`: none): the shadow ray starts off the surface
+    /// and stops just short of `q`, both measured from its own origin (the
+    /// offset scales with the coordinates, not with the distance, so a
+    /// margin relative to the distance from `p` could let the source
+    /// occlude itself).
+    fn visible(&self, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> Option<Rgb> {
         let o = offset_origin(p, n, w);
         let to = q - o;
         let dist = to.length();
-        if dist <= 0.0 || to.dot(w) <= 0.0 {
-            return true;
-        }
         let margin = (q.abs().max_element() + 1.0) * 1e-4;
-        dist <= margin || !self.accel.occluded(&Ray::new(o, to / dist), dist - margin)
+        if dist <= 0.0 || to.dot(w) <= 0.0 || dist <= margin {
+            return Some([1.0; 3]);
+        }
+        self.shadow.transmittance(&Ray::new(o, to / dist), dist - margin)
     }
 }
 

@@ -6,10 +6,11 @@
 //! irradiance there: direct light by one shadow ray per source triangle
 //! (when the estimate has shadow rays; exact where x sees the whole of a
 //! uniform source, see `DirectLight::point_weighted`) plus the photon
-//! estimate, so that
+//! estimate, and where it transmits diffusely τ/π times the same on its far
+//! side, so that
 //! E(p) = (π / M) Σ L_i. Rays that escape or meet a source add nothing:
 //! direct light at p is the shadow rays' or, when the estimate has none
-//! (daylight through glass, `--direct photons`), the direct photons' at p,
+//! (dielectric or BSDF surfaces, `--direct photons`), the direct photons' at p,
 //! which the gather then adds itself.
 //!
 //! In time, light leaving x at t_x reaches p at t_x + s_g/c, s_g the gather
@@ -176,7 +177,14 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             }
             if mean(h.weight_t) > 0.0 {
-                let ex = self.photon_estimate(settings, h.p, -h.n, tx, scratch);
+                // The far side's light, direct light there included.
+                let mut ex = self.photon_estimate(settings, h.p, -h.n, tx, scratch);
+                if let Some(dl) = &g.direct {
+                    let ed = self.direct_light(dl, settings.quantity, h.p, -h.n, tx, rng);
+                    for k in 0..3 {
+                        ex[k] += ed[k];
+                    }
+                }
                 for k in 0..3 {
                     e[k] += h.weight_t[k] * ex[k];
                 }
@@ -225,7 +233,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             }
             if mean(h.weight_t) > 0.0 {
-                self.estimator.binned(&BinnedQuery { n: -h.n, weight: w(h.weight_t), ..bq }, scratch, acc);
+                let bt = BinnedQuery { n: -h.n, weight: w(h.weight_t), ..bq };
+                self.estimator.binned(&bt, scratch, acc);
+                if let Some(dl) = &g.direct {
+                    let dq = DirectBins { p: h.p, n: -h.n, delay, c, bins: q.bins, weight: bt.weight, part: Part::ALL };
+                    dl.add_binned(&dq, rng, acc);
+                }
             }
         }
     }
