@@ -95,7 +95,7 @@ def fit_mitransient(rows, ref_spp):
     return a, float(t0), float(1 / slope)
 
 
-def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp):
+def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins):
     """Log-log plot of relative RMS against wall time (PIL, no plotters)."""
     from PIL import Image, ImageDraw, ImageFont
     font_path = cornell_scene.ROOT / "assets" / "fonts" / "DejaVuSans.ttf"
@@ -127,8 +127,11 @@ def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp):
     g.rectangle([left, top, w - right, h - bottom], outline="black")
     g.text((w / 2, h - 25), "wall time (s), mkpmap + render / whole mitransient process", fill="black",
            font=font, anchor="mm")
-    g.text((20, top + (h - top - bottom) / 2), "relative RMS", fill="black", font=font, anchor="mm")
-    g.text((w / 2, 22), f"Cornell cube 256² × 300 bins vs a {ref_spp}-spp mitransient reference",
+    label = Image.new("RGB", (300, 24), "white")
+    ImageDraw.Draw(label).text((150, 12), "relative RMS", fill="black", font=font, anchor="mm")
+    label = label.rotate(90, expand=True)
+    img.paste(label, (10, int(top + (h - top - bottom) / 2 - 150)))
+    g.text((w / 2, 22), f"Cornell cube {size}² × {bins} bins against a {ref_spp}-spp mitransient reference",
            fill="black", font=font, anchor="mm")
     blue, red, grey = (31, 90, 200), (200, 60, 40), (110, 110, 110)
     # mitransient's model, r² = a (1/spp + 1/ref_spp), over its fitted time
@@ -154,7 +157,7 @@ def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp):
             g.ellipse([cx - 6, cy - 6, cx + 6, cy + 6], fill=colour)
             g.ellipse([cx - 5, ct - 5, cx + 5, ct + 5], outline=colour, width=2)
             g.text((cx + 9, cy - 9), label(p), fill=colour, font=small, anchor="lb")
-    lx, ly = left + 16, h - bottom - 110
+    lx, ly = w - right - 450, top + 20
     g.rectangle([lx - 8, ly - 10, lx + 430, ly + 92], fill="white", outline=(190, 190, 190))
     g.ellipse([lx, ly - 6, lx + 12, ly + 6], fill=blue)
     g.text((lx + 20, ly), "slowlight --passes P (label P), 2M photons a pass", fill="black", font=small, anchor="lm")
@@ -236,8 +239,13 @@ def main(argv=None):
         sys.exit("convergence.py: no mitransient run to scale against")
     a_fit, mt_t0, rate = fit_mitransient(mt, ref_spp)
     ref_var = a_fit / ref_spp
+    # The same fit per time window: the reference's noise in each window.
+    x = np.array([1 / r["spp"] + 1 / ref_spp for r in mt])
+    ref_var_w = {k: float(np.sum(x * [r["windows"][k] for r in mt]) / np.sum(x * x)) / ref_spp
+                 for k in mt[0]["windows"]}
     for r in rows + mt:
         r["rms_true"] = max(r["rms_relative"] ** 2 - ref_var, 0.0) ** 0.5
+        r["windows_true"] = {k: max(v - ref_var_w[k], 0.0) for k, v in r["windows"].items()}
     cpu_rate = np.polyfit([r["spp"] for r in mt], [r["cpu_s"] for r in mt], 1) if len(mt) >= 2 else None
 
     print(f"reference {a.ref}: {ref_spp} spp; its own noise {ref_var ** 0.5:.4f} relative RMS "
@@ -250,7 +258,12 @@ def main(argv=None):
         print(f"| {name} | {r['wall_s']:.1f} s | {r['cpu_s']:.1f} s | {r['rms_relative']:.4f} | {r['rms_true']:.4f} | "
               f"{r['steady_rms_relative']:.4f} | {r['energy_ratio']:.4f} | "
               + " | ".join(f"{v:.4f}" for v in r["windows"].values()) + " |")
-    summary = {"reference": a.ref, "reference_spp": ref_spp, "reference_noise_relative": ref_var ** 0.5,
+    print("squared error by window without the reference's noise (" + ", ".join(
+        f"{k} {v:.5f}" for k, v in ref_var_w.items()) + "):")
+    for r in rows + mt:
+        name = f"slowlight --passes {r['passes']}" if "passes" in r else f"mitransient {r['spp']} spp"
+        print(f"| {name} | " + " | ".join(f"{v:.5f}" for v in r["windows_true"].values()) + " |")
+    summary = {"reference": a.ref, "reference_noise_by_window": ref_var_w, "reference_spp": ref_spp, "reference_noise_relative": ref_var ** 0.5,
                "mitransient_a": a_fit, "mitransient_wall_t0_s": mt_t0, "mitransient_spp_per_s": rate,
                "slowlight": rows, "mitransient": mt}
     if rows:
@@ -274,7 +287,7 @@ def main(argv=None):
     if a.json:
         Path(a.json).write_text(json.dumps(summary, indent=2) + "\n")
     if a.plot:
-        plot(a.plot, rows, mt, ref_var ** 0.5, a_fit, mt_t0, rate, ref_spp)
+        plot(a.plot, rows, mt, ref_var ** 0.5, a_fit, mt_t0, rate, ref_spp, a.size, a.bins)
 
 
 if __name__ == "__main__":
