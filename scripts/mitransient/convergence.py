@@ -280,9 +280,14 @@ def main(argv=None):
         print(f"(b) mitransient reaches slowlight's {best['rms_true']:.4f} at ≈ {spp_at_err:.0f} spp, ≈ "
               f"{time_at_err:.1f} s wall: {time_at_err / best['wall_s']:.2f}× the {best['passes']}-pass cube's time")
         if cpu_rate is not None:
+            spp_at_cpu = (best["cpu_s"] - cpu_rate[1]) / cpu_rate[0]
+            err_at_cpu = (a_fit / spp_at_cpu) ** 0.5 if spp_at_cpu > 0 else float("inf")
+            summary.update({"mitransient_spp_in_best_cpu": spp_at_cpu, "mitransient_error_in_best_cpu": err_at_cpu})
+            print(f"(a) in CPU time: {best['cpu_s']:.1f} s buys mitransient ≈ {spp_at_cpu:.0f} spp: error "
+                  f"{err_at_cpu:.4f} (ratio {best['rms_true'] / err_at_cpu:.2f})")
             cpu_at_err = np.polyval(cpu_rate, spp_at_err)
             summary["mitransient_cpu_at_best_error"] = float(cpu_at_err)
-            print(f"    in CPU time: ≈ {cpu_at_err:.1f} s against {best['cpu_s']:.1f} s: "
+            print(f"(b) in CPU time: ≈ {cpu_at_err:.1f} s against {best['cpu_s']:.1f} s: "
                   f"{cpu_at_err / best['cpu_s']:.2f}×")
     if a.json:
         Path(a.json).write_text(json.dumps(summary, indent=2) + "\n")
