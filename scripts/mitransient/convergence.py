@@ -157,7 +157,7 @@ def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins):
             g.ellipse([cx - 6, cy - 6, cx + 6, cy + 6], fill=colour)
             g.ellipse([cx - 5, ct - 5, cx + 5, ct + 5], outline=colour, width=2)
             g.text((cx + 9, cy - 9), label(p), fill=colour, font=small, anchor="lb")
-    lx, ly = w - right - 450, top + 20
+    lx, ly = left + 16, h - bottom - 130
     g.rectangle([lx - 8, ly - 10, lx + 430, ly + 92], fill="white", outline=(190, 190, 190))
     g.ellipse([lx, ly - 6, lx + 12, ly + 6], fill=blue)
     g.text((lx + 20, ly), "slowlight --passes P (label P), 2M photons a pass", fill="black", font=small, anchor="lm")
