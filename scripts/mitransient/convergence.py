@@ -95,8 +95,8 @@ def fit_mitransient(rows, ref_spp):
     return a, float(t0), float(1 / slope)
 
 
-def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins):
-    """Log-log plot of relative RMS against wall time (PIL, no plotters)."""
+def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins, key="wall_s"):
+    """Log-log plot of relative RMS against wall or CPU time (PIL, no plotters)."""
     from PIL import Image, ImageDraw, ImageFont
     font_path = cornell_scene.ROOT / "assets" / "fonts" / "DejaVuSans.ttf"
     font, small = ImageFont.truetype(str(font_path), 17), ImageFont.truetype(str(font_path), 14)
@@ -104,7 +104,7 @@ def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins):
     img = Image.new("RGB", (w, h), "white")
     g = ImageDraw.Draw(img)
     pts = rows + mt
-    xs = [p["wall_s"] for p in pts]
+    xs = [p[key] for p in pts]
     ys = [p["rms_relative"] for p in pts] + [max(p["rms_true"], 1e-3) for p in pts] + [ref_noise]
     x0, x1 = 10 ** np.floor(np.log10(min(xs) / 1.2)), 10 ** np.ceil(np.log10(max(xs) * 1.2))
     y0, y1 = 10 ** (np.floor(np.log10(min(ys)) * 2) / 2), 10 ** (np.ceil(np.log10(max(ys)) * 2) / 2)
@@ -125,7 +125,7 @@ def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins):
                 if m in (1, 2, 3, 5):
                     g.text((left - 8, Y(v)), f"{v:g}", fill="black", font=small, anchor="rm")
     g.rectangle([left, top, w - right, h - bottom], outline="black")
-    g.text((w / 2, h - 25), "wall time (s), mkpmap + render / whole mitransient process", fill="black",
+    g.text((w / 2, h - 25), f"{'wall' if key == 'wall_s' else 'CPU'} time (s), mkpmap + render / whole mitransient process", fill="black",
            font=font, anchor="mm")
     label = Image.new("RGB", (300, 24), "white")
     ImageDraw.Draw(label).text((150, 12), "relative RMS", fill="black", font=font, anchor="mm")
@@ -150,7 +150,7 @@ def plot(path, rows, mt, ref_noise, a, t0, rate, ref_spp, size, bins):
     for series, colour, label in ((rows, blue, lambda p: f"{p['passes']}"), (mt, red, lambda p: f"{p['spp']}")):
         prev = None
         for p in series:
-            cx, cy, ct = X(p["wall_s"]), Y(p["rms_relative"]), Y(max(p["rms_true"], 1e-3))
+            cx, cy, ct = X(p[key]), Y(p["rms_relative"]), Y(max(p["rms_true"], 1e-3))
             if prev:
                 g.line([prev, (cx, cy)], fill=colour, width=2)
             prev = (cx, cy)
@@ -186,6 +186,7 @@ def main(argv=None):
     ap.add_argument("--rerun", action="store_true")
     ap.add_argument("--json")
     ap.add_argument("--plot")
+    ap.add_argument("--plot-time", choices=["wall", "cpu"], default="wall", help="the plot's time axis")
     a = ap.parse_args(argv)
     work = Path(a.workdir)
     work.mkdir(parents=True, exist_ok=True)
@@ -292,7 +293,9 @@ def main(argv=None):
     if a.json:
         Path(a.json).write_text(json.dumps(summary, indent=2) + "\n")
     if a.plot:
-        plot(a.plot, rows, mt, ref_var ** 0.5, a_fit, mt_t0, rate, ref_spp, a.size, a.bins)
+        if a.plot_time == "cpu" and cpu_rate is not None:
+            mt_t0, rate = cpu_rate[1], 1 / cpu_rate[0]
+        plot(a.plot, rows, mt, ref_var ** 0.5, a_fit, mt_t0, rate, ref_spp, a.size, a.bins, f"{a.plot_time}_s")
 
 
 if __name__ == "__main__":
