@@ -32,7 +32,7 @@ to force). --plot writes relative RMS against wall time, log-log (PIL).
 Usage: convergence.py --ref REF.npy [--passes 1,4,16,64] [--spp 256,1024,4096]
        [--photons 2m] [--size 256] [--bins 300] [--bin-ns 0.05]
        [--render-args ""] [--workdir /tmp/converge/run] [--json out.json]
-       [--plot docs/passes-convergence.png] [--only slowlight|mitransient]
+       [--plot docs/passes-convergence.png] [--plot-time wall|cpu] [--only slowlight|mitransient]
 """
 
 import argparse
