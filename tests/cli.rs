@@ -568,3 +568,18 @@ fn render_shards_merge_into_the_same_files() {
     let o = run(&["merge", map.to_str().unwrap()], &many);
     assert!(!o.status.success() && text(&o).contains("not a slowlight partial output"), "{}", text(&o));
 }
+
+/// `bench rays --scene` with a missing or malformed scene names the file
+/// and exits non-zero before timing anything.
+#[test]
+fn bench_rays_refuses_a_bad_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&["bench", "rays", "--rays", "1k", "--repeat", "1", "--no-radiance", "--scene", "missing.rad"], dir.path());
+    assert!(!o.status.success());
+    assert!(text(&o).contains("missing.rad"), "{}", text(&o));
+    std::fs::write(dir.path().join("bad.rad"), "void plastic grey 0 0 5 .5 .5\n").unwrap();
+    let o = run(&["bench", "rays", "--rays", "1k", "--repeat", "1", "--no-radiance", "--scene", "bad.rad"], dir.path());
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("bad.rad") && !t.contains("panicked"), "{t}");
+}

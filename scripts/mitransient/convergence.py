@@ -217,25 +217,24 @@ def main(argv=None):
     ref, t0, dt, _ = compare.load(a.ref)
     ref_spp = json.loads(Path(a.ref).with_suffix(".json").read_text())["spp"]
     mk = json.loads((work / "mkpmap.timing.json").read_text())
+    def scored(name):
+        """The timing of run `name` and its cube's scores, if it ran."""
+        if not (work / f"{name}.timing.json").exists():
+            return None
+        t = json.loads((work / f"{name}.timing.json").read_text())
+        cube, *_ = compare.load(work / f"{name}.npy")
+        return t, {"windows": window_split(cube, ref, t0, dt), **compare.compare(cube, ref, t0, dt)}
+
     rows, mt = [], []
     for p in passes:
-        if not (work / f"pass{p}.timing.json").exists():
-            continue
-        t = json.loads((work / f"pass{p}.timing.json").read_text())
-        cube, *_ = compare.load(work / f"pass{p}.npy")
-        m = compare.compare(cube, ref, t0, dt)
-        rows.append({"passes": p, "wall_s": mk["wall_s"] + t["wall_s"], "cpu_s": mk["cpu_s"] + t["cpu_s"],
-                     "render_wall_s": t["wall_s"], "load_average": t["load_average"],
-                     "windows": window_split(cube, ref, t0, dt), **m})
+        if (r := scored(f"pass{p}")):
+            t, m = r
+            rows.append({"passes": p, "wall_s": mk["wall_s"] + t["wall_s"], "cpu_s": mk["cpu_s"] + t["cpu_s"],
+                         "render_wall_s": t["wall_s"], "load_average": t["load_average"], **m})
     for n in spps:
-        if not (work / f"mitransient{n}.timing.json").exists():
-            continue
-        t = json.loads((work / f"mitransient{n}.timing.json").read_text())
-        cube, *_ = compare.load(work / f"mitransient{n}.npy")
-        m = compare.compare(cube, ref, t0, dt)
-        mt.append({"spp": n, "wall_s": t["wall_s"], "cpu_s": t["cpu_s"], "load_average": t["load_average"],
-                   "windows": window_split(cube, ref, t0, dt), **m})
-    del cube
+        if (r := scored(f"mitransient{n}")):
+            t, m = r
+            mt.append({"spp": n, "wall_s": t["wall_s"], "cpu_s": t["cpu_s"], "load_average": t["load_average"], **m})
     if not mt:
         sys.exit("convergence.py: no mitransient run to scale against")
     a_fit, mt_t0, rate = fit_mitransient(mt, ref_spp)

@@ -114,32 +114,36 @@ impl Instanced {
 
 impl Intersector for Instanced {
     fn intersect(&self, ray: &Ray, tmax: f32) -> Option<Hit> {
-        let mut best = self.own.intersect(ray, tmax);
+        let best = self.own.intersect(ray, tmax);
         let r = PreparedRay::new(ray);
+        // The nearest object-space hit and its instance; mapped to the world once, at the end.
+        let mut local: Option<(Hit, usize)> = None;
         self.tree.traverse(&r, best.map_or(tmax, |h| h.t), |range, mut t| {
             for &k in &self.tree.order[range] {
                 let pl = &self.placed[k as usize];
                 if let Some(h) = self.objects[pl.object as usize].intersect(&self.local_ray(k as usize, ray), t) {
                     t = h.t;
-                    let m = pl.to_world.matrix3;
-                    let n = (m * h.n).normalize();
-                    // A mesh triangle's vertex normals and (u, v), interpolated in its own space.
-                    let attrs = self.vertices[pl.object as usize].get(h.surface as usize).and_then(Option::as_ref);
-                    let (ns, uv) = attrs.map_or((None, None), |a| a.at(h.p));
-                    best = Some(Hit {
-                        t: h.t,
-                        p: pl.to_world.transform_point3(h.p),
-                        n,
-                        ns: ns.map_or(n, |v| (m * v).normalize()),
-                        uv: uv.unwrap_or(h.uv),
-                        tangent: m * h.tangent,
-                        surface: pl.base + h.surface,
-                    });
+                    local = Some((h, k as usize));
                 }
             }
             t
         });
-        best
+        let Some((h, k)) = local else { return best };
+        let pl = &self.placed[k];
+        let m = pl.to_world.matrix3;
+        let n = (m * h.n).normalize();
+        // A mesh triangle's vertex normals and (u, v), interpolated in its own space.
+        let attrs = self.vertices[pl.object as usize].get(h.surface as usize).and_then(Option::as_ref);
+        let (ns, uv) = attrs.map_or((None, None), |a| a.at(h.p));
+        Some(Hit {
+            t: h.t,
+            p: pl.to_world.transform_point3(h.p),
+            n,
+            ns: ns.map_or(n, |v| (m * v).normalize()),
+            uv: uv.unwrap_or(h.uv),
+            tangent: m * h.tangent,
+            surface: pl.base + h.surface,
+        })
     }
 
     fn occluded(&self, ray: &Ray, tmax: f32) -> bool {

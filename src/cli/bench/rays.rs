@@ -58,7 +58,7 @@ pub(super) fn bench_rays(a: RaysArgs) -> anyhow::Result<()> {
     let rays = usize::try_from(a.rays).context("--rays is too large")?;
     let mut scenes = vec![(cornell_scene(), "cornell".to_string()), (tessellated_scene(100_000), "100k triangles".to_string())];
     for path in &a.scenes {
-        let scene = Scene::load(&[path], &LoadOptions::default()).with_context(|| format!("bench rays: {}", path.display()))?;
+        let scene = Scene::load(&[path], &LoadOptions::default()).context("bench rays --scene")?;
         scenes.push((scene, path.display().to_string()));
     }
     let mut results: Vec<RayBenchResult> = Vec::new();
@@ -140,17 +140,17 @@ pub(super) fn bench_rays(a: RaysArgs) -> anyhow::Result<()> {
 /// oconv), and compares its hit distances with ours.
 fn radiance_rays(rad: &Radiance, path: &Path, scene: &Scene, n: usize, threads: usize, repeat: u32) -> anyhow::Result<RadianceRays> {
     let dir = tempfile::tempdir()?;
+    // Radiance reads the scene's relative paths from its own folder.
+    let cwd = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
     let octree = if crate::scene::octree::is_octree(path) {
         path.canonicalize()?
     } else {
         let oct = dir.path().join("scene.oct");
-        let cwd = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let o = rad.command("oconv").arg(path.file_name().context("scene path")?).current_dir(cwd).output()?;
+        let o = rad.command("oconv").arg(path.file_name().context("scene path")?).current_dir(&cwd).output()?;
         anyhow::ensure!(o.status.success(), "oconv {}: {}", path.display(), String::from_utf8_lossy(&o.stderr).trim());
         std::fs::write(&oct, o.stdout)?;
         oct
     };
-    let cwd = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
     let rays = incoherent_rays(scene, n, 7);
     // Binary floats in (rtrace -ff): text parsing would be most of Radiance's time.
     let input = dir.path().join("rays.bin");
