@@ -339,7 +339,6 @@ struct CellLight {
 fn fine_arrivals(p: Vec3, n: Vec3, em: &Emitter, fine: &[Fine], light: CellLight, times: Times, timing: &Timing, to: &mut impl Receive) {
     let CellLight { scale, through } = light;
     let Timing { c, delay, earliest } = *timing;
-    let inv_c = 1.0 / c;
     for tri in fine {
         let Some((g, v, d)) = fine_geometry(p, n, tri, em) else { continue };
         let mut radiance = em.radiance_towards(tri.centroid, tri.normal, -v / d);
@@ -352,9 +351,8 @@ fn fine_arrivals(p: Vec3, n: Vec3, em: &Emitter, fine: &[Fine], light: CellLight
             // Distance is convex: the corners' linear spread puts the
             // light late. For a quadratic distance the triangle's mean
             // is (3·d(centroid) + the corners' mean) / 4; shift to it.
-            // (Multiplications: the divisions were a tenth of a cube's direct light.)
-            let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) * (1.0 / 3.0));
-            t = dist.map(|v| (v + shift) * inv_c + delay);
+            let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) / 3.0);
+            t = dist.map(|v| (v + shift) / c + delay);
             t.sort_by(f64::total_cmp);
             if t[0] < earliest {
                 t = t.map(|v| v + (earliest - t[0]));
