@@ -173,17 +173,14 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             let jy = (sy + rng.next_f32() as f64) / DIRECT_SIDE as f64;
                             let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
                             self.trace_eye(ray, tmax, max_depth, &mut rng, path);
+                            let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
                             for v in &path.vertices {
-                                if v.weight_r.iter().any(|&w| w > 0.0) {
-                                    let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
-                                    let q = DirectBins { p: v.p, n: v.ns, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_r.map(|w| w * w_d), part };
-                                    d.add_binned(&q, &mut rng, acc);
-                                }
-                                // The far side of a surface that transmits diffusely.
-                                if v.weight_t.iter().any(|&w| w > 0.0) {
-                                    let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
-                                    let q = DirectBins { p: v.p, n: -v.ns, delay: delay(v.s_eye), c, bins: &bins, weight: v.weight_t.map(|w| w * w_d), part };
-                                    d.add_binned(&q, &mut rng, acc);
+                                // The near side, then the far side of a surface that transmits diffusely.
+                                for (side, weight) in [(v.ns, v.weight_r), (-v.ns, v.weight_t)] {
+                                    if weight.iter().any(|&w| w > 0.0) {
+                                        let q = DirectBins { p: v.p, n: side, delay: delay(v.s_eye), c, bins: &bins, weight: weight.map(|w| w * w_d), part };
+                                        d.add_binned(&q, &mut rng, acc);
+                                    }
                                 }
                             }
                             self.add_emissions(path, &bins, delay, w_d, acc);

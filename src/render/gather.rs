@@ -164,29 +164,20 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             inv_len += 1.0 / h.s.max(1e-6);
             hits += 1;
             let tx = t - h.s as f64 / c;
-            if mean(h.weight_r) > 0.0 {
-                let mut ex = self.photon_estimate(settings, h.p, h.n, tx, scratch);
-                if let Some(dl) = &g.direct {
-                    let ed = self.direct_light(dl, settings.quantity, h.p, h.n, tx, rng);
-                    for k in 0..3 {
-                        ex[k] += ed[k];
+            // The near side, then the far side of a surface that transmits
+            // diffusely, each with its direct light.
+            for (side, weight) in [(h.n, h.weight_r), (-h.n, h.weight_t)] {
+                if mean(weight) > 0.0 {
+                    let mut ex = self.photon_estimate(settings, h.p, side, tx, scratch);
+                    if let Some(dl) = &g.direct {
+                        let ed = self.direct_light(dl, settings.quantity, h.p, side, tx, rng);
+                        for k in 0..3 {
+                            ex[k] += ed[k];
+                        }
                     }
-                }
-                for k in 0..3 {
-                    e[k] += h.weight_r[k] * ex[k];
-                }
-            }
-            if mean(h.weight_t) > 0.0 {
-                // The far side's light, direct light there included.
-                let mut ex = self.photon_estimate(settings, h.p, -h.n, tx, scratch);
-                if let Some(dl) = &g.direct {
-                    let ed = self.direct_light(dl, settings.quantity, h.p, -h.n, tx, rng);
                     for k in 0..3 {
-                        ex[k] += ed[k];
+                        e[k] += weight[k] * ex[k];
                     }
-                }
-                for k in 0..3 {
-                    e[k] += h.weight_t[k] * ex[k];
                 }
             }
         }
