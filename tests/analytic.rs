@@ -21,6 +21,8 @@ mod clock;
 mod direct;
 #[path = "analytic/energy.rs"]
 mod energy;
+#[path = "analytic/eye_paths.rs"]
+mod eye_paths;
 #[path = "analytic/glass.rs"]
 mod glass;
 #[path = "analytic/ior.rs"]

@@ -27,7 +27,7 @@ use crate::render::camera::Camera;
 use crate::render::direct::{DirectAt, DirectLight};
 use crate::render::gather::Gather;
 use crate::scene::{Rgb, Scene};
-use crate::shading::{mean, Context, Mode, Shaded, Shading};
+use crate::shading::{mean, Bsdf, Context, Mode, Shaded, Shading};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -169,6 +169,42 @@ pub struct RenderContext<'a, S: AsRef<[Photon]>> {
     pub gather: Option<Gather<'a>>,
 }
 
+/// The most branches one eye ray splits into at glass and dielectrics.
+pub const MAX_BRANCHES: usize = 8;
+
+/// Extra rays an eye path sends from a highlight (a rough specular lobe at
+/// its first hit) to find the emitters it reflects: one ray alone shows a
+/// lamp's highlight as speckle.
+pub const HIGHLIGHT_PROBES: u32 = 8;
+
+/// Where a highlight's probes start from: the path's state at the hit.
+#[derive(Clone, Copy)]
+struct Probe {
+    p: Vec3,
+    /// Normal on the side the ray arrived from.
+    n: Vec3,
+    weight: Rgb,
+    s: f32,
+    medium: f32,
+}
+
+/// An eye-path branch still to follow.
+#[derive(Clone, Copy)]
+struct Branch {
+    ray: Ray,
+    tmax: f32,
+    weight: Rgb,
+    /// Optical path length so far, scene units.
+    s: f32,
+    /// Index of the medium the ray travels in.
+    medium: f32,
+    depth: u32,
+    /// The share of the emission it meets through mirror-like surfaces
+    /// that it stands for: below 1 after a highlight's probes took the
+    /// rest, 1 again past a diffuse or rough surface.
+    share: f32,
+}
+
 /// Vertices along one eye path; reused to avoid allocating per pixel.
 #[derive(Default)]
 pub struct EyePath {
@@ -178,65 +214,159 @@ pub struct EyePath {
 
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// Follows an eye ray through specular surfaces, recording the diffuse
-    /// vertices and emitters it meets. Thin-glass and dielectric interfaces
-    /// split the path; the branch is chosen at random (weights adjusted), so
-    /// the cost stays linear in `max_depth`.
-    pub fn trace_eye(&self, mut ray: Ray, mut tmax: f32, max_depth: u32, rng: &mut Rng, path: &mut EyePath) {
+    /// vertices and emitters it meets. Glass, dielectrics and interfaces
+    /// split the path into the reflected and the transmitted ray, as
+    /// Radiance's rpict does, while the eye ray has fewer than
+    /// [`MAX_BRANCHES`] branches; past that (and at every other specular
+    /// surface) one way is chosen at random, weights adjusted, so the cost
+    /// stays bounded. Every branch's vertices go into `path`.
+    pub fn trace_eye(&self, ray: Ray, tmax: f32, max_depth: u32, rng: &mut Rng, path: &mut EyePath) {
         path.vertices.clear();
         path.emissions.clear();
-        let mut weight = [1.0f32; 3];
-        let mut s = 0.0f32;
-        let mut medium = 1.0f32;
-        let mut depth = 0;
-        let mut passes = 0;
-        while depth <= max_depth && passes < 64 {
-            let Some(hit) = self.accel.intersect(&ray, tmax) else {
-                // Escaped: it sees the distant sources (sky, sun, ground glow)
-                // in its direction, unless the camera's far clip stopped it.
-                if tmax.is_infinite() {
-                    if let Some(l) = self.shading.escaped(&ray) {
-                        path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c]), s_eye: s });
+        let mut waiting = [None; MAX_BRANCHES];
+        let (mut queued, mut started) = (0, 1);
+        let mut next = Some(Branch { ray, tmax, weight: [1.0; 3], s: 0.0, medium: 1.0, depth: 0, share: 1.0 });
+        while let Some(Branch { mut ray, mut tmax, mut weight, mut s, mut medium, mut depth, mut share }) = next {
+            let mut passes = 0;
+            while depth <= max_depth && passes < 64 {
+                let Some(hit) = self.accel.intersect(&ray, tmax) else {
+                    // Escaped: it sees the distant sources (sky, sun, ground glow)
+                    // in its direction, unless the camera's far clip stopped it.
+                    if tmax.is_infinite() {
+                        if let Some(l) = self.shading.escaped(&ray) {
+                            path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c] * share), s_eye: s });
+                        }
                     }
-                }
-                return;
-            };
-            tmax = f32::INFINITY;
-            s += medium * hit.t * ray.d.length();
-            let n = hit.facing(&ray);
-            let bsdf = match self.shading.at(&hit, &ray) {
-                Shaded::Transparent => {
-                    passes += 1;
-                    ray.o = offset_origin(hit.p, n, ray.d);
-                    continue;
-                }
-                Shaded::Emitter(e) => {
-                    if let Some(l) = e.seen() {
-                        path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c]), s_eye: s });
+                    break;
+                };
+                tmax = f32::INFINITY;
+                s += medium * hit.t * ray.d.length();
+                let n = hit.facing(&ray);
+                let bsdf = match self.shading.at(&hit, &ray) {
+                    Shaded::Transparent => {
+                        passes += 1;
+                        ray.o = offset_origin(hit.p, n, ray.d);
+                        continue;
                     }
-                    return;
+                    Shaded::Emitter(e) => {
+                        if let Some(l) = e.seen() {
+                            path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c] * share), s_eye: s });
+                        }
+                        break;
+                    }
+                    Shaded::Surface(bsdf) => bsdf,
+                };
+                if bsdf.is_diffuse() {
+                    share = 1.0;
+                    let inv_pi = std::f32::consts::FRAC_1_PI;
+                    let (rho, tau) = (bsdf.diffuse_reflectance(), bsdf.diffuse_transmittance());
+                    path.vertices.push(EyeVertex {
+                        p: hit.p,
+                        n,
+                        ns: bsdf.n,
+                        weight_r: [0, 1, 2].map(|c| weight[c] * rho[c] * inv_pi),
+                        weight_t: [0, 1, 2].map(|c| weight[c] * tau[c] * inv_pi),
+                        s_eye: s,
+                    });
                 }
-                Shaded::Surface(bsdf) => bsdf,
+                let sc = match bsdf.branches(ray.d).filter(|_| started < MAX_BRANCHES) {
+                    Some([Some(a), Some(b)]) => {
+                        waiting[queued] = Some(Branch {
+                            ray: Ray::new(offset_origin(hit.p, n, b.dir), b.dir),
+                            tmax: f32::INFINITY,
+                            weight: b.apply(weight),
+                            s,
+                            medium: b.medium.unwrap_or(medium),
+                            depth: depth + 1,
+                            share,
+                        });
+                        queued += 1;
+                        started += 1;
+                        a
+                    }
+                    Some([Some(a), None] | [None, Some(a)]) => a,
+                    Some([None, None]) => break,
+                    None => {
+                        let sc = bsdf.sample(&Context::new(Mode::Radiance), ray.d, rng);
+                        // A highlight at the first hit: what the lobe reflects
+                        // where it first meets a surface, from HIGHLIGHT_PROBES more
+                        // rays; the path goes on with its share of that.
+                        if depth == 0 && bsdf.has_glossy() {
+                            share = self.probe_highlight(&bsdf, &ray, Probe { p: hit.p, n, weight, s, medium }, rng, path);
+                        } else if sc.is_some_and(|sc| !sc.delta) {
+                            share = 1.0;
+                        }
+                        match sc {
+                            Some(sc) => sc,
+                            None => break,
+                        }
+                    }
+                };
+                weight = sc.apply(weight);
+                if let Some(m) = sc.medium {
+                    medium = m;
+                }
+                ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
+                depth += 1;
+            }
+            next = if queued > 0 {
+                queued -= 1;
+                waiting[queued].take()
+            } else {
+                None
             };
-            if bsdf.is_diffuse() {
-                let inv_pi = std::f32::consts::FRAC_1_PI;
-                let (rho, tau) = (bsdf.diffuse_reflectance(), bsdf.diffuse_transmittance());
-                path.vertices.push(EyeVertex {
-                    p: hit.p,
-                    n,
-                    ns: bsdf.n,
-                    weight_r: [0, 1, 2].map(|c| weight[c] * rho[c] * inv_pi),
-                    weight_t: [0, 1, 2].map(|c| weight[c] * tau[c] * inv_pi),
-                    s_eye: s,
-                });
-            }
-            let Some(sc) = bsdf.sample(&Context::new(Mode::Radiance), ray.d, rng) else { return };
-            weight = sc.apply(weight);
-            if let Some(m) = sc.medium {
-                medium = m;
-            }
-            ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
-            depth += 1;
         }
+    }
+
+    /// Samples `bsdf`'s scattering of `ray` at `at.p` (normal `at.n`)
+    /// [`HIGHLIGHT_PROBES`] more times. Each probe follows mirror-like
+    /// surfaces (glass, dielectrics, mirrors) and adds the emission it meets
+    /// before any diffuse or rough one, as one of `HIGHLIGHT_PROBES` + 1
+    /// equal shares; the path's own sample keeps the last share of what it
+    /// meets that way (`Branch::share`). A highlight's lamps and windows
+    /// are then found by more than one ray, and the mean is unchanged.
+    /// Returns the path's share.
+    fn probe_highlight(&self, bsdf: &Bsdf, ray: &Ray, at: Probe, rng: &mut Rng, path: &mut EyePath) -> f32 {
+        let share = 1.0 / (HIGHLIGHT_PROBES + 1) as f32;
+        let ctx = Context::new(Mode::Radiance);
+        for _ in 0..HIGHLIGHT_PROBES {
+            let Some(sc) = bsdf.sample(&ctx, ray.d, rng) else { continue };
+            let mut weight = sc.apply(at.weight);
+            let mut medium = sc.medium.unwrap_or(at.medium);
+            let mut r = Ray::new(offset_origin(at.p, at.n, sc.dir), sc.dir);
+            let mut s = at.s;
+            for _ in 0..64 {
+                let Some(hit) = self.accel.intersect(&r, f32::INFINITY) else {
+                    if let Some(l) = self.shading.escaped(&r) {
+                        path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c] * share), s_eye: s });
+                    }
+                    break;
+                };
+                s += medium * hit.t * r.d.length();
+                let n = hit.facing(&r);
+                let b = match self.shading.at(&hit, &r) {
+                    Shaded::Transparent => {
+                        r.o = offset_origin(hit.p, n, r.d);
+                        continue;
+                    }
+                    Shaded::Emitter(e) => {
+                        if let Some(l) = e.seen() {
+                            path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c] * share), s_eye: s });
+                        }
+                        break;
+                    }
+                    Shaded::Surface(b) => b,
+                };
+                let next = if b.is_diffuse() { None } else { b.sample(&ctx, r.d, rng) };
+                let Some(next) = next.filter(|x| x.delta) else { break };
+                weight = next.apply(weight);
+                if let Some(m) = next.medium {
+                    medium = m;
+                }
+                r = Ray::new(offset_origin(hit.p, n, next.dir), next.dir);
+            }
+        }
+        share
     }
 
     /// The picture value along one eye path, in the quantity's radiance unit.

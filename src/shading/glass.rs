@@ -79,6 +79,14 @@ impl Glass {
             Mode::Preview => specular(d, glass_rt(-d.dot(n), self.tn, self.n).1, 1.0, Lobe::SpecularTransmission),
         }
     }
+
+    /// Reflection and the straight-through ray, each with its full weight
+    /// (eye paths that follow both, as Radiance's rpict does).
+    pub fn branches(&self, d: Vec3, n: Vec3) -> [Option<Sample>; 2] {
+        let (r, t) = glass_rt(-d.normalize().dot(n), self.tn, self.n);
+        let specular = |dir, weight: Rgb, lobe| (mean(weight) > 0.0).then_some(Sample { dir, weight, prob: 1.0, lobe, delta: true, medium: None });
+        [specular(reflect(d, n), r, Lobe::SpecularReflection), specular(d, t, Lobe::SpecularTransmission)]
+    }
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@
 //! | `r2 g2 b2` | transmission per unit length of medium 2 (outside) |
 //! | `n2` | refractive index of medium 2 |
 
-use super::fresnel::{fresnel, reflect, refract};
+use super::dielectric::Boundary;
 use super::{Lobe, Mode, Sample};
 use crate::base::sampling::Rng;
 use crate::scene::Rgb;
@@ -37,16 +37,18 @@ impl Interface {
         if mode == Mode::Preview {
             return Sample { dir: d, weight: [1.0; 3], prob: 1.0, lobe: Lobe::SpecularTransmission, delta: true, medium: None };
         }
+        let u = rng.next_f32();
+        self.boundary(d, n, front, inside_len).choose(u)
+    }
+
+    /// Both ways on from the boundary, each with its full weight (eye paths).
+    pub fn branches(&self, d: Vec3, n: Vec3, front: bool, inside_len: f32) -> [Option<Sample>; 2] {
+        self.boundary(d, n, front, inside_len).branches()
+    }
+
+    fn boundary(&self, d: Vec3, n: Vec3, front: bool, inside_len: f32) -> Boundary {
         let (from, to) = if front { (1, 0) } else { (0, 1) };
         let weight = self.color[from].map(|c| c.max(0.0).powf(inside_len));
-        let (n1, n2) = (self.n[from], self.n[to]);
-        let d0 = d.normalize();
-        let f = fresnel(-d0.dot(n), n1, n2);
-        let u = rng.next_f32();
-        let (dir, lobe, medium) = match refract(d0, n, n1 / n2) {
-            Some(t) if u >= f => (t, Lobe::SpecularTransmission, Some(n2)),
-            _ => (reflect(d0, n), Lobe::SpecularReflection, None),
-        };
-        Sample { dir, weight, prob: 1.0, lobe, delta: true, medium }
+        Boundary::new(d, n, self.n[from], self.n[to], weight)
     }
 }

@@ -61,6 +61,7 @@ impl Lobes {
                 return None;
             }
             let delta = i == 3 || (i == 2 && self.rough <= 0.0);
+            let weight = if i == 2 && !delta { scale(weight, ward::weight(d.normalize(), n, dir)) } else { weight };
             return Some(Sample { dir, weight, prob: 1.0, lobe, delta, medium: None });
         }
         None
@@ -81,7 +82,8 @@ impl Lobes {
             } else {
                 reflect(d, n)
             };
-            let weight = self.spec_r.map(|v| v * (pr + pt) / pr);
+            let w = if self.rough > 0.0 { ward::weight(d.normalize(), n, dir) } else { 1.0 };
+            let weight = self.spec_r.map(|v| v * w * (pr + pt) / pr);
             Some(Sample { dir, weight, prob: 1.0, lobe: Lobe::SpecularReflection, delta: self.rough <= 0.0, medium: None })
         } else {
             let weight = self.spec_t.map(|v| v * (pr + pt) / pt);
@@ -118,7 +120,7 @@ impl Lobes {
     /// f·cos θi of the non-delta lobes towards `wi`, for unit `d` onto the surface.
     pub fn eval(&self, d: Vec3, n: Vec3, wi: Vec3) -> Rgb {
         let (fr, ft) = (lambert::eval(n, wi), lambert::eval(-n, wi));
-        let fs = ward::pdf(d, n, self.rough, wi);
+        let fs = ward::eval(d, n, self.rough, wi);
         [0, 1, 2].map(|c| self.diffuse_r[c] * fr + self.diffuse_t[c] * ft + self.spec_r[c] * fs)
     }
 }

@@ -295,6 +295,19 @@ impl Bsdf<'_> {
         }
     }
 
+    /// For glass, dielectric and interface: the reflected and the
+    /// transmitted ray, each with its full weight, that an eye path may
+    /// follow both of instead of sampling one (Radiance's rpict traces
+    /// both). `None` for every other material.
+    pub fn branches(&self, d: Vec3) -> Option<[Option<Sample>; 2]> {
+        match &self.kind {
+            Kind::Glass(g) => Some(g.branches(d, self.n)),
+            Kind::Dielectric(m) => Some(m.branches(d, self.n, self.front, self.inside_len)),
+            Kind::Interface(m) => Some(m.branches(d, self.n, self.front, self.inside_len)),
+            _ => None,
+        }
+    }
+
     /// f·|cos θi| of the non-delta lobes for unit `d` onto the surface and
     /// unit `wi` away from it (the transport mode does not change it).
     pub fn eval(&self, _ctx: &Context, d: Vec3, wi: Vec3) -> Rgb {
@@ -349,6 +362,16 @@ impl Bsdf<'_> {
             _ => return None,
         };
         (mean(t) > 0.0).then_some(t)
+    }
+
+    /// True for a rough (Ward) specular reflection: the highlight an eye
+    /// path samples with extra rays towards what it reflects.
+    pub fn has_glossy(&self) -> bool {
+        match &self.kind {
+            Kind::Lobes(l) => l.rough > 0.0 && mean(l.spec_r) > 0.0,
+            Kind::Aniso(m) => m.alpha.iter().all(|&a| a > 0.0) && mean(m.spec_r) > 0.0,
+            _ => false,
+        }
     }
 
     /// True where photons are stored and eye paths gather: any diffuse lobe.

@@ -199,28 +199,46 @@ fn lambertian_transmission_sampling_matches_eval() {
     chi2_test("diffuse transmission", &b, Mode::Importance, d, &importance_density(&b, d));
 }
 
-#[test]
-fn ward_sampling_matches_eval() {
-    // Metal with s = 1: only the coloured Ward lobe; grazing incidence loses
-    // part of it below the surface (the absorbed cell).
-    for (alpha, theta) in [(0.15, 0.0), (0.3, 45.0), (0.3, 75.0)] {
-        let b = bsdf(Material::Metal { color: [0.9, 0.7, 0.5], spec: 1.0, rough: alpha });
-        let d = incoming(theta);
-        chi2_test(&format!("ward {alpha} {theta}"), &b, Mode::Importance, d, &importance_density(&b, d));
-        // Eye paths follow the same lobe, at its full weight.
-        let spec = mean([0.9, 0.7, 0.5]) as f64;
-        let eye = |w| importance_density(&b, d)(w) / spec;
-        chi2_test(&format!("ward eye {alpha} {theta}"), &b, Mode::Radiance, d, &eye);
+/// The density of the photon roulette over Radiance's lobes with mean
+/// albedos `p` = [diffuse reflection, diffuse transmission, Ward reflection]
+/// (the remainder is absorbed or goes straight through), Ward of roughness
+/// `alpha`, for `d` onto the +z surface.
+fn roulette_density(p: [f64; 3], alpha: f32, d: Vec3) -> impl Fn(Vec3) -> f64 {
+    move |w: Vec3| {
+        let c = w.z as f64;
+        p[0] * c.max(0.0) / PI + p[1] * (-c).max(0.0) / PI + p[2] * ward::pdf(d, Vec3::Z, alpha, w) as f64
     }
 }
 
 #[test]
-fn mixed_lobes_sampling_matches_eval() {
+fn ward_sampling_matches_its_density_and_weights_eval() {
+    // Metal with s = 1: only the coloured Ward lobe; grazing incidence loses
+    // part of it below the surface (the absorbed cell).
+    let color = [0.9f32, 0.7, 0.5];
+    let spec = mean(color) as f64;
+    for (alpha, theta) in [(0.15, 0.0), (0.3, 45.0), (0.3, 75.0)] {
+        let b = bsdf(Material::Metal { color, spec: 1.0, rough: alpha });
+        let d = incoming(theta);
+        let photons = roulette_density([0.0, 0.0, spec], alpha, d);
+        chi2_test(&format!("ward {alpha} {theta}"), &b, Mode::Importance, d, &photons);
+        weight_is_eval_over_pdf(&format!("ward {alpha} {theta}"), &b, Mode::Importance, d, &photons);
+        // Eye paths follow the same lobe, at its full weight.
+        let eye = |w| ward::pdf(d, Vec3::Z, alpha, w) as f64;
+        chi2_test(&format!("ward eye {alpha} {theta}"), &b, Mode::Radiance, d, &eye);
+        weight_is_eval_over_pdf(&format!("ward eye {alpha} {theta}"), &b, Mode::Radiance, d, &eye);
+    }
+}
+
+#[test]
+fn mixed_lobes_sampling_matches_their_density() {
+    // Radiance's plastic: diffuse c (1 − s), Ward s.
     let b = bsdf(plastic(0.5, 0.2, 0.2));
     let d = incoming(40.0);
-    chi2_test("plastic", &b, Mode::Importance, d, &importance_density(&b, d));
+    chi2_test("plastic", &b, Mode::Importance, d, &roulette_density([0.5 * 0.8, 0.0, 0.2], 0.2, d));
+    // trans: diffuse reflection c (1 − s)(1 − t), transmission c (1 − s) t (1 − ts), Ward s.
+    let c = mean([0.7, 0.8, 0.9]) as f64;
     let b = bsdf(Material::Trans { color: [0.7, 0.8, 0.9], spec: 0.1, rough: 0.25, trans: 0.5, tspec: 0.0 });
-    chi2_test("trans", &b, Mode::Importance, d, &importance_density(&b, d));
+    chi2_test("trans", &b, Mode::Importance, d, &roulette_density([c * 0.9 * 0.5, c * 0.9 * 0.5, 0.1], 0.25, d));
 }
 
 /// Mean and standard error of the sampled throughput per channel (absorbed: 0).
@@ -263,15 +281,18 @@ fn white_furnace_per_material() {
     let add = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|k| a[k] + b[k]);
     // name, material, ∫ eval (diffuse + Ward), total with the delta lobes, what eye paths follow (the specular lobes)
     type Case = (&'static str, Material, [f64; 3], [f64; 3], [f64; 3]);
+    // Radiance's Ward lobe (normal.c) reflects 1 − α² of its reflectance at
+    // normal incidence (quadrature of its formula).
+    let ward = |v: [f64; 3], alpha: f64| v.map(|x| x * (1.0 - alpha * alpha));
     let cases: [Case; 4] = [
-        ("plastic", Material::Plastic { color: c, spec: s, rough: 0.1 }, add(cd(1.0 - s), spec), add(cd(1.0 - s), spec), spec),
-        ("metal", Material::Metal { color: c, spec: 0.6, rough: 0.15 }, cd(1.0), cd(1.0), cd(0.6)),
+        ("plastic", Material::Plastic { color: c, spec: s, rough: 0.1 }, add(cd(1.0 - s), ward(spec, 0.1)), add(cd(1.0 - s), ward(spec, 0.1)), ward(spec, 0.1)),
+        ("metal", Material::Metal { color: c, spec: 0.6, rough: 0.15 }, add(cd(0.4), ward(cd(0.6), 0.15)), add(cd(0.4), ward(cd(0.6), 0.15)), ward(cd(0.6), 0.15)),
         (
             "trans",
             Material::Trans { color: c, spec: s, rough: 0.1, trans: t, tspec: ts },
-            add(cd((1.0 - s) * (1.0 - t * ts)), spec),
-            add(cd(1.0 - s), spec),
-            add(cd((1.0 - s) * t * ts), spec),
+            add(cd((1.0 - s) * (1.0 - t * ts)), ward(spec, 0.1)),
+            add(cd(1.0 - s), ward(spec, 0.1)),
+            add(cd((1.0 - s) * t * ts), ward(spec, 0.1)),
         ),
         ("mirror", Material::Mirror { color: c, alternate: None }, [0.0; 3], cd(1.0), cd(1.0)),
     ];
