@@ -27,6 +27,7 @@
 use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
+use crate::photons::pattern_table::PatternTable;
 use crate::base::sampling::cosine_hemisphere;
 use crate::scene::{Material, ModifierId, Rgb, Scene, Shape};
 use crate::shading::emitters::Emitter as EmittingMaterial;
@@ -85,6 +86,9 @@ pub struct Emitter {
     pattern: Option<(Chains, ModifierId)>,
     /// The pattern's mean over the emitted photons, per channel (1 without one).
     mean: [f64; 3],
+    /// With a pattern: its table for emission and the power per unit of
+    /// the table's value (the power over the table's own mean), per channel.
+    table: Option<(PatternTable, [f64; 3])>,
 }
 
 impl Emitter {
@@ -115,16 +119,25 @@ impl Emitter {
         }
     }
 
-    /// The power a photon leaving `p` (normal `n`) along `d` stands for:
-    /// the mean power, or with a pattern the power the pattern gives there.
+    /// The power a photon of sample numbers `u` stands for: the mean power,
+    /// or with a pattern the power the pattern's table gives there.
     #[inline]
-    pub fn power_towards(&self, p: Vec3, n: Vec3, d: Vec3) -> [f64; 3] {
-        if self.pattern.is_none() {
-            return self.power;
+    fn power_at(&self, u: [f32; 4]) -> [f64; 3] {
+        match &self.table {
+            None => self.power,
+            Some((table, per)) => {
+                let k = table.at(u);
+                [0, 1, 2].map(|c| per[c] * k[c] as f64)
+            }
         }
+    }
+
+    /// The pattern's colour factor for sample numbers `u`, evaluated.
+    fn pattern_at(&self, u: [f32; 4]) -> [f32; 3] {
+        let (p, n) = self.sampler.sample([u[0], u[1]]);
+        let d = cosine_hemisphere(n, [u[2], u[3]]);
         let l = self.radiance_towards(p, n, d);
-        let unit = |c: usize| self.radiance[c] as f64 * self.mean[c];
-        [0, 1, 2].map(|c| if unit(c) > 0.0 { self.power[c] * l[c] as f64 / unit(c) } else { 0.0 })
+        [0, 1, 2].map(|c| if self.radiance[c] > 0.0 { l[c] / self.radiance[c] } else { 0.0 })
     }
 
     /// Area in scene units².
@@ -142,27 +155,31 @@ impl Emitter {
         self.sampler.sample(u)
     }
 
-    /// The mean of the pattern over emission as photons sample it (area-
-    /// uniform points, cosine directions, inside a spotlight's cone), by a
-    /// fixed low-discrepancy set, so that the power is deterministic.
-    fn mean_pattern(&self) -> [f64; 3] {
+    /// The means of the pattern and of its table over emission as photons
+    /// sample it (area-uniform points, cosine directions, inside a
+    /// spotlight's cone), by a fixed low-discrepancy set, so that the power
+    /// is deterministic.
+    fn mean_pattern(&self, table: &PatternTable) -> ([f64; 3], [f64; 3]) {
         const N: u32 = 4096;
         // The R4 sequence (Roberts 2018): well spread in four dimensions.
         let g = 1.167_303_978_261_418_7_f64;
         let alpha = [1.0 / g, 1.0 / (g * g), 1.0 / (g * g * g), 1.0 / (g * g * g * g)];
-        let (mut sum, mut n) = ([0.0f64; 3], 0u32);
+        let (mut sum, mut tsum, mut n) = ([0.0f64; 3], [0.0f64; 3], 0u32);
         for i in 0..N {
             let u = alpha.map(|a| ((0.5 + a * i as f64) % 1.0) as f32);
             let Some((p, nq, d)) = self.sample(u) else { continue };
             let l = self.radiance_towards(p, nq, d);
+            let t = table.at(u);
             for c in 0..3 {
                 if self.radiance[c] > 0.0 {
                     sum[c] += (l[c] / self.radiance[c]) as f64;
+                    tsum[c] += t[c] as f64;
                 }
             }
             n += 1;
         }
-        sum.map(|x| if n > 0 { x / n as f64 } else { 0.0 })
+        let mean = |s: [f64; 3]| s.map(|x| if n > 0 { x / n as f64 } else { 0.0 });
+        (mean(sum), mean(tsum))
     }
 
     /// Whether the source sends the same radiance from every point in every
@@ -298,7 +315,7 @@ impl Emitters {
             Some(e) => {
                 let (p, n, d) = e.sample(u)?;
                 // Only the cone's share of the photons leaves a spotlight: they carry all its power.
-                let power = e.power_towards(p, n, d).map(|w| w / e.share);
+                let power = e.power_at(u).map(|w| w / e.share);
                 Some(Start { o: offset_origin(p, n, d), d, s0: 0.0, power, focus: e.focus, distant: false, outside: false })
             }
             None => {
@@ -367,11 +384,19 @@ impl Emitters {
                 share,
                 pattern: scene.materials[mid as usize].modifier.map(|h| (chains.clone(), h)),
                 mean: [1.0; 3],
+                table: None,
             };
+            let mut table_mean = [1.0; 3];
             if e.pattern.is_some() {
-                e.mean = e.mean_pattern();
+                let table = PatternTable::new(|u| e.pattern_at(u));
+                (e.mean, table_mean) = e.mean_pattern(&table);
+                e.table = Some((table, [0.0; 3]));
             }
             e.power = [0, 1, 2].map(|c| radiance[c] as f64 * e.mean[c] * area_m2 * std::f64::consts::PI * share);
+            // Photons weighted by the table carry the pattern's mean power in all.
+            if let Some((_, per)) = &mut e.table {
+                *per = [0, 1, 2].map(|c| if table_mean[c] > 0.0 { e.power[c] / table_mean[c] } else { 0.0 });
+            }
             if e.power.iter().all(|&p| p <= 0.0) {
                 continue;
             }

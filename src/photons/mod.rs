@@ -3,4 +3,5 @@
 
 pub mod distant;
 pub mod emitter;
+mod pattern_table;
 pub mod trace;
