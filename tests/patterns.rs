@@ -5,6 +5,8 @@
 //! `tests/data/patterns/radiance_ab0.txt` was made with Radiance 6.0a
 //! (pyradiance 1.3.1), RAYPATH=.:<pyradiance>/lib, from that folder:
 //! `oconv chain.rad > chain.oct; rtrace -h -ab 0 -av 0 0 0 -dj 0 -ds 0 -dt 0 -dc 1 -lr 1 -ov chain.oct < rays.txt`.
+//! `radiance_lamps_ab0.txt` the same way: `oconv lamps.rad > lamps.oct;
+//! rtrace -h -I -ab 0 -av 0 0 0 -dj 0 -ds .01 -dt 0 -dc 1 -lr 1 -ov lamps.oct < lamp_points.txt`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -78,5 +80,25 @@ fn checkered_floor_tints_the_ceiling() {
         for k in 0..3 {
             assert!((c[k] / u[k] - 1.0).abs() < 0.04, "checkered {c:?} vs uniform {u:?}");
         }
+    }
+}
+
+/// Lamps under a pattern of direction emit their photons from the
+/// pattern's table: a cos³ beam and a step (full power one way, a quarter
+/// the other) light a floor as Radiance's shadow rays say. One channel is
+/// enough (grey). The estimates take N = 5000 photons: 1.4 % noise, so 4.5 %
+/// is about three standard deviations (the peak under the beam also
+/// loses about 0.7 % to the kernel's width).
+#[test]
+fn patterned_lamps_light_the_floor_as_radiance() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("lamps.tpm");
+    run(&["mkpmap", "-apt", map.to_str().unwrap(), "1m", "3e8", "lamps.rad"], None);
+    let got = rows(&run(&["rtrace", "-h", "-I", "--direct", "photons", "-ap", map.to_str().unwrap(), "5000", "lamps.rad"], Some(&data().join("lamp_points.txt"))));
+    let want = rows(&std::fs::read_to_string(data().join("radiance_lamps_ab0.txt")).unwrap());
+    assert_eq!(got.len(), 9);
+    assert_eq!(want.len(), 9);
+    for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert!((g[0] / w[0] - 1.0).abs() < 0.045, "point {}: {g:?} vs Radiance {w:?}", i + 1);
     }
 }

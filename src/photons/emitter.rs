@@ -443,6 +443,29 @@ mod tests {
     }
 
     #[test]
+    fn patterned_lamp_emits_its_mean_power() {
+        // A unit square facing down under brightfunc Dz (the ray towards the
+        // lamp looks up): radiance L cos θ, power L·A·π·2/3, the mean of
+        // cos θ over cosine-distributed directions being 2/3.
+        let text = "void brightfunc cos 2 Dz .\n0\n0\ncos light lamp 0 0 3 10 10 10\n\
+                    lamp polygon l 0 0 12 0 0 1 0 1 1 1 1 1 1 0 1\n";
+        let scene = crate::scene::parser::parse_str(text, "lamp.rad", &Default::default()).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        let e = &emitters.list[0];
+        let want = 10.0 * std::f64::consts::PI * 2.0 / 3.0;
+        assert!((e.power[0] / want - 1.0).abs() < 2e-3, "{:?} vs {want}", e.power);
+        // The photons' powers average to it, on a stratified grid apart from the quadrature.
+        let m = 20;
+        let mut sum = 0.0;
+        for i in 0..m * m * m * m {
+            let u = [i % m, i / m % m, i / (m * m) % m, i / (m * m * m)].map(|k| (k as f32 + 0.5) / m as f32);
+            sum += e.power_at(u)[0];
+        }
+        let mean = sum / (m * m * m * m) as f64;
+        assert!((mean / want - 1.0).abs() < 2e-3, "{mean} vs {want}");
+    }
+
+    #[test]
     fn spotlight_share_matches_solid_angle_formula() {
         // Cone about the normal: the cosine-weighted share is sin²(half-angle).
         let share = cone_share(Vec3::Z, Vec3::Z, (30f32).to_radians().cos());
