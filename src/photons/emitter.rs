@@ -16,6 +16,10 @@
 //! photons take it at their first diffuse hit (see `trace`), shadow rays
 //! at every sample, so the two agree. Radiance's own photon map ignores f.
 //!
+//! A patterned source's photons carry the power of its pattern's table
+//! ([`pattern_table`](super::pattern_table)), scaled so that the source
+//! still emits the pattern's mean power; shadow rays evaluate the pattern.
+//!
 //! Distant `source`s (sun, sky, ground) are emitted by
 //! [`distant`](super::distant), over the scene's emission disk or through
 //! photon ports. Source indices (stored in every photon) run over the local
