@@ -73,6 +73,11 @@ fn bracket_periodic(x: f32, n: usize) -> (usize, usize, f32) {
     (i, (i + 1) % n, t - i as f32)
 }
 
+#[inline]
+fn lerp(x: [f32; 3], y: [f32; 3], f: f32) -> [f32; 3] {
+    [0, 1, 2].map(|c| x[c] + (y[c] - x[c]) * f)
+}
+
 impl PatternTable {
     /// Tabulates `f`, the pattern's colour factor for the emitter's sample numbers `u`.
     pub fn new(f: impl Fn([f32; 4]) -> [f32; 3]) -> PatternTable {
@@ -103,28 +108,31 @@ impl PatternTable {
     /// The interpolated colour factor for sample numbers `u`.
     #[inline]
     pub fn at(&self, u: [f32; 4]) -> [f32; 3] {
-        let (a0, a1, fa) = bracket(u[0], self.np);
-        let (b0, b1, fb) = bracket(u[1], self.np);
-        let (s0, s1, fs) = bracket(u[2].max(0.0).sqrt(), self.nd.0);
-        let (p0, p1, fp) = bracket_periodic(u[3], self.nd.1);
         let (ns, nphi) = self.nd;
-        let mut out = [0.0f32; 3];
-        for (a, wa) in [(a0, 1.0 - fa), (a1, fa)] {
-            for (b, wb) in [(b0, 1.0 - fb), (b1, fb)] {
-                let base = (a * self.np + b) * ns;
-                for (s, ws) in [(s0, 1.0 - fs), (s1, fs)] {
-                    let row = (base + s) * nphi;
-                    for (p, wp) in [(p0, 1.0 - fp), (p1, fp)] {
-                        let w = wa * wb * ws * wp;
-                        let x = &self.v[row + p];
-                        for c in 0..3 {
-                            out[c] += w * x[c];
-                        }
-                    }
+        let per_point = ns * nphi;
+        let dirs = (per_point > 1).then(|| (bracket(u[2].max(0.0).sqrt(), ns), bracket_periodic(u[3], nphi)));
+        // The directions' bilinear interpolation at one point node.
+        let at_point = |point: usize| -> [f32; 3] {
+            let base = point * per_point;
+            match dirs {
+                None => self.v[base],
+                Some(((s0, s1, fs), (p0, p1, fp))) => {
+                    let (r0, r1) = (base + s0 * nphi, base + s1 * nphi);
+                    let low = lerp(self.v[r0 + p0], self.v[r0 + p1], fp);
+                    let high = lerp(self.v[r1 + p0], self.v[r1 + p1], fp);
+                    lerp(low, high, fs)
                 }
             }
+        };
+        if self.np == 1 {
+            return at_point(0);
         }
-        out
+        let (a0, a1, fa) = bracket(u[0], self.np);
+        let (b0, b1, fb) = bracket(u[1], self.np);
+        let n = self.np;
+        let low = lerp(at_point(a0 * n + b0), at_point(a0 * n + b1), fb);
+        let high = lerp(at_point(a1 * n + b0), at_point(a1 * n + b1), fb);
+        lerp(low, high, fa)
     }
 
     /// Nodes kept.
