@@ -80,6 +80,7 @@ ground polygon floor 0 0 12  -100 -100 0  100 -100 0  100 100 0  -100 100 0
     let direct = PhotonFilter {
         sources: None,
         bounces: Some((0, 0)),
+        caustic: false,
     };
     // Average a few well-separated points: each is a 3000-photon estimate (1.8 %).
     let pts = [
@@ -116,6 +117,7 @@ ground polygon floor 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
     let direct = PhotonFilter {
         sources: None,
         bounces: Some((0, 0)),
+        caustic: false,
     };
     let e = irradiance(&m, Vec3::new(1.0, 2.0, 0.0), Vec3::Z, knn(2000), direct);
     assert!((e / expect - 1.0).abs() < 0.06, "{e:.3} vs {expect:.3} W/m²");

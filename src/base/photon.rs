@@ -7,10 +7,21 @@
 //! | 12..16 | `s`      | optical path length from the source, scene units (f32)     |
 //! | 16..20 | `flux`   | flux in W per channel, Radiance RGBE (shared exponent)      |
 //! | 20..23 | `normal` | unit surface normal × 127, rounded (i8 each)                |
-//! | 23     | `flags`  | bits 0-1: kd split axis (0 = x, 1 = y, 2 = z, 3 = s); rest 0 |
+//! | 23     | `flags`  | bits 0-1: kd split axis (0 = x, 1 = y, 2 = z, 3 = s); bit 2: caustic; rest 0 |
 //! | 24..26 | `source` | light source index (u16)                                    |
-//! | 26     | `bounce` | number of diffuse/specular bounces before storage (0 = direct) |
+//! | 26     | `bounce` | scatterings before storage that shadow rays do not follow (0 = direct) |
 //! | 27     | reserved | 0                                                           |
+//!
+//! `bounce` counts every scattering (diffuse, glossy, mirror reflection,
+//! refraction, a prism's redirection, a BSDF's or function material's
+//! transmission) except the straight passes that shadow rays make too
+//! (glass, trans's specular transmission: `Bsdf::straight_through`), so
+//! bounce 0 is exactly the light shadow rays bring. A photon is *caustic*
+//! when it has scattered (bounce ≥ 1) on non-diffuse surfaces only: light a
+//! final gather cannot reach (its rays follow those surfaces to a source,
+//! which they do not count), so the gather adds it at its point.
+//! Maps made before this meaning (refraction and the rest at bounce 0, no
+//! caustic bit) must be rebuilt for scenes with such surfaces.
 //!
 //! RGBE uses Radiance's layout (8-bit mantissas, exponent biased by 128,
 //! exponent byte 0 = black) but rounds to the nearest mantissa on encode and
@@ -44,6 +55,7 @@ pub const PHOTON_SIZE: usize = 28;
 const _: () = assert!(std::mem::size_of::<Photon>() == PHOTON_SIZE);
 
 const AXIS_MASK: u8 = 0b11;
+const CAUSTIC: u8 = 0b100;
 
 impl Photon {
     /// Packs a photon; `flux` is in W per channel (negative or NaN channels
@@ -106,6 +118,18 @@ impl Photon {
 
     pub fn bounce(&self) -> u8 {
         self.bounce
+    }
+
+    /// Scattered only on non-diffuse surfaces since the source (see the module documentation).
+    #[inline]
+    pub fn caustic(&self) -> bool {
+        self.flags & CAUSTIC != 0
+    }
+
+    /// This photon with the caustic bit `yes`.
+    pub fn with_caustic(mut self, yes: bool) -> Photon {
+        self.flags = (self.flags & !CAUSTIC) | if yes { CAUSTIC } else { 0 };
+        self
     }
 
     /// Coordinate `axis` of the 4D key [x, y, z, s].
@@ -324,5 +348,11 @@ mod tests {
             (p.pos(), p.s(), p.flux(), p.source(), p.bounce()),
             (before.pos(), 2.0, before.flux(), 3, 4)
         );
+        // The caustic bit and the axis keep each other.
+        let mut c = p.with_caustic(true);
+        assert!(c.caustic() && !p.caustic() && c.axis() == 3);
+        c.set_axis(1);
+        assert!(c.caustic() && c.axis() == 1);
+        assert!(!c.with_caustic(false).caustic() && c.with_caustic(false).axis() == 1);
     }
 }

@@ -48,8 +48,8 @@ pub struct EstimateOpts {
     /// time and in cubes and probes each ray's share is spread over its
     /// arrival times, distance/c or the sun's wavefront), photons (direct
     /// photons too), or auto (shadow when every source of the map is one of
-    /// the scene's and no surface bends unscattered light: shadow rays pass
-    /// glass and trans, not dielectric, prisms, BSDF or function materials).
+    /// the scene's: shadow rays pass glass and trans and stop at dielectric,
+    /// prisms, BSDF and function materials, whose light photons bring).
     #[arg(long, value_enum, default_value_t = DirectMode::Auto)]
     pub direct: DirectMode,
     /// Each indirect photon is spread evenly over its arrival time ±

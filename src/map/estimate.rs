@@ -121,6 +121,8 @@ pub struct PhotonFilter {
     pub sources: Option<Vec<bool>>,
     /// Inclusive bounce range.
     pub bounces: Option<(u8, u8)>,
+    /// Caustic photons only (`Photon::caustic`).
+    pub caustic: bool,
 }
 
 impl PhotonFilter {
@@ -134,6 +136,9 @@ impl PhotonFilter {
 
     #[inline]
     pub fn accepts(&self, p: &Photon) -> bool {
+        if self.caustic && !p.caustic() {
+            return false;
+        }
         if let Some(s) = &self.sources {
             if !s.get(p.source() as usize).copied().unwrap_or(false) {
                 return false;
@@ -597,6 +602,7 @@ mod tests {
         let only_other_source = PhotonFilter {
             sources: Some(vec![false, true]),
             bounces: None,
+            caustic: false,
         };
         let est = Estimator::new(&tree, settings(50, Kernel::Box), only_other_source);
         assert_eq!(
@@ -740,6 +746,7 @@ mod tests {
                     PhotonFilter {
                         sources: Some(mask),
                         bounces: None,
+                        caustic: false,
                     },
                     q,
                     &mut nb,
@@ -752,6 +759,7 @@ mod tests {
                     PhotonFilter {
                         sources: None,
                         bounces: Some(range),
+                        caustic: false,
                     },
                     q,
                     &mut nb,

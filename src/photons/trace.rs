@@ -7,6 +7,11 @@
 //! for), with the flux they arrive with. The path length s accumulates n·d
 //! over each segment, n being the index of the medium crossed, so
 //! t = s / c is the true time of flight through glass and dielectrics.
+//! A photon's bounce counts its scatterings except the straight passes
+//! that shadow rays follow too (glass, trans's specular transmission), so
+//! light refracted by a dielectric or turned by a prism is indirect; a
+//! photon that has scattered on non-diffuse surfaces only is marked
+//! caustic (see [`Photon`]).
 //! A spotlight's photon takes its focus's falloff (see
 //! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
 //! it has travelled.
@@ -136,6 +141,8 @@ impl Tracer<'_> {
         let mut focus = start.focus;
         let mut travelled = 0.0f32;
         let mut bounce = 0u32;
+        // No diffuse surface met yet: what is stored is caustic once it has scattered.
+        let mut specular_only = true;
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
             let hit = self.accel.intersect(&ray, f32::INFINITY);
@@ -173,7 +180,8 @@ impl Tracer<'_> {
                 focus = 0.0;
             }
             if diffuse {
-                out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
+                out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8).with_caustic(specular_only && bounce > 0));
+                specular_only = false;
                 for c in 0..3 {
                     flux_sum[c] += flux[c] as f64;
                     if bounce == 0 {
@@ -185,7 +193,11 @@ impl Tracer<'_> {
             let guide = |u: [f32; 3]| self.emitters.guided_diffuse(hit.p, n, u);
             let ctx = Context { mode: Mode::Importance, guide: start.outside.then_some(&guide as _) };
             let Some(sc) = bsdf.sample(&ctx, ray.d, &mut rng) else { return };
-            if sc.lobe != Lobe::SpecularTransmission {
+            // A straight pass that shadow rays make too (glass, trans's
+            // specular part) is not a scattering: the light stays direct.
+            // Refraction and every other turn is, as reflections are.
+            let straight = sc.lobe == Lobe::SpecularTransmission && sc.delta && sc.dir == ray.d && bsdf.straight_through(ray.d).is_some();
+            if !straight {
                 bounce += 1;
             }
             if let Some(m) = sc.medium {

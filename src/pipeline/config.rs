@@ -169,7 +169,7 @@ impl EstimateConfig {
         Ok(Resolved {
             quantity,
             settings: EstimatorSettings { n, max_radius, kernel: self.kernel, time_scale, c: h.c, meters_per_unit: h.meters_per_unit },
-            filter: PhotonFilter { sources: self.source_mask(map)?, bounces: self.bounces },
+            filter: PhotonFilter { sources: self.source_mask(map)?, bounces: self.bounces, caustic: false },
             clock: self.clock,
             blur: self.time_blur,
             gather: self.gather_rays(quantity),
@@ -216,11 +216,10 @@ impl EstimateConfig {
     /// modifier) or a part of one of its distant sources (`NAME` or
     /// `NAME@PORT`, on the same time origin), and a `--source` selection
     /// to take each distant source whole (all its ports) or not at all.
-    /// `bent` (some surface carries light unscattered where shadow rays do
-    /// not follow it, as refraction: `Shading::bends_direct_light`) keeps
-    /// all direct light with the photons, which hold that light as direct.
-    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters, bent: bool) -> anyhow::Result<Option<DirectSources>> {
-        let sources = direct_sources(map, emitters, r.filter.sources.as_deref(), bent);
+    /// Light refracted or turned on its way is indirect (bounce ≥ 1, see
+    /// `base::photon`), so any scene may take its direct light by shadow rays.
+    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<DirectSources>> {
+        let sources = direct_sources(map, emitters, r.filter.sources.as_deref());
         let wanted = match self.direct {
             DirectMode::Photons => false,
             DirectMode::Auto => r.quantity != Quantity::Seed && sources.is_ok() && self.bounces.is_none(),
@@ -251,16 +250,9 @@ pub struct DirectSources {
     pub ports: Vec<String>,
 }
 
-/// Why a scene that bends direct light keeps it with the photons.
-const BENT: &str = "the scene has surfaces that carry light unscattered off the straight line or by lobes shadow rays do not follow \
-    (dielectric, interface, prisms, BSDF, BRTDfunc, WGMDfunc, trans2, transfunc, transdata): direct light stays with the photons";
-
 /// Maps the map's sources onto the scene's local and distant sources, with
 /// the selection `allowed` (indexed like the map's sources; None = all).
-fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>, bent: bool) -> Result<DirectSources, String> {
-    if bent {
-        return Err(BENT.into());
-    }
+fn direct_sources(map: &PhotonMap, emitters: &Emitters, allowed: Option<&[bool]>) -> Result<DirectSources, String> {
     let sources = &map.header.sources;
     let nl = emitters.list.len();
     let is_allowed = |i: usize| allowed.is_none_or(|a| a.get(i).copied().unwrap_or(false));

@@ -18,7 +18,7 @@ use crate::base::progress::progress_bar;
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
 use crate::geometry::Ray;
-use crate::map::estimate::{Estimator, MapStats, Quantity};
+use crate::map::estimate::{Estimator, MapStats, PhotonFilter, Quantity};
 use crate::map::file::{MappedPhotons, PhotonMap};
 use crate::map::kdtree::Neighbours;
 use crate::output::tonemap::auto_exposure;
@@ -227,13 +227,15 @@ impl Renderer {
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
-        let bent = world.shading.bends_direct_light();
-        let sources = cfg.shadow_direct(&mut r, &self.map, emitters, bent)?;
+        let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
         let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {
             let direct_photons = sources.is_none() && r.filter.bounce_parts().0;
-            Some(Gather { rays: r.gather, direct: sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted())).transpose()?, direct_photons })
+            let caustic = (world.shading.focuses_light() && r.filter.bounce_parts().1)
+                .then(|| Estimator::new(&self.map.tree, r.settings.clone(), PhotonFilter { caustic: true, ..r.filter.clone() }));
+            let direct = sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted())).transpose()?;
+            Some(Gather { rays: r.gather, direct, direct_photons, caustic })
         } else {
             None
         };

@@ -166,7 +166,7 @@ pub struct RenderContext<'a, S: AsRef<[Photon]>> {
     /// direct photons (the estimator's filter must then exclude bounce 0).
     pub direct: Option<DirectLight<'a>>,
     /// A final gather at every eye vertex in place of its photon estimate.
-    pub gather: Option<Gather<'a>>,
+    pub gather: Option<Gather<'a, S>>,
 }
 
 /// Vertices along one eye path; reused to avoid allocating per pixel.

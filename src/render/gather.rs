@@ -10,8 +10,11 @@
 //! side, so that
 //! E(p) = (π / M) Σ L_i. Rays that escape or meet a source add nothing:
 //! direct light at p is the shadow rays' or, when the estimate has none
-//! (dielectric or BSDF surfaces, `--direct photons`), the direct photons' at p,
-//! which the gather then adds itself.
+//! (`--direct photons`, sources shadow rays cannot sample), the direct
+//! photons' at p, which the gather then adds itself. So is the light that
+//! reached p from a source by non-diffuse surfaces only (a dielectric's or
+//! a mirror's caustic: `Photon::caustic`), which the gather rays would meet
+//! only as a source behind those surfaces: the caustic photons at p.
 //!
 //! In time, light leaving x at t_x reaches p at t_x + s_g/c, s_g the gather
 //! segment's optical length: single-time estimates evaluate x at t − s_g/c
@@ -23,7 +26,7 @@ use crate::base::sampling::{cosine_hemisphere, Rng};
 use crate::base::photon::Photon;
 use crate::base::TimeBins;
 use crate::geometry::{offset_origin, Ray};
-use crate::map::estimate::{BinnedQuery, Quantity};
+use crate::map::estimate::{BinnedQuery, Estimator, Quantity};
 use crate::map::window::TimeQuery;
 use crate::map::kdtree::Neighbours;
 use crate::render::direct::{DirectBins, DirectLight, Part};
@@ -33,7 +36,7 @@ use crate::shading::{mean, Context, Mode, Shaded};
 use glam::Vec3;
 
 /// The gather of an estimate.
-pub struct Gather<'a> {
+pub struct Gather<'a, S: AsRef<[Photon]>> {
     /// Rays per gather (Radiance's -ad).
     pub rays: u32,
     /// Direct light at the gather hits (one ray per source triangle), if the
@@ -43,6 +46,9 @@ pub struct Gather<'a> {
     /// set when the estimate has no shadow rays and its filter takes direct
     /// photons, since the gather rays see only light that left surfaces.
     pub direct_photons: bool,
+    /// The estimate's filter on caustic photons only, added at the
+    /// gathering point itself; `None` where no surface makes them.
+    pub caustic: Option<Estimator<'a, S>>,
 }
 
 /// A gather ray's first diffuse hit.
@@ -152,7 +158,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
     /// The gathered irradiance at `at` at time `t` (world clock at its
     /// point) and the harmonic mean length of the gather rays that hit.
-    pub(crate) fn gathered(&self, g: &Gather, settings: &FrameSettings, at: Site, t: f64, scratch: &mut Neighbours, rng: &mut Rng) -> (Rgb, f32) {
+    pub(crate) fn gathered(&self, g: &Gather<S>, settings: &FrameSettings, at: Site, t: f64, scratch: &mut Neighbours, rng: &mut Rng) -> (Rgb, f32) {
         let Site { p, n } = at;
         let c = self.estimator.settings.c;
         let mut e = [0.0f32; 3];
@@ -193,14 +199,21 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
         let mean_len = if hits > 0 { hits as f32 / inv_len } else { f32::INFINITY };
         let mut e = e.map(|v| v * k);
+        let at_point = |est: &Estimator<S>, bounces: (u8, u8), scratch: &mut Neighbours| match settings.quantity {
+            Quantity::Steady | Quantity::Seed => est.steady_part(p, n, bounces, scratch),
+            q => {
+                let at = TimeQuery { x: p, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
+                est.windowed_part(q, t, &at, bounces, scratch)
+            }
+        };
         if g.direct_photons {
-            let d = match settings.quantity {
-                Quantity::Steady | Quantity::Seed => self.estimator.steady_part(p, n, (0, 0), scratch),
-                q => {
-                    let at = TimeQuery { x: p, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
-                    self.estimator.windowed_part(q, t, &at, (0, 0), scratch)
-                }
-            };
+            let d = at_point(&self.estimator, (0, 0), scratch);
+            for k in 0..3 {
+                e[k] += d[k];
+            }
+        }
+        if let Some(est) = &g.caustic {
+            let d = at_point(est, (1, u8::MAX), scratch);
             for k in 0..3 {
                 e[k] += d[k];
             }
@@ -210,12 +223,15 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
 
     /// Adds the gathered light at `q.p` to `acc` as a time density, each
     /// gathered photon and shadow stratum binned at its arrival at p.
-    pub(crate) fn gather_binned(&self, g: &Gather, q: &GatherBins, max_depth: u32, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
+    pub(crate) fn gather_binned(&self, g: &Gather<S>, q: &GatherBins, max_depth: u32, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
         let c = self.estimator.settings.c;
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
+        let bq = BinnedQuery { x: q.p, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
         if g.direct_photons {
-            let bq = BinnedQuery { x: q.p, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
             self.estimator.binned_part(&bq, (0, 0), scratch, acc);
+        }
+        if let Some(est) = &g.caustic {
+            est.binned_part(&bq, (1, u8::MAX), scratch, acc);
         }
         let strata = Strata::new(g.rays);
         for i in 0..g.rays {

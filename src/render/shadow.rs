@@ -5,10 +5,10 @@
 //! stops it. So a shadow ray brings exactly what photons carry to its
 //! point without scattering (their bounce 0: straight through glass and
 //! trans, see `photons::trace`), and direct light by shadow rays plus the
-//! photons of bounce ≥ 1 counts nothing twice. Scenes whose surfaces carry
-//! unscattered light off the straight line (dielectric, prisms, ...:
-//! [`Shading::bends_direct_light`]) keep direct light with the photons
-//! (`pipeline::config`).
+//! photons of bounce ≥ 1 counts nothing twice. Light that a dielectric,
+//! interface, prism or any other surface turns off the straight line is a
+//! bounce (indirect, `base::photon`): shadow rays stop there and the
+//! photons bring it.
 //!
 //! Radiance passes `trans` only when its roughness is 0; slowlight's trans
 //! sends its specular transmission straight on at any roughness (a delta
@@ -124,16 +124,15 @@ mod tests {
         // The wall stops it; an opaque shadow stops at the glass.
         assert_eq!(shadow.transmittance(&ray, f32::INFINITY), None);
         assert_eq!(Shadow::opaque(accel.as_ref()).transmittance(&ray, 1.5 / d.x), None);
-        assert!(!shading.bends_direct_light());
     }
 
     #[test]
-    fn dielectric_bends_direct_light_and_stops_shadow_rays() {
+    fn dielectric_stops_shadow_rays() {
         let text = "void dielectric d 0 0 5 .9 .9 .9 1.5 0\nd sphere s 0 0 4 2 0 0 .5\n";
         let scene = parse_str(text, "d.rad", &LoadOptions::default()).unwrap();
         let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
         let shading = Shading::new(&scene);
-        assert!(shading.bends_direct_light() && !shading.passes_shadow_rays());
+        assert!(!shading.passes_shadow_rays());
         let shadow = Shadow::through(accel.as_ref(), &shading);
         assert_eq!(shadow.transmittance(&Ray::new(Vec3::ZERO, Vec3::X), f32::INFINITY), None);
     }

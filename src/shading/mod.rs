@@ -463,28 +463,34 @@ impl Shader {
 }
 
 impl Shader {
-    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`])
-    /// and whether it may carry light unscattered (a photon's bounce 0) off
-    /// the straight line or by a lobe shadow rays do not follow (refraction,
-    /// prisms, the function and data materials' transmission, BSDF files).
-    fn transmission(&self) -> (bool, bool) {
+    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`]).
+    fn passes(&self) -> bool {
         match self {
-            Shader::Transparent | Shader::Emitter(_) => (false, false),
-            Shader::Patterned(base, _, _) => base.transmission(),
-            Shader::Mix(sides, _) => {
-                let (a, b) = (sides[0].transmission(), sides[1].transmission());
-                (a.0 || b.0, a.1 || b.1)
-            }
-            Shader::Scatter(s) => match s {
-                Scatterer::Lobes(l) => (mean(l.spec_t) > 0.0, false),
-                Scatterer::Glass(g) => (mean(g.tn) > 0.0, false),
-                Scatterer::Ashikhmin(..) => (false, false),
-                Scatterer::Aniso(a, _) => (false, mean(a.spec_t) > 0.0),
-                Scatterer::Func(f) => (false, mean(f.lobes()[3]) > 0.0),
-                Scatterer::Dielectric(_) | Scatterer::Interface(_) | Scatterer::Bsdf(_) | Scatterer::Brtd(_) | Scatterer::Wgmd(_) | Scatterer::Prism(_) => {
-                    (false, true)
-                }
+            Shader::Transparent | Shader::Emitter(_) => false,
+            Shader::Patterned(base, _, _) => base.passes(),
+            Shader::Mix(sides, _) => sides.iter().any(Shader::passes),
+            Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_t) > 0.0,
+            Shader::Scatter(Scatterer::Glass(g)) => mean(g.tn) > 0.0,
+            Shader::Scatter(_) => false,
+        }
+    }
+
+    /// Whether a photon may scatter here without being stored (a
+    /// non-diffuse turn: mirrors, glass's reflection, refraction, prisms,
+    /// the other materials' specular parts), so that it may arrive caustic.
+    /// Four-lobe surfaces only by a specular reflection where they are not
+    /// diffuse (their specular transmission is straight; a pattern may
+    /// darken the diffuse part anywhere); the rest always.
+    fn focuses(&self) -> bool {
+        match self {
+            Shader::Transparent | Shader::Emitter(_) => false,
+            Shader::Patterned(base, _, _) => match &**base {
+                Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_r) > 0.0,
+                other => other.focuses(),
             },
+            Shader::Mix(sides, _) => sides.iter().any(Shader::focuses),
+            Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_r) > 0.0 && !l.is_diffuse(),
+            Shader::Scatter(_) => true,
         }
     }
 }
@@ -566,14 +572,13 @@ impl Shading {
 
     /// True if some surface passes shadow rays ([`Bsdf::straight_through`]).
     pub fn passes_shadow_rays(&self) -> bool {
-        self.surfaces.iter().any(|s| s.transmission().0)
+        self.surfaces.iter().any(Shader::passes)
     }
 
-    /// True if some surface may carry light unscattered in a way shadow
-    /// rays do not follow (see `Shader::transmission`): direct light by
-    /// shadow rays would then miss what the direct photons hold.
-    pub fn bends_direct_light(&self) -> bool {
-        self.surfaces.iter().any(|s| s.transmission().1)
+    /// True if some surface may make caustic photons (see `Shader::focuses`
+    /// and `base::photon`): a final gather then adds them at its point.
+    pub fn focuses_light(&self) -> bool {
+        self.surfaces.iter().any(Shader::focuses)
     }
 
     /// What `ray` finds at `hit`.

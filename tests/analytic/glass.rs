@@ -94,7 +94,7 @@ fn direct_photons_through_the_panes_carry_what_shadow_rays_bring() {
     let s = scene(&SCENE.replace("0 0 .5 1\n", "0 0 .5 .5\n"));
     let m = map(&s, 1_000_000, 7);
     const N: usize = 1000;
-    let mut probe = Probe::new(&m.tree, settings(N, Kernel::Box, 1.0), PhotonFilter { sources: None, bounces: Some((0, 0)) });
+    let mut probe = Probe::new(&m.tree, settings(N, Kernel::Box, 1.0), PhotonFilter { sources: None, bounces: Some((0, 0)), caustic: false });
     let points: Vec<Vec3> = [-4.5f32, -3.5, -2.5, 2.5, 3.5, 4.5].iter().flat_map(|&x| [-1.5f32, 1.5].map(|y| Vec3::new(x, y, 0.001))).collect();
     let shadow = direct(&s, &points, 64);
     for half in [&points[..6], &points[6..]] {

@@ -127,6 +127,7 @@ fn time_integrals_step_and_pulse_match_steady() {
     let indirect = PhotonFilter {
         sources: None,
         bounces: Some((1, u8::MAX)),
+        caustic: false,
     };
     let mut p = Probe::new(&m.tree, settings(N, Kernel::Box, 1.0), indirect);
 
