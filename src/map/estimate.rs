@@ -245,7 +245,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// `blur` > 0 spreads each indirect photon evenly over t ± w around its
     /// arrival, w = `blur` × its time of flight s_p/c for photons of two or
     /// more bounces and [`FIRST_BOUNCE_BLUR`] of that for one bounce (direct
-    /// photons are never spread). Each bounce convolves the response once
+    /// and caustic photons are never spread). Each bounce convolves the response once
     /// more, so later, more-bounced light varies slowly in time and the box
     /// averages mostly noise, while the sharp fronts of direct and
     /// first-bounce light stay sharp. A box is cut at `earliest` (seconds,
@@ -313,6 +313,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             let f = p.flux();
             let v: [f32; 3] = std::array::from_fn(|c| weight[c] * k * f[c]);
             let w = match p.bounce() {
+                // Caustic photons (turned by non-diffuse surfaces only) keep their front, as direct ones.
+                _ if p.caustic() => 0.0,
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * blur * flight,
                 _ => blur * flight,

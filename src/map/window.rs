@@ -5,8 +5,9 @@
 //! box or Gaussian pulse of the sources delivers at t.
 //!
 //! Each photon arrives at s_p/c + delay and, as in the cube's bins
-//! ([`Estimator::binned`]), an indirect photon is spread evenly over
-//! ± `blur` × its time of flight (0.4 of that after one bounce), cut at
+//! ([`Estimator::binned`]), an indirect photon that is not caustic is
+//! spread evenly over ± `blur` × its time of flight (0.4 of that after one
+//! bounce), cut at
 //! the earliest time light can reach the point. Because the neighbourhood
 //! does not depend on t:
 //!
@@ -225,6 +226,8 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             let flight = p.s() as f64 * inv_c;
             let tp = flight + q.delay;
             let blur = match p.bounce() {
+                // Caustic photons (turned by non-diffuse surfaces only) keep their front, as direct ones.
+                _ if p.caustic() => 0.0,
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * q.blur * flight,
                 _ => q.blur * flight,
