@@ -447,6 +447,9 @@ fn ports_in_a_room_with_a_mesh_build_a_map() {
     let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
     let m = map(&s, 5_000, 1, &ports);
     assert!(m.header.stored >= 5_000);
+    // Shadow rays through the ports (the sky's) index them the same way.
+    let e = rendered(&s, m, &[(Vec3::new(2.0, 2.5, 3.0), -Vec3::Z)], &EstimateConfig { gather: Some(16), ..EstimateConfig::default() }, None);
+    assert!(e[0] > 0.0, "ceiling {e:?}");
 }
 
 #[test]

@@ -17,9 +17,11 @@
 //! transmission) except the straight passes that shadow rays make too
 //! (glass, trans's specular transmission: `Bsdf::straight_through`), so
 //! bounce 0 is exactly the light shadow rays bring. A photon is *caustic*
-//! when it has scattered (bounce ≥ 1) on non-diffuse surfaces only: light a
-//! final gather cannot reach (its rays follow those surfaces to a source,
-//! which they do not count), so the gather adds it at its point.
+//! when it has scattered (bounce ≥ 1) by specular lobes only (mirror,
+//! refraction, Ward and function lobes; no diffuse one): light a final
+//! gather cannot reach (its rays follow non-diffuse surfaces to a source,
+//! which they do not count, and take a diffuse surface's diffuse parts
+//! only), so the gather adds it at its point.
 //! Maps made before this meaning (refraction and the rest at bounce 0, no
 //! caustic bit) must be rebuilt for scenes with such surfaces.
 //!
@@ -120,7 +122,7 @@ impl Photon {
         self.bounce
     }
 
-    /// Scattered only on non-diffuse surfaces since the source (see the module documentation).
+    /// Scattered by specular lobes only since the source (see the module documentation).
     #[inline]
     pub fn caustic(&self) -> bool {
         self.flags & CAUSTIC != 0

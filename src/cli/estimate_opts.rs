@@ -54,8 +54,8 @@ pub struct EstimateOpts {
     pub direct: DirectMode,
     /// Each indirect photon is spread evenly over its arrival time ±
     /// TIME_BLUR × its time of flight (0.4 of that for one-bounce photons;
-    /// direct light and caustics, light turned by non-diffuse surfaces
-    /// only, are never spread), which averages the noise of slowly
+    /// direct light and caustics, light turned by specular lobes only, are
+    /// never spread), which averages the noise of slowly
     /// varying multi-bounce light in frames, cubes and probes; 0 = none.
     #[arg(long, default_value_t = 0.05)]
     pub time_blur: f64,

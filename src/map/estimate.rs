@@ -313,7 +313,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             let f = p.flux();
             let v: [f32; 3] = std::array::from_fn(|c| weight[c] * k * f[c]);
             let w = match p.bounce() {
-                // Caustic photons (turned by non-diffuse surfaces only) keep their front, as direct ones.
+                // Caustic photons (turned by specular lobes only) keep their front, as direct ones.
                 _ if p.caustic() => 0.0,
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * blur * flight,

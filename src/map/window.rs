@@ -226,7 +226,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             let flight = p.s() as f64 * inv_c;
             let tp = flight + q.delay;
             let blur = match p.bounce() {
-                // Caustic photons (turned by non-diffuse surfaces only) keep their front, as direct ones.
+                // Caustic photons (turned by specular lobes only) keep their front, as direct ones.
                 _ if p.caustic() => 0.0,
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * q.blur * flight,

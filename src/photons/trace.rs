@@ -10,8 +10,8 @@
 //! A photon's bounce counts its scatterings except the straight passes
 //! that shadow rays follow too (glass, trans's specular transmission), so
 //! light refracted by a dielectric or turned by a prism is indirect; a
-//! photon that has scattered on non-diffuse surfaces only is marked
-//! caustic (see [`Photon`]).
+//! photon that has scattered by specular lobes only (mirror, refraction,
+//! glossy and function lobes, none diffuse) is marked caustic (see [`Photon`]).
 //! A spotlight's photon takes its focus's falloff (see
 //! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
 //! it has travelled.
@@ -141,7 +141,8 @@ impl Tracer<'_> {
         let mut focus = start.focus;
         let mut travelled = 0.0f32;
         let mut bounce = 0u32;
-        // No diffuse surface met yet: what is stored is caustic once it has scattered.
+        // Every scattering so far by a specular lobe: what is stored is
+        // caustic once it has scattered.
         let mut specular_only = true;
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
@@ -181,7 +182,6 @@ impl Tracer<'_> {
             }
             if diffuse {
                 out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8).with_caustic(specular_only && bounce > 0));
-                specular_only = false;
                 for c in 0..3 {
                     flux_sum[c] += flux[c] as f64;
                     if bounce == 0 {
@@ -200,6 +200,7 @@ impl Tracer<'_> {
             if !straight {
                 bounce += 1;
             }
+            specular_only &= matches!(sc.lobe, Lobe::SpecularReflection | Lobe::SpecularTransmission);
             if let Some(m) = sc.medium {
                 medium = m;
             }

@@ -106,7 +106,8 @@ impl<'a> DistantDirect<'a> {
         let ports = if ports.is_empty() || wide.is_empty() {
             None
         } else {
-            Some(PortSet { ports, accel: crate::geometry::build(scene, &|i| is_port[i], Backend::Bvh)? })
+            // Hit indices past the scene's own surfaces are instanced: never ports.
+            Some(PortSet { ports, accel: crate::geometry::build(scene, &|i| is_port.get(i).copied().unwrap_or(false), Backend::Bvh)? })
         };
         Ok(Some(DistantDirect { narrow, wide, ports, center: center.as_dvec3(), radius: radius as f64 }))
     }

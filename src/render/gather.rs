@@ -12,9 +12,11 @@
 //! direct light at p is the shadow rays' or, when the estimate has none
 //! (`--direct photons`, sources shadow rays cannot sample), the direct
 //! photons' at p, which the gather then adds itself. So is the light that
-//! reached p from a source by non-diffuse surfaces only (a dielectric's or
-//! a mirror's caustic: `Photon::caustic`), which the gather rays would meet
-//! only as a source behind those surfaces: the caustic photons at p.
+//! reached p from a source by specular lobes only (a dielectric's or a
+//! mirror's caustic, a plastic's highlight, the rough transmission of
+//! trans2: `Photon::caustic`), which the gather rays would meet only as a
+//! source behind non-diffuse surfaces or not at all (a diffuse hit gives
+//! its diffuse parts): the caustic photons at p.
 //!
 //! In time, light leaving x at t_x reaches p at t_x + s_g/c, s_g the gather
 //! segment's optical length: single-time estimates evaluate x at t − s_g/c

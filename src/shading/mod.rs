@@ -475,21 +475,17 @@ impl Shader {
         }
     }
 
-    /// Whether a photon may scatter here without being stored (a
-    /// non-diffuse turn: mirrors, glass's reflection, refraction, prisms,
-    /// the other materials' specular parts), so that it may arrive caustic.
-    /// Four-lobe surfaces only by a specular reflection where they are not
-    /// diffuse (their specular transmission is straight; a pattern may
-    /// darken the diffuse part anywhere); the rest always.
+    /// Whether a photon may scatter here by a specular lobe that shadow
+    /// rays do not follow (mirrors, glass's reflection, refraction, prisms,
+    /// highlights, the other materials' specular parts), so that it may
+    /// arrive caustic. Four-lobe surfaces by their specular reflection
+    /// only (their specular transmission is straight); the rest always.
     fn focuses(&self) -> bool {
         match self {
             Shader::Transparent | Shader::Emitter(_) => false,
-            Shader::Patterned(base, _, _) => match &**base {
-                Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_r) > 0.0,
-                other => other.focuses(),
-            },
+            Shader::Patterned(base, _, _) => base.focuses(),
             Shader::Mix(sides, _) => sides.iter().any(Shader::focuses),
-            Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_r) > 0.0 && !l.is_diffuse(),
+            Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_r) > 0.0,
             Shader::Scatter(_) => true,
         }
     }
