@@ -45,7 +45,8 @@ pub struct TraceSettings {
     /// Number of photons to store (approximately: emission is sized from a prepass).
     pub target_stored: u64,
     pub seed: u64,
-    /// Maximum number of reflections (`-lr`); 0 means no limit but Russian roulette.
+    /// Maximum number of bounces (`-lr`; refractions count, straight passes
+    /// through glass and trans do not); 0 means no limit but Russian roulette.
     pub max_bounces: u32,
     /// Maximum optical path length in scene units (`-ld`); infinite by default.
     pub max_path: f32,
