@@ -28,15 +28,17 @@ fn slab_scene(with_slab: bool) -> String {
     text
 }
 
-/// Earliest and mean path length of the direct photons (bounce 0: refraction
-/// does not count as a bounce, a Fresnel reflection does) in the disc.
+/// Earliest and mean path length of the unscattered photons in the disc:
+/// bounce 0 without the slab, and with it caustic photons of bounce 2 (in
+/// and out by refraction, each a bounce; a Fresnel reflection adds more).
 fn under_lamp(with_slab: bool) -> (f64, f64, usize) {
+    let bounce = if with_slab { 2 } else { 0 };
     let m = map(&scene(&slab_scene(with_slab)), 300_000, 7);
     let s: Vec<f64> = m
         .tree
         .photons()
         .iter()
-        .filter(|p| p.bounce() == 0 && Vec2::new(p.pos().x, p.pos().y).length() < DISC)
+        .filter(|p| p.bounce() == bounce && p.caustic() == with_slab && Vec2::new(p.pos().x, p.pos().y).length() < DISC)
         .map(|p| p.s() as f64)
         .collect();
     let min = s.iter().cloned().fold(f64::INFINITY, f64::min);
