@@ -121,6 +121,8 @@ pub struct PhotonFilter {
     pub sources: Option<Vec<bool>>,
     /// Inclusive bounce range.
     pub bounces: Option<(u8, u8)>,
+    /// Caustic photons only (`Photon::caustic`).
+    pub caustic: bool,
 }
 
 impl PhotonFilter {
@@ -134,6 +136,9 @@ impl PhotonFilter {
 
     #[inline]
     pub fn accepts(&self, p: &Photon) -> bool {
+        if self.caustic && !p.caustic() {
+            return false;
+        }
         if let Some(s) = &self.sources {
             if !s.get(p.source() as usize).copied().unwrap_or(false) {
                 return false;
@@ -240,7 +245,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// `blur` > 0 spreads each indirect photon evenly over t ± w around its
     /// arrival, w = `blur` × its time of flight s_p/c for photons of two or
     /// more bounces and [`FIRST_BOUNCE_BLUR`] of that for one bounce (direct
-    /// photons are never spread). Each bounce convolves the response once
+    /// and caustic photons are never spread). Each bounce convolves the response once
     /// more, so later, more-bounced light varies slowly in time and the box
     /// averages mostly noise, while the sharp fronts of direct and
     /// first-bounce light stay sharp. A box is cut at `earliest` (seconds,
@@ -308,6 +313,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             let f = p.flux();
             let v: [f32; 3] = std::array::from_fn(|c| weight[c] * k * f[c]);
             let w = match p.bounce() {
+                // Caustic photons (turned by specular lobes only) keep their front, as direct ones.
+                _ if p.caustic() => 0.0,
                 0 => 0.0,
                 1 => FIRST_BOUNCE_BLUR * blur * flight,
                 _ => blur * flight,
@@ -597,6 +604,7 @@ mod tests {
         let only_other_source = PhotonFilter {
             sources: Some(vec![false, true]),
             bounces: None,
+            caustic: false,
         };
         let est = Estimator::new(&tree, settings(50, Kernel::Box), only_other_source);
         assert_eq!(
@@ -740,6 +748,7 @@ mod tests {
                     PhotonFilter {
                         sources: Some(mask),
                         bounces: None,
+                        caustic: false,
                     },
                     q,
                     &mut nb,
@@ -752,6 +761,7 @@ mod tests {
                     PhotonFilter {
                         sources: None,
                         bounces: Some(range),
+                        caustic: false,
                     },
                     q,
                     &mut nb,

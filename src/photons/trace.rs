@@ -7,6 +7,11 @@
 //! for), with the flux they arrive with. The path length s accumulates n·d
 //! over each segment, n being the index of the medium crossed, so
 //! t = s / c is the true time of flight through glass and dielectrics.
+//! A photon's bounce counts its scatterings except the straight passes
+//! that shadow rays follow too (glass, trans's specular transmission), so
+//! light refracted by a dielectric or turned by a prism is indirect; a
+//! photon that has scattered by specular lobes only (mirror, refraction,
+//! glossy and function lobes, none diffuse) is marked caustic (see [`Photon`]).
 //! A spotlight's photon takes its focus's falloff (see
 //! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
 //! it has travelled.
@@ -40,7 +45,8 @@ pub struct TraceSettings {
     /// Number of photons to store (approximately: emission is sized from a prepass).
     pub target_stored: u64,
     pub seed: u64,
-    /// Maximum number of reflections (`-lr`); 0 means no limit but Russian roulette.
+    /// Maximum number of bounces (`-lr`; refractions count, straight passes
+    /// through glass and trans do not); 0 means no limit but Russian roulette.
     pub max_bounces: u32,
     /// Maximum optical path length in scene units (`-ld`); infinite by default.
     pub max_path: f32,
@@ -136,6 +142,9 @@ impl Tracer<'_> {
         let mut focus = start.focus;
         let mut travelled = 0.0f32;
         let mut bounce = 0u32;
+        // Every scattering so far by a specular lobe: what is stored is
+        // caustic once it has scattered.
+        let mut specular_only = true;
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
             let hit = self.accel.intersect(&ray, f32::INFINITY);
@@ -173,7 +182,7 @@ impl Tracer<'_> {
                 focus = 0.0;
             }
             if diffuse {
-                out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8));
+                out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8).with_caustic(specular_only && bounce > 0));
                 for c in 0..3 {
                     flux_sum[c] += flux[c] as f64;
                     if bounce == 0 {
@@ -185,9 +194,14 @@ impl Tracer<'_> {
             let guide = |u: [f32; 3]| self.emitters.guided_diffuse(hit.p, n, u);
             let ctx = Context { mode: Mode::Importance, guide: start.outside.then_some(&guide as _) };
             let Some(sc) = bsdf.sample(&ctx, ray.d, &mut rng) else { return };
-            if sc.lobe != Lobe::SpecularTransmission {
+            // A straight pass that shadow rays make too (glass, trans's
+            // specular part) is not a scattering: the light stays direct.
+            // Refraction and every other turn is, as reflections are.
+            let straight = sc.lobe == Lobe::SpecularTransmission && sc.delta && sc.dir == ray.d && bsdf.straight_through(ray.d).is_some();
+            if !straight {
                 bounce += 1;
             }
+            specular_only &= matches!(sc.lobe, Lobe::SpecularReflection | Lobe::SpecularTransmission);
             if let Some(m) = sc.medium {
                 medium = m;
             }
