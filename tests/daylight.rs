@@ -471,3 +471,46 @@ fn a_glazed_port_gives_the_light_of_the_same_glazing_without_ports() {
         assert!((e1 / e0 - 1.0).abs() < 0.25, "probe {k}: with ports {e1:.3} vs without {e0:.3} W/m²");
     }
 }
+
+/// A closed dark room (2 × 2 × 1 m, walls and ceiling single polygons, the
+/// floor 2 cm above the ground that runs under it) in the sun.
+const SUNLIT_GROUND_AND_A_DARK_ROOM: &str = "void light solar 0 0 3 1e6 1e6 1e6
+solar source sun 0 0 4 0.3 0.2 0.93 0.5
+void plastic grey 0 0 5 .5 .5 .5 0 0
+grey polygon ground 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
+grey polygon floor 0 0 12  -1 -1 0.02  1 -1 0.02  1 1 0.02  -1 1 0.02
+grey polygon ceiling 0 0 12  -1 -1 1  -1 1 1  1 1 1  1 -1 1
+grey polygon south 0 0 12  -1 -1 0  1 -1 0  1 -1 1  -1 -1 1
+grey polygon north 0 0 12  -1 1 0  -1 1 1  1 1 1  1 1 0
+grey polygon west 0 0 12  -1 -1 0  -1 -1 1  -1 1 1  -1 1 0
+grey polygon east 0 0 12  1 -1 0  1 1 0  1 1 1  1 -1 1
+";
+
+#[test]
+fn sunlit_ground_does_not_leak_into_a_dark_room_through_a_thin_wall() {
+    // No light enters the room: every estimate inside is 0. Before the
+    // surface test, the floor's lookups within ~0.2 m of the walls took the
+    // ground's photons just beyond them (same normal, 2 cm lower), and a
+    // gather from the ceiling saw that strip.
+    let s = scene(SUNLIT_GROUND_AND_A_DARK_ROOM);
+    let m = map(&s, 200_000, 1, &[]);
+    let photons = EstimateConfig { direct: slowlight::pipeline::DirectMode::Photons, gather: Some(0), n: 50, ..EstimateConfig::default() };
+    // Points 1 cm above their surface, as rtrace -I points often are.
+    let pts = [
+        (Vec3::new(0.97, 0.0, 0.03), Vec3::Z),  // inside floor by the east wall
+        (Vec3::new(0.0, -0.97, 0.03), Vec3::Z), // by the south wall
+        (Vec3::new(4.0, 3.0, 0.01), Vec3::Z),   // the ground outside, in the sun
+    ];
+    let e = rendered(&s, m, &pts, &photons, None);
+    assert_eq!(&e[..2], &[0.0, 0.0], "inside");
+    // Outside: E = L Ω cos θ from the direct photons (N = 50: 14 % noise,
+    // 3σ). The lookup is made on the ground below the point: at the point
+    // itself the ground's photons within 0.2 m would be off its surface.
+    let omega = std::f64::consts::TAU * (1.0 - (0.25f64.to_radians()).cos());
+    let sun = 1e6 * omega * 0.93 / (0.3f64 * 0.3 + 0.2 * 0.2 + 0.93 * 0.93).sqrt();
+    assert!((e[2] / sun - 1.0).abs() < 0.42, "ground outside {:.1} vs {sun:.1} W/m²", e[2]);
+    // The default estimate (shadow rays, gather) at the inside ceiling.
+    let m = map(&s, 200_000, 1, &[]);
+    let e = rendered(&s, m, &[(Vec3::new(0.0, 0.0, 0.99), -Vec3::Z)], &EstimateConfig::default(), None);
+    assert_eq!(e[0], 0.0, "ceiling");
+}

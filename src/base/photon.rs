@@ -86,13 +86,18 @@ impl Photon {
         .normalize_or_zero()
     }
 
+    /// The stored normal as packed: unit length × 127 (± 1), not normalised.
+    #[inline]
+    pub fn packed_normal(&self) -> Vec3 {
+        Vec3::new(self.normal[0] as f32, self.normal[1] as f32, self.normal[2] as f32)
+    }
+
     /// Whether the stored normal is within the cone `cos_min` of unit `n`,
     /// without normalising (queries test this for every candidate): the
     /// packed normal has length 127 ± 1, well inside any useful threshold.
     #[inline]
     pub fn faces(&self, n: Vec3, cos_min: f32) -> bool {
-        let m = Vec3::new(self.normal[0] as f32, self.normal[1] as f32, self.normal[2] as f32);
-        m.dot(n) > cos_min * 127.0
+        self.packed_normal().dot(n) > cos_min * 127.0
     }
 
     /// kd-tree split axis of this node: 0, 1, 2 = x, y, z; 3 = s.

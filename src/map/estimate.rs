@@ -46,7 +46,11 @@
 //! boundary photon zero weight and is unbiased in the same sense.
 //! Photons whose stored normal is more than 60° from the query normal are
 //! ignored, as Radiance does, so that light on the other side of a thin wall
-//! or on a perpendicular wall does not leak in.
+//! or on a perpendicular wall does not leak in; so are photons on a
+//! parallel surface just in front of or behind the query's (the ground
+//! under a floor, beyond a wall of zero thickness), which Radiance counts
+//! ([`OnSurface`]). Lookups are made on surfaces: user points off them
+//! are first moved onto the surface behind them (`render::frame`).
 
 use super::kdtree::{Budget, Metric, Neighbours, PhotonTree};
 use super::window::TimeQuery;
@@ -166,7 +170,57 @@ pub struct EstimatorSettings {
 pub const FIRST_BOUNCE_BLUR: f64 = 0.4;
 
 /// Cosine between stored photon normal and query normal below which a photon is ignored.
-pub(super) const NORMAL_COS: f32 = 0.5;
+const NORMAL_COS: f32 = 0.5;
+
+/// Slack of the surface test ([`OnSurface`]): the sine of the angle by
+/// which the chord from the query to a photon may leave the plane that
+/// bisects their normals.
+pub const CHORD_SLACK: f32 = 0.02;
+
+/// The photons a lookup at `x` (unit normal `n`, on the surface) counts:
+/// their stored normal m within 60° of n, as Radiance's, and lying on a
+/// surface through x, not on a parallel one a little in front or behind
+/// (the ground 2 cm under a floor, beyond a wall of zero thickness).
+///
+/// Two points of one sphere, cylinder or plane satisfy
+/// (p − x)·(n + m) = 0 exactly (|p − c|² = |x − c|² for a sphere of
+/// centre c), whatever the curvature, while a parallel surface at offset
+/// δ gives 2δ. A photon is kept when
+/// ((p − x)·(n + m))² ≤ d² (4τ² + 2|n − m|²) + ε², d = |p − x|:
+/// τ = [`CHORD_SLACK`] covers the rounding of the stored normal (≤ 0.007)
+/// and surfaces that are not quite spheres, the |n − m| term creases and
+/// facets (two facets meeting at angle θ reach 2 sin(θ/2) of d), and ε,
+/// 10⁻⁵ of the largest coordinate of x, the rounding of hit points.
+/// Photons of a parallel surface (m = n) at offset δ are rejected within
+/// d < δ/τ, 1 m at δ = 2 cm. The test depends on the photon and the query only, so a
+/// k-nearest search stays exact for it.
+#[derive(Clone, Copy, Debug)]
+pub struct OnSurface {
+    x: Vec3,
+    /// n × 127, the scale of the packed normals.
+    n127: Vec3,
+    eps2: f32,
+}
+
+impl OnSurface {
+    pub fn new(x: Vec3, n: Vec3) -> Self {
+        let eps = 1e-5 * x.abs().max_element().max(1.0) * 2.0 * 127.0;
+        OnSurface { x, n127: n * 127.0, eps2: eps * eps }
+    }
+
+    #[inline(always)]
+    pub fn holds(&self, p: &Photon) -> bool {
+        let m = p.packed_normal();
+        if m.dot(self.n127) <= NORMAL_COS * 127.0 * 127.0 {
+            return false;
+        }
+        let v = p.pos() - self.x;
+        let t = v.dot(self.n127 + m);
+        let q2 = (self.n127 - m).length_squared();
+        const S: f32 = 4.0 * CHORD_SLACK * CHORD_SLACK * 127.0 * 127.0;
+        t * t <= v.length_squared() * (S + 2.0 * q2) + self.eps2
+    }
+}
 
 pub struct Estimator<'a, S: AsRef<[Photon]>> {
     pub tree: &'a PhotonTree<S>,
@@ -193,7 +247,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         scratch: &mut Neighbours,
     ) -> [f32; 3] {
         let st = &self.settings;
-        let accept = |p: &Photon| p.faces(n, NORMAL_COS) && self.filter.accepts(p);
+        let on = OnSurface::new(x, n);
+        let accept = |p: &Photon| on.holds(p) && self.filter.accepts(p);
         let max_d2 = st.max_radius * st.max_radius;
         let s0 = (st.c * t) as f32;
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
@@ -225,7 +280,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// `bounces` (inclusive) that the filter accepts.
     pub fn steady_part(&self, x: Vec3, n: Vec3, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
         let st = &self.settings;
-        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && p.faces(n, NORMAL_COS) && self.filter.accepts(p);
+        let on = OnSurface::new(x, n);
+        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
         self.tree.knn_spatial(x, bounces, Budget { k: st.n, max_dist2: st.max_radius * st.max_radius }, accept, scratch);
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
         self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
@@ -268,9 +324,10 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         let BinnedQuery { x, n, delay, earliest, bins, blur, weight } = *q;
         let st = &self.settings;
+        let on = OnSurface::new(x, n);
         let accept = |p: &Photon| {
             (bounces.0..=bounces.1).contains(&p.bounce())
-                && p.faces(n, NORMAL_COS)
+                && on.holds(p)
                 && self.filter.accepts(p)
         };
         self.tree.knn_spatial(
@@ -603,6 +660,112 @@ mod tests {
             est.irradiance(Quantity::Steady, x, Vec3::Z, 0.0, &mut nb),
             [0.0; 3]
         );
+    }
+
+    /// Photons of `flux` W uniform over a square of half-width `half` at
+    /// z = `z` centred on (`cx`, 0), normal +z.
+    fn square(n: usize, cx: f32, half: f32, z: f32, flux: f32, seed: u64) -> Vec<Photon> {
+        let mut rng = Rng::new(seed, 1);
+        (0..n)
+            .map(|_| {
+                let p = Vec3::new(cx + half * (2.0 * rng.next_f32() - 1.0), half * (2.0 * rng.next_f32() - 1.0), z);
+                Photon::new(p, 1.0, [flux; 3], Vec3::Z, 0, 1)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_parallel_surface_behind_a_thin_wall_does_not_leak_in() {
+        // A dark room's floor (z = 0.02, x < 0, no photons) over bright
+        // ground (z = 0, x > 0: 40k photons of 1e-4 W on 4 m², E = 1 W/m²)
+        // beyond a wall of zero thickness at x = 0. Next to the wall inside,
+        // the irradiance is 0; Radiance's normal test alone takes the
+        // ground's photons (the ground faces the same way).
+        let ground = square(40_000, 1.0, 1.0, 0.0, 1e-4, 3);
+        let tree = PhotonTree::build(ground);
+        let mut st = settings(50, Kernel::Box);
+        st.max_radius = 0.3; // below δ/τ = 0.4: every ground photon in reach is rejected
+        let est = Estimator::new(&tree, st, PhotonFilter::default());
+        let mut nb = Neighbours::with_capacity(50);
+        for x in [-0.01f32, -0.05, -0.2] {
+            let q = Vec3::new(x, 0.0, 0.02);
+            let faced = tree.photons().iter().filter(|p| p.faces(Vec3::Z, 0.5) && p.pos().distance(q) <= 0.3).count();
+            assert!(faced >= 50, "x {x}: {faced} photons pass the normal test alone");
+            for quantity in [Quantity::Steady, Quantity::Step, Quantity::Density] {
+                assert_eq!(est.irradiance(quantity, q, Vec3::Z, 2.0, &mut nb), [0.0; 3], "x {x} {quantity:?}");
+            }
+            let bins = TimeBins::new(0.0, 2.0, 4).unwrap();
+            let mut out = vec![[0.0f32; 3]; 4];
+            est.binned(&BinnedQuery { x: q, n: Vec3::Z, delay: 0.0, earliest: 0.0, bins: &bins, blur: 0.0, weight: [1.0; 3] }, &mut nb, &mut out);
+            assert!(out.iter().all(|v| *v == [0.0; 3]), "x {x} binned");
+        }
+        // On the ground itself, beside the wall: E = 1 W/m² (50 photons: 14 %; 3σ).
+        let e = est.irradiance(Quantity::Steady, Vec3::new(0.05, 0.0, 0.0), Vec3::Z, 0.0, &mut nb)[0];
+        assert!((e - 1.0).abs() < 0.42, "ground {e}");
+    }
+
+    #[test]
+    fn curved_and_creased_surfaces_keep_their_photons() {
+        // A sphere of radius 0.1 with 100k photons of 1e-5 W: E = 1/(4π·0.01)
+        // = 7.96 W/m². A ball of chord radius r cuts a cap of area exactly πr²
+        // from a sphere (Archimedes), so the box estimate is unbiased however
+        // far the cap bends away from the tangent plane: with N = 4000,
+        // r ≈ 0.04, the cap's rim lies r²/2R = 8 mm off it, four times what
+        // a test of the distance to that plane with the same slack would
+        // allow (τ·r = 2 mm). 8 points, caps nearly disjoint: 1.6 %/√8
+        // noise; 3σ, plus the RGBE rounding.
+        let r_sphere = 0.1f32;
+        let mut rng = Rng::new(9, 2);
+        let photons: Vec<Photon> = (0..100_000)
+            .map(|_| {
+                let z = 2.0 * rng.next_f32() - 1.0;
+                let phi = 2.0 * PI * rng.next_f32();
+                let d = Vec3::new((1.0 - z * z).sqrt() * phi.cos(), (1.0 - z * z).sqrt() * phi.sin(), z);
+                Photon::new(d * r_sphere, 1.0, [1e-5; 3], d, 0, 1)
+            })
+            .collect();
+        let tree = PhotonTree::build(photons);
+        let est = Estimator::new(&tree, settings(4000, Kernel::Box), PhotonFilter::default());
+        let mut nb = Neighbours::with_capacity(4000);
+        let want = 1e-5 * 100_000.0 / (4.0 * PI * r_sphere * r_sphere);
+        let dirs: Vec<Vec3> = (0..8)
+            .map(|i| {
+                let z = -0.875 + 0.25 * i as f32;
+                let phi = 2.4 * i as f32;
+                Vec3::new((1.0 - z * z).sqrt() * phi.cos(), (1.0 - z * z).sqrt() * phi.sin(), z)
+            })
+            .collect();
+        let mut mean = 0.0;
+        for d in &dirs {
+            mean += est.irradiance(Quantity::Steady, *d * r_sphere, *d, 0.0, &mut nb)[0] / 8.0;
+            let r = nb.max_dist2().sqrt();
+            assert!(r * r / (2.0 * r_sphere) > 3.0 * CHORD_SLACK * r, "cap too flat to test: r {r}");
+        }
+        assert!((mean - want).abs() < 3.0 * 0.016 / 8f32.sqrt() * want + want / 256.0, "sphere {mean} vs {want}");
+
+        // Two half-planes 0.2 × 0.4 m meeting at 20° along the y axis, 1e-5 W
+        // photons at 1e5 per m² (E = 1 W/m²). On the crease, each gives a half
+        // disc. A photon of the tilted one at distance a from the crease is
+        // a·sin 20° off the chord test's plane, which τ alone would reject
+        // beyond a/|Δy| = 0.3: the |n − m| term keeps it.
+        let tilt = 20f32.to_radians();
+        let (n2, u2) = (Vec3::new(-tilt.sin(), 0.0, tilt.cos()), Vec3::new(tilt.cos(), 0.0, tilt.sin()));
+        let mut rng = Rng::new(4, 4);
+        let photons: Vec<Photon> = (0..16_000)
+            .map(|i| {
+                let (a, y) = (0.2 * rng.next_f32(), 0.2 * (2.0 * rng.next_f32() - 1.0));
+                if i % 2 == 0 {
+                    Photon::new(Vec3::new(-a, y, 0.0), 1.0, [1e-5; 3], Vec3::Z, 0, 1)
+                } else {
+                    Photon::new(u2 * a + Vec3::new(0.0, y, 0.0), 1.0, [1e-5; 3], n2, 0, 1)
+                }
+            })
+            .collect();
+        let tree = PhotonTree::build(photons);
+        let est = Estimator::new(&tree, settings(400, Kernel::Box), PhotonFilter::default());
+        // 4 points on the crease 0.08 apart (r ≈ 0.036, disjoint): 5 %/√4; 3σ.
+        let e = (0..4).map(|i| est.irradiance(Quantity::Steady, Vec3::new(0.0, -0.12 + 0.08 * i as f32, 0.0), Vec3::Z, 0.0, &mut nb)[0]).sum::<f32>() / 4.0;
+        assert!((e - 1.0).abs() < 3.0 * 0.05 / 2.0 + 1.0 / 256.0, "crease {e}");
     }
 
     #[test]

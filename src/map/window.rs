@@ -31,7 +31,7 @@
 //! arrives (less its blur). Before the earliest arrival nothing is
 //! estimated.
 
-use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, NORMAL_COS};
+use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, OnSurface};
 use super::kdtree::{Budget, Neighbours};
 use crate::base::photon::Photon;
 use std::f32::consts::PI;
@@ -174,8 +174,8 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
     /// [`Estimator::windowed`] for the photons of `bounces` only.
     pub fn windowed_part(&self, quantity: Quantity, t: f64, q: &TimeQuery, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
         let st = &self.settings;
-        let n = q.n;
-        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && p.faces(n, NORMAL_COS) && self.filter.accepts(p);
+        let on = OnSurface::new(q.x, q.n);
+        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
         self.tree.knn_spatial(q.x, bounces, Budget { k: st.n, max_dist2: st.max_radius * st.max_radius }, accept, scratch);
         let Some((r2, box_share)) = self.radius2(scratch) else {
             return [0.0; 3];

@@ -211,7 +211,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             Some(g) => self.gather_binned(g, &GatherBins { p, n, delay: 0.0, bins, blur, weight: [1.0; 3] }, 8, scratch, rng, acc),
             None => {
                 let earliest = self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(p, c));
-                self.estimator.binned(&BinnedQuery { x: p, n, delay: 0.0, earliest, bins, blur, weight: [1.0; 3] }, scratch, acc);
+                let x = self.lookup_point(p, n);
+                self.estimator.binned(&BinnedQuery { x, n, delay: 0.0, earliest, bins, blur, weight: [1.0; 3] }, scratch, acc);
             }
         }
         if let Some(d) = &self.direct {

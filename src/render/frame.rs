@@ -341,7 +341,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let t = settings.time;
         let mut e = match &self.gather {
             Some(g) => self.gathered(g, settings, Site { p, n }, t, scratch, rng).0,
-            None => self.photon_estimate(settings, p, n, t, scratch),
+            None => self.photon_estimate(settings, self.lookup_point(p, n), n, t, scratch),
         };
         if let Some(d) = &self.direct {
             let ed = self.direct_light(d, settings.quantity, p, n, t, rng);
@@ -350,6 +350,22 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             }
         }
         e
+    }
+
+    /// Where the photons for a point `p` (normal `n`) are looked up: the
+    /// surface point behind p, along −n within the bound on the search
+    /// radius, on a surface facing n; else p. Points given by the user
+    /// (rtrace -I, probes) often sit a little above their surface, and a
+    /// lookup counts only photons on a surface through it
+    /// ([`crate::map::estimate::OnSurface`]). One short ray.
+    pub(crate) fn lookup_point(&self, p: Vec3, n: Vec3) -> Vec3 {
+        let o = offset_origin(p, n, n);
+        let ray = Ray::new(o, -n);
+        let reach = self.estimator.settings.max_radius + (o - p).length();
+        match self.accel.intersect(&ray, reach) {
+            Some(h) if h.facing(&ray).dot(n) > 0.5 => h.p,
+            _ => p,
+        }
     }
 
     /// The photon estimate at `x` (normal `n`) at time `t` on the world

@@ -194,10 +194,11 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let mean_len = if hits > 0 { hits as f32 / inv_len } else { f32::INFINITY };
         let mut e = e.map(|v| v * k);
         if g.direct_photons {
+            let x = self.lookup_point(p, n);
             let d = match settings.quantity {
-                Quantity::Steady | Quantity::Seed => self.estimator.steady_part(p, n, (0, 0), scratch),
+                Quantity::Steady | Quantity::Seed => self.estimator.steady_part(x, n, (0, 0), scratch),
                 q => {
-                    let at = TimeQuery { x: p, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
+                    let at = TimeQuery { x, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
                     self.estimator.windowed_part(q, t, &at, (0, 0), scratch)
                 }
             };
@@ -214,7 +215,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let c = self.estimator.settings.c;
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
         if g.direct_photons {
-            let bq = BinnedQuery { x: q.p, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
+            let bq = BinnedQuery { x: self.lookup_point(q.p, q.n), n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
             self.estimator.binned_part(&bq, (0, 0), scratch, acc);
         }
         let strata = Strata::new(g.rays);

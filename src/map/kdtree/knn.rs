@@ -201,11 +201,11 @@ mod tests {
             ps in photons(), q in key(), k in 0usize..30, r2 in radius2(),
             w in prop::sample::select(vec![0.0f32, 0.3, 1.0, 4.0]),
             build_w in prop::sample::select(vec![0.0f32, 1.0]),
-            filtered in any::<bool>(),
+            kind in 0u8..3,
         ) {
             let tree = PhotonTree::build_with_s_weight(ps, build_w);
             prop_assert_eq!(tree.check_order(), Ok(()));
-            let ok = |p: &Photon| !filtered || accept(p);
+            let ok = filter(kind, q);
             let mut out = Neighbours::with_capacity(4);
             tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, Budget { k, max_dist2: r2 }, ok, &mut out);
             // w = 0 went through the spatial index.

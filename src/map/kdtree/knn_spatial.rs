@@ -85,12 +85,15 @@ mod tests {
             ps in photons(), q in key(), k in 0usize..30, r2 in radius2(),
             bounces in prop::sample::select(vec![(0u8, 0u8), (1, u8::MAX), (0, u8::MAX), (2, 2)]),
             step in [-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0],
+            kind in 0u8..3,
         ) {
             let tree = PhotonTree::build(ps);
-            let ok = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce());
             let mut out = Neighbours::with_capacity(4);
-            // The second query starts from the first one's radius (the hint).
+            // The second query starts from the first one's radius (the hint),
+            // with a filter of its own when it depends on the query point.
             for q in [q, [q[0] + step[0], q[1] + step[1], q[2] + step[2], q[3]]] {
+                let f = filter(kind, q);
+                let ok = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && f(p);
                 tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, Budget { k, max_dist2: r2 }, ok, &mut out);
                 let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
                     .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());

@@ -49,11 +49,11 @@ mod tests {
         fn knn_window_matches_brute_force(
             ps in photons(), q in key(), k in 1usize..30, r2 in radius2(),
             a in coord(), width in prop_oneof![Just(0.0f32), 0.0f32..3.0],
-            filtered in any::<bool>(),
+            kind in 0u8..3,
         ) {
             let tree = PhotonTree::build(ps);
             let (lo, hi) = (a, a + width);
-            let ok = |p: &Photon| !filtered || accept(p);
+            let ok = filter(kind, q);
             let mut out = Neighbours::with_capacity(k);
             tree.knn_window(Vec3::new(q[0], q[1], q[2]), lo, hi, Budget { k, max_dist2: r2 }, ok, &mut out);
             let mut want = sorted(tree.photons().iter()

@@ -1,18 +1,33 @@
 //! Photons and brute-force references shared by the kd-tree tests.
 
 use crate::base::photon::Photon;
+use crate::map::estimate::OnSurface;
 use glam::Vec3;
 use proptest::prelude::*;
 
 pub(super) fn photon(k: [f32; 4], source: u16) -> Photon {
+    // Normals by source, for the estimators' surface test.
+    let normal = [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::ONE.normalize()][source as usize % 4];
     Photon::new(
         Vec3::new(k[0], k[1], k[2]),
         k[3],
         [1.0; 3],
-        Vec3::Z,
+        normal,
         source,
         (source % 3) as u8,
     )
+}
+
+/// The filters the queries are checked with: none, by source, or the
+/// estimators' surface test at the query point `x` (normal +z), which
+/// depends on the photon's position.
+pub(super) fn filter(kind: u8, x: [f32; 4]) -> impl Fn(&Photon) -> bool {
+    let on = OnSurface::new(Vec3::new(x[0], x[1], x[2]), Vec3::Z);
+    move |p: &Photon| match kind {
+        0 => true,
+        1 => accept(p),
+        _ => on.holds(p),
+    }
 }
 
 /// Reference distance, written out independently of `Query::dist2` but
