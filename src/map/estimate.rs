@@ -699,9 +699,10 @@ mod tests {
             est.binned(&BinnedQuery { x: q, n: Vec3::Z, delay: 0.0, earliest: 0.0, bins: &bins, blur: 0.0, weight: [1.0; 3] }, &mut nb, &mut out);
             assert!(out.iter().all(|v| *v == [0.0; 3]), "x {x} binned");
         }
-        // On the ground itself, beside the wall: E = 1 W/m² (50 photons: 14 %; 3σ).
-        let e = est.irradiance(Quantity::Steady, Vec3::new(0.05, 0.0, 0.0), Vec3::Z, 0.0, &mut nb)[0];
-        assert!((e - 1.0).abs() < 0.42, "ground {e}");
+        // On the ground itself, beside the wall: E = 1 W/m². 8 points 0.1 m
+        // apart (r ≈ 0.04): 50 photons each, 14 %/√8; 3σ.
+        let e = (0..8).map(|i| est.irradiance(Quantity::Steady, Vec3::new(0.05, -0.35 + 0.1 * i as f32, 0.0), Vec3::Z, 0.0, &mut nb)[0]).sum::<f32>() / 8.0;
+        assert!((e - 1.0).abs() < 3.0 * 0.14 / 8f32.sqrt(), "ground {e}");
     }
 
     #[test]

@@ -207,7 +207,7 @@ mod tests {
             prop_assert_eq!(tree.check_order(), Ok(()));
             let ok = filter(kind, q);
             let mut out = Neighbours::with_capacity(4);
-            tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, Budget { k, max_dist2: r2 }, ok, &mut out);
+            tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, Budget { k, max_dist2: r2 }, &ok, &mut out);
             // w = 0 went through the spatial index.
             prop_assert_eq!(tree.spatial[1].get().is_some(), w == 0.0 && k > 0);
             let mut want = sorted(tree.photons().iter().filter(|p| ok(p))

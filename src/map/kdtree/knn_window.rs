@@ -55,7 +55,7 @@ mod tests {
             let (lo, hi) = (a, a + width);
             let ok = filter(kind, q);
             let mut out = Neighbours::with_capacity(k);
-            tree.knn_window(Vec3::new(q[0], q[1], q[2]), lo, hi, Budget { k, max_dist2: r2 }, ok, &mut out);
+            tree.knn_window(Vec3::new(q[0], q[1], q[2]), lo, hi, Budget { k, max_dist2: r2 }, &ok, &mut out);
             let mut want = sorted(tree.photons().iter()
                 .filter(|p| ok(p) && lo <= p.s() && p.s() <= hi)
                 .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
