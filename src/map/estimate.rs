@@ -216,9 +216,10 @@ impl OnSurface {
         }
         let v = p.pos() - self.x;
         let t = v.dot(self.n127 + m);
-        let q2 = (self.n127 - m).length_squared();
         const S: f32 = 4.0 * CHORD_SLACK * CHORD_SLACK * 127.0 * 127.0;
-        t * t <= v.length_squared() * (S + 2.0 * q2) + self.eps2
+        let (t2, d2) = (t * t, v.length_squared());
+        // Most photons lie on the query's plane: the crease term only for the rest.
+        t2 <= d2 * S + self.eps2 || t2 <= d2 * (S + 2.0 * (self.n127 - m).length_squared()) + self.eps2
     }
 }
 
