@@ -50,7 +50,8 @@
 //! parallel surface just in front of or behind the query's (the ground
 //! under a floor, beyond a wall of zero thickness), which Radiance counts
 //! ([`OnSurface`]). Lookups are made on surfaces: user points off them
-//! are first moved onto the surface behind them (`render::frame`).
+//! are first moved onto the surface behind them (`render::frame`); a
+//! probe of a map without its scene looks up at the points as given.
 
 use super::kdtree::{Budget, Metric, Neighbours, PhotonTree};
 use super::window::TimeQuery;
