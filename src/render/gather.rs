@@ -192,10 +192,12 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
         let mean_len = if hits > 0 { hits as f32 / inv_len } else { f32::INFINITY };
         let mut e = e.map(|v| v * k);
+        // The point's own photons are looked up on its surface (a ray; only when used).
+        let x = if g.direct_photons || g.caustic.is_some() { self.lookup_point(p, n) } else { p };
         let at_point = |est: &Estimator<S>, bounces: (u8, u8), scratch: &mut Neighbours| match settings.quantity {
-            Quantity::Steady | Quantity::Seed => est.steady_part(p, n, bounces, scratch),
+            Quantity::Steady | Quantity::Seed => est.steady_part(x, n, bounces, scratch),
             q => {
-                let at = TimeQuery { x: p, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
+                let at = TimeQuery { x, n, delay: 0.0, earliest: f64::NEG_INFINITY, blur: settings.blur, weight: [1.0; 3] };
                 est.windowed_part(q, t, &at, bounces, scratch)
             }
         };
@@ -219,7 +221,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     pub(crate) fn gather_binned(&self, g: &Gather<S>, q: &GatherBins, max_depth: u32, scratch: &mut Neighbours, rng: &mut Rng, acc: &mut [Rgb]) {
         let c = self.estimator.settings.c;
         let k = std::f32::consts::PI / g.rays.max(1) as f32;
-        let bq = BinnedQuery { x: q.p, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
+        // The point's own photons are looked up on its surface (a ray; only when used).
+        let x = if g.direct_photons || g.caustic.is_some() { self.lookup_point(q.p, q.n) } else { q.p };
+        let bq = BinnedQuery { x, n: q.n, delay: q.delay, earliest: q.delay, bins: q.bins, blur: q.blur, weight: q.weight };
         if g.direct_photons {
             self.estimator.binned_part(&bq, (0, 0), scratch, acc);
         }
