@@ -3,7 +3,7 @@
 
 For every case of scripts/corpus_accuracy.py (the dioramas of Radiance's
 test/renders and the office): slowlight's `mkpmap` (2M photons) and steady
-`rpict -ap MAP 200` with its defaults, and Radiance 6.0a's `rpict
+`rpict -ap MAP 200 --shadow-samples 16` (otherwise its defaults), and Radiance 6.0a's `rpict
 @render.opt -ab 2` (from pyradiance 1.3.1), both from the case's rif view
 (its first `view` line) at the same size, both shown at one exposure
 (`ra_ppm -e`) that puts the median of Radiance's frame at 0.3 (the rifs'
@@ -113,7 +113,7 @@ def main():
         ours = ca.WORK / f"{case}-slowlight.hdr"
         t0 = time.time()
         with open(ours, "w") as f:
-            subprocess.run(ca.nice([exe, "rpict", "-ap", str(tpm), str(a.n), *view, *size, *files]),
+            subprocess.run(ca.nice([exe, "rpict", "-ap", str(tpm), str(a.n), "--shadow-samples", "16", *view, *size, *files]),
                            cwd=folder, env=env, stdout=f, check=True, stderr=subprocess.DEVNULL)
         t_ours = time.time() - t0
         opts = ["@render.opt"] if (folder / "render.opt").exists() else ["-u+"]
@@ -130,7 +130,7 @@ def main():
             part.replace(theirs)
             t_theirs = time.time() - t0
         exposure = median_exposure(theirs, env)
-        notes = [f"exposure {exposure} stops (both); slowlight: {a.photons} photons, N = {a.n}, defaults",
+        notes = [f"exposure {exposure} stops (both); slowlight: {a.photons} photons, N = {a.n}, --shadow-samples 16",
                  f"Radiance: {' '.join(opts + RAD_OPTS)}"]
         out = OUT / f"{case}.jpg"
         side_by_side(ca.VARIANTS[case][0] if variant else case, to_ppm(ours, exposure, env), to_ppm(theirs, exposure, env), notes, out)

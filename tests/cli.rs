@@ -213,6 +213,8 @@ fn bad_options_are_clear_errors() {
         (vec!["info", "nonexistent.tpm"], "nonexistent.tpm"),
         (vec!["render", "nonexistent.tpm", "x.rad", "-o", "a.png", "--time", "soon"], "time"),
         (vec!["rpict", "-ap", "m.tpm", "50", "-x", "0", "x.rad"], "-x"),
+        (vec!["rpict", "-ap", "m.tpm", "50", "--shadow-samples", "0", "x.rad"], "--shadow-samples needs a whole number from 1 to 4096"),
+        (vec!["render", "m.tpm", "x.rad", "-o", "a.png", "--shadow-samples", "lots"], "--shadow-samples"),
     ] {
         let o = run(&args, dir.path());
         let t = text(&o);
@@ -355,7 +357,7 @@ fn interpolated_steady_frame_matches_one_search_per_pixel() {
     let vf = root().join("examples/cornell/cornell.vf");
     let scene = cornell();
     let mut means = Vec::new();
-    for extra in [None, Some("--no-interp")] {
+    for extra in [&[][..], &["--no-interp"], &["--shadow-samples", "16"]] {
         let out = dir.path().join(format!("f{}.exr", means.len()));
         let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap()];
         args.extend(["-x", "96", "-y", "96", "-N", "50", "-o", out.to_str().unwrap()]);
@@ -368,6 +370,9 @@ fn interpolated_steady_frame_matches_one_search_per_pixel() {
     // would move the mean by tens of %. The photon part (about a third of
     // the light here) has ~14 % noise per pixel at N = 50.
     assert!((means[0] / means[1] - 1.0).abs() < 0.01, "interpolated {} vs per pixel {}", means[0], means[1]);
+    // Four times the shadow rays: the same direct light, less noise in the
+    // penumbrae (a wrong weight per ray would scale two thirds of the light).
+    assert!((means[2] / means[0] - 1.0).abs() < 0.01, "16 shadow rays {} vs 4 {}", means[2], means[0]);
 }
 
 /// A cube over the whole response, direct light by shadow rays (the

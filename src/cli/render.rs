@@ -13,6 +13,7 @@ use crate::base::TimeBins;
 use crate::map::file::load_tpm;
 use crate::output::write_image;
 use crate::pipeline::passes::{describe_passes, PassOf};
+use crate::pipeline::renderer::FRAME_SHADOW_SAMPLES;
 use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Passes};
 use crate::output::partial::{write_partial, PartialHeader, PassPart};
 use crate::output::ImageMeta;
@@ -54,6 +55,11 @@ pub struct RenderArgs {
     /// estimates (direct light is still traced per pixel).
     #[arg(long)]
     pub no_interp: bool,
+    /// Frames: shadow rays per light source at each visible point, as strata
+    /// over the source (default 4). More give smoother penumbrae at the cost
+    /// of as many more rays.
+    #[arg(long, default_value_t = FRAME_SHADOW_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub shadow_samples: u32,
     /// PNG exposure multiplier (default: automatic, stated).
     #[arg(long)]
     pub exposure: Option<f32>,
@@ -231,7 +237,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     };
     for (estimate, outputs) in jobs {
         let rows = a.shard.map_or(ALL_ROWS, |s| shard_rows(height, s.index, s.of));
-        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, progress: true, rows };
+        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, shadow_samples: a.shadow_samples, progress: true, rows };
         let job = FrameJob { frame, exposure: a.exposure, outputs, shard: a.shard, pass_of: a.passes.pass_of };
         match a.times {
             Some((t0, t1, count)) => {
@@ -477,6 +483,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let mut est = EstimateConfig::default();
     let mut spp = 1;
     let mut interpolate = true;
+    let mut shadow_samples = FRAME_SHADOW_SAMPLES;
     let mut exposure = None;
     let mut allow_shell = false;
     let mut ambient = Ambient::default();
@@ -551,6 +558,11 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 interpolate = false;
                 i += 1;
             }
+            "--shadow-samples" => {
+                let v = need(i + 1, a, "a count of shadow rays per source")?;
+                shadow_samples = v.parse().ok().filter(|n| (1..=4096).contains(n)).ok_or_else(|| anyhow::anyhow!("rpict: {a} needs a whole number from 1 to 4096, found '{v}'"))?;
+                i += 2;
+            }
             "--allow-shell" => {
                 allow_shell = true;
                 i += 1;
@@ -583,7 +595,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
         outputs.push(PathBuf::from("-"));
     }
     let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
-    let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, progress: true, rows: ALL_ROWS };
+    let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, shadow_samples, progress: true, rows: ALL_ROWS };
     Ok((map, scene, FrameJob { frame, exposure, outputs, shard: None, pass_of: passes.pass_of }, passes))
 }
 

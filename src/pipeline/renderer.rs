@@ -61,6 +61,9 @@ pub struct FrameConfig {
     /// Steady frames: interpolate photon estimates between neighbouring
     /// pixels (see `FrameSettings::interpolate`).
     pub interpolate: bool,
+    /// Shadow rays per source at each eye vertex (strata over the source;
+    /// [`FRAME_SHADOW_SAMPLES`] by default): more for smooth penumbrae.
+    pub shadow_samples: u32,
     /// Show a progress bar on stderr.
     pub progress: bool,
     /// The rows to render, `[first, end)` ([`ALL_ROWS`], or a shard's
@@ -71,7 +74,7 @@ pub struct FrameConfig {
 impl FrameConfig {
     /// A steady frame of `view` at `width` × `height` with the defaults.
     pub fn new(view: View, width: u32, height: u32) -> FrameConfig {
-        FrameConfig { view, width, height, time: None, estimate: EstimateConfig::default(), spp: 1, interpolate: true, progress: false, rows: ALL_ROWS }
+        FrameConfig { view, width, height, time: None, estimate: EstimateConfig::default(), spp: 1, interpolate: true, shadow_samples: FRAME_SHADOW_SAMPLES, progress: false, rows: ALL_ROWS }
     }
 }
 
@@ -263,7 +266,7 @@ impl Renderer {
     /// Renders a frame.
     pub fn frame(&self, cfg: &FrameConfig) -> anyhow::Result<Frame> {
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
-        let (ctx, resolved) = self.context(&cfg.estimate, cfg.time, FRAME_SHADOW_SAMPLES)?;
+        let (ctx, resolved) = self.context(&cfg.estimate, cfg.time, cfg.shadow_samples.max(1))?;
         let settings = FrameSettings {
             quantity: resolved.quantity,
             clock: resolved.clock,
