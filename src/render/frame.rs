@@ -17,7 +17,7 @@
 //! Rows are rendered in parallel (rayon); every pixel has its own random
 //! stream, so the image does not depend on the thread count.
 
-use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::geometry::{offset_origin, Hit, Intersector, Ray};
 use crate::base::sampling::Rng;
 use crate::map::estimate::{Estimator, PulseShape, Quantity};
 use crate::map::window::{window_for, TimeQuery, Window};
@@ -188,6 +188,13 @@ struct Probe {
     medium: f32,
 }
 
+/// What an eye ray meets at a surface ([`RenderContext::meet`]).
+enum Met<'s> {
+    Passed,
+    Ended,
+    Surface(Bsdf<'s>),
+}
+
 /// An eye-path branch still to follow.
 #[derive(Clone, Copy)]
 struct Branch {
@@ -242,19 +249,13 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 tmax = f32::INFINITY;
                 s += medium * hit.t * ray.d.length();
                 let n = hit.facing(&ray);
-                let bsdf = match self.shading.at(&hit, &ray) {
-                    Shaded::Transparent => {
+                let bsdf = match self.meet(&hit, &mut ray, n, weight.map(|w| w * share), s, path) {
+                    Met::Passed => {
                         passes += 1;
-                        ray.o = offset_origin(hit.p, n, ray.d);
                         continue;
                     }
-                    Shaded::Emitter(e) => {
-                        if let Some(l) = e.seen() {
-                            path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c] * share), s_eye: s });
-                        }
-                        break;
-                    }
-                    Shaded::Surface(bsdf) => bsdf,
+                    Met::Ended => break,
+                    Met::Surface(bsdf) => bsdf,
                 };
                 if bsdf.is_diffuse() {
                     share = 1.0;
@@ -318,6 +319,26 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         }
     }
 
+    /// What `ray` meets at `hit` (`n`: the normal on its side): a transparent
+    /// surface it passes (its origin moved on), an emitter that ends it (the
+    /// emission seen, times `weight`, recorded at path length `s`), or a
+    /// surface to scatter from.
+    fn meet<'s>(&'s self, hit: &Hit, ray: &mut Ray, n: Vec3, weight: Rgb, s: f32, path: &mut EyePath) -> Met<'s> {
+        match self.shading.at(hit, ray) {
+            Shaded::Transparent => {
+                ray.o = offset_origin(hit.p, n, ray.d);
+                Met::Passed
+            }
+            Shaded::Emitter(e) => {
+                if let Some(l) = e.seen() {
+                    path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c]), s_eye: s });
+                }
+                Met::Ended
+            }
+            Shaded::Surface(b) => Met::Surface(b),
+        }
+    }
+
     /// Samples `bsdf`'s scattering of `ray` at `at.p` (normal `at.n`)
     /// [`HIGHLIGHT_PROBES`] more times. Each probe follows mirror-like
     /// surfaces (glass, dielectrics, mirrors) and adds the emission it meets
@@ -344,18 +365,10 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 };
                 s += medium * hit.t * r.d.length();
                 let n = hit.facing(&r);
-                let b = match self.shading.at(&hit, &r) {
-                    Shaded::Transparent => {
-                        r.o = offset_origin(hit.p, n, r.d);
-                        continue;
-                    }
-                    Shaded::Emitter(e) => {
-                        if let Some(l) = e.seen() {
-                            path.emissions.push(EyeEmission { radiance: [0, 1, 2].map(|c| weight[c] * l[c] * share), s_eye: s });
-                        }
-                        break;
-                    }
-                    Shaded::Surface(b) => b,
+                let b = match self.meet(&hit, &mut r, n, weight.map(|w| w * share), s, path) {
+                    Met::Passed => continue,
+                    Met::Ended => break,
+                    Met::Surface(b) => b,
                 };
                 let next = if b.is_diffuse() { None } else { b.sample(&ctx, r.d, rng) };
                 let Some(next) = next.filter(|x| x.delta) else { break };
