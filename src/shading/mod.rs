@@ -486,16 +486,24 @@ impl Shader {
 }
 
 impl Shader {
-    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`]).
-    fn passes(&self) -> bool {
+    /// Whether some scatterer of this shader (through patterns and both
+    /// sides of mixtures) satisfies `f`.
+    fn any_scatterer(&self, f: &dyn Fn(&Scatterer) -> bool) -> bool {
         match self {
             Shader::Transparent | Shader::Emitter(_) => false,
-            Shader::Patterned(base, _, _) => base.passes(),
-            Shader::Mix(sides, _) => sides.iter().any(Shader::passes),
-            Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_t) > 0.0,
-            Shader::Scatter(Scatterer::Glass(g)) => mean(g.tn) > 0.0,
-            Shader::Scatter(_) => false,
+            Shader::Patterned(base, _, _) => base.any_scatterer(f),
+            Shader::Mix(sides, _) => sides.iter().any(|s| s.any_scatterer(f)),
+            Shader::Scatter(s) => f(s),
         }
+    }
+
+    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`]).
+    fn passes(&self) -> bool {
+        self.any_scatterer(&|s| match s {
+            Scatterer::Lobes(l) => mean(l.spec_t) > 0.0,
+            Scatterer::Glass(g) => mean(g.tn) > 0.0,
+            _ => false,
+        })
     }
 
     /// Whether a photon may scatter here by a specular lobe that shadow
@@ -504,13 +512,10 @@ impl Shader {
     /// arrive caustic. Four-lobe surfaces by their specular reflection
     /// only (their specular transmission is straight); the rest always.
     fn focuses(&self) -> bool {
-        match self {
-            Shader::Transparent | Shader::Emitter(_) => false,
-            Shader::Patterned(base, _, _) => base.focuses(),
-            Shader::Mix(sides, _) => sides.iter().any(Shader::focuses),
-            Shader::Scatter(Scatterer::Lobes(l)) => mean(l.spec_r) > 0.0,
-            Shader::Scatter(_) => true,
-        }
+        self.any_scatterer(&|s| match s {
+            Scatterer::Lobes(l) => mean(l.spec_r) > 0.0,
+            _ => true,
+        })
     }
 }
 
