@@ -156,5 +156,6 @@ pub(crate) fn map_header(scene: &Scene, emitters: &Emitters, settings: &MapSetti
         shard: settings.trace.shard,
         pass: settings.trace.pass,
         paged: None,
+        refraction_bounces: scene.bends_light(),
     }
 }

@@ -96,6 +96,14 @@ pub struct TpmHeader {
     /// Set in a map built out of core: its blocks for queries in place.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paged: Option<PagedInfo>,
+    /// Set in maps of scenes that bend light ([`Scene::bends_light`]):
+    /// their photons count refractions and prisms' turns as bounces. Maps
+    /// without it were traced before that rule (or of scenes without such
+    /// materials); the field is absent then, so other maps keep their bytes.
+    ///
+    /// [`Scene::bends_light`]: crate::scene::Scene::bends_light
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub refraction_bounces: bool,
 }
 
 /// The blocks of a map built out of core (see the module documentation).
@@ -113,6 +121,10 @@ pub struct PagedInfo {
     /// Flux-weighted mean s (scene units) over the photons at a stride of
     /// ⌊N/100000⌋, as the cube's exposure samples a whole map; 0 if no flux.
     pub mean_s: f64,
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 fn is_zero(v: &u64) -> bool {
@@ -733,6 +745,7 @@ mod tests {
             shard: None,
             pass: 0,
             paged: None,
+            refraction_bounces: false,
         }
     }
 

@@ -28,6 +28,7 @@ use super::renderer::{CubeConfig, CubeResult, Frame, FrameConfig, PointKind, Poi
 use super::world::World;
 use crate::map::build::MapSettings;
 use crate::map::file::{PhotonMap, TpmHeader};
+use crate::scene::Scene;
 use crate::scene::Rgb;
 use anyhow::Context;
 use glam::Vec3;
@@ -87,6 +88,19 @@ impl std::str::FromStr for PassOf {
     }
 }
 
+/// Why `header`'s photons do not suit `scene`'s shadow rays, if they do
+/// not: a map traced before refractions counted as bounces holds the light
+/// that dielectrics, interfaces and prisms bend as direct light, which the
+/// estimates drop where shadow rays take the direct light.
+pub fn stale_map(scene: &Scene, name: &str, header: &TpmHeader) -> Option<String> {
+    (scene.bends_light() && !header.refraction_bounces).then(|| {
+        format!(
+            "{name}: traced before refractions counted as bounces, but the scene has dielectric, interface \
+             or prism materials: the light they bend would be dropped as direct light; rebuild the map with mkpmap"
+        )
+    })
+}
+
 /// Whether two maps are passes of one map (scene sources, photon count, seed, speed of light).
 pub fn same_map(a: &TpmHeader, b: &TpmHeader) -> bool {
     a.c == b.c && a.emitted == b.emitted && a.seed == b.seed && a.sources == b.sources && a.total_power == b.total_power
@@ -111,6 +125,11 @@ impl Passes {
         let (name0, h0) = (&maps[0].0, &maps[0].1.header);
         for (name, m) in &maps[1..] {
             anyhow::ensure!(same_map(&m.header, h0), "{name}: not a pass of the same map as {name0} (scene, photon count, seed or speed of light differ)");
+        }
+        if let Some(w) = &world {
+            for w in maps.iter().filter_map(|(name, m)| stale_map(&w.scene, name, &m.header)) {
+                eprintln!("slowlight: warning: {w}");
+            }
         }
         let mut given: Vec<(u64, String, Arc<PhotonMap>)> = maps.into_iter().map(|(n, m)| (m.header.pass, n, m)).collect();
         given.sort_by_key(|p| p.0);
@@ -401,5 +420,32 @@ mod tests {
         assert_eq!(photons_for_pass(500, 5, 1.0), 500);
         assert_eq!(photons_for_pass(50, 1_000_000, DEFAULT_ALPHA), MIN_PHOTONS);
         assert_eq!(photons_for_pass(4, 9, DEFAULT_ALPHA), 4);
+    }
+
+    /// Maps of scenes with refracting materials record the bounce rule;
+    /// a map without it is named in a warning, other scenes' maps are not.
+    #[test]
+    fn maps_of_refracting_scenes_record_the_bounce_rule() {
+        use crate::geometry::Backend;
+        use crate::scene::parser::{parse_str, LoadOptions};
+        let base = "void light lamp 0 0 3 100 100 100\nlamp sphere bulb 0 0 4 0 0 2 0.2\n\
+                    void plastic grey 0 0 5 .5 .5 .5 0 0\ngrey polygon floor 0 0 12 -2 -2 0 2 -2 0 2 2 0 -2 2 0\n";
+        let glass = format!("{base}void dielectric crown 0 0 5 1 1 1 1.5 0\ncrown sphere ball 0 0 4 0 0 1 0.3\n");
+        for (text, bends) in [(base.to_string(), false), (glass, true)] {
+            let scene = parse_str(&text, "t.rad", &LoadOptions::default()).unwrap();
+            assert_eq!(scene.bends_light(), bends);
+            let world = World::new(scene, Backend::Bvh).unwrap();
+            let map = PhotonMap::build(&world, &MapSettings::new(2000, 299_792_458.0)).unwrap();
+            assert_eq!(map.header.refraction_bounces, bends);
+            let json = serde_json::to_string(&map.header).unwrap();
+            assert_eq!(json.contains("refraction_bounces"), bends, "{json}");
+            assert!(stale_map(&world.scene, "m.tpm", &map.header).is_none());
+            let old = TpmHeader { refraction_bounces: false, ..map.header.clone() };
+            let warning = stale_map(&world.scene, "m.tpm", &old);
+            assert_eq!(warning.is_some(), bends);
+            if let Some(w) = warning {
+                assert!(w.starts_with("m.tpm: ") && w.contains("rebuild the map"), "{w}");
+            }
+        }
     }
 }

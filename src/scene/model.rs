@@ -307,6 +307,13 @@ impl Scene {
         &self.materials[id as usize].material
     }
 
+    /// Whether some material refracts or redirects light (dielectric,
+    /// interface, prisms): photons turned there are indirect since maps
+    /// record `refraction_bounces`; older maps counted them as direct.
+    pub fn bends_light(&self) -> bool {
+        self.materials.iter().any(|m| matches!(m.material, Material::Dielectric { .. } | Material::Interface { .. } | Material::Prism { .. }))
+    }
+
     /// The sky function of a material whose whole chain is one native
     /// sky `brightfunc` (`skybright.cal`, `perezlum.cal`).
     pub fn sky_func(&self, nm: &NamedMaterial) -> Option<&crate::scene::sky::SkyFunc> {
