@@ -49,13 +49,16 @@
 //! or on a perpendicular wall does not leak in; so are photons on a
 //! parallel surface just in front of or behind the query's (the ground
 //! under a floor, beyond a wall of zero thickness), which Radiance counts
-//! ([`OnSurface`]). Lookups are made on surfaces: user points off them
+//! ([`OnSurface`]); with the scene, neither are photons beyond a wall
+//! across the lookup's disc ([`Walls`]). Lookups are made on surfaces: user points off them
 //! are first moved onto the surface behind them (`render::frame`); a
 //! probe of a map without its scene looks up at the points as given.
 
 use super::kdtree::{Budget, Metric, Neighbours, PhotonTree};
+use super::walls::Walls;
 use super::window::TimeQuery;
 use crate::base::photon::Photon;
+use crate::geometry::Intersector;
 use crate::base::TimeBins;
 use glam::Vec3;
 use std::f32::consts::PI;
@@ -176,7 +179,7 @@ pub struct EstimatorSettings {
 pub const FIRST_BOUNCE_BLUR: f64 = 0.4;
 
 /// Cosine between stored photon normal and query normal below which a photon is ignored.
-const NORMAL_COS: f32 = 0.5;
+pub(crate) const NORMAL_COS: f32 = 0.5;
 
 /// Slack of the surface test ([`OnSurface`]): the sine of the angle by
 /// which the chord from the query to a photon may leave the plane that
@@ -233,13 +236,20 @@ pub struct Estimator<'a, S: AsRef<[Photon]>> {
     pub tree: &'a PhotonTree<S>,
     pub settings: EstimatorSettings,
     pub filter: PhotonFilter,
+    /// The scene, where lookups look for walls across their disc ([`Walls`]).
+    pub walls: Option<&'a dyn Intersector>,
 }
 
 impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
         // Build the 3D search index now, before any parallel loop queries it.
         let _ = tree.spatial_index(filter.bounces.unwrap_or((0, u8::MAX)));
-        Estimator { tree, settings, filter }
+        Estimator { tree, settings, filter, walls: None }
+    }
+
+    /// The same estimator, with lookups clipped by the walls of `scene`.
+    pub fn with_walls(self, scene: &'a dyn Intersector) -> Self {
+        Estimator { walls: Some(scene), ..self }
     }
 
     /// The estimate at `x` with unit normal `n` (facing the side light is
@@ -287,11 +297,52 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// `bounces` (inclusive) that the filter accepts.
     pub fn steady_part(&self, x: Vec3, n: Vec3, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
         let st = &self.settings;
-        let on = OnSurface::new(x, n);
-        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
-        self.tree.knn_spatial(x, bounces, Budget { k: st.n, max_dist2: st.max_radius * st.max_radius }, accept, scratch);
+        let Some((r2, norm)) = self.neighbourhood(x, n, bounces, scratch) else {
+            return [0.0; 3];
+        };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
-        self.surface_sum(scratch, |_| 1.0).map(|v| v * area_scale)
+        self.surface_sum(scratch, r2, norm).map(|v| v * area_scale)
+    }
+
+    /// Finds the N nearest photons of `bounces` on the surface at `x`
+    /// (unit normal `n`) that the filter accepts, in front of the walls
+    /// across their disc when the estimator has the scene ([`Walls`]: the
+    /// search is made again without the photons behind them, at most
+    /// twice). Returns r² and the kernel's normalisation per unit area
+    /// (scene units) over the disc's part in front of the walls, or None
+    /// without photons.
+    pub(super) fn neighbourhood(&self, x: Vec3, n: Vec3, bounces: (u8, u8), scratch: &mut Neighbours) -> Option<(f32, f32)> {
+        let st = &self.settings;
+        let on = OnSurface::new(x, n);
+        let budget = Budget { k: st.n, max_dist2: st.max_radius * st.max_radius };
+        let base = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
+        self.tree.knn_spatial(x, bounces, budget, base, scratch);
+        let mut walls = Walls::NONE;
+        if let Some(scene) = self.walls {
+            let mut r = self.radius2(scratch)?.0.sqrt();
+            for _ in 0..2 {
+                let found = Walls::find(scene, x, n, r);
+                if found.len() <= walls.len() {
+                    break;
+                }
+                walls = found;
+                self.tree.knn_spatial(x, bounces, budget, |p: &Photon| base(p) && walls.keeps(p.pos()), scratch);
+                let grown = self.radius2(scratch)?.0.sqrt();
+                if grown <= r {
+                    break;
+                }
+                r = grown;
+            }
+        }
+        let (r2, share) = self.radius2(scratch)?;
+        let (in_box, in_epa) = walls.kernel_share(x, n, r2.sqrt());
+        Some((
+            r2,
+            match st.kernel {
+                Kernel::Box => share / (PI * r2 * in_box),
+                Kernel::Epanechnikov => 2.0 / (PI * r2 * in_epa),
+            },
+        ))
     }
 
     /// The time density of irradiance (W/m²/s) averaged over each bin of
@@ -331,28 +382,11 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         let BinnedQuery { x, n, delay, earliest, bins, blur, weight } = *q;
         let st = &self.settings;
-        let on = OnSurface::new(x, n);
-        let accept = |p: &Photon| {
-            (bounces.0..=bounces.1).contains(&p.bounce())
-                && on.holds(p)
-                && self.filter.accepts(p)
-        };
-        self.tree.knn_spatial(
-            x,
-            bounces,
-            Budget { k: st.n, max_dist2: st.max_radius * st.max_radius },
-            accept,
-            scratch,
-        );
-        let Some((r2, box_share)) = self.radius2(scratch) else {
+        let Some((r2, norm)) = self.neighbourhood(x, n, bounces, scratch) else {
             return;
         };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
-        let norm = match st.kernel {
-            Kernel::Box => box_share / (PI * r2),
-            Kernel::Epanechnikov => 2.0 / (PI * r2),
-        } * area_scale
-            / bins.dt as f32;
+        let norm = norm * area_scale / bins.dt as f32;
         let inv_c = 1.0 / st.c;
         let photons = self.tree.photons();
         // Boxes add their whole bins as a difference (+ at the first, − past
@@ -455,28 +489,21 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         }
     }
 
-    /// Σ weight·Φ over the neighbours with the 2D kernel, per unit area (scene units).
-    fn surface_sum(&self, nb: &Neighbours, weight: impl Fn(u32) -> f32) -> [f32; 3] {
-        let Some((r2, box_share)) = self.radius2(nb) else {
-            return [0.0; 3];
-        };
+    /// Σ Φ over the neighbours with the 2D kernel of radius² `r2`, times `norm`.
+    fn surface_sum(&self, nb: &Neighbours, r2: f32, norm: f32) -> [f32; 3] {
         let photons = self.tree.photons();
         let mut sum = [0.0f32; 3];
-        let scale = match self.settings.kernel {
-            Kernel::Box => box_share / (PI * r2),
-            Kernel::Epanechnikov => 2.0 / (PI * r2),
-        };
         for (d2, i) in nb.iter() {
             let k = match self.settings.kernel {
                 Kernel::Box => 1.0,
                 Kernel::Epanechnikov => 1.0 - d2 / r2,
-            } * weight(i);
+            };
             let f = photons[i as usize].flux();
             for c in 0..3 {
                 sum[c] += k * f[c];
             }
         }
-        sum.map(|v| v * scale)
+        sum.map(|v| v * norm)
     }
 
 }

@@ -10,6 +10,8 @@
 //!   use a 3D [`SpatialIndex`] built on first use (4 more bytes per photon,
 //!   32 in all).
 //! - [`estimate`]: density estimators with physical units.
+//! - [`walls`]: walls across a lookup's disc, found by short rays, whose
+//!   far side's photons are not counted.
 //! - [`window`]: single-time estimates (density, step, pulse) by a 3D
 //!   neighbourhood weighted by a window in time.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
@@ -27,6 +29,7 @@ pub mod kdtree;
 pub mod external;
 pub mod merge;
 pub mod paged;
+pub mod walls;
 pub mod window;
 
 pub use file::{load_tpm, write_tpm, MappedPhotons, PhotonMap, PmapError, SourceInfo, TpmHeader};

@@ -32,10 +32,9 @@
 //! arrives (less its blur). Before the earliest arrival nothing is
 //! estimated.
 
-use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR, OnSurface};
-use super::kdtree::{Budget, Neighbours};
+use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR};
+use super::kdtree::Neighbours;
 use crate::base::photon::Photon;
-use std::f32::consts::PI;
 
 /// The widest a `density` box grows by its gaps in time, as a share of the
 /// photon's time of flight.
@@ -175,10 +174,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
     /// [`Estimator::windowed`] for the photons of `bounces` only.
     pub fn windowed_part(&self, quantity: Quantity, t: f64, q: &TimeQuery, bounces: (u8, u8), scratch: &mut Neighbours) -> [f32; 3] {
         let st = &self.settings;
-        let on = OnSurface::new(q.x, q.n);
-        let accept = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
-        self.tree.knn_spatial(q.x, bounces, Budget { k: st.n, max_dist2: st.max_radius * st.max_radius }, accept, scratch);
-        let Some((r2, box_share)) = self.radius2(scratch) else {
+        let Some((r2, norm)) = self.neighbourhood(q.x, q.n, bounces, scratch) else {
             return [0.0; 3];
         };
         if t < q.earliest {
@@ -193,10 +189,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             },
         };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
-        let norm = match st.kernel {
-            Kernel::Box => box_share / (PI * r2),
-            Kernel::Epanechnikov => 2.0 / (PI * r2),
-        } * area_scale;
+        let norm = norm * area_scale;
         let inv_c = 1.0 / st.c;
         let photons = self.tree.photons();
         // The neighbours by arrival time (as integers: a non-negative f32's

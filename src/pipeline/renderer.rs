@@ -236,7 +236,7 @@ impl Renderer {
         let gather = if r.gather > 0 {
             let direct_photons = sources.is_none() && r.filter.bounce_parts().0;
             let caustic = (world.shading.focuses_light() && r.filter.bounce_parts().1)
-                .then(|| Estimator::new(&self.map.tree, r.settings.clone(), PhotonFilter { caustic: true, ..r.filter.clone() }));
+                .then(|| Estimator::new(&self.map.tree, r.settings.clone(), PhotonFilter { caustic: true, ..r.filter.clone() }).with_walls(world.accel.as_ref()));
             let direct = sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted())).transpose()?;
             Some(Gather { rays: r.gather, direct, direct_photons, caustic })
         } else {
@@ -246,7 +246,7 @@ impl Renderer {
             scene: &world.scene,
             shading: &world.shading,
             accel: world.accel.as_ref(),
-            estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()),
+            estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()).with_walls(world.accel.as_ref()),
             direct,
             gather,
         };
