@@ -309,8 +309,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// across their disc when the estimator has the scene ([`Walls`]: the
     /// search is made again without the photons behind them, at most
     /// twice). Returns r² and the kernel's normalisation per unit area
-    /// (scene units) over the disc's part in front of the walls, or None
-    /// without photons.
+    /// (scene units), or None without photons.
     pub(super) fn neighbourhood(&self, x: Vec3, n: Vec3, bounces: (u8, u8), scratch: &mut Neighbours) -> Option<(f32, f32)> {
         let st = &self.settings;
         let on = OnSurface::new(x, n);
@@ -335,12 +334,11 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             }
         }
         let (r2, share) = self.radius2(scratch)?;
-        let (in_box, in_epa) = walls.kernel_share(x, n, r2.sqrt());
         Some((
             r2,
             match st.kernel {
-                Kernel::Box => share / (PI * r2 * in_box),
-                Kernel::Epanechnikov => 2.0 / (PI * r2 * in_epa),
+                Kernel::Box => share / (PI * r2),
+                Kernel::Epanechnikov => 2.0 / (PI * r2),
             },
         ))
     }

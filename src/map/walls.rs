@@ -7,26 +7,26 @@
 //! them. After the first search gives the radius r, [`WALL_RAYS`] rays
 //! leave x (lifted by [`LIFT`] r along n) in the tangent plane, up to r.
 //! A surface they meet that stands at more than 60° to n (a photon there
-//! would fail the normal test) is a wall: its plane clips the disc, the
-//! search is made again without the photons behind it, and the kernel is
-//! normalised over the part of the disc in front of the walls
-//! ([`Walls::kernel_share`]). At the foot of a wall this also removes the
-//! usual underestimate of a disc half empty.
+//! would fail the normal test) is a wall: its plane clips the disc, and
+//! the search is made again without the photons behind it.
+//!
+//! The kernel is still normalised over the whole disc, as Radiance's is. At
+//! the foot of a wall the light often changes steeply (a block's face by
+//! the floor its block shades), and normalising over the disc's part in
+//! front of the walls was unbiased only for an even density: on the
+//! Cornell box's short block, 1 mm above the floor, it gave 0.18 W/m²
+//! against Radiance's 0.095, where the whole disc gives 0.095.
 //!
 //! [`OnSurface`]: super::estimate::OnSurface
 
 use crate::geometry::{Intersector, Ray};
 use glam::{Vec3, Vec4};
-use std::sync::LazyLock;
 
 /// Rays per lookup, evenly spaced in azimuth.
 pub const WALL_RAYS: usize = 8;
 /// Height of the rays above the surface, relative to the radius: below a
 /// wall's foot gap of that size the wall is found.
 pub const LIFT: f32 = 0.01;
-/// Points of the disc over which the kernel's share in front of the walls
-/// is summed (a sunflower pattern: even in area).
-const SHARE_POINTS: usize = 256;
 
 /// Up to [`WALL_RAYS`] clipping planes; a photon at p is kept when
 /// w·p ≥ c − tol for each (w, c), w facing the query.
@@ -81,39 +81,7 @@ impl Walls {
     pub fn keeps(&self, p: Vec3) -> bool {
         self.planes[..self.len].iter().all(|q| q.truncate().dot(p) >= q.w)
     }
-
-    /// The share of the kernel's weight over the disc of radius `r` about
-    /// `x` in the tangent plane of `n` that lies in front of the walls:
-    /// (box, Epanechnikov). Both 1 without walls.
-    pub fn kernel_share(&self, x: Vec3, n: Vec3, r: f32) -> (f32, f32) {
-        if self.len == 0 {
-            return (1.0, 1.0);
-        }
-        let (t, b) = n.any_orthonormal_pair();
-        let (mut boxed, mut epa, mut epa_all) = (0usize, 0.0f32, 0.0f32);
-        for &(u, v, rho2) in SUNFLOWER.iter() {
-            let w = 1.0 - rho2;
-            epa_all += w;
-            if self.keeps(x + (t * u + b * v) * r) {
-                boxed += 1;
-                epa += w;
-            }
-        }
-        // Never 0: the query point itself is in front of its walls.
-        ((boxed as f32 / SHARE_POINTS as f32).max(1.0 / SHARE_POINTS as f32), (epa / epa_all).max(1.0 / SHARE_POINTS as f32))
-    }
 }
-
-/// The unit disc's sunflower points (u, v, u² + v²).
-static SUNFLOWER: LazyLock<[(f32, f32, f32); SHARE_POINTS]> = LazyLock::new(|| {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    std::array::from_fn(|i| {
-        let rho2 = (i as f64 + 0.5) / SHARE_POINTS as f64;
-        let (s, c) = (i as f64 * golden).sin_cos();
-        let rho = rho2.sqrt();
-        ((rho * c) as f32, (rho * s) as f32, rho2 as f32)
-    })
-});
 
 #[cfg(test)]
 mod tests {
@@ -138,25 +106,55 @@ mod tests {
     }
 
     #[test]
-    fn a_wall_across_the_disc_clips_it_by_the_segment_beyond() {
+    fn a_wall_across_the_disc_is_found_from_either_side() {
         // Floor z = 0 (n = +z), a wall x = 0.5 within r = 1, either side facing the query.
-        let (x, n, r, d) = (Vec3::ZERO, Vec3::Z, 1.0, 0.5f32);
+        let (x, n) = (Vec3::ZERO, Vec3::Z);
         for w in [Vec3::X, -Vec3::X] {
-            let walls = Walls::find(&Plane { w, c: w.x * d }, x, n, r);
+            let walls = Walls::find(&Plane { w, c: w.x * 0.5 }, x, n, 1.0);
             assert_eq!(walls.len(), 1, "{walls:?}");
             assert!(walls.keeps(Vec3::new(0.49, 0.3, 0.0)) && walls.keeps(Vec3::new(0.5, 0.0, 0.0)));
             assert!(!walls.keeps(Vec3::new(0.52, 0.0, 0.0)) && !walls.keeps(Vec3::new(0.9, -0.2, 0.0)));
-            // Box: the circular segment beyond d, (acos d − d √(1 − d²)) / π.
-            let beyond = (d.acos() - d * (1.0 - d * d).sqrt()) / std::f32::consts::PI;
-            // Epanechnikov (weight 1 − ρ², total π/2): the segment's weight
-            // ∫_d^1 (4/3)(1 − u²)^{3/2} du, over π/2 (midpoint rule).
-            let steps = 20000;
-            let h = (1.0 - d as f64) / steps as f64;
-            let seg: f64 = (0..steps).map(|i| d as f64 + (i as f64 + 0.5) * h).map(|u| (4.0 / 3.0) * (1.0 - u * u).powf(1.5) * h).sum();
-            let beyond_epa = seg / std::f64::consts::FRAC_PI_2;
-            let (boxed, epa) = walls.kernel_share(x, n, r);
-            assert!((boxed - (1.0 - beyond)).abs() < 0.01, "{boxed} against {}", 1.0 - beyond);
-            assert!((epa as f64 - (1.0 - beyond_epa)).abs() < 0.01, "{epa} against {}", 1.0 - beyond_epa);
+        }
+    }
+
+    /// A floor z = 0 whose photons beyond a wall x = 0.5 of zero thickness
+    /// carry 10 times the flux (the next room): with the wall, lookups near
+    /// it give exactly what a map of the near side alone gives; without it
+    /// they take in the far side's light.
+    #[test]
+    fn lookups_by_a_thin_wall_see_their_own_side_only() {
+        use crate::base::photon::Photon;
+        use crate::base::sampling::Rng;
+        use crate::map::estimate::{Estimator, EstimatorSettings, Kernel, PhotonFilter, Quantity};
+        use crate::map::kdtree::{Neighbours, PhotonTree};
+        let mut rng = Rng::new(1, 1);
+        // 200k photons of 1e-5 W on the unit square (2 W/m²), 1e-4 W beyond
+        // the wall, none within 1 mm of it (the planes' tolerance).
+        let photons: Vec<Photon> = (0..200_000)
+            .map(|_| Vec3::new(rng.next_f32(), rng.next_f32(), 0.0))
+            .filter(|p| (p.x - 0.5).abs() > 1e-3)
+            .map(|p| Photon::new(p, 1.0, [if p.x > 0.5 { 1e-4 } else { 1e-5 }; 3], Vec3::Z, 0, 0))
+            .collect();
+        let near: Vec<Photon> = photons.iter().filter(|p| p.pos().x < 0.5).copied().collect();
+        let (both, near) = (PhotonTree::build(photons), PhotonTree::build(near));
+        let wall = Plane { w: Vec3::X, c: 0.5 };
+        let mut nb = Neighbours::with_capacity(400);
+        for kernel in [Kernel::Box, Kernel::Epanechnikov] {
+            let st = EstimatorSettings { n: 400, max_radius: f32::INFINITY, kernel, time_scale: 1.0, c: 1.0, meters_per_unit: 1.0 };
+            let walled = Estimator::new(&both, st.clone(), PhotonFilter::default()).with_walls(&wall);
+            let leaky = Estimator::new(&both, st.clone(), PhotonFilter::default());
+            let alone = Estimator::new(&near, st, PhotonFilter::default());
+            // r ≈ 0.025 for 400 photons: points 0.002 to 0.02 from the wall.
+            for gap in [0.002f32, 0.01, 0.02] {
+                for i in 0..16 {
+                    let x = Vec3::new(0.5 - gap, 0.1 + 0.05 * i as f32, 0.0);
+                    let e = |est: &Estimator<'_, Vec<Photon>>, nb: &mut Neighbours| est.irradiance(Quantity::Steady, x, Vec3::Z, 0.0, nb)[0];
+                    let (w, l, a) = (e(&walled, &mut nb), e(&leaky, &mut nb), e(&alone, &mut nb));
+                    // The same photons (summed in another order).
+                    assert!((w - a).abs() <= 1e-5 * a, "{kernel:?} at {x}: {w} W/m² with the wall, {a} without the far side");
+                    assert!(l > 1.05 * a, "{kernel:?} at {x}: {l} W/m² without the wall");
+                }
+            }
         }
     }
 
@@ -170,6 +168,5 @@ mod tests {
             let found = Walls::find(&Plane { w, c: w.dot(Vec3::new(0.5, 0.0, 0.0)) }, x, n, 1.0);
             assert_eq!(!found.is_empty(), wall, "{deg}°: {found:?}");
         }
-        assert_eq!(Walls::NONE.kernel_share(x, n, 1.0), (1.0, 1.0));
     }
 }
