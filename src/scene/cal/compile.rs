@@ -22,7 +22,7 @@
 use super::builtins;
 use super::eval::fold;
 use super::builtins::Builtin;
-use super::program::{Callee, Def, Native, NativeFn, Node, NodeId, Op, Pos, Program, Slot, SlotId, OP_STACK};
+use super::program::{Callee, Def, ExprCode, Native, NativeFn, Node, NodeId, Op, Pos, Program, Slot, SlotId, OP_STACK};
 use super::{CalError, Dialect};
 use std::collections::HashMap;
 
@@ -284,6 +284,14 @@ impl Builder {
             p.code_at[id] = start as u32;
         }
         p.code = code;
+        let entry = |node: NodeId| {
+            let Node::Var(slot) = p.nodes[node as usize] else { return None };
+            let Some(Def::Var { body, constant }) = p.slots[slot as usize].def else { return None };
+            let pc = p.code_at[body as usize];
+            let frames = p.heights[node as usize] + p.heights[body as usize];
+            (pc != u32::MAX).then_some(ExprCode { node, slot, constant, pc, frames })
+        };
+        p.expr_code = p.exprs.iter().map(|&e| entry(e)).collect();
     }
 
     /// A body of at most 48 nodes calling only library functions, each of
@@ -1001,7 +1009,18 @@ impl Emit<'_> {
                             return;
                         }
                     }
-                    self.code.push(op);
+                    // `c + k*x` and `x*k + c` as one step (the same two operations).
+                    let fused = match (self.code.last(), op) {
+                        (Some(&Op::KMul(k)), Op::KAdd(c)) => Some(Op::KMulKAdd(k, c)),
+                        (Some(&Op::MulK(k)), Op::AddK(c)) => Some(Op::MulKAddK(k, c)),
+                        _ => None,
+                    };
+                    if let Some(f) = fused {
+                        self.code.pop();
+                        self.code.push(f);
+                    } else {
+                        self.code.push(op);
+                    }
                     return;
                 }
                 self.emit(a);
@@ -1015,11 +1034,19 @@ impl Emit<'_> {
             }
             Node::Call { f: Callee::Slot(s), args, n } if simple_lib(p, id) => {
                 let Some(b) = p.slots[s as usize].lib else { unreachable!("simple_lib() checked the library function") };
+                let start = self.code.len();
                 self.push(Op::LibEnter);
                 for &a in &p.arglist[args as usize..(args + n) as usize] {
                     self.emit(a);
                 }
-                self.code.push(Op::Lib(b));
+                // errno is saved and restored only if an argument can set it.
+                let guarded = self.code[start + 1..].iter().any(|op| {
+                    matches!(op, Op::Var(..) | Op::Arg(..) | Op::Node(_) | Op::LibEnter | Op::Lib(_, _, true))
+                });
+                if !guarded {
+                    self.code.remove(start);
+                }
+                self.code.push(Op::Lib(b, n as u8, guarded));
                 self.depth -= n as usize;
             }
             Node::Call { args, .. } if self.params.is_none() && inline_body(p, id).is_some() => {

@@ -8,7 +8,7 @@
 
 use super::builtins::Builtin;
 use super::noise::{fnoise3, NoiseCache};
-use super::program::{Callee, Def, Node, NodeId, Op, Program, SlotId, OP_STACK};
+use super::program::{Callee, Def, ExprCode, Node, NodeId, Op, Program, SlotId, OP_STACK};
 use super::{EvalError, FnHandle, RayState, VarHandle, ExprHandle, CHANNELS};
 use std::sync::Arc;
 
@@ -121,8 +121,11 @@ impl Evaluator {
 
     /// The value of an expression compiled with `add_expression`.
     pub fn expr(&mut self, h: ExprHandle) -> Result<f64, EvalError> {
-        let node = self.prog.exprs[h.0 as usize];
-        let v = self.st.root(&self.prog, node);
+        let p = &*self.prog;
+        let v = match p.expr_code.get(h.0 as usize) {
+            Some(&Some(e)) => self.st.var_code(p, e),
+            _ => self.st.root(p, p.exprs[h.0 as usize]),
+        };
         self.st.result(v)
     }
 
@@ -171,7 +174,8 @@ impl State {
             clock: 1,
             stamp: vec![0; n],
             cache: vec![0.0; n],
-            chan: vec![0.0; CHANNELS],
+            // No channels while folding: every read takes the slow path's error.
+            chan: if chan_ok { vec![0.0; CHANNELS] } else { Vec::new() },
             chan_ok,
             ray_args: Vec::new(),
             has_ray: false,
@@ -239,19 +243,15 @@ impl State {
         for &op in &p.code[pc..] {
             let v = match op {
                 Op::Num(x) => x,
-                Op::Chan(c, id) => {
-                    if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() {
-                        self.chan[c as usize - 1]
-                    } else {
-                        self.chan(p, c, id)
-                    }
-                }
+                // `$0` wraps to an index past the end: the slow path's error.
+                Op::Chan(c, id) => match self.chan.get((c as usize).wrapping_sub(1)) {
+                    Some(&x) => x,
+                    None => self.chan(p, c, id),
+                },
                 Op::ChanMulK(c, id, k) => {
-                    let c = u32::from(c);
-                    let x = if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() {
-                        self.chan[c as usize - 1]
-                    } else {
-                        self.chan(p, c, id)
+                    let x = match self.chan.get(usize::from(c).wrapping_sub(1)) {
+                        Some(&x) => x,
+                        None => self.chan(p, u32::from(c), id),
                     };
                     x * k
                 }
@@ -279,6 +279,8 @@ impl State {
                         Op::KAdd(c) => acc = c + acc,
                         Op::KSub(c) => acc = c - acc,
                         Op::KMul(c) => acc = c * acc,
+                        Op::KMulKAdd(k, c) => acc = c + k * acc,
+                        Op::MulKAddK(k, c) => acc = acc * k + c,
                         Op::Tee(k) => st[M - (k & M)] = acc,
                         Op::Add | Op::Sub | Op::Mul => {
                             sp = sp.wrapping_sub(1);
@@ -289,21 +291,26 @@ impl State {
                                 _ => a * acc,
                             };
                         }
-                        Op::Lib(b) => {
+                        Op::Lib(b, n, guarded) => {
                             // The arguments are the n - 1 below the top and the
-                            // top; below them the saved errno.
-                            let n = b.nargs() as usize;
+                            // top; below them the saved errno if guarded.
+                            let n = usize::from(n).clamp(1, 3);
                             let b0 = sp.wrapping_sub(n - 1);
                             let mut x = [st[b0 & M], st[b0.wrapping_add(1) & M], 0.0];
                             x[n - 1] = acc;
                             let v = self.postfix_builtin(b, &x[..n]);
-                            sp = b0.wrapping_sub(1);
-                            acc = if self.errno {
-                                0.0
+                            if guarded {
+                                sp = b0.wrapping_sub(1);
+                                acc = if self.errno {
+                                    0.0
+                                } else {
+                                    self.errno = st[sp & M] != 0.0;
+                                    v
+                                };
                             } else {
-                                self.errno = st[sp & M] != 0.0;
-                                v
-                            };
+                                sp = b0;
+                                acc = v;
+                            }
                         }
                         _ => {}
                     }
@@ -389,7 +396,7 @@ impl State {
     fn operand(&mut self, p: &Program, id: NodeId, act: u32) -> f64 {
         match p.nodes[id as usize] {
             Node::Num(x) => x,
-            Node::Chan(c) if self.chan_ok && c > 0 && (c as usize) <= self.chan.len() => self.chan[c as usize - 1],
+            Node::Chan(c) if c > 0 && (c as usize) <= self.chan.len() => self.chan[c as usize - 1],
             Node::Arg(i) if act != NONE && i < 64 => {
                 let a = &self.acts[act as usize];
                 if a.mask >> i & 1 != 0 {
@@ -447,6 +454,26 @@ impl State {
         self.frames += h;
         let v = self.var(p, s, node);
         self.frames -= h;
+        v
+    }
+
+    /// `root` of a variable whose body has postfix code: the same checks,
+    /// stamps and frames, without the steps between.
+    #[inline]
+    fn var_code(&mut self, p: &Program, e: ExprCode) -> f64 {
+        if self.frames + e.frames > FRAME_LIMIT {
+            return self.root(p, e.node);
+        }
+        let si = e.slot as usize;
+        let (Some(&t), Some(&c)) = (self.stamp.get(si), self.cache.get(si)) else { return self.root(p, e.node) };
+        if t == self.clock || t == FOREVER {
+            return c;
+        }
+        self.stamp[si] = if e.constant { FOREVER } else { self.clock };
+        self.frames += e.frames;
+        let v = self.run(p, e.pc as usize, NONE);
+        self.frames -= e.frames;
+        self.cache[si] = v;
         v
     }
 

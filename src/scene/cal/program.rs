@@ -59,10 +59,17 @@ pub(crate) enum Op {
     KAdd(f64),
     KSub(f64),
     KMul(f64),
+    /// `KMul(k)` then `KAdd(c)`, one step: `c + k * top`.
+    KMulKAdd(f64, f64),
+    /// `MulK(k)` then `AddK(c)`, one step: `top * k + c`.
+    MulKAddK(f64, f64),
     /// Before a library call's arguments: saves errno on the stack and clears it.
     LibEnter,
-    /// A library call of fixed arity (`Builtin::nargs`) on the arguments above the saved errno.
-    Lib(Builtin),
+    /// A library call of fixed arity (`Builtin::nargs`, the `u8`). `true`:
+    /// its arguments sit above the errno `LibEnter` saved; `false`: no
+    /// `LibEnter`, as nothing in its arguments can set errno (no variable,
+    /// parameter, tree node or guarded call), so errno is left as it is.
+    Lib(Builtin, u8, bool),
     /// `$c * k` (a scaled coordinate), one step: `Chan` then `MulK`.
     ChanMulK(u16, NodeId, f64),
     /// Copies the top into temporary k (at the stack's far end) / pushes it.
@@ -73,8 +80,8 @@ pub(crate) enum Op {
     Ret,
 }
 
-// A step is two words: the interpreter reads one per step.
-const _: () = assert!(std::mem::size_of::<Op>() == 16);
+// A step is three words (the fused steps hold two numbers).
+const _: () = assert!(std::mem::size_of::<Op>() == 24);
 
 /// Deepest value stack postfix code may use.
 pub(crate) const OP_STACK: usize = 16;
@@ -147,6 +154,23 @@ pub struct Program {
     pub(crate) code: Vec<Op>,
     /// Per node: where its code starts in `code`, or `u32::MAX`.
     pub(crate) code_at: Vec<u32>,
+    /// Per expression of `exprs` that names a variable whose body has
+    /// postfix code (a pattern's `pr`): what evaluating it takes, so that
+    /// `Evaluator::expr` goes straight to the code.
+    pub(crate) expr_code: Vec<Option<ExprCode>>,
+}
+
+/// An expression naming a variable with postfix code (see `Program::expr_code`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ExprCode {
+    /// The expression's node (the slow path's, for errors).
+    pub node: NodeId,
+    pub slot: SlotId,
+    pub constant: bool,
+    /// Where the body's code starts in `Program::code`.
+    pub pc: u32,
+    /// The recursion budget it takes: the heights of the node and of the body.
+    pub frames: u32,
 }
 
 impl Program {

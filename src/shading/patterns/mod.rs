@@ -201,9 +201,17 @@ impl Chains {
     }
 
     /// A function value, or `None` (and a warning, once) when it failed.
+    #[inline]
     fn value(&self, m: &Modifier, v: Result<f64, crate::scene::cal::EvalError>) -> Option<f64> {
+        match v {
+            Ok(x) if x.is_finite() => Some(x),
+            other => self.failed(m, other),
+        }
+    }
+
+    #[cold]
+    fn failed(&self, m: &Modifier, v: Result<f64, crate::scene::cal::EvalError>) -> Option<f64> {
         let problem = match v {
-            Ok(x) if x.is_finite() => return Some(x),
             Ok(x) => format!("gave {x}"),
             Err(e) => e.to_string(),
         };
