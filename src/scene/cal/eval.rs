@@ -91,6 +91,8 @@ impl Evaluator {
 
     /// `set_ray` for expressions that read only the channels in `reads`
     /// ([`Program::channels_read`]): the others are left as they were.
+    /// Inlined, so that a caller's `RayState` need not be built in memory.
+    #[inline(always)]
     pub fn set_ray_reading(&mut self, r: &RayState, reads: u64) {
         if let Some(c) = self.st.chan.first_chunk_mut::<CHANNELS>() {
             r.channels(c, reads);
@@ -298,7 +300,7 @@ impl State {
                             let b0 = sp.wrapping_sub(n - 1);
                             let mut x = [st[b0 & M], st[b0.wrapping_add(1) & M], 0.0];
                             x[n - 1] = acc;
-                            let v = self.postfix_builtin(b, &x[..n]);
+                            let v = self.postfix_builtin(b, x);
                             if guarded {
                                 sp = b0.wrapping_sub(1);
                                 acc = if self.errno {
@@ -325,8 +327,9 @@ impl State {
     }
 
     /// A library function of postfix code on its computed arguments (what
-    /// `builtin` does with them).
-    fn postfix_builtin(&mut self, b: Builtin, x: &[f64]) -> f64 {
+    /// `builtin` does with them; those past its arity are not read).
+    #[inline]
+    fn postfix_builtin(&mut self, b: Builtin, x: [f64; 3]) -> f64 {
         use Builtin::*;
         match b {
             Atan2 => x[0].atan2(x[1]),

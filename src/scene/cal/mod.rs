@@ -235,7 +235,7 @@ pub mod chans {
 impl RayState<'_> {
     /// The channels `$1 … $37` in order; only the parts in `reads` (see
     /// [`chans`]) are written.
-    #[inline]
+    #[inline(always)]
     fn channels(&self, c: &mut [f64; CHANNELS], reads: u64) {
         let mut put = |at: usize, part: &[f64]| {
             if reads >> at & ((1 << part.len()) - 1) != 0 {

@@ -194,7 +194,7 @@ impl Chains {
     }
 
     /// Starts modifier `id`'s evaluation at `at`, with the channels it reads.
-    #[inline]
+    #[inline(always)]
     fn set_ray(&self, ev: &mut Evaluator, id: ModifierId, at: &PatternContext) {
         let reads = self.reads[id as usize];
         ev.set_ray_reading(&ray_state(&self.mods[id as usize], at, reads), reads);
@@ -246,7 +246,11 @@ impl Chains {
                 ModKind::Colorfunc(es) => {
                     let Some(ev) = ev.as_deref_mut() else { continue };
                     self.set_ray(ev, id, at);
-                    if let [Some(r), Some(g), Some(b)] = es.map(|e| self.value(m, ev.expr(e))) {
+                    // All three are evaluated, in order, even when one fails.
+                    let r = self.value(m, ev.expr(es[0]));
+                    let g = self.value(m, ev.expr(es[1]));
+                    let b = self.value(m, ev.expr(es[2]));
+                    if let (Some(r), Some(g), Some(b)) = (r, g, b) {
                         out.pcol = [out.pcol[0] * r as f32, out.pcol[1] * g as f32, out.pcol[2] * b as f32];
                     }
                 }
@@ -459,7 +463,7 @@ fn hash_point(p: Vec3) -> u64 {
 /// What modifier `m` sees at `at` (func.c's `chanvalue`, with the
 /// modifier's inverse transform): the parts in `reads` (see [`chans`]);
 /// the directions, the point, Rdot and the frame's axes only if read.
-#[inline]
+#[inline(always)]
 fn ray_state<'a>(m: &'a Modifier, at: &PatternContext, reads: u64) -> RayState<'a> {
     let x = &m.to_local;
     let row = |i: usize| [x.m[i][0] / x.sca, x.m[i][1] / x.sca, x.m[i][2] / x.sca];
