@@ -202,7 +202,11 @@ impl State {
         }
     }
 
+    #[inline]
     fn result(&mut self, v: f64) -> Result<f64, EvalError> {
+        if self.err.is_none() {
+            return Ok(v);
+        }
         match self.err.take() {
             None => Ok(v),
             Some(e) => {

@@ -43,13 +43,32 @@ fn lerp(t: f64, a: f64, b: f64) -> f64 {
 const GRAD_U: [u8; 16] = [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1];
 const GRAD_V: [u8; 16] = [1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 0, 2, 0, 2];
 
-/// `(h&1 ? -u : u) + (h&2 ? -v : v)`, the signs by flipping the sign bit
-/// (what negation does) instead of branching on the hash.
-fn grad(hash: i32, x: f64, y: f64, z: f64) -> f64 {
+/// Per corner of the cell (bit 0: x - 1, bit 1: y - 1, bit 2: z - 1) and
+/// hash: where u and v are in `[x, y, z, x - 1, y - 1, z - 1]`.
+const GRAD_AT: [[[u8; 2]; 16]; 8] = {
+    let mut t = [[[0u8; 2]; 16]; 8];
+    let mut corner = 0;
+    while corner < 8 {
+        let mut h = 0;
+        while h < 16 {
+            let (u, v) = (GRAD_U[h] as usize, GRAD_V[h] as usize);
+            t[corner][h] = [(u + 3 * (corner >> u & 1)) as u8, (v + 3 * (corner >> v & 1)) as u8];
+            h += 1;
+        }
+        corner += 1;
+    }
+    t
+};
+
+/// `(h&1 ? -u : u) + (h&2 ? -v : v)` at a corner of the cell, `c` the
+/// corners' coordinates (as [`GRAD_AT`]), the signs by flipping the sign
+/// bit (what negation does) instead of branching on the hash.
+#[inline(always)]
+fn grad(c: &[f64; 8], corner: usize, hash: i32) -> f64 {
     let h = (hash & 15) as usize;
-    let c = [x, y, z];
-    let u = f64::from_bits(c[GRAD_U[h] as usize].to_bits() ^ ((h as u64 & 1) << 63));
-    let v = f64::from_bits(c[GRAD_V[h] as usize].to_bits() ^ ((h as u64 >> 1 & 1) << 63));
+    let [iu, iv] = GRAD_AT[corner & 7][h];
+    let u = f64::from_bits(c[usize::from(iu) & 7].to_bits() ^ ((h as u64 & 1) << 63));
+    let v = f64::from_bits(c[usize::from(iv) & 7].to_bits() ^ ((h as u64 >> 1 & 1) << 63));
     u + v
 }
 
@@ -72,17 +91,14 @@ pub fn perlin_noise(mut x: f64, mut y: f64, mut z: f64) -> f64 {
     let b = p(cx + 1) + cy;
     let ba = p(b) + cz;
     let bb = p(b + 1) + cz;
+    let c = [x, y, z, x - 1., y - 1., z - 1., 0.0, 0.0];
     lerp(
         w,
+        lerp(v, lerp(u, grad(&c, 0, p(aa)), grad(&c, 1, p(ba))), lerp(u, grad(&c, 2, p(ab)), grad(&c, 3, p(bb)))),
         lerp(
             v,
-            lerp(u, grad(p(aa), x, y, z), grad(p(ba), x - 1., y, z)),
-            lerp(u, grad(p(ab), x, y - 1., z), grad(p(bb), x - 1., y - 1., z)),
-        ),
-        lerp(
-            v,
-            lerp(u, grad(p(aa + 1), x, y, z - 1.), grad(p(ba + 1), x - 1., y, z - 1.)),
-            lerp(u, grad(p(ab + 1), x, y - 1., z - 1.), grad(p(bb + 1), x - 1., y - 1., z - 1.)),
+            lerp(u, grad(&c, 4, p(aa + 1)), grad(&c, 5, p(ba + 1))),
+            lerp(u, grad(&c, 6, p(ab + 1)), grad(&c, 7, p(bb + 1))),
         ),
     )
 }
@@ -213,22 +229,27 @@ pub fn fnoise3(x: [f64; 3]) -> f64 {
 mod tests {
     use super::grad;
 
-    /// The table form against Perlin's branching definition, every hash.
+    /// The table form against Perlin's branching definition, every corner and hash.
     #[test]
     fn grad_is_perlins() {
-        let (x, y, z) = (0.3, -1.7, 2.25);
-        for hash in 0..64 {
-            let h = hash & 15;
-            let u = if h < 8 { x } else { y };
-            let v = if h < 4 {
-                y
-            } else if h == 12 || h == 14 {
-                x
-            } else {
-                z
-            };
-            let want: f64 = (if h & 1 == 0 { u } else { -u }) + (if h & 2 == 0 { v } else { -v });
-            assert_eq!(grad(hash, x, y, z).to_bits(), want.to_bits(), "hash {hash}");
+        let (x0, y0, z0) = (0.3, 0.7, 0.25);
+        let c = [x0, y0, z0, x0 - 1., y0 - 1., z0 - 1., 0.0, 0.0];
+        for corner in 0..8 {
+            let at = |bit: usize, t: f64| if corner & bit != 0 { t - 1. } else { t };
+            let (x, y, z) = (at(1, x0), at(2, y0), at(4, z0));
+            for hash in 0..64 {
+                let h = hash & 15;
+                let u = if h < 8 { x } else { y };
+                let v = if h < 4 {
+                    y
+                } else if h == 12 || h == 14 {
+                    x
+                } else {
+                    z
+                };
+                let want: f64 = (if h & 1 == 0 { u } else { -u }) + (if h & 2 == 0 { v } else { -v });
+                assert_eq!(grad(&c, corner, hash).to_bits(), want.to_bits(), "corner {corner}, hash {hash}");
+            }
         }
     }
 }
