@@ -9,7 +9,7 @@
 use super::builtins::Builtin;
 use super::noise::{fnoise3, NoiseCache};
 use super::program::{Callee, Def, ExprCode, Node, NodeId, Op, Program, SlotId, OP_STACK};
-use super::{EvalError, FnHandle, RayState, VarHandle, ExprHandle, CHANNELS};
+use super::{Channels, EvalError, FnHandle, RayState, VarHandle, ExprHandle, CHANNELS};
 use std::sync::Arc;
 
 const NONE: u32 = u32::MAX;
@@ -99,6 +99,20 @@ impl Evaluator {
         }
         self.st.ray_args.clear();
         self.st.ray_args.extend_from_slice(r.args);
+        self.st.has_ray = true;
+        self.st.tick();
+    }
+
+    /// Starts a new evaluation point with the channels written by `fill`
+    /// (the others left as they were) and the primitive's real arguments
+    /// `args`: `set_ray_reading` for a caller that computes only what is read.
+    #[inline(always)]
+    pub fn set_ray_with(&mut self, args: &[f64], fill: impl FnOnce(&mut Channels)) {
+        if let Some(c) = self.st.chan.first_chunk_mut::<CHANNELS>() {
+            fill(&mut Channels(c));
+        }
+        self.st.ray_args.clear();
+        self.st.ray_args.extend_from_slice(args);
         self.st.has_ray = true;
         self.st.tick();
     }

@@ -259,6 +259,63 @@ impl RayState<'_> {
     }
 }
 
+/// The ray channels of a new evaluation point, written part by part in
+/// place ([`Evaluator::set_ray_with`]): what [`RayState`] holds, for a
+/// caller that computes only the parts its expressions read
+/// ([`Program::channels_read`]). A part not written keeps its old value.
+pub struct Channels<'a>(&'a mut [f64; CHANNELS]);
+
+impl Channels<'_> {
+    #[inline(always)]
+    fn put<const N: usize>(&mut self, at: usize, v: [f64; N]) {
+        if let Some(c) = self.0.get_mut(at..at + N) {
+            c.copy_from_slice(&v);
+        }
+    }
+    /// Dx Dy Dz.
+    pub fn d(&mut self, v: [f64; 3]) {
+        self.put(0, v);
+    }
+    /// Nx Ny Nz.
+    pub fn n(&mut self, v: [f64; 3]) {
+        self.put(3, v);
+    }
+    /// Px Py Pz.
+    pub fn p(&mut self, v: [f64; 3]) {
+        self.put(6, v);
+    }
+    pub fn t(&mut self, t: f64) {
+        self.put(9, [t]);
+    }
+    /// Rdot, clamped to [-1, 1] as in `RayState`.
+    pub fn rdot(&mut self, r: f64) {
+        self.put(10, [r.clamp(-1.0, 1.0)]);
+    }
+    pub fn s(&mut self, s: f64) {
+        self.put(11, [s]);
+    }
+    /// Tx Ty Tz.
+    pub fn origin(&mut self, o: [f64; 3]) {
+        self.put(12, o);
+    }
+    /// The frame's unit vector `k` (0: I, 1: J, 2: K).
+    pub fn axis(&mut self, k: usize, v: [f64; 3]) {
+        self.put(15 + 3 * k.min(2), v);
+    }
+    pub fn ts(&mut self, ts: f64) {
+        self.put(24, [ts]);
+    }
+    /// Lu Lv.
+    pub fn uv(&mut self, uv: [f64; 2]) {
+        self.put(25, uv);
+    }
+    /// `$28-37` (the perturbed normal, its Rdot, the material colour, the
+    /// direction to the source) at `RayState`'s default, zero.
+    pub fn extras_zero(&mut self) {
+        self.put(27, [0.0; 10]);
+    }
+}
+
 /// Reads sources into a [`Program`].
 pub struct Compiler {
     b: compile::Builder,

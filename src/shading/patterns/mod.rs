@@ -18,7 +18,8 @@
 mod material;
 pub use material::MaterialEval;
 
-use crate::scene::cal::{chans, Evaluator, Program, RayState};
+use crate::scene::cal::{chans, Channels, Evaluator, Program, RayState};
+use crate::scene::xform::Transform;
 use crate::scene::data::MAX_DIMS;
 use crate::scene::spectrum::{specdata_rgb, specfunc_rgb, specpict_rgb, MAX_SPECDATA_POINTS};
 use crate::scene::modifier::{Coef, DataMod, DataSource};
@@ -196,8 +197,8 @@ impl Chains {
     /// Starts modifier `id`'s evaluation at `at`, with the channels it reads.
     #[inline(always)]
     fn set_ray(&self, ev: &mut Evaluator, id: ModifierId, at: &PatternContext) {
-        let reads = self.reads[id as usize];
-        ev.set_ray_reading(&ray_state(&self.mods[id as usize], at, reads), reads);
+        let (m, reads) = (&self.mods[id as usize], self.reads[id as usize]);
+        ev.set_ray_with(&m.args, |c| ray_channels(m, at, reads, c));
     }
 
     /// A function value, or `None` (and a warning, once) when it failed.
@@ -461,38 +462,109 @@ fn hash_point(p: Vec3) -> u64 {
 }
 
 /// What modifier `m` sees at `at` (func.c's `chanvalue`, with the
-/// modifier's inverse transform): the parts in `reads` (see [`chans`]);
+/// modifier's inverse transform), part by part.
+struct Local<'a> {
+    x: &'a Transform,
+    at: &'a PatternContext,
+}
+
+impl Local<'_> {
+    #[inline(always)]
+    fn dir(&self, v: Vec3) -> [f64; 3] {
+        self.x.vector(v.as_dvec3().to_array()).map(|c| c / self.x.sca)
+    }
+    #[inline(always)]
+    fn point(&self) -> [f64; 3] {
+        self.x.point(self.at.p.as_dvec3().to_array())
+    }
+    #[inline(always)]
+    fn rdot(&self) -> f64 {
+        -(self.at.d.dot(self.at.n)) as f64
+    }
+    /// T and Ts.
+    #[inline(always)]
+    fn t(&self) -> f64 {
+        self.at.t as f64 * self.x.sca
+    }
+    #[inline(always)]
+    fn origin(&self) -> [f64; 3] {
+        [self.x.m[3][0], self.x.m[3][1], self.x.m[3][2]]
+    }
+    /// The frame's unit vector `i` (0: I, 1: J, 2: K).
+    #[inline(always)]
+    fn axis(&self, i: usize) -> [f64; 3] {
+        let (m, s) = (&self.x.m, self.x.sca);
+        [m[i][0] / s, m[i][1] / s, m[i][2] / s]
+    }
+    #[inline(always)]
+    fn uv(&self) -> [f64; 2] {
+        [self.at.uv.x as f64, self.at.uv.y as f64]
+    }
+}
+
+/// Modifier `m`'s ray state at `at`: the parts in `reads` (see [`chans`]);
 /// the directions, the point, Rdot and the frame's axes only if read.
-#[inline(always)]
 fn ray_state<'a>(m: &'a Modifier, at: &PatternContext, reads: u64) -> RayState<'a> {
-    let x = &m.to_local;
-    let row = |i: usize| [x.m[i][0] / x.sca, x.m[i][1] / x.sca, x.m[i][2] / x.sca];
-    let dir = |v: Vec3| x.vector(v.as_dvec3().to_array()).map(|c| c / x.sca);
-    let mut r = RayState {
-        t: at.t as f64 * x.sca,
-        ts: at.t as f64 * x.sca,
-        s: x.sca,
-        origin: [x.m[3][0], x.m[3][1], x.m[3][2]],
-        uv: [at.uv.x as f64, at.uv.y as f64],
-        args: &m.args,
-        ..RayState::default()
-    };
+    let l = Local { x: &m.to_local, at };
+    let mut r = RayState { t: l.t(), ts: l.t(), s: l.x.sca, origin: l.origin(), uv: l.uv(), args: &m.args, ..RayState::default() };
     if reads & chans::D != 0 {
-        r.d = dir(at.d);
+        r.d = l.dir(at.d);
     }
     if reads & chans::N != 0 {
-        r.n = dir(at.n);
+        r.n = l.dir(at.n);
     }
     if reads & chans::P != 0 {
-        r.p = x.point(at.p.as_dvec3().to_array());
+        r.p = l.point();
     }
     if reads & chans::RDOT != 0 {
-        r.rdot = -(at.d.dot(at.n)) as f64;
+        r.rdot = l.rdot();
     }
     for (axis, bits, i) in [(&mut r.i, chans::I, 0), (&mut r.j, chans::J, 1), (&mut r.k, chans::K, 2)] {
         if reads & bits != 0 {
-            *axis = row(i);
+            *axis = l.axis(i);
         }
     }
     r
+}
+
+/// The channels in `reads` of modifier `m`'s ray state at `at`, written in
+/// place: the values `ray_state` gives them, nothing else computed.
+#[inline(always)]
+fn ray_channels(m: &Modifier, at: &PatternContext, reads: u64, c: &mut Channels) {
+    let l = Local { x: &m.to_local, at };
+    if reads & chans::D != 0 {
+        c.d(l.dir(at.d));
+    }
+    if reads & chans::N != 0 {
+        c.n(l.dir(at.n));
+    }
+    if reads & chans::P != 0 {
+        c.p(l.point());
+    }
+    if reads & chans::T != 0 {
+        c.t(l.t());
+    }
+    if reads & chans::RDOT != 0 {
+        c.rdot(l.rdot());
+    }
+    if reads & chans::S != 0 {
+        c.s(l.x.sca);
+    }
+    if reads & chans::ORIGIN != 0 {
+        c.origin(l.origin());
+    }
+    for (i, bits) in [chans::I, chans::J, chans::K].into_iter().enumerate() {
+        if reads & bits != 0 {
+            c.axis(i, l.axis(i));
+        }
+    }
+    if reads & chans::TS != 0 {
+        c.ts(l.t());
+    }
+    if reads & chans::UV != 0 {
+        c.uv(l.uv());
+    }
+    if reads & chans::EXTRAS != 0 {
+        c.extras_zero();
+    }
 }
