@@ -3,6 +3,7 @@
 
 use super::*;
 use std::sync::Arc;
+use super::program::{Def, Node, Op};
 
 fn rc(text: &str) -> Vec<f64> {
     let mut c = Compiler::new(Dialect::Rcalc);
@@ -619,4 +620,71 @@ fn optimize_takes_long_chains_in_a_small_stack() {
         ev.outputs(&mut Vec::new()).unwrap_err().to_string()
     });
     assert!(h.unwrap().join().unwrap().contains("recursion too deep"));
+}
+
+/// A library call whose arguments cannot set errno runs without saving
+/// it; one whose argument divides by zero still gives 0 (calfunc.c's
+/// errno check), through an enclosing call too.
+#[test]
+fn library_calls_keep_errno() {
+    let (p, mut ev) = renderer("a = cos(1/Px); b = cos(Px); c = 2 + 3*cos(sin(1/Px)); d = 2 + 3*cos(Px);");
+    ev.set_ray(&RayState::default());
+    let v = |ev: &mut Evaluator, n: &str| ev.var(p.variable(n, "").unwrap()).unwrap();
+    assert_eq!([v(&mut ev, "a"), v(&mut ev, "b"), v(&mut ev, "c"), v(&mut ev, "d")], [0.0, 1.0, 2.0, 5.0]);
+    let code = |n: &str| {
+        let s = p.variable(n, "").unwrap().0 as usize;
+        let Some(Def::Var { body, .. }) = p.slots[s].def else { panic!("{n} is a variable") };
+        let at = p.code_at[body as usize] as usize;
+        let end = at + p.code[at..].iter().position(|op| *op == Op::Ret).unwrap();
+        p.code[at..end].to_vec()
+    };
+    assert_eq!(code("b"), [Op::Chan(7, code_node(&p, "b")), Op::Lib(Builtin::Cos, 1, false)]);
+    assert_eq!(code("d").last(), Some(&Op::KMulKAdd(3.0, 2.0)));
+    assert!(code("d").contains(&Op::Lib(Builtin::Cos, 1, false)));
+    assert_eq!(code("c").iter().filter(|op| matches!(op, Op::Lib(_, _, true))).count(), 2);
+}
+
+/// The node of variable `n`'s body that reads a channel (for `Op::Chan`'s place).
+fn code_node(p: &Program, n: &str) -> u32 {
+    let s = p.variable(n, "").unwrap().0 as usize;
+    let Some(Def::Var { body, .. }) = p.slots[s].def else { panic!("{n} is a variable") };
+    let Node::Call { args, .. } = p.nodes[body as usize] else { panic!("{n} is a call") };
+    p.arglist[args as usize]
+}
+
+/// `set_ray_with` writes each part where rayinit's names read it; the
+/// parts not written keep their values.
+#[test]
+fn set_ray_with_writes_named_channels() {
+    let names = "Dx Dy Dz Nx Ny Nz Px Py Pz T Rdot S Tx Ty Tz Ix Iy Iz Jx Jy Jz Kx Ky Kz Ts Lu Lv NxP CbP DzA";
+    let text: String = names.split(' ').enumerate().map(|(i, n)| format!("v{i} = {n};")).collect();
+    let (p, mut ev) = renderer(&(text + "a = arg(1);"));
+    let args = [42.0];
+    ev.set_ray_with(&args, |c| {
+        c.d([1.0, 2.0, 3.0]);
+        c.n([4.0, 5.0, 6.0]);
+        c.p([7.0, 8.0, 9.0]);
+        c.t(10.0);
+        c.rdot(-3.0);
+        c.s(12.0);
+        c.origin([13.0, 14.0, 15.0]);
+        for k in 0..3 {
+            let b = 16.0 + 3.0 * k as f64;
+            c.axis(k, [b, b + 1.0, b + 2.0]);
+        }
+        c.ts(25.0);
+        c.uv([26.0, 27.0]);
+    });
+    let read = |ev: &mut Evaluator, i: usize| ev.var(p.variable(&format!("v{i}"), "").unwrap()).unwrap();
+    let want = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, -1.0, 12.0, 13.0, 14.0, 15.0, 16.0, 17.0, 18.0, 19.0, 20.0, 21.0, 22.0, 23.0, 24.0, 25.0, 26.0, 27.0];
+    for (i, w) in want.iter().enumerate() {
+        assert_eq!(read(&mut ev, i), *w, "{}", names.split(' ').nth(i).unwrap());
+    }
+    assert_eq!(ev.var(p.variable("a", "").unwrap()).unwrap(), 42.0);
+    ev.set_ray(&RayState { n_perturbed: [5.0; 3], c_perturbed: [6.0; 3], to_source: [7.0; 3], ..RayState::default() });
+    assert_eq!([read(&mut ev, 27), read(&mut ev, 28), read(&mut ev, 29)], [5.0, 6.0, 7.0]);
+    ev.set_ray_with(&[], |c| c.p([1.0, 1.0, 1.0]));
+    assert_eq!([read(&mut ev, 0), read(&mut ev, 6), read(&mut ev, 27)], [0.0, 1.0, 5.0]);
+    ev.set_ray_with(&[], |c| c.extras_zero());
+    assert_eq!([read(&mut ev, 27), read(&mut ev, 28), read(&mut ev, 29)], [0.0; 3]);
 }
