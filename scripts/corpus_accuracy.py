@@ -275,7 +275,7 @@ def main():
     env_b = dict(env, CARGO_BUILD_JOBS=env.get("CARGO_BUILD_JOBS", "1"))
     if not a.no_build:
         subprocess.run(nice(["cargo", "build", "--release", "--quiet"]), cwd=REPO, env=env_b, check=True)
-    exe = str(REPO / "target" / "release" / "slowlight")
+    exe = os.environ.get("SLOWLIGHT", str(REPO / "target" / "release" / "slowlight"))
     cases = a.cases or list(CASES)
     if a.make_points:
         for c in cases:

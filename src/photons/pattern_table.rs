@@ -7,10 +7,12 @@
 //! (the point, area-uniform through the surface sampler) and `u2 = sin²θ,
 //! u3 = φ/2π` (the cosine-distributed direction about the point's normal,
 //! as `cosine_hemisphere` maps them). The pattern is evaluated at the
-//! centres of a regular grid of cells over `u0, u1, √u2 = sinθ, u3`
-//! ([`NP`]² points × [`NS`] · [`NPHI`] directions, φ periodic: polar
-//! coordinates of the projected direction, fine about the normal, where
-//! a beam is brightest and smooth patterns are flat in sinθ) and a photon's factor is the
+//! centres of a regular grid of cells over `u0, u1, θ = asin √u2, u3`
+//! ([`NP`]² points × [`NS`] · [`NPHI`] directions, φ periodic: even in
+//! angle, so that grazing directions are resolved as well as those about
+//! the normal; even in sinθ, one cell spanned 70°–90°, and a luminaire's
+//! candela data under `flatcorr` put 48 % too much light on the walls
+//! beside it in the corpus's spectra diorama) and a photon's factor is the
 //! multilinear interpolation of the nodes around its own numbers
 //! (constant beyond the outer ones), so an emitted photon costs no
 //! evaluation of the function language.
@@ -23,8 +25,8 @@
 
 /// Nodes per axis of the point's unit square.
 pub const NP: usize = 4;
-/// Nodes over `sinθ = √u2`.
-pub const NS: usize = 16;
+/// Nodes over θ ∈ [0, π/2] (2.8° apart).
+pub const NS: usize = 32;
 /// Nodes over `u3 = φ/2π`, periodic.
 pub const NPHI: usize = 16;
 
@@ -73,6 +75,12 @@ fn bracket_periodic(x: f32, n: usize) -> (usize, usize, f32) {
     (i, (i + 1) % n, t - i as f32)
 }
 
+/// θ / (π/2) for the sample number `u2 = sin²θ`.
+#[inline]
+fn polar(u2: f32) -> f32 {
+    u2.clamp(0.0, 1.0).sqrt().asin() * std::f32::consts::FRAC_2_PI
+}
+
 #[inline]
 fn lerp(x: [f32; 3], y: [f32; 3], f: f32) -> [f32; 3] {
     [0, 1, 2].map(|c| x[c] + (y[c] - x[c]) * f)
@@ -86,7 +94,7 @@ impl PatternTable {
             for b in 0..NP {
                 for s in 0..NS {
                     for p in 0..NPHI {
-                        let r = node(s, NS);
+                        let r = (node(s, NS) * std::f32::consts::FRAC_PI_2).sin();
                         v.push(f([node(a, NP), node(b, NP), r * r, node(p, NPHI)]));
                     }
                 }
@@ -110,7 +118,7 @@ impl PatternTable {
     pub fn at(&self, u: [f32; 4]) -> [f32; 3] {
         let (ns, nphi) = self.nd;
         let per_point = ns * nphi;
-        let dirs = (per_point > 1).then(|| (bracket(u[2].max(0.0).sqrt(), ns), bracket_periodic(u[3], nphi)));
+        let dirs = (per_point > 1).then(|| (bracket(polar(u[2]), ns), bracket_periodic(u[3], nphi)));
         // The directions' bilinear interpolation at one point node.
         let at_point = |point: usize| -> [f32; 3] {
             let base = point * per_point;
@@ -148,10 +156,10 @@ mod tests {
 
     #[test]
     fn interpolates_multilinear_functions_exactly_and_collapses_constant_axes() {
-        let f = |u: [f32; 4]| [1.0 + u[0] + 2.0 * u[1], 1.0 + 3.0 * u[2].sqrt(), 2.0 - u[0] * u[2].sqrt()];
+        let f = |u: [f32; 4]| [1.0 + u[0] + 2.0 * u[1], 1.0 + 3.0 * polar(u[2]), 2.0 - u[0] * polar(u[2])];
         let t = PatternTable::new(f);
         assert_eq!(t.len(), NP * NP * NS * NPHI);
-        // Inside the outer nodes the interpolation of a multilinear function (of sinθ) is exact.
+        // Inside the outer nodes the interpolation of a multilinear function (of θ) is exact.
         for u in [[0.2, 0.7, 0.33, 0.0], [0.85, 0.13, 0.5, 0.6], [0.5, 0.5, 0.92, 0.99]] {
             let (g, w) = (t.at(u), f(u));
             for c in 0..3 {
@@ -159,7 +167,8 @@ mod tests {
             }
         }
         // Beyond them it is constant.
-        assert_eq!(t.at([0.0, 0.0, 0.0, 0.0]), f([node(0, NP), node(0, NP), node(0, NS).powi(2), 0.0]));
+        let pole = (node(0, NS) * std::f32::consts::FRAC_PI_2).sin().powi(2);
+        assert_eq!(t.at([0.0, 0.0, 0.0, 0.0]), f([node(0, NP), node(0, NP), pole, 0.0]));
         // Direction only: one point kept. Position only: one direction kept.
         assert_eq!(PatternTable::new(|u| [u[2]; 3]).len(), NS * NPHI);
         assert_eq!(PatternTable::new(|u| [u[0]; 3]).len(), NP * NP);
