@@ -14,7 +14,8 @@
 //! glossy and function lobes, none diffuse) is marked caustic (see [`Photon`]).
 //! A spotlight's photon takes its focus's falloff (see
 //! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
-//! it has travelled.
+//! it has travelled. Where a mirror shows the eye a diffuse alternate
+//! material, photons are stored on it too and reflect by the mirror.
 //!
 //! Parameters (see `TraceSettings`): the target number of stored photons,
 //! the seed (`-apr`), the bounce limit (`-lr`) and the maximum path length
@@ -28,7 +29,7 @@ use crate::photons::emitter::{spot_falloff, Emitters};
 use crate::base::sampling::{halton, Rng};
 use crate::base::photon::Photon;
 use crate::scene::Scene;
-use crate::shading::{Context, Lobe, Mode, Shaded, Shading};
+use crate::shading::{Context, Lobe, Mode, Shaded, Shading, RayKind};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -162,7 +163,7 @@ impl Tracer<'_> {
                 return; // a source absorbs the photon, whatever its pattern
             }
             let n = hit.facing(&ray);
-            let shaded = self.shading.at(&hit, &ray);
+            let shaded = self.shading.at(&hit, &ray, RayKind::Indirect);
             unscattered &= matches!(shaded, Shaded::Transparent);
             let bsdf = match shaded {
                 Shaded::Emitter(_) => return,
@@ -181,12 +182,19 @@ impl Tracer<'_> {
                 flux = flux.map(|f| f * k);
                 focus = 0.0;
             }
-            if diffuse {
-                out.push(Photon::new(hit.p, s, flux, n, src as u16, bounce.min(255) as u8).with_caustic(specular_only && bounce > 0));
+            // A mirror that shows the eye a diffuse alternate: the photon is
+            // also stored there, for the eye's estimate of the light it
+            // meets, and goes on by the mirror (as Radiance's ambient rays
+            // from the alternate see the light that the mirror reflects).
+            let store = diffuse
+                || (self.shading.has_alternate(hit.surface) && matches!(self.shading.at(&hit, &ray, RayKind::Eye), Shaded::Surface(b) if b.is_diffuse()));
+            if store {
+                let kept = if focus > 0.0 { flux.map(|f| f * spot_falloff(travelled, focus)) } else { flux };
+                out.push(Photon::new(hit.p, s, kept, n, src as u16, bounce.min(255) as u8).with_caustic(specular_only && bounce > 0));
                 for c in 0..3 {
-                    flux_sum[c] += flux[c] as f64;
+                    flux_sum[c] += kept[c] as f64;
                     if bounce == 0 {
-                        flux_sum[3 + c] += flux[c] as f64;
+                        flux_sum[3 + c] += kept[c] as f64;
                     }
                 }
             }

@@ -24,6 +24,7 @@ use crate::map::kdtree::Neighbours;
 use crate::output::tonemap::auto_exposure;
 use crate::output::ImageMeta;
 use crate::photons::emitter::Emitters;
+use crate::shading::RayKind;
 use crate::render::camera::Camera;
 use crate::render::cube::{Cube, CubeSettings};
 use crate::render::direct::DirectLight;
@@ -237,7 +238,7 @@ impl Renderer {
             let direct_photons = sources.is_none() && r.filter.bounce_parts().0;
             let caustic = (world.shading.focuses_light() && r.filter.bounce_parts().1)
                 .then(|| Estimator::new(&self.map.tree, r.settings.clone(), PhotonFilter { caustic: true, ..r.filter.clone() }));
-            let direct = sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted())).transpose()?;
+            let direct = sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted().seen_from(RayKind::Indirect))).transpose()?;
             Some(Gather { rays: r.gather, direct, direct_photons, caustic })
         } else {
             None

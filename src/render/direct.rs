@@ -18,7 +18,7 @@
 //! distances.
 
 use crate::render::shadow::Shadow;
-use crate::shading::Shading;
+use crate::shading::{Shading, RayKind};
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::render::distant::{DistantDirect, Report, Strata};
 use crate::photons::emitter::{Emitter, Emitters};
@@ -459,6 +459,12 @@ impl<'a> DirectLight<'a> {
     /// transmit them (see [`Shadow`]).
     pub fn through(self, shading: &'a Shading) -> Self {
         DirectLight { shadow: Shadow::through(self.shadow.accel, shading), ..self }
+    }
+
+    /// The same, for points seen as `view` (the shadow rays of gathers:
+    /// [`RayKind::Indirect`]; frames' and points' are [`RayKind::Eye`]).
+    pub fn seen_from(self, view: RayKind) -> Self {
+        DirectLight { shadow: self.shadow.seen_from(view), ..self }
     }
 
     /// The same, with cells weighted by their shadow ray's point (see the field).

@@ -27,7 +27,7 @@ use crate::render::camera::Camera;
 use crate::render::direct::{DirectAt, DirectLight};
 use crate::render::gather::Gather;
 use crate::scene::{Rgb, Scene};
-use crate::shading::{mean, Bsdf, Context, Mode, Shaded, Shading};
+use crate::shading::{mean, Bsdf, Context, Mode, Shaded, Shading, RayKind};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -210,6 +210,8 @@ struct Branch {
     /// that it stands for: below 1 after a highlight's probes took the
     /// rest, 1 again past a diffuse or rough surface.
     share: f32,
+    /// Eye until a sample that is not a delta lobe.
+    view: RayKind,
 }
 
 /// Vertices along one eye path; reused to avoid allocating per pixel.
@@ -232,8 +234,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         path.emissions.clear();
         let mut waiting = [None; MAX_BRANCHES];
         let (mut queued, mut started) = (0, 1);
-        let mut next = Some(Branch { ray, tmax, weight: [1.0; 3], s: 0.0, medium: 1.0, depth: 0, share: 1.0 });
-        while let Some(Branch { mut ray, mut tmax, mut weight, mut s, mut medium, mut depth, mut share }) = next {
+        let mut next = Some(Branch { ray, tmax, weight: [1.0; 3], s: 0.0, medium: 1.0, depth: 0, share: 1.0, view: RayKind::Eye });
+        while let Some(Branch { mut ray, mut tmax, mut weight, mut s, mut medium, mut depth, mut share, mut view }) = next {
             let mut passes = 0;
             while depth <= max_depth && passes < 64 {
                 let Some(hit) = self.accel.intersect(&ray, tmax) else {
@@ -249,7 +251,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 tmax = f32::INFINITY;
                 s += medium * hit.t * ray.d.length();
                 let n = hit.facing(&ray);
-                let bsdf = match self.meet(&hit, &mut ray, n, weight.map(|w| w * share), s, path) {
+                let bsdf = match self.meet(&hit, &mut ray, n, weight.map(|w| w * share), s, view, path) {
                     Met::Passed => {
                         passes += 1;
                         continue;
@@ -280,6 +282,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                             medium: b.medium.unwrap_or(medium),
                             depth: depth + 1,
                             share,
+                            view,
                         });
                         queued += 1;
                         started += 1;
@@ -307,6 +310,9 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 if let Some(m) = sc.medium {
                     medium = m;
                 }
+                if !sc.delta {
+                    view = RayKind::Indirect;
+                }
                 ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
                 depth += 1;
             }
@@ -319,12 +325,13 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         }
     }
 
-    /// What `ray` meets at `hit` (`n`: the normal on its side): a transparent
+    /// What `ray`, seen as `view`, meets at `hit` (`n`: the normal on its side): a transparent
     /// surface it passes (its origin moved on), an emitter that ends it (the
     /// emission seen, times `weight`, recorded at path length `s`), or a
     /// surface to scatter from.
-    fn meet<'s>(&'s self, hit: &Hit, ray: &mut Ray, n: Vec3, weight: Rgb, s: f32, path: &mut EyePath) -> Met<'s> {
-        match self.shading.at(hit, ray) {
+    #[allow(clippy::too_many_arguments)]
+    fn meet<'s>(&'s self, hit: &Hit, ray: &mut Ray, n: Vec3, weight: Rgb, s: f32, view: RayKind, path: &mut EyePath) -> Met<'s> {
+        match self.shading.at(hit, ray, view) {
             Shaded::Transparent => {
                 ray.o = offset_origin(hit.p, n, ray.d);
                 Met::Passed
@@ -352,6 +359,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
         let ctx = Context::new(Mode::Radiance);
         for _ in 0..HIGHLIGHT_PROBES {
             let Some(sc) = bsdf.sample(&ctx, ray.d, rng) else { continue };
+            let view = if sc.delta { RayKind::Eye } else { RayKind::Indirect };
             let mut weight = sc.apply(at.weight);
             let mut medium = sc.medium.unwrap_or(at.medium);
             let mut r = Ray::new(offset_origin(at.p, at.n, sc.dir), sc.dir);
@@ -365,7 +373,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 };
                 s += medium * hit.t * r.d.length();
                 let n = hit.facing(&r);
-                let b = match self.meet(&hit, &mut r, n, weight.map(|w| w * share), s, path) {
+                let b = match self.meet(&hit, &mut r, n, weight.map(|w| w * share), s, view, path) {
                     Met::Passed => continue,
                     Met::Ended => break,
                     Met::Surface(b) => b,

@@ -34,7 +34,7 @@ use crate::map::kdtree::Neighbours;
 use crate::render::direct::{DirectBins, DirectLight, Part};
 use crate::render::frame::{FrameSettings, RenderContext, Site};
 use crate::scene::Rgb;
-use crate::shading::{mean, Context, Mode, Shaded};
+use crate::shading::{mean, Context, Mode, Shaded, RayKind};
 use glam::Vec3;
 
 /// The gather of an estimate.
@@ -130,7 +130,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             let hit = self.accel.intersect(&ray, f32::INFINITY)?;
             s += medium * hit.t * ray.d.length();
             let nh = hit.facing(&ray);
-            let bsdf = match self.shading.at(&hit, &ray) {
+            let bsdf = match self.shading.at(&hit, &ray, RayKind::Indirect) {
                 Shaded::Transparent => {
                     ray.o = offset_origin(hit.p, nh, ray.d);
                     continue;

@@ -11,7 +11,7 @@ use crate::base::sampling::Rng;
 use crate::render::camera::Camera;
 use crate::render::direct::DirectLight;
 use crate::scene::{Rgb, Scene};
-use crate::shading::{mean, Context, Mode, Shaded, Shading};
+use crate::shading::{mean, Context, Mode, Shaded, Shading, RayKind};
 use rayon::prelude::*;
 
 const MAX_DEPTH: u32 = 6;
@@ -61,7 +61,7 @@ impl Preview<'_> {
             let Some(hit) = self.accel.intersect(&ray, tmax) else { break };
             tmax = f32::INFINITY;
             let n = hit.facing(&ray);
-            let bsdf = match self.shading.at(&hit, &ray) {
+            let bsdf = match self.shading.at(&hit, &ray, RayKind::Eye) {
                 Shaded::Emitter(e) => {
                     // The preview shows spotlights from any angle in front.
                     if e.front {

@@ -21,7 +21,7 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::scene::Rgb;
-use crate::shading::{Shaded, Shading};
+use crate::shading::{Shaded, Shading, RayKind};
 
 /// Surfaces a shadow ray passes at most (one past them is taken as blocked).
 const MAX_CROSSINGS: usize = 64;
@@ -32,17 +32,24 @@ pub struct Shadow<'a> {
     pub accel: &'a dyn Intersector,
     /// The shading, if any surface passes shadow rays.
     shading: Option<&'a Shading>,
+    /// The view of the points the rays leave.
+    view: RayKind,
 }
 
 impl<'a> Shadow<'a> {
     /// Every surface stops shadow rays.
     pub fn opaque(accel: &'a dyn Intersector) -> Shadow<'a> {
-        Shadow { accel, shading: None }
+        Shadow { accel, shading: None, view: RayKind::Eye }
     }
 
     /// Shadow rays pass the surfaces of `shading` that transmit them.
     pub fn through(accel: &'a dyn Intersector, shading: &'a Shading) -> Shadow<'a> {
-        Shadow { accel, shading: shading.passes_shadow_rays().then_some(shading) }
+        Shadow { accel, shading: shading.passes_shadow_rays().then_some(shading), view: RayKind::Eye }
+    }
+
+    /// The same, for rays that leave points seen as `view`.
+    pub fn seen_from(self, view: RayKind) -> Shadow<'a> {
+        Shadow { view, ..self }
     }
 
     /// True if some surface passes shadow rays.
@@ -67,7 +74,7 @@ impl<'a> Shadow<'a> {
         let mut left = tmax;
         for _ in 0..MAX_CROSSINGS {
             let Some(hit) = self.accel.intersect(&r, left) else { return Some(t) };
-            match shading.at(&hit, &r) {
+            match shading.at(&hit, &r, self.view) {
                 Shaded::Transparent => {}
                 Shaded::Emitter(_) => return None,
                 Shaded::Surface(bsdf) => {

@@ -38,9 +38,9 @@ pub enum Material {
     /// `trans`: plastic that also transmits (`trans` = fraction transmitted
     /// of what is not specularly reflected, `tspec` = specular part of that).
     Trans { color: Rgb, spec: f32, rough: f32, trans: f32, tspec: f32 },
-    /// `mirror`: perfect specular reflector; `alternate` is the material
-    /// Radiance shows where the ray is not part of the direct calculation.
-    Mirror { color: Rgb, alternate: Option<MaterialId> },
+    /// `mirror`: perfect specular reflector; `alternate` is what Radiance
+    /// shows to the rays that do not see the mirror (`shading::RayKind`).
+    Mirror { color: Rgb, alternate: MirrorAlternate },
     /// `plastic2` (`metal` false) and `metal2`: plastic and metal with an
     /// anisotropic Ward highlight, roughness `rough` along u and v; u is
     /// `orient` (world space) projected onto the surface.
@@ -91,6 +91,16 @@ pub enum Material {
     /// `mixfunc` between two materials (`None`: void, seen through): the
     /// foreground with the probability its coefficient gives.
     Mix { fore: Option<MaterialId>, back: Option<MaterialId>, coef: ModifierId },
+}
+
+/// A `mirror`'s optional string argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MirrorAlternate {
+    /// None given: every ray sees the mirror.
+    Absent,
+    /// `void`: the rays that would see an alternate pass the mirror.
+    Void,
+    Material(MaterialId),
 }
 
 /// Which of the function materials: the highlight is tinted by the colour

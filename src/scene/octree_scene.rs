@@ -28,7 +28,7 @@ use super::error::SceneError;
 use super::instance::{Block, Instance, Nested, Object};
 use super::lexer::Tok;
 use super::mesh::{self, VertexAttrs};
-use super::model::{Material, MaterialId, Shape};
+use super::model::{Material, MaterialId, MirrorAlternate, Shape};
 use super::modifier::{ModKind, ModifierId};
 use super::octree::{self, FrozenObject};
 use super::parser::{clip, Loader, Prim, Source};
@@ -335,6 +335,7 @@ impl Loader<'_> {
         for mut nm in inner.materials.drain(..) {
             match &mut nm.material {
                 Material::Illum { alternate, .. } => sm(alternate),
+                Material::Mirror { alternate: MirrorAlternate::Material(m), .. } => *m += shift,
                 Material::Antimatter { cancels } => cancels.iter_mut().for_each(|c| *c += shift),
                 Material::Mix { fore, back, coef } => {
                     sm(fore);

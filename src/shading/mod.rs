@@ -38,7 +38,9 @@
 //! | `lambert.rs`, `ward.rs`, `fresnel.rs` | Lambertian and Ward lobes, Fresnel and Snell |
 //! | `patterns/` | the modifier chain: patterns, textures, mixtures |
 //!
-//! `illum` shows its alternate material (transparent without one);
+//! A `mirror` with an alternate material shows the one or the other by
+//! the ray's [`RayKind`], as m_mirror.c does. `illum` shows its alternate
+//! material (transparent without one);
 //! `antimatter` and `mist` (its medium ignored) are transparent (what
 //! antimatter cancels, the accelerator hides: `geometry::clip`).
 
@@ -67,7 +69,7 @@ mod tests;
 
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
-use crate::scene::{Material, ModifierId, Orient, Rgb, Scene, Shape};
+use crate::scene::{Material, MirrorAlternate, ModifierId, Orient, Rgb, Scene, Shape};
 use dielectric::Dielectric;
 use emitters::Emitter;
 use glam::{Vec2, Vec3};
@@ -104,6 +106,27 @@ pub enum Mode {
     Radiance,
     /// The preview: deterministic mirror reflection, straight through glass.
     Preview,
+}
+
+/// Which rays a surface is seen by, where that matters: a `mirror` with an
+/// alternate material (m_mirror.c). Radiance shows the alternate to the rays
+/// with no diffuse (ambient) or rough specular sample in their history and
+/// to rays that meet the mirror's back; the mirror to the others, unless
+/// the alternate is one of its transparent types (trans, trans2, glass,
+/// dielectric, interface, mist, aBSDF), which all of them see. A `void`
+/// alternate is seen through. Shadow rays take the view of the point they
+/// leave, and a mirror that shows itself stops them (slowlight has no
+/// virtual sources: the light it redirects comes by photons).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RayKind {
+    /// Eye rays and their continuations through delta lobes (mirrors, glass,
+    /// straight through), the preview, and the shadow rays of frames and points.
+    Eye,
+    /// Photons, gather rays and their shadow rays, eye paths past a rough
+    /// specular sample. Photons stand for Radiance's ambient rays and virtual
+    /// sources: they reflect by the mirror's front, and see the alternate
+    /// behind it as ambient rays do (pmapmat.c would absorb them there).
+    Indirect,
 }
 
 /// Aims a photon's diffuse reflection (photon ports): from three uniform
@@ -428,12 +451,28 @@ enum Shader {
     Patterned(Box<Shader>, Box<Material>, ModifierId),
     /// `mixfunc` between materials: foreground, background, coefficient.
     Mix(Box<[Shader; 2]>, ModifierId),
+    /// `mirror` with an alternate: the mirror, the alternate (transparent
+    /// for `void`), and whether every view sees the alternate (its type is
+    /// transparent to Radiance, see [`RayKind`]).
+    Mirror(Box<[Shader; 2]>, bool),
 }
 
 impl Shader {
     /// `lookup` resolves an `illum`'s alternate and a mixture's sides, with
     /// their chains.
     fn of(material: &Material, chain: Option<ModifierId>, lookup: &dyn Fn(u32) -> Option<(Material, Option<ModifierId>)>) -> Shader {
+        if let Material::Mirror { color, alternate } = *material {
+            // The mirror keeps its own chain; the alternate has its own (m_mirror.c shades with it alone).
+            let mirror = || Shader::of(&Material::Mirror { color, alternate: MirrorAlternate::Absent }, chain, lookup);
+            return match alternate {
+                MirrorAlternate::Absent => mirror(),
+                MirrorAlternate::Void => Shader::Mirror(Box::new([mirror(), Shader::Transparent]), false),
+                MirrorAlternate::Material(id) => match lookup(id) {
+                    Some((m, c)) => Shader::Mirror(Box::new([mirror(), Shader::of(&m, c, lookup)]), transparent_to_radiance(&m)),
+                    None => mirror(),
+                },
+            };
+        }
         let base = Shader::plain(material, lookup);
         match (chain, &base) {
             (Some(c), Shader::Emitter(_) | Shader::Scatter(_)) => Shader::Patterned(Box::new(base), Box::new(material.clone()), c),
@@ -492,14 +531,15 @@ impl Shader {
         match self {
             Shader::Transparent | Shader::Emitter(_) => false,
             Shader::Patterned(base, _, _) => base.any_scatterer(f),
-            Shader::Mix(sides, _) => sides.iter().any(|s| s.any_scatterer(f)),
+            Shader::Mix(sides, _) | Shader::Mirror(sides, _) => sides.iter().any(|s| s.any_scatterer(f)),
             Shader::Scatter(s) => f(s),
         }
     }
 
-    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`]).
+    /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`]):
+    /// a mirror seen through, or a transmitting surface.
     fn passes(&self) -> bool {
-        self.any_scatterer(&|s| match s {
+        matches!(self, Shader::Mirror(sides, _) if sides[1] == Shader::Transparent) || self.any_scatterer(&|s| match s {
             Scatterer::Lobes(l) => mean(l.spec_t) > 0.0,
             Scatterer::Glass(g) => mean(g.tn) > 0.0,
             _ => false,
@@ -517,6 +557,16 @@ impl Shader {
             _ => true,
         })
     }
+}
+
+/// Radiance's `istransp`: the alternate types a mirror shows to every ray
+/// (otspecial.h). BRTDfunc and WGMDfunc, which it counts by their
+/// transmission strings, are taken as opaque.
+fn transparent_to_radiance(m: &Material) -> bool {
+    matches!(
+        m,
+        Material::Trans { .. } | Material::Trans2 { .. } | Material::Dielectric { .. } | Material::Interface { .. } | Material::Mist | Material::Glass { .. } | Material::Bsdf { aperture: true, .. }
+    )
 }
 
 /// A deterministic number in [0, 1) from a hit and the ray that made it
@@ -594,6 +644,12 @@ impl Shading {
         }
     }
 
+    /// True for a mirror whose views differ (see [`RayKind`]).
+    #[inline]
+    pub fn has_alternate(&self, surface: u32) -> bool {
+        matches!(self.surfaces[surface as usize], Shader::Mirror(..))
+    }
+
     /// True if some surface passes shadow rays ([`Bsdf::straight_through`]).
     pub fn passes_shadow_rays(&self) -> bool {
         self.surfaces.iter().any(Shader::passes)
@@ -605,15 +661,15 @@ impl Shading {
         self.surfaces.iter().any(Shader::focuses)
     }
 
-    /// What `ray` finds at `hit`.
+    /// What `ray`, seen as `view`, finds at `hit`.
     #[inline(always)]
-    pub fn at(&self, hit: &Hit, ray: &Ray) -> Shaded<'_> {
+    pub fn at(&self, hit: &Hit, ray: &Ray, view: RayKind) -> Shaded<'_> {
         // Plain surfaces, most hits, first: in `shade` the compiler hoists
         // the patterned and mixed cases' work above the match.
         match &self.surfaces[hit.surface as usize] {
             Shader::Transparent => Shaded::Transparent,
             Shader::Scatter(s) => self.scatter(s, hit, ray),
-            shader => self.shade(shader, hit, ray),
+            shader => self.shade(shader, hit, ray, view),
         }
     }
 
@@ -627,7 +683,7 @@ impl Shading {
     }
 
     #[inline(never)]
-    fn shade<'s>(&'s self, shader: &'s Shader, hit: &Hit, ray: &Ray) -> Shaded<'s> {
+    fn shade<'s>(&'s self, shader: &'s Shader, hit: &Hit, ray: &Ray, view: RayKind) -> Shaded<'s> {
         match shader {
             Shader::Transparent => Shaded::Transparent,
             Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, [1.0; 3])),
@@ -637,13 +693,17 @@ impl Shading {
                 match &**base {
                     Shader::Emitter(e) => Shaded::Emitter(Self::emission(e, hit, ray, m.pcol)),
                     Shader::Scatter(s) => self.surface(self.oriented(s, s.at(Some(material), m.pcol, &self.chains, || Self::context(hit, ray)), hit, ray), &m, hit, ray),
-                    other => self.shade(other, hit, ray),
+                    other => self.shade(other, hit, ray, view),
                 }
             }
             Shader::Mix(sides, coef) => {
                 let c = self.chains.coefficient(*coef, &Self::context(hit, ray));
                 let side = if hit_unit(hit.p, ray.d) < c { &sides[0] } else { &sides[1] };
-                self.shade(side, hit, ray)
+                self.shade(side, hit, ray, view)
+            }
+            Shader::Mirror(sides, all) => {
+                let alternate = view == RayKind::Eye || *all || !hit.front(ray);
+                self.shade(&sides[alternate as usize], hit, ray, view)
             }
         }
     }

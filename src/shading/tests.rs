@@ -294,7 +294,7 @@ fn white_furnace_per_material() {
             add(cd(1.0 - s), ward(spec, 0.1)),
             add(cd((1.0 - s) * t * ts), ward(spec, 0.1)),
         ),
-        ("mirror", Material::Mirror { color: c, alternate: None }, [0.0; 3], cd(1.0), cd(1.0)),
+        ("mirror", Material::Mirror { color: c, alternate: MirrorAlternate::Absent }, [0.0; 3], cd(1.0), cd(1.0)),
     ];
     for (name, m, eval_albedo, total, eye) in cases {
         let b = bsdf(m);
@@ -407,7 +407,7 @@ fn delta_lobes_go_where_the_laws_say() {
     let mirror_dir = Vec3::new(d.x, d.y, -d.z);
     let mut rng = Rng::new(2, 2);
     // Mirror and smooth metal: the mirror direction at full weight.
-    for m in [Material::Mirror { color: [0.9, 0.8, 0.7], alternate: None }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
+    for m in [Material::Mirror { color: [0.9, 0.8, 0.7], alternate: MirrorAlternate::Absent }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
         let b = bsdf(m);
         for mode in [Mode::Radiance, Mode::Preview] {
             let s = b.sample(&Context::new(mode), d, &mut rng).unwrap();
@@ -514,7 +514,7 @@ fn a_bsdf_scene_shades_its_surfaces_from_one_table() {
     let from_above = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
     let from_below = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
     let (Shaded::Surface(a), Shaded::Surface(b), Shaded::Surface(c)) =
-        (shading.at(&hit(0), &from_above), shading.at(&hit(1), &from_above), shading.at(&hit(0), &from_below))
+        (shading.at(&hit(0), &from_above, RayKind::Eye), shading.at(&hit(1), &from_above, RayKind::Eye), shading.at(&hit(0), &from_below, RayKind::Eye))
     else {
         panic!("BSDF surfaces scatter")
     };
@@ -804,7 +804,7 @@ fn orientation_varies_over_the_surface() {
     let shading = Shading::new(&scene);
     let at = |x: f32| {
         let hit = Hit { t: 1.0, p: Vec3::new(x, 0.0, 0.0), n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
-        let Shaded::Surface(b) = shading.at(&hit, &Ray::new(Vec3::new(x, 0.0, 1.0), -Vec3::Z)) else { panic!() };
+        let Shaded::Surface(b) = shading.at(&hit, &Ray::new(Vec3::new(x, 0.0, 1.0), -Vec3::Z), RayKind::Eye) else { panic!() };
         let Kind::Aniso(a) = b.kind else { panic!("{:?}", b.kind) };
         a.orient
     };
@@ -821,7 +821,7 @@ fn with_function(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
     let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
-    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d), RayKind::Eye) else { panic!() };
     f(&b)
 }
 
@@ -892,7 +892,7 @@ fn with_material(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
     let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
-    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d), RayKind::Eye) else { panic!() };
     f(&b)
 }
 

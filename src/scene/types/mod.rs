@@ -440,7 +440,7 @@ mod tests {
                     trans: 0.6,
                     tspec: 0.2
                 },
-                Material::Mirror { color: [0.9; 3], alternate: None },
+                Material::Mirror { color: [0.9; 3], alternate: crate::scene::model::MirrorAlternate::Absent },
                 Material::Glass {
                     color: [0.96; 3],
                     n: 1.52
