@@ -2,7 +2,7 @@
 //! answers: direct arrival from a small lamp, the integrating sphere, time
 //! integrals of the estimators, energy conservation, the refractive delay of
 //! a dielectric slab, a spotlight's focal distance, direct light through
-//! glass and trans, and thread-count
+//! glass and trans, a mirror's alternate material, and thread-count
 //! independence.
 //!
 //! Each tolerance is derived in its test from the number of photons the
@@ -27,6 +27,8 @@ mod eye_paths;
 mod glass;
 #[path = "analytic/ior.rs"]
 mod ior;
+#[path = "analytic/mirror.rs"]
+mod mirror;
 #[path = "analytic/sphere.rs"]
 mod sphere;
 #[path = "analytic/spot.rs"]

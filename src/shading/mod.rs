@@ -461,16 +461,15 @@ impl Shader {
     /// `lookup` resolves an `illum`'s alternate and a mixture's sides, with
     /// their chains.
     fn of(material: &Material, chain: Option<ModifierId>, lookup: &dyn Fn(u32) -> Option<(Material, Option<ModifierId>)>) -> Shader {
-        if let Material::Mirror { color, alternate } = *material {
+        if let Material::Mirror { color, alternate: alt @ (MirrorAlternate::Void | MirrorAlternate::Material(_)) } = *material {
             // The mirror keeps its own chain; the alternate has its own (m_mirror.c shades with it alone).
-            let mirror = || Shader::of(&Material::Mirror { color, alternate: MirrorAlternate::Absent }, chain, lookup);
-            return match alternate {
-                MirrorAlternate::Absent => mirror(),
-                MirrorAlternate::Void => Shader::Mirror(Box::new([mirror(), Shader::Transparent]), false),
+            let mirror = Shader::of(&Material::Mirror { color, alternate: MirrorAlternate::Absent }, chain, lookup);
+            return match alt {
                 MirrorAlternate::Material(id) => match lookup(id) {
-                    Some((m, c)) => Shader::Mirror(Box::new([mirror(), Shader::of(&m, c, lookup)]), transparent_to_radiance(&m)),
-                    None => mirror(),
+                    Some((m, c)) => Shader::Mirror(Box::new([mirror, Shader::of(&m, c, lookup)]), transparent_to_radiance(&m)),
+                    None => mirror,
                 },
+                _ => Shader::Mirror(Box::new([mirror, Shader::Transparent]), false),
             };
         }
         let base = Shader::plain(material, lookup);

@@ -436,6 +436,40 @@ fn emitters_and_transparent_materials() {
     assert_eq!(Shader::of(&illum, None, &|_| Some((plastic(0.5, 0.0, 0.0), None))), Shader::of(&plastic(0.5, 0.0, 0.0), None, &|_| None));
 }
 
+#[test]
+fn a_mirror_shows_its_alternate_by_ray_kind() {
+    // m_mirror.c: eye rays and rays onto the back see the alternate; the
+    // others the mirror, unless the alternate is transparent (trans);
+    // `void`: seen through instead of the alternate.
+    let text = "void plastic pink 0 0 5 .9 .5 .6 0 0\n\
+        void trans tr 0 0 7 .5 .5 .5 0 0 .6 1\n\
+        void mirror m 1 pink 0 3 .8 .8 .8\n\
+        void mirror mt 1 tr 0 3 .8 .8 .8\n\
+        void mirror mv 1 void 0 3 .8 .8 .8\n\
+        m polygon a 0 0 9 0 0 0 1 0 0 0 1 0\n\
+        mt polygon b 0 0 9 0 0 0 1 0 0 0 1 0\n\
+        mv polygon c 0 0 9 0 0 0 1 0 0 0 1 0\n";
+    let scene = crate::scene::parser::parse_str(text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = |surface: u32| Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface };
+    let (above, below) = (Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z), Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z));
+    let mirror = Kind::Lobes(mirror::mirror([0.8; 3]));
+    let kind = |s: u32, ray: &Ray, k: RayKind| match shading.at(&hit(s), ray, k) {
+        Shaded::Surface(b) => Some(b.kind),
+        Shaded::Transparent => None,
+        Shaded::Emitter(_) => panic!("no emitter here"),
+    };
+    let pink = Some(Kind::Lobes(plastic::plastic([0.9, 0.5, 0.6], 0.0, 0.0)));
+    assert_eq!([kind(0, &above, RayKind::Eye), kind(0, &above, RayKind::Indirect), kind(0, &below, RayKind::Indirect)], [pink, Some(mirror), pink]);
+    let tr = Some(Kind::Lobes(trans::trans([0.5; 3], 0.0, 0.0, 0.6, 1.0)));
+    assert_eq!([kind(1, &above, RayKind::Eye), kind(1, &above, RayKind::Indirect)], [tr, tr]);
+    assert_eq!([kind(2, &above, RayKind::Eye), kind(2, &above, RayKind::Indirect), kind(2, &below, RayKind::Indirect)], [None, Some(mirror), None]);
+    assert!(shading.has_alternate(0) && shading.passes_shadow_rays());
+    // Shadow rays from a point seen by the eye pass the void alternate's mirror.
+    let scene = crate::scene::parser::parse_str(&text.replace("m polygon a", "#").replace("mt polygon b", "#"), "t.rad", &Default::default()).unwrap();
+    assert!(Shading::new(&scene).passes_shadow_rays());
+}
+
 /// A `BSDF` material from a test file of tests/data/bsdf, up = y, with extra diffuse reals.
 fn file_bsdf(name: &str, diffuse: [Rgb; 3]) -> Material {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bsdf").join(name);
