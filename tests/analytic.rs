@@ -2,7 +2,8 @@
 //! answers: direct arrival from a small lamp, the integrating sphere, time
 //! integrals of the estimators, energy conservation, the refractive delay of
 //! a dielectric slab, a spotlight's focal distance, direct light through
-//! glass and trans, a mirror's alternate material, and thread-count
+//! glass and trans, a mirror's alternate material, a sphere glow's radius,
+//! and thread-count
 //! independence.
 //!
 //! Each tolerance is derived in its test from the number of photons the
@@ -25,6 +26,8 @@ mod energy;
 mod eye_paths;
 #[path = "analytic/glass.rs"]
 mod glass;
+#[path = "analytic/glow.rs"]
+mod glow;
 #[path = "analytic/ior.rs"]
 mod ior;
 #[path = "analytic/mirror.rs"]

@@ -93,6 +93,21 @@ pub struct Emitter {
     /// With a pattern: its table for emission and the power per unit of
     /// the table's value (the power over the table's own mean), per channel.
     table: Option<(PatternTable, [f64; 3])>,
+    /// A sphere `glow` of positive radius: its split between shadow and ambient rays.
+    proximity: Option<Proximity>,
+}
+
+/// A sphere `glow` of radius `max_rad` > 0 lights a point as Radiance does:
+/// by shadow rays only within `max_rad` of its centre (source.c, `srcray`;
+/// Radiance's rtrace -ab 0 cuts off there sharply), and by ambient rays
+/// only those that travel further than `max_rad` to its surface
+/// (`distglow`, m_light.c). Points a little further than `max_rad` from the
+/// centre get almost neither: a dark ring around the pool its shadow rays
+/// light. Flat sources sample their surface, which leaves no gap.
+#[derive(Clone, Copy, Debug)]
+struct Proximity {
+    max_rad: f32,
+    centre: Vec3,
 }
 
 impl Emitter {
@@ -191,6 +206,14 @@ impl Emitter {
     /// at a point, unoccluded, is known in closed form.
     pub fn is_uniform(&self) -> bool {
         self.pattern.is_none() && self.cone.is_none() && self.focus == 0.0
+    }
+
+    /// True if the glow's light travelling `dist` from its surface to `p`
+    /// is counted by neither Radiance's shadow rays nor its ambient rays
+    /// (see [`Proximity`]).
+    #[inline]
+    pub fn unseen_at(&self, p: Vec3, dist: f32) -> bool {
+        self.proximity.is_some_and(|g| dist <= g.max_rad && (p - g.centre).length() > g.max_rad)
     }
 
     /// False where a spotlight's cone excludes direction `d` (leaving the source).
@@ -389,6 +412,12 @@ impl Emitters {
                 pattern: scene.materials[mid as usize].modifier.map(|h| (chains.clone(), h)),
                 mean: [1.0; 3],
                 table: None,
+                proximity: match (mat, &s.shape) {
+                    (&Material::Glow { max_rad, .. }, &Shape::Sphere { center, .. }) if max_rad > 1e-6 => {
+                        Some(Proximity { max_rad, centre: center })
+                    }
+                    _ => None,
+                },
             };
             let mut table_mean = [1.0; 3];
             if e.pattern.is_some() {

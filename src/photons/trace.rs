@@ -14,7 +14,8 @@
 //! glossy and function lobes, none diffuse) is marked caustic (see [`Photon`]).
 //! A spotlight's photon takes its focus's falloff (see
 //! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
-//! it has travelled. Where a mirror shows the eye a diffuse alternate
+//! it has travelled. A sphere glow's photon is lost where Radiance sees its
+//! light neither by shadow rays nor by ambient rays (`Emitter::unseen_at`). Where a mirror shows the eye a diffuse alternate
 //! material, photons are stored on it too and reflect by the mirror.
 //!
 //! Parameters (see `TraceSettings`): the target number of stored photons,
@@ -161,6 +162,11 @@ impl Tracer<'_> {
             }
             if self.shading.is_emitter(hit.surface) {
                 return; // a source absorbs the photon, whatever its pattern
+            }
+            // A sphere glow's light where Radiance counts it neither as
+            // direct nor as ambient is lost there (see `Emitter::unseen_at`).
+            if bounce == 0 && self.emitters.list.get(src).is_some_and(|e| e.unseen_at(hit.p, travelled)) {
+                return;
             }
             let n = hit.facing(&ray);
             let shaded = self.shading.at(&hit, &ray, RayKind::Indirect);

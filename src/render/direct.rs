@@ -583,7 +583,7 @@ impl<'a> DirectLight<'a> {
             let w = to / dist;
             let cos_r = w.dot(n);
             let cos_e = -w.dot(nq);
-            if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
+            if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) || em.unseen_at(p, dist) {
                 continue;
             }
             let Some(through) = self.visible(p, n, w, q) else { continue };
