@@ -115,8 +115,10 @@ pub enum Mode {
 /// the alternate is one of its transparent types (trans, trans2, glass,
 /// dielectric, interface, mist, aBSDF), which all of them see. A `void`
 /// alternate is seen through. Shadow rays take the view of the point they
-/// leave, and a mirror that shows itself stops them (slowlight has no
-/// virtual sources: the light it redirects comes by photons).
+/// leave (frames' and points' are eye rays' even past a rough sample, where
+/// Radiance's would be indirect: only a `void` alternate tells them apart),
+/// and a mirror that shows itself stops them (slowlight has no virtual
+/// sources: the light it redirects comes by photons).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RayKind {
     /// Eye rays and their continuations through delta lobes (mirrors, glass,
