@@ -18,7 +18,7 @@
 //! distances.
 
 use crate::render::shadow::Shadow;
-use crate::shading::Shading;
+use crate::shading::{Shading, RayKind};
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::render::distant::{DistantDirect, Report, Strata};
 use crate::photons::emitter::{Emitter, Emitters};
@@ -461,6 +461,12 @@ impl<'a> DirectLight<'a> {
         DirectLight { shadow: Shadow::through(self.shadow.accel, shading), ..self }
     }
 
+    /// The same, for points seen as `view` (the shadow rays of gathers:
+    /// [`RayKind::Indirect`]; frames' and points' are [`RayKind::Eye`]).
+    pub fn seen_from(self, view: RayKind) -> Self {
+        DirectLight { shadow: self.shadow.seen_from(view), ..self }
+    }
+
     /// The same, with cells weighted by their shadow ray's point (see the field).
     pub fn point_weighted(self) -> Self {
         DirectLight { point_weighted: true, ..self }
@@ -577,7 +583,7 @@ impl<'a> DirectLight<'a> {
             let w = to / dist;
             let cos_r = w.dot(n);
             let cos_e = -w.dot(nq);
-            if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) {
+            if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) || em.unseen_at(p, dist) {
                 continue;
             }
             let Some(through) = self.visible(p, n, w, q) else { continue };

@@ -294,7 +294,7 @@ fn white_furnace_per_material() {
             add(cd(1.0 - s), ward(spec, 0.1)),
             add(cd((1.0 - s) * t * ts), ward(spec, 0.1)),
         ),
-        ("mirror", Material::Mirror { color: c, alternate: None }, [0.0; 3], cd(1.0), cd(1.0)),
+        ("mirror", Material::Mirror { color: c, alternate: MirrorAlternate::Absent }, [0.0; 3], cd(1.0), cd(1.0)),
     ];
     for (name, m, eval_albedo, total, eye) in cases {
         let b = bsdf(m);
@@ -407,7 +407,7 @@ fn delta_lobes_go_where_the_laws_say() {
     let mirror_dir = Vec3::new(d.x, d.y, -d.z);
     let mut rng = Rng::new(2, 2);
     // Mirror and smooth metal: the mirror direction at full weight.
-    for m in [Material::Mirror { color: [0.9, 0.8, 0.7], alternate: None }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
+    for m in [Material::Mirror { color: [0.9, 0.8, 0.7], alternate: MirrorAlternate::Absent }, Material::Metal { color: [0.9, 0.8, 0.7], spec: 1.0, rough: 0.0 }] {
         let b = bsdf(m);
         for mode in [Mode::Radiance, Mode::Preview] {
             let s = b.sample(&Context::new(mode), d, &mut rng).unwrap();
@@ -434,6 +434,40 @@ fn emitters_and_transparent_materials() {
     assert_eq!(Shader::of(&void_illum, None, &|_| None), Shader::Transparent);
     let illum = Material::Illum { color: [1.0; 3], alternate: Some(0) };
     assert_eq!(Shader::of(&illum, None, &|_| Some((plastic(0.5, 0.0, 0.0), None))), Shader::of(&plastic(0.5, 0.0, 0.0), None, &|_| None));
+}
+
+#[test]
+fn a_mirror_shows_its_alternate_by_ray_kind() {
+    // m_mirror.c: eye rays and rays onto the back see the alternate; the
+    // others the mirror, unless the alternate is transparent (trans);
+    // `void`: seen through instead of the alternate.
+    let text = "void plastic pink 0 0 5 .9 .5 .6 0 0\n\
+        void trans tr 0 0 7 .5 .5 .5 0 0 .6 1\n\
+        void mirror m 1 pink 0 3 .8 .8 .8\n\
+        void mirror mt 1 tr 0 3 .8 .8 .8\n\
+        void mirror mv 1 void 0 3 .8 .8 .8\n\
+        m polygon a 0 0 9 0 0 0 1 0 0 0 1 0\n\
+        mt polygon b 0 0 9 0 0 0 1 0 0 0 1 0\n\
+        mv polygon c 0 0 9 0 0 0 1 0 0 0 1 0\n";
+    let scene = crate::scene::parser::parse_str(text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = |surface: u32| Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface };
+    let (above, below) = (Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z), Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z));
+    let mirror = Kind::Lobes(mirror::mirror([0.8; 3]));
+    let kind = |s: u32, ray: &Ray, k: RayKind| match shading.at(&hit(s), ray, k) {
+        Shaded::Surface(b) => Some(b.kind),
+        Shaded::Transparent => None,
+        Shaded::Emitter(_) => panic!("no emitter here"),
+    };
+    let pink = Some(Kind::Lobes(plastic::plastic([0.9, 0.5, 0.6], 0.0, 0.0)));
+    assert_eq!([kind(0, &above, RayKind::Eye), kind(0, &above, RayKind::Indirect), kind(0, &below, RayKind::Indirect)], [pink, Some(mirror), pink]);
+    let tr = Some(Kind::Lobes(trans::trans([0.5; 3], 0.0, 0.0, 0.6, 1.0)));
+    assert_eq!([kind(1, &above, RayKind::Eye), kind(1, &above, RayKind::Indirect)], [tr, tr]);
+    assert_eq!([kind(2, &above, RayKind::Eye), kind(2, &above, RayKind::Indirect), kind(2, &below, RayKind::Indirect)], [None, Some(mirror), None]);
+    assert!(shading.has_alternate(0) && shading.passes_shadow_rays());
+    // Shadow rays from a point seen by the eye pass the void alternate's mirror.
+    let scene = crate::scene::parser::parse_str(&text.replace("m polygon a", "#").replace("mt polygon b", "#"), "t.rad", &Default::default()).unwrap();
+    assert!(Shading::new(&scene).passes_shadow_rays());
 }
 
 /// A `BSDF` material from a test file of tests/data/bsdf, up = y, with extra diffuse reals.
@@ -514,7 +548,7 @@ fn a_bsdf_scene_shades_its_surfaces_from_one_table() {
     let from_above = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
     let from_below = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
     let (Shaded::Surface(a), Shaded::Surface(b), Shaded::Surface(c)) =
-        (shading.at(&hit(0), &from_above), shading.at(&hit(1), &from_above), shading.at(&hit(0), &from_below))
+        (shading.at(&hit(0), &from_above, RayKind::Eye), shading.at(&hit(1), &from_above, RayKind::Eye), shading.at(&hit(0), &from_below, RayKind::Eye))
     else {
         panic!("BSDF surfaces scatter")
     };
@@ -804,7 +838,7 @@ fn orientation_varies_over_the_surface() {
     let shading = Shading::new(&scene);
     let at = |x: f32| {
         let hit = Hit { t: 1.0, p: Vec3::new(x, 0.0, 0.0), n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
-        let Shaded::Surface(b) = shading.at(&hit, &Ray::new(Vec3::new(x, 0.0, 1.0), -Vec3::Z)) else { panic!() };
+        let Shaded::Surface(b) = shading.at(&hit, &Ray::new(Vec3::new(x, 0.0, 1.0), -Vec3::Z), RayKind::Eye) else { panic!() };
         let Kind::Aniso(a) = b.kind else { panic!("{:?}", b.kind) };
         a.orient
     };
@@ -821,7 +855,7 @@ fn with_function(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
     let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
-    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d), RayKind::Eye) else { panic!() };
     f(&b)
 }
 
@@ -892,7 +926,7 @@ fn with_material(m: &str, d: Vec3, f: impl FnOnce(&Bsdf)) {
     let scene = crate::scene::parser::parse_str(&text, "t.rad", &Default::default()).unwrap();
     let shading = Shading::new(&scene);
     let hit = Hit { t: 1.0, p: Vec3::ZERO, n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
-    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d)) else { panic!() };
+    let Shaded::Surface(b) = shading.at(&hit, &Ray::new(-d, d), RayKind::Eye) else { panic!() };
     f(&b)
 }
 
