@@ -52,12 +52,16 @@ CASES = {
     "office": ("office", "fish.vp", "3934284226", 1e-3 / 0.0762),
 }
 # Cases whose Radiance reference also runs on changed files: case ->
-# (its own name, file replaced, replacement in DATA). glass's window is an
+# (its own name, file replaced, replacement in DATA, whether slowlight
+# reads the replacement too or only the reference does). glass's window is an
 # illum made by mkillum from the original sunset.hdr, not the stand-in sky
 # slowlight and rtrace both see through it: rtrace takes the illum's
 # recorded distribution as the window's light, slowlight (like Radiance's
 # photon map) its alternate material, clear glass.
-VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad")}
+VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad", False),
+            # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
+            # ceiling points; Radiance's reference cannot see that light.
+            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True)}
 
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mixtex"]
@@ -94,7 +98,7 @@ def case_files(case, variant=False):
     folder = CORPUS / CASES.get(case, ("renders",))[0]
     files = (folder / f"{case}.files").read_text().split()
     if variant:
-        _, old, new = VARIANTS[case]
+        _, old, new, _ = VARIANTS[case]
         files = [str(DATA / new) if f == old else f for f in files]
     return folder, files
 
@@ -187,7 +191,8 @@ def octree(case, env, variant=False):
     folder, files = case_files(case, variant)
     WORK.mkdir(parents=True, exist_ok=True)
     oct_ = WORK / f"{case}{'-variant' if variant else ''}.oct"
-    if not oct_.exists():
+    stale = oct_.exists() and any((folder / f).stat().st_mtime > oct_.stat().st_mtime for f in files)
+    if not oct_.exists() or stale:
         with open(oct_, "w") as f:
             subprocess.run(["oconv", "-f", *files], cwd=folder, env=env, stdout=f, check=True)
     return oct_
@@ -204,10 +209,12 @@ def values(text):
 
 def reference(case, env, runs, variant=False):
     """Radiance's values, runs x points, and the time per run; cached in
-    WORK by the points' text (the reference does not depend on slowlight)."""
+    WORK by the points' text and a variant's file (the reference does not depend on slowlight)."""
     folder, _ = case_files(case)
     oct_, pts = octree(case, env, variant), read_points(case)
-    cache = WORK / f"{case}{'-variant' if variant else ''}.ref-{hashlib.sha1(pts.encode()).hexdigest()[:12]}-{runs}.json"
+    # A variant's replacement file is part of the key: editing it makes a new reference.
+    key = pts + ((DATA / VARIANTS[case][2]).read_text() if variant else "")
+    cache = WORK / f"{case}{'-variant' if variant else ''}.ref-{hashlib.sha1(key.encode()).hexdigest()[:12]}-{runs}.json"
     if cache.exists():
         return json.loads(cache.read_text())
     # The office has no render.opt: its rif sets no rendering options.
@@ -233,9 +240,10 @@ def refusals(env, exe):
     return out
 
 
-def slowlight(case, env, exe, photons, n, gathers, port=False):
-    folder, files = case_files(case)
-    tpm = WORK / f"{case}{'-port' if port else ''}.tpm"
+def slowlight(case, env, exe, photons, n, gathers, port=False, variant=False):
+    variant = variant and VARIANTS[case][3]
+    folder, files = case_files(case, variant)
+    tpm = WORK / f"{case}{'-variant' if variant else ''}{'-port' if port else ''}.tpm"
     pts = read_points(case)
     t0 = time.time()
     mk = [exe, "mkpmap", "-fo+", "-apt", str(tpm), photons, CASES[case][2]]
@@ -288,7 +296,7 @@ def main():
         refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]
         spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
-        t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port)
+        t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port, variant)
         name = (VARIANTS[c][0] if variant else c) + (f", -apo {PORTS[c]}" if port else "")
         row = [name, str(len(mean)), f"{t_ref:.0f} s", pct(statistics.median(spread)), pct(max(spread)), f"{t_map:.0f} s"]
         for g, (v, t) in res.items():
