@@ -21,12 +21,21 @@
 
 use crate::geometry::{Intersector, Ray};
 use glam::{Vec3, Vec4};
+use std::sync::LazyLock;
 
 /// Rays per lookup, evenly spaced in azimuth.
 pub const WALL_RAYS: usize = 8;
 /// Height of the rays above the surface, relative to the radius: below a
 /// wall's foot gap of that size the wall is found.
 pub const LIFT: f32 = 0.01;
+
+/// The rays' azimuths (cos, sin), evenly spaced: made once, not per lookup.
+static AZIMUTHS: LazyLock<[(f32, f32); WALL_RAYS]> = LazyLock::new(|| {
+    std::array::from_fn(|k| {
+        let a = k as f32 * (std::f32::consts::TAU / WALL_RAYS as f32);
+        (a.cos(), a.sin())
+    })
+});
 
 /// Up to [`WALL_RAYS`] clipping planes; a photon at p is kept when
 /// w·p ≥ c − tol for each (w, c), w facing the query.
@@ -57,9 +66,8 @@ impl Walls {
         let o = x + n * (LIFT * r);
         // Planes within this of one already found are the same wall.
         let tol = 1e-3 * r;
-        for k in 0..WALL_RAYS {
-            let a = k as f32 * (std::f32::consts::TAU / WALL_RAYS as f32);
-            let d = t * a.cos() + b * a.sin();
+        for &(cos, sin) in AZIMUTHS.iter() {
+            let d = t * cos + b * sin;
             let Some(hit) = accel.intersect(&Ray::new(o, d), r) else { continue };
             if hit.n.dot(n).abs() >= super::estimate::NORMAL_COS {
                 continue; // the query's own surface curving up, or one parallel to it
