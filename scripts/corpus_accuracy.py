@@ -67,8 +67,8 @@ VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noill
 REFUSED = ["mixtex"]
 # Photon ports for the daylit cases (mkpmap -apo MOD on the window's
 # modifier): an extra row each, against the same reference (glass: the
-# illum-free one). mirror's only opening is cut by antimatter (see the doc).
-PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "tfunc": "tfunc_mat", "trans": "yellow_trans",
+# illum-free one). mirror: the glass pane inside its end wall, larger than the opening the antimatter cuts.
+PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "mirror": "glass_blue", "tfunc": "tfunc_mat", "trans": "yellow_trans",
          "office": "window_glass"}
 REF_OPTS = "-ab 10 -lr -12 -aa 0 -as 0 -lw 1e-6 -dj 0 -ds 0.05 -ad 4096".split()
 DIFFUSE = {"plastic", "plastic2", "trans"}
@@ -207,24 +207,53 @@ def values(text):
     return [sum(map(float, l.split()[:3])) / 3 for l in text.splitlines() if l.strip()]
 
 
-def reference(case, env, runs, variant=False):
-    """Radiance's values, runs x points, and the time per run; cached in
-    WORK by the points' text and a variant's file (the reference does not depend on slowlight)."""
+def ref_setup(case, env, variant, kind):
+    """The case's folder, octree, points, Radiance options and the cache file
+    for a reference `kind`, keyed by the points' text and a variant's file."""
     folder, _ = case_files(case)
     oct_, pts = octree(case, env, variant), read_points(case)
     # A variant's replacement file is part of the key: editing it makes a new reference.
     key = pts + ((DATA / VARIANTS[case][2]).read_text() if variant else "")
-    cache = WORK / f"{case}{'-variant' if variant else ''}.ref-{hashlib.sha1(key.encode()).hexdigest()[:12]}-{runs}.json"
-    if cache.exists():
-        return json.loads(cache.read_text())
+    tag = hashlib.sha1(key.encode()).hexdigest()[:12]
     # The office has no render.opt: its rif sets no rendering options.
     opts = ["@render.opt"] if (folder / "render.opt").exists() else ["-u+"]
+    return folder, oct_, pts, opts, WORK / f"{case}{'-variant' if variant else ''}.{kind.split('-')[0]}-{tag}-{kind.split('-')[1]}.json"
+
+
+def reference(case, env, runs, variant=False):
+    """Radiance's values, runs x points, and the time per run; cached in
+    WORK by the points' text and a variant's file (the reference does not depend on slowlight)."""
+    folder, oct_, pts, opts, cache = ref_setup(case, env, variant, f"ref-{runs}")
+    if cache.exists():
+        return json.loads(cache.read_text())
     out, t0 = [], time.time()
     for k in range(runs):
         if k:
             time.sleep(1.1)  # -u+ seeds from the clock
         out.append(values(run(nice(["rtrace", "-h", "-I", *REF_OPTS, *opts, str(oct_)]), folder, env, pts)))
     res = [out, (time.time() - t0) / runs]
+    cache.write_text(json.dumps(res))
+    return res
+
+
+def jitter_correction(case, env, samples, variant=False):
+    """Per point, Radiance's direct irradiance with its sources' areas sampled
+    (-dj 1, the mean of `samples` jittered runs) minus the reference's
+    (-dj 0: each source, or each -ds cell of one, by its centre only). The
+    reference's direct term is exact except in a penumbra, where a
+    centre-sampled sun is all or nothing; adding this makes it converged there
+    too. Cached like the reference."""
+    folder, oct_, pts, opts, cache = ref_setup(case, env, variant, f"dj-{samples}")
+    if cache.exists():
+        return json.loads(cache.read_text())
+    base = list(REF_OPTS)
+    base[base.index("-ab") + 1] = "0"
+    jit = list(base)
+    jit[jit.index("-dj") + 1] = "1"
+    d0 = values(run(nice(["rtrace", "-h", "-I", *base, *opts, str(oct_)]), folder, env, pts))
+    n = len(d0)
+    d1 = values(run(nice(["rtrace", "-h", "-I", *jit, *opts, "-u+", str(oct_)]), folder, env, pts * samples))
+    res = [statistics.fmean(d1[k::n]) - d0[k] for k in range(n)]
     cache.write_text(json.dumps(res))
     return res
 
@@ -278,6 +307,9 @@ def main():
     ap.add_argument("--no-ab0", action="store_true", help="skip the -ab 0 (no final gather) column")
     ap.add_argument("--no-build", action="store_true")
     ap.add_argument("--detail", action="store_true", help="per-point table too")
+    ap.add_argument("--dj-samples", type=int, default=1000,
+                    help="jittered direct samples per point for the penumbra correction (0: none, the "
+                         "corpus README's reference as it is)")
     a = ap.parse_args()
     env = radiance_env()
     env_b = dict(env, CARGO_BUILD_JOBS=env.get("CARGO_BUILD_JOBS", "1"))
@@ -295,6 +327,8 @@ def main():
     for c, variant, port in jobs:
         refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]
+        if a.dj_samples:
+            mean = [m + d for m, d in zip(mean, jitter_correction(c, env, a.dj_samples, variant))]
         spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
         t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port, variant)
         name = (VARIANTS[c][0] if variant else c) + (f", -apo {PORTS[c]}" if port else "")

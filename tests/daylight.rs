@@ -477,6 +477,29 @@ fn a_glazed_port_gives_the_light_of_the_same_glazing_without_ports() {
     }
 }
 
+#[test]
+fn a_port_larger_than_an_antimatter_opening_counts_its_light_once() {
+    // The corpus's mirror diorama: a glass pane inside a thick wall, the
+    // opening cut by antimatter, the pane the port. Sunlight that crossed
+    // the antimatter reached the pane at a t shortened by the crossings,
+    // the pane's own port test missed it, and that light came twice.
+    let s = scene("void light solar 0 0 3 1e5 1e5 1e5\nsolar source sun 0 0 4 0 -0.6 0.8 0.5\n\
+        void plastic wall 0 0 5 .5 .5 .5 0 0\n!genbox wall slab 6 .2 3 | xform -t -3 0 0\n\
+        void antimatter hole 1 wall 0 0\n!genbox hole cut 1.2 .22 1.2 | xform -t -.6 -.01 .9\n\
+        void glass pane 0 0 3 .9 .9 .9\npane polygon glazing 0 0 12  -2 .1 0  -2 .1 3  2 .1 3  2 .1 0\n\
+        wall polygon floor 0 0 12  -3 .2 0  3 .2 0  3 5 0  -3 5 0\n");
+    let ports = [PortSpec { modifier: "pane".into(), side: PortSide::Forward }];
+    // In the sun patch through the opening (centre about y = 0.1 + 1.5 · 0.75).
+    let p = (Vec3::new(0.0, 1.2, 0.0), Vec3::Z);
+    assert_eq!(s.surfaces.len(), 15, "the genbox boxes are there");
+    let open = map(&s, 400_000, 31, &[]);
+    let ported = map(&s, 400_000, 32, &ports);
+    let e0 = irradiance(&open, p.0, p.1, disk(0.3), PhotonFilter::default());
+    let e1 = irradiance(&ported, p.0, p.1, disk(0.3), PhotonFilter::default());
+    // About 2000 photons in the disc without ports (±2.2 %); the bug doubled it.
+    assert!(e0 > 1.0 && (e1 / e0 - 1.0).abs() < 0.1, "with ports {e1:.2} vs without {e0:.2} W/m²");
+}
+
 /// A closed dark room (2 × 2 × 1 m, walls and ceiling single polygons, the
 /// floor 2 cm above the ground that runs under it) in the sun.
 const SUNLIT_GROUND_AND_A_DARK_ROOM: &str = "void light solar 0 0 3 1e6 1e6 1e6

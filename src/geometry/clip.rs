@@ -164,9 +164,13 @@ impl Intersector for Clipped {
             }
         }
         let (mut o, mut t0) = (ray.o, 0.0f32);
+        // Each crossing restarts from an offset origin: the hit's parameter
+        // is measured on the first ray, or a port coinciding with the hit
+        // would seem beyond it (see `Ports::crossed`).
+        let inv_d2 = ray.d.length_squared().recip();
         for _ in 0..MAX_CROSSINGS {
             let h = self.inner.intersect(&Ray::new(o, ray.d), tmax - t0)?;
-            let t = t0 + h.t;
+            let t = if t0 == 0.0 { h.t } else { (h.p - ray.o).dot(ray.d) * inv_d2 };
             match self.role(h.surface) {
                 NONE => {
                     let m = self.material(h.surface);
@@ -185,7 +189,7 @@ impl Intersector for Clipped {
                 }
             }
             o = offset_origin(h.p, h.n, ray.d);
-            t0 = t;
+            t0 = (o - ray.o).dot(ray.d) * inv_d2;
             if t0 >= tmax {
                 return None;
             }
@@ -254,6 +258,23 @@ mod tests {
         assert!(c.intersect(&Ray::new(Vec3::new(0.5, 0.0, 0.0), -Vec3::X), f32::INFINITY).is_none());
         // Starting inside the wall beside the hole: the wall is there.
         assert!(c.intersect(&Ray::new(Vec3::new(0.5, 3.0, 0.0), Vec3::X), f32::INFINITY).is_some());
+    }
+
+    #[test]
+    fn a_hit_through_the_hole_is_at_its_distance_on_the_first_ray() {
+        // A pane at x = 0.5 inside the hole and a screen at x = 3: the
+        // crossings before them must not shorten t (photon ports on such a
+        // pane compare t with their own, mirror.rad's portal).
+        let text = format!("{PORTAL}void glass g 0 0 3 .9 .9 .9\ng polygon pane 0 0 12  0.5 -1 -1  0.5 1 -1  0.5 1 1  0.5 -1 1\n\
+            wall polygon screen 0 0 12  3 -5 -5  3 -5 5  3 5 5  3 5 -5\n");
+        let c = clipped(&text);
+        let d = Vec3::new(1.0, 0.1, -0.05);
+        let o = Vec3::new(-3.0, 0.1, 0.2);
+        let h = c.intersect(&Ray::new(o, d), f32::INFINITY).unwrap();
+        assert!(((h.t - 3.5) / 3.5).abs() < 1e-6, "{h:?}");
+        let past = Ray::new(h.p + d * 1e-3, d);
+        let h2 = c.intersect(&past, f32::INFINITY).unwrap();
+        assert!(((h2.t - (6.0 - 3.5 - 1e-3)) / 2.5).abs() < 1e-5, "{h2:?}");
     }
 
     #[test]

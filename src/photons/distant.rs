@@ -49,7 +49,7 @@
 //! so ports do not shift arrival times.
 
 use crate::geometry::shapes::SurfaceSampler;
-use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::geometry::{offset_origin, Hit, Intersector, Ray};
 use crate::base::sampling::{concentric_disk, cosine_hemisphere};
 use crate::scene::sky::SkyFunc;
 use crate::scene::{ModifierId, Scene, Shape};
@@ -474,10 +474,16 @@ impl Ports {
         Some((d, cos_pdf / mix))
     }
 
-    /// True if the ray crosses a port in its emission direction within
-    /// `tmax` (slightly extended so a port coinciding with the surface hit
-    /// there, such as glazing used as its own port, counts as crossed).
-    pub fn crossed(&self, ray: &Ray, tmax: f32) -> bool {
+    /// True if the ray crosses a port in its emission direction before its
+    /// `hit`, or at it: the hit surface itself (glazing used as its own
+    /// port), or a port coinciding with it (`tmax` slightly extended).
+    pub fn crossed(&self, ray: &Ray, hit: Option<&Hit>) -> bool {
+        if let Some(h) = hit {
+            if self.side.get(h.surface as usize).copied().flatten().is_some_and(|s| s.emits(ray.d, h.n)) {
+                return true;
+            }
+        }
+        let tmax = hit.map_or(f32::INFINITY, |h| h.t);
         let end = if tmax.is_finite() {
             ray.at(tmax * (1.0 + 1e-5) + 1e-6)
         } else {

@@ -29,7 +29,7 @@
 //! [`OUTSIDE_SHARE`] of the distant photons between them.
 
 use crate::geometry::shapes::SurfaceSampler;
-use crate::geometry::{offset_origin, Intersector, Ray};
+use crate::geometry::{offset_origin, Hit, Intersector, Ray};
 use crate::photons::distant::{distant_emitters, DistantEmitter, EmissionSphere, PortSpec, Ports};
 use crate::photons::pattern_table::PatternTable;
 use crate::base::sampling::cosine_hemisphere;
@@ -356,9 +356,9 @@ impl Emitters {
     }
 
     /// True if an unscattered distant photon along `ray` crosses a port
-    /// (in its emission direction) before `tmax`: the port carries that light.
-    pub fn crosses_port(&self, ray: &Ray, tmax: f32) -> bool {
-        self.ports.as_ref().is_some_and(|p| p.crossed(ray, tmax))
+    /// (in its emission direction) before its `hit` or at it: the port carries that light.
+    pub fn crosses_port(&self, ray: &Ray, hit: Option<&Hit>) -> bool {
+        self.ports.as_ref().is_some_and(|p| p.crossed(ray, hit))
     }
 
     /// A diffuse reflection of an outside photon guided towards the ports

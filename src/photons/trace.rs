@@ -150,7 +150,7 @@ impl Tracer<'_> {
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
             let hit = self.accel.intersect(&ray, f32::INFINITY);
-            if unscattered && self.emitters.crosses_port(&ray, hit.map_or(f32::INFINITY, |h| h.t)) {
+            if unscattered && self.emitters.crosses_port(&ray, hit.as_ref()) {
                 return;
             }
             let Some(hit) = hit else { return };
