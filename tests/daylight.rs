@@ -271,6 +271,38 @@ grey polygon floor 0 0 12  -10 -10 0  10 -10 0  10 10 0  -10 10 0
 ";
 
 #[test]
+fn sky_shadow_rays_through_a_port_stay_exact_right_behind_it() {
+    // A uniform sky (L = 1) through a 2 × 2 m opening (the port) in a black
+    // room's ceiling: at h below its centre E = π L F, F the view factor of
+    // the opening. Sampling the port by area alone is unbounded as h → 0
+    // (the office's blinds right behind its window threw fireflies of 2.6×).
+    let s = scene("void glow sky 0 0 4 1 1 1 0\nsky source dome 0 0 4 0 0 1 180\n\
+        void plastic black 0 0 5 0 0 0 0 0\nvoid plastic dim 0 0 5 .01 .01 .01 0 0\nvoid antimatter port 1 void 0 0\n\
+        dim polygon floor 0 0 12  0 0 0  4 0 0  4 4 0  0 4 0\n\
+        black polygon w1 0 0 12  0 0 0  0 0 3  4 0 3  4 0 0\nblack polygon w2 0 0 12  4 0 0  4 0 3  4 4 3  4 4 0\n\
+        black polygon w3 0 0 12  4 4 0  4 4 3  0 4 3  0 4 0\nblack polygon w4 0 0 12  0 4 0  0 4 3  0 0 3  0 0 0\n\
+        black polygon c1 0 0 12  0 0 3  0 4 3  1 4 3  1 0 3\nblack polygon c2 0 0 12  3 0 3  3 4 3  4 4 3  4 0 3\n\
+        black polygon c3 0 0 12  1 0 3  1 1 3  3 1 3  3 0 3\nblack polygon c4 0 0 12  1 3 3  1 4 3  3 4 3  3 3 3\n\
+        port polygon opening 0 0 12  1 1 3  1 3 3  3 3 3  3 1 3\n");
+    let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
+    let m = map(&s, 20_000, 1, &ports);
+    // View factor from a point at height h below a corner of an a × b rectangle parallel to it.
+    let corner = |a: f64, b: f64, h: f64| {
+        let (x, y) = (a / h, b / h);
+        let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+        (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / std::f64::consts::TAU
+    };
+    let hs = [0.01, 0.03, 0.1, 0.3, 1.0];
+    let pts: Vec<(Vec3, Vec3)> = hs.iter().map(|&h| (Vec3::new(2.0, 2.0, 3.0 - h as f32), Vec3::Z)).collect();
+    let cfg = EstimateConfig { gather: Some(0), ..EstimateConfig::default() };
+    let e = rendered(&s, m, &pts, &cfg, None);
+    for (h, v) in hs.iter().zip(e) {
+        let expect = std::f64::consts::PI * 4.0 * corner(1.0, 1.0, *h);
+        assert!((v / expect - 1.0).abs() < 0.03, "h = {h} m: {v:.4} vs {expect:.4} W/m²");
+    }
+}
+
+#[test]
 fn shadow_rays_give_a_tilted_sun_exactly_e_cos_theta() {
     // L = 1e6 in a 0.5° disc from 40° off the zenith: E = L Ω cos 40°.
     let (th, ph) = (40f64.to_radians(), 0.7f64);

@@ -10,10 +10,12 @@
 //! * The **wide** sources (sky, ground) are summed into one radiance
 //!   `L(ω)` (each source inside its own cone). Without ports, k stratified
 //!   cosine-weighted directions each add `π L(ω) / k`. With ports each port
-//!   polygon is sampled by area as well (`L cos θ cos θ_q A / (d² k)`), and
-//!   directions are split between the strategies so that none is counted
-//!   twice: a ray belongs to the first port it crosses, and hemisphere rays
-//!   that cross a port add nothing.
+//!   polygon is sampled by area as well (`L cos θ cos θ_q A / (d² k)`). A
+//!   direction through a port belongs to the first port it crosses, and is
+//!   shared between that port's strategy and the hemisphere's by the
+//!   balance heuristic (Veach's multiple importance sampling): area
+//!   sampling alone is unbounded for points near the port (a window's
+//!   blinds and sill, d² → 0), cosine sampling alone misses small openings.
 //!
 //! A ray counts with what passes to infinity: all if nothing is in its
 //! way (ports are antimatter, absent from the accelerator), the
@@ -43,6 +45,7 @@ const GRID_BLOCKS: usize = 4;
 struct Port {
     surface: u32,
     sampler: SurfaceSampler,
+    area: f64,
 }
 
 /// The ports of a scene and an accelerator over them alone.
@@ -101,7 +104,7 @@ impl<'a> DistantDirect<'a> {
             .iter()
             .enumerate()
             .filter(|(i, _)| is_port[*i])
-            .filter_map(|(i, s)| SurfaceSampler::new(&s.shape).map(|sampler| Port { surface: i as u32, sampler }))
+            .filter_map(|(i, s)| SurfaceSampler::new(&s.shape).map(|sampler| Port { surface: i as u32, area: sampler.area() as f64, sampler }))
             .collect();
         let ports = if ports.is_empty() || wide.is_empty() {
             None
@@ -147,6 +150,18 @@ impl<'a> DistantDirect<'a> {
         self.ports.as_ref()?.accel.intersect(ray, f32::INFINITY).map(|h| h.surface)
     }
 
+    /// The balance-heuristic weight of the hemisphere strategy along unit
+    /// `ray.d` (cosine `cos_r` to the normal): 1 unless it crosses a port,
+    /// whose area sampling has density d² / (A cos θ_q) there.
+    fn hemisphere_weight(&self, ray: &Ray, cos_r: f64) -> f32 {
+        let Some(ports) = &self.ports else { return 1.0 };
+        let Some(h) = ports.accel.intersect(ray, f32::INFINITY) else { return 1.0 };
+        let Some(port) = ports.ports.iter().find(|q| q.surface == h.surface) else { return 1.0 };
+        let p_port = (h.t as f64).powi(2) / (port.area * ray.d.dot(h.n).abs() as f64).max(1e-30);
+        let p_hemi = cos_r / std::f64::consts::PI;
+        (p_hemi / (p_hemi + p_port)) as f32
+    }
+
     /// Calls `f(irradiance share in W/m², path lengths)` for every
     /// unoccluded shadow sample of the distant sources from `q.p` (normal
     /// `q.n`) in the strata `q` names; path lengths as `q.report` asks (see
@@ -166,19 +181,18 @@ impl<'a> DistantDirect<'a> {
                 let cos_r = w.dot(n.as_dvec3()).max(0.0);
                 (w, (cos_r * omega) as f32)
             };
-            self.stratified(&strata, &dir, &|w| e.radiance(w), &|_| true, rng, f);
+            self.stratified(&strata, &dir, &|w| e.radiance(w), &|_| 1.0, rng, f);
         }
         if self.wide.is_empty() {
             return;
         }
         let hemi = |u: [f32; 2]| (cosine_hemisphere(n, u).as_dvec3(), std::f32::consts::PI);
-        // Directions through a port are the ports' to count.
-        let no_port = |ray: &Ray| self.first_port(ray).is_none();
+        let weight = |ray: &Ray| self.hemisphere_weight(ray, ray.d.dot(n) as f64);
         let radiance = |w: DVec3| self.wide_radiance(w);
-        self.stratified(&strata, &hemi, &radiance, &no_port, rng, f);
+        self.stratified(&strata, &hemi, &radiance, &weight, rng, f);
         let Some(ports) = &self.ports else { return };
         for port in &ports.ports {
-            let area = port.sampler.area() as f64;
+            let area = port.area;
             let dir = |u: [f32; 2]| {
                 let (q, nq) = port.sampler.sample(u);
                 let v = (q - p).as_dvec3();
@@ -186,17 +200,20 @@ impl<'a> DistantDirect<'a> {
                 let w = v / d2.sqrt();
                 let cos_r = w.dot(n.as_dvec3()).max(0.0);
                 let cos_q = w.dot(nq.as_dvec3()).abs();
-                (w, (cos_r * cos_q * area / d2.max(1e-30)) as f32)
+                // Integrand over the port's area, times this strategy's balance weight.
+                let p_port = d2 / (area * cos_q).max(1e-30);
+                let p_hemi = cos_r / std::f64::consts::PI;
+                (w, (cos_r * cos_q * area / d2.max(1e-30) * p_port / (p_port + p_hemi)) as f32)
             };
-            let mine = |ray: &Ray| self.first_port(ray) == Some(port.surface);
+            let mine = |ray: &Ray| if self.first_port(ray) == Some(port.surface) { 1.0 } else { 0.0 };
             self.stratified(&strata, &dir, &radiance, &mine, rng, f);
         }
     }
 
     /// One strategy's stratified samples: `dir` maps the unit square to
     /// directions and their integrand per measure, `radiance` is the
-    /// sources' radiance, `keep` says whether the strategy counts a ray.
-    fn stratified(&self, s: &Strata, dir: DirAt, radiance: &dyn Fn(DVec3) -> [f64; 3], keep: &dyn Fn(&Ray) -> bool, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+    /// sources' radiance, `weight` the strategy's share of a ray (0: not its own).
+    fn stratified(&self, s: &Strata, dir: DirAt, radiance: &dyn Fn(DVec3) -> [f64; 3], weight: &dyn Fn(&Ray) -> f32, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
         let (p, n) = (s.p, s.n);
         let side = (s.k as f32).sqrt().ceil() as u32;
         let scale = s.part.1 as f32 / s.k as f32;
@@ -214,11 +231,12 @@ impl<'a> DistantDirect<'a> {
             }
             let wf = w.as_vec3();
             let ray = Ray::new(offset_origin(p, n, wf), wf);
-            if !keep(&ray) {
+            let mis = weight(&ray);
+            if mis <= 0.0 {
                 continue;
             }
             let Some(through) = s.shadow.transmittance(&ray, f32::INFINITY) else { continue };
-            let mut share = l.map(|v| v as f32 * g * scale);
+            let mut share = l.map(|v| v as f32 * g * mis * scale);
             if through != [1.0; 3] {
                 share = [0, 1, 2].map(|c| share[c] * through[c]);
             }
