@@ -14,9 +14,17 @@
 //! Radiance also builds virtual light sources through these surfaces for
 //! its direct calculation, where `DxA DyA DzA` aim at the source; here
 //! nothing is virtual: photons and eye paths follow the redirected
-//! directions (one picked by coefficient, weighted so the sum is kept) and
-//! `DxA DyA DzA` read 0, as Radiance gives every ray that does not aim at
-//! a virtual source. The surface stores no photons and stops shadow rays.
+//! directions and `DxA DyA DzA` read 0, as Radiance gives every ray that
+//! does not aim at a virtual source. The surface stores no photons and
+//! stops shadow rays.
+//!
+//! The coefficient is a ratio of radiances (m_direct.c: an eye ray's value
+//! is coef × the value along its redirection), so an eye path picks a
+//! redirection by coefficient, weighted by their sum, while a photon's
+//! weight is the coefficient times |cos θout| dωout / (|cos θin| dωin),
+//! the flux that rule carries (dωout/dωin from the functions themselves).
+//! Radiance's virtual sources, with `-dj 0` shadow rays to their centres,
+//! count the relayed source's whole solid angle instead (dωout = dωin).
 
 use super::patterns::{Chains, PatternContext};
 use super::{Context, Lobe, Mode, Sample};
@@ -60,6 +68,48 @@ impl PrismAt<'_> {
         v.unwrap_or([(0.0, Vec3::ZERO); 2])
     }
 
+    /// The photons' weights: the coefficients times the change of
+    /// projected solid angle, |cos θout| dωout / (|cos θin| dωin), so that
+    /// photons carry the flux of Radiance's radiance rule (L along the
+    /// eye ray = coef × L along its redirection; the coefficient alone
+    /// would be a fraction of flux). dωout/dωin by finite differences of
+    /// the functions around the photon's direction; 0 where they fail.
+    fn photon_weights(&self, n: Vec3, r: [(f32, Vec3); 2]) -> [f32; 2] {
+        // The functions are in f64; the step in f32 directions keeps ~1e-4.
+        const H: f32 = 1e-3;
+        let d = self.at.d;
+        let cos_in = d.dot(n).abs();
+        if cos_in <= 0.0 {
+            return [0.0; 2];
+        }
+        let a = d.any_orthonormal_vector();
+        let turned = |t: Vec3, s: f32| PrismAt { at: PatternContext { d: (d + s * t).normalize(), ..self.at }, ..*self }.redirect(n);
+        // Each redirection's derivative along `t`, from the side where it holds.
+        let derivative = |t: Vec3| -> [Option<Vec3>; 2] {
+            let ahead = turned(t, H);
+            let mut behind = None;
+            [0, 1].map(|k| {
+                let (c, q) = r[k];
+                if c <= 0.0 {
+                    return None;
+                }
+                if ahead[k].0 > 0.0 {
+                    return Some((ahead[k].1 - q) / H);
+                }
+                let b = *behind.get_or_insert_with(|| turned(t, -H));
+                (b[k].0 > 0.0).then(|| (q - b[k].1) / H)
+            })
+        };
+        let (da, db) = (derivative(a), derivative(d.cross(a)));
+        [0, 1].map(|k| match (da[k], db[k]) {
+            (Some(u), Some(v)) => {
+                let w = r[k].0 * r[k].1.dot(n).abs() / cos_in * u.cross(v).length();
+                if w.is_finite() { w } else { 0.0 }
+            }
+            _ => 0.0,
+        })
+    }
+
     /// One redirection, picked by coefficient: photons by roulette (the
     /// rest is absorbed where the coefficients sum below 1), eye paths
     /// always (weighted by the sum), the preview the larger.
@@ -73,8 +123,9 @@ impl PrismAt<'_> {
             Mode::Preview => (usize::from(r[1].0 > r[0].0), r[0].0.max(r[1].0)),
             Mode::Radiance => (usize::from(rng.next_f32() * sum >= r[0].0), sum),
             Mode::Importance => {
-                let norm = sum.max(1.0);
-                let i = super::roulette(&[r[0].0 / norm, r[1].0 / norm], rng.next_f32())?;
+                let w = self.photon_weights(n, r);
+                let norm = (w[0] + w[1]).max(1.0);
+                let i = super::roulette(&[w[0] / norm, w[1] / norm], rng.next_f32())?;
                 (i, norm)
             }
         };
