@@ -2,9 +2,8 @@
 //! answers: direct arrival from a small lamp, the integrating sphere, time
 //! integrals of the estimators, energy conservation, the refractive delay of
 //! a dielectric slab, a spotlight's focal distance, direct light through
-//! glass and trans, a mirror's alternate material, a sphere glow's radius,
-//! and thread-count
-//! independence.
+//! glass and trans, the sun through prism1 panes, a mirror's alternate
+//! material, a sphere glow's radius, and thread-count independence.
 //!
 //! Each tolerance is derived in its test from the number of photons the
 //! checked quantity rests on (relative noise ≈ 1/√photons) plus the RGBE
@@ -32,6 +31,8 @@ mod glow;
 mod ior;
 #[path = "analytic/mirror.rs"]
 mod mirror;
+#[path = "analytic/prism.rs"]
+mod prism;
 #[path = "analytic/sphere.rs"]
 mod sphere;
 #[path = "analytic/spot.rs"]

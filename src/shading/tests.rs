@@ -1140,6 +1140,35 @@ fn prisms_redirect_photons_and_eye_paths() {
     });
 }
 
+#[test]
+fn prism_photons_carry_the_flux_of_the_radiance_rule() {
+    // Radiance's rule is L(eye ray) = coef · L(its redirection), so a
+    // photon along d leaving along q carries coef · |cos q| dω_q / (|cos d| dω_d).
+    // A tilt by 30° about y keeps solid angle: coef · cos θq / cos θd. The
+    // map q ∝ (dx, dy, 2 dz) has dω_q/dω_d = 2/|A d|³ (A = diag(1, 1, 2)):
+    // coef · 4 / |A d|⁴ in all. Coefficients of 3 make each weight above 1,
+    // so no roulette: the weight itself is the value.
+    let d = incoming(40.0);
+    let t = 30f32.to_radians();
+    let tilt = |v: Vec3| Vec3::new(v.x * t.cos() + v.z * t.sin(), v.y, -v.x * t.sin() + v.z * t.cos());
+    let want_q = tilt(d);
+    let tilted = 3.0 * want_q.z.abs() / d.z.abs();
+    let a_d = Vec3::new(d.x, d.y, 2.0 * d.z);
+    let stretched = 3.0 * 4.0 / a_d.length_squared().powi(2);
+    let tilt_m = format!("void prism1 m 5 3 Dx*{c}+Dz*{s} Dy Dz*{c}-Dx*{s} . 0 0", c = t.cos(), s = t.sin());
+    for (m, q, w) in [(tilt_m.as_str(), want_q, tilted), ("void prism1 m 5 3 Dx Dy 2*Dz . 0 0", a_d.normalize(), stretched)] {
+        assert!(w > 1.0);
+        with_material(m, d, |b| {
+            let s = b.sample(&Context::new(Mode::Importance), d, &mut Rng::new(1, 1)).expect("a photon goes on");
+            assert!((s.dir - q).length() < 1e-5, "{m}: {} vs {q}", s.dir);
+            assert!((s.weight[0] / w - 1.0).abs() < 2e-3, "{m}: weight {} vs {w}", s.weight[0]);
+            // Eye paths keep the coefficient, Radiance's rule.
+            let e = b.sample(&Context::new(Mode::Radiance), d, &mut Rng::new(1, 1)).expect("an eye path goes on");
+            assert_eq!(e.weight, [3.0; 3]);
+        });
+    }
+}
+
 // ---- plasdata, metdata, transdata ----
 
 #[test]
