@@ -61,7 +61,12 @@ CASES = {
 VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad", False),
             # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
             # ceiling points; Radiance's reference cannot see that light.
-            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True)}
+            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True),
+            # prism.cal's redirections shrink the sun's image (by 1/1.486, 1/1.191);
+            # Radiance's -dj 0 shadow rays to the virtual suns' centres count
+            # its whole solid angle. The replacements scale only those rays.
+            "prism1": ("prism1, relayed sun by the rule", "prism1.rad", "prism1_rule.rad", False),
+            "prism2": ("prism2, relayed sun by the rule", "prism2.rad", "prism2_rule.rad", False)}
 
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mixtex"]
