@@ -74,7 +74,7 @@ REFUSED = ["mixtex"]
 # modifier): an extra row each, against the same reference (glass: the
 # illum-free one). mirror's only opening is cut by antimatter (see the doc).
 PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "tfunc": "tfunc_mat", "trans": "yellow_trans",
-         "office": "window_glass"}
+         "office": "window_glass", "prism1": "prism1mat", "prism2": "prism2mat"}
 REF_OPTS = "-ab 10 -lr -12 -aa 0 -as 0 -lw 1e-6 -dj 0 -ds 0.05 -ad 4096".split()
 DIFFUSE = {"plastic", "plastic2", "trans"}
 
