@@ -64,7 +64,7 @@ fn sun() -> f64 {
 /// against `want`, with the gather (which adds these caustic photons at
 /// its point) and without it. Each point is a 1000-photon estimate
 /// (relative noise ≈ 1/√1000 = 3.2 %, 1.6 % for the mean of four); 2.5σ
-/// + 0.5 % indirect on the mean, 4σ each. Its disc (radius < 0.9 m at
+/// plus 0.5 % indirect on the mean, 4σ each. Its disc (radius < 0.9 m at
 /// the patch's density) stays inside the lit patch and the pane's shadow.
 fn check(prism: &str, x: f32, want: f64) {
     let r = renderer(prism);
