@@ -61,7 +61,12 @@ CASES = {
 VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad", False),
             # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
             # ceiling points; Radiance's reference cannot see that light.
-            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True)}
+            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True),
+            # prism.cal's redirections shrink the sun's image (by 1/1.486, 1/1.191);
+            # Radiance's -dj 0 shadow rays to the virtual suns' centres count
+            # its whole solid angle. The replacements scale only those rays.
+            "prism1": ("prism1, relayed sun by the rule", "prism1.rad", "prism1_rule.rad", False),
+            "prism2": ("prism2, relayed sun by the rule", "prism2.rad", "prism2_rule.rad", False)}
 
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mixtex"]
@@ -69,7 +74,7 @@ REFUSED = ["mixtex"]
 # modifier): an extra row each, against the same reference (glass: the
 # illum-free one). mirror: the glass pane inside its end wall, larger than the opening the antimatter cuts.
 PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "mirror": "glass_blue", "tfunc": "tfunc_mat", "trans": "yellow_trans",
-         "office": "window_glass"}
+         "office": "window_glass", "prism1": "prism1mat", "prism2": "prism2mat"}
 REF_OPTS = "-ab 10 -lr -12 -aa 0 -as 0 -lw 1e-6 -dj 0 -ds 0.05 -ad 4096".split()
 DIFFUSE = {"plastic", "plastic2", "trans"}
 
