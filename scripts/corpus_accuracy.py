@@ -332,7 +332,9 @@ def main():
     for c, variant, port in jobs:
         refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]
-        if a.dj_samples:
+        # The prisms' rule variants already correct the -dj 0 virtual suns
+        # (coef/J on those rays); jittered rays with coef/J would undo it twice.
+        if a.dj_samples and not (variant and c in ("prism1", "prism2")):
             mean = [m + d for m, d in zip(mean, jitter_correction(c, env, a.dj_samples, variant))]
         spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
         t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port, variant)
