@@ -305,6 +305,29 @@ fn exr_mean(path: &Path) -> f64 {
 }
 
 #[test]
+fn cube_shadow_samples_change_the_noise_not_the_light() {
+    // --shadow-samples reaches cubes (16 by default there): the direct
+    // arrivals differ pixel by pixel, the total light does not.
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let scene = cornell();
+    let cube = |extra: &[&str], name: &str| {
+        let npy = dir.path().join(name);
+        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "24", "-y", "24"];
+        args.extend(["--times", "0..6ns:30", "-o", npy.to_str().unwrap()]);
+        args.extend(extra);
+        let o = run(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        slowlight::output::npy::read_npy_f32(&npy).unwrap().1
+    };
+    let (a, b) = (cube(&[], "a.npy"), cube(&["--shadow-samples", "1"], "b.npy"));
+    assert_ne!(a, b, "--shadow-samples 1 gave the default cube");
+    let (sa, sb): (f64, f64) = (a.iter().map(|&v| v as f64).sum(), b.iter().map(|&v| v as f64).sum());
+    assert!(sa > 0.0 && (sb / sa - 1.0).abs() < 0.05, "total {sb:.4e} vs {sa:.4e}");
+}
+
+#[test]
 fn cube_bin_agrees_with_a_single_frame() {
     let dir = tempfile::tempdir().unwrap();
     let map = small_map(dir.path());

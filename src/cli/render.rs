@@ -13,7 +13,7 @@ use crate::base::TimeBins;
 use crate::map::file::load_tpm;
 use crate::output::write_image;
 use crate::pipeline::passes::{describe_passes, PassOf};
-use crate::pipeline::renderer::FRAME_SHADOW_SAMPLES;
+use crate::pipeline::renderer::{CUBE_SHADOW_SAMPLES, FRAME_SHADOW_SAMPLES};
 use crate::pipeline::{CubeConfig, EstimateConfig, FrameConfig, Passes};
 use crate::output::partial::{write_partial, PartialHeader, PassPart};
 use crate::output::ImageMeta;
@@ -55,11 +55,12 @@ pub struct RenderArgs {
     /// estimates (direct light is still traced per pixel).
     #[arg(long)]
     pub no_interp: bool,
-    /// Frames: shadow rays per light source at each visible point, as strata
-    /// over the source (default 4). More give smoother penumbrae at the cost
-    /// of as many more rays.
-    #[arg(long, default_value_t = FRAME_SHADOW_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=4096))]
-    pub shadow_samples: u32,
+    /// Shadow rays per light source at each visible point, as strata over
+    /// the source (default 4 in frames, 16 in cubes). More give smoother
+    /// penumbrae, and in cubes direct arrivals closer to the truth, at the
+    /// cost of as many more rays.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub shadow_samples: Option<u32>,
     /// PNG exposure multiplier (default: automatic, stated).
     #[arg(long)]
     pub exposure: Option<f32>,
@@ -237,7 +238,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
     };
     for (estimate, outputs) in jobs {
         let rows = a.shard.map_or(ALL_ROWS, |s| shard_rows(height, s.index, s.of));
-        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, shadow_samples: a.shadow_samples, progress: true, rows };
+        let frame = FrameConfig { view: view.clone(), width, height, time: a.time, estimate, spp: a.spp, interpolate: !a.no_interp, shadow_samples: a.shadow_samples.unwrap_or(if a.times.is_some() { CUBE_SHADOW_SAMPLES } else { FRAME_SHADOW_SAMPLES }), progress: true, rows };
         let job = FrameJob { frame, exposure: a.exposure, outputs, shard: a.shard, pass_of: a.passes.pass_of };
         match a.times {
             Some((t0, t1, count)) => {
@@ -284,6 +285,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         bins,
         estimate: f.estimate.clone(),
         spp: f.spp,
+        shadow_samples: f.shadow_samples,
         exposure: job.exposure,
         progress: true,
         rows: f.rows,

@@ -141,6 +141,10 @@ pub struct CubeConfig {
     /// Resolved as `steady`: the cube gathers in 3D with the steady bandwidth.
     pub estimate: EstimateConfig,
     pub spp: u32,
+    /// Shadow rays per source at each pixel ([`CUBE_SHADOW_SAMPLES`] by
+    /// default): in the Cornell cube the direct part's sampling is most of
+    /// the error against mitransient (docs/scale.md).
+    pub shadow_samples: u32,
     /// PNG exposure; `None` chooses one from the steady image.
     pub exposure: Option<f32>,
     pub progress: bool,
@@ -158,6 +162,7 @@ impl CubeConfig {
             bins,
             estimate: EstimateConfig { n: 500, ..EstimateConfig::default() },
             spp: 1,
+            shadow_samples: CUBE_SHADOW_SAMPLES,
             exposure: None,
             progress: false,
             rows: ALL_ROWS,
@@ -307,7 +312,7 @@ impl Renderer {
         }
         let steady = cfg.estimate.as_steady();
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
-        let (ctx, resolved) = self.context(&steady, None, CUBE_SHADOW_SAMPLES)?;
+        let (ctx, resolved) = self.context(&steady, None, cfg.shadow_samples.max(1))?;
         let clock = cfg.estimate.clock;
         let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering cube"));
