@@ -61,7 +61,11 @@ CASES = {
 VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad", False),
             # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
             # ceiling points; Radiance's reference cannot see that light.
-            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True)}
+            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True),
+            # rtrace passes light that is not from a light source through
+            # tfunc's transfunc window diffusely, slowlight by the function: the
+            # sky as light panels, which rtrace evaluates the function towards.
+            "tfunc": ("tfunc, sky as light panels", "sunset_sky.rad", "tfunc_panels.rad", True)}
 
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mixtex"]
@@ -291,7 +295,10 @@ def main():
         return
     rows, detail = [], []
     jobs = [(c, False, False) for c in cases] + [(c, True, False) for c in cases if c in VARIANTS]
-    jobs += [(c, c in VARIANTS, True) for c in cases if c in PORTS]
+    # Ports rows: against the case as given, and against its variant; not
+    # against a reference only the variant makes meaningful (glass's illum).
+    jobs += [(c, False, True) for c in cases if c in PORTS and not (c in VARIANTS and not VARIANTS[c][3])]
+    jobs += [(c, True, True) for c in cases if c in PORTS and c in VARIANTS]
     for c, variant, port in jobs:
         refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]

@@ -916,6 +916,50 @@ fn function_materials_match_rtrace() {
     assert_eq!(lines, 16);
 }
 
+#[test]
+fn transfunc_matches_rtrace() {
+    // tests/data/materials/rtrace_tfunc.txt (make_reference_tfunc.sh there):
+    // transfunc with aniso.cal's absdf (the corpus's tfunc window and a
+    // rougher one with a coloured, skewed frame), reflection and
+    // transmission, seen from the front and the back.
+    let text = include_str!("../../tests/data/materials/rtrace_tfunc.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "tfunc" => "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .7 .5 .05 .8 .9 .3 .1 1 1 0",
+            _ => "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .9 .9 .05 .8 .9 .1 .02 0 1 0",
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 24);
+}
+
+#[test]
+fn transfunc_photons_carry_its_albedo() {
+    // Photons' weights (π·f for the cosine-sampled function, both sides)
+    // against the quadrature of `eval`, which transfunc_matches_rtrace ties
+    // to Radiance; aniso.cal's transmission integrates to about cos θi, not 1.
+    let m = "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .7 .5 .05 .8 .9 .3 .1 1 1 0";
+    for (name, d, seed) in [("front", incoming(30.0), 11), ("back", -incoming(50.0), 12)] {
+        with_material(m, d, |b| {
+            let want = integrated_albedo(b, d);
+            let (s, e) = sampled_albedo(b, Mode::Importance, d, seed);
+            assert_close(&format!("transfunc {name}"), s, want, e.map(|e| 5.0 * e + 2e-3));
+        });
+    }
+}
+
 // ---- BRTDfunc ----
 
 /// The Bsdf at a hit on a polygon z = 0 of material `m` (FILE: a file of
