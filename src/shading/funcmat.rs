@@ -15,14 +15,20 @@
 //! Eye paths see the highlight only towards sources (shadow rays through
 //! [`FuncAt::eval`]), as Radiance does: it traces no rays for it. Photons
 //! play roulette over the lobes by albedo; the highlight, whose albedo is
-//! unknown, is chosen with probability mean(s) and sampled by cosine on its
-//! side, so its weight is f·cos/pdf = π·f (unbounded where f·π > 1, as an
-//! energy-gaining function allows). The solid angle ω of the fourth
+//! unknown, is chosen with probability mean(s) (mean(ts) behind) and its
+//! direction drawn from a mixture that needs nothing of f: half by cosine
+//! on its side, half from Phong lobes cosᵏ of exponents 10, 100, 1000 and
+//! 10000 about the mirror direction (behind: straight on), where most
+//! functions peak, so a narrow lobe (the corpus's tfunc: widths of
+//! 0.02–0.2 rad) is not found by one photon in a hundred with a weight of
+//! a hundred. The weight f·cos/pdf is unbiased for any f (the cosine part
+//! covers the hemisphere) and unbounded where f·cos exceeds the mixture,
+//! as an energy-gaining function allows. The solid angle ω of the fourth
 //! argument is 0: photons and shadow rays carry no source size.
 
 use super::patterns::{Chains, PatternContext};
 use super::{lambert, mean, scale, Context, Lobe, Mode, Sample};
-use crate::base::sampling::Rng;
+use crate::base::sampling::{basis, Rng};
 use crate::scene::model::FuncKind;
 use crate::scene::{ModifierId, Rgb};
 use glam::Vec3;
@@ -131,14 +137,19 @@ impl FuncAt<'_> {
             hit
         })?;
         let side = if i % 2 == 0 { n } else { -n };
-        let dir = lambert::sample(side, [u[1], u[2]]);
-        let (k, lobe) = match i {
-            0 => (1.0, Lobe::DiffuseReflection),
-            1 => (1.0, Lobe::DiffuseTransmission),
-            // f cos / (cos / π).
-            2 => (PI * self.f(d, n, dir), Lobe::SpecularReflection),
-            _ => (PI * self.f(d, n, dir), Lobe::SpecularTransmission),
-        };
+        if i < 2 {
+            let dir = lambert::sample(side, [u[1], u[2]]);
+            let lobe = if i == 0 { Lobe::DiffuseReflection } else { Lobe::DiffuseTransmission };
+            return Some(Sample { dir, weight: scale(lobes[i], 1.0 / p[i]), prob: 1.0, lobe, delta: false, medium: None });
+        }
+        let axis = highlight_axis(d, n, i == 2);
+        let dir = mixture_sample(axis, side, rng.next_f32(), [u[1], u[2]]);
+        let pdf = mixture_pdf(axis, side, dir);
+        if pdf <= 0.0 {
+            return None; // a Phong direction below the surface
+        }
+        let k = self.f(d, n, dir) * dir.dot(side) / pdf;
+        let lobe = if i == 2 { Lobe::SpecularReflection } else { Lobe::SpecularTransmission };
         (k > 0.0).then_some(Sample { dir, weight: scale(lobes[i], k / p[i]), prob: 1.0, lobe, delta: false, medium: None })
     }
 
@@ -146,10 +157,48 @@ impl FuncAt<'_> {
     /// highlight samples where f is 0 (absorbed) left out (tests).
     #[cfg(test)]
     pub fn importance_pdf(&self, d: Vec3, n: Vec3, wi: Vec3) -> f32 {
-        let mut p = self.m.lobes().map(mean);
-        if self.f(d, n, wi) <= 0.0 {
-            (p[2], p[3]) = (0.0, 0.0);
-        }
-        (p[0] + p[2]) * lambert::eval(n, wi) + (p[1] + p[3]) * lambert::eval(-n, wi)
+        let p = self.m.lobes().map(mean);
+        let d = d.normalize();
+        let f = self.f(d, n, wi) > 0.0;
+        let highlight = |i: usize, side: Vec3| if f && p[i] > 0.0 { p[i] * mixture_pdf(highlight_axis(d, n, i == 2), side, wi) } else { 0.0 };
+        p[0] * lambert::eval(n, wi) + p[1] * lambert::eval(-n, wi) + highlight(2, n) + highlight(3, -n)
     }
+}
+
+/// Exponents of the Phong lobes photons draw highlights from (half of the
+/// mixture, an eighth each; lobes about 0.4, 0.14, 0.045 and 0.014 rad wide).
+const PHONG: [f32; 4] = [10.0, 100.0, 1000.0, 10000.0];
+
+/// Where a highlight is looked for: the mirror direction of unit `d` about
+/// `n` (on d's side), or straight on behind.
+fn highlight_axis(d: Vec3, n: Vec3, reflect: bool) -> Vec3 {
+    if reflect {
+        (d - 2.0 * d.dot(n) * n).normalize()
+    } else {
+        d
+    }
+}
+
+/// A direction of the mixture: by cosine about `side` for `pick` < ½, else
+/// from the Phong lobe `pick` falls on about `axis` (maybe below the surface).
+fn mixture_sample(axis: Vec3, side: Vec3, pick: f32, u: [f32; 2]) -> Vec3 {
+    if pick < 0.5 {
+        return lambert::sample(side, u);
+    }
+    let k = PHONG[(((pick - 0.5) * 8.0) as usize).min(3)];
+    let z = u[0].powf(1.0 / (k + 1.0));
+    let r = ((1.0 - z) * (1.0 + z)).max(0.0).sqrt();
+    let phi = 2.0 * PI * u[1];
+    let (t, b) = basis(axis);
+    (t * (r * phi.cos()) + b * (r * phi.sin()) + axis * z).normalize()
+}
+
+/// The mixture's density at unit `w`, 0 off the side of `side`.
+fn mixture_pdf(axis: Vec3, side: Vec3, w: Vec3) -> f32 {
+    if w.dot(side) <= 0.0 {
+        return 0.0;
+    }
+    let c = w.dot(axis).max(0.0) as f64;
+    let phong: f64 = PHONG.iter().map(|&k| (k as f64 + 1.0) / (2.0 * std::f64::consts::PI) * c.powf(k as f64)).sum();
+    0.5 * lambert::eval(side, w) + (0.125 * phong) as f32
 }
