@@ -17,8 +17,12 @@
 //! Gaussian exp(−x²/αu² − y²/αv²)/(π αu αv), weighted by f cos/pdf.
 //! Transmission (trans2) samples the same Gaussian about the unrefracted
 //! direction (the point d + x u + y v, normalised) and its f·cos is (1−s)·t·ts·C
-//! times that density, so a sample carries exactly its reflectance;
-//! aniso.c's evaluation of this lobe is a different, unnormalised Gaussian.
+//! times that density, as Radiance's rays sample it from the eye's side, so
+//! an eye sample carries exactly its reflectance. That lobe is not
+//! reciprocal: a photon, sampled the same way about its own direction,
+//! carries the adjoint's f·cos/pdf (`Aniso::adjoint_transmission`).
+//! aniso.c's evaluation of this lobe towards light sources is a different,
+//! unnormalised Gaussian (not followed: docs/corpus-accuracy.md, trans2).
 //! Directions sent to the wrong side are absorbed, as in Radiance. A zero
 //! projection of the orientation takes any tangent and the quadratic mean
 //! roughness (getacoords).
@@ -179,8 +183,9 @@ impl Aniso {
     }
 
     /// Samples lobe `i` (0 diffuse reflection, 1 diffuse transmission, 2
-    /// highlight, 3 rough transmission) with weight `c` times its own factor.
-    fn sample_lobe(&self, i: usize, c: Rgb, f: &Frame, d: Vec3, v: [f32; 2]) -> Option<Sample> {
+    /// highlight, 3 rough transmission) with weight `c` times its own factor
+    /// (for a `photon`, the adjoint's).
+    fn sample_lobe(&self, i: usize, c: Rgb, f: &Frame, d: Vec3, v: [f32; 2], photon: bool) -> Option<Sample> {
         let n = f.n;
         let (dir, k, lobe) = match i {
             0 => (lambert::sample(n, v), 1.0, Lobe::DiffuseReflection),
@@ -189,7 +194,10 @@ impl Aniso {
                 let (w, k) = f.sample_reflection(d, v)?;
                 (w, k, Lobe::SpecularReflection)
             }
-            _ => (f.sample_transmission(d, v)?, 1.0, Lobe::SpecularTransmission),
+            _ => {
+                let w = f.sample_transmission(d, v)?;
+                (w, if photon { Self::adjoint_transmission(f, d, w) } else { 1.0 }, Lobe::SpecularTransmission)
+            }
         };
         Some(Sample { dir, weight: scale(c, k), prob: 1.0, lobe, delta: false, medium: None })
     }
@@ -224,7 +232,7 @@ impl Aniso {
                         continue;
                     }
                     if pick < p[i] {
-                        return self.sample_lobe(i, scale(lobes[i], 1.0 / p[i]), &f, d, [u[1], u[2]]);
+                        return self.sample_lobe(i, scale(lobes[i], 1.0 / p[i]), &f, d, [u[1], u[2]], true);
                     }
                     pick -= p[i];
                 }
@@ -237,10 +245,26 @@ impl Aniso {
                 }
                 let (i, c) = if rng.next_f32() * (pr + pt) < pr { (2, self.spec_r) } else { (3, self.spec_t) };
                 let p = if i == 2 { pr } else { pt };
-                self.sample_lobe(i, scale(c, (pr + pt) / p), &f, d, [rng.next_f32(), rng.next_f32()])
+                self.sample_lobe(i, scale(c, (pr + pt) / p), &f, d, [rng.next_f32(), rng.next_f32()], false)
             }
             Mode::Preview => super::lobes::preview_reflection(self.spec_r, d, n),
         }
+    }
+
+    /// The weight per unit transmittance of a photon along unit `d` sent to
+    /// `w` by [`Frame::sample_transmission`]: the rough transmission is
+    /// defined by the eye's side (Radiance samples the light's direction
+    /// about the eye ray's), f(w, −d) = T(−w → −d)/cos θd, and is not
+    /// reciprocal, so the photon carries f·cos θw / pdf(w) = T(−w → −d)
+    /// cos θw / (cos θd T(d → w)), not 1.
+    fn adjoint_transmission(f: &Frame, d: Vec3, w: Vec3) -> f32 {
+        let pdf = f.transmission(d, w);
+        let eye = Frame { n: -f.n, v: -f.v, ..*f };
+        let (cos_w, cos_d) = (w.dot(f.n).abs(), d.dot(f.n).abs());
+        if pdf <= 0.0 || cos_d <= 0.0 {
+            return 0.0;
+        }
+        eye.transmission(-w, -d) * cos_w / (cos_d * pdf)
     }
 
     /// f·cos θi of all four lobes towards unit `wi`, for unit `d` onto the surface.

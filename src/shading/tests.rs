@@ -632,6 +632,49 @@ fn anisotropic_ward_sampling_matches_eval() {
 }
 
 #[test]
+fn trans2_photons_carry_the_adjoint_of_the_eye_lobe() {
+    // The rough transmission is the eye's: Radiance samples the light's
+    // side about the eye ray, and `eval` is that density. Photons through it
+    // must deliver, per solid angle of their exit w, f(w ← −d)·cos θw =
+    // eval from the far side × cos θw / cos θd; at 50° the lobe is far from
+    // reciprocal (a photon's weight of 1 is off by up to 60 % in these cells).
+    let m = Material::Trans2 { color: [1.0; 3], spec: 0.0, rough: [0.15, 0.3], trans: 1.0, tspec: 1.0, orient: Orient::Fixed(Vec3::X) };
+    let b = bsdf(m);
+    let eye = Bsdf { n: -Vec3::Z, front: false, ..b };
+    let d = incoming(50.0);
+    let ctx = Context::new(Mode::Radiance);
+    let g = |w: Vec3| mean(eye.eval(&ctx, -w, -d)) as f64 * (w.z / d.z) as f64;
+    // Cells about the straight-on direction (θ 130°, φ 0).
+    let (nt, np, n) = (6usize, 8usize, 400_000);
+    let (t0, dt, p0, dp) = (105f64.to_radians(), 10f64.to_radians(), -0.8f64, 0.2f64);
+    let (mut sum, mut sum2) = (vec![0.0f64; nt * np], vec![0.0f64; nt * np]);
+    let mut rng = Rng::new(41, 3);
+    for _ in 0..n {
+        let Some(s) = b.sample(&Context::new(Mode::Importance), d, &mut rng) else { continue };
+        let (t, p) = ((s.dir.z as f64).acos(), (s.dir.y as f64).atan2(s.dir.x as f64));
+        let (i, j) = (((t - t0) / dt).floor(), ((p - p0) / dp).floor());
+        if (0.0..nt as f64).contains(&i) && (0.0..np as f64).contains(&j) {
+            let w = mean(s.apply([1.0; 3])) as f64;
+            sum[i as usize * np + j as usize] += w;
+            sum2[i as usize * np + j as usize] += w * w;
+        }
+    }
+    let mut checked = 0;
+    for i in 0..nt {
+        for j in 0..np {
+            let ta = t0 + i as f64 * dt;
+            let pa = p0 + j as f64 * dp;
+            let want = integrate(&g, (ta, ta + dt), (pa, pa + dp), 12);
+            let (m, m2) = (sum[i * np + j] / n as f64, sum2[i * np + j] / n as f64);
+            let se = ((m2 - m * m) / n as f64).sqrt();
+            assert!((m - want).abs() <= 5.0 * se + 1e-4, "cell θ {:.0}° φ {pa:.1}: photons {m} ± {se} vs {want}", ta.to_degrees());
+            checked += (want > 1e-3) as usize;
+        }
+    }
+    assert!(checked >= 20, "{checked}");
+}
+
+#[test]
 fn anisotropic_ward_is_reciprocal_and_oriented() {
     let b = bsdf(plastic2([0.6, 0.5, 0.4], 0.3, [0.1, 0.3], false));
     let ctx = Context::new(Mode::Importance);
