@@ -21,8 +21,10 @@ below 2 % of the brightest; 16 are taken evenly along the list. Each point
 is lifted 1 mm (scene units: 1e-3, office 0.0131 = 1 mm) along the normal
 turned towards the eye.
 
-Besides the cases as given: glass against a reference whose illum window
-is replaced by its glass (VARIANTS), and the daylit cases with photon
+Besides the cases as given: variants with some files replaced, for the
+reference only or for both programs (VARIANTS: glass's illum window as its
+glass, spectra without its smooth metals, tfunc's sky as light panels), and
+the daylit cases with photon
 ports on their window (PORTS). References are cached in CORPUS_WORK
 (default /tmp/corpus-accuracy) by the points' text.
 """
@@ -51,21 +53,28 @@ CASES = {
         "prism1", "prism2", "trans2", "wgmdf"]},
     "office": ("office", "fish.vp", "3934284226", 1e-3 / 0.0762),
 }
-# Cases whose Radiance reference also runs on changed files: case ->
-# (its own name, file replaced, replacement in DATA, whether slowlight
-# reads the replacement too or only the reference does). glass's window is an
+# Cases whose Radiance reference also runs on changed files: case -> list
+# of (row name, {file replaced: replacement in DATA}, whether slowlight reads
+# the replacements too or only the reference does[, {reference option: value}
+# replacing REF_OPTS's]). glass's window is an
 # illum made by mkillum from the original sunset.hdr, not the stand-in sky
 # slowlight and rtrace both see through it: rtrace takes the illum's
 # recorded distribution as the window's light, slowlight (like Radiance's
 # photon map) its alternate material, clear glass.
-VARIANTS = {"glass": ("glass, illum as its glass", "glass_ill.rad", "glass_noillum.rad", False),
+VARIANTS = {"glass": [("glass, illum as its glass", {"glass_ill.rad": "glass_noillum.rad"}, False)],
             # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
             # ceiling points; Radiance's reference cannot see that light.
-            "spectra": ("spectra, no smooth metals", "spectral_objs.rad", "spectral_objs_nometal.rad", True),
+            "spectra": [("spectra, no smooth metals", {"spectral_objs.rad": "spectral_objs_nometal.rad"}, True)],
             # rtrace passes light that is not from a light source through
             # tfunc's transfunc window diffusely, slowlight by the function: the
-            # sky as light panels, which rtrace evaluates the function towards.
-            "tfunc": ("tfunc, sky as light panels", "sunset_sky.rad", "tfunc_panels.rad", True)}
+            # sky as light panels, which rtrace evaluates the function towards;
+            # and the same with a rougher lobe, which rtrace's ambient rays converge on.
+            # The reference of these jitters its source samples (-dj 1): with
+            # -dj 0 rtrace takes each panel at one point from the window's
+            # ambient hits, where the function is far from constant over it.
+            "tfunc": [("tfunc, sky as light panels", {"sunset_sky.rad": "tfunc_panels.rad"}, True, {"-dj": "1"}),
+                      ("tfunc, sky as light panels, rough lobe",
+                       {"sunset_sky.rad": "tfunc_panels.rad", "illum_tfunc.rad": "illum_tfunc_rough.rad"}, True, {"-dj": "1"})]}
 
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mixtex"]
@@ -98,13 +107,19 @@ def nice(cmd):
     return ["nice", "-n", "10", *cmd]
 
 
-def case_files(case, variant=False):
+def case_files(case, variant=None):
+    """The case's folder and files, with variant `variant`'s replacements (an index of VARIANTS[case])."""
     folder = CORPUS / CASES.get(case, ("renders",))[0]
     files = (folder / f"{case}.files").read_text().split()
-    if variant:
-        _, old, new, _ = VARIANTS[case]
-        files = [str(DATA / new) if f == old else f for f in files]
+    if variant is not None:
+        repl = VARIANTS[case][variant][1]
+        files = [str(DATA / repl[f]) if f in repl else f for f in files]
     return folder, files
+
+
+def tag(variant):
+    """File name suffix of a variant (None: the case as given)."""
+    return "" if variant is None else "-variant" if variant == 0 else f"-variant{variant}"
 
 
 def tokens(path):
@@ -191,10 +206,10 @@ def make_points(case, env, n_pts=16):
     print(f"{case}: {len(cand)} diffuse hits, {len(lit)} lit, {len(chosen)} points", file=sys.stderr)
 
 
-def octree(case, env, variant=False):
+def octree(case, env, variant=None):
     folder, files = case_files(case, variant)
     WORK.mkdir(parents=True, exist_ok=True)
-    oct_ = WORK / f"{case}{'-variant' if variant else ''}.oct"
+    oct_ = WORK / f"{case}{tag(variant)}.oct"
     stale = oct_.exists() and any((folder / f).stat().st_mtime > oct_.stat().st_mtime for f in files)
     if not oct_.exists() or stale:
         with open(oct_, "w") as f:
@@ -211,14 +226,18 @@ def values(text):
     return [sum(map(float, l.split()[:3])) / 3 for l in text.splitlines() if l.strip()]
 
 
-def reference(case, env, runs, variant=False):
+def reference(case, env, runs, variant=None):
     """Radiance's values, runs x points, and the time per run; cached in
     WORK by the points' text and a variant's file (the reference does not depend on slowlight)."""
     folder, _ = case_files(case)
     oct_, pts = octree(case, env, variant), read_points(case)
-    # A variant's replacement file is part of the key: editing it makes a new reference.
-    key = pts + ((DATA / VARIANTS[case][2]).read_text() if variant else "")
-    cache = WORK / f"{case}{'-variant' if variant else ''}.ref-{hashlib.sha1(key.encode()).hexdigest()[:12]}-{runs}.json"
+    # A variant's replacement files are part of the key: editing one makes a new reference.
+    key = pts + ("".join((DATA / n).read_text() for n in VARIANTS[case][variant][1].values()) if variant is not None else "")
+    ref_opts = list(REF_OPTS)
+    for o, v in (VARIANTS[case][variant][3] if variant is not None and len(VARIANTS[case][variant]) > 3 else {}).items():
+        ref_opts[ref_opts.index(o) + 1] = v
+        key += f" {o} {v}"
+    cache = WORK / f"{case}{tag(variant)}.ref-{hashlib.sha1(key.encode()).hexdigest()[:12]}-{runs}.json"
     if cache.exists():
         return json.loads(cache.read_text())
     # The office has no render.opt: its rif sets no rendering options.
@@ -227,7 +246,7 @@ def reference(case, env, runs, variant=False):
     for k in range(runs):
         if k:
             time.sleep(1.1)  # -u+ seeds from the clock
-        out.append(values(run(nice(["rtrace", "-h", "-I", *REF_OPTS, *opts, str(oct_)]), folder, env, pts)))
+        out.append(values(run(nice(["rtrace", "-h", "-I", *ref_opts, *opts, str(oct_)]), folder, env, pts)))
     res = [out, (time.time() - t0) / runs]
     cache.write_text(json.dumps(res))
     return res
@@ -244,10 +263,11 @@ def refusals(env, exe):
     return out
 
 
-def slowlight(case, env, exe, photons, n, gathers, port=False, variant=False):
-    variant = variant and VARIANTS[case][3]
+def slowlight(case, env, exe, photons, n, gathers, port=False, variant=None):
+    if variant is not None and not VARIANTS[case][variant][2]:
+        variant = None  # the reference's change only
     folder, files = case_files(case, variant)
-    tpm = WORK / f"{case}{'-variant' if variant else ''}{'-port' if port else ''}.tpm"
+    tpm = WORK / f"{case}{tag(variant)}{'-port' if port else ''}.tpm"
     pts = read_points(case)
     t0 = time.time()
     mk = [exe, "mkpmap", "-fo+", "-apt", str(tpm), photons, CASES[case][2]]
@@ -294,17 +314,17 @@ def main():
             make_points(c, env)
         return
     rows, detail = [], []
-    jobs = [(c, False, False) for c in cases] + [(c, True, False) for c in cases if c in VARIANTS]
-    # Ports rows: against the case as given, and against its variant; not
-    # against a reference only the variant makes meaningful (glass's illum).
-    jobs += [(c, False, True) for c in cases if c in PORTS and not (c in VARIANTS and not VARIANTS[c][3])]
-    jobs += [(c, True, True) for c in cases if c in PORTS and c in VARIANTS]
+    jobs = [(c, None, False) for c in cases] + [(c, k, False) for c in cases for k in range(len(VARIANTS.get(c, [])))]
+    # Ports rows: against the case as given, and against its first variant;
+    # not against a reference only the variant makes meaningful (glass's illum).
+    jobs += [(c, None, True) for c in cases if c in PORTS and not (c in VARIANTS and not VARIANTS[c][0][2])]
+    jobs += [(c, 0, True) for c in cases if c in PORTS and c in VARIANTS]
     for c, variant, port in jobs:
         refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]
         spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
         t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port, variant)
-        name = (VARIANTS[c][0] if variant else c) + (f", -apo {PORTS[c]}" if port else "")
+        name = (VARIANTS[c][variant][0] if variant is not None else c) + (f", -apo {PORTS[c]}" if port else "")
         row = [name, str(len(mean)), f"{t_ref:.0f} s", pct(statistics.median(spread)), pct(max(spread)), f"{t_map:.0f} s"]
         for g, (v, t) in res.items():
             err = [abs(s - r) / r for s, r in zip(v, mean)]

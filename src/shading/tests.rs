@@ -1001,6 +1001,16 @@ fn transfunc_photons_carry_its_albedo() {
             assert_close(&format!("transfunc {name}"), s, want, e.map(|e| 5.0 * e + 2e-3));
         });
     }
+    // At 75° the lobes are too narrow in φ for `integrated_albedo`; aniso.cal's
+    // formulas integrated on a 2000 × 4000 grid (numpy, outside this crate):
+    // ∫ arefl cos = 0.81392, ∫ axmit cos = 0.27114, so the albedo is
+    // 0.266 C + 0.05 · 0.81392 + 0.684 C · 0.27114.
+    let d = incoming(75.0);
+    with_material(m, d, |b| {
+        let want = [0.9, 0.7, 0.5].map(|c| 0.266 * c + 0.05 * 0.81392 + 0.684 * c * 0.27114);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 13);
+        assert_close("transfunc grazing", s, want, e.map(|e| 5.0 * e + 2e-3));
+    });
 }
 
 // ---- BRTDfunc ----
