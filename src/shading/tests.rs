@@ -637,7 +637,7 @@ fn trans2_photons_carry_the_adjoint_of_the_eye_lobe() {
     // side about the eye ray, and `eval` is that density. Photons through it
     // must deliver, per solid angle of their exit w, f(w ← −d)·cos θw =
     // eval from the far side × cos θw / cos θd; at 50° the lobe is far from
-    // reciprocal (a photon's weight of 1 is off by up to 60 % in these cells).
+    // reciprocal (with a photon's weight of 1 a cell reads 0.0030 against 0.0045).
     let m = Material::Trans2 { color: [1.0; 3], spec: 0.0, rough: [0.15, 0.3], trans: 1.0, tspec: 1.0, orient: Orient::Fixed(Vec3::X) };
     let b = bsdf(m);
     let eye = Bsdf { n: -Vec3::Z, front: false, ..b };
