@@ -632,6 +632,49 @@ fn anisotropic_ward_sampling_matches_eval() {
 }
 
 #[test]
+fn trans2_photons_carry_the_adjoint_of_the_eye_lobe() {
+    // The rough transmission is the eye's: Radiance samples the light's
+    // side about the eye ray, and `eval` is that density. Photons through it
+    // must deliver, per solid angle of their exit w, f(w ← −d)·cos θw =
+    // eval from the far side × cos θw / cos θd; at 50° the lobe is far from
+    // reciprocal (with a photon's weight of 1 a cell reads 0.0030 against 0.0045).
+    let m = Material::Trans2 { color: [1.0; 3], spec: 0.0, rough: [0.15, 0.3], trans: 1.0, tspec: 1.0, orient: Orient::Fixed(Vec3::X) };
+    let b = bsdf(m);
+    let eye = Bsdf { n: -Vec3::Z, front: false, ..b };
+    let d = incoming(50.0);
+    let ctx = Context::new(Mode::Radiance);
+    let g = |w: Vec3| mean(eye.eval(&ctx, -w, -d)) as f64 * (w.z / d.z) as f64;
+    // Cells about the straight-on direction (θ 130°, φ 0).
+    let (nt, np, n) = (6usize, 8usize, 400_000);
+    let (t0, dt, p0, dp) = (105f64.to_radians(), 10f64.to_radians(), -0.8f64, 0.2f64);
+    let (mut sum, mut sum2) = (vec![0.0f64; nt * np], vec![0.0f64; nt * np]);
+    let mut rng = Rng::new(41, 3);
+    for _ in 0..n {
+        let Some(s) = b.sample(&Context::new(Mode::Importance), d, &mut rng) else { continue };
+        let (t, p) = ((s.dir.z as f64).acos(), (s.dir.y as f64).atan2(s.dir.x as f64));
+        let (i, j) = (((t - t0) / dt).floor(), ((p - p0) / dp).floor());
+        if (0.0..nt as f64).contains(&i) && (0.0..np as f64).contains(&j) {
+            let w = mean(s.apply([1.0; 3])) as f64;
+            sum[i as usize * np + j as usize] += w;
+            sum2[i as usize * np + j as usize] += w * w;
+        }
+    }
+    let mut checked = 0;
+    for i in 0..nt {
+        for j in 0..np {
+            let ta = t0 + i as f64 * dt;
+            let pa = p0 + j as f64 * dp;
+            let want = integrate(&g, (ta, ta + dt), (pa, pa + dp), 12);
+            let (m, m2) = (sum[i * np + j] / n as f64, sum2[i * np + j] / n as f64);
+            let se = ((m2 - m * m) / n as f64).sqrt();
+            assert!((m - want).abs() <= 5.0 * se + 1e-4, "cell θ {:.0}° φ {pa:.1}: photons {m} ± {se} vs {want}", ta.to_degrees());
+            checked += (want > 1e-3) as usize;
+        }
+    }
+    assert!(checked >= 20, "{checked}");
+}
+
+#[test]
 fn anisotropic_ward_is_reciprocal_and_oriented() {
     let b = bsdf(plastic2([0.6, 0.5, 0.4], 0.3, [0.1, 0.3], false));
     let ctx = Context::new(Mode::Importance);
@@ -914,6 +957,60 @@ fn function_materials_match_rtrace() {
         lines += 1;
     }
     assert_eq!(lines, 16);
+}
+
+#[test]
+fn transfunc_matches_rtrace() {
+    // tests/data/materials/rtrace_tfunc.txt (make_reference_tfunc.sh there):
+    // transfunc with aniso.cal's absdf (the corpus's tfunc window and a
+    // rougher one with a coloured, skewed frame), reflection and
+    // transmission, seen from the front and the back.
+    let text = include_str!("../../tests/data/materials/rtrace_tfunc.txt");
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    let mut lines = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let m = match w[0] {
+            "tfunc" => "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .7 .5 .05 .8 .9 .3 .1 1 1 0",
+            _ => "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .9 .9 .05 .8 .9 .1 .02 0 1 0",
+        };
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        with_material(m, -wo, |b| {
+            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
+            for c in 0..3 {
+                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
+                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+            }
+        });
+        lines += 1;
+    }
+    assert_eq!(lines, 24);
+}
+
+#[test]
+fn transfunc_photons_carry_its_albedo() {
+    // Photons' weights (π·f for the cosine-sampled function, both sides)
+    // against the quadrature of `eval`, which transfunc_matches_rtrace ties
+    // to Radiance; aniso.cal's transmission integrates to about cos θi, not 1.
+    let m = "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .7 .5 .05 .8 .9 .3 .1 1 1 0";
+    for (name, d, seed) in [("front", incoming(30.0), 11), ("back", -incoming(50.0), 12)] {
+        with_material(m, d, |b| {
+            let want = integrated_albedo(b, d);
+            let (s, e) = sampled_albedo(b, Mode::Importance, d, seed);
+            assert_close(&format!("transfunc {name}"), s, want, e.map(|e| 5.0 * e + 2e-3));
+        });
+    }
+    // At 75° the lobes are too narrow in φ for `integrated_albedo`; aniso.cal's
+    // formulas integrated on a 2000 × 4000 grid (numpy, outside this crate):
+    // ∫ arefl cos = 0.81392, ∫ axmit cos = 0.27114, so the albedo is
+    // 0.266 C + 0.05 · 0.81392 + 0.684 C · 0.27114.
+    let d = incoming(75.0);
+    with_material(m, d, |b| {
+        let want = [0.9, 0.7, 0.5].map(|c| 0.266 * c + 0.05 * 0.81392 + 0.684 * c * 0.27114);
+        let (s, e) = sampled_albedo(b, Mode::Importance, d, 13);
+        assert_close("transfunc grazing", s, want, e.map(|e| 5.0 * e + 2e-3));
+    });
 }
 
 // ---- BRTDfunc ----
