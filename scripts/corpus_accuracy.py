@@ -276,6 +276,8 @@ def jitter_correction(case, env, samples, variant=None):
     if cache.exists():
         return json.loads(cache.read_text())
     base = list(ref_opts)
+    if base[base.index("-dj") + 1] != "0":
+        return [0.0] * len(pts.splitlines())  # a jittered reference (a variant's own -dj) needs none
     base[base.index("-ab") + 1] = "0"
     jit = list(base)
     jit[jit.index("-dj") + 1] = "1"
