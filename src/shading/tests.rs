@@ -834,13 +834,38 @@ fn interface_refracts_with_the_index_ratio() {
     assert_eq!(Shader::of(&Material::Mist, None, &|_| None), Shader::Transparent);
 }
 
+/// The rows of an rtrace table (tests/data/materials/make_reference*.sh):
+/// a name, θi φi θo φo in degrees and Radiance's radiance off a patch at
+/// z = 0 lit from wi by a distant source of 0.1° and radiance 4e5. Calls
+/// `check(name, wi, wo, Radiance's RGB, line)`; returns the rows read.
+fn rtrace_rows(text: &str, mut check: impl FnMut(&str, Vec3, Vec3, [f64; 3], &str)) -> usize {
+    let mut rows = 0;
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+        check(w[0], wi, wo, [v[4], v[5], v[6]], line);
+        rows += 1;
+    }
+    rows
+}
+
+/// `f` from `eval` as Radiance's radiance (f · L·Ω, plus the `specular`
+/// parts that see an environment of radiance 1) within 0.2 % of `want`.
+fn assert_rtrace(f: [f32; 3], specular: [f64; 3], want: [f64; 3], line: &str) {
+    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
+    for c in 0..3 {
+        let (g, r) = (f[c] as f64 * l_omega + specular[c], want[c]);
+        assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
+    }
+}
+
 #[test]
 fn anisotropic_materials_match_rtrace() {
     // tests/data/materials/rtrace.txt (make_reference.sh there): Radiance's
     // radiance off a patch at z = 0 lit by a distant source of 0.1° and
     // radiance 4e5, against f·cos · L·Ω from `eval`.
     let text = include_str!("../../tests/data/materials/rtrace.txt");
-    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
     let material = |name: &str| match name {
         "plastic2" => Material::Plastic2 { color: [0.6, 0.4, 0.2], spec: 0.08, rough: [0.1, 0.25], orient: Orient::Fixed(Vec3::X), metal: false },
         "metal2" => Material::Plastic2 { color: [0.9, 0.7, 0.5], spec: 0.8, rough: [0.15, 0.06], orient: Orient::Fixed(Vec3::Y), metal: true },
@@ -848,24 +873,10 @@ fn anisotropic_materials_match_rtrace() {
         "ashik2" => Material::Ashik2 { diffuse: [0.3, 0.1, 0.05], spec: [0.2, 0.2, 0.3], power: [20.0, 80.0], orient: Orient::Fixed(Vec3::new(1.0, 1.0, 0.0)) },
         _ => panic!("{name}"),
     };
-    let mut worst = 0.0f64;
-    let mut lines = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
-        let b = bsdf(material(w[0]));
-        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
-        let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
-        for c in 0..3 {
-            let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
-            let err = (g - r).abs() / r.max(1e-3);
-            worst = worst.max(err);
-            assert!(err < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
-        }
-        lines += 1;
-    }
-    assert_eq!(lines, 32);
-    assert!(worst < 2e-3, "{worst}");
+    let rows = rtrace_rows(text, |name, wi, wo, want, line| {
+        assert_rtrace(bsdf(material(name)).eval(&Context::new(Mode::Radiance), -wo, wi), [0.0; 3], want, line);
+    });
+    assert_eq!(rows, 32);
 }
 
 #[test]
@@ -937,26 +948,14 @@ fn function_materials_match_rtrace() {
     // tests/data/materials/rtrace_func.txt (make_reference_func.sh there), as
     // anisotropic_materials_match_rtrace: the Phong function of funcbrdf.cal.
     let text = include_str!("../../tests/data/materials/rtrace_func.txt");
-    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
-    let mut lines = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
-        let m = match w[0] {
+    let rows = rtrace_rows(text, |name, wi, wo, want, line| {
+        let m = match name {
             "plasfunc" => "void plasfunc f 2 phong FILE 0 5 .6 .4 .2 .3 20",
             _ => "void metfunc f 2 phong FILE 0 5 .9 .7 .5 .6 8",
         };
-        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
-        with_function(m, -wo, |b| {
-            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
-            for c in 0..3 {
-                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
-                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
-            }
-        });
-        lines += 1;
-    }
-    assert_eq!(lines, 16);
+        with_function(m, -wo, |b| assert_rtrace(b.eval(&Context::new(Mode::Radiance), -wo, wi), [0.0; 3], want, line));
+    });
+    assert_eq!(rows, 16);
 }
 
 #[test]
@@ -966,26 +965,14 @@ fn transfunc_matches_rtrace() {
     // rougher one with a coloured, skewed frame), reflection and
     // transmission, seen from the front and the back.
     let text = include_str!("../../tests/data/materials/rtrace_tfunc.txt");
-    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
-    let mut lines = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
-        let m = match w[0] {
+    let rows = rtrace_rows(text, |name, wi, wo, want, line| {
+        let m = match name {
             "tfunc" => "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .7 .5 .05 .8 .9 .3 .1 1 1 0",
             _ => "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .9 .9 .05 .8 .9 .1 .02 0 1 0",
         };
-        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
-        with_material(m, -wo, |b| {
-            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
-            for c in 0..3 {
-                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
-                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
-            }
-        });
-        lines += 1;
-    }
-    assert_eq!(lines, 24);
+        with_material(m, -wo, |b| assert_rtrace(b.eval(&Context::new(Mode::Radiance), -wo, wi), [0.0; 3], want, line));
+    });
+    assert_eq!(rows, 24);
 }
 
 #[test]
@@ -1036,25 +1023,16 @@ fn brtdfunc_matches_rtrace() {
     // f·cos · L·Ω from `eval` plus the mirror and transmission colours times
     // the environment's radiance 1, from above and below.
     let text = include_str!("../../tests/data/materials/rtrace_brtd.txt");
-    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
-    let mut lines = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
-        let m = if w[0] == "brtd_dd" { BRTD_DD } else { BRTD_PLAIN };
-        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
+    let rows = rtrace_rows(text, |name, wi, wo, want, line| {
+        let m = if name == "brtd_dd" { BRTD_DD } else { BRTD_PLAIN };
         with_material(m, -wo, |b| {
             let Kind::Brtd(k) = b.kind else { panic!("{:?}", b.kind) };
             let [refl, trans] = k.specular(b.n);
-            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
-            for c in 0..3 {
-                let (g, r) = (got[c] as f64 * l_omega + (refl[c] + trans[c]) as f64, v[4 + c]);
-                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
-            }
+            let specular = [0, 1, 2].map(|c| (refl[c] + trans[c]) as f64);
+            assert_rtrace(b.eval(&Context::new(Mode::Radiance), -wo, wi), specular, want, line);
         });
-        lines += 1;
-    }
-    assert_eq!(lines, 18);
+    });
+    assert_eq!(rows, 18);
 }
 
 #[test]
@@ -1105,31 +1083,22 @@ fn wgmdfunc_matches_rtrace() {
     // tests/data/materials/rtrace_wgmd.txt (make_reference_wgmd.sh there), as
     // brtdfunc_matches_rtrace: the delta parts see the environment's 1.
     let text = include_str!("../../tests/data/materials/rtrace_wgmd.txt");
-    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
-    let mut lines = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
-        let m = match w[0] {
+    let rows = rtrace_rows(text, |name, wi, wo, want, line| {
+        let m = match name {
             "wgmd_rough" => WGMD_ROUGH,
             "wgmd_mirror" => WGMD_MIRROR,
             _ => WGMD_PATTERN,
         };
-        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
         with_material(m, -wo, |b| {
             let Kind::Wgmd(k) = b.kind else { panic!("{:?}", b.kind) };
             let p = k.resolve(b.front, b.n);
             let delta = |s: &wgmdfunc::Specular| if s.alpha[1] == 0.0 { s.color } else { [0.0; 3] };
             let (rs, ts) = (delta(&p.rs), delta(&p.ts));
-            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
-            for c in 0..3 {
-                let (g, r) = (got[c] as f64 * l_omega + (rs[c] + ts[c]) as f64, v[4 + c]);
-                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
-            }
+            let specular = [0, 1, 2].map(|c| (rs[c] + ts[c]) as f64);
+            assert_rtrace(b.eval(&Context::new(Mode::Radiance), -wo, wi), specular, want, line);
         });
-        lines += 1;
-    }
-    assert_eq!(lines, 27);
+    });
+    assert_eq!(rows, 27);
 }
 
 #[test]
@@ -1273,27 +1242,15 @@ fn data_materials_match_rtrace() {
     // tests/data/materials/rtrace_data.txt (make_reference_data.sh there), as
     // function_materials_match_rtrace: lobe.dat at brdfdata.cal's cosine.
     let text = include_str!("../../tests/data/materials/rtrace_data.txt");
-    let l_omega = 4e5 * 2.0 * PI * (1.0 - (0.05f64.to_radians()).cos());
-    let mut lines = 0;
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        let v: Vec<f64> = w[1..].iter().map(|x| x.parse().unwrap()).collect();
-        let m = match w[0] {
+    let rows = rtrace_rows(text, |name, wi, wo, want, line| {
+        let m = match name {
             "plasdata" => "void plasdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 5 .6 .4 .2 .3 2",
             "metdata" => "void metdata m 4 noop FILElobe.dat FILEbrdfdata.cal cosl 0 4 .9 .7 .5 .6",
             _ => "void transdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 7 .6 .5 .4 .2 .6 .5 1.5",
         };
-        let (wi, wo) = (dir(v[0].to_radians(), v[1].to_radians()), dir(v[2].to_radians(), v[3].to_radians()));
-        with_material(m, -wo, |b| {
-            let got = b.eval(&Context::new(Mode::Radiance), -wo, wi);
-            for c in 0..3 {
-                let (g, r) = (got[c] as f64 * l_omega, v[4 + c]);
-                assert!((g - r).abs() / r.max(1e-3) < 2e-3, "{line}: channel {c}: {g} vs Radiance {r}");
-            }
-        });
-        lines += 1;
-    }
-    assert_eq!(lines, 24);
+        with_material(m, -wo, |b| assert_rtrace(b.eval(&Context::new(Mode::Radiance), -wo, wi), [0.0; 3], want, line));
+    });
+    assert_eq!(rows, 24);
 }
 
 #[test]
