@@ -88,6 +88,13 @@ REFUSED = ["mixtex"]
 # illum-free one). mirror: the glass pane inside its end wall, larger than the opening the antimatter cuts.
 PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "mirror": "glass_blue", "tfunc": "tfunc_mat", "trans": "yellow_trans",
          "office": "window_glass", "prism1": "prism1mat", "prism2": "prism2mat"}
+# Cases whose reference takes no penumbra term (see jitter_correction):
+# inst's glows of positive radius light only points within it of the
+# *sampled* point (source.c), so -dj 1 moves that test (point 14, 1.52 from
+# the centre of a bulb of radius 1.5: +22 %) where slowlight, like -dj 0,
+# tests the centre. The prisms' rule variants (in main) already correct the
+# -dj 0 virtual suns (coef/J on those rays); jittered rays would do it twice.
+NO_JITTER = {"inst"}
 REF_OPTS = "-ab 10 -lr -12 -aa 0 -as 0 -lw 1e-6 -dj 0 -ds 0.05 -ad 4096".split()
 DIFFUSE = {"plastic", "plastic2", "trans"}
 
@@ -362,9 +369,7 @@ def main():
     for c, variant, port in jobs:
         refs, t_ref = reference(c, env, a.runs, variant)
         mean = [statistics.fmean(v) for v in zip(*refs)]
-        # The prisms' rule variants already correct the -dj 0 virtual suns
-        # (coef/J on those rays); jittered rays with coef/J would undo it twice.
-        if a.dj_samples and not (variant is not None and c in ("prism1", "prism2")):
+        if a.dj_samples and not (c in NO_JITTER or (variant is not None and c in ("prism1", "prism2"))):
             mean = [m + d for m, d in zip(mean, jitter_correction(c, env, a.dj_samples, variant))]
         spread = [(max(v) - min(v)) / m if m > 0 else 0.0 for v, m in zip(zip(*refs), mean)]
         t_map, res = slowlight(c, env, exe, a.photons, a.n, [None] if a.no_ab0 else [None, 0], port, variant)
