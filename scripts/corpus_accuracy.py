@@ -59,8 +59,8 @@ CASES = {
 # replacing REF_OPTS's]). glass's window is an
 # illum made by mkillum from the original sunset.hdr, not the stand-in sky
 # slowlight and rtrace both see through it: rtrace takes the illum's
-# recorded distribution as the window's light, slowlight (like Radiance's
-# photon map) its alternate material, clear glass.
+# recorded distribution as the window's light, slowlight its alternate
+# material, clear glass (Radiance's photon map absorbs photons there).
 VARIANTS = {"glass": [("glass, illum as its glass", {"glass_ill.rad": "glass_noillum.rad"}, False)],
             # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
             # ceiling points; Radiance's reference cannot see that light.
