@@ -28,13 +28,9 @@
 //!
 //! Scenes are in metres with c = 299 792 458 units/s.
 
+use crate::support::{map, scene, world};
 use glam::Vec3;
-use slowlight::base::units::C_METRES_PER_SECOND;
-use slowlight::geometry::Backend;
-use slowlight::map::build::MapSettings;
-use slowlight::map::PhotonMap;
-use slowlight::pipeline::{EstimateConfig, Renderer, World};
-use slowlight::scene::parser::{parse_str, LoadOptions};
+use slowlight::pipeline::{EstimateConfig, Renderer};
 use std::sync::Arc;
 
 fn renderer(prism: &str) -> Renderer {
@@ -49,11 +45,9 @@ turn polygon pane 0 0 12  -4 -2 1  2 -2 1  2 2 1  -4 2 1
 ",
         -s
     );
-    let scene = parse_str(&text, "<prism>", &LoadOptions::default()).expect("test scene parses");
-    let world = Arc::new(World::new(scene, Backend::Bvh).expect("accelerator"));
-    let settings = MapSettings { command_line: "tests/analytic/prism".into(), ..MapSettings::new(400_000, C_METRES_PER_SECOND) };
-    let map = PhotonMap::build(&world, &settings).expect("map builds");
-    Renderer::new(world, Arc::new(map))
+    let sc = scene(&text);
+    let m = map(&sc, 400_000, 0);
+    Renderer::new(Arc::new(world(&sc)), Arc::new(m))
 }
 
 fn sun() -> f64 {
