@@ -977,8 +977,8 @@ fn transfunc_matches_rtrace() {
 
 #[test]
 fn transfunc_photons_carry_its_albedo() {
-    // Photons' weights (π·f for the cosine-sampled function, both sides)
-    // against the quadrature of `eval`, which transfunc_matches_rtrace ties
+    // Photons' weights (f·cos/pdf for the cosine-and-Phong mixture, both
+    // sides) against the quadrature of `eval`, which transfunc_matches_rtrace ties
     // to Radiance; aniso.cal's transmission integrates to about cos θi, not 1.
     let m = "void transfunc m 2 absdf FILEaniso.cal 0 11 .9 .7 .5 .05 .8 .9 .3 .1 1 1 0";
     for (name, d, seed) in [("front", incoming(30.0), 11), ("back", -incoming(50.0), 12)] {
@@ -1255,8 +1255,8 @@ fn data_materials_match_rtrace() {
 
 #[test]
 fn data_material_sampling_and_energy() {
-    // Photon roulette's density (diffuse and cosine-sampled highlight on
-    // both sides) by χ², and its mean weight against quadrature of eval.
+    // Photon roulette's density (diffuse, and the highlight from the
+    // cosine-and-Phong mixture, on both sides) by χ², and its mean weight against quadrature of eval.
     let m = "void transdata m 4 scaled FILElobe.dat FILEbrdfdata.cal cosl 0 7 .6 .5 .4 .2 .6 .5 1.5";
     let d = incoming(25.0);
     with_material(m, d, |b| {
