@@ -57,6 +57,7 @@ pub struct EstimateOpts {
     /// direct light and caustics, light turned by specular lobes only, are
     /// never spread), which averages the noise of slowly
     /// varying multi-bounce light in frames, cubes and probes; 0 = none.
+    /// Progressive passes shrink it as they shrink N.
     #[arg(long, default_value_t = 0.05)]
     pub time_blur: f64,
     /// With progressive passes (`-ap p0.tpm,p1.tpm,… N`): pass i takes

@@ -14,7 +14,7 @@
 //! | `clock` | world (surface at t) or camera (t − eye distance/c) | world |
 //! | `sources`, `bounces` | only photons of these sources / bounce counts | all |
 //! | `direct` | direct light by shadow rays, by photons, or auto | auto |
-//! | `time_blur` | each indirect photon but the caustic ones spread over its arrival ± this × its time of flight (0.4 of that after one bounce) | 0.05 |
+//! | `time_blur` | each indirect photon but the caustic ones spread over its arrival ± this × its time of flight (0.4 of that after one bounce) (shrunk with the passes, see `passes`) | 0.05 |
 //! | `gather` | final-gather rays per estimate (Radiance `-ab 1 -ad M`; 0 = none) | automatic, see [`EstimateConfig::gather_rays`] |
 
 use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};

@@ -7,7 +7,9 @@
 //! photons per estimate, at least [`MIN_PHOTONS`]. On a surface N ∝ r², so
 //! this is the rule r_i² = r_1²·(i+1)^(α−1) for the search radius; the time
 //! windows of single-time estimates follow the neighbourhood and shrink
-//! with it. α ([`EstimateConfig::alpha`], `--alpha`) = 4/7 by default
+//! with it, and the time blur of indirect photons (`--time-blur`, a 1D
+//! kernel whose width is its measure) shrinks by the same (i+1)^(α−1),
+//! so that it leaves no fixed smoothing in cubes and probes. α ([`EstimateConfig::alpha`], `--alpha`) = 4/7 by default
 //! (Jarabo's value for space and time). Bias
 //! falls with the bandwidth while the average over passes keeps the noise
 //! falling: the error has no fixed floor.
@@ -40,9 +42,15 @@ pub const DEFAULT_ALPHA: f64 = 4.0 / 7.0;
 /// Fewest photons an estimate of a late pass takes (unless N is smaller).
 pub const MIN_PHOTONS: usize = 8;
 
+/// The progressive rule's factor for each kernel's measure in pass `pass`
+/// (0-based): (pass + 1)^(α−1).
+pub fn shrink(pass: u64, alpha: f64) -> f64 {
+    ((pass + 1) as f64).powf(alpha - 1.0)
+}
+
 /// Photons per estimate in pass `pass` (0-based) for a first-pass N.
 pub fn photons_for_pass(n: usize, pass: u64, alpha: f64) -> usize {
-    let shrunk = (n as f64 * ((pass + 1) as f64).powf(alpha - 1.0)).round() as usize;
+    let shrunk = (n as f64 * shrink(pass, alpha)).round() as usize;
     shrunk.max(MIN_PHOTONS.min(n))
 }
 
@@ -186,9 +194,9 @@ impl Passes {
         &self.first
     }
 
-    /// `est` for pass `pass`: the shrunk N and the pass's seed.
+    /// `est` for pass `pass`: the shrunk N and time blur, and the pass's seed.
     pub fn config(&self, est: &EstimateConfig, pass: u64) -> EstimateConfig {
-        EstimateConfig { n: photons_for_pass(est.n, pass, est.alpha), seed: est.seed.wrapping_add(pass), ..est.clone() }
+        pass_config(est, pass)
     }
 
     /// What the passes are, for output headers: `8 passes 0..7, alpha 0.5714, N 500 to 208`.
@@ -346,6 +354,16 @@ impl Passes {
     }
 }
 
+/// `est` for pass `pass` (see [`Passes::config`]); pass 0 is `est` itself.
+pub fn pass_config(est: &EstimateConfig, pass: u64) -> EstimateConfig {
+    EstimateConfig {
+        n: photons_for_pass(est.n, pass, est.alpha),
+        time_blur: est.time_blur * shrink(pass, est.alpha),
+        seed: est.seed.wrapping_add(pass),
+        ..est.clone()
+    }
+}
+
 /// What passes `lo..hi`, `count` of them, are, for output headers.
 pub fn describe_passes(est: &EstimateConfig, lo: u64, hi: u64, count: usize) -> String {
     format!(
@@ -420,6 +438,18 @@ mod tests {
         assert_eq!(photons_for_pass(500, 5, 1.0), 500);
         assert_eq!(photons_for_pass(50, 1_000_000, DEFAULT_ALPHA), MIN_PHOTONS);
         assert_eq!(photons_for_pass(4, 9, DEFAULT_ALPHA), 4);
+    }
+
+    #[test]
+    fn the_time_blur_shrinks_with_the_passes() {
+        // A fixed blur would be a bias floor that no number of passes removes.
+        let est = EstimateConfig { n: 500, time_blur: 0.05, ..EstimateConfig::default() };
+        assert_eq!(pass_config(&est, 0), est);
+        let late = pass_config(&est, 63);
+        assert!((late.time_blur - 0.05 * 64f64.powf(-3.0 / 7.0)).abs() < 1e-12, "{}", late.time_blur);
+        assert_eq!((late.n, late.seed), (photons_for_pass(500, 63, DEFAULT_ALPHA), est.seed + 63));
+        let none = EstimateConfig { time_blur: 0.0, ..est.clone() };
+        assert_eq!(pass_config(&none, 9).time_blur, 0.0);
     }
 
     /// Maps of scenes with refracting materials record the bounce rule;
