@@ -9,7 +9,9 @@
 //! In cubes and probes the light is also spread over its arrival times
 //! (distance / c). A mesh source is cut into cells, about `samples` of
 //! them, each with one shadow ray for its visibility, and each cell into
-//! [`FINE`]² fine triangles with their own geometry factor. Over a small
+//! up to [`FINE`]² fine triangles with their own geometry factor: those
+//! of [`FINE_AT`] shadow rays, whose size more rays keep (their smaller
+//! cells get fewer pieces: the same time resolution). Over a small
 //! triangle the distance varies almost linearly, so its light arrives with
 //! the triangular density spanned by its corners' distances, which is
 //! binned exactly: a front starts where the nearest point of the source
@@ -38,8 +40,12 @@ pub const SUB: usize = 4;
 /// assumes 2).
 pub const SPAN: usize = 2;
 
-/// Fine triangles per side of a cell of a mesh source (FINE² per cell).
+/// Most fine triangles per side of a cell of a mesh source (FINE² per cell).
 pub const FINE: usize = 4;
+
+/// The shadow rays per source whose cells get FINE² fine triangles each;
+/// more rays cut the cells smaller and each into fewer (one from about 16×).
+pub const FINE_AT: u32 = 16;
 
 /// Fine triangles of a source beyond which its time quadrature falls back to strata.
 const MAX_FINE: usize = 1 << 14;
@@ -269,10 +275,11 @@ pub struct DirectLight<'a> {
 }
 
 /// A mesh source cut into cells (one shadow ray each) and each cell into
-/// FINE² fine triangles (`fine[i * FINE² ..]` for cell i).
+/// `per_cell` fine triangles (`fine[i * per_cell ..]` for cell i).
 struct Cells {
     coarse: Vec<[Vec3; 3]>,
     fine: Vec<Fine>,
+    per_cell: usize,
 }
 
 #[derive(Clone, Copy)]
@@ -287,25 +294,29 @@ impl Cells {
     /// Cells of `tris`, about `samples` in all; None if there would be too
     /// many fine triangles.
     fn new(tris: &[[Vec3; 3]], samples: u32) -> Option<Cells> {
-        let m = ((samples as f64 / tris.len() as f64).sqrt().round() as usize).max(1);
-        if tris.len() * m * m * FINE * FINE > MAX_FINE {
+        let side = |samples: u32| ((samples as f64 / tris.len() as f64).sqrt().round() as usize).max(1);
+        let m = side(samples);
+        let cells = tris.len() * m * m;
+        // The fine triangles' size at FINE_AT rays, kept.
+        let k = (FINE as f64 * side(FINE_AT) as f64 / m as f64).round().clamp(1.0, FINE as f64) as usize;
+        if cells * k * k > MAX_FINE {
             return None;
         }
         let mut coarse = Vec::new();
         for t in tris {
             subdivide(t, m, &mut coarse);
         }
-        let mut fine = Vec::with_capacity(coarse.len() * FINE * FINE);
-        let mut part = Vec::with_capacity(FINE * FINE);
+        let mut fine = Vec::with_capacity(cells * k * k);
+        let mut part = Vec::with_capacity(k * k);
         for c in &coarse {
             part.clear();
-            subdivide(c, FINE, &mut part);
+            subdivide(c, k, &mut part);
             fine.extend(part.iter().map(|t| {
                 let cross = (t[1] - t[0]).cross(t[2] - t[0]);
                 Fine { corners: *t, centroid: (t[0] + t[1] + t[2]) / 3.0, normal: cross.normalize_or_zero(), area: 0.5 * cross.length() }
             }));
         }
-        Some(Cells { coarse, fine })
+        Some(Cells { coarse, fine, per_cell: k * k })
     }
 }
 
@@ -681,7 +692,7 @@ impl<'a> DirectLight<'a> {
                 self.source_samples(idx, at, rng, &mut |share, vals| spread(share, vals, at.times, c, delay, &mut |a| to.stratum(a)));
                 continue;
             };
-            let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(FINE * FINE)).skip(part.index as usize).step_by(part.of as usize);
+            let chosen = source_cells.coarse.iter().zip(source_cells.fine.chunks_exact(source_cells.per_cell)).skip(part.index as usize).step_by(part.of as usize);
             if self.point_weighted {
                 self.point_weighted_cells(p, n, em, chosen, rng, &mut |fine, light| fine_arrivals(p, n, em, fine, light, at.times, timing, to));
                 continue;
@@ -899,16 +910,18 @@ mod tests {
     /// within 2 % of the peak bin, the total within 0.2 %; and four eye rays
     /// with a quarter of the cells each add up to the whole. (Where a point's
     /// foot lies under the lamp its distance is quadratic, not linear, over
-    /// the fine triangle there: the first bin is then 1.4 % low.)
+    /// the fine triangle there: the first bin is then 1.4 % low.) With more
+    /// shadow rays the cells are smaller and cut into fewer fine triangles
+    /// (one each at 256): the profile holds as well.
     #[test]
     fn binned_direct_light_matches_brute_force_integration() {
         let scene = parse_str(LAMP, "lamp.rad", &LoadOptions::default()).unwrap();
         let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
         let emitters = Emitters::from_scene(&scene, 1.0);
-        let direct = DirectLight::new(&emitters, accel.as_ref(), 16, None);
         let c = 1e9; // scene units per second: 1 unit = 1 ns
         let bins = TimeBins::new(250.0e-9, 450.0e-9, 100).unwrap();
-        for p in [Vec3::new(50.0, 0.0, 40.0), Vec3::new(-120.0, 0.0, 200.0), Vec3::new(100.0, 0.0, 80.0)] {
+        for (samples, p) in [16, 64, 256].into_iter().flat_map(|s| [Vec3::new(50.0, 0.0, 40.0), Vec3::new(-120.0, 0.0, 200.0), Vec3::new(100.0, 0.0, 80.0)].map(|p| (s, p))) {
+            let direct = DirectLight::new(&emitters, accel.as_ref(), samples, None);
             let n = Vec3::Y;
             let mut rng = Rng::new(1, 2);
             let mut got = vec![[0.0f32; 3]; bins.count];
@@ -933,11 +946,11 @@ mod tests {
             }
             let peak = want.iter().cloned().fold(0.0, f64::max);
             for b in 0..bins.count {
-                assert!((got[b][0] as f64 - want[b]).abs() < 0.02 * peak, "{p}: bin {b}: {} vs {}", got[b][0], want[b]);
-                assert!((parts[b][0] - got[b][0]).abs() <= 1e-4 * peak as f32, "{p}: bin {b}: parts {} vs {}", parts[b][0], got[b][0]);
+                assert!((got[b][0] as f64 - want[b]).abs() < 0.02 * peak, "{samples} rays, {p}: bin {b}: {} vs {}", got[b][0], want[b]);
+                assert!((parts[b][0] - got[b][0]).abs() <= 1e-4 * peak as f32, "{samples} rays, {p}: bin {b}: parts {} vs {}", parts[b][0], got[b][0]);
             }
             let (sg, sw) = (got.iter().map(|v| v[0] as f64).sum::<f64>(), want.iter().sum::<f64>());
-            assert!((sg / sw - 1.0).abs() < 2e-3, "{p}: total {sg} vs {sw}");
+            assert!((sg / sw - 1.0).abs() < 2e-3, "{samples} rays, {p}: total {sg} vs {sw}");
         }
     }
 
