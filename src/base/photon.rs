@@ -7,10 +7,20 @@
 //! | 12..16 | `s`      | optical path length from the source, scene units (f32)     |
 //! | 16..20 | `flux`   | flux in W per channel, Radiance RGBE (shared exponent)      |
 //! | 20..23 | `normal` | unit surface normal × 127, rounded (i8 each)                |
-//! | 23     | `flags`  | bits 0-1: kd split axis (0 = x, 1 = y, 2 = z, 3 = s); bit 2: caustic; rest 0 |
+//! | 23     | `flags`  | bits 0-1: kd split axis (0 = x, 1 = y, 2 = z, 3 = s); bit 2: caustic; bit 3: 0; bits 4-7: `dir`'s high 4 bits |
 //! | 24..26 | `source` | light source index (u16)                                    |
 //! | 26     | `bounce` | scatterings before storage that shadow rays do not follow (0 = direct) |
-//! | 27     | reserved | 0                                                           |
+//! | 27     | `dir`    | low 8 bits of the 12-bit travel direction (below); 0 with bits 4-7 = none |
+//!
+//! `dir` holds the tangential components (u, v) of the photon's unit travel
+//! direction d in the frame `normal.any_orthonormal_pair()` of the stored
+//! normal (computed alike on write and read), 6 bits each: q = round(31·u) +
+//! 32 in 1..=63, u in the low 6 bits, v in the high 6. It gives the first
+//! order of the photon's wavefront across its neighbourhood: the same light
+//! reaches a point x near x_p at s_p + (x − x_p)·d ([`Photon::lead`]), so an
+//! estimate at x does not smear a front by the search radius. The step of
+//! 1/31 is at most 0.016 r of path at radius r. Maps written without it (all
+//! zero) have no lead.
 //!
 //! `bounce` counts every scattering (diffuse, glossy, mirror reflection,
 //! refraction, a prism's redirection, a BSDF's or function material's
@@ -49,7 +59,7 @@ pub struct Photon {
     flags: u8,
     source: u16,
     bounce: u8,
-    reserved: u8,
+    dir: u8,
 }
 
 /// Size of one record in bytes (also written into `.tpm` headers).
@@ -58,6 +68,8 @@ const _: () = assert!(std::mem::size_of::<Photon>() == PHOTON_SIZE);
 
 const AXIS_MASK: u8 = 0b11;
 const CAUSTIC: u8 = 0b100;
+/// Bits 4-7 of `flags`: the direction code's high bits.
+const DIR_SHIFT: u8 = 4;
 
 impl Photon {
     /// Packs a photon; `flux` is in W per channel (negative or NaN channels
@@ -72,8 +84,40 @@ impl Photon {
             flags: 0,
             source,
             bounce,
-            reserved: 0,
+            dir: 0,
         }
+    }
+
+    /// This photon with the unit travel direction `d` (towards the surface)
+    /// stored for [`Photon::lead`]; none with a zero normal.
+    pub fn with_direction(mut self, d: Vec3) -> Photon {
+        let Some((t1, t2)) = self.tangents() else { return self };
+        let q = |v: f32| (round_small(v.clamp(-1.0, 1.0) * 31.0) + 32) as u16;
+        let code = q(d.dot(t1)) | q(d.dot(t2)) << 6;
+        self.dir = code as u8;
+        self.flags = (self.flags & !(0xf << DIR_SHIFT)) | ((code >> 8) as u8) << DIR_SHIFT;
+        self
+    }
+
+    /// How much further (scene units) the photon's wavefront travels to
+    /// reach `x` near it: (x − x_p)·d by the stored direction, 0 without one.
+    #[inline]
+    pub fn lead(&self, x: Vec3) -> f32 {
+        let code = self.dir as u16 | u16::from(self.flags >> DIR_SHIFT) << 8;
+        if code == 0 {
+            return 0.0;
+        }
+        let Some((t1, t2)) = self.tangents() else { return 0.0 };
+        let un = |q: u16| (q as f32 - 32.0) / 31.0;
+        let dx = x - self.pos();
+        dx.dot(t1) * un(code & 63) + dx.dot(t2) * un(code >> 6)
+    }
+
+    /// The tangent frame of the stored normal; None for a zero normal.
+    #[inline]
+    fn tangents(&self) -> Option<(Vec3, Vec3)> {
+        let n = self.packed_normal().try_normalize()?;
+        Some(n.any_orthonormal_pair())
     }
 
     pub fn pos(&self) -> Vec3 {
@@ -340,6 +384,35 @@ mod tests {
         }
         // Each component is within 0.5/127, so the angle is within ~sqrt(3)·0.5/127.
         assert!(worst < 0.0069, "worst angle {worst}");
+    }
+
+    #[test]
+    fn the_lead_is_the_wavefront_path_to_a_nearby_point() {
+        // A photon at the origin on z = 0, arriving along d: a point x on the
+        // surface meets the same plane wavefront (x − x_p)·d further on.
+        let d = Vec3::new(0.6, -0.3, -0.74).normalize();
+        for n in [Vec3::Z, Vec3::new(0.0, 0.0, -1.0)] {
+            let p = Photon::new(Vec3::ZERO, 5.0, [1.0; 3], n, 0, 1).with_direction(d);
+            for x in [Vec3::new(0.1, 0.0, 0.0), Vec3::new(-0.05, 0.2, 0.0), Vec3::new(0.0, -0.3, 0.0)] {
+                let exact = x.dot(d);
+                // Each component is within 0.5/31, each tangent coordinate within |x|.
+                assert!((p.lead(x) - exact).abs() <= x.length() * 1.0 / 31.0 + 1e-6, "{n} {x}: {} vs {exact}", p.lead(x));
+            }
+        }
+        // Without a direction (and so in maps written before it) there is no lead.
+        let bare = Photon::new(Vec3::ZERO, 5.0, [1.0; 3], Vec3::Z, 0, 1);
+        assert_eq!(bare.lead(Vec3::X), 0.0);
+        // Straight down the normal: no tangential part, no lead, yet stored.
+        let down = bare.with_direction(-Vec3::Z);
+        assert_ne!(down, bare);
+        assert_eq!(down.lead(Vec3::new(0.3, 0.4, 0.0)), 0.0);
+        // The other fields and bits keep their values.
+        let mut q = Photon::new(Vec3::ONE, 2.0, [1.0; 3], Vec3::X, 3, 4).with_caustic(true).with_direction(d);
+        q.set_axis(3);
+        let lead = q.lead(Vec3::new(1.0, 1.2, 0.9));
+        assert!((lead - Vec3::new(0.0, 0.2, -0.1).dot(d)).abs() < 0.3 / 31.0);
+        assert!(q.caustic() && q.axis() == 3 && q.source() == 3 && q.bounce() == 4 && q.s() == 2.0);
+        assert!(!q.with_caustic(false).caustic() && q.with_caustic(false).lead(Vec3::new(1.0, 1.2, 0.9)) == lead);
     }
 
     #[test]

@@ -396,7 +396,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         for (d2, i) in scratch.iter() {
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
-            let t = flight + delay;
+            // The photon's front where it meets x, not where it landed.
+            let t = (p.s() + p.lead(x)) as f64 * inv_c + delay;
             let k = match st.kernel {
                 Kernel::Box => norm,
                 Kernel::Epanechnikov => norm * (1.0 - d2 / r2),
@@ -623,6 +624,45 @@ mod tests {
             c: 1.0,
             meters_per_unit: 1.0,
         }
+    }
+
+    #[test]
+    fn a_wavefront_arrives_at_the_query_point_not_at_its_photons() {
+        // A point source 1 above the plane z = 0: direct photons uniform in
+        // the disc of radius 0.2 around x = (1, 0, 0), each at its own
+        // distance s = |p − q|. At x the light arrives at |x − q| = √2
+        // (c = 1). Without directions, the photons' own times spread over
+        // ±0.2·sin 45° ≈ ±0.14; with them, each is moved to its front at x
+        // (first order: the second-order rest is r²/(2d) ≤ 0.014).
+        let q = Vec3::new(0.0, 0.0, 1.0);
+        let x = Vec3::new(1.0, 0.0, 0.0);
+        let mut rng = Rng::new(3, 3);
+        let mut bare = Vec::new();
+        while bare.len() < 2000 {
+            let p = x + Vec3::new(rng.next_f32() * 0.4 - 0.2, rng.next_f32() * 0.4 - 0.2, 0.0);
+            if p.distance(x) <= 0.2 {
+                bare.push(Photon::new(p, p.distance(q), [1e-4; 3], Vec3::Z, 0, 0));
+            }
+        }
+        let aimed: Vec<Photon> = bare.iter().map(|p| p.with_direction((p.pos() - q).normalize())).collect();
+        let bins = TimeBins::new(2f64.sqrt() - 0.2, 2f64.sqrt() + 0.2, 20).unwrap(); // 0.02 wide
+        let at = bins.index(2f64.sqrt()).unwrap();
+        let mut nb = Neighbours::with_capacity(2000);
+        let share = |photons: Vec<Photon>, nb: &mut Neighbours| {
+            let tree = PhotonTree::build(photons);
+            let est = Estimator::new(&tree, settings(2000, Kernel::Box), PhotonFilter::default());
+            let mut out = vec![[0.0f32; 3]; 20];
+            est.binned(&BinnedQuery { x, n: Vec3::Z, delay: 0.0, earliest: f64::NEG_INFINITY, bins: &bins, blur: 0.0, weight: [1.0; 3] }, nb, &mut out);
+            let total: f32 = out.iter().map(|v| v[0]).sum();
+            (out[at.saturating_sub(1)..=at + 1].iter().map(|v| v[0]).sum::<f32>() / total, total)
+        };
+        let (sharp, e1) = share(aimed, &mut nb);
+        let (smeared, e0) = share(bare, &mut nb);
+        // Within the three bins around √2 (±0.03): all but the second-order rest.
+        assert!(sharp > 0.9, "with directions {sharp}");
+        assert!(smeared < 0.5, "without directions {smeared}");
+        // Moving photons in time keeps their energy.
+        assert!((e1 - e0).abs() < 1e-4 * e0);
     }
 
     #[test]

@@ -200,7 +200,9 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let mut timed = std::mem::take(&mut scratch.timed);
         timed.clear();
         timed.extend(scratch.iter().map(|(d2, i)| {
-            let tp = (photons[i as usize].s() as f64 * inv_c + q.delay).max(0.0) as f32;
+            let p = &photons[i as usize];
+            // The photon's front where it meets x, not where it landed.
+            let tp = ((p.s() + p.lead(q.x)) as f64 * inv_c + q.delay).max(0.0) as f32;
             (u64::from(tp.to_bits()) << 32 | u64::from(i), d2)
         }));
         if widen {
@@ -217,7 +219,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             let (i, d2) = (e.0 as u32, e.1);
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
-            let tp = flight + q.delay;
+            let tp = (p.s() + p.lead(q.x)) as f64 * inv_c + q.delay;
             let blur = match p.bounce() {
                 // Caustic photons (turned by specular lobes only) keep their front, as direct ones.
                 _ if p.caustic() => 0.0,

@@ -196,7 +196,11 @@ impl Tracer<'_> {
                 || (self.shading.has_alternate(hit.surface) && matches!(self.shading.at(&hit, &ray, RayKind::Eye), Shaded::Surface(b) if b.is_diffuse()));
             if store {
                 let kept = if focus > 0.0 { flux.map(|f| f * spot_falloff(travelled, focus)) } else { flux };
-                out.push(Photon::new(hit.p, s, kept, n, src as u16, bounce.min(255) as u8).with_caustic(specular_only && bounce > 0));
+                out.push(
+                    Photon::new(hit.p, s, kept, n, src as u16, bounce.min(255) as u8)
+                        .with_caustic(specular_only && bounce > 0)
+                        .with_direction(ray.d.normalize_or_zero()),
+                );
                 for c in 0..3 {
                     flux_sum[c] += kept[c] as f64;
                     if bounce == 0 {

@@ -35,7 +35,11 @@ use crate::scene::Rgb;
 use rayon::prelude::*;
 
 /// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
-const DIRECT_SIDE: usize = 2;
+/// 4, not 2: a pixel across an edge whose sides are lit at different times
+/// (a box's top against the wall behind) is then split in sixteenths, not
+/// quarters; the Cornell cube's error against mitransient fell from 0.070
+/// to 0.063 (4M photons, N = 1000, 256 shadow rays) for 9 % more CPU time.
+const DIRECT_SIDE: usize = 4;
 const DIRECT_RAYS: usize = DIRECT_SIDE * DIRECT_SIDE;
 
 /// How a cube is rendered.
