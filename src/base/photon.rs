@@ -13,8 +13,8 @@
 //! | 27     | `dir`    | low 8 bits of the 12-bit travel direction (below); 0 with bits 4-7 = none |
 //!
 //! `dir` holds the tangential components (u, v) of the photon's unit travel
-//! direction d in the frame `normal.any_orthonormal_pair()` of the stored
-//! normal (computed alike on write and read), 6 bits each: q = round(31·u) +
+//! direction d in the frame `any_orthonormal_pair` of the stored normal
+//! (computed alike on write and read), 6 bits each: q = round(31·u) +
 //! 32 in 1..=63, u in the low 6 bits, v in the high 6. It gives the first
 //! order of the photon's wavefront across its neighbourhood: the same light
 //! reaches a point x near x_p at s_p + (x − x_p)·d ([`Photon::lead`]), so an
@@ -114,10 +114,14 @@ impl Photon {
     }
 
     /// The tangent frame of the stored normal; None for a zero normal.
+    /// The packed normal / 127 is unit within 1/127, so the frame is
+    /// orthonormal within about 1 %, without a square root per photon.
     #[inline]
     fn tangents(&self) -> Option<(Vec3, Vec3)> {
-        let n = self.packed_normal().try_normalize()?;
-        Some(n.any_orthonormal_pair())
+        if self.normal == [0; 3] {
+            return None;
+        }
+        Some((self.packed_normal() * (1.0 / 127.0)).any_orthonormal_pair())
     }
 
     pub fn pos(&self) -> Vec3 {

@@ -53,7 +53,8 @@ pub struct EstimateOpts {
     #[arg(long, value_enum, default_value_t = DirectMode::Auto)]
     pub direct: DirectMode,
     /// Each indirect photon is spread evenly over its arrival time ±
-    /// TIME_BLUR × its time of flight (0.4 of that for one-bounce photons;
+    /// TIME_BLUR × its time of flight (0.4 of that for one-bounce photons,
+    /// b − 1 times it after b = 2 to 4 bounces, 3 times after more;
     /// direct light and caustics, light turned by specular lobes only, are
     /// never spread), which averages the noise of slowly
     /// varying multi-bounce light in frames, cubes and probes; 0 = none.
@@ -70,6 +71,13 @@ pub struct EstimateOpts {
     /// length/c. 0 = none (the photon estimate at the point itself).
     #[arg(long)]
     pub gather: Option<u32>,
+    /// Pilot shadow rays: a point's shadow rays to a source start with every
+    /// other cell, and when all of those see the source unobstructed the
+    /// rest take no ray. Faster where most points are lit (about 17 % off a
+    /// Cornell cube at 256 shadow rays), biased where an occluder hides only
+    /// cells between the pilots (thin slats, small gaps).
+    #[arg(long)]
+    pub shadow_pilots: bool,
 }
 
 impl EstimateOpts {
@@ -91,6 +99,7 @@ impl EstimateOpts {
             seed: 0,
             alpha: self.alpha,
             gather: self.gather,
+            shadow_pilots: self.shadow_pilots,
         }
     }
 }

@@ -4,10 +4,11 @@
 //! short window, `step` everything that has arrived by t, `pulse` what a
 //! box or Gaussian pulse of the sources delivers at t.
 //!
-//! Each photon arrives at s_p/c + delay and, as in the cube's bins
+//! Each photon arrives when its wavefront reaches the point,
+//! (s_p + [`Photon::lead`])/c + delay, and, as in the cube's bins
 //! ([`Estimator::binned`]), an indirect photon that is not caustic is
-//! spread evenly over ± `blur` × its time of flight (0.4 of that after one
-//! bounce), cut at
+//! spread evenly over ± `blur` × its time of flight × a factor of its
+//! bounces ([`box_half_width`]), cut at
 //! the earliest time light can reach the point. Because the neighbourhood
 //! does not depend on t:
 //!
@@ -32,7 +33,7 @@
 //! arrives (less its blur). Before the earliest arrival nothing is
 //! estimated.
 
-use super::estimate::{Estimator, Kernel, PulseShape, Quantity, FIRST_BOUNCE_BLUR};
+use super::estimate::{box_half_width, Estimator, Kernel, PulseShape, Quantity};
 use super::kdtree::Neighbours;
 use crate::base::photon::Photon;
 
@@ -220,13 +221,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
             let tp = (p.s() + p.lead(q.x)) as f64 * inv_c + q.delay;
-            let blur = match p.bounce() {
-                // Caustic photons (turned by specular lobes only) keep their front, as direct ones.
-                _ if p.caustic() => 0.0,
-                0 => 0.0,
-                1 => FIRST_BOUNCE_BLUR * q.blur * flight,
-                _ => q.blur * flight,
-            };
+            let blur = box_half_width(p, q.blur, flight);
             // Widened boxes reach back no further than the ⌈N/4⌉-th earlier
             // arrival: none starts before the neighbourhood's first light.
             let (back, ahead) = if widen {

@@ -14,7 +14,8 @@
 //! | `clock` | world (surface at t) or camera (t − eye distance/c) | world |
 //! | `sources`, `bounces` | only photons of these sources / bounce counts | all |
 //! | `direct` | direct light by shadow rays, by photons, or auto | auto |
-//! | `time_blur` | each indirect photon but the caustic ones spread over its arrival ± this × its time of flight (0.4 of that after one bounce) (shrunk with the passes, see `passes`) | 0.05 |
+//! | `time_blur` | each indirect photon but the caustic ones spread over its arrival ± this × its time of flight (0.4 of that after one bounce, b − 1 times it after b = 2 to 4, 3 times after more) (shrunk with the passes, see `passes`) | 0.05 |
+//! | `shadow_pilots` | a point's shadow rays start with every other cell of a source; when all of those see it unobstructed, the rest take no ray (faster, and biased where an occluder hides only cells between them) | off |
 //! | `gather` | final-gather rays per estimate (Radiance `-ab 1 -ad M`; 0 = none) | automatic, see [`EstimateConfig::gather_rays`] |
 
 use crate::map::estimate::{EstimatorSettings, Kernel, MapStats, PhotonFilter, PulseShape, Quantity};
@@ -68,6 +69,8 @@ pub struct EstimateConfig {
     pub alpha: f64,
     /// Final-gather rays per estimate (0 = none; None = automatic).
     pub gather: Option<u32>,
+    /// Pilot shadow rays (see the table above and `DirectLight::with_pilots`).
+    pub shadow_pilots: bool,
 }
 
 impl Default for EstimateConfig {
@@ -88,6 +91,7 @@ impl Default for EstimateConfig {
             seed: 0,
             alpha: super::passes::DEFAULT_ALPHA,
             gather: None,
+            shadow_pilots: false,
         }
     }
 }

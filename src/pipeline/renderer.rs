@@ -237,7 +237,7 @@ impl Renderer {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
         let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
-        let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples)).transpose()?;
+        let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples).map(|d| d.with_pilots(cfg.shadow_pilots))).transpose()?;
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {
             let direct_photons = sources.is_none() && r.filter.bounce_parts().0;

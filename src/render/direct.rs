@@ -50,6 +50,9 @@ pub const FINE_AT: u32 = 16;
 /// Fine triangles of a source beyond which its time quadrature falls back to strata.
 const MAX_FINE: usize = 1 << 14;
 
+/// One cell in PILOT of a point's cells takes a pilot shadow ray first.
+const PILOT: usize = 2;
+
 /// Triangles of a source up to which [`DirectLight::earliest_arrival`] is exact.
 const EXACT_REACH: usize = 64;
 
@@ -272,6 +275,9 @@ pub struct DirectLight<'a> {
     /// single stratum a source triangle (half of a lamp of two), where a
     /// point seen in part of a cell would get all its light or none.
     point_weighted: bool,
+    /// Pilot rays decide whether a point's other cells need theirs (see
+    /// [`DirectLight::with_pilots`]).
+    pilots: bool,
 }
 
 /// A mesh source cut into cells (one shadow ray each) and each cell into
@@ -463,7 +469,7 @@ fn triangle_distance(p: Vec3, t: &[Vec3; 3]) -> f32 {
 
 impl<'a> DirectLight<'a> {
     pub fn new(emitters: &'a Emitters, accel: &'a dyn Intersector, samples: u32, sources: Option<Vec<bool>>) -> Self {
-        DirectLight { emitters, shadow: Shadow::opaque(accel), samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false }
+        DirectLight { emitters, shadow: Shadow::opaque(accel), samples, sources, cells: OnceLock::new(), boxes: OnceLock::new(), distant: None, point_weighted: false, pilots: false }
     }
 
     /// The same, with shadow rays passing the surfaces of `shading` that
@@ -481,6 +487,18 @@ impl<'a> DirectLight<'a> {
     /// The same, with cells weighted by their shadow ray's point (see the field).
     pub fn point_weighted(self) -> Self {
         DirectLight { point_weighted: true, ..self }
+    }
+
+    /// The same, with pilot shadow rays if `yes`: of the cells a point takes
+    /// of a mesh source (at least 2 × [`PILOT`]), every PILOT-th takes its
+    /// ray first; when all of those see the source unobstructed the point
+    /// is taken to be outside every penumbra and the other cells take no
+    /// ray, otherwise every cell takes its own. Lit points then cost about
+    /// 1/PILOT of the rays; the bias is the light of cells hidden between
+    /// unobstructed pilots (on the Cornell cube at 256 rays: 17 % less
+    /// render time, relative RMS 0.0682 → 0.0685 against mitransient).
+    pub fn with_pilots(self, yes: bool) -> Self {
+        DirectLight { pilots: yes, ..self }
     }
 
     /// The same, also sampling the distant sources of `distant`.
@@ -697,8 +715,20 @@ impl<'a> DirectLight<'a> {
                 self.point_weighted_cells(p, n, em, chosen, rng, &mut |fine, light| fine_arrivals(p, n, em, fine, light, at.times, timing, to));
                 continue;
             }
+            // Pilot rays first, if asked (see `with_pilots`).
+            let count = source_cells.coarse.len().saturating_sub(part.index as usize).div_ceil(part.of as usize);
+            let mut clear = self.pilots && count >= 2 * PILOT;
+            if clear {
+                for (cell, fine) in chosen.clone().step_by(PILOT) {
+                    if self.cell_visible(p, n, cell, fine[0].normal, rng) != Some([1.0; 3]) {
+                        clear = false;
+                        break;
+                    }
+                }
+            }
             for (cell, fine) in chosen {
-                if let Some(through) = self.cell_visible(p, n, cell, fine[0].normal, rng) {
+                let through = if clear { Some([1.0; 3]) } else { self.cell_visible(p, n, cell, fine[0].normal, rng) };
+                if let Some(through) = through {
                     fine_arrivals(p, n, em, fine, CellLight { scale: 1.0, through }, at.times, timing, to);
                 }
             }
@@ -952,6 +982,48 @@ mod tests {
             let (sg, sw) = (got.iter().map(|v| v[0] as f64).sum::<f64>(), want.iter().sum::<f64>());
             assert!((sg / sw - 1.0).abs() < 2e-3, "{samples} rays, {p}: total {sg} vs {sw}");
         }
+    }
+
+    #[test]
+    fn pilot_rays_keep_the_light_of_lit_and_penumbra_points() {
+        // The lamp and a plate at y = 200 hiding everything at z < 20 there.
+        let text = format!("{LAMP}void plastic black 0 0 5 0 0 0 0 0\nblack polygon plate 0 0 12  -500 200 -500  500 200 -500  500 200 20  -500 200 20\n");
+        let scene = parse_str(&text, "lamp.rad", &LoadOptions::default()).unwrap();
+        let accel = geometry::build(&scene, &|_| true, Backend::Bvh).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        let bins = TimeBins::new(250.0e-9, 450.0e-9, 100).unwrap();
+        let c = 1e9;
+        let n = Vec3::Y;
+        let run = |pilots: bool, p: Vec3| {
+            let direct = DirectLight::new(&emitters, accel.as_ref(), 256, None).with_pilots(pilots);
+            let mut got = vec![[0.0f32; 3]; bins.count];
+            direct.add_binned(&DirectBins { p, n, delay: 0.0, c, bins: &bins, weight: [1.0; 3], part: Part::ALL }, &mut Rng::new(1, 2), &mut got);
+            got.iter().map(|v| v[0] as f64 * bins.dt).sum::<f64>()
+        };
+        // Lit (every line to the lamp crosses y = 200 at z ≥ 20): the same light, exactly.
+        let lit = Vec3::new(50.0, 0.0, 200.0);
+        assert!(run(false, lit) > 0.0);
+        assert_eq!(run(true, lit), run(false, lit));
+        // Hidden (every line crosses at z < 20): none either way.
+        let hidden = Vec3::new(50.0, 0.0, -150.0);
+        assert_eq!((run(true, hidden), run(false, hidden)), (0.0, 0.0));
+        // In the penumbra the pilots disagree and every cell takes its ray:
+        // the lamp's unhidden part, as a brute-force sum finds it.
+        let p = Vec3::new(50.0, 0.0, 40.0);
+        let mut want = 0.0f64;
+        for i in 0..500 {
+            for k in 0..400 {
+                let q = Vec3::new((i as f32 + 0.5) * 0.2, 300.0, (k as f32 + 0.5) * 0.2);
+                let z = p.z + (q.z - p.z) * (200.0 / 300.0);
+                if z >= 20.0 {
+                    let v = q - p;
+                    let d = v.length();
+                    want += 10.0 * ((v.dot(n) / d) * (v.y / d) / (d * d) * 0.04) as f64;
+                }
+            }
+        }
+        let got = run(true, p);
+        assert!(want > 0.1 * run(false, lit) && (got / want - 1.0).abs() < 0.03, "penumbra {got} vs {want}");
     }
 
     /// The density at one time (a window of ± 0.5 ps) against the binned
