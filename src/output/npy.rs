@@ -31,7 +31,11 @@ pub fn write_npy_f32(path: &Path, shape: &[usize], data: &[f32]) -> Result<(), O
         w.write_all(&[1, 0])?;
         w.write_all(&len.to_le_bytes())?;
         w.write_all(header.as_bytes())?;
-        // Stream in chunks to avoid a second copy of a large array.
+        // The array's own bytes where they are already little-endian (one
+        // large write); otherwise converted in chunks, without a second copy.
+        if cfg!(target_endian = "little") {
+            return w.write_all(bytemuck::cast_slice(data));
+        }
         let mut buf = [0u8; 4096];
         for chunk in data.chunks(buf.len() / 4) {
             for (b, x) in buf.chunks_exact_mut(4).zip(chunk) {
