@@ -171,13 +171,21 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                     // the pixel's area is averaged as a box filter would.
                     if let Some(d) = &self.direct {
                         let w_d = 1.0 / DIRECT_RAYS as f32;
+                        // Which share of the cells each stratum takes, shuffled
+                        // per pixel (and so per pass): a fixed pairing would tie
+                        // each part of a source to one part of every pixel, an
+                        // error at edges that no number of passes averages out.
+                        let mut order: [u8; DIRECT_RAYS] = std::array::from_fn(|j| j as u8);
+                        for j in (1..DIRECT_RAYS).rev() {
+                            order.swap(j, (rng.next_f32() * (j + 1) as f32) as usize % (j + 1));
+                        }
                         for j in 0..DIRECT_RAYS {
                             let (sx, sy) = ((j % DIRECT_SIDE) as f64, (j / DIRECT_SIDE) as f64);
                             let jx = (sx + rng.next_f32() as f64) / DIRECT_SIDE as f64;
                             let jy = (sy + rng.next_f32() as f64) / DIRECT_SIDE as f64;
                             let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
                             self.trace_eye(ray, tmax, max_depth, &mut rng, path);
-                            let part = Part { index: j as u32, of: DIRECT_RAYS as u32 };
+                            let part = Part { index: order[j] as u32, of: DIRECT_RAYS as u32 };
                             for v in &path.vertices {
                                 // The near side, then the far side of a surface that transmits diffusely.
                                 for (side, weight) in [(v.ns, v.weight_r), (-v.ns, v.weight_t)] {
