@@ -645,7 +645,8 @@ mod tests {
         // distance s = |p − q|. At x the light arrives at |x − q| = √2
         // (c = 1). Without directions, the photons' own times spread over
         // ±0.2·sin 45° ≈ ±0.14; with them, each is moved to its front at x
-        // (first order: the second-order rest is r²/(2d) ≤ 0.014).
+        // (first order: the second-order rest is r²/(2d) ≤ 0.014), in the
+        // cube's bins and in a frame's single-time estimate alike.
         let q = Vec3::new(0.0, 0.0, 1.0);
         let x = Vec3::new(1.0, 0.0, 0.0);
         let mut rng = Rng::new(3, 3);
@@ -668,6 +669,20 @@ mod tests {
             let total: f32 = out.iter().map(|v| v[0]).sum();
             (out[at.saturating_sub(1)..=at + 1].iter().map(|v| v[0]).sum::<f32>() / total, total)
         };
+        // A frame at one time: the step (light arrived so far) just before
+        // and just after √2, as a share of all of it.
+        let step = |photons: &[Photon], nb: &mut Neighbours| {
+            let tree = PhotonTree::build(photons.to_vec());
+            let est = Estimator::new(&tree, settings(2000, Kernel::Box), PhotonFilter::default());
+            let q = TimeQuery { x, n: Vec3::Z, delay: 0.0, earliest: f64::NEG_INFINITY, blur: 0.0, weight: [1.0; 3] };
+            let at = |t: f64, nb: &mut Neighbours| est.windowed(Quantity::Step, t, &q, nb)[0];
+            let all = at(10.0, nb);
+            (at(2f64.sqrt() - 0.03, nb) / all, at(2f64.sqrt() + 0.03, nb) / all)
+        };
+        let (before, after) = step(&aimed, &mut nb);
+        assert!(before < 0.05 && after > 0.95, "with directions: {before} before, {after} after");
+        let (before, after) = step(&bare, &mut nb);
+        assert!(before > 0.2 && after < 0.8, "without directions: {before} before, {after} after");
         let (sharp, e1) = share(aimed, &mut nb);
         let (smeared, e0) = share(bare, &mut nb);
         // Within the three bins around √2 (±0.03): all but the second-order rest.
