@@ -1,5 +1,6 @@
 //! `slowlight merge parts…`: joins the partial outputs of `render --shard
-//! K/N` (frames and cubes, by rows) and `probe --shard K/N` (by points),
+//! K/N` (frames and cubes, by rows), `probe --shard K/N` and `rtrace
+//! --shard K/N -o FILE` (by points),
 //! averages those of `--pass-of K/P` (progressive passes, each a file, any
 //! of them possibly split in shards), and writes every output the whole job
 //! names, byte for byte as one `render` or `probe` would: the automatic
@@ -46,7 +47,11 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     }
     let (first, h0) = (parts[0].0.clone(), parts[0].1.clone());
     let id = identity(&h0);
-    let job_name = if h0.kind == "probe" { "probe" } else { "render" };
+    let job_name = match h0.kind.as_str() {
+        "probe" => "probe",
+        "rtrace" => "rtrace",
+        _ => "render",
+    };
     let passes = h0.pass.as_ref().map_or(1, |p| p.of) as usize;
     let shards = h0.of as usize;
     // seen[pass][shard]
@@ -136,6 +141,19 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
             let sums: Vec<(Vec<f64>, f64)> = sum.chunks_exact(row_len).map(|c| (c[..row_len - 1].to_vec(), c[row_len - 1])).collect();
             let results = mean_profiles(sums, passes, &ProbeConfig::new(r.bins));
             super::probe::write_probe_outputs(&r.names, &r.bins, &results, &r.output, r.plot.as_deref())?;
+        }
+        "rtrace" => {
+            let r: super::rtrace::RtraceRecord = serde_json::from_value(record).with_context(|| format!("{}: the rtrace's record", first.display()))?;
+            // Summed over the passes in pass order in f64, as one process does.
+            let mut sum = vec![0.0f64; h0.height as usize * row_len];
+            for &k in &order {
+                let (h, v) = read_partial_f64(&parts[k].0)?;
+                let at = h.rows.0 as usize * row_len;
+                sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x);
+            }
+            let p = passes as f64;
+            let means: Vec<f64> = sum.iter().map(|s| s / p).collect();
+            super::rtrace::write_values(&r, &means)?;
         }
         k => bail!("{}: unknown kind of partial output '{k}'", first.display()),
     }

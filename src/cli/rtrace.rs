@@ -7,6 +7,13 @@
 //! W/m² for `steady`, `step` and `pulse`, W/m²/s for `density`. Without
 //! `-I`, each line `ox oy oz dx dy dz` is a ray and the output is the
 //! radiance it sees (W/sr/m², or W/sr/m²/s with a time). `-h` drops the header.
+//! Each input has its own random stream (its index among the inputs), so
+//! `--shard K/N` (the K-th of N contiguous ranges of the inputs) and
+//! `--pass-of K/P` (one progressive pass) give shares of the same values:
+//! both write `-o FILE` as a partial output (`FILE[.pass-K-of-P][.shard-K-of-N]`,
+//! f64 values) and `slowlight merge` writes FILE from all of them, the same
+//! bytes as one `rtrace … -o FILE`. `-o` alone writes the output there
+//! (atomically) instead of to standard output.
 
 use super::args::parse_time;
 use super::common::SceneArgs;
@@ -15,6 +22,8 @@ use crate::pipeline::{EstimateConfig, PointKind};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
+use crate::output::atomic::write_atomic;
+use crate::output::partial::{write_partial_f64, PartialHeader, PassPart};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
@@ -32,8 +41,20 @@ pub struct RtraceJob {
     pub irradiance: bool,
     pub est: EstimateConfig,
     pub scene: SceneArgs,
-    /// `--passes P` (`--pass-of` is for commands with partial outputs).
+    /// `--passes P` or `--pass-of K/P`.
     pub passes: super::render::PassArgs,
+    /// `--shard K/N`: only that range of the inputs.
+    pub shard: Option<crate::photons::trace::Shard>,
+    /// `-o FILE`: the output file (the whole job's, for partial outputs).
+    pub output: Option<PathBuf>,
+}
+
+/// What an rtrace partial output records to write the whole job's output.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub struct RtraceRecord {
+    pub output: PathBuf,
+    /// The header's lines as one process writes them (none with `-h`).
+    pub header: Vec<String>,
 }
 
 pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
@@ -45,6 +66,8 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         est: EstimateConfig { n: 50, ..EstimateConfig::default() },
         scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
         passes: Default::default(),
+        shard: None,
+        output: None,
     };
     let mut have_map = false;
     let mut ambient = Ambient::default();
@@ -96,6 +119,15 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
                 apply_flag(&mut job.est, a, &need(i + 1, a, "a value")?, "rtrace")?;
                 i += 2;
             }
+            "--shard" => {
+                let v = need(i + 1, a, "K/N (shard K of N, 0-based)")?;
+                job.shard = Some(v.parse().map_err(|e| anyhow::anyhow!("rtrace: --shard: {e}"))?);
+                i += 2;
+            }
+            "-o" => {
+                job.output = Some(PathBuf::from(need(i + 1, a, "an output file")?));
+                i += 2;
+            }
             "--allow-shell" => {
                 job.scene.allow_shell = true;
                 i += 1;
@@ -117,7 +149,10 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         }
     }
     ambient.apply(&mut job.est, "rtrace")?;
-    anyhow::ensure!(job.passes.pass_of.is_none(), "rtrace: --pass-of is for render, rpict and probe, which write partial outputs; give rtrace the passes with --passes P or -ap p0.tpm,p1.tpm,… N");
+    anyhow::ensure!(
+        job.output.is_some() || (job.passes.pass_of.is_none() && job.shard.is_none()),
+        "rtrace: --pass-of and --shard write a partial output: give -o FILE, the file `slowlight merge` then writes the values to"
+    );
     anyhow::ensure!(have_map, "rtrace: no photon map; give -ap map.tpm N [T]");
     anyhow::ensure!(!job.scene.scene.is_empty(), "rtrace: no scene files given");
     Ok(job)
@@ -144,49 +179,148 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
     let job = parse_rtrace(&a.args)?;
     let renderer = super::render::renderer(&job.scene, &job.map, job.passes)?;
     let kind = if job.irradiance { PointKind::Irradiance } else { PointKind::Radiance };
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    if job.header {
-        let first = renderer.first_tracer(&job.est, job.time, kind)?;
-        writeln!(out, "#?RADIANCE")?;
-        writeln!(out, "SOFTWARE={}", crate::base::progress::software())?;
-        writeln!(out, "QUANTITY={}", first.resolved.quantity.name())?;
-        if !renderer.is_plain() {
-            writeln!(out, "PASSES={}", renderer.describe(&job.est))?;
-        }
-        writeln!(out, "UNIT={}", first.unit())?;
-        writeln!(out, "FINAL_GATHER={}", first.resolved.gather_note())?;
-        if let Some(t) = job.time {
-            writeln!(out, "TIME={t:e} s")?;
-        }
-        writeln!(out, "FORMAT=ascii\n")?;
+    let header = if job.header { header_lines(&renderer, &job, kind)? } else { Vec::new() };
+    if job.shard.is_some() || job.passes.pass_of.is_some() {
+        return write_part(&renderer, &job, kind, header);
     }
-    if renderer.traces() {
-        // Passes traced in turn: every input first, then pass by pass.
-        let mut inputs = Vec::new();
+    let emit = |out: &mut dyn Write| -> anyhow::Result<()> {
+        for line in &header {
+            writeln!(out, "{line}")?;
+        }
+        if renderer.traces() {
+            // Passes traced in turn: every input first, then pass by pass.
+            for v in renderer.values(&read_inputs()?, 0, &job.est, job.time, kind)? {
+                writeln!(out, "{}", value_line(v))?;
+            }
+            return Ok(());
+        }
+        let mut tracer = renderer.points(&job.est, job.time, kind)?;
+        let mut index = 0u64;
         for (k, line) in std::io::stdin().lock().lines().enumerate() {
             let line = line.context("reading standard input")?;
-            inputs.extend(parse_line(&line, k + 1)?);
+            let Some((p, d)) = parse_line(&line, k + 1)? else { continue };
+            let v = tracer.value(index, p, d);
+            index += 1;
+            // A damaged block of a map read in place stops the output before the value it spoiled.
+            renderer.damage()?;
+            writeln!(out, "{}", value_line(v))?;
         }
-        for v in renderer.values(&inputs, &job.est, job.time, kind)? {
-            writeln!(out, "{:e}\t{:e}\t{:e}", v[0], v[1], v[2])?;
+        Ok(())
+    };
+    match &job.output {
+        Some(path) => {
+            let mut failure = None;
+            let written = write_atomic(path, |w| {
+                emit(w).map_err(|e| {
+                    let io = std::io::Error::other(e.to_string());
+                    failure = Some(e);
+                    io
+                })
+            });
+            match failure {
+                Some(e) => Err(e),
+                None => Ok(written?),
+            }
         }
-        out.flush()?;
-        return Ok(());
+        None => {
+            let stdout = std::io::stdout();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            let r = emit(&mut out);
+            out.flush()?;
+            r
+        }
     }
-    let mut tracer = renderer.points(&job.est, job.time, kind)?;
+}
+
+/// One output line: R G B.
+fn value_line(v: [f32; 3]) -> String {
+    format!("{:e}\t{:e}\t{:e}", v[0], v[1], v[2])
+}
+
+/// Every input point or ray from standard input.
+fn read_inputs() -> anyhow::Result<Vec<(Vec3, Vec3)>> {
+    let mut inputs = Vec::new();
     for (k, line) in std::io::stdin().lock().lines().enumerate() {
         let line = line.context("reading standard input")?;
-        let Some((p, d)) = parse_line(&line, k + 1)? else { continue };
-        let v = tracer.value(p, d);
-        // A damaged block of a map read in place stops the output before the value it spoiled.
-        if let Err(e) = renderer.damage() {
-            out.flush()?;
-            return Err(e);
-        }
-        writeln!(out, "{:e}\t{:e}\t{:e}", v[0], v[1], v[2])?;
+        inputs.extend(parse_line(&line, k + 1)?);
     }
-    out.flush()?;
+    Ok(inputs)
+}
+
+/// The header one process writes: the passes line states the whole job's
+/// passes also for one pass of them (`--pass-of K/P`).
+fn header_lines(renderer: &crate::pipeline::passes::Passes, job: &RtraceJob, kind: PointKind) -> anyhow::Result<Vec<String>> {
+    let first = renderer.first_tracer(&job.est, job.time, kind)?;
+    let mut lines = vec!["#?RADIANCE".to_string(), format!("SOFTWARE={}", crate::base::progress::software()), format!("QUANTITY={}", first.resolved.quantity.name())];
+    let passes = match job.passes.pass_of {
+        Some(k) if k.of > 1 => Some(crate::pipeline::passes::describe_passes(&job.est, 0, k.of - 1, k.of as usize)),
+        Some(_) => None,
+        None => (!renderer.is_plain()).then(|| renderer.describe(&job.est)),
+    };
+    if let Some(p) = passes {
+        lines.push(format!("PASSES={p}"));
+    }
+    lines.push(format!("UNIT={}", first.unit()));
+    lines.push(format!("FINAL_GATHER={}", first.resolved.gather_note()));
+    if let Some(t) = job.time {
+        lines.push(format!("TIME={t:e} s"));
+    }
+    lines.push("FORMAT=ascii\n".to_string());
+    Ok(lines)
+}
+
+/// This shard's inputs, this pass: a partial output of f64 values (3 per input).
+fn write_part(renderer: &crate::pipeline::passes::Passes, job: &RtraceJob, kind: PointKind, header: Vec<String>) -> anyhow::Result<()> {
+    let Some(output) = job.output.clone() else { bail!("rtrace: a partial output needs -o FILE") };
+    let inputs = read_inputs()?;
+    let sh = job.shard.unwrap_or(crate::photons::trace::Shard::WHOLE);
+    let rows = crate::render::frame::shard_rows(inputs.len() as u32, sh.index, sh.of);
+    let part = &inputs[rows.0 as usize..rows.1 as usize];
+    let values: Vec<f64> = renderer.values(part, rows.0 as u64, &job.est, job.time, kind)?.iter().flat_map(|v| v.map(f64::from)).collect();
+    let h = &renderer.first().map().header;
+    let key = format!(
+        "map: c {:e}, emitted {}, seed {}, power {:?}; inputs {:?}; estimate {:?}; time {:?}; kind {kind:?}; output {output:?}; header {}",
+        h.c,
+        h.emitted,
+        h.seed,
+        h.total_power,
+        inputs.iter().map(|(p, d)| (p.to_array(), d.to_array())).collect::<Vec<_>>(),
+        job.est,
+        job.time,
+        job.header
+    );
+    let record = RtraceRecord { output: output.clone(), header };
+    let part_header = PartialHeader {
+        kind: "rtrace".into(),
+        index: sh.index,
+        of: sh.of,
+        width: 3,
+        height: inputs.len() as u32,
+        rows,
+        bins: 0,
+        job: serde_json::to_value(record)?,
+        created_by: crate::base::progress::software(),
+        pass: job.passes.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key }),
+        channels: 1,
+        value_bytes: 8,
+    };
+    let path = super::render::partial_path(&output, &part_header);
+    write_partial_f64(&path, &part_header, &values)?;
+    eprintln!("wrote {} (inputs {}..{} of {}; {}: join all with slowlight merge)", path.display(), rows.0, rows.1, inputs.len(), super::render::part_name(&part_header));
+    Ok(())
+}
+
+/// Writes the output of an rtrace job from its values' pass means (merge).
+pub fn write_values(record: &RtraceRecord, means: &[f64]) -> anyhow::Result<()> {
+    write_atomic(&record.output, |w| {
+        for line in &record.header {
+            writeln!(w, "{line}")?;
+        }
+        for v in means.chunks_exact(3) {
+            writeln!(w, "{}", value_line([v[0] as f32, v[1] as f32, v[2] as f32]))?;
+        }
+        Ok(())
+    })?;
     Ok(())
 }
 

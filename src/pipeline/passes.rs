@@ -323,14 +323,15 @@ impl Passes {
     }
 
     /// Values at each (point, direction) averaged over the passes, pass by
-    /// pass: the same numbers as [`Passes::points`] one at a time, since each
-    /// pass's random sequence runs on over the points in the same order.
-    pub fn values(&self, inputs: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<Vec<Rgb>> {
+    /// pass: the same numbers as [`Passes::points`] one at a time, since
+    /// each input has its own random stream (input i is input `first` + i
+    /// of the whole list).
+    pub fn values(&self, inputs: &[(Vec3, Vec3)], first: u64, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<Vec<Rgb>> {
         let mut sum = vec![[0.0f64; 3]; inputs.len()];
         self.each(|pass, r| {
             let mut t = r.points(&self.config(cfg, pass), time, kind)?;
-            for (s, &(p, d)) in sum.iter_mut().zip(inputs) {
-                let v = t.value(p, d);
+            for (i, (s, &(p, d))) in sum.iter_mut().zip(inputs).enumerate() {
+                let v = t.value(first + i as u64, p, d);
                 (0..3).for_each(|c| s[c] += v[c] as f64);
             }
             Ok(())
@@ -341,7 +342,7 @@ impl Passes {
 
     /// Irradiance at each (point, normal), averaged over the passes.
     pub fn irradiance(&self, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<Rgb>> {
-        self.values(points, cfg, time, PointKind::Irradiance)
+        self.values(points, 0, cfg, time, PointKind::Irradiance)
     }
 
     /// The first damaged block any query met in a map opened in place
@@ -402,11 +403,11 @@ impl PassTracer<'_> {
         &self.tracers[0]
     }
 
-    /// The mean over the passes of the value at `p` (see [`PointTracer::value`]).
-    pub fn value(&mut self, p: Vec3, d: Vec3) -> Rgb {
+    /// The mean over the passes of the value at `p`, input `index` (see [`PointTracer::value`]).
+    pub fn value(&mut self, index: u64, p: Vec3, d: Vec3) -> Rgb {
         let mut s = [0.0f64; 3];
         for t in &mut self.tracers {
-            let v = t.value(p, d);
+            let v = t.value(index, p, d);
             (0..3).for_each(|c| s[c] += v[c] as f64);
         }
         let k = self.tracers.len() as f64;

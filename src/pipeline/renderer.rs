@@ -379,13 +379,14 @@ impl Renderer {
             kind,
             path: EyePath::default(),
             rng: Rng::new(cfg.seed, 0),
+            seed: cfg.seed,
         })
     }
 
     /// Irradiance at each (point, normal): W/m², or W/m²/s for a time density.
     pub fn irradiance(&self, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<Rgb>> {
         let mut t = self.points(cfg, time, PointKind::Irradiance)?;
-        Ok(points.iter().map(|&(p, n)| t.value(p, n)).collect())
+        Ok(points.iter().enumerate().map(|(i, &(p, n))| t.value(i as u64, p, n)).collect())
     }
 }
 
@@ -398,8 +399,9 @@ pub enum PointKind {
     Radiance,
 }
 
-/// Values at points or along rays, one after the other: the random
-/// sequence runs on from one to the next, as rtrace's does.
+/// Values at points or along rays, one after the other, each with the
+/// random stream of its index among the inputs: a share of the points
+/// (`rtrace --shard`) gives the same values as all of them.
 pub struct PointTracer<'a> {
     ctx: RenderContext<'a, MappedPhotons>,
     pub resolved: Resolved,
@@ -408,6 +410,7 @@ pub struct PointTracer<'a> {
     scratch: Neighbours,
     path: EyePath,
     rng: Rng,
+    seed: u64,
 }
 
 impl PointTracer<'_> {
@@ -420,7 +423,8 @@ impl PointTracer<'_> {
     }
 
     /// The value at point `p` with normal `d`, or along the ray from `p` in direction `d`.
-    pub fn value(&mut self, p: Vec3, d: Vec3) -> Rgb {
+    pub fn value(&mut self, index: u64, p: Vec3, d: Vec3) -> Rgb {
+        self.rng = Rng::new(self.seed, index);
         match self.kind {
             PointKind::Irradiance => self.ctx.irradiance(&self.settings, p, d, &mut self.scratch, &mut self.rng),
             PointKind::Radiance => {

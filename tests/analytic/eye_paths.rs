@@ -29,9 +29,11 @@ fn along(text: &str, rays: &[(Vec3, Vec3)], repeat: usize) -> Vec<(f64, f64)> {
     let renderer = Renderer::new(Arc::new(world(&sc)), Arc::new(map));
     let cfg = EstimateConfig { gather: Some(0), n: 50, ..EstimateConfig::default() };
     let mut tracer = renderer.points(&cfg, None, PointKind::Radiance).expect("a tracer");
+    // Each repeat its own random stream (input index i·repeat + j).
     rays.iter()
-        .map(|&(o, d)| {
-            let v: Vec<f64> = (0..repeat).map(|_| grey(tracer.value(o, d).map(|c| c as f64))).collect();
+        .enumerate()
+        .map(|(i, &(o, d))| {
+            let v: Vec<f64> = (0..repeat).map(|j| grey(tracer.value((i * repeat + j) as u64, o, d).map(|c| c as f64))).collect();
             let (m, _) = mean_sem(&v);
             let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
             (m, sd)

@@ -86,9 +86,9 @@ fn eye_rays_see_the_alternate_and_light_the_mirror() {
     // 0.1 %). Before the alternate was shown they saw the dark ceiling.
     let cfg = EstimateConfig { n: 200, ..EstimateConfig::default() };
     let mut eye = r.points(&cfg, None, PointKind::Radiance).expect("point tracer");
-    for row in recorded("L") {
+    for (i, row) in recorded("L").into_iter().enumerate() {
         let (o, d) = (Vec3::new(row[0] as f32, row[1] as f32, row[2] as f32), Vec3::new(row[3] as f32, row[4] as f32, row[5] as f32));
-        let v = eye.value(o, d);
+        let v = eye.value(i as u64, o, d);
         for c in 0..3 {
             check_rel(&format!("mirror: eye ray L[{c}] from {o}"), v[c] as f64, row[6 + c], 0.01);
         }
