@@ -45,8 +45,11 @@ import cornell_scene  # noqa: E402
 
 def timed(cmd, log):
     """Runs cmd; returns (wall s, peak RSS MiB, CPU s = user + system).
-    Exits on failure."""
+    Exits on failure. The file system is synced first, so that the kernel
+    writing back an earlier program's outputs (a cube is 236 MB) is not
+    counted against the next one."""
     print("$ " + " ".join(shlex.quote(str(c)) for c in cmd), file=sys.stderr, flush=True)
+    os.sync()
     with open(log, "w") as f:
         t = time.perf_counter()
         p = subprocess.Popen([str(c) for c in cmd], stdout=f, stderr=subprocess.STDOUT)
