@@ -56,7 +56,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub no_interp: bool,
     /// Shadow rays per light source at each visible point, as strata over
-    /// the source (default 4 in frames, 16 in cubes). More give smoother
+    /// the source (default 4 in frames, 64 in cubes). More give smoother
     /// penumbrae, and in cubes direct arrivals closer to the truth, at the
     /// cost of as many more rays.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]

@@ -38,8 +38,11 @@ use std::sync::{Arc, OnceLock};
 
 /// Shadow rays per source per eye vertex in frames (strata, jittered per pixel).
 pub const FRAME_SHADOW_SAMPLES: u32 = 4;
-/// In cubes: a point's direct response spreads over several bins.
-pub const CUBE_SHADOW_SAMPLES: u32 = 16;
+/// In cubes: a point's direct response spreads over several bins, and each
+/// of a pixel's 16 strata takes a sixteenth of the cells. 64, not 16: the
+/// Cornell cube's relative RMS against mitransient's 20480-spp reference
+/// falls from 0.088 to 0.071 for 10–20 % more render time (docs/scale.md).
+pub const CUBE_SHADOW_SAMPLES: u32 = 64;
 /// At probes and rtrace points, where one estimate is the whole result.
 pub const POINT_SHADOW_SAMPLES: u32 = 256;
 /// Final-gather rays of values at points (rtrace) by default:
