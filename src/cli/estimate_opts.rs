@@ -71,7 +71,8 @@ pub struct EstimateOpts {
     /// length/c. 0 = none (the photon estimate at the point itself).
     #[arg(long)]
     pub gather: Option<u32>,
-    /// Pilot shadow rays: a point's shadow rays to a source start with every
+    /// Pilot shadow rays (rpict and rtrace take `--shadow-pilots` too): a
+    /// point's shadow rays to a source start with every
     /// other cell, and when all of those see the source unobstructed the
     /// rest take no ray. Faster where most points are lit (about 17 % off a
     /// Cornell cube at 256 shadow rays), biased where an occluder hides only

@@ -560,6 +560,10 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 interpolate = false;
                 i += 1;
             }
+            "--shadow-pilots" => {
+                est.shadow_pilots = true;
+                i += 1;
+            }
             "--shadow-samples" => {
                 let v = need(i + 1, a, "a count of shadow rays per source")?;
                 shadow_samples = v.parse().ok().filter(|n| (1..=4096).contains(n)).ok_or_else(|| anyhow::anyhow!("rpict: {a} needs a whole number from 1 to 4096, found '{v}'"))?;

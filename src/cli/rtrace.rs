@@ -132,6 +132,10 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
                 job.scene.allow_shell = true;
                 i += 1;
             }
+            "--shadow-pilots" => {
+                job.est.shadow_pilots = true;
+                i += 1;
+            }
             "-ab" | "-ad" => {
                 ambient.set(a, need(i + 1, a, "a number")?);
                 i += 2;
@@ -332,8 +336,10 @@ mod tests {
     fn seed_rtrace_line_parses() {
         let args: Vec<String> = "-h -I -ap map.tpm 200 5ns scene.rad".split_whitespace().map(String::from).collect();
         let j = parse_rtrace(&args).unwrap();
-        assert!(!j.header && j.irradiance);
+        assert!(!j.header && j.irradiance && !j.est.shadow_pilots);
         assert_eq!((j.est.n, j.time), (200, Some(5e-9)));
+        let args: Vec<String> = "-I -ap map.tpm 200 --shadow-pilots scene.rad".split_whitespace().map(String::from).collect();
+        assert!(parse_rtrace(&args).unwrap().est.shadow_pilots);
     }
 
     #[test]
