@@ -132,25 +132,14 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
         }
         "probe" => {
             let r: super::probe::ProbeRecord = serde_json::from_value(record).with_context(|| format!("{}: the probe's record", first.display()))?;
-            let mut sum = vec![0.0f64; h0.height as usize * row_len];
-            for &k in &order {
-                let (h, v) = read_partial_f64(&parts[k].0)?;
-                let at = h.rows.0 as usize * row_len;
-                sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x);
-            }
+            let sum = sum_f64_parts(&parts, &order, h0.height as usize * row_len, row_len)?;
             let sums: Vec<(Vec<f64>, f64)> = sum.chunks_exact(row_len).map(|c| (c[..row_len - 1].to_vec(), c[row_len - 1])).collect();
             let results = mean_profiles(sums, passes, &ProbeConfig::new(r.bins));
             super::probe::write_probe_outputs(&r.names, &r.bins, &results, &r.output, r.plot.as_deref())?;
         }
         "rtrace" => {
             let r: super::rtrace::RtraceRecord = serde_json::from_value(record).with_context(|| format!("{}: the rtrace's record", first.display()))?;
-            // Summed over the passes in pass order in f64, as one process does.
-            let mut sum = vec![0.0f64; h0.height as usize * row_len];
-            for &k in &order {
-                let (h, v) = read_partial_f64(&parts[k].0)?;
-                let at = h.rows.0 as usize * row_len;
-                sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x);
-            }
+            let sum = sum_f64_parts(&parts, &order, h0.height as usize * row_len, row_len)?;
             let p = passes as f64;
             let means: Vec<f64> = sum.iter().map(|s| s / p).collect();
             super::rtrace::write_values(&r, &means)?;
@@ -160,4 +149,16 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     let what = if passes > 1 { format!("{passes} passes of {shards} shard{}", if shards > 1 { "s" } else { "" }) } else { format!("{shards} shards") };
     eprintln!("merge: joined {what} of a {}x{} {}", h0.width, h0.height, h0.kind);
     Ok(())
+}
+
+/// The f64 values of the parts `order` picks (passes in pass order, each
+/// shard at its rows), summed in that order as one process sums its passes.
+fn sum_f64_parts(parts: &[(PathBuf, PartialHeader)], order: &[usize], len: usize, row_len: usize) -> anyhow::Result<Vec<f64>> {
+    let mut sum = vec![0.0f64; len];
+    for &k in order {
+        let (h, v) = read_partial_f64(&parts[k].0)?;
+        let at = h.rows.0 as usize * row_len;
+        sum[at..at + v.len()].iter_mut().zip(&v).for_each(|(s, &x)| *s += x);
+    }
+    Ok(sum)
 }

@@ -343,6 +343,15 @@ mod tests {
     }
 
     #[test]
+    fn bad_partial_options_are_clear_errors() {
+        let parse = |line: &str| parse_rtrace(&line.split_whitespace().map(String::from).collect::<Vec<_>>()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(parse("-I -ap m.tpm 50 --shard 2/2 -o v.txt s.rad").contains("rtrace: --shard: a shard is K/N"));
+        assert!(parse("-I -ap m.tpm 50 --shard half -o v.txt s.rad").contains("rtrace: --shard"));
+        assert!(parse("-I -ap m.tpm 50 s.rad -o").contains("rtrace: -o needs an output file"));
+        assert!(parse("-I -ap m.tpm 50 --pass-of 1/3 s.rad").contains("give -o FILE"));
+    }
+
+    #[test]
     fn bad_points_are_reported_with_line() {
         assert!(parse_line("1 2 3 0 0 1", 1).unwrap().is_some());
         assert!(parse_line("# comment", 1).unwrap().is_none());
