@@ -1,7 +1,8 @@
 //! Light sources as photon emitters.
 //!
 //! Every surface whose material is `light`, `glow` (unless its radius is
-//! negative: such a glow is only seen, as in Radiance) or `spotlight` emits from
+//! negative: such a glow is only seen, as in Radiance), `spotlight` or
+//! `illum` (a secondary source: see below) emits from
 //! its front side (surfaces inside instances too, placed in the world) with Lambertian radiance L, so its power per channel is
 //! L·A·π (times the cone's share for a spotlight). A spotlight's cone is a
 //! hard cut-off around its direction, as in Radiance. Powers are in W: the
@@ -19,6 +20,13 @@
 //! A patterned source's photons carry the power of its pattern's table
 //! ([`pattern_table`](super::pattern_table)), scaled so that the source
 //! still emits the pattern's mean power; shadow rays evaluate the pattern.
+//!
+//! An `illum` (mkillum's windows) stands for the light of the weak sources
+//! (glows and other illums) that would come through it, as in Radiance's
+//! source.c: its own light is emitted with its distribution, leaving it at
+//! t = 0 (the distribution keeps no times), photons of weak sources end on
+//! it, and only the unscattered light of the others (`light`, `spotlight`,
+//! the sun) passes it, as its alternate material ([`Emitters::passes_illums`]).
 //!
 //! Distant `source`s (sun, sky, ground) are emitted by
 //! [`distant`](super::distant), over the scene's emission disk or through
@@ -73,7 +81,7 @@ pub struct Emitter {
     pub surface: u32,
     pub name: String,
     pub modifier: String,
-    /// Radiance type of the emitting material (`light`, `glow`, `spotlight`).
+    /// Radiance type of the emitting material (`light`, `glow`, `spotlight`, `illum`).
     pub kind: &'static str,
     /// Emitted power per channel, W.
     pub power: [f64; 3],
@@ -118,6 +126,12 @@ impl Emitter {
         let (p, n) = self.sampler.sample([u[0], u[1]]);
         let d = cosine_hemisphere(n, [u[2], u[3]]);
         self.emits_towards(d).then_some((p, n, d))
+    }
+
+    /// A glow or an illum: Radiance's weak sources, whose light an illum
+    /// stands for (source.c, `weaksrcmat`).
+    pub fn is_weak(&self) -> bool {
+        is_weak(self.kind)
     }
 
     /// Radiance of the front side without its pattern, W/sr/m² per channel.
@@ -438,6 +452,16 @@ impl Emitters {
         list
     }
 
+    /// True if the unscattered light of source `i` passes an `illum` (by
+    /// its alternate): a `light`, a `spotlight` or a distant `light`; that
+    /// of glows and illums stops there (see the module notes).
+    pub fn passes_illums(&self, i: usize) -> bool {
+        match self.list.get(i) {
+            Some(e) => !e.is_weak(),
+            None => self.distant.get(i - self.list.len()).is_some_and(|e| !is_weak(e.kind)),
+        }
+    }
+
     /// Power of all sources, W per channel. With ports the `@outside`
     /// disks include light that is then dropped where it crosses a port
     /// unscattered (the port entries carry it), so this exceeds what enters.
@@ -453,6 +477,11 @@ impl Emitters {
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
         (i, self.cdf[i] - lo)
     }
+}
+
+/// Radiance's weak source types (`weaksrcmat`): `glow` and `illum`.
+pub fn is_weak(kind: &str) -> bool {
+    matches!(kind, "glow" | "illum")
 }
 
 pub fn mean3(c: [f64; 3]) -> f64 {

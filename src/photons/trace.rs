@@ -169,10 +169,14 @@ impl Tracer<'_> {
                 return;
             }
             let n = hit.facing(&ray);
-            let shaded = self.shading.at(&hit, &ray, RayKind::Indirect);
+            let shaded = match self.shading.at(&hit, &ray, RayKind::Indirect) {
+                // An illum passes only a primary source's unscattered light (see `emitter`).
+                Shaded::Illum if bounce == 0 && self.emitters.passes_illums(src) => self.shading.alternate(&hit, &ray, RayKind::Indirect),
+                shaded => shaded,
+            };
             unscattered &= matches!(shaded, Shaded::Transparent);
             let bsdf = match shaded {
-                Shaded::Emitter(_) => return,
+                Shaded::Emitter(_) | Shaded::Illum => return,
                 Shaded::Transparent => {
                     ray.o = offset_origin(hit.p, n, ray.d);
                     continue;

@@ -615,7 +615,7 @@ impl<'a> DirectLight<'a> {
             if cos_r <= 0.0 || cos_e <= 0.0 || !em.emits_towards(-w) || em.unseen_at(p, dist) {
                 continue;
             }
-            let Some(through) = self.visible(p, n, w, q) else { continue };
+            let Some(through) = self.visible(em, p, n, w, q) else { continue };
             // A spotlight's focus dims it as from further back (Radiance's srcray).
             let g = cos_r * cos_e / d2 * scale * em.falloff(dist);
             // The sampler is area-uniform in u, so an even grid in the
@@ -720,14 +720,14 @@ impl<'a> DirectLight<'a> {
             let mut clear = self.pilots && count >= 2 * PILOT;
             if clear {
                 for (cell, fine) in chosen.clone().step_by(PILOT) {
-                    if self.cell_visible(p, n, cell, fine[0].normal, rng) != Some([1.0; 3]) {
+                    if self.cell_visible(em, p, n, cell, fine[0].normal, rng) != Some([1.0; 3]) {
                         clear = false;
                         break;
                     }
                 }
             }
             for (cell, fine) in chosen {
-                let through = if clear { Some([1.0; 3]) } else { self.cell_visible(p, n, cell, fine[0].normal, rng) };
+                let through = if clear { Some([1.0; 3]) } else { self.cell_visible(em, p, n, cell, fine[0].normal, rng) };
                 if let Some(through) = through {
                     fine_arrivals(p, n, em, fine, CellLight { scale: 1.0, through }, at.times, timing, to);
                 }
@@ -814,7 +814,7 @@ impl<'a> DirectLight<'a> {
         let w = v / d;
         let (cos_r, cos_e) = (w.dot(n), -w.dot(nq));
         if cos_r > 0.0 && cos_e > 0.0 && em.emits_towards(-w) {
-            (cos_r * cos_e / d2 * em.falloff(d), self.visible(p, n, w, q))
+            (cos_r * cos_e / d2 * em.falloff(d), self.visible(em, p, n, w, q))
         } else {
             (0.0, None)
         }
@@ -823,7 +823,7 @@ impl<'a> DirectLight<'a> {
     /// The transmission of a shadow ray from `p` to a random point of
     /// `cell` (front normal `nq`), `None` if it is stopped; if that point
     /// is behind `p` or the source, the ray goes to the cell's centre instead.
-    fn cell_visible(&self, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> Option<Rgb> {
+    fn cell_visible(&self, em: &Emitter, p: Vec3, n: Vec3, cell: &[Vec3; 3], nq: Vec3, rng: &mut Rng) -> Option<Rgb> {
         let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
         if b1 + b2 > 1.0 {
             (b1, b2) = (1.0 - b1, 1.0 - b2);
@@ -835,7 +835,7 @@ impl<'a> DirectLight<'a> {
             let dist = to.length();
             let w = to / dist;
             if w.dot(n) > 0.0 && -w.dot(nq) > 0.0 {
-                return self.visible(p, n, w, q);
+                return self.visible(em, p, n, w, q);
             }
         }
         None
@@ -847,7 +847,7 @@ impl<'a> DirectLight<'a> {
     /// offset scales with the coordinates, not with the distance, so a
     /// margin relative to the distance from `p` could let the source
     /// occlude itself).
-    fn visible(&self, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> Option<Rgb> {
+    fn visible(&self, em: &Emitter, p: Vec3, n: Vec3, w: Vec3, q: Vec3) -> Option<Rgb> {
         let o = offset_origin(p, n, w);
         let to = q - o;
         let dist = to.length();
@@ -855,7 +855,7 @@ impl<'a> DirectLight<'a> {
         if dist <= 0.0 || to.dot(w) <= 0.0 || dist <= margin {
             return Some([1.0; 3]);
         }
-        self.shadow.transmittance(&Ray::new(o, to / dist), dist - margin)
+        self.shadow.aimed_at_weak(em.is_weak()).transmittance(&Ray::new(o, to / dist), dist - margin)
     }
 }
 

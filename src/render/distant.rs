@@ -30,7 +30,7 @@ use crate::geometry::shapes::SurfaceSampler;
 use crate::geometry::{offset_origin, Backend, Intersector, Ray};
 use crate::render::shadow::Shadow;
 use crate::photons::distant::{DistantEmitter, EmissionSphere};
-use crate::photons::emitter::Emitters;
+use crate::photons::emitter::{is_weak, Emitters};
 use crate::scene::{Rgb, Scene};
 use glam::{DVec3, Vec3};
 
@@ -137,9 +137,10 @@ impl<'a> DistantDirect<'a> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The wide sources' radiance from `w`.
-    fn wide_radiance(&self, w: DVec3) -> [f64; 3] {
-        self.wide.iter().fold([0.0; 3], |a, e| {
+    /// The wide sources' radiance from `w`, of the weak ones only or the
+    /// others only if `weak` says which.
+    fn wide_radiance(&self, w: DVec3, weak: Option<bool>) -> [f64; 3] {
+        self.wide.iter().filter(|e| weak.is_none_or(|k| is_weak(e.kind) == k)).fold([0.0; 3], |a, e| {
             let l = e.radiance(w);
             [a[0] + l[0], a[1] + l[1], a[2] + l[2]]
         })
@@ -168,8 +169,10 @@ impl<'a> DistantDirect<'a> {
     /// the module notes).
     pub(crate) fn samples(&self, q: &Strata, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
         let strata = Strata { k: q.k.max(1), ..*q };
-        let (p, n) = (q.p, q.n);
+        let n = q.n;
         for e in &self.narrow {
+            let shadow = q.shadow.aimed_at_weak(is_weak(e.kind));
+            let strata = Strata { shadow: &shadow, ..strata };
             let (axis, cos_max) = e.cone();
             let omega = std::f64::consts::TAU * (1.0 - cos_max);
             let (t, b) = basis64(axis);
@@ -186,10 +189,28 @@ impl<'a> DistantDirect<'a> {
         if self.wide.is_empty() {
             return;
         }
+        // Illums stop the rays aimed at glows but not the others' (see
+        // `shadow`): where both kinds are wide and an illum may be in the
+        // way, each kind takes its own rays.
+        let weak = |e: &&DistantEmitter| is_weak(e.kind);
+        let groups: &[Option<bool>] = if !q.shadow.illums_stop_weak() || self.wide.iter().all(weak) || !self.wide.iter().any(weak) {
+            &[None]
+        } else {
+            &[Some(true), Some(false)]
+        };
+        for &group in groups {
+            let aimed = q.shadow.aimed_at_weak(group.unwrap_or_else(|| self.wide.iter().any(weak)));
+            self.wide_samples(&Strata { shadow: &aimed, ..strata }, group, rng, f);
+        }
+    }
+
+    /// The samples of the wide sources (all, or the weak or the others only, see `wide_radiance`).
+    fn wide_samples(&self, strata: &Strata, group: Option<bool>, rng: &mut Rng, f: &mut dyn FnMut(Rgb, &[f32])) {
+        let (p, n) = (strata.p, strata.n);
         let hemi = |u: [f32; 2]| (cosine_hemisphere(n, u).as_dvec3(), std::f32::consts::PI);
         let weight = |ray: &Ray| self.hemisphere_weight(ray, ray.d.dot(n) as f64);
-        let radiance = |w: DVec3| self.wide_radiance(w);
-        self.stratified(&strata, &hemi, &radiance, &weight, rng, f);
+        let radiance = |w: DVec3| self.wide_radiance(w, group);
+        self.stratified(strata, &hemi, &radiance, &weight, rng, f);
         let Some(ports) = &self.ports else { return };
         for port in &ports.ports {
             let area = port.area;
@@ -206,7 +227,7 @@ impl<'a> DistantDirect<'a> {
                 (w, (cos_r * cos_q * area / d2.max(1e-30) * p_port / (p_port + p_hemi)) as f32)
             };
             let mine = |ray: &Ray| if self.first_port(ray) == Some(port.surface) { 1.0 } else { 0.0 };
-            self.stratified(&strata, &dir, &radiance, &mine, rng, f);
+            self.stratified(strata, &dir, &radiance, &mine, rng, f);
         }
     }
 

@@ -331,7 +331,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// surface to scatter from.
     #[allow(clippy::too_many_arguments)]
     fn meet<'s>(&'s self, hit: &Hit, ray: &mut Ray, n: Vec3, weight: Rgb, s: f32, view: RayKind, path: &mut EyePath) -> Met<'s> {
-        match self.shading.at(hit, ray, view) {
+        // Eye paths see an illum's alternate (source.c's `passillum`).
+        match self.shading.alternate(hit, ray, view) {
             Shaded::Transparent => {
                 ray.o = offset_origin(hit.p, n, ray.d);
                 Met::Passed
@@ -342,6 +343,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
                 Met::Ended
             }
+            Shaded::Illum => Met::Ended,
             Shaded::Surface(b) => Met::Surface(b),
         }
     }

@@ -135,7 +135,8 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                     ray.o = offset_origin(hit.p, nh, ray.d);
                     continue;
                 }
-                Shaded::Emitter(_) => return None,
+                // Radiance's ambient rays see neither sources nor what an illum stands for.
+                Shaded::Emitter(_) | Shaded::Illum => return None,
                 Shaded::Surface(b) => b,
             };
             if bsdf.is_diffuse() {

@@ -61,7 +61,7 @@ impl Preview<'_> {
             let Some(hit) = self.accel.intersect(&ray, tmax) else { break };
             tmax = f32::INFINITY;
             let n = hit.facing(&ray);
-            let bsdf = match self.shading.at(&hit, &ray, RayKind::Eye) {
+            let bsdf = match self.shading.alternate(&hit, &ray, RayKind::Eye) {
                 Shaded::Emitter(e) => {
                     // The preview shows spotlights from any angle in front.
                     if e.front {
@@ -75,6 +75,7 @@ impl Preview<'_> {
                     ray.o = offset_origin(hit.p, n, ray.d);
                     continue;
                 }
+                Shaded::Illum => break,
                 Shaded::Surface(bsdf) => bsdf,
             };
             let rho = bsdf.diffuse_reflectance();

@@ -16,6 +16,11 @@
 //! roughness too. Thin sheets keep the path length (photons add n = 1 on
 //! both sides), so arrival times stay the straight line's.
 //!
+//! An `illum` passes the shadow rays aimed at a `light`, a `spotlight` or
+//! a distant `light` (the sun) by its alternate and stops those aimed at a
+//! glow or another illum, whose light it stands for (source.c's
+//! `illumblock`); photons do the same (`photons::emitter`).
+//!
 //! Parameters: the accelerator and, where some surface passes shadow rays,
 //! the shading.
 
@@ -34,22 +39,35 @@ pub struct Shadow<'a> {
     shading: Option<&'a Shading>,
     /// The view of the points the rays leave.
     view: RayKind,
+    /// Aimed at a glow or an illum: illums stop the rays.
+    weak: bool,
 }
 
 impl<'a> Shadow<'a> {
     /// Every surface stops shadow rays.
     pub fn opaque(accel: &'a dyn Intersector) -> Shadow<'a> {
-        Shadow { accel, shading: None, view: RayKind::Eye }
+        Shadow { accel, shading: None, view: RayKind::Eye, weak: false }
     }
 
     /// Shadow rays pass the surfaces of `shading` that transmit them.
     pub fn through(accel: &'a dyn Intersector, shading: &'a Shading) -> Shadow<'a> {
-        Shadow { accel, shading: shading.passes_shadow_rays().then_some(shading), view: RayKind::Eye }
+        Shadow { accel, shading: shading.passes_shadow_rays().then_some(shading), view: RayKind::Eye, weak: false }
     }
 
     /// The same, for rays that leave points seen as `view`.
     pub fn seen_from(self, view: RayKind) -> Shadow<'a> {
         Shadow { view, ..self }
+    }
+
+    /// The same, for rays aimed at a weak source (a glow or an illum) if `weak`.
+    #[inline]
+    pub fn aimed_at_weak(self, weak: bool) -> Shadow<'a> {
+        Shadow { weak, ..self }
+    }
+
+    /// True if an illum may stop rays aimed at weak sources and not the others'.
+    pub fn illums_stop_weak(&self) -> bool {
+        self.shading.is_some_and(Shading::has_illums)
     }
 
     /// True if some surface passes shadow rays.
@@ -74,9 +92,13 @@ impl<'a> Shadow<'a> {
         let mut left = tmax;
         for _ in 0..MAX_CROSSINGS {
             let Some(hit) = self.accel.intersect(&r, left) else { return Some(t) };
-            match shading.at(&hit, &r, self.view) {
+            let shaded = match shading.at(&hit, &r, self.view) {
+                Shaded::Illum if !self.weak => shading.alternate(&hit, &r, self.view),
+                shaded => shaded,
+            };
+            match shaded {
                 Shaded::Transparent => {}
-                Shaded::Emitter(_) => return None,
+                Shaded::Emitter(_) | Shaded::Illum => return None,
                 Shaded::Surface(bsdf) => {
                     let k = bsdf.straight_through(r.d)?;
                     t = [0, 1, 2].map(|c| t[c] * k[c]);

@@ -3,8 +3,8 @@
 //!
 //! [`Shading`] is built once from a scene and owns what it needs. Every
 //! integrator makes one call per hit, [`Shading::at`], and gets a
-//! [`Shaded`]: transparent (antimatter, a void `illum`: the ray goes on),
-//! an emitter with its radiance, or a surface with its [`Bsdf`]. The Bsdf
+//! [`Shaded`]: transparent (antimatter: the ray goes on), an emitter with
+//! its radiance, an `illum`, or a surface with its [`Bsdf`]. The Bsdf
 //! makes every scattering decision: [`Bsdf::sample`] for the transport mode
 //! of the [`Context`] (Mitsuba's radiance/importance, plus the preview),
 //! [`Bsdf::eval`], and the diffuse parts photon storage and gathering need.
@@ -39,9 +39,16 @@
 //! | `patterns/` | the modifier chain: patterns, textures, mixtures |
 //!
 //! A `mirror` with an alternate material shows the one or the other by
-//! the ray's [`RayKind`], as m_mirror.c does. `illum` shows its alternate
-//! material (transparent without one);
-//! `antimatter` and `mist` (its medium ignored) are transparent (what
+//! the ray's [`RayKind`], as m_mirror.c does. An `illum` is a secondary
+//! source (source.c's rules): eye rays see its alternate material (clear
+//! without one), and so do the unscattered light of a `light`, `spotlight`
+//! or `source` of `light` (the sun) and the shadow rays aimed at one;
+//! everything else stops there (the illum stands for it: photons of glows
+//! and of other illums, scattered photons, gather rays, shadow rays aimed
+//! at a glow or an illum). [`Shaded::Illum`] leaves that choice to the
+//! integrator, and [`Shading::alternate`] gives what passes it. Its own
+//! light, with its distribution, is a local source
+//! (`photons::emitter`); `antimatter` and `mist` (its medium ignored) are transparent (what
 //! antimatter cancels, the accelerator hides: `geometry::clip`).
 
 pub mod aniso;
@@ -435,10 +442,13 @@ impl Emission {
 /// What a ray finds where it meets a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shaded<'a> {
-    /// It goes on unchanged (antimatter, void `illum`).
+    /// It goes on unchanged (antimatter).
     Transparent,
     /// A light source: the path ends.
     Emitter(Emission),
+    /// An `illum`: what passes it sees [`Shading::alternate`], the rest
+    /// ends here (see the module notes).
+    Illum,
     Surface(Bsdf<'a>),
 }
 
@@ -457,6 +467,8 @@ enum Shader {
     /// for `void`), and whether every view sees the alternate (its type is
     /// transparent to Radiance, see [`RayKind`]).
     Mirror(Box<[Shader; 2]>, bool),
+    /// `illum`, with its alternate (transparent for `void`).
+    Illum(Box<Shader>),
 }
 
 impl Shader {
@@ -511,11 +523,11 @@ impl Shader {
                 Emitter::of(material).map_or(Shader::Transparent, Shader::Emitter)
             }
             // An emitter as the alternate absorbs unseen (Radiance would show it).
-            Material::Illum { alternate, .. } => match alternate.and_then(lookup).map(|(m, c)| Shader::of(&m, c, &|_| None)) {
+            Material::Illum { alternate, .. } => Shader::Illum(Box::new(match alternate.and_then(lookup).map(|(m, c)| Shader::of(&m, c, &|_| None)) {
                 Some(Shader::Emitter(e)) => Shader::Emitter(Emitter { shown: false, ..e }),
                 Some(s) => s,
                 None => Shader::Transparent,
-            },
+            })),
             Material::Antimatter { .. } | Material::Mist => Shader::Transparent,
             Material::Mix { fore, back, coef } => {
                 let side = |m: Option<u32>| m.and_then(lookup).map_or(Shader::Transparent, |(m, c)| Shader::of(&m, c, lookup));
@@ -533,6 +545,7 @@ impl Shader {
             Shader::Transparent | Shader::Emitter(_) => false,
             Shader::Patterned(base, _, _) => base.any_scatterer(f),
             Shader::Mix(sides, _) | Shader::Mirror(sides, _) => sides.iter().any(|s| s.any_scatterer(f)),
+            Shader::Illum(alternate) => alternate.any_scatterer(f),
             Shader::Scatter(s) => f(s),
         }
     }
@@ -540,7 +553,9 @@ impl Shader {
     /// Whether this shader passes some shadow rays ([`Bsdf::straight_through`]):
     /// a mirror seen through, or a transmitting surface.
     fn passes(&self) -> bool {
-        matches!(self, Shader::Mirror(sides, _) if sides[1] == Shader::Transparent) || self.any_scatterer(&|s| match s {
+        matches!(self, Shader::Mirror(sides, _) if sides[1] == Shader::Transparent)
+            || matches!(self, Shader::Illum(alternate) if **alternate == Shader::Transparent)
+            || self.any_scatterer(&|s| match s {
             Scatterer::Lobes(l) => mean(l.spec_t) > 0.0,
             Scatterer::Glass(g) => mean(g.tn) > 0.0,
             _ => false,
@@ -645,6 +660,11 @@ impl Shading {
         }
     }
 
+    /// True if some surface is an `illum`.
+    pub fn has_illums(&self) -> bool {
+        self.surfaces.iter().any(|s| matches!(s, Shader::Illum(_)))
+    }
+
     /// True for a mirror whose views differ (see [`RayKind`]).
     #[inline]
     pub fn has_alternate(&self, surface: u32) -> bool {
@@ -706,6 +726,16 @@ impl Shading {
                 let alternate = view == RayKind::Eye || *all || !hit.front(ray);
                 self.shade(&sides[alternate as usize], hit, ray, view)
             }
+            Shader::Illum(_) => Shaded::Illum,
+        }
+    }
+
+    /// What passes an `illum` at `hit` sees: its alternate material (for
+    /// other surfaces, what [`at`](Self::at) gives).
+    pub fn alternate(&self, hit: &Hit, ray: &Ray, view: RayKind) -> Shaded<'_> {
+        match &self.surfaces[hit.surface as usize] {
+            Shader::Illum(alternate) => self.shade(alternate, hit, ray, view),
+            _ => self.at(hit, ray, view),
         }
     }
 
