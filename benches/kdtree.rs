@@ -212,7 +212,7 @@ fn bench_map(c: &mut Criterion) {
         ("window/k50", pulse, 50),
     ];
     for (name, quantity, k) in cases {
-        let r = stats.auto_max_radius(quantity, k, None);
+        let r = stats.auto_max_radius(quantity, k);
         let max_d2 = r * r;
         g.bench_function(name, |b| {
             let mut out = Neighbours::with_capacity(k);

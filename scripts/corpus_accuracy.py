@@ -56,12 +56,11 @@ CASES = {
 # Cases whose Radiance reference also runs on changed files: case -> list
 # of (row name, {file replaced: replacement in DATA}, whether slowlight reads
 # the replacements too or only the reference does[, {reference option: value}
-# replacing REF_OPTS's]). glass's window is an
-# illum made by mkillum from the original sunset.hdr, not the stand-in sky
-# slowlight and rtrace both see through it: rtrace takes the illum's
-# recorded distribution as the window's light, slowlight its alternate
-# material, clear glass (Radiance's photon map absorbs photons there).
-VARIANTS = {"glass": [("glass, illum as its glass", {"glass_ill.rad": "glass_noillum.rad"}, False)],
+# replacing REF_OPTS's]). glass's window is an illum made by mkillum (from
+# the original sunset.hdr, not the stand-in sky): both programs take its
+# recorded distribution as the window's light. Its variant is the same
+# window as plain glass (named illum_mat, for the ports row), read by both.
+VARIANTS = {"glass": [("glass, illum as its glass", {"glass_ill.rad": "glass_noillum.rad"}, True)],
             # spectra's smooth metals (vases, cylinder) focus the luminaire onto the
             # ceiling points; Radiance's reference cannot see that light.
             "spectra": [("spectra, no smooth metals", {"spectral_objs.rad": "spectral_objs_nometal.rad"}, True)],
@@ -84,8 +83,7 @@ VARIANTS = {"glass": [("glass, illum as its glass", {"glass_ill.rad": "glass_noi
 # Cases that slowlight refuses today; checked again on every run.
 REFUSED = ["mixtex"]
 # Photon ports for the daylit cases (mkpmap -apo MOD on the window's
-# modifier): an extra row each, against the same reference (glass: the
-# illum-free one). mirror: the glass pane inside its end wall, larger than the opening the antimatter cuts.
+# modifier): an extra row each, against the same reference. mirror: the glass pane inside its end wall, larger than the opening the antimatter cuts.
 PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "mirror": "glass_blue", "tfunc": "tfunc_mat", "trans": "yellow_trans",
          "office": "window_glass", "prism1": "prism1mat", "prism2": "prism2mat"}
 # Cases whose reference takes no penumbra term (see jitter_correction):

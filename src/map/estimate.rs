@@ -553,21 +553,16 @@ pub struct MapStats {
     /// Spread of path lengths (5th to 95th percentile), scene units.
     pub s_spread: f32,
     pub diagonal: f32,
-    /// Shares of the photons stored after 0, 1, 2 and 3 or more bounces
-    /// (from a sample), if known.
-    pub bounce_shares: Option<[f32; 4]>,
 }
 
 impl MapStats {
     pub fn new(photons: &[Photon], bbox_min: Vec3, bbox_max: Vec3) -> MapStats {
-        let sample: Vec<&Photon> = photons.iter().step_by((photons.len() / 20_000).max(1)).collect();
-        let mut counts = [0usize; 4];
-        for p in &sample {
-            counts[(p.bounce() as usize).min(3)] += 1;
-        }
-        let shares = (!sample.is_empty()).then(|| counts.map(|c| c as f32 / sample.len() as f32));
-        let s = sample.iter().map(|p| p.s()).collect();
-        MapStats { bounce_shares: shares, ..MapStats::with_spread(photons.len(), bbox_min, bbox_max, s_spread_of(s)) }
+        let s: Vec<f32> = photons
+            .iter()
+            .step_by((photons.len() / 20_000).max(1))
+            .map(|p| p.s())
+            .collect();
+        MapStats::with_spread(photons.len(), bbox_min, bbox_max, s_spread_of(s))
     }
 
     /// The statistics of a map of `photons` whose spread of s is known (a
@@ -579,7 +574,6 @@ impl MapStats {
             area: 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x),
             s_spread,
             diagonal: d.length(),
-            bounce_shares: None,
         }
     }
 
@@ -596,22 +590,12 @@ impl MapStats {
     }
 
     /// Default bound on the search radius (`-am 0`): twice the radius
-    /// that would hold N photons if the photons of `bounces` (inclusive;
-    /// all if `None`) were spread evenly over the bounding box's surface
-    /// (and, for the seed's 4D search, evenly over the path-length spread).
-    /// Regions with fewer photons get a fixed-radius estimate instead of a
-    /// search across the scene. Counting only the photons an estimate
-    /// takes matters where most photons are direct light outside (a sky
-    /// over a room lit through a window): bounded by all of them, a room's
-    /// indirect estimates found a few photons each.
-    pub fn auto_max_radius(&self, quantity: Quantity, n: usize, bounces: Option<(u8, u8)>) -> f32 {
-        let share = match (self.bounce_shares, bounces) {
-            (Some(shares), Some((lo, hi))) => (0..4).filter(|&b| b >= (lo as usize).min(3) && b <= (hi as usize).min(3)).map(|b| shares[b]).sum(),
-            _ => 1.0,
-        };
-        // At least one sampled photon's share: no estimate searches the whole scene.
-        let taken = (self.photons as f32 * share).max(self.photons as f32 / 20_000.0).max(1.0);
-        let per_area = taken / self.area.max(f32::MIN_POSITIVE);
+    /// that would hold N photons if the map's photons were spread evenly over
+    /// the bounding box's surface (and, for the seed's 4D search, evenly
+    /// over the path-length spread). Regions with fewer photons get a
+    /// fixed-radius estimate instead of a search across the scene.
+    pub fn auto_max_radius(&self, quantity: Quantity, n: usize) -> f32 {
+        let per_area = self.photons.max(1) as f32 / self.area.max(f32::MIN_POSITIVE);
         let spread = self
             .s_spread
             .max(self.diagonal * 1e-3)

@@ -17,6 +17,9 @@
 //! photons take it at their first diffuse hit (see `trace`), shadow rays
 //! at every sample, so the two agree. Radiance's own photon map ignores f.
 //!
+//! The side of a `mixfunc` that is a `light`, `glow` or `spotlight` emits
+//! too, its radiance times its share (the coefficient, or one minus it).
+//!
 //! A patterned source's photons carry the power of its pattern's table
 //! ([`pattern_table`](super::pattern_table)), scaled so that the source
 //! still emits the pattern's mean power; shadow rays evaluate the pattern.
@@ -94,8 +97,10 @@ pub struct Emitter {
     focus: f32,
     /// Share of the cosine-distributed photons a spotlight's cone lets out (1 for others).
     share: f64,
-    /// The material's pattern chain, scaling the radiance by point and direction.
-    pattern: Option<(Chains, ModifierId)>,
+    /// The material's pattern chain, scaling the radiance by point and
+    /// direction, and the mixture's share (see `mix`), with the chains that
+    /// evaluate them (`None` when there is neither).
+    pattern: Option<(Chains, Option<ModifierId>)>,
     /// The pattern's mean over the emitted photons, per channel (1 without one).
     mean: [f64; 3],
     /// With a pattern: its table for emission and the power per unit of
@@ -103,6 +108,9 @@ pub struct Emitter {
     table: Option<(PatternTable, [f64; 3])>,
     /// A sphere `glow` of positive radius: its split between shadow and ambient rays.
     proximity: Option<Proximity>,
+    /// The emitting side of a `mixfunc`: its coefficient and whether the
+    /// side is the foreground (weighted by the coefficient c, else 1 − c).
+    mix: Option<(ModifierId, bool)>,
 }
 
 /// A sphere `glow` of radius `max_rad` > 0 lights a point as Radiance does:
@@ -142,14 +150,14 @@ impl Emitter {
     /// Radiance leaving point `q` (front normal `nq`) in unit direction `w`,
     /// with the pattern (evaluated as on a ray arriving at the source along −w).
     pub fn radiance_towards(&self, q: Vec3, nq: Vec3, w: Vec3) -> Rgb {
-        match &self.pattern {
-            None => self.radiance,
-            Some((chains, head)) => {
-                let at = PatternContext { p: q, d: -w, n: nq, uv: glam::Vec2::ZERO, t: 0.0 };
-                let k = chains.eval(*head, &at).pcol;
-                [0, 1, 2].map(|c| self.radiance[c] * k[c])
-            }
-        }
+        let Some((chains, head)) = &self.pattern else { return self.radiance };
+        let at = PatternContext { p: q, d: -w, n: nq, uv: glam::Vec2::ZERO, t: 0.0 };
+        let k = head.map_or([1.0; 3], |h| chains.eval(h, &at).pcol);
+        let share = self.mix.map_or(1.0, |(coef, fore)| {
+            let c = chains.coefficient(coef, &at);
+            if fore { c } else { 1.0 - c }
+        });
+        [0, 1, 2].map(|c| self.radiance[c] * k[c] * share)
     }
 
     /// The power a photon of sample numbers `u` stands for: the mean power,
@@ -384,11 +392,14 @@ impl Emitters {
     fn local(scene: &Scene, meters_per_unit: f64) -> Vec<Emitter> {
         let mut list = Vec::new();
         // Sources inside instances emit from their place in the world.
-        let placed = scene.instanced_in_world(&|m| m.is_some_and(|m| EmittingMaterial::of(scene.material(m)).is_some()));
+        let placed = scene.instanced_in_world(&|m| m.is_some_and(|m| !emitting_sides(scene, m).is_empty()));
         let chains = Chains::new(scene);
         let own = scene.surfaces.iter().enumerate().map(|(i, s)| (i as u32, s));
-        for (i, s) in own.chain(placed.iter().map(|(i, s)| (*i, s))) {
-            let Some(mid) = s.material else { continue };
+        let sides = own.chain(placed.iter().map(|(i, s)| (*i, s))).flat_map(|(i, s)| {
+            let sides = s.material.map_or(Vec::new(), |m| emitting_sides(scene, m));
+            sides.into_iter().map(move |side| (i, s, side))
+        });
+        for (i, s, (mid, mix)) in sides {
             let mat = scene.material(mid);
             let Some(e) = EmittingMaterial::of(mat) else { continue };
             // A glow of negative radius never lights the scene (ray.html;
@@ -423,7 +434,10 @@ impl Emitters {
                 cone,
                 focus,
                 share,
-                pattern: scene.materials[mid as usize].modifier.map(|h| (chains.clone(), h)),
+                pattern: match (scene.materials[mid as usize].modifier, mix) {
+                    (None, None) => None,
+                    (head, _) => Some((chains.clone(), head)),
+                },
                 mean: [1.0; 3],
                 table: None,
                 proximity: match (mat, &s.shape) {
@@ -432,6 +446,7 @@ impl Emitters {
                     }
                     _ => None,
                 },
+                mix,
             };
             let mut table_mean = [1.0; 3];
             if e.pattern.is_some() {
@@ -476,6 +491,21 @@ impl Emitters {
         let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
         (i, self.cdf[i] - lo)
+    }
+}
+
+/// The emitting materials of material `mid`: itself, or the sides of a
+/// `mixfunc` that emit, each with the mixture's coefficient and whether it
+/// is the foreground. (Radiance blends a mixture's sides; photons and
+/// shadow rays take the emitting side's light times its share.)
+fn emitting_sides(scene: &Scene, mid: u32) -> Vec<(u32, Option<(ModifierId, bool)>)> {
+    match *scene.material(mid) {
+        Material::Mix { fore, back, coef } => [(fore, true), (back, false)]
+            .into_iter()
+            .filter_map(|(side, is_fore)| side.filter(|&m| EmittingMaterial::of(scene.material(m)).is_some()).map(|m| (m, Some((coef, is_fore)))))
+            .collect(),
+        ref m if EmittingMaterial::of(m).is_some() => vec![(mid, None)],
+        _ => Vec::new(),
     }
 }
 
@@ -525,6 +555,30 @@ mod tests {
         }
         let mean = sum / (m * m * m * m) as f64;
         assert!((mean / want - 1.0).abs() < 2e-3, "{mean} vs {want}");
+    }
+
+    #[test]
+    fn the_glowing_side_of_a_mixture_emits_its_share() {
+        // torus.rad's stripes: a mixfunc of a glow (where x > 0.5 on a unit
+        // square) and a plastic. The glow's half emits L·π·A/2, and the
+        // photons' table sends nothing from the plastic half.
+        let text = "void glow red 0 0 4 4 2 1 0
+void plastic grey 0 0 5 .5 .5 .5 0 0
+                    void mixfunc striped 4 red grey if(Px-.5,1,0) .
+0
+0
+                    striped polygon s 0 0 12 0 0 0 1 0 0 1 1 0 0 1 0
+";
+        let scene = crate::scene::parser::parse_str(text, "mix.rad", &Default::default()).unwrap();
+        let emitters = Emitters::from_scene(&scene, 1.0);
+        assert_eq!(emitters.list.len(), 1);
+        let e = &emitters.list[0];
+        assert_eq!(e.kind, "glow");
+        let want = 4.0 * std::f64::consts::PI * 0.5;
+        assert!((e.power[0] / want - 1.0).abs() < 0.01, "{:?} vs {want}", e.power);
+        assert_eq!(e.radiance_towards(Vec3::new(0.75, 0.5, 0.0), Vec3::Z, Vec3::Z), [4.0, 2.0, 1.0]);
+        assert_eq!(e.radiance_towards(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, Vec3::Z), [0.0; 3]);
+        assert!(e.power_at([0.1, 0.5, 0.5, 0.5])[0] < 0.05 * e.power_at([0.9, 0.5, 0.5, 0.5])[0]);
     }
 
     #[test]

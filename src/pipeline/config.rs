@@ -169,7 +169,7 @@ impl EstimateConfig {
             None => stats.auto_time_scale(),
         };
         let max_radius =
-            if self.max_radius > 0.0 { self.max_radius } else { stats.auto_max_radius(quantity, n, self.bounces) };
+            if self.max_radius > 0.0 { self.max_radius } else { stats.auto_max_radius(quantity, n) };
         Ok(Resolved {
             quantity,
             settings: EstimatorSettings { n, max_radius, kernel: self.kernel, time_scale, c: h.c, meters_per_unit: h.meters_per_unit },
@@ -215,14 +215,14 @@ impl EstimateConfig {
 
     /// Decides whether an estimate (all but `seed`, the prototype's) takes
     /// direct light from shadow rays. If so, restricts `r`'s photons to
-    /// bounce ≥ 1 (and an automatic search radius to their density) and returns the sources to sample: that needs every source
+    /// bounce ≥ 1 and returns the sources to sample: that needs every source
     /// of the map to be a local source of the scene (same index, name and
     /// modifier) or a part of one of its distant sources (`NAME` or
     /// `NAME@PORT`, on the same time origin), and a `--source` selection
     /// to take each distant source whole (all its ports) or not at all.
     /// Light refracted or turned on its way is indirect (bounce ≥ 1, see
     /// `base::photon`), so any scene may take its direct light by shadow rays.
-    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, stats: &MapStats, emitters: &Emitters) -> anyhow::Result<Option<DirectSources>> {
+    pub fn shadow_direct(&self, r: &mut Resolved, map: &PhotonMap, emitters: &Emitters) -> anyhow::Result<Option<DirectSources>> {
         let sources = direct_sources(map, emitters, r.filter.sources.as_deref());
         let wanted = match self.direct {
             DirectMode::Photons => false,
@@ -238,9 +238,6 @@ impl EstimateConfig {
             return Ok(None);
         }
         r.filter.bounces = Some((1, u8::MAX));
-        if self.max_radius == 0.0 {
-            r.settings.max_radius = stats.auto_max_radius(r.quantity, r.settings.n, r.filter.bounces);
-        }
         Ok(sources.ok())
     }
 }

@@ -239,7 +239,7 @@ impl Renderer {
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
         let mut r = self.resolve(cfg, time)?;
-        let sources = cfg.shadow_direct(&mut r, &self.map, self.stats.get_or_init(|| map_stats(&self.map)), emitters)?;
+        let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
         let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples).map(|d| d.with_pilots(cfg.shadow_pilots))).transpose()?;
         // At gather hits one shadow stratum per source: the rays average them.
         let gather = if r.gather > 0 {

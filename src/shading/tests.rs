@@ -430,10 +430,31 @@ fn emitters_and_transparent_materials() {
     assert!(e.in_beam(Vec3::Z) && e.in_beam(dir(19f64.to_radians(), 1.0)));
     assert!(!e.in_beam(dir(21f64.to_radians(), 1.0)));
     assert_eq!(Shader::of(&Material::Antimatter { cancels: vec![] }, None, &|_| None), Shader::Transparent);
+    // An illum keeps its alternate (clear for `void`) for what passes it; it passes shadow rays when that does.
     let void_illum = Material::Illum { color: [1.0; 3], alternate: None };
-    assert_eq!(Shader::of(&void_illum, None, &|_| None), Shader::Transparent);
+    let of_void = Shader::of(&void_illum, None, &|_| None);
+    assert_eq!(of_void, Shader::Illum(Box::new(Shader::Transparent)));
+    assert!(of_void.passes());
     let illum = Material::Illum { color: [1.0; 3], alternate: Some(0) };
-    assert_eq!(Shader::of(&illum, None, &|_| Some((plastic(0.5, 0.0, 0.0), None))), Shader::of(&plastic(0.5, 0.0, 0.0), None, &|_| None));
+    let of_plastic = Shader::of(&illum, None, &|_| Some((plastic(0.5, 0.0, 0.0), None)));
+    assert_eq!(of_plastic, Shader::Illum(Box::new(Shader::of(&plastic(0.5, 0.0, 0.0), None, &|_| None))));
+    assert!(!of_plastic.passes());
+}
+
+#[test]
+fn an_illum_is_met_as_itself_and_passed_as_its_alternate() {
+    let text = "void glass g 0 0 3 .9 .9 .9
+void illum il 1 g 0 3 1 1 1
+il polygon w 0 0 12 0 0 0 1 0 0 1 1 0 0 1 0
+";
+    let scene = crate::scene::parser::parse_str(text, "t.rad", &Default::default()).unwrap();
+    let shading = Shading::new(&scene);
+    let hit = Hit { t: 1.0, p: Vec3::new(0.5, 0.5, 0.0), n: Vec3::Z, ns: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, surface: 0 };
+    let ray = Ray::new(Vec3::new(0.5, 0.5, 1.0), -Vec3::Z);
+    assert!(shading.has_illums() && shading.passes_shadow_rays());
+    assert_eq!(shading.at(&hit, &ray, RayKind::Eye), Shaded::Illum);
+    let Shaded::Surface(b) = shading.alternate(&hit, &ray, RayKind::Eye) else { panic!("the glass behind the illum") };
+    assert!(b.straight_through(ray.d).is_some());
 }
 
 #[test]
@@ -457,7 +478,7 @@ fn a_mirror_shows_its_alternate_by_ray_kind() {
     let kind = |s: u32, ray: &Ray, k: RayKind| match shading.at(&hit(s), ray, k) {
         Shaded::Surface(b) => Some(b.kind),
         Shaded::Transparent => None,
-        Shaded::Emitter(_) => panic!("no emitter here"),
+        Shaded::Emitter(_) | Shaded::Illum => panic!("no emitter here"),
     };
     let pink = Some(Kind::Lobes(plastic::plastic([0.9, 0.5, 0.6], 0.0, 0.0)));
     assert_eq!([kind(0, &above, RayKind::Eye), kind(0, &above, RayKind::Indirect), kind(0, &below, RayKind::Indirect)], [pink, Some(mirror), pink]);

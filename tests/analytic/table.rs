@@ -43,7 +43,7 @@ fn probe<'a>(m: &'a PhotonMap, s: &Setting) -> (Probe<'a>, f32) {
     };
     let mut st = settings(s.n, s.kernel, w);
     // As the command line resolves `-am 0`.
-    st.max_radius = stats.auto_max_radius(s.quantity, s.n, None);
+    st.max_radius = stats.auto_max_radius(s.quantity, s.n);
     (Probe::new(&m.tree, st, PhotonFilter::default()), w)
 }
 
