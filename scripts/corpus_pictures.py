@@ -100,9 +100,9 @@ def main():
     ca.WORK.mkdir(parents=True, exist_ok=True)
     rows = []
     for case in cases:
-        # glass: its window as plain glass in both (the illum holds light
-        # recorded from the original sky, not the stand-in: see corpus-accuracy.md).
-        variant = case in ca.VARIANTS
+        # Cases with variants show their first variant; glass shows its
+        # illum window as it is (both programs take it as a secondary source).
+        variant = 0 if case in ca.VARIANTS and case != "glass" else None
         folder, files = ca.case_files(case, variant)
         view = rif_view(case)
         size = ["-x", str(a.size), "-y", str(a.size)]
@@ -118,7 +118,7 @@ def main():
         t_ours = time.time() - t0
         opts = ["@render.opt"] if (folder / "render.opt").exists() else ["-u+"]
         key = re.sub(r"[^A-Za-z0-9.-]+", "_", " ".join(view))[:80]
-        theirs = ca.WORK / f"{case}{'-variant' if variant else ''}-radiance-{a.size}-{key}.hdr"
+        theirs = ca.WORK / f"{case}{ca.tag(variant)}-radiance-{a.size}-{key}.hdr"
         t_theirs = None
         if not theirs.exists():
             oct_ = ca.octree(case, env, variant)
@@ -133,7 +133,7 @@ def main():
         notes = [f"exposure {exposure} stops (both); slowlight: {a.photons} photons, N = {a.n}, --shadow-samples 16",
                  f"Radiance: {' '.join(opts + RAD_OPTS)}"]
         out = OUT / f"{case}.jpg"
-        side_by_side(ca.VARIANTS[case][0] if variant else case, to_ppm(ours, exposure, env), to_ppm(theirs, exposure, env), notes, out)
+        side_by_side(ca.VARIANTS[case][0][0] if variant is not None else case, to_ppm(ours, exposure, env), to_ppm(theirs, exposure, env), notes, out)
         rows.append((case, t_map, t_ours, t_theirs))
         print(f"{case}: mkpmap {t_map:.0f} s, slowlight rpict {t_ours:.1f} s, "
               f"Radiance rpict {'cached' if t_theirs is None else f'{t_theirs:.0f} s'} -> {out}", file=sys.stderr)
