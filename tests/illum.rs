@@ -47,19 +47,24 @@ fn renderer(text: &str) -> Renderer {
     Renderer::new(world, Arc::new(map))
 }
 
-/// The window's projected solid angle seen from the origin facing up,
-/// ∫ cos θ cos θ' / d² dA by the midpoint rule.
-fn window_form_factor() -> f64 {
+/// ∫ k(cos θ) cos θ cos θ' / d² dA over the window seen from the origin
+/// facing up (θ = θ' at a window parallel to the floor), by the midpoint rule.
+fn over_window(k: impl Fn(f64) -> f64) -> f64 {
     let m = 400;
     let mut sum = 0.0;
     for i in 0..m {
         for j in 0..m {
             let (x, y) = (-0.5 + (i as f64 + 0.5) / m as f64, -0.5 + (j as f64 + 0.5) / m as f64);
             let d2 = x * x + y * y + 1.0;
-            sum += 1.0 / (d2 * d2);
+            sum += k(1.0 / d2.sqrt()) / (d2 * d2);
         }
     }
     sum / (m * m) as f64
+}
+
+/// The window's projected solid angle seen from the origin.
+fn window_form_factor() -> f64 {
+    over_window(|_| 1.0)
 }
 
 fn sun() -> f64 {
@@ -88,16 +93,7 @@ fn an_illum_replaces_the_sky_behind_it_and_passes_the_sun() {
 fn an_illum_emits_its_distribution() {
     // brightfunc 2·Dz² where the ray towards the window looks up (Dz > 0): L(θ) = 2 L_ILLUM cos²θ.
     let f = window_form_factor();
-    let m = 400;
-    let mut weighted = 0.0;
-    for i in 0..m {
-        for j in 0..m {
-            let (x, y) = (-0.5 + (i as f64 + 0.5) / m as f64, -0.5 + (j as f64 + 0.5) / m as f64);
-            let d2 = x * x + y * y + 1.0;
-            weighted += 2.0 / d2 / (d2 * d2);
-        }
-    }
-    let illum = L_ILLUM * weighted / (m * m) as f64;
+    let illum = L_ILLUM * over_window(|cos| 2.0 * cos * cos);
     let want = illum + sun() + (std::f64::consts::PI - f);
     let text = format!("void brightfunc dist 2 2*Dz*Dz . 0 0\n{}", scene("dist"));
     let r = renderer(&text);

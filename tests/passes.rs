@@ -252,6 +252,20 @@ fn pass_outputs_merge_into_the_mean_in_any_order() {
     ok(&[&["merge"][..], &cubes].concat(), &b);
     ok(&["merge", "probe.csv.pass-1-of-3", "probe.csv.pass-2-of-3", "probe.csv.pass-0-of-3"], &b);
     same_files(&a, &b, &["f.hdr", "f.png", "cube.npy", "cube.json", "streak-row7.png", "streak-row7.exr", "probe.csv", "probe-summary.csv"]);
+    // By row band: each shard's passes joined on their own, then the bands: the same bytes.
+    for f in ["cube.npy", "cube.json", "streak-row7.png", "streak-row7.exr"] {
+        std::fs::remove_file(b.join(f)).unwrap();
+    }
+    refused(&["merge", "--band", cubes[0], cubes[1]], &b, "--band joins the passes of one shard");
+    refused(&["merge", "--band", cubes[0], cubes[3]], &b, "pass 2/3, shard 1/2 of cube.npy.pass-1-of-3.shard-1-of-2 missing");
+    refused(&["merge", "--band", "f.hdr.pass-0-of-3", "f.hdr.pass-1-of-3", "f.hdr.pass-2-of-3"], &b, "not a pass of a sharded job");
+    ok(&["merge", "--band", cubes[0], cubes[3], cubes[4]], &b);
+    ok(&["merge", "--band", cubes[2], cubes[5], cubes[1]], &b);
+    assert!(!b.join("cube.npy").exists(), "a band merge wrote the job's output");
+    refused(&["merge", "cube.npy.shard-1-of-2"], &b, "shard 0/2 of cube.npy.shard-1-of-2 missing");
+    refused(&["merge", "cube.npy.shard-1-of-2", cubes[1], cubes[2]], &b, "is not part of the same render");
+    ok(&["merge", "cube.npy.shard-1-of-2", "cube.npy.shard-0-of-2"], &b);
+    same_files(&a, &b, &["cube.npy", "cube.json", "streak-row7.png", "streak-row7.exr"]);
 
     // Missing, duplicated and foreign passes are named, and nothing is written.
     std::fs::remove_file(b.join("f.hdr")).unwrap();
@@ -323,6 +337,12 @@ fn rtrace_passes_and_shards_merge_into_one_process_output() {
     refused(&[&["merge"], &names[..5]].concat(), &b, "missing");
     assert!(!b.join("values.txt").exists(), "a refused merge wrote its output");
     ok(&[&["merge"], &names[..]].concat(), &b);
+    same_files(&a, &b, &["values.txt"]);
+    // By band: shard 1's and shard 0's passes, then the two bands (f64 sums, divided once).
+    std::fs::remove_file(b.join("values.txt")).unwrap();
+    ok(&["merge", "--band", names[0], names[2], names[4]], &b);
+    ok(&["merge", "--band", names[5], names[3], names[1]], &b);
+    ok(&["merge", "values.txt.shard-0-of-2", "values.txt.shard-1-of-2"], &b);
     same_files(&a, &b, &["values.txt"]);
     // A partial output needs a file to merge into.
     let (success, _, text) = cli(&["rtrace", "-I", "-ap", "../p0.tpm", "80", scene.as_str(), "--shard", "0/2"], &b, &points);

@@ -8,6 +8,12 @@
 //! image, and the passes are summed in pass order in f64 and divided by P,
 //! as one process averaging `-ap p0.tpm,…,pP-1.tpm N` does.
 //!
+//! `merge --band PARTS…` joins the passes of one shard only into that
+//! shard's band (`FIRST_OUTPUT.shard-S-of-N`, the mean for frames and
+//! cubes, the passes' f64 sum for probes and rtrace), so that the shards of
+//! a many-pass job are merged on many machines at once; `merge BANDS…`
+//! then writes the same bytes as one merge of every part.
+//!
 //! Every part is verified (checksum, lengths); a missing, duplicated or
 //! foreign part (another job, size, pass set or version) is refused by
 //! name, and nothing is written then. The headers are checked first; the
@@ -15,7 +21,7 @@
 //! another (memory: the whole image or cube in f32 and one shard's f64 sums).
 
 use super::render::{part_name, write_cube_job, write_frame, CubeRecord, FrameRecord};
-use crate::output::partial::{read_partial, read_partial_f64, read_partial_header, PartialHeader};
+use crate::output::partial::{read_partial, read_partial_f64, read_partial_header, write_partial, write_partial_f64, MeanOf, PartialHeader};
 use crate::pipeline::passes::mean_profiles;
 use crate::pipeline::ProbeConfig;
 use crate::render::cube::Cube;
@@ -29,6 +35,11 @@ pub struct MergeArgs {
     /// The partial outputs, in any order (sheet.png.shard-0-of-4, cube.npy.pass-3-of-16 …).
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
+    /// Join every pass of one shard into its band (FIRST_OUTPUT.shard-S-of-N)
+    /// instead of writing the job's outputs; `merge` of all the bands then
+    /// writes them.
+    #[arg(long)]
+    pub band: bool,
 }
 
 /// A header without what differs between the parts of one job: the shard,
@@ -54,6 +65,18 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     };
     let passes = h0.pass.as_ref().map_or(1, |p| p.of) as usize;
     let shards = h0.of as usize;
+    // With --band, the one shard whose passes are joined.
+    let band = if a.band {
+        if h0.pass.is_none() || shards < 2 {
+            bail!("merge --band: {} is {}, not a pass of a sharded job (--band joins the passes of one shard: --pass-of K/P with --shard S/N)", first.display(), part_name(&h0));
+        }
+        if let Some((p, h)) = parts.iter().find(|(_, h)| h.index != h0.index) {
+            bail!("merge --band: {} is shard {}/{}, {} shard {}/{}: --band joins the passes of one shard", p.display(), h.index, h.of, first.display(), h0.index, h0.of);
+        }
+        Some(h0.index as usize)
+    } else {
+        None
+    };
     // seen[pass][shard]
     let mut seen: Vec<Vec<Option<usize>>> = vec![vec![None; shards]; passes];
     for (k, (p, h)) in parts.iter().enumerate() {
@@ -71,18 +94,22 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     let mut missing = Vec::new();
     for (pass, row) in seen.iter().enumerate() {
         for (shard, s) in row.iter().enumerate() {
-            if s.is_none() {
+            if s.is_none() && band.is_none_or(|b| b == shard) {
                 let h = PartialHeader { index: shard as u32, pass: h0.pass.clone().map(|p| crate::output::partial::PassPart { index: pass as u64, ..p }), ..h0.clone() };
                 missing.push(part_name(&h));
             }
         }
     }
     if !missing.is_empty() {
-        bail!("merge: {} of {} missing (given {} of {})", missing.join(", "), first.display(), parts.len(), passes * shards);
+        let want = if band.is_some() { passes } else { passes * shards };
+        bail!("merge: {} of {} missing (given {} of {want})", missing.join(", "), first.display(), parts.len());
+    }
+    if let Some(b) = band {
+        return write_band(&parts, &seen, b, &first);
     }
     // The shards of one pass share its record.
     for row in &seen {
-        let k0 = row[0].unwrap_or(0);
+        let Some(k0) = row[0] else { continue };
         for &k in row.iter().flatten() {
             if parts[k].1.job != parts[k0].1.job {
                 bail!("{}: {} is not part of the same {job_name} as {}", parts[k].0.display(), part_name(&parts[k].1), parts[k0].0.display());
@@ -93,6 +120,8 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     // The record of pass 0 (the first pass's exposure and settings, as one process states them).
     let record = parts[order[0]].1.job.clone();
     let row_len = h0.row_len();
+    // Passes in the f64 sums: the parts' own, or those bands already summed.
+    let summed = h0.mean_of.as_ref().map_or(passes, |m| m.of as usize);
     match h0.kind.as_str() {
         "frame" | "cube" => {
             let values = if passes == 1 {
@@ -134,13 +163,13 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
             let r: super::probe::ProbeRecord = serde_json::from_value(record).with_context(|| format!("{}: the probe's record", first.display()))?;
             let sum = sum_f64_parts(&parts, &order, h0.height as usize * row_len, row_len)?;
             let sums: Vec<(Vec<f64>, f64)> = sum.chunks_exact(row_len).map(|c| (c[..row_len - 1].to_vec(), c[row_len - 1])).collect();
-            let results = mean_profiles(sums, passes, &ProbeConfig::new(r.bins));
+            let results = mean_profiles(sums, summed, &ProbeConfig::new(r.bins));
             super::probe::write_probe_outputs(&r.names, &r.bins, &results, &r.output, r.plot.as_deref())?;
         }
         "rtrace" => {
             let r: super::rtrace::RtraceRecord = serde_json::from_value(record).with_context(|| format!("{}: the rtrace's record", first.display()))?;
             let sum = sum_f64_parts(&parts, &order, h0.height as usize * row_len, row_len)?;
-            let p = passes as f64;
+            let p = summed as f64;
             let means: Vec<f64> = sum.iter().map(|s| s / p).collect();
             super::rtrace::write_values(&r, &means)?;
         }
@@ -149,6 +178,44 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
     let what = if passes > 1 { format!("{passes} passes of {shards} shard{}", if shards > 1 { "s" } else { "" }) } else { format!("{shards} shards") };
     eprintln!("merge: joined {what} of a {}x{} {}", h0.width, h0.height, h0.kind);
     Ok(())
+}
+
+/// Writes shard `band`'s passes (`seen[pass][band]`, all given) joined: the
+/// f32 mean (frames, cubes) or the f64 sum in pass order (probes, rtrace),
+/// exactly the values a merge of every part computes for those rows, beside
+/// the first part as `FIRST_OUTPUT.shard-S-of-N`, with pass 0's record.
+fn write_band(parts: &[(PathBuf, PartialHeader)], seen: &[Vec<Option<usize>>], band: usize, first: &std::path::Path) -> anyhow::Result<()> {
+    let mine: Vec<usize> = seen.iter().map(|row| row[band]).collect::<Option<_>>().context("merge --band: a pass is missing")?;
+    let h0 = &parts[mine[0]].1;
+    let pass = h0.pass.as_ref().context("merge --band: not a pass")?;
+    let header = PartialHeader { pass: None, mean_of: Some(MeanOf { of: pass.of, key: pass.key.clone() }), ..h0.clone() };
+    let len = (h0.rows.1 - h0.rows.0) as usize * h0.row_len();
+    let mut sum = vec![0.0f64; len];
+    for &k in &mine {
+        if h0.value_bytes == 8 {
+            sum.iter_mut().zip(&read_partial_f64(&parts[k].0)?.1).for_each(|(s, &x)| *s += x);
+        } else {
+            sum.iter_mut().zip(&read_partial(&parts[k].0)?.1).for_each(|(s, &x)| *s += x as f64);
+        }
+    }
+    let path = band_path(&parts[mine[0]].0, pass.index, pass.of)?;
+    if h0.value_bytes == 8 {
+        write_partial_f64(&path, &header, &sum)?;
+    } else {
+        let p = pass.of as f64;
+        let means: Vec<f32> = sum.iter().map(|&s| (s / p) as f32).collect();
+        write_partial(&path, &header, &means)?;
+    }
+    eprintln!("merge: joined {} passes of shard {}/{} ({}) into {}; merge all {} bands to write the outputs", pass.of, h0.index, h0.of, first.display(), path.display(), h0.of);
+    Ok(())
+}
+
+/// A pass part's path without its `.pass-K-of-P`: the band's.
+fn band_path(part: &std::path::Path, index: u64, of: u64) -> anyhow::Result<PathBuf> {
+    let name = part.file_name().and_then(|n| n.to_str()).context("merge --band: a part's name is not UTF-8")?;
+    let tag = format!(".pass-{index}-of-{of}");
+    anyhow::ensure!(name.contains(&tag), "merge --band: {} is pass {index}/{of} but its name lacks `{tag}` (renamed?): cannot name its band", part.display());
+    Ok(part.with_file_name(name.replacen(&tag, "", 1)))
 }
 
 /// The f64 values of the parts `order` picks (passes in pass order, each

@@ -126,6 +126,7 @@ pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
         pass: a.passes.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key }),
         channels: 1,
         value_bytes: 8,
+        mean_of: None,
     };
     let path = super::render::partial_path(&a.output, &header);
     write_partial_f64(&path, &header, &values)?;

@@ -355,6 +355,7 @@ fn partial_header(kind: &str, job: &FrameJob, rows: (u32, u32), bins: usize, rec
         pass,
         channels: 3,
         value_bytes: 4,
+        mean_of: None,
     }
 }
 

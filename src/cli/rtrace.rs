@@ -307,6 +307,7 @@ fn write_part(renderer: &crate::pipeline::passes::Passes, job: &RtraceJob, kind:
         pass: job.passes.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key }),
         channels: 1,
         value_bytes: 8,
+        mean_of: None,
     };
     let path = super::render::partial_path(&output, &part_header);
     write_partial_f64(&path, &part_header, &values)?;

@@ -52,6 +52,17 @@ pub struct PartialHeader {
     /// Bytes per value: 4 (f32) or 8 (f64, probes).
     #[serde(default = "four", skip_serializing_if = "is_four")]
     pub value_bytes: u32,
+    /// Set when this shard holds every pass of a mean already joined
+    /// (`merge --band`): f32 values are the mean, f64 ones the passes' sum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_of: Option<MeanOf>,
+}
+
+/// The passes a band of `merge --band` joined: `of` passes of the job `key` names.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MeanOf {
+    pub of: u64,
+    pub key: String,
 }
 
 /// Pass `index` of a mean over passes `0..of`: `slowlight merge` sums the
@@ -192,7 +203,7 @@ mod tests {
     use super::*;
 
     fn header() -> PartialHeader {
-        PartialHeader { kind: "frame".into(), index: 1, of: 2, width: 3, height: 4, rows: (2, 4), bins: 0, job: serde_json::json!({"outputs": ["a.png"]}), created_by: "test".into(), pass: None, channels: 3, value_bytes: 4 }
+        PartialHeader { kind: "frame".into(), index: 1, of: 2, width: 3, height: 4, rows: (2, 4), bins: 0, job: serde_json::json!({"outputs": ["a.png"]}), created_by: "test".into(), pass: None, channels: 3, value_bytes: 4, mean_of: None }
     }
 
     #[test]
