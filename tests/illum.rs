@@ -40,7 +40,11 @@ window polygon pane 0 0 12  -.5 -.5 1  -.5 .5 1  .5 .5 1  .5 -.5 1
 }
 
 fn renderer(text: &str) -> Renderer {
-    let scene = parse_str(text, "<illum>", &LoadOptions::default()).expect("test scene parses");
+    renderer_with(text, &LoadOptions::default())
+}
+
+fn renderer_with(text: &str, opts: &LoadOptions) -> Renderer {
+    let scene = parse_str(text, "<illum>", opts).expect("test scene parses");
     let world = Arc::new(World::new(scene, Backend::Bvh).expect("accelerator"));
     let settings = MapSettings { command_line: "tests/illum".into(), ..MapSettings::new(1_000_000, C_METRES_PER_SECOND) };
     let map = PhotonMap::build(&world, &settings).expect("map builds");
@@ -101,4 +105,15 @@ fn an_illum_emits_its_distribution() {
     assert!((got / want - 1.0).abs() < 0.02, "{got} W/m² vs {want}");
     // Without its distribution the window would read L_ILLUM F instead.
     assert!((illum - L_ILLUM * f).abs() > 0.1 * want, "the test tells the two apart");
+}
+
+#[test]
+fn read_as_its_alternate_an_illum_passes_the_sky() {
+    // --illum-as-alternate: the void alternate is clear, the sky and the sun
+    // come through whole, and the recorded light is not a source.
+    let r = renderer_with(&scene("void"), &LoadOptions { illum_as_alternate: true, ..LoadOptions::default() });
+    let want = sun() + std::f64::consts::PI;
+    let got = centre(&r, &EstimateConfig { n: 400, gather: Some(0), ..EstimateConfig::default() });
+    assert!((got / want - 1.0).abs() < 0.02, "{got} W/m² vs {want}");
+    assert!(r.map().header.sources.iter().all(|s| s.kind != "illum"), "the illum is no source");
 }

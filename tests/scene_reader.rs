@@ -440,7 +440,7 @@ fn shell_commands_are_refused_and_not_run() {
 
 #[test]
 fn allowed_shell_output_is_parsed_in_place() {
-    let yes = LoadOptions { allow_shell: true };
+    let yes = LoadOptions { allow_shell: true, ..LoadOptions::default() };
     let s = parse_str(
         "!echo void plastic sh 0 0 5 1 1 1 0 0\nsh sphere b 0 0 4 0 0 0 1\n",
         "t.rad",

@@ -21,7 +21,7 @@ pub struct CheckArgs {
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let mpu = parse_units(&a.units).map_err(anyhow::Error::msg)?;
-    let scene = Scene::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell })?;
+    let scene = Scene::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell, ..LoadOptions::default() })?;
     print!("{}", summary(&scene, mpu, &a.units));
     Ok(())
 }

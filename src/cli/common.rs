@@ -17,6 +17,12 @@ pub struct SceneArgs {
     /// shell (Radiance's behaviour). Off by default.
     #[arg(long)]
     pub allow_shell: bool,
+    /// Read every `illum` (mkillum's windows) as its alternate material:
+    /// light passes it from the scene's own sources, with its times, instead
+    /// of its recorded distribution lighting the room from t = 0 (Radiance's
+    /// reading, the default). Give it to mkpmap and to the estimate alike.
+    #[arg(long)]
+    pub illum_as_alternate: bool,
     /// Ray-tracing back end: `bvh` (built in) or `embree` (needs the `embree` feature).
     #[arg(long, value_enum, default_value_t = Backend::Bvh)]
     pub backend: Backend,
@@ -25,6 +31,6 @@ pub struct SceneArgs {
 impl SceneArgs {
     /// The scene files, loaded and ready to trace.
     pub fn load(&self) -> anyhow::Result<World> {
-        World::load(&self.scene, &LoadOptions { allow_shell: self.allow_shell }, self.backend)
+        World::load(&self.scene, &LoadOptions { allow_shell: self.allow_shell, illum_as_alternate: self.illum_as_alternate }, self.backend)
     }
 }

@@ -245,7 +245,7 @@ fn number<T: std::str::FromStr>(args: &[String], i: usize, opt: &str, what: &str
 pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
     let mut out: Option<(PathBuf, u64, f64)> = None;
     let (mut seed, mut max_bounces, mut max_path, mut overwrite, mut verbose) = (0u64, 0u32, f32::INFINITY, false, false);
-    let mut allow_shell = false;
+    let (mut allow_shell, mut illum_as_alternate) = (false, false);
     let mut backend = Backend::Bvh;
     let mut files = Vec::new();
     let mut ports = Vec::new();
@@ -329,6 +329,10 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
                 allow_shell = true;
                 i += 1;
             }
+            "--illum-as-alternate" => {
+                illum_as_alternate = true;
+                i += 1;
+            }
             "--backend" => {
                 backend = value(args, i + 1, a, "bvh or embree")?.parse()?;
                 i += 2;
@@ -367,7 +371,7 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
         overwrite,
         verbose,
         ports,
-        scene: SceneArgs { scene: files, allow_shell, backend },
+        scene: SceneArgs { scene: files, allow_shell, illum_as_alternate, backend },
         shard,
         pass,
         mem,

@@ -58,6 +58,9 @@ pub struct ProbeArgs {
     /// Allow shell `!command` lines in the scene (off by default).
     #[arg(long)]
     pub allow_shell: bool,
+    /// Read every `illum` as its alternate material (as mkpmap's and render's flag).
+    #[arg(long)]
+    pub illum_as_alternate: bool,
     /// Probe only shard K of N (0-based) of the points and write
     /// OUTPUT.shard-K-of-N; `slowlight merge` writes the outputs from all N.
     #[arg(long, value_name = "K/N")]
@@ -83,7 +86,7 @@ fn cell(t: f64) -> String {
 pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
     let world = match a.scene.is_empty() {
         true => None,
-        false => Some(Arc::new(World::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell }, Backend::Bvh)?)),
+        false => Some(Arc::new(World::load(&a.scene, &LoadOptions { allow_shell: a.allow_shell, illum_as_alternate: a.illum_as_alternate }, Backend::Bvh)?)),
     };
     let renderer = super::render::passes(world, &a.map, a.passes)?;
     let points = read_points(&a.points)?;

@@ -488,7 +488,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     let mut interpolate = true;
     let mut shadow_samples = FRAME_SHADOW_SAMPLES;
     let mut exposure = None;
-    let mut allow_shell = false;
+    let (mut allow_shell, mut illum_as_alternate) = (false, false);
     let mut ambient = Ambient::default();
     let mut passes = PassArgs::default();
     let mut i = 0;
@@ -574,6 +574,10 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
                 allow_shell = true;
                 i += 1;
             }
+            "--illum-as-alternate" => {
+                illum_as_alternate = true;
+                i += 1;
+            }
             "-ab" | "-ad" => {
                 ambient.set(a, need(i + 1, a, "a number")?);
                 i += 2;
@@ -601,7 +605,7 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
     if outputs.is_empty() {
         outputs.push(PathBuf::from("-"));
     }
-    let scene = SceneArgs { scene: files, allow_shell, backend: crate::geometry::Backend::Bvh };
+    let scene = SceneArgs { scene: files, allow_shell, illum_as_alternate, backend: crate::geometry::Backend::Bvh };
     let frame = FrameConfig { view, width, height, time, estimate: EstimateConfig { n, ..est }, spp, interpolate, shadow_samples, progress: true, rows: ALL_ROWS };
     Ok((map, scene, FrameJob { frame, exposure, outputs, shard: None, pass_of: passes.pass_of }, passes))
 }

@@ -64,7 +64,7 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
         header: true,
         irradiance: false,
         est: EstimateConfig { n: 50, ..EstimateConfig::default() },
-        scene: SceneArgs { scene: Vec::new(), allow_shell: false, backend: crate::geometry::Backend::Bvh },
+        scene: SceneArgs { scene: Vec::new(), allow_shell: false, illum_as_alternate: false, backend: crate::geometry::Backend::Bvh },
         passes: Default::default(),
         shard: None,
         output: None,
@@ -130,6 +130,10 @@ pub fn parse_rtrace(args: &[String]) -> anyhow::Result<RtraceJob> {
             }
             "--allow-shell" => {
                 job.scene.allow_shell = true;
+                i += 1;
+            }
+            "--illum-as-alternate" => {
+                job.scene.illum_as_alternate = true;
                 i += 1;
             }
             "--shadow-pilots" => {

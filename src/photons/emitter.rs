@@ -500,6 +500,7 @@ impl Emitters {
 /// shadow rays take the emitting side's light times its share.)
 fn emitting_sides(scene: &Scene, mid: u32) -> Vec<(u32, Option<(ModifierId, bool)>)> {
     match *scene.material(mid) {
+        Material::Illum { .. } if scene.illum_as_alternate => Vec::new(),
         Material::Mix { fore, back, coef } => [(fore, true), (back, false)]
             .into_iter()
             .filter_map(|(side, is_fore)| side.filter(|&m| EmittingMaterial::of(scene.material(m)).is_some()).map(|m| (m, Some((coef, is_fore)))))

@@ -300,6 +300,10 @@ pub struct Scene {
     /// The function language read for them (every `.cal` file and
     /// expression of the scene, one program as in Radiance).
     pub cal: Option<CalProgram>,
+    /// Every `illum` is its alternate material (`--illum-as-alternate`):
+    /// light passes it as the scene's true sources send it, with its times,
+    /// instead of its recorded distribution being a source.
+    pub illum_as_alternate: bool,
 }
 
 /// The scene's compiled function language (equal when it is the same program).

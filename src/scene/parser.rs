@@ -54,6 +54,8 @@ use std::sync::Arc;
 pub struct LoadOptions {
     /// Run `!commands` other than the native ones with `sh -c`.
     pub allow_shell: bool,
+    /// Read every `illum` as its alternate material (see [`Scene::illum_as_alternate`]).
+    pub illum_as_alternate: bool,
 }
 
 /// Largest argument count accepted in one list.
@@ -95,6 +97,7 @@ impl Loader<'_> {
             }
             self.scene.cal = Some(CalProgram(prog));
         }
+        self.scene.illum_as_alternate = self.opts.illum_as_alternate;
         Ok(self.scene)
     }
 

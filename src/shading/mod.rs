@@ -619,7 +619,14 @@ impl Shading {
     pub fn new(scene: &Scene) -> Shading {
         let lookup = |id: u32| scene.materials.get(id as usize).map(|m| (m.material.clone(), m.modifier));
         // Once per material: surfaces share what it holds (a BSDF's tables).
-        let shaders: Vec<Shader> = scene.materials.iter().map(|m| Shader::of(&m.material, m.modifier, &lookup)).collect();
+        let shaders: Vec<Shader> = scene
+            .materials
+            .iter()
+            .map(|m| match Shader::of(&m.material, m.modifier, &lookup) {
+                Shader::Illum(alternate) if scene.illum_as_alternate => *alternate,
+                s => s,
+            })
+            .collect();
         // Every hit index: the scene's own surfaces, then the instanced ones.
         let surfaces = (0..scene.hit_surfaces() as u32)
             .map(|i| match scene.hit_surface(i).and_then(|(_, m)| m) {
