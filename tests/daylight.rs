@@ -45,6 +45,7 @@ fn knn(n: usize) -> EstimatorSettings {
         time_scale: 1.0,
         c: C,
         meters_per_unit: 1.0,
+        late_factor: 1,
     }
 }
 

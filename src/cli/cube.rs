@@ -51,9 +51,16 @@ pub struct CubeMeta {
     pub clock: String,
     pub c: f64,
     pub n: usize,
+    /// N × this for light of two or more bounces (`--late-bandwidth`).
+    #[serde(default = "one")]
+    pub late_factor: u32,
     pub exposure: f32,
     pub exposure_note: String,
     pub fps: f32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 fn stem(p: &Path) -> String {
@@ -170,6 +177,7 @@ pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> 
                     "c_scene_units_per_s": meta.c,
                     "view": meta.view.trim(),
                     "photons_per_estimate": meta.n,
+                    "photons_per_estimate_two_or_more_bounces": meta.n * meta.late_factor as usize,
                     "software": crate::base::progress::software(),
                 });
                 crate::output::atomic::write_atomic(&side, |f| {

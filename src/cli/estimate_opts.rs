@@ -79,6 +79,12 @@ pub struct EstimateOpts {
     /// cells between the pilots (thin slats, small gaps).
     #[arg(long)]
     pub shadow_pilots: bool,
+    /// Cubes and probes find LATE_BANDWIDTH × N photons for the light of two
+    /// or more bounces: it varies slowly in space but spreads thin over the
+    /// time bins, so N photons leave it mottled at late times (one-bounce
+    /// light keeps N and its detail). 1 = N for all indirect light.
+    #[arg(long, default_value_t = 4)]
+    pub late_bandwidth: u32,
 }
 
 impl EstimateOpts {
@@ -96,6 +102,7 @@ impl EstimateOpts {
             sources: self.sources.clone(),
             bounces: self.bounces,
             direct: self.direct,
+            late_factor: self.late_bandwidth,
             time_blur: self.time_blur,
             seed: 0,
             alpha: self.alpha,
@@ -150,7 +157,7 @@ pub fn apply_ambient(cfg: &mut EstimateConfig, ab: Option<&str>, ad: Option<&str
 /// The estimator flags Radiance-form commands (`rpict`, `rtrace`) accept
 /// among their own; each takes one value.
 pub const ESTIMATE_FLAGS: &[&str] =
-    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur", "--gather", "--alpha"];
+    &["--quantity", "--clock", "--kernel", "--pulse-shape", "--bounces", "--source", "--pulse", "--time-scale", "--direct", "--time-blur", "--gather", "--alpha", "--late-bandwidth"];
 
 /// Applies one of [`ESTIMATE_FLAGS`] with its value to `cfg`; `cmd` names
 /// the command in errors.
@@ -164,6 +171,7 @@ pub fn apply_flag(cfg: &mut EstimateConfig, flag: &str, v: &str, cmd: &str) -> a
         "--bounces" => cfg.bounces = Some(parse_bounces(v).map_err(|e| anyhow::anyhow!("{cmd}: {e}"))?),
         "--source" => cfg.sources.push(v.to_string()),
         "--pulse" => cfg.pulse = Some(parse_time(v).map_err(|e| anyhow::anyhow!("{cmd}: --pulse: {e}"))?),
+        "--late-bandwidth" => cfg.late_factor = v.parse().ok().filter(|&k| k >= 1).ok_or_else(|| anyhow::anyhow!("{cmd}: --late-bandwidth needs a whole number of at least 1 (times N), found '{v}'"))?,
         "--time-blur" => cfg.time_blur = v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --time-blur needs a number, found '{v}'"))?,
         "--alpha" => cfg.alpha = crate::pipeline::passes::parse_alpha(v).map_err(|e| anyhow::anyhow!("{cmd}: --alpha: {e}"))?,
         "--gather" => cfg.gather = Some(v.parse().map_err(|_| anyhow::anyhow!("{cmd}: --gather needs a number of rays, found '{v}'"))?),

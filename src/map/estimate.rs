@@ -172,6 +172,10 @@ pub struct EstimatorSettings {
     /// Speed of light in scene units per second.
     pub c: f64,
     pub meters_per_unit: f64,
+    /// Binned estimates (cubes, probes) find `late_factor` × N photons for
+    /// the light of two or more bounces, which varies slowly in space and
+    /// spreads thin over the time bins (1: N for all indirect light).
+    pub late_factor: u32,
 }
 
 /// Half-width of the time box of one-bounce photons in binned estimates, as
@@ -328,9 +332,13 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// twice). Returns r² and the kernel's normalisation per unit area
     /// (scene units), or None without photons.
     pub(super) fn neighbourhood(&self, x: Vec3, n: Vec3, bounces: (u8, u8), scratch: &mut Neighbours) -> Option<(f32, f32)> {
+        self.neighbourhood_k(x, n, bounces, self.settings.n, scratch)
+    }
+
+    fn neighbourhood_k(&self, x: Vec3, n: Vec3, bounces: (u8, u8), k: usize, scratch: &mut Neighbours) -> Option<(f32, f32)> {
         let st = &self.settings;
         let on = OnSurface::new(x, n);
-        let budget = Budget { k: st.n, max_dist2: st.max_radius * st.max_radius };
+        let budget = Budget { k, max_dist2: st.max_radius * st.max_radius };
         let base = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
         self.tree.knn_spatial(x, bounces, budget, base, scratch);
         let mut walls = Walls::NONE;
@@ -386,19 +394,33 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         // A part the filter excludes (direct light by shadow rays) is not
         // searched: no photon of it would be accepted, so the search would
         // visit every one within the radius bound.
+        // Light of two or more bounces is smooth in space but thin in each
+        // time bin: with `late_factor` > 1 it takes that many times N photons
+        // (see the field), one-bounce light keeps N and its detail.
         let (direct, indirect) = self.filter.bounce_parts();
-        for (bounces, wanted) in [((0u8, 0u8), direct), ((1, u8::MAX), indirect)] {
+        let n = self.settings.n;
+        let late = n.saturating_mul(self.settings.late_factor.max(1) as usize);
+        let parts: &[((u8, u8), bool, usize)] = if late > n {
+            &[((0, 0), direct, n), ((1, 1), indirect, n), ((2, u8::MAX), indirect, late)]
+        } else {
+            &[((0, 0), direct, n), ((1, u8::MAX), indirect, n)]
+        };
+        for &(bounces, wanted, k) in parts {
             if wanted {
-                self.binned_part(q, bounces, scratch, out);
+                self.binned_part_k(q, bounces, k, scratch, out);
             }
         }
     }
 
     /// [`Estimator::binned`] for the photons of `bounces` only.
     pub fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+        self.binned_part_k(q, bounces, self.settings.n, scratch, out)
+    }
+
+    fn binned_part_k(&self, q: &BinnedQuery, bounces: (u8, u8), k: usize, scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
         let BinnedQuery { x, n, delay, earliest, bins, blur, weight } = *q;
         let st = &self.settings;
-        let Some((r2, norm)) = self.neighbourhood(x, n, bounces, scratch) else {
+        let Some((r2, norm)) = self.neighbourhood_k(x, n, bounces, k, scratch) else {
             return;
         };
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
@@ -492,7 +514,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// fixed-radius estimate in which every photon counts.
     pub(super) fn radius2(&self, nb: &Neighbours) -> Option<(f32, f32)> {
         let bound2 = self.settings.max_radius * self.settings.max_radius;
-        if nb.len() >= self.settings.n {
+        if nb.len() >= nb.k().max(1) {
             let r2 = nb.max_dist2();
             (nb.len() >= 2 && r2 > 0.0).then(|| (r2, (nb.len() - 1) as f32 / nb.len() as f32))
         } else {
@@ -635,6 +657,7 @@ mod tests {
             time_scale: 1.0,
             c: 1.0,
             meters_per_unit: 1.0,
+            late_factor: 1,
         }
     }
 
@@ -690,6 +713,46 @@ mod tests {
         assert!(smeared < 0.5, "without directions {smeared}");
         // Moving photons in time keeps their energy.
         assert!((e1 - e0).abs() < 1e-4 * e0);
+    }
+
+    #[test]
+    fn late_light_takes_more_photons_and_keeps_its_energy() {
+        // 200k photons of 1e-5 W on 1 m² (E = 2 W/m²), bounces 1 to 4 in
+        // turn. Binned with N = 100 and 4 × N for two or more bounces: the
+        // bins sum to E at the centre either way, and the late part's
+        // noise over 64 points falls by about the square root of 4.
+        let mut rng = Rng::new(5, 5);
+        let photons: Vec<Photon> = (0..200_000)
+            .map(|i| Photon::new(Vec3::new(rng.next_f32(), rng.next_f32(), 0.0), rng.next_f32(), [1e-5; 3], Vec3::Z, 0, 1 + (i % 4) as u8))
+            .collect();
+        let tree = PhotonTree::build(photons);
+        let bins = TimeBins::new(0.0, 1.0, 10).unwrap();
+        let mut nb = Neighbours::with_capacity(400);
+        let mut run = |late: u32, bounces: Option<(u8, u8)>| {
+            let est = Estimator::new(&tree, EstimatorSettings { late_factor: late, ..settings(100, Kernel::Box) }, PhotonFilter { bounces, ..PhotonFilter::default() });
+            (0..64)
+                .map(|k| {
+                    let x = Vec3::new(0.3 + 0.05 * (k % 8) as f32, 0.3 + 0.05 * (k / 8) as f32, 0.0);
+                    let mut out = vec![[0.0f32; 3]; 10];
+                    est.binned(&BinnedQuery { x, n: Vec3::Z, delay: 0.0, earliest: f64::NEG_INFINITY, bins: &bins, blur: 0.0, weight: [1.0; 3] }, &mut nb, &mut out);
+                    out.iter().map(|v| v[0] as f64 * bins.dt).sum::<f64>()
+                })
+                .collect::<Vec<f64>>()
+        };
+        let stats = |v: &[f64]| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len() as f64).sqrt() / m)
+        };
+        // Tolerances: 3.5 σ of the mean of 64 independent estimates (σ ≈ 1/√N each).
+        for (late, tol) in [(1, 0.045), (4, 0.025)] {
+            let (mean, _) = stats(&run(late, None));
+            assert!((mean / 2.0 - 1.0).abs() < tol, "late factor {late}: E = {mean} W/m² vs 2");
+        }
+        // The late photons alone (bounces 2..): E = 1.5 W/m², noise ~1/√N.
+        let (m1, n1) = stats(&run(1, Some((2, u8::MAX))));
+        let (m4, n4) = stats(&run(4, Some((2, u8::MAX))));
+        assert!((m1 / 1.5 - 1.0).abs() < 0.045 && (m4 / 1.5 - 1.0).abs() < 0.025, "{m1} {m4} vs 1.5");
+        assert!(n4 < 0.7 * n1, "noise {n4} with 4 N against {n1} with N");
     }
 
     #[test]

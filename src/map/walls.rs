@@ -148,7 +148,7 @@ mod tests {
         let wall = Plane { w: Vec3::X, c: 0.5 };
         let mut nb = Neighbours::with_capacity(400);
         for kernel in [Kernel::Box, Kernel::Epanechnikov] {
-            let st = EstimatorSettings { n: 400, max_radius: f32::INFINITY, kernel, time_scale: 1.0, c: 1.0, meters_per_unit: 1.0 };
+            let st = EstimatorSettings { n: 400, max_radius: f32::INFINITY, kernel, time_scale: 1.0, c: 1.0, meters_per_unit: 1.0, late_factor: 1 };
             let walled = Estimator::new(&both, st.clone(), PhotonFilter::default()).with_walls(&wall);
             let leaky = Estimator::new(&both, st.clone(), PhotonFilter::default());
             let alone = Estimator::new(&near, st, PhotonFilter::default());

@@ -15,6 +15,7 @@
 //! | `sources`, `bounces` | only photons of these sources / bounce counts | all |
 //! | `direct` | direct light by shadow rays, by photons, or auto | auto |
 //! | `time_blur` | each indirect photon but the caustic ones spread over its arrival ± this × its time of flight (0.4 of that after one bounce, b − 1 times it after b = 2 to 4, 3 times after more) (shrunk with the passes, see `passes`) | 0.05 |
+//! | `late_factor` | binned estimates (cubes, probes) take this many times N photons for light of two or more bounces (`--late-bandwidth`; 1: N) | 4 |
 //! | `shadow_pilots` | a point's shadow rays start with every other cell of a source; when all of those see it unobstructed, the rest take no ray (faster, and biased where an occluder hides only cells between them) | off |
 //! | `gather` | final-gather rays per estimate (Radiance `-ab 1 -ad M`; 0 = none) | automatic, see [`EstimateConfig::gather_rays`] |
 
@@ -71,6 +72,8 @@ pub struct EstimateConfig {
     pub gather: Option<u32>,
     /// Pilot shadow rays (see the table above and `DirectLight::with_pilots`).
     pub shadow_pilots: bool,
+    /// N × this for the light of two or more bounces in binned estimates.
+    pub late_factor: u32,
 }
 
 impl Default for EstimateConfig {
@@ -92,6 +95,7 @@ impl Default for EstimateConfig {
             alpha: super::passes::DEFAULT_ALPHA,
             gather: None,
             shadow_pilots: false,
+            late_factor: 4,
         }
     }
 }
@@ -159,6 +163,7 @@ impl EstimateConfig {
             anyhow::bail!("--quantity {} needs a time (e.g. --time 5ns, or a time after the bandwidth in -ap)", quantity.name());
         }
         anyhow::ensure!(self.max_radius >= 0.0 && self.max_radius.is_finite(), "-am must be a non-negative radius in scene units");
+        anyhow::ensure!(self.late_factor >= 1, "--late-bandwidth must be a whole number of at least 1 (times N), found {}", self.late_factor);
         anyhow::ensure!(self.time_blur >= 0.0 && self.time_blur <= 1.0, "--time-blur must be between 0 and 1, found {}", self.time_blur);
         let h = &map.header;
         let time_scale = match self.time_scale {
@@ -172,7 +177,7 @@ impl EstimateConfig {
             if self.max_radius > 0.0 { self.max_radius } else { stats.auto_max_radius(quantity, n) };
         Ok(Resolved {
             quantity,
-            settings: EstimatorSettings { n, max_radius, kernel: self.kernel, time_scale, c: h.c, meters_per_unit: h.meters_per_unit },
+            settings: EstimatorSettings { n, max_radius, kernel: self.kernel, time_scale, c: h.c, meters_per_unit: h.meters_per_unit, late_factor: self.late_factor },
             filter: PhotonFilter { sources: self.source_mask(map)?, bounces: self.bounces, caustic: false },
             clock: self.clock,
             blur: self.time_blur,

@@ -80,6 +80,7 @@ pub fn settings(n: usize, kernel: Kernel, time_scale: f32) -> EstimatorSettings 
         time_scale,
         c: C,
         meters_per_unit: 1.0,
+        late_factor: 1,
     }
 }
 

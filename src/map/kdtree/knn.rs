@@ -22,7 +22,7 @@ use glam::Vec3;
 pub struct Neighbours {
     pub(super) heap: Vec<(f32, u32)>,
     k: usize,
-    pub(super) hints: [Option<Hint>; 2],
+    pub(super) hints: [Option<Hint>; 3],
     /// Scratch of the binned estimates (their spread photons' running sums).
     pub(crate) spread: Vec<[f32; 3]>,
     /// Scratch of the single-time estimates: (arrival time bits << 32 | index, dist²).
@@ -43,7 +43,7 @@ impl Neighbours {
         Neighbours {
             heap: Vec::with_capacity(k),
             k,
-            hints: [None; 2],
+            hints: [None; 3],
             spread: Vec::new(),
             timed: Vec::new(),
         }
@@ -52,11 +52,16 @@ impl Neighbours {
     /// Drops the remembered queries, so the next ones do not depend on
     /// what this scratch was used for before.
     pub fn forget(&mut self) {
-        self.hints = [None; 2];
+        self.hints = [None; 3];
     }
 
     pub fn len(&self) -> usize {
         self.heap.len()
+    }
+
+    /// The number of neighbours the last search asked for.
+    pub fn k(&self) -> usize {
+        self.k
     }
 
     pub fn is_empty(&self) -> bool {

@@ -22,7 +22,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         out: &mut Neighbours,
     ) {
         let Budget { k, max_dist2 } = budget;
-        let slot = usize::from(bounces != (0, 0));
+        let slot = match bounces { (0, 0) => 0, (0 | 1, _) => 1, _ => 2 };
         let hint = out.hints[slot]
             .filter(|h| h.k == k && h.bounces == bounces)
             .map(|h| {
