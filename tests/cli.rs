@@ -216,6 +216,9 @@ fn bad_options_are_clear_errors() {
         (vec!["rpict", "-ap", "m.tpm", "50", "--shadow-samples", "0", "x.rad"], "--shadow-samples needs a whole number from 1 to 4096"),
         (vec!["render", "m.tpm", "x.rad", "-o", "a.png", "--shadow-samples", "lots"], "--shadow-samples"),
         (vec!["render", "m.tpm", "x.rad", "-o", "c.npy", "--times", "0..1ns:8", "--shadow-samples", "0"], "0 is not in 1..=4096"),
+        (vec!["rpict", "-ap", "m.tpm", "50", "--late-bandwidth", "0", "x.rad"], "rpict: --late-bandwidth needs a whole number of at least 1 (times N), found '0'"),
+        (vec!["render", "m.tpm", "x.rad", "-o", "c.npy", "--late-bandwidth", "many"], "invalid value 'many' for '--late-bandwidth"),
+        (vec!["merge", "--band", "nonexistent.npy.pass-0-of-2.shard-0-of-2"], "nonexistent.npy.pass-0-of-2.shard-0-of-2"),
     ] {
         let o = run(&args, dir.path());
         let t = text(&o);
@@ -223,6 +226,15 @@ fn bad_options_are_clear_errors() {
         assert!(t.contains(want), "{args:?}: {t}");
         assert!(!t.contains("panicked"), "{args:?}: {t}");
     }
+    // A late bandwidth of 0 (through the library's resolve, as probes and cubes take it).
+    let map = small_map(dir.path());
+    let (vf, scene) = (root().join("examples/cornell/cornell.vf"), cornell());
+    let args = ["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "8", "-y", "8", "--times", "0..1ns:4", "--late-bandwidth", "0", "-o", "c.npy"];
+    let o = run(&args, dir.path());
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(t.contains("--late-bandwidth must be a whole number of at least 1 (times N), found 0") && !t.contains("panicked"), "{t}");
+    assert!(!dir.path().join("c.npy").exists(), "a refused render wrote its output");
     // Asking for more photons than memory can hold is refused up front.
     let o = run(&["mkpmap", "-apt", "m.tpm", "9000g", "2.99792458e11", cornell().to_str().unwrap()], dir.path());
     let t = text(&o);

@@ -210,6 +210,10 @@ mod tests {
         assert_eq!(cfg.gather, Some(256));
         let e = apply_flag(&mut cfg, "--gather", "many", "rpict").unwrap_err().to_string();
         assert!(e.contains("rpict: --gather needs a number of rays, found 'many'"), "{e}");
+        apply_flag(&mut cfg, "--late-bandwidth", "2", "rtrace").unwrap();
+        assert_eq!(cfg.late_factor, 2);
+        let e = apply_flag(&mut cfg, "--late-bandwidth", "-1", "rtrace").unwrap_err().to_string();
+        assert!(e.contains("rtrace: --late-bandwidth needs a whole number of at least 1 (times N), found '-1'"), "{e}");
     }
 
     #[test]

@@ -21,7 +21,6 @@ use super::estimate_opts::EstimateOpts;
 use crate::base::TimeBins;
 use crate::geometry::Backend;
 use crate::output::atomic::write_atomic;
-use crate::output::partial::{write_partial_f64, PartialHeader, PassPart};
 use crate::output::plot::{line_plot, Series};
 use crate::pipeline::probe::{read_points, ProbePoint};
 use crate::pipeline::{ProbeConfig, Profile, ProfileSummary, World};
@@ -116,25 +115,9 @@ pub fn run(a: ProbeArgs) -> anyhow::Result<()> {
         a.plot
     );
     let record = ProbeRecord { output: a.output.clone(), plot: a.plot.clone(), bins, names: points.iter().map(|p| p.name.clone()).collect() };
-    let header = PartialHeader {
-        kind: "probe".into(),
-        index: sh.index,
-        of: sh.of,
-        width: bins.count as u32 + 1,
-        height: points.len() as u32,
-        rows,
-        bins: 0,
-        job: serde_json::to_value(record)?,
-        created_by: crate::base::progress::software(),
-        pass: a.passes.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key }),
-        channels: 1,
-        value_bytes: 8,
-        mean_of: None,
-    };
-    let path = super::render::partial_path(&a.output, &header);
-    write_partial_f64(&path, &header, &values)?;
-    eprintln!("wrote {} (points {}..{} of {}; {}: join all with slowlight merge)", path.display(), rows.0, rows.1, points.len(), super::render::part_name(&header));
-    Ok(())
+    let pass = super::render::pass_part(a.passes.pass_of, key);
+    let header = super::render::point_part_header("probe", sh, bins.count as u32 + 1, points.len(), rows, serde_json::to_value(record)?, pass);
+    super::render::write_point_part(&a.output, &header, &values, "points")
 }
 
 /// Writes the profiles' CSV, the summary CSV beside it and the plot, and

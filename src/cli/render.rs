@@ -342,7 +342,7 @@ fn partial_header(kind: &str, job: &FrameJob, rows: (u32, u32), bins: usize, rec
     let f = &job.frame;
     let sh = job.shard.unwrap_or(crate::photons::trace::Shard::WHOLE);
     let rows = crate::render::frame::clamp_rows(rows, f.height);
-    let pass = job.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key });
+    let pass = pass_part(job.pass_of, key);
     PartialHeader {
         kind: kind.into(),
         index: sh.index,
@@ -382,6 +382,39 @@ pub fn part_name(h: &PartialHeader) -> String {
         Some(p) => format!("pass {}/{}", p.index, p.of),
         None => shard,
     }
+}
+
+/// The pass a partial output is part of (`--pass-of K/P`), with the job's key.
+pub(super) fn pass_part(pass_of: Option<PassOf>, key: String) -> Option<PassPart> {
+    pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key })
+}
+
+/// The header of a partial output of one f64 row of `width` values per
+/// point (probes, rtrace inputs): shard `sh`'s `rows` of `height` points.
+pub(super) fn point_part_header(kind: &str, sh: crate::photons::trace::Shard, width: u32, height: usize, rows: (u32, u32), job: serde_json::Value, pass: Option<PassPart>) -> PartialHeader {
+    PartialHeader {
+        kind: kind.into(),
+        index: sh.index,
+        of: sh.of,
+        width,
+        height: height as u32,
+        rows,
+        bins: 0,
+        job,
+        created_by: crate::base::progress::software(),
+        pass,
+        channels: 1,
+        value_bytes: 8,
+        mean_of: None,
+    }
+}
+
+/// Writes a point job's partial output beside `output`; `noun` names its rows.
+pub(super) fn write_point_part(output: &std::path::Path, header: &PartialHeader, values: &[f64], noun: &str) -> anyhow::Result<()> {
+    let path = partial_path(output, header);
+    crate::output::partial::write_partial_f64(&path, header, values)?;
+    eprintln!("wrote {} ({noun} {}..{} of {}; {}: join all with slowlight merge)", path.display(), header.rows.0, header.rows.1, header.height, part_name(header));
+    Ok(())
 }
 
 /// Writes a shard's or a pass's partial output beside the job's first output.

@@ -23,7 +23,6 @@ use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
 use crate::output::atomic::write_atomic;
-use crate::output::partial::{write_partial_f64, PartialHeader, PassPart};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
@@ -298,25 +297,9 @@ fn write_part(renderer: &crate::pipeline::passes::Passes, job: &RtraceJob, kind:
         job.header
     );
     let record = RtraceRecord { output: output.clone(), header };
-    let part_header = PartialHeader {
-        kind: "rtrace".into(),
-        index: sh.index,
-        of: sh.of,
-        width: 3,
-        height: inputs.len() as u32,
-        rows,
-        bins: 0,
-        job: serde_json::to_value(record)?,
-        created_by: crate::base::progress::software(),
-        pass: job.passes.pass_of.map(|k| PassPart { index: k.index, of: k.of, weight: 1.0 / k.of as f64, key }),
-        channels: 1,
-        value_bytes: 8,
-        mean_of: None,
-    };
-    let path = super::render::partial_path(&output, &part_header);
-    write_partial_f64(&path, &part_header, &values)?;
-    eprintln!("wrote {} (inputs {}..{} of {}; {}: join all with slowlight merge)", path.display(), rows.0, rows.1, inputs.len(), super::render::part_name(&part_header));
-    Ok(())
+    let pass = super::render::pass_part(job.passes.pass_of, key);
+    let part_header = super::render::point_part_header("rtrace", sh, 3, inputs.len(), rows, serde_json::to_value(record)?, pass);
+    super::render::write_point_part(&output, &part_header, &values, "inputs")
 }
 
 /// Writes the output of an rtrace job from its values' pass means (merge).
