@@ -135,15 +135,9 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
                 // the f64 sums of one shard's rows at a time.
                 let p = passes as f64;
                 let mut values = vec![0.0f32; h0.height as usize * row_len];
-                let mut sum: Vec<f64> = Vec::new();
                 for shard in 0..shards {
                     let (lo, hi) = shard_rows(h0.height, shard as u32, h0.of);
-                    sum.clear();
-                    sum.resize((hi - lo) as usize * row_len, 0.0);
-                    for row in &seen {
-                        let (_, v) = read_partial(&parts[row[shard].unwrap_or(0)].0)?;
-                        sum.iter_mut().zip(&v).for_each(|(s, &x)| *s += x as f64);
-                    }
+                    let sum = pass_sum(parts.as_slice(), seen.iter().map(|row| row[shard].unwrap_or(0)), (hi - lo) as usize * row_len)?;
                     let at = lo as usize * row_len;
                     values[at..at + sum.len()].iter_mut().zip(&sum).for_each(|(v, &s)| *v = (s / p) as f32);
                 }
@@ -189,15 +183,7 @@ fn write_band(parts: &[(PathBuf, PartialHeader)], seen: &[Vec<Option<usize>>], b
     let h0 = &parts[mine[0]].1;
     let pass = h0.pass.as_ref().context("merge --band: not a pass")?;
     let header = PartialHeader { pass: None, mean_of: Some(MeanOf { of: pass.of, key: pass.key.clone() }), ..h0.clone() };
-    let len = (h0.rows.1 - h0.rows.0) as usize * h0.row_len();
-    let mut sum = vec![0.0f64; len];
-    for &k in &mine {
-        if h0.value_bytes == 8 {
-            sum.iter_mut().zip(&read_partial_f64(&parts[k].0)?.1).for_each(|(s, &x)| *s += x);
-        } else {
-            sum.iter_mut().zip(&read_partial(&parts[k].0)?.1).for_each(|(s, &x)| *s += x as f64);
-        }
-    }
+    let sum = pass_sum(parts, mine.iter().copied(), (h0.rows.1 - h0.rows.0) as usize * h0.row_len())?;
     let path = band_path(&parts[mine[0]].0, pass.index, pass.of)?;
     if h0.value_bytes == 8 {
         write_partial_f64(&path, &header, &sum)?;
@@ -208,6 +194,20 @@ fn write_band(parts: &[(PathBuf, PartialHeader)], seen: &[Vec<Option<usize>>], b
     }
     eprintln!("merge: joined {} passes of shard {}/{} ({}) into {}; merge all {} bands to write the outputs", pass.of, h0.index, h0.of, first.display(), path.display(), h0.of);
     Ok(())
+}
+
+/// The f64 sum of one shard's passes `picks` (indices into `parts`, in pass
+/// order), `len` values, f32 or f64 parts alike.
+fn pass_sum(parts: &[(PathBuf, PartialHeader)], picks: impl Iterator<Item = usize>, len: usize) -> anyhow::Result<Vec<f64>> {
+    let mut sum = vec![0.0f64; len];
+    for k in picks {
+        if parts[k].1.value_bytes == 8 {
+            sum.iter_mut().zip(&read_partial_f64(&parts[k].0)?.1).for_each(|(s, &x)| *s += x);
+        } else {
+            sum.iter_mut().zip(&read_partial(&parts[k].0)?.1).for_each(|(s, &x)| *s += x as f64);
+        }
+    }
+    Ok(sum)
 }
 
 /// A pass part's path without its `.pass-K-of-P`: the band's.

@@ -111,6 +111,8 @@ pub struct Emitter {
     /// The emitting side of a `mixfunc`: its coefficient and whether the
     /// side is the foreground (weighted by the coefficient c, else 1 − c).
     mix: Option<(ModifierId, bool)>,
+    /// A glow or an illum (see [`Emitter::is_weak`]), decided once: shadow rays ask per ray.
+    weak: bool,
 }
 
 /// A sphere `glow` of radius `max_rad` > 0 lights a point as Radiance does:
@@ -138,8 +140,9 @@ impl Emitter {
 
     /// A glow or an illum: Radiance's weak sources, whose light an illum
     /// stands for (source.c, `weaksrcmat`).
+    #[inline]
     pub fn is_weak(&self) -> bool {
-        is_weak(self.kind)
+        self.weak
     }
 
     /// Radiance of the front side without its pattern, W/sr/m² per channel.
@@ -447,6 +450,7 @@ impl Emitters {
                     _ => None,
                 },
                 mix,
+                weak: is_weak(mat.type_name()),
             };
             let mut table_mean = [1.0; 3];
             if e.pattern.is_some() {

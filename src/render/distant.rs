@@ -61,6 +61,8 @@ pub struct DistantDirect<'a> {
     ports: Option<PortSet>,
     center: DVec3,
     radius: f64,
+    /// Whether the wide sources are all weak, all not, or both (`None`), see `samples`.
+    wide_weak: Option<bool>,
 }
 
 /// How one direct sample reports its arrival (see `direct::Times`).
@@ -112,7 +114,11 @@ impl<'a> DistantDirect<'a> {
             // Hit indices past the scene's own surfaces are instanced: never ports.
             Some(PortSet { ports, accel: crate::geometry::build(scene, &|i| is_port.get(i).copied().unwrap_or(false), Backend::Bvh)? })
         };
-        Ok(Some(DistantDirect { narrow, wide, ports, center: center.as_dvec3(), radius: radius as f64 }))
+        let wide_weak = match (wide.iter().any(|e| is_weak(e.kind)), wide.iter().all(|e| is_weak(e.kind))) {
+            (true, false) => None,
+            (_, all) => Some(all),
+        };
+        Ok(Some(DistantDirect { narrow, wide, ports, center: center.as_dvec3(), radius: radius as f64, wide_weak }))
     }
 
     /// Path length of the plane wave from direction `w` at `p`.
@@ -192,14 +198,12 @@ impl<'a> DistantDirect<'a> {
         // Illums stop the rays aimed at glows but not the others' (see
         // `shadow`): where both kinds are wide and an illum may be in the
         // way, each kind takes its own rays.
-        let weak = |e: &&DistantEmitter| is_weak(e.kind);
-        let groups: &[Option<bool>] = if !q.shadow.illums_stop_weak() || self.wide.iter().all(weak) || !self.wide.iter().any(weak) {
-            &[None]
-        } else {
-            &[Some(true), Some(false)]
+        let groups: &[Option<bool>] = match self.wide_weak {
+            None if q.shadow.illums_stop_weak() => &[Some(true), Some(false)],
+            _ => &[None],
         };
         for &group in groups {
-            let aimed = q.shadow.aimed_at_weak(group.unwrap_or_else(|| self.wide.iter().any(weak)));
+            let aimed = q.shadow.aimed_at_weak(group.or(self.wide_weak).unwrap_or(true));
             self.wide_samples(&Strata { shadow: &aimed, ..strata }, group, rng, f);
         }
     }

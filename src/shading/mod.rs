@@ -613,6 +613,8 @@ pub struct Shading {
     surfaces: Arc<[Shader]>,
     distant: Arc<[DistantSource]>,
     chains: Chains,
+    /// Some surface is an `illum` (asked per shading point by shadow rays).
+    illums: bool,
 }
 
 impl Shading {
@@ -628,7 +630,7 @@ impl Shading {
             })
             .collect();
         // Every hit index: the scene's own surfaces, then the instanced ones.
-        let surfaces = (0..scene.hit_surfaces() as u32)
+        let surfaces: Arc<[Shader]> = (0..scene.hit_surfaces() as u32)
             .map(|i| match scene.hit_surface(i).and_then(|(_, m)| m) {
                 None => Shader::Transparent,
                 Some(id) => shaders[id as usize].clone(),
@@ -648,7 +650,8 @@ impl Shading {
                 Some(DistantSource { axis: *dir, angle: *angle, radiance, pattern: nm.modifier })
             })
             .collect();
-        Shading { surfaces, distant, chains: Chains::new(scene) }
+        let illums = surfaces.iter().any(|s| matches!(s, Shader::Illum(_)));
+        Shading { surfaces, distant, chains: Chains::new(scene), illums }
     }
 
     /// True for surfaces light passes untouched (left out of the accelerator).
@@ -668,8 +671,9 @@ impl Shading {
     }
 
     /// True if some surface is an `illum`.
+    #[inline]
     pub fn has_illums(&self) -> bool {
-        self.surfaces.iter().any(|s| matches!(s, Shader::Illum(_)))
+        self.illums
     }
 
     /// True for a mirror whose views differ (see [`RayKind`]).
