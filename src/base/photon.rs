@@ -74,6 +74,7 @@ const DIR_SHIFT: u8 = 4;
 impl Photon {
     /// Packs a photon; `flux` is in W per channel (negative or NaN channels
     /// are stored as 0), `normal` should be unit length.
+    #[inline]
     pub fn new(pos: Vec3, s: f32, flux: [f32; 3], normal: Vec3, source: u16, bounce: u8) -> Photon {
         let pack = |v: f32| round_small(v.clamp(-1.0, 1.0) * 127.0) as i8;
         Photon {
@@ -90,6 +91,7 @@ impl Photon {
 
     /// This photon with the unit travel direction `d` (towards the surface)
     /// stored for [`Photon::lead`]; none with a zero normal.
+    #[inline]
     pub fn with_direction(mut self, d: Vec3) -> Photon {
         let Some((t1, t2)) = self.tangents() else { return self };
         let q = |v: f32| (round_small(v.clamp(-1.0, 1.0) * 31.0) + 32) as u16;

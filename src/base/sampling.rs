@@ -109,23 +109,36 @@ fn radical_inverse_wide<const N: usize>(rev: &[u16; N], mut i: u64) -> f64 {
     r as f64 / scale as f64
 }
 
-/// Dimension `dim` (< 8) of the Halton sequence at `index`, rotated by a
-/// per-seed Cranley–Patterson shift so different seeds give different sets.
-pub fn halton(index: u64, dim: usize, seed: u64) -> f32 {
-    let r = match dim {
-        0 => (index.reverse_bits() >> 11) as f64 * (1.0 / (1u64 << 53) as f64),
-        1 => radical_inverse(&REV3, index),
-        2 => radical_inverse(&REV5, index),
-        3 => radical_inverse(&REV7, index),
-        4 => radical_inverse(&REV11, index),
-        5 => radical_inverse(&REV13, index),
-        6 => radical_inverse(&REV17, index),
-        _ => radical_inverse(&REV19, index),
-    };
-    let shift = (mix64(seed.wrapping_add(dim as u64 * 0x1000_0001)) >> 11) as f64 / (1u64 << 53) as f64;
-    let v = r + shift;
-    let v = if v >= 1.0 { v - 1.0 } else { v };
-    (v as f32).min(1.0 - f32::EPSILON / 2.0)
+/// The Halton sequence's first 8 dimensions, rotated by a per-seed
+/// Cranley–Patterson shift so different seeds give different sets. The
+/// shifts are computed once: this runs for every photon.
+pub struct Halton {
+    shift: [f64; 8],
+}
+
+impl Halton {
+    pub fn new(seed: u64) -> Halton {
+        let shift = std::array::from_fn(|dim| (mix64(seed.wrapping_add(dim as u64 * 0x1000_0001)) >> 11) as f64 / (1u64 << 53) as f64);
+        Halton { shift }
+    }
+
+    /// Dimension `dim` (< 8) at `index`, in [0, 1).
+    #[inline]
+    pub fn at(&self, index: u64, dim: usize) -> f32 {
+        let r = match dim {
+            0 => (index.reverse_bits() >> 11) as f64 * (1.0 / (1u64 << 53) as f64),
+            1 => radical_inverse(&REV3, index),
+            2 => radical_inverse(&REV5, index),
+            3 => radical_inverse(&REV7, index),
+            4 => radical_inverse(&REV11, index),
+            5 => radical_inverse(&REV13, index),
+            6 => radical_inverse(&REV17, index),
+            _ => radical_inverse(&REV19, index),
+        };
+        let v = r + self.shift[dim & 7];
+        let v = if v >= 1.0 { v - 1.0 } else { v };
+        (v as f32).min(1.0 - f32::EPSILON / 2.0)
+    }
 }
 
 /// An orthonormal basis (t, b, n) around unit `n` (Duff et al. 2017).
@@ -225,7 +238,7 @@ mod tests {
         // The first 2^k base-2 points fall one per interval of width 2^-k.
         let mut bins = [0u32; 64];
         for i in 0..64 {
-            bins[(halton(i, 0, 0) * 64.0) as usize] += 1;
+            bins[(Halton::new(0).at(i, 0) * 64.0) as usize] += 1;
         }
         let shifted = bins.iter().filter(|&&c| c == 1).count();
         // A shift moves each point by the same amount, so strata stay one per cell.

@@ -145,7 +145,8 @@ impl BoxTree {
         if self.nodes.is_empty() || slab(&self.nodes[0], r, tmax).is_none() {
             return;
         }
-        let mut stack = [(0u32, 0f32); MAX_DEPTH + 4];
+        // Left uninitialised: zeroing it was a memset per ray (1.3 % of mkpmap).
+        let mut stack = [std::mem::MaybeUninit::<(u32, f32)>::uninit(); MAX_DEPTH + 4];
         let mut sp = 0;
         let mut node = 0usize;
         loop {
@@ -163,7 +164,7 @@ impl BoxTree {
                 match (ta, tb) {
                     (Some(ta), Some(tb)) => {
                         let (near, far, tfar) = if ta <= tb { (a, b, tb) } else { (b, a, ta) };
-                        stack[sp] = (far as u32, tfar);
+                        stack[sp] = std::mem::MaybeUninit::new((far as u32, tfar));
                         sp += 1;
                         node = near;
                         continue;
@@ -185,7 +186,8 @@ impl BoxTree {
                     return;
                 }
                 sp -= 1;
-                let (nd, tn) = stack[sp];
+                // SAFETY: every entry below the old sp was written by a push.
+                let (nd, tn) = unsafe { stack[sp].assume_init() };
                 if tn <= tmax {
                     node = nd as usize;
                     break;

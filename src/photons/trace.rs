@@ -27,7 +27,7 @@
 
 use crate::geometry::{offset_origin, Intersector, Ray};
 use crate::photons::emitter::{spot_falloff, Emitters};
-use crate::base::sampling::{halton, Rng};
+use crate::base::sampling::{Halton, Rng};
 use crate::base::photon::Photon;
 use crate::scene::Scene;
 use crate::shading::{Context, Lobe, Mode, Shaded, Shading, RayKind};
@@ -121,14 +121,15 @@ struct Tracer<'a> {
     /// 1 / number of photons emitted in the main pass.
     inv_emitted: f64,
     settings: &'a TraceSettings,
+    halton: Halton,
 }
 
 impl Tracer<'_> {
     /// Traces photon `index`, appending what it stores to `out`.
     fn trace(&self, index: u64, out: &mut Vec<Photon>, flux_sum: &mut [f64; 6]) {
         let seed = self.settings.seed;
-        let (src, p_src) = self.emitters.pick(halton(index, 0, seed));
-        let u = [1, 2, 3, 4].map(|d| halton(index, d, seed));
+        let (src, p_src) = self.emitters.pick(self.halton.at(index, 0));
+        let u = [1, 2, 3, 4].map(|d| self.halton.at(index, d));
         let Some(start) = self.emitters.start(src, u, self.accel) else { return };
         // Source chosen with probability p_src: its photon carries power / (emitted · p_src).
         let mut flux = start.power.map(|p| (p * self.inv_emitted / p_src) as f32);
@@ -276,7 +277,7 @@ pub fn trace_photons(
 ) -> anyhow::Result<TraceResult> {
     anyhow::ensure!(!emitters.is_empty(), "the scene has no light sources (light, glow or spotlight surfaces, or distant sources)");
     anyhow::ensure!(settings.target_stored > 0, "the photon count must be at least 1");
-    let mut tracer = Tracer { accel, emitters, shading: Shading::new(scene), inv_emitted: 0.0, settings };
+    let mut tracer = Tracer { accel, emitters, shading: Shading::new(scene), inv_emitted: 0.0, settings, halton: Halton::new(settings.seed) };
     let hidden = ProgressBar::hidden();
 
     // Prepass: the same photon indices are traced again in the main pass,

@@ -74,6 +74,7 @@ pub use spatial_index::{SpatialIndex, SPATIAL_INDEX_BYTES};
 
 use crate::base::photon::Photon;
 use glam::Vec3;
+use std::mem::MaybeUninit;
 use std::sync::{Arc, OnceLock};
 
 /// Gives a paged tree's blocks (the subtrees at its page depth) to
@@ -314,7 +315,8 @@ fn search(t: &impl Layout, q: &Query, v: &mut impl Visitor) {
 /// an implicit tree itself).
 fn search_range(t: &impl Layout, lo: usize, hi: usize, q: &Query, v: &mut impl Visitor) {
     // Deferred far subtrees with their distance² to the splitting plane.
-    let mut stack = [(0usize, 0usize, 0f32); STACK_DEPTH];
+    // Left uninitialised: zeroing 1.5 kB per search was a memset per query.
+    let mut stack = [MaybeUninit::<(usize, usize, f32)>::uninit(); STACK_DEPTH];
     let mut sp = 0;
     let (mut lo, mut hi) = (lo, hi);
     loop {
@@ -329,7 +331,7 @@ fn search_range(t: &impl Layout, lo: usize, hi: usize, q: &Query, v: &mut impl V
             t.offer(mid, q, v);
             let (near, far, plane2, near_ok, far_ok) = children(q, t.split(mid), lo, mid, hi);
             if far_ok && far.0 < far.1 && plane2 <= v.bound() {
-                stack[sp] = (far.0, far.1, plane2);
+                stack[sp] = MaybeUninit::new((far.0, far.1, plane2));
                 sp += 1;
             }
             if !near_ok {
@@ -343,7 +345,8 @@ fn search_range(t: &impl Layout, lo: usize, hi: usize, q: &Query, v: &mut impl V
                 return;
             }
             sp -= 1;
-            let (l, h, plane2) = stack[sp];
+            // SAFETY: every entry below the old sp was written by a push.
+            let (l, h, plane2) = unsafe { stack[sp].assume_init() };
             if plane2 <= v.bound() {
                 (lo, hi) = (l, h);
                 break;
@@ -359,7 +362,7 @@ fn search_range(t: &impl Layout, lo: usize, hi: usize, q: &Query, v: &mut impl V
 /// search would, so both visit the photons in the same order.
 fn search_paged(t: &impl Layout, paging: &Paging, q: &Query, v: &mut impl Visitor) {
     let first_block = (1usize << paging.depth) - 1;
-    let mut stack = [(0usize, 0usize, 0f32, 0usize); STACK_DEPTH];
+    let mut stack = [MaybeUninit::<(usize, usize, f32, usize)>::uninit(); STACK_DEPTH];
     let mut sp = 0;
     let (mut lo, mut hi, mut h) = (0, t.len(), 0usize);
     loop {
@@ -377,7 +380,7 @@ fn search_paged(t: &impl Layout, paging: &Paging, q: &Query, v: &mut impl Visito
             let (near, far, plane2, near_ok, far_ok) = children(q, (node.axis(), node.key(node.axis())), lo, mid, hi);
             let child = |r: (usize, usize)| if r.0 == lo { 2 * h + 1 } else { 2 * h + 2 };
             if far_ok && far.0 < far.1 && plane2 <= v.bound() {
-                stack[sp] = (far.0, far.1, plane2, child(far));
+                stack[sp] = MaybeUninit::new((far.0, far.1, plane2, child(far)));
                 sp += 1;
             }
             if !near_ok {
@@ -390,7 +393,8 @@ fn search_paged(t: &impl Layout, paging: &Paging, q: &Query, v: &mut impl Visito
                 return;
             }
             sp -= 1;
-            let (l, hh, plane2, n) = stack[sp];
+            // SAFETY: as in `search_range`.
+            let (l, hh, plane2, n) = unsafe { stack[sp].assume_init() };
             if plane2 <= v.bound() {
                 (lo, hi, h) = (l, hh, n);
                 break;
