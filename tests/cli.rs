@@ -624,3 +624,18 @@ fn bench_rays_refuses_a_bad_scene() {
     let t = text(&o);
     assert!(t.contains("bad.rad") && !t.contains("panicked"), "{t}");
 }
+
+#[test]
+fn radiance_form_commands_list_their_options_on_help() {
+    let dir = tempfile::tempdir().unwrap();
+    for (cmd, must) in [("rpict", ["-ap MAP N [T]", "-vf FILE", "--shadow-samples"]), ("rtrace", ["-ap MAP N [T]", "-I, -i", "-h "]), ("mkpmap", ["-apt MAP COUNT C", "-apo MOD", "--mem SIZE"])] {
+        // After other arguments too, and without running anything.
+        let o = run(&[cmd, "-ap", "missing.tpm", "--help"], dir.path());
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{cmd}: {}", text(&o));
+        assert!(out.contains(&format!("Usage: slowlight {cmd}")), "{cmd}: {out}");
+        for m in must {
+            assert!(out.contains(m), "{cmd} --help lacks {m}: {out}");
+        }
+    }
+}

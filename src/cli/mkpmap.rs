@@ -379,6 +379,9 @@ pub fn parse_mkpmap(args: &[String]) -> anyhow::Result<MapJob> {
 }
 
 pub fn run_mkpmap(a: MkpmapArgs) -> anyhow::Result<()> {
+    if super::usage::asked(&a.args, super::usage::MKPMAP) {
+        return Ok(());
+    }
     run_job(parse_mkpmap(&a.args)?)
 }
 

@@ -21,6 +21,7 @@ mod preview;
 mod probe;
 mod render;
 mod rtrace;
+mod usage;
 mod view_args;
 
 use clap::{Parser, Subcommand};
@@ -50,7 +51,7 @@ enum Command {
     Check(check::CheckArgs),
     /// Render a quick steady preview with direct light and shadows.
     Preview(preview::PreviewArgs),
-    /// Radiance's mkpmap: `mkpmap -apt map.tpm 2m 2.99792458e11 scene.rad`.
+    /// Radiance's mkpmap: `mkpmap -apt map.tpm 2m 2.99792458e11 scene.rad` (`mkpmap --help` lists its options).
     #[command(disable_help_flag = true)]
     Mkpmap(mkpmap::MkpmapArgs),
     /// Trace photons into a transient photon map (.tpm).
@@ -67,10 +68,10 @@ enum Command {
     Render(render::RenderArgs),
     /// Time profiles of irradiance at points, with rise times and decay constants.
     Probe(probe::ProbeArgs),
-    /// Radiance's rpict: `rpict -ap map.tpm 100 5e-9 -vf view.vf scene.rad > frame.hdr`.
+    /// Radiance's rpict: `rpict -ap map.tpm 100 5e-9 -vf view.vf scene.rad > frame.hdr` (`rpict --help` lists its options).
     #[command(disable_help_flag = true)]
     Rpict(render::RpictArgs),
-    /// Radiance's rtrace: `rtrace -h -I -ap map.tpm 200 [T] scene.rad < points.txt`.
+    /// Radiance's rtrace: `rtrace -h -I -ap map.tpm 200 [T] scene.rad < points.txt` (`rtrace --help` lists its options).
     #[command(disable_help_flag = true)]
     Rtrace(rtrace::RtraceArgs),
     /// Radiance's rcalc: `calc -e '$1=sqrt($1)' -f file.cal < records`.

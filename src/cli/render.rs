@@ -645,6 +645,9 @@ pub fn parse_rpict(args: &[String]) -> anyhow::Result<(PathBuf, SceneArgs, Frame
 }
 
 pub fn run_rpict(a: RpictArgs) -> anyhow::Result<()> {
+    if super::usage::asked(&a.args, super::usage::RPICT) {
+        return Ok(());
+    }
     let (map_path, scene, job, passes) = parse_rpict(&a.args)?;
     if job.outputs.iter().any(|o| o.as_os_str() == "-") && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
         bail!("rpict: refusing to write a binary picture to the terminal; redirect it (> frame.hdr) or use -o frame.hdr");

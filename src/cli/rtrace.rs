@@ -183,6 +183,9 @@ fn parse_line(line: &str, lineno: usize) -> anyhow::Result<Option<(Vec3, Vec3)>>
 }
 
 pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
+    if super::usage::asked(&a.args, super::usage::RTRACE) {
+        return Ok(());
+    }
     let job = parse_rtrace(&a.args)?;
     let renderer = super::render::renderer(&job.scene, &job.map, job.passes)?;
     let kind = if job.irradiance { PointKind::Irradiance } else { PointKind::Radiance };
