@@ -22,15 +22,19 @@ pub struct Dielectric {
     pub n: f32,
 }
 
-impl Dielectric {
-    /// A ray along `d` meets the interface whose normal, turned to the
-    /// incident side, is `n`; `front` says it comes from outside, and
-    /// `inside_len` is the length it travelled inside (attenuated by the
-    /// colour per unit length). Fresnel reflectance picks reflection or
-    /// refraction with one uniform number; total internal reflection always
-    /// reflects. The sample's weight is the absorption along the segment
-    /// that just ended. The preview looks straight through.
-    pub fn sample(&self, mode: Mode, d: Vec3, n: Vec3, front: bool, inside_len: f32, rng: &mut Rng) -> Sample {
+/// A smooth boundary (dielectric, interface): what it does to a ray is its
+/// [`Boundary`] there; sampling and both-way branching follow from it.
+pub(super) trait Smooth {
+    /// A ray along `d` meets the boundary whose normal, turned to the
+    /// incident side, is `n`; `front` says it comes from the front side,
+    /// having travelled `inside_len` in the medium behind it.
+    fn boundary(&self, d: Vec3, n: Vec3, front: bool, inside_len: f32) -> Boundary;
+
+    /// Fresnel reflectance picks reflection or refraction with one uniform
+    /// number; total internal reflection always reflects. The sample's
+    /// weight is the absorption along the segment that just ended. The
+    /// preview looks straight through.
+    fn sample(&self, mode: Mode, d: Vec3, n: Vec3, front: bool, inside_len: f32, rng: &mut Rng) -> Sample {
         if mode == Mode::Preview {
             return Sample { dir: d, weight: [1.0; 3], prob: 1.0, lobe: Lobe::SpecularTransmission, delta: true, medium: None };
         }
@@ -40,10 +44,14 @@ impl Dielectric {
 
     /// Both ways on from the boundary, each with its full weight (for eye
     /// paths that follow both, as Radiance's rpict does).
-    pub fn branches(&self, d: Vec3, n: Vec3, front: bool, inside_len: f32) -> [Option<Sample>; 2] {
+    fn branches(&self, d: Vec3, n: Vec3, front: bool, inside_len: f32) -> [Option<Sample>; 2] {
         self.boundary(d, n, front, inside_len).branches()
     }
+}
 
+/// From outside (`front`) no absorption; from inside, the colour per unit
+/// length over `inside_len`.
+impl Smooth for Dielectric {
     fn boundary(&self, d: Vec3, n: Vec3, front: bool, inside_len: f32) -> Boundary {
         let weight = if front { [1.0; 3] } else { self.color.map(|c| c.max(0.0).powf(inside_len)) };
         let (n1, n2) = if front { (1.0, self.n) } else { (self.n, 1.0) };

@@ -77,7 +77,7 @@ mod tests;
 use crate::base::sampling::Rng;
 use crate::geometry::{Hit, Ray};
 use crate::scene::{Material, MirrorAlternate, ModifierId, Orient, Rgb, Scene, Shape};
-use dielectric::Dielectric;
+use dielectric::{Dielectric, Smooth};
 use emitters::Emitter;
 use glam::{Vec2, Vec3};
 use glass::Glass;
