@@ -14,7 +14,8 @@
 # Variables: PHOTONS (default 2000m), MEM (8G), SHARDS (10), FRAME (512),
 # CUBE (256), BINS (300), N (photons per estimate, 200), OUT (a work
 # directory, default /work/bench-ooc), BIN (the slowlight binary),
-# SKIP_BASELINE=1 to leave out the in-memory maps.
+# SKIP_BASELINE=1 to leave out the in-memory maps, KEEP_MAP=1 to keep the
+# out-of-core map (it is removed at the end otherwise).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PHOTONS=${PHOTONS:-2000m}
@@ -62,8 +63,8 @@ echo "PHOTONS=$PHOTONS MEM=$MEM SHARDS=$SHARDS frame ${FRAME}² cube ${CUBE}²x$
 
 step ooc-build "$BIN" --mem "$MEM" mkpmap -apt "$OUT/ooc.tpm" "$PHOTONS" $C -fo+ -v "$RAD"
 grep "out of core\|timings" "$OUT/ooc-build.err" | tee -a "$LOG"
-step ooc-frame "$BIN" --mem "$MEM" render "$OUT/ooc.tpm" "$RAD" -vf "$VF" -x "$FRAME" -y "$FRAME" -N "$N" -o "$OUT/frame.hdr"
-step ooc-cube "$BIN" --mem "$MEM" render "$OUT/ooc.tpm" "$RAD" -vf "$VF" -x "$CUBE" -y "$CUBE" -N "$N" --times 0..15ns:"$BINS" -o "$OUT/cube.npy"
+step ooc-frame "$BIN" --mem "$MEM" render "$OUT/ooc.tpm" "$RAD" -vf "$VF" -x "$FRAME" -y "$FRAME" -N "$N" -o "$OUT/frame.hdr" -o "$OUT/frame.png"
+step ooc-cube "$BIN" --mem "$MEM" render "$OUT/ooc.tpm" "$RAD" -vf "$VF" -x "$CUBE" -y "$CUBE" -N "$N" --times 0..15ns:"$BINS" -o "$OUT/cube.npy" -o "$OUT/cube-sheet.png"
 
 if [[ -z ${SKIP_BASELINE:-} ]]; then
   per=$(( NP / SHARDS ))
@@ -75,5 +76,5 @@ if [[ -z ${SKIP_BASELINE:-} ]]; then
   t1=$(date +%s.%N)
   echo "in-memory maps: $SHARDS x $per photons in $(echo "$t1 - $t0" | bc) s" | tee -a "$LOG"
 fi
-rm -f "$OUT/ooc.tpm"
+[[ -n ${KEEP_MAP:-} ]] || rm -f "$OUT/ooc.tpm"
 echo "results in $LOG"

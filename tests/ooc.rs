@@ -7,7 +7,7 @@ use glam::Vec3;
 use slowlight::geometry::Backend;
 use slowlight::map::build::MapSettings;
 use slowlight::map::external::{build_external_with, Limits};
-use slowlight::map::paged::{layout, open_paged, open_within};
+use slowlight::map::paged::{held_bytes, layout, open_paged, open_within};
 use slowlight::map::{load_tpm, PhotonMap};
 use slowlight::pipeline::{EstimateConfig, Passes, Renderer, World};
 use slowlight::scene::parser::LoadOptions;
@@ -181,9 +181,25 @@ fn a_budget_too_small_says_what_a_query_needs() {
     build_ooc(&world, &ooc);
     let e = open_within(&ooc, 1 << 20).unwrap_err().to_string();
     assert!(e.contains("a query of this map needs at least") && e.contains("--mem 1 MiB is below that"), "{e}");
-    // Within the budget it opens block by block; with room for all, whole.
-    assert!(open_within(&ooc, 4 << 20).unwrap().tree.paging().is_some());
-    assert!(open_within(&ooc, 1 << 30).unwrap().tree.paging().is_none());
+    // Within the budget (beside what the process holds) it opens block by
+    // block; with room for all, whole.
+    let paged = open_within(&ooc, held_bytes() + (8 << 20)).unwrap();
+    assert!(paged.tree.paging().is_some());
+    assert!(open_within(&ooc, held_bytes() + (1 << 30)).unwrap().tree.paging().is_none());
+    // The budget does not count what the process holds: 4 MiB alone is too little now.
+    let e = open_within(&ooc, 4 << 20).unwrap_err().to_string();
+    assert!(e.contains("the process holds"), "{e}");
+    // A cube's buffers are taken from the blocks' budget, and given back;
+    // what would leave less than a query needs is refused.
+    let map = open_paged(&ooc, 64 << 20).unwrap();
+    assert!(!map.reserve(64 << 20), "the whole budget cannot be reserved");
+    assert!(map.reserve(32 << 20));
+    assert!(!map.reserve(32 << 20), "what is left after a reservation counts");
+    map.release(32 << 20);
+    assert!(map.reserve(32 << 20));
+    // A map held whole is not budgeted.
+    let whole = open_within(&ooc, held_bytes() + (1 << 30)).unwrap();
+    assert!(whole.reserve(u64::MAX));
     // A map built in memory cannot be read in blocks.
     let incore = dir.path().join("in.tpm");
     PhotonMap::build(&world, &settings()).unwrap().save(&incore, false).unwrap();

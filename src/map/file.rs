@@ -383,6 +383,21 @@ impl PhotonMap {
         }
     }
 
+    /// Takes `bytes` from a map read in place for other memory about to be
+    /// held (a cube's buffers), until [`PhotonMap::release`]: false, and
+    /// nothing taken, when the blocks would be left less than a query needs.
+    /// Maps held whole are not budgeted: always true.
+    pub fn reserve(&self, bytes: u64) -> bool {
+        self.tree.paging().is_none_or(|p| p.pager.reserve(bytes))
+    }
+
+    /// Gives back what [`PhotonMap::reserve`] took.
+    pub fn release(&self, bytes: u64) {
+        if let Some(p) = self.tree.paging() {
+            p.pager.release(bytes)
+        }
+    }
+
     /// Loads a `.tpm` file ([`load_tpm`]).
     pub fn load(path: &Path, check_order: bool) -> Result<PhotonMap, PmapError> {
         load_tpm(path, check_order)

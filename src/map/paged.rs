@@ -84,7 +84,10 @@ pub struct FilePager {
     resident_bytes: AtomicU64,
     peak_bytes: AtomicU64,
     verified: AtomicU64,
-    budget: u64,
+    /// Bytes of blocks to keep mapped (less what [`Pager::reserve`] took).
+    budget: AtomicU64,
+    /// The least budget a query needs: one block per thread plus one.
+    floor: u64,
     evicting: Mutex<()>,
     damage: Mutex<Option<String>>,
 }
@@ -118,7 +121,7 @@ impl FilePager {
             let len = self.bytes(b).len() as u64;
             let total = self.resident_bytes.fetch_add(len, Ordering::Relaxed) + len;
             self.peak_bytes.fetch_max(total, Ordering::Relaxed);
-            if total > self.budget {
+            if total > self.budget.load(Ordering::Relaxed) {
                 self.evict(b);
             }
         }
@@ -129,7 +132,7 @@ impl FilePager {
     /// mapped blocks take three quarters of the budget.
     fn evict(&self, keep: usize) {
         let Ok(_guard) = self.evicting.try_lock() else { return };
-        let target = self.budget / 4 * 3;
+        let target = self.budget.load(Ordering::Relaxed) / 4 * 3;
         let mut order: Vec<(u64, usize)> = (0..self.blocks.len())
             .filter(|&b| b != keep && self.resident[b].load(Ordering::Relaxed))
             .map(|b| (self.last_use[b].load(Ordering::Relaxed), b))
@@ -198,15 +201,31 @@ impl Pager for FilePager {
     fn verified(&self) -> (usize, usize) {
         (self.verified.load(Ordering::Relaxed) as usize, self.blocks.len())
     }
+
+    fn reserve(&self, bytes: u64) -> bool {
+        let floor = self.floor;
+        self.budget.fetch_update(Ordering::AcqRel, Ordering::Acquire, |b| b.checked_sub(bytes).filter(|&left| left >= floor)).is_ok()
+    }
+
+    fn release(&self, bytes: u64) {
+        self.budget.fetch_add(bytes, Ordering::AcqRel);
+    }
 }
 
 /// Bytes a query of the paged map at `path` needs at the least, given the
 /// header: the pages of the nodes above the blocks, and one block being
 /// read per thread plus one being mapped in.
 pub fn query_need(info: &PagedInfo, stored: u64) -> u64 {
+    let top = (1u64 << info.depth) - 1;
+    top * page_size() as u64 + blocks_need(info, stored)
+}
+
+/// The blocks part of [`query_need`]: one block being read per thread plus
+/// one being mapped in.
+fn blocks_need(info: &PagedInfo, stored: u64) -> u64 {
     let (blocks, top) = (1u64 << info.depth, (1u64 << info.depth) - 1);
     let largest = stored.saturating_sub(top).div_ceil(blocks) * PHOTON_SIZE as u64;
-    top * page_size() as u64 + (rayon::current_num_threads() as u64 + 1) * largest
+    (rayon::current_num_threads() as u64 + 1) * largest
 }
 
 /// Opens the paged map at `path` in place: checks the file as
@@ -256,7 +275,8 @@ pub fn open_paged(path: &Path, budget: u64) -> Result<PhotonMap, PmapError> {
         resident_bytes: AtomicU64::new(0),
         peak_bytes: AtomicU64::new(0),
         verified: AtomicU64::new(0),
-        budget,
+        budget: AtomicU64::new(budget),
+        floor: blocks_need(&info, len as u64).min(budget),
         evicting: Mutex::new(()),
         damage: Mutex::new(None),
     };
@@ -274,29 +294,52 @@ pub fn open_within(path: &Path, mem: u64) -> anyhow::Result<PhotonMap> {
     let file_bytes = map.len() as u64;
     drop(map);
     let whole = file_bytes + super::kdtree::SPATIAL_INDEX_BYTES as u64 * len as u64;
-    if whole <= mem {
+    // The budget is the process's: what it already holds (the scene) and
+    // a margin for a frame's buffers and the threads' stacks come first.
+    let held = held_bytes();
+    if whole + held <= mem {
         return Ok(super::file::load_tpm(path, false)?);
     }
     let Some(info) = &header.paged else {
         anyhow::bail!(
-            "{}: this map needs {} of memory to be read whole ({len} photons of {PHOTON_SIZE} B and their {}-byte 3D index entries); --mem {} is below that: rebuild it with `mkpmap --mem` to read it block by block",
+            "{}: this map needs {} of memory to be read whole ({len} photons of {PHOTON_SIZE} B and their {}-byte 3D index entries, and {} the process holds); --mem {} is below that: rebuild it with `mkpmap --mem` to read it block by block",
             path.display(),
-            fmt_bytes(whole),
+            fmt_bytes(whole + held),
             super::kdtree::SPATIAL_INDEX_BYTES,
+            fmt_bytes(held),
             fmt_bytes(mem)
         );
     };
     let need = query_need(info, len as u64);
     anyhow::ensure!(
-        mem >= need,
-        "{}: a query of this map needs at least {} of memory (the {} nodes above its {} blocks, a page each, and one block of up to {} per thread plus one); --mem {} is below that",
+        mem >= need + held,
+        "{}: a query of this map needs at least {} of memory (the {} nodes above its {} blocks, a page each, and one block of up to {} per thread plus one), besides the {} the process holds (the scene, and {} for buffers); --mem {} is below that",
         path.display(),
-        fmt_bytes(need),
+        fmt_bytes(need + held),
         (1u64 << info.depth) - 1,
         1u64 << info.depth,
         fmt_bytes((len as u64).div_ceil(1 << info.depth) * PHOTON_SIZE as u64),
+        fmt_bytes(held),
+        fmt_bytes(PROCESS_MARGIN),
         fmt_bytes(mem)
     );
     let top_bytes = ((1u64 << info.depth) - 1) * page_size() as u64;
-    Ok(open_paged(path, mem - top_bytes)?)
+    Ok(open_paged(path, mem - top_bytes - held)?)
+}
+
+/// Memory kept out of a paged map's budget for the process's own growth
+/// while it queries (a frame's rows, the threads' stacks and scratch).
+const PROCESS_MARGIN: u64 = 96 << 20;
+
+/// What [`open_within`] keeps out of a `--mem` budget before the map: the
+/// process's resident memory now (the scene) and [`PROCESS_MARGIN`].
+pub fn held_bytes() -> u64 {
+    process_resident_bytes().unwrap_or(0) + PROCESS_MARGIN
+}
+
+/// The process's resident memory (Linux `/proc/self/statm`), if known.
+fn process_resident_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = text.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * page_size() as u64)
 }

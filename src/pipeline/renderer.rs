@@ -313,6 +313,24 @@ impl Renderer {
                 avail as f64 / 1e9
             );
         }
+        // A map read in place (`--mem`) keeps the cube's buffers within its budget.
+        anyhow::ensure!(
+            self.map.reserve(need),
+            "a {}x{}x{} cube needs {:.2} GB, more than the --mem budget leaves beside the photon map's blocks; use fewer bins or pixels, row shards (--shard K/N), or a larger --mem",
+            cfg.width,
+            cfg.height,
+            bins.count,
+            need as f64 / 1e9
+        );
+        let result = self.cube_within(cfg);
+        self.map.release(need);
+        result
+    }
+
+    /// [`Renderer::cube`] once its memory is checked.
+    fn cube_within(&self, cfg: &CubeConfig) -> anyhow::Result<CubeResult> {
+        let bins = cfg.bins;
+        let rows = clamp_rows(cfg.rows, cfg.height);
         let steady = cfg.estimate.as_steady();
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
         let (ctx, resolved) = self.context(&steady, None, cfg.shadow_samples.max(1))?;

@@ -89,6 +89,12 @@ pub trait Pager: Send + Sync + std::fmt::Debug {
     fn damage(&self) -> Option<String>;
     /// Blocks verified so far, of all.
     fn verified(&self) -> (usize, usize);
+    /// Takes `bytes` from the blocks' budget for other memory the query's
+    /// owner is about to hold (a cube's buffers); false, and nothing taken,
+    /// when what would be left is below what a query needs.
+    fn reserve(&self, bytes: u64) -> bool;
+    /// Gives back what [`Pager::reserve`] took.
+    fn release(&self, bytes: u64);
 }
 
 /// A tree's pager, the depth of its blocks (2^depth of them) and a copy of
