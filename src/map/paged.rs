@@ -88,6 +88,10 @@ pub struct FilePager {
     budget: AtomicU64,
     /// The least budget a query needs: one block per thread plus one.
     floor: u64,
+    /// The whole process's memory limit (`--mem`): within the blocks being
+    /// mapped in of it, blocks are evicted whatever their count says (pages a thread faults in again
+    /// in a block being dropped are the process's, not the count's).
+    limit: u64,
     evicting: Mutex<()>,
     damage: Mutex<Option<String>>,
 }
@@ -121,7 +125,7 @@ impl FilePager {
             let len = self.bytes(b).len() as u64;
             let total = self.resident_bytes.fetch_add(len, Ordering::Relaxed) + len;
             self.peak_bytes.fetch_max(total, Ordering::Relaxed);
-            if total > self.budget.load(Ordering::Relaxed) {
+            if total > self.budget.load(Ordering::Relaxed) || process_resident_bytes().is_some_and(|r| r + self.floor > self.limit) {
                 self.evict(b);
             }
         }
@@ -233,6 +237,11 @@ fn blocks_need(info: &PagedInfo, stored: u64) -> u64 {
 /// the nodes above the blocks against their checksum; the blocks are
 /// verified on first touch. `budget`: bytes of blocks kept mapped.
 pub fn open_paged(path: &Path, budget: u64) -> Result<PhotonMap, PmapError> {
+    open_paged_within(path, budget, u64::MAX)
+}
+
+/// [`open_paged`] in a process limited to `limit` bytes in all.
+fn open_paged_within(path: &Path, budget: u64, limit: u64) -> Result<PhotonMap, PmapError> {
     let invalid = |what: String| PmapError::Invalid { path: path.to_path_buf(), what };
     let CheckedFile { map, header, start, len } = open_checked(path)?;
     if header.shard.is_some() {
@@ -277,6 +286,7 @@ pub fn open_paged(path: &Path, budget: u64) -> Result<PhotonMap, PmapError> {
         verified: AtomicU64::new(0),
         budget: AtomicU64::new(budget),
         floor: blocks_need(&info, len as u64).min(budget),
+        limit,
         evicting: Mutex::new(()),
         damage: Mutex::new(None),
     };
@@ -324,7 +334,7 @@ pub fn open_within(path: &Path, mem: u64) -> anyhow::Result<PhotonMap> {
         fmt_bytes(mem)
     );
     let top_bytes = ((1u64 << info.depth) - 1) * page_size() as u64;
-    Ok(open_paged(path, mem - top_bytes - held)?)
+    Ok(open_paged_within(path, mem - top_bytes - held, mem)?)
 }
 
 /// Memory kept out of a paged map's budget for the process's own growth
