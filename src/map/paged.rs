@@ -348,8 +348,12 @@ pub fn held_bytes() -> u64 {
 }
 
 /// The process's resident memory (Linux `/proc/self/statm`), if known.
+/// Read into a stack buffer: this runs at every block mapped in.
 fn process_resident_bytes() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/self/statm").ok()?;
+    use std::io::Read;
+    let mut buf = [0u8; 128];
+    let len = std::fs::File::open("/proc/self/statm").ok()?.read(&mut buf).ok()?;
+    let text = std::str::from_utf8(&buf[..len]).ok()?;
     let pages: u64 = text.split_whitespace().nth(1)?.parse().ok()?;
     Some(pages * page_size() as u64)
 }
