@@ -98,7 +98,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let t3 = Instant::now();
     let estimate = EstimateConfig { n: a.bandwidth, ..EstimateConfig::default() };
     let mut frame_cfg = FrameConfig { estimate, progress: true, ..FrameConfig::new(view.clone(), w, h) };
-    let steady = renderer.frame(&frame_cfg)?;
+    // 16 shadow rays: the default 4 leave the penumbrae dithered (docs/estimators.md).
+    let steady = renderer.frame(&FrameConfig { shadow_samples: 16, ..frame_cfg.clone() })?;
     let e_steady = steady.auto_exposure();
     let tau = renderer.first().mean_time_of_flight();
     let e_density = e_steady * tau as f32;
