@@ -204,13 +204,14 @@ fn passes_note(renderer: &Passes, job: &FrameJob) -> Option<String> {
 /// read block by block, and any other is refused with what it needs.
 pub fn load_maps(spec: &std::path::Path) -> anyhow::Result<Vec<(String, Arc<crate::map::PhotonMap>)>> {
     let names: Vec<String> = spec.to_string_lossy().split(',').map(String::from).collect();
-    let share = super::args::MEM.get().map(|m| m / names.len() as u64);
+    let total = super::args::MEM.get().copied();
+    let share = total.map(|m| m / names.len() as u64);
     names
         .into_iter()
         .map(|m| {
             let path = std::path::Path::new(&m);
             let map = match share {
-                Some(mem) => crate::map::paged::open_within(path, mem)?,
+                Some(mem) => crate::map::paged::open_share(path, mem, total.unwrap_or(mem))?,
                 None => load_tpm(path, false)?,
             };
             Ok((m.clone(), Arc::new(map)))

@@ -89,8 +89,9 @@ pub struct FilePager {
     /// The least budget a query needs: one block per thread plus one.
     floor: u64,
     /// The whole process's memory limit (`--mem`): within the blocks being
-    /// mapped in of it, blocks are evicted whatever their count says (pages a thread faults in again
-    /// in a block being dropped are the process's, not the count's).
+    /// mapped in of it, blocks are evicted whatever their count says
+    /// (pages a thread faults in again in a block being dropped are the
+    /// process's, not the count's).
     limit: u64,
     evicting: Mutex<()>,
     damage: Mutex<Option<String>>,
@@ -299,6 +300,13 @@ fn open_paged_within(path: &Path, budget: u64, limit: u64) -> Result<PhotonMap, 
 /// its 3D index fit, block by block when it was built out of core, and
 /// otherwise an error saying what it needs.
 pub fn open_within(path: &Path, mem: u64) -> anyhow::Result<PhotonMap> {
+    open_share(path, mem, mem)
+}
+
+/// [`open_within`] for one of several maps sharing a process limited to
+/// `limit` bytes (the passes of `-ap p0.tpm,p1.tpm,…`): this map's share
+/// is `mem`.
+pub fn open_share(path: &Path, mem: u64, limit: u64) -> anyhow::Result<PhotonMap> {
     use super::external::fmt_bytes;
     let CheckedFile { map, header, len, .. } = open_checked(path)?;
     let file_bytes = map.len() as u64;
@@ -334,7 +342,7 @@ pub fn open_within(path: &Path, mem: u64) -> anyhow::Result<PhotonMap> {
         fmt_bytes(mem)
     );
     let top_bytes = ((1u64 << info.depth) - 1) * page_size() as u64;
-    Ok(open_paged_within(path, mem - top_bytes - held, mem)?)
+    Ok(open_paged_within(path, mem - top_bytes - held, limit)?)
 }
 
 /// Memory kept out of a paged map's budget for the process's own growth
