@@ -236,3 +236,23 @@ fn cli_refuses_a_budget_too_small_with_a_non_zero_exit() {
     let (ok, err) = run(&["--mem", "lots", "rtrace", "-h", "-I", "-ap", "m.tpm", "50", rad], "");
     assert!(!ok && err.contains("a memory size is a number"), "{err}");
 }
+
+#[test]
+fn a_cube_larger_than_the_budget_leaves_is_refused_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let rad = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/cornell");
+    let (scene, view) = (rad.join("cornell.rad"), rad.join("cornell.vf"));
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_slowlight")).args(args).current_dir(dir.path()).output().unwrap();
+        (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    // 3M photons (84 MB) built within 64 MiB: read block by block.
+    let (ok, err) = run(&["--mem", "64M", "mkpmap", "-apt", "m.tpm", "3m", "2.99792458e11", scene.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    // The map fits whole in 300 MiB; a 256² × 1000-bin cube (786 MB) beside it does not.
+    let cube = ["--mem", "300M", "render", "m.tpm", scene.to_str().unwrap(), "-vf", view.to_str().unwrap(), "-x", "256", "-y", "256", "--times", "0..15ns:1000", "-o", "c.npy"];
+    let (ok, err) = run(&cube);
+    assert!(!ok && err.contains("a 256x256x1000 cube needs 0.79 GB, more than the --mem budget leaves beside the photon map"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.path().join("c.npy").exists());
+}

@@ -290,6 +290,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         exposure: job.exposure,
         progress: true,
         rows: f.rows,
+        mem: super::args::MEM.get().copied(),
     };
     let result = renderer.cube(&cfg)?;
     let end = bins.t0 + bins.dt * bins.count as f64;

@@ -153,6 +153,9 @@ pub struct CubeConfig {
     pub progress: bool,
     /// The rows to render (see [`FrameConfig::rows`]); the cube holds only them.
     pub rows: (u32, u32),
+    /// The process's memory budget in bytes (`--mem`), if any: the cube's
+    /// buffers must fit beside what the process holds.
+    pub mem: Option<u64>,
 }
 
 impl CubeConfig {
@@ -169,6 +172,7 @@ impl CubeConfig {
             exposure: None,
             progress: false,
             rows: ALL_ROWS,
+            mem: None,
         }
     }
 }
@@ -313,10 +317,12 @@ impl Renderer {
                 avail as f64 / 1e9
             );
         }
-        // A map read in place (`--mem`) keeps the cube's buffers within its budget.
+        // Within `--mem`: beside what the process holds (a map loaded whole
+        // among it), and taken from the blocks' budget of a map read in place.
+        let fits = cfg.mem.is_none_or(|mem| crate::map::paged::held_bytes() + need <= mem);
         anyhow::ensure!(
-            self.map.reserve(need),
-            "a {}x{}x{} cube needs {:.2} GB, more than the --mem budget leaves beside the photon map's blocks; use fewer bins or pixels, row shards (--shard K/N), or a larger --mem",
+            fits && self.map.reserve(need),
+            "a {}x{}x{} cube needs {:.2} GB, more than the --mem budget leaves beside the photon map; use fewer bins or pixels, row shards (--shard K/N), or a larger --mem",
             cfg.width,
             cfg.height,
             bins.count,
