@@ -35,8 +35,9 @@ pub struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, global = true)]
     threads: Option<usize>,
-    /// Memory budget (e.g. 8G, 512M): mkpmap builds out of core past it,
-    /// and queries read a map built so block by block within it.
+    /// Memory budget in bytes (binary units: 8G = 8 GiB, 512M): mkpmap builds
+    /// out of core past it, and queries keep the whole process within it (the
+    /// scene, a map loaded whole or the blocks of one built so, a cube's buffers).
     #[arg(long, global = true, value_parser = crate::map::external::parse_mem)]
     mem: Option<u64>,
 }
