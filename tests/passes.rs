@@ -130,7 +130,8 @@ fn cli(args: &[&str], dir: &Path, stdin: &str) -> (bool, Vec<u8>, String) {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("run slowlight");
-    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    // A command that refuses its options exits before reading stdin.
+    let _ = child.stdin.take().unwrap().write_all(stdin.as_bytes());
     let o = child.wait_with_output().unwrap();
     (o.status.success(), o.stdout.clone(), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
 }
