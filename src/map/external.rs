@@ -3,14 +3,14 @@
 //!
 //! 1. The photons are traced in parts (the shards of `--shard K/P`, which
 //!    concatenated are the photons of one process, in the same order),
-//!    each appended to a spill file beside the output.
+//!    each written to the output where its photons will lie.
 //! 2. The top levels of the same implicit 4D tree as [`PhotonTree::build`]
 //!    (split axis the widest extent of bounds handed down, split at the
-//!    median) are split on disk: the exact median key of a range by two
+//!    median) are split in place: the exact median key of a range by two
 //!    passes of a 65536-bucket histogram of its keys' order-preserving
-//!    bits, then one pass writing the photons below and above it to their
-//!    halves (ties in stream order). Halves ping-pong between the spill
-//!    file and the output.
+//!    bits, then Hoare's partition through a window at each end of the
+//!    range (ties to the left half first, counted from both ends), one
+//!    pass reading and writing each photon once.
 //! 3. A range of at most `mem / 2` bytes is read, built in memory by the
 //!    same code as an in-core tree (parallel), and written in place.
 //! 4. One pass over the output fills in the header: the block checksums of
@@ -24,7 +24,7 @@
 //! last bits, see docs/scale.md). The bytes depend on the seed and `mem`
 //! (the size of the ranges built in memory), not on the thread count: the
 //! ranges are split one after the other and each build is deterministic.
-//! Disk: the spill file and the output, 2 × 28 bytes per photon.
+//! Disk: the output only, 28 bytes per photon (checked before tracing).
 
 use super::build::{map_header, MapSettings, PEAK_BYTES_PER_PHOTON};
 use super::file::{file_prefix, photons_offset, PagedInfo, PmapError, StreamStats, TpmHeader, TPM_TRAILER};
@@ -120,6 +120,20 @@ fn from_ordered(u: u32) -> f32 {
     f32::from_bits(if u >> 31 == 1 { u & !(1 << 31) } else { !u })
 }
 
+/// Bytes free to this user on the file system holding `dir`, if known.
+fn free_bytes(dir: &Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let path = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+    let mut st = std::mem::MaybeUninit::<libc::statvfs>::uninit();
+    // SAFETY: a NUL-terminated path and a buffer of the struct's size.
+    if unsafe { libc::statvfs(path.as_ptr(), st.as_mut_ptr()) } != 0 {
+        return None;
+    }
+    // SAFETY: statvfs succeeded, so it filled the struct.
+    let st = unsafe { st.assume_init() };
+    Some(st.f_bavail as u64 * st.f_frsize as u64)
+}
+
 /// Reserves `len` bytes for `file` so that a full disk is an error now.
 fn reserve(file: &File, len: u64) -> std::io::Result<()> {
     use std::os::fd::AsRawFd;
@@ -134,26 +148,126 @@ fn reserve(file: &File, len: u64) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Where a photon of a split range goes: the median's left (keys below it,
+/// then the first `ties_left` of its ties), the median node (the next
+/// tie), or its right. Ties are counted from the front by the left pointer
+/// of the partition and from the back by the right, so each tie has one
+/// index whichever pointer meets it.
+struct Sides {
+    axis: usize,
+    split: u32,
+    ties_left: usize,
+    ties: usize,
+    front: usize,
+    back: usize,
+}
+
+#[derive(PartialEq)]
+enum Side {
+    Left,
+    Node,
+    Right,
+}
+
+impl Sides {
+    fn of_tie(&self, k: usize) -> Side {
+        match k.cmp(&self.ties_left) {
+            std::cmp::Ordering::Less => Side::Left,
+            std::cmp::Ordering::Equal => Side::Node,
+            std::cmp::Ordering::Greater => Side::Right,
+        }
+    }
+    fn side(&mut self, p: &Photon, from_front: bool) -> Side {
+        let o = ordered(p.key(self.axis));
+        if o != self.split {
+            return if o < self.split { Side::Left } else { Side::Right };
+        }
+        let k = if from_front { self.front } else { self.ties - 1 - self.back };
+        if from_front {
+            self.front += 1;
+        } else {
+            self.back += 1;
+        }
+        self.of_tie(k)
+    }
+}
+
+/// Two buffered windows on a range of the file, one at each end of
+/// Hoare's partition: `[l0, l0 + left.len())` and `[r0, r0 + right.len())`,
+/// disjoint. A window is written back when its pointer leaves it.
+struct Windows {
+    /// Photons per window ([`IO_PHOTONS`]; tests use a few).
+    cap: usize,
+    l0: usize,
+    left: Vec<Photon>,
+    r0: usize,
+    right: Vec<Photon>,
+}
+
+impl Windows {
+    fn get(&mut self, at: usize) -> Option<&mut Photon> {
+        if at >= self.l0 && at < self.l0 + self.left.len() {
+            Some(&mut self.left[at - self.l0])
+        } else if at >= self.r0 && at < self.r0 + self.right.len() {
+            Some(&mut self.right[at - self.r0])
+        } else {
+            None
+        }
+    }
+    /// The photon at `at` for the left pointer: past both windows, the
+    /// left one is written back and the next one read (up to the right one).
+    fn front(&mut self, store: Store, at: usize) -> std::io::Result<Photon> {
+        if self.get(at).is_none() {
+            store.write(self.l0, &self.left)?;
+            let end = (at + self.cap).min(self.r0);
+            self.left.resize(end - at, Photon::zeroed());
+            self.l0 = at;
+            store.read(at, &mut self.left)?;
+        }
+        Ok(*self.get(at).unwrap())
+    }
+    /// The photon at `at` for the right pointer, reading the window that
+    /// ends at `at + 1` (down to the left one) when it is in neither.
+    fn back(&mut self, store: Store, at: usize) -> std::io::Result<Photon> {
+        if self.get(at).is_none() {
+            store.write(self.r0, &self.right)?;
+            let start = (at + 1).saturating_sub(self.cap).max(self.l0 + self.left.len());
+            self.right.resize(at + 1 - start, Photon::zeroed());
+            self.r0 = start;
+            store.read(start, &mut self.right)?;
+        }
+        Ok(*self.get(at).unwrap())
+    }
+    fn flush(&mut self, store: Store) -> std::io::Result<()> {
+        store.write(self.l0, &self.left)?;
+        store.write(self.r0, &self.right)?;
+        self.left.clear();
+        self.right.clear();
+        Ok(())
+    }
+}
+
 struct Splitter<'a> {
     out: Store<'a>,
     s_weight: f32,
     /// Longest range built in memory.
     leaf: usize,
     buf: Vec<Photon>,
+    windows: Windows,
     splits: u32,
     leaves: u32,
 }
 
 impl Splitter<'_> {
-    /// Puts the photons of range `lo..hi`, held unordered in `from` at the
-    /// same indices, into tree order in the output; `other` is the second
-    /// file of the ping-pong (the output is one of the two).
-    fn range(&mut self, from: Store, other: Store, lo: usize, hi: usize, blo: [f32; 4], bhi: [f32; 4]) -> std::io::Result<()> {
+    /// Puts the photons of range `lo..hi`, unordered in the file, into
+    /// tree order in place.
+    fn range(&mut self, lo: usize, hi: usize, blo: [f32; 4], bhi: [f32; 4]) -> std::io::Result<()> {
+        let store = self.out;
         if hi - lo <= self.leaf {
             let mut p = vec![Photon::zeroed(); hi - lo];
-            from.read(lo, &mut p)?;
+            store.read(lo, &mut p)?;
             build_range_within(&mut p, self.s_weight, blo, bhi);
-            self.out.write(lo, &p)?;
+            store.write(lo, &p)?;
             self.leaves += 1;
             return Ok(());
         }
@@ -165,10 +279,10 @@ impl Splitter<'_> {
         let mut buf = std::mem::take(&mut self.buf);
         // The key of rank `mid`: its high 16 bits, then its low 16.
         let mut counts = vec![0u64; 1 << 16];
-        from.scan(lo, hi, &mut buf, |ps| ps.iter().for_each(|p| counts[(ordered(p.key(axis)) >> 16) as usize] += 1))?;
+        store.scan(lo, hi, &mut buf, |ps| ps.iter().for_each(|p| counts[(ordered(p.key(axis)) >> 16) as usize] += 1))?;
         let (high, below_high) = rank_bucket(&counts, mid as u64);
         counts.fill(0);
-        from.scan(lo, hi, &mut buf, |ps| {
+        store.scan(lo, hi, &mut buf, |ps| {
             for p in ps {
                 let o = ordered(p.key(axis));
                 if o >> 16 == high {
@@ -176,53 +290,77 @@ impl Splitter<'_> {
                 }
             }
         })?;
-        let (low, below_low) = rank_bucket(&counts, mid as u64 - below_high);
-        let split_o = high << 16 | low;
-        let below = (below_high + below_low) as usize;
-        // Partition: `below` keys less than the split, then ties in stream
-        // order to fill the left half, one tie the node, the rest right.
-        let mut ties_left = mid - below;
-        let mut node: Option<Photon> = None;
-        let (mut left, mut right) = (Vec::with_capacity(IO_PHOTONS), Vec::with_capacity(IO_PHOTONS));
-        let (mut at_left, mut at_right) = (lo, lo + mid + 1);
-        let mut result = Ok(());
-        from.scan(lo, hi, &mut buf, |ps| {
-            for p in ps {
-                let o = ordered(p.key(axis));
-                let goes_left = o < split_o || (o == split_o && ties_left > 0);
-                if o == split_o && ties_left > 0 {
-                    ties_left -= 1;
-                } else if o == split_o && node.is_none() {
-                    node = Some(*p);
-                    continue;
-                }
-                let (side, at) = if goes_left { (&mut left, &mut at_left) } else { (&mut right, &mut at_right) };
-                side.push(*p);
-                if side.len() == IO_PHOTONS {
-                    if result.is_ok() {
-                        result = other.write(*at, side);
-                    }
-                    *at += side.len();
-                    side.clear();
-                }
-            }
-        })?;
-        result?;
-        other.write(at_left, &left)?;
-        other.write(at_right, &right)?;
-        debug_assert!(at_left + left.len() == lo + mid && at_right + right.len() == hi);
         self.buf = buf;
-        let Some(mut node) = node else {
-            return Err(std::io::Error::other("external split: the median photon was not found"));
-        };
-        node.set_axis(axis);
-        self.out.write(lo + mid, &[node])?;
-        let split = from_ordered(split_o);
+        let (low, below_low) = rank_bucket(&counts, mid as u64 - below_high);
+        let below = (below_high + below_low) as usize;
+        let mut sides = Sides { axis, split: high << 16 | low, ties_left: mid - below, ties: counts[low as usize] as usize, front: 0, back: 0 };
+        let node_at = self.partition(lo, hi, &mut sides)?;
+        // The node to the middle, the photon there to where the node was.
+        let (mut node, mut there) = ([Photon::zeroed()], [Photon::zeroed()]);
+        store.read(node_at, &mut node)?;
+        store.read(lo + mid, &mut there)?;
+        store.write(node_at, &there)?;
+        node[0].set_axis(axis);
+        store.write(lo + mid, &node)?;
+        let split = from_ordered(sides.split);
         let (mut left_hi, mut right_lo) = (bhi, blo);
         left_hi[axis] = split;
         right_lo[axis] = split;
-        self.range(other, from, lo, lo + mid, blo, left_hi)?;
-        self.range(other, from, lo + mid + 1, hi, right_lo, bhi)
+        self.range(lo, lo + mid, blo, left_hi)?;
+        self.range(lo + mid + 1, hi, right_lo, bhi)
+    }
+
+    /// Hoare's partition of `lo..hi` in place, the left side and the node
+    /// before the right side, one pass reading and writing each photon once.
+    /// Returns where the node is.
+    fn partition(&mut self, lo: usize, hi: usize, sides: &mut Sides) -> std::io::Result<usize> {
+        let store = self.out;
+        let w = &mut self.windows;
+        (w.l0, w.r0) = (lo, hi);
+        w.left.clear();
+        w.right.clear();
+        let (mut a, mut b) = (lo, hi);
+        let mut node_at = None;
+        // Whether the photon at `a` was met and belongs right.
+        let mut stopped = false;
+        loop {
+            if !stopped {
+                if a == b {
+                    break;
+                }
+                match sides.side(&w.front(store, a)?, true) {
+                    Side::Right => stopped = true,
+                    side => {
+                        if side == Side::Node {
+                            node_at = Some(a);
+                        }
+                        a += 1;
+                        continue;
+                    }
+                }
+            }
+            if b - 1 == a {
+                break;
+            }
+            let side = sides.side(&w.back(store, b - 1)?, false);
+            if side == Side::Right {
+                b -= 1;
+                continue;
+            }
+            if side == Side::Node {
+                node_at = Some(a);
+            }
+            let (pa, pb) = (*w.get(a).unwrap(), *w.get(b - 1).unwrap());
+            *w.get(a).unwrap() = pb;
+            *w.get(b - 1).unwrap() = pa;
+            (a, b, stopped) = (a + 1, b - 1, false);
+        }
+        w.flush(store)?;
+        let left = (hi - lo) / 2 + 1;
+        match node_at {
+            Some(at) if a == lo + left => Ok(at),
+            _ => Err(std::io::Error::other("external split: the median photon was not found")),
+        }
     }
 }
 
@@ -278,13 +416,51 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     };
     let ctx = |what: &str| format!("{}: {what}", output.display());
 
-    // 1. Trace in parts, spilled in emission order; the key bounds as the
-    // in-core build takes them.
+    // The header's room, reserved for up to twice the photons asked (the
+    // stored count is the asked one within a fraction of a percent).
+    let target = settings.trace.target_stored;
+    let n_bound = target.saturating_mul(2).saturating_add(1 << 20).min(u32::MAX as u64);
+    let (blocks_bound, _) = layout(n_bound as usize, page_depth(n_bound, block.max(1)));
+    let mut probe = map_header(scene, &emitters, settings, u64::MAX, n_bound, [0.0; 3]);
+    probe.paged = Some(PagedInfo {
+        depth: u32::MAX,
+        top_crc: u32::MAX,
+        block_crcs: vec![u32::MAX; blocks_bound.len()],
+        s_spread: -1.234_567_9e-30,
+        mean_s: -1.234_567_890_123_456_7e-300,
+    });
+    let mut probe = StreamStats::new(&probe).finish_with_crcs().0;
+    probe.stored_flux = [-1.234_567_890_123_456_7e-300; 3];
+    probe.bbox_min = [-1.234_567_9e-30; 3];
+    probe.bbox_max = [-1.234_567_9e-30; 3];
+    (probe.s_min, probe.s_max) = (-1.234_567_9e-30, -1.234_567_9e-30);
+    let json_len = serde_json::to_vec_pretty(&probe)?.len() + 256;
+    let data_off = photons_offset(json_len) as u64;
+    let crc_bytes = |n: u64| 4 * n.div_ceil(probe.block_size as u64) + TPM_TRAILER.len() as u64;
+    let expected = data_off + target * PHOTON_SIZE as u64 + crc_bytes(target);
+    if let Some(free) = free_bytes(dir) {
+        anyhow::ensure!(
+            free >= expected,
+            "{}: the map needs about {} on disk and {} is free there",
+            output.display(),
+            fmt_bytes(expected),
+            fmt_bytes(free)
+        );
+    }
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".slowlight-").suffix(".tpm.tmp");
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir).with_context(|| ctx("cannot create the output"))?;
+    let out = Store { file: tmp.as_file(), base: data_off };
+
+    // 1. Trace in parts, written to the output in emission order; the key
+    // bounds as the in-core build takes them.
     let t0 = Instant::now();
     let part = (mem / 2 / PEAK_BYTES_PER_PHOTON).max(1);
-    let parts = settings.trace.target_stored.div_ceil(part).clamp(1, u32::MAX as u64) as u32;
-    let spill = tempfile::Builder::new().prefix(".slowlight-spill-").tempfile_in(dir).with_context(|| ctx("cannot create the spill file"))?;
-    let spill_store = Store { file: spill.as_file(), base: 0 };
+    let parts = target.div_ceil(part).clamp(1, u32::MAX as u64) as u32;
     let (mut n, mut emitted, mut traced_flux) = (0usize, 0u64, [0f64; 3]);
     let (mut lo, mut hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
     for k in 0..parts {
@@ -296,52 +472,34 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
                 hi[a] = hi[a].max(p.key(a));
             }
         }
-        spill_store.write(n, &t.photons).with_context(|| ctx("writing the spill file"))?;
-        n += t.photons.len();
+        let end = n + t.photons.len();
+        anyhow::ensure!(end as u64 <= u32::MAX as u64, "{end} photons: a map holds at most 2^32 − 1");
+        anyhow::ensure!(
+            end as u64 <= n_bound,
+            "{}: {end} photons stored of {target} asked, more than the header was sized for",
+            output.display()
+        );
+        let len = data_off + (end * PHOTON_SIZE) as u64;
+        reserve(tmp.as_file(), len).with_context(|| ctx(&format!("reserving {} for the map", fmt_bytes(len))))?;
+        out.write(n, &t.photons).with_context(|| ctx("writing the traced photons"))?;
+        n = end;
         emitted = t.emitted;
         traced_flux = std::array::from_fn(|c| traced_flux[c] + t.stored_flux[c]);
     }
-    anyhow::ensure!(n as u64 <= u32::MAX as u64, "{n} photons: a map holds at most 2^32 − 1");
     let trace_time = t0.elapsed();
 
-    // 2–3. The tree, in a file sized for the header reserved below.
+    // 2–3. The tree, in place.
     let t1 = Instant::now();
     let depth = page_depth(n as u64, block.max(1));
     let (blocks, top) = layout(n, depth);
-    let mut header = map_header(scene, &emitters, settings, emitted, n as u64, traced_flux);
-    header.paged = Some(PagedInfo {
-        depth,
-        top_crc: u32::MAX,
-        block_crcs: vec![u32::MAX; blocks.len()],
-        s_spread: -1.234_567_9e-30,
-        mean_s: -1.234_567_890_123_456_7e-300,
-    });
-    let placeholder = |h: &mut TpmHeader| {
-        h.stored_flux = [-1.234_567_890_123_456_7e-300; 3];
-        h.bbox_min = [-1.234_567_9e-30; 3];
-        h.bbox_max = [-1.234_567_9e-30; 3];
-        (h.s_min, h.s_max) = (-1.234_567_9e-30, -1.234_567_9e-30);
-    };
-    let mut probe = StreamStats::new(&header).finish_with_crcs().0;
-    placeholder(&mut probe);
-    let json_len = serde_json::to_vec_pretty(&probe)?.len() + 256;
-    let data_off = photons_offset(json_len);
-    let n_crc = n.div_ceil(probe.block_size as usize);
-    let total = data_off as u64 + (n * PHOTON_SIZE) as u64 + 4 * n_crc as u64 + TPM_TRAILER.len() as u64;
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".slowlight-").suffix(".tpm.tmp");
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let tmp = builder.tempfile_in(dir).with_context(|| ctx("cannot create the output"))?;
+    let header = map_header(scene, &emitters, settings, emitted, n as u64, traced_flux);
+    let total = data_off + (n * PHOTON_SIZE) as u64 + crc_bytes(n as u64);
     reserve(tmp.as_file(), total).with_context(|| ctx(&format!("reserving {} for the map", fmt_bytes(total))))?;
-    let out = Store { file: tmp.as_file(), base: data_off as u64 };
-    let mut sp = Splitter { out, s_weight: bounds_and_s_weight(lo, hi), leaf, buf: Vec::new(), splits: 0, leaves: 0 };
+    let windows = Windows { cap: IO_PHOTONS, l0: 0, left: Vec::with_capacity(IO_PHOTONS), r0: 0, right: Vec::with_capacity(IO_PHOTONS) };
+    let mut sp = Splitter { out, s_weight: bounds_and_s_weight(lo, hi), leaf, buf: Vec::new(), windows, splits: 0, leaves: 0 };
     if n > 0 {
-        sp.range(spill_store, out, 0, n, lo, hi).with_context(|| ctx("building the tree out of core"))?;
+        sp.range(0, n, lo, hi).with_context(|| ctx("building the tree out of core"))?;
     }
-    drop(spill);
     let (splits, leaves) = (sp.splits, sp.leaves);
     drop(sp);
     let build_time = t1.elapsed();
@@ -409,7 +567,7 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     tmp.as_file().write_all_at(&head, 0).with_context(|| ctx("writing the header"))?;
     let mut tail: Vec<u8> = table.iter().flat_map(|c| c.to_le_bytes()).collect();
     tail.extend_from_slice(TPM_TRAILER);
-    tmp.as_file().write_all_at(&tail, (data_off + n * PHOTON_SIZE) as u64).with_context(|| ctx("writing the checksums"))?;
+    tmp.as_file().write_all_at(&tail, data_off + (n * PHOTON_SIZE) as u64).with_context(|| ctx("writing the checksums"))?;
     let persisted = if overwrite { tmp.persist(output) } else { tmp.persist_noclobber(output) };
     persisted.map_err(|e| match e.error.kind() {
         std::io::ErrorKind::AlreadyExists => anyhow::Error::from(PmapError::Exists { path: output.to_path_buf() }),
@@ -467,6 +625,46 @@ mod tests {
             for b in keys {
                 assert_eq!(ordered(a).cmp(&ordered(b)), a.total_cmp(&b), "{a} vs {b}");
             }
+        }
+    }
+
+    /// The splits in place through windows of a few photons, on keys with
+    /// many ties: the file ends in a valid kd-tree order of the same photons.
+    #[test]
+    fn splits_in_place_give_a_tree_of_the_same_photons() {
+        use crate::map::kdtree::PhotonTree;
+        let mut seed = 7u64;
+        let mut next = move |m: u64| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) % m
+        };
+        for (n, cap, levels, leaf) in [(5000, 7, 3, 40), (4099, 1, 1000, 17), (2000, 64, 2, 100), (777, 3, 1, 20)] {
+            let photons: Vec<Photon> = (0..n)
+                .map(|i| {
+                    let k = [next(levels), next(levels), next(levels), next(levels)].map(|v| v as f32);
+                    Photon::new(glam::Vec3::new(k[0], k[1], k[2]), k[3], [1.0; 3], glam::Vec3::Z, i as u16, 0)
+                })
+                .collect();
+            let file = tempfile::tempfile().unwrap();
+            let store = Store { file: &file, base: 40 };
+            store.write(0, &photons).unwrap();
+            let (mut lo, mut hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+            for p in &photons {
+                for a in 0..4 {
+                    lo[a] = lo[a].min(p.key(a));
+                    hi[a] = hi[a].max(p.key(a));
+                }
+            }
+            let windows = Windows { cap, l0: 0, left: Vec::new(), r0: 0, right: Vec::new() };
+            let mut sp = Splitter { out: store, s_weight: bounds_and_s_weight(lo, hi), leaf, buf: Vec::new(), windows, splits: 0, leaves: 0 };
+            sp.range(0, n, lo, hi).unwrap();
+            assert!(sp.splits >= 3, "n {n}: {} splits", sp.splits);
+            let mut back = vec![Photon::zeroed(); n];
+            store.read(0, &mut back).unwrap();
+            let mut ids: Vec<u16> = back.iter().map(|p| p.source()).collect();
+            ids.sort_unstable();
+            assert!(ids.iter().enumerate().all(|(i, &id)| id as usize == i), "n {n} cap {cap}: photons lost or repeated");
+            assert_eq!(PhotonTree::from_tree_order(back).check_order(), Ok(()), "n {n} cap {cap} levels {levels}");
         }
     }
 
