@@ -6,9 +6,9 @@
 # PHOTONS/SHARDS photons, each traced, built and written whole).
 #
 # The target (do not run casually: hours of this 2-core machine,
-# 112 GB of disk for the spill file and the map):
+# 56 GB of disk for the map, built in place):
 #   PHOTONS=2000m MEM=8G scripts/bench_ooc.sh
-# A scaled run that must still spill (50M photons = 1.4 GB > 512 MiB):
+# A scaled run that must still split on disk (50M photons = 1.4 GB > 512 MiB):
 #   PHOTONS=50m MEM=512M scripts/bench_ooc.sh
 #
 # Variables: PHOTONS (default 2000m), MEM (8G), SHARDS (10), FRAME (512),
@@ -44,9 +44,9 @@ count() { # 50m -> 50000000
   esac
 }
 NP=$(count "$PHOTONS")
-need=$(( NP * 28 * 2 / 1000000000 + 1 ))
+need=$(( NP * 28 / 1000000000 + 1 ))
 avail=$(df -BG --output=avail "$OUT" | tail -1 | tr -dc 0-9)
-echo "disk: $avail GB free in $OUT, the build needs about $need GB (spill file + map)" | tee -a "$LOG"
+echo "disk: $avail GB free in $OUT, the build needs about $need GB (the map)" | tee -a "$LOG"
 if (( avail < need )); then echo "not enough disk" >&2; exit 1; fi
 
 # step NAME CMD…: runs CMD under /usr/bin/time -v, logs wall time and peak RSS.

@@ -160,6 +160,9 @@ struct Sides {
     ties: usize,
     front: usize,
     back: usize,
+    /// The split axis of each half split again on disk, and the histogram
+    /// of its keys' high 16 bits, counted as the photons pass.
+    children: [Option<(usize, Vec<u64>)>; 2],
 }
 
 #[derive(PartialEq)]
@@ -179,16 +182,30 @@ impl Sides {
     }
     fn side(&mut self, p: &Photon, from_front: bool) -> Side {
         let o = ordered(p.key(self.axis));
-        if o != self.split {
-            return if o < self.split { Side::Left } else { Side::Right };
-        }
-        let k = if from_front { self.front } else { self.ties - 1 - self.back };
-        if from_front {
-            self.front += 1;
+        let side = if o != self.split {
+            if o < self.split {
+                Side::Left
+            } else {
+                Side::Right
+            }
         } else {
-            self.back += 1;
+            let k = if from_front { self.front } else { self.ties - 1 - self.back };
+            if from_front {
+                self.front += 1;
+            } else {
+                self.back += 1;
+            }
+            self.of_tie(k)
+        };
+        let child = match side {
+            Side::Left => &mut self.children[0],
+            Side::Right => &mut self.children[1],
+            Side::Node => return side,
+        };
+        if let Some((axis, counts)) = child {
+            counts[(ordered(p.key(*axis)) >> 16) as usize] += 1;
         }
-        self.of_tie(k)
+        side
     }
 }
 
@@ -259,9 +276,18 @@ struct Splitter<'a> {
 }
 
 impl Splitter<'_> {
+    /// The split axis of a range with key bounds `blo..bhi`, as
+    /// `build_range` chooses it.
+    fn axis(&self, blo: [f32; 4], bhi: [f32; 4]) -> usize {
+        let extent = |a: usize| if a == 3 { (bhi[3] - blo[3]) * self.s_weight } else { bhi[a] - blo[a] };
+        (1..4).fold(0, |best, a| if extent(a) > extent(best) { a } else { best })
+    }
+
     /// Puts the photons of range `lo..hi`, unordered in the file, into
-    /// tree order in place.
-    fn range(&mut self, lo: usize, hi: usize, blo: [f32; 4], bhi: [f32; 4]) -> std::io::Result<()> {
+    /// tree order in place. `high` is the histogram of the high 16 bits of
+    /// their keys on the range's split axis, when counted already (as the
+    /// photons were traced, or passed through the parent's partition).
+    fn range(&mut self, lo: usize, hi: usize, blo: [f32; 4], bhi: [f32; 4], high: Option<Vec<u64>>) -> std::io::Result<()> {
         let store = self.out;
         if hi - lo <= self.leaf {
             let mut p = vec![Photon::zeroed(); hi - lo];
@@ -272,14 +298,21 @@ impl Splitter<'_> {
             return Ok(());
         }
         self.splits += 1;
-        // The axis as `build_range` chooses it.
-        let extent = |a: usize| if a == 3 { (bhi[3] - blo[3]) * self.s_weight } else { bhi[a] - blo[a] };
-        let axis = (1..4).fold(0, |best, a| if extent(a) > extent(best) { a } else { best });
+        let axis = self.axis(blo, bhi);
         let mid = (hi - lo) / 2;
         let mut buf = std::mem::take(&mut self.buf);
         // The key of rank `mid`: its high 16 bits, then its low 16.
-        let mut counts = vec![0u64; 1 << 16];
-        store.scan(lo, hi, &mut buf, |ps| ps.iter().for_each(|p| counts[(ordered(p.key(axis)) >> 16) as usize] += 1))?;
+        let mut counts = match high {
+            Some(c) => c,
+            None => {
+                let mut c = vec![0u64; 1 << 16];
+                store.scan(lo, hi, &mut buf, |ps| ps.iter().for_each(|p| c[(ordered(p.key(axis)) >> 16) as usize] += 1))?;
+                c
+            }
+        };
+        if counts.iter().sum::<u64>() != (hi - lo) as u64 {
+            return Err(std::io::Error::other("external split: the histogram does not count the range"));
+        }
         let (high, below_high) = rank_bucket(&counts, mid as u64);
         counts.fill(0);
         store.scan(lo, hi, &mut buf, |ps| {
@@ -293,7 +326,15 @@ impl Splitter<'_> {
         self.buf = buf;
         let (low, below_low) = rank_bucket(&counts, mid as u64 - below_high);
         let below = (below_high + below_low) as usize;
-        let mut sides = Sides { axis, split: high << 16 | low, ties_left: mid - below, ties: counts[low as usize] as usize, front: 0, back: 0 };
+        let split_o = high << 16 | low;
+        let split = from_ordered(split_o);
+        let (mut left_hi, mut right_lo) = (bhi, blo);
+        left_hi[axis] = split;
+        right_lo[axis] = split;
+        // Halves split again on disk get their first histogram from this pass.
+        let child = |len: usize, axis: usize| (len > self.leaf).then(|| (axis, vec![0u64; 1 << 16]));
+        let children = [child(mid, self.axis(blo, left_hi)), child(hi - lo - mid - 1, self.axis(right_lo, bhi))];
+        let mut sides = Sides { axis, split: split_o, ties_left: mid - below, ties: counts[low as usize] as usize, front: 0, back: 0, children };
         let node_at = self.partition(lo, hi, &mut sides)?;
         // The node to the middle, the photon there to where the node was.
         let (mut node, mut there) = ([Photon::zeroed()], [Photon::zeroed()]);
@@ -302,12 +343,9 @@ impl Splitter<'_> {
         store.write(node_at, &there)?;
         node[0].set_axis(axis);
         store.write(lo + mid, &node)?;
-        let split = from_ordered(sides.split);
-        let (mut left_hi, mut right_lo) = (bhi, blo);
-        left_hi[axis] = split;
-        right_lo[axis] = split;
-        self.range(lo, lo + mid, blo, left_hi)?;
-        self.range(lo + mid + 1, hi, right_lo, bhi)
+        let [left, right] = sides.children;
+        self.range(lo, lo + mid, blo, left_hi, left.map(|c| c.1))?;
+        self.range(lo + mid + 1, hi, right_lo, bhi, right.map(|c| c.1))
     }
 
     /// Hoare's partition of `lo..hi` in place, the left side and the node
@@ -463,6 +501,8 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     let parts = target.div_ceil(part).clamp(1, u32::MAX as u64) as u32;
     let (mut n, mut emitted, mut traced_flux) = (0usize, 0u64, [0f64; 3]);
     let (mut lo, mut hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+    // The top split's first histogram, on each axis it may take.
+    let mut high: Vec<Vec<u64>> = vec![vec![0u64; 1 << 16]; 4];
     for k in 0..parts {
         let trace = TraceSettings { shard: Some(Shard { index: k, of: parts }), ..settings.trace.clone() };
         let t = trace_photons(scene, accel, &emitters, &trace)?;
@@ -470,6 +510,7 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
             for a in 0..4 {
                 lo[a] = lo[a].min(p.key(a));
                 hi[a] = hi[a].max(p.key(a));
+                high[a][(ordered(p.key(a)) >> 16) as usize] += 1;
             }
         }
         let end = n + t.photons.len();
@@ -498,7 +539,8 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     let windows = Windows { cap: IO_PHOTONS, l0: 0, left: Vec::with_capacity(IO_PHOTONS), r0: 0, right: Vec::with_capacity(IO_PHOTONS) };
     let mut sp = Splitter { out, s_weight: bounds_and_s_weight(lo, hi), leaf, buf: Vec::new(), windows, splits: 0, leaves: 0 };
     if n > 0 {
-        sp.range(0, n, lo, hi).with_context(|| ctx("building the tree out of core"))?;
+        let axis = sp.axis(lo, hi);
+        sp.range(0, n, lo, hi, Some(high.swap_remove(axis))).with_context(|| ctx("building the tree out of core"))?;
     }
     let (splits, leaves) = (sp.splits, sp.leaves);
     drop(sp);
@@ -657,7 +699,7 @@ mod tests {
             }
             let windows = Windows { cap, l0: 0, left: Vec::new(), r0: 0, right: Vec::new() };
             let mut sp = Splitter { out: store, s_weight: bounds_and_s_weight(lo, hi), leaf, buf: Vec::new(), windows, splits: 0, leaves: 0 };
-            sp.range(0, n, lo, hi).unwrap();
+            sp.range(0, n, lo, hi, None).unwrap();
             assert!(sp.splits >= 3, "n {n}: {} splits", sp.splits);
             let mut back = vec![Photon::zeroed(); n];
             store.read(0, &mut back).unwrap();

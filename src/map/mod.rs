@@ -17,7 +17,7 @@
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
 //!   CRCs), written atomically and loaded by memory-mapping.
 //! - [`external`]: the build out of core (`mkpmap --mem`): photons traced
-//!   in parts, spilled, split by external medians, blocks built in memory.
+//!   in parts into the output, split in place by external medians, blocks built in memory.
 //! - [`paged`]: such a map queried in place, each block verified on first touch.
 //! - [`merge`]: shards of a map (`mkpmap --shard K/N`) joined into the map
 //!   one process would have written.
