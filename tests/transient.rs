@@ -159,3 +159,69 @@ fn nothing_is_seen_before_light_can_arrive() {
         assert!(dark > 100 && lit > 10, "{quantity:?}: {dark} dark and {lit} lit pixels");
     }
 }
+
+/// Cubes share the estimate of light of two or more bounces over 2×2
+/// blocks (`CubeConfig::late_block`): the same light as each pixel's own
+/// estimate, in total and pixel by pixel, and still none before it can arrive.
+#[test]
+fn late_light_shared_by_blocks_agrees_with_each_pixels_own() {
+    let r = renderer();
+    let world = r.world().unwrap();
+    let lamp = world.scene.surfaces.iter().find(|s| s.name == "light").unwrap();
+    let Shape::Polygon { vertices: q } = &lamp.shape else { panic!() };
+    let (lo, hi) = (q.iter().fold(Vec3::INFINITY, |a, &v| a.min(v)), q.iter().fold(Vec3::NEG_INFINITY, |a, &v| a.max(v)));
+    let (w, h, t) = (128u32, 128u32, 60usize);
+    let bins = TimeBins::new(0.0, 12e-9, t).unwrap();
+    let cube = |late_block| {
+        let cfg = CubeConfig { estimate: EstimateConfig { n: N, ..EstimateConfig::default() }, exposure: Some(1.0), late_block, ..CubeConfig::new(view(), w, h, bins) };
+        r.cube(&cfg).unwrap().cube
+    };
+    let (own, shared) = (cube(1), cube(2));
+    // Late bins (after 6 ns, two or more bounces dominate): totals within
+    // 0.5 %, each pixel's late curve within 15 % RMS of its own estimate's (measured 9 %:
+    // the noise of two neighbourhoods that overlap in part).
+    let late = |c: &slowlight::render::cube::Cube, x: u32, y: u32| (30..t).map(|b| grey(c.pixel(x, y, b))).sum::<f64>();
+    let (mut sum_own, mut sum_shared, mut d2, mut o2, mut differ) = (0.0, 0.0, 0.0, 0.0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let (a, b) = (late(&own, x, y), late(&shared, x, y));
+            sum_own += a;
+            sum_shared += b;
+            d2 += (a - b) * (a - b);
+            o2 += a * a;
+            differ += usize::from(a != b);
+        }
+    }
+    let rel = (d2 / o2).sqrt();
+    eprintln!("late light: per pixel {sum_own:e}, shared {sum_shared:e}; RMS difference {rel:.4} of the per-pixel RMS; {differ} pixels differ");
+    assert!(differ > (w * h / 2) as usize, "the blocks were not shared: only {differ} pixels differ");
+    assert!((sum_shared / sum_own - 1.0).abs() < 0.005, "late light per pixel {sum_own:e}, shared {sum_shared:e}");
+    assert!(rel < 0.15, "shared late light differs from each pixel's own by {rel:.4} RMS");
+    // Causality: no bin that ends before the lamp's light reaches the pixel holds light.
+    let camera = Camera::new(&view(), w, h).unwrap();
+    let mut checked = 0;
+    for y in 0..h {
+        for x in 0..w {
+            // The nearest of the pixel's corners and centre: direct light
+            // is taken over the pixel's area.
+            let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)];
+            let ds: Option<Vec<f64>> = corners
+                .iter()
+                .map(|&(jx, jy)| {
+                    let (ray, tmax) = camera.ray(x as f64 + jx, y as f64 + jy)?;
+                    let hit = world.accel.intersect(&ray, tmax)?;
+                    Some((hit.p - hit.p.clamp(lo, hi)).length() as f64 / C_MM)
+                })
+                .collect();
+            let Some(d) = ds.map(|v| v.into_iter().fold(f64::INFINITY, f64::min)) else { continue };
+            for b in 0..t {
+                if (b + 1) as f64 * bins.dt < d * 0.999 {
+                    assert_eq!(grey(own.pixel(x, y, b)), 0.0, "own: pixel ({x}, {y}) {d:e} s from the lamp is lit in bin {b}");
+                    assert_eq!(grey(shared.pixel(x, y, b)), 0.0, "pixel ({x}, {y}) {d:e} s from the lamp is lit in bin {b}");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 1000, "only {checked} bins before arrival");
+}

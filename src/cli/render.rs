@@ -80,6 +80,13 @@ pub struct RenderArgs {
     /// With --times: frames per second of .mp4/.gif outputs.
     #[arg(long, default_value_t = 30.0)]
     pub fps: f32,
+    /// With --times: blocks of B×B pixels share one estimate of light of
+    /// two or more bounces (smooth in space; --late-bandwidth), made at the
+    /// block's centre and taken by each pixel on the same plane near it.
+    /// 1: every pixel its own (larger blocks show as a mosaic in late
+    /// frames). Only with the world clock, one ray per pixel and no gather.
+    #[arg(long, value_name = "B", default_value_t = crate::pipeline::LATE_BLOCK, value_parser = clap::value_parser!(u32).range(1..=2))]
+    pub late_block: u32,
     /// Write one set of outputs per light source (file names get the source name).
     #[arg(long)]
     pub split_sources: bool,
@@ -244,7 +251,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
         match a.times {
             Some((t0, t1, count)) => {
                 let bins = TimeBins::new(t0, t1, count).map_err(anyhow::Error::msg)?;
-                let opts = CubeOptions { fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone() };
+                let opts = CubeOptions { fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone(), late_block: a.late_block };
                 render_cube_job(&renderer, &job, bins, &opts)?
             }
             None => {
@@ -273,6 +280,8 @@ pub struct CubeOptions {
     pub fps: f32,
     pub streak: Option<String>,
     pub tof: Option<String>,
+    /// See `RenderArgs::late_block`.
+    pub late_block: u32,
 }
 
 /// Renders the cube of `job`'s view over `bins` and writes its outputs.
@@ -291,6 +300,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         progress: true,
         rows: f.rows,
         mem: super::args::MEM.get().copied(),
+        late_block: a.late_block,
     };
     let result = renderer.cube(&cfg)?;
     let end = bins.t0 + bins.dt * bins.count as f64;

@@ -388,6 +388,19 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     /// window) and its box depends only on the photon and x, so parts by
     /// source and bounce still add up.
     pub fn binned(&self, q: &BinnedQuery, scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+        self.binned_parts(q, Parts::All, scratch, out);
+    }
+
+    /// Whether [`Estimator::binned`] has a late part of its own (light of two
+    /// or more bounces with `late_factor` × N photons), which a cube may
+    /// share between neighbouring pixels ([`Parts::Late`]).
+    pub fn has_late_part(&self) -> bool {
+        self.settings.late_factor > 1 && self.filter.bounce_parts().1
+    }
+
+    /// The `parts` of [`Estimator::binned`]; returns the late part's kernel
+    /// radius² (scene units²) when it was estimated.
+    pub fn binned_parts(&self, q: &BinnedQuery, parts: Parts, scratch: &mut Neighbours, out: &mut [[f32; 3]]) -> Option<f32> {
         // Direct and indirect photons get a neighbourhood each: a dense direct
         // patch (a sun spot, the floor under a lamp) would otherwise shrink
         // the radius until its later, indirect light is a few photons.
@@ -399,30 +412,40 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         // (see the field), one-bounce light keeps N and its detail.
         let (direct, indirect) = self.filter.bounce_parts();
         let n = self.settings.n;
-        let late = n.saturating_mul(self.settings.late_factor.max(1) as usize);
-        let parts: &[((u8, u8), bool, usize)] = if late > n {
-            &[((0, 0), direct, n), ((1, 1), indirect, n), ((2, u8::MAX), indirect, late)]
-        } else {
-            &[((0, 0), direct, n), ((1, u8::MAX), indirect, n)]
-        };
-        for &(bounces, wanted, k) in parts {
-            if wanted {
-                self.binned_part_k(q, bounces, k, scratch, out);
+        if !self.has_late_part() {
+            if parts != Parts::Late {
+                for (bounces, wanted) in [((0, 0), direct), ((1, u8::MAX), indirect)] {
+                    if wanted {
+                        self.binned_part_k(q, bounces, n, scratch, out);
+                    }
+                }
+            }
+            return None;
+        }
+        if parts != Parts::Late {
+            for (bounces, wanted) in [((0, 0), direct), ((1, 1), indirect)] {
+                if wanted {
+                    self.binned_part_k(q, bounces, n, scratch, out);
+                }
             }
         }
+        if parts == Parts::Early {
+            return None;
+        }
+        let late = n.saturating_mul(self.settings.late_factor as usize);
+        self.binned_part_k(q, (2, u8::MAX), late, scratch, out)
     }
 
     /// [`Estimator::binned`] for the photons of `bounces` only.
     pub fn binned_part(&self, q: &BinnedQuery, bounces: (u8, u8), scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
-        self.binned_part_k(q, bounces, self.settings.n, scratch, out)
+        self.binned_part_k(q, bounces, self.settings.n, scratch, out);
     }
 
-    fn binned_part_k(&self, q: &BinnedQuery, bounces: (u8, u8), k: usize, scratch: &mut Neighbours, out: &mut [[f32; 3]]) {
+    /// Returns the kernel radius² (None without photons).
+    fn binned_part_k(&self, q: &BinnedQuery, bounces: (u8, u8), k: usize, scratch: &mut Neighbours, out: &mut [[f32; 3]]) -> Option<f32> {
         let BinnedQuery { x, n, delay, earliest, bins, blur, weight } = *q;
         let st = &self.settings;
-        let Some((r2, norm)) = self.neighbourhood_k(x, n, bounces, k, scratch) else {
-            return;
-        };
+        let (r2, norm) = self.neighbourhood_k(x, n, bounces, k, scratch)?;
         let area_scale = (1.0 / (st.meters_per_unit * st.meters_per_unit)) as f32;
         let norm = norm * area_scale / bins.dt as f32;
         let inv_c = 1.0 / st.c;
@@ -446,7 +469,10 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             let v: [f32; 3] = std::array::from_fn(|c| weight[c] * k * f[c]);
             let w = box_half_width(p, blur, flight);
             if w < 0.5 * bins.dt {
-                if let Some(b) = bins.index(t) {
+                // Unspread, but not before light can arrive either: a photon
+                // landed nearer the source than x may have a front (s_p +
+                // lead) earlier than x's distance allows.
+                if let Some(b) = bins.index(t.max(earliest)) {
                     for c in 0..3 {
                         out[b][c] += v[c];
                     }
@@ -506,6 +532,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
             }
         }
         scratch.spread = diff;
+        Some(r2)
     }
 
     /// The kernel radius² and the share of the box sum to keep. With N
@@ -539,6 +566,15 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         sum.map(|v| v * norm)
     }
 
+}
+
+/// Which parts of a binned estimate to make: all, all but the late part
+/// (two or more bounces, when it has its own neighbourhood), or that alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parts {
+    All,
+    Early,
+    Late,
 }
 
 /// A binned gather ([`Estimator::binned`]): where, on which time axis, and

@@ -35,7 +35,7 @@ pub mod world;
 pub use config::{DirectMode, EstimateConfig, QuantityKind, Resolved};
 pub use passes::{PassTracer, Passes};
 pub use probe::{ProbeConfig, ProbePoint, Profile, ProfileSummary};
-pub use renderer::{CubeConfig, CubeResult, Frame, FrameConfig, PointKind, PointTracer, Renderer};
+pub use renderer::{CubeConfig, CubeResult, Frame, FrameConfig, PointKind, PointTracer, Renderer, LATE_BLOCK};
 pub use world::World;
 
 use crate::map::build::{build_map, MapSettings};

@@ -43,6 +43,8 @@ pub const FRAME_SHADOW_SAMPLES: u32 = 4;
 /// Cornell cube's relative RMS against mitransient's 20480-spp reference
 /// falls from 0.088 to 0.071 for 10–20 % more render time (docs/scale.md).
 pub const CUBE_SHADOW_SAMPLES: u32 = 64;
+/// Cubes' blocks sharing the late estimate, pixels per side (`--late-block`).
+pub const LATE_BLOCK: u32 = 2;
 /// At probes and rtrace points, where one estimate is the whole result.
 pub const POINT_SHADOW_SAMPLES: u32 = 256;
 /// Final-gather rays of values at points (rtrace) by default:
@@ -156,6 +158,9 @@ pub struct CubeConfig {
     /// The process's memory budget in bytes (`--mem`), if any: the cube's
     /// buffers must fit beside what the process holds.
     pub mem: Option<u64>,
+    /// Pixels per side of the blocks sharing the estimate of light of two
+    /// or more bounces ([`LATE_BLOCK`] by default; 1: per pixel).
+    pub late_block: u32,
 }
 
 impl CubeConfig {
@@ -173,6 +178,7 @@ impl CubeConfig {
             progress: false,
             rows: ALL_ROWS,
             mem: None,
+            late_block: LATE_BLOCK,
         }
     }
 }
@@ -341,7 +347,7 @@ impl Renderer {
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
         let (ctx, resolved) = self.context(&steady, None, cfg.shadow_samples.max(1))?;
         let clock = cfg.estimate.clock;
-        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, ..CubeSettings::new(bins, resolved.blur) };
+        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, late_block: cfg.late_block, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering cube"));
         let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
         if let Some(b) = bar {

@@ -28,10 +28,11 @@ use super::gather::GatherBins;
 use super::frame::{clamp_rows, Clock, EyePath, RenderContext, Site, ALL_ROWS};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
-use crate::map::estimate::BinnedQuery;
+use crate::map::estimate::{BinnedQuery, Parts};
 use crate::map::kdtree::Neighbours;
 use crate::base::photon::Photon;
 use crate::scene::Rgb;
+use glam::Vec3;
 use rayon::prelude::*;
 
 /// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
@@ -57,12 +58,15 @@ pub struct CubeSettings {
     /// The image rows to render, `[first, end)`: a shard of the cube, bit
     /// for bit those rows of the whole (see [`super::frame::FrameSettings::rows`]).
     pub rows: (u32, u32),
+    /// Pixels per side of the blocks that share the estimate of light of
+    /// two or more bounces (`--late-block`; 1: each pixel its own).
+    pub late_block: u32,
 }
 
 impl CubeSettings {
     /// `bins` with the defaults of frames: world clock, 1 ray per pixel, seed 0, 8 specular bounces, every row.
     pub fn new(bins: TimeBins, blur: f64) -> CubeSettings {
-        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8, rows: ALL_ROWS }
+        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8, rows: ALL_ROWS, late_block: 1 }
     }
 }
 
@@ -118,97 +122,226 @@ impl Cube {
     }
 }
 
+/// The late part of a block of pixels' estimate (light of two or more
+/// bounces, [`Parts::Late`]), made once at the block's centre: irradiance
+/// time densities per bin, W/m²/s, at `p` (normal `n`) with kernel radius² `r2`.
+/// Its bins are kept apart, in one buffer for a row of blocks.
+#[derive(Clone, Copy)]
+struct BlockLate {
+    p: Vec3,
+    n: Vec3,
+    r2: f32,
+    earliest: f64,
+}
+
+impl BlockLate {
+    /// Whether a pixel's vertex at `p` (normal `n`) may take this estimate:
+    /// on the same plane, within a small part of the kernel's radius.
+    fn serves(&self, p: Vec3, n: Vec3) -> bool {
+        let d = p - self.p;
+        let d2 = d.length_squared();
+        n.dot(self.n) > 0.99 && d2 <= SHARE_RADIUS * SHARE_RADIUS * self.r2 && d.dot(self.n).abs() <= 0.05 * d2.sqrt()
+    }
+
+    /// Adds this estimate times `weight` to `acc`, for a vertex that no light
+    /// reaches before `earliest` (seconds): light the block's own cut let
+    /// through earlier goes to that time, as the per-pixel estimate puts it.
+    fn add_to(&self, late: &[Rgb], weight: Rgb, earliest: f64, bins: &TimeBins, acc: &mut [Rgb]) {
+        let first = if earliest > self.earliest {
+            match bins.index(earliest) {
+                Some(b) => b,
+                None if earliest >= bins.t0 => return,
+                None => 0,
+            }
+        } else {
+            0
+        };
+        let mut early = [0.0f32; 3];
+        for v in &late[..first] {
+            for c in 0..3 {
+                early[c] += v[c];
+            }
+        }
+        for (b, (a, v)) in acc.iter_mut().zip(late).enumerate().skip(first) {
+            for c in 0..3 {
+                a[c] += weight[c] * (v[c] + if b == first { early[c] } else { 0.0 });
+            }
+        }
+    }
+}
+
+/// A pixel takes its block's late estimate when its vertex lies within this
+/// fraction of the late kernel's radius from the block's (in the Cornell
+/// cube at 256², 98 % of pixels with 2×2 blocks; the error against
+/// mitransient unchanged, 0.0648, docs/scale.md).
+const SHARE_RADIUS: f32 = 0.5;
+
+/// Random streams of the blocks' centre rays, apart from the pixels'.
+const BLOCK_STREAMS: u64 = 1 << 62;
+
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// Renders the cube of `settings` (its rows: the cube's height is theirs).
     pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, settings: &CubeSettings, progress: Option<&indicatif::ProgressBar>) -> Cube {
-        let CubeSettings { bins, clock, blur, spp, seed, max_depth, rows } = *settings;
+        let CubeSettings { bins, clock, blur, spp, seed, max_depth, rows, late_block } = *settings;
         let (y0, y1) = clamp_rows(rows, height);
         let t = bins.count;
         let mut data = vec![0.0f32; width as usize * (y1 - y0) as usize * t * 3];
         let spp = spp.max(1);
-        let c = self.estimator.settings.c;
-        data.par_chunks_mut(width as usize * t * 3).enumerate().for_each_init(
-            || (EyePath::default(), Neighbours::with_capacity(self.estimator.settings.n), vec![[0.0f32; 3]; t]),
-            |(path, scratch, acc), (i, row)| {
-                let y = y0 as usize + i;
-                scratch.forget(); // a row's result must not depend on the thread's previous rows
-                for x in 0..width as usize {
-                    acc.iter_mut().for_each(|v| *v = [0.0; 3]);
-                    let mut rng = Rng::new(seed, y as u64 * width as u64 + x as u64);
-                    let delay = |s_eye: f32| match clock {
-                        Clock::World => 0.0,
-                        Clock::Camera => s_eye as f64 / c,
-                    };
-                    // Photon gathers along the pixel's `spp` rays.
-                    let w_spp = 1.0 / spp as f32;
-                    for _ in 0..spp {
-                        let (jx, jy) = if spp == 1 { (0.5, 0.5) } else { (rng.next_f32() as f64, rng.next_f32() as f64) };
-                        let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
-                        self.trace_eye(ray, tmax, max_depth, &mut rng, path);
-                        for v in &path.vertices {
-                            // No light reaches v before its distance to the sources.
-                            let earliest = delay(v.s_eye) + self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(v.p, c));
-                            let q = BinnedQuery { x: v.p, n: v.n, delay: delay(v.s_eye), earliest, bins: &bins, blur, weight: v.weight_r.map(|w| w * w_spp) };
-                            if v.weight_r.iter().any(|&w| w > 0.0) {
-                                match &self.gather {
-                                    Some(g) => {
-                                        let gq = GatherBins { p: v.p, n: v.n, delay: q.delay, bins: &bins, blur, weight: q.weight };
-                                        self.gather_binned(g, &gq, max_depth, scratch, &mut rng, acc);
-                                    }
-                                    None => self.estimator.binned(&q, scratch, acc),
-                                }
-                            }
-                            if v.weight_t.iter().any(|&w| w > 0.0) {
-                                self.estimator.binned(&BinnedQuery { n: -v.n, weight: v.weight_t.map(|w| w * w_spp), ..q }, scratch, acc);
-                            }
-                        }
-                        if self.direct.is_none() {
-                            self.add_emissions(path, &bins, delay, w_spp, acc);
-                        }
+        // Blocks share the late estimate only where every pixel's would be
+        // made alike: one ray per pixel, no delay, photons looked up directly.
+        let share = late_block > 1 && spp == 1 && clock == Clock::World && self.gather.is_none() && self.estimator.has_late_part();
+        let side = if share { late_block } else { 1 };
+        // Units of whole blocks' rows (cut at the shard's edges, which keeps
+        // each pixel's value: a block's estimate depends only on its index).
+        let row_len = width as usize * t * 3;
+        let mut units = Vec::new();
+        let (mut rest, mut y) = (&mut data[..], y0);
+        while y < y1 {
+            let end = ((y / side + 1) * side).min(y1);
+            let (unit, tail) = rest.split_at_mut((end - y) as usize * row_len);
+            units.push((y, end, unit));
+            (rest, y) = (tail, end);
+        }
+        let blocks_per_row = width.div_ceil(side);
+        units.into_par_iter().for_each_init(
+            || {
+                let nb = || Neighbours::with_capacity(self.estimator.settings.n);
+                let late = if share { vec![[0.0f32; 3]; blocks_per_row as usize * t] } else { Vec::new() };
+                (EyePath::default(), nb(), nb(), vec![[0.0f32; 3]; t], Vec::<Option<BlockLate>>::new(), late)
+            },
+            |(path, scratch, block_scratch, acc, blocks, late), (u0, u1, unit)| {
+                // The unit's blocks left to right, then its rows. Each search
+                // history starts afresh (a unit's rows, and each row), so that
+                // a pixel's value does not depend on the thread's other work.
+                blocks.clear();
+                if share {
+                    block_scratch.forget();
+                    late.fill([0.0; 3]);
+                    let by = u0 / side;
+                    let ys = (by * side) as f64..((by + 1) * side).min(height) as f64;
+                    for bx in 0..blocks_per_row {
+                        let xs = (bx * side) as f64..((bx + 1) * side).min(width) as f64;
+                        let centre = ((xs.start + xs.end) / 2.0, (ys.start + ys.end) / 2.0);
+                        let rng = Rng::new(seed, BLOCK_STREAMS + by as u64 * blocks_per_row as u64 + bx as u64);
+                        let out = &mut late[bx as usize * t..(bx as usize + 1) * t];
+                        blocks.push(self.block_late(camera, centre, &bins, blur, max_depth, rng, path, block_scratch, out));
                     }
-                    // Direct light and sources seen directly along DIRECT_RAYS
-                    // stratified rays, each with its share of the sources' cells:
-                    // the pixel's area is averaged as a box filter would.
-                    if let Some(d) = &self.direct {
-                        let w_d = 1.0 / DIRECT_RAYS as f32;
-                        // Which share of the cells each stratum takes, shuffled
-                        // per pixel (and so per pass): a fixed pairing would tie
-                        // each part of a source to one part of every pixel, an
-                        // error at edges that no number of passes averages out.
-                        let mut order: [u8; DIRECT_RAYS] = std::array::from_fn(|j| j as u8);
-                        for j in (1..DIRECT_RAYS).rev() {
-                            order.swap(j, (rng.next_f32() * (j + 1) as f32) as usize % (j + 1));
+                }
+                for y in u0..u1 {
+                    scratch.forget();
+                    for x in 0..width {
+                        let bx = (x / side) as usize;
+                        let block = blocks.get(bx).and_then(Option::as_ref).map(|b| (b, &late[bx * t..(bx + 1) * t]));
+                        self.cube_pixel(camera, (x, y), width, settings, block, path, scratch, acc);
+                        let o = ((y - u0) as usize * width as usize + x as usize) * t * 3;
+                        for (b, v) in acc.iter().enumerate() {
+                            unit[o + b * 3..o + b * 3 + 3].copy_from_slice(v);
                         }
-                        for j in 0..DIRECT_RAYS {
-                            let (sx, sy) = ((j % DIRECT_SIDE) as f64, (j / DIRECT_SIDE) as f64);
-                            let jx = (sx + rng.next_f32() as f64) / DIRECT_SIDE as f64;
-                            let jy = (sy + rng.next_f32() as f64) / DIRECT_SIDE as f64;
-                            let Some((ray, tmax)) = camera.ray(x as f64 + jx, y as f64 + jy) else { continue };
-                            self.trace_eye(ray, tmax, max_depth, &mut rng, path);
-                            let part = Part { index: order[j] as u32, of: DIRECT_RAYS as u32 };
-                            for v in &path.vertices {
-                                // The near side, then the far side of a surface that transmits diffusely.
-                                for (side, weight) in [(v.ns, v.weight_r), (-v.ns, v.weight_t)] {
-                                    if weight.iter().any(|&w| w > 0.0) {
-                                        let q = DirectBins { p: v.p, n: side, delay: delay(v.s_eye), c, bins: &bins, weight: weight.map(|w| w * w_d), part };
-                                        d.add_binned(&q, &mut rng, acc);
-                                    }
-                                }
-                            }
-                            self.add_emissions(path, &bins, delay, w_d, acc);
-                        }
-                    }
-                    let px = &mut row[x * t * 3..(x + 1) * t * 3];
-                    for (b, v) in acc.iter().enumerate() {
-                        px[b * 3..b * 3 + 3].copy_from_slice(v);
                     }
                 }
                 if let Some(bar) = progress {
-                    bar.inc(1);
+                    bar.inc((u1 - u0) as u64);
                 }
             },
         );
         Cube { width, height: y1 - y0, bins, data }
+    }
+
+    /// The late estimate of the block whose centre is at image point
+    /// `centre`, along its own eye ray (None where that ray meets no diffuse
+    /// surface or no photons), its bins added into `late`.
+    #[allow(clippy::too_many_arguments)]
+    fn block_late(&self, camera: &Camera, centre: (f64, f64), bins: &TimeBins, blur: f64, max_depth: u32, mut rng: Rng, path: &mut EyePath, scratch: &mut Neighbours, late: &mut [Rgb]) -> Option<BlockLate> {
+        let c = self.estimator.settings.c;
+        let (ray, tmax) = camera.ray(centre.0, centre.1)?;
+        self.trace_eye(ray, tmax, max_depth, &mut rng, path);
+        let v = path.vertices.first().filter(|v| v.weight_r.iter().any(|&w| w > 0.0))?;
+        let earliest = self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(v.p, c));
+        let q = BinnedQuery { x: v.p, n: v.n, delay: 0.0, earliest, bins, blur, weight: [1.0; 3] };
+        let r2 = self.estimator.binned_parts(&q, Parts::Late, scratch, late)?;
+        Some(BlockLate { p: v.p, n: v.n, r2, earliest })
+    }
+
+    /// One pixel's time profile into `acc`: photon estimates at the diffuse
+    /// vertices of its eye rays (the first one's late part from `block`
+    /// when that serves it), then direct light along stratified rays.
+    #[allow(clippy::too_many_arguments)]
+    fn cube_pixel(&self, camera: &Camera, (x, y): (u32, u32), width: u32, settings: &CubeSettings, block: Option<(&BlockLate, &[Rgb])>, path: &mut EyePath, scratch: &mut Neighbours, acc: &mut [Rgb]) {
+        let CubeSettings { bins, clock, blur, spp, seed, max_depth, .. } = *settings;
+        let spp = spp.max(1);
+        let c = self.estimator.settings.c;
+        acc.iter_mut().for_each(|v| *v = [0.0; 3]);
+        let mut rng = Rng::new(seed, y as u64 * width as u64 + x as u64);
+        let delay = |s_eye: f32| match clock {
+            Clock::World => 0.0,
+            Clock::Camera => s_eye as f64 / c,
+        };
+        let (x, y) = (x as f64, y as f64);
+        // Photon gathers along the pixel's `spp` rays.
+        let w_spp = 1.0 / spp as f32;
+        for _ in 0..spp {
+            let (jx, jy) = if spp == 1 { (0.5, 0.5) } else { (rng.next_f32() as f64, rng.next_f32() as f64) };
+            let Some((ray, tmax)) = camera.ray(x + jx, y + jy) else { continue };
+            self.trace_eye(ray, tmax, max_depth, &mut rng, path);
+            for (i, v) in path.vertices.iter().enumerate() {
+                // No light reaches v before its distance to the sources.
+                let earliest = delay(v.s_eye) + self.direct.as_ref().map_or(0.0, |d| d.earliest_arrival(v.p, c));
+                let q = BinnedQuery { x: v.p, n: v.n, delay: delay(v.s_eye), earliest, bins: &bins, blur, weight: v.weight_r.map(|w| w * w_spp) };
+                if v.weight_r.iter().any(|&w| w > 0.0) {
+                    match &self.gather {
+                        Some(g) => {
+                            let gq = GatherBins { p: v.p, n: v.n, delay: q.delay, bins: &bins, blur, weight: q.weight };
+                            self.gather_binned(g, &gq, max_depth, scratch, &mut rng, acc);
+                        }
+                        None => match block.filter(|(b, _)| i == 0 && b.serves(v.p, v.n)) {
+                            Some((b, late)) => {
+                                self.estimator.binned_parts(&q, Parts::Early, scratch, acc);
+                                b.add_to(late, q.weight, earliest, &bins, acc);
+                            }
+                            None => self.estimator.binned(&q, scratch, acc),
+                        },
+                    }
+                }
+                if v.weight_t.iter().any(|&w| w > 0.0) {
+                    self.estimator.binned(&BinnedQuery { n: -v.n, weight: v.weight_t.map(|w| w * w_spp), ..q }, scratch, acc);
+                }
+            }
+            if self.direct.is_none() {
+                self.add_emissions(path, &bins, delay, w_spp, acc);
+            }
+        }
+        // Direct light and sources seen directly along DIRECT_RAYS
+        // stratified rays, each with its share of the sources' cells:
+        // the pixel's area is averaged as a box filter would.
+        if let Some(d) = &self.direct {
+            let w_d = 1.0 / DIRECT_RAYS as f32;
+            // Which share of the cells each stratum takes, shuffled
+            // per pixel (and so per pass): a fixed pairing would tie
+            // each part of a source to one part of every pixel, an
+            // error at edges that no number of passes averages out.
+            let mut order: [u8; DIRECT_RAYS] = std::array::from_fn(|j| j as u8);
+            for j in (1..DIRECT_RAYS).rev() {
+                order.swap(j, (rng.next_f32() * (j + 1) as f32) as usize % (j + 1));
+            }
+            for j in 0..DIRECT_RAYS {
+                let (sx, sy) = ((j % DIRECT_SIDE) as f64, (j / DIRECT_SIDE) as f64);
+                let jx = (sx + rng.next_f32() as f64) / DIRECT_SIDE as f64;
+                let jy = (sy + rng.next_f32() as f64) / DIRECT_SIDE as f64;
+                let Some((ray, tmax)) = camera.ray(x + jx, y + jy) else { continue };
+                self.trace_eye(ray, tmax, max_depth, &mut rng, path);
+                let part = Part { index: order[j] as u32, of: DIRECT_RAYS as u32 };
+                for v in &path.vertices {
+                    // The near side, then the far side of a surface that transmits diffusely.
+                    for (side, weight) in [(v.ns, v.weight_r), (-v.ns, v.weight_t)] {
+                        if weight.iter().any(|&w| w > 0.0) {
+                            let q = DirectBins { p: v.p, n: side, delay: delay(v.s_eye), c, bins: &bins, weight: weight.map(|w| w * w_d), part };
+                            d.add_binned(&q, &mut rng, acc);
+                        }
+                    }
+                }
+                self.add_emissions(path, &bins, delay, w_d, acc);
+            }
+        }
     }
 
     /// The time profile of irradiance at `at` into `acc` (W/m²/s per bin):
