@@ -128,14 +128,19 @@ fn a_frame_agrees_with_the_cube_bin_at_its_time() {
     }
 }
 
+/// The lamp's rectangle (axis-aligned, y = const) as its corners' box:
+/// a point's distance to the lamp is its distance to its clamp into it.
+fn lamp_box(world: &World) -> (Vec3, Vec3) {
+    let lamp = world.scene.surfaces.iter().find(|s| s.name == "light").unwrap();
+    let Shape::Polygon { vertices: q } = &lamp.shape else { panic!("the lamp is not a polygon") };
+    (q.iter().fold(Vec3::INFINITY, |a, &v| a.min(v)), q.iter().fold(Vec3::NEG_INFINITY, |a, &v| a.max(v)))
+}
+
 #[test]
 fn nothing_is_seen_before_light_can_arrive() {
     let r = renderer();
     let world = r.world().unwrap();
-    let lamp = world.scene.surfaces.iter().find(|s| s.name == "light").unwrap();
-    let Shape::Polygon { vertices: q } = &lamp.shape else { panic!() };
-    // Distance to the lamp rectangle (axis-aligned, y = const).
-    let (lo, hi) = (q.iter().fold(Vec3::INFINITY, |a, &v| a.min(v)), q.iter().fold(Vec3::NEG_INFINITY, |a, &v| a.max(v)));
+    let (lo, hi) = lamp_box(world);
     let (w, h) = (64, 64);
     let camera = Camera::new(&view(), w, h).unwrap();
     for quantity in [QuantityKind::Density, QuantityKind::Step] {
@@ -167,9 +172,7 @@ fn nothing_is_seen_before_light_can_arrive() {
 fn late_light_shared_by_blocks_agrees_with_each_pixels_own() {
     let r = renderer();
     let world = r.world().unwrap();
-    let lamp = world.scene.surfaces.iter().find(|s| s.name == "light").unwrap();
-    let Shape::Polygon { vertices: q } = &lamp.shape else { panic!() };
-    let (lo, hi) = (q.iter().fold(Vec3::INFINITY, |a, &v| a.min(v)), q.iter().fold(Vec3::NEG_INFINITY, |a, &v| a.max(v)));
+    let (lo, hi) = lamp_box(world);
     let (w, h, t) = (128u32, 128u32, 60usize);
     let bins = TimeBins::new(0.0, 12e-9, t).unwrap();
     let cube = |late_block| {
