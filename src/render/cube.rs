@@ -5,7 +5,10 @@
 //! bin of its arrival time, so T bins cost little more than one frame.
 //! Bin i covers [t0 + i·Δt, t0 + (i+1)·Δt) and holds the time density of
 //! radiance averaged over the bin, W/sr/m²/s. With the camera clock the
-//! arrival time includes the eye path's own delay s_eye/c.
+//! arrival time includes the eye path's own delay s_eye/c. Light of two or
+//! more bounces, smooth in space and the costliest search (4 × N photons),
+//! is estimated once per block of `late_block`² pixels and taken by the
+//! pixels on the block's plane near its centre ([`BlockLate`]).
 //!
 //! With `RenderContext::direct` set (and the estimator's filter excluding
 //! bounce 0) direct light comes from shadow rays instead, spread over its
@@ -173,7 +176,7 @@ impl BlockLate {
 /// A pixel takes its block's late estimate when its vertex lies within this
 /// fraction of the late kernel's radius from the block's (in the Cornell
 /// cube at 256², 98 % of pixels with 2×2 blocks; the error against
-/// mitransient unchanged, 0.0648, docs/scale.md).
+/// mitransient unchanged, 0.0648, docs/estimators.md).
 const SHARE_RADIUS: f32 = 0.5;
 
 /// Random streams of the blocks' centre rays, apart from the pixels'.
