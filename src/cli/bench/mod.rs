@@ -101,6 +101,7 @@ enum What {
     Cal(CalBenchArgs),
     /// The one-pass transient cube against a single frame at the same size and N.
     Cube(CubeBenchArgs),
+    /// The final gather at the Cornell box's 14 reference points against Radiance's rtrace -ab 1 -ap, and a gathered cube's cost.
     Gather(GatherBenchArgs),
     /// Photon tracing with every material patterned by a .cal function, against plain materials.
     Patterns(PatternsBenchArgs),
