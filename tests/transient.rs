@@ -180,6 +180,7 @@ fn late_light_shared_by_blocks_agrees_with_each_pixels_own() {
         r.cube(&cfg).unwrap().cube
     };
     let (own, shared) = (cube(1), cube(2));
+    assert_eq!((own.late_block, shared.late_block), (1, 2), "the blocks each cube says it used");
     // Late bins (after 6 ns, two or more bounces dominate): totals within
     // 0.5 %, each pixel's late curve within 15 % RMS of its own estimate's (measured 9 %:
     // the noise of two neighbourhoods that overlap in part).

@@ -54,6 +54,9 @@ pub struct CubeMeta {
     /// N × this for light of two or more bounces (`--late-bandwidth`).
     #[serde(default = "one")]
     pub late_factor: u32,
+    /// Pixels per side of the blocks that shared that estimate (1: none).
+    #[serde(default = "one")]
+    pub late_block: u32,
     pub exposure: f32,
     pub exposure_note: String,
     pub fps: f32,
@@ -178,6 +181,7 @@ pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> 
                     "view": meta.view.trim(),
                     "photons_per_estimate": meta.n,
                     "photons_per_estimate_two_or_more_bounces": meta.n * meta.late_factor as usize,
+                    "two_or_more_bounces_shared_by_blocks_of_pixels": meta.late_block,
                     "software": crate::base::progress::software(),
                 });
                 crate::output::atomic::write_atomic(&side, |f| {

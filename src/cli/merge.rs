@@ -149,7 +149,7 @@ pub fn run(a: MergeArgs) -> anyhow::Result<()> {
                 write_frame(&pixels, h0.width, h0.height, r.meta, r.exposure, &r.outputs)?;
             } else {
                 let r: CubeRecord = serde_json::from_value(record).with_context(|| format!("{}: the cube's record", first.display()))?;
-                let cube = Cube { width: h0.width, height: h0.height, bins: r.bins, data: values };
+                let cube = Cube { width: h0.width, height: h0.height, bins: r.bins, data: values, late_block: r.meta.late_block };
                 write_cube_job(&cube, &r.outputs, &r.meta, &r.options)?;
             }
         }

@@ -79,6 +79,8 @@ pub struct Cube {
     pub bins: TimeBins,
     /// (H, W, T, 3) radiance time densities, W/sr/m²/s.
     pub data: Vec<f32>,
+    /// Pixels per side of the blocks that shared the late estimate (1: none).
+    pub late_block: u32,
 }
 
 impl Cube {
@@ -247,7 +249,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 }
             },
         );
-        Cube { width, height: y1 - y0, bins, data }
+        Cube { width, height: y1 - y0, bins, data, late_block: side }
     }
 
     /// The late estimate of the block whose centre is at image point
