@@ -483,6 +483,9 @@ fn bad_cube_and_estimator_options_are_clear_errors() {
         (vec!["--source", "nosuchlamp", "-o", dir.path().join("f.png").to_str().unwrap()], "no such light source"),
         (vec!["--bounces", "3..1", "-o", dir.path().join("f.png").to_str().unwrap()], "empty range"),
         (vec!["-N", "1", "-o", dir.path().join("f.png").to_str().unwrap()], "at least 2"),
+        (vec!["--times", "0..1ns:3", "--late-block", "3", "-o", o], "invalid value '3' for '--late-block <B>': 3 is not in 1..=2"),
+        (vec!["--times", "0..1ns:3", "--late-block", "0", "-o", o], "0 is not in 1..=2"),
+        (vec!["--times", "0..1ns:3", "--late-block", "two", "-o", o], "invalid value 'two' for '--late-block <B>'"),
     ] {
         let args = base(&extra.iter().map(|s| &**s).collect::<Vec<_>>());
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();

@@ -412,28 +412,19 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         // (see the field), one-bounce light keeps N and its detail.
         let (direct, indirect) = self.filter.bounce_parts();
         let n = self.settings.n;
-        if !self.has_late_part() {
-            if parts != Parts::Late {
-                for (bounces, wanted) in [((0, 0), direct), ((1, u8::MAX), indirect)] {
-                    if wanted {
-                        self.binned_part_k(q, bounces, n, scratch, out);
-                    }
-                }
-            }
-            return None;
-        }
+        let late = self.has_late_part();
         if parts != Parts::Late {
-            for (bounces, wanted) in [((0, 0), direct), ((1, 1), indirect)] {
+            let indirect_hi = if late { 1 } else { u8::MAX };
+            for (bounces, wanted) in [((0, 0), direct), ((1, indirect_hi), indirect)] {
                 if wanted {
                     self.binned_part_k(q, bounces, n, scratch, out);
                 }
             }
         }
-        if parts == Parts::Early {
+        if !late || parts == Parts::Early {
             return None;
         }
-        let late = n.saturating_mul(self.settings.late_factor as usize);
-        self.binned_part_k(q, (2, u8::MAX), late, scratch, out)
+        self.binned_part_k(q, (2, u8::MAX), n.saturating_mul(self.settings.late_factor as usize), scratch, out)
     }
 
     /// [`Estimator::binned`] for the photons of `bounces` only.

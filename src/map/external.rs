@@ -134,6 +134,17 @@ fn free_bytes(dir: &Path) -> Option<u64> {
     Some(st.f_bavail as u64 * st.f_frsize as u64)
 }
 
+/// Refuses a build whose map (`expected` bytes) would not fit in the
+/// `free` bytes of the output's file system, before any tracing.
+fn disk_room(output: &Path, expected: u64, free: Option<u64>) -> anyhow::Result<()> {
+    match free {
+        Some(free) if free < expected => {
+            anyhow::bail!("{}: the map needs about {} on disk and {} is free there", output.display(), fmt_bytes(expected), fmt_bytes(free))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Reserves `len` bytes for `file` so that a full disk is an error now.
 fn reserve(file: &File, len: u64) -> std::io::Result<()> {
     use std::os::fd::AsRawFd;
@@ -457,6 +468,7 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     // The header's room, reserved for up to twice the photons asked (the
     // stored count is the asked one within a fraction of a percent).
     let target = settings.trace.target_stored;
+    anyhow::ensure!(target <= u32::MAX as u64, "{target} photons: a map holds at most 2^32 − 1 (split them into passes, --pass)");
     let n_bound = target.saturating_mul(2).saturating_add(1 << 20).min(u32::MAX as u64);
     let (blocks_bound, _) = layout(n_bound as usize, page_depth(n_bound, block.max(1)));
     let mut probe = map_header(scene, &emitters, settings, u64::MAX, n_bound, [0.0; 3]);
@@ -476,15 +488,7 @@ pub fn build_external_with(scene: &Scene, accel: &dyn Intersector, settings: &Ma
     let data_off = photons_offset(json_len) as u64;
     let crc_bytes = |n: u64| 4 * n.div_ceil(probe.block_size as u64) + TPM_TRAILER.len() as u64;
     let expected = data_off + target * PHOTON_SIZE as u64 + crc_bytes(target);
-    if let Some(free) = free_bytes(dir) {
-        anyhow::ensure!(
-            free >= expected,
-            "{}: the map needs about {} on disk and {} is free there",
-            output.display(),
-            fmt_bytes(expected),
-            fmt_bytes(free)
-        );
-    }
+    disk_room(output, expected, free_bytes(dir))?;
     let mut builder = tempfile::Builder::new();
     builder.prefix(".slowlight-").suffix(".tpm.tmp");
     {
@@ -708,6 +712,14 @@ mod tests {
             assert!(ids.iter().enumerate().all(|(i, &id)| id as usize == i), "n {n} cap {cap}: photons lost or repeated");
             assert_eq!(PhotonTree::from_tree_order(back).check_order(), Ok(()), "n {n} cap {cap} levels {levels}");
         }
+    }
+
+    #[test]
+    fn a_map_larger_than_the_free_disk_is_refused_before_tracing() {
+        let out = Path::new("/maps/big.tpm");
+        let e = disk_room(out, 56 << 30, Some(40 << 30)).unwrap_err().to_string();
+        assert_eq!(e, "/maps/big.tpm: the map needs about 56.0 GiB on disk and 40.0 GiB is free there");
+        assert!(disk_room(out, 56 << 30, Some(57 << 30)).is_ok() && disk_room(out, 56 << 30, None).is_ok());
     }
 
     #[test]

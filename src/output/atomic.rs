@@ -79,31 +79,35 @@ pub fn write_atomic(
 }
 
 /// Outputs at least this large are written past the page cache.
-pub const DIRECT_MIN: usize = 32 << 20;
+const DIRECT_MIN: usize = 32 << 20;
 
-/// Writes the concatenation of `parts` to `path` as [`write_atomic`] does,
-/// but with `O_DIRECT` where the file system takes it: a large output
-/// (a cube of hundreds of MB) then goes from an aligned buffer to the disk
-/// without a page cache copy, whose allocation on this kind of virtual
-/// machine ran at a sixth of the disk's speed (docs/benchmarks.md).
-/// Elsewhere, and for standard output, as [`write_atomic`].
-pub fn write_atomic_direct(path: &Path, parts: &[&[u8]]) -> Result<(), OutputError> {
-    let plain = |path: &Path| write_atomic(path, |w| parts.iter().try_for_each(|p| w.write_all(p)));
-    if path.as_os_str() == "-" {
-        return plain(path);
+/// Writes the concatenation of `parts` to `path` as [`write_atomic`] does.
+/// An output of [`DIRECT_MIN`] bytes or more (a cube of hundreds of MB)
+/// goes with `O_DIRECT` where the file system takes it, from an aligned
+/// buffer to the disk without a page cache copy, whose allocation on this
+/// kind of virtual machine ran at a sixth of the disk's speed
+/// (docs/benchmarks.md).
+pub fn write_atomic_parts(path: &Path, parts: &[&[u8]]) -> Result<(), OutputError> {
+    let plain = || write_atomic(path, |w| parts.iter().try_for_each(|p| w.write_all(p)));
+    let total: usize = parts.iter().map(|p| p.len()).sum();
+    if path.as_os_str() == "-" || total < DIRECT_MIN {
+        return plain();
     }
     let file = AtomicFile::create(path)?;
     let direct = {
         use std::os::unix::fs::OpenOptionsExt;
         std::fs::OpenOptions::new().write(true).custom_flags(libc::O_DIRECT).open(file.tmp.path())
     };
-    let Ok(direct) = direct else {
-        drop(file);
-        return plain(path);
-    };
-    write_aligned(&direct, parts).map_err(|e| OutputError::io(path, e))?;
-    drop(direct);
-    file.commit()
+    let written = direct.and_then(|d| write_aligned(&d, parts));
+    match written {
+        Ok(()) => file.commit(),
+        // Refused (EINVAL) at open or at the first write: buffered instead.
+        Err(e) if e.kind() == io::ErrorKind::InvalidInput => {
+            drop(file);
+            plain()
+        }
+        Err(e) => Err(OutputError::io(path, e)),
+    }
 }
 
 /// Writes `parts` one after another from offset 0 through an aligned
@@ -112,38 +116,28 @@ fn write_aligned(file: &File, parts: &[&[u8]]) -> io::Result<()> {
     use std::os::unix::fs::FileExt;
     const ALIGN: usize = 4096;
     const CHUNK: usize = 8 << 20;
-    let layout = std::alloc::Layout::from_size_align(CHUNK, ALIGN).expect("a valid layout");
-    // SAFETY: a non-zero size; the buffer is freed below and only used as bytes.
-    let ptr = unsafe { std::alloc::alloc_zeroed(layout) };
-    if ptr.is_null() {
-        std::alloc::handle_alloc_error(layout);
-    }
-    // SAFETY: `ptr` holds CHUNK initialised (zeroed) bytes, owned here.
-    let buf = unsafe { std::slice::from_raw_parts_mut(ptr, CHUNK) };
-    let result = (|| {
-        let (mut fill, mut at) = (0usize, 0u64);
-        for part in parts {
-            let mut rest = *part;
-            while !rest.is_empty() {
-                let n = rest.len().min(CHUNK - fill);
-                buf[fill..fill + n].copy_from_slice(&rest[..n]);
-                (fill, rest) = (fill + n, &rest[n..]);
-                if fill == CHUNK {
-                    file.write_all_at(buf, at)?;
-                    (fill, at) = (0, at + CHUNK as u64);
-                }
+    let mut raw = vec![0u8; CHUNK + ALIGN];
+    let off = raw.as_ptr().align_offset(ALIGN);
+    let buf = &mut raw[off..off + CHUNK];
+    let (mut fill, mut at) = (0usize, 0u64);
+    for part in parts {
+        let mut rest = *part;
+        while !rest.is_empty() {
+            let n = rest.len().min(CHUNK - fill);
+            buf[fill..fill + n].copy_from_slice(&rest[..n]);
+            (fill, rest) = (fill + n, &rest[n..]);
+            if fill == CHUNK {
+                file.write_all_at(buf, at)?;
+                (fill, at) = (0, at + CHUNK as u64);
             }
         }
-        if fill > 0 {
-            let padded = fill.next_multiple_of(ALIGN);
-            buf[fill..padded].fill(0);
-            file.write_all_at(&buf[..padded], at)?;
-        }
-        file.set_len(at + fill as u64)
-    })();
-    // SAFETY: allocated above with this layout.
-    unsafe { std::alloc::dealloc(ptr, layout) };
-    result
+    }
+    if fill > 0 {
+        let padded = fill.next_multiple_of(ALIGN);
+        buf[fill..padded].fill(0);
+        file.write_all_at(&buf[..padded], at)?;
+    }
+    file.set_len(at + fill as u64)
 }
 
 #[cfg(test)]
@@ -165,13 +159,13 @@ mod tests {
         let p = dir.path().join("big.bin");
         // Lengths across the buffer's and the alignment's edges.
         let a: Vec<u8> = (0..128u32).map(|i| i as u8).collect();
-        let b: Vec<u8> = (0..(8u32 << 20) + 4099).map(|i| (i % 251) as u8).collect();
-        write_atomic_direct(&p, &[&a, &b, b"tail"]).unwrap();
+        let b: Vec<u8> = (0..(32u32 << 20) + 4099).map(|i| (i % 251) as u8).collect();
+        write_atomic_parts(&p, &[&a, &b, b"tail"]).unwrap();
         let got = std::fs::read(&p).unwrap();
         assert_eq!(got.len(), a.len() + b.len() + 4);
         assert!(got[..128] == a[..] && got[128..128 + b.len()] == b[..] && &got[128 + b.len()..] == b"tail");
         assert_eq!(entries(dir.path()), ["big.bin"]);
-        write_atomic_direct(&p, &[b"short"]).unwrap();
+        write_atomic_parts(&p, &[b"short"]).unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"short");
     }
 

@@ -4,7 +4,7 @@
 //! the data starts at a multiple of 64 bytes, as the format requires.
 //! Written atomically (`-` = standard output).
 
-use super::atomic::{write_atomic, write_atomic_direct, DIRECT_MIN};
+use super::atomic::{write_atomic, write_atomic_parts};
 use super::OutputError;
 use std::path::Path;
 
@@ -26,23 +26,18 @@ pub fn write_npy_f32(path: &Path, shape: &[usize], data: &[f32]) -> Result<(), O
             format!("shape {shape:?} is too long for a .npy v1.0 header"),
         )
     })?;
-    if cfg!(target_endian = "little") && data.len() * 4 >= DIRECT_MIN {
-        let mut head = MAGIC.to_vec();
-        head.extend_from_slice(&[1, 0]);
-        head.extend_from_slice(&len.to_le_bytes());
-        head.extend_from_slice(header.as_bytes());
-        return write_atomic_direct(path, &[&head, bytemuck::cast_slice(data)]);
+    let mut head = MAGIC.to_vec();
+    head.extend_from_slice(&[1, 0]);
+    head.extend_from_slice(&len.to_le_bytes());
+    head.extend_from_slice(header.as_bytes());
+    // The array's own bytes where they are already little-endian (large
+    // outputs past the page cache); otherwise converted in chunks, without
+    // a second copy.
+    if cfg!(target_endian = "little") {
+        return write_atomic_parts(path, &[&head, bytemuck::cast_slice(data)]);
     }
     write_atomic(path, |w| {
-        w.write_all(MAGIC)?;
-        w.write_all(&[1, 0])?;
-        w.write_all(&len.to_le_bytes())?;
-        w.write_all(header.as_bytes())?;
-        // The array's own bytes where they are already little-endian (one
-        // large write); otherwise converted in chunks, without a second copy.
-        if cfg!(target_endian = "little") {
-            return w.write_all(bytemuck::cast_slice(data));
-        }
+        w.write_all(&head)?;
         let mut buf = [0u8; 4096];
         for chunk in data.chunks(buf.len() / 4) {
             for (b, x) in buf.chunks_exact_mut(4).zip(chunk) {

@@ -161,15 +161,14 @@ impl BlockLate {
         } else {
             0
         };
-        let mut early = [0.0f32; 3];
-        for v in &late[..first] {
+        for (a, v) in acc[first..].iter_mut().zip(&late[first..]) {
             for c in 0..3 {
-                early[c] += v[c];
+                a[c] += weight[c] * v[c];
             }
         }
-        for (b, (a, v)) in acc.iter_mut().zip(late).enumerate().skip(first) {
+        for v in &late[..first] {
             for c in 0..3 {
-                a[c] += weight[c] * (v[c] + if b == first { early[c] } else { 0.0 });
+                acc[first][c] += weight[c] * v[c];
             }
         }
     }
