@@ -263,8 +263,8 @@ pub struct Estimator<'a, S: AsRef<[Photon]>> {
 
 impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
-        // Build the 3D search index now, before any parallel loop queries it.
-        let _ = tree.spatial_index(filter.bounces.unwrap_or((0, u8::MAX)));
+        // The 3D index's parts are built by the first query that needs them:
+        // steady and binned estimates search different parts.
         Estimator { tree, settings, filter, walls: None }
     }
 

@@ -29,14 +29,16 @@
 //!
 //! Spatial-only queries (`s_weight` = 0, as the steady and binned
 //! estimators make) go instead to a [`SpatialIndex`]: balanced 3D kd-trees
-//! over the direct and the other photons, each built on first use, 16 bytes
-//! per indexed photon (its position and index). A 512² steady frame from a
+//! over the photons of no, one, and two or more bounces, each built on
+//! first use, 16 bytes per indexed photon (its position and index). A 512² steady frame from a
 //! 1 M-photon Cornell box map, direct light by shadow rays, took 1.28 s of
 //! CPU with one 4-byte index over all photons, 0.88 s indexing the indirect
 //! photons apart, 0.75 s with positions in the index, and 0.61 s once a
 //! query near the previous one collects the photons inside the previous
 //! N-th radius (plus the distance moved) and selects instead of keeping a
-//! heap (A/B, same machine). Maps above 2^30 photons fall back to the 4D tree.
+//! heap (A/B, same machine). A cube, whose one-bounce and later light take
+//! a neighbourhood each, visited half as many photons once they were
+//! indexed apart. Maps above 2^30 photons fall back to the 4D tree.
 //!
 //! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
 //! a per-photon `accept` filter and caller-owned scratch, traverse with a
@@ -126,8 +128,8 @@ impl Metric {
 #[derive(Clone, Debug)]
 pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
     photons: S,
-    /// The spatial index: direct photons (bounce 0), then the rest.
-    spatial: [OnceLock<SpatialIndex>; 2],
+    /// The spatial index's parts, by bounce class (see `spatial_index.rs`).
+    spatial: [OnceLock<SpatialIndex>; 3],
     /// Set for a map queried in place block by block.
     paging: Option<Paging>,
 }
@@ -146,7 +148,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     pub(crate) fn from_tree_order(photons: S) -> Self {
         PhotonTree {
             photons,
-            spatial: [OnceLock::new(), OnceLock::new()],
+            spatial: std::array::from_fn(|_| OnceLock::new()),
             paging: None,
         }
     }

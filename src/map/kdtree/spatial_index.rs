@@ -1,6 +1,6 @@
 //! The 3D index of spatial-only queries ([`SpatialIndex`]): balanced 3D
-//! kd-trees over the direct and over the other photons, each built on
-//! first use, and how the traversal reads them.
+//! kd-trees over the photons of each bounce class, each built on first
+//! use, and how the traversal reads them.
 
 use super::{search, Layout, PhotonTree, Query, Visitor, LEAF_SCAN, PAR_BUILD_MIN};
 use crate::base::photon::Photon;
@@ -12,11 +12,12 @@ use crate::base::photon::Photon;
 /// Subranges of at most 16 entries are left unsplit, sorted by index for
 /// memory locality.
 ///
-/// The index comes in two parts, each built on first use: one over the
-/// direct photons (bounce 0) and one over the rest. Frames whose direct
-/// light comes from shadow rays, and the estimators that give direct and
-/// indirect light a neighbourhood each, then never visit (or index) the
-/// photons they would reject.
+/// The index comes in three parts, each built on first use: the direct
+/// photons (bounce 0), those of one bounce, and those of two or more. A
+/// query searches the parts that hold its bounces, so frames whose direct
+/// light comes from shadow rays, and the estimators that give direct,
+/// one-bounce and later light a neighbourhood each, never visit (or index)
+/// the photons they would reject.
 #[derive(Clone, Debug)]
 pub struct SpatialIndex {
     nodes: Vec<Entry>,
@@ -32,21 +33,18 @@ const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
 
 impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// The parts of the 3D index that spatial-only queries (`s_weight` = 0)
-    /// for bounce counts in `bounces` (inclusive) use: direct photons, then
-    /// the rest. Each is built on first use (parallel, O(n log n), 16 bytes
-    /// per photon; the result does not depend on the thread count). `None`
-    /// above 2^30 photons, where those queries fall back to the 4D tree.
-    /// Call it before a parallel render to keep the build out of the first
-    /// query.
-    pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 2]> {
+    /// for bounce counts in `bounces` (inclusive) use, in the order they are
+    /// searched ([`Part::for_bounces`]). Each is
+    /// built on first use (parallel, O(n log n), 16 bytes per photon; the
+    /// result does not depend on the thread count). `None` above 2^30
+    /// photons, where those queries fall back to the 4D tree. Call it before
+    /// a parallel render to keep the build out of the first query.
+    pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 3]> {
         let p = self.photons();
         if p.len() > INDEX_MASK as usize + 1 || self.paging.is_some() {
             return None;
         }
-        let wanted = [bounces.0 == 0, bounces.1 >= 1];
-        Some(std::array::from_fn(|part| {
-            wanted[part].then(|| self.spatial[part].get_or_init(|| SpatialIndex::build(p, part == 0)))
-        }))
+        Some(Part::for_bounces(bounces).map(|part| part.map(|part| self.spatial[part as usize].get_or_init(|| SpatialIndex::build(p, part)))))
     }
 
     /// A spatial-only search over the index parts for `bounces`.
@@ -105,14 +103,14 @@ impl SpatialIndex {
     /// build may start inside a rayon task that holds the tree's `OnceLock`,
     /// and a rayon join there could steal another query of the same tree
     /// and re-enter the lock.
-    fn build(photons: &[Photon], direct: bool) -> SpatialIndex {
+    fn build(photons: &[Photon], part: Part) -> SpatialIndex {
         debug_assert!(photons.len() <= INDEX_MASK as usize + 1);
         // Selection runs on a packed copy of the positions: following
         // indices into the 28-byte records costs a cache miss per compare.
         let mut entries: Vec<Entry> = photons
             .iter()
             .enumerate()
-            .filter(|(_, p)| (p.bounce() == 0) == direct)
+            .filter(|(_, p)| part.holds(p.bounce()))
             .map(|(i, p)| Entry { x: p.pos().to_array(), node: i as u32 })
             .collect();
         let depth = rayon::current_num_threads()
@@ -125,6 +123,30 @@ impl SpatialIndex {
     /// Memory used, in bytes (16 per indexed photon).
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<Entry>()
+    }
+}
+
+/// A part of the spatial index: the photons of one bounce class.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Part {
+    Direct = 0,
+    OneBounce = 1,
+    Late = 2,
+}
+
+impl Part {
+    fn holds(self, bounce: u8) -> bool {
+        match self {
+            Part::Direct => bounce == 0,
+            Part::OneBounce => bounce == 1,
+            Part::Late => bounce >= 2,
+        }
+    }
+
+    /// The parts holding bounce counts in `bounces` (inclusive).
+    pub(super) fn for_bounces((lo, hi): (u8, u8)) -> [Option<Part>; 3] {
+        let has = |a: u8, b: u8| lo <= b && a <= hi;
+        [has(0, 0).then_some(Part::Direct), has(1, 1).then_some(Part::OneBounce), has(2, u8::MAX).then_some(Part::Late)]
     }
 }
 
@@ -223,32 +245,47 @@ mod tests {
     #[test]
     fn spatial_index_is_a_3d_tree_independent_of_thread_count() {
         let tree = PhotonTree::build(pseudo_random_photons(100_000));
+        let parts = [Part::Direct, Part::OneBounce, Part::Late];
         let build = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
             pool.install(|| {
-                [true, false].map(|direct| {
-                    let nodes = SpatialIndex::build(tree.photons(), direct).nodes;
+                parts.map(|part| {
+                    let nodes = SpatialIndex::build(tree.photons(), part).nodes;
                     let pos = |e: &Entry| tree.photons()[(e.node & INDEX_MASK) as usize].pos().to_array();
                     assert!(nodes.iter().all(|e| e.x == pos(e)));
                     nodes.iter().map(|e| e.node).collect::<Vec<u32>>()
                 })
             })
         };
-        let [d, rest] = build(1);
-        assert!([d.clone(), rest.clone()] == build(3));
-        assert!(!d.is_empty() && !rest.is_empty());
+        let built = build(1);
+        assert!(built == build(3));
         let mut seen = vec![false; tree.len()];
         let all = (f32::NEG_INFINITY, f32::INFINITY);
-        check_index(tree.photons(), &d, [all; 3], &mut seen);
-        check_index(tree.photons(), &rest, [all; 3], &mut seen);
+        for nodes in &built {
+            assert!(!nodes.is_empty());
+            check_index(tree.photons(), nodes, [all; 3], &mut seen);
+        }
         assert!(seen.iter().all(|&s| s));
         let bounce = |e: &u32| tree.photons()[(e & INDEX_MASK) as usize].bounce();
-        assert!(d.iter().all(|e| bounce(e) == 0) && rest.iter().all(|e| bounce(e) > 0));
+        assert!(built[0].iter().all(|e| bounce(e) == 0) && built[1].iter().all(|e| bounce(e) == 1));
+        assert!(built[2].iter().all(|e| bounce(e) >= 2));
         let parts = tree.spatial_index((0, u8::MAX)).unwrap();
         let bytes: usize = parts.iter().flatten().map(|p| p.memory_bytes()).sum();
         assert_eq!(bytes, 16 * tree.len());
+    }
+
+    #[test]
+    fn queries_search_the_parts_that_hold_their_bounces() {
+        use Part::*;
+        assert_eq!(Part::for_bounces((0, 0)), [Some(Direct), None, None]);
+        assert_eq!(Part::for_bounces((0, 1)), [Some(Direct), Some(OneBounce), None]);
+        assert_eq!(Part::for_bounces((0, u8::MAX)), [Some(Direct), Some(OneBounce), Some(Late)]);
+        assert_eq!(Part::for_bounces((1, 1)), [None, Some(OneBounce), None]);
+        assert_eq!(Part::for_bounces((1, 3)), [None, Some(OneBounce), Some(Late)]);
+        assert_eq!(Part::for_bounces((2, u8::MAX)), [None, None, Some(Late)]);
+        assert_eq!(Part::for_bounces((3, 5)), [None, None, Some(Late)]);
     }
 }
