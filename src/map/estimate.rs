@@ -447,6 +447,8 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let mut diff = std::mem::take(&mut scratch.spread);
         let mut spread_any = false;
         let end = bins.t0 + bins.count as f64 * bins.dt;
+        // Multiplications: f64 divisions per photon stalled this loop.
+        let inv_dt = 1.0 / bins.dt;
         for (d2, i) in scratch.iter() {
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
@@ -484,10 +486,10 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                 continue;
             }
             // In bin units: the box covers [fa, fb), density `per` per bin.
-            let (fa, fb) = ((lo - bins.t0) / bins.dt, (hi - bins.t0) / bins.dt);
+            let (fa, fb) = ((lo - bins.t0) * inv_dt, (hi - bins.t0) * inv_dt);
             let per = (bins.dt / (b - a)) as f32;
             // Both in [0, count] (count ≤ 100000): through u32, a cheaper saturating cast.
-            let (ia, ib) = (fa as u32 as usize, (fb as u32 as usize).min(bins.count));
+            let (ia, ib) = ((fa as u32 as usize).min(bins.count - 1), (fb as u32 as usize).min(bins.count));
             let mut add = |j: usize, share: f32| {
                 for c in 0..3 {
                     out[j][c] += v[c] * per * share;

@@ -370,7 +370,12 @@ fn fine_arrivals(p: Vec3, n: Vec3, em: &Emitter, fine: &[Fine], light: CellLight
             // is (3·d(centroid) + the corners' mean) / 4; shift to it.
             let shift = 0.75 * (d as f64 - (dist[0] + dist[1] + dist[2]) / 3.0);
             t = dist.map(|v| (v + shift) / c + delay);
-            t.sort_by(f64::total_cmp);
+            // Three compare-and-swaps: `sort_by` is a call per cell here.
+            for (i, j) in [(0, 1), (1, 2), (0, 1)] {
+                if t[j] < t[i] {
+                    t.swap(i, j);
+                }
+            }
             if t[0] < earliest {
                 t = t.map(|v| v + (earliest - t[0]));
             }
