@@ -361,6 +361,15 @@ fn cube_bin_agrees_with_a_single_frame() {
     assert_eq!(json["unit"], "W/sr/m^2/s");
     assert_eq!(json["bins"], 10);
     assert!((json["dt_s"].as_f64().unwrap() - 1e-10).abs() < 1e-16);
+    // The automatic bound: twice the radius of N photons at the stored
+    // photons' mean density over the bounding box's surface.
+    let h = slowlight::map::file::load_tpm(&map, false).unwrap().header;
+    let e: Vec<f64> = (0..3).map(|a| (h.bbox_max[a] - h.bbox_min[a]) as f64).collect();
+    let area = 2.0 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0]);
+    let n = json["photons_per_estimate"].as_f64().unwrap();
+    let expected = 2.0 * (n / (std::f64::consts::PI * h.stored as f64 / area)).sqrt();
+    let bound = json["search_radius_bound_scene_units"].as_f64().unwrap();
+    assert!((bound / expected - 1.0).abs() < 1e-4, "radius bound {bound} against {expected}");
 
     let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap()];
     args.extend(common);

@@ -57,6 +57,9 @@ pub struct CubeMeta {
     /// Pixels per side of the blocks that shared that estimate (1: none).
     #[serde(default = "one")]
     pub late_block: u32,
+    /// The searches' radius bound, scene units (0 in records written before it was kept).
+    #[serde(default)]
+    pub radius_bound: f32,
     pub exposure: f32,
     pub exposure_note: String,
     pub fps: f32,
@@ -182,6 +185,8 @@ pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> 
                     "photons_per_estimate": meta.n,
                     "photons_per_estimate_two_or_more_bounces": meta.n * meta.late_factor as usize,
                     "two_or_more_bounces_shared_by_blocks_of_pixels": meta.late_block,
+                    "search_radius_bound_scene_units": meta.radius_bound,
+                    "search_radius_bound_note": "no search goes past this radius: where photons are sparser an estimate takes the photons inside it, fewer than asked",
                     "software": crate::base::progress::software(),
                 });
                 crate::output::atomic::write_atomic(&side, |f| {

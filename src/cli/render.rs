@@ -305,9 +305,10 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
     let result = renderer.cube(&cfg)?;
     let end = bins.t0 + bins.dt * bins.count as f64;
     eprintln!(
-        "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {} ({} for light of two or more bounces{}), {:.2} s",
+        "cube {}x{}x{} ({} to {}, bins of {}), {} clock, N = {} ({} for light of two or more bounces{}; searches within {:.4} scene units), {:.2} s",
         f.width, f.height, bins.count, fmt_time(bins.t0), fmt_time(end), fmt_time(bins.dt), result.clock.name(), f.estimate.n, f.estimate.n * f.estimate.late_factor as usize,
         match result.cube.late_block { 1 => String::new(), b => format!(", shared by {b}x{b} pixels") },
+        result.radius_bound,
         t0.elapsed().as_secs_f64()
     );
     if let Some(note) = passes_note(renderer, job) {
@@ -320,6 +321,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         n: f.estimate.n,
         late_factor: f.estimate.late_factor,
         late_block: result.cube.late_block,
+        radius_bound: result.radius_bound,
         exposure: result.exposure,
         exposure_note: result.exposure_note.clone(),
         fps: a.fps,

@@ -190,6 +190,9 @@ pub struct CubeResult {
     pub exposure: f32,
     /// How the exposure was chosen, for the outputs' metadata.
     pub exposure_note: String,
+    /// The photon searches' radius bound (scene units): an estimate takes
+    /// fewer photons than asked where they are sparser than that allows.
+    pub radius_bound: f32,
 }
 
 impl CubeResult {
@@ -367,7 +370,7 @@ impl Renderer {
                 (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", crate::base::units::fmt_time(tau)))
             }
         };
-        Ok(CubeResult { cube, clock, exposure, exposure_note })
+        Ok(CubeResult { cube, clock, exposure, exposure_note, radius_bound: resolved.settings.max_radius })
     }
 
     /// Flux-weighted mean time of flight of the map's photons, seconds: the
