@@ -341,6 +341,29 @@ fn cube_shadow_samples_change_the_noise_not_the_light() {
 }
 
 #[test]
+fn a_cube_of_data_alone_is_the_cube_written_beside_pictures() {
+    // Without a picture among the outputs no exposure is chosen (a steady
+    // frame saved); the data must not depend on it.
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let scene = cornell();
+    let cube = |outs: &[&str]| {
+        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "24", "-y", "24", "--times", "0..6ns:30"];
+        for o in outs {
+            args.extend(["-o", o]);
+        }
+        let o = run(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+    };
+    cube(&["alone.npy"]);
+    cube(&["beside.npy", "sheet.png"]);
+    let read = |f: &str| std::fs::read(dir.path().join(f)).unwrap();
+    assert!(read("sheet.png").len() > 1000);
+    assert_eq!(read("alone.npy"), read("beside.npy"));
+}
+
+#[test]
 fn cube_bin_agrees_with_a_single_frame() {
     let dir = tempfile::tempdir().unwrap();
     let map = small_map(dir.path());

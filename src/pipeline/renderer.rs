@@ -152,6 +152,9 @@ pub struct CubeConfig {
     pub shadow_samples: u32,
     /// PNG exposure; `None` chooses one from the steady image.
     pub exposure: Option<f32>,
+    /// Whether any output is a picture that needs the exposure: without one
+    /// (only `.npy` data) none is chosen, which saves a steady frame.
+    pub pictures: bool,
     pub progress: bool,
     /// The rows to render (see [`FrameConfig::rows`]); the cube holds only them.
     pub rows: (u32, u32),
@@ -175,6 +178,7 @@ impl CubeConfig {
             spp: 1,
             shadow_samples: CUBE_SHADOW_SAMPLES,
             exposure: None,
+            pictures: true,
             progress: false,
             rows: ALL_ROWS,
             mem: None,
@@ -358,6 +362,7 @@ impl Renderer {
         }
         let (exposure, exposure_note) = match cfg.exposure {
             Some(e) => (e, format!("exposure {e:.4e} (given)")),
+            None if !cfg.pictures => (0.0, "no exposure chosen: no output is a picture".to_string()),
             None => {
                 // At half size and interpolated: the exposure needs the image's
                 // level (a percentile), not every pixel's own search.
