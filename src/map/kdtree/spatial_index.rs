@@ -34,11 +34,10 @@ const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
 impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// The parts of the 3D index that spatial-only queries (`s_weight` = 0)
     /// for bounce counts in `bounces` (inclusive) use, in the order they are
-    /// searched ([`Part::for_bounces`]). Each is
-    /// built on first use (parallel, O(n log n), 16 bytes per photon; the
-    /// result does not depend on the thread count). `None` above 2^30
-    /// photons, where those queries fall back to the 4D tree. Call it before
-    /// a parallel render to keep the build out of the first query.
+    /// searched ([`Part::for_bounces`]). Each is built on first use
+    /// (parallel, O(n log n), 16 bytes per photon; the result does not
+    /// depend on the thread count). `None` above 2^30 photons, where those
+    /// queries fall back to the 4D tree.
     pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 3]> {
         let p = self.photons();
         if p.len() > INDEX_MASK as usize + 1 || self.paging.is_some() {
