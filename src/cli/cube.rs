@@ -131,6 +131,13 @@ fn tone(cube: &Cube, bin: usize, exposure: f32) -> Vec<[u8; 3]> {
     to_srgb8(&cube.frame(bin), exposure)
 }
 
+/// Whether the outputs of [`write_cube_outputs`] (and a streak or ToF
+/// image, `images`) need the cube's exposure: every output but `.npy` data
+/// is taken as a picture that may.
+pub fn needs_exposure(outputs: &[PathBuf], images: bool) -> bool {
+    images || outputs.iter().any(|p| ext(p) != "npy")
+}
+
 /// Writes every requested output of a cube.
 pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> anyhow::Result<()> {
     let (w, h, t) = (cube.width, cube.height, cube.bins.count);

@@ -297,8 +297,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         spp: f.spp,
         shadow_samples: f.shadow_samples,
         exposure: job.exposure,
-        // Only pictures need an exposure: `.npy` data and nothing else do not.
-        pictures: a.streak.is_some() || a.tof.is_some() || !job.outputs.iter().all(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"))),
+        pictures: super::cube::needs_exposure(&job.outputs, a.streak.is_some() || a.tof.is_some()),
         progress: true,
         rows: f.rows,
         mem: super::args::MEM.get().copied(),
