@@ -8,15 +8,17 @@ Radiance comes from the binaries inside the `pyradiance==1.3.1` wheel
 the back, left and right walls, and on faces of both blocks, 0.1 mm off the
 surface along the normal (which faces into the room).
 
-  reference  rtrace -I -ab 30 -aa 0 -ad 4·AD -as 2·AD -lr -10 -lw 1e-9 -ds 0.02
+  reference  rtrace -I -ab 100 -aa 0 -ad 4·AD -as 0 -lr -100 -lw 1e-9 -ds 0.02
              -dj 1 -dt 0, each point traced REPEAT = 8 times and averaged
              (no irradiance cache: every value is its own Monte Carlo
              estimate, with about one ray per level below the first; also
-             run at AD to show its convergence). The weight limit must be
-             far below 1/AD: Radiance skips the indirect calculation of rays
-             lighter than -lw, so -lw 1e-5 with -ad 65536 loses 1-9 % of
-             the light, more as -ad grows. -ab 8 would drop ~2 % of the
-             indirect light at the darkest points.
+             run at AD to show its convergence). -as 0: Radiance's adaptive
+             super-sampling is biased low (2.5 % at the floor point behind
+             the tall block). -lr -100: rtrace's default -lr -10 ends every
+             path after 10 reflections whatever -ab says (1.2 % of the light
+             there). The weight limit must be far below 1/AD: Radiance
+             skips the indirect calculation of rays lighter than -lw, so
+             -lw 1e-5 with -ad 65536 loses 1-9 % of the light.
   radiance   mkpmap -apg global.gpm 1m, then rtrace -I -ab -1 -ap global.gpm N:
              direct light by shadow rays plus the global photon map's
              irradiance at the point (Radiance's global map has no direct
@@ -26,7 +28,7 @@ surface along the normal (which faces into the room).
              indirect light both from photons, no shadow rays
 
 Usage: scripts/compare_radiance_cornell.py [--photons 1m] [--n 200] [--also-n 50 800]
-       [--seeds 4] [--ad 16384] [--slowlight target/release/slowlight]
+       [--seeds 4] [--ad 8192] [--slowlight target/release/slowlight]
        [--no-build] [--markdown]
 
 Prints per-point values and relative errors (mean of the R, G, B
@@ -163,7 +165,7 @@ def main():
     ap.add_argument("--n", type=int, default=200, help="photons per density estimate")
     ap.add_argument("--also-n", type=int, nargs="*", default=[], help="more bandwidths for the RMS summary")
     ap.add_argument("--seeds", type=int, default=4, help="photon maps per program, with seeds 1..K")
-    ap.add_argument("--ad", type=int, default=16384, help="ambient divisions of the convergence check (the reference uses 4x this)")
+    ap.add_argument("--ad", type=int, default=8192, help="ambient divisions of the convergence check (the reference uses 4x this)")
     ap.add_argument("--slowlight", default=str(ROOT / "target" / "release" / "slowlight"))
     ap.add_argument("--no-build", action="store_true", help="do not run cargo build --release first")
     ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
@@ -187,11 +189,11 @@ def main():
         # 2 % off at points lit through penumbrae. Radiance's random numbers
         # follow the ray count, not the run: each point is traced REPEAT
         # times in one run and averaged.
-        ref_opts = ["-h", "-I", "-ab", "30", "-aa", "0", "-lr", "-10", "-lw", "1e-9", "-ds", "0.02", "-dj", "1", "-dt", "0"]
+        ref_opts = ["-h", "-I", "-ab", "100", "-aa", "0", "-as", "0", "-lr", "-100", "-lw", "1e-9", "-ds", "0.02", "-dj", "1", "-dt", "0"]
         repeated = "".join(line + "\n" for line in stdin.splitlines() for _ in range(REPEAT))
         refs = {}
         for ad in (a.ad, 4 * a.ad):
-            cmd = ["rtrace", *ref_opts, "-ad", str(ad), "-as", str(ad // 2), str(oct_)]
+            cmd = ["rtrace", *ref_opts, "-ad", str(ad), str(oct_)]
             v = grey_values(run(cmd, repeated, env), m * REPEAT, "reference rtrace")
             refs[ad] = [sum(v[i * REPEAT : (i + 1) * REPEAT]) / REPEAT for i in range(m)]
         ref = refs[4 * a.ad]
