@@ -674,3 +674,53 @@ fn radiance_form_commands_list_their_options_on_help() {
         }
     }
 }
+
+/// `rtrace` with `chunks` written to its input one after the other, a pause between them.
+fn rtrace_fed(threads: &str, map: &Path, chunks: &[&str]) -> Output {
+    let mut child = bin()
+        .args(["--threads", threads, "rtrace", "-h", "-I", "-ab", "1", "-ad", "64", "-ap", map.to_str().unwrap(), "50"])
+        .arg(cornell())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    let mut input = child.stdin.take().unwrap();
+    for c in chunks {
+        // After a bad line rtrace has exited: the rest meets a closed pipe.
+        if input.write_all(c.as_bytes()).and_then(|_| input.flush()).is_err() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(150));
+    }
+    drop(input);
+    child.wait_with_output().unwrap()
+}
+
+/// rtrace computes the lines already waiting on all threads, each with the
+/// random stream of its index: the bytes depend neither on the thread count
+/// nor on how the input arrives, and a bad line ends the output after the
+/// values of the lines before it.
+#[test]
+fn rtrace_values_depend_neither_on_threads_nor_on_how_input_arrives() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let lines = ["278 0.1 278 0 1 0\n", "100 0.1 400 0 1 0\n", "\n", "100 548.7 100 0 -1 0\n", "0.1 274 279 1 0 0\n"];
+    let all = lines.concat();
+    let one = rtrace_fed("1", &map, &[&all]);
+    assert!(one.status.success(), "{}", text(&one));
+    let values = String::from_utf8_lossy(&one.stdout).to_string();
+    assert_eq!(values.lines().count(), 4, "{values}");
+    assert!(values.lines().all(|l| l.split('\t').filter_map(|v| v.parse::<f64>().ok()).filter(|v| *v > 0.0).count() == 3), "{values}");
+    for (threads, chunks) in [("2", vec![all.as_str()]), ("2", lines.to_vec()), ("1", lines.to_vec())] {
+        let o = rtrace_fed(threads, &map, &chunks);
+        assert!(o.status.success(), "{}", text(&o));
+        assert_eq!(String::from_utf8_lossy(&o.stdout), values, "{threads} threads, {} chunks", chunks.len());
+    }
+    let bad = rtrace_fed("2", &map, &[&lines[..2].concat(), "1 2 three 0 1 0\n", lines[3]]);
+    assert_eq!(bad.status.code(), Some(1), "{}", text(&bad));
+    assert!(text(&bad).contains("standard input:3: 'three' is not a finite number"), "{}", text(&bad));
+    let first_two: String = values.lines().take(2).map(|l| format!("{l}\n")).collect();
+    assert_eq!(String::from_utf8_lossy(&bad.stdout), first_two);
+}

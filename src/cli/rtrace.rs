@@ -204,16 +204,38 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
             }
             return Ok(());
         }
-        let mut tracer = renderer.points(&job.est, job.time, kind)?;
-        let mut index = 0u64;
-        for (k, line) in std::io::stdin().lock().lines().enumerate() {
-            let line = line.context("reading standard input")?;
-            let Some((p, d)) = parse_line(&line, k + 1)? else { continue };
-            let v = tracer.value(index, p, d);
-            index += 1;
-            // A damaged block of a map read in place stops the output before the value it spoiled.
+        let tracer = renderer.points(&job.est, job.time, kind)?;
+        let lines = input_lines();
+        let (mut lineno, mut index) = (0usize, 0u64);
+        // Each batch is every line already waiting (at most BATCH), computed
+        // on all threads; a lone line is answered at once.
+        while let Ok(first) = lines.recv() {
+            let mut batch = Vec::new();
+            let mut failure = None;
+            for line in std::iter::once(first).chain(std::iter::from_fn(|| lines.try_recv().ok()).take(BATCH - 1)) {
+                lineno += 1;
+                match line.context("reading standard input").and_then(|l| parse_line(&l, lineno)) {
+                    Ok(Some((p, d))) => {
+                        batch.push((index, p, d));
+                        index += 1;
+                    }
+                    Ok(None) => {}
+                    Err(e) => {
+                        failure = Some(e);
+                        break;
+                    }
+                }
+            }
+            let values = tracer.values(&batch);
+            // A damaged block of a map read in place stops the output before the batch it spoiled.
             renderer.damage()?;
-            writeln!(out, "{}", value_line(v))?;
+            for v in values {
+                writeln!(out, "{}", value_line(v))?;
+            }
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            out.flush()?;
         }
         Ok(())
     };
@@ -245,6 +267,23 @@ pub fn run(a: RtraceArgs) -> anyhow::Result<()> {
 /// One output line: R G B.
 fn value_line(v: [f32; 3]) -> String {
     format!("{:e}\t{:e}\t{:e}", v[0], v[1], v[2])
+}
+
+/// Input lines per batch of [`PassTracer::values`](crate::pipeline::PassTracer::values).
+const BATCH: usize = 1024;
+
+/// Standard input's lines, read on a thread of their own so that a batch
+/// can take the lines already waiting without blocking for more.
+fn input_lines() -> std::sync::mpsc::Receiver<std::io::Result<String>> {
+    let (tx, rx) = std::sync::mpsc::sync_channel(BATCH);
+    std::thread::spawn(move || {
+        for line in std::io::stdin().lock().lines() {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    rx
 }
 
 /// Every input point or ray from standard input.

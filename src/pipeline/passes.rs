@@ -329,9 +329,9 @@ impl Passes {
     pub fn values(&self, inputs: &[(Vec3, Vec3)], first: u64, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<Vec<Rgb>> {
         let mut sum = vec![[0.0f64; 3]; inputs.len()];
         self.each(|pass, r| {
-            let mut t = r.points(&self.config(cfg, pass), time, kind)?;
-            for (i, (s, &(p, d))) in sum.iter_mut().zip(inputs).enumerate() {
-                let v = t.value(first + i as u64, p, d);
+            let t = r.points(&self.config(cfg, pass), time, kind)?;
+            let indexed: Vec<(u64, Vec3, Vec3)> = inputs.iter().enumerate().map(|(i, &(p, d))| (first + i as u64, p, d)).collect();
+            for (s, v) in sum.iter_mut().zip(t.values(&indexed)) {
                 (0..3).for_each(|c| s[c] += v[c] as f64);
             }
             Ok(())
@@ -403,15 +403,16 @@ impl PassTracer<'_> {
         &self.tracers[0]
     }
 
-    /// The mean over the passes of the value at `p`, input `index` (see [`PointTracer::value`]).
-    pub fn value(&mut self, index: u64, p: Vec3, d: Vec3) -> Rgb {
-        let mut s = [0.0f64; 3];
-        for t in &mut self.tracers {
-            let v = t.value(index, p, d);
-            (0..3).for_each(|c| s[c] += v[c] as f64);
+    /// The mean over the passes of the values of `inputs` (index, point,
+    /// direction; see [`PointTracer::value`]), on all worker threads.
+    pub fn values(&self, inputs: &[(u64, Vec3, Vec3)]) -> Vec<Rgb> {
+        let mut sum = vec![[0.0f64; 3]; inputs.len()];
+        for t in &self.tracers {
+            for (s, v) in sum.iter_mut().zip(t.values(inputs)) {
+                (0..3).for_each(|c| s[c] += v[c] as f64);
+            }
         }
-        let k = self.tracers.len() as f64;
-        s.map(|v| (v / k) as f32)
+        mean(&sum, self.tracers.len())
     }
 }
 

@@ -34,6 +34,7 @@ use crate::render::frame::{clamp_rows, Clock, EyePath, FrameSettings, RenderCont
 use crate::scene::view::View;
 use crate::scene::Rgb;
 use glam::Vec3;
+use rayon::prelude::*;
 use std::sync::{Arc, OnceLock};
 
 /// Shadow rays per source per eye vertex in frames (strata, jittered per pixel).
@@ -418,16 +419,16 @@ impl Renderer {
             resolved,
             settings,
             kind,
+            n: cfg.n,
             path: EyePath::default(),
-            rng: Rng::new(cfg.seed, 0),
             seed: cfg.seed,
         })
     }
 
     /// Irradiance at each (point, normal): W/m², or W/m²/s for a time density.
     pub fn irradiance(&self, points: &[(Vec3, Vec3)], cfg: &EstimateConfig, time: Option<f64>) -> anyhow::Result<Vec<Rgb>> {
-        let mut t = self.points(cfg, time, PointKind::Irradiance)?;
-        Ok(points.iter().enumerate().map(|(i, &(p, n))| t.value(i as u64, p, n)).collect())
+        let t = self.points(cfg, time, PointKind::Irradiance)?;
+        Ok(t.values(&points.iter().enumerate().map(|(i, &(p, n))| (i as u64, p, n)).collect::<Vec<_>>()))
     }
 }
 
@@ -440,17 +441,19 @@ pub enum PointKind {
     Radiance,
 }
 
-/// Values at points or along rays, one after the other, each with the
-/// random stream of its index among the inputs: a share of the points
-/// (`rtrace --shard`) gives the same values as all of them.
+/// Values at points or along rays, each with the random stream of its
+/// index among the inputs: a share of the points (`rtrace --shard`) gives
+/// the same values as all of them, and a batch of them computed in
+/// parallel ([`PointTracer::values`]) the same as one at a time.
 pub struct PointTracer<'a> {
     ctx: RenderContext<'a, MappedPhotons>,
     pub resolved: Resolved,
     settings: FrameSettings,
     kind: PointKind,
+    /// Photons per estimate (the scratch space's size).
+    n: usize,
     scratch: Neighbours,
     path: EyePath,
-    rng: Rng,
     seed: u64,
 }
 
@@ -465,12 +468,38 @@ impl PointTracer<'_> {
 
     /// The value at point `p` with normal `d`, or along the ray from `p` in direction `d`.
     pub fn value(&mut self, index: u64, p: Vec3, d: Vec3) -> Rgb {
-        self.rng = Rng::new(self.seed, index);
-        match self.kind {
-            PointKind::Irradiance => self.ctx.irradiance(&self.settings, p, d, &mut self.scratch, &mut self.rng),
+        let (scratch, path) = (&mut self.scratch, &mut self.path);
+        Self::eval(&self.ctx, &self.settings, self.kind, self.seed, (index, p, d), scratch, path)
+    }
+
+    /// The values of `inputs` (index, point or origin, normal or direction)
+    /// on all worker threads, in their order: the same numbers as
+    /// [`PointTracer::value`] one at a time.
+    pub fn values(&self, inputs: &[(u64, Vec3, Vec3)]) -> Vec<Rgb> {
+        inputs
+            .par_iter()
+            .map_init(
+                || (Neighbours::with_capacity(self.n), EyePath::default()),
+                |(scratch, path), &input| Self::eval(&self.ctx, &self.settings, self.kind, self.seed, input, scratch, path),
+            )
+            .collect()
+    }
+
+    fn eval(
+        ctx: &RenderContext<'_, MappedPhotons>,
+        settings: &FrameSettings,
+        kind: PointKind,
+        seed: u64,
+        (index, p, d): (u64, Vec3, Vec3),
+        scratch: &mut Neighbours,
+        path: &mut EyePath,
+    ) -> Rgb {
+        let mut rng = Rng::new(seed, index);
+        match kind {
+            PointKind::Irradiance => ctx.irradiance(settings, p, d, scratch, &mut rng),
             PointKind::Radiance => {
-                self.ctx.trace_eye(Ray::new(p, d), f32::INFINITY, self.settings.max_depth, &mut self.rng, &mut self.path);
-                self.ctx.shade(&self.path, &self.settings, &mut self.scratch, &mut self.rng)
+                ctx.trace_eye(Ray::new(p, d), f32::INFINITY, settings.max_depth, &mut rng, path);
+                ctx.shade(path, settings, scratch, &mut rng)
             }
         }
     }
