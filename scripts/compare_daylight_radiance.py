@@ -13,7 +13,7 @@ B) from each and their ratio, as a Markdown table.
 
 Usage: scripts/compare_daylight_radiance.py [--slowlight PATH]
        [--radiance-bin DIR] [--photons 4m] [--bandwidth 200] [--map FILE]
-       [--ab 8 --ad 2048 --as 1024]
+       [--ab 8 --ad 2048 --as 0]
 Not part of the test suite (needs Radiance binaries; takes minutes).
 """
 import argparse
@@ -83,7 +83,7 @@ def main():
     ap.add_argument("--map", default=None, help="use this .tpm instead of building one")
     ap.add_argument("--ab", default="8")
     ap.add_argument("--ad", default="2048")
-    ap.add_argument("--as", dest="as_", default="1024")
+    ap.add_argument("--as", dest="as_", default="0", help="Radiance -as: 0, since its adaptive super-sampling is biased low (docs/radiance-comparison.md, eighteenth session)")
     a = ap.parse_args()
     rbin = find_radiance(a.radiance_bin)
     env = dict(os.environ, PATH=rbin + os.pathsep + os.environ.get("PATH", ""))
