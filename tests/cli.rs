@@ -363,6 +363,50 @@ fn a_cube_of_data_alone_is_the_cube_written_beside_pictures() {
     assert_eq!(read("alone.npy"), read("beside.npy"));
 }
 
+/// One stratified eye ray per pixel for direct light (`--direct-side 1`)
+/// estimates the same light as the default 4 × 4: the image's total in
+/// each early bin (direct light and its first bounce) agrees, the sidecar
+/// states the rays, and out-of-range sides are refused.
+#[test]
+fn direct_side_changes_the_sampling_not_the_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let vf = root().join("examples/cornell/cornell.vf");
+    let scene = cornell();
+    let cube = |out: &str, side: Option<&str>| {
+        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "48", "-y", "48", "--times", "0..4ns:4", "-o", out];
+        if let Some(s) = side {
+            args.extend(["--direct-side", s]);
+        }
+        let o = run(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        let (shape, data) = slowlight::output::npy::read_npy_f32(&dir.path().join(out)).unwrap();
+        assert_eq!(shape, vec![48, 48, 4, 3]);
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join(out.replace(".npy", ".json"))).unwrap()).unwrap();
+        let per_bin: Vec<f64> = (0..4).map(|b| data.chunks(12).map(|px| (px[3 * b] + px[3 * b + 1] + px[3 * b + 2]) as f64).sum()).collect();
+        (per_bin, json["direct_light_eye_rays_per_pixel"].as_u64().unwrap())
+    };
+    let (four, rays4) = cube("four.npy", None);
+    let (one, rays1) = cube("one.npy", Some("1"));
+    assert_eq!((rays4, rays1), (16, 1));
+    // From 1 ns (bins 1..4): light on the surfaces, not the lamp itself,
+    // which covers a few pixels and is all silhouette.
+    let total: f64 = four[1..].iter().sum();
+    assert!(total > 0.0);
+    for b in 1..4 {
+        // Bins holding at least a tenth of that light: within 3 %.
+        if four[b] > 0.1 * total {
+            assert!((one[b] / four[b] - 1.0).abs() < 0.03, "bin {b}: {} against {}", one[b], four[b]);
+        }
+    }
+    for bad in ["0", "9"] {
+        let o = run(&["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "--times", "0..4ns:4", "--direct-side", bad, "-o", "x.npy"], dir.path());
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("--direct-side"), "{}", text(&o));
+        assert!(!dir.path().join("x.npy").exists());
+    }
+}
+
 #[test]
 fn cube_bin_agrees_with_a_single_frame() {
     let dir = tempfile::tempdir().unwrap();

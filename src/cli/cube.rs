@@ -60,6 +60,9 @@ pub struct CubeMeta {
     /// The searches' radius bound, scene units (0 in records written before it was kept).
     #[serde(default)]
     pub radius_bound: f32,
+    /// Stratified eye rays per side of a pixel for direct light (`--direct-side`).
+    #[serde(default = "default_direct_side")]
+    pub direct_side: u32,
     pub exposure: f32,
     pub exposure_note: String,
     pub fps: f32,
@@ -67,6 +70,10 @@ pub struct CubeMeta {
 
 fn one() -> u32 {
     1
+}
+
+fn default_direct_side() -> u32 {
+    crate::render::cube::DIRECT_SIDE
 }
 
 fn stem(p: &Path) -> String {
@@ -192,6 +199,7 @@ pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> 
                     "photons_per_estimate": meta.n,
                     "photons_per_estimate_two_or_more_bounces": meta.n * meta.late_factor as usize,
                     "two_or_more_bounces_shared_by_blocks_of_pixels": meta.late_block,
+                    "direct_light_eye_rays_per_pixel": meta.direct_side * meta.direct_side,
                     "search_radius_bound_scene_units": meta.radius_bound,
                     "search_radius_bound_note": "no search goes past this radius: where photons are sparser an estimate takes the photons inside it, fewer than asked",
                     "software": crate::base::progress::software(),

@@ -128,7 +128,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     frame_cfg.time = None;
     frame_cfg.estimate.n = 500;
     let cube_job = FrameJob { frame: frame_cfg, exposure: Some(e_density), outputs: vec![a.out.join("sheet.png"), a.out.join("light.gif"), a.out.join("peak.png")], shard: None, pass_of: None };
-    let opts = CubeOptions { fps: 24.0, streak: None, tof: None, late_block: crate::pipeline::LATE_BLOCK };
+    let opts = CubeOptions { fps: 24.0, streak: None, tof: None, late_block: crate::pipeline::LATE_BLOCK, direct_side: crate::render::cube::DIRECT_SIDE };
     let bins = TimeBins::new(0.0, 8e-9, 160).map_err(anyhow::Error::msg)?;
     render_cube_job(&renderer, &cube_job, bins, &opts)?;
     for (p, what) in [

@@ -87,6 +87,12 @@ pub struct RenderArgs {
     /// frames). Only with the world clock, one ray per pixel and no gather.
     #[arg(long, value_name = "B", default_value_t = crate::pipeline::LATE_BLOCK, value_parser = clap::value_parser!(u32).range(1..=2))]
     pub late_block: u32,
+    /// With --times: S×S stratified eye rays per pixel for the direct light
+    /// and the sources seen directly (each with its share of the shadow
+    /// rays), so that a pixel across an edge averages its area. 1: one ray
+    /// per pixel, faster and with aliased edges.
+    #[arg(long, value_name = "S", default_value_t = crate::render::cube::DIRECT_SIDE, value_parser = clap::value_parser!(u32).range(1..=crate::render::cube::MAX_DIRECT_SIDE as i64))]
+    pub direct_side: u32,
     /// Write one set of outputs per light source (file names get the source name).
     #[arg(long)]
     pub split_sources: bool,
@@ -251,7 +257,7 @@ pub fn run_render(a: RenderArgs) -> anyhow::Result<()> {
         match a.times {
             Some((t0, t1, count)) => {
                 let bins = TimeBins::new(t0, t1, count).map_err(anyhow::Error::msg)?;
-                let opts = CubeOptions { fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone(), late_block: a.late_block };
+                let opts = CubeOptions { fps: a.fps, streak: a.streak.clone(), tof: a.tof.clone(), late_block: a.late_block, direct_side: a.direct_side };
                 render_cube_job(&renderer, &job, bins, &opts)?
             }
             None => {
@@ -282,6 +288,8 @@ pub struct CubeOptions {
     pub tof: Option<String>,
     /// See `RenderArgs::late_block`.
     pub late_block: u32,
+    /// See `RenderArgs::direct_side`.
+    pub direct_side: u32,
 }
 
 /// Renders the cube of `job`'s view over `bins` and writes its outputs.
@@ -302,6 +310,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         rows: f.rows,
         mem: super::args::MEM.get().copied(),
         late_block: a.late_block,
+        direct_side: a.direct_side,
     };
     let result = renderer.cube(&cfg)?;
     let end = bins.t0 + bins.dt * bins.count as f64;
@@ -323,6 +332,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         late_factor: f.estimate.late_factor,
         late_block: result.cube.late_block,
         radius_bound: result.radius_bound,
+        direct_side: a.direct_side,
         exposure: result.exposure,
         exposure_note: result.exposure_note.clone(),
         fps: a.fps,

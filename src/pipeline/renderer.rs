@@ -26,7 +26,7 @@ use crate::output::ImageMeta;
 use crate::photons::emitter::Emitters;
 use crate::shading::RayKind;
 use crate::render::camera::Camera;
-use crate::render::cube::{Cube, CubeSettings};
+use crate::render::cube::{Cube, CubeSettings, DIRECT_SIDE};
 use crate::render::direct::DirectLight;
 use crate::render::distant::DistantDirect;
 use crate::render::gather::Gather;
@@ -165,6 +165,9 @@ pub struct CubeConfig {
     /// Pixels per side of the blocks sharing the estimate of light of two
     /// or more bounces ([`LATE_BLOCK`] by default; 1: per pixel).
     pub late_block: u32,
+    /// Stratified eye rays per side of a pixel for direct light
+    /// ([`DIRECT_SIDE`] by default; see `CubeSettings::direct_side`).
+    pub direct_side: u32,
 }
 
 impl CubeConfig {
@@ -184,6 +187,7 @@ impl CubeConfig {
             rows: ALL_ROWS,
             mem: None,
             late_block: LATE_BLOCK,
+            direct_side: DIRECT_SIDE,
         }
     }
 }
@@ -355,7 +359,7 @@ impl Renderer {
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
         let (ctx, resolved) = self.context(&steady, None, cfg.shadow_samples.max(1))?;
         let clock = cfg.estimate.clock;
-        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, late_block: cfg.late_block, ..CubeSettings::new(bins, resolved.blur) };
+        let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, late_block: cfg.late_block, direct_side: cfg.direct_side, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering cube"));
         let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
         if let Some(b) = bar {

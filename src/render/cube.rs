@@ -14,8 +14,8 @@
 //! bounce 0) direct light comes from shadow rays instead, spread over its
 //! arrival times (distance / c, see `DirectLight::add_binned`): no photon
 //! noise, blur or edge bias in the strongest part of the response. It and
-//! the sources seen directly are taken along [`DIRECT_RAYS`] stratified eye
-//! rays per pixel, each with its share of the sources' cells, so the
+//! the sources seen directly are taken along [`DIRECT_SIDE`]² stratified eye
+//! rays per pixel (`CubeSettings::direct_side`), each with its share of the sources' cells, so the
 //! pixel's area is averaged (as a box filter, as path tracers do) at the
 //! cost of one ray's shadow rays: edges and silhouettes, where the light
 //! of a pixel's centre is not that of its area, are where it shows.
@@ -38,13 +38,15 @@ use crate::scene::Rgb;
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Eye rays per side of a pixel for direct light (DIRECT_SIDE² per pixel).
-/// 4, not 2: a pixel across an edge whose sides are lit at different times
-/// (a box's top against the wall behind) is then split in sixteenths, not
-/// quarters; the Cornell cube's error against mitransient fell from 0.070
-/// to 0.063 (4M photons, N = 1000, 256 shadow rays) for 9 % more CPU time.
-const DIRECT_SIDE: usize = 4;
-const DIRECT_RAYS: usize = DIRECT_SIDE * DIRECT_SIDE;
+/// Eye rays per side of a pixel for direct light by default (the square
+/// per pixel, `--direct-side`). 4, not 2: a pixel across an edge whose
+/// sides are lit at different times (a box's top against the wall behind)
+/// is then split in sixteenths, not quarters; the Cornell cube's error
+/// against mitransient fell from 0.070 to 0.063 (4M photons, N = 1000, 256
+/// shadow rays) for 9 % more CPU time.
+pub const DIRECT_SIDE: u32 = 4;
+/// The most eye rays per side of a pixel for direct light.
+pub const MAX_DIRECT_SIDE: u32 = 8;
 
 /// How a cube is rendered.
 #[derive(Clone, Copy, Debug)]
@@ -64,12 +66,15 @@ pub struct CubeSettings {
     /// Pixels per side of the blocks that share the estimate of light of
     /// two or more bounces (`--late-block`; 1: each pixel its own).
     pub late_block: u32,
+    /// Stratified eye rays per side of a pixel for direct light and the
+    /// sources seen directly (1 to [`MAX_DIRECT_SIDE`]).
+    pub direct_side: u32,
 }
 
 impl CubeSettings {
     /// `bins` with the defaults of frames: world clock, 1 ray per pixel, seed 0, 8 specular bounces, every row.
     pub fn new(bins: TimeBins, blur: f64) -> CubeSettings {
-        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8, rows: ALL_ROWS, late_block: 1 }
+        CubeSettings { bins, clock: Clock::World, blur, spp: 1, seed: 0, max_depth: 8, rows: ALL_ROWS, late_block: 1, direct_side: DIRECT_SIDE }
     }
 }
 
@@ -186,7 +191,7 @@ const BLOCK_STREAMS: u64 = 1 << 62;
 impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// Renders the cube of `settings` (its rows: the cube's height is theirs).
     pub fn render_cube(&self, camera: &Camera, width: u32, height: u32, settings: &CubeSettings, progress: Option<&indicatif::ProgressBar>) -> Cube {
-        let CubeSettings { bins, clock, blur, spp, seed, max_depth, rows, late_block } = *settings;
+        let CubeSettings { bins, clock, blur, spp, seed, max_depth, rows, late_block, .. } = *settings;
         let (y0, y1) = clamp_rows(rows, height);
         let t = bins.count;
         let mut data = vec![0.0f32; width as usize * (y1 - y0) as usize * t * 3];
@@ -271,7 +276,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
     /// when that serves it), then direct light along stratified rays.
     #[allow(clippy::too_many_arguments)]
     fn cube_pixel(&self, camera: &Camera, (x, y): (u32, u32), width: u32, settings: &CubeSettings, block: Option<(&BlockLate, &[Rgb])>, path: &mut EyePath, scratch: &mut Neighbours, acc: &mut [Rgb]) {
-        let CubeSettings { bins, clock, blur, spp, seed, max_depth, .. } = *settings;
+        let CubeSettings { bins, clock, blur, spp, seed, max_depth, direct_side, .. } = *settings;
         let spp = spp.max(1);
         let c = self.estimator.settings.c;
         acc.iter_mut().for_each(|v| *v = [0.0; 3]);
@@ -314,26 +319,29 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
                 self.add_emissions(path, &bins, delay, w_spp, acc);
             }
         }
-        // Direct light and sources seen directly along DIRECT_RAYS
+        // Direct light and sources seen directly along direct_side²
         // stratified rays, each with its share of the sources' cells:
         // the pixel's area is averaged as a box filter would.
         if let Some(d) = &self.direct {
-            let w_d = 1.0 / DIRECT_RAYS as f32;
+            let side = direct_side.clamp(1, MAX_DIRECT_SIDE) as usize;
+            let rays = side * side;
+            let w_d = 1.0 / rays as f32;
             // Which share of the cells each stratum takes, shuffled
             // per pixel (and so per pass): a fixed pairing would tie
             // each part of a source to one part of every pixel, an
             // error at edges that no number of passes averages out.
-            let mut order: [u8; DIRECT_RAYS] = std::array::from_fn(|j| j as u8);
-            for j in (1..DIRECT_RAYS).rev() {
+            let mut order = [0u8; (MAX_DIRECT_SIDE * MAX_DIRECT_SIDE) as usize];
+            order.iter_mut().enumerate().for_each(|(j, o)| *o = j as u8);
+            for j in (1..rays).rev() {
                 order.swap(j, (rng.next_f32() * (j + 1) as f32) as usize % (j + 1));
             }
-            for j in 0..DIRECT_RAYS {
-                let (sx, sy) = ((j % DIRECT_SIDE) as f64, (j / DIRECT_SIDE) as f64);
-                let jx = (sx + rng.next_f32() as f64) / DIRECT_SIDE as f64;
-                let jy = (sy + rng.next_f32() as f64) / DIRECT_SIDE as f64;
+            for j in 0..rays {
+                let (sx, sy) = ((j % side) as f64, (j / side) as f64);
+                let jx = (sx + rng.next_f32() as f64) / side as f64;
+                let jy = (sy + rng.next_f32() as f64) / side as f64;
                 let Some((ray, tmax)) = camera.ray(x + jx, y + jy) else { continue };
                 self.trace_eye(ray, tmax, max_depth, &mut rng, path);
-                let part = Part { index: order[j] as u32, of: DIRECT_RAYS as u32 };
+                let part = Part { index: order[j] as u32, of: rays as u32 };
                 for v in &path.vertices {
                     // The near side, then the far side of a surface that transmits diffusely.
                     for (side, weight) in [(v.ns, v.weight_r), (-v.ns, v.weight_t)] {
