@@ -242,15 +242,13 @@ fn bad_options_are_clear_errors() {
     assert!(t.contains("memory"), "{t}");
 }
 
+/// slowlight with `args` and the Cornell box, its standard streams piped.
+fn piped_on_cornell(args: &[&str]) -> std::process::Child {
+    bin().args(args).arg(cornell()).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
 fn rtrace_steady(map: &Path, point: &str, n: &str) -> f64 {
-    let mut child = bin()
-        .args(["rtrace", "-h", "-I", "-ap", map.to_str().unwrap(), n])
-        .arg(cornell())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = piped_on_cornell(&["rtrace", "-h", "-I", "-ap", map.to_str().unwrap(), n]);
     use std::io::Write;
     child.stdin.take().unwrap().write_all(point.as_bytes()).unwrap();
     let o = child.wait_with_output().unwrap();
@@ -317,27 +315,54 @@ fn exr_mean(path: &Path) -> f64 {
     px.iter().map(|&v| v as f64).sum::<f64>() / px.len() as f64
 }
 
+/// Cube sampling options change the noise, not the light:
+/// `--shadow-samples` (the direct arrivals differ pixel by pixel, the total
+/// does not), and `--direct-side 1`, one stratified eye ray per pixel for
+/// direct light against the default 4 × 4 (each early bin's total agrees,
+/// the sidecar states the rays, out-of-range sides are refused).
 #[test]
-fn cube_shadow_samples_change_the_noise_not_the_light() {
-    // --shadow-samples reaches cubes (16 by default there): the direct
-    // arrivals differ pixel by pixel, the total light does not.
+fn cube_sampling_options_change_the_noise_not_the_light() {
     let dir = tempfile::tempdir().unwrap();
     let map = small_map(dir.path());
     let vf = root().join("examples/cornell/cornell.vf");
     let scene = cornell();
-    let cube = |extra: &[&str], name: &str| {
+    let cube = |extra: &[&str], name: &str, size: &str, times: &str| {
         let npy = dir.path().join(name);
-        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "24", "-y", "24"];
-        args.extend(["--times", "0..6ns:30", "-o", npy.to_str().unwrap()]);
+        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", size, "-y", size];
+        args.extend(["--times", times, "-o", npy.to_str().unwrap()]);
         args.extend(extra);
         let o = run(&args, dir.path());
         assert!(o.status.success(), "{}", text(&o));
-        slowlight::output::npy::read_npy_f32(&npy).unwrap().1
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(npy.with_extension("json")).unwrap()).unwrap();
+        (slowlight::output::npy::read_npy_f32(&npy).unwrap().1, json["direct_light_eye_rays_per_pixel"].as_u64().unwrap())
     };
-    let (a, b) = (cube(&[], "a.npy"), cube(&["--shadow-samples", "1"], "b.npy"));
+    let ((a, _), (b, _)) = (cube(&[], "a.npy", "24", "0..6ns:30"), cube(&["--shadow-samples", "1"], "b.npy", "24", "0..6ns:30"));
     assert_ne!(a, b, "--shadow-samples 1 gave the default cube");
     let (sa, sb): (f64, f64) = (a.iter().map(|&v| v as f64).sum(), b.iter().map(|&v| v as f64).sum());
     assert!(sa > 0.0 && (sb / sa - 1.0).abs() < 0.05, "total {sb:.4e} vs {sa:.4e}");
+
+    // Totals per bin of 1 ns over a 48² image.
+    let per_bin = |data: &[f32]| -> Vec<f64> { (0..4).map(|b| data.chunks(12).map(|px| (px[3 * b] + px[3 * b + 1] + px[3 * b + 2]) as f64).sum()).collect() };
+    let (four, rays4) = cube(&[], "four.npy", "48", "0..4ns:4");
+    let (one, rays1) = cube(&["--direct-side", "1"], "one.npy", "48", "0..4ns:4");
+    assert_eq!((rays4, rays1), (16, 1));
+    let (four, one) = (per_bin(&four), per_bin(&one));
+    // From 1 ns: light on the surfaces, not the lamp itself, which covers a
+    // few pixels and is all silhouette.
+    let total: f64 = four[1..].iter().sum();
+    assert!(total > 0.0);
+    for b in 1..4 {
+        // Bins holding at least a tenth of that light: within 3 %.
+        if four[b] > 0.1 * total {
+            assert!((one[b] / four[b] - 1.0).abs() < 0.03, "bin {b}: {} against {}", one[b], four[b]);
+        }
+    }
+    for bad in ["0", "9"] {
+        let o = run(&["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "--times", "0..4ns:4", "--direct-side", bad, "-o", "x.npy"], dir.path());
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("--direct-side"), "{}", text(&o));
+        assert!(!dir.path().join("x.npy").exists());
+    }
 }
 
 #[test]
@@ -361,50 +386,6 @@ fn a_cube_of_data_alone_is_the_cube_written_beside_pictures() {
     let read = |f: &str| std::fs::read(dir.path().join(f)).unwrap();
     assert!(read("sheet.png").len() > 1000);
     assert_eq!(read("alone.npy"), read("beside.npy"));
-}
-
-/// One stratified eye ray per pixel for direct light (`--direct-side 1`)
-/// estimates the same light as the default 4 × 4: the image's total in
-/// each early bin (direct light and its first bounce) agrees, the sidecar
-/// states the rays, and out-of-range sides are refused.
-#[test]
-fn direct_side_changes_the_sampling_not_the_light() {
-    let dir = tempfile::tempdir().unwrap();
-    let map = small_map(dir.path());
-    let vf = root().join("examples/cornell/cornell.vf");
-    let scene = cornell();
-    let cube = |out: &str, side: Option<&str>| {
-        let mut args = vec!["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "-x", "48", "-y", "48", "--times", "0..4ns:4", "-o", out];
-        if let Some(s) = side {
-            args.extend(["--direct-side", s]);
-        }
-        let o = run(&args, dir.path());
-        assert!(o.status.success(), "{}", text(&o));
-        let (shape, data) = slowlight::output::npy::read_npy_f32(&dir.path().join(out)).unwrap();
-        assert_eq!(shape, vec![48, 48, 4, 3]);
-        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join(out.replace(".npy", ".json"))).unwrap()).unwrap();
-        let per_bin: Vec<f64> = (0..4).map(|b| data.chunks(12).map(|px| (px[3 * b] + px[3 * b + 1] + px[3 * b + 2]) as f64).sum()).collect();
-        (per_bin, json["direct_light_eye_rays_per_pixel"].as_u64().unwrap())
-    };
-    let (four, rays4) = cube("four.npy", None);
-    let (one, rays1) = cube("one.npy", Some("1"));
-    assert_eq!((rays4, rays1), (16, 1));
-    // From 1 ns (bins 1..4): light on the surfaces, not the lamp itself,
-    // which covers a few pixels and is all silhouette.
-    let total: f64 = four[1..].iter().sum();
-    assert!(total > 0.0);
-    for b in 1..4 {
-        // Bins holding at least a tenth of that light: within 3 %.
-        if four[b] > 0.1 * total {
-            assert!((one[b] / four[b] - 1.0).abs() < 0.03, "bin {b}: {} against {}", one[b], four[b]);
-        }
-    }
-    for bad in ["0", "9"] {
-        let o = run(&["render", map.to_str().unwrap(), scene.to_str().unwrap(), "-vf", vf.to_str().unwrap(), "--times", "0..4ns:4", "--direct-side", bad, "-o", "x.npy"], dir.path());
-        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-        assert!(text(&o).contains("--direct-side"), "{}", text(&o));
-        assert!(!dir.path().join("x.npy").exists());
-    }
 }
 
 #[test]
@@ -721,14 +702,7 @@ fn radiance_form_commands_list_their_options_on_help() {
 
 /// `rtrace` with `chunks` written to its input one after the other, a pause between them.
 fn rtrace_fed(threads: &str, map: &Path, chunks: &[&str]) -> Output {
-    let mut child = bin()
-        .args(["--threads", threads, "rtrace", "-h", "-I", "-ab", "1", "-ad", "64", "-ap", map.to_str().unwrap(), "50"])
-        .arg(cornell())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = piped_on_cornell(&["--threads", threads, "rtrace", "-h", "-I", "-ab", "1", "-ad", "64", "-ap", map.to_str().unwrap(), "50"]);
     use std::io::Write;
     let mut input = child.stdin.take().unwrap();
     for c in chunks {
