@@ -335,13 +335,13 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             for j in (1..rays).rev() {
                 order.swap(j, (rng.next_f32() * (j + 1) as f32) as usize % (j + 1));
             }
-            for j in 0..rays {
+            for (j, &cells) in order[..rays].iter().enumerate() {
                 let (sx, sy) = ((j % side) as f64, (j / side) as f64);
                 let jx = (sx + rng.next_f32() as f64) / side as f64;
                 let jy = (sy + rng.next_f32() as f64) / side as f64;
                 let Some((ray, tmax)) = camera.ray(x + jx, y + jy) else { continue };
                 self.trace_eye(ray, tmax, max_depth, &mut rng, path);
-                let part = Part { index: order[j] as u32, of: rays as u32 };
+                let part = Part { index: cells as u32, of: rays as u32 };
                 for v in &path.vertices {
                     // The near side, then the far side of a surface that transmits diffusely.
                     for (side, weight) in [(v.ns, v.weight_r), (-v.ns, v.weight_t)] {
