@@ -203,13 +203,13 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         timed.extend(scratch.iter().map(|(d2, i)| {
             let p = &photons[i as usize];
             // The photon's front where it meets x, not where it landed.
-            let tp = ((p.s() + p.lead(q.x)) as f64 * inv_c + q.delay).max(0.0) as f32;
-            (u64::from(tp.to_bits()) << 32 | u64::from(i), d2)
+            let tp = (p.s() + p.lead(q.x)) as f64 * inv_c + q.delay;
+            (u64::from((tp.max(0.0) as f32).to_bits()) << 32 | u64::from(i), d2, tp)
         }));
         if widen {
             timed.sort_unstable_by_key(|e| e.0);
         }
-        let time = |e: &(u64, f32)| f32::from_bits((e.0 >> 32) as u32) as f64;
+        let time = |e: &(u64, f32, f64)| f32::from_bits((e.0 >> 32) as u32) as f64;
         let m = timed.len();
         let k = m.div_ceil(4).clamp(1, m.saturating_sub(1).max(1));
         // Equal arrivals would give zero widths; none below this.
@@ -217,10 +217,9 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let (lo, hi) = window.map_or((t, t), |w| w.support());
         let mut sum = [0.0f64; 3];
         for (j, e) in timed.iter().enumerate() {
-            let (i, d2) = (e.0 as u32, e.1);
+            let (i, d2, tp) = (e.0 as u32, e.1, e.2);
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
-            let tp = (p.s() + p.lead(q.x)) as f64 * inv_c + q.delay;
             let blur = box_half_width(p, q.blur, flight);
             // Widened boxes reach back no further than the ⌈N/4⌉-th earlier
             // arrival: none starts before the neighbourhood's first light.

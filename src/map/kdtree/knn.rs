@@ -25,8 +25,8 @@ pub struct Neighbours {
     pub(super) hints: [Option<Hint>; 3],
     /// Scratch of the binned estimates (their spread photons' running sums).
     pub(crate) spread: Vec<[f32; 3]>,
-    /// Scratch of the single-time estimates: (arrival time bits << 32 | index, dist²).
-    pub(crate) timed: Vec<(u64, f32)>,
+    /// Scratch of the single-time estimates: (arrival time bits << 32 | index, dist², arrival time in s).
+    pub(crate) timed: Vec<(u64, f32, f64)>,
 }
 
 /// A previous spatial query: its point, N-th distance and settings.
