@@ -198,18 +198,19 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         // least as wide as the gap to its ⌈N/4⌉-th neighbour in time on either
         // side; the cumulative windows need no widening, and stay causal.
         let widen = quantity == Quantity::Density;
-        let mut timed = std::mem::take(&mut scratch.timed);
-        timed.clear();
-        timed.extend(scratch.iter().map(|(d2, i)| {
+        let (mut timed, mut arrivals) = (std::mem::take(&mut scratch.timed), std::mem::take(&mut scratch.arrivals));
+        arrivals.clear();
+        arrivals.extend(scratch.iter().map(|(d2, i)| {
             let p = &photons[i as usize];
             // The photon's front where it meets x, not where it landed.
-            let tp = (p.s() + p.lead(q.x)) as f64 * inv_c + q.delay;
-            (u64::from((tp.max(0.0) as f32).to_bits()) << 32 | u64::from(i), d2, tp)
+            ((p.s() + p.lead(q.x)) as f64 * inv_c + q.delay, i, d2)
         }));
+        timed.clear();
+        timed.extend(arrivals.iter().enumerate().map(|(j, a)| u64::from((a.0.max(0.0) as f32).to_bits()) << 32 | j as u64));
         if widen {
-            timed.sort_unstable_by_key(|e| e.0);
+            timed.sort_unstable();
         }
-        let time = |e: &(u64, f32, f64)| f32::from_bits((e.0 >> 32) as u32) as f64;
+        let time = |e: &u64| f32::from_bits((e >> 32) as u32) as f64;
         let m = timed.len();
         let k = m.div_ceil(4).clamp(1, m.saturating_sub(1).max(1));
         // Equal arrivals would give zero widths; none below this.
@@ -217,7 +218,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
         let (lo, hi) = window.map_or((t, t), |w| w.support());
         let mut sum = [0.0f64; 3];
         for (j, e) in timed.iter().enumerate() {
-            let (i, d2, tp) = (e.0 as u32, e.1, e.2);
+            let (tp, i, d2) = arrivals[*e as u32 as usize];
             let p = &photons[i as usize];
             let flight = p.s() as f64 * inv_c;
             let blur = box_half_width(p, q.blur, flight);
@@ -257,7 +258,7 @@ impl<S: AsRef<[Photon]> + Sync> Estimator<'_, S> {
                 sum[c] += kern * f[c] as f64;
             }
         }
-        scratch.timed = timed;
+        (scratch.timed, scratch.arrivals) = (timed, arrivals);
         [0, 1, 2].map(|c| (sum[c] as f32) * norm * q.weight[c])
     }
 }

@@ -25,8 +25,11 @@ pub struct Neighbours {
     pub(super) hints: [Option<Hint>; 3],
     /// Scratch of the binned estimates (their spread photons' running sums).
     pub(crate) spread: Vec<[f32; 3]>,
-    /// Scratch of the single-time estimates: (arrival time bits << 32 | index, dist², arrival time in s).
-    pub(crate) timed: Vec<(u64, f32, f64)>,
+    /// Scratch of the single-time estimates: the neighbours' sort keys
+    /// (arrival time bits << 32 | position in `arrivals`) and, per
+    /// neighbour, (arrival time in s, photon index, dist²).
+    pub(crate) timed: Vec<u64>,
+    pub(crate) arrivals: Vec<(f64, u32, f32)>,
 }
 
 /// A previous spatial query: its point, N-th distance and settings.
@@ -46,6 +49,7 @@ impl Neighbours {
             hints: [None; 3],
             spread: Vec::new(),
             timed: Vec::new(),
+            arrivals: Vec::new(),
         }
     }
 
