@@ -49,11 +49,15 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
                 f: |i, d2| out.heap.push((d2, i)),
             };
             self.spatial_search(bounces, &q, &mut v);
-            if out.heap.len() >= k {
-                let h = &mut out.heap;
+            let h = &mut out.heap;
+            if h.len() >= k {
                 h.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
                 h.truncate(k);
                 h.swap(0, k - 1); // `max_dist2` reads the farthest at the root
+            } else if let Some(far) = (0..h.len()).max_by(|&a, &b| h[a].0.total_cmp(&h[b].0)) {
+                // Fewer than k, in visiting order: the farthest to the root too,
+                // as the heap of a search without a hint has it.
+                h.swap(0, far);
             }
             if out.len() == k || r2 >= max_dist2 {
                 remember(out);
@@ -99,6 +103,8 @@ mod tests {
                     .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
                 want.truncate(k);
                 prop_assert_eq!(sorted(out.iter().map(|e| e.0).collect()), want);
+                // The farthest found at the root, hint or not (frames take it as an estimate's reach).
+                prop_assert_eq!(out.max_dist2(), out.iter().map(|e| e.0).fold(0.0, f32::max));
             }
         }
     }
