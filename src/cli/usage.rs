@@ -35,7 +35,9 @@ Usage: slowlight rpict -ap MAP.tpm N [T] [view] [options] SCENE.rad... > frame.h
 
 pub const RTRACE: &str = "\
 Radiance's rtrace from a transient photon map: reads `x y z dx dy dz` lines on stdin and
-prints one value per line (R G B).
+prints one value per line (R G B), in input order. The lines already waiting (up to
+1024) are computed together on all threads, each with its own random stream, so the
+values do not depend on the thread count; a lone line is answered at once.
 
 Usage: slowlight rtrace [-h] [-I] -ap MAP.tpm N [T] [options] SCENE.rad... < points.txt
 

@@ -328,9 +328,9 @@ impl Passes {
     /// of the whole list).
     pub fn values(&self, inputs: &[(Vec3, Vec3)], first: u64, cfg: &EstimateConfig, time: Option<f64>, kind: PointKind) -> anyhow::Result<Vec<Rgb>> {
         let mut sum = vec![[0.0f64; 3]; inputs.len()];
+        let indexed: Vec<(u64, Vec3, Vec3)> = inputs.iter().enumerate().map(|(i, &(p, d))| (first + i as u64, p, d)).collect();
         self.each(|pass, r| {
             let t = r.points(&self.config(cfg, pass), time, kind)?;
-            let indexed: Vec<(u64, Vec3, Vec3)> = inputs.iter().enumerate().map(|(i, &(p, d))| (first + i as u64, p, d)).collect();
             for (s, v) in sum.iter_mut().zip(t.values(&indexed)) {
                 (0..3).for_each(|c| s[c] += v[c] as f64);
             }

@@ -331,7 +331,7 @@ impl<S: AsRef<[Photon]> + Sync> RenderContext<'_, S> {
             // each part of a source to one part of every pixel, an
             // error at edges that no number of passes averages out.
             let mut order = [0u8; (MAX_DIRECT_SIDE * MAX_DIRECT_SIDE) as usize];
-            order.iter_mut().enumerate().for_each(|(j, o)| *o = j as u8);
+            order[..rays].iter_mut().enumerate().for_each(|(j, o)| *o = j as u8);
             for j in (1..rays).rev() {
                 order.swap(j, (rng.next_f32() * (j + 1) as f32) as usize % (j + 1));
             }
