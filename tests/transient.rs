@@ -6,6 +6,7 @@ use glam::Vec3;
 use slowlight::base::TimeBins;
 use slowlight::geometry::Backend;
 use slowlight::map::build::MapSettings;
+use slowlight::map::kdtree::IndirectSearch;
 use slowlight::map::PhotonMap;
 use slowlight::pipeline::{CubeConfig, EstimateConfig, FrameConfig, QuantityKind, Renderer, World};
 use slowlight::render::camera::Camera;
@@ -228,4 +229,47 @@ fn late_light_shared_by_blocks_agrees_with_each_pixels_own() {
         }
     }
     assert!(checked > 1000, "only {checked} bins before arrival");
+}
+
+#[test]
+fn a_frame_and_a_cube_each_build_one_index_of_indirect_light() {
+    // Frames search all indirect photons in one part of the 3D index, cubes
+    // by bounce (one, and two or more); each command holds one of the two,
+    // 16 B per indirect photon (direct light is by shadow rays here), and
+    // the photons found are the same either way.
+    let world = Arc::new(World::load(&[cornell().join("cornell.rad")], &Default::default(), Backend::Bvh).unwrap());
+    let map = Arc::new(PhotonMap::build(&world, &MapSettings::new(100_000, C_MM)).unwrap());
+    let indirect = map.tree.photons().iter().filter(|p| p.bounce() >= 1).count();
+    let bins = TimeBins::new(0.0, 10e-9, 20).unwrap();
+    let cube_cfg = CubeConfig { estimate: EstimateConfig { n: 50, ..EstimateConfig::default() }, ..CubeConfig::new(view(), 24, 24, bins) };
+    let frame_cfg = FrameConfig { time: Some(3e-9), estimate: config(QuantityKind::Density), ..FrameConfig::new(view(), 24, 24) };
+
+    let cube_first = Renderer::new(world.clone(), Arc::new(PhotonMap::build(&world, &MapSettings::new(100_000, C_MM)).unwrap()));
+    let cube = cube_first.cube(&cube_cfg).unwrap();
+    assert!(cube_cfg.pictures, "the cube chooses an exposure by a steady frame");
+    assert_eq!(cube_first.map().tree.spatial_index_bytes(), 16 * indirect);
+
+    let r = Renderer::new(world.clone(), map.clone());
+    let frame = r.frame(&frame_cfg).unwrap();
+    assert_eq!(r.map().tree.spatial_index_bytes(), 16 * indirect);
+    // Both ways in one process: the indirect photons twice.
+    assert!(r.cube(&cube_cfg).unwrap().cube.data == cube.cube.data);
+    assert_eq!(r.map().tree.spatial_index_bytes(), 32 * indirect);
+
+    // A frame from a frame's context and from a cube's (searching by bounce).
+    let est = config(QuantityKind::Density);
+    let camera = Camera::new(&view(), 24, 24).unwrap();
+    let render = |(ctx, res): (slowlight::render::frame::RenderContext<'_, _>, slowlight::pipeline::Resolved)| {
+        let settings = slowlight::render::frame::FrameSettings { quantity: res.quantity, clock: res.clock, time: 3e-9, blur: res.blur, ..Default::default() };
+        ctx.render(&camera, 24, 24, &settings, None)
+    };
+    let together = render(r.context(&est, Some(3e-9), 16).unwrap());
+    let by_bounce = render(r.context_searching(&est, Some(3e-9), 16, IndirectSearch::ByBounce).unwrap());
+    let max = together.iter().flatten().fold(0.0f32, |m, v| m.max(*v));
+    assert!(max > 0.0 && frame.pixels.iter().flatten().any(|v| *v > 0.0));
+    for (a, b) in together.iter().zip(&by_bounce) {
+        for c in 0..3 {
+            assert!((a[c] - b[c]).abs() <= 1e-5 * max, "{a:?} vs {b:?}");
+        }
+    }
 }

@@ -54,7 +54,7 @@
 //! are first moved onto the surface behind them (`render::frame`); a
 //! probe of a map without its scene looks up at the points as given.
 
-use super::kdtree::{Budget, Metric, Neighbours, PhotonTree};
+use super::kdtree::{Budget, IndirectSearch, Metric, Neighbours, PhotonTree};
 use super::walls::Walls;
 use super::window::TimeQuery;
 use crate::base::photon::Photon;
@@ -259,18 +259,28 @@ pub struct Estimator<'a, S: AsRef<[Photon]>> {
     pub filter: PhotonFilter,
     /// The scene, where lookups look for walls across their disc ([`Walls`]).
     pub walls: Option<&'a dyn Intersector>,
+    /// How its searches for all indirect light read the 3D index.
+    pub indirect: IndirectSearch,
 }
 
 impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
         // The 3D index's parts are built by the first query that needs them:
         // steady and binned estimates search different parts.
-        Estimator { tree, settings, filter, walls: None }
+        Estimator { tree, settings, filter, walls: None, indirect: IndirectSearch::Together }
     }
 
     /// The same estimator, with lookups clipped by the walls of `scene`.
     pub fn with_walls(self, scene: &'a dyn Intersector) -> Self {
         Estimator { walls: Some(scene), ..self }
+    }
+
+    /// The same estimator, searching all indirect light as `indirect` says.
+    /// Cubes and probes search it by bounce, as their binned estimates with a
+    /// late part do, so that they (and the steady frame that sets a cube's
+    /// exposure) build those parts only. The photons found are the same.
+    pub fn searching(self, indirect: IndirectSearch) -> Self {
+        Estimator { indirect, ..self }
     }
 
     /// The estimate at `x` with unit normal `n` (facing the side light is
@@ -340,7 +350,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
         let on = OnSurface::new(x, n);
         let budget = Budget { k, max_dist2: st.max_radius * st.max_radius };
         let base = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && on.holds(p) && self.filter.accepts(p);
-        self.tree.knn_spatial(x, bounces, budget, base, scratch);
+        self.tree.knn_spatial(x, bounces, self.indirect, budget, base, scratch);
         let mut walls = Walls::NONE;
         if let Some(scene) = self.walls {
             let mut r = self.radius2(scratch)?.0.sqrt();
@@ -350,7 +360,7 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
                     break;
                 }
                 walls = found;
-                self.tree.knn_spatial(x, bounces, budget, |p: &Photon| base(p) && walls.keeps(p.pos()), scratch);
+                self.tree.knn_spatial(x, bounces, self.indirect, budget, |p: &Photon| base(p) && walls.keeps(p.pos()), scratch);
                 let grown = self.radius2(scratch)?.0.sqrt();
                 if grown <= r {
                     break;

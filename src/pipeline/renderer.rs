@@ -20,7 +20,7 @@ use crate::base::TimeBins;
 use crate::geometry::Ray;
 use crate::map::estimate::{Estimator, MapStats, PhotonFilter, Quantity};
 use crate::map::file::{MappedPhotons, PhotonMap};
-use crate::map::kdtree::Neighbours;
+use crate::map::kdtree::{IndirectSearch, Neighbours};
 use crate::output::tonemap::auto_exposure;
 use crate::output::ImageMeta;
 use crate::photons::emitter::Emitters;
@@ -259,7 +259,22 @@ impl Renderer {
     /// Resolves `cfg` for an estimate at `time` and decides on shadow rays:
     /// the render context with `shadow_samples` per source where they apply.
     pub fn context(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
+        self.context_searching(cfg, time, shadow_samples, IndirectSearch::Together)
+    }
+
+    /// The context a cube renders with (steady `cfg`, resolved for no
+    /// time): its estimators search indirect light by bounce, as its binned
+    /// estimates with a late part do, and so does the frame that sets its
+    /// exposure.
+    pub fn cube_context(&self, cfg: &EstimateConfig, shadow_samples: u32) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
+        self.context_searching(cfg, None, shadow_samples, IndirectSearch::ByBounce)
+    }
+
+    /// [`Renderer::context`] whose estimators search all indirect light as
+    /// `indirect` says.
+    pub fn context_searching(&self, cfg: &EstimateConfig, time: Option<f64>, shadow_samples: u32, indirect: IndirectSearch) -> anyhow::Result<(RenderContext<'_, MappedPhotons>, Resolved)> {
         let (world, emitters) = self.need_world()?;
+        let estimator = |filter: PhotonFilter, settings| Estimator::new(&self.map.tree, settings, filter).with_walls(world.accel.as_ref()).searching(indirect);
         let mut r = self.resolve(cfg, time)?;
         let sources = cfg.shadow_direct(&mut r, &self.map, emitters)?;
         let direct = sources.as_ref().map(|s| self.direct_light(s, shadow_samples).map(|d| d.with_pilots(cfg.shadow_pilots))).transpose()?;
@@ -267,7 +282,7 @@ impl Renderer {
         let gather = if r.gather > 0 {
             let direct_photons = sources.is_none() && r.filter.bounce_parts().0;
             let caustic = (world.shading.focuses_light() && r.filter.bounce_parts().1)
-                .then(|| Estimator::new(&self.map.tree, r.settings.clone(), PhotonFilter { caustic: true, ..r.filter.clone() }).with_walls(world.accel.as_ref()));
+                .then(|| estimator(PhotonFilter { caustic: true, ..r.filter.clone() }, r.settings.clone()));
             let direct = sources.as_ref().map(|s| self.direct_light(s, 1).map(|d| d.point_weighted().seen_from(RayKind::Indirect))).transpose()?;
             Some(Gather { rays: r.gather, direct, direct_photons, caustic })
         } else {
@@ -277,7 +292,7 @@ impl Renderer {
             scene: &world.scene,
             shading: &world.shading,
             accel: world.accel.as_ref(),
-            estimator: Estimator::new(&self.map.tree, r.settings.clone(), r.filter.clone()).with_walls(world.accel.as_ref()),
+            estimator: estimator(r.filter.clone(), r.settings.clone()),
             direct,
             gather,
         };
@@ -357,7 +372,7 @@ impl Renderer {
         let rows = clamp_rows(cfg.rows, cfg.height);
         let steady = cfg.estimate.as_steady();
         let camera = Camera::new(&cfg.view, cfg.width, cfg.height)?;
-        let (ctx, resolved) = self.context(&steady, None, cfg.shadow_samples.max(1))?;
+        let (ctx, resolved) = self.cube_context(&steady, cfg.shadow_samples.max(1))?;
         let clock = cfg.estimate.clock;
         let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, late_block: cfg.late_block, direct_side: cfg.direct_side, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering cube"));

@@ -46,7 +46,7 @@ pub(super) fn bench_cube(a: CubeBenchArgs) -> anyhow::Result<()> {
     let (_, frame_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| renderer.frame(&job)))?;
     // The cube's own operation: one 3D gather per pixel binned, direct light from photons, plain bins.
     let steady = EstimateConfig { direct: DirectMode::Photons, ..estimate.as_steady() };
-    let (ctx, _) = renderer.context(&steady, None, 0)?;
+    let (ctx, _) = renderer.cube_context(&steady, 0)?;
     let bins = crate::base::TimeBins::new(0.0, 15e-9, a.bins).map_err(anyhow::Error::msg)?;
     let settings = CubeSettings::new(bins, 0.0);
     let (_, cube_s, _) = best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| Ok(ctx.render_cube(&camera, w, h, &settings, None))))?;

@@ -111,7 +111,7 @@ pub(super) fn bench_gather(a: GatherBenchArgs) -> anyhow::Result<()> {
     let mut cube_s = [0.0; 2];
     for (k, rays) in [0, a.cube_gather].into_iter().enumerate() {
         let est = EstimateConfig { n: a.n, gather: Some(rays), ..EstimateConfig::default() }.as_steady();
-        let (ctx, _) = renderer.context(&est, None, crate::pipeline::renderer::CUBE_SHADOW_SAMPLES)?;
+        let (ctx, _) = renderer.cube_context(&est, crate::pipeline::renderer::CUBE_SHADOW_SAMPLES)?;
         cube_s[k] = best_of(a.repeat, |t: &(_, f64, _)| t.1, || timed(|| Ok(ctx.render_cube(&camera, w, h, &settings, None))))?.1;
     }
     println!("{:<58} {:>9.3}", format!("cube {w}x{h}x100, N={}, no gather", a.n), cube_s[0]);

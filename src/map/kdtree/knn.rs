@@ -218,7 +218,7 @@ mod tests {
             let mut out = Neighbours::with_capacity(4);
             tree.knn(Vec3::new(q[0], q[1], q[2]), q[3], Metric { s_weight: w }, Budget { k, max_dist2: r2 }, &ok, &mut out);
             // w = 0 went through the spatial index.
-            prop_assert_eq!(tree.spatial[1].get().is_some(), w == 0.0 && k > 0);
+            prop_assert_eq!(tree.spatial[3].get().is_some(), w == 0.0 && k > 0);
             let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
                 .map(|p| ref_dist2(p, q, w)).filter(|&d| d <= r2).collect());
             want.truncate(k);

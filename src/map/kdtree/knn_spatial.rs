@@ -4,7 +4,7 @@
 
 use super::knn::{Budget, Hint, Knn, Neighbours};
 use super::within::Within;
-use super::{PhotonTree, Query};
+use super::{IndirectSearch, PhotonTree, Query};
 use crate::base::photon::Photon;
 use glam::Vec3;
 
@@ -12,11 +12,13 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// The `k` nearest photons in 3D with `dist² <= max_dist2` and
     /// `accept(photon)`, where `accept` takes only bounce counts in the
     /// inclusive range `bounces` (a promise that lets the search skip the
-    /// direct or the indirect photons altogether).
+    /// direct or the indirect photons altogether), over the index parts
+    /// `indirect` chooses.
     pub fn knn_spatial(
         &self,
         x: Vec3,
         bounces: (u8, u8),
+        indirect: IndirectSearch,
         budget: Budget,
         accept: impl Fn(&Photon) -> bool,
         out: &mut Neighbours,
@@ -48,7 +50,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
                 accept: &accept,
                 f: |i, d2| out.heap.push((d2, i)),
             };
-            self.spatial_search(bounces, &q, &mut v);
+            self.spatial_search(bounces, indirect, &q, &mut v);
             let h = &mut out.heap;
             if h.len() >= k {
                 h.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
@@ -70,7 +72,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
             max_dist2,
             accept: &accept,
         };
-        self.spatial_search(bounces, &q, &mut v);
+        self.spatial_search(bounces, indirect, &q, &mut v);
         remember(out);
     }
 }
@@ -90,6 +92,7 @@ mod tests {
             bounces in prop::sample::select(vec![(0u8, 0u8), (1, u8::MAX), (0, u8::MAX), (2, 2)]),
             step in [-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0],
             kind in 0u8..3,
+            indirect in prop::sample::select(vec![IndirectSearch::Together, IndirectSearch::ByBounce]),
         ) {
             let tree = PhotonTree::build(ps);
             let mut out = Neighbours::with_capacity(4);
@@ -98,7 +101,7 @@ mod tests {
             for q in [q, [q[0] + step[0], q[1] + step[1], q[2] + step[2], q[3]]] {
                 let f = filter(kind, q);
                 let ok = |p: &Photon| (bounces.0..=bounces.1).contains(&p.bounce()) && f(p);
-                tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, Budget { k, max_dist2: r2 }, ok, &mut out);
+                tree.knn_spatial(Vec3::new(q[0], q[1], q[2]), bounces, indirect, Budget { k, max_dist2: r2 }, ok, &mut out);
                 let mut want = sorted(tree.photons().iter().filter(|p| ok(p))
                     .map(|p| ref_dist2(p, q, 0.0)).filter(|&d| d <= r2).collect());
                 want.truncate(k);

@@ -72,7 +72,7 @@ mod within;
 
 pub use construction::{bounds_and_s_weight, build_range_within, normalising_s_weight};
 pub use knn::{Budget, Neighbours};
-pub use spatial_index::{SpatialIndex, SPATIAL_INDEX_BYTES};
+pub use spatial_index::{IndirectSearch, SpatialIndex, SPATIAL_INDEX_BYTES};
 
 use crate::base::photon::Photon;
 use glam::Vec3;
@@ -129,7 +129,7 @@ impl Metric {
 pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
     photons: S,
     /// The spatial index's parts, by bounce class (see `spatial_index.rs`).
-    spatial: [OnceLock<SpatialIndex>; 3],
+    spatial: [OnceLock<SpatialIndex>; 4],
     /// Set for a map queried in place block by block.
     paging: Option<Paging>,
 }
@@ -189,7 +189,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         if q.use_s {
             self.tree_search(q, v);
         } else {
-            self.spatial_search((0, u8::MAX), q, v);
+            self.spatial_search((0, u8::MAX), IndirectSearch::Together, q, v);
         }
     }
 }

@@ -4,6 +4,7 @@
 
 use super::{search, Layout, PhotonTree, Query, Visitor, LEAF_SCAN, PAR_BUILD_MIN};
 use crate::base::photon::Photon;
+use std::cmp::Ordering;
 
 /// A balanced 3D kd-tree over photon indices for spatial-only queries,
 /// 16 bytes per photon: entry `j` of the implicit layout (same as the photon
@@ -12,12 +13,15 @@ use crate::base::photon::Photon;
 /// Subranges of at most 16 entries are left unsplit, sorted by index for
 /// memory locality.
 ///
-/// The index comes in three parts, each built on first use: the direct
-/// photons (bounce 0), those of one bounce, and those of two or more. A
-/// query searches the parts that hold its bounces, so frames whose direct
-/// light comes from shadow rays, and the estimators that give direct,
-/// one-bounce and later light a neighbourhood each, never visit (or index)
-/// the photons they would reject.
+/// The index comes in parts, each built on first use: the direct photons
+/// (bounce 0), and the indirect ones either in one part or in two (one
+/// bounce, and two or more), as the query's [`IndirectSearch`] says. A query
+/// searches the parts that hold its bounces, so frames whose direct light
+/// comes from shadow rays, and the estimators that give direct, one-bounce
+/// and later light a neighbourhood each, never visit (or index) the photons
+/// they would reject. A process that uses one way of searching indirect
+/// light holds at most 16 bytes per photon; one that uses both (a frame and
+/// a cube from one `Renderer`) holds 16 more per indirect photon.
 #[derive(Clone, Debug)]
 pub struct SpatialIndex {
     nodes: Vec<Entry>,
@@ -38,17 +42,22 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
     /// (parallel, O(n log n), 16 bytes per photon; the result does not
     /// depend on the thread count). `None` above 2^30 photons, where those
     /// queries fall back to the 4D tree.
-    pub fn spatial_index(&self, bounces: (u8, u8)) -> Option<[Option<&SpatialIndex>; 3]> {
+    pub fn spatial_index(&self, bounces: (u8, u8), indirect: IndirectSearch) -> Option<[Option<&SpatialIndex>; 3]> {
         let p = self.photons();
         if p.len() > INDEX_MASK as usize + 1 || self.paging.is_some() {
             return None;
         }
-        Some(Part::for_bounces(bounces).map(|part| part.map(|part| self.spatial[part as usize].get_or_init(|| SpatialIndex::build(p, part)))))
+        Some(Part::for_bounces(bounces, indirect).map(|part| part.map(|part| self.spatial[part as usize].get_or_init(|| SpatialIndex::build(p, part)))))
+    }
+
+    /// Bytes held by the parts of the 3D index built so far.
+    pub fn spatial_index_bytes(&self) -> usize {
+        self.spatial.iter().filter_map(|part| part.get()).map(SpatialIndex::memory_bytes).sum()
     }
 
     /// A spatial-only search over the index parts for `bounces`.
-    pub(super) fn spatial_search(&self, bounces: (u8, u8), q: &Query, v: &mut impl Visitor) {
-        match self.spatial_index(bounces) {
+    pub(super) fn spatial_search(&self, bounces: (u8, u8), indirect: IndirectSearch, q: &Query, v: &mut impl Visitor) {
+        match self.spatial_index(bounces, indirect) {
             Some(parts) => {
                 for index in parts.into_iter().flatten() {
                     search(&IndexLayout { photons: self.photons(), nodes: &index.nodes }, q, v);
@@ -110,7 +119,9 @@ impl SpatialIndex {
             .iter()
             .enumerate()
             .filter(|(_, p)| part.holds(p.bounce()))
-            .map(|(i, p)| Entry { x: p.pos().to_array(), node: i as u32 })
+            // A NaN position (a damaged map) is never within reach; as +∞ it
+            // keeps the selection's `<` a total order.
+            .map(|(i, p)| Entry { x: p.pos().to_array().map(|v| if v.is_nan() { f32::INFINITY } else { v }), node: i as u32 })
             .collect();
         let depth = rayon::current_num_threads()
             .next_power_of_two()
@@ -125,12 +136,26 @@ impl SpatialIndex {
     }
 }
 
+/// How a search for all indirect light (bounces 1 and up) reads the index.
+/// Either way it finds the same photons; the choice is the estimator's, so
+/// that one command builds one set of parts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IndirectSearch {
+    /// One part of all indirect photons: one tree to descend (frames, points).
+    #[default]
+    Together,
+    /// The one-bounce and the later parts, which binned estimates with a
+    /// late part search apart (cubes, probes, and their steady frames).
+    ByBounce,
+}
+
 /// A part of the spatial index: the photons of one bounce class.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Part {
     Direct = 0,
     OneBounce = 1,
     Late = 2,
+    Indirect = 3,
 }
 
 impl Part {
@@ -139,12 +164,16 @@ impl Part {
             Part::Direct => bounce == 0,
             Part::OneBounce => bounce == 1,
             Part::Late => bounce >= 2,
+            Part::Indirect => bounce >= 1,
         }
     }
 
     /// The parts holding bounce counts in `bounces` (inclusive).
-    pub(super) fn for_bounces((lo, hi): (u8, u8)) -> [Option<Part>; 3] {
+    pub(super) fn for_bounces((lo, hi): (u8, u8), indirect: IndirectSearch) -> [Option<Part>; 3] {
         let has = |a: u8, b: u8| lo <= b && a <= hi;
+        if indirect == IndirectSearch::Together && lo <= 1 && hi == u8::MAX {
+            return [has(0, 0).then_some(Part::Direct), Some(Part::Indirect), None];
+        }
         [has(0, 0).then_some(Part::Direct), has(1, 1).then_some(Part::OneBounce), has(2, u8::MAX).then_some(Part::Late)]
     }
 }
@@ -191,7 +220,17 @@ fn build_index(nodes: &mut [Entry], fork_depth: u32) {
     let e: [f32; 3] = std::array::from_fn(|a| hi[a] - lo[a]);
     let axis = (1..3).fold(0, |best, a| if e[a] > e[best] { a } else { best });
     let mid = nodes.len() / 2;
-    nodes.select_nth_unstable_by(mid, |a, b| a.x[axis].total_cmp(&b.x[axis]));
+    // Plain `<` per axis: positions are not NaN (see `build`), and `total_cmp`'s bit
+    // twiddling per compare (with the axis read at run time) was a fifth of
+    // the build. Selection only asks "less?", so ties need no Equal.
+    fn select<const A: usize>(nodes: &mut [Entry], mid: usize) {
+        nodes.select_nth_unstable_by(mid, |a, b| if a.x[A] < b.x[A] { Ordering::Less } else { Ordering::Greater });
+    }
+    match axis {
+        0 => select::<0>(nodes, mid),
+        1 => select::<1>(nodes, mid),
+        _ => select::<2>(nodes, mid),
+    }
     nodes[mid].node |= (axis as u32) << INDEX_BITS;
     let (left, rest) = nodes.split_at_mut(mid);
     let right = &mut rest[1..];
@@ -212,13 +251,11 @@ mod tests {
     use super::*;
 
     /// Checks that `nodes[lo..hi]` is a 3D kd-tree within `bounds` (per
-    /// axis, in `total_cmp` order) and marks each photon index seen.
+    /// axis, by value: the search compares values) and marks each photon index seen.
     fn check_index(p: &[Photon], nodes: &[u32], bounds: [(f32, f32); 3], seen: &mut [bool]) {
         let inside = |i: u32| {
             let x = p[(i & INDEX_MASK) as usize].pos().to_array();
-            (0..3).all(|a| {
-                x[a].total_cmp(&bounds[a].0).is_ge() && x[a].total_cmp(&bounds[a].1).is_le()
-            })
+            (0..3).all(|a| x[a] >= bounds[a].0 && x[a] <= bounds[a].1)
         };
         for &e in nodes {
             assert!(inside(e));
@@ -244,7 +281,7 @@ mod tests {
     #[test]
     fn spatial_index_is_a_3d_tree_independent_of_thread_count() {
         let tree = PhotonTree::build(pseudo_random_photons(100_000));
-        let parts = [Part::Direct, Part::OneBounce, Part::Late];
+        let parts = [Part::Direct, Part::OneBounce, Part::Late, Part::Indirect];
         let build = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -261,30 +298,66 @@ mod tests {
         };
         let built = build(1);
         assert!(built == build(3));
-        let mut seen = vec![false; tree.len()];
+        // Each way of searching covers every photon once.
         let all = (f32::NEG_INFINITY, f32::INFINITY);
-        for nodes in &built {
-            assert!(!nodes.is_empty());
-            check_index(tree.photons(), nodes, [all; 3], &mut seen);
+        for set in [[0, 1, 2].as_slice(), &[0, 3]] {
+            let mut seen = vec![false; tree.len()];
+            for &j in set {
+                assert!(!built[j].is_empty());
+                check_index(tree.photons(), &built[j], [all; 3], &mut seen);
+            }
+            assert!(seen.iter().all(|&s| s));
         }
-        assert!(seen.iter().all(|&s| s));
         let bounce = |e: &u32| tree.photons()[(e & INDEX_MASK) as usize].bounce();
         assert!(built[0].iter().all(|e| bounce(e) == 0) && built[1].iter().all(|e| bounce(e) == 1));
-        assert!(built[2].iter().all(|e| bounce(e) >= 2));
-        let parts = tree.spatial_index((0, u8::MAX)).unwrap();
-        let bytes: usize = parts.iter().flatten().map(|p| p.memory_bytes()).sum();
-        assert_eq!(bytes, 16 * tree.len());
+        assert!(built[2].iter().all(|e| bounce(e) >= 2) && built[3].iter().all(|e| bounce(e) >= 1));
+        for indirect in [IndirectSearch::Together, IndirectSearch::ByBounce] {
+            let parts = tree.spatial_index((0, u8::MAX), indirect).unwrap();
+            let bytes: usize = parts.iter().flatten().map(|p| p.memory_bytes()).sum();
+            assert_eq!(bytes, 16 * tree.len());
+        }
+    }
+
+    #[test]
+    fn a_nan_position_neither_breaks_the_build_nor_is_found() {
+        use super::super::{Budget, Neighbours};
+        use glam::Vec3;
+        let mut photons = pseudo_random_photons(5_000);
+        let at = photons[0].pos();
+        for p in photons.iter_mut().step_by(7) {
+            *p = Photon::new(Vec3::new(f32::NAN, p.pos().y, p.pos().z), p.s(), [1.0; 3], Vec3::Z, 0, 2);
+        }
+        let tree = PhotonTree::build(photons);
+        let nan = |i: u32| tree.photons()[i as usize].pos().x.is_nan();
+        let nodes = SpatialIndex::build(tree.photons(), Part::Late).nodes;
+        assert!(nodes.iter().any(|e| nan(e.node & INDEX_MASK)));
+        let mut nb = Neighbours::with_capacity(64);
+        tree.knn_spatial(at, (2, u8::MAX), IndirectSearch::Together, Budget { k: 64, max_dist2: f32::INFINITY }, |_| true, &mut nb);
+        // The 64 nearest of the others, as a brute force finds them.
+        let mut want: Vec<f32> = tree.photons().iter().filter(|p| p.bounce() >= 2 && !p.pos().x.is_nan()).map(|p| (p.pos() - at).length_squared()).collect();
+        want.sort_by(f32::total_cmp);
+        let mut got: Vec<f32> = nb.iter().map(|(d2, _)| d2).collect();
+        got.sort_by(f32::total_cmp);
+        assert_eq!(got, want[..64]);
+        assert!(nb.iter().all(|(_, i)| !nan(i)));
     }
 
     #[test]
     fn queries_search_the_parts_that_hold_their_bounces() {
+        use IndirectSearch::*;
         use Part::*;
-        assert_eq!(Part::for_bounces((0, 0)), [Some(Direct), None, None]);
-        assert_eq!(Part::for_bounces((0, 1)), [Some(Direct), Some(OneBounce), None]);
-        assert_eq!(Part::for_bounces((0, u8::MAX)), [Some(Direct), Some(OneBounce), Some(Late)]);
-        assert_eq!(Part::for_bounces((1, 1)), [None, Some(OneBounce), None]);
-        assert_eq!(Part::for_bounces((1, 3)), [None, Some(OneBounce), Some(Late)]);
-        assert_eq!(Part::for_bounces((2, u8::MAX)), [None, None, Some(Late)]);
-        assert_eq!(Part::for_bounces((3, 5)), [None, None, Some(Late)]);
+        for how in [Together, ByBounce] {
+            assert_eq!(Part::for_bounces((0, 0), how), [Some(Direct), None, None]);
+            assert_eq!(Part::for_bounces((0, 1), how), [Some(Direct), Some(OneBounce), None]);
+            assert_eq!(Part::for_bounces((1, 1), how), [None, Some(OneBounce), None]);
+            assert_eq!(Part::for_bounces((1, 3), how), [None, Some(OneBounce), Some(Late)]);
+            assert_eq!(Part::for_bounces((2, u8::MAX), how), [None, None, Some(Late)]);
+            assert_eq!(Part::for_bounces((3, 5), how), [None, None, Some(Late)]);
+        }
+        // All indirect light: one part, or the two the binned estimates search.
+        assert_eq!(Part::for_bounces((0, u8::MAX), Together), [Some(Direct), Some(Indirect), None]);
+        assert_eq!(Part::for_bounces((1, u8::MAX), Together), [None, Some(Indirect), None]);
+        assert_eq!(Part::for_bounces((0, u8::MAX), ByBounce), [Some(Direct), Some(OneBounce), Some(Late)]);
+        assert_eq!(Part::for_bounces((1, u8::MAX), ByBounce), [None, Some(OneBounce), Some(Late)]);
     }
 }
