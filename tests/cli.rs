@@ -319,7 +319,8 @@ fn exr_mean(path: &Path) -> f64 {
 /// `--shadow-samples` (the direct arrivals differ pixel by pixel, the total
 /// does not), and `--direct-side 1`, one stratified eye ray per pixel for
 /// direct light against the default 4 × 4 (each early bin's total agrees,
-/// the sidecar states the rays, out-of-range sides are refused).
+/// the sidecar states the rays, none with direct photons, out-of-range
+/// sides are refused).
 #[test]
 fn cube_sampling_options_change_the_noise_not_the_light() {
     let dir = tempfile::tempdir().unwrap();
@@ -334,7 +335,7 @@ fn cube_sampling_options_change_the_noise_not_the_light() {
         let o = run(&args, dir.path());
         assert!(o.status.success(), "{}", text(&o));
         let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(npy.with_extension("json")).unwrap()).unwrap();
-        (slowlight::output::npy::read_npy_f32(&npy).unwrap().1, json["direct_light_eye_rays_per_pixel"].as_u64().unwrap())
+        (slowlight::output::npy::read_npy_f32(&npy).unwrap().1, json["direct_light_eye_rays_per_pixel"].as_u64())
     };
     let ((a, _), (b, _)) = (cube(&[], "a.npy", "24", "0..6ns:30"), cube(&["--shadow-samples", "1"], "b.npy", "24", "0..6ns:30"));
     assert_ne!(a, b, "--shadow-samples 1 gave the default cube");
@@ -345,7 +346,9 @@ fn cube_sampling_options_change_the_noise_not_the_light() {
     let per_bin = |data: &[f32]| -> Vec<f64> { (0..4).map(|b| data.chunks(12).map(|px| (px[3 * b] + px[3 * b + 1] + px[3 * b + 2]) as f64).sum()).collect() };
     let (four, rays4) = cube(&[], "four.npy", "48", "0..4ns:4");
     let (one, rays1) = cube(&["--direct-side", "1"], "one.npy", "48", "0..4ns:4");
-    assert_eq!((rays4, rays1), (16, 1));
+    assert_eq!((rays4, rays1), (Some(16), Some(1)));
+    // With direct light from photons no direct eye rays are traced, and the sidecar says so.
+    assert_eq!(cube(&["--direct", "photons"], "photons.npy", "24", "0..4ns:4").1, None);
     let (four, one) = (per_bin(&four), per_bin(&one));
     // From 1 ns: light on the surfaces, not the lamp itself, which covers a
     // few pixels and is all silhouette.

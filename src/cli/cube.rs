@@ -63,6 +63,10 @@ pub struct CubeMeta {
     /// Stratified eye rays per side of a pixel for direct light (`--direct-side`).
     #[serde(default = "default_direct_side")]
     pub direct_side: u32,
+    /// Whether direct light came from shadow rays (else from photons, and
+    /// the direct eye rays were not traced).
+    #[serde(default = "default_direct_by_rays")]
+    pub direct_by_rays: bool,
     pub exposure: f32,
     pub exposure_note: String,
     pub fps: f32,
@@ -70,6 +74,10 @@ pub struct CubeMeta {
 
 fn one() -> u32 {
     1
+}
+
+fn default_direct_by_rays() -> bool {
+    true
 }
 
 fn default_direct_side() -> u32 {
@@ -199,7 +207,8 @@ pub fn write_cube_outputs(cube: &Cube, outputs: &[PathBuf], meta: &CubeMeta) -> 
                     "photons_per_estimate": meta.n,
                     "photons_per_estimate_two_or_more_bounces": meta.n * meta.late_factor as usize,
                     "two_or_more_bounces_shared_by_blocks_of_pixels": meta.late_block,
-                    "direct_light_eye_rays_per_pixel": meta.direct_side * meta.direct_side,
+                    "direct_light": if meta.direct_by_rays { "shadow rays along stratified eye rays" } else { "direct photons (no eye rays of its own)" },
+                    "direct_light_eye_rays_per_pixel": meta.direct_by_rays.then_some(meta.direct_side * meta.direct_side),
                     "search_radius_bound_scene_units": meta.radius_bound,
                     "search_radius_bound_note": "no search goes past this radius: where photons are sparser an estimate takes the photons inside it, fewer than asked",
                     "software": crate::base::progress::software(),

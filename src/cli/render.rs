@@ -333,6 +333,7 @@ pub fn render_cube_job(renderer: &Passes, job: &FrameJob, bins: TimeBins, a: &Cu
         late_block: result.cube.late_block,
         radius_bound: result.radius_bound,
         direct_side: a.direct_side,
+        direct_by_rays: result.direct_by_rays,
         exposure: result.exposure,
         exposure_note: result.exposure_note.clone(),
         fps: a.fps,

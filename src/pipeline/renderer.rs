@@ -202,6 +202,9 @@ pub struct CubeResult {
     /// The photon searches' radius bound (scene units): an estimate takes
     /// fewer photons than asked where they are sparser than that allows.
     pub radius_bound: f32,
+    /// Whether direct light came from shadow rays (along the direct eye
+    /// rays of `CubeConfig::direct_side`), not from direct photons.
+    pub direct_by_rays: bool,
 }
 
 impl CubeResult {
@@ -377,6 +380,7 @@ impl Renderer {
         let settings = CubeSettings { clock, spp: cfg.spp, seed: cfg.estimate.seed, rows, late_block: cfg.late_block, direct_side: cfg.direct_side, ..CubeSettings::new(bins, resolved.blur) };
         let bar = cfg.progress.then(|| progress_bar((rows.1 - rows.0) as u64, "rendering cube"));
         let cube = ctx.render_cube(&camera, cfg.width, cfg.height, &settings, bar.as_ref());
+        let direct_by_rays = ctx.direct.is_some();
         if let Some(b) = bar {
             b.finish_and_clear();
         }
@@ -395,7 +399,7 @@ impl Renderer {
                 (e, format!("exposure {e:.4e} = steady exposure {es:.4e} x mean time of flight {}", crate::base::units::fmt_time(tau)))
             }
         };
-        Ok(CubeResult { cube, clock, exposure, exposure_note, radius_bound: resolved.settings.max_radius })
+        Ok(CubeResult { cube, clock, exposure, exposure_note, radius_bound: resolved.settings.max_radius, direct_by_rays })
     }
 
     /// Flux-weighted mean time of flight of the map's photons, seconds: the
