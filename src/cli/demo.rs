@@ -36,6 +36,12 @@ pub struct DemoArgs {
     /// Photons per estimate.
     #[arg(short = 'N', long, default_value_t = 100)]
     pub bandwidth: usize,
+    /// Progressive passes averaged into the cube (each traces its own
+    /// photons and shrinks N): one pass leaves late light mottled in
+    /// patches a search radius wide; 16 fill the box smoothly, at 16× the
+    /// cube's time.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub cube_passes: u64,
 }
 
 /// The instants the demo renders: the front leaves the lamp, reaches the
@@ -91,7 +97,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     write_tpm(&map_path, &built.header, &built.tree, true)?;
     drop(built);
     let t_map = t2.elapsed();
-    let renderer = Passes::single(Renderer::new(world, Arc::new(load_tpm(&map_path, false)?)));
+    let map = Arc::new(load_tpm(&map_path, false)?);
+    let renderer = Passes::single(Renderer::new(world.clone(), map.clone()));
     let stored = renderer.first().map().tree.len();
 
     // Steady frame first: it sets the exposure of every transient frame.
@@ -130,9 +137,14 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let cube_job = FrameJob { frame: frame_cfg, exposure: Some(e_density), outputs: vec![a.out.join("sheet.png"), a.out.join("light.gif"), a.out.join("peak.png")], shard: None, pass_of: None };
     let opts = CubeOptions { fps: 24.0, streak: None, tof: None, late_block: crate::pipeline::LATE_BLOCK, direct_side: crate::render::cube::DIRECT_SIDE };
     let bins = TimeBins::new(0.0, 8e-9, 160).map_err(anyhow::Error::msg)?;
-    render_cube_job(&renderer, &cube_job, bins, &opts)?;
+    // Pass 0 is the map above; the others are traced in memory in turn.
+    settings.trace.progress = false;
+    let passes: Vec<u64> = (0..a.cube_passes).collect();
+    let cube_passes = Passes::select(Some(world), vec![(map_path.display().to_string(), map)], &passes, Some(settings))?;
+    render_cube_job(&cube_passes, &cube_job, bins, &opts)?;
+    let sheet = format!("contact sheet, 0 to 8 ns in 160 bins of 50 ps, the mean of {} progressive passes, W/sr/m²/s, same exposure", a.cube_passes);
     for (p, what) in [
-        ("sheet.png", "contact sheet, 0 to 8 ns in 160 bins of 50 ps, W/sr/m²/s, same exposure"),
+        ("sheet.png", sheet.as_str()),
         ("light.gif", "the 160 bins as an animation"),
         ("peak.png", "time of each pixel's peak, ns"),
     ] {
@@ -155,7 +167,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     for (t, d) in &t_frames {
         println!("  frame {t:>4.1} ns     {:>8.3} s", d.as_secs_f64());
     }
-    println!("  cube 160 bins    {:>8.3} s", t_cube.as_secs_f64());
+    println!("  cube 160 bins    {:>8.3} s ({} passes of {} photons)", t_cube.as_secs_f64(), a.cube_passes, a.photons);
     println!("  total            {:>8.3} s", t0.elapsed().as_secs_f64());
     Ok(())
 }
