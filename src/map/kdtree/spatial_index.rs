@@ -118,10 +118,10 @@ impl SpatialIndex {
         let mut entries: Vec<Entry> = photons
             .iter()
             .enumerate()
-            .filter(|(_, p)| part.holds(p.bounce()))
-            // A NaN position (a damaged map) is never within reach; as +∞ it
-            // keeps the selection's `<` a total order.
-            .map(|(i, p)| Entry { x: p.pos().to_array().map(|v| if v.is_nan() { f32::INFINITY } else { v }), node: i as u32 })
+            // A NaN position (a damaged map) is never within reach of a
+            // search, and left out it keeps the selection's `<` a total order.
+            .filter(|(_, p)| part.holds(p.bounce()) && !p.pos().is_nan())
+            .map(|(i, p)| Entry { x: p.pos().to_array(), node: i as u32 })
             .collect();
         let depth = rayon::current_num_threads()
             .next_power_of_two()
@@ -330,7 +330,7 @@ mod tests {
         let tree = PhotonTree::build(photons);
         let nan = |i: u32| tree.photons()[i as usize].pos().x.is_nan();
         let nodes = SpatialIndex::build(tree.photons(), Part::Late).nodes;
-        assert!(nodes.iter().any(|e| nan(e.node & INDEX_MASK)));
+        assert!(!nodes.is_empty() && !nodes.iter().any(|e| nan(e.node & INDEX_MASK)));
         let mut nb = Neighbours::with_capacity(64);
         tree.knn_spatial(at, (2, u8::MAX), IndirectSearch::Together, Budget { k: 64, max_dist2: f32::INFINITY }, |_| true, &mut nb);
         // The 64 nearest of the others, as a brute force finds them.
