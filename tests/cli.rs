@@ -745,3 +745,14 @@ fn rtrace_values_depend_neither_on_threads_nor_on_how_input_arrives() {
     let first_two: String = values.lines().take(2).map(|l| format!("{l}\n")).collect();
     assert_eq!(String::from_utf8_lossy(&bad.stdout), first_two);
 }
+
+#[test]
+fn demo_refuses_a_cube_of_no_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    for bad in ["0", "1025", "two"] {
+        let o = run(&["demo", "-o", "out", "--cube-passes", bad], dir.path());
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("--cube-passes"), "{}", text(&o));
+        assert!(!dir.path().join("out").exists(), "an output folder for a refused demo");
+    }
+}
