@@ -56,6 +56,10 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     for (i, s) in h.sources.iter().enumerate() {
         println!("  [{i}] {:<20} {:<10} {:<10} {:.6} {:.6} {:.6} W", s.name, s.kind, s.modifier, s.power[0], s.power[1], s.power[2]);
     }
+    match map.tree.stored_index_len() {
+        Some(n) => println!("3D index:           stored for the {n} indirect photons ({:.1} MB on disk, 4 B each; order verified), read instead of built", n as f64 * 4e-6),
+        None => println!("3D index:           not stored (built when a query first needs it)"),
+    }
     println!("checksums:          {}", if map.checksums_ok { "OK (every block verified)" } else { "not verified" });
     Ok(())
 }

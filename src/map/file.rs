@@ -13,7 +13,17 @@
 //! | 20 + H            | to 64-byte edge | zero padding                                      |
 //! | D = align64(20+H) | 28·N            | N [`Photon`]s in tree order                       |
 //! | D + 28·N          | 4·⌈N/B⌉         | CRC-32 of each block of B = `block_size` photons  |
+//! | I = D + 28·N + 4·⌈N/B⌉ | 16 + 4·E   | optional: the 3D index (below)                    |
 //! | end − 8           | 8               | trailer `b"SLTPMEND"`                             |
+//!
+//! The 3D index is the part of the spatial index ([`PhotonTree::spatial_index`])
+//! over the E indirect photons (bounce ≥ 1), which frames and rtrace points
+//! search: magic `b"SLIDX3D\0"`, E (u32), the CRC-32 of the words (u32), then
+//! E u32 node words in layout order (photon index in the low 30 bits, split
+//! axis in the top 2). A loaded map reads it instead of building it (the
+//! build was about a third of a 14-point rtrace's instructions); maps
+//! without it (older files, shards, maps built out of core) still load and
+//! build it on first use.
 //!
 //! A map built out of core (`mkpmap --mem`, `map::external`) has the same
 //! layout and a `paged` header field ([`PagedInfo`]): the depth of its
@@ -30,7 +40,7 @@
 //! picture) and, with `check_order`, the kd-tree order; a damaged file gives
 //! an error naming it and the block, never a panic.
 
-use super::kdtree::PhotonTree;
+use super::kdtree::{PhotonTree, StoredIndex};
 use crate::photons::trace::Shard;
 use crate::base::photon::{Photon, PHOTON_SIZE};
 use memmap2::Mmap;
@@ -42,6 +52,8 @@ use std::path::{Path, PathBuf};
 
 pub const TPM_MAGIC: &[u8; 8] = b"SLTPM\x00\r\n";
 pub const TPM_TRAILER: &[u8; 8] = b"SLTPMEND";
+/// Starts the optional 3D index section.
+const INDEX_MAGIC: &[u8; 8] = b"SLIDX3D\0";
 pub const TPM_VERSION: u32 = 1;
 /// Photons per checksum block unless the header asks otherwise.
 pub const DEFAULT_BLOCK_SIZE: u32 = 65536;
@@ -189,6 +201,20 @@ impl MappedPhotons {
     /// `len` photons from byte `start` of `map` (checked by the caller).
     pub(crate) fn shared(map: std::sync::Arc<Mmap>, start: usize, len: usize) -> MappedPhotons {
         MappedPhotons { map, start, len }
+    }
+}
+
+/// A stored 3D index's node words, borrowed from the mapped file.
+struct MappedWords {
+    map: std::sync::Arc<Mmap>,
+    start: usize,
+    len: usize,
+}
+
+impl AsRef<[u32]> for MappedWords {
+    fn as_ref(&self) -> &[u32] {
+        // Cannot fail: `start` is a multiple of 4 in a page-aligned map.
+        bytemuck::cast_slice(&self.map[self.start..self.start + 4 * self.len])
     }
 }
 
@@ -461,9 +487,17 @@ pub fn write_tpm<S: AsRef<[Photon]> + Sync>(
     head.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
     head.extend_from_slice(&json);
     head.resize(head.len() + pad, 0);
-    let mut tail: Vec<u8> = stats.iter().flat_map(|st| st.crc.to_le_bytes()).collect();
-    tail.extend_from_slice(TPM_TRAILER);
-    let pieces = [&head[..], bytemuck::cast_slice(photons), &tail[..]];
+    let crcs: Vec<u8> = stats.iter().flat_map(|st| st.crc.to_le_bytes()).collect();
+    // A shard's photons are not in tree order: no index.
+    let words = if h.shard.is_none() { tree.indirect_index_words() } else { None };
+    let mut index = Vec::new();
+    if let Some(words) = &words {
+        index.extend_from_slice(INDEX_MAGIC);
+        index.extend_from_slice(&(words.len() as u32).to_le_bytes());
+        index.extend_from_slice(&crc32fast::hash(bytemuck::cast_slice(words)).to_le_bytes());
+    }
+    let words: &[u8] = words.as_deref().map_or(&[], bytemuck::cast_slice);
+    let pieces = [&head[..], bytemuck::cast_slice(photons), &crcs[..], &index[..], words, &TPM_TRAILER[..]];
     write_mapped(tmp.as_file(), &pieces)
         .and_then(|done| if done { Ok(()) } else { write_buffered(tmp.as_file(), &pieces) })
         .map_err(io_err(path))?;
@@ -579,10 +613,13 @@ pub(crate) struct CheckedFile {
     pub header: TpmHeader,
     pub start: usize,
     pub len: usize,
+    /// The 3D index section, if any: where its words start, how many, and
+    /// their CRC (not yet verified).
+    pub index: Option<(usize, usize, u32)>,
 }
 
 fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonMap, PmapError> {
-    let CheckedFile { map, header, start, len } = open_checked(path)?;
+    let CheckedFile { map, header, start, len, index } = open_checked(path)?;
     let stored = len as u64;
     let photon_bytes = &map[start..start + len * PHOTON_SIZE];
     {
@@ -613,10 +650,22 @@ fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonM
             ));
         }
     }
-    let tree = PhotonTree::from_tree_order(MappedPhotons { map: std::sync::Arc::new(map), start, len });
+    if let Some((at, n, crc)) = index {
+        if crc32fast::hash(&map[at..at + 4 * n]) != crc {
+            return Err(invalid(path, format!("3D index (bytes {at}..{}) checksum mismatch", at + 4 * n)));
+        }
+    }
+    let map = std::sync::Arc::new(map);
+    let mut tree = PhotonTree::from_tree_order(MappedPhotons { map: map.clone(), start, len });
+    if let Some((start, len, _)) = index {
+        tree = tree
+            .with_stored_index(StoredIndex::new(std::sync::Arc::new(MappedWords { map, start, len })))
+            .map_err(|e| invalid(path, format!("3D index: {e}")))?;
+    }
     if check_order {
         tree.check_order()
             .map_err(|i| invalid(path, format!("photon {i} is out of kd-tree order")))?;
+        tree.check_stored_index().map_err(|e| invalid(path, format!("3D index: {e}")))?;
     }
     Ok(PhotonMap {
         header,
@@ -702,7 +751,22 @@ pub(crate) fn open_checked(path: &Path) -> Result<CheckedFile, PmapError> {
     }
     let n_blocks = stored.div_ceil(header.block_size as u64);
     let data_off = data_offset(header_len) as u64;
-    let expected = data_off + stored * PHOTON_SIZE as u64 + 4 * n_blocks + TPM_TRAILER.len() as u64;
+    let base = data_off + stored * PHOTON_SIZE as u64 + 4 * n_blocks;
+    let mut expected = base + TPM_TRAILER.len() as u64;
+    // The optional index section, recognised by its magic where the trailer would be.
+    let mut index = None;
+    if found >= expected && &map[base as usize..expected as usize] == INDEX_MAGIC {
+        expected = base + 16 + TPM_TRAILER.len() as u64;
+        if found < expected {
+            return Err(truncated(expected));
+        }
+        let n = read_u32(&map, base as usize + 8) as u64;
+        if n > stored {
+            return Err(invalid(path, format!("3D index of {n} entries for {stored} photons")));
+        }
+        expected += 4 * n;
+        index = Some(((base + 16) as usize, n as usize, read_u32(&map, base as usize + 12)));
+    }
     if found < expected {
         return Err(truncated(expected));
     }
@@ -723,7 +787,7 @@ pub(crate) fn open_checked(path: &Path) -> Result<CheckedFile, PmapError> {
     if bytemuck::try_cast_slice::<u8, Photon>(&map[start..start + len * PHOTON_SIZE]).is_err() {
         return Err(invalid(path, "photon data is misaligned in memory"));
     }
-    Ok(CheckedFile { map, header, start, len })
+    Ok(CheckedFile { map, header, start, len, index })
 }
 
 #[cfg(test)]
@@ -1015,6 +1079,84 @@ mod tests {
             matches!(e, PmapError::Truncated { expected: x, found, .. } if x == expected && found == b.len() as u64),
             "{e}"
         );
+    }
+
+    /// Where the 3D index section starts in `bytes`, a file of `n` photons in blocks of `b`.
+    fn index_at(bytes: &[u8], n: usize, b: usize) -> usize {
+        data_offset(read_u32(bytes, 12) as usize) + 28 * n + 4 * n.div_ceil(b)
+    }
+
+    #[test]
+    fn the_3d_index_is_stored_and_read_back_instead_of_built() {
+        use crate::map::kdtree::{Budget, IndirectSearch, Neighbours};
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("i.tpm");
+        let t = tree(1000);
+        write_tpm(&path, &header(300), &t, false).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let at = index_at(&bytes, 1000, 300);
+        assert_eq!(&bytes[at..at + 8], INDEX_MAGIC);
+        // Bounce i % 4: 750 indirect photons, 4 bytes each.
+        assert_eq!(read_u32(&bytes, at + 8), 750);
+        assert_eq!(bytes.len(), at + 16 + 4 * 750 + 8);
+        let m = load_tpm(&path, true).unwrap();
+        assert_eq!(m.tree.stored_index_len(), Some(750));
+        // A file without the section (as older slowlight wrote) loads and builds it.
+        let mut old = bytes[..at].to_vec();
+        old.extend_from_slice(TPM_TRAILER);
+        let o = load_tpm(&write_bytes(dir.path(), &old), true).unwrap();
+        assert_eq!(o.tree.stored_index_len(), None);
+        let built = t.indirect_index_words().unwrap();
+        assert_eq!(built.len(), 750);
+        assert_eq!(o.tree.indirect_index_words().unwrap(), built);
+        assert_eq!(m.tree.indirect_index_words().unwrap(), built);
+        // Searches through the stored index find what a built one finds.
+        let (mut a, mut b) = (Neighbours::with_capacity(20), Neighbours::with_capacity(20));
+        for k in 0..50 {
+            let x = t.photons()[k * 20].pos() + Vec3::new(0.01, -0.02, 0.03);
+            let budget = Budget { k: 20, max_dist2: f32::INFINITY };
+            m.tree.knn_spatial(x, (1, u8::MAX), IndirectSearch::Together, budget, |_| true, &mut a);
+            o.tree.knn_spatial(x, (1, u8::MAX), IndirectSearch::Together, budget, |_| true, &mut b);
+            assert_eq!(a.iter().collect::<Vec<_>>(), b.iter().collect::<Vec<_>>());
+            assert_eq!(a.iter().count(), 20);
+        }
+    }
+
+    #[test]
+    fn a_forged_3d_index_is_refused_with_what_is_wrong() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.tpm");
+        write_tpm(&path, &header(300), &tree(1000), false).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let at = index_at(&bytes, 1000, 300);
+        // Words changed with their checksum mended: only the checks of the words catch it.
+        let forge = |k: usize, word: u32| {
+            let mut b = bytes.clone();
+            b[at + 16 + 4 * k..at + 20 + 4 * k].copy_from_slice(&word.to_le_bytes());
+            let crc = crc32fast::hash(&b[at + 16..at + 16 + 4 * 750]);
+            b[at + 12..at + 16].copy_from_slice(&crc.to_le_bytes());
+            write_bytes(dir.path(), &b)
+        };
+        let e = load_tpm(&forge(3, 5000), false).unwrap_err().to_string();
+        assert!(e.ends_with("3D index: entry 3 names photon 5000 (axis 0) in a map of 1000"), "{e}");
+        let e = load_tpm(&forge(3, 7 | 3 << 30), false).unwrap_err().to_string();
+        assert!(e.ends_with("3D index: entry 3 names photon 7 (axis 3) in a map of 1000"), "{e}");
+        // In bounds but listing a photon twice: queries stay safe, `info`'s check names it.
+        let first = read_u32(&bytes, at + 16) & ((1 << 30) - 1);
+        let twice = forge(1, first);
+        assert!(load_tpm(&twice, false).is_ok());
+        let e = load_tpm(&twice, true).unwrap_err().to_string();
+        assert!(e.contains("3D index: entry ") && e.ends_with("is not an indirect photon, or is listed twice"), "{e}");
+        // Damage the checksum does catch.
+        let mut b = bytes.clone();
+        b[at + 40] ^= 1;
+        let e = load_tpm(&write_bytes(dir.path(), &b), false).unwrap_err().to_string();
+        assert!(e.ends_with(&format!("3D index (bytes {}..{}) checksum mismatch", at + 16, at + 16 + 3000)), "{e}");
+        // More entries than photons.
+        let mut b = bytes.clone();
+        b[at + 8..at + 12].copy_from_slice(&1001u32.to_le_bytes());
+        let e = load_tpm(&write_bytes(dir.path(), &b), false).unwrap_err().to_string();
+        assert!(e.ends_with("3D index of 1001 entries for 1000 photons"), "{e}");
     }
 
     #[test]

@@ -244,7 +244,7 @@ pub fn open_paged(path: &Path, budget: u64) -> Result<PhotonMap, PmapError> {
 /// [`open_paged`] in a process limited to `limit` bytes in all.
 fn open_paged_within(path: &Path, budget: u64, limit: u64) -> Result<PhotonMap, PmapError> {
     let invalid = |what: String| PmapError::Invalid { path: path.to_path_buf(), what };
-    let CheckedFile { map, header, start, len } = open_checked(path)?;
+    let CheckedFile { map, header, start, len, .. } = open_checked(path)?;
     if header.shard.is_some() {
         return Err(invalid("a shard's file cannot be queried; join the shards with `slowlight merge-maps`".into()));
     }

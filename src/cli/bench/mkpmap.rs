@@ -177,7 +177,7 @@ pub(super) fn bench_mkpmap(a: MkpmapBenchArgs) -> anyhow::Result<()> {
 
     print_map_rows(&rows);
     println!(
-        "slowlight stages: scene {:.3} s, trace {:.3} s, kd-tree {:.3} s, file {:.3} s; {} B per photon in memory; {} emitted",
+        "slowlight stages: scene {:.3} s, trace {:.3} s, kd-tree {:.3} s, file and its 3D index {:.3} s; {} B per photon in memory; {} emitted",
         stages.scene_s, stages.trace_s, stages.tree_s, stages.write_s, PHOTON_SIZE, stages.emitted
     );
     if let Some(s) = oconv_s {
@@ -223,9 +223,11 @@ mod tests {
         let t = pipeline(&rad, 200_000, &out).unwrap();
         // Emission is sized from a 32k-photon prepass, so the count is close, not exact.
         assert!((t.stored as f64 - 200_000.0).abs() < 20_000.0, "{} stored", t.stored);
-        // The file is the photon records plus a header of at most a few kB.
+        // The file is the photon records, the 3D index of the indirect ones
+        // (4 B each, about half of them here) and a header of a few kB.
         let records = t.stored * PHOTON_SIZE as u64;
-        assert!(t.file_bytes > records && t.file_bytes < records + 64 * 1024, "{} bytes", t.file_bytes);
+        let extra = t.file_bytes as f64 - records as f64;
+        assert!(extra > 1.0 * t.stored as f64 && extra < 3.0 * t.stored as f64 + 65536.0, "{} bytes", t.file_bytes);
         assert!(t.total_s >= t.trace_s + t.tree_s + t.write_s);
     }
 }

@@ -72,7 +72,7 @@ mod within;
 
 pub use construction::{bounds_and_s_weight, build_range_within, normalising_s_weight};
 pub use knn::{Budget, Neighbours};
-pub use spatial_index::{IndirectSearch, SpatialIndex, SPATIAL_INDEX_BYTES};
+pub use spatial_index::{IndirectSearch, SpatialIndex, StoredIndex, SPATIAL_INDEX_BYTES};
 
 use crate::base::photon::Photon;
 use glam::Vec3;
@@ -130,6 +130,8 @@ pub struct PhotonTree<S: AsRef<[Photon]> = Vec<Photon>> {
     photons: S,
     /// The spatial index's parts, by bounce class (see `spatial_index.rs`).
     spatial: [OnceLock<SpatialIndex>; 4],
+    /// The indirect photons' part as a map file stores it, read on first use.
+    stored: Option<StoredIndex>,
     /// Set for a map queried in place block by block.
     paging: Option<Paging>,
 }
@@ -149,6 +151,7 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         PhotonTree {
             photons,
             spatial: std::array::from_fn(|_| OnceLock::new()),
+            stored: None,
             paging: None,
         }
     }

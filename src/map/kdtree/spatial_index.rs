@@ -47,7 +47,64 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         if p.len() > INDEX_MASK as usize + 1 || self.paging.is_some() {
             return None;
         }
-        Some(Part::for_bounces(bounces, indirect).map(|part| part.map(|part| self.spatial[part as usize].get_or_init(|| SpatialIndex::build(p, part)))))
+        Some(Part::for_bounces(bounces, indirect).map(|part| part.map(|part| self.part(part))))
+    }
+
+    /// One part, built (or read from the map file) on first use.
+    fn part(&self, part: Part) -> &SpatialIndex {
+        self.spatial[part as usize].get_or_init(|| match (&self.stored, part) {
+            (Some(words), Part::Indirect) => SpatialIndex::from_words(self.photons(), words.words()),
+            _ => SpatialIndex::build(self.photons(), part),
+        })
+    }
+
+    /// The index part of the indirect photons (bounce ≥ 1), which frames
+    /// and rtrace points search, as the node words a map file stores (4
+    /// bytes per entry: its positions are the photons'); built on the way
+    /// if need be. `None` where spatial-only queries use the 4D tree.
+    pub fn indirect_index_words(&self) -> Option<Vec<u32>> {
+        if self.photons().len() > INDEX_MASK as usize + 1 || self.paging.is_some() {
+            return None;
+        }
+        if let (None, Some(words)) = (self.spatial[Part::Indirect as usize].get(), &self.stored) {
+            return Some(words.words().to_vec());
+        }
+        Some(self.part(Part::Indirect).nodes.iter().map(|e| e.node).collect())
+    }
+
+    /// Takes `words` ([`indirect_index_words`](Self::indirect_index_words)
+    /// as a file stored them) as the indirect photons' index, read on first
+    /// use instead of built. Refused, with the first bad entry, if a word
+    /// names a photon beyond the map or an axis beyond z: queries then
+    /// stay in bounds. Whether it is a 3D tree of exactly those photons is
+    /// [`check_stored_index`](Self::check_stored_index)'s (`info`) to say.
+    pub fn with_stored_index(mut self, words: StoredIndex) -> Result<Self, String> {
+        let n = self.photons().len();
+        if n > INDEX_MASK as usize + 1 || words.words().len() > n {
+            return Err(format!("{} entries for {n} photons", words.words().len()));
+        }
+        let bad = words.words().iter().position(|&w| (w & INDEX_MASK) as usize >= n || w >> INDEX_BITS > 2);
+        if let Some(k) = bad {
+            let w = words.words()[k];
+            return Err(format!("entry {k} names photon {} (axis {}) in a map of {n}", w & INDEX_MASK, w >> INDEX_BITS));
+        }
+        self.stored = Some(words);
+        Ok(self)
+    }
+
+    /// Entries of the index part the map file stored, if it stored one.
+    pub fn stored_index_len(&self) -> Option<usize> {
+        self.stored.as_ref().map(|w| w.words().len())
+    }
+
+    /// Checks a stored index (if any) as [`check_order`](Self::check_order)
+    /// checks the tree: a 3D kd-tree holding every indirect photon with a
+    /// position once, and nothing else.
+    pub fn check_stored_index(&self) -> Result<(), String> {
+        match &self.stored {
+            Some(words) => check_part(self.photons(), words.words(), Part::Indirect),
+            None => Ok(()),
+        }
     }
 
     /// Bytes held by the parts of the 3D index built so far.
@@ -105,7 +162,103 @@ impl Layout for IndexLayout<'_> {
     }
 }
 
+/// An index part as a map file stores it: its node words, in layout order.
+#[derive(Clone)]
+pub struct StoredIndex(std::sync::Arc<dyn AsRef<[u32]> + Send + Sync>);
+
+impl StoredIndex {
+    pub fn new(words: std::sync::Arc<dyn AsRef<[u32]> + Send + Sync>) -> StoredIndex {
+        StoredIndex(words)
+    }
+
+    fn words(&self) -> &[u32] {
+        (*self.0).as_ref()
+    }
+}
+
+impl std::fmt::Debug for StoredIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "StoredIndex({} entries)", self.words().len())
+    }
+}
+
+/// Checks that `words` are a 3D kd-tree in the implicit layout over exactly
+/// the photons `part` holds (with a position), each once.
+fn check_part(photons: &[Photon], words: &[u32], part: Part) -> Result<(), String> {
+    let mut seen = vec![false; photons.len()];
+    let all = (f32::NEG_INFINITY, f32::INFINITY);
+    check_range(photons, words, 0, [all; 3], part, &mut seen)?;
+    let want = photons.iter().filter(|p| part.holds(p.bounce()) && !p.pos().is_nan()).count();
+    if want != words.len() {
+        return Err(format!("{} entries, but the map has {want} such photons", words.len()));
+    }
+    Ok(())
+}
+
+/// [`check_part`] on the subrange of `words` starting at entry `offset`,
+/// within `bounds` (per axis, by value: the search compares values).
+fn check_range(p: &[Photon], words: &[u32], offset: usize, bounds: [(f32, f32); 3], part: Part, seen: &mut [bool]) -> Result<(), String> {
+    let mut take = |k: usize, w: u32| {
+        let i = (w & INDEX_MASK) as usize;
+        let ph = p.get(i).ok_or_else(|| format!("entry {k} names photon {i} of {}", p.len()))?;
+        let x = ph.pos().to_array();
+        if !(0..3).all(|a| x[a] >= bounds[a].0 && x[a] <= bounds[a].1) {
+            return Err(format!("entry {k} (photon {i}) is out of 3D kd-tree order"));
+        }
+        if !part.holds(ph.bounce()) || std::mem::replace(&mut seen[i], true) {
+            return Err(format!("entry {k} (photon {i}) is not an indirect photon, or is listed twice"));
+        }
+        Ok(())
+    };
+    if words.len() <= LEAF_SCAN {
+        for (j, &w) in words.iter().enumerate() {
+            take(offset + j, w)?;
+            if w >> INDEX_BITS != 0 {
+                return Err(format!("entry {} is in a leaf but carries a split axis", offset + j));
+            }
+        }
+        return Ok(());
+    }
+    let mid = words.len() / 2;
+    let (w, axis) = (words[mid], (words[mid] >> INDEX_BITS) as usize);
+    take(offset + mid, w)?;
+    if axis > 2 {
+        return Err(format!("entry {} has split axis {axis}", offset + mid));
+    }
+    let split = p[(w & INDEX_MASK) as usize].key(axis);
+    let (mut l, mut r) = (bounds, bounds);
+    l[axis].1 = split;
+    r[axis].0 = split;
+    check_range(p, &words[..mid], offset, l, part, seen)?;
+    check_range(p, &words[mid + 1..], offset + mid + 1, r, part, seen)
+}
+
 impl SpatialIndex {
+    /// The index of the stored `words` (checked to be in bounds, see
+    /// [`PhotonTree::with_stored_index`]): the positions gathered from
+    /// `photons` on up to `rayon::current_num_threads()` scoped threads (as
+    /// in [`build`](Self::build)).
+    fn from_words(photons: &[Photon], words: &[u32]) -> SpatialIndex {
+        let mut nodes = vec![Entry { x: [0.0; 3], node: 0 }; words.len()];
+        let chunk = words.len().div_ceil(rayon::current_num_threads()).max(PAR_BUILD_MIN);
+        let fill = move |dst: &mut [Entry], src: &[u32]| {
+            for (e, &w) in dst.iter_mut().zip(src) {
+                *e = Entry { x: photons[(w & INDEX_MASK) as usize].pos().to_array(), node: w };
+            }
+        };
+        std::thread::scope(|sc| {
+            let mut pieces = nodes.chunks_mut(chunk).zip(words.chunks(chunk));
+            let last = pieces.next_back();
+            for (dst, src) in pieces {
+                sc.spawn(move || fill(dst, src));
+            }
+            if let Some((dst, src)) = last {
+                fill(dst, src);
+            }
+        });
+        SpatialIndex { nodes }
+    }
+
     /// Builds the index of `photons` (at most 2^30 of them) on up to
     /// `rayon::current_num_threads()` scoped threads. Not rayon tasks: the
     /// build may start inside a rayon task that holds the tree's `OnceLock`,
@@ -250,34 +403,6 @@ mod tests {
     use super::super::testing::*;
     use super::*;
 
-    /// Checks that `nodes[lo..hi]` is a 3D kd-tree within `bounds` (per
-    /// axis, by value: the search compares values) and marks each photon index seen.
-    fn check_index(p: &[Photon], nodes: &[u32], bounds: [(f32, f32); 3], seen: &mut [bool]) {
-        let inside = |i: u32| {
-            let x = p[(i & INDEX_MASK) as usize].pos().to_array();
-            (0..3).all(|a| x[a] >= bounds[a].0 && x[a] <= bounds[a].1)
-        };
-        for &e in nodes {
-            assert!(inside(e));
-        }
-        if nodes.len() <= LEAF_SCAN {
-            for &e in nodes {
-                assert_eq!(e >> INDEX_BITS, 0, "leaf entries carry no axis");
-                assert!(!std::mem::replace(&mut seen[e as usize], true));
-            }
-            return;
-        }
-        let mid = nodes.len() / 2;
-        let (i, axis) = (nodes[mid] & INDEX_MASK, (nodes[mid] >> INDEX_BITS) as usize);
-        assert!(axis < 3 && !std::mem::replace(&mut seen[i as usize], true));
-        let split = p[i as usize].key(axis);
-        let (mut l, mut r) = (bounds, bounds);
-        l[axis].1 = split;
-        r[axis].0 = split;
-        check_index(p, &nodes[..mid], l, seen);
-        check_index(p, &nodes[mid + 1..], r, seen);
-    }
-
     #[test]
     fn spatial_index_is_a_3d_tree_independent_of_thread_count() {
         let tree = PhotonTree::build(pseudo_random_photons(100_000));
@@ -298,19 +423,12 @@ mod tests {
         };
         let built = build(1);
         assert!(built == build(3));
-        // Each way of searching covers every photon once.
-        let all = (f32::NEG_INFINITY, f32::INFINITY);
-        for set in [[0, 1, 2].as_slice(), &[0, 3]] {
-            let mut seen = vec![false; tree.len()];
-            for &j in set {
-                assert!(!built[j].is_empty());
-                check_index(tree.photons(), &built[j], [all; 3], &mut seen);
-            }
-            assert!(seen.iter().all(|&s| s));
+        // Each part is a 3D tree of exactly its bounce class, so each way of
+        // searching (parts 0, 1, 2 or parts 0, 3) covers every photon once.
+        for (words, part) in built.iter().zip(parts) {
+            assert!(!words.is_empty());
+            check_part(tree.photons(), words, part).unwrap();
         }
-        let bounce = |e: &u32| tree.photons()[(e & INDEX_MASK) as usize].bounce();
-        assert!(built[0].iter().all(|e| bounce(e) == 0) && built[1].iter().all(|e| bounce(e) == 1));
-        assert!(built[2].iter().all(|e| bounce(e) >= 2) && built[3].iter().all(|e| bounce(e) >= 1));
         for indirect in [IndirectSearch::Together, IndirectSearch::ByBounce] {
             let parts = tree.spatial_index((0, u8::MAX), indirect).unwrap();
             let bytes: usize = parts.iter().flatten().map(|p| p.memory_bytes()).sum();
