@@ -17,7 +17,7 @@ use super::renderer::{Renderer, POINT_SHADOW_SAMPLES};
 use crate::base::sampling::Rng;
 use crate::base::TimeBins;
 use crate::map::estimate::{BinnedQuery, Estimator, Quantity};
-use crate::map::kdtree::{IndirectSearch, Neighbours};
+use crate::map::kdtree::Neighbours;
 use crate::output::tonemap::luminance;
 use crate::render::frame::{FrameSettings, Site};
 use anyhow::Context;
@@ -110,7 +110,7 @@ impl Renderer {
         };
         if self.world().is_some() {
             // Shadow rays and the gather as the configuration resolves them.
-            let (ctx, r) = self.context_searching(&est_cfg, None, POINT_SHADOW_SAMPLES, IndirectSearch::ByBounce)?;
+            let (ctx, r) = self.context(&est_cfg, None, POINT_SHADOW_SAMPLES)?;
             let settings = FrameSettings { quantity: Quantity::Steady, blur: r.blur, ..Default::default() };
             for (k, pt) in points.iter().enumerate() {
                 // Its own stream and no search hints from the previous point:
@@ -124,7 +124,7 @@ impl Renderer {
             }
         } else {
             let r = self.resolve(&est_cfg, None)?;
-            let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone()).searching(IndirectSearch::ByBounce);
+            let est = Estimator::new(&map.tree, r.settings.clone(), r.filter.clone());
             for pt in points {
                 nb.forget();
                 acc.iter_mut().for_each(|v| *v = [0.0; 3]);

@@ -294,11 +294,14 @@ impl SpatialIndex {
 /// that one command builds one set of parts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum IndirectSearch {
-    /// One part of all indirect photons: one tree to descend (frames, points).
+    /// One part of all indirect photons, which map files store: one tree
+    /// to descend, and nothing to build after a load (frames, points,
+    /// probes). A search of one bounce class skips the others' photons.
     #[default]
     Together,
     /// The one-bounce and the later parts, which binned estimates with a
-    /// late part search apart (cubes, probes, and their steady frames).
+    /// late part search apart: built after a load, then cheaper per search
+    /// when there are many (cubes, and the steady frames of their exposure).
     ByBounce,
 }
 
@@ -321,11 +324,13 @@ impl Part {
         }
     }
 
-    /// The parts holding bounce counts in `bounces` (inclusive).
+    /// The parts holding bounce counts in `bounces` (inclusive). `Together`
+    /// reads any indirect range from the one part of all indirect photons
+    /// (the query's filter, which takes only its range, leaves the rest).
     pub(super) fn for_bounces((lo, hi): (u8, u8), indirect: IndirectSearch) -> [Option<Part>; 3] {
         let has = |a: u8, b: u8| lo <= b && a <= hi;
-        if indirect == IndirectSearch::Together && lo <= 1 && hi == u8::MAX {
-            return [has(0, 0).then_some(Part::Direct), Some(Part::Indirect), None];
+        if indirect == IndirectSearch::Together {
+            return [has(0, 0).then_some(Part::Direct), has(1, u8::MAX).then_some(Part::Indirect), None];
         }
         [has(0, 0).then_some(Part::Direct), has(1, 1).then_some(Part::OneBounce), has(2, u8::MAX).then_some(Part::Late)]
     }
@@ -450,7 +455,7 @@ mod tests {
         let nodes = SpatialIndex::build(tree.photons(), Part::Late).nodes;
         assert!(!nodes.is_empty() && !nodes.iter().any(|e| nan(e.node & INDEX_MASK)));
         let mut nb = Neighbours::with_capacity(64);
-        tree.knn_spatial(at, (2, u8::MAX), IndirectSearch::Together, Budget { k: 64, max_dist2: f32::INFINITY }, |_| true, &mut nb);
+        tree.knn_spatial(at, (2, u8::MAX), IndirectSearch::Together, Budget { k: 64, max_dist2: f32::INFINITY }, |p| p.bounce() >= 2, &mut nb);
         // The 64 nearest of the others, as a brute force finds them.
         let mut want: Vec<f32> = tree.photons().iter().filter(|p| p.bounce() >= 2 && !p.pos().x.is_nan()).map(|p| (p.pos() - at).length_squared()).collect();
         want.sort_by(f32::total_cmp);
@@ -466,15 +471,18 @@ mod tests {
         use Part::*;
         for how in [Together, ByBounce] {
             assert_eq!(Part::for_bounces((0, 0), how), [Some(Direct), None, None]);
-            assert_eq!(Part::for_bounces((0, 1), how), [Some(Direct), Some(OneBounce), None]);
-            assert_eq!(Part::for_bounces((1, 1), how), [None, Some(OneBounce), None]);
-            assert_eq!(Part::for_bounces((1, 3), how), [None, Some(OneBounce), Some(Late)]);
-            assert_eq!(Part::for_bounces((2, u8::MAX), how), [None, None, Some(Late)]);
-            assert_eq!(Part::for_bounces((3, 5), how), [None, None, Some(Late)]);
         }
-        // All indirect light: one part, or the two the binned estimates search.
+        assert_eq!(Part::for_bounces((0, 1), ByBounce), [Some(Direct), Some(OneBounce), None]);
+        assert_eq!(Part::for_bounces((1, 1), ByBounce), [None, Some(OneBounce), None]);
+        assert_eq!(Part::for_bounces((1, 3), ByBounce), [None, Some(OneBounce), Some(Late)]);
+        assert_eq!(Part::for_bounces((2, u8::MAX), ByBounce), [None, None, Some(Late)]);
+        assert_eq!(Part::for_bounces((3, 5), ByBounce), [None, None, Some(Late)]);
+        // Together: every indirect range from the one part (the map file's).
+        for range in [(1, 1), (1, 3), (2, u8::MAX), (3, 5), (1, u8::MAX)] {
+            assert_eq!(Part::for_bounces(range, Together), [None, Some(Indirect), None]);
+        }
+        assert_eq!(Part::for_bounces((0, 1), Together), [Some(Direct), Some(Indirect), None]);
         assert_eq!(Part::for_bounces((0, u8::MAX), Together), [Some(Direct), Some(Indirect), None]);
-        assert_eq!(Part::for_bounces((1, u8::MAX), Together), [None, Some(Indirect), None]);
         assert_eq!(Part::for_bounces((0, u8::MAX), ByBounce), [Some(Direct), Some(OneBounce), Some(Late)]);
         assert_eq!(Part::for_bounces((1, u8::MAX), ByBounce), [None, Some(OneBounce), Some(Late)]);
     }
