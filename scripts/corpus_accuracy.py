@@ -85,7 +85,7 @@ REFUSED = ["mixtex"]
 # Photon ports for the daylit cases (mkpmap -apo MOD on the window's
 # modifier): an extra row each, against the same reference. mirror: the glass pane inside its end wall, larger than the opening the antimatter cuts.
 PORTS = {"dielectric": "dielectric_pink", "glass": "illum_mat", "mirror": "glass_blue", "tfunc": "tfunc_mat", "trans": "yellow_trans",
-         "office": "window_glass", "prism1": "prism1mat", "prism2": "prism2mat"}
+         "office": "window_glass", "prism1": "prism1mat", "prism2": "prism2mat", "trans2": "trans2_mat"}
 # Cases whose reference takes no penumbra term (see jitter_correction):
 # inst's glows of positive radius light only points within it of the
 # *sampled* point (source.c), so -dj 1 moves that test (point 14, 1.52 from

@@ -641,6 +641,21 @@ fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonM
                 end,
             });
         }
+        // Checksums match what was written; a position or path length that
+        // is not finite was written so (a forged or foreign file), and no
+        // search could place it.
+        let photons: &[Photon] = bytemuck::cast_slice(photon_bytes);
+        let finite = |p: &Photon| (p.pos() * 0.0).cmpeq(glam::Vec3::ZERO).all() && p.s() * 0.0 == 0.0;
+        let odd = photons
+            .par_chunks(header.block_size as usize)
+            .enumerate()
+            // A branch-free pass per block; the first bad photon only where there is one.
+            .filter(|(_, ps)| !ps.iter().fold(true, |ok, p| ok & finite(p)))
+            .filter_map(|(b, ps)| ps.iter().position(|p| !finite(p)).map(|j| b * header.block_size as usize + j))
+            .min();
+        if let Some(i) = odd {
+            return Err(invalid(path, format!("photon {i} (byte {}) has a position or path length that is not a finite number", start + i * PHOTON_SIZE)));
+        }
     }
     if let Some(sh) = header.shard {
         if !allow_shard {
@@ -1157,6 +1172,25 @@ mod tests {
         b[at + 8..at + 12].copy_from_slice(&1001u32.to_le_bytes());
         let e = load_tpm(&write_bytes(dir.path(), &b), false).unwrap_err().to_string();
         assert!(e.ends_with("3D index of 1001 entries for 1000 photons"), "{e}");
+    }
+
+    #[test]
+    fn a_photon_at_a_non_finite_place_is_refused_by_offset() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nan.tpm");
+        write_tpm(&path, &header(16), &tree(100), false).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let d = data_offset(read_u32(&bytes, 12) as usize);
+        // Photon 37's y made NaN, its block's checksum mended: only the value is wrong.
+        let at = d + 37 * 28;
+        bytes[at + 4..at + 8].copy_from_slice(&f32::NAN.to_le_bytes());
+        let crc = crc32fast::hash(&bytes[d + 32 * 28..d + 48 * 28]);
+        let table = d + 100 * 28;
+        bytes[table + 8..table + 12].copy_from_slice(&crc.to_le_bytes());
+        let p = write_bytes(dir.path(), &bytes);
+        let e = load_tpm(&p, false).unwrap_err().to_string();
+        assert!(e.starts_with(&p.display().to_string()), "{e}");
+        assert!(e.ends_with(&format!("photon 37 (byte {at}) has a position or path length that is not a finite number")), "{e}");
     }
 
     #[test]

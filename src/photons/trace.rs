@@ -199,7 +199,8 @@ impl Tracer<'_> {
             // from the alternate see the light that the mirror reflects).
             let store = diffuse
                 || (self.shading.has_alternate(hit.surface) && matches!(self.shading.at(&hit, &ray, RayKind::Eye), Shaded::Surface(b) if b.is_diffuse()));
-            if store {
+            // A non-finite hit (degenerate geometry) is never stored: loads refuse such maps.
+            if store && hit.p.is_finite() && s.is_finite() {
                 let kept = if focus > 0.0 { flux.map(|f| f * spot_falloff(travelled, focus)) } else { flux };
                 out.push(
                     Photon::new(hit.p, s, kept, n, src as u16, bounce.min(255) as u8)
