@@ -127,6 +127,7 @@ fn map_info_points_and_corruption() {
     assert!(o.status.success(), "{t}");
     assert!(t.contains("28 B per photon") && t.contains("checksums:          OK"), "{t}");
     assert!(t.contains("W (R G B)") && t.contains("scene units/s"), "{t}");
+    assert!(t.contains("3D index:           stored for the ") && t.contains("order verified"), "{t}");
 
     let ply = dir.path().join("cloud.ply");
     let o = run(&["points", map.to_str().unwrap(), "-o", ply.to_str().unwrap(), "--max", "5000"], dir.path());

@@ -26,7 +26,7 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     };
     println!("file:               {}", a.map.display());
     println!(
-        "format:             slowlight .tpm version {} ({PHOTON_SIZE} B per photon on disk and in memory; the 3D search index of steady and binned estimates adds {SPATIAL_INDEX_BYTES} B per photon it indexes)",
+        "format:             slowlight .tpm version {} ({PHOTON_SIZE} B per photon on disk and in memory; the 3D search index of steady and binned estimates adds {SPATIAL_INDEX_BYTES} B in memory per photon it indexes, and the file stores its part of the indirect photons in 4 B each)",
         h.version
     );
     println!("created by:         {}", h.created_by);
