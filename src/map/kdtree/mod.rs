@@ -39,6 +39,8 @@
 //! heap (A/B, same machine). A cube, whose one-bounce and later light take
 //! a neighbourhood each, took 5.8 % fewer instructions once those classes
 //! were indexed apart. Maps above 2^30 photons fall back to the 4D tree.
+//! A map file stores the part of all indirect photons ([`StoredIndex`], 4
+//! bytes per entry), which a load reads instead of building it.
 //!
 //! Queries take a [`Metric`] (`dist² = |x_p − x|² + (s_weight·(s_p − s))²`),
 //! a per-photon `accept` filter and caller-owned scratch, traverse with a
