@@ -19,7 +19,7 @@ shift || true
 if [ $# -gt 0 ]; then
     targets=("$@")
 else
-    targets=(parse_rad parse_cal read_octree read_mesh read_bsdf_xml)
+    targets=(parse_rad parse_cal read_octree read_mesh read_bsdf_xml read_tpm)
 fi
 cargo +nightly fuzz build || exit 2
 mkdir -p logs

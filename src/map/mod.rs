@@ -7,15 +7,17 @@
 //! - [`kdtree`]: [`PhotonTree`], a pointer-free balanced 4D kd-tree on
 //!   [x, y, z, s] whose nodes are the photons themselves, with kNN, radius and
 //!   path-length-window queries that do not allocate; spatial-only queries
-//!   use a 3D [`SpatialIndex`] built on first use (4 more bytes per photon,
-//!   32 in all).
+//!   use a 3D [`SpatialIndex`] (16 bytes in memory per indexed photon),
+//!   whose part of the indirect photons the file stores (4 bytes each) and
+//!   the others are built on first use.
 //! - [`estimate`]: density estimators with physical units.
 //! - [`walls`]: walls across a lookup's disc, found by short rays, whose
 //!   far side's photons are not counted.
 //! - [`window`]: single-time estimates (density, step, pulse) by a 3D
 //!   neighbourhood weighted by a window in time.
 //! - [`file`]: the `.tpm` file (header + photons in tree order + block
-//!   CRCs), written atomically and loaded by memory-mapping.
+//!   CRCs + the indirect photons' 3D index), written atomically and loaded
+//!   by memory-mapping.
 //! - [`external`]: the build out of core (`mkpmap --mem`): photons traced
 //!   in parts into the output, split in place by external medians, blocks built in memory.
 //! - [`paged`]: such a map queried in place, each block verified on first touch.
