@@ -1101,14 +1101,20 @@ mod tests {
         data_offset(read_u32(bytes, 12) as usize) + 28 * n + 4 * n.div_ceil(b)
     }
 
+    /// `tree(n)` written to `dir/name` in blocks of `block`: the path and the bytes.
+    fn written(dir: &Path, name: &str, n: usize, block: u32) -> (PathBuf, Vec<u8>) {
+        let path = dir.join(name);
+        write_tpm(&path, &header(block), &tree(n), false).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        (path, bytes)
+    }
+
     #[test]
     fn the_3d_index_is_stored_and_read_back_instead_of_built() {
         use crate::map::kdtree::{Budget, IndirectSearch, Neighbours};
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("i.tpm");
+        let (path, bytes) = written(dir.path(), "i.tpm", 1000, 300);
         let t = tree(1000);
-        write_tpm(&path, &header(300), &t, false).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
         let at = index_at(&bytes, 1000, 300);
         assert_eq!(&bytes[at..at + 8], INDEX_MAGIC);
         // Bounce i % 4: 750 indirect photons, 4 bytes each.
@@ -1140,9 +1146,7 @@ mod tests {
     #[test]
     fn a_forged_3d_index_is_refused_with_what_is_wrong() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("x.tpm");
-        write_tpm(&path, &header(300), &tree(1000), false).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
+        let (_, bytes) = written(dir.path(), "x.tpm", 1000, 300);
         let at = index_at(&bytes, 1000, 300);
         // Words changed with their checksum mended: only the checks of the words catch it.
         let forge = |k: usize, word: u32| {
@@ -1177,9 +1181,7 @@ mod tests {
     #[test]
     fn a_photon_at_a_non_finite_place_is_refused_by_offset() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("nan.tpm");
-        write_tpm(&path, &header(16), &tree(100), false).unwrap();
-        let mut bytes = std::fs::read(&path).unwrap();
+        let (_, mut bytes) = written(dir.path(), "nan.tpm", 100, 16);
         let d = data_offset(read_u32(&bytes, 12) as usize);
         // Photon 37's y made NaN, its block's checksum mended: only the value is wrong.
         let at = d + 37 * 28;
