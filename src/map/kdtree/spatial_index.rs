@@ -154,8 +154,9 @@ impl Layout for IndexLayout<'_> {
         if d2 <= v.bound() {
             let i = e.node & INDEX_MASK;
             // SAFETY: `SpatialIndex::build(photons, ..)` stores indices in
-            // 0..photons.len(), and the index is only ever paired with the
-            // photons it was built from (the tree owns both).
+            // 0..photons.len(), `from_words` only words that
+            // `with_stored_index` checked against them, and the index is only
+            // ever paired with those photons (the tree owns both).
             let p = unsafe { self.photons.get_unchecked(i as usize) };
             v.visit(i, d2, p);
         }
