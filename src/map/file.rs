@@ -17,8 +17,8 @@
 //! | end − 8           | 8               | trailer `b"SLTPMEND"`                             |
 //!
 //! The 3D index is the part of the spatial index ([`PhotonTree::spatial_index`])
-//! over the E indirect photons (bounce ≥ 1), which frames and rtrace points
-//! search: magic `b"SLIDX3D\0"`, E (u32), the CRC-32 of the words (u32), then
+//! over the E indirect photons (bounce ≥ 1), which frames, rtrace points
+//! and probes search: magic `b"SLIDX3D\0"`, E (u32), the CRC-32 of the words (u32), then
 //! E u32 node words in layout order (photon index in the low 30 bits, split
 //! axis in the top 2). A loaded map reads it instead of building it (the
 //! build was about a third of a 14-point rtrace's instructions); maps

@@ -58,8 +58,8 @@ impl<S: AsRef<[Photon]>> PhotonTree<S> {
         })
     }
 
-    /// The index part of the indirect photons (bounce ≥ 1), which frames
-    /// and rtrace points search, as the node words a map file stores (4
+    /// The index part of the indirect photons (bounce ≥ 1), which frames,
+    /// rtrace points and probes search, as the node words a map file stores (4
     /// bytes per entry: its positions are the photons'); built on the way
     /// if need be. `None` where spatial-only queries use the 4D tree.
     pub fn indirect_index_words(&self) -> Option<Vec<u32>> {
