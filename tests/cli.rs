@@ -156,6 +156,26 @@ fn map_info_points_and_corruption() {
     let o = run(&["rtrace", "-ap", bad.to_str().unwrap(), "50", cornell().to_str().unwrap()], dir.path());
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("bad.tpm") && text(&o).contains("checksum mismatch"), "{}", text(&o));
+    // The stored 3D index: a flipped word, and a forged one whose checksum was mended.
+    let at = data.windows(8).rposition(|w| w == b"SLIDX3D\0").expect("the map stores its 3D index");
+    let entries = u32::from_le_bytes(data[at + 8..at + 12].try_into().unwrap()) as usize;
+    let mut flipped = data.clone();
+    flipped[at + 16] ^= 0x01;
+    std::fs::write(&bad, &flipped).unwrap();
+    let o = run(&["rtrace", "-ap", bad.to_str().unwrap(), "50", cornell().to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("bad.tpm: 3D index (bytes ") && text(&o).contains("checksum mismatch"), "{}", text(&o));
+    let mut forged = data.clone();
+    forged[at + 16..at + 20].copy_from_slice(&0x3fff_ffffu32.to_le_bytes());
+    let crc = crc32fast::hash(&forged[at + 16..at + 16 + 4 * entries]);
+    forged[at + 12..at + 16].copy_from_slice(&crc.to_le_bytes());
+    std::fs::write(&bad, &forged).unwrap();
+    for cmd in [vec!["info", bad.to_str().unwrap()], vec!["rtrace", "-ap", bad.to_str().unwrap(), "50", cornell().to_str().unwrap()]] {
+        let o = run(&cmd, dir.path());
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        assert!(text(&o).contains("bad.tpm: 3D index: entry 0 names photon 1073741823"), "{}", text(&o));
+        assert!(!text(&o).contains("panicked"));
+    }
 }
 
 #[test]
