@@ -58,7 +58,9 @@ Usage: slowlight rtrace [-h] [-I] -ap MAP.tpm N [T] [options] SCENE.rad... < poi
 ";
 
 pub const MKPMAP: &str = "\
-Radiance's mkpmap for transient maps: traces photons from every source and writes a .tpm.
+Radiance's mkpmap for transient maps: traces photons from every source and writes a .tpm:
+28 B per photon, plus 4 B per indirect photon for the 3D search index that frames, rtrace
+and probes then read instead of building (not in shards or maps built with --mem).
 
 Usage: slowlight mkpmap -apt MAP.tpm COUNT C [options] SCENE.rad...
 

@@ -265,8 +265,8 @@ pub struct Estimator<'a, S: AsRef<[Photon]>> {
 
 impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     pub fn new(tree: &'a PhotonTree<S>, settings: EstimatorSettings, filter: PhotonFilter) -> Self {
-        // The 3D index's parts are built by the first query that needs them:
-        // steady and binned estimates search different parts.
+        // The 3D index's parts are read from the map file or built by the
+        // first query that needs them: cubes search different parts.
         Estimator { tree, settings, filter, walls: None, indirect: IndirectSearch::Together }
     }
 
@@ -276,9 +276,9 @@ impl<'a, S: AsRef<[Photon]> + Sync> Estimator<'a, S> {
     }
 
     /// The same estimator, searching all indirect light as `indirect` says.
-    /// Cubes and probes search it by bounce, as their binned estimates with a
-    /// late part do, so that they (and the steady frame that sets a cube's
-    /// exposure) build those parts only. The photons found are the same.
+    /// Cubes search it by bounce, as their binned estimates with a late part
+    /// do, so that they (and the steady frame that sets a cube's exposure)
+    /// build those parts only. The photons found are the same.
     pub fn searching(self, indirect: IndirectSearch) -> Self {
         Estimator { indirect, ..self }
     }

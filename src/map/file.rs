@@ -625,13 +625,26 @@ fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonM
     {
         let table = start + len * PHOTON_SIZE;
         let block_bytes = header.block_size as usize * PHOTON_SIZE;
-        let bad = photon_bytes
+        // One parallel pass per block: its checksum, then (the block hot in
+        // cache) whether every position and path length is finite. Values
+        // that are not, under a matching checksum, were written so (a forged
+        // or foreign file), and no search could place them.
+        let finite = |p: &Photon| (p.pos() * 0.0).cmpeq(glam::Vec3::ZERO).all() && p.s() * 0.0 == 0.0;
+        let per_block: Vec<(bool, Option<usize>)> = photon_bytes
             .par_chunks(block_bytes)
             .enumerate()
-            .filter(|(b, bytes)| crc32fast::hash(bytes) != read_u32(&map, table + 4 * b))
-            .map(|(b, _)| b as u64)
-            .min();
-        if let Some(block) = bad {
+            .map(|(b, bytes)| {
+                if crc32fast::hash(bytes) != read_u32(&map, table + 4 * b) {
+                    return (false, None);
+                }
+                let ps: &[Photon] = bytemuck::cast_slice(bytes);
+                // Branch-free over the block; the first bad photon only where there is one.
+                let odd = (!ps.iter().fold(true, |ok, p| ok & finite(p))).then(|| ps.iter().position(|p| !finite(p))).flatten();
+                (true, odd.map(|j| b * header.block_size as usize + j))
+            })
+            .collect();
+        if let Some(block) = per_block.iter().position(|(crc_ok, _)| !crc_ok) {
+            let block = block as u64;
             let first = block * header.block_size as u64;
             let end = (first + header.block_size as u64).min(stored);
             return Err(PmapError::BlockChecksum {
@@ -641,19 +654,7 @@ fn read_tpm(path: &Path, check_order: bool, allow_shard: bool) -> Result<PhotonM
                 end,
             });
         }
-        // Checksums match what was written; a position or path length that
-        // is not finite was written so (a forged or foreign file), and no
-        // search could place it.
-        let photons: &[Photon] = bytemuck::cast_slice(photon_bytes);
-        let finite = |p: &Photon| (p.pos() * 0.0).cmpeq(glam::Vec3::ZERO).all() && p.s() * 0.0 == 0.0;
-        let odd = photons
-            .par_chunks(header.block_size as usize)
-            .enumerate()
-            // A branch-free pass per block; the first bad photon only where there is one.
-            .filter(|(_, ps)| !ps.iter().fold(true, |ok, p| ok & finite(p)))
-            .filter_map(|(b, ps)| ps.iter().position(|p| !finite(p)).map(|j| b * header.block_size as usize + j))
-            .min();
-        if let Some(i) = odd {
+        if let Some(i) = per_block.iter().find_map(|&(_, odd)| odd) {
             return Err(invalid(path, format!("photon {i} (byte {}) has a position or path length that is not a finite number", start + i * PHOTON_SIZE)));
         }
     }
