@@ -5,6 +5,7 @@
 //! Scenes are in metres with c = 299 792 458 units/s.
 
 use glam::Vec3;
+use slowlight::base::photon::Photon;
 use slowlight::base::units::C_METRES_PER_SECOND;
 use slowlight::geometry::Backend;
 use slowlight::map::build::MapSettings;
@@ -208,6 +209,46 @@ fn ports_give_the_same_interior_light_with_less_noise() {
     }
     eprintln!("{report}");
     assert!(rel_ported < rel_open / 2.0, "ports should cut the noise:\n{report}");
+}
+
+/// The light that the ground reflects in through a window comes from the
+/// outside photons, which carry the whole sky's and sun's power over the
+/// emission disk: each would enter far heavier than a port photon, and a
+/// few of them would make the discs of a cube's late frames. Their first
+/// reflection in front of the port splits them, so that they enter about as
+/// heavy as the port's own photons (the light they carry is checked
+/// unbiased by `ports_give_the_same_interior_light_with_less_noise`).
+#[test]
+fn light_reflected_in_through_a_port_enters_as_light_as_the_ports_photons() {
+    let s = room();
+    let ports = [PortSpec {
+        modifier: "port".into(),
+        side: PortSide::Forward,
+    }];
+    let m = map(&s, 400_000, 5, &ports);
+    let index = |name: &str| m.header.sources.iter().position(|i| i.name == name).unwrap() as u16;
+    let (outside, window) = (index("sun@outside"), index("sun@window"));
+    // Within the room's walls and on their inner faces (a wall's outer face
+    // keeps photons whose normal points away from the room's centre).
+    let inside = |p: &Photon| {
+        let x = p.pos();
+        let within = x.x > -0.01 && x.x < 4.01 && x.y > -0.01 && x.y < 5.01 && x.z > 0.04 && x.z < 3.01;
+        within && p.normal().dot(Vec3::new(2.0, 2.5, 1.5) - x) > 0.0
+    };
+    let mean_flux = |src: u16, bounce: u8| {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for p in m.tree.photons().iter().filter(|p| p.source() == src && p.bounce() == bounce && inside(p)) {
+            sum += p.flux().iter().sum::<f32>() as f64 / 3.0;
+            count += 1;
+        }
+        (sum / count.max(1) as f64, count)
+    };
+    let (reflected, n_reflected) = mean_flux(outside, 1);
+    let (port, n_port) = mean_flux(window, 0);
+    let ratio = reflected / port;
+    eprintln!("{n_reflected} reflected-in photons of {reflected:.3e} W, {n_port} port photons of {port:.3e} W: ratio {ratio:.2}");
+    assert!(n_reflected > 1000 && n_port > 1000, "too few photons to compare: {n_reflected}, {n_port}");
+    assert!(ratio < 2.0, "reflected-in photons {ratio:.2} times as heavy as the port's");
 }
 
 #[test]

@@ -416,6 +416,11 @@ pub struct Ports {
 }
 
 impl Ports {
+    /// True if the outer side of some port face contains `p`.
+    pub fn faces(&self, p: Vec3) -> bool {
+        self.faces.iter().any(|f| f.faces(p))
+    }
+
     /// Total area of the port faces whose outer side contains `p`.
     fn facing_area(&self, p: Vec3) -> f32 {
         self.faces.iter().filter(|f| f.faces(p)).map(|f| f.area).sum()

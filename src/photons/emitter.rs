@@ -392,6 +392,11 @@ impl Emitters {
         self.ports.as_ref()?.guided_diffuse(p, n, u)
     }
 
+    /// True if `p` is on the outer side of a port (light from it would enter).
+    pub fn faces_port(&self, p: Vec3) -> bool {
+        self.ports.as_ref().is_some_and(|ports| ports.faces(p))
+    }
+
     fn local(scene: &Scene, meters_per_unit: f64) -> Vec<Emitter> {
         let mut list = Vec::new();
         // Sources inside instances emit from their place in the world.

@@ -39,6 +39,34 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// enough for a smooth progress bar.
 const CHUNK: u64 = 8192;
 
+/// Photons an outside photon's first diffuse reflection on the outer side
+/// of a port splits into (see [`Tracer::follow`]): about the ratio of such
+/// a photon's flux, as it enters, to a port photon's in the daylit house.
+const OUTSIDE_SPLIT: u32 = 8;
+
+/// A photon's state along its path.
+#[derive(Clone, Copy)]
+struct Path {
+    flux: [f32; 3],
+    ray: Ray,
+    /// Optical path length so far, scene units.
+    s: f32,
+    /// Not scattered yet, from an emission disk with ports (a port it crosses carries it).
+    unscattered: bool,
+    /// From an emission disk with ports: guided towards them.
+    outside: bool,
+    /// Index of the medium it is in.
+    medium: f32,
+    /// A spotlight's focus, until the first diffuse hit takes the falloff.
+    focus: f32,
+    /// Geometric distance travelled.
+    travelled: f32,
+    bounce: u32,
+    /// Every scattering so far by a specular lobe: what is stored is
+    /// caustic once it has scattered.
+    specular_only: bool,
+}
+
 /// Photons traced first to learn how many are stored per emitted photon.
 const PREPASS: u64 = 1 << 15;
 
@@ -127,38 +155,46 @@ struct Tracer<'a> {
 impl Tracer<'_> {
     /// Traces photon `index`, appending what it stores to `out`.
     fn trace(&self, index: u64, out: &mut Vec<Photon>, flux_sum: &mut [f64; 6]) {
-        let seed = self.settings.seed;
         let (src, p_src) = self.emitters.pick(self.halton.at(index, 0));
         let u = [1, 2, 3, 4].map(|d| self.halton.at(index, d));
         let Some(start) = self.emitters.start(src, u, self.accel) else { return };
         // Source chosen with probability p_src: its photon carries power / (emitted · p_src).
-        let mut flux = start.power.map(|p| (p * self.inv_emitted / p_src) as f32);
-        let mut rng = Rng::new(seed, index);
-        let mut ray = Ray::new(start.o, start.d);
-        let mut s = start.s0;
-        // Until a photon of the outside part meets a surface, a port it
-        // crosses already carries it (a port's own photons start outside a
-        // glazed port and cross it: they are the port's light).
-        let mut unscattered = start.outside;
-        let mut medium = 1.0f32;
-        // A spotlight's focus: the distance so far, until the first diffuse hit takes the falloff.
-        let mut focus = start.focus;
-        let mut travelled = 0.0f32;
-        let mut bounce = 0u32;
-        // Every scattering so far by a specular lobe: what is stored is
-        // caustic once it has scattered.
-        let mut specular_only = true;
+        let path = Path {
+            flux: start.power.map(|p| (p * self.inv_emitted / p_src) as f32),
+            ray: Ray::new(start.o, start.d),
+            s: start.s0,
+            // Until a photon of the outside part meets a surface, a port it
+            // crosses already carries it (a port's own photons start outside a
+            // glazed port and cross it: they are the port's light).
+            unscattered: start.outside,
+            outside: start.outside,
+            medium: 1.0,
+            focus: start.focus,
+            travelled: 0.0,
+            bounce: 0,
+            specular_only: true,
+        };
+        let mut rng = Rng::new(self.settings.seed, index);
+        self.follow(path, src, &mut rng, out, flux_sum);
+    }
+
+    /// Follows `path` of source `src` until it is absorbed or leaves,
+    /// storing it at every diffuse hit. An outside photon's first
+    /// reflection on the outer side of a port splits into
+    /// [`OUTSIDE_SPLIT`] photons of 1/K of its flux each, followed in turn.
+    fn follow(&self, mut path: Path, src: usize, rng: &mut Rng, out: &mut Vec<Photon>, flux_sum: &mut [f64; 6]) {
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
+            let ray = path.ray;
             let hit = self.accel.intersect(&ray, f32::INFINITY);
-            if unscattered && self.emitters.crosses_port(&ray, hit.as_ref()) {
+            if path.unscattered && self.emitters.crosses_port(&ray, hit.as_ref()) {
                 return;
             }
             let Some(hit) = hit else { return };
             let length = hit.t * ray.d.length();
-            s += medium * length;
-            travelled += length;
-            if s > self.settings.max_path {
+            path.s += path.medium * length;
+            path.travelled += length;
+            if path.s > self.settings.max_path {
                 return;
             }
             if self.shading.is_emitter(hit.surface) {
@@ -166,32 +202,32 @@ impl Tracer<'_> {
             }
             // A sphere glow's light where Radiance counts it neither as
             // direct nor as ambient is lost there (see `Emitter::unseen_at`).
-            if bounce == 0 && self.emitters.list.get(src).is_some_and(|e| e.unseen_at(hit.p, travelled)) {
+            if path.bounce == 0 && self.emitters.list.get(src).is_some_and(|e| e.unseen_at(hit.p, path.travelled)) {
                 return;
             }
             let n = hit.facing(&ray);
             let shaded = match self.shading.at(&hit, &ray, RayKind::Indirect) {
                 // An illum passes only a primary source's unscattered light (see `emitter`).
-                Shaded::Illum if bounce == 0 && self.emitters.passes_illums(src) => self.shading.alternate(&hit, &ray, RayKind::Indirect),
+                Shaded::Illum if path.bounce == 0 && self.emitters.passes_illums(src) => self.shading.alternate(&hit, &ray, RayKind::Indirect),
                 shaded => shaded,
             };
-            unscattered &= matches!(shaded, Shaded::Transparent);
+            path.unscattered &= matches!(shaded, Shaded::Transparent);
             let bsdf = match shaded {
                 Shaded::Emitter(_) | Shaded::Illum => return,
                 Shaded::Transparent => {
-                    ray.o = offset_origin(hit.p, n, ray.d);
+                    path.ray.o = offset_origin(hit.p, n, ray.d);
                     continue;
                 }
                 Shaded::Surface(bsdf) => bsdf,
             };
             let diffuse = bsdf.is_diffuse();
-            if focus > 0.0 && diffuse {
+            if path.focus > 0.0 && diffuse {
                 // Specular surfaces before it (mirrors, glass) pass the
                 // distance on, as Radiance's virtual sources and shadow rays
                 // through glass keep the spot's focus.
-                let k = spot_falloff(travelled, focus);
-                flux = flux.map(|f| f * k);
-                focus = 0.0;
+                let k = spot_falloff(path.travelled, path.focus);
+                path.flux = path.flux.map(|f| f * k);
+                path.focus = 0.0;
             }
             // A mirror that shows the eye a diffuse alternate: the photon is
             // also stored there, for the eye's estimate of the light it
@@ -200,38 +236,59 @@ impl Tracer<'_> {
             let store = diffuse
                 || (self.shading.has_alternate(hit.surface) && matches!(self.shading.at(&hit, &ray, RayKind::Eye), Shaded::Surface(b) if b.is_diffuse()));
             // A non-finite hit (degenerate geometry) is never stored: loads refuse such maps.
-            if store && hit.p.is_finite() && s.is_finite() {
-                let kept = if focus > 0.0 { flux.map(|f| f * spot_falloff(travelled, focus)) } else { flux };
+            if store && hit.p.is_finite() && path.s.is_finite() {
+                let kept = if path.focus > 0.0 { path.flux.map(|f| f * spot_falloff(path.travelled, path.focus)) } else { path.flux };
                 out.push(
-                    Photon::new(hit.p, s, kept, n, src as u16, bounce.min(255) as u8)
-                        .with_caustic(specular_only && bounce > 0)
+                    Photon::new(hit.p, path.s, kept, n, src as u16, path.bounce.min(255) as u8)
+                        .with_caustic(path.specular_only && path.bounce > 0)
                         .with_direction(ray.d.normalize_or_zero()),
                 );
                 for c in 0..3 {
                     flux_sum[c] += kept[c] as f64;
-                    if bounce == 0 {
+                    if path.bounce == 0 {
                         flux_sum[3 + c] += kept[c] as f64;
                     }
                 }
             }
             // Outside photons reflected diffusely may be aimed at the ports.
             let guide = |u: [f32; 3]| self.emitters.guided_diffuse(hit.p, n, u);
-            let ctx = Context { mode: Mode::Importance, guide: start.outside.then_some(&guide as _) };
-            let Some(sc) = bsdf.sample(&ctx, ray.d, &mut rng) else { return };
-            // A straight pass that shadow rays make too (glass, trans's
-            // specular part) is not a scattering: the light stays direct.
-            // Refraction and every other turn is, as reflections are.
-            let straight = sc.lobe == Lobe::SpecularTransmission && sc.delta && sc.dir == ray.d && bsdf.straight_through(ray.d).is_some();
-            if !straight {
-                bounce += 1;
+            let ctx = Context { mode: Mode::Importance, guide: path.outside.then_some(&guide as _) };
+            // Light that the ground or a facade reflects in through an
+            // opening comes from few outside photons, each far heavier than
+            // the ports' own: split there, so that it enters as many lighter
+            // photons (the mean is unchanged; the discs they made are not).
+            let split = path.outside && path.bounce == 0 && diffuse && self.emitters.faces_port(hit.p);
+            let copies = if split { OUTSIDE_SPLIT } else { 1 };
+            if split {
+                path.flux = path.flux.map(|f| f / OUTSIDE_SPLIT as f32);
             }
-            specular_only &= matches!(sc.lobe, Lobe::SpecularReflection | Lobe::SpecularTransmission);
-            if let Some(m) = sc.medium {
-                medium = m;
+            let mut alive = false;
+            for copy in 0..copies {
+                let Some(sc) = bsdf.sample(&ctx, ray.d, rng) else { continue };
+                let mut next = path;
+                // A straight pass that shadow rays make too (glass, trans's
+                // specular part) is not a scattering: the light stays direct.
+                // Refraction and every other turn is, as reflections are.
+                let straight = sc.lobe == Lobe::SpecularTransmission && sc.delta && sc.dir == ray.d && bsdf.straight_through(ray.d).is_some();
+                if !straight {
+                    next.bounce += 1;
+                }
+                next.specular_only &= matches!(sc.lobe, Lobe::SpecularReflection | Lobe::SpecularTransmission);
+                if let Some(m) = sc.medium {
+                    next.medium = m;
+                }
+                next.flux = sc.apply(next.flux);
+                next.ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
+                if next.bounce > max_bounces {
+                    continue;
+                }
+                if copy + 1 < copies {
+                    self.follow(next, src, rng, out, flux_sum);
+                } else {
+                    (path, alive) = (next, true);
+                }
             }
-            flux = sc.apply(flux);
-            ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
-            if bounce > max_bounces {
+            if !alive {
                 return;
             }
         }
