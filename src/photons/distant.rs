@@ -32,7 +32,9 @@
 //! ports facing that point, otherwise it is cosine-distributed; the flux is
 //! weighted by `(cos θ / π) / pdf_mix`, with `pdf_mix` the mixture's density
 //! in that direction (both strategies counted), so the result is unchanged
-//! and the weight never exceeds `1 / (1 − GUIDE_SHARE)`.
+//! and the weight never exceeds `1 / (1 − GUIDE_SHARE)`. The first such
+//! reflection also splits the photon (`photons::trace`), so that the light
+//! reflected in enters as photons about as heavy as the ports' own.
 //!
 //! For the same reason, with ports half the disk photons ([`SPOT_SHARE`])
 //! start in spots of the emission plane in front of each port (radius 3 ×

@@ -55,6 +55,8 @@ struct Path {
     unscattered: bool,
     /// From an emission disk with ports: guided towards them.
     outside: bool,
+    /// Split already (at most once: see [`Tracer::follow`]).
+    split: bool,
     /// Index of the medium it is in.
     medium: f32,
     /// A spotlight's focus, until the first diffuse hit takes the falloff.
@@ -168,6 +170,7 @@ impl Tracer<'_> {
             // glazed port and cross it: they are the port's light).
             unscattered: start.outside,
             outside: start.outside,
+            split: false,
             medium: 1.0,
             focus: start.focus,
             travelled: 0.0,
@@ -179,9 +182,10 @@ impl Tracer<'_> {
     }
 
     /// Follows `path` of source `src` until it is absorbed or leaves,
-    /// storing it at every diffuse hit. An outside photon's first
-    /// reflection on the outer side of a port splits into
-    /// [`OUTSIDE_SPLIT`] photons of 1/K of its flux each, followed in turn.
+    /// storing it at every diffuse hit. An outside photon's first diffuse
+    /// reflection on the outer side of a port (wherever it has been before)
+    /// splits into [`OUTSIDE_SPLIT`] photons of 1/K of its flux each,
+    /// followed in turn.
     fn follow(&self, mut path: Path, src: usize, rng: &mut Rng, out: &mut Vec<Photon>, flux_sum: &mut [f64; 6]) {
         let max_bounces = if self.settings.max_bounces == 0 { u8::MAX as u32 } else { self.settings.max_bounces };
         for _ in 0..4 * u8::MAX as u32 {
@@ -257,10 +261,11 @@ impl Tracer<'_> {
             // opening comes from few outside photons, each far heavier than
             // the ports' own: split there, so that it enters as many lighter
             // photons (the mean is unchanged; the discs they made are not).
-            let split = path.outside && path.bounce == 0 && diffuse && self.emitters.faces_port(hit.p);
+            let split = path.outside && !path.split && diffuse && self.emitters.faces_port(hit.p);
             let copies = if split { OUTSIDE_SPLIT } else { 1 };
             if split {
                 path.flux = path.flux.map(|f| f / OUTSIDE_SPLIT as f32);
+                path.split = true;
             }
             let mut alive = false;
             for copy in 0..copies {
