@@ -40,9 +40,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 const CHUNK: u64 = 8192;
 
 /// Photons an outside photon's first diffuse reflection on the outer side
-/// of a port splits into (see [`Tracer::follow`]): about the ratio of such
-/// a photon's flux, as it enters, to a port photon's in the daylit house.
-const OUTSIDE_SPLIT: u32 = 8;
+/// of a port splits into (see [`Tracer::follow`]). At 8 (the ratio of such
+/// a photon's mean flux, as it enters the daylit house, to a port photon's)
+/// its heaviest photons still made faint discs; 32 leaves none there, for
+/// 11 % fewer photons emitted (docs/daylight.md).
+const OUTSIDE_SPLIT: u32 = 32;
 
 /// A photon's state along its path.
 #[derive(Clone, Copy)]
