@@ -222,10 +222,12 @@ fn round_small(x: f32) -> i32 {
 }
 
 /// `x.round() as u64` for 0 <= x < 2^52, inline like [`round_small`].
+/// Through i64: x86-64 converts signed integers in one instruction and
+/// unsigned ones in about ten.
 #[inline]
 fn round_mantissa(x: f64) -> u64 {
-    let t = x as u64;
-    t + (x - t as f64 >= 0.5) as u64
+    let t = x as i64;
+    (t + (x - t as f64 >= 0.5) as i64) as u64
 }
 
 fn encode_rgbe(c: [f32; 3]) -> [u8; 4] {

@@ -26,11 +26,12 @@
 //! concatenated in order, are the photons one process would store.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
+use glam::Vec3;
 use crate::photons::emitter::{spot_falloff, Emitters};
 use crate::base::sampling::{Halton, Rng};
 use crate::base::photon::Photon;
 use crate::scene::Scene;
-use crate::shading::{Context, Lobe, Mode, Shaded, Shading, RayKind};
+use crate::shading::{Bsdf, Context, Lobe, Mode, Shaded, Shading, RayKind};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -263,44 +264,46 @@ impl Tracer<'_> {
             // opening comes from few outside photons, each far heavier than
             // the ports' own: split there, so that it enters as many lighter
             // photons (the mean is unchanged; the discs they made are not).
-            let split = path.outside && !path.split && diffuse && self.emitters.faces_port(hit.p);
-            let copies = if split { OUTSIDE_SPLIT } else { 1 };
-            if split {
+            if path.outside && !path.split && diffuse && self.emitters.faces_port(hit.p) {
                 path.flux = path.flux.map(|f| f / OUTSIDE_SPLIT as f32);
                 path.split = true;
-            }
-            let mut alive = false;
-            for copy in 0..copies {
-                let Some(sc) = bsdf.sample(&ctx, ray.d, rng) else { continue };
-                let mut next = path;
-                // A straight pass that shadow rays make too (glass, trans's
-                // specular part) is not a scattering: the light stays direct.
-                // Refraction and every other turn is, as reflections are.
-                let straight = sc.lobe == Lobe::SpecularTransmission && sc.delta && sc.dir == ray.d && bsdf.straight_through(ray.d).is_some();
-                if !straight {
-                    next.bounce += 1;
-                }
-                next.specular_only &= matches!(sc.lobe, Lobe::SpecularReflection | Lobe::SpecularTransmission);
-                if let Some(m) = sc.medium {
-                    next.medium = m;
-                }
-                next.flux = sc.apply(next.flux);
-                next.ray = Ray::new(offset_origin(hit.p, n, sc.dir), sc.dir);
-                if next.bounce > max_bounces {
-                    continue;
-                }
-                if copy + 1 < copies {
-                    self.follow(next, src, rng, out, flux_sum);
-                } else {
-                    (path, alive) = (next, true);
+                for _ in 1..OUTSIDE_SPLIT {
+                    let mut child = path;
+                    if scatter(&mut child, &bsdf, &ctx, hit.p, n, max_bounces, rng) {
+                        self.follow(child, src, rng, out, flux_sum);
+                    }
                 }
             }
-            if !alive {
+            if !scatter(&mut path, &bsdf, &ctx, hit.p, n, max_bounces, rng) {
                 return;
             }
         }
     }
+}
 
+/// Samples `p`'s next direction at `x` (normal `n` on its side) into it;
+/// false if it is absorbed or past the bounce limit.
+#[inline(always)]
+fn scatter(p: &mut Path, bsdf: &Bsdf, ctx: &Context, x: Vec3, n: Vec3, max_bounces: u32, rng: &mut Rng) -> bool {
+    let d = p.ray.d;
+    let Some(sc) = bsdf.sample(ctx, d, rng) else { return false };
+    // A straight pass that shadow rays make too (glass, trans's specular
+    // part) is not a scattering: the light stays direct. Refraction and
+    // every other turn is, as reflections are.
+    let straight = sc.lobe == Lobe::SpecularTransmission && sc.delta && sc.dir == d && bsdf.straight_through(d).is_some();
+    if !straight {
+        p.bounce += 1;
+    }
+    p.specular_only &= matches!(sc.lobe, Lobe::SpecularReflection | Lobe::SpecularTransmission);
+    if let Some(m) = sc.medium {
+        p.medium = m;
+    }
+    p.flux = sc.apply(p.flux);
+    p.ray = Ray::new(offset_origin(x, n, sc.dir), sc.dir);
+    p.bounce <= max_bounces
+}
+
+impl Tracer<'_> {
     /// Traces photon indices `[lo, hi)` in fixed chunks, in parallel, keeping index order.
     fn run(&self, lo: u64, hi: u64, bar: &ProgressBar) -> (Vec<Photon>, [f64; 6]) {
         let chunks: Vec<u64> = (lo..hi).step_by(CHUNK as usize).collect();
