@@ -155,6 +155,11 @@ wall polygon s_right 0 0 12  3 0 1  4 0 1  4 0 2.2  3 0 2.2
 port polygon window 0 0 12  1 0 1  1 0 2.2  3 0 2.2  3 0 1
 ";
 
+/// The test scenes' photon port: modifier `port`, emitting forwards.
+fn port() -> [PortSpec; 1] {
+    [PortSpec { modifier: "port".into(), side: PortSide::Forward }]
+}
+
 fn room() -> Scene {
     scene(ROOM)
 }
@@ -162,10 +167,7 @@ fn room() -> Scene {
 #[test]
 fn ports_give_the_same_interior_light_with_less_noise() {
     let s = room();
-    let ports = [PortSpec {
-        modifier: "port".into(),
-        side: PortSide::Forward,
-    }];
+    let ports = port();
     // Floor in the sun patch, floor in the shade, back wall, ceiling.
     let probes = [
         (Vec3::new(2.0, 1.4, 0.05), Vec3::Z),
@@ -221,10 +223,7 @@ fn ports_give_the_same_interior_light_with_less_noise() {
 #[test]
 fn light_reflected_in_through_a_port_enters_as_light_as_the_ports_photons() {
     let s = room();
-    let ports = [PortSpec {
-        modifier: "port".into(),
-        side: PortSide::Forward,
-    }];
+    let ports = port();
     let m = map(&s, 400_000, 5, &ports);
     let index = |name: &str| m.header.sources.iter().position(|i| i.name == name).unwrap() as u16;
     let (outside, window) = (index("sun@outside"), index("sun@window"));
@@ -254,10 +253,7 @@ fn light_reflected_in_through_a_port_enters_as_light_as_the_ports_photons() {
 #[test]
 fn port_maps_name_one_source_per_distant_source_and_opening() {
     let s = room();
-    let ports = [PortSpec {
-        modifier: "port".into(),
-        side: PortSide::Forward,
-    }];
+    let ports = port();
     let m = map(&s, 20_000, 3, &ports);
     let names: Vec<(&str, &str)> = m.header.sources.iter().map(|i| (i.name.as_str(), i.modifier.as_str())).collect();
     assert_eq!(
@@ -326,7 +322,7 @@ fn sky_shadow_rays_through_a_port_stay_exact_right_behind_it() {
         black polygon c1 0 0 12  0 0 3  0 4 3  1 4 3  1 0 3\nblack polygon c2 0 0 12  3 0 3  3 4 3  4 4 3  4 0 3\n\
         black polygon c3 0 0 12  1 0 3  1 1 3  3 1 3  3 0 3\nblack polygon c4 0 0 12  1 3 3  1 4 3  3 4 3  3 3 3\n\
         port polygon opening 0 0 12  1 1 3  1 3 3  3 3 3  3 1 3\n");
-    let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
+    let ports = port();
     let m = map(&s, 20_000, 1, &ports);
     // View factor from a point at height h below a corner of an a × b rectangle parallel to it.
     let corner = |a: f64, b: f64, h: f64| {
@@ -518,7 +514,7 @@ fn ports_in_a_room_with_a_mesh_build_a_map() {
     let mesh = format!("{}/tests/data/mesh/quad.rtm", env!("CARGO_MANIFEST_DIR"));
     let s = scene(&format!("{ROOM}void plastic red 0 0 5 .2 .8 .2 0 0\nvoid plastic blue 0 0 5 .9 .9 .9 0 0\nvoid mesh table 5 {mesh} -t 2 2 0.5 0 0\n"));
     assert!(!s.instances.is_empty(), "the mesh is placed as an instance");
-    let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
+    let ports = port();
     let m = map(&s, 5_000, 1, &ports);
     assert!(m.header.stored >= 5_000);
     // Shadow rays through the ports (the sky's) index them the same way.
@@ -532,7 +528,7 @@ fn a_glazed_port_gives_the_light_of_the_same_glazing_without_ports() {
     // and cross it inwards, and used to be dropped as light the port
     // "already carried" (the corpus's trans and office lost 75-97 %).
     let s = scene(&ROOM.replace("void antimatter port 1 void 0 0", "void glass port 0 0 3 .9 .9 .9"));
-    let ports = [PortSpec { modifier: "port".into(), side: PortSide::Forward }];
+    let ports = port();
     // Floor in the sun patch, floor in the shade, back wall, ceiling.
     let probes = [
         (Vec3::new(2.0, 1.4, 0.05), Vec3::Z),
