@@ -16,7 +16,10 @@
 //! [`emitter`](super::emitter)) at its first diffuse hit, from the distance
 //! it has travelled. A sphere glow's photon is lost where Radiance sees its
 //! light neither by shadow rays nor by ambient rays (`Emitter::unseen_at`). Where a mirror shows the eye a diffuse alternate
-//! material, photons are stored on it too and reflect by the mirror.
+//! material, photons are stored on it too and reflect by the mirror. With
+//! photon ports, an outside photon splits at its first diffuse reflection
+//! in front of a port ([`OUTSIDE_SPLIT`]), so that the light it reflects in
+//! enters as many photons about as heavy as the ports' own.
 //!
 //! Parameters (see `TraceSettings`): the target number of stored photons,
 //! the seed (`-apr`), the bounce limit (`-lr`) and the maximum path length
@@ -26,12 +29,12 @@
 //! concatenated in order, are the photons one process would store.
 
 use crate::geometry::{offset_origin, Intersector, Ray};
-use glam::Vec3;
 use crate::photons::emitter::{spot_falloff, Emitters};
 use crate::base::sampling::{Halton, Rng};
 use crate::base::photon::Photon;
 use crate::scene::Scene;
 use crate::shading::{Bsdf, Context, Lobe, Mode, Shaded, Shading, RayKind};
+use glam::Vec3;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
