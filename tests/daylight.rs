@@ -217,8 +217,8 @@ fn ports_give_the_same_interior_light_with_less_noise() {
 /// outside photons, which carry the whole sky's and sun's power over the
 /// emission disk: each would enter far heavier than a port photon, and a
 /// few of them would make the discs of a cube's late frames. Their first
-/// reflection in front of the port splits them, so that they enter about as
-/// heavy as the port's own photons (the light they carry is checked
+/// reflection in front of the port splits them, so that they enter no
+/// heavier than the port's own photons (the light they carry is checked
 /// unbiased by `ports_give_the_same_interior_light_with_less_noise`).
 #[test]
 fn light_reflected_in_through_a_port_enters_as_light_as_the_ports_photons() {
